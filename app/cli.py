@@ -1,0 +1,118 @@
+"""The ``imuscope`` command line (see ../shared/spec/interfaces.md, "Command line").
+
+Parsing lives here; each command's work lives in ``app.commands.<name>`` and is imported only
+when that command runs, so ``--help`` and ``--version`` never load Qt, scipy or pyusb.
+
+Exit status: 0 success; 2 bad usage or unreadable input (one-line message naming the file, line
+and problem; never a traceback); 3 valid input but the job cannot be done well.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from core import __version__
+
+EXIT_OK = 0
+EXIT_BAD_INPUT = 2
+EXIT_NOT_GOOD_ENOUGH = 3
+
+SUBCOMMANDS = ("devices", "record", "process", "engines", "calibrate", "bench", "gui")
+
+
+def _build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="imuscope",
+        description="PhidgetSpatial 1056 viewer: USB driver, calibration, fusion, dead reckoning, replay. "
+        "With no command, opens the desktop app (on the simulator when no 1056 is attached); "
+        "with a FILE, opens the app replaying it.",
+    )
+    parser.add_argument("--version", action="version", version=f"imuscope {__version__}")
+    commands = parser.add_subparsers(dest="command", metavar="COMMAND")
+
+    devices = commands.add_parser("devices", help="list attached 1056s and the simulator, one a line")
+    devices.add_argument("--json", action="store_true", help="print one JSON object")
+
+    record = commands.add_parser("record", help="record a CSV v1 log headless")
+    record.add_argument("out", metavar="OUT.csv", help="log file to write (.csv or .csv.gz)")
+    record.add_argument("--seconds", type=float, required=True, help="how long to record, s")
+    record.add_argument("--device", default="sim", help="usb, sim, or a device URL (default: sim)")
+    record.add_argument("--interval-ms", type=float, default=None,
+                        help="data interval in ms (usb: 4 or 8..1000 in steps of 8; sim: the sample interval)")
+    record.add_argument("--scenario", default=None, help="simulator scenario (sim only)")
+    record.add_argument("--seed", type=int, default=None, help="simulator seed (sim only)")
+    record.add_argument("--raw", metavar="OUT.bin", default=None,
+                        help="also save every USB packet with its host arrival time (usb devices)")
+    record.add_argument("--realtime", action="store_true", help="pace the simulator in real time")
+
+    process = commands.add_parser("process", help="run the pipeline on a log and write the results CSV")
+    process.add_argument("input", metavar="IN", help="log in any supported format")
+    process.add_argument("--out", metavar="OUT.csv", required=True, help="results CSV to write")
+    process.add_argument("--engine", default=None, help="orientation engine (see `imuscope engines`)")
+    process.add_argument("--no-zupt", action="store_true", help="plain integration, no zero-velocity updates")
+    process.add_argument("--offline", action="store_true", help="non-causal smoothing over the whole log")
+    process.add_argument("--json", action="store_true", help="print a JSON summary")
+
+    engines = commands.add_parser("engines", help="list the orientation engines --engine accepts")
+    engines.add_argument("--json", action="store_true")
+
+    calibrate = commands.add_parser("calibrate", help="compass, gyro or latency calibration from a log")
+    kinds = calibrate.add_subparsers(dest="kind", metavar="KIND", required=True)
+    compass = kinds.add_parser("compass", help="hard/soft-iron fit from a log of turning the device")
+    compass.add_argument("input", metavar="IN")
+    compass.add_argument("--out", metavar="CAL.json", default=None)
+    compass.add_argument("--field-gauss", type=float, default=None, help="expected local field strength, G")
+    compass.add_argument("--lat", type=float, default=None, help="latitude, degrees (world magnetic model)")
+    compass.add_argument("--lon", type=float, default=None, help="longitude, degrees (world magnetic model)")
+    compass.add_argument("--start-s", type=float, default=None, help="use samples from this time on")
+    compass.add_argument("--stop-s", type=float, default=None, help="use samples before this time")
+    compass.add_argument("--json", action="store_true")
+    gyro = kinds.add_parser("gyro", help="gyro offsets (and drift) from a still capture")
+    gyro.add_argument("input", metavar="IN")
+    gyro.add_argument("--out", metavar="CAL.json", default=None)
+    gyro.add_argument("--json", action="store_true")
+    latency = kinds.add_parser("latency", help="compass delay from a pure-rotation capture")
+    latency.add_argument("input", metavar="IN")
+    latency.add_argument("--out", metavar="CAL.json", default=None)
+    latency.add_argument("--json", action="store_true")
+
+    bench = commands.add_parser("bench", help="speed benchmark against the peers, one run")
+    bench.add_argument("--json", action="store_true")
+    bench.add_argument("--seconds", type=float, default=3600.0, help="length of the synthetic log, s")
+
+    gui = commands.add_parser("gui", help="open the desktop app (the default with no command)")
+    gui.add_argument("files", nargs="*", metavar="FILE", help="logs to replay")
+    gui.add_argument("--device", default=None, help="device URL to start on (default: a 1056, else the simulator)")
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    # `imuscope` and `imuscope FILE...` open the window; anything else is a subcommand.
+    if not argv or (argv[0] not in SUBCOMMANDS and not argv[0].startswith("-")):
+        argv = ["gui", *argv]
+    parser = _build_parser()
+    args = parser.parse_args(argv)
+    if args.command is None:
+        parser.print_help()
+        return EXIT_BAD_INPUT
+    return run_command(args)
+
+
+def run_command(args: argparse.Namespace) -> int:
+    from core.errors import CalibrationError, DeviceError, ImuscopeError
+
+    module = importlib.import_module(f"app.commands.{args.command}")
+    try:
+        return int(module.run(args) or EXIT_OK)
+    except (DeviceError, CalibrationError, ImuscopeError) as exc:
+        print(f"imuscope {args.command}: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,158 @@
+"""The Device interface every backend implements, so nothing downstream can tell them apart.
+
+A device delivers :class:`~core.samples.SampleBlock` s of raw samples (every sample the hardware
+made, at its native interval) from :meth:`Device.read`, plus status events (connected,
+disconnected, reconnected, end of stream) from :meth:`Device.poll_events`. It is a context
+manager and :meth:`Device.close` is idempotent.
+"""
+
+from __future__ import annotations
+
+import threading
+from abc import ABC, abstractmethod
+from dataclasses import asdict, dataclass, field
+
+from core.samples import SampleBlock
+
+PHIDGET_1056_NAME = "PhidgetSpatial 3/3/3 1056"
+
+
+@dataclass
+class DeviceInfo:
+    """What a device says about itself; written into every log header."""
+
+    url: str
+    kind: str  # "usb", "sim" or "replay"
+    name: str = PHIDGET_1056_NAME
+    serial: str = ""
+    firmware: str = ""
+    sample_interval_ms: float = 4.0  # native interval between samples
+    data_interval_ms: float = 4.0  # event interval the user chose (host-side averaging)
+    calibration: dict = field(default_factory=dict)  # the correction in force, JSON-able
+    is_live: bool = True  # False for replays: no zeroing, no compass upload
+
+    def header(self) -> dict:
+        """Key/value pairs for a log header (CSV v1 ``# key: value``)."""
+        return {
+            "device": self.name,
+            "serial": self.serial,
+            "firmware": self.firmware,
+            "data_interval_ms": self.data_interval_ms,
+            "sample_interval_ms": self.sample_interval_ms,
+            "source": self.url,
+            "calibration": self.calibration,
+        }
+
+
+@dataclass
+class DeviceEvent:
+    """A status change. ``kind`` is one of connected, disconnected, reconnected, end, error."""
+
+    kind: str
+    message: str = ""
+    time_s: float | None = None  # device time at which it happened, when known
+
+
+@dataclass
+class DeviceCounters:
+    """Running totals a device exposes to the status bar and the tests."""
+
+    samples: int = 0
+    packets: int = 0
+    bad_packets: int = 0
+    counter_gaps: int = 0  # jumps in the device's ms counter larger than the packet interval
+    lost_samples: int = 0  # samples the counter says were made but never arrived
+    compass_dropouts: int = 0  # samples without a compass value
+    saturated: int = 0
+    timeouts: int = 0
+    short_reads: int = 0
+    late_packets: int = 0
+    reconnects: int = 0
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+class Device(ABC):
+    """Base of every backend. Subclasses implement _open, _read and _close."""
+
+    def __init__(self, url: str):
+        self.url = url
+        self.info = DeviceInfo(url=url, kind=url.split(":", 1)[0])
+        self.counters = DeviceCounters()
+        self._events: list[DeviceEvent] = []
+        self._events_lock = threading.Lock()
+        self._opened = False
+        self._closed = False
+        self.exhausted = False  # True once the device will deliver nothing more
+
+    # --- lifecycle -------------------------------------------------------------------------
+    def open(self) -> "Device":
+        if not self._opened:
+            self._open()
+            self._opened = True
+            self.emit("connected", f"{self.info.name} {self.info.serial}".strip())
+        return self
+
+    def close(self) -> None:
+        """Release the device. Safe to call twice and from any thread."""
+        if self._opened and not self._closed:
+            self._closed = True
+            self._close()
+
+    @property
+    def is_open(self) -> bool:
+        return self._opened and not self._closed
+
+    def __enter__(self) -> "Device":
+        return self.open()
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    # --- data ------------------------------------------------------------------------------
+    def read(self, timeout_s: float = 0.1) -> SampleBlock | None:
+        """The next block of samples, or None when nothing arrived within timeout_s.
+
+        Never raises for a disconnection: the device emits a 'disconnected' event and sets
+        ``exhausted`` (unless it can wait for a replug).
+        """
+        if not self.is_open:
+            raise RuntimeError(f"{self.url}: read() on a device that is not open")
+        block = self._read(timeout_s)
+        if block is not None and len(block):
+            self.counters.samples += len(block)
+            return block
+        return None
+
+    def emit(self, kind: str, message: str = "", time_s: float | None = None) -> None:
+        with self._events_lock:
+            self._events.append(DeviceEvent(kind, message, time_s))
+
+    def poll_events(self) -> list[DeviceEvent]:
+        """Events since the last call, oldest first."""
+        with self._events_lock:
+            events, self._events = self._events, []
+        return events
+
+    # --- settings (live devices override; replays refuse politely) ------------------------
+    def set_data_interval_ms(self, interval_ms: float) -> None:
+        self.info.data_interval_ms = float(interval_ms)
+
+    def zero_gyro(self) -> None:
+        """Start host-side gyro zeroing (see the USB driver); not every backend supports it."""
+        raise NotImplementedError(f"{self.info.kind} devices cannot zero the gyroscope")
+
+    def set_compass_correction(self, params: dict | None) -> None:
+        """Apply a compass correction (the 13 Phidget numbers as a dict) or None to reset."""
+        raise NotImplementedError(f"{self.info.kind} devices cannot take a compass correction")
+
+    # --- backend hooks ---------------------------------------------------------------------
+    @abstractmethod
+    def _open(self) -> None: ...
+
+    @abstractmethod
+    def _read(self, timeout_s: float) -> SampleBlock | None: ...
+
+    @abstractmethod
+    def _close(self) -> None: ...
