@@ -1,0 +1,89 @@
+"""Fixtures shared by the whole suite.
+
+- Every test runs with ``IMUSCOPE_CONFIG_DIR`` pointing at its own temporary folder, so no test
+  ever reads or writes the real user's settings or profiles.
+- A test that leaves a non-daemon thread running fails: threads must end cleanly (stop/close).
+- Tests marked ``gui`` skip with a clear reason when there is no display. We never force the
+  offscreen platform: under ``make test`` they render for real on Xvfb's OpenGL (llvmpipe).
+- GUI tests fail on Qt warnings (``qt_warnings`` fixture), except a short list of harmless
+  messages from the X server set-up itself.
+"""
+
+from __future__ import annotations
+
+import os
+import threading
+import time
+
+import pytest
+
+# Messages Qt prints because of the headless X server, not because of our code.
+HARMLESS_QT_MESSAGES = (
+    "XDG_RUNTIME_DIR",
+    "QStandardPaths",
+    "propagateSizeHints",
+    "This plugin does not support",
+    "Could not find the Qt platform plugin",
+    "qt.qpa.xcb",
+    "qt.glx",
+    "libEGL",
+    "Failed to create",  # Mesa probing DRI drivers on Xvfb
+)
+
+
+def has_display() -> bool:
+    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+
+
+def pytest_collection_modifyitems(config, items):
+    if has_display():
+        return
+    skip = pytest.mark.skip(reason="no display (DISPLAY unset): GUI tests need X; run under "
+                                   "xvfb-run -a -s '-screen 0 1600x1000x24 +extension GLX'")
+    for item in items:
+        if "gui" in item.keywords:
+            item.add_marker(skip)
+
+
+@pytest.fixture(autouse=True)
+def config_dir(tmp_path_factory, monkeypatch):
+    """A fresh, empty config folder for this test (IMUSCOPE_CONFIG_DIR)."""
+    folder = tmp_path_factory.mktemp("imuscope-config")
+    monkeypatch.setenv("IMUSCOPE_CONFIG_DIR", str(folder))
+    return folder
+
+
+def _live_non_daemon_threads(before: set[int]) -> list[threading.Thread]:
+    return [t for t in threading.enumerate()
+            if t.ident not in before and not t.daemon and t is not threading.current_thread() and t.is_alive()]
+
+
+@pytest.fixture(autouse=True)
+def no_leaked_threads():
+    """Fail the test if it leaves a non-daemon thread running (1 s grace to finish)."""
+    before = {t.ident for t in threading.enumerate()}
+    yield
+    deadline = time.monotonic() + 1.0
+    leaked = _live_non_daemon_threads(before)
+    while leaked and time.monotonic() < deadline:
+        time.sleep(0.02)
+        leaked = _live_non_daemon_threads(before)
+    if leaked:
+        names = ", ".join(sorted(t.name for t in leaked))
+        for thread in leaked:  # give them a last chance so one leak does not cascade
+            thread.join(timeout=2.0)
+        pytest.fail(f"test left non-daemon thread(s) running: {names}")
+
+
+@pytest.fixture
+def qt_warnings(qtlog):
+    """Use in GUI tests: fails the test if Qt printed a warning (or worse) during it."""
+    yield qtlog
+    from pytestqt.qt_compat import qt_api
+
+    bad_types = {qt_api.QtCore.QtMsgType.QtWarningMsg, qt_api.QtCore.QtMsgType.QtCriticalMsg,
+                 qt_api.QtCore.QtMsgType.QtFatalMsg}
+    bad = [r.message for r in qtlog.records
+           if r.type in bad_types and not any(h in r.message for h in HARMLESS_QT_MESSAGES)]
+    if bad:
+        pytest.fail("Qt warnings during the test:\n  " + "\n  ".join(bad))
