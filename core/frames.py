@@ -138,8 +138,9 @@ def quat_to_rotvec(q: np.ndarray) -> np.ndarray:
 
 def quat_angle_deg(p: np.ndarray, q: np.ndarray) -> np.ndarray:
     """Angle in degrees of the rotation between p and q (..., 4)."""
-    dot = np.abs(np.sum(quat_normalize(p) * quat_normalize(q), axis=-1))
-    return np.rad2deg(2.0 * np.arccos(np.clip(dot, 0.0, 1.0)))
+    # atan2 of the error quaternion's parts stays accurate for tiny angles (arccos does not)
+    error = quat_multiply(quat_conjugate(quat_normalize(p)), quat_normalize(q))
+    return np.rad2deg(2.0 * np.arctan2(np.linalg.norm(error[..., 1:], axis=-1), np.abs(error[..., 0])))
 
 
 def quat_to_euler_deg(q: np.ndarray) -> np.ndarray:

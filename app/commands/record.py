@@ -1,0 +1,53 @@
+"""``imuscope record OUT.csv --seconds S [--device usb|sim|URL] [--interval-ms N]``: a headless log."""
+
+from __future__ import annotations
+
+import sys
+from urllib.parse import urlencode
+
+from core.devices import open_device
+from core.reader import run_for
+from core.recorder import Recorder, log_header
+
+
+def device_url(args) -> str:
+    """The device URL for the command's options; the simulator runs as fast as possible."""
+    if "://" in args.device:
+        return args.device
+    if args.device == "sim":
+        query = {"scenario": args.scenario or "mixed", "seed": 0 if args.seed is None else args.seed,
+                 "duration_s": args.seconds, "realtime": int(bool(args.realtime))}
+        if args.interval_ms is not None:
+            query["interval_ms"] = args.interval_ms
+        return "sim://?" + urlencode(query)
+    if args.device == "usb":
+        query = {}
+        if args.interval_ms is not None:
+            query["interval_ms"] = args.interval_ms
+        if args.raw:
+            query["raw"] = args.raw
+        return "usb://" + ("?" + urlencode(query) if query else "")
+    raise SystemExit(f"imuscope record: unknown --device {args.device!r} (usb, sim or a device URL)")
+
+
+def run(args) -> int:
+    if args.seconds <= 0:
+        print("imuscope record: --seconds must be positive", file=sys.stderr)
+        return 2
+    device = open_device(device_url(args))
+    simulated_fast = device.info.kind == "sim" and not args.realtime
+    recorder = Recorder(args.out, log_header(device.info.header()))
+    # A fast simulator ends by itself after --seconds of device time; a live device runs for wall time.
+    reader = run_for(device, None if simulated_fast else args.seconds, [recorder])
+    recorder.close()
+    if reader.error is not None:
+        print(f"imuscope record: {reader.error}", file=sys.stderr)
+        return 2
+    if recorder.error:
+        print(f"imuscope record: {recorder.error}", file=sys.stderr)
+        return 2
+    for event in reader.events:
+        if event.kind == "disconnected":
+            print(f"imuscope record: {event.message}", file=sys.stderr)
+    print(f"{args.out}: {recorder.samples_written} samples, {recorder.bytes_written} bytes", file=sys.stderr)
+    return 0

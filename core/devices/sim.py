@@ -1,0 +1,102 @@
+"""The simulated 1056 as a device: ``sim://?scenario=mixed&seed=0&interval_ms=4&realtime=1``.
+
+Query parameters: scenario, seed, interval_ms (sample interval), realtime (pace as a live device;
+default on for the app, off for recording), duration_s (end of stream; default endless), errors
+(``ideal`` for a perfect sensor), block_ms (size of the blocks handed out), usb (1: run through
+the packet encoder → fake USB backend → the real driver).
+
+Timestamps go through the same 16-bit counter timeline as the real device, so a long run
+exercises the wrap.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from core.devices.base import Device
+from core.devices.registry import query_flag
+from core.samples import SampleBlock
+from core.simulator import SCENARIOS, ErrorModel, Simulator
+from core.timebase import CounterTimeline, wrap_counter_ms
+
+SIM_SERIAL = "SIM-1056"
+
+
+def list_sim_devices() -> list[tuple[str, str]]:
+    return [(f"sim://?scenario={name}", f"simulated 1056 — {name}: {about}") for name, (_, about) in SCENARIOS.items()]
+
+
+def open_sim_url(url: str, query: dict, target: str) -> Device:
+    errors = ErrorModel.ideal() if query.get("errors") == "ideal" else ErrorModel()
+    options = dict(
+        scenario=query.get("scenario", "mixed"),
+        seed=int(query.get("seed", 0)),
+        sample_interval_ms=float(query.get("interval_ms", 4.0)),
+        errors=errors,
+    )
+    realtime = query_flag(query, "realtime", default=False)
+    duration = float(query["duration_s"]) if "duration_s" in query else None
+    block_ms = float(query.get("block_ms", 20.0))
+    if query_flag(query, "usb"):
+        from core.devices.usb import open_sim_via_usb
+
+        return open_sim_via_usb(url, Simulator(**options), realtime=realtime, duration_s=duration)
+    return SimDevice(url, Simulator(**options), realtime=realtime, duration_s=duration, block_ms=block_ms)
+
+
+class SimDevice(Device):
+    """Serves a :class:`Simulator`'s samples as a device, as fast as possible or in real time."""
+
+    def __init__(self, url: str, simulator: Simulator, realtime: bool = False,
+                 duration_s: float | None = None, block_ms: float = 20.0):
+        super().__init__(url)
+        self.simulator = simulator
+        self.realtime = realtime
+        self.duration_s = duration_s
+        self.block_s = max(block_ms, simulator.sample_interval_ms) / 1000.0
+        self._next_sample = 0
+        self._timeline = CounterTimeline()
+        self._start_wall: float | None = None
+        self.info.serial = SIM_SERIAL
+        self.info.firmware = "sim"
+        self.info.sample_interval_ms = simulator.sample_interval_ms
+        self.info.data_interval_ms = simulator.sample_interval_ms
+        self.info.calibration = {"simulator": {"scenario": simulator.scenario, "seed": simulator.seed,
+                                               "errors": simulator.errors.as_dict()}}
+
+    def _open(self) -> None:
+        self._start_wall = time.monotonic()
+
+    def _close(self) -> None:
+        pass
+
+    def _read(self, timeout_s: float) -> SampleBlock | None:
+        if self.exhausted:
+            return None
+        interval_s = self.simulator.sample_interval_ms / 1000.0
+        k0 = self._next_sample
+        k1 = k0 + max(1, int(round(self.block_s / interval_s)))
+        if self.duration_s is not None:
+            k1 = min(k1, self.simulator.sample_range(0.0, self.duration_s + 1e-9)[1])
+            if k1 <= k0:
+                self.exhausted = True
+                self.emit("end", "simulation finished", self._timeline.now_s)
+                return None
+        if self.realtime:
+            due = self._start_wall + self.simulator.sample_times(k1 - 1, k1)[0]
+            wait = due - time.monotonic()
+            if wait > timeout_s:
+                time.sleep(max(0.0, timeout_s))
+                return None
+            if wait > 0:
+                time.sleep(wait)
+        block = self.simulator.generate_samples(k0, k1)
+        self._next_sample = k1
+        # The device clock is the 16-bit counter: rebuild the times from it, as the driver does.
+        first_time = self.simulator.sample_times(0, 1)[0]
+        block.time_s = first_time + self._timeline.advance_many(wrap_counter_ms(block.time_s))
+        self.counters.packets += int(np.ceil(len(block) / 2))
+        self.counters.compass_dropouts += int(np.count_nonzero(~block.mag_valid))
+        return block

@@ -1,0 +1,56 @@
+"""Device time: the 1056's free-running 16-bit millisecond counter turned into a monotonic timeline.
+
+The counter wraps every 65.536 s; differences are taken modulo 2¹⁶ as the vendor library does.
+After a replug the counter restarts at 0; :meth:`CounterTimeline.rebase` joins the new run to the
+old timeline so time never goes backwards.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+COUNTER_MODULUS_MS = 1 << 16
+
+
+class CounterTimeline:
+    """Accumulates 16-bit ms counter readings into seconds since the first reading."""
+
+    def __init__(self):
+        self._last_counter: int | None = None
+        self._elapsed_ms = 0
+        self._offset_s = 0.0  # added after a rebase (replug)
+
+    @property
+    def now_s(self) -> float:
+        return self._offset_s + self._elapsed_ms / 1000.0
+
+    def advance(self, counter_ms: int) -> float:
+        """Time (s) of a reading carrying ``counter_ms``; the first reading is at 0."""
+        counter_ms = int(counter_ms) % COUNTER_MODULUS_MS
+        if self._last_counter is not None:
+            self._elapsed_ms += (counter_ms - self._last_counter) % COUNTER_MODULUS_MS
+        self._last_counter = counter_ms
+        return self.now_s
+
+    def advance_many(self, counters_ms: np.ndarray) -> np.ndarray:
+        """Vectorised :meth:`advance` over a sequence of counter readings."""
+        counters = np.asarray(counters_ms, dtype=np.int64) % COUNTER_MODULUS_MS
+        if counters.size == 0:
+            return np.zeros(0)
+        previous = counters[0] if self._last_counter is None else self._last_counter
+        steps = np.diff(np.concatenate([[previous], counters])) % COUNTER_MODULUS_MS
+        elapsed = self._elapsed_ms + np.cumsum(steps)
+        self._elapsed_ms = int(elapsed[-1])
+        self._last_counter = int(counters[-1])
+        return self._offset_s + elapsed / 1000.0
+
+    def rebase(self, gap_s: float = 0.0) -> None:
+        """The counter restarted (replug): continue after the current time plus ``gap_s``."""
+        self._offset_s = self.now_s + max(0.0, gap_s)
+        self._elapsed_ms = 0
+        self._last_counter = None
+
+
+def wrap_counter_ms(time_s: np.ndarray) -> np.ndarray:
+    """The 16-bit ms counter a 1056 would show at device times ``time_s`` (inverse of the above)."""
+    return np.round(np.asarray(time_s) * 1000.0).astype(np.int64) % COUNTER_MODULUS_MS
