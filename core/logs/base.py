@@ -1,0 +1,132 @@
+"""What every log reader offers (the LogReader protocol) and a reader over in-memory arrays.
+
+A reader is opened by :func:`core.logs.open_log`, which parses enough of the file to fail early
+on a bad header. ``iter_blocks`` then streams :class:`~core.samples.SampleBlock` s; it can be
+called again (each call starts from the beginning, or from ``start_s``), which is how replay
+loops and seeks. ``warnings`` collects the problems that did not stop the read (a truncated last
+line, infinite values treated as missing, …) as text for the status bar and the CLI.
+"""
+
+from __future__ import annotations
+
+import json
+from typing import Iterator, Protocol, runtime_checkable
+
+import numpy as np
+
+from core.samples import SampleBlock
+
+DEFAULT_CHUNK_SAMPLES = 4096
+
+
+@runtime_checkable
+class LogReader(Protocol):
+    path: str
+    format: str  # "csv-v1", "xio-csv", "broad-mat", "broad-hdf5", "vqf-npz"
+    header: dict
+    warnings: list
+
+    def iter_blocks(self, chunk_samples: int = DEFAULT_CHUNK_SAMPLES, start_s: float | None = None) -> Iterator[SampleBlock]: ...
+
+    def read_all(self) -> SampleBlock: ...
+
+
+def parse_header_value(text: str):
+    """A ``# key: value`` value: JSON when it parses as JSON, else the text itself."""
+    text = text.strip()
+    if not text:
+        return ""
+    try:
+        return json.loads(text)
+    except (ValueError, RecursionError):
+        return text
+
+
+def format_header_value(value) -> str:
+    """The text written after ``# key: `` (compact JSON for containers, text for strings)."""
+    if isinstance(value, str):
+        if "\n" in value or "\r" in value or value != value.strip():
+            return json.dumps(value)  # a JSON string keeps newlines and spaces safe on one line
+        return value
+    if isinstance(value, (np.generic,)):
+        value = value.item()
+    if isinstance(value, np.ndarray):
+        value = value.tolist()
+    return json.dumps(value, separators=(",", ":"), default=_json_default)
+
+
+def _json_default(value):
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, np.generic):
+        return value.item()
+    return str(value)
+
+
+class BaseLogReader:
+    """Shared behaviour: read_all, context manager, warnings, start_s filtering."""
+
+    format = "unknown"
+
+    def __init__(self, path):
+        self.path = str(path)
+        self.header: dict = {}
+        self.warnings: list[str] = []
+
+    MAX_WARNINGS = 50
+
+    def warn(self, message: str) -> None:
+        """Record a problem that did not stop the read (bounded: a bad file cannot grow it forever)."""
+        if message in self.warnings:
+            return
+        if len(self.warnings) < self.MAX_WARNINGS:
+            self.warnings.append(message)
+        elif len(self.warnings) == self.MAX_WARNINGS:
+            self.warnings.append(f"{self.path}: more warnings not shown")
+
+    def _iter_chunks(self, chunk_samples: int) -> Iterator[SampleBlock]:
+        raise NotImplementedError
+
+    def iter_blocks(self, chunk_samples: int = DEFAULT_CHUNK_SAMPLES, start_s: float | None = None) -> Iterator[SampleBlock]:
+        """Blocks of at most ``chunk_samples`` samples, in time order, from ``start_s`` (if given)."""
+        chunk_samples = max(1, int(chunk_samples))
+        for block in self._iter_chunks(chunk_samples):
+            if start_s is not None:
+                if len(block) and block.time_s[-1] < start_s:
+                    continue
+                block = block.slice_time(start_s, None)
+                start_s = None
+            if len(block):
+                yield block
+
+    def read_all(self) -> SampleBlock:
+        return SampleBlock.concat(list(self.iter_blocks(65536)))
+
+    def close(self) -> None:
+        """Readers hold no open file between calls; kept for symmetry with devices."""
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def __repr__(self) -> str:
+        return f"<{type(self).__name__} {self.format} {self.path!r}>"
+
+
+class ArrayLogReader(BaseLogReader):
+    """A reader over a block already in memory (imports of formats that cannot stream: .mat, .npz)."""
+
+    def __init__(self, path, block: SampleBlock, header: dict, format_name: str):
+        super().__init__(path)
+        self.format = format_name
+        self.header = header
+        self._block = block
+
+    def _iter_chunks(self, chunk_samples: int) -> Iterator[SampleBlock]:
+        for start in range(0, len(self._block), chunk_samples):
+            yield self._block.take(slice(start, start + chunk_samples))
+
+    def read_all(self) -> SampleBlock:
+        return self._block

@@ -1,0 +1,169 @@
+"""Comma-separated rows → float arrays, fast, with errors that name the line and the column.
+
+The fast path hands a whole chunk of lines to numpy's C parser (``np.loadtxt``) after turning
+empty cells into ``nan``; it reads ~1 M rows/s. When numpy refuses a chunk, the chunk is parsed
+again cell by cell in Python, which either finds the exact line, column and value to report or
+(for columns we only keep, not understand) turns the text into NaN with a warning.
+"""
+
+from __future__ import annotations
+
+import io
+from dataclasses import dataclass
+
+import numpy as np
+
+from core.errors import LogFormatError
+from core.logs.textio import LineChunk
+
+
+@dataclass
+class ParsedRows:
+    """values (n, ncols) float (NaN where a cell is empty or a text column); texts: column index →
+    list of n stripped strings, or None when every cell of that text column was empty;
+    line_numbers (n,) 1-based line of each row."""
+
+    values: np.ndarray
+    texts: dict
+    line_numbers: np.ndarray
+
+
+def _short(text: str, limit: int = 40) -> str:
+    return text if len(text) <= limit else text[:limit] + "…"
+
+
+class RowParser:
+    """Parse chunks of data lines of a file whose column header is ``columns``.
+
+    text_columns: indices holding text (e.g. CSV v1's ``flags``); lenient_columns: indices of
+    numeric columns where text is tolerated (becomes NaN, one warning per column); every other
+    column must hold numbers or be empty.
+    """
+
+    def __init__(self, path, columns, text_columns=(), lenient_columns=(), warn=None):
+        self.path = str(path)
+        self.columns = list(columns)
+        self.ncols = len(self.columns)
+        self.text_columns = sorted(set(text_columns))
+        self.lenient_columns = set(lenient_columns)
+        self._warn = warn or (lambda message: None)
+        # The fast path handles no text column or one text column in last place.
+        self._fast = not self.text_columns or self.text_columns == [self.ncols - 1]
+
+    # --- public ----------------------------------------------------------------------------
+    def parse(self, chunk: LineChunk) -> ParsedRows:
+        lines, numbers = self._data_lines(chunk)
+        if not lines:
+            return ParsedRows(np.zeros((0, self.ncols)), {j: None for j in self.text_columns}, np.zeros(0, int))
+        if self._fast:
+            parsed = self._parse_fast(lines, numbers)
+            if parsed is not None:
+                return parsed
+        return self._parse_slow(lines, numbers)
+
+    # --- lines -----------------------------------------------------------------------------
+    def _data_lines(self, chunk: LineChunk):
+        """Drop blank and comment lines and a truncated last line; return (lines, line numbers|None)."""
+        lines = chunk.lines
+        numbers = None
+        if any((not line) or line[0] in "# \t" for line in lines):
+            kept = [(line, chunk.first_line + i) for i, line in enumerate(lines)
+                    if line.strip() and not line.lstrip().startswith("#")]
+            lines = [line for line, _ in kept]
+            numbers = [number for _, number in kept]
+        if not chunk.complete_last and lines:
+            last_number = numbers[-1] if numbers else chunk.first_line + len(lines) - 1
+            last_is_file_last = last_number == chunk.first_line + len(chunk.lines) - 1
+            if last_is_file_last and lines[-1].count(",") < self.ncols - 1:
+                self._warn(f"{self.path}:{last_number}: last line is incomplete "
+                           f"({lines[-1].count(',') + 1} of {self.ncols} cells, no newline); dropped")
+                lines = lines[:-1]
+                if numbers:
+                    numbers = numbers[:-1]
+        if numbers is None:
+            numbers = np.arange(chunk.first_line, chunk.first_line + len(lines))
+        return lines, np.asarray(numbers, dtype=int)
+
+    # --- fast path -------------------------------------------------------------------------
+    def _parse_fast(self, lines, numbers) -> ParsedRows | None:
+        n = len(lines)
+        texts = {}
+        ncols_numeric = self.ncols
+        if self.text_columns:  # one text column, last: split it off unless every cell is empty
+            ncols_numeric -= 1
+            if sum(1 for line in lines if line.endswith(",")) == n:
+                texts[self.ncols - 1] = None
+                lines = [line[:-1] for line in lines]
+            else:
+                heads, tails = [], []
+                for line in lines:
+                    head, comma, tail = line.rpartition(",")
+                    if not comma:
+                        return None
+                    heads.append(head)
+                    tails.append(tail.strip())
+                texts[self.ncols - 1] = tails if any(tails) else None
+                lines = heads
+        if ncols_numeric == 0:
+            return None
+        text = "\n" + "\n".join(lines) + "\n"
+        if ncols_numeric > 1:
+            text = (text.replace("\n,", "\nnan,").replace(",\n", ",nan\n")
+                    .replace(",,", ",nan,").replace(",,", ",nan,"))
+        try:
+            values = np.loadtxt(io.StringIO(text[1:]), delimiter=",", comments=None, ndmin=2, dtype=float)
+        except Exception:  # noqa: BLE001 — any refusal means "look closer", never a crash
+            return None
+        if values.shape != (n, ncols_numeric):
+            return None
+        if self.text_columns:
+            values = np.concatenate([values, np.full((n, 1), np.nan)], axis=1)
+        return ParsedRows(values, texts, numbers)
+
+    # --- slow path -------------------------------------------------------------------------
+    def _parse_slow(self, lines, numbers) -> ParsedRows:
+        n = len(lines)
+        values = np.full((n, self.ncols), np.nan)
+        texts = {j: [] for j in self.text_columns}
+        text_set = set(self.text_columns)
+        for row, line in enumerate(lines):
+            cells = line.split(",")
+            if len(cells) != self.ncols:
+                raise LogFormatError(self.path, f"expected {self.ncols} cells ({','.join(self.columns)}), "
+                                     f"found {len(cells)}", line=int(numbers[row]))
+            for j, cell in enumerate(cells):
+                cell = cell.strip()
+                if j in text_set:
+                    texts[j].append(cell)
+                    continue
+                if not cell:
+                    continue
+                try:
+                    values[row, j] = float(cell)
+                except ValueError:
+                    if j in self.lenient_columns:
+                        self._warn(f"{self.path}: column {self.columns[j]!r} holds text "
+                                   f"(e.g. {_short(cell)!r} on line {int(numbers[row])}); kept as NaN")
+                        continue
+                    raise LogFormatError(self.path, f"{_short(cell)!r} is not a number",
+                                         line=int(numbers[row]), column=self.columns[j]) from None
+        texts = {j: (cells if any(cells) else None) for j, cells in texts.items()}
+        return ParsedRows(values, texts, numbers)
+
+
+def check_time(path, time_s: np.ndarray, line_numbers: np.ndarray, previous_time: float | None,
+               column: str) -> np.ndarray:
+    """Every time finite and non-decreasing (equal times allowed), continuing from previous_time."""
+    bad = ~np.isfinite(time_s)
+    if bad.any():
+        i = int(np.argmax(bad))
+        what = "empty" if np.isnan(time_s[i]) else "infinite"
+        raise LogFormatError(path, f"time is {what} (every row needs a time)", line=int(line_numbers[i]),
+                             column=column)
+    steps = np.diff(time_s, prepend=time_s[0] if previous_time is None else previous_time)
+    if (steps < 0).any():
+        i = int(np.argmax(steps < 0))
+        before = time_s[i - 1] if i > 0 else previous_time
+        raise LogFormatError(path, f"time goes backwards: {time_s[i]:.6f} s after {before:.6f} s",
+                             line=int(line_numbers[i]), column=column)
+    return time_s
