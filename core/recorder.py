@@ -48,7 +48,7 @@ class Recorder:
         self._bytes_closed_files = 0
         self._started = time.monotonic()
         self._last_flush = self._started
-        self._writer = CsvV1Writer(self.path, self.header)
+        self._writer = CsvV1Writer(self.path, self.header, fsync=fsync)
 
     # --- status ----------------------------------------------------------------------------
     @property
@@ -73,7 +73,7 @@ class Recorder:
             self.samples_written += len(block)
             now = time.monotonic()
             if now - self._last_flush >= self.flush_interval_s:
-                self._writer.flush(fsync=self.fsync)
+                self._writer.flush()
                 self._last_flush = now
         except OSError as exc:
             self._fail(exc)
@@ -83,7 +83,7 @@ class Recorder:
             return
         try:
             if event.kind == "disconnected":
-                self._writer.flush(fsync=self.fsync)
+                self._writer.flush()
             elif event.kind == "reconnected" and self.new_file_on_reconnect:
                 self._roll_over()
         except OSError as exc:
@@ -112,7 +112,7 @@ class Recorder:
         suffix = "".join(self.path.suffixes)
         next_path = self.path.with_name(f"{stem}-{len(self.paths) + 1}{suffix}")
         self.paths.append(next_path)
-        self._writer = self._writer_class(next_path, self.header)
+        self._writer = self._writer_class(next_path, self.header, fsync=self.fsync)
 
     def _fail(self, exc: OSError) -> None:
         reason = exc.strerror or str(exc)

@@ -1,0 +1,105 @@
+"""Recording: the CSV v1 log a recording writes, its header, crash safety and a failing disk."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from core.devices import open_device
+from core.logs import open_log
+from core.reader import ReaderThread, run_for
+from core.recorder import Recorder, log_header
+from core.ringbuffer import SampleRing
+from core.simulator import simulate
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_record_command_writes_a_valid_log_with_the_header(tmp_path):
+    out = tmp_path / "walk.csv"
+    result = subprocess.run([sys.executable, "-m", "app", "record", str(out), "--seconds", "4", "--device", "sim",
+                             "--interval-ms", "10"], cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    log = open_log(out)
+    block = log.read_all()
+    assert log.format == "csv-v1"
+    assert len(block) == 400 and block.time_s[-1] == pytest.approx(4.0)
+    for key in ("device", "serial", "firmware", "data_interval_ms", "calibration", "app_version"):
+        assert key in log.header, key
+    assert log.header["data_interval_ms"] == 10
+    # the recording holds what the simulator produced (to the format's precision)
+    expected = simulate("mixed", duration_s=4.0, sample_interval_ms=10.0)
+    np.testing.assert_allclose(block.acc_g, expected.acc_g, atol=2e-6)
+    np.testing.assert_array_equal(block.mag_valid, expected.mag_valid)
+
+
+def test_gzip_recording_reads_back(tmp_path):
+    out = tmp_path / "rest.csv.gz"
+    recorder = Recorder(out, log_header({"serial": "X"}))
+    run_for(open_device("sim://?scenario=rest&duration_s=3"), 30, [recorder])
+    assert open_log(out).read_all().time_s[-1] == pytest.approx(3.0)
+
+
+def test_sigkill_mid_recording_loses_at_most_the_last_second(tmp_path):
+    out = tmp_path / "killed.csv"
+    process = subprocess.Popen([sys.executable, "-m", "app", "record", str(out), "--seconds", "60", "--device", "sim",
+                                "--realtime", "--scenario", "rest"], cwd=ROOT, stdout=subprocess.DEVNULL,
+                               stderr=subprocess.DEVNULL)
+    try:
+        # wait for the first flushed samples, then note device time against wall time
+        deadline = time.monotonic() + 30
+        first_seen = None
+        while time.monotonic() < deadline:
+            if out.exists() and out.stat().st_size > 4000:
+                try:
+                    first_seen = (time.monotonic(), open_log(out).read_all().time_s[-1])
+                    break
+                except Exception:
+                    pass
+            time.sleep(0.05)
+        assert first_seen is not None, "the recording never flushed"
+        time.sleep(2.5)
+        killed_at = time.monotonic()
+        process.send_signal(signal.SIGKILL)
+        process.wait(10)
+    finally:
+        if process.poll() is None:
+            process.kill()
+    log = open_log(out)
+    block = log.read_all()
+    device_time_at_kill = first_seen[1] + (killed_at - first_seen[0])
+    assert block.time_s[-1] >= device_time_at_kill - 1.0, (block.time_s[-1], device_time_at_kill)
+    assert np.all(np.diff(block.time_s) > 0)
+
+
+def test_full_disk_stops_recording_with_a_message_and_the_live_view_continues():
+    recorder = Recorder("/dev/full", log_header({}), flush_interval_s=0.0)
+    ring = SampleRing(100_000)
+    reader = run_for(open_device("sim://?scenario=rest&duration_s=5"), 30, [recorder, ring])
+    assert reader.error is None
+    assert ring.total_samples == 1250  # the live path kept every sample
+    assert recorder.error and "/dev/full" in recorder.error and "No space left" in recorder.error
+    assert not recorder.recording
+
+
+def test_file_becoming_unwritable_keeps_what_was_written(tmp_path):
+    out = tmp_path / "yanked.csv"
+    recorder = Recorder(out, log_header({}), flush_interval_s=0.0)
+    sim = open_device("sim://?scenario=rest&duration_s=20&block_ms=100").open()
+    for _ in range(20):
+        recorder.on_block(sim.read())
+    written = recorder.samples_written
+    os.close(recorder._writer._file.fileno())  # the disk goes away under the open file
+    for _ in range(5):
+        recorder.on_block(sim.read())
+    sim.close()
+    recorder.close()
+    assert recorder.error and "recording stopped" in recorder.error
+    block = open_log(out).read_all()
+    assert written - 50 <= len(block) <= written  # every flushed sample, as whole lines
+    np.testing.assert_allclose(np.diff(block.time_s), 0.004, atol=1e-9)
