@@ -1,0 +1,116 @@
+"""Turning a sample block into clean per-sample engine inputs: real Δt, bridged gaps.
+
+- Δt is the device's own per-sample interval (time_s differences). The first sample of a run
+  takes the nominal interval. Repeated timestamps (Δt = 0, seen in x-io's gait log) stay 0: such a
+  sample adds no rotation. Negative Δt (clock reset) is treated as 0.
+- A missing or saturated gyro/accelerometer sample is *bridged*: the last valid reading is held
+  and the sample is flagged (``gyro_bridged``, ``acc_bridged``), so no NaN reaches a filter.
+- A missing compass sample stays missing: engines do a 6D update for it (``mag_ok`` False).
+
+The small amount of memory needed across blocks (last time, last valid readings) is the
+``InputState``, part of every engine's state.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from core.samples import GRAVITY_MPS2, SampleBlock
+
+
+@dataclass(eq=False)
+class EngineInputs:
+    """n samples ready for a filter. SI and native units side by side to avoid re-conversion.
+
+    time_s (n,); dt_s (n,) s ≥ 0; gyro_dps (n, 3); acc_g (n, 3); mag_gauss (n, 3) NaN where missing;
+    mag_ok, gyro_bridged, acc_bridged (n,) bool.
+    """
+
+    time_s: np.ndarray
+    dt_s: np.ndarray
+    gyro_dps: np.ndarray
+    acc_g: np.ndarray
+    mag_gauss: np.ndarray
+    mag_ok: np.ndarray
+    gyro_bridged: np.ndarray
+    acc_bridged: np.ndarray
+
+    def __len__(self):
+        return int(self.time_s.shape[0])
+
+    @property
+    def gyro_radps(self):
+        return np.deg2rad(self.gyro_dps)
+
+    @property
+    def acc_mps2(self):
+        return self.acc_g * GRAVITY_MPS2
+
+    @property
+    def mag_microtesla(self):
+        return self.mag_gauss * 100.0
+
+
+def nominal_interval_s(time_s: np.ndarray, default_s: float = 0.004) -> float:
+    """Median positive sample interval, s (the default when there are fewer than two samples)."""
+    dt = np.diff(np.asarray(time_s, dtype=float))
+    dt = dt[dt > 0]
+    return float(np.median(dt)) if dt.size else default_s
+
+
+def _hold_last_valid(values: np.ndarray, valid: np.ndarray, last: np.ndarray | None, fallback: np.ndarray):
+    """Replace invalid rows by the last valid row before them (vectorised forward fill)."""
+    out = values.copy()
+    n = len(values)
+    if valid.all():
+        return out, out[-1].copy() if n else last
+    index = np.where(valid, np.arange(n), -1)
+    np.maximum.accumulate(index, out=index)
+    seed = last if last is not None else (values[valid][0] if valid.any() else fallback)
+    filled = np.where(index[:, None] >= 0, values[np.maximum(index, 0)], seed)
+    return filled, filled[-1].copy()
+
+
+class InputState:
+    """Cross-block memory of input preparation. ``to_dict``/``from_dict`` for engine states."""
+
+    def __init__(self, nominal_dt_s: float | None = None):
+        self.nominal_dt_s = nominal_dt_s
+        self.last_time_s: float | None = None
+        self.last_gyro_dps: np.ndarray | None = None
+        self.last_acc_g: np.ndarray | None = None
+
+    def prepare(self, block: SampleBlock, gyro_offsets_dps=None) -> EngineInputs:
+        t = block.time_s
+        if self.nominal_dt_s is None:
+            self.nominal_dt_s = nominal_interval_s(t)
+        previous = self.last_time_s if self.last_time_s is not None else t[0] - self.nominal_dt_s
+        dt = np.diff(t, prepend=previous)
+        dt = np.where(np.isfinite(dt), np.maximum(dt, 0.0), self.nominal_dt_s)
+        self.last_time_s = float(t[-1])
+
+        gyro_valid = block.gyro_valid & np.all(np.isfinite(block.gyro_dps), axis=1)
+        acc_valid = block.acc_valid & np.all(np.isfinite(block.acc_g), axis=1)
+        gyro, self.last_gyro_dps = _hold_last_valid(block.gyro_dps, gyro_valid, self.last_gyro_dps, np.zeros(3))
+        acc, self.last_acc_g = _hold_last_valid(block.acc_g, acc_valid, self.last_acc_g, np.array([0.0, 0.0, 1.0]))
+        if gyro_offsets_dps is not None:
+            gyro = gyro - np.asarray(gyro_offsets_dps, dtype=float)
+        mag_ok = block.mag_valid & np.all(np.isfinite(block.mag_gauss), axis=1)
+        mag = np.where(mag_ok[:, None], block.mag_gauss, np.nan)
+        return EngineInputs(t, dt, gyro, acc, mag, mag_ok, ~gyro_valid, ~acc_valid)
+
+    def to_dict(self) -> dict:
+        as_list = lambda v: None if v is None else [float(x) for x in v]
+        return {"nominal_dt_s": self.nominal_dt_s, "last_time_s": self.last_time_s,
+                "last_gyro_dps": as_list(self.last_gyro_dps), "last_acc_g": as_list(self.last_acc_g)}
+
+    @classmethod
+    def from_dict(cls, state: dict) -> "InputState":
+        new = cls(state.get("nominal_dt_s"))
+        new.last_time_s = state.get("last_time_s")
+        as_array = lambda v: None if v is None else np.asarray(v, dtype=float)
+        new.last_gyro_dps = as_array(state.get("last_gyro_dps"))
+        new.last_acc_g = as_array(state.get("last_acc_g"))
+        return new

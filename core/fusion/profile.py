@@ -1,0 +1,106 @@
+"""Reading a device profile / calibration dict the way the pipeline and the engines need it.
+
+A profile is a plain dict (from ``core.profiles``, a calibration JSON, or a log's header). The
+keys understood here, all optional (None or {} means "no calibration"):
+
+    compass:  {"offset_gauss": [3], "matrix": [[3]×3]}   corrected = matrix · (raw − offset)
+    gyro_offsets_dps: [3]            (or gyro: {"offsets_dps": [3]})  subtracted from the gyro
+    gyro_drift_dps: [3]              constant residual drift, °/s, subtracted by the seed engine
+    compass_latency_samples: int     (or compass_latency_ms, or latency: {latency_samples, latency_ms})
+    data_interval_ms: float          the device's sample interval (for ms → samples)
+    zupt: {"window_s", "acc_tolerance_g", "gyro_threshold_dps", "min_rest_s"}
+
+Layouts of the calibration commands' JSON (``{"offsets_dps": …}``, ``{"offset_gauss": …,
+"matrix": …}``, ``{"latency_samples": …}``) are accepted at top level too, so a CAL.json can be
+passed as it is.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+
+from core.samples import SampleBlock
+
+DEFAULT_COMPASS_LATENCY_MS = 12.0
+"""The report's measured compass delay (6 samples at 2 ms): the default when nothing is calibrated."""
+
+
+def _as_dict(value) -> dict:
+    if value is None:
+        return {}
+    if isinstance(value, str):
+        try:
+            value = json.loads(value)
+        except ValueError:
+            return {}
+    if hasattr(value, "to_dict"):
+        value = value.to_dict()
+    return dict(value) if isinstance(value, dict) else {}
+
+
+def normalize_profile(profile) -> dict:
+    """Flatten the accepted layouts into one dict with the canonical keys (missing → absent)."""
+    raw = _as_dict(profile)
+    for nested in ("calibration", "profile"):
+        if nested in raw:
+            inner = normalize_profile(raw[nested])
+            raw = {**inner, **{k: v for k, v in raw.items() if k != nested}}
+    out: dict = {}
+    compass = _as_dict(raw.get("compass"))
+    if not compass and "matrix" in raw and "offset_gauss" in raw:
+        compass = {"offset_gauss": raw["offset_gauss"], "matrix": raw["matrix"]}
+    if compass.get("matrix") is not None or compass.get("offset_gauss") is not None:
+        out["compass"] = {
+            "offset_gauss": np.asarray(compass.get("offset_gauss", [0.0, 0.0, 0.0]), dtype=float).reshape(3),
+            "matrix": np.asarray(compass.get("matrix", np.eye(3)), dtype=float).reshape(3, 3),
+        }
+    gyro = _as_dict(raw.get("gyro"))
+    offsets = raw.get("gyro_offsets_dps", gyro.get("offsets_dps", raw.get("offsets_dps")))
+    if offsets is not None:
+        out["gyro_offsets_dps"] = np.asarray(offsets, dtype=float).reshape(3)
+    drift = raw.get("gyro_drift_dps", gyro.get("drift_dps"))
+    if drift is not None:
+        out["gyro_drift_dps"] = np.asarray(drift, dtype=float).reshape(3)
+    latency = _as_dict(raw.get("latency"))
+    for key in ("compass_latency_samples", "compass_latency_ms"):
+        short = key.replace("compass_", "")
+        value = raw.get(key, latency.get(short, raw.get(short)))
+        if value is not None:
+            out[key] = float(value)
+    if raw.get("data_interval_ms") is not None:
+        try:
+            out["data_interval_ms"] = float(raw["data_interval_ms"])
+        except (TypeError, ValueError):
+            pass
+    zupt = _as_dict(raw.get("zupt"))
+    if zupt:
+        out["zupt"] = zupt
+    return out
+
+
+def compass_latency_samples(profile, sample_interval_s: float) -> int:
+    """k for the report's latency pairing: calibrated samples, else ms / interval, else 12 ms."""
+    p = normalize_profile(profile)
+    if "compass_latency_samples" in p:
+        return max(0, int(round(p["compass_latency_samples"])))
+    latency_ms = p.get("compass_latency_ms", DEFAULT_COMPASS_LATENCY_MS)
+    interval_ms = p.get("data_interval_ms", sample_interval_s * 1000.0)
+    return max(0, int(round(latency_ms / max(interval_ms, 1e-9))))
+
+
+def apply_profile(block: SampleBlock, profile) -> SampleBlock:
+    """The block with the profile's gyro offsets and compass correction applied (a copy)."""
+    p = normalize_profile(profile)
+    if not p.get("compass") and p.get("gyro_offsets_dps") is None:
+        return block
+    changes = {}
+    if p.get("gyro_offsets_dps") is not None:
+        changes["gyro_dps"] = block.gyro_dps - p["gyro_offsets_dps"]
+    if p.get("compass"):
+        c = p["compass"]
+        changes["mag_gauss"] = (block.mag_gauss - c["offset_gauss"]) @ c["matrix"].T
+    from dataclasses import replace
+
+    return replace(block, **changes)

@@ -1,0 +1,140 @@
+"""The whole pipeline: calibration → engine → gravity removal → zero-velocity updates → position.
+
+    results = process_block(block, engine="default", offline=False, zupt=True, profile=None)
+    live = LivePipeline(engine="default", zupt=True, profile=None)
+    for block in stream: results = live.process(block)     # causal; results may lag (seed engine)
+
+World frame ENU throughout; see ``core.results.Results`` for the fields. ``process_block`` with
+``offline=True`` uses the offline smoother (unless another engine is named) and the offline
+zero-velocity correction (retrospective de-drift of each motion segment); live processing only
+accepts causal engines.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from core.fusion import Engine, EngineOutput, get_engine
+from core.fusion.inputs import InputState, nominal_interval_s
+from core.fusion.profile import apply_profile, normalize_profile
+from core.integration import TrapezoidIntegrator, linear_acceleration_enu
+from core.results import Results
+from core.samples import SampleBlock
+from core.zupt import CausalZupt, StationaryDetector, ZuptParams, detect_stationary_offline, offline_zupt_velocity
+
+
+def _engine(engine, profile, offline: bool) -> Engine:
+    if isinstance(engine, Engine):
+        return engine
+    return get_engine(engine, profile=profile, offline=offline)
+
+
+def _diagnostics(out: EngineOutput, n: int) -> dict:
+    diag = dict(out.diagnostics)
+    for key in ("mag_disturbed", "acc_rejected"):
+        diag.setdefault(key, np.zeros(n, bool))
+    diag.setdefault("gyro_bias_dps", np.full((n, 3), np.nan))
+    return diag
+
+
+def process_block(block: SampleBlock, engine="default", offline: bool = False, zupt: bool = True,
+                  profile=None) -> Results:
+    """Whole recording → Results (one row per input row). ``engine``: a name or an Engine."""
+    profile_n = normalize_profile(profile)
+    block = apply_profile(block, profile_n)
+    n = len(block)
+    if n == 0:
+        return Results.empty()
+    eng = _engine(engine, profile_n, offline)
+    out = eng.process(block)
+    inputs = InputState(nominal_interval_s(block.time_s)).prepare(block)
+    lin = out.lin_acc_mps2 if out.lin_acc_mps2 is not None else linear_acceleration_enu(out.quat, inputs.acc_g)
+    interval = nominal_interval_s(block.time_s)
+    params = ZuptParams.from_profile(profile_n)
+    if zupt:
+        if offline:
+            stationary = detect_stationary_offline(inputs.acc_g, inputs.gyro_dps, interval, params)
+            velocity = offline_zupt_velocity(lin, inputs.time_s, inputs.dt_s, stationary)
+        else:
+            stationary = StationaryDetector(params, interval).detect(inputs.acc_g, inputs.gyro_dps, interval)
+            velocity = CausalZupt().velocity_from(lin, inputs.dt_s, stationary)
+    else:
+        stationary = np.zeros(n, bool)
+        velocity = TrapezoidIntegrator().integrate(lin, inputs.dt_s)
+    position = TrapezoidIntegrator().integrate(velocity, inputs.dt_s)
+    return Results(block.time_s.copy(), out.quat, lin, velocity, position, stationary, _diagnostics(out, n))
+
+
+class LivePipeline:
+    """Causal, streaming pipeline. ``process(block) -> Results`` for the samples the engine has
+    released (all of them for engines without look-ahead); ``flush()`` releases the rest."""
+
+    def __init__(self, engine="default", zupt: bool = True, profile=None):
+        self.profile = normalize_profile(profile)
+        self.engine = _engine(engine, self.profile, offline=False)
+        if not self.engine.causal:
+            raise ValueError(f"engine {self.engine.name!r} needs the whole recording; use process_block(offline=True)")
+        self.zupt = zupt
+        self.params = ZuptParams.from_profile(self.profile)
+        self._inputs = InputState()
+        self._detector = StationaryDetector(self.params)
+        self._velocity = CausalZupt()
+        self._position = TrapezoidIntegrator()
+        self._pending = None  # dict of arrays: time_s, dt_s, acc_g, gyro_dps (samples not yet released)
+
+    def _append_pending(self, inputs):
+        new = {"time_s": inputs.time_s, "dt_s": inputs.dt_s, "acc_g": inputs.acc_g, "gyro_dps": inputs.gyro_dps}
+        if self._pending is None:
+            self._pending = new
+        else:
+            self._pending = {k: np.concatenate([self._pending[k], new[k]]) for k in new}
+
+    def process(self, block: SampleBlock) -> Results:
+        if len(block) == 0:
+            return Results.empty()
+        block = apply_profile(block, self.profile)
+        self._append_pending(self._inputs.prepare(block))
+        return self._finish_rows(self.engine.update(block))
+
+    def flush(self) -> Results:
+        return self._finish_rows(self.engine.finish())
+
+    def _finish_rows(self, out: EngineOutput) -> Results:
+        k = len(out)
+        if k == 0:
+            return Results.empty()
+        rows = {name: v[:k] for name, v in self._pending.items()}
+        self._pending = {name: v[k:] for name, v in self._pending.items()}
+        lin = out.lin_acc_mps2 if out.lin_acc_mps2 is not None else linear_acceleration_enu(out.quat, rows["acc_g"])
+        interval = self._inputs.nominal_dt_s
+        if self.zupt:
+            stationary = self._detector.detect(rows["acc_g"], rows["gyro_dps"], interval)
+        else:
+            stationary = np.zeros(k, bool)
+        velocity = self._velocity.velocity_from(lin, rows["dt_s"], stationary)
+        position = self._position.integrate(velocity, rows["dt_s"])
+        return Results(rows["time_s"].copy(), out.quat, lin, velocity, position, stationary, _diagnostics(out, k))
+
+    def reset_position(self, position_m=None) -> None:
+        """Put the indicated position back to the origin (or ``position_m``) and stop the velocity."""
+        self._position.total = np.zeros(3) if position_m is None else np.asarray(position_m, dtype=float).copy()
+        self._velocity.velocity = np.zeros(3)
+
+    def get_state(self) -> dict:
+        pending = None if self._pending is None else {k: v.tolist() for k, v in self._pending.items()}
+        return {"engine": self.engine.get_state(), "inputs": self._inputs.to_dict(),
+                "detector": self._detector.get_state(), "velocity": self._velocity.get_state(),
+                "position": self._position.get_state(), "pending": pending}
+
+    def set_state(self, state: dict) -> None:
+        self.engine.set_state(state["engine"])
+        self._inputs = InputState.from_dict(state["inputs"])
+        self._detector.set_state(state["detector"])
+        self._velocity.set_state(state["velocity"])
+        self._position.set_state(state["position"])
+        p = state["pending"]
+        if p is None:
+            self._pending = None
+        else:
+            self._pending = {k: np.asarray(v, dtype=float).reshape((-1, 3) if k in ("acc_g", "gyro_dps") else (-1,))
+                             for k, v in p.items()}

@@ -1,0 +1,167 @@
+"""Zero-velocity updates: a stationary detector, and velocity corrections built on it.
+
+Detector: a sample is *quiet* when the specific-force magnitude is within ``acc_tolerance_g`` of
+1 g and the angular-rate magnitude is below ``gyro_threshold_dps``; the device is *stationary*
+once ``window_s`` of consecutive quiet samples have been seen (causal, live) — offline, a whole
+run of quiet samples at least ``window_s`` long is stationary from its first sample.
+
+- Live (causal): velocity is reset to zero on every stationary sample (:class:`CausalZupt`).
+- Offline: additionally, the velocity accumulated over each motion segment (between two stance
+  phases) is removed retrospectively by subtracting its linear drift, so each segment ends at
+  zero velocity (:func:`offline_zupt_velocity`).
+At rest velocity is exactly 0, so position cannot creep.
+
+Thresholds come from the profile's ``zupt`` dict; defaults suit hand-held and foot-mounted use of
+the 1056 (accelerometer noise 0.28 mg, gyro noise ~0.1 °/s: the thresholds are far above noise
+and below walking/handling motion).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from core.fusion.profile import normalize_profile
+
+
+@dataclass
+class ZuptParams:
+    window_s: float = 0.1
+    """Quiet time needed before the device counts as stationary, s."""
+    acc_tolerance_g: float = 0.03
+    """Allowed deviation of |specific force| from 1 g while stationary, g."""
+    gyro_threshold_dps: float = 8.0
+    """Largest |angular rate| while stationary, °/s."""
+
+    @classmethod
+    def from_profile(cls, profile) -> "ZuptParams":
+        given = normalize_profile(profile).get("zupt", {})
+        known = {k: float(v) for k, v in given.items() if k in cls.__dataclass_fields__}
+        return cls(**known)
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def quiet_samples(acc_g: np.ndarray, gyro_dps: np.ndarray, params: ZuptParams) -> np.ndarray:
+    """(N,) bool: |‖acc‖ − 1 g| < tolerance and ‖gyro‖ < threshold, per sample."""
+    acc_norm = np.sqrt(np.einsum("ij,ij->i", acc_g, acc_g))
+    gyro_norm = np.sqrt(np.einsum("ij,ij->i", gyro_dps, gyro_dps))
+    return (np.abs(acc_norm - 1.0) < params.acc_tolerance_g) & (gyro_norm < params.gyro_threshold_dps)
+
+
+def _run_lengths(quiet: np.ndarray, carry: int) -> np.ndarray:
+    """Length of the quiet run ending at each sample (0 where not quiet), continuing ``carry``."""
+    n = len(quiet)
+    idx = np.arange(n)
+    last_break = np.where(~quiet, idx, -1)
+    np.maximum.accumulate(last_break, out=last_break)
+    run = idx - last_break
+    # Runs that started in an earlier block continue its count.
+    never_broken = last_break < 0
+    run = np.where(never_broken, run + carry, run)
+    return np.where(quiet, run, 0)
+
+
+class StationaryDetector:
+    """Causal detector over blocks. ``detect(acc_g, gyro_dps, dt_s) -> (N,) bool``."""
+
+    def __init__(self, params: ZuptParams | None = None, sample_interval_s: float | None = None):
+        self.params = params or ZuptParams()
+        self.window_samples = None if sample_interval_s is None else max(1, int(round(self.params.window_s / sample_interval_s)))
+        self.run = 0
+
+    def detect(self, acc_g, gyro_dps, sample_interval_s: float) -> np.ndarray:
+        if self.window_samples is None:
+            self.window_samples = max(1, int(round(self.params.window_s / sample_interval_s)))
+        if len(acc_g) == 0:
+            return np.zeros(0, bool)
+        run = _run_lengths(quiet_samples(acc_g, gyro_dps, self.params), self.run)
+        self.run = int(run[-1])
+        return run >= self.window_samples
+
+    def get_state(self):
+        return {"run": self.run, "window_samples": self.window_samples}
+
+    def set_state(self, state):
+        self.run = int(state["run"])
+        self.window_samples = state["window_samples"]
+
+
+def detect_stationary_offline(acc_g, gyro_dps, sample_interval_s: float, params: ZuptParams | None = None) -> np.ndarray:
+    """Non-causal detector: every sample of a quiet run at least ``window_s`` long."""
+    params = params or ZuptParams()
+    window = max(1, int(round(params.window_s / sample_interval_s)))
+    quiet = quiet_samples(acc_g, gyro_dps, params)
+    if not quiet.any():
+        return quiet
+    padded = np.concatenate([[False], quiet, [False]])
+    edges = np.flatnonzero(np.diff(padded.astype(np.int8)))
+    starts, stops = edges[0::2], edges[1::2]
+    out = np.zeros(len(quiet), bool)
+    for start, stop in zip(starts, stops):
+        if stop - start >= window:
+            out[start:stop] = True
+    return out
+
+
+class CausalZupt:
+    """Velocity by the trapezoid rule, reset to zero on stationary samples (live, causal)."""
+
+    def __init__(self):
+        self.velocity = np.zeros(3)
+        self.last_acc: np.ndarray | None = None
+
+    def velocity_from(self, lin_acc_mps2, dt_s, stationary) -> np.ndarray:
+        n = len(lin_acc_mps2)
+        if n == 0:
+            return np.zeros((0, 3))
+        from core.integration import trapezoid_increments
+
+        inc = trapezoid_increments(lin_acc_mps2, dt_s, self.last_acc)
+        inc[stationary] = 0.0
+        total = np.cumsum(inc, axis=0)
+        idx = np.arange(n)
+        last_reset = np.where(stationary, idx, -1)
+        np.maximum.accumulate(last_reset, out=last_reset)
+        base = np.where(last_reset[:, None] >= 0, total[np.maximum(last_reset, 0)], -self.velocity)
+        velocity = total - base
+        velocity[stationary] = 0.0
+        self.velocity = velocity[-1].copy()
+        self.last_acc = np.asarray(lin_acc_mps2[-1], dtype=float).copy()
+        return velocity
+
+    def get_state(self):
+        return {"velocity": self.velocity.tolist(), "last_acc": None if self.last_acc is None else self.last_acc.tolist()}
+
+    def set_state(self, state):
+        self.velocity = np.asarray(state["velocity"], dtype=float)
+        self.last_acc = None if state["last_acc"] is None else np.asarray(state["last_acc"], dtype=float)
+
+
+def offline_zupt_velocity(lin_acc_mps2, time_s, dt_s, stationary) -> np.ndarray:
+    """Velocity (N, 3) with resets at rest and each motion segment's drift removed linearly.
+
+    A segment that runs to the end of the recording (no stance after it) keeps its plain
+    integral: there is no zero-velocity instant to anchor it.
+    """
+    velocity = CausalZupt().velocity_from(lin_acc_mps2, dt_s, stationary)
+    n = len(velocity)
+    moving = ~np.asarray(stationary, bool)
+    if n == 0 or not moving.any() or not (~moving).any():
+        return velocity
+    padded = np.concatenate([[False], moving, [False]])
+    edges = np.flatnonzero(np.diff(padded.astype(np.int8)))
+    for start, stop in zip(edges[0::2], edges[1::2]):
+        if stop >= n:
+            continue  # ends in motion: nothing to anchor the end
+        # The stance sample at `stop` has v = 0; without the reset it would have been v_end.
+        t0 = time_s[start - 1] if start > 0 else time_s[start]
+        t1 = time_s[stop]
+        inc_last = 0.5 * (lin_acc_mps2[stop - 1] + lin_acc_mps2[stop]) * dt_s[stop]
+        v_end = velocity[stop - 1] + inc_last
+        span = max(t1 - t0, 1e-12)
+        fraction = (time_s[start:stop] - t0) / span
+        velocity[start:stop] -= fraction[:, None] * v_end
+    return velocity
