@@ -1,0 +1,156 @@
+"""The ``usb://`` backend: the PhidgetSpatial 1056 over pyusb, and its USB-level fake.
+
+URLs: ``usb://`` (the first 1056) or ``usb://SERIAL``, with query parameters
+
+- ``interval_ms``: data interval, 4 or 8…1000 in steps of 8 (default 8; host-side averaging for
+  ``read_averaged``; ``read`` always returns every 4 ms sample);
+- ``reconnect``: 1 (default) waits for a replug after an unplug and continues; 0 ends the stream;
+- ``raw``: path of a raw capture to write (see :mod:`core.devices.usb.raw_capture`);
+- ``backend=module:factory``: the pyusb backend to use. Without it: ``IMUSCOPE_USB_BACKEND``,
+  then libusb-package's bundled libusb, then pyusb's default (the system libusb).
+
+Entry points: :func:`open_usb_url` (registry factory), :func:`list_usb_devices` (registry lister;
+never raises), :func:`open_sim_via_usb` (the simulator through encoder → fake USB → this driver),
+:func:`open_capture` (replay a raw capture as a device).
+"""
+
+from __future__ import annotations
+
+import importlib
+import os
+
+from core.errors import DeviceError
+
+BACKEND_ENV = "IMUSCOPE_USB_BACKEND"
+
+
+def _load_factory(spec: str):
+    module_name, _, attribute = spec.partition(":")
+    if not module_name or not attribute:
+        raise DeviceError(f"USB backend {spec!r} must be written module:factory")
+    try:
+        return getattr(importlib.import_module(module_name), attribute)
+    except (ImportError, AttributeError) as exc:
+        raise DeviceError(f"USB backend {spec!r} cannot be loaded: {exc}") from exc
+
+
+def resolve_backend(spec: str | None = None):
+    """The pyusb backend: ``spec`` (module:factory), else $IMUSCOPE_USB_BACKEND, else libusb-package's
+    libusb-1.0, else None (pyusb then looks for a system libusb itself)."""
+    spec = spec or os.environ.get(BACKEND_ENV) or None
+    if spec:
+        backend = _load_factory(spec)()
+        if backend is None:
+            raise DeviceError(f"USB backend {spec!r} returned no backend")
+        return backend
+    try:
+        import libusb_package
+
+        backend = libusb_package.get_libusb1_backend()
+        if backend is not None:
+            return backend
+    except Exception:  # noqa: BLE001 - a broken optional package must not stop the system libusb
+        pass
+    return None
+
+
+def _flag(query: dict, key: str, default: bool) -> bool:
+    from core.devices.registry import query_flag
+
+    return query_flag(query, key, default)
+
+
+def open_usb_url(url: str, query: dict, target: str):
+    """Registry factory for ``usb://[SERIAL]?interval_ms=8&reconnect=1&raw=PATH&backend=mod:fn``."""
+    from core.devices.usb.driver import Phidget1056Device
+
+    return Phidget1056Device(
+        url, backend=resolve_backend(query.get("backend")), serial=target.strip("/") or None,
+        interval_ms=float(query.get("interval_ms", 8)), reconnect=_flag(query, "reconnect", True),
+        raw_path=query.get("raw") or None)
+
+
+def list_usb_devices(include_unsupported: bool = False, backend=None) -> list[tuple[str, str]]:
+    """(url, description) of each attached 1056; [] quickly and quietly without libusb or devices.
+
+    With include_unsupported, 1042/1044s on the same product id are listed too, marked as such.
+    """
+    try:
+        from core.devices.usb.driver import (
+            PERMISSION_HINT,
+            device_version,
+            find_candidates,
+            is_supported_version,
+            model_for_version,
+            read_serial,
+            release,
+        )
+
+        backend = backend if backend is not None else resolve_backend()
+        found = []
+        for dev in find_candidates(backend):
+            version = device_version(dev.bcdDevice)
+            supported = is_supported_version(version)
+            if not supported and not include_unsupported:
+                continue
+            try:
+                serial = read_serial(dev)
+                problem = ""
+            except Exception as exc:  # noqa: BLE001 - listing must never fail
+                serial, problem = "", f" — cannot read it: {exc}; {PERMISSION_HINT}"
+            finally:
+                release(dev)
+            note = "" if supported else " — not supported yet"
+            found.append((f"usb://{serial}", f"PhidgetSpatial 3/3/3 {model_for_version(version)}, serial "
+                                             f"{serial or '?'}, version {version}{note}{problem}"))
+        return found
+    except Exception:  # noqa: BLE001 - no libusb, a broken backend: nothing to list
+        return []
+
+
+def open_sim_via_usb(url: str, simulator=None, *, realtime: bool = False, duration_s: float | None = None,
+                     interval_ms: float = 8, reconnect: bool = True, version: int = 100, serial: str = "SIM-1056",
+                     raw_path=None, scenario: str = "figure8", seed: int = 0, errors=None):
+    """The simulator through the fake 1056's USB bytes and the real driver (``sim://…&usb=1``).
+
+    simulator: a core.simulator.Simulator at 4 ms (None: one is built from scenario, seed, errors).
+    realtime: pace packets every 8 ms like the hardware. duration_s: end the stream (an 'end'
+    event) after that much simulated time. interval_ms: the data interval for read_averaged.
+    version: the fake's device version (200–299: NEG_GAIN firmware). Returns a (not yet open)
+    Phidget1056Device whose ``fake`` attribute is the FakeUsbDevice (for fault injection).
+    """
+    from core.devices.usb.driver import Phidget1056Device
+    from core.devices.usb.fake_backend import Fake1056Backend, FakeUsbDevice
+    from core.devices.usb.sources import SimulatorSource
+
+    if simulator is None:
+        from core.simulator import Simulator
+
+        simulator = Simulator(scenario, seed, 4.0, errors)
+    source = SimulatorSource(simulator, duration_s)
+    fake = FakeUsbDevice(source, serial=serial, version=version, realtime=realtime,
+                         seed=getattr(simulator, "seed", 0), keep_served=False)
+
+    class SimulatedUsb1056(Phidget1056Device):
+        def _read(self, timeout_s):
+            block = super()._read(timeout_s)
+            if block is None and source.exhausted and not self.exhausted:
+                self.exhausted = True
+                self.emit("end", "simulation finished", self.decoder.last_time_s if self.decoder else None)
+            return block
+
+    device = SimulatedUsb1056(url, backend=Fake1056Backend([fake]), interval_ms=interval_ms, reconnect=reconnect,
+                              raw_path=raw_path)
+    device.fake = fake
+    device.simulator = simulator
+    return device
+
+
+def open_capture(path, url: str | None = None):
+    """A (not yet open) device replaying a raw capture exactly (``usbcapture://PATH``)."""
+    from core.devices.usb.raw_capture import open_capture as _open_capture
+
+    return _open_capture(path, url)
+
+
+__all__ = ["open_usb_url", "list_usb_devices", "open_sim_via_usb", "open_capture", "resolve_backend", "BACKEND_ENV"]
