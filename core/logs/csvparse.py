@@ -52,66 +52,72 @@ class RowParser:
 
     # --- public ----------------------------------------------------------------------------
     def parse(self, chunk: LineChunk) -> ParsedRows:
-        lines, numbers = self._data_lines(chunk)
-        if not lines:
+        text, count, numbers = self._data_text(chunk)
+        if count == 0:
             return ParsedRows(np.zeros((0, self.ncols)), {j: None for j in self.text_columns}, np.zeros(0, int))
+        if numbers is None:
+            numbers = np.arange(chunk.first_line, chunk.first_line + count)
         if self._fast:
-            parsed = self._parse_fast(lines, numbers)
+            parsed = self._parse_fast(text, count, numbers)
             if parsed is not None:
                 return parsed
-        return self._parse_slow(lines, numbers)
+        return self._parse_slow(text.split("\n"), numbers)
 
     # --- lines -----------------------------------------------------------------------------
-    def _data_lines(self, chunk: LineChunk):
-        """Drop blank and comment lines and a truncated last line; return (lines, line numbers|None)."""
-        lines = chunk.lines
-        numbers = None
-        if any((not line) or line[0] in "# \t" for line in lines):
-            kept = [(line, chunk.first_line + i) for i, line in enumerate(lines)
+    def _data_text(self, chunk: LineChunk):
+        """Drop blank and comment lines and a truncated last line: (text, line count, numbers|None)."""
+        text, count, numbers = chunk.text, chunk.count, None
+        if (not text or text[0] in "#\n \t" or text.endswith("\n") or "\n\n" in text or "\n#" in text
+                or "\n " in text or "\n\t" in text):
+            kept = [(line, chunk.first_line + i) for i, line in enumerate(chunk.lines)
                     if line.strip() and not line.lstrip().startswith("#")]
-            lines = [line for line, _ in kept]
-            numbers = [number for _, number in kept]
-        if not chunk.complete_last and lines:
-            last_number = numbers[-1] if numbers else chunk.first_line + len(lines) - 1
-            last_is_file_last = last_number == chunk.first_line + len(chunk.lines) - 1
-            if last_is_file_last and lines[-1].count(",") < self.ncols - 1:
+            text = "\n".join(line for line, _ in kept)
+            count = len(kept)
+            numbers = np.array([number for _, number in kept], dtype=int)
+        if not chunk.complete_last and count:
+            last_number = int(numbers[-1]) if numbers is not None else chunk.first_line + count - 1
+            cut = text.rfind("\n")
+            last = text[cut + 1:]
+            if last_number == chunk.first_line + chunk.count - 1 and last.count(",") < self.ncols - 1:
                 self._warn(f"{self.path}:{last_number}: last line is incomplete "
-                           f"({lines[-1].count(',') + 1} of {self.ncols} cells, no newline); dropped")
-                lines = lines[:-1]
-                if numbers:
+                           f"({last.count(',') + 1} of {self.ncols} cells, no newline); dropped")
+                text = text[:cut] if cut >= 0 else ""
+                count -= 1
+                if numbers is not None:
                     numbers = numbers[:-1]
-        if numbers is None:
-            numbers = np.arange(chunk.first_line, chunk.first_line + len(lines))
-        return lines, np.asarray(numbers, dtype=int)
+        return text, count, numbers
 
     # --- fast path -------------------------------------------------------------------------
-    def _parse_fast(self, lines, numbers) -> ParsedRows | None:
-        n = len(lines)
+    def _parse_fast(self, text: str, n: int, numbers) -> ParsedRows | None:
         texts = {}
         ncols_numeric = self.ncols
         if self.text_columns:  # one text column, last: split it off unless every cell is empty
             ncols_numeric -= 1
-            if sum(1 for line in lines if line.endswith(",")) == n:
+            if text.count(",\n") + text.endswith(",") == n:
                 texts[self.ncols - 1] = None
-                lines = [line[:-1] for line in lines]
+                text = text.replace(",\n", "\n")[:-1]
             else:
                 heads, tails = [], []
-                for line in lines:
+                for line in text.split("\n"):
                     head, comma, tail = line.rpartition(",")
                     if not comma:
                         return None
                     heads.append(head)
                     tails.append(tail.strip())
                 texts[self.ncols - 1] = tails if any(tails) else None
-                lines = heads
+                text = "\n".join(heads)
         if ncols_numeric == 0:
             return None
-        text = "\n" + "\n".join(lines) + "\n"
         if ncols_numeric > 1:
-            text = (text.replace("\n,", "\nnan,").replace(",\n", ",nan\n")
-                    .replace(",,", ",nan,").replace(",,", ",nan,"))
+            padded = "\n" + text + "\n"
+            if ",,,\n" in padded:  # the 1056's compass dropout (mag group last), in one pass
+                padded = padded.replace(",,,\n", ",nan,nan,nan\n")
+            if ",," in padded or ",\n" in padded or "\n," in padded:
+                padded = (padded.replace("\n,", "\nnan,").replace(",\n", ",nan\n")
+                          .replace(",,", ",nan,").replace(",,", ",nan,"))
+            text = padded[1:-1]
         try:
-            values = np.loadtxt(io.StringIO(text[1:]), delimiter=",", comments=None, ndmin=2, dtype=float)
+            values = np.loadtxt(io.StringIO(text), delimiter=",", comments=None, ndmin=2, dtype=float)
         except Exception:  # noqa: BLE001 — any refusal means "look closer", never a crash
             return None
         if values.shape != (n, ncols_numeric):

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import io
 import zlib
-from dataclasses import dataclass
 
 from core.errors import LogFormatError
 
@@ -121,17 +120,33 @@ def read_head(path, size: int = 65536) -> bytes:
         stream.close()
 
 
-@dataclass
 class LineChunk:
     """Consecutive lines of a file, without their newlines.
 
-    first_line: 1-based number of ``lines[0]``; complete_last: False when the last line ended
-    at the end of the file without a newline (possibly cut short by a crash).
+    text: the lines joined by ``\\n``; count: how many; first_line: 1-based number of the first;
+    complete_last: False when the last line ended at the end of the file without a newline
+    (possibly cut short by a crash). ``lines`` is the list, made on first use.
     """
 
-    lines: list[str]
-    first_line: int
-    complete_last: bool = True
+    __slots__ = ("text", "count", "first_line", "complete_last", "_lines")
+
+    def __init__(self, lines_or_text, first_line: int, complete_last: bool = True, count: int | None = None):
+        if isinstance(lines_or_text, str):
+            self.text = lines_or_text
+            self._lines = None
+            self.count = count if count is not None else lines_or_text.count("\n") + 1
+        else:
+            self._lines = list(lines_or_text)
+            self.text = "\n".join(self._lines)
+            self.count = len(self._lines)
+        self.first_line = first_line
+        self.complete_last = complete_last
+
+    @property
+    def lines(self) -> list[str]:
+        if self._lines is None:
+            self._lines = self.text.split("\n")
+        return self._lines
 
 
 class LineSource:
@@ -181,9 +196,8 @@ class LineSource:
             text = text.replace("\r\n", "\n")
             if text.endswith("\r"):
                 text = text[:-1]
-        lines = text.split("\n")
-        chunk = LineChunk(lines, self.next_line, complete)
-        self.next_line += len(lines)
+        chunk = LineChunk(text, self.next_line, complete, count=len(taken))
+        self.next_line += len(taken)
         return chunk
 
     def readline(self) -> tuple[str, bool] | None:
