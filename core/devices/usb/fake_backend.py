@@ -139,7 +139,8 @@ class FakeUsbDevice:
         self.address = next(self._addresses)
         self.kernel_driver_bound = True  # usbhid binds the 1056 on Linux until it is detached
         self.out_reports: list[bytes] = []
-        self.served: list[tuple[int, SampleBlock, bool]] = []  # (counter at packet, samples, delivered)
+        # (counter at packet, samples, delivered intact after this connection's calibration packet)
+        self.served: list[tuple[int, SampleBlock, bool]] = []
         self.packets_sent = 0
         self.source_exhausted = False
         self._pending: deque = deque()
@@ -149,6 +150,7 @@ class FakeUsbDevice:
     def _reset_stream(self) -> None:
         self._last_sample_ms = self.counter_start_ms  # the device clock: time of its last sample
         self._calibration_countdown: int | None = None
+        self._calibration_sent = False  # the host discards data packets until it has the calibration
         self._claimed = False
         self._schedule = itertools.cycle(self._schedule_pattern)
         self._packet_index = 0
@@ -183,7 +185,8 @@ class FakeUsbDevice:
 
     # --- what it sends -----------------------------------------------------------------------
     def delivered_samples(self) -> SampleBlock:
-        """Every sample that reached the host intact, in order (what the driver should return)."""
+        """Every sample that reached the host intact after its calibration packet, in order: what the
+        driver should return."""
         return SampleBlock.concat([block for _, block, delivered in self.served if delivered])
 
     def _next_data_packet(self) -> tuple[bytes, int, SampleBlock]:
@@ -241,6 +244,7 @@ class FakeUsbDevice:
                 raise _no_device()
             if self._calibration_countdown is not None and self._calibration_countdown <= 0:
                 self._calibration_countdown = None
+                self._calibration_sent = True
                 return self.calibration_packet[:size]
             if self.source_exhausted:
                 time.sleep(min(timeout_ms, 10) / 1000.0)
@@ -264,7 +268,7 @@ class FakeUsbDevice:
             if fault is not None and fault[0] == "short" or fault is None and self.rng.random() < rate.short_read_rate:
                 self._record(counter, block, False)
                 return packet[:int(self.rng.integers(1, 4 + 18 * max(1, len(block))))]
-            self._record(counter, block, True)
+            self._record(counter, block, self._calibration_sent)
             return packet[:size]
 
     def set_report(self, data: bytes) -> None:

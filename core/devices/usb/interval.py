@@ -38,7 +38,7 @@ def validate_interval_ms(interval_ms) -> int:
     try:
         value = float(interval_ms)
     except (TypeError, ValueError):
-        raise DataIntervalError(f"data interval {interval_ms!r} is not a number of ms") from None
+        raise DataIntervalError(f"data interval {interval_ms!r} is not a number of ms: use 4, or 8 to 1000 ms in steps of 8") from None
     if value == FASTEST_INTERVAL_MS:
         return FASTEST_INTERVAL_MS
     if (value.is_integer() and INTERVAL_STEP_MS <= value <= SLOWEST_INTERVAL_MS
