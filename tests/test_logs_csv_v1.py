@@ -342,3 +342,14 @@ def test_extension_is_not_trusted(tmp_path, sim_block):
     write(path, sim_block[:10])
     reader = open_log(path)
     assert reader.format == "csv-v1" and len(reader.read_all()) == 10
+
+
+def test_rows_before_a_bad_line_are_streamed_before_the_error(tmp_path):
+    rows = "".join(f"{i * 0.004:.3f},0,0,1\n" for i in range(30))
+    path = tmp_path / "bad.csv"
+    path.write_text(GOOD_TOP + rows + "9,0,0,bad\n" + rows)
+    got = []
+    with pytest.raises(LogFormatError) as info:
+        for block in open_log(path).iter_blocks(chunk_samples=1000):
+            got.append(block)
+    assert info.value.line == 4 + 30 and sum(map(len, got)) == 30

@@ -49,7 +49,7 @@ import numpy as np
 
 from core.errors import LogFormatError
 from core.logs.base import BaseLogReader, format_header_value, parse_header_value
-from core.logs.csvparse import RowParser, check_time
+from core.logs.csvparse import RowParser, check_time, stream_blocks
 from core.logs.textio import LineSource, open_bytes
 from core.samples import SampleBlock
 
@@ -364,17 +364,7 @@ class CsvV1Reader(BaseLogReader):
             source.read(self._data_first_line - 1)  # metadata and column header, parsed already
             parser = RowParser(self.path, self.columns, self._text_columns,
                                lenient_columns=self._extra_index.values(), warn=self.warn)
-            previous_time = None
-            while True:
-                chunk = source.read(chunk_samples)
-                if chunk is None:
-                    break
-                rows = parser.parse(chunk)
-                if not len(rows.line_numbers):
-                    continue
-                block = self._to_block(rows, previous_time)
-                previous_time = float(block.time_s[-1])
-                yield block
+            yield from stream_blocks(source, parser, self._to_block, chunk_samples)
             if getattr(stream, "truncated", False):
                 self.warn(f"{self.path}: gzip stream ends without its end marker (recording cut short); "
                           f"read up to the last complete line")

@@ -173,3 +173,30 @@ def check_time(path, time_s: np.ndarray, line_numbers: np.ndarray, previous_time
         raise LogFormatError(path, f"time goes backwards: {time_s[i]:.6f} s after {before:.6f} s",
                              line=int(line_numbers[i]), column=column)
     return time_s
+
+
+def stream_blocks(source, parser: RowParser, to_block, chunk_samples: int):
+    """Blocks from a LineSource: parse each chunk, convert with ``to_block(rows, previous_time)``.
+
+    When a chunk holds a bad line, the rows before it are yielded first and then the error is
+    raised, so a replay or a conversion keeps everything up to the problem.
+    """
+    previous_time = None
+    while True:
+        chunk = source.read(chunk_samples)
+        if chunk is None:
+            return
+        try:
+            rows = parser.parse(chunk)
+            if not len(rows.line_numbers):
+                continue
+            block = to_block(rows, previous_time)
+        except LogFormatError as error:
+            if error.line is not None and chunk.first_line < error.line < chunk.first_line + chunk.count:
+                before = LineChunk(chunk.lines[: error.line - chunk.first_line], chunk.first_line)
+                rows = parser.parse(before)  # an earlier problem in these lines is raised instead
+                if len(rows.line_numbers):
+                    yield to_block(rows, previous_time)
+            raise
+        previous_time = float(block.time_s[-1])
+        yield block

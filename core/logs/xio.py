@@ -22,7 +22,7 @@ import numpy as np
 
 from core.errors import LogFormatError
 from core.logs.base import BaseLogReader
-from core.logs.csvparse import RowParser, check_time
+from core.logs.csvparse import RowParser, check_time, stream_blocks
 from core.logs.textio import LineSource, open_bytes
 from core.samples import GRAVITY_MPS2, MICROTESLA_PER_GAUSS, SampleBlock
 
@@ -117,6 +117,18 @@ class XioCsvReader(BaseLogReader):
             "sensors": sorted(self._groups),
         }
 
+    def _to_block(self, rows, previous_time) -> SampleBlock:
+        values = rows.values
+        time_s = check_time(self.path, values[:, self._time_index] * self._time_factor,
+                            rows.line_numbers, previous_time, self.columns[self._time_index])
+        fields = {"time_s": time_s}
+        for sensor, (index, factor) in self._groups.items():
+            group = values[:, index] * factor
+            group[np.isinf(group)] = np.nan
+            fields[_FIELDS[sensor]] = group
+        fields["extra"] = {name: values[:, j] for name, j in self._extra_index.items()}
+        return SampleBlock(**fields)
+
     def _iter_chunks(self, chunk_samples: int) -> Iterator[SampleBlock]:
         stream = open_bytes(self.path)
         try:
@@ -125,25 +137,7 @@ class XioCsvReader(BaseLogReader):
             unnamed = [j for j, name in enumerate(self.columns) if not name]
             parser = RowParser(self.path, self.columns, text_columns=unnamed,
                                lenient_columns=self._extra_index.values(), warn=self.warn)
-            previous_time = None
-            while True:
-                chunk = source.read(chunk_samples)
-                if chunk is None:
-                    break
-                rows = parser.parse(chunk)
-                if not len(rows.line_numbers):
-                    continue
-                values = rows.values
-                time_s = check_time(self.path, values[:, self._time_index] * self._time_factor,
-                                    rows.line_numbers, previous_time, self.columns[self._time_index])
-                previous_time = float(time_s[-1])
-                fields = {"time_s": time_s}
-                for sensor, (index, factor) in self._groups.items():
-                    group = values[:, index] * factor
-                    group[np.isinf(group)] = np.nan
-                    fields[_FIELDS[sensor]] = group
-                fields["extra"] = {name: values[:, j] for name, j in self._extra_index.items()}
-                yield SampleBlock(**fields)
+            yield from stream_blocks(source, parser, self._to_block, chunk_samples)
             if getattr(stream, "truncated", False):
                 self.warn(f"{self.path}: gzip stream ends without its end marker; read up to the last complete line")
         finally:
