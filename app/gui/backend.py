@@ -1,0 +1,126 @@
+"""The app's access to processing and log reading (Qt-free), with honest stand-ins.
+
+The fusion pipeline (``core.pipeline``) and the log readers (``core.logs``) are separate parts of
+the project. When the pipeline is not importable the app still shows the raw sensors and a
+*tilt-and-heading* attitude computed from one sample's accelerometer and compass (TRIAD): right
+at rest, wrong in motion, no velocity or position. The status bar says which one is running.
+"""
+
+from __future__ import annotations
+
+import inspect
+from typing import Callable
+
+import numpy as np
+
+from core.frames import quat_from_matrix
+from core.results import Results
+from core.samples import GRAVITY_MPS2, SampleBlock
+
+
+def engine_names() -> list[str]:
+    """Engines the user can pick: "default" then ``core.fusion.ENGINES`` (if installed)."""
+    try:
+        from core.fusion import ENGINES
+    except ImportError:
+        return ["default"]
+    return ["default"] + [name for name in ENGINES if name != "default"]
+
+
+def engine_is_causal(engine: str) -> bool:
+    """True when ``engine`` can run live (sample by sample); "default" always can."""
+    try:
+        from core.fusion import ENGINES
+    except ImportError:
+        return True
+    cls = ENGINES.get(engine)
+    return True if cls is None else bool(getattr(cls, "causal", True))
+
+
+def pipeline_available() -> bool:
+    try:
+        from core.pipeline import LivePipeline, process_block  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def tilt_heading_results(block: SampleBlock) -> Results:
+    """Attitude from each sample's gravity and field directions alone (the stand-in pipeline).
+
+    Up (sensor frame) = accelerometer direction; North = the horizontal part of the field.
+    Without a compass reading, heading is 0 (sensor x towards East as far as tilt allows).
+    Velocity and position are left at zero: integrating without a filter would only show drift.
+    """
+    n = len(block)
+    acc = np.asarray(block.acc_g, dtype=float)
+    up = acc / np.linalg.norm(acc, axis=1, keepdims=True)
+    mag = np.asarray(block.mag_gauss, dtype=float)
+    # Hold the last valid compass reading over dropouts.
+    if n:
+        valid = block.mag_valid & np.all(np.isfinite(mag), axis=1)
+        index = np.where(valid, np.arange(n), 0)
+        np.maximum.accumulate(index, out=index)
+        mag = np.where(valid.any(), mag[index], np.nan)
+    east = np.cross(mag, up)
+    fallback_east = np.cross(np.array([0.0, 1.0, 0.0]), up)
+    bad = ~np.all(np.isfinite(east), axis=1) | (np.linalg.norm(np.nan_to_num(east), axis=1) < 1e-9)
+    east = np.where(bad[:, None], fallback_east, east)
+    east /= np.linalg.norm(east, axis=1, keepdims=True)
+    north = np.cross(up, east)
+    # Rows of R (sensor→world) are the world axes expressed in the sensor frame.
+    matrix = np.stack([east, north, up], axis=1)
+    quat = quat_from_matrix(matrix)
+    finite = np.all(np.isfinite(quat), axis=1)
+    quat[~finite] = (1.0, 0.0, 0.0, 0.0)
+    world_acc = np.einsum("nij,nj->ni", matrix, np.nan_to_num(acc))
+    lin_acc = (world_acc - np.array([0.0, 0.0, 1.0])) * GRAVITY_MPS2
+    zeros = np.zeros((n, 3))
+    gyro_norm = np.linalg.norm(np.nan_to_num(block.gyro_dps), axis=1)
+    stationary = (gyro_norm < 2.0) & (np.abs(np.linalg.norm(np.nan_to_num(acc), axis=1) - 1.0) < 0.03)
+    return Results(block.time_s.copy(), quat, lin_acc, zeros, zeros.copy(), stationary)
+
+
+class TiltHeadingPipeline:
+    """Stand-in for ``core.pipeline.LivePipeline`` with the same ``process(block)`` call."""
+
+    name = "tilt+heading (no fusion pipeline installed)"
+
+    def __init__(self, *args, **kwargs):
+        pass
+
+    def process(self, block: SampleBlock) -> Results:
+        return tilt_heading_results(block)
+
+
+def make_live_pipeline(engine: str, zupt: bool, profile=None):
+    """``core.pipeline.LivePipeline(engine, zupt, profile)`` or the stand-in.
+
+    An engine that needs the whole recording (an offline smoother) runs live as "default";
+    the window says so in its status bar.
+    """
+    try:
+        from core.pipeline import LivePipeline
+    except ImportError:
+        return TiltHeadingPipeline()
+    return LivePipeline(engine if engine_is_causal(engine) else "default", zupt, profile)
+
+
+def process_whole_block(block: SampleBlock, engine: str, zupt: bool, profile=None,
+                        progress: Callable[[float], None] | None = None) -> Results:
+    """The offline (non-causal) pipeline on a whole log; ``progress(fraction)`` when supported."""
+    try:
+        from core.pipeline import process_block
+    except ImportError:
+        return tilt_heading_results(block)
+    kwargs = dict(engine=engine, offline=True, zupt=zupt, profile=profile)
+    if progress is not None and "progress" in inspect.signature(process_block).parameters:
+        kwargs["progress"] = progress
+    return process_block(block, **kwargs)
+
+
+def open_log(path):
+    """``core.logs.open_log(path)``: a reader with ``.header`` and ``.iter_blocks()``."""
+    from core.logs import open_log as core_open_log
+
+    return core_open_log(path)

@@ -1,0 +1,75 @@
+"""Turns a sample block and its results into the flat columns the plots draw (Qt-free).
+
+One call per display frame on the newly arrived samples; every column is (N,) float, NaN where
+there is no value (a compass dropout, a sensor group missing from the log).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from core.frames import quat_to_euler_deg
+from core.results import Results
+from core.samples import SampleBlock
+
+# Names the pipeline may use for the corrected compass field and the disturbance flag.
+_CORRECTED_MAG_KEYS = ("mag_corrected_gauss", "mag_gauss_corrected", "mag_calibrated_gauss")
+_DISTURBANCE_KEYS = ("mag_disturbed", "mag_disturbance", "magnetic_disturbance")
+
+
+def _first(diagnostics: dict, keys, n: int, width: int | None):
+    for key in keys:
+        value = diagnostics.get(key)
+        if value is not None:
+            value = np.asarray(value, dtype=float)
+            if value.shape[0] == n and (width is None or value.ndim == 2 and value.shape[1] == width):
+                return value
+    return None
+
+
+def display_columns(block: SampleBlock, results: Results | None) -> dict[str, np.ndarray]:
+    """Columns named as in :data:`app.gui.plot_table.PLOTS` for the samples of ``block``."""
+    n = len(block)
+    columns: dict[str, np.ndarray] = {"time_s": block.time_s}
+
+    def put_xyz(prefix: str, values: np.ndarray) -> None:
+        for i, axis in enumerate("xyz"):
+            columns[f"{prefix}_{axis}"] = values[:, i]
+
+    acc = np.where(np.isfinite(block.acc_g), block.acc_g, np.nan)
+    put_xyz("acc_g", acc)
+    put_xyz("gyro_dps", block.gyro_dps)
+    mag_raw = np.where(block.mag_valid[:, None], block.mag_gauss, np.nan)
+    put_xyz("mag_raw_gauss", mag_raw)
+    diagnostics = results.diagnostics if results is not None and len(results) == n else {}
+    corrected = _first(diagnostics, _CORRECTED_MAG_KEYS, n, 3)
+    mag = mag_raw if corrected is None else np.where(block.mag_valid[:, None], corrected, np.nan)
+    put_xyz("mag_gauss", mag)
+    columns["mag_norm_gauss"] = np.linalg.norm(mag, axis=1)
+
+    if results is not None and len(results) == n:
+        quat = np.asarray(results.quat, dtype=float)
+        euler = quat_to_euler_deg(quat)
+        columns["roll_deg"], columns["pitch_deg"], columns["yaw_deg"] = euler.T
+        columns["qw"], columns["qx"], columns["qy"], columns["qz"] = quat.T
+        put_xyz("lin_acc_mps2", np.asarray(results.lin_acc_mps2, dtype=float))
+        put_xyz("vel_mps", np.asarray(results.vel_mps, dtype=float))
+        put_xyz("pos_m", np.asarray(results.pos_m, dtype=float))
+        columns["flag_stationary"] = np.asarray(results.stationary, dtype=float)
+        disturbed = _first(diagnostics, _DISTURBANCE_KEYS, n, None)
+        columns["flag_mag_disturbed"] = np.zeros(n) if disturbed is None else (disturbed.reshape(n, -1)[:, 0] > 0).astype(float)
+    else:
+        nan = np.full(n, np.nan)
+        for name in ("roll_deg", "pitch_deg", "yaw_deg", "qw", "qx", "qy", "qz", "flag_stationary",
+                     "flag_mag_disturbed"):
+            columns[name] = nan
+        for prefix in ("lin_acc_mps2", "vel_mps", "pos_m"):
+            put_xyz(prefix, np.full((n, 3), np.nan))
+
+    columns["flag_mag_dropout"] = (~block.mag_valid).astype(float)
+    # Saturated: a reading present (finite) but marked invalid by the driver.
+    saturated = np.zeros(n, dtype=bool)
+    for values, valid in ((block.acc_g, block.acc_valid), (block.gyro_dps, block.gyro_valid)):
+        saturated |= np.all(np.isfinite(values), axis=1) & ~valid
+    columns["flag_saturated"] = saturated.astype(float)
+    return columns

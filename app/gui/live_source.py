@@ -1,0 +1,137 @@
+"""A live device as the window sees it: reader thread → ring buffer, pulled at display rate.
+
+Qt-free. The reader thread fans blocks out to the :class:`~core.ringbuffer.SampleRing`, an
+arrival clock (host time each block arrived, for the latency figure) and, while recording, a
+:class:`~core.recorder.Recorder` behind a lock so that stopping a recording never races a write.
+"""
+
+from __future__ import annotations
+
+import collections
+import threading
+import time
+from datetime import datetime
+from pathlib import Path
+
+from core.devices import open_device
+from core.reader import ReaderThread
+from core.ringbuffer import SampleRing
+from core.samples import SampleBlock
+
+RING_SECONDS = 120.0
+
+
+class ArrivalClock:
+    """Listener remembering when (host monotonic s) each block's last sample arrived."""
+
+    def __init__(self, keep: int = 512):
+        self._arrivals: collections.deque = collections.deque(maxlen=keep)
+        self._lock = threading.Lock()
+
+    def on_block(self, block: SampleBlock) -> None:
+        if len(block):
+            with self._lock:
+                self._arrivals.append((float(block.time_s[-1]), time.monotonic()))
+
+    def arrival_of(self, sample_time_s: float) -> float | None:
+        """Host arrival time of the block ending at ``sample_time_s`` (None when unknown)."""
+        with self._lock:
+            for block_end_s, arrived in reversed(self._arrivals):
+                if block_end_s <= sample_time_s + 1e-9:
+                    return arrived
+        return None
+
+
+class LockedRecorder:
+    """A Recorder listener whose close() waits for any write in progress."""
+
+    def __init__(self, recorder):
+        self.recorder = recorder
+        self._lock = threading.Lock()
+
+    def on_block(self, block):
+        with self._lock:
+            self.recorder.on_block(block)
+
+    def on_event(self, event):
+        with self._lock:
+            self.recorder.on_event(event)
+
+    def on_stop(self):
+        self.close()
+
+    def close(self):
+        with self._lock:
+            self.recorder.close()
+
+
+class LiveSource:
+    """Open ``url``, start reading; :meth:`pull` returns the samples new since the last call."""
+
+    def __init__(self, url: str):
+        self.url = url
+        self.device = open_device(url)
+        self.ring = SampleRing(int(RING_SECONDS * 1000.0 / max(self.device.info.sample_interval_ms, 1.0)) + 1)
+        self.arrivals = ArrivalClock()
+        self.reader = ReaderThread(self.device)
+        self.reader.add_listener(self.ring)
+        self.reader.add_listener(self.arrivals)
+        self._cursor = 0
+        self._recording: LockedRecorder | None = None
+        self._rate_mark = (time.monotonic(), 0)
+        self.achieved_rate_hz = 0.0
+
+    def start(self) -> "LiveSource":
+        self.reader.start()
+        return self
+
+    def pull(self) -> SampleBlock:
+        block, self._cursor = self.ring.read_new(self._cursor)
+        return block
+
+    def update_rate(self) -> float:
+        """Samples per second received since the previous call (for the status bar)."""
+        now, total = time.monotonic(), self.ring.total_samples
+        then, before = self._rate_mark
+        if now - then >= 0.5:
+            self.achieved_rate_hz = (total - before) / (now - then)
+            self._rate_mark = (now, total)
+        return self.achieved_rate_hz
+
+    @property
+    def nominal_rate_hz(self) -> float:
+        return 1000.0 / max(self.device.info.data_interval_ms or self.device.info.sample_interval_ms, 1e-3)
+
+    # --- recording -------------------------------------------------------------------------
+    @property
+    def recorder(self):
+        return None if self._recording is None else self._recording.recorder
+
+    def start_recording(self, folder: Path, extra_header: dict | None = None) -> Path:
+        from core.recorder import Recorder, log_header
+
+        folder = Path(folder)
+        folder.mkdir(parents=True, exist_ok=True)
+        stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
+        path = folder / f"imuscope-{stamp}.csv"
+        counter = 2
+        while path.exists():
+            path = folder / f"imuscope-{stamp}-{counter}.csv"
+            counter += 1
+        recorder = Recorder(path, log_header(self.device.info.header(), extra_header))
+        self._recording = LockedRecorder(recorder)
+        self.reader.add_listener(self._recording)
+        return path
+
+    def stop_recording(self):
+        """Stop and close the recording; returns the Recorder (for its path and error)."""
+        recording, self._recording = self._recording, None
+        if recording is None:
+            return None
+        self.reader.remove_listener(recording)  # calls on_stop → close, after any write finishes
+        return recording.recorder
+
+    def close(self) -> None:
+        self.stop_recording()
+        self.reader.stop(timeout_s=2.0)
+        self.device.close()

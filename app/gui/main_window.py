@@ -1,0 +1,1166 @@
+"""The main window: toolbar, 3D view, plots, replay transport, status bar, settings.
+
+Data flow (never one Qt signal per sample): the device's reader thread fills a ring buffer; a
+display timer (~40 Hz) pulls what is new, runs the live pipeline on that block, appends to the
+plots' fixed-size buffers and moves the 3D scene. A loaded log is read and processed in a worker
+thread (progress bar, cancellable); the transport then moves one time cursor shared by the plots
+and the 3D view.
+"""
+
+from __future__ import annotations
+
+import base64
+import collections
+import time
+from pathlib import Path
+
+import numpy as np
+from pyqtgraph.Qt import QtCore, QtGui, QtWidgets
+
+from app.gui import backend
+from app.gui.buffers import RollingColumns
+from app.gui.display_frame import display_columns
+from app.gui.live_source import LiveSource
+from app.gui.plot_table import all_columns
+from app.gui.plots import PlotPanel
+from app.gui.scene3d import Scene3D
+from app.gui.transport import PlaybackClock, TransportBar
+from app.gui.workers import LoadedLog, LoadLogJob, ProcessJob
+from app.settings import Settings, load_settings, save_settings
+from core import __version__
+from core.errors import ImuscopeError
+from core.results import RESULT_COLUMNS
+from core.samples import SampleBlock
+
+DISPLAY_INTERVAL_MS = 25  # ~40 frames/s requested; the achieved rate is measured, not assumed
+STATUS_INTERVAL_MS = 500
+Y_FIT_INTERVAL_S = 0.25  # how often the plots' y ranges follow the data
+DEFAULT_SIM_URL = "sim://?scenario=mixed&realtime=1"
+FIRST_RUN_HINT = "No 1056 attached — showing the simulator. Drop a log here to replay it."
+DATA_INTERVALS_MS = (4, 8, 16, 24, 32, 64, 128, 256, 512, 1000)
+WINDOW_LENGTHS_S = (5.0, 10.0, 30.0, 60.0, 120.0)
+TRAIL_LENGTHS_S = (5.0, 10.0, 30.0, 60.0, 300.0)
+ASSETS_DIR = Path(__file__).resolve().parents[2] / "assets"
+
+
+def default_device_url() -> tuple[str, bool]:
+    """(url, is_simulator_fallback): the first attached 1056, else the real-time simulator."""
+    try:
+        from core.devices import available_devices
+
+        for url, _description in available_devices():
+            if url.startswith("usb://"):
+                return url, False
+    except Exception:  # a broken USB stack must not stop the app from starting on the simulator
+        pass
+    return DEFAULT_SIM_URL, True
+
+
+def app_icon() -> QtGui.QIcon:
+    icon = QtGui.QIcon()
+    for name in ("imuscope.svg", "imuscope-256.png"):
+        path = ASSETS_DIR / name
+        if path.exists():
+            icon.addFile(str(path))
+    return icon
+
+
+class Banner(QtWidgets.QFrame):
+    """A non-modal message strip above the 3D view (hints and errors; never blocks the app)."""
+
+    STYLES = {
+        "info": "background:#24405e; color:#e8eef5;",
+        "error": "background:#6b2424; color:#fbeaea;",
+        "warning": "background:#5e4a1f; color:#fbf3e0;",
+    }
+
+    def __init__(self, parent=None):
+        super().__init__(parent)
+        self.setObjectName("banner")
+        layout = QtWidgets.QHBoxLayout(self)
+        layout.setContentsMargins(10, 6, 6, 6)
+        self.label = QtWidgets.QLabel()
+        self.label.setWordWrap(True)
+        self.label.setTextInteractionFlags(QtCore.Qt.TextInteractionFlag.TextSelectableByMouse)
+        close = QtWidgets.QToolButton(text="✕", toolTip="Dismiss")
+        close.setAutoRaise(True)
+        close.clicked.connect(self.hide)
+        layout.addWidget(self.label, 1)
+        layout.addWidget(close)
+        self.kind = ""
+        self.hide()
+
+    def show_message(self, text: str, kind: str = "info") -> None:
+        self.kind = kind
+        self.label.setText(text)
+        self.setStyleSheet(f"QFrame#banner {{{self.STYLES.get(kind, '')}}} QLabel {{{self.STYLES.get(kind, '')}}}")
+        self.show()
+
+    def text(self) -> str:
+        return self.label.text() if self.isVisible() else ""
+
+
+class FrameStats:
+    """Frame times and sample-to-screen delays, for the status bar and the benchmark."""
+
+    def __init__(self):
+        self.frame_times = collections.deque(maxlen=600)  # host monotonic s of each swapped frame
+        self.delays_s = collections.deque(maxlen=600)
+        self.first_frame_at: float | None = None
+        self.frames = 0
+
+    def frame(self, now: float) -> None:
+        self.frames += 1
+        self.frame_times.append(now)
+        if self.first_frame_at is None:
+            self.first_frame_at = now
+
+    def fps(self, over_s: float = 2.0) -> float:
+        if len(self.frame_times) < 2:
+            return 0.0
+        end = self.frame_times[-1]
+        recent = [t for t in self.frame_times if t >= end - over_s]
+        if len(recent) < 2:
+            return 0.0
+        return (len(recent) - 1) / max(recent[-1] - recent[0], 1e-9)
+
+
+class MainWindow(QtWidgets.QMainWindow):
+    """imuscope's main window. ``device_url=None`` picks a 1056 or the simulator."""
+
+    log_loaded = QtCore.Signal(object)  # LoadedLog, after processing finished
+    load_failed = QtCore.Signal(str)
+
+    def __init__(self, settings: Settings | None = None, device_url: str | None = None, files=(),
+                 start_live: bool = True):
+        super().__init__()
+        self.settings = settings if settings is not None else load_settings()
+        self.setWindowTitle("imuscope")
+        self.setWindowIcon(app_icon())
+        self.setObjectName("imuscope-main")
+        self.setAcceptDrops(True)
+        self.resize(1500, 900)
+
+        self.live: LiveSource | None = None
+        self.pipeline = None
+        self.loaded: LoadedLog | None = None
+        self.mode = "idle"  # idle | live | replay
+        self.clock = PlaybackClock()
+        self.stats = FrameStats()
+        self._jobs: list = []
+        self._load_job: LoadLogJob | None = None
+        self._pending_arrival: float | None = None
+        self._last_shown_position: float | None = None
+        self._position_origin_enu = np.zeros(3)
+        self._last_frame_wall = time.monotonic()
+        self._last_live = {"quat": np.array([1.0, 0, 0, 0]), "pos": np.zeros(3), "acc": None, "mag": None, "vel": None}
+        self._pipeline_warned = False
+        self._last_y_fit = 0.0
+        self._unreleased: SampleBlock | None = None  # samples whose live results are not out yet
+        self._dropped_logs: list[str] = []
+        self._started_on_sim_fallback = False
+
+        self._build_central()
+        self._build_docks()
+        self._build_actions()
+        self._build_toolbar()
+        self._build_menus()
+        self._build_status_bar()
+        self._make_buffers()
+        self._restore_window_state()
+
+        self.frame_timer = QtCore.QTimer(self)
+        self.frame_timer.setTimerType(QtCore.Qt.TimerType.PreciseTimer)
+        self.frame_timer.timeout.connect(self._on_frame)
+        self.frame_timer.start(DISPLAY_INTERVAL_MS)
+        self.status_timer = QtCore.QTimer(self)
+        self.status_timer.timeout.connect(self._update_status)
+        self.status_timer.start(STATUS_INTERVAL_MS)
+
+        files = [str(f) for f in files]
+        if files:
+            self.open_files(files)
+        elif start_live:
+            url, fallback = (device_url, False) if device_url else default_device_url()
+            self._started_on_sim_fallback = fallback
+            self.connect_device(url)
+            if fallback:
+                self.banner.show_message(FIRST_RUN_HINT, "info")
+
+    # ==================================================================================
+    # construction
+    # ==================================================================================
+    def _build_central(self) -> None:
+        container = QtWidgets.QWidget()
+        layout = QtWidgets.QVBoxLayout(container)
+        layout.setContentsMargins(0, 0, 0, 0)
+        layout.setSpacing(0)
+        self.banner = Banner()
+        self.scene = Scene3D()
+        self.scene.follow_device = self.settings.follow_device
+        self.scene.setMinimumSize(320, 240)
+        self.scene.frameSwapped.connect(self._on_frame_swapped)
+        layout.addWidget(self.banner)
+        layout.addWidget(self.scene, 1)
+        self.setCentralWidget(container)
+
+    def _build_docks(self) -> None:
+        self.plots = PlotPanel()
+        self.plots.cursor_dragged.connect(self._on_cursor_dragged)
+        self.plots_dock = QtWidgets.QDockWidget("Plots", self)
+        self.plots_dock.setObjectName("plots-dock")
+        self.plots_dock.setWidget(self.plots)
+        self.addDockWidget(QtCore.Qt.DockWidgetArea.RightDockWidgetArea, self.plots_dock)
+
+        self.transport = TransportBar()
+        for button in (self.transport.back_button, self.transport.play_button, self.transport.forward_button):
+            button.setFocusPolicy(QtCore.Qt.FocusPolicy.NoFocus)
+        self.log_choice = QtWidgets.QComboBox(toolTip="Loaded logs (drop more files to add)")
+        self.log_choice.setMinimumWidth(160)
+        self.log_choice.activated.connect(lambda i: self.open_files([self.log_choice.itemData(i)]))
+        self.compare_choice = QtWidgets.QComboBox(toolTip="Show a second engine's trajectory side by side")
+        self.compare_choice.addItem("compare: none", "")
+        for name in backend.engine_names():
+            self.compare_choice.addItem(f"compare: {name}", name)
+        self.compare_choice.activated.connect(self._on_compare_engine)
+        self.transport.layout().insertWidget(0, self.log_choice)
+        self.transport.layout().addWidget(self.compare_choice)
+        self.transport.play_toggled.connect(self.toggle_play)
+        self.transport.step_requested.connect(self.step)
+        self.transport.seek_requested.connect(self.seek)
+        self.transport.speed_changed.connect(self._on_speed)
+        self.transport.loop_changed.connect(self._on_loop)
+        self.transport.set_speed(self.settings.playback_speed)
+        self.transport.loop_box.setChecked(self.settings.loop_playback)
+        self.transport_dock = QtWidgets.QDockWidget("Replay", self)
+        self.transport_dock.setObjectName("transport-dock")
+        self.transport_dock.setWidget(self.transport)
+        self.transport_dock.setEnabled(False)
+        self.addDockWidget(QtCore.Qt.DockWidgetArea.BottomDockWidgetArea, self.transport_dock)
+        self.resizeDocks([self.plots_dock], [820], QtCore.Qt.Orientation.Horizontal)
+
+    def _action(self, text: str, slot=None, shortcut=None, checkable=False, tip=None, icon=None) -> QtGui.QAction:
+        action = QtGui.QAction(text, self)
+        if icon is not None:
+            action.setIcon(self.style().standardIcon(icon))
+        if shortcut:
+            action.setShortcut(QtGui.QKeySequence(shortcut))
+        action.setCheckable(checkable)
+        if tip:
+            action.setToolTip(tip)
+            action.setStatusTip(tip)
+        if slot is not None:
+            action.triggered.connect(slot)
+        self.addAction(action)
+        return action
+
+    def _build_actions(self) -> None:
+        sp = QtWidgets.QStyle.StandardPixmap
+        self.connect_action = self._action("Connect", self._on_connect_toggled, checkable=True,
+                                           tip="Connect to / disconnect from the chosen device")
+        self.record_action = self._action("Record", self._on_record_toggled, "Ctrl+R", checkable=True,
+                                          tip="Record the live stream to a CSV v1 log", icon=sp.SP_DialogSaveButton)
+        self.zupt_action = self._action("ZUPT", self._on_zupt_toggled, checkable=True,
+                                        tip="Zero-velocity updates on/off")
+        self.zupt_action.setChecked(self.settings.zupt)
+        self.reset_position_action = self._action("Reset position", self.reset_position,
+                                                  tip="Put the board back at the origin")
+        self.zero_gyro_action = self._action("Zero gyro", self.zero_gyro,
+                                             tip="Measure and remove the gyro offsets (keep the board still)")
+        self.open_action = self._action("Open…", self.open_dialog, "Ctrl+O", icon=sp.SP_DialogOpenButton)
+        self.export_csv_action = self._action("Export results CSV…", lambda: self.export_results_csv())
+        self.export_3d_action = self._action("Export 3D view PNG…", lambda: self.export_scene_png())
+        self.export_plots_action = self._action("Export plots PNG…", lambda: self.export_plots_png())
+        self.quit_action = self._action("Quit", self.close, "Ctrl+Q")
+        self.follow_action = self._action("Follow device", self._on_follow_toggled, checkable=True)
+        self.follow_action.setChecked(self.settings.follow_device)
+        self.reset_view_action = self._action("Reset view", self.scene.reset_view, "Home")
+        self.play_action = self._action("Play/pause", self.toggle_play, "Space")
+        self.step_back_action = self._action("Step back", lambda: self.step(-1), "Left")
+        self.step_forward_action = self._action("Step forward", lambda: self.step(1), "Right")
+        for action in (self.export_csv_action,):
+            action.setEnabled(False)
+        self.wizard_actions = self._wizard_actions()
+
+    def _wizard_actions(self) -> list[QtGui.QAction]:
+        """Calibration wizards from app.wizards; disabled (with the reason) when not importable."""
+        try:
+            import app.wizards as wizards
+        except Exception as exc:  # being written by the calibration engineer
+            wizards, reason = None, f"calibration wizards unavailable: {exc}"
+        actions = []
+        for label, name in (("Compass calibration…", "open_compass_wizard"),
+                            ("Gyro calibration…", "open_gyro_wizard"),
+                            ("Compass latency…", "open_latency_wizard")):
+            function = getattr(wizards, name, None) if wizards is not None else None
+            action = self._action(label, (lambda checked=False, f=function: self._open_wizard(f)))
+            if function is None:
+                action.setEnabled(False)
+                action.setToolTip(reason if wizards is None else f"{name} is not in app.wizards")
+            actions.append(action)
+        return actions
+
+    def _build_toolbar(self) -> None:
+        bar = QtWidgets.QToolBar("Main", self)
+        bar.setObjectName("main-toolbar")
+        bar.setMovable(True)
+        self.addToolBar(bar)
+        self.device_box = QtWidgets.QComboBox(toolTip="Device: attached 1056s, the simulator, recent logs")
+        self.device_box.setMinimumWidth(230)
+        self.device_box.activated.connect(self._on_device_chosen)
+        self._fill_device_box()
+        bar.addWidget(self.device_box)
+        bar.addAction(self.connect_action)
+        bar.addSeparator()
+        bar.addAction(self.record_action)
+        self.record_label = QtWidgets.QLabel("")
+        self.record_label.setMinimumWidth(10)
+        bar.addWidget(self.record_label)
+        bar.addSeparator()
+        bar.addWidget(QtWidgets.QLabel(" Interval "))
+        self.interval_box = QtWidgets.QComboBox(toolTip="Data interval (ms between samples delivered)")
+        for ms in DATA_INTERVALS_MS:
+            self.interval_box.addItem(f"{ms} ms", float(ms))
+        self.interval_box.setCurrentIndex(max(0, self.interval_box.findData(float(self.settings.data_interval_ms))))
+        self.interval_box.activated.connect(self._on_interval_chosen)
+        bar.addWidget(self.interval_box)
+        bar.addWidget(QtWidgets.QLabel(" Engine "))
+        self.engine_box = QtWidgets.QComboBox(toolTip="Orientation engine")
+        for name in backend.engine_names():
+            self.engine_box.addItem(name, name)
+        index = self.engine_box.findData(self.settings.engine)
+        if index < 0:
+            index = 0
+            self.settings.engine = self.engine_box.itemData(0)
+        self.engine_box.setCurrentIndex(index)
+        self.engine_box.activated.connect(self._on_engine_chosen)
+        bar.addWidget(self.engine_box)
+        bar.addAction(self.zupt_action)
+        bar.addSeparator()
+        bar.addAction(self.reset_position_action)
+        bar.addAction(self.zero_gyro_action)
+        calibrate = QtWidgets.QToolButton(text="Calibrate", toolTip="Calibration wizards")
+        calibrate.setPopupMode(QtWidgets.QToolButton.ToolButtonPopupMode.InstantPopup)
+        menu = QtWidgets.QMenu(calibrate)
+        for action in self.wizard_actions:
+            menu.addAction(action)
+        calibrate.setMenu(menu)
+        bar.addWidget(calibrate)
+        self.main_toolbar = bar
+
+    def _build_menus(self) -> None:
+        file_menu = self.menuBar().addMenu("&File")
+        file_menu.addAction(self.open_action)
+        self.recent_menu = file_menu.addMenu("Recent files")
+        self._fill_recent_menu()
+        file_menu.addSeparator()
+        file_menu.addAction(self.record_action)
+        choose_folder = self._action("Recording folder…", self.choose_record_folder)
+        file_menu.addAction(choose_folder)
+        file_menu.addSeparator()
+        for action in (self.export_csv_action, self.export_3d_action, self.export_plots_action):
+            file_menu.addAction(action)
+        file_menu.addSeparator()
+        file_menu.addAction(self.quit_action)
+
+        view_menu = self.menuBar().addMenu("&View")
+        view_menu.addAction(self.follow_action)
+        view_menu.addAction(self.reset_view_action)
+        view_menu.addSeparator()
+        view_menu.addAction(self.plots_dock.toggleViewAction())
+        view_menu.addAction(self.transport_dock.toggleViewAction())
+        view_menu.addAction(self.main_toolbar.toggleViewAction())
+        window_menu = view_menu.addMenu("Plot window")
+        group = QtGui.QActionGroup(self)
+        for seconds in WINDOW_LENGTHS_S:
+            action = window_menu.addAction(f"{seconds:g} s")
+            action.setCheckable(True)
+            action.setChecked(abs(seconds - self.settings.plot_window_s) < 1e-9)
+            action.triggered.connect(lambda checked=False, s=seconds: self.set_plot_window(s))
+            group.addAction(action)
+        trail_menu = view_menu.addMenu("Trajectory tail")
+        group = QtGui.QActionGroup(self)
+        for seconds in TRAIL_LENGTHS_S:
+            action = trail_menu.addAction(f"{seconds:g} s")
+            action.setCheckable(True)
+            action.setChecked(abs(seconds - self.settings.trail_s) < 1e-9)
+            action.triggered.connect(lambda checked=False, s=seconds: self.set_trail_length(s))
+            group.addAction(action)
+
+        replay_menu = self.menuBar().addMenu("&Replay")
+        for action in (self.play_action, self.step_back_action, self.step_forward_action):
+            replay_menu.addAction(action)
+        device_menu = self.menuBar().addMenu("&Device")
+        for action in (self.connect_action, self.zupt_action, self.reset_position_action, self.zero_gyro_action):
+            device_menu.addAction(action)
+        device_menu.addSeparator()
+        for action in self.wizard_actions:
+            device_menu.addAction(action)
+        help_menu = self.menuBar().addMenu("&Help")
+        help_menu.addAction(self._action("About imuscope", self._about))
+
+    def _build_status_bar(self) -> None:
+        bar = self.statusBar()
+        self.device_label = QtWidgets.QLabel("no device")
+        self.rate_label = QtWidgets.QLabel("")
+        self.counters_label = QtWidgets.QLabel("")
+        self.pipeline_label = QtWidgets.QLabel("")
+        self.recording_label = QtWidgets.QLabel("not recording")
+        self.fps_label = QtWidgets.QLabel("")
+        self.progress = QtWidgets.QProgressBar()
+        self.progress.setMaximumWidth(220)
+        self.progress.setTextVisible(True)
+        self.progress.hide()
+        self.cancel_button = QtWidgets.QPushButton("Cancel")
+        self.cancel_button.clicked.connect(self.cancel_loading)
+        self.cancel_button.hide()
+        for widget in (self.device_label, self.rate_label, self.counters_label, self.recording_label,
+                       self.pipeline_label):
+            bar.addWidget(widget)
+        bar.addPermanentWidget(self.progress)
+        bar.addPermanentWidget(self.cancel_button)
+        bar.addPermanentWidget(self.fps_label)
+        self._update_pipeline_label()
+
+    def _update_pipeline_label(self) -> None:
+        if not backend.pipeline_available():
+            text = "fusion: stand-in (tilt+heading, no position)"
+        elif self.mode == "live" and not backend.engine_is_causal(self.settings.engine):
+            text = f"fusion: {self.settings.engine} needs the whole log; live uses default"
+        else:
+            text = f"fusion: {self.settings.engine}{'' if self.settings.zupt else ', no ZUPT'}"
+        self.pipeline_label.setText(text)
+
+    def _make_buffers(self, rate_hz: float = 250.0) -> None:
+        capacity = int(self.settings.plot_window_s * rate_hz * 1.1) + 16
+        self.plot_buffer = RollingColumns(capacity, all_columns())
+        trail_capacity = int(max(self.settings.trail_s, 1.0) * rate_hz * 1.1) + 16
+        self.trail_buffer = RollingColumns(trail_capacity, ("pos_m_x", "pos_m_y", "pos_m_z"))
+
+    def _restore_window_state(self) -> None:
+        if self.settings.window_geometry_b64:
+            self.restoreGeometry(QtCore.QByteArray(base64.b64decode(self.settings.window_geometry_b64)))
+        if self.settings.window_state_b64:
+            self.restoreState(QtCore.QByteArray(base64.b64decode(self.settings.window_state_b64)))
+
+    # ==================================================================================
+    # device picker
+    # ==================================================================================
+    def _fill_device_box(self) -> None:
+        box = self.device_box
+        box.clear()
+        try:
+            from core.devices import available_devices
+
+            devices = available_devices()
+        except Exception:
+            devices = []
+        for url, description in devices:
+            if url.startswith("usb://"):
+                box.addItem(f"1056 {url[len('usb://'):] or ''} — {description}", ("device", url))
+        try:
+            from core.simulator import SCENARIOS
+
+            scenarios = list(SCENARIOS)
+        except ImportError:
+            scenarios = ["mixed"]
+        for name in scenarios:
+            box.addItem(f"Simulator: {name}", ("device", f"sim://?scenario={name}&realtime=1"))
+        for path in self.settings.recent_files:
+            box.addItem(f"Log: {Path(path).name}", ("log", path))
+
+    def _select_device_item(self, url: str) -> None:
+        for i in range(self.device_box.count()):
+            if self.device_box.itemData(i) == ("device", url):
+                self.device_box.setCurrentIndex(i)
+                return
+
+    def _on_device_chosen(self, index: int) -> None:
+        kind, value = self.device_box.itemData(index)
+        if kind == "log":
+            self.open_files([value])
+        else:
+            self.connect_device(value)
+
+    def _on_connect_toggled(self, checked: bool) -> None:
+        if not checked:
+            self.disconnect_device()
+            return
+        data = self.device_box.currentData()
+        if data and data[0] == "device":
+            self.connect_device(data[1])
+        elif data:
+            self.connect_action.setChecked(False)
+            self.open_files([data[1]])
+
+    # ==================================================================================
+    # live
+    # ==================================================================================
+    def connect_device(self, url: str) -> bool:
+        """Open ``url`` and show it live; a failure is shown in the banner and returns False."""
+        self.disconnect_device()
+        self._leave_replay()
+        try:
+            source = LiveSource(url)
+            source.device.set_data_interval_ms(float(self.interval_box.currentData()))
+            source.start()
+        except (ImuscopeError, OSError, ValueError) as exc:
+            self.banner.show_message(f"Cannot open {url}: {exc}", "error")
+            self.connect_action.setChecked(False)
+            return False
+        self.live = source
+        self.mode = "live"
+        self.pipeline = self._new_live_pipeline()
+        self._make_buffers(1000.0 / max(source.device.info.sample_interval_ms, 1.0))
+        self._position_origin_enu = np.zeros(3)
+        self.plots.clear_data()
+        self.plots.show_cursor(False)
+        self.connect_action.setChecked(True)
+        self.connect_action.setText("Disconnect")
+        self.record_action.setEnabled(True)
+        self.zero_gyro_action.setEnabled(source.device.info.is_live)
+        self.settings.last_device = url
+        self._select_device_item(url)
+        if url.startswith("usb://") and self.banner.kind == "info":
+            self.banner.hide()
+        self._update_status()
+        return True
+
+    def disconnect_device(self) -> None:
+        if self.live is None:
+            return
+        if self.record_action.isChecked():
+            self.stop_recording()
+        live, self.live = self.live, None
+        live.close()
+        if self.mode == "live":
+            self.mode = "idle"
+        self.connect_action.setChecked(False)
+        self.connect_action.setText("Connect")
+        self.record_action.setEnabled(False)
+        self._update_status()
+
+    def _new_live_pipeline(self):
+        self._unreleased = None
+        try:
+            return backend.make_live_pipeline(self.settings.engine, self.settings.zupt)
+        except Exception as exc:
+            self.banner.show_message(f"Engine {self.settings.engine!r} cannot run live: {exc}; "
+                                     "showing tilt and heading only", "warning")
+            return backend.TiltHeadingPipeline()
+
+    def _process_live(self, block):
+        try:
+            return self.pipeline.process(block)
+        except Exception as exc:
+            if not self._pipeline_warned:
+                self._pipeline_warned = True
+                self.banner.show_message(f"Fusion pipeline failed ({type(exc).__name__}: {exc}); "
+                                         "showing tilt and heading only", "warning")
+            self.pipeline = backend.TiltHeadingPipeline()
+            return self.pipeline.process(block)
+
+    def _live_frame(self) -> None:
+        if self.live is None:
+            return
+        block = self.live.pull()
+        if not len(block):
+            return
+        results = self._process_live(block)
+        # Engines with look-ahead release results later than the samples arrive: show samples
+        # together with their results, keeping the rest until their results come.
+        if self._unreleased is not None and len(self._unreleased):
+            block = SampleBlock.concat([self._unreleased, block])
+        released = len(results)
+        if released < len(block):
+            self._unreleased, block = block.take(slice(released, len(block))), block.take(slice(0, released))
+        else:
+            self._unreleased = None
+        if not len(block):
+            return
+        columns = display_columns(block, results)
+        pos = np.asarray(results.pos_m, dtype=float) - self._position_origin_enu
+        for i, axis in enumerate("xyz"):
+            columns[f"pos_m_{axis}"] = pos[:, i]
+        self.plot_buffer.append(columns)
+        self.trail_buffer.append(columns)
+        last = self._last_live
+        last["quat"], last["pos"] = results.quat[-1], pos[-1]
+        last["vel"] = results.vel_mps[-1]
+        if block.acc_valid.any():
+            last["acc"] = block.acc_g[np.flatnonzero(block.acc_valid)[-1]]
+        if block.mag_valid.any():
+            last["mag"] = block.mag_gauss[np.flatnonzero(block.mag_valid)[-1]]
+
+        time_s = self.plot_buffer.time()
+        self.plots.set_data(time_s, self.plot_buffer.column)
+        end = float(time_s[-1])
+        self.plots.set_x_window(end - self.settings.plot_window_s, end)
+        now = time.monotonic()
+        if now - self._last_y_fit >= Y_FIT_INTERVAL_S:
+            self._last_y_fit = now
+            self.plots.fit_y_ranges(time_s, self.plot_buffer.column, end - self.settings.plot_window_s, end)
+        self.scene.set_pose(last["quat"], last["pos"])
+        self.scene.set_vectors(last["acc"], last["mag"], last["vel"])
+        trail = np.column_stack([self.trail_buffer.column(f"pos_m_{a}") for a in "xyz"])
+        self.scene.set_trail(self.trail_buffer.time(), trail, self.settings.trail_s, end)
+        arrival = self.live.arrivals.arrival_of(float(block.time_s[-1]))
+        if arrival is not None and self._pending_arrival is None:
+            self._pending_arrival = arrival
+
+    def reset_position(self) -> None:
+        if self.mode == "live":
+            reset = getattr(self.pipeline, "reset_position", None)
+            if callable(reset):
+                reset()
+                self._position_origin_enu = np.zeros(3)
+            else:
+                self._position_origin_enu = self._position_origin_enu + np.asarray(self._last_live["pos"])
+            self.trail_buffer.clear()
+        elif self.mode == "replay" and self.loaded is not None:
+            index = self.clock.index()
+            self._position_origin_enu = np.asarray(self.loaded.results.pos_m[index], dtype=float)
+            self._show_full_log()
+            self._show_replay_position(force=True)
+
+    def zero_gyro(self) -> None:
+        if self.live is None:
+            self.banner.show_message("Zero gyro needs a live device (not a replay).", "warning")
+            return
+        try:
+            self.live.device.zero_gyro()
+        except NotImplementedError as exc:
+            self.banner.show_message(str(exc), "warning")
+            return
+        except ImuscopeError as exc:
+            self.banner.show_message(f"Zero gyro failed: {exc}", "error")
+            return
+        self.statusBar().showMessage("Zeroing the gyro: keep the board still…", 3000)
+
+    # --- recording -------------------------------------------------------------------------
+    def record_folder(self) -> Path:
+        return Path(self.settings.record_dir).expanduser() if self.settings.record_dir else Path.home() / "imuscope-logs"
+
+    def choose_record_folder(self) -> None:
+        folder = QtWidgets.QFileDialog.getExistingDirectory(self, "Folder for recordings", str(self.record_folder()))
+        if folder:
+            self.settings.record_dir = folder
+
+    def _on_record_toggled(self, checked: bool) -> None:
+        if checked:
+            self.start_recording()
+        else:
+            self.stop_recording()
+
+    def start_recording(self) -> Path | None:
+        if self.live is None:
+            self.record_action.setChecked(False)
+            self.banner.show_message("Connect a device to record.", "warning")
+            return None
+        try:
+            path = self.live.start_recording(self.record_folder(),
+                                             {"app_engine": self.settings.engine, "app_zupt": self.settings.zupt})
+        except (OSError, ImuscopeError) as exc:
+            self.record_action.setChecked(False)
+            self.banner.show_message(f"Cannot start recording: {exc}", "error")
+            return None
+        self.record_action.setChecked(True)
+        self.record_action.setText("Stop recording")
+        self._update_record_label()
+        return path
+
+    def stop_recording(self):
+        recorder = self.live.stop_recording() if self.live is not None else None
+        self.record_action.setChecked(False)
+        self.record_action.setText("Record")
+        if recorder is not None:
+            if recorder.error:
+                self.banner.show_message(recorder.error, "error")
+            else:
+                self.statusBar().showMessage(f"Saved {recorder.path}", 5000)
+                self.settings.add_recent_file(recorder.path)
+                self._fill_recent_menu()
+        self._update_record_label()
+        return recorder
+
+    def _update_record_label(self) -> None:
+        recorder = self.live.recorder if self.live is not None else None
+        if recorder is None:
+            self.record_label.setText("")
+            self.recording_label.setText("not recording")
+            return
+        elapsed = int(recorder.elapsed_s)
+        size = recorder.bytes_written
+        size_text = f"{size / 1e6:.1f} MB" if size >= 1e6 else f"{size / 1e3:.0f} kB"
+        text = f"● {recorder.path.name}  {elapsed // 60:02d}:{elapsed % 60:02d}  {size_text}"
+        self.record_label.setText(f"<span style='color:#e8514a'>{text}</span>")
+        self.recording_label.setText("recording" if recorder.error is None else "recording stopped (error)")
+
+    # ==================================================================================
+    # replay
+    # ==================================================================================
+    def open_dialog(self) -> None:
+        paths, _ = QtWidgets.QFileDialog.getOpenFileNames(
+            self, "Open logs", str(Path.home()),
+            "Logs (*.csv *.csv.gz *.txt *.mat *.hdf5 *.h5 *.npz);;All files (*)")
+        if paths:
+            self.open_files(paths)
+
+    def open_files(self, paths) -> None:
+        """Load logs (drop, File → Open, recent, command line): the first is shown; all are listed."""
+        paths = [str(Path(p).expanduser()) for p in paths if str(p)]
+        missing = [p for p in paths if not Path(p).is_file()]
+        for path in missing:
+            self.banner.show_message(f"Cannot open {path}: no such file", "error")
+        paths = [p for p in paths if p not in missing]
+        if not paths:
+            return
+        for path in paths:
+            if path not in self._dropped_logs:
+                self._dropped_logs.append(path)
+                self.log_choice.addItem(Path(path).name, path)
+        self.log_choice.setCurrentIndex(self.log_choice.findData(paths[0]))
+        self.load_log(paths[0])
+
+    def _start_job(self, job, role: str, **context):
+        job.role = role
+        for key, value in context.items():
+            setattr(job, key, value)
+        job.signals.progress.connect(self._on_job_progress)
+        job.signals.finished.connect(self._on_job_finished)
+        job.signals.failed.connect(self._on_job_failed)
+        self._jobs.append(job)
+        job.start()
+        return job
+
+    def load_log(self, path: str) -> None:
+        self.cancel_loading()
+        job = LoadLogJob(path, self.settings.engine, self.settings.zupt)
+        self._load_job = job
+        self._show_progress(0.0, f"reading {Path(path).name}")
+        self._start_job(job, "load", log_path=path)
+
+    def cancel_loading(self) -> None:
+        if self._load_job is not None:
+            self._load_job.cancel()
+            self._load_job = None
+        self._hide_progress()
+
+    def _on_job_progress(self, job, fraction: float, text: str) -> None:
+        if job is self._load_job:
+            self._show_progress(fraction, text)
+
+    def _on_job_finished(self, job, result) -> None:
+        self._forget_job(job)
+        if job.role == "load":
+            self._on_log_loaded(job, result)
+        elif job.role == "reprocess":
+            self._on_reprocessed(job, result)
+        elif job.role == "compare":
+            self._on_compare_done(job, result)
+
+    def _on_job_failed(self, job, message: str) -> None:
+        self._forget_job(job)
+        if job is self._load_job:
+            self._load_job = None
+            self._hide_progress()
+        if job.role == "load":
+            path = job.log_path
+            index = self.log_choice.findData(path)
+            if index >= 0 and (self.loaded is None or str(self.loaded.path) != path):
+                self.log_choice.removeItem(index)
+                self._dropped_logs.remove(path)
+            self.banner.show_message(f"Cannot replay {Path(path).name}: {message}", "error")
+            self.load_failed.emit(message)
+        else:
+            self.banner.show_message(f"Processing failed: {message}", "error")
+
+    def _show_progress(self, fraction: float, text: str) -> None:
+        if fraction < 0:
+            self.progress.setRange(0, 0)
+        else:
+            self.progress.setRange(0, 1000)
+            self.progress.setValue(int(fraction * 1000))
+        self.progress.setFormat(text)
+        self.progress.setToolTip(text)
+        self.progress.show()
+        self.cancel_button.show()
+
+    def _hide_progress(self) -> None:
+        self.progress.hide()
+        self.cancel_button.hide()
+
+    def _on_log_loaded(self, job, loaded: LoadedLog) -> None:
+        if job is not self._load_job:
+            return  # superseded or cancelled
+        self._load_job = None
+        self._hide_progress()
+        self.disconnect_device()
+        self.loaded = loaded
+        self.mode = "replay"
+        self._position_origin_enu = np.zeros(3)
+        self.settings.add_recent_file(loaded.path)
+        self._fill_recent_menu()
+        self._fill_device_box()
+        if self.banner.kind == "info":
+            self.banner.hide()
+        self.clock.load(loaded.results.time_s if len(loaded.results) else loaded.block.time_s)
+        self.clock.speed = self.settings.playback_speed
+        self.clock.loop = self.settings.loop_playback
+        self.transport.set_range(self.clock.start_s, self.clock.stop_s)
+        self.transport_dock.setEnabled(True)
+        self.export_csv_action.setEnabled(True)
+        self.scene.set_compare_trail(None)
+        self.compare_choice.setCurrentIndex(0)
+        self._show_full_log()
+        self.plots.show_cursor(True)
+        self.plots.set_x_window(self.clock.start_s, min(self.clock.stop_s, self.clock.start_s + self.settings.plot_window_s))
+        self._show_replay_position(force=True)
+        self.setWindowTitle(f"imuscope — {loaded.path.name}")
+        self._update_status()
+        self.log_loaded.emit(loaded)
+
+    def _leave_replay(self) -> None:
+        if self.mode != "replay":
+            return
+        self.clock.playing = False
+        self.loaded = None
+        self.mode = "idle"
+        self.transport_dock.setEnabled(False)
+        self.export_csv_action.setEnabled(False)
+        self.scene.set_compare_trail(None)
+        self.setWindowTitle("imuscope")
+
+    def _forget_job(self, job) -> None:
+        job.join(2.0)
+        if job in self._jobs:
+            self._jobs.remove(job)
+
+    def _show_full_log(self) -> None:
+        loaded = self.loaded
+        self._replay_columns = display_columns(loaded.block, loaded.results)
+        pos = np.asarray(loaded.results.pos_m, dtype=float) - self._position_origin_enu
+        for i, axis in enumerate("xyz"):
+            self._replay_columns[f"pos_m_{axis}"] = pos[:, i]
+        self._replay_pos = pos
+        self.plots.set_data(loaded.block.time_s, self._replay_columns.__getitem__)
+        self._last_shown_position = None
+
+    def _show_replay_position(self, force: bool = False) -> None:
+        loaded = self.loaded
+        if loaded is None:
+            return
+        position = self.clock.position_s
+        if not force and self._last_shown_position == position:
+            return
+        self._last_shown_position = position
+        index = self.clock.index()
+        results, block = loaded.results, loaded.block
+        self.scene.set_pose(results.quat[index], self._replay_pos[index])
+        acc = block.acc_g[index] if block.acc_valid[index] else None
+        valid_mag = np.flatnonzero(block.mag_valid[: index + 1])
+        mag = block.mag_gauss[valid_mag[-1]] if len(valid_mag) else None
+        self.scene.set_vectors(acc, mag, results.vel_mps[index])
+        self.scene.set_trail(results.time_s, self._replay_pos, self.settings.trail_s, position)
+        self.plots.set_cursor(position)
+        if self.clock.playing or force:
+            self.plots.keep_cursor_visible()
+            now = time.monotonic()
+            if force or now - self._last_y_fit >= Y_FIT_INTERVAL_S:
+                self._last_y_fit = now
+                start, stop = self.plots.x_window()
+                self.plots.fit_y_ranges(block.time_s, self._replay_columns.__getitem__, start, stop)
+        self.transport.show_position(position, self.clock.playing)
+
+    def toggle_play(self) -> None:
+        if self.mode != "replay":
+            return
+        if not self.clock.playing and self.clock.position_s >= self.clock.stop_s:
+            self.clock.seek(self.clock.start_s)  # play again from the start
+        self.clock.playing = not self.clock.playing
+        self._last_frame_wall = time.monotonic()
+        self._show_replay_position(force=True)
+
+    def step(self, samples: int) -> None:
+        if self.mode != "replay":
+            return
+        self.clock.step(samples)
+        self._show_replay_position(force=True)
+
+    def seek(self, time_s: float) -> None:
+        if self.mode != "replay":
+            return
+        self.clock.seek(time_s)
+        self._show_replay_position(force=True)
+
+    def _on_cursor_dragged(self, time_s: float) -> None:
+        if self.mode != "replay":
+            return
+        self.clock.seek(time_s)
+        self._show_replay_position()
+
+    def _on_speed(self, speed: float) -> None:
+        self.clock.speed = speed
+        self.settings.playback_speed = speed
+
+    def _on_loop(self, loop: bool) -> None:
+        self.clock.loop = loop
+        self.settings.loop_playback = loop
+
+    def _reprocess(self) -> None:
+        """Engine or ZUPT changed on a loaded log: rerun the pipeline in the background."""
+        if self.loaded is None:
+            return
+        if self._load_job is not None:
+            self._load_job.cancel()
+        job = ProcessJob(self.loaded.block, self.settings.engine, self.settings.zupt)
+        self._load_job = job
+        self._show_progress(-1.0, f"processing with {self.settings.engine}")
+        self._start_job(job, "reprocess", loaded=self.loaded)
+
+    def _on_reprocessed(self, job, results) -> None:
+        if job is not self._load_job or job.loaded is not self.loaded:
+            return
+        self._load_job = None
+        self._hide_progress()
+        loaded = self.loaded
+        loaded.results, loaded.engine, loaded.zupt = results, job.engine, job.zupt
+        self._show_full_log()
+        self._show_replay_position(force=True)
+        self._update_status()
+
+    def _on_compare_engine(self, index: int) -> None:
+        engine = self.compare_choice.itemData(index)
+        if not engine or self.loaded is None:
+            self.scene.set_compare_trail(None)
+            return
+        cached = self.loaded.compare_results.get(engine)
+        if cached is not None:
+            self.scene.set_compare_trail(np.asarray(cached.pos_m) - self._position_origin_enu)
+            return
+        self._start_job(ProcessJob(self.loaded.block, engine, self.settings.zupt), "compare", loaded=self.loaded)
+
+    def _on_compare_done(self, job, results) -> None:
+        job.loaded.compare_results[job.engine] = results
+        if job.loaded is self.loaded and self.compare_choice.currentData() == job.engine:
+            self.scene.set_compare_trail(np.asarray(results.pos_m) - self._position_origin_enu)
+
+    # --- export ----------------------------------------------------------------------------
+    def _save_path(self, title: str, suggestion: str, pattern: str) -> str:
+        path, _ = QtWidgets.QFileDialog.getSaveFileName(self, title, str(Path.home() / suggestion), pattern)
+        return path
+
+    def export_results_csv(self, path: str | None = None) -> Path | None:
+        """Write the loaded log's results in the results-CSV layout of interfaces.md."""
+        if self.loaded is None:
+            return None
+        path = path or self._save_path("Export results", f"{self.loaded.path.stem}-results.csv", "CSV (*.csv)")
+        if not path:
+            return None
+        columns = self.loaded.results.fixed_columns()
+        formats = ["%.6f"] + ["%.8f"] * 4 + ["%.6f"] * 9 + ["%d"]
+        try:
+            np.savetxt(path, columns, delimiter=",", fmt=formats, header=",".join(RESULT_COLUMNS), comments="")
+        except OSError as exc:
+            self.banner.show_message(f"Cannot write {path}: {exc.strerror or exc}", "error")
+            return None
+        return Path(path)
+
+    def export_scene_png(self, path: str | None = None) -> Path | None:
+        path = path or self._save_path("Export 3D view", "imuscope-3d.png", "PNG (*.png)")
+        if not path:
+            return None
+        if not self.scene.grabFramebuffer().save(path):
+            self.banner.show_message(f"Cannot write {path}", "error")
+            return None
+        return Path(path)
+
+    def export_plots_png(self, path: str | None = None) -> Path | None:
+        path = path or self._save_path("Export plots", "imuscope-plots.png", "PNG (*.png)")
+        if not path:
+            return None
+        if not self.plots.grab().save(path):
+            self.banner.show_message(f"Cannot write {path}", "error")
+            return None
+        return Path(path)
+
+    # ==================================================================================
+    # settings-driven changes
+    # ==================================================================================
+    def _on_engine_chosen(self, index: int) -> None:
+        self.settings.engine = self.engine_box.itemData(index)
+        if self.mode == "live":
+            self.pipeline = self._new_live_pipeline()
+        elif self.mode == "replay":
+            self._reprocess()
+
+    def _on_zupt_toggled(self, checked: bool) -> None:
+        self.settings.zupt = bool(checked)
+        if self.mode == "live":
+            self.pipeline = self._new_live_pipeline()
+        elif self.mode == "replay":
+            self._reprocess()
+
+    def _on_interval_chosen(self, index: int) -> None:
+        interval_ms = float(self.interval_box.itemData(index))
+        self.settings.data_interval_ms = interval_ms
+        if self.live is not None:
+            try:
+                self.live.device.set_data_interval_ms(interval_ms)
+            except (ImuscopeError, ValueError) as exc:
+                self.banner.show_message(f"Cannot set the data interval: {exc}", "error")
+
+    def _on_follow_toggled(self, checked: bool) -> None:
+        self.settings.follow_device = bool(checked)
+        self.scene.follow_device = bool(checked)
+
+    def set_plot_window(self, seconds: float) -> None:
+        self.settings.plot_window_s = float(seconds)
+        if self.mode == "live" and self.live is not None:
+            self._make_buffers(1000.0 / max(self.live.device.info.sample_interval_ms, 1.0))
+        elif self.mode == "replay":
+            start, _ = self.plots.x_window()
+            self.plots.set_x_window(start, start + seconds)
+
+    def set_trail_length(self, seconds: float) -> None:
+        self.settings.trail_s = float(seconds)
+        if self.mode == "live" and self.live is not None:
+            self._make_buffers(1000.0 / max(self.live.device.info.sample_interval_ms, 1.0))
+        else:
+            self._show_replay_position(force=True)
+
+    def _fill_recent_menu(self) -> None:
+        self.recent_menu.clear()
+        for path in self.settings.recent_files:
+            action = self.recent_menu.addAction(path)
+            action.triggered.connect(lambda checked=False, p=path: self.open_files([p]))
+        self.recent_menu.setEnabled(bool(self.settings.recent_files))
+
+    def _open_wizard(self, function) -> None:
+        if function is None:
+            return
+        source = self.live.ring if self.live is not None else (self.loaded.block if self.loaded else None)
+        device = self.live.device if self.live is not None else None
+        try:
+            function(self, source, device=device)
+        except Exception as exc:
+            self.banner.show_message(f"Calibration wizard failed: {exc}", "error")
+
+    def _about(self) -> None:
+        QtWidgets.QMessageBox.about(self, "About imuscope",
+                                    f"imuscope {__version__}\nPhidgetSpatial 3/3/3 1056 viewer, recorder and replay.")
+
+    # ==================================================================================
+    # frames and status
+    # ==================================================================================
+    def _on_frame(self) -> None:
+        now = time.monotonic()
+        wall_dt = now - self._last_frame_wall
+        self._last_frame_wall = now
+        if self.mode == "live":
+            self._live_frame()
+        elif self.mode == "replay" and self.clock.playing:
+            self.clock.advance(wall_dt)
+            self._show_replay_position()
+        # Keep the GL view drawing at display rate even when nothing moved (orbiting camera).
+        self.scene.update()
+
+    def _on_frame_swapped(self) -> None:
+        now = time.monotonic()
+        self.stats.frame(now)
+        if self._pending_arrival is not None:
+            self.stats.delays_s.append(now - self._pending_arrival)
+            self._pending_arrival = None
+
+    def _update_status(self) -> None:
+        self.fps_label.setText(f"{self.stats.fps():.0f} fps")
+        self._update_pipeline_label()
+        if self.mode == "live" and self.live is not None:
+            info = self.live.device.info
+            counters = self.live.device.counters
+            self.device_label.setText(f"{info.name} · serial {info.serial or '?'}")
+            rate = self.live.update_rate()
+            self.rate_label.setText(f"{rate:.0f} / {self.live.nominal_rate_hz:.0f} Hz")
+            self.counters_label.setText(f"lost {counters.lost_samples} · late {counters.late_packets}"
+                                        f" · bad {counters.bad_packets}")
+            self._update_record_label()
+            reader = self.live.reader
+            if reader.error is not None:
+                self.banner.show_message(f"Device stopped: {reader.error}", "error")
+                self.disconnect_device()
+            elif reader.finished.is_set():
+                self.statusBar().showMessage("The device stream ended.", 5000)
+                self.disconnect_device()
+        elif self.mode == "replay" and self.loaded is not None:
+            header = self.loaded.header
+            self.device_label.setText(f"replay: {self.loaded.path.name} · "
+                                      f"{header.get('device', 'unknown device')} · serial {header.get('serial', '?')}")
+            n = len(self.loaded.block)
+            self.rate_label.setText(f"{n:,} samples")
+            self.counters_label.setText(f"engine {self.loaded.engine}{'' if self.loaded.zupt else ', no ZUPT'}")
+            self.recording_label.setText("not recording")
+        else:
+            self.device_label.setText("no device")
+            self.rate_label.setText("")
+            self.counters_label.setText("")
+
+    def banner_text(self) -> str:
+        """The message currently shown above the 3D view ('' when none) — for users and tests."""
+        return self.banner.text()
+
+    # ==================================================================================
+    # drag and drop, closing
+    # ==================================================================================
+    @staticmethod
+    def _local_paths(mime: QtCore.QMimeData) -> list[str]:
+        if not mime.hasUrls():
+            return []
+        return [url.toLocalFile() for url in mime.urls() if url.isLocalFile()]
+
+    def dragEnterEvent(self, event: QtGui.QDragEnterEvent) -> None:
+        if self._local_paths(event.mimeData()):
+            event.acceptProposedAction()
+        else:
+            event.ignore()
+
+    def dragMoveEvent(self, event: QtGui.QDragMoveEvent) -> None:
+        if self._local_paths(event.mimeData()):
+            event.acceptProposedAction()
+
+    def dropEvent(self, event: QtGui.QDropEvent) -> None:
+        paths = self._local_paths(event.mimeData())
+        if not paths:
+            event.ignore()
+            return
+        files = []
+        for path in paths:
+            folder = Path(path)
+            files.extend(sorted(str(p) for p in folder.iterdir() if p.is_file()) if folder.is_dir() else [path])
+        event.acceptProposedAction()
+        self.open_files(files)
+
+    def save_settings(self) -> None:
+        self.settings.window_geometry_b64 = base64.b64encode(bytes(self.saveGeometry())).decode("ascii")
+        self.settings.window_state_b64 = base64.b64encode(bytes(self.saveState())).decode("ascii")
+        self.settings.shown_first_run_hint = True
+        save_settings(self.settings)
+
+    def shutdown(self) -> None:
+        """Stop timers, the device and every worker (idempotent)."""
+        self.frame_timer.stop()
+        self.status_timer.stop()
+        self.cancel_loading()
+        for job in list(self._jobs):
+            job.cancel()
+        for job in list(self._jobs):
+            job.join(5.0)
+        self._jobs.clear()
+        self.disconnect_device()
+
+    def closeEvent(self, event: QtGui.QCloseEvent) -> None:
+        try:
+            self.save_settings()
+        except OSError as exc:
+            print(f"imuscope: could not save settings: {exc}")
+        self.shutdown()
+        super().closeEvent(event)

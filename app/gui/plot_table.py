@@ -1,0 +1,73 @@
+"""The live plots, described as data: one row per plot (title, unit, channels, colours).
+
+Each channel names a column of the *display frame* (see :mod:`app.gui.display_frame`): a dict of
+name → (N,) arrays computed once per frame from a sample block and its results. Adding a plot is
+adding a row here; the plot panel draws whatever this table says.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+# Colour-blind-friendly x/y/z (+ a fourth and a norm), consistent across every plot and the 3D view.
+X_COLOUR = "#e8514a"
+Y_COLOUR = "#5cb85c"
+Z_COLOUR = "#4a90e2"
+W_COLOUR = "#c0c0c0"
+NORM_COLOUR = "#f0ad4e"
+
+
+@dataclass(frozen=True)
+class Channel:
+    label: str  # legend text
+    column: str  # display-frame column
+    colour: str
+    dashed: bool = False
+
+
+@dataclass(frozen=True)
+class PlotSpec:
+    key: str
+    title: str
+    unit: str
+    channels: tuple[Channel, ...]
+    lanes: bool = False  # flag lanes: each channel is a 0/1 signal drawn in its own band
+
+
+def _xyz(prefix: str, dashed: bool = False, labels=("x", "y", "z")) -> tuple[Channel, ...]:
+    colours = (X_COLOUR, Y_COLOUR, Z_COLOUR)
+    return tuple(Channel(f"{label}", f"{prefix}_{axis}", colour, dashed)
+                 for label, axis, colour in zip(labels, "xyz", colours))
+
+
+PLOTS: tuple[PlotSpec, ...] = (
+    PlotSpec("acc", "Accelerometer", "g", _xyz("acc_g")),
+    PlotSpec("gyro", "Gyroscope", "°/s", _xyz("gyro_dps")),
+    PlotSpec("mag", "Compass (raw dashed, corrected solid)", "G",
+             _xyz("mag_raw_gauss", dashed=True, labels=("x raw", "y raw", "z raw"))
+             + _xyz("mag_gauss") + (Channel("|B|", "mag_norm_gauss", NORM_COLOUR),)),
+    PlotSpec("euler", "Attitude (Euler ZYX)", "°",
+             (Channel("roll", "roll_deg", X_COLOUR), Channel("pitch", "pitch_deg", Y_COLOUR),
+              Channel("yaw", "yaw_deg", Z_COLOUR))),
+    PlotSpec("quat", "Attitude (quaternion, sensor→ENU)", "",
+             (Channel("w", "qw", W_COLOUR), Channel("x", "qx", X_COLOUR), Channel("y", "qy", Y_COLOUR),
+              Channel("z", "qz", Z_COLOUR))),
+    PlotSpec("lin_acc", "Linear acceleration (ENU)", "m/s²", _xyz("lin_acc_mps2", labels=("E", "N", "U"))),
+    PlotSpec("vel", "Velocity (ENU)", "m/s", _xyz("vel_mps", labels=("E", "N", "U"))),
+    PlotSpec("pos", "Position (ENU)", "m", _xyz("pos_m", labels=("E", "N", "U"))),
+    PlotSpec("flags", "Flags", "", (
+        Channel("stationary", "flag_stationary", "#5cb85c"),
+        Channel("mag disturbed", "flag_mag_disturbed", "#f0ad4e"),
+        Channel("compass dropout", "flag_mag_dropout", "#9b59b6"),
+        Channel("saturated", "flag_saturated", "#e8514a"),
+    ), lanes=True),
+)
+
+
+def all_columns() -> tuple[str, ...]:
+    """Every display-frame column some plot shows, in table order, without repeats."""
+    seen: dict[str, None] = {}
+    for spec in PLOTS:
+        for channel in spec.channels:
+            seen.setdefault(channel.column, None)
+    return tuple(seen)

@@ -1,0 +1,302 @@
+"""The 3D view: the board, its sensor axes, the ground, a compass rose, field vectors and the path.
+
+Drawn in OpenGL's native frame (x right, y up, z towards the viewer, depth along −z). Every world
+(ENU) position or direction goes through :func:`core.frames.enu_to_gl` / ``ENU_TO_GL`` — the one
+mapping of interfaces.md; nothing here converts frames by hand. The scene is built once in
+``__init__``; a frame only changes item transforms and line data.
+
+pyqtgraph's stock camera orbits about GL +z (a z-up world); ours is y-up, so :class:`YUpGLView`
+replaces the view matrix: azimuth turns about GL +y, elevation tilts towards +y.
+"""
+
+from __future__ import annotations
+
+from math import cos, radians, sin, tan
+
+import numpy as np
+import pyqtgraph.opengl as gl
+from pyqtgraph.Qt import QtGui
+
+from core.frames import ENU_TO_GL, enu_to_gl, quat_rotate, quat_to_matrix
+from app.gui.plot_table import X_COLOUR, Y_COLOUR, Z_COLOUR
+
+BOARD_SIZE_M = np.array([0.40, 0.32, 0.05])  # drawn size (exaggerated so it reads at room scale)
+AXIS_LENGTH_M = 0.38
+VECTOR_LENGTH_M = 0.6  # gravity / field arrows, unit vectors drawn this long
+VELOCITY_SCALE_S = 0.5  # velocity arrow length = speed × this
+COMPASS_RADIUS_M = 1.5
+GRID_SIZE_M = 10.0
+MAX_TRAIL_POINTS = 3000
+
+DEFAULT_CAMERA = {"distance": 3.2, "elevation": 28.0, "azimuth": -35.0}
+
+
+def _rgba(hex_colour: str, alpha: float = 1.0) -> tuple[float, float, float, float]:
+    colour = QtGui.QColor(hex_colour)
+    return (colour.redF(), colour.greenF(), colour.blueF(), alpha)
+
+
+def _qmatrix(matrix4: np.ndarray) -> QtGui.QMatrix4x4:
+    return QtGui.QMatrix4x4(*np.asarray(matrix4, dtype=float).reshape(-1).tolist())
+
+
+def enu_to_gl_matrix4() -> np.ndarray:
+    """ENU_TO_GL as a 4×4 homogeneous transform."""
+    matrix = np.eye(4)
+    matrix[:3, :3] = ENU_TO_GL
+    return matrix
+
+
+def board_gl_matrix(quat_sensor_to_enu, position_enu_m=(0.0, 0.0, 0.0)) -> np.ndarray:
+    """4×4 taking board (sensor-frame) points to GL: ENU_TO_GL · [R(q) | p]."""
+    pose = np.eye(4)
+    pose[:3, :3] = quat_to_matrix(np.asarray(quat_sensor_to_enu, dtype=float))
+    pose[:3, 3] = np.asarray(position_enu_m, dtype=float)
+    return enu_to_gl_matrix4() @ pose
+
+
+class YUpGLView(gl.GLViewWidget):
+    """GLViewWidget whose orbit camera keeps GL +y (world Up) up on screen."""
+
+    def reset(self):
+        super().reset()
+        self.opts.update(DEFAULT_CAMERA)
+
+    def viewMatrix(self):
+        transform = QtGui.QMatrix4x4()
+        transform.translate(0.0, 0.0, -self.opts["distance"])
+        transform.rotate(self.opts["elevation"], 1, 0, 0)
+        transform.rotate(-self.opts["azimuth"], 0, 1, 0)
+        centre = self.opts["center"]
+        transform.translate(-centre.x(), -centre.y(), -centre.z())
+        return transform
+
+    def cameraPosition(self):
+        centre = self.opts["center"]
+        distance = self.opts["distance"]
+        elevation, azimuth = radians(self.opts["elevation"]), radians(self.opts["azimuth"])
+        return QtGui.QVector3D(centre.x() + distance * cos(elevation) * sin(azimuth),
+                               centre.y() + distance * sin(elevation),
+                               centre.z() + distance * cos(elevation) * cos(azimuth))
+
+    def orbit(self, azim, elev):
+        self.opts["azimuth"] += azim
+        self.opts["elevation"] = float(np.clip(self.opts["elevation"] + elev, -90.0, 90.0))
+        self.update()
+
+    def pan(self, dx, dy, dz, relative="global"):
+        if relative == "global":
+            self.opts["center"] += QtGui.QVector3D(dx, dy, dz)
+        else:
+            # Screen right/up in world GL coordinates: rows of the view rotation.
+            view = np.array(self.viewMatrix().data()).reshape(4, 4).T[:3, :3]
+            right, up = view[0], view[1]
+            scale = self.opts["distance"] * 2.0 * tan(0.5 * radians(self.opts["fov"])) / max(self.width(), 1)
+            shift = scale * (-dx * right + dy * up) + scale * dz * view[2]
+            self.opts["center"] += QtGui.QVector3D(*shift.tolist())
+        self.update()
+
+
+def _box_mesh(size: np.ndarray) -> gl.MeshData:
+    """A box centred on the origin with one colour per face (top +z is the PCB's component side)."""
+    hx, hy, hz = size / 2.0
+    corners = np.array([[sx * hx, sy * hy, sz * hz] for sz in (-1, 1) for sy in (-1, 1) for sx in (-1, 1)])
+    # corner index = (sz>0)*4 + (sy>0)*2 + (sx>0)
+    quads = {
+        "top": (4, 5, 7, 6), "bottom": (0, 2, 3, 1),
+        "+x": (1, 3, 7, 5), "-x": (0, 4, 6, 2), "+y": (2, 6, 7, 3), "-y": (0, 1, 5, 4),
+    }
+    colours = {"top": (0.10, 0.55, 0.25, 1.0), "bottom": (0.12, 0.20, 0.15, 1.0),
+               "+x": (0.75, 0.30, 0.28, 1.0), "-x": (0.45, 0.45, 0.45, 1.0),
+               "+y": (0.35, 0.65, 0.35, 1.0), "-y": (0.45, 0.45, 0.45, 1.0)}
+    faces, face_colours = [], []
+    for name, (a, b, c, d) in quads.items():
+        faces += [(a, b, c), (a, c, d)]
+        face_colours += [colours[name], colours[name]]
+    return gl.MeshData(vertexes=corners, faces=np.array(faces), faceColors=np.array(face_colours))
+
+
+class Scene3D(YUpGLView):
+    """The 3D view. Feed it with :meth:`set_pose`, :meth:`set_vectors`, :meth:`set_trail`."""
+
+    def __init__(self, parent=None):
+        super().__init__(parent)
+        self.setBackgroundColor((24, 26, 30))
+        self.follow_device = True
+        self._board_position_enu = np.zeros(3)
+        self._build_world()
+        self._build_board()
+        self._build_vectors()
+        self._build_trails()
+
+    # --- construction (once) ---------------------------------------------------------------
+    def _build_world(self) -> None:
+        self.grid = gl.GLGridItem(color=(255, 255, 255, 40))
+        self.grid.setSize(GRID_SIZE_M, GRID_SIZE_M)
+        self.grid.setSpacing(0.5, 0.5)
+        self.grid.setTransform(_qmatrix(enu_to_gl_matrix4()))  # its local xy plane is the ENU ground
+        self.addItem(self.grid)
+
+        radius = COMPASS_RADIUS_M
+        angles = np.linspace(0, 2 * np.pi, 73)
+        circle_enu = np.column_stack([radius * np.cos(angles), radius * np.sin(angles), np.zeros_like(angles)])
+        self.compass_circle = gl.GLLinePlotItem(pos=enu_to_gl(circle_enu), color=(0.8, 0.8, 0.8, 0.35),
+                                                width=1.0, glOptions="translucent")
+        self.addItem(self.compass_circle)
+        cross_enu = np.array([[0, -radius, 0], [0, radius, 0], [-radius, 0, 0], [radius, 0, 0]], dtype=float)
+        self.compass_cross = gl.GLLinePlotItem(pos=enu_to_gl(cross_enu), mode="lines", width=1.0,
+                                               color=(0.8, 0.8, 0.8, 0.35), glOptions="translucent")
+        self.addItem(self.compass_cross)
+        north_enu = np.array([[0, radius * 0.75, 0], [0, radius, 0]], dtype=float)
+        self.compass_north = gl.GLLinePlotItem(pos=enu_to_gl(north_enu), width=3.0, color=_rgba("#e8514a"))
+        self.addItem(self.compass_north)
+        font = QtGui.QFont("Sans Serif", 12)
+        font.setBold(True)
+        self.compass_labels = {}
+        for label, direction in (("N", (0, 1, 0)), ("E", (1, 0, 0)), ("S", (0, -1, 0)), ("W", (-1, 0, 0))):
+            position = enu_to_gl(np.array(direction, dtype=float) * radius * 1.1)
+            colour = (232, 81, 74) if label == "N" else (210, 210, 210)
+            item = gl.GLTextItem(pos=position, text=label, color=colour, font=font)
+            self.compass_labels[label] = item
+            self.addItem(item)
+
+    def _build_board(self) -> None:
+        self.board = gl.GLMeshItem(meshdata=_box_mesh(BOARD_SIZE_M), smooth=False, shader=None,
+                                   glOptions="opaque")
+        self.addItem(self.board)
+        # Axes and labels are children: they inherit the board transform (sensor frame).
+        axes = np.array([[0, 0, 0], [AXIS_LENGTH_M, 0, 0], [0, 0, 0], [0, AXIS_LENGTH_M, 0],
+                         [0, 0, 0], [0, 0, AXIS_LENGTH_M]], dtype=float)
+        colours = np.array([_rgba(X_COLOUR)] * 2 + [_rgba(Y_COLOUR)] * 2 + [_rgba(Z_COLOUR)] * 2)
+        self.board_axes = gl.GLLinePlotItem(pos=axes, color=colours, mode="lines", width=4.0,
+                                            glOptions="opaque")
+        self.board_axes.setParentItem(self.board)
+        self.axis_tips = {}
+        font = QtGui.QFont("Sans Serif", 11)
+        font.setBold(True)
+        for i, (label, colour) in enumerate((("x", X_COLOUR), ("y", Y_COLOUR), ("z", Z_COLOUR))):
+            tip = np.zeros(3)
+            tip[i] = AXIS_LENGTH_M * 1.12
+            item = gl.GLTextItem(pos=tip, text=label, color=QtGui.QColor(colour), font=font)
+            item.setParentItem(self.board)
+            self.axis_tips[label] = item
+        self.set_pose(np.array([1.0, 0.0, 0.0, 0.0]), np.zeros(3))
+
+    def _build_vectors(self) -> None:
+        self.gravity_arrow = gl.GLLinePlotItem(pos=np.zeros((2, 3)), color=_rgba("#f5f5f5", 0.9), width=2.5,
+                                               glOptions="translucent")
+        self.field_arrow = gl.GLLinePlotItem(pos=np.zeros((2, 3)), color=_rgba("#c678dd", 0.9), width=2.5,
+                                             glOptions="translucent")
+        self.velocity_arrow = gl.GLLinePlotItem(pos=np.zeros((6, 3)), mode="lines", color=_rgba("#f0ad4e"),
+                                                width=3.0, glOptions="translucent")
+        for item in (self.gravity_arrow, self.field_arrow, self.velocity_arrow):
+            self.addItem(item)
+
+    def _build_trails(self) -> None:
+        self.trail = gl.GLLinePlotItem(pos=np.zeros((2, 3)), color=(0.3, 0.8, 1.0, 0.0), width=2.0,
+                                       glOptions="translucent")
+        self.addItem(self.trail)
+        # A second engine's trajectory, side by side (replay comparison).
+        self.trail_compare = gl.GLLinePlotItem(pos=np.zeros((2, 3)), color=_rgba("#ff79c6", 0.8), width=1.5,
+                                               glOptions="translucent")
+        self.trail_compare.setVisible(False)
+        self.addItem(self.trail_compare)
+
+    # --- per frame -------------------------------------------------------------------------
+    def set_pose(self, quat_sensor_to_enu: np.ndarray, position_enu_m: np.ndarray) -> None:
+        """Place the board: attitude sensor→ENU (w-first) and position in ENU metres."""
+        quat = np.asarray(quat_sensor_to_enu, dtype=float)
+        if not np.all(np.isfinite(quat)) or np.linalg.norm(quat) < 1e-9:
+            quat = np.array([1.0, 0.0, 0.0, 0.0])
+        position = np.asarray(position_enu_m, dtype=float)
+        if not np.all(np.isfinite(position)):
+            position = np.zeros(3)
+        self._quat = quat
+        self._board_position_enu = position
+        self.board.setTransform(_qmatrix(board_gl_matrix(quat, position)))
+        if self.follow_device:
+            self.opts["center"] = QtGui.QVector3D(*enu_to_gl(position).tolist())
+        self.update()
+
+    def set_vectors(self, acc_g: np.ndarray | None, mag_gauss: np.ndarray | None,
+                    vel_enu_mps: np.ndarray | None) -> None:
+        """Measured gravity (−specific force) and magnetic field, rotated into the world by the
+        current attitude, and the velocity arrow; each drawn from the board's centre."""
+        origin = self._board_position_enu
+
+        def segment(direction_sensor, item):
+            if direction_sensor is None or not np.all(np.isfinite(direction_sensor)) \
+                    or np.linalg.norm(direction_sensor) < 1e-9:
+                item.setVisible(False)
+                return
+            world = quat_rotate(self._quat, np.asarray(direction_sensor, dtype=float))
+            world = world / np.linalg.norm(world) * VECTOR_LENGTH_M
+            item.setData(pos=enu_to_gl(np.array([origin, origin + world])))
+            item.setVisible(True)
+
+        segment(None if acc_g is None else -np.asarray(acc_g, dtype=float), self.gravity_arrow)
+        segment(mag_gauss, self.field_arrow)
+        if vel_enu_mps is None or not np.all(np.isfinite(vel_enu_mps)) or np.linalg.norm(vel_enu_mps) < 1e-3:
+            self.velocity_arrow.setVisible(False)
+        else:
+            tip = origin + np.asarray(vel_enu_mps, dtype=float) * VELOCITY_SCALE_S
+            shaft = tip - origin
+            length = np.linalg.norm(shaft)
+            back = -shaft / length * min(0.08, 0.4 * length)
+            side = np.cross(shaft / length, [0.0, 0.0, 1.0])
+            if np.linalg.norm(side) < 1e-6:
+                side = np.array([1.0, 0.0, 0.0])
+            side = side / np.linalg.norm(side) * np.linalg.norm(back) * 0.6
+            points = np.array([origin, tip, tip, tip + back + side, tip, tip + back - side])
+            self.velocity_arrow.setData(pos=enu_to_gl(points))
+            self.velocity_arrow.setVisible(True)
+
+    def set_trail(self, time_s: np.ndarray, pos_enu_m: np.ndarray, tail_s: float, now_s: float | None = None) -> None:
+        """The trajectory up to ``now_s``, fading out over the last ``tail_s`` seconds."""
+        time_s = np.asarray(time_s, dtype=float)
+        pos = np.asarray(pos_enu_m, dtype=float)
+        if now_s is None:
+            now_s = time_s[-1] if len(time_s) else 0.0
+        lo = int(np.searchsorted(time_s, now_s - tail_s, side="left"))
+        hi = int(np.searchsorted(time_s, now_s, side="right"))
+        time_s, pos = time_s[lo:hi], pos[lo:hi]
+        keep = np.all(np.isfinite(pos), axis=1)
+        time_s, pos = time_s[keep], pos[keep]
+        if len(time_s) < 2:
+            self.trail.setVisible(False)
+            return
+        if len(time_s) > MAX_TRAIL_POINTS:
+            step = int(np.ceil(len(time_s) / MAX_TRAIL_POINTS))
+            index = np.r_[np.arange(0, len(time_s) - 1, step), len(time_s) - 1]
+            time_s, pos = time_s[index], pos[index]
+        age = np.clip((now_s - time_s) / max(tail_s, 1e-6), 0.0, 1.0)
+        colours = np.empty((len(time_s), 4))
+        colours[:, :3] = (0.30, 0.80, 1.00)
+        colours[:, 3] = 0.95 * (1.0 - age) ** 1.5
+        self.trail.setData(pos=enu_to_gl(pos), color=colours)
+        self.trail.setVisible(True)
+
+    def set_compare_trail(self, pos_enu_m: np.ndarray | None) -> None:
+        """A second engine's whole trajectory (None hides it)."""
+        if pos_enu_m is None or len(pos_enu_m) < 2:
+            self.trail_compare.setVisible(False)
+            return
+        pos = np.asarray(pos_enu_m, dtype=float)
+        pos = pos[np.all(np.isfinite(pos), axis=1)]
+        if len(pos) > MAX_TRAIL_POINTS:
+            pos = pos[:: int(np.ceil(len(pos) / MAX_TRAIL_POINTS))]
+        self.trail_compare.setData(pos=enu_to_gl(pos))
+        self.trail_compare.setVisible(len(pos) >= 2)
+
+    def reset_view(self) -> None:
+        self.opts.update(DEFAULT_CAMERA)
+        self.opts["center"] = QtGui.QVector3D(*enu_to_gl(self._board_position_enu).tolist())
+        self.update()
+
+    def project_enu(self, point_enu: np.ndarray) -> tuple[float, float]:
+        """Widget pixel (x right, y down) where a world ENU point is drawn."""
+        gl_point = enu_to_gl(np.asarray(point_enu, dtype=float))
+        region = self.getViewport()
+        mvp = self.projectionMatrix(region, region) * self.viewMatrix()
+        ndc = mvp.map(QtGui.QVector3D(*gl_point.tolist()))
+        return ((ndc.x() + 1.0) * 0.5 * self.width(), (1.0 - ndc.y()) * 0.5 * self.height())

@@ -1,0 +1,163 @@
+"""Background work for replay: reading a log and running the offline pipeline on it.
+
+Runs in a Python thread so the window never freezes; results come back to the GUI thread through
+Qt signals (queued across threads). Cancellation is cooperative: it is checked between chunks
+and the result of a cancelled job is dropped. ``join()`` is always called on close.
+"""
+
+from __future__ import annotations
+
+import threading
+import traceback
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from pyqtgraph.Qt import QtCore
+
+from app.gui import backend
+from core.errors import ImuscopeError, LogFormatError
+from core.results import Results
+from core.samples import SampleBlock
+
+READ_CHUNK_SAMPLES = 50_000
+
+
+@dataclass
+class LoadedLog:
+    path: Path
+    header: dict
+    block: SampleBlock
+    results: Results
+    engine: str
+    zupt: bool
+    compare_results: dict = field(default_factory=dict)  # engine name → Results
+
+
+class _Signals(QtCore.QObject):
+    # Each signal carries the job first, so the window connects bound methods (queued into the
+    # GUI thread) and knows which job spoke.
+    progress = QtCore.Signal(object, float, str)  # job, fraction in [0, 1] (−1: unknown), what
+    finished = QtCore.Signal(object, object)  # job, result
+    failed = QtCore.Signal(object, str)  # job, message
+
+
+class Cancelled(Exception):
+    pass
+
+
+class Job:
+    """One background job; connect to ``signals`` before :meth:`start`."""
+
+    role = ""  # what the window started it for: load, reprocess, compare
+
+    def __init__(self, name: str):
+        self.signals = _Signals()
+        self._cancel = threading.Event()
+        self._thread = threading.Thread(target=self._main, name=f"imuscope-{name}", daemon=False)
+
+    def start(self) -> "Job":
+        self._thread.start()
+        return self
+
+    def cancel(self) -> None:
+        self._cancel.set()
+
+    @property
+    def cancelled(self) -> bool:
+        return self._cancel.is_set()
+
+    def running(self) -> bool:
+        return self._thread.is_alive()
+
+    def join(self, timeout_s: float | None = None) -> None:
+        if self._thread.is_alive():
+            self._thread.join(timeout_s)
+
+    def check(self) -> None:
+        if self._cancel.is_set():
+            raise Cancelled()
+
+    def _main(self) -> None:
+        try:
+            result = self.work()
+        except Cancelled:
+            return
+        except LogFormatError as exc:
+            self.signals.failed.emit(self, str(exc))
+        except ImuscopeError as exc:
+            self.signals.failed.emit(self, str(exc))
+        except OSError as exc:
+            self.signals.failed.emit(self, f"{getattr(exc, 'filename', '') or ''}: {exc.strerror or exc}".lstrip(": "))
+        except Exception as exc:  # a bug: say so plainly, keep the app alive
+            traceback.print_exc()
+            self.signals.failed.emit(self, f"unexpected error: {type(exc).__name__}: {exc}")
+        else:
+            if not self.cancelled:
+                self.signals.finished.emit(self, result)
+
+    def work(self):
+        raise NotImplementedError
+
+
+class LoadLogJob(Job):
+    """Read ``path`` (any supported format) and process it with ``engine``."""
+
+    def __init__(self, path, engine: str, zupt: bool, profile=None):
+        super().__init__("load-log")
+        self.path = Path(path)
+        self.engine = engine
+        self.zupt = zupt
+        self.profile = profile
+
+    def work(self) -> LoadedLog:
+        self.signals.progress.emit(self, 0.0, f"reading {self.path.name}")
+        reader = backend.open_log(self.path)
+        header = dict(getattr(reader, "header", {}) or {})
+        blocks, samples = [], 0
+        total = _total_samples_hint(reader)
+        for chunk in reader.iter_blocks(chunk_samples=READ_CHUNK_SAMPLES):
+            self.check()
+            blocks.append(chunk)
+            samples += len(chunk)
+            fraction = 0.5 * min(samples / total, 1.0) if total else -1.0
+            self.signals.progress.emit(self, fraction, f"reading {self.path.name}: {samples:,} samples")
+        close = getattr(reader, "close", None)
+        if close:
+            close()
+        block = SampleBlock.concat(blocks)
+        if len(block) == 0:
+            raise LogFormatError(self.path, "the log holds no samples")
+        if not block.has_sensor("acc") and not block.has_sensor("gyro"):
+            raise LogFormatError(self.path, "the log has neither accelerometer nor gyroscope readings")
+        self.check()
+        self.signals.progress.emit(self, 0.5, f"processing {len(block):,} samples ({self.engine})")
+        results = backend.process_whole_block(block, self.engine, self.zupt, self.profile,
+                                              progress=lambda f: self.signals.progress.emit(self, 0.5 + 0.5 * f, "processing"))
+        self.check()
+        return LoadedLog(self.path, header, block, results, self.engine, self.zupt)
+
+
+class ProcessJob(Job):
+    """Reprocess an already loaded block (engine or ZUPT changed, or a comparison engine)."""
+
+    def __init__(self, block: SampleBlock, engine: str, zupt: bool, profile=None):
+        super().__init__("process")
+        self.block = block
+        self.engine = engine
+        self.zupt = zupt
+        self.profile = profile
+
+    def work(self) -> Results:
+        self.signals.progress.emit(self, -1.0, f"processing {len(self.block):,} samples ({self.engine})")
+        results = backend.process_whole_block(self.block, self.engine, self.zupt, self.profile,
+                                              progress=lambda f: self.signals.progress.emit(self, f, "processing"))
+        self.check()
+        return results
+
+
+def _total_samples_hint(reader) -> int | None:
+    for name in ("total_samples", "n_samples", "sample_count"):
+        value = getattr(reader, name, None)
+        if isinstance(value, int) and value > 0:
+            return value
+    return None

@@ -1,0 +1,112 @@
+"""The desktop app's settings: typed, described, versioned, stored as JSON in the config folder.
+
+The file is ``settings.json`` in :func:`core.config.config_dir` (``IMUSCOPE_CONFIG_DIR`` moves it;
+the tests always do). Unknown keys are ignored and missing ones take their defaults, so an older
+or newer file never stops the app from starting; a file that is not JSON at all is set aside as
+``settings.json.bad`` and the defaults are used.
+
+Window geometry and dock layout are Qt's own opaque blobs (``QMainWindow.saveGeometry`` /
+``saveState``), kept here as base64 text; this module itself never imports Qt.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import asdict, dataclass, field, fields
+from pathlib import Path
+
+from core.config import config_dir
+
+SETTINGS_VERSION = 1
+SETTINGS_FILE = "settings.json"
+MAX_RECENT_FILES = 10
+
+
+@dataclass
+class Settings:
+    """Everything the app remembers between starts (units in the names)."""
+
+    version: int = SETTINGS_VERSION
+    window_geometry_b64: str = ""  # QMainWindow.saveGeometry(), base64
+    window_state_b64: str = ""  # QMainWindow.saveState(): docks and toolbars, base64
+    plot_window_s: float = 10.0  # live plots show the last this-many seconds
+    trail_s: float = 10.0  # the 3D trajectory's fading tail, seconds
+    engine: str = "default"  # orientation engine name (core.fusion.ENGINES)
+    zupt: bool = True  # zero-velocity updates on
+    follow_device: bool = True  # the 3D camera follows the board
+    data_interval_ms: float = 4.0  # requested device data interval
+    last_device: str = ""  # device URL used last time
+    recent_files: list = field(default_factory=list)  # most recent first, absolute paths
+    record_dir: str = ""  # folder new recordings go to (empty: the home folder)
+    playback_speed: float = 1.0  # replay speed factor; 0 means as fast as possible
+    loop_playback: bool = False
+    shown_first_run_hint: bool = False
+
+    def add_recent_file(self, path) -> None:
+        """Put ``path`` at the top of the recent files (no duplicates, at most MAX_RECENT_FILES)."""
+        path = str(Path(path).resolve())
+        self.recent_files = [path] + [p for p in self.recent_files if p != path]
+        del self.recent_files[MAX_RECENT_FILES:]
+
+
+def settings_path() -> Path:
+    return config_dir() / SETTINGS_FILE
+
+
+def _coerce(name: str, value, default):
+    """Value converted to the type of the default, or the default when it cannot be."""
+    try:
+        if isinstance(default, bool):
+            return bool(value)
+        if isinstance(default, int):
+            return int(value)
+        if isinstance(default, float):
+            return float(value)
+        if isinstance(default, str):
+            return str(value)
+        if isinstance(default, list):
+            return [str(v) for v in value] if isinstance(value, list) else list(default)
+    except (TypeError, ValueError):
+        pass
+    return default
+
+
+def load_settings(path: Path | None = None) -> Settings:
+    """The stored settings, or the defaults when there are none (never raises for a bad file)."""
+    path = settings_path() if path is None else Path(path)
+    defaults = Settings()
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        return defaults
+    except OSError:
+        return defaults
+    try:
+        stored = json.loads(text)
+        if not isinstance(stored, dict):
+            raise ValueError("settings are not a JSON object")
+    except ValueError:
+        # Keep the broken file for the user to look at, start fresh.
+        try:
+            os.replace(path, path.with_name(path.name + ".bad"))
+        except OSError:
+            pass
+        return defaults
+    values = {}
+    for f in fields(Settings):
+        default = getattr(defaults, f.name)
+        if f.name in stored:
+            values[f.name] = _coerce(f.name, stored[f.name], default)
+    values["version"] = SETTINGS_VERSION  # migrated on load; older versions had a subset of keys
+    return Settings(**values)
+
+
+def save_settings(settings: Settings, path: Path | None = None) -> Path:
+    """Write the settings atomically (temp file + rename) and return the path."""
+    path = settings_path() if path is None else Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    temporary = path.with_name(path.name + ".tmp")
+    temporary.write_text(json.dumps(asdict(settings), indent=2, sort_keys=True), encoding="utf-8")
+    os.replace(temporary, path)
+    return path
