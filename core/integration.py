@@ -21,20 +21,35 @@ GRAVITY_ENU_MPS2 = np.array([0.0, 0.0, GRAVITY_MPS2])
 def linear_acceleration_enu(quat: np.ndarray, acc_g: np.ndarray) -> np.ndarray:
     """ENU acceleration without gravity, m/s² (N, 3), from attitudes (N, 4) sensor→ENU and specific
     force in g (N, 3): the specific force rotated into ENU, less standard gravity (up)."""
-    return quat_rotate(quat, acc_g) * GRAVITY_MPS2 - GRAVITY_ENU_MPS2
+    from core.fusion.quat_scan import rotate4
+
+    world = rotate4(np.ascontiguousarray(np.asarray(quat, dtype=float).T), np.ascontiguousarray(np.asarray(acc_g, dtype=float).T))
+    world *= GRAVITY_MPS2
+    world[2] -= GRAVITY_MPS2
+    return np.ascontiguousarray(world.T)
 
 
 def trapezoid_increments(values: np.ndarray, dt_s: np.ndarray, previous: np.ndarray | None) -> np.ndarray:
     """Per-sample increments 0.5·(x[i−1] + x[i])·Δt[i] (N, 3); the first uses ``previous``
     (the sample before the block) or, at the start of a run, contributes nothing."""
     values = np.asarray(values, dtype=float)
-    prev = np.empty_like(values)
-    if len(values):
-        prev[0] = values[0] if previous is None else previous
-        prev[1:] = values[:-1]
-    inc = 0.5 * (prev + values) * np.asarray(dt_s, dtype=float)[:, None]
-    if previous is None and len(values):
-        inc[0] = 0.0
+    inc = np.empty_like(values)
+    if len(values) == 0:
+        return inc
+    np.add(values[1:], values[:-1], out=inc[1:])
+    inc[0] = 0.0 if previous is None else values[0] + previous
+    inc *= (0.5 * np.asarray(dt_s, dtype=float))[:, None]
+    return inc
+
+
+def trapezoid_increments_3n(values_3n: np.ndarray, dt_s: np.ndarray, previous: np.ndarray | None) -> np.ndarray:
+    """:func:`trapezoid_increments` in (3, N) layout (a new array)."""
+    inc = np.empty_like(values_3n)
+    if values_3n.shape[1] == 0:
+        return inc
+    np.add(values_3n[:, 1:], values_3n[:, :-1], out=inc[:, 1:])
+    inc[:, 0] = 0.0 if previous is None else values_3n[:, 0] + previous
+    inc *= 0.5 * np.asarray(dt_s, dtype=float)
     return inc
 
 
@@ -52,11 +67,13 @@ class TrapezoidIntegrator:
     def integrate(self, values: np.ndarray, dt_s: np.ndarray) -> np.ndarray:
         if len(values) == 0:
             return np.zeros((0, 3))
-        inc = trapezoid_increments(values, dt_s, self.last_value)
-        out = self.total + np.cumsum(inc, axis=0)
-        self.total = out[-1].copy()
+        # (3, N) layout: cumulative sums along contiguous rows are several times faster
+        inc = trapezoid_increments_3n(np.ascontiguousarray(np.asarray(values, dtype=float).T), dt_s, self.last_value)
+        np.cumsum(inc, axis=1, out=inc)
+        inc += self.total[:, None]
+        self.total = inc[:, -1].copy()
         self.last_value = np.asarray(values[-1], dtype=float).copy()
-        return out
+        return inc.T
 
     def get_state(self) -> dict:
         return {"total": self.total.tolist(), "last_value": None if self.last_value is None else self.last_value.tolist()}

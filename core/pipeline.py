@@ -20,7 +20,7 @@ from core.fusion.profile import apply_profile, normalize_profile
 from core.integration import TrapezoidIntegrator, linear_acceleration_enu
 from core.results import Results
 from core.samples import SampleBlock
-from core.zupt import CausalZupt, StationaryDetector, ZuptParams, detect_stationary_offline, offline_zupt_velocity
+from core.zupt import CausalZupt, StationaryDetector, ZuptParams, offline_zupt_velocity
 
 
 def _engine(engine, profile, offline: bool) -> Engine:
@@ -47,16 +47,15 @@ def process_block(block: SampleBlock, engine="default", offline: bool = False, z
         return Results.empty()
     eng = _engine(engine, profile_n, offline)
     out = eng.process(block)
-    inputs = InputState(nominal_interval_s(block.time_s)).prepare(block)
-    lin = out.lin_acc_mps2 if out.lin_acc_mps2 is not None else linear_acceleration_enu(out.quat, inputs.acc_g)
     interval = nominal_interval_s(block.time_s)
+    inputs = InputState(interval).prepare(block, need_mag=False)
+    lin = out.lin_acc_mps2 if out.lin_acc_mps2 is not None else linear_acceleration_enu(out.quat, inputs.acc_g)
     params = ZuptParams.from_profile(profile_n)
     if zupt:
+        stationary = StationaryDetector(params, interval).detect(inputs.acc_g, inputs.gyro_dps, interval)
         if offline:
-            stationary = detect_stationary_offline(inputs.acc_g, inputs.gyro_dps, interval, params)
             velocity = offline_zupt_velocity(lin, inputs.time_s, inputs.dt_s, stationary)
         else:
-            stationary = StationaryDetector(params, interval).detect(inputs.acc_g, inputs.gyro_dps, interval)
             velocity = CausalZupt().velocity_from(lin, inputs.dt_s, stationary)
     else:
         stationary = np.zeros(n, bool)
@@ -93,7 +92,7 @@ class LivePipeline:
         if len(block) == 0:
             return Results.empty()
         block = apply_profile(block, self.profile)
-        self._append_pending(self._inputs.prepare(block))
+        self._append_pending(self._inputs.prepare(block, need_mag=False))
         return self._finish_rows(self.engine.update(block))
 
     def flush(self) -> Results:

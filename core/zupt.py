@@ -2,8 +2,9 @@
 
 Detector: a sample is *quiet* when the specific-force magnitude is within ``acc_tolerance_g`` of
 1 g and the angular-rate magnitude is below ``gyro_threshold_dps``; the device is *stationary*
-once ``window_s`` of consecutive quiet samples have been seen (causal, live) — offline, a whole
-run of quiet samples at least ``window_s`` long is stationary from its first sample.
+once ``window_s`` of consecutive quiet samples have been seen. The same causal rule is used
+offline: marking a whole quiet run from its first sample (a non-causal variant we tried) scored
+worse on x-io's walk, because the first quiet samples after a heel strike still carry motion.
 
 - Live (causal): velocity is reset to zero on every stationary sample (:class:`CausalZupt`).
 - Offline: additionally, the velocity accumulated over each motion segment (between two stance
@@ -89,23 +90,6 @@ class StationaryDetector:
         self.window_samples = state["window_samples"]
 
 
-def detect_stationary_offline(acc_g, gyro_dps, sample_interval_s: float, params: ZuptParams | None = None) -> np.ndarray:
-    """Non-causal detector: every sample of a quiet run at least ``window_s`` long."""
-    params = params or ZuptParams()
-    window = max(1, int(round(params.window_s / sample_interval_s)))
-    quiet = quiet_samples(acc_g, gyro_dps, params)
-    if not quiet.any():
-        return quiet
-    padded = np.concatenate([[False], quiet, [False]])
-    edges = np.flatnonzero(np.diff(padded.astype(np.int8)))
-    starts, stops = edges[0::2], edges[1::2]
-    out = np.zeros(len(quiet), bool)
-    for start, stop in zip(starts, stops):
-        if stop - start >= window:
-            out[start:stop] = True
-    return out
-
-
 class CausalZupt:
     """Velocity by the trapezoid rule, reset to zero on stationary samples (live, causal)."""
 
@@ -117,17 +101,22 @@ class CausalZupt:
         n = len(lin_acc_mps2)
         if n == 0:
             return np.zeros((0, 3))
-        from core.integration import trapezoid_increments
+        from core.integration import trapezoid_increments_3n
 
-        inc = trapezoid_increments(lin_acc_mps2, dt_s, self.last_acc)
-        inc[stationary] = 0.0
-        total = np.cumsum(inc, axis=0)
-        idx = np.arange(n)
-        last_reset = np.where(stationary, idx, -1)
+        inc = trapezoid_increments_3n(np.ascontiguousarray(np.asarray(lin_acc_mps2, dtype=float).T), dt_s, self.last_acc)
+        moving = ~np.asarray(stationary, bool)
+        inc *= moving
+        total = np.cumsum(inc, axis=1, out=inc)
+        # velocity = integral since the last reset (or since the block start, plus the carried velocity)
+        last_reset = np.where(moving, -1, np.arange(n))
         np.maximum.accumulate(last_reset, out=last_reset)
-        base = np.where(last_reset[:, None] >= 0, total[np.maximum(last_reset, 0)], -self.velocity)
+        base = np.take(total, np.maximum(last_reset, 0), axis=1)
+        if last_reset[0] < 0:
+            before = last_reset < 0
+            base[:, before] = -self.velocity[:, None]
         velocity = total - base
-        velocity[stationary] = 0.0
+        velocity *= moving
+        velocity = velocity.T
         self.velocity = velocity[-1].copy()
         self.last_acc = np.asarray(lin_acc_mps2[-1], dtype=float).copy()
         return velocity

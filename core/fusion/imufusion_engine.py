@@ -24,8 +24,10 @@ import numpy as np
 from core.fusion.base import Engine, EngineOutput
 from core.fusion.inputs import InputState, nominal_interval_s
 
-GYRO_RANGE_DPS = 400.0
-"""The 1056's gyroscope full scale (±400 °/s): Fusion's angular-rate recovery triggers near it."""
+GYRO_RANGE_DPS = 2000.0
+"""Gyro full scale given to Fusion (its angular-rate recovery triggers near it). The 1056 saturates
+at ±400 °/s, but imuscope marks saturated samples invalid and bridges them before Fusion sees them,
+so the recovery is left to the larger ranges of imported logs (x-io's gait walk reaches 630 °/s)."""
 
 
 class ImufusionEngine(Engine):
@@ -37,10 +39,11 @@ class ImufusionEngine(Engine):
 
     def __init__(self, profile=None, sample_interval_s: float | None = None, gain: float = 0.5,
                  acceleration_rejection_deg: float = 10.0, magnetic_rejection_deg: float = 10.0,
-                 rejection_timeout_s: float = 5.0, bias_threshold_dps: float = 3.0, bias_period_s: float = 3.0):
+                 rejection_timeout_s: float = 5.0, gyroscope_range_dps: float = GYRO_RANGE_DPS, bias_threshold_dps: float = 3.0, bias_period_s: float = 3.0):
         super().__init__(profile, sample_interval_s=sample_interval_s, gain=gain,
                          acceleration_rejection_deg=acceleration_rejection_deg,
                          magnetic_rejection_deg=magnetic_rejection_deg, rejection_timeout_s=rejection_timeout_s,
+                         gyroscope_range_dps=gyroscope_range_dps,
                          bias_threshold_dps=bias_threshold_dps, bias_period_s=bias_period_s)
         self._inputs = InputState(sample_interval_s)
         self._ahrs = None
@@ -56,7 +59,7 @@ class ImufusionEngine(Engine):
         settings.sample_rate = rate_hz
         settings.convention = imufusion.CONVENTION_ENU
         settings.gain = p["gain"]
-        settings.gyroscope_range = GYRO_RANGE_DPS
+        settings.gyroscope_range = p["gyroscope_range_dps"]
         settings.acceleration_rejection = p["acceleration_rejection_deg"]
         settings.magnetic_rejection = p["magnetic_rejection_deg"]
         settings.rejection_timeout = p["rejection_timeout_s"]

@@ -62,15 +62,20 @@ def nominal_interval_s(time_s: np.ndarray, default_s: float = 0.004) -> float:
 
 def _hold_last_valid(values: np.ndarray, valid: np.ndarray, last: np.ndarray | None, fallback: np.ndarray):
     """Replace invalid rows by the last valid row before them (vectorised forward fill)."""
-    out = values.copy()
     n = len(values)
     if valid.all():
-        return out, out[-1].copy() if n else last
+        return values, values[-1].copy() if n else last
     index = np.where(valid, np.arange(n), -1)
     np.maximum.accumulate(index, out=index)
     seed = last if last is not None else (values[valid][0] if valid.any() else fallback)
     filled = np.where(index[:, None] >= 0, values[np.maximum(index, 0)], seed)
     return filled, filled[-1].copy()
+
+
+def rows_finite(values: np.ndarray) -> np.ndarray:
+    """(N,) True where all three components are finite (NaN/inf propagate through the sum;
+    much faster than ``np.all(np.isfinite(v), axis=1)`` on (N, 3))."""
+    return np.isfinite(values[:, 0] + values[:, 1] + values[:, 2])
 
 
 class InputState:
@@ -82,7 +87,7 @@ class InputState:
         self.last_gyro_dps: np.ndarray | None = None
         self.last_acc_g: np.ndarray | None = None
 
-    def prepare(self, block: SampleBlock, gyro_offsets_dps=None) -> EngineInputs:
+    def prepare(self, block: SampleBlock, gyro_offsets_dps=None, need_mag: bool = True) -> EngineInputs:
         t = block.time_s
         if self.nominal_dt_s is None:
             self.nominal_dt_s = nominal_interval_s(t)
@@ -91,14 +96,17 @@ class InputState:
         dt = np.where(np.isfinite(dt), np.maximum(dt, 0.0), self.nominal_dt_s)
         self.last_time_s = float(t[-1])
 
-        gyro_valid = block.gyro_valid & np.all(np.isfinite(block.gyro_dps), axis=1)
-        acc_valid = block.acc_valid & np.all(np.isfinite(block.acc_g), axis=1)
+        gyro_valid = block.gyro_valid & rows_finite(block.gyro_dps)
+        acc_valid = block.acc_valid & rows_finite(block.acc_g)
         gyro, self.last_gyro_dps = _hold_last_valid(block.gyro_dps, gyro_valid, self.last_gyro_dps, np.zeros(3))
         acc, self.last_acc_g = _hold_last_valid(block.acc_g, acc_valid, self.last_acc_g, np.array([0.0, 0.0, 1.0]))
         if gyro_offsets_dps is not None:
             gyro = gyro - np.asarray(gyro_offsets_dps, dtype=float)
-        mag_ok = block.mag_valid & np.all(np.isfinite(block.mag_gauss), axis=1)
-        mag = np.where(mag_ok[:, None], block.mag_gauss, np.nan)
+        if not need_mag:  # the pipeline's own pass needs only Δt, gyro and accelerometer
+            n = len(t)
+            return EngineInputs(t, dt, gyro, acc, np.broadcast_to(np.nan, (n, 3)), np.zeros(n, bool), ~gyro_valid, ~acc_valid)
+        mag_ok = block.mag_valid & rows_finite(block.mag_gauss)
+        mag = block.mag_gauss if mag_ok.all() else np.where(mag_ok[:, None], block.mag_gauss, np.nan)
         return EngineInputs(t, dt, gyro, acc, mag, mag_ok, ~gyro_valid, ~acc_valid)
 
     def to_dict(self) -> dict:

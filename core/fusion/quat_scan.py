@@ -1,8 +1,10 @@
-"""Vectorised cumulative quaternion product: the gyro strapdown integration of a whole block.
+"""Fast quaternion kernels for the vectorised engines, in component-major layout.
 
-``cumulative_product(q0, deltas)[i] = q0 ⊗ deltas[0] ⊗ … ⊗ deltas[i]``, computed by a two-level
-blocked scan (a sequential loop over 64 positions, vectorised over all chunks, then the chunk
-totals recursively), so the Python loop count is O(64 · log₆₄ n) instead of n.
+Arrays here are (4, n) — w, x, y, z rows, each contiguous — because numpy is several times faster
+on contiguous rows than on the columns of an (n, 4) array. ``cumulative_product`` is the gyro
+strapdown integration of a whole block: ``out[:, i] = q0 ⊗ δ_0 ⊗ … ⊗ δ_i``, computed by a blocked
+scan (a loop over the 64 positions of a chunk, vectorised over all chunks, then the chunk totals
+recursively), so the Python loop count is O(64 · log₆₄ n) instead of n.
 """
 
 from __future__ import annotations
@@ -12,52 +14,71 @@ import numpy as np
 CHUNK = 64
 
 
-def _qmul(p, q):
-    pw, px, py, pz = p[..., 0], p[..., 1], p[..., 2], p[..., 3]
-    qw, qx, qy, qz = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
-    out = np.empty(np.broadcast_shapes(p.shape, q.shape))
-    out[..., 0] = pw * qw - px * qx - py * qy - pz * qz
-    out[..., 1] = pw * qx + px * qw + py * qz - pz * qy
-    out[..., 2] = pw * qy - px * qz + py * qw + pz * qx
-    out[..., 3] = pw * qz + px * qy - py * qx + pz * qw
-    return out
+def qmul4(p, q):
+    """Hamilton product of (4, …) arrays (w-first rows), broadcasting."""
+    pw, px, py, pz = p[0], p[1], p[2], p[3]
+    qw, qx, qy, qz = q[0], q[1], q[2], q[3]
+    return np.stack([
+        pw * qw - px * qx - py * qy - pz * qz,
+        pw * qx + px * qw + py * qz - pz * qy,
+        pw * qy - px * qz + py * qw + pz * qx,
+        pw * qz + px * qy - py * qx + pz * qw,
+    ])
 
 
-def cumulative_product(q0: np.ndarray, deltas: np.ndarray) -> np.ndarray:
-    """(n, 4) running products q0 ⊗ δ0 ⊗ … ⊗ δi (w-first), renormalised."""
-    deltas = np.asarray(deltas, dtype=float)
-    n = deltas.shape[0]
-    q0 = np.asarray(q0, dtype=float)
+def normalize4(q):
+    return q / np.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+
+
+def rotate4(q, v):
+    """Rotate (3, n) vectors by (4, n) quaternions (sensor → world): v + 2w(u×v) + 2u×(u×v)."""
+    w, x, y, z = q[0], q[1], q[2], q[3]
+    vx, vy, vz = v[0], v[1], v[2]
+    tx = 2.0 * (y * vz - z * vy)
+    ty = 2.0 * (z * vx - x * vz)
+    tz = 2.0 * (x * vy - y * vx)
+    return np.stack([
+        vx + w * tx + (y * tz - z * ty),
+        vy + w * ty + (z * tx - x * tz),
+        vz + w * tz + (x * ty - y * tx),
+    ])
+
+
+def rotvec_to_quat4(rotvec):
+    """(4, n) quaternions of body rotations given as (3, n) rotation vectors, radians; safe at 0."""
+    angle2 = rotvec[0] * rotvec[0] + rotvec[1] * rotvec[1] + rotvec[2] * rotvec[2]
+    angle = np.sqrt(angle2)
+    half = 0.5 * angle
+    small = angle < 1e-6
+    # sin(a/2)/a → 1/2 − a²/48 for small a (Taylor; exact to double precision below 1e-6)
+    scale = np.where(small, 0.5 - angle2 / 48.0, np.sin(half) / np.where(small, 1.0, angle))
+    return np.concatenate([np.cos(half)[None, :], rotvec * scale])
+
+
+def cumulative_product(q0: np.ndarray, deltas: np.ndarray, normalize: bool = True) -> np.ndarray:
+    """(4, n) running products q0 ⊗ δ0 ⊗ … ⊗ δi of (4, n) deltas; q0 (4,). ``normalize=False``
+    skips the final renormalisation (rounding drift is ~1e-16 per product) when the caller does it."""
+    n = deltas.shape[1]
+    q0 = np.asarray(q0, dtype=float).reshape(4)
     if n == 0:
-        return np.zeros((0, 4))
+        return np.zeros((4, 0))
     if n <= CHUNK:
-        out = np.empty((n, 4))
+        out = np.empty((4, n))
         current = q0
         for i in range(n):
-            current = _qmul(current, deltas[i])
-            out[i] = current
-        return out / np.linalg.norm(out, axis=1, keepdims=True)
+            current = qmul4(current, deltas[:, i])
+            out[:, i] = current
+        return normalize4(out) if normalize else out
     chunks = -(-n // CHUNK)
-    padded = np.zeros((chunks * CHUNK, 4))
-    padded[:, 0] = 1.0
-    padded[:n] = deltas
-    local = padded.reshape(chunks, CHUNK, 4).copy()
+    padded = np.zeros((4, chunks * CHUNK))
+    padded[0] = 1.0
+    padded[:, :n] = deltas
+    # (4, CHUNK, chunks): position-in-chunk major, so each step reads contiguous rows
+    local = np.ascontiguousarray(padded.reshape(4, chunks, CHUNK).transpose(0, 2, 1))
     for k in range(1, CHUNK):
-        local[:, k] = _qmul(local[:, k - 1], local[:, k])
-    totals = local[:, -1]
-    prefix = cumulative_product(q0, totals)
-    starts = np.concatenate([q0[None, :], prefix[:-1]])
-    out = _qmul(starts[:, None, :], local).reshape(-1, 4)[:n]
-    return out / np.linalg.norm(out, axis=1, keepdims=True)
-
-
-def rotvec_to_quat(rotvec: np.ndarray) -> np.ndarray:
-    """(n, 4) quaternions of small body rotations (n, 3), radians; exact, safe at zero."""
-    angle = np.sqrt(np.einsum("ij,ij->i", rotvec, rotvec))
-    half = 0.5 * angle
-    small = angle < 1e-8
-    scale = np.where(small, 0.5 - angle * angle / 48.0, np.sin(half) / np.where(small, 1.0, angle))
-    out = np.empty((rotvec.shape[0], 4))
-    out[:, 0] = np.cos(half)
-    out[:, 1:] = rotvec * scale[:, None]
-    return out
+        local[:, k, :] = qmul4(local[:, k - 1, :], local[:, k, :])
+    prefix = cumulative_product(q0, local[:, -1, :], normalize)
+    starts = np.concatenate([q0[:, None], prefix[:, :-1]], axis=1)
+    out = qmul4(starts[:, None, :], local)  # (4, CHUNK, chunks)
+    out = out.transpose(0, 2, 1).reshape(4, -1)[:, :n]
+    return normalize4(out) if normalize else out

@@ -34,7 +34,7 @@ from core.frames import quat_from_euler_deg, quat_multiply, quat_normalize, quat
 from core.fusion.base import Engine, EngineOutput
 from core.fusion.inputs import InputState
 from core.fusion.profile import compass_latency_samples, normalize_profile
-from core.fusion.quat_scan import _qmul, cumulative_product, rotvec_to_quat
+from core.fusion.quat_scan import cumulative_product, normalize4, qmul4, rotate4, rotvec_to_quat4
 from core.samples import GRAVITY_MPS2, SampleBlock
 
 
@@ -80,13 +80,21 @@ def angles_to_quat(rx, ry, rz) -> np.ndarray:
     return quat_from_euler_deg(np.stack([np.rad2deg(rx), np.rad2deg(ry), yaw_enu], axis=-1))
 
 
-def remove_gravity(acc_g, quat, q0, a0_g) -> np.ndarray:
-    """Report's gravity removal → ENU linear acceleration, m/s² (…, 3).
+def remove_gravity_report(acc_g, quat, q0, a0_g) -> np.ndarray:
+    """Report's gravity removal, step by step → ENU linear acceleration, m/s² (…, 3).
 
-    expected −gravity now: Ap'' = R_Δᵀ(−A0) with R_Δ = R_0ᵀ R_now; linear = A_now + Ap'' (a sum).
+    expected −gravity now: Ap'' = R_Δᵀ(−A0) with R_Δ = R_0ᵀ R_now (in the report's 4×4 form
+    ``[−A0, 0] · M(R_Δ)``, see ``report_matrices``); linear = A_now + Ap'' (a sum), then to ENU.
     """
     ap2 = quat_rotate_inverse(quat, quat_rotate(q0, -np.asarray(a0_g, dtype=float)))
     return quat_rotate(quat, acc_g + ap2) * GRAVITY_MPS2
+
+
+def remove_gravity_fast(acc_g_3n, quat_4n, q0, a0_g) -> np.ndarray:
+    """Same result as :func:`remove_gravity_report` in one rotation, (3, n) layout:
+    R_now·(A + R_Δᵀ(−A0)) = R_now·A − R_0·A0, since R_now R_Δᵀ = R_0."""
+    gravity0 = quat_rotate(q0, np.asarray(a0_g, dtype=float))
+    return (rotate4(quat_4n, acc_g_3n) - gravity0[:, None]) * GRAVITY_MPS2
 
 
 # --- the engine ------------------------------------------------------------------------------
@@ -167,51 +175,51 @@ class SeedEngine(Engine):
         if len(self._pending["acc_g"]):
             # End of the recording: the held-back samples take the latest attitude source.
             n = len(self._pending["acc_g"])
-            source = np.repeat(self._last_source[None, :], n, axis=0)
+            source = np.repeat(self._last_source[:, None], n, axis=1)
             parts.append(self._emit(self._pending, source))
             self._pending = {k: v[:0] for k, v in self._pending.items()}
         return EngineOutput.concat(parts)
 
     def _sources(self, inputs) -> np.ndarray:
-        """Per new sample, what the attitude is computed from: window-mean Δq, or held compass."""
+        """Per new sample, what the attitude is computed from, (k, n): the window-mean gyro
+        attitude change Δq (4, n), or the held compass reading (3, n)."""
         n = len(inputs)
         if self.variant == "gyro":
-            omega = np.deg2rad(inputs.gyro_dps - self.drift_dps) * inputs.dt_s[:, None]
-            dq = cumulative_product(self._dq_last, rotvec_to_quat(omega))
-            self._dq_last = dq[-1].copy()
-            history = np.concatenate([self._dq_history, dq]) if self.window > 1 else dq
-            total = history[0:n].copy()
+            omega = np.deg2rad(inputs.gyro_dps - self.drift_dps).T * inputs.dt_s
+            dq = cumulative_product(self._dq_last, rotvec_to_quat4(omega), normalize=False)
+            self._dq_last = dq[:, -1].copy()
+            history = np.concatenate([self._dq_history.T, dq], axis=1) if self.window > 1 else dq
+            total = history[:, 0:n].copy()
             for k in range(1, self.window):
-                total += history[k:k + n]
+                total += history[:, k:k + n]
             if self.window > 1:
-                self._dq_history = history[-(self.window - 1):].copy()
-            return total / np.linalg.norm(total, axis=1, keepdims=True)
+                self._dq_history = history[:, -(self.window - 1):].T.copy()
+            return normalize4(total)
         mag = inputs.mag_gauss
         ok = inputs.mag_ok
         index = np.where(ok, np.arange(n), -1)
         np.maximum.accumulate(index, out=index)
         held = np.where(index[:, None] >= 0, mag[np.maximum(index, 0)], self._last_mag)
         self._last_mag = held[-1].copy()
-        return held
+        return held.T
 
     def _emit(self, pending: dict, source: np.ndarray) -> EngineOutput:
         acc = pending["acc_g"]
         if self.variant == "gyro":
-            dq = source
-            quat = quat_normalize(_qmul(self._q0[None, :], dq))
+            quat4 = normalize4(qmul4(self._q0[:, None], source))
         else:
-            quat = angles_to_quat(*attitude_angles(acc, source))
-        lin = remove_gravity(acc, quat, self._q0, self._a0)
+            quat4 = angles_to_quat(*attitude_angles(acc, source.T)).T
+        lin = remove_gravity_fast(acc.T, quat4, self._q0, self._a0)
         n = len(acc)
-        diag = {"gyro_bias_dps": np.repeat(self.drift_dps[None, :], n, axis=0),
+        diag = {"gyro_bias_dps": np.broadcast_to(self.drift_dps, (n, 3)),
                 "mag_disturbed": np.zeros(n, bool), "acc_rejected": np.zeros(n, bool),
                 "gyro_bridged": pending["gyro_bridged"], "acc_bridged": pending["acc_bridged"]}
-        return EngineOutput(quat, diag, lin)
+        return EngineOutput(np.ascontiguousarray(quat4.T), diag, np.ascontiguousarray(lin.T))
 
     def _run(self, block) -> EngineOutput:
         inputs = self._inputs.prepare(block)
         sources = self._sources(inputs)
-        self._last_source = sources[-1].copy()
+        self._last_source = sources[:, -1].copy()
         pending = {"acc_g": np.concatenate([self._pending["acc_g"], inputs.acc_g]),
                    "gyro_bridged": np.concatenate([self._pending["gyro_bridged"], inputs.gyro_bridged]),
                    "acc_bridged": np.concatenate([self._pending["acc_bridged"], inputs.acc_bridged])}
@@ -221,7 +229,7 @@ class SeedEngine(Engine):
         emit = max(0, held + n - delay)
         # output e pairs pending sample e with the source of the sample `delay` later
         first_source = delay - held
-        out = self._emit({k: v[:emit] for k, v in pending.items()}, sources[first_source:first_source + emit])
+        out = self._emit({k: v[:emit] for k, v in pending.items()}, sources[:, first_source:first_source + emit])
         self._pending = {k: v[emit:].copy() for k, v in pending.items()}
         return out
 

@@ -1,0 +1,122 @@
+"""``imuscope bench [--json] [--seconds S]``: speed of ``process`` per engine, peers in the same run.
+
+The log: S seconds (default one hour) of the simulator's ``mixed`` scenario at 250 Hz (4 ms, the
+1056's native rate), generated once; if the simulator is missing, a synthetic 250 Hz block.
+For each engine: the engine alone (``engine.process``), the pipeline around it (gravity removal,
+integration, zero-velocity updates), and writing the results CSV, in samples per second; next to
+bare ``vqf.offlineVQF`` and ``imufusion.Ahrs`` (a plain per-sample loop) on the same arrays.
+The pipeline overhead is reported as a share of the engine's own time.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+
+def make_log(seconds: float, interval_ms: float = 4.0):
+    """A ``seconds``-long 250 Hz SampleBlock (simulator 'mixed', else synthetic motion)."""
+    try:
+        from core.simulator import simulate
+
+        return simulate("mixed", duration_s=seconds, seed=0, sample_interval_ms=interval_ms)
+    except Exception:  # pragma: no cover - only without the simulator
+        from core.samples import SampleBlock
+
+        n = int(seconds * 1000 / interval_ms)
+        t = np.arange(n) * interval_ms / 1000
+        rng = np.random.default_rng(0)
+        gyro = 30 * np.sin(np.outer(t, [0.3, 0.5, 0.7])) + rng.normal(0, 0.1, (n, 3))
+        acc = np.tile([0.0, 0.0, 1.0], (n, 1)) + rng.normal(0, 3e-4, (n, 3))
+        mag = np.tile([0.2, 0.0, -0.45], (n, 1)) + rng.normal(0, 1e-3, (n, 3))
+        return SampleBlock(time_s=t, acc_g=acc, gyro_dps=gyro, mag_gauss=mag)
+
+
+def _timed(fn):
+    start = time.perf_counter()
+    value = fn()
+    return value, time.perf_counter() - start
+
+
+def measure(block, engines=None, csv: bool = True, peers: bool = True, imufusion_seconds: float | None = None) -> dict:
+    """Samples/s per engine (alone, with pipeline, with CSV) and of the bare peers."""
+    from app.commands.process import write_results_csv
+    from core.fusion import ENGINES, get_engine
+    from core.pipeline import process_block
+
+    n = len(block)
+    names = list(engines or ENGINES)
+    rows = []
+    for name in names:
+        sub = block
+        if name == "fusion" and imufusion_seconds is not None:
+            sub = block.slice_time(block.time_s[0], block.time_s[0] + imufusion_seconds)  # per-sample loop: slow
+        m = len(sub)
+        _, engine_s = _timed(lambda: get_engine(name).process(sub))
+        results, pipeline_s = _timed(lambda: process_block(sub, engine=name, offline=not ENGINES[name].causal))
+        row = {"engine": name, "samples": m, "engine_samples_per_s": m / engine_s,
+               "pipeline_samples_per_s": m / pipeline_s,
+               "pipeline_overhead_pct": 100.0 * (pipeline_s - engine_s) / engine_s}
+        if csv:
+            with tempfile.TemporaryDirectory() as tmp:
+                _, csv_s = _timed(lambda: write_results_csv(results, os.path.join(tmp, "out.csv")))
+            row["csv_samples_per_s"] = m / csv_s
+            row["process_samples_per_s"] = m / (pipeline_s + csv_s)
+        rows.append(row)
+    out = {"log": {"samples": n, "seconds": float(block.duration_s), "interval_ms": 1000 * float(np.median(np.diff(block.time_s)))},
+           "engines": rows, "peers": []}
+    if peers:
+        from vqf import offlineVQF
+        import imufusion
+
+        gyr = np.ascontiguousarray(block.gyro_radps())
+        acc = np.ascontiguousarray(block.acc_mps2())
+        mag = np.ascontiguousarray(np.nan_to_num(block.mag_microtesla()))
+        ts = float(np.median(np.diff(block.time_s)))
+        _, s = _timed(lambda: offlineVQF(gyr, acc, mag, ts, {}))
+        out["peers"].append({"peer": "vqf.offlineVQF (bare)", "samples": n, "samples_per_s": n / s})
+        m = n if imufusion_seconds is None else min(n, int(imufusion_seconds / ts))
+        g_dps, a_g, mg = block.gyro_dps[:m], block.acc_g[:m], np.nan_to_num(block.mag_gauss[:m])
+
+        def loop():
+            ahrs = imufusion.Ahrs()
+            ahrs.set_sample_period(ts)
+            for i in range(m):
+                ahrs.update(g_dps[i], a_g[i], mg[i])
+                ahrs.get_quaternion()
+
+        _, s = _timed(loop)
+        out["peers"].append({"peer": "imufusion.Ahrs loop (bare)", "samples": m, "samples_per_s": m / s})
+    return out
+
+
+def format_table(result: dict) -> str:
+    lines = [f"log: {result['log']['samples']} samples, {result['log']['seconds']:.0f} s at {result['log']['interval_ms']:.1f} ms",
+             f"{'engine':<14}{'samples':>10}{'engine/s':>12}{'pipeline/s':>12}{'overhead':>10}{'+CSV/s':>12}{'CSV/s':>12}"]
+    for r in result["engines"]:
+        lines.append(f"{r['engine']:<14}{r['samples']:>10}{r['engine_samples_per_s']:>12,.0f}{r['pipeline_samples_per_s']:>12,.0f}"
+                     f"{r['pipeline_overhead_pct']:>9.0f}%{r.get('process_samples_per_s', float('nan')):>12,.0f}"
+                     f"{r.get('csv_samples_per_s', float('nan')):>12,.0f}")
+    for p in result["peers"]:
+        lines.append(f"{p['peer']:<30}{p['samples']:>10}{p['samples_per_s']:>14,.0f} samples/s")
+    return "\n".join(lines)
+
+
+def run(args) -> int:
+    seconds = float(getattr(args, "seconds", 3600.0))
+    if seconds <= 0:
+        print("imuscope bench: --seconds must be positive", file=sys.stderr)
+        return 2
+    block = make_log(seconds)
+    # imufusion runs sample by sample in Python; cap it to 10 minutes of data so the bench stays short
+    result = measure(block, imufusion_seconds=min(seconds, 600.0))
+    if getattr(args, "json", False):
+        print(json.dumps(result))
+    else:
+        print(format_table(result))
+    return 0
