@@ -148,41 +148,65 @@ class Converter:
         # the linear map is fixed, so invert it once here.
         self._acc_inverse = self._branch_inverses(self._acc_g1, self._acc_g2, self._acc_f1, self._acc_f2, +1.0)
         self._gyr_inverse = self._branch_inverses(self._gyr_g1, self._gyr_g2, self._gyr_f1, self._gyr_f2, -1.0)
+        self._prepare_forward()
 
     # forward ------------------------------------------------------------------------------------
-    def to_physical(self, raw) -> PhysicalReadings:
-        """Counts (N, 9) → readings; compass values are computed for every sample (flags are the caller's)."""
-        raw = np.asarray(raw, dtype=float).reshape(-1, WORDS_PER_SAMPLE)
-        # accelerometer: counts → g, y inverted, offset, two-sided gain + cross-axis terms
-        u = (raw[:, 0:3] - ACCEL_ZERO_COUNTS) / ACCEL_COUNTS_PER_G * _ACCEL_SIGN - self._acc_off
-        acc = (u * np.where(u > 0, self._acc_g1, self._acc_g2)
-               + u[:, _OTHER1] * self._acc_f1 + u[:, _OTHER2] * self._acc_f2)
-        # gyroscope: x, z inverted, offset in counts, then gain chosen by the sign of v·gain1
-        v = (_GYRO_SIGN * (raw[:, 3:6] - GYRO_ZERO_COUNTS) + self._gyr_off) / GYRO_COUNTS_PER_DPS
-        gyro = (v * np.where(v * self._gyr_g1 > 0, self._gyr_g1, self._gyr_g2)
-                - v[:, _OTHER1] * self._gyr_f1 - v[:, _OTHER2] * self._gyr_f2)
-        # compass: all axes inverted
-        m_raw = raw[:, 6:9]
-        mag = -(m_raw - COMPASS_ZERO_COUNTS - self._mag_off) / self._mag_gain
-        out_of_window = (m_raw < COMPASS_RAW_MIN) | (m_raw > COMPASS_RAW_MAX)
-        pinned_sign = -np.sign(m_raw - COMPASS_ZERO_COUNTS)  # high counts mean a negative field
-        pinned_sign[pinned_sign == 0] = 1.0
-        bad_axis = out_of_window | ~self._mag_cal_ok
-        mag = np.where(bad_axis, pinned_sign * MAG_CLAMP_GAUSS, mag)
-        over = np.abs(mag) > MAG_LIMIT_GAUSS
-        mag = np.where(over, np.sign(mag) * MAG_CLAMP_GAUSS, mag)
+    def _prepare_forward(self) -> None:
+        # counts → pre-gain values for all 9 columns in one multiply-add: accel u (g, offset
+        # removed, y inverted), gyro v (°/s, x and z inverted, offset added), compass (gauss, inverted)
+        scale = np.empty(9)
+        bias = np.empty(9)
+        scale[0:3] = _ACCEL_SIGN / ACCEL_COUNTS_PER_G
+        bias[0:3] = -_ACCEL_SIGN * ACCEL_ZERO_COUNTS / ACCEL_COUNTS_PER_G - self._acc_off
+        scale[3:6] = _GYRO_SIGN / GYRO_COUNTS_PER_DPS
+        bias[3:6] = (-_GYRO_SIGN * GYRO_ZERO_COUNTS + self._gyr_off) / GYRO_COUNTS_PER_DPS
+        scale[6:9] = -1.0 / self._mag_gain
+        bias[6:9] = (COMPASS_ZERO_COUNTS + self._mag_off) / self._mag_gain
+        self._scale, self._bias = scale, bias
+        # cross-axis terms as matrices with a zero diagonal: row k holds factor1 at the first other
+        # axis and factor2 at the second (x ← y, z; y ← x, z; z ← x, y)
+        self._acc_cross = np.zeros((3, 3))
+        self._gyr_cross = np.zeros((3, 3))
+        for k in range(3):
+            self._acc_cross[k, _OTHER1[k]], self._acc_cross[k, _OTHER2[k]] = self._acc_f1[k], self._acc_f2[k]
+            self._gyr_cross[k, _OTHER1[k]], self._gyr_cross[k, _OTHER2[k]] = -self._gyr_f1[k], -self._gyr_f2[k]
+        self._acc_cross_t = self._acc_cross.T.copy()
+        self._gyr_cross_t = self._gyr_cross.T.copy()
+        self._all_mag_cal_ok = bool(self._mag_cal_ok.all())
 
-        acc_over = np.abs(acc) > ACCEL_LIMIT_G
-        gyro_over = np.abs(gyro) > GYRO_LIMIT_DPS
-        return PhysicalReadings(
-            acc_g=np.clip(acc, -ACCEL_CLAMP_G, ACCEL_CLAMP_G),
-            gyro_dps=np.clip(gyro, -GYRO_CLAMP_DPS, GYRO_CLAMP_DPS),
-            mag_gauss=mag,
-            acc_saturated=acc_over.any(axis=1),
-            gyro_saturated=gyro_over.any(axis=1),
-            # one bad compass axis spoils the whole sample (the vendor loop stops there)
-            mag_saturated=(bad_axis | over).any(axis=1),
-        )
+    def to_physical(self, raw) -> PhysicalReadings:
+        """Counts (N, 9) → readings; compass values are computed for every sample (flags are the caller's).
+
+        Accelerometer: X = u0·(u0>0 ? g1 : g2) + u1·f1 + u2·f2 (and likewise per axis).
+        Gyroscope: R0 = v0·G0 − v1·f1 − v2·f2 with G = g1 when v·g1 > 0, else g2.
+        Compass: B = −(raw − 32767 − offset) / gain. Limits and clamping as in the module constants.
+        """
+        raw = np.asarray(raw).reshape(-1, WORDS_PER_SAMPLE)
+        x = raw * self._scale + self._bias
+        u, v, mag = x[:, 0:3], x[:, 3:6], x[:, 6:9]
+        acc = u * np.where(u > 0, self._acc_g1, self._acc_g2) + u @ self._acc_cross_t
+        gyro = v * np.where(v * self._gyr_g1 > 0, self._gyr_g1, self._gyr_g2) + v @ self._gyr_cross_t
+        m_raw = raw[:, 6:9]
+        bad_axis = (m_raw < COMPASS_RAW_MIN) | (m_raw > COMPASS_RAW_MAX)
+        if not self._all_mag_cal_ok:
+            bad_axis |= ~self._mag_cal_ok
+        over = np.abs(mag) > MAG_LIMIT_GAUSS
+        if bad_axis.any() or over.any():
+            pinned_sign = np.where(m_raw > COMPASS_ZERO_COUNTS, -1.0, 1.0)  # high counts: negative field
+            mag = np.where(bad_axis, pinned_sign * MAG_CLAMP_GAUSS, mag)
+            over = np.abs(mag) > MAG_LIMIT_GAUSS
+            mag = np.where(over, np.sign(mag) * MAG_CLAMP_GAUSS, mag)
+            mag_saturated = (bad_axis | over).any(axis=1)  # one bad axis spoils the sample (vendor loop stops)
+        else:
+            mag = mag.copy()
+            mag_saturated = np.zeros(raw.shape[0], dtype=bool)
+        acc_saturated = (np.abs(acc) > ACCEL_LIMIT_G).any(axis=1)
+        if acc_saturated.any():
+            acc = np.clip(acc, -ACCEL_CLAMP_G, ACCEL_CLAMP_G)
+        gyro_saturated = (np.abs(gyro) > GYRO_LIMIT_DPS).any(axis=1)
+        if gyro_saturated.any():
+            gyro = np.clip(gyro, -GYRO_CLAMP_DPS, GYRO_CLAMP_DPS)
+        return PhysicalReadings(acc, gyro, mag, acc_saturated, gyro_saturated, mag_saturated)
 
     # inverse ------------------------------------------------------------------------------------
     @staticmethod
@@ -207,7 +231,8 @@ class Converter:
             if not unsolved.any():
                 break
             candidate = target[unsolved] @ inverse.T
-            consistent = np.all(uses_gain1(candidate) != use_g2, axis=1)
+            # a value at the branch boundary (≈ 0) is consistent with either gain
+            consistent = np.all((uses_gain1(candidate) != use_g2) | (np.abs(candidate) < 1e-9), axis=1)
             rows = np.flatnonzero(unsolved)[consistent]
             solution[rows] = candidate[consistent]
             unsolved[rows] = False
