@@ -419,3 +419,24 @@ def test_imuscope_devices_without_usb_backend_is_quiet():
     result = subprocess.run([sys.executable, "-m", "app", "devices"], cwd=REPO, env=env, capture_output=True,
                             text=True, timeout=60)
     assert result.returncode == 0 and "usb://" not in result.stdout and result.stderr == ""
+
+
+def test_sim_through_usb_with_the_lead_call_signature_and_a_neg_gain_fake():
+    from core.devices.usb import open_sim_via_usb
+    from core.simulator import Simulator
+
+    device = open_sim_via_usb("sim://?usb=1", Simulator("walk", 2, 4.0), realtime=False, duration_s=1.0, version=250)
+    with device:
+        got, events = _drain(device)
+    assert device.decoder.neg_gain and events[-1].kind == "end" and len(got) > 200
+
+
+def test_close_releases_the_device_and_is_idempotent():
+    backend, fake = _fake(_simulated(1.0))
+    device = Phidget1056Device("usb://", backend=backend)
+    device.open()
+    device.read(0.05)
+    assert backend.opened_handles == 1
+    device.close()
+    device.close()
+    assert backend.opened_handles == 0 and not device.is_open
