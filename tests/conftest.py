@@ -31,6 +31,17 @@ HARMLESS_QT_MESSAGES = (
 )
 
 
+def pytest_configure(config):
+    # pyqtgraph caches compiled shader programs per item class, not per OpenGL context; with
+    # shared contexts a second window (one test after another) can use them. Must be set before
+    # the QApplication exists; importing QtCore needs no display.
+    try:
+        from PySide6 import QtCore
+    except ImportError:
+        return
+    QtCore.QCoreApplication.setAttribute(QtCore.Qt.ApplicationAttribute.AA_ShareOpenGLContexts)
+
+
 def has_display() -> bool:
     return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
 

@@ -11,10 +11,12 @@ import sys
 
 def run(args) -> int:
     # Imported here so the rest of the command line never loads Qt.
-    from pyqtgraph.Qt import QtWidgets
+    from pyqtgraph.Qt import QtCore, QtWidgets
 
     from app.gui.main_window import MainWindow, app_icon
 
+    # pyqtgraph caches shader programs per class: every GL widget must share one context group.
+    QtCore.QCoreApplication.setAttribute(QtCore.Qt.ApplicationAttribute.AA_ShareOpenGLContexts)
     app = QtWidgets.QApplication.instance() or QtWidgets.QApplication(sys.argv[:1])
     app.setApplicationName("imuscope")
     app.setOrganizationName("imuscope")

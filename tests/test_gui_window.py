@@ -1,0 +1,265 @@
+"""The desktop app, on real OpenGL (Xvfb + Mesa llvmpipe under `make test`; skipped without a display).
+
+What a user would check: the window starts on the simulator and draws; the board turns on screen
+and points the right way (North is up on a top-down view); dropping a log loads it and the
+transport moves the one cursor the plots and the 3D view share; a bad file says what is wrong and
+the app carries on; settings survive a restart; the Record button writes a valid CSV v1 log.
+"""
+
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+pytestmark = pytest.mark.gui
+
+pytest.importorskip("pyqtgraph.opengl")
+from pyqtgraph.Qt import QtCore, QtGui  # noqa: E402
+
+from app.gui.main_window import FIRST_RUN_HINT, MainWindow  # noqa: E402
+from app.gui.scene3d import AXIS_LENGTH_M, BOARD_SIZE_M  # noqa: E402
+from app.settings import load_settings  # noqa: E402
+from core.frames import ENU_TO_GL, quat_from_axis_angle  # noqa: E402
+
+SIM_URL = "sim://?scenario=rotate&realtime=1&seed=3"
+
+
+@pytest.fixture
+def make_window(qtbot, qt_warnings):
+    windows = []
+
+    def make(size=(1400, 900), **kwargs):
+        window = MainWindow(load_settings(), **kwargs)
+        qtbot.addWidget(window)
+        if size:
+            window.resize(*size)
+        window.show()
+        qtbot.waitExposed(window)
+        windows.append(window)
+        return window
+
+    yield make
+    for window in windows:
+        window.close()  # saves settings, stops the reader thread and every worker
+
+
+@pytest.fixture(scope="module")
+def sim_log(tmp_path_factory) -> Path:
+    """A 12 s figure-8 log in CSV v1, written by the project's own log writer."""
+    from core.logs import CsvV1Writer
+    from core.simulator import simulate
+
+    path = tmp_path_factory.mktemp("logs") / "figure8.csv"
+    block = simulate("figure8", duration_s=12.0, seed=1)
+    writer = CsvV1Writer(path, {"device": "PhidgetSpatial 3/3/3 1056", "serial": "SIM-1056", "data_interval_ms": 4})
+    writer.write(block)
+    writer.close()
+    return path
+
+
+def _framebuffer(window) -> np.ndarray:
+    window.scene.repaint()
+    image = window.scene.grabFramebuffer().convertToFormat(QtGui.QImage.Format.Format_RGB888)
+    width, height = image.width(), image.height()
+    data = np.frombuffer(image.constBits(), dtype=np.uint8, count=image.sizeInBytes())
+    return data.reshape(height, image.bytesPerLine())[:, : width * 3].reshape(height, width, 3).copy()
+
+
+def _drop(window, paths) -> None:
+    mime = QtCore.QMimeData()
+    mime.setUrls([QtCore.QUrl.fromLocalFile(str(p)) for p in paths])
+    position = QtCore.QPointF(window.width() / 2, window.height() / 2)
+    with warnings.catch_warnings():  # PySide marks the only Qt 6 constructor as deprecated
+        warnings.simplefilter("ignore", DeprecationWarning)
+        enter = QtGui.QDragEnterEvent(position.toPoint(), QtCore.Qt.DropAction.CopyAction, mime,
+                                      QtCore.Qt.MouseButton.LeftButton, QtCore.Qt.KeyboardModifier.NoModifier)
+    window.dragEnterEvent(enter)
+    assert enter.isAccepted(), "the window refused a drag of local files"
+    drop = QtGui.QDropEvent(position, QtCore.Qt.DropAction.CopyAction, mime,
+                            QtCore.Qt.MouseButton.LeftButton, QtCore.Qt.KeyboardModifier.NoModifier)
+    window.dropEvent(drop)
+
+
+def test_window_starts_on_the_simulator_and_draws(make_window, qtbot, monkeypatch):
+    import core.devices
+
+    # No 1056 attached: only the simulators are listed.
+    monkeypatch.setattr(core.devices, "available_devices",
+                        lambda: [("sim://?scenario=mixed", "simulated 1056")])
+    window = make_window()
+    assert window.mode == "live"
+    assert window.live.url.startswith("sim://")
+    assert window.banner_text() == FIRST_RUN_HINT
+    qtbot.waitUntil(lambda: window.stats.frames >= 10 and window.plot_buffer.count >= 100, timeout=20000)
+    assert "SIM-1056" in window.device_label.text()
+    # The accelerometer curve holds the samples that arrived (≈ 1 g on one axis at rest).
+    acc_norm = np.linalg.norm([window.plot_buffer.column(f"acc_g_{a}") for a in "xyz"], axis=0)
+    assert np.nanmedian(acc_norm) == pytest.approx(1.0, abs=0.05)
+
+
+def test_3d_view_pixels_change_when_the_board_turns(make_window, qtbot):
+    window = make_window(start_live=False)
+    scene = window.scene
+    scene.set_pose(np.array([1.0, 0.0, 0.0, 0.0]), np.zeros(3))
+    before = _framebuffer(window)
+    scene.set_pose(quat_from_axis_angle(np.array([1.0, 1.0, 0.0]), np.deg2rad(70.0)), np.zeros(3))
+    after = _framebuffer(window)
+    changed = np.any(np.abs(before.astype(int) - after.astype(int)) > 30, axis=2)
+    assert changed.sum() > 500, f"only {changed.sum()} pixels changed when the board turned"
+    # and the view is not a black (or one-colour) image
+    assert len(np.unique(after.reshape(-1, 3), axis=0)) > 20
+
+
+def _reddish(pixel) -> bool:
+    r, g, b = (int(v) for v in pixel)
+    return r > 150 and r > g + 60 and r > b + 60
+
+
+@pytest.mark.parametrize("yaw_deg, expected", [(0.0, "right"), (90.0, "up")])
+def test_board_x_axis_points_the_right_way_on_a_top_down_view(make_window, yaw_deg, expected):
+    """Looking straight down with North up the screen (a map), the sensor x axis (red) must
+    point right when the board's x is East, and up when it is North."""
+    window = make_window(start_live=False)
+    scene = window.scene
+    for item in [*scene.compass_labels.values(), scene.compass_north]:
+        item.setVisible(False)  # the compass rose's red N would be in the picture too
+    scene.follow_device = True
+    quat = quat_from_axis_angle(np.array([0.0, 0.0, 1.0]), np.deg2rad(yaw_deg))
+    scene.set_pose(quat, np.zeros(3))
+    scene.set_vectors(None, None, None)
+    scene.opts.update(distance=2.0, elevation=90.0, azimuth=0.0, fov=60.0)
+    image = _framebuffer(window)
+    height, width = image.shape[:2]
+    # Camera geometry, independent of the scene code: fov is the horizontal field of view.
+    pixels_per_m = (width / 2) / (scene.opts["distance"] * np.tan(np.deg2rad(scene.opts["fov"] / 2)))
+    along = 0.5 * (BOARD_SIZE_M[0] / 2 + AXIS_LENGTH_M)  # between the board's edge and the tip
+    cx, cy = width / 2, height / 2
+    right = (int(round(cy)), int(round(cx + along * pixels_per_m)))
+    up = (int(round(cy - along * pixels_per_m)), int(round(cx)))
+
+    def red_near(row_col) -> bool:
+        row, col = row_col
+        patch = image[row - 3: row + 4, col - 3: col + 4].reshape(-1, 3)
+        return any(_reddish(p) for p in patch)
+
+    assert red_near(right if expected == "right" else up), f"no red x axis {expected} of the board"
+    assert not red_near(up if expected == "right" else right)
+
+    # The item transform is ENU_TO_GL · R(q), R from scipy (an independent rotation library).
+    matrix = np.array(scene.board.transform().data()).reshape(4, 4).T  # Qt stores column-major
+    expected_rotation = ENU_TO_GL @ Rotation.from_euler("z", yaw_deg, degrees=True).as_matrix()
+    np.testing.assert_allclose(matrix[:3, :3], expected_rotation, atol=1e-6)
+
+
+def test_dropping_a_log_loads_it_and_the_transport_moves_the_shared_cursor(make_window, qtbot, sim_log):
+    window = make_window(start_live=False)
+    with qtbot.waitSignal(window.log_loaded, timeout=60000):
+        _drop(window, [sim_log])
+    assert window.mode == "replay"
+    loaded = window.loaded
+    assert len(loaded.block) == len(loaded.results) > 2000
+    start = window.clock.start_s
+    assert window.plots.cursor_time_s == pytest.approx(start)
+
+    # Step: one sample forward; every plot's cursor and the slider follow.
+    window.step(1)
+    assert window.clock.position_s == pytest.approx(loaded.block.time_s[1])
+    assert all(c.value() == pytest.approx(loaded.block.time_s[1]) for c in window.plots.cursors)
+
+    # Play at 10×: the time moves on, the cursor with it.
+    window.transport.set_speed(10.0)
+    QtCore.QTimer.singleShot(0, window.toggle_play)
+    qtbot.waitUntil(lambda: window.clock.position_s > start + 1.0, timeout=20000)
+    window.toggle_play()
+    assert not window.clock.playing
+    assert window.plots.cursor_time_s == pytest.approx(window.clock.position_s)
+    assert window.transport.slider.value() > 0
+
+    # Scrub the plot: drag one plot's cursor → the clock and the board move there.
+    target = start + 7.5
+    window.plots.cursors[2].setValue(target)  # what a mouse drag does (sigPositionChanged)
+    assert window.clock.position_s == pytest.approx(target)
+    index = window.clock.index()
+    from app.gui.scene3d import board_gl_matrix
+
+    board = np.array(window.scene.board.transform().data()).reshape(4, 4).T
+    np.testing.assert_allclose(board, board_gl_matrix(loaded.results.quat[index], loaded.results.pos_m[index]),
+                               atol=1e-9)
+    assert all(c.value() == pytest.approx(target) for c in window.plots.cursors)
+
+    # Seek from the slider.
+    window.seek(start + 3.0)
+    assert window.plots.cursor_time_s == pytest.approx(start + 3.0)
+    assert str(sim_log.resolve()) in load_settings_after_close(window)
+
+
+def load_settings_after_close(window) -> list[str]:
+    window.save_settings()
+    return load_settings().recent_files
+
+
+def test_a_bad_file_says_what_is_wrong_and_the_app_keeps_running(make_window, qtbot, tmp_path, sim_log):
+    bad = tmp_path / "broken.csv"
+    bad.write_text("# imuscope log v1\ntime_s,acc_x_g,acc_y_g,acc_z_g\n0.004,0.1,0.2,1.0\nabc,0.1,0.2,1.0\n")
+    window = make_window(start_live=False)
+    with qtbot.waitSignal(window.load_failed, timeout=30000):
+        window.open_files([bad])
+    message = window.banner_text()
+    assert "broken.csv" in message and ":4" in message, message  # the file and the line
+    assert window.banner.kind == "error"
+    missing = tmp_path / "nowhere.csv"
+    window.open_files([missing])
+    assert "no such file" in window.banner_text()
+    # Still alive: a good log loads after the bad ones.
+    with qtbot.waitSignal(window.log_loaded, timeout=60000):
+        window.open_files([sim_log])
+    assert window.mode == "replay"
+
+
+def test_settings_are_restored_across_two_starts(make_window, qtbot, config_dir):
+    first = make_window(start_live=False)
+    first.set_plot_window(30.0)
+    first.engine_box.setCurrentIndex(first.engine_box.count() - 1)
+    first.engine_box.activated.emit(first.engine_box.count() - 1)
+    engine = first.settings.engine
+    first.addDockWidget(QtCore.Qt.DockWidgetArea.LeftDockWidgetArea, first.plots_dock)
+    first.resize(1200, 800)
+    qtbot.wait(50)
+    first.close()
+    assert (config_dir / "settings.json").exists()
+
+    second = make_window(size=None, start_live=False)
+    assert second.settings.plot_window_s == 30.0
+    assert second.settings.engine == engine
+    assert second.engine_box.currentData() == engine
+    assert second.dockWidgetArea(second.plots_dock) == QtCore.Qt.DockWidgetArea.LeftDockWidgetArea
+    assert (second.width(), second.height()) == (1200, 800)
+
+
+def test_record_from_the_toolbar_writes_a_valid_csv_v1_log(make_window, qtbot, tmp_path):
+    from core.logs import open_log
+
+    window = make_window(device_url=SIM_URL)
+    window.settings.record_dir = str(tmp_path)
+    qtbot.waitUntil(lambda: window.live.ring.total_samples > 0, timeout=20000)
+    window.record_action.trigger()
+    assert window.record_action.isChecked()
+    qtbot.waitUntil(lambda: window.live.recorder is not None and window.live.recorder.samples_written >= 250,
+                    timeout=20000)
+    window._update_record_label()
+    assert "imuscope-" in window.record_label.text()
+    window.record_action.trigger()
+    assert not window.record_action.isChecked()
+    logs = list(tmp_path.glob("imuscope-*.csv"))
+    assert len(logs) == 1
+    assert logs[0].read_text().splitlines()[0] == "# imuscope log v1"
+    reader = open_log(logs[0])
+    block = reader.read_all()
+    assert reader.header.get("serial") == "SIM-1056"
+    assert len(block) >= 250
+    assert np.all(np.diff(block.time_s) >= 0)
+    assert np.nanmedian(np.linalg.norm(block.acc_g, axis=1)) == pytest.approx(1.0, abs=0.05)
