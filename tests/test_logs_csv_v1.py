@@ -353,3 +353,21 @@ def test_rows_before_a_bad_line_are_streamed_before_the_error(tmp_path):
         for block in open_log(path).iter_blocks(chunk_samples=1000):
             got.append(block)
     assert info.value.line == 4 + 30 and sum(map(len, got)) == 30
+
+
+def test_start_s_seeks_by_bisection_with_exact_line_numbers(tmp_path):
+    rows = "".join(f"{i * 0.004:.3f},0,0,1\n" for i in range(60_000))
+    path = tmp_path / "long.csv"
+    path.write_text(GOOD_TOP + rows + "240.0,0,x,1\n")
+    reader = open_log(path)
+    assert reader.end_time_s() == pytest.approx(240.0)  # read from the tail, the bad cell unparsed
+    blocks = reader.iter_blocks(chunk_samples=1000, start_s=200.0)
+    first = next(blocks)
+    assert first.time_s[0] == pytest.approx(200.0)
+    with pytest.raises(LogFormatError) as info:
+        list(blocks)
+    assert info.value.line == 4 + 60_000  # counted, not guessed, after the jump
+    gz = tmp_path / "long.csv.gz"
+    gz.write_bytes(gzip.compress(path.read_bytes()))
+    assert next(open_log(gz).iter_blocks(1000, start_s=200.0)).time_s[0] == pytest.approx(200.0)
+    assert open_log(gz).end_time_s() is None

@@ -107,7 +107,7 @@ def test_seek_pause_resume_and_speed(log_path):
         device.set_speed(0)
         rest = drain(device, limit_s=5)
         assert rest[-1].time_s[-1] == pytest.approx(2.0)
-        assert device.position_s == pytest.approx(2.0)
+        assert device.position_s == pytest.approx(2.0) == device.end_time_s
         device.seek(0.0)  # after the end: a seek starts again
         assert not device.exhausted and device.read(0.1).time_s[0] == pytest.approx(0.004)
 

@@ -116,6 +116,11 @@ class ReplayDevice(Device):
         return self.log.header
 
     @property
+    def end_time_s(self) -> float | None:
+        """Log time of the last sample when known without reading the file (slider range), else None."""
+        return self.log.end_time_s()
+
+    @property
     def speed(self) -> float:
         return self._speed
 

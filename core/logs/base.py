@@ -84,13 +84,18 @@ class BaseLogReader:
         elif len(self.warnings) == self.MAX_WARNINGS:
             self.warnings.append(f"{self.path}: more warnings not shown")
 
-    def _iter_chunks(self, chunk_samples: int) -> Iterator[SampleBlock]:
+    def _iter_chunks(self, chunk_samples: int, start_s: float | None = None) -> Iterator[SampleBlock]:
+        """Blocks in order; ``start_s`` is a hint: a reader may begin anywhere at or before it."""
         raise NotImplementedError
+
+    def end_time_s(self) -> float | None:
+        """The time of the last sample when it can be known cheaply (for a replay slider), else None."""
+        return None
 
     def iter_blocks(self, chunk_samples: int = DEFAULT_CHUNK_SAMPLES, start_s: float | None = None) -> Iterator[SampleBlock]:
         """Blocks of at most ``chunk_samples`` samples, in time order, from ``start_s`` (if given)."""
         chunk_samples = max(1, int(chunk_samples))
-        for block in self._iter_chunks(chunk_samples):
+        for block in self._iter_chunks(chunk_samples, start_s):
             if start_s is not None:
                 if len(block) and block.time_s[-1] < start_s:
                     continue
@@ -124,9 +129,13 @@ class ArrayLogReader(BaseLogReader):
         self.header = header
         self._block = block
 
-    def _iter_chunks(self, chunk_samples: int) -> Iterator[SampleBlock]:
-        for start in range(0, len(self._block), chunk_samples):
+    def _iter_chunks(self, chunk_samples: int, start_s: float | None = None) -> Iterator[SampleBlock]:
+        first = 0 if start_s is None else int(np.searchsorted(self._block.time_s, start_s, side="left"))
+        for start in range(first, len(self._block), chunk_samples):
             yield self._block.take(slice(start, start + chunk_samples))
 
     def read_all(self) -> SampleBlock:
         return self._block
+
+    def end_time_s(self) -> float | None:
+        return float(self._block.time_s[-1]) if len(self._block) else None

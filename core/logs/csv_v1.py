@@ -40,6 +40,7 @@ Decisions this module makes (the spec leaves them open):
 from __future__ import annotations
 
 import gzip
+import io
 import os
 import re
 import zlib
@@ -357,11 +358,17 @@ class CsvV1Reader(BaseLogReader):
         text_columns += [j for j, c in enumerate(self.columns) if not c]  # unnamed columns: ignored text
         self._text_columns = text_columns
 
-    def _iter_chunks(self, chunk_samples: int) -> Iterator[SampleBlock]:
+    def _iter_chunks(self, chunk_samples: int, start_s: float | None = None) -> Iterator[SampleBlock]:
         stream = open_bytes(self.path)
         try:
-            source = LineSource(stream, self.path)
-            source.read(self._data_first_line - 1)  # metadata and column header, parsed already
+            start = self._seek_point(stream, start_s) if start_s is not None else None
+            if start is None:
+                source = LineSource(stream, self.path)
+                source.read(self._data_first_line - 1)  # metadata and column header, parsed already
+            else:
+                offset, line_number = start
+                stream.seek(offset)
+                source = LineSource(stream, self.path, first_line=line_number)
             parser = RowParser(self.path, self.columns, self._text_columns,
                                lenient_columns=self._extra_index.values(), warn=self.warn)
             yield from stream_blocks(source, parser, self._to_block, chunk_samples)
@@ -370,6 +377,82 @@ class CsvV1Reader(BaseLogReader):
                           f"read up to the last complete line")
         finally:
             stream.close()
+
+    # --- random access (plain files only; gzip cannot seek cheaply) -------------------------
+    def _data_offset(self, stream) -> int:
+        stream.seek(0)
+        for _ in range(self._data_first_line - 1):
+            stream.readline()
+        return stream.tell()
+
+    def _time_at(self, stream, offset: int, data_offset: int) -> tuple[int, float] | None:
+        """(offset of the first line starting at or after ``offset``, its time), None if unknown."""
+        stream.seek(offset)
+        data = stream.read(8192)
+        if offset > data_offset:
+            newline = data.find(b"\n")
+            if newline < 0:
+                return None
+            line_start, data = offset + newline + 1, data[newline + 1:]
+        else:
+            line_start = offset
+        end = data.find(b"\n")
+        if end < 0:
+            return None
+        cells = data[:end].split(b",")
+        try:
+            return line_start, float(cells[self._index[TIME_COLUMN]])
+        except (ValueError, IndexError):
+            return None
+
+    def _seek_point(self, stream, start_s: float):
+        """(byte offset, line number) of a line at or before the first sample ≥ start_s, by bisection."""
+        if not isinstance(stream, io.BufferedReader):
+            return None
+        data_offset = self._data_offset(stream)
+        lo, hi = data_offset, os.fstat(stream.fileno()).st_size
+        while hi - lo > 65536:
+            mid = (lo + hi) // 2
+            probe = self._time_at(stream, mid, data_offset)
+            if probe is None:
+                return None  # a line we cannot read: fall back to reading from the start
+            if probe[1] < start_s:
+                lo = mid
+            else:
+                hi = mid
+        found = self._time_at(stream, lo, data_offset)
+        if found is None:
+            return None
+        offset = found[0]
+        stream.seek(data_offset)
+        newlines, position = 0, data_offset
+        while position < offset:  # line numbers stay exact for error messages
+            block = stream.read(min(1 << 20, offset - position))
+            if not block:
+                return None
+            newlines += block.count(b"\n")
+            position += len(block)
+        return offset, self._data_first_line + newlines
+
+    def end_time_s(self) -> float | None:
+        """Time of the last complete line of a plain (not gzip) file, read from its tail."""
+        try:
+            with open(self.path, "rb") as raw:
+                if raw.read(2) == b"\x1f\x8b":
+                    return None
+                size = raw.seek(0, os.SEEK_END)
+                raw.seek(max(0, size - 65536))
+                tail = raw.read().split(b"\n")
+        except OSError:
+            return None
+        for line in reversed(tail[1:] if len(tail) > 1 else tail):
+            cells = line.decode("utf-8", errors="replace").split(",")
+            if len(cells) == len(self.columns):
+                try:
+                    return float(cells[self._index[TIME_COLUMN]])
+                except ValueError:
+                    continue
+        return None
 
     def _to_block(self, rows, previous_time) -> SampleBlock:
         values, lines = rows.values, rows.line_numbers

@@ -129,7 +129,7 @@ class XioCsvReader(BaseLogReader):
         fields["extra"] = {name: values[:, j] for name, j in self._extra_index.items()}
         return SampleBlock(**fields)
 
-    def _iter_chunks(self, chunk_samples: int) -> Iterator[SampleBlock]:
+    def _iter_chunks(self, chunk_samples: int, start_s: float | None = None) -> Iterator[SampleBlock]:
         stream = open_bytes(self.path)
         try:
             source = LineSource(stream, self.path)
