@@ -127,3 +127,22 @@ def to_jsonable(value):
     if isinstance(value, np.generic):
         return value.item()
     return value
+
+
+def block_to_state(block: SampleBlock | None):
+    """A SampleBlock's readings as JSON-able lists (None for no block); NaN → None."""
+    if block is None or len(block) == 0:
+        return None
+    clean = lambda a: np.where(np.isfinite(a), a, None).tolist()
+    return {"time_s": block.time_s.tolist(), "acc_g": clean(block.acc_g), "gyro_dps": clean(block.gyro_dps),
+            "mag_gauss": clean(block.mag_gauss), "acc_valid": block.acc_valid.tolist(),
+            "gyro_valid": block.gyro_valid.tolist(), "mag_valid": block.mag_valid.tolist()}
+
+
+def block_from_state(state) -> SampleBlock | None:
+    if not state:
+        return None
+    arr = lambda v: np.array(v, dtype=float).reshape(-1, 3)
+    return SampleBlock(time_s=state["time_s"], acc_g=arr(state["acc_g"]), gyro_dps=arr(state["gyro_dps"]),
+                       mag_gauss=arr(state["mag_gauss"]), acc_valid=state["acc_valid"], gyro_valid=state["gyro_valid"],
+                       mag_valid=state["mag_valid"])

@@ -21,7 +21,8 @@ from __future__ import annotations
 import imufusion
 import numpy as np
 
-from core.fusion.base import Engine, EngineOutput
+from core.fusion.base import Engine, EngineOutput, block_from_state, block_to_state
+from core.samples import SampleBlock
 from core.fusion.inputs import InputState, nominal_interval_s
 
 GYRO_RANGE_DPS = 2000.0
@@ -49,6 +50,7 @@ class ImufusionEngine(Engine):
         self._ahrs = None
         self._bias = None
         self._last_quat = np.array([1.0, 0.0, 0.0, 0.0])
+        self._held: SampleBlock | None = None  # a lone first sample, until the interval is known
 
     def _build(self, restore: dict | None = None):
         rate_hz = 1.0 / self._inputs.nominal_dt_s
@@ -80,7 +82,13 @@ class ImufusionEngine(Engine):
 
     def _update(self, block):
         if self._ahrs is None:
+            if self._held is not None:
+                block = SampleBlock.concat([self._held, block])
+                self._held = None
             if self._inputs.nominal_dt_s is None:
+                if len(block) < 2:
+                    self._held = block
+                    return EngineOutput.empty()
                 self._inputs.nominal_dt_s = nominal_interval_s(block.time_s)
             self._build()
         inputs = self._inputs.prepare(block)
@@ -117,8 +125,15 @@ class ImufusionEngine(Engine):
                 "gyro_bridged": inputs.gyro_bridged, "acc_bridged": inputs.acc_bridged}
         return EngineOutput(quat, diag)
 
+    def finish(self):
+        if self._held is not None and self._ahrs is None:
+            held, self._held = self._held, None
+            self._inputs.nominal_dt_s = self._inputs.nominal_dt_s or 0.004
+            return self._update(held)
+        return EngineOutput.empty()
+
     def get_state(self):
-        state = {"inputs": self._inputs.to_dict(), "ahrs": None}
+        state = {"inputs": self._inputs.to_dict(), "ahrs": None, "held": block_to_state(self._held)}
         if self._ahrs is not None:
             state["ahrs"] = {"quat": [float(x) for x in self._last_quat],
                              "bias_dps": [float(x) for x in self._bias.get_offset()],
@@ -127,6 +142,7 @@ class ImufusionEngine(Engine):
 
     def set_state(self, state):
         self._inputs = InputState.from_dict(state["inputs"])
+        self._held = block_from_state(state.get("held"))
         self._ahrs = None
         if state.get("ahrs") is not None:
             self._build(state["ahrs"])

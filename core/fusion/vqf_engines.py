@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 from vqf import VQF, offlineVQF
 
-from core.fusion.base import Engine, EngineOutput, to_jsonable
+from core.fusion.base import Engine, EngineOutput, block_from_state, block_to_state, to_jsonable
 from core.fusion.inputs import InputState, nominal_interval_s
 from core.samples import SampleBlock
 
@@ -55,15 +55,19 @@ class VqfEngine(Engine):
         self.use_mag = use_mag
         self._inputs = InputState(sample_interval_s)
         self._vqf: VQF | None = None
-
-    def _ensure(self, block: SampleBlock):
-        if self._vqf is None:
-            if self._inputs.nominal_dt_s is None:
-                self._inputs.nominal_dt_s = nominal_interval_s(block.time_s)
-            self._vqf = VQF(self._inputs.nominal_dt_s, **self.vqf_params)
+        self._held: SampleBlock | None = None  # a lone first sample, until the interval is known
 
     def _update(self, block):
-        self._ensure(block)
+        if self._vqf is None:
+            if self._held is not None:
+                block = SampleBlock.concat([self._held, block])
+                self._held = None
+            if self._inputs.nominal_dt_s is None:
+                if len(block) < 2:
+                    self._held = block  # the sampling interval needs two samples
+                    return EngineOutput.empty()
+                self._inputs.nominal_dt_s = nominal_interval_s(block.time_s)
+            self._vqf = VQF(self._inputs.nominal_dt_s, **self.vqf_params)
         inputs = self._inputs.prepare(block)
         gyr, acc, mag = _vqf_arrays(inputs, self._inputs.nominal_dt_s)
         if self.use_mag:
@@ -74,12 +78,20 @@ class VqfEngine(Engine):
             quat = out["quat6D"]
         return EngineOutput(np.asarray(quat, dtype=float), _diagnostics(inputs, out, self.use_mag))
 
+    def finish(self):
+        if self._held is not None and self._vqf is None:
+            held, self._held = self._held, None
+            self._inputs.nominal_dt_s = self._inputs.nominal_dt_s or 0.004
+            return self._update(held)
+        return EngineOutput.empty()
+
     def get_state(self):
-        return {"inputs": self._inputs.to_dict(),
+        return {"inputs": self._inputs.to_dict(), "held": block_to_state(self._held),
                 "vqf": None if self._vqf is None else to_jsonable(self._vqf.state)}
 
     def set_state(self, state):
         self._inputs = InputState.from_dict(state["inputs"])
+        self._held = block_from_state(state.get("held"))
         self._vqf = None
         if state.get("vqf") is not None:
             self._vqf = VQF(self._inputs.nominal_dt_s, **self.vqf_params)
@@ -116,19 +128,11 @@ class _WholeRecordingEngine(Engine):
 
     def get_state(self):
         # The state of an offline engine is the recording it has been given so far.
-        block = SampleBlock.concat(self._blocks)
-        return {"time_s": block.time_s.tolist(), "acc_g": block.acc_g.tolist(), "gyro_dps": block.gyro_dps.tolist(),
-                "mag_gauss": np.where(np.isfinite(block.mag_gauss), block.mag_gauss, None).tolist(),
-                "acc_valid": block.acc_valid.tolist(), "gyro_valid": block.gyro_valid.tolist(),
-                "mag_valid": block.mag_valid.tolist()}
+        return {"recording": block_to_state(SampleBlock.concat(self._blocks))}
 
     def set_state(self, state):
-        if not state["time_s"]:
-            self._blocks = []
-            return
-        mag = np.array(state["mag_gauss"], dtype=float)
-        self._blocks = [SampleBlock(time_s=state["time_s"], acc_g=state["acc_g"], gyro_dps=state["gyro_dps"], mag_gauss=mag,
-                                    acc_valid=state["acc_valid"], gyro_valid=state["gyro_valid"], mag_valid=state["mag_valid"])]
+        block = block_from_state(state.get("recording"))
+        self._blocks = [] if block is None else [block]
 
 
 def run_offline_vqf(inputs, ts_s: float, use_mag: bool, params: dict | None = None) -> tuple[np.ndarray, dict]:
