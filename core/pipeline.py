@@ -118,6 +118,7 @@ class LivePipeline:
         """Put the indicated position back to the origin (or ``position_m``) and stop the velocity."""
         self._position.total = np.zeros(3) if position_m is None else np.asarray(position_m, dtype=float).copy()
         self._velocity.velocity = np.zeros(3)
+        self._position.last_value = np.zeros(3)  # the velocity the next step starts from
 
     def get_state(self) -> dict:
         pending = None if self._pending is None else {k: v.tolist() for k, v in self._pending.items()}
