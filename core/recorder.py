@@ -1,14 +1,18 @@
 """Recording: a reader-thread listener that writes the CSV v1 log of interfaces.md.
 
-It flushes (and fsyncs) at least every ``flush_interval_s`` (default 0.5 s), so a crash or a power
-cut loses at most the last second. A failing disk (full, removed, read-only) stops the recording
-with a clear message in ``error`` — what was already written stays a valid log — while the reader
-and the live view carry on. On a device reconnect it either continues the same file (the
-timeline is already monotonic) or starts a new numbered file, as the user chose.
+Blocks are handed to a writer thread of the recorder's own, so a slow disk (an fsync can take
+tens of milliseconds) never stalls the reader and the device. The writer flushes every
+``flush_interval_s`` (default 0.5 s) and fsyncs at least once a second, so a crash or a power cut
+loses at most the last second. A failing disk (full, removed, read-only) stops the recording with
+a clear message in ``error`` — what was already written stays a valid log — while the reader and
+the live view carry on. On a device reconnect it either continues the same file (the timeline
+is already monotonic) or starts a new numbered file, as the user chose.
 """
 
 from __future__ import annotations
 
+import queue
+import threading
 import time
 from datetime import datetime, timezone
 from pathlib import Path
@@ -16,6 +20,8 @@ from pathlib import Path
 from core import __version__
 from core.devices.base import DeviceEvent
 from core.samples import SampleBlock
+
+_CLOSE = object()
 
 
 def log_header(device_info_header: dict, extra: dict | None = None) -> dict:
@@ -32,28 +38,35 @@ def log_header(device_info_header: dict, extra: dict | None = None) -> dict:
 class Recorder:
     """Writes every block it receives to ``path`` (``.csv`` or ``.csv.gz``)."""
 
-    def __init__(self, path, header: dict, flush_interval_s: float = 0.5, new_file_on_reconnect: bool = False,
-                 fsync: bool = True):
+    def __init__(self, path, header: dict, flush_interval_s: float = 0.5, fsync_interval_s: float = 1.0,
+                 new_file_on_reconnect: bool = False, fsync: bool = True):
         from core.logs import CsvV1Writer  # the log format lives with the readers
 
         self._writer_class = CsvV1Writer
         self.path = Path(path)
         self.header = dict(header)
         self.flush_interval_s = flush_interval_s
+        self.fsync_interval_s = fsync_interval_s
         self.new_file_on_reconnect = new_file_on_reconnect
         self.fsync = fsync
         self.paths = [self.path]
         self.error: str | None = None
         self.samples_written = 0
+        self.samples_received = 0
         self._bytes_closed_files = 0
         self._started = time.monotonic()
-        self._last_flush = self._started
-        self._writer = CsvV1Writer(self.path, self.header, fsync=fsync)
+        self._writer = CsvV1Writer(self.path, self.header)
+        self._queue: queue.SimpleQueue = queue.SimpleQueue()
+        self._idle = threading.Event()
+        self._idle.set()
+        self._closed = False
+        self._thread = threading.Thread(target=self._run, name="imuscope-recorder", daemon=False)
+        self._thread.start()
 
     # --- status ----------------------------------------------------------------------------
     @property
     def recording(self) -> bool:
-        return self._writer is not None and self.error is None
+        return not self._closed and self.error is None
 
     @property
     def elapsed_s(self) -> float:
@@ -61,50 +74,98 @@ class Recorder:
 
     @property
     def bytes_written(self) -> int:
-        current = self._writer.bytes_written if self._writer is not None else 0
-        return self._bytes_closed_files + current
+        writer = self._writer
+        return self._bytes_closed_files + (writer.bytes_written if writer is not None else 0)
 
-    # --- listener --------------------------------------------------------------------------
+    # --- listener (reader thread) ----------------------------------------------------------
     def on_block(self, block: SampleBlock) -> None:
-        if not self.recording:
-            return
-        try:
-            self._writer.write(block)
-            self.samples_written += len(block)
-            now = time.monotonic()
-            if now - self._last_flush >= self.flush_interval_s:
-                self._writer.flush()
-                self._last_flush = now
-        except OSError as exc:
-            self._fail(exc)
+        if self.recording and len(block):
+            self.samples_received += len(block)
+            self._idle.clear()
+            self._queue.put(block)
 
     def on_event(self, event: DeviceEvent) -> None:
-        if not self.recording:
-            return
-        try:
-            if event.kind == "disconnected":
-                self._writer.flush()
-            elif event.kind == "reconnected" and self.new_file_on_reconnect:
-                self._roll_over()
-        except OSError as exc:
-            self._fail(exc)
+        if self.recording and event.kind in ("disconnected", "reconnected"):
+            self._idle.clear()
+            self._queue.put(event)
 
     def on_stop(self) -> None:
         self.close()
 
-    def close(self) -> None:
-        """Flush and close the file. Idempotent; never raises for a failing disk."""
+    def drain(self, timeout_s: float = 10.0) -> bool:
+        """Wait until everything handed over so far is written (and flushed)."""
+        return self._idle.wait(timeout_s)
+
+    def close(self, timeout_s: float = 30.0) -> None:
+        """Write what is queued, flush, fsync and close the file. Idempotent; never raises."""
+        if not self._closed:
+            self._closed = True
+            self._queue.put(_CLOSE)
+        if threading.current_thread() is not self._thread:
+            self._thread.join(timeout_s)
+
+    # --- writer thread ---------------------------------------------------------------------
+    def _run(self) -> None:
+        last_flush = last_fsync = time.monotonic()
+        while True:
+            try:
+                item = self._queue.get(timeout=self.flush_interval_s)
+            except queue.Empty:
+                item = None
+            if item is _CLOSE:
+                break
+            try:
+                if isinstance(item, SampleBlock) and self._writer is not None:
+                    self._writer.write(item)
+                    self.samples_written += len(item)
+                elif isinstance(item, DeviceEvent) and self._writer is not None:
+                    if item.kind == "reconnected" and self.new_file_on_reconnect:
+                        self._roll_over()
+                    else:
+                        last_flush = 0.0  # flush at once: the cable may be gone for good
+                now = time.monotonic()
+                if self._writer is not None and (now - last_flush >= self.flush_interval_s or self._queue.empty()):
+                    self._writer.flush()
+                    last_flush = now
+                    if self.fsync and now - last_fsync >= self.fsync_interval_s:
+                        self._fsync()
+                        last_fsync = now
+            except OSError as exc:
+                self._fail(exc)
+            if self._queue.empty():
+                self._idle.set()
+        self._finish()
+        self._idle.set()
+
+    def _fsync(self) -> None:
+        import os
+
+        try:
+            os.fsync(self._writer._file.fileno())
+        except (AttributeError, ValueError, OSError) as exc:
+            if isinstance(exc, OSError) and exc.errno not in (None, 22):  # EINVAL: not syncable (pipes)
+                raise
+
+    def _finish(self) -> None:
         writer, self._writer = self._writer, None
         if writer is None:
             return
         try:
+            writer.flush()
+            if self.fsync:
+                self._writer = writer
+                self._fsync()
+                self._writer = None
             writer.close()
         except OSError as exc:
             if self.error is None:
                 self.error = f"{self.path}: could not finish the log: {exc.strerror or exc}"
+            try:
+                writer.close()
+            except OSError:
+                pass
         self._bytes_closed_files += writer.bytes_written
 
-    # --- internals -------------------------------------------------------------------------
     def _roll_over(self) -> None:
         self._writer.close()
         self._bytes_closed_files += self._writer.bytes_written
@@ -112,12 +173,14 @@ class Recorder:
         suffix = "".join(self.path.suffixes)
         next_path = self.path.with_name(f"{stem}-{len(self.paths) + 1}{suffix}")
         self.paths.append(next_path)
-        self._writer = self._writer_class(next_path, self.header, fsync=self.fsync)
+        self._writer = self._writer_class(next_path, self.header)
 
     def _fail(self, exc: OSError) -> None:
         reason = exc.strerror or str(exc)
         self.error = f"recording stopped: cannot write {self.paths[-1]}: {reason}; the samples written before are kept"
         writer, self._writer = self._writer, None
+        if writer is None:
+            return
         try:
             writer.close()
         except OSError:

@@ -93,10 +93,12 @@ def test_file_becoming_unwritable_keeps_what_was_written(tmp_path):
     sim = open_device("sim://?scenario=rest&duration_s=20&block_ms=100").open()
     for _ in range(20):
         recorder.on_block(sim.read())
+    assert recorder.drain()
     written = recorder.samples_written
     os.close(recorder._writer._file.fileno())  # the disk goes away under the open file
     for _ in range(5):
         recorder.on_block(sim.read())
+    assert recorder.drain()
     sim.close()
     recorder.close()
     assert recorder.error and "recording stopped" in recorder.error

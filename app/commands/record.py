@@ -16,7 +16,9 @@ def device_url(args) -> str:
         return args.device
     if args.device == "sim":
         query = {"scenario": args.scenario or "mixed", "seed": 0 if args.seed is None else args.seed,
-                 "duration_s": args.seconds, "realtime": int(bool(args.realtime))}
+                 "duration_s": args.seconds, "realtime": int(bool(args.realtime)),
+                 # big blocks when running as fast as possible: generation costs per call
+                 "block_ms": 20 if args.realtime else 1000}
         if args.interval_ms is not None:
             query["interval_ms"] = args.interval_ms
         return "sim://?" + urlencode(query)
@@ -35,6 +37,7 @@ def run(args) -> int:
         print("imuscope record: --seconds must be positive", file=sys.stderr)
         return 2
     device = open_device(device_url(args))
+    device.open()  # serial, firmware and calibration are known only once attached
     simulated_fast = device.info.kind == "sim" and not args.realtime
     recorder = Recorder(args.out, log_header(device.info.header()))
     # A fast simulator ends by itself after --seconds of device time; a live device runs for wall time.

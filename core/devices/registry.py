@@ -17,6 +17,7 @@ _SCHEMES: dict[str, str] = {
     "sim": "core.devices.sim:open_sim_url",
     "replay": "core.devices.replay:open_replay_url",
     "usb": "core.devices.usb:open_usb_url",
+    "usbcapture": "core.devices.usb.raw_capture:open_capture_url",
 }
 
 # scheme → "module:function" returning a list of (url, description) of attached devices

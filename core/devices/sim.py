@@ -42,7 +42,8 @@ def open_sim_url(url: str, query: dict, target: str) -> Device:
     if query_flag(query, "usb"):
         from core.devices.usb import open_sim_via_usb
 
-        return open_sim_via_usb(url, Simulator(**options), realtime=realtime, duration_s=duration)
+        return open_sim_via_usb(url, Simulator(**options), realtime=realtime, duration_s=duration,
+                                raw_path=query.get("raw"))
     return SimDevice(url, Simulator(**options), realtime=realtime, duration_s=duration, block_ms=block_ms)
 
 
@@ -59,6 +60,9 @@ class SimDevice(Device):
         self._next_sample = 0
         self._timeline = CounterTimeline()
         self._start_wall: float | None = None
+        self._ahead: SampleBlock | None = None
+        self._ahead_start = 0
+        self._first_time = simulator.sample_times(0, 1)[0]
         self.info.serial = SIM_SERIAL
         self.info.firmware = "sim"
         self.info.sample_interval_ms = simulator.sample_interval_ms
@@ -72,6 +76,10 @@ class SimDevice(Device):
     def _close(self) -> None:
         pass
 
+    # Generating costs ~3 ms a call whatever its size, so samples are made in chunks of this many
+    # seconds and handed out in block_ms pieces as their time comes.
+    GENERATE_AHEAD_S = 0.5
+
     def _read(self, timeout_s: float) -> SampleBlock | None:
         if self.exhausted:
             return None
@@ -79,7 +87,7 @@ class SimDevice(Device):
         k0 = self._next_sample
         k1 = k0 + max(1, int(round(self.block_s / interval_s)))
         if self.duration_s is not None:
-            k1 = min(k1, self.simulator.sample_range(0.0, self.duration_s + 1e-9)[1])
+            k1 = min(k1, self._last_sample)
             if k1 <= k0:
                 self.exhausted = True
                 self.emit("end", "simulation finished", self._timeline.now_s)
@@ -92,11 +100,23 @@ class SimDevice(Device):
                 return None
             if wait > 0:
                 time.sleep(wait)
-        block = self.simulator.generate_samples(k0, k1)
+        block = self._take(k0, k1)
         self._next_sample = k1
         # The device clock is the 16-bit counter: rebuild the times from it, as the driver does.
-        first_time = self.simulator.sample_times(0, 1)[0]
-        block.time_s = first_time + self._timeline.advance_many(wrap_counter_ms(block.time_s))
+        block.time_s = self._first_time + self._timeline.advance_many(wrap_counter_ms(block.time_s))
         self.counters.packets += int(np.ceil(len(block) / 2))
         self.counters.compass_dropouts += int(np.count_nonzero(~block.mag_valid))
         return block
+
+    @property
+    def _last_sample(self) -> int:
+        return self.simulator.sample_range(0.0, self.duration_s + 1e-9)[1]
+
+    def _take(self, k0: int, k1: int) -> SampleBlock:
+        """Samples k0..k1 from the chunk made ahead (making the next chunk when needed)."""
+        if self._ahead is None or not (self._ahead_start <= k0 and k1 <= self._ahead_start + len(self._ahead)):
+            ahead = max(k1 - k0, int(self.GENERATE_AHEAD_S / (self.simulator.sample_interval_ms / 1000.0)))
+            stop = k0 + ahead if self.duration_s is None else min(k0 + ahead, self._last_sample)
+            self._ahead = self.simulator.generate_samples(k0, max(stop, k1))
+            self._ahead_start = k0
+        return self._ahead.take(slice(k0 - self._ahead_start, k1 - self._ahead_start))

@@ -69,6 +69,7 @@ class Simulator:
         self._bias_walk = _LazySequence(
             [self.seed, 21], lambda rng, n: rng.standard_normal((n, 3)) * self.model.gyro_bias_walk_dps_per_sqrt_s
         )
+        self._page_cache: dict[int, tuple[int, np.ndarray]] = {}
         self._dropout_phase = _LazySequence([self.seed, 22], lambda rng, n: rng.uniform(0.0, 0.95, n))
 
     @property
@@ -138,10 +139,18 @@ class Simulator:
         if k1 <= k0:
             return np.zeros((0, 3))
         first, last = k0 // PAGE_SAMPLES, (k1 - 1) // PAGE_SAMPLES
-        pages = [np.random.default_rng([self.seed, stream, p]).standard_normal((PAGE_SAMPLES, 3)) for p in range(first, last + 1)]
+        pages = [self._noise_page(stream, p) for p in range(first, last + 1)]
         joined = np.concatenate(pages)
         offset = k0 - first * PAGE_SAMPLES
         return joined[offset: offset + (k1 - k0)]
+
+    def _noise_page(self, stream: int, page: int) -> np.ndarray:
+        # a live device asks for a few samples at a time: keep the page it is reading from
+        cached = self._page_cache.get(stream)
+        if cached is None or cached[0] != page:
+            cached = (page, np.random.default_rng([self.seed, stream, page]).standard_normal((PAGE_SAMPLES, 3)))
+            self._page_cache[stream] = cached
+        return cached[1]
 
     def _gyro_bias(self, time_s: np.ndarray) -> np.ndarray:
         """Constant bias + linear drift + random walk (knots each second, linearly interpolated)."""

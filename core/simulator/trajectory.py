@@ -139,7 +139,17 @@ class Trajectory:
         value = np.tile(self.start_pose, (n, 1))
         d1 = np.zeros((n, 6))
         d2 = np.zeros((n, 6))
+        if n == 0:
+            return value, d1, d2
+        first, last = t[0], t[-1]
         for component in self.components:
+            if last < component.t0:
+                continue  # not started yet: contributes nothing
+            if first >= component.t1:
+                # finished: only a ramp leaves something behind (its final offset)
+                if isinstance(component, Ramp):
+                    value[:, component.channel] += component.delta
+                continue
             component.add_to(t, value, d1, d2)
         return value, d1, d2
 
