@@ -1,0 +1,157 @@
+"""``imuscope process`` on every shared format, ``imuscope engines``, ``imuscope bench``."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from app.cli import main
+from core.logs import write_log
+from core.results import RESULT_COLUMNS
+from core.simulator import simulate
+
+
+def shared_data() -> Path:
+    env = os.environ.get("IMUSCOPE_SHARED_DATA")
+    return Path(env) if env else Path(__file__).resolve().parents[1].parent / "shared" / "data"
+
+
+def need(relative: str) -> Path:
+    path = shared_data() / relative
+    if not path.exists():
+        pytest.skip(f"shared data file {path} not found (set IMUSCOPE_SHARED_DATA)")
+    return path
+
+
+def read_results(path):
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    header, body = rows[0], np.array(rows[1:], dtype=object)
+    return header, body
+
+
+def check_results(path, n_rows):
+    header, body = read_results(path)
+    assert tuple(header[: len(RESULT_COLUMNS)]) == RESULT_COLUMNS
+    assert len(body) == n_rows
+    fixed = body[:, : len(RESULT_COLUMNS)].astype(float)
+    assert np.isfinite(fixed).all()
+    np.testing.assert_allclose(np.linalg.norm(fixed[:, 1:5], axis=1), 1.0, atol=1e-6)
+    assert set(np.unique(fixed[:, 14])) <= {0.0, 1.0}
+    assert (np.diff(fixed[:, 0]) >= 0).all()
+    return header, fixed
+
+
+@pytest.fixture(scope="module")
+def csv_v1_log(tmp_path_factory):
+    block = simulate("walk", duration_s=8, seed=1, sample_interval_ms=4)
+    path = tmp_path_factory.mktemp("logs") / "walk.csv"
+    write_log(path, block, {"device": "PhidgetSpatial 3/3/3 1056", "data_interval_ms": 4})
+    return path, len(block)
+
+
+def test_process_csv_v1(csv_v1_log, tmp_path, capsys):
+    path, n = csv_v1_log
+    out = tmp_path / "res.csv"
+    assert main(["process", str(path), "--out", str(out), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["rows"] == n and summary["engine"] == "tuned"
+    header, _ = check_results(out, n)
+    for extra in ("gyro_bias_x_dps", "mag_disturbed", "acc_rejected"):
+        assert extra in header
+
+
+@pytest.mark.parametrize("relative", ["xio-fusion/sensor_data.csv", "xio-gait/short_walk.csv", "vqf/imu_data.npz",
+                                      "broad/16_undisturbed_fast_translation_B.mat"])
+def test_process_shared_formats(relative, tmp_path):
+    path = need(relative)
+    from core.logs import read_log
+
+    n = len(read_log(path))
+    out = tmp_path / "res.csv"
+    assert main(["process", str(path), "--out", str(out)]) == 0
+    check_results(out, n)
+
+
+@pytest.mark.parametrize("options", [["--engine", "seed"], ["--offline"], ["--no-zupt", "--engine", "fusion"],
+                                     ["--engine", "vqf-offline", "--offline"]])
+def test_process_options(options, csv_v1_log, tmp_path):
+    path, n = csv_v1_log
+    out = tmp_path / "res.csv"
+    assert main(["process", str(path), "--out", str(out), *options]) == 0
+    _, fixed = check_results(out, n)
+    if "--no-zupt" in options:
+        assert fixed[:, 14].sum() == 0
+
+
+def test_no_zupt_changes_the_position(csv_v1_log, tmp_path):
+    path, _ = csv_v1_log
+    a, b = tmp_path / "a.csv", tmp_path / "b.csv"
+    assert main(["process", str(path), "--out", str(a), "--engine", "seed"]) == 0
+    assert main(["process", str(path), "--out", str(b), "--engine", "seed", "--no-zupt"]) == 0
+    pa, pb = (read_results(p)[1][:, :15].astype(float) for p in (a, b))
+    assert np.linalg.norm(pa[-1, 11:14] - pb[-1, 11:14]) > 0.01
+
+
+def test_calibration_in_the_log_header_is_applied(tmp_path):
+    block = simulate("rest", duration_s=4, seed=2, sample_interval_ms=4)
+    from dataclasses import replace
+
+    biased = replace(block, gyro_dps=block.gyro_dps + np.array([0.0, 0.0, 2.0]))
+    plain, calibrated = tmp_path / "plain.csv", tmp_path / "cal.csv"
+    write_log(plain, biased, {"data_interval_ms": 4})
+    write_log(calibrated, biased, {"data_interval_ms": 4, "calibration": {"gyro": {"offsets_dps": [0.0, 0.0, 2.0]}}})
+    outs = []
+    for log in (plain, calibrated):
+        out = tmp_path / (log.stem + "_res.csv")
+        assert main(["process", str(log), "--out", str(out), "--engine", "seed"]) == 0
+        outs.append(read_results(out)[1][:, 1:5].astype(float))
+    from core.frames import quat_angle_deg
+
+    turned = [quat_angle_deg(q[-10], q[30]) for q in outs]
+    assert turned[0] > 5.0  # 2 °/s for ~4 s
+    assert turned[1] < 0.5
+
+
+def test_bad_input_exits_2_with_a_clean_message(tmp_path, capsys):
+    bad = tmp_path / "bad.csv"
+    bad.write_text("this is not a log\n1,2,3\n")
+    assert main(["process", str(bad), "--out", str(tmp_path / "o.csv")]) == 2
+    err = capsys.readouterr().err
+    assert str(bad) in err and "Traceback" not in err
+    assert main(["process", str(tmp_path / "missing.csv"), "--out", str(tmp_path / "o.csv")]) == 2
+    assert "missing.csv" in capsys.readouterr().err
+
+
+def test_unknown_engine_exits_2(csv_v1_log, tmp_path, capsys):
+    assert main(["process", str(csv_v1_log[0]), "--out", str(tmp_path / "o.csv"), "--engine", "nope"]) == 2
+    assert "valid" in capsys.readouterr().err
+
+
+def test_engines_lists_every_engine(capsys):
+    from core.fusion import ENGINES
+
+    assert main(["engines"]) == 0
+    text = capsys.readouterr().out
+    for name in ENGINES:
+        assert name in text
+    assert main(["engines", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    names = {e["name"] for e in data["engines"]}
+    assert names == set(ENGINES)
+    assert any(e["default"] == "online" for e in data["engines"])
+
+
+def test_bench_json_has_every_engine_and_the_peers(capsys):
+    assert main(["bench", "--json", "--seconds", "4"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    from core.fusion import ENGINES
+
+    assert {r["engine"] for r in data["engines"]} == set(ENGINES)
+    assert all(r["engine_samples_per_s"] > 0 for r in data["engines"])
+    assert {p["peer"] for p in data["peers"]} >= {"vqf.offlineVQF (bare)", "imufusion.Ahrs loop (bare)"}

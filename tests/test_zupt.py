@@ -1,0 +1,57 @@
+"""The stationary detector per phase of the simulator's foot-mounted walk, and its parameters."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from core.simulator import Simulator
+from core.zupt import CausalZupt, StationaryDetector, ZuptParams, offline_zupt_velocity, quiet_samples
+
+
+def walk():
+    return Simulator("walk", seed=5, sample_interval_ms=4).generate(0, 30)
+
+
+def test_detector_sees_stance_and_never_fires_in_swing():
+    block = walk()
+    stationary = StationaryDetector(ZuptParams(), 0.004).detect(block.acc_g, block.gyro_dps, 0.004)
+    moving = block.moving
+    assert not (stationary & moving).any() or (stationary & moving).mean() < 0.005
+    # most of the still time is recognised (each stance loses the 0.1 s window at its start)
+    assert (stationary & ~moving).sum() > 0.6 * (~moving).sum()
+
+
+def test_detector_blocks_equal_batch():
+    block = walk()
+    batch = StationaryDetector(ZuptParams(), 0.004).detect(block.acc_g, block.gyro_dps, 0.004)
+    det = StationaryDetector(ZuptParams(), 0.004)
+    parts = [det.detect(block.acc_g[i:i + 101], block.gyro_dps[i:i + 101], 0.004) for i in range(0, len(block), 101)]
+    assert (np.concatenate(parts) == batch).all()
+
+
+def test_thresholds_come_from_the_profile():
+    params = ZuptParams.from_profile({"zupt": {"gyro_threshold_dps": 100.0, "window_s": 0.02, "unknown": 1}})
+    assert params.gyro_threshold_dps == 100.0 and params.window_s == 0.02
+    assert params.acc_tolerance_g == ZuptParams().acc_tolerance_g
+    acc = np.tile([0.0, 0.0, 1.0], (10, 1))
+    gyro = np.tile([0.0, 50.0, 0.0], (10, 1))
+    assert quiet_samples(acc, gyro, params).all()
+    assert not quiet_samples(acc, gyro, ZuptParams()).any()
+
+
+def test_causal_velocity_resets_and_offline_anchors_each_segment_at_zero():
+    n = 300
+    t = np.arange(n) * 0.01
+    dt = np.full(n, 0.01)
+    acc = np.zeros((n, 3))
+    acc[100:200, 0] = 1.0  # a push with no matching brake: velocity 1 m/s at the end of the segment
+    stationary = np.zeros(n, bool)
+    stationary[:100] = True
+    stationary[200:] = True
+    live = CausalZupt().velocity_from(acc, dt, stationary)
+    assert (live[stationary] == 0).all()
+    assert live[199, 0] > 0.9
+    offline = offline_zupt_velocity(acc, t, dt, stationary)
+    assert (offline[stationary] == 0).all()
+    # the drift is removed in proportion to time: small near the segment's end
+    assert abs(offline[199, 0]) < 0.02
