@@ -33,6 +33,7 @@ from core.results import RESULT_COLUMNS
 from core.samples import SampleBlock
 
 DISPLAY_INTERVAL_MS = 25  # ~40 frames/s requested; the achieved rate is measured, not assumed
+PLOT_INTERVAL_S = 0.1  # live plots scroll at 10 Hz
 STATUS_INTERVAL_MS = 500
 Y_FIT_INTERVAL_S = 0.25  # how often the plots' y ranges follow the data
 DEFAULT_SIM_URL = "sim://?scenario=mixed&realtime=1"
@@ -156,6 +157,7 @@ class MainWindow(QtWidgets.QMainWindow):
         self._last_live = {"quat": np.array([1.0, 0, 0, 0]), "pos": np.zeros(3), "acc": None, "mag": None, "vel": None}
         self._pipeline_warned = False
         self._last_y_fit = 0.0
+        self._last_plot_update = 0.0
         self._unreleased: SampleBlock | None = None  # samples whose live results are not out yet
         self._dropped_logs: list[str] = []
         self._started_on_sim_fallback = False
@@ -474,6 +476,8 @@ class MainWindow(QtWidgets.QMainWindow):
             if self.device_box.itemData(i) == ("device", url):
                 self.device_box.setCurrentIndex(i)
                 return
+        self.device_box.insertItem(0, url, ("device", url))  # a URL given on the command line
+        self.device_box.setCurrentIndex(0)
 
     def _on_device_chosen(self, index: int) -> None:
         kind, value = self.device_box.itemData(index)
@@ -593,10 +597,14 @@ class MainWindow(QtWidgets.QMainWindow):
             last["mag"] = block.mag_gauss[np.flatnonzero(block.mag_valid)[-1]]
 
         time_s = self.plot_buffer.time()
-        self.plots.set_data(time_s, self.plot_buffer.column)
         end = float(time_s[-1])
-        self.plots.set_x_window(end - self.settings.plot_window_s, end)
         now = time.monotonic()
+        # The plots redraw at PLOT_INTERVAL_S, the 3D view every frame: on software OpenGL one
+        # plot-panel repaint costs about two 3D frames (measured in benchmarks/bench_gui.py).
+        if now - self._last_plot_update >= PLOT_INTERVAL_S:
+            self._last_plot_update = now
+            self.plots.set_data(time_s, self.plot_buffer.column)
+            self.plots.set_x_window(end - self.settings.plot_window_s, end)
         if now - self._last_y_fit >= Y_FIT_INTERVAL_S:
             self._last_y_fit = now
             self.plots.fit_y_ranges(time_s, self.plot_buffer.column, end - self.settings.plot_window_s, end)
@@ -974,6 +982,15 @@ class MainWindow(QtWidgets.QMainWindow):
             self.banner.show_message(f"Cannot write {path}", "error")
             return None
         return Path(path)
+
+    def grab_image(self) -> QtGui.QImage:
+        """The whole window as the user sees it. QWidget.grab() misses what the 3D view's text
+        labels paint with QPainter, so the view's own framebuffer is drawn over its place."""
+        image = self.grab().toImage()
+        painter = QtGui.QPainter(image)
+        painter.drawImage(self.scene.mapTo(self, QtCore.QPoint(0, 0)), self.scene.grabFramebuffer())
+        painter.end()
+        return image
 
     def export_plots_png(self, path: str | None = None) -> Path | None:
         path = path or self._save_path("Export plots", "imuscope-plots.png", "PNG (*.png)")

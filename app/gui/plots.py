@@ -44,6 +44,7 @@ class PlotPanel(pg.GraphicsLayoutWidget):
         self.cursors: list[pg.InfiniteLine] = []
         self._cursor_time_s = 0.0
         self._syncing = False
+        self._linking = False
         first = None
         normal = [spec for spec in specs if not spec.lanes]
         lanes = [spec for spec in specs if spec.lanes]
@@ -57,7 +58,8 @@ class PlotPanel(pg.GraphicsLayoutWidget):
             plot = self.addPlot(row=row, col=0, colspan=2)
             self._setup_plot(plot, spec, first)
             first = first or plot
-            plot.setMaximumHeight(110)
+            plot.setMaximumHeight(150)
+            plot.setMinimumHeight(120)
         self.ci.layout.setSpacing(2)
         # One time axis, at the bottom (the plots are x-linked): fewer axes to repaint per frame.
         bottom_keys = {spec.key for spec in lanes} or {normal[-1].key}
@@ -75,8 +77,9 @@ class PlotPanel(pg.GraphicsLayoutWidget):
         plot.setMenuEnabled(True)
         plot.getAxis("left").setWidth(44)
         plot.hideButtons()
-        if link_to is not None:
-            plot.setXLink(link_to)
+        # X ranges are linked by value (see _on_x_range_changed), not with setXLink: pyqtgraph
+        # links by screen position, which shifts the full-width flags plot against the others.
+        plot.getViewBox().sigXRangeChanged.connect(self._on_x_range_changed)
         curves = []
         for lane, channel in enumerate(spec.channels):
             pen = pg.mkPen(channel.colour, width=1,
@@ -105,6 +108,17 @@ class PlotPanel(pg.GraphicsLayoutWidget):
         self.curves[spec.key] = curves
 
     # --- data ------------------------------------------------------------------------------
+    def _on_x_range_changed(self, viewbox, x_range) -> None:
+        if self._linking:
+            return
+        self._linking = True
+        try:
+            for plot in self.plots.values():
+                if plot.getViewBox() is not viewbox:
+                    plot.setXRange(*x_range, padding=0)
+        finally:
+            self._linking = False
+
     def _lane_values(self, spec: PlotSpec, lane: int, values: np.ndarray) -> np.ndarray:
         return lane * LANE_HEIGHT + LANE_FILL * np.nan_to_num(values, nan=0.0)
 

@@ -1,0 +1,114 @@
+"""Speed of the real window: frame rate, CPU share, sample-to-screen delay, start to first frame.
+
+Drives the real MainWindow under Xvfb (software OpenGL, Mesa llvmpipe) on the real-time
+simulator at 250 Hz with every plot and the 3D view visible:
+
+    xvfb-run -a -s "-screen 0 1600x1000x24 +extension GLX" .venv/bin/python benchmarks/bench_gui.py
+    ... benchmarks/bench_gui.py --seconds 30 --json
+    ... benchmarks/bench_gui.py --soak 60        # frame rate and RSS every 30 s for an hour
+
+Delay = host time from a block's arrival in the reader thread to the first swapped GL frame
+after the window pulled it (what the user sees lagging behind the device, minus USB transfer).
+Targets (issue 6): ≥ 30 frames/s, < 60 % of one core, < 50 ms delay, < 3 s to the first frame.
+"""
+
+from __future__ import annotations
+
+import time
+
+T0_MONOTONIC = time.monotonic()  # before Qt or numpy are imported: "app start"
+
+import argparse  # noqa: E402
+import json  # noqa: E402
+import os  # noqa: E402
+import sys  # noqa: E402
+import tempfile  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+SIM_URL = "sim://?scenario=mixed&realtime=1&interval_ms=4"
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seconds", type=float, default=20.0, help="measurement length after warm-up, s")
+    parser.add_argument("--warmup", type=float, default=3.0, help="seconds ignored at the start")
+    parser.add_argument("--soak", type=float, default=None, metavar="MINUTES", help="long run: print fps and RSS")
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    args = parser.parse_args(argv)
+    os.environ.setdefault("IMUSCOPE_CONFIG_DIR", tempfile.mkdtemp(prefix="imuscope-bench-"))
+
+    import numpy as np
+    import psutil
+    from pyqtgraph.Qt import QtCore, QtWidgets
+
+    QtCore.QCoreApplication.setAttribute(QtCore.Qt.ApplicationAttribute.AA_ShareOpenGLContexts)
+    app = QtWidgets.QApplication(sys.argv[:1])
+    from app.gui.main_window import MainWindow
+
+    window = MainWindow(device_url=SIM_URL)
+    window.resize(1600, 960)
+    window.show()
+    process = psutil.Process()
+
+    def pump(seconds: float) -> None:
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            app.processEvents(QtCore.QEventLoop.ProcessEventsFlag.AllEvents, 5)
+            time.sleep(0.001)
+
+    while window.stats.first_frame_at is None and time.monotonic() - T0_MONOTONIC < 60:
+        pump(0.01)
+    start_to_first_frame_s = (window.stats.first_frame_at or time.monotonic()) - T0_MONOTONIC
+    pump(args.warmup)
+
+    def measure(seconds: float) -> dict:
+        frames0, delays0 = window.stats.frames, len(window.stats.delays_s)
+        window.stats.delays_s.clear()
+        cpu0, wall0 = process.cpu_times(), time.monotonic()
+        samples0 = window.live.ring.total_samples if window.live else 0
+        pump(seconds)
+        cpu1, wall1 = process.cpu_times(), time.monotonic()
+        wall = wall1 - wall0
+        delays = np.array(window.stats.delays_s) * 1000.0
+        samples = (window.live.ring.total_samples if window.live else 0) - samples0
+        return {
+            "frames_per_s": (window.stats.frames - frames0) / wall,
+            "cpu_percent_of_one_core": 100.0 * ((cpu1.user - cpu0.user) + (cpu1.system - cpu0.system)) / wall,
+            "delay_ms_median": float(np.median(delays)) if delays.size else None,
+            "delay_ms_p95": float(np.percentile(delays, 95)) if delays.size else None,
+            "samples_per_s": samples / wall,
+            "rss_mb": process.memory_info().rss / 1e6,
+        }
+
+    result = {"start_to_first_frame_s": start_to_first_frame_s, "seconds": args.seconds,
+              "cpus": os.cpu_count(), "load_average_1min": os.getloadavg()[0]}
+    if args.soak:
+        end = time.monotonic() + args.soak * 60.0
+        print(f"soak: {args.soak:g} min; start to first frame {start_to_first_frame_s:.2f} s", flush=True)
+        while time.monotonic() < end:
+            m = measure(min(30.0, max(end - time.monotonic(), 1.0)))
+            print(f"t={time.monotonic() - T0_MONOTONIC:7.0f} s  {m['frames_per_s']:5.1f} fps  "
+                  f"cpu {m['cpu_percent_of_one_core']:5.1f} %  rss {m['rss_mb']:7.1f} MB", flush=True)
+        window.close()
+        return 0
+    result.update(measure(args.seconds))
+    window.close()
+    if args.json:
+        print(json.dumps(result))
+    else:
+        print(f"start to first frame   {result['start_to_first_frame_s']:.2f} s   (target < 3 s)")
+        print(f"frame rate             {result['frames_per_s']:.1f} frames/s   (target >= 30)")
+        print(f"CPU                    {result['cpu_percent_of_one_core']:.0f} % of one core   (target < 60 %)")
+        if result["delay_ms_median"] is not None:
+            print(f"sample-to-screen delay {result['delay_ms_median']:.0f} ms median, "
+                  f"{result['delay_ms_p95']:.0f} ms p95   (target < 50 ms)")
+        print(f"samples received       {result['samples_per_s']:.0f} /s (nominal 250)")
+        print(f"memory                 {result['rss_mb']:.0f} MB RSS")
+        print(f"machine                {result['cpus']} CPUs, load average {result['load_average_1min']:.1f} at the start")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,68 @@
+"""Save the README screenshots of the main window (run under Xvfb):
+
+    xvfb-run -a -s "-screen 0 1600x1000x24 +extension GLX" .venv/bin/python benchmarks/screenshots.py
+
+Writes assets/screenshots/main-window-live.png (simulator, walk scenario) and
+main-window-replay.png (a simulated figure-8 log, paused mid-way). Uses a temporary config folder.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+os.environ["IMUSCOPE_CONFIG_DIR"] = tempfile.mkdtemp(prefix="imuscope-shots-")
+
+
+def main() -> int:
+    from pyqtgraph.Qt import QtCore, QtWidgets
+
+    QtCore.QCoreApplication.setAttribute(QtCore.Qt.ApplicationAttribute.AA_ShareOpenGLContexts)
+    app = QtWidgets.QApplication(sys.argv[:1])
+    from app.gui.main_window import MainWindow
+    from core.logs import CsvV1Writer
+    from core.simulator import simulate
+
+    out = ROOT / "assets" / "screenshots"
+    out.mkdir(parents=True, exist_ok=True)
+
+    def pump(seconds: float) -> None:
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            app.processEvents()
+            time.sleep(0.002)
+
+    window = MainWindow(device_url="sim://?scenario=walk&realtime=1&seed=2")
+    window.resize(1600, 960)
+    window.show()
+    pump(12.0)
+    window.grab_image().save(str(out / "main-window-live.png"))
+    window.close()
+
+    log = Path(os.environ["IMUSCOPE_CONFIG_DIR"]) / "figure8-demo.csv"
+    writer = CsvV1Writer(log, {"device": "PhidgetSpatial 3/3/3 1056", "serial": "SIM-1056", "data_interval_ms": 4})
+    writer.write(simulate("figure8", duration_s=40.0, seed=4))
+    writer.close()
+    window = MainWindow(files=[str(log)])
+    window.resize(1600, 960)
+    window.show()
+    end = time.monotonic() + 60
+    while window.loaded is None and time.monotonic() < end:
+        pump(0.1)
+    window.seek(window.clock.start_s + 14.0)
+    window.plots.set_x_window(window.clock.start_s + 4.0, window.clock.start_s + 18.0)
+    window.seek(window.clock.start_s + 14.0)
+    pump(1.0)
+    window.grab_image().save(str(out / "main-window-replay.png"))
+    window.close()
+    print(f"saved {out / 'main-window-live.png'} and {out / 'main-window-replay.png'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

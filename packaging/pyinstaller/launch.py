@@ -1,0 +1,6 @@
+"""Entry point of the PyInstaller build: the same `imuscope` command line."""
+import sys
+
+from app.cli import main
+
+sys.exit(main())
