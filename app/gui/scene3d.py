@@ -214,6 +214,10 @@ class Scene3D(YUpGLView):
         self._quat = quat
         self._board_position_enu = position
         self.board.setTransform(_qmatrix(board_gl_matrix(quat, position)))
+        # The ground grid follows the board in whole metres, so a long walk never leaves it.
+        grid_origin = np.eye(4)
+        grid_origin[:2, 3] = np.round(position[:2])
+        self.grid.setTransform(_qmatrix(enu_to_gl_matrix4() @ grid_origin))
         if self.follow_device:
             self.opts["center"] = QtGui.QVector3D(*enu_to_gl(position).tolist())
         self.update()
