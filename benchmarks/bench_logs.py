@@ -36,18 +36,30 @@ def peak_rss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0  # Linux: kB
 
 
+def current_rss_mb() -> float:
+    try:
+        with open("/proc/self/statm") as statm:
+            return int(statm.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 1e6
+    except (OSError, ValueError):
+        return float("nan")
+
+
 def stream(path, chunk_samples=4096) -> dict:
     reader = open_log(path)
+    rss_before = current_rss_mb()
+    rss_max = rss_before
     start = time.perf_counter()
     first_block_s = None
     rows = 0
-    for block in reader.iter_blocks(chunk_samples):
+    for number, block in enumerate(reader.iter_blocks(chunk_samples)):
         if first_block_s is None:
             first_block_s = time.perf_counter() - start
         rows += len(block)
+        if number % 50 == 0:
+            rss_max = max(rss_max, current_rss_mb())
     elapsed = time.perf_counter() - start
     return {"rows": rows, "seconds": elapsed, "rows_per_s": rows / elapsed, "first_block_s": first_block_s,
-            "warnings": len(reader.warnings)}
+            "warnings": len(reader.warnings), "rss_growth_while_streaming_mb": rss_max - rss_before}
 
 
 def traced_peak_mb(function) -> float:
@@ -144,8 +156,8 @@ def main(argv=None) -> int:
             continue
         print(f"  {name:<10} {r['file_mb']:>8.0f} MB  read {r['rows_per_s']:>12,.0f} rows/s  "
               f"({r['seconds']:.1f} s, first block after {r['first_block_s'] * 1000:.1f} ms, "
-              f"peak traced memory {r['traced_peak_mb']:.1f} MB, process peak RSS so far "
-              f"{r['peak_rss_mb_so_far']:.0f} MB)")
+              f"peak traced memory {r['traced_peak_mb']:.1f} MB, RSS growth while streaming "
+              f"{r['rss_growth_while_streaming_mb']:.1f} MB)")
         if "peer_genfromtxt_rows_per_s" in r:
             print(f"  {'':<10} peers: numpy.genfromtxt {r['peer_genfromtxt_rows_per_s']:,.0f} rows/s (whole file "
                   f"in memory), numpy.loadtxt 7 full columns {r['peer_loadtxt_7cols_rows_per_s']:,.0f} rows/s")

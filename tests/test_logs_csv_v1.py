@@ -371,3 +371,20 @@ def test_start_s_seeks_by_bisection_with_exact_line_numbers(tmp_path):
     gz.write_bytes(gzip.compress(path.read_bytes()))
     assert next(open_log(gz).iter_blocks(1000, start_s=200.0)).time_s[0] == pytest.approx(200.0)
     assert open_log(gz).end_time_s() is None
+
+
+def test_writer_turns_infinite_values_into_missing_cells(tmp_path):
+    block = SampleBlock(np.array([0.0, 0.004]), np.array([[np.inf, 0, 1], [0, 0, 1]]))
+    path = tmp_path / "inf.csv"
+    write(path, block)
+    assert path.read_text().splitlines()[-2].startswith("0.000000,,0.000000,1.000000,")
+    assert read_log(path).acc_valid.tolist() == [False, True]
+
+
+def test_header_text_with_newlines_and_bad_keys(tmp_path):
+    path = tmp_path / "h.csv"
+    write(path, SampleBlock(np.zeros(1)), header={"note": "line one\nline two", "empty": "", "none": None})
+    header = open_log(path).header
+    assert header == {"note": "line one\nline two", "empty": "", "none": None}
+    with pytest.raises(ValueError, match="key"):
+        CsvV1Writer(io.StringIO(), {"bad:key": 1})

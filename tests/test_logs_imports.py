@@ -216,3 +216,13 @@ def test_missing_file_and_folder(tmp_path):
         open_log(tmp_path / "nope.csv")
     with pytest.raises(LogFormatError, match="folder"):
         open_log(tmp_path)
+
+
+def test_gzip_compressed_xio_file_is_detected(tmp_path):
+    import gzip
+
+    source = data_file("xio-gait", "short_walk.csv")
+    path = tmp_path / "walk.gz"
+    path.write_bytes(gzip.compress(source.read_bytes()))
+    reader = open_log(path)
+    assert reader.format == "xio-csv" and len(reader.read_all()) == len(read_log(source))

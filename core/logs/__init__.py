@@ -9,7 +9,7 @@ format     detected by
 csv-v1     text starting ``# imuscope log v1`` (or a column header with time_s)
 xio-csv    text whose header starts ``Time (s),`` with x-io "Sensor Axis (unit)" columns
 broad-mat  ``MATLAB 5.0 MAT-file`` header (BROAD benchmark keys)
-broad-hdf5 HDF5 signature ``\\x89HDF\\r\\n\\x1a\\n`` at 0 or 512 (MATLAB v7.3 / h5py)
+broad-hdf5 HDF5 signature ``\\x89HDF\\r\\n\\x1a\\n`` at 0, 512, 1024, 2048 (MATLAB v7.3, h5py)
 vqf-npz    zip signature ``PK\\x03\\x04`` (numpy ``.npz``, loaded without pickle)
 ========== ====================================================================
 
@@ -40,12 +40,13 @@ def detect_format(path) -> str:
     path = os.fspath(path)
     try:
         with open(path, "rb") as raw:
-            head = raw.read(1024)
+            head = raw.read(4096)
     except OSError as exc:
         raise LogFormatError(path, f"cannot open: {exc.strerror or exc}") from exc
     if not head:
         raise LogFormatError(path, "empty file")
-    if head.startswith(HDF5_SIGNATURE) or head[512:520] == HDF5_SIGNATURE:
+    # HDF5 puts its signature at 0 or after a user block of 512, 1024, 2048… bytes (MATLAB v7.3: 512)
+    if any(head[offset:offset + 8] == HDF5_SIGNATURE for offset in (0, 512, 1024, 2048)):
         return "broad-hdf5"
     if head.startswith(MAT5_TEXT):
         return "broad-mat"
