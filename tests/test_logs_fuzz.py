@@ -231,3 +231,29 @@ def test_npz_with_forged_member_headers(seeds, shape, dtype):
         archive.writestr("acc.npy", member)
         archive.writestr("sampling_rate.npy", member)
     load_or_refuse(write_case(seeds, "forged.npz", archive_bytes.getvalue()))
+
+
+@pytest.fixture(scope="module")
+def long_csv(seeds):
+    """A ~200 kB log, large enough that a seek bisects the file instead of reading it."""
+    n = 2500
+    block = SampleBlock(np.arange(n) * 0.004, np.zeros((n, 3)), np.zeros((n, 3)), np.full((n, 3), 0.3))
+    stream = io.StringIO()
+    with CsvV1Writer(stream, {"device": "x"}) as writer:
+        writer.write(block)
+    return stream.getvalue().encode()
+
+
+@settings(FUZZ, max_examples=60)
+@given(data=st.data(), start_s=st.floats(-1.0, 12.0))
+def test_seek_into_mutated_long_log(seeds, long_csv, data, start_s):
+    path = write_case(seeds, "long.csv", data.draw(byte_mutations(long_csv)))
+    try:
+        reader = open_log(path)
+        block = SampleBlock.concat(list(reader.iter_blocks(chunk_samples=700, start_s=start_s)))
+        reader.end_time_s()
+    except LogFormatError as error:
+        assert str(path) in str(error)
+        return
+    assert len(block) == 0 or block.time_s[0] >= start_s
+    assert np.all(np.diff(block.time_s) >= 0)
