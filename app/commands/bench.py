@@ -2,8 +2,8 @@
 
 The log: S seconds (default one hour) of the simulator's ``mixed`` scenario at 250 Hz (4 ms, the
 1056's native rate), generated once; if the simulator is missing, a synthetic 250 Hz block.
-For each engine: the engine alone (``engine.process``), the pipeline around it (gravity removal,
-integration, zero-velocity updates), and writing the results CSV, in samples per second; next to
+For each engine, in samples per CPU second: the engine alone (``engine.process``), the pipeline
+around it (gravity removal, integration, zero-velocity updates), and writing the results CSV; next to
 bare ``vqf.offlineVQF`` and ``imufusion.Ahrs`` (a plain per-sample loop) on the same arrays.
 The pipeline overhead is reported as a share of the engine's own time.
 """
@@ -38,9 +38,11 @@ def make_log(seconds: float, interval_ms: float = 4.0):
 
 
 def _timed(fn):
-    start = time.perf_counter()
+    """(value, CPU seconds of this process): CPU time, so that other work on a shared machine
+    does not count against the engine (all engines here are single-threaded)."""
+    start = time.process_time()
     value = fn()
-    return value, time.perf_counter() - start
+    return value, max(time.process_time() - start, 1e-9)
 
 
 def measure(block, engines=None, csv: bool = True, peers: bool = True, imufusion_seconds: float | None = None) -> dict:
