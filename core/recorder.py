@@ -39,7 +39,7 @@ class Recorder:
     """Writes every block it receives to ``path`` (``.csv`` or ``.csv.gz``)."""
 
     def __init__(self, path, header: dict, flush_interval_s: float = 0.5, fsync_interval_s: float = 1.0,
-                 new_file_on_reconnect: bool = False, fsync: bool = True):
+                 new_file_on_reconnect: bool = False, fsync: bool = True, max_queued_samples: int = 250 * 60):
         from core.logs import CsvV1Writer  # the log format lives with the readers
 
         self._writer_class = CsvV1Writer
@@ -53,6 +53,11 @@ class Recorder:
         self.error: str | None = None
         self.samples_written = 0
         self.samples_received = 0
+        # Back-pressure: a producer faster than the disk (a simulator running flat out) waits
+        # rather than piling blocks up in memory. A live 1056 never gets near this.
+        self.max_queued_samples = max_queued_samples
+        self._queued_samples = 0
+        self._queue_room = threading.Condition()
         self._bytes_closed_files = 0
         self._started = time.monotonic()
         self._writer = CsvV1Writer(self.path, self.header)
@@ -80,6 +85,10 @@ class Recorder:
     # --- listener (reader thread) ----------------------------------------------------------
     def on_block(self, block: SampleBlock) -> None:
         if self.recording and len(block):
+            with self._queue_room:
+                self._queue_room.wait_for(
+                    lambda: self._queued_samples < self.max_queued_samples or not self.recording, timeout=10.0)
+                self._queued_samples += len(block)
             self.samples_received += len(block)
             self._idle.clear()
             self._queue.put(block)
@@ -96,7 +105,7 @@ class Recorder:
         """Wait until everything handed over so far is written (and flushed)."""
         return self._idle.wait(timeout_s)
 
-    def close(self, timeout_s: float = 30.0) -> None:
+    def close(self, timeout_s: float = 120.0) -> None:
         """Write what is queued, flush, fsync and close the file. Idempotent; never raises."""
         if not self._closed:
             self._closed = True
@@ -115,9 +124,11 @@ class Recorder:
             if item is _CLOSE:
                 break
             try:
-                if isinstance(item, SampleBlock) and self._writer is not None:
-                    self._writer.write(item)
-                    self.samples_written += len(item)
+                if isinstance(item, SampleBlock):
+                    if self._writer is not None:
+                        self._writer.write(item)
+                        self.samples_written += len(item)
+                    self._release(len(item))
                 elif isinstance(item, DeviceEvent) and self._writer is not None:
                     if item.kind == "reconnected" and self.new_file_on_reconnect:
                         self._roll_over()
@@ -132,10 +143,17 @@ class Recorder:
                         last_fsync = now
             except OSError as exc:
                 self._fail(exc)
+                if isinstance(item, SampleBlock):
+                    self._release(len(item))
             if self._queue.empty():
                 self._idle.set()
         self._finish()
         self._idle.set()
+
+    def _release(self, samples: int) -> None:
+        with self._queue_room:
+            self._queued_samples -= samples
+            self._queue_room.notify_all()
 
     def _fsync(self) -> None:
         import os
@@ -178,6 +196,8 @@ class Recorder:
     def _fail(self, exc: OSError) -> None:
         reason = exc.strerror or str(exc)
         self.error = f"recording stopped: cannot write {self.paths[-1]}: {reason}; the samples written before are kept"
+        with self._queue_room:
+            self._queue_room.notify_all()  # a waiting producer must not wait for a dead disk
         writer, self._writer = self._writer, None
         if writer is None:
             return
