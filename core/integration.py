@@ -26,7 +26,7 @@ def linear_acceleration_enu(quat: np.ndarray, acc_g: np.ndarray) -> np.ndarray:
     world = rotate4(np.ascontiguousarray(np.asarray(quat, dtype=float).T), np.ascontiguousarray(np.asarray(acc_g, dtype=float).T))
     world *= GRAVITY_MPS2
     world[2] -= GRAVITY_MPS2
-    return np.ascontiguousarray(world.T)
+    return world.T  # (N, 3) view of (3, N) memory: the integrators read it without copying
 
 
 def trapezoid_increments(values: np.ndarray, dt_s: np.ndarray, previous: np.ndarray | None) -> np.ndarray:

@@ -47,9 +47,14 @@ class ZuptParams:
 
 def quiet_samples(acc_g: np.ndarray, gyro_dps: np.ndarray, params: ZuptParams) -> np.ndarray:
     """(N,) bool: |‖acc‖ − 1 g| < tolerance and ‖gyro‖ < threshold, per sample."""
-    acc_norm = np.sqrt(np.einsum("ij,ij->i", acc_g, acc_g))
-    gyro_norm = np.sqrt(np.einsum("ij,ij->i", gyro_dps, gyro_dps))
-    return (np.abs(acc_norm - 1.0) < params.acc_tolerance_g) & (gyro_norm < params.gyro_threshold_dps)
+    # compared as squares: no square root per sample
+    acc2 = np.einsum("ij,ij->i", acc_g, acc_g)
+    gyro2 = np.einsum("ij,ij->i", gyro_dps, gyro_dps)
+    low, high = (1.0 - params.acc_tolerance_g) ** 2, (1.0 + params.acc_tolerance_g) ** 2
+    quiet = gyro2 < params.gyro_threshold_dps**2
+    quiet &= acc2 > low
+    quiet &= acc2 < high
+    return quiet
 
 
 def _run_lengths(quiet: np.ndarray, carry: int) -> np.ndarray:

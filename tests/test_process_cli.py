@@ -155,3 +155,31 @@ def test_bench_json_has_every_engine_and_the_peers(capsys):
     assert {r["engine"] for r in data["engines"]} == set(ENGINES)
     assert all(r["engine_samples_per_s"] > 0 for r in data["engines"])
     assert {p["peer"] for p in data["peers"]} >= {"vqf.offlineVQF (bare)", "imufusion.Ahrs loop (bare)"}
+
+
+def test_results_csv_numbers_round_trip(tmp_path):
+    from app.commands.process import write_results_csv
+    from core.results import Results
+
+    rng = np.random.default_rng(0)
+    n = 1000
+    values = rng.normal(0, 1, (n, 3)) * np.array([1e-7, 3.0, 12345.0])
+    quat = rng.normal(size=(n, 4))
+    quat /= np.linalg.norm(quat, axis=1, keepdims=True)
+    bias = rng.normal(0, 0.1, (n, 3))
+    bias[5] = np.nan
+    res = Results(np.arange(n) * 0.004, quat, values, -values, values * 2, rng.random(n) > 0.5,
+                  {"gyro_bias_dps": bias, "mag_disturbed": rng.random(n) > 0.5})
+    path = tmp_path / "r.csv"
+    write_results_csv(res, path)
+    header, body = read_results(path)
+    fixed = body[:, :15].astype(float)
+    np.testing.assert_allclose(fixed[:, 0], res.time_s, atol=5e-7)
+    np.testing.assert_allclose(fixed[:, 1:5], quat, atol=5e-9)
+    np.testing.assert_allclose(fixed[:, 5:8], values, atol=5e-7)
+    np.testing.assert_allclose(fixed[:, 11:14], values * 2, atol=5e-7)
+    assert (fixed[:, 14] == res.stationary).all()
+    col = header.index("gyro_bias_x_dps")
+    assert body[5, col] == ""  # NaN → empty cell, as in the log format
+    np.testing.assert_allclose(body[6:, col].astype(float), bias[6:, 0], atol=5e-6)
+    assert not any(cell.startswith("-0.000000") and float(cell) == 0 for cell in body[:, 5])

@@ -18,9 +18,17 @@ import numpy as np
 
 from core.results import RESULT_COLUMNS, Results
 
-# decimals per fixed column: time µs, quaternion 1e-8, acceleration/velocity/position 1e-6
-_FIXED_DECIMALS = (6, 8, 8, 8, 8, 6, 6, 6, 6, 6, 6, 6, 6, 6, 0)
-_PAD = 0
+# decimals per fixed column (multiples of 3, see _format_column): time µs, quaternion 1e-9,
+# acceleration / velocity / position 1e-6; stationary 0/1
+_FIXED_DECIMALS = (6, 9, 9, 9, 9, 6, 6, 6, 6, 6, 6, 6, 6, 6, 0)
+_PAD = 0  # padding byte, removed before writing
+
+# three-digit groups as ASCII: zero-padded ("007"), and for the leading group without zeros
+_DIGITS3 = np.array([list(f"{i:03d}".encode()) for i in range(1000)], np.uint8)
+_LEAD3 = np.array([[_PAD if c == ord("0") and f"{i:03d}"[:k + 1] == "0" * (k + 1) else c
+                    for k, c in enumerate(f"{i:03d}".encode())] for i in range(1000)], np.uint8)
+_LEAD3_UNITS = _LEAD3.copy()
+_LEAD3_UNITS[0, 2] = ord("0")  # the units group shows "0" for zero
 
 
 def _diagnostic_columns(results: Results):
@@ -28,7 +36,7 @@ def _diagnostic_columns(results: Results):
     cols = []
     for key in sorted(results.diagnostics):
         value = np.asarray(results.diagnostics[key])
-        decimals = 0 if value.dtype == bool else 5
+        decimals = 0 if value.dtype == bool else 6
         if value.ndim == 2 and value.shape[1] == 3:
             unit = "_dps" if key.endswith("_dps") else ""
             stem = key[: -len(unit)] if unit else key
@@ -39,56 +47,68 @@ def _diagnostic_columns(results: Results):
     return cols
 
 
-def _format_column(values: np.ndarray, decimals: int) -> np.ndarray:
-    """(N, width) uint8 ASCII of fixed-point numbers, padding bytes = 0 (stripped later); NaN → empty."""
+def _column_plan(values: np.ndarray, decimals: int):
     finite = np.isfinite(values)
     v = np.where(finite, values, 0.0)
-    scaled = np.rint(np.abs(v) * 10.0**decimals).astype(np.int64)
-    negative = (v < 0) & (scaled > 0)
     scale = 10**decimals
-    integer = scaled // scale
-    fraction = scaled % scale
-    int_digits = max(1, len(str(int(integer.max()))) if len(integer) else 1)
-    width = 1 + int_digits + (1 + decimals if decimals else 0)
-    out = np.zeros((len(values), width), np.uint8)
-    out[:, 0] = np.where(negative, ord("-"), _PAD)
-    remaining = integer.copy()
-    for k in range(int_digits - 1, -1, -1):
-        digit = remaining % 10
-        remaining //= 10
-        # leading zeros become padding, except the units digit
-        significant = (integer >= 10 ** (int_digits - 1 - k)) | (k == int_digits - 1)
-        out[:, 1 + k] = np.where(significant, ord("0") + digit, _PAD)
+    scaled = np.rint(np.abs(v) * scale).astype(np.int64)
+    negative = (v < 0) & (scaled > 0)
+    integer, fraction = np.divmod(scaled, scale)
+    top = int(integer.max()) if len(values) else 0
+    groups = max(1, -(-len(str(top)) // 3))
+    width = 1 + 3 * groups + (1 + decimals if decimals else 0)
+    return finite, negative, integer, fraction, groups, width
+
+
+def _fill_column(rows: np.ndarray, plan, decimals: int) -> None:
+    """Write one column's ASCII into ``rows`` (width, N) uint8: one contiguous row per character
+    position, three-digit lookup tables, padding bytes 0 (stripped before writing); NaN → empty."""
+    finite, negative, integer, fraction, groups, _ = plan
+    rows[0] = np.where(negative, ord("-"), _PAD)
+    leading = np.ones(len(integer), bool)
+    r = 1
+    for k in range(groups - 1, -1, -1):
+        g = (integer // 1000**k) % 1000
+        lead_table = _LEAD3_UNITS if k == 0 else _LEAD3
+        for j in range(3):
+            rows[r + j] = np.where(leading, lead_table[:, j][g], _DIGITS3[:, j][g])
+        leading &= g == 0
+        r += 3
     if decimals:
-        out[:, 1 + int_digits] = ord(".")
-        remaining = fraction.copy()
-        for k in range(decimals - 1, -1, -1):
-            out[:, 2 + int_digits + k] = ord("0") + remaining % 10
-            remaining //= 10
-    out[~finite] = _PAD
-    return out
+        rows[r] = ord(".")
+        r += 1
+        for k in range(decimals // 3 - 1, -1, -1):
+            g = (fraction // 1000**k) % 1000
+            for j in range(3):
+                rows[r + j] = _DIGITS3[:, j][g]
+            r += 3
+    if not finite.all():
+        rows[:, ~finite] = _PAD
 
 
-def write_results_csv(results: Results, path, chunk_rows: int = 200_000) -> int:
+def write_results_csv(results: Results, path, chunk_rows: int = 100_000) -> int:
     """Write the results CSV; returns the number of rows. Vectorised fixed-point formatting."""
     fixed = results.fixed_columns()
     extra = _diagnostic_columns(results)
     names = list(RESULT_COLUMNS) + [name for name, _, _ in extra]
     columns = [(fixed[:, i], d) for i, d in enumerate(_FIXED_DECIMALS)] + [(v, d) for _, v, d in extra]
     n = len(results)
-    comma = np.full((0, 1), ord(","), np.uint8)
     with open(path, "wb") as out:
         out.write((",".join(names) + "\n").encode())
         for start in range(0, n, chunk_rows):
             stop = min(n, start + chunk_rows)
-            parts = []
-            for i, (values, decimals) in enumerate(columns):
-                parts.append(_format_column(values[start:stop], decimals))
-                sep = ord("\n") if i == len(columns) - 1 else ord(",")
-                parts.append(np.full((stop - start, 1), sep, np.uint8))
-            text = np.concatenate(parts, axis=1).ravel()
+            plans = [_column_plan(values[start:stop], decimals) for values, decimals in columns]
+            total = sum(plan[-1] + 1 for plan in plans)
+            buf = np.empty((total, stop - start), np.uint8)
+            r = 0
+            for (values, decimals), plan in zip(columns, plans):
+                width = plan[-1]
+                _fill_column(buf[r:r + width], plan, decimals)
+                buf[r + width] = ord(",")
+                r += width + 1
+            buf[r - 1] = ord("\n")
+            text = np.ascontiguousarray(buf.T).ravel()
             out.write(text[text != _PAD].tobytes())
-    del comma
     return n
 
 

@@ -64,7 +64,9 @@ class ImufusionEngine(Engine):
         settings.gyroscope_range = p["gyroscope_range_dps"]
         settings.acceleration_rejection = p["acceleration_rejection_deg"]
         settings.magnetic_rejection = p["magnetic_rejection_deg"]
-        settings.rejection_timeout = p["rejection_timeout_s"]
+        # imufusion 1.3 counts the rejection timeout in samples (as 1.2's recovery_trigger_period):
+        # passing seconds (5) gave 20 ms of rejection and 66° on BROAD's attached-magnet trial
+        settings.rejection_timeout = p["rejection_timeout_s"] * rate_hz
         self._ahrs = imufusion.Ahrs()
         self._ahrs.set_settings(settings)
         self._bias = imufusion.Bias()

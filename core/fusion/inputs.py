@@ -54,12 +54,13 @@ class EngineInputs:
 
 
 def nominal_interval_s(time_s: np.ndarray, default_s: float = 0.004) -> float:
-    """Median positive sample interval, s, rounded to 1 µs (the default with fewer than two samples).
+    """Median positive interval of the first 4096 samples, s, rounded to 1 µs (the default with
+    fewer than two samples).
 
     Rounding makes the value the same whether it is taken from a log's first few samples (live)
-    or from all of them (batch), so streaming and batch runs build identical filters.
+    or from more of them (batch), so streaming and batch runs build identical filters.
     """
-    dt = np.diff(np.asarray(time_s, dtype=float))
+    dt = np.diff(np.asarray(time_s[:4097], dtype=float))
     dt = dt[dt > 0]
     return round(float(np.median(dt)), 6) if dt.size else default_s
 

@@ -214,7 +214,9 @@ class SeedEngine(Engine):
         diag = {"gyro_bias_dps": np.broadcast_to(self.drift_dps, (n, 3)),
                 "mag_disturbed": np.zeros(n, bool), "acc_rejected": np.zeros(n, bool),
                 "gyro_bridged": pending["gyro_bridged"], "acc_bridged": pending["acc_bridged"]}
-        return EngineOutput(np.ascontiguousarray(quat4.T), diag, np.ascontiguousarray(lin.T))
+        # transposed views, no copies: (n, 4) / (n, 3) arrays in component-major memory, which the
+        # pipeline's (3, n) integration reads without copying
+        return EngineOutput(quat4.T, diag, lin.T)
 
     def _run(self, block) -> EngineOutput:
         inputs = self._inputs.prepare(block)
