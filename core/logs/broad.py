@@ -70,15 +70,16 @@ def build_broad(path, arrays: dict, format_name: str, header_extra: dict) -> Arr
 
 
 def read_broad_mat(path) -> ArrayLogReader:
-    """A BROAD ``.mat`` (MATLAB v5) trial. Raises LogFormatError for anything else."""
-    import scipy.io
+    """A BROAD ``.mat`` (MATLAB v5) trial. Raises LogFormatError for anything else.
+
+    Read with :mod:`core.logs.mat5`, not scipy.io.loadmat, which can crash on corrupt files.
+    """
+    from core.logs.mat5 import read_mat5
 
     try:
-        arrays = scipy.io.loadmat(path, squeeze_me=False, mat_dtype=False, struct_as_record=True)
+        arrays = read_mat5(path, wanted=set(REQUIRED_KEYS + OPTIONAL_KEYS + ("info",)))
     except MemoryError as exc:
         raise LogFormatError(path, "MATLAB file declares more data than fits in memory (corrupt?)") from exc
-    except Exception as exc:  # noqa: BLE001 — scipy raises many types on bad bytes; all mean "unreadable"
-        raise LogFormatError(path, f"unreadable MATLAB file ({type(exc).__name__}: {exc})"[:300]) from exc
     return build_broad(path, arrays, "broad-mat", {})
 
 
