@@ -118,6 +118,20 @@ def test_calibration_in_the_log_header_is_applied(tmp_path):
     assert turned[1] < 0.5
 
 
+def test_corrections_the_driver_already_applied_are_not_applied_again(tmp_path):
+    # the USB driver records {"host": …, "factory": …}: corrections already in the samples
+    block = simulate("rest", duration_s=4, seed=2, sample_interval_ms=4)
+    log = tmp_path / "usb.csv"
+    write_log(log, block, {"data_interval_ms": 4, "calibration": {"host": {"gyro_offsets_dps": [0.0, 0.0, 2.0]},
+                                                                 "factory": {"gyro_offsets_dps": [0.0, 0.0, 2.0]}}})
+    out = tmp_path / "res.csv"
+    assert main(["process", str(log), "--out", str(out), "--engine", "seed"]) == 0
+    from core.frames import quat_angle_deg
+
+    q = read_results(out)[1][:, 1:5].astype(float)
+    assert quat_angle_deg(q[-10], q[30]) < 0.5
+
+
 def test_bad_input_exits_2_with_a_clean_message(tmp_path, capsys):
     bad = tmp_path / "bad.csv"
     bad.write_text("this is not a log\n1,2,3\n")

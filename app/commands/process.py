@@ -1,10 +1,15 @@
 """``imuscope process IN --out OUT.csv [--engine NAME] [--no-zupt] [--offline] [--json]``.
 
 Reads any supported log (``core.logs.open_log``), applies the calibration/profile found in its
-header (keys ``calibration`` and/or ``profile``), runs ``core.pipeline.process_block`` and writes
+header (keys ``calibration`` and/or ``profile``, in the layouts ``core.fusion.profile`` reads:
+``compass``, ``gyro_offsets_dps``/``gyro``, latency, ``zupt``), runs ``core.pipeline.process_block`` and writes
 the results CSV: interfaces.md's fixed columns first, then the diagnostics
 (``gyro_bias_x_dps``…, ``mag_disturbed``, ``acc_rejected``, ``rest_detected``, ``gyro_bridged``,
 ``acc_bridged``). Bad input → exit 2 with ``imuscope process: FILE[:LINE]: problem``.
+
+What the USB driver records under ``calibration`` — ``host`` (corrections it applied on the host)
+and ``factory`` (the unit's conversion constants) — is already in the samples and is not applied
+again; neither is the simulator's ``simulator`` entry (its error model, i.e. ground truth).
 """
 
 from __future__ import annotations
