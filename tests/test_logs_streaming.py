@@ -78,3 +78,15 @@ def test_a_file_without_newlines_is_refused_not_loaded(tmp_path):
         tracemalloc.stop()
     assert info.value.line == 3
     assert peak < 8 * MAX_LINE_BYTES
+
+
+def test_long_lines_make_smaller_chunks_not_bigger_memory(tmp_path):
+    long_cell = "1" * 200_000  # 200 kB lines, each under the line limit
+    path = tmp_path / "wide.csv"
+    with open(path, "w") as out:
+        out.write("# imuscope log v1\ntime_s,note\n")
+        for i in range(200):
+            out.write(f"{i * 0.004:.3f},{long_cell}\n")
+    reader = open_log(path)
+    sizes = [len(b) for b in reader.iter_blocks(chunk_samples=4096)]
+    assert sum(sizes) == 200 and max(sizes) < 200  # split although 4096 were asked for

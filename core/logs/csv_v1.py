@@ -364,7 +364,7 @@ class CsvV1Reader(BaseLogReader):
             start = self._seek_point(stream, start_s) if start_s is not None else None
             if start is None:
                 source = LineSource(stream, self.path)
-                source.read(self._data_first_line - 1)  # metadata and column header, parsed already
+                source.skip(self._data_first_line - 1)  # metadata and column header, parsed already
             else:
                 offset, line_number = start
                 stream.seek(offset)

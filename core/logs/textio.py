@@ -21,6 +21,7 @@ from core.errors import LogFormatError
 GZIP_MAGIC = b"\x1f\x8b"
 READ_BLOCK_BYTES = 1 << 20
 MAX_LINE_BYTES = 1 << 20  # a CSV v1 row is ~100 bytes; a megabyte line is not a log line
+MAX_FILLS_PER_READ = 16  # so one chunk of lines holds at most ~16 MB of text
 
 
 class LenientGzipReader(io.RawIOBase):
@@ -180,12 +181,16 @@ class LineSource:
 
     def read(self, n: int) -> LineChunk | None:
         """Up to ``n`` lines, or None at the end of the file."""
-        while len(self._lines) - self._index < n and not self._eof:
+        fills = 0
+        # At most MAX_FILLS_PER_READ reads per chunk: with very long lines a chunk holds fewer
+        # than n lines rather than n megabytes each.
+        while len(self._lines) - self._index < n and not self._eof and fills < MAX_FILLS_PER_READ:
             self._fill()
+            fills += 1
         taken = self._lines[self._index:self._index + n]
         self._index += len(taken)
         complete = True
-        if len(taken) < n and self._eof and self._rest:
+        if len(taken) < n and self._eof and self._rest and self._index >= len(self._lines):
             taken.append(self._rest)
             self._rest = b""
             complete = False
@@ -199,6 +204,14 @@ class LineSource:
         chunk = LineChunk(text, self.next_line, complete, count=len(taken))
         self.next_line += len(taken)
         return chunk
+
+    def skip(self, n: int) -> None:
+        """Consume ``n`` lines (e.g. a header already parsed)."""
+        while n > 0:
+            chunk = self.read(n)
+            if chunk is None:
+                return
+            n -= chunk.count
 
     def readline(self) -> tuple[str, bool] | None:
         """One line and whether it ended with a newline, or None at the end."""

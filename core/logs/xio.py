@@ -133,7 +133,7 @@ class XioCsvReader(BaseLogReader):
         stream = open_bytes(self.path)
         try:
             source = LineSource(stream, self.path)
-            source.read(self._header_line)
+            source.skip(self._header_line)
             unnamed = [j for j, name in enumerate(self.columns) if not name]
             parser = RowParser(self.path, self.columns, text_columns=unnamed,
                                lenient_columns=self._extra_index.values(), warn=self.warn)
