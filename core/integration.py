@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from core.frames import quat_rotate
+
 from core.samples import GRAVITY_MPS2
 
 GRAVITY_ENU_MPS2 = np.array([0.0, 0.0, GRAVITY_MPS2])

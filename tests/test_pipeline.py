@@ -13,7 +13,7 @@ from core.integration import (TrapezoidIntegrator, integrate_trapezoid, linear_a
 from core.pipeline import LivePipeline, process_block
 from core.results import Results
 from core.samples import GRAVITY_MPS2, SampleBlock
-from core.simulator import ErrorModel, Simulator, simulate
+from core.simulator import Simulator, simulate
 
 
 def test_trapezoid_matches_closed_form_sinusoid_with_irregular_dt():

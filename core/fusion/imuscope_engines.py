@@ -12,7 +12,10 @@ chosen on the 14 BROAD trials in ``../shared/data/broad`` (``benchmarks/bench_or
   being non-causal, it can average the compass over a much longer window without lag. 1.67° vs
   offline VQF's 2.02° (0.83×). We also tried combining a time-reversed pass with the forward pass
   (the classic forward–backward smoother): it scored worse (1.83–1.96°), because a pass started at
-  a trial's end begins without the rest phase VQF uses to settle its bias.
+  a trial's end begins without the rest phase VQF uses to settle its bias. A zero-phase
+  re-smoothing of the heading offset on top of offline VQF's 6D attitude, with our own norm/dip
+  gating, won on a few trials but lost badly on the attached-magnet trial (VQF's disturbance
+  rejection is the better gate), so it is not used.
 """
 
 from __future__ import annotations

@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from core.frames import quat_from_euler_deg, quat_multiply, quat_normalize, quat_rotate, quat_rotate_inverse
+from core.frames import quat_from_euler_deg, quat_rotate, quat_rotate_inverse
 from core.fusion.base import Engine, EngineOutput
 from core.fusion.inputs import InputState
 from core.fusion.profile import compass_latency_samples, normalize_profile
