@@ -1,0 +1,265 @@
+"""Compass calibration end to end: fit, quality, mixed-state and coverage checks, the verdict.
+
+``calibrate_compass(block)`` is the batch path (CLI, a loaded log); :class:`CompassCapture` the
+live one (the wizard), fed readings as they arrive with a bounded buffer like MotionCal's.
+Both return a :class:`CompassResult` whose ``as_json()`` holds the keys of interfaces.md.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from core.calibration.compass_correction import CompassCorrection
+from core.calibration.compass_fit import MIN_POINTS, EllipsoidFit, fit_ellipsoid
+from core.calibration.compass_formats import all_forms, calibration_json
+from core.calibration.compass_quality import (ACCEPT_LIMITS, EARTH_FIELD_RANGE_GAUSS, N_REGIONS, CompassMetrics,
+                                              QualityGate, compute_metrics, dip_spread_deg, region_index)
+from core.calibration.compass_states import MixedStateReport, detect_mixed_states
+from core.errors import CalibrationError
+from core.samples import SampleBlock
+
+MAX_FIT_POINTS = 20000  # a long log is thinned evenly in time before fitting
+BARELY_ROTATING_GAPS_PCT = 60.0  # gaps beyond this: the device hardly turned
+
+
+@dataclass
+class CompassResult:
+    accepted: bool
+    reasons: list = field(default_factory=list)
+    correction: CompassCorrection | None = None
+    fit: EllipsoidFit | None = None
+    metrics: CompassMetrics | None = None
+    mixed: MixedStateReport | None = None
+    dip: dict = field(default_factory=dict)
+    expected_field_gauss: float | None = None
+    expected_field_source: str | None = None  # "entered" | world model name
+    points_used: int = 0
+    time_range_s: tuple | None = None
+
+    @property
+    def reason(self) -> str:
+        return "; ".join(self.reasons)
+
+    def as_json(self, provenance: dict | None = None) -> dict:
+        """interfaces.md's `calibrate compass` object, plus the other forms and provenance."""
+        metrics = self.metrics.as_dict() if self.metrics else {k: None for k in ACCEPT_LIMITS}
+        prov = {"points_used": self.points_used, "time_range_s": list(self.time_range_s) if self.time_range_s else None,
+                "expected_field_gauss": self.expected_field_gauss, "expected_field_source": self.expected_field_source}
+        prov.update(provenance or {})
+        extra = {
+            "accepted": self.accepted,
+            "reason": self.reason,
+            "reasons": list(self.reasons),
+            "stage": self.fit.stage if self.fit else None,
+            "fitted_field_gauss": self.fit.fitted_field_gauss if self.fit else None,
+            "outlier_fraction": self.fit.outlier_fraction if self.fit else None,
+            "dip": self.dip,
+            "mixed_states": self.mixed.as_dict() if self.mixed else None,
+        }
+        if self.correction is None:
+            out = {"offset_gauss": None, "matrix": None, "field_gauss": None, "phidget13": None,
+                   "metrics": metrics, "provenance": prov}
+            out.update(extra)
+            return out
+        try:
+            return calibration_json(self.correction, metrics, prov, extra)
+        except CalibrationError as exc:  # out of the vendor's ranges: still report the fit
+            out = self.correction.as_dict()
+            out.update({"phidget13": None, "metrics": metrics, "provenance": prov})
+            out.update(extra)
+            out["accepted"] = False
+            out["reason"] = "; ".join([*self.reasons, str(exc)])
+            return out
+
+
+def _thin(n: int, limit: int) -> np.ndarray:
+    return np.arange(n) if n <= limit else np.linspace(0, n - 1, limit).astype(int)
+
+
+def evaluate(mag_gauss: np.ndarray, acc_g: np.ndarray | None = None, time_s: np.ndarray | None = None,
+             gyro_dps: np.ndarray | None = None, expected_field_gauss: float | None = None,
+             expected_field_source: str | None = None, stage: str = "auto",
+             check_mixed: bool = True) -> CompassResult:
+    """Fit, measure and judge raw readings mag_gauss (N, 3) (NaN rows = no reading).
+
+    acc_g (N, 3) gives the dip spread; time_s (N,) and gyro_dps (N, 3) the mixed-state check.
+    """
+    mag = np.asarray(mag_gauss, dtype=float).reshape(-1, 3)
+    valid = np.all(np.isfinite(mag), axis=1)
+    result = CompassResult(False, expected_field_gauss=expected_field_gauss,
+                           expected_field_source=expected_field_source, points_used=int(np.count_nonzero(valid)))
+    if time_s is not None and len(time_s):
+        result.time_range_s = (float(np.nanmin(time_s)), float(np.nanmax(time_s)))
+    if result.points_used < MIN_POINTS["offset"]:
+        result.reasons.append(f"only {result.points_used} compass readings; at least {MIN_POINTS['offset']} needed")
+        return result
+    index = np.flatnonzero(valid)[_thin(result.points_used, MAX_FIT_POINTS)]
+    try:
+        fit = fit_ellipsoid(mag[index], stage=stage, expected_field_gauss=expected_field_gauss)
+    except CalibrationError as exc:
+        result.reasons.append(str(exc))
+        return result
+    result.fit, result.correction = fit, fit.correction
+    corrected = fit.correction.apply(mag[index][fit.inliers])
+    result.metrics = compute_metrics(corrected, fit.correction.field_gauss)
+    metrics = result.metrics
+    if acc_g is not None:
+        acc = np.asarray(acc_g, dtype=float).reshape(-1, 3)[index][fit.inliers]
+        result.dip = dip_spread_deg(corrected, acc)
+
+    reasons = result.reasons
+    if metrics.gaps_pct > BARELY_ROTATING_GAPS_PCT:
+        reasons.append(f"coverage: the device barely rotated (gaps {metrics.gaps_pct:.0f} % of the sphere; "
+                       f"turn it through every orientation)")
+    elif metrics.gaps_pct >= ACCEPT_LIMITS["gaps_pct"]:
+        reasons.append(f"coverage: gaps {metrics.gaps_pct:.1f} % ≥ {ACCEPT_LIMITS['gaps_pct']:g} % "
+                       f"(turn the device through the orientations not yet covered)")
+    if check_mixed and time_s is not None:
+        # In the corrected space when the fit describes the data, else raw (a compromise fit
+        # of two states distorts the space and would blur them).
+        good_fit = metrics.fit_error_pct < ACCEPT_LIMITS["fit_error_pct"] and metrics.variance_pct < ACCEPT_LIMITS["variance_pct"]
+        space = fit.correction.apply(mag) if good_fit else mag
+        result.mixed = detect_mixed_states(np.asarray(time_s, dtype=float), space, gyro_dps, fit.correction.field_gauss)
+        if result.mixed.mixed:
+            reasons.insert(0, result.mixed.reason())
+    reasons += [f for f in metrics.failures() if not f.startswith("gaps")]
+    lo, hi = EARTH_FIELD_RANGE_GAUSS
+    if not lo <= fit.fitted_field_gauss <= hi:
+        reasons.append(f"fitted field {fit.fitted_field_gauss:.3g} G is outside the Earth's {lo}–{hi} G")
+    try:
+        all_forms(fit.correction)  # validates invertibility and the vendor's ranges
+    except CalibrationError as exc:
+        reasons.append(str(exc))
+    result.accepted = not reasons
+    return result
+
+
+def calibrate_compass(block: SampleBlock, expected_field_gauss: float | None = None,
+                      latitude_deg: float | None = None, longitude_deg: float | None = None,
+                      stage: str = "auto") -> CompassResult:
+    """Batch calibration from a log's block (compass, accelerometer, gyro, time)."""
+    source = None
+    if expected_field_gauss is not None:
+        source = "entered"
+    elif latitude_deg is not None and longitude_deg is not None:
+        from core.calibration.world_field import MODEL_NAME, total_field_gauss
+
+        expected_field_gauss = total_field_gauss(latitude_deg, longitude_deg)
+        source = f"{MODEL_NAME} at {latitude_deg:.3f}°, {longitude_deg:.3f}°"
+    mag = np.where(block.mag_valid[:, None], block.mag_gauss, np.nan)
+    acc = np.where(block.acc_valid[:, None], block.acc_g, np.nan) if block.has_sensor("acc") else None
+    gyro = np.where(block.gyro_valid[:, None], block.gyro_dps, np.nan) if block.has_sensor("gyro") else None
+    return evaluate(mag, acc, block.time_s, gyro, expected_field_gauss, source, stage)
+
+
+class CompassCapture:
+    """Live capture for the wizard: readings arrive in blocks; a bounded buffer keeps coverage.
+
+    ``add(block)`` stores compass readings (with the accelerometer beside them). While the buffer
+    holds fewer than ``capacity`` readings every new one is kept; once full, a new reading
+    replaces the oldest reading of the most crowded region (so crowded regions thin out and new
+    regions are taken in). ``update()`` refits and recomputes the metrics and the gate; call it at
+    display rate, not per sample. A thinned history of every reading (time, raw field, gyro) is
+    kept for the mixed-state check of ``result()``.
+    """
+
+    def __init__(self, capacity: int = 650, expected_field_gauss: float | None = None, history_limit: int = 60000):
+        self.capacity = int(capacity)
+        self.expected_field_gauss = expected_field_gauss
+        self.mag = np.zeros((0, 3))
+        self.acc = np.zeros((0, 3))
+        self.regions = np.zeros(0, dtype=int)
+        self.gate = QualityGate()
+        self.fit: EllipsoidFit | None = None
+        self.metrics: CompassMetrics | None = None
+        self.accepted = False
+        self._centre = None  # current offset guess, for assigning regions
+        self._history: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+        self._history_n = 0
+        self.history_limit = history_limit
+        self.readings_seen = 0
+
+    def _region_of(self, mag: np.ndarray) -> np.ndarray:
+        if self._centre is None:
+            centre = self.mag.mean(axis=0) if len(self.mag) else np.zeros(3)
+        else:
+            centre = self._centre
+        directions = (mag - centre) if self.fit is None else self.fit.correction.apply(mag)
+        return region_index(directions)
+
+    def add(self, block: SampleBlock) -> int:
+        """Take the compass readings of a block; returns how many were valid."""
+        valid = block.mag_valid & np.all(np.isfinite(block.mag_gauss), axis=1)
+        if not np.any(valid):
+            return 0
+        mag = block.mag_gauss[valid]
+        acc = block.acc_g[valid] if block.has_sensor("acc") else np.full_like(mag, np.nan)
+        self.readings_seen += len(mag)
+        self._history.append((block.time_s[valid], mag, block.gyro_dps[valid] if block.has_sensor("gyro") else
+                              np.full_like(mag, np.nan)))
+        self._history_n += len(mag)
+        regions = self._region_of(mag)
+        for reading, acc_row, region in zip(mag, acc, regions):
+            if len(self.mag) < self.capacity:
+                self.mag = np.vstack([self.mag, reading])
+                self.acc = np.vstack([self.acc, acc_row])
+                self.regions = np.append(self.regions, region)
+                continue
+            counts = np.bincount(self.regions, minlength=N_REGIONS)
+            crowded = int(np.argmax(counts))
+            if counts[region] + 1 < counts[crowded] or region == crowded:
+                slot = int(np.flatnonzero(self.regions == crowded)[0])  # oldest in the crowded region
+                self.mag = np.vstack([np.delete(self.mag, slot, 0), reading])
+                self.acc = np.vstack([np.delete(self.acc, slot, 0), acc_row])
+                self.regions = np.append(np.delete(self.regions, slot), region)
+        return int(len(mag))
+
+    def update(self) -> CompassMetrics | None:
+        """Refit on the buffer; recompute metrics and the gate (hysteresis). None until 40 readings."""
+        if len(self.mag) < MIN_POINTS["offset"]:
+            return None
+        try:
+            self.fit = fit_ellipsoid(self.mag, expected_field_gauss=self.expected_field_gauss)
+        except CalibrationError:
+            return self.metrics
+        self._centre = self.fit.correction.offset_gauss
+        self.regions = region_index(self.fit.correction.apply(self.mag))
+        self.metrics = compute_metrics(self.fit.correction.apply(self.mag[self.fit.inliers]),
+                                       self.fit.correction.field_gauss)
+        lo, hi = EARTH_FIELD_RANGE_GAUSS
+        self.accepted = self.gate.update(self.metrics) and lo <= self.fit.fitted_field_gauss <= hi
+        return self.metrics
+
+    def corrected(self) -> np.ndarray:
+        """Buffer readings through the current correction (raw when not fitted yet), gauss (M, 3)."""
+        return self.mag.copy() if self.fit is None else self.fit.correction.apply(self.mag)
+
+    def region_counts(self) -> np.ndarray:
+        return np.bincount(self.regions, minlength=N_REGIONS) if len(self.regions) else np.zeros(N_REGIONS, int)
+
+    def history(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        if not self._history:
+            return np.zeros(0), np.zeros((0, 3)), np.zeros((0, 3))
+        t, m, g = (np.concatenate(parts) for parts in zip(*self._history))
+        keep = _thin(len(t), self.history_limit)
+        self._history = [(t[keep], m[keep], g[keep])]
+        return t[keep], m[keep], g[keep]
+
+    def result(self, expected_field_source: str | None = None) -> CompassResult:
+        """The verdict on the buffer, with the mixed-state check over the whole history."""
+        result = evaluate(self.mag, self.acc, None, None, self.expected_field_gauss,
+                          expected_field_source or ("entered" if self.expected_field_gauss else None))
+        result.points_used = self.readings_seen
+        if result.correction is not None:
+            t, m, g = self.history()
+            if len(t):
+                result.time_range_s = (float(t[0]), float(t[-1]))
+                good = result.metrics.fit_error_pct < ACCEPT_LIMITS["fit_error_pct"]
+                space = result.correction.apply(m) if good else m
+                result.mixed = detect_mixed_states(t, space, g, result.correction.field_gauss)
+                if result.mixed.mixed:
+                    result.reasons.insert(0, result.mixed.reason())
+                    result.accepted = False
+        return result

@@ -1,0 +1,180 @@
+"""Export and import of a compass correction in every form users meet (all round-trip).
+
+Our form: ``b = matrix · (m − offset_gauss)``, |b| = field_gauss. The others:
+
+- Phidgets' 13 numbers (magField, offset0..2, gain0..2, T0..T5), applied by the driver as
+  ``b = magField · M · (m − offset)`` with M = [[gain0, T0, T1], [T2, gain1, T3], [T4, T5, gain2]];
+  the calibrator maps to a unit field, so M = matrix / field_gauss (gains ≈ 1/|B|) and
+  magField = field_gauss. Values outside the library's ranges are refused
+  (phidget1056-usb.md §3.4: magField 0.1…1000, offsets ±5, gains 0…15, T ±5).
+- x-io Fusion: ``b = softIronMatrix · (m − hardIronOffset)`` (the current model, not the old
+  ``S·m − h``).
+- Magneto: ``b = A⁻¹ · (m − b₀)`` with the user's expected norm; A⁻¹ = matrix, b₀ = offset.
+- Our JSON: the above plus provenance (serial, date, points used, metrics, local field).
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import json
+from pathlib import Path
+
+import numpy as np
+
+from core.calibration.compass_correction import CompassCorrection
+from core.errors import CalibrationError, LogFormatError
+
+PHIDGET13_KEYS = ("magField", "offset0", "offset1", "offset2", "gain0", "gain1", "gain2",
+                  "T0", "T1", "T2", "T3", "T4", "T5")
+PHIDGET13_RANGES = {"magField": (0.1, 1000.0), "offset": (-5.0, 5.0), "gain": (0.0, 15.0), "T": (-5.0, 5.0)}
+CALIBRATION_FORMAT = "imuscope compass calibration"
+CALIBRATION_FORMAT_VERSION = 1
+
+
+def _range_of(key: str) -> tuple[float, float]:
+    for prefix in ("magField", "offset", "gain", "T"):
+        if key.startswith(prefix):
+            return PHIDGET13_RANGES[prefix]
+    raise KeyError(key)
+
+
+def check_phidget13(params: dict) -> None:
+    """Raise CalibrationError naming every value outside the vendor library's ranges."""
+    problems = []
+    for key in PHIDGET13_KEYS:
+        value = params.get(key)
+        lo, hi = _range_of(key)
+        if value is None or not np.isfinite(value):
+            problems.append(f"{key} missing or not a number")
+        elif not lo <= value <= hi:
+            problems.append(f"{key} = {value:.6g} outside {lo:g}…{hi:g}")
+    if problems:
+        raise CalibrationError("Phidget compass parameters out of the vendor's range: " + "; ".join(problems))
+
+
+def to_phidget13(correction: CompassCorrection) -> dict:
+    """The 13 numbers in the vendor's order (an ordered dict), range-checked."""
+    correction.validate()
+    m = correction.matrix / correction.field_gauss
+    o = correction.offset_gauss
+    values = [correction.field_gauss, o[0], o[1], o[2], m[0, 0], m[1, 1], m[2, 2],
+              m[0, 1], m[0, 2], m[1, 0], m[1, 2], m[2, 0], m[2, 1]]
+    params = dict(zip(PHIDGET13_KEYS, (float(v) for v in values)))
+    check_phidget13(params)
+    return params
+
+
+def from_phidget13(params) -> CompassCorrection:
+    """From a dict with the 13 keys or a sequence of 13 numbers in the vendor's order."""
+    if not isinstance(params, dict):
+        values = [float(v) for v in params]
+        if len(values) != 13:
+            raise CalibrationError(f"Phidget compass parameters are 13 numbers, got {len(values)}")
+        params = dict(zip(PHIDGET13_KEYS, values))
+    check_phidget13(params)
+    p = params
+    m = np.array([[p["gain0"], p["T0"], p["T1"]], [p["T2"], p["gain1"], p["T3"]], [p["T4"], p["T5"], p["gain2"]]])
+    correction = CompassCorrection([p["offset0"], p["offset1"], p["offset2"]], p["magField"] * m, p["magField"])
+    correction.validate()
+    return correction
+
+
+def phidget13_apply(params: dict, raw_gauss: np.ndarray) -> np.ndarray:
+    """The driver's formula written out per axis (phidget1056-usb.md §3.4), for checking exports."""
+    p = params
+    x, y, z = (np.asarray(raw_gauss, dtype=float)[..., i] - p[f"offset{i}"] for i in range(3))
+    return p["magField"] * np.stack([
+        p["gain0"] * x + p["T0"] * y + p["T1"] * z,
+        p["T2"] * x + p["gain1"] * y + p["T3"] * z,
+        p["T4"] * x + p["T5"] * y + p["gain2"] * z,
+    ], axis=-1)
+
+
+def to_fusion(correction: CompassCorrection) -> dict:
+    """x-io Fusion: softIronMatrix (3×3 rows) and hardIronOffset (3), same units as the readings."""
+    correction.validate()
+    return {"softIronMatrix": correction.matrix.tolist(), "hardIronOffset": correction.offset_gauss.tolist()}
+
+
+def from_fusion(data: dict, field_gauss: float | None = None) -> CompassCorrection:
+    matrix = np.asarray(data["softIronMatrix"], dtype=float)
+    offset = np.asarray(data["hardIronOffset"], dtype=float)
+    if field_gauss is None:  # Fusion does not carry the field strength: take the matrix's scale
+        field_gauss = float(np.cbrt(abs(np.linalg.det(matrix))))
+    correction = CompassCorrection(offset, matrix, field_gauss)
+    correction.validate()
+    return correction
+
+
+def to_magneto(correction: CompassCorrection) -> dict:
+    """Magneto: combined bias b (3) and correction A⁻¹ (3×3) for the expected norm."""
+    correction.validate()
+    return {"b": correction.offset_gauss.tolist(), "A_inv": correction.matrix.tolist(),
+            "norm": correction.field_gauss}
+
+
+def from_magneto(data: dict) -> CompassCorrection:
+    correction = CompassCorrection(data["b"], data["A_inv"], data["norm"])
+    correction.validate()
+    return correction
+
+
+def all_forms(correction: CompassCorrection) -> dict:
+    return {"phidget13": to_phidget13(correction), "fusion": to_fusion(correction),
+            "magneto": to_magneto(correction)}
+
+
+def calibration_json(correction: CompassCorrection, metrics: dict | None = None, provenance: dict | None = None,
+                     extra: dict | None = None) -> dict:
+    """Our calibration JSON: the interfaces.md keys, every export form and the provenance."""
+    out = {"format": CALIBRATION_FORMAT, "format_version": CALIBRATION_FORMAT_VERSION}
+    out.update(correction.as_dict())
+    out.update(all_forms(correction))
+    out["metrics"] = dict(metrics or {})
+    prov = {"date": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")}
+    prov.update(provenance or {})
+    out["provenance"] = prov
+    out.update(extra or {})
+    return out
+
+
+def save_calibration(path, data: dict) -> None:
+    path = Path(path)
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
+    tmp.replace(path)
+
+
+def load_calibration(path) -> CompassCorrection:
+    """Read a compass correction from our JSON, or any file holding phidget13 / fusion / magneto forms."""
+    path = Path(path)
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise LogFormatError(path, f"cannot read: {exc.strerror or exc}") from exc
+    except json.JSONDecodeError as exc:
+        raise LogFormatError(path, f"not JSON: {exc.msg}", line=exc.lineno) from exc
+    try:
+        return correction_from_any(data)
+    except CalibrationError as exc:
+        raise LogFormatError(path, str(exc)) from exc
+
+
+def correction_from_any(data) -> CompassCorrection:
+    """Our keys first, then phidget13, fusion (softIronMatrix/hardIronOffset), magneto (A_inv/b)."""
+    if isinstance(data, (list, tuple)):
+        return from_phidget13(data)
+    if not isinstance(data, dict):
+        raise CalibrationError("a compass calibration is a JSON object")
+    if {"offset_gauss", "matrix", "field_gauss"} <= data.keys():
+        correction = CompassCorrection.from_dict(data)
+        correction.validate()
+        return correction
+    if "phidget13" in data or "magField" in data:
+        return from_phidget13(data.get("phidget13", data))
+    if "softIronMatrix" in data or "fusion" in data:
+        return from_fusion(data.get("fusion", data), data.get("field_gauss"))
+    if "A_inv" in data or "magneto" in data:
+        return from_magneto(data.get("magneto", data))
+    raise CalibrationError("no compass correction found (expected offset_gauss/matrix/field_gauss, "
+                           "phidget13, fusion or magneto keys)")
