@@ -388,3 +388,13 @@ def test_header_text_with_newlines_and_bad_keys(tmp_path):
     assert header == {"note": "line one\nline two", "empty": "", "none": None}
     with pytest.raises(ValueError, match="key"):
         CsvV1Writer(io.StringIO(), {"bad:key": 1})
+
+
+def test_header_json_is_strict_and_written_without_nan(tmp_path):
+    path = tmp_path / "h.csv"
+    path.write_text('# imuscope log v1\n# a: {"x": NaN}\n# b: {"k": 1, "k": 2}\n# c: [1, 2]\n# d: NaN\ntime_s\n0\n')
+    header = open_log(path).header
+    assert header == {"a": '{"x": NaN}', "b": '{"k": 1, "k": 2}', "c": [1, 2], "d": "NaN"}  # not JSON: text
+    out = tmp_path / "out.csv"
+    write(out, SampleBlock(np.zeros(1)), header={"calibration": {"offset": [np.nan, 1.0, np.float32(2)]}})
+    assert open_log(out).header["calibration"] == {"offset": [None, 1.0, 2.0]}

@@ -14,7 +14,10 @@ vqf-npz    zip signature ``PK\\x03\\x04`` (numpy ``.npz``, loaded without pickle
 ========== ====================================================================
 
 Text formats may be gzip-compressed (detected from ``\\x1f\\x8b``). ``read_log(path)`` returns the
-whole log as one SampleBlock; large CSV logs should be streamed with ``iter_blocks``.
+whole log as one SampleBlock; large CSV logs should be streamed with
+``reader.iter_blocks(chunk_samples, start_s=None)`` (memory stays at a few MB whatever the file
+size; ``start_s`` on a plain CSV file bisects the file instead of reading up to it), and
+``reader.end_time_s()`` gives the last time cheaply when it can (plain CSV, array formats).
 Every problem with a file is a :class:`core.errors.LogFormatError` naming file, line and problem.
 """
 

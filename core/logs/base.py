@@ -14,6 +14,8 @@ from typing import Iterator, Protocol, runtime_checkable
 
 import numpy as np
 
+from core.errors import LogFormatError
+from core.jsonio import loads_strict
 from core.samples import SampleBlock
 
 DEFAULT_CHUNK_SAMPLES = 4096
@@ -32,13 +34,16 @@ class LogReader(Protocol):
 
 
 def parse_header_value(text: str):
-    """A ``# key: value`` value: JSON when it parses as JSON, else the text itself."""
+    """A ``# key: value`` value: JSON when it parses as *strict* JSON (no NaN/Infinity, no repeated
+    keys: see core.jsonio), else the text itself."""
     text = text.strip()
     if not text:
         return ""
+    if text[0] not in '[{"-0123456789tfn':
+        return text  # cannot be JSON: skip the parser
     try:
-        return json.loads(text)
-    except (ValueError, RecursionError):
+        return loads_strict(text)
+    except LogFormatError:
         return text
 
 
@@ -48,11 +53,22 @@ def format_header_value(value) -> str:
         if "\n" in value or "\r" in value or value != value.strip():
             return json.dumps(value)  # a JSON string keeps newlines and spaces safe on one line
         return value
-    if isinstance(value, (np.generic,)):
-        value = value.item()
+    return json.dumps(_finite(value), separators=(",", ":"), default=_json_default, allow_nan=False)
+
+
+def _finite(value):
+    """JSON-able copy with NaN/inf as null (strict JSON has no NaN), numpy values as Python ones."""
     if isinstance(value, np.ndarray):
         value = value.tolist()
-    return json.dumps(value, separators=(",", ":"), default=_json_default)
+    elif isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float) and not np.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {str(k): _finite(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_finite(v) for v in value]
+    return value
 
 
 def _json_default(value):
