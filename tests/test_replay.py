@@ -163,3 +163,12 @@ def test_imported_formats_replay_too(tmp_path):
         block = SampleBlock.concat(drain(device))
         assert device.info.sample_interval_ms == pytest.approx(10.0)
     assert len(block) == n and np.allclose(block.acc_g[:, 2], 1.0)
+
+
+def test_interval_estimated_when_the_header_has_none(tmp_path):
+    path = tmp_path / "xio.csv"
+    rows = "".join(f"{i * 0.01:.2f},0,0,0\n" for i in range(50))
+    path.write_text("Time (s),Gyroscope X (deg/s),Gyroscope Y (deg/s),Gyroscope Z (deg/s)\n" + rows)
+    device = open_device(replay_url_for(path))
+    assert device.info.sample_interval_ms == pytest.approx(10.0)
+    assert device.info.name == "replay of xio-csv log"

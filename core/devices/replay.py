@@ -108,8 +108,26 @@ class ReplayDevice(Device):
             value = header.get(key)
             if isinstance(value, (int, float)) and not isinstance(value, bool) and value > 0:
                 setattr(info, key, float(value))
+        if not any(isinstance(header.get(k), (int, float)) for k in ("sample_interval_ms", "data_interval_ms")):
+            estimate = self._estimate_interval_ms()  # e.g. x-io files carry no header at all
+            if estimate:
+                info.sample_interval_ms = info.data_interval_ms = estimate
         calibration = header.get("calibration")
         info.calibration = calibration if isinstance(calibration, dict) else {}
+
+    def _estimate_interval_ms(self) -> float | None:
+        """Median positive time step of the first samples, in ms (None when it cannot be told)."""
+        try:
+            blocks = self.log.iter_blocks(256)
+            first = next(blocks, None)
+            blocks.close()
+        except LogFormatError:
+            return None
+        if first is None or len(first) < 2:
+            return None
+        steps = np.diff(first.time_s)
+        steps = steps[steps > 0]
+        return float(np.median(steps) * 1000.0) if len(steps) else None
 
     @property
     def header(self) -> dict:
