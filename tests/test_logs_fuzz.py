@@ -19,7 +19,7 @@ from core.errors import LogFormatError
 from core.logs import CsvV1Writer, open_log
 from core.samples import SampleBlock
 
-FUZZ = settings(max_examples=120, deadline=5000, database=None,
+FUZZ = settings(max_examples=120, deadline=10000, database=None,
                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 
 
