@@ -39,7 +39,8 @@ class Recorder:
     """Writes every block it receives to ``path`` (``.csv`` or ``.csv.gz``)."""
 
     def __init__(self, path, header: dict, flush_interval_s: float = 0.5, fsync_interval_s: float = 1.0,
-                 new_file_on_reconnect: bool = False, fsync: bool = True, max_queued_samples: int = 250 * 60):
+                 new_file_on_reconnect: bool = False, fsync: bool = True, max_queued_samples: int = 250 * 60,
+                 truth: bool | None = None):
         from core.logs import CsvV1Writer  # the log format lives with the readers
 
         self._writer_class = CsvV1Writer
@@ -60,7 +61,10 @@ class Recorder:
         self._queue_room = threading.Condition()
         self._bytes_closed_files = 0
         self._started = time.monotonic()
-        self._writer = CsvV1Writer(self.path, self.header)
+        # Declaring the columns up front (truth known) makes even a recording killed before its
+        # first sample a valid, empty log; None defers them to the first block.
+        self.truth = truth
+        self._writer = CsvV1Writer(self.path, self.header, truth=truth)
         self._queue: queue.SimpleQueue = queue.SimpleQueue()
         self._idle = threading.Event()
         self._idle.set()
@@ -191,7 +195,7 @@ class Recorder:
         suffix = "".join(self.path.suffixes)
         next_path = self.path.with_name(f"{stem}-{len(self.paths) + 1}{suffix}")
         self.paths.append(next_path)
-        self._writer = self._writer_class(next_path, self.header)
+        self._writer = self._writer_class(next_path, self.header, truth=self.truth)
 
     def _fail(self, exc: OSError) -> None:
         reason = exc.strerror or str(exc)

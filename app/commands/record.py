@@ -39,7 +39,8 @@ def run(args) -> int:
     device = open_device(device_url(args))
     device.open()  # serial, firmware and calibration are known only once attached
     simulated_fast = device.info.kind == "sim" and not args.realtime
-    recorder = Recorder(args.out, log_header(device.info.header()))
+    # the simulator knows its ground truth: keep it in the log for scoring
+    recorder = Recorder(args.out, log_header(device.info.header()), truth=device.info.kind == "sim")
     # A fast simulator ends by itself after --seconds of device time; a live device runs for wall time.
     reader = run_for(device, None if simulated_fast else args.seconds, [recorder])
     recorder.close()
