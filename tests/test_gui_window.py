@@ -62,8 +62,7 @@ def sim_log(tmp_path_factory) -> Path:
 
 
 def _framebuffer(window) -> np.ndarray:
-    window.scene.repaint()
-    image = window.scene.grabFramebuffer().convertToFormat(QtGui.QImage.Format.Format_RGB888)
+    image = window.scene.render_image().convertToFormat(QtGui.QImage.Format.Format_RGB888)
     width, height = image.width(), image.height()
     data = np.frombuffer(image.constBits(), dtype=np.uint8, count=image.sizeInBytes())
     return data.reshape(height, image.bytesPerLine())[:, : width * 3].reshape(height, width, 3).copy()

@@ -60,3 +60,34 @@ class RollingColumns:
     def column(self, name: str) -> np.ndarray:
         """One column, oldest first (a view)."""
         return self._data[self._window(), self._index[name]]
+
+
+def peak_decimate(time_s: np.ndarray, columns: list[np.ndarray], bin_s: float,
+                  max_points_per_bin: int = 2) -> tuple[np.ndarray, list[np.ndarray]]:
+    """Reduce curves for drawing: per time bin of ``bin_s`` seconds, its minimum then maximum.
+
+    A curve drawn through (min, max) pairs per pixel column looks the same as the full-rate
+    curve (every peak stays), at a fraction of the points. Bins are aligned to whole multiples
+    of ``bin_s`` in absolute time, so a scrolling window does not make the envelope shimmer.
+    NaN means "no value" and is ignored inside a bin; a bin with no value stays NaN (a gap).
+    ``time_s`` (N,) non-decreasing; each column (N,); returns (times (M,), columns (M,)), with
+    the data unchanged when it already has at most ``max_points_per_bin`` samples per bin.
+    """
+    time_s = np.asarray(time_s, dtype=float)
+    n = time_s.shape[0]
+    if n < 2 or bin_s <= 0 or not np.isfinite(bin_s):
+        return time_s, list(columns)
+    span = time_s[-1] - time_s[0]
+    if n <= max_points_per_bin * (span / bin_s + 1):
+        return time_s, list(columns)
+    bins = np.floor(time_s / bin_s)
+    starts = np.flatnonzero(np.r_[True, bins[1:] != bins[:-1]])
+    times = np.repeat(time_s[starts], 2)
+    out = []
+    for values in columns:
+        values = np.asarray(values, dtype=float)
+        pair = np.empty((starts.shape[0], 2))
+        pair[:, 0] = np.fmin.reduceat(values, starts)  # fmin/fmax skip NaN unless all are NaN
+        pair[:, 1] = np.fmax.reduceat(values, starts)
+        out.append(pair.reshape(-1))
+    return times, out

@@ -23,7 +23,7 @@ from app.gui.display_frame import display_columns
 from app.gui.live_source import LiveSource
 from app.gui.plot_table import all_columns
 from app.gui.plots import PlotPanel
-from app.gui.scene3d import Scene3D
+from app.gui.scene3d import Scene3D, embed_scene
 from app.gui.transport import PlaybackClock, TransportBar
 from app.gui.workers import LoadedLog, LoadLogJob, ProcessJob
 from app.settings import Settings, load_settings, save_settings
@@ -33,9 +33,9 @@ from core.results import RESULT_COLUMNS
 from core.samples import SampleBlock
 
 DISPLAY_INTERVAL_MS = 25  # ~40 frames/s requested; the achieved rate is measured, not assumed
-PLOT_INTERVAL_S = 0.1  # live plots scroll at 10 Hz
+PLOTS_PER_FRAME = 3  # live plots redrawn per display frame, in turn
 STATUS_INTERVAL_MS = 500
-Y_FIT_INTERVAL_S = 0.25  # how often the plots' y ranges follow the data
+Y_FIT_INTERVAL_S = 0.5  # how often the plots' y ranges follow the data (a range change redraws axes)
 DEFAULT_SIM_URL = "sim://?scenario=mixed&realtime=1"
 FIRST_RUN_HINT = "No 1056 attached — showing the simulator. Drop a log here to replay it."
 DATA_INTERVALS_MS = (4, 8, 16, 24, 32, 64, 128, 256, 512, 1000)
@@ -157,7 +157,6 @@ class MainWindow(QtWidgets.QMainWindow):
         self._last_live = {"quat": np.array([1.0, 0, 0, 0]), "pos": np.zeros(3), "acc": None, "mag": None, "vel": None}
         self._pipeline_warned = False
         self._last_y_fit = 0.0
-        self._last_plot_update = 0.0
         self._unreleased: SampleBlock | None = None  # samples whose live results are not out yet
         self._dropped_logs: list[str] = []
         self._started_on_sim_fallback = False
@@ -200,10 +199,14 @@ class MainWindow(QtWidgets.QMainWindow):
         self.banner = Banner()
         self.scene = Scene3D()
         self.scene.follow_device = self.settings.follow_device
-        self.scene.setMinimumSize(320, 240)
         self.scene.frameSwapped.connect(self._on_frame_swapped)
+        self.scene.drop_paths.connect(self._open_dropped)
+        # The GL scene is a native window inside this container (see scene3d.GLSceneWindow).
+        self.scene_view = embed_scene(self.scene, container)
+        self.scene_view.setMinimumSize(320, 240)
+        self.scene_view.setFocusPolicy(QtCore.Qt.FocusPolicy.ClickFocus)
         layout.addWidget(self.banner)
-        layout.addWidget(self.scene, 1)
+        layout.addWidget(self.scene_view, 1)
         self.setCentralWidget(container)
 
     def _build_docks(self) -> None:
@@ -517,8 +520,7 @@ class MainWindow(QtWidgets.QMainWindow):
         self.pipeline = self._new_live_pipeline()
         self._make_buffers(1000.0 / max(source.device.info.sample_interval_ms, 1.0))
         self._position_origin_enu = np.zeros(3)
-        self.plots.clear_data()
-        self.plots.show_cursor(False)
+        self.plots.begin_live(self.settings.plot_window_s)
         self.connect_action.setChecked(True)
         self.connect_action.setText("Disconnect")
         self.record_action.setEnabled(True)
@@ -599,12 +601,9 @@ class MainWindow(QtWidgets.QMainWindow):
         time_s = self.plot_buffer.time()
         end = float(time_s[-1])
         now = time.monotonic()
-        # The plots redraw at PLOT_INTERVAL_S, the 3D view every frame: on software OpenGL one
-        # plot-panel repaint costs about two 3D frames (measured in benchmarks/bench_gui.py).
-        if now - self._last_plot_update >= PLOT_INTERVAL_S:
-            self._last_plot_update = now
-            self.plots.set_data(time_s, self.plot_buffer.column)
-            self.plots.set_x_window(end - self.settings.plot_window_s, end)
+        # A few plots per frame, in turn: each frame repaints part of the panel, each plot still
+        # scrolls at DISPLAY_RATE / (plots / PLOTS_PER_FRAME) ≈ 13 Hz.
+        self.plots.update_live(self.plot_buffer, PLOTS_PER_FRAME)
         if now - self._last_y_fit >= Y_FIT_INTERVAL_S:
             self._last_y_fit = now
             self.plots.fit_y_ranges(time_s, self.plot_buffer.column, end - self.settings.plot_window_s, end)
@@ -978,17 +977,17 @@ class MainWindow(QtWidgets.QMainWindow):
         path = path or self._save_path("Export 3D view", "imuscope-3d.png", "PNG (*.png)")
         if not path:
             return None
-        if not self.scene.grabFramebuffer().save(path):
+        if not self.scene.render_image().save(path):
             self.banner.show_message(f"Cannot write {path}", "error")
             return None
         return Path(path)
 
     def grab_image(self) -> QtGui.QImage:
-        """The whole window as the user sees it. QWidget.grab() misses what the 3D view's text
-        labels paint with QPainter, so the view's own framebuffer is drawn over its place."""
+        """The whole window as the user sees it. QWidget.grab() cannot see into the 3D view's
+        native GL window, so the scene is rendered and drawn over its place."""
         image = self.grab().toImage()
         painter = QtGui.QPainter(image)
-        painter.drawImage(self.scene.mapTo(self, QtCore.QPoint(0, 0)), self.scene.grabFramebuffer())
+        painter.drawImage(self.scene_view.mapTo(self, QtCore.QPoint(0, 0)), self.scene.render_image())
         painter.end()
         return image
 
@@ -1035,6 +1034,7 @@ class MainWindow(QtWidgets.QMainWindow):
         self.settings.plot_window_s = float(seconds)
         if self.mode == "live" and self.live is not None:
             self._make_buffers(1000.0 / max(self.live.device.info.sample_interval_ms, 1.0))
+            self.plots.set_live_window(seconds)
         elif self.mode == "replay":
             start, _ = self.plots.x_window()
             self.plots.set_x_window(start, start + seconds)
@@ -1149,11 +1149,15 @@ class MainWindow(QtWidgets.QMainWindow):
         if not paths:
             event.ignore()
             return
+        event.acceptProposedAction()
+        self._open_dropped(paths)
+
+    def _open_dropped(self, paths) -> None:
+        """Dropped files and folders (a folder: the files in it)."""
         files = []
         for path in paths:
             folder = Path(path)
             files.extend(sorted(str(p) for p in folder.iterdir() if p.is_file()) if folder.is_dir() else [path])
-        event.acceptProposedAction()
         self.open_files(files)
 
     def save_settings(self) -> None:

@@ -1,21 +1,35 @@
 """The plot panel: draws whatever :data:`app.gui.plot_table.PLOTS` describes.
 
-Live, the curves show views of fixed-size rolling buffers (one ``setData`` per curve per frame,
-never per sample); in replay they hold the whole log and pyqtgraph's downsampling and
-clip-to-view keep redraws cheap. One time cursor (an InfiniteLine per plot, all moving together)
-is shared with the 3D view: dragging it emits :attr:`PlotPanel.cursor_dragged`.
+Drawing costs, not data, limit a live plot on software rendering, so the panel draws little:
+
+- every curve gets at most two points (min, max) per pixel column (:func:`peak_decimate`),
+  from the fixed-size rolling buffers live and from the visible part of the log in replay;
+- live, the x axis is time relative to the newest sample (−window … 0 s), so the axes, ticks
+  and grid never change while the data scrolls, and Qt repaints them from a cached pixmap;
+- live, a few plots are redrawn per frame in turn (:meth:`PlotPanel.update_live`), so each
+  frame repaints only part of the panel; y ranges follow the data a few times a second.
+
+One time cursor (an InfiniteLine per plot, all moving together) is shared with the 3D view in
+replay: dragging it emits :attr:`PlotPanel.cursor_dragged`.
 """
 
 from __future__ import annotations
 
 import numpy as np
 import pyqtgraph as pg
-from pyqtgraph.Qt import QtCore
+from pyqtgraph.Qt import QtCore, QtWidgets
 
+from app.gui.buffers import RollingColumns, peak_decimate
 from app.gui.plot_table import PLOTS, PlotSpec
 
 LANE_HEIGHT = 1.0
 LANE_FILL = 0.7  # a set flag fills this share of its lane
+LANE_PLOT_HEIGHT_PX = 150  # tall enough for all four lane labels
+REPLAY_MARGIN = 0.25  # replay decimates this share of the view width beyond each edge (panning)
+LIVE_AXIS_LABEL = "time relative to the newest sample"
+REPLAY_AXIS_LABEL = "time"
+
+_CACHED = QtWidgets.QGraphicsItem.CacheMode.DeviceCoordinateCache
 
 
 def _title_html(spec: PlotSpec) -> str:
@@ -23,7 +37,7 @@ def _title_html(spec: PlotSpec) -> str:
     unit = f" ({spec.unit})" if spec.unit else ""
     seen, names = set(), []
     for channel in spec.channels:
-        if channel.dashed or channel.label in seen:
+        if channel.dashed or channel.label in seen or spec.lanes:
             continue
         seen.add(channel.label)
         names.append(f"<span style='color:{channel.colour}'>{channel.label}</span>")
@@ -31,73 +45,75 @@ def _title_html(spec: PlotSpec) -> str:
 
 
 class PlotPanel(pg.GraphicsLayoutWidget):
-    """Stacked, x-linked plots with a shared draggable time cursor."""
+    """Stacked plots with one time range and a shared draggable time cursor."""
 
     cursor_dragged = QtCore.Signal(float)  # seconds, when the user drags the cursor
 
     def __init__(self, specs: tuple[PlotSpec, ...] = PLOTS, parent=None):
         super().__init__(parent)
         self.setBackground((24, 26, 30))
+        # Items repaint only where they changed; no antialiasing adjustment of dirty rects.
+        self.setOptimizationFlag(QtWidgets.QGraphicsView.OptimizationFlag.DontAdjustForAntialiasing, True)
+        self.setOptimizationFlag(QtWidgets.QGraphicsView.OptimizationFlag.DontSavePainterState, True)
         self.specs = specs
         self.plots: dict[str, pg.PlotItem] = {}
-        self.curves: dict[str, list[tuple[str, pg.PlotDataItem]]] = {}
+        self.curves: dict[str, list[tuple[str, pg.PlotCurveItem]]] = {}
         self.cursors: list[pg.InfiniteLine] = []
+        self.live = False
         self._cursor_time_s = 0.0
         self._syncing = False
         self._linking = False
-        first = None
+        self._live_turn = 0
+        self._replay_time: np.ndarray | None = None
+        self._replay_column = None
+        self._refresh_timer = QtCore.QTimer(self, singleShot=True, interval=0)
+        self._refresh_timer.timeout.connect(self._refresh_replay)
         normal = [spec for spec in specs if not spec.lanes]
         lanes = [spec for spec in specs if spec.lanes]
         for index, spec in enumerate(normal):
             row, col = divmod(index, 2)
-            plot = self.addPlot(row=row, col=col)
-            self._setup_plot(plot, spec, first)
-            first = first or plot
+            self._setup_plot(self.addPlot(row=row, col=col), spec)
         for offset, spec in enumerate(lanes):
-            row = (len(normal) + 1) // 2 + offset
-            plot = self.addPlot(row=row, col=0, colspan=2)
-            self._setup_plot(plot, spec, first)
-            first = first or plot
-            plot.setMaximumHeight(150)
-            plot.setMinimumHeight(120)
+            plot = self.addPlot(row=(len(normal) + 1) // 2 + offset, col=0, colspan=2)
+            self._setup_plot(plot, spec)
+            plot.setFixedHeight(LANE_PLOT_HEIGHT_PX)
         self.ci.layout.setSpacing(2)
-        # One time axis, at the bottom (the plots are x-linked): fewer axes to repaint per frame.
-        bottom_keys = {spec.key for spec in lanes} or {normal[-1].key}
+        # One time axis, at the bottom: fewer axes to draw.
+        self._bottom_keys = {spec.key for spec in lanes} or {normal[-1].key}
         for key, plot in self.plots.items():
-            if key not in bottom_keys:
+            if key not in self._bottom_keys:
                 plot.hideAxis("bottom")
-            else:
-                plot.setLabel("bottom", "time", units="s")
+        self._set_axis_label(REPLAY_AXIS_LABEL)
 
-    def _setup_plot(self, plot: pg.PlotItem, spec: PlotSpec, link_to) -> None:
+    def _setup_plot(self, plot: pg.PlotItem, spec: PlotSpec) -> None:
         plot.setTitle(_title_html(spec))
+        plot.titleLabel.item.setCacheMode(_CACHED)
         plot.showGrid(x=True, y=True, alpha=0.15)
-        plot.setDownsampling(auto=True, mode="peak")
-        plot.setClipToView(True)
         plot.setMenuEnabled(True)
-        plot.getAxis("left").setWidth(44)
         plot.hideButtons()
+        for name in ("left", "bottom"):
+            plot.getAxis(name).setCacheMode(_CACHED)  # axes and grid: a pixmap until the range moves
+        plot.getAxis("left").setWidth(44)
         # X ranges are linked by value (see _on_x_range_changed), not with setXLink: pyqtgraph
         # links by screen position, which shifts the full-width flags plot against the others.
         plot.getViewBox().sigXRangeChanged.connect(self._on_x_range_changed)
         curves = []
-        for lane, channel in enumerate(spec.channels):
+        for channel in spec.channels:
             pen = pg.mkPen(channel.colour, width=1,
                            style=QtCore.Qt.PenStyle.DashLine if channel.dashed else QtCore.Qt.PenStyle.SolidLine)
-            curve = plot.plot(pen=pen, name=channel.label)
-            curve.setSkipFiniteCheck(False)
+            curve = pg.PlotCurveItem(pen=pen, name=channel.label, connect="finite")
+            plot.addItem(curve)
             curves.append((channel.column, curve))
         if spec.lanes:
             axis = plot.getAxis("left")
             axis.setTicks([[(lane * LANE_HEIGHT + LANE_FILL / 2, ch.label) for lane, ch in enumerate(spec.channels)]])
+            axis.setStyle(textFillLimits=[(0, 1.0)])  # never drop a lane's label for lack of room
             axis.setWidth(100)
             plot.setYRange(-0.1, len(spec.channels) * LANE_HEIGHT, padding=0)
             plot.setMouseEnabled(y=False)
-            plot.enableAutoRange(y=False)
-        else:
-            # Y ranges are fitted by fit_y_ranges() a few times a second, not by pyqtgraph's
-            # per-frame auto-range: a changing range repaints the axis, the costliest item here.
-            plot.enableAutoRange(x=False, y=False)
+        # Ranges are set by this panel (fit_y_ranges a few times a second, x by the mode), not by
+        # pyqtgraph's per-frame auto-range: a changing range redraws the axis, the costliest item.
+        plot.enableAutoRange(x=False, y=False)
         cursor = pg.InfiniteLine(angle=90, movable=True, pen=pg.mkPen("#ffd166", width=1.5),
                                  hoverPen=pg.mkPen("#ffffff", width=2))
         cursor.setVisible(False)
@@ -107,7 +123,12 @@ class PlotPanel(pg.GraphicsLayoutWidget):
         self.plots[spec.key] = plot
         self.curves[spec.key] = curves
 
-    # --- data ------------------------------------------------------------------------------
+    def _set_axis_label(self, text: str) -> None:
+        for key in self._bottom_keys:
+            self.plots[key].setLabel("bottom", text, units="s")
+            self.plots[key].getAxis("bottom").enableAutoSIPrefix(False)
+
+    # --- ranges ----------------------------------------------------------------------------
     def _on_x_range_changed(self, viewbox, x_range) -> None:
         if self._linking:
             return
@@ -118,18 +139,16 @@ class PlotPanel(pg.GraphicsLayoutWidget):
                     plot.setXRange(*x_range, padding=0)
         finally:
             self._linking = False
+        if not self.live and self._replay_time is not None:
+            self._refresh_timer.start()  # once per event-loop pass, however many plots moved
 
-    def _lane_values(self, spec: PlotSpec, lane: int, values: np.ndarray) -> np.ndarray:
-        return lane * LANE_HEIGHT + LANE_FILL * np.nan_to_num(values, nan=0.0)
+    def set_x_window(self, start_s: float, stop_s: float) -> None:
+        first = next(iter(self.plots.values()))
+        first.setXRange(start_s, stop_s, padding=0)
 
-    def set_data(self, time_s: np.ndarray, column) -> None:
-        """Set every curve: ``column(name)`` returns the (N,) values of a display-frame column."""
-        for spec in self.specs:
-            for lane, (name, curve) in enumerate(self.curves[spec.key]):
-                values = column(name)
-                if spec.lanes:
-                    values = self._lane_values(spec, lane, values)
-                curve.setData(time_s, values, connect="finite")
+    def x_window(self) -> tuple[float, float]:
+        first = next(iter(self.plots.values()))
+        return tuple(first.viewRange()[0])
 
     def fit_y_ranges(self, time_s: np.ndarray, column, start_s: float, stop_s: float) -> None:
         """Fit each plot's y range to its data between start_s and stop_s (with hysteresis:
@@ -159,16 +178,85 @@ class PlotPanel(pg.GraphicsLayoutWidget):
             pad = 0.08 * span
             plot.setYRange(low - pad, high + pad, padding=0)
 
-    def set_x_window(self, start_s: float, stop_s: float) -> None:
-        first = next(iter(self.plots.values()))
-        first.setXRange(start_s, stop_s, padding=0)
+    def _bin_s(self, plot: pg.PlotItem, width_s: float) -> float:
+        """Seconds per pixel column of ``plot`` for a view ``width_s`` wide."""
+        pixels = max(plot.getViewBox().width(), 50.0)
+        return width_s / pixels
 
-    def x_window(self) -> tuple[float, float]:
-        first = next(iter(self.plots.values()))
-        return tuple(first.viewRange()[0])
+    def _set_curves(self, spec: PlotSpec, x: np.ndarray, columns: list[np.ndarray]) -> None:
+        for lane, ((_, curve), values) in enumerate(zip(self.curves[spec.key], columns)):
+            if spec.lanes:
+                values = lane * LANE_HEIGHT + LANE_FILL * np.nan_to_num(values, nan=0.0)
+            curve.setData(x, values)
+
+    # --- live ------------------------------------------------------------------------------
+    def begin_live(self, window_s: float) -> None:
+        """Live mode: x is time relative to the newest sample, from −window_s to 0."""
+        self.live = True
+        self._replay_time = self._replay_column = None
+        self.show_cursor(False)
+        self.clear_data()
+        self._set_axis_label(LIVE_AXIS_LABEL)
+        for plot in self.plots.values():
+            plot.setMouseEnabled(x=False)
+        self.set_live_window(window_s)
+
+    def set_live_window(self, window_s: float) -> None:
+        self._live_window_s = float(window_s)
+        self.set_x_window(-self._live_window_s, 0.0)
+
+    def update_live(self, buffer: RollingColumns, plots_per_call: int | None = None) -> list[str]:
+        """Redraw the next ``plots_per_call`` plots (all when None) from ``buffer``, in turn.
+
+        Returns the keys of the plots redrawn."""
+        time_s = buffer.time()
+        if time_s.shape[0] < 2:
+            return []
+        newest = float(time_s[-1])
+        keys = list(self.plots)
+        count = len(keys) if plots_per_call is None else min(plots_per_call, len(keys))
+        chosen = [keys[(self._live_turn + i) % len(keys)] for i in range(count)]
+        self._live_turn = (self._live_turn + count) % len(keys)
+        specs = {spec.key: spec for spec in self.specs}
+        for key in chosen:
+            spec = specs[key]
+            bin_s = self._bin_s(self.plots[key], self._live_window_s)
+            columns = [buffer.column(name) for name, _ in self.curves[key]]
+            x, columns = peak_decimate(time_s, columns, bin_s)
+            self._set_curves(spec, x - newest, columns)
+        return chosen
+
+    # --- replay ----------------------------------------------------------------------------
+    def set_data(self, time_s: np.ndarray, column) -> None:
+        """Replay: show a whole log; ``column(name)`` returns the (N,) values of a display-frame
+        column. Only the visible part is drawn, decimated to the plot's pixels."""
+        if self.live:
+            self.live = False
+            self._set_axis_label(REPLAY_AXIS_LABEL)
+            for plot in self.plots.values():
+                plot.setMouseEnabled(x=True)
+        self._replay_time = np.asarray(time_s, dtype=float)
+        self._replay_column = column
+        self._refresh_replay()
+
+    def _refresh_replay(self) -> None:
+        time_s = self._replay_time
+        if time_s is None or self._replay_column is None or not len(time_s):
+            return
+        start, stop = self.x_window()
+        width = max(stop - start, 1e-6)
+        lo = int(np.searchsorted(time_s, start - REPLAY_MARGIN * width, side="left"))
+        hi = int(np.searchsorted(time_s, stop + REPLAY_MARGIN * width, side="right"))
+        lo, hi = max(lo - 1, 0), min(hi + 1, len(time_s))
+        for spec in self.specs:
+            bin_s = self._bin_s(self.plots[spec.key], width)
+            columns = [np.asarray(self._replay_column(name))[lo:hi] for name, _ in self.curves[spec.key]]
+            x, columns = peak_decimate(time_s[lo:hi], columns, bin_s)
+            self._set_curves(spec, x, columns)
 
     def clear_data(self) -> None:
         # Not named clear(): GraphicsLayoutWidget binds clear() to its layout on the instance.
+        self._replay_time = self._replay_column = None
         for curves in self.curves.values():
             for _, curve in curves:
                 if curve.xData is not None and len(curve.xData):

@@ -5,17 +5,23 @@ Drawn in OpenGL's native frame (x right, y up, z towards the viewer, depth along
 mapping of interfaces.md; nothing here converts frames by hand. The scene is built once in
 ``__init__``; a frame only changes item transforms and line data.
 
-pyqtgraph's stock camera orbits about GL +z (a z-up world); ours is y-up, so :class:`YUpGLView`
+pyqtgraph's stock camera orbits about GL +z (a z-up world); ours is y-up, so :class:`YUpCamera`
 replaces the view matrix: azimuth turns about GL +y, elevation tilts towards +y.
 """
 
 from __future__ import annotations
 
+import atexit
+import time
 from math import cos, radians, sin, tan
 
 import numpy as np
 import pyqtgraph.opengl as gl
-from pyqtgraph.Qt import QtGui
+import shiboken6
+from OpenGL import GL
+from pyqtgraph.opengl.GLViewWidget import GLViewMixin
+from pyqtgraph.Qt import QtCore, QtGui, QtWidgets
+from PySide6 import QtOpenGL  # QOpenGLWindow (pyqtgraph.Qt does not re-export it)
 
 from core.frames import ENU_TO_GL, enu_to_gl, quat_rotate, quat_to_matrix
 from app.gui.plot_table import X_COLOUR, Y_COLOUR, Z_COLOUR
@@ -55,8 +61,8 @@ def board_gl_matrix(quat_sensor_to_enu, position_enu_m=(0.0, 0.0, 0.0)) -> np.nd
     return enu_to_gl_matrix4() @ pose
 
 
-class YUpGLView(gl.GLViewWidget):
-    """GLViewWidget whose orbit camera keeps GL +y (world Up) up on screen."""
+class YUpCamera:
+    """Orbit camera that keeps GL +y (world Up) up on screen (mixed in before GLViewMixin)."""
 
     def reset(self):
         super().reset()
@@ -97,6 +103,104 @@ class YUpGLView(gl.GLViewWidget):
         self.update()
 
 
+_EMBEDDED: dict = {}  # id(container) → (container, scene), while the container exists
+
+
+def embed_scene(scene: "GLSceneWindow", parent=None) -> QtWidgets.QWidget:
+    """A widget showing ``scene`` (QWidget.createWindowContainer), for layouts and docks.
+
+    The container owns the native window on the C++ side, but PySide does not know that: were
+    the scene's Python wrapper deleted first (PySide deletes Python-owned objects in any order
+    at exit), the container would keep a dangling pointer and crash. So the scene stays
+    referenced while its container exists, and containers still alive at interpreter exit are
+    deleted (taking their scene with them) before PySide's own clean-up runs.
+    """
+    global _EXIT_HOOK
+    container = QtWidgets.QWidget.createWindowContainer(scene, parent)
+    key = id(container)
+    _EMBEDDED[key] = (container, scene)
+    container.destroyed.connect(lambda *_: _EMBEDDED.pop(key, None))
+    if not _EXIT_HOOK:
+        atexit.register(_delete_containers)  # atexit runs last-registered first: before PySide's
+        _EXIT_HOOK = True
+    return container
+
+
+_EXIT_HOOK = False
+
+
+def _delete_containers() -> None:
+    for container, _scene in list(_EMBEDDED.values()):
+        if shiboken6.isValid(container):
+            shiboken6.delete(container)
+    _EMBEDDED.clear()
+
+
+class GLSceneWindow(YUpCamera, GLViewMixin, QtOpenGL.QOpenGLWindow):
+    """pyqtgraph's GL view as a native ``QOpenGLWindow`` (embedded with createWindowContainer).
+
+    Why not ``GLViewWidget`` (a QOpenGLWidget): a QOpenGLWidget renders into an offscreen
+    framebuffer that Qt then composites with the *whole* main window through OpenGL on every
+    update of any widget; on software OpenGL (llvmpipe) that upload + composition + full-window
+    swap cost more than drawing the scene. A native GL window swaps only its own pixels and
+    leaves the rest of the window on the plain raster backing store.
+    """
+
+    drop_paths = QtCore.Signal(list)  # local file paths dropped onto the 3D view
+
+    def __init__(self):
+        super().__init__()  # NoPartialUpdate: every frame redraws all, no extra blit
+        surface = QtGui.QSurfaceFormat.defaultFormat()
+        surface.setDepthBufferSize(24)
+        surface.setSwapInterval(0)  # never wait for a (virtual) vertical blank
+        self.setFormat(surface)
+
+    # QWidget API that GLViewMixin and pyqtgraph's items expect from their view.
+    def devicePixelRatioF(self) -> float:
+        return float(self.devicePixelRatio())
+
+    def rect(self) -> QtCore.QRect:
+        return QtCore.QRect(0, 0, self.width(), self.height())
+
+    def render_image(self) -> QtGui.QImage:
+        """The scene drawn now, read back (for PNG export and tests; never per frame).
+
+        Draws into the back buffer without swapping and reads it back, so the window on
+        screen is untouched; the text labels (QPainter) are in the picture too.
+        """
+        if not self.isValid():
+            # The GL context is made on the first expose; a window just shown may not have
+            # had one yet.
+            self.update()
+            deadline = time.monotonic() + 5.0
+            while not self.isValid() and time.monotonic() < deadline:
+                QtGui.QGuiApplication.processEvents(QtCore.QEventLoop.ProcessEventsFlag.AllEvents, 20)
+            if not self.isValid():
+                return QtGui.QImage()
+        self.makeCurrent()
+        ratio = self.devicePixelRatio()
+        GL.glViewport(0, 0, int(self.width() * ratio), int(self.height() * ratio))
+        self.paintGL()
+        image = self.grabFramebuffer()
+        self.doneCurrent()
+        return image
+
+    def event(self, event):
+        # A native child window gets its own drag-and-drop events: hand dropped files to the app.
+        kind = event.type()
+        if kind in (QtCore.QEvent.Type.DragEnter, QtCore.QEvent.Type.DragMove):
+            if event.mimeData().hasUrls():
+                event.acceptProposedAction()
+                return True
+        elif kind == QtCore.QEvent.Type.Drop:
+            paths = [url.toLocalFile() for url in event.mimeData().urls() if url.isLocalFile()]
+            if paths:
+                event.acceptProposedAction()
+                self.drop_paths.emit(paths)
+                return True
+        return super().event(event)
+
+
 def _box_mesh(size: np.ndarray) -> gl.MeshData:
     """A box centred on the origin with one colour per face (top +z is the PCB's component side)."""
     hx, hy, hz = size / 2.0
@@ -116,11 +220,11 @@ def _box_mesh(size: np.ndarray) -> gl.MeshData:
     return gl.MeshData(vertexes=corners, faces=np.array(faces), faceColors=np.array(face_colours))
 
 
-class Scene3D(YUpGLView):
+class Scene3D(GLSceneWindow):
     """The 3D view. Feed it with :meth:`set_pose`, :meth:`set_vectors`, :meth:`set_trail`."""
 
-    def __init__(self, parent=None):
-        super().__init__(parent)
+    def __init__(self):
+        super().__init__()
         self.setBackgroundColor((24, 26, 30))
         self.follow_device = True
         self._board_position_enu = np.zeros(3)
