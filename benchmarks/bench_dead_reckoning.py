@@ -5,7 +5,7 @@
 1. ``xio-gait/short_walk.csv`` (foot-mounted, ~25 m, ends where it starts): distance between the
    final and the initial indicated position; x-io's own zero-velocity tracker closes it to 82 mm.
    Zero-velocity thresholds for a foot-mounted unit (the walk's stance phases still show up to
-   ~60 °/s and ±0.1 g): ``FOOT_ZUPT``, passed as a profile like any other device profile.
+   ~60 °/s and ±0.1 g): the ``foot`` preset, passed as a profile like any other device profile.
 2. BROAD trial 14 (slow translation with rest breaks): per motion segment (movement == 1), the
    indicated displacement against ``opt_pos`` (both taken from the segment's start): error at the
    segment's end and RMSE over it, with the default (hand-held) thresholds. ``seed+cal``: the
@@ -31,7 +31,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_orientation_broad import broad_dir, load_trial, rest_gyro_calibration, shared_data  # noqa: E402
 from core.pipeline import process_block  # noqa: E402
 
-FOOT_ZUPT = {"zupt": {"acc_tolerance_g": 0.1, "gyro_threshold_dps": 60.0, "window_s": 0.05}}
+FOOT_ZUPT = {"zupt": {"preset": "foot"}}
 XIO_LOOP_CLOSURE_M = 0.082
 
 

@@ -37,12 +37,22 @@ class ZuptParams:
 
     @classmethod
     def from_profile(cls, profile) -> "ZuptParams":
+        """Thresholds from the profile's ``zupt`` dict: an optional ``preset`` ("hand", the
+        default, or "foot") and any field overriding it."""
         given = normalize_profile(profile).get("zupt", {})
+        base = ZUPT_PRESETS.get(str(given.get("preset", "hand")), ZUPT_PRESETS["hand"])
         known = {k: float(v) for k, v in given.items() if k in cls.__dataclass_fields__}
-        return cls(**known)
+        return cls(**{**base.to_dict(), **known})
 
     def to_dict(self) -> dict:
         return asdict(self)
+
+
+ZUPT_PRESETS = {
+    "hand": ZuptParams(),
+    # a foot-mounted unit: stance phases still show up to ~60 °/s and ±0.1 g (x-io's gait walk)
+    "foot": ZuptParams(window_s=0.05, acc_tolerance_g=0.1, gyro_threshold_dps=60.0),
+}
 
 
 def quiet_samples(acc_g: np.ndarray, gyro_dps: np.ndarray, params: ZuptParams) -> np.ndarray:

@@ -55,3 +55,11 @@ def test_causal_velocity_resets_and_offline_anchors_each_segment_at_zero():
     assert (offline[stationary] == 0).all()
     # the drift is removed in proportion to time: small near the segment's end
     assert abs(offline[199, 0]) < 0.02
+
+
+def test_foot_preset_and_overrides():
+    foot = ZuptParams.from_profile({"zupt": {"preset": "foot"}})
+    assert foot.gyro_threshold_dps == 60.0 and foot.acc_tolerance_g == 0.1
+    tweaked = ZuptParams.from_profile({"zupt": {"preset": "foot", "window_s": 0.2}})
+    assert tweaked.window_s == 0.2 and tweaked.gyro_threshold_dps == 60.0
+    assert ZuptParams.from_profile(None) == ZuptParams()
