@@ -20,7 +20,7 @@ from core.calibration.compass_states import MixedStateReport, detect_mixed_state
 from core.errors import CalibrationError
 from core.samples import SampleBlock
 
-MAX_FIT_POINTS = 20000  # a long log is thinned evenly in time before fitting
+MAX_FIT_POINTS = 6000  # a long log is thinned evenly in time before fitting (plenty for 10 parameters)
 BARELY_ROTATING_GAPS_PCT = 60.0  # gaps beyond this: the device hardly turned
 
 

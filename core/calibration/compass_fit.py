@@ -32,6 +32,7 @@ MIN_POINTS = {"offset": 40, "diag": 100, "full": 150}  # MotionCal's thresholds
 MAX_GAPS_FOR = {"diag": 45.0, "full": 25.0}
 ROBUST_SCALE = 0.01  # soft-L1 knee: radial residual (1 % of the radius) above which points count less
 TRIM_SIGMAS = 5.0  # after the robust fit, drop points beyond this many robust σ (MAD)
+MAX_EVALUATIONS = 100  # a well-posed fit converges in ~10; a patch of readings would wander off
 TRIM_FLOOR = 0.02  # ...but never trim points within 2 % of the radius
 
 
@@ -101,7 +102,8 @@ def _residuals(params: np.ndarray, m: np.ndarray, stage: str) -> np.ndarray:
 
 def _solve(m: np.ndarray, start: np.ndarray, stage: str, robust: bool, radius: float) -> np.ndarray:
     result = least_squares(_residuals, start, args=(m, stage), method="trf",
-                           loss="soft_l1" if robust else "linear", f_scale=ROBUST_SCALE * radius, x_scale="jac")
+                           loss="soft_l1" if robust else "linear", f_scale=ROBUST_SCALE * radius, x_scale="jac",
+                           max_nfev=MAX_EVALUATIONS)
     return result.x
 
 

@@ -111,6 +111,8 @@ def check_stillness(block: SampleBlock, limits: StillnessLimits = StillnessLimit
                             f"(limit {limits.max_acc_norm_dev_g * 1000:.0f} mg)")
         if report.max_tilt_deg > limits.max_tilt_deg:
             at = float(t_acc[int(np.argmax(tilt))])
+            first = float(t_acc[np.flatnonzero(tilt > limits.max_tilt_deg)[0]])
+            report.first_motion_s = min(report.first_motion_s or first, first)
             problems.append(f"tilted: {report.max_tilt_deg:.1f}° at {at:.2f} s (limit {limits.max_tilt_deg:g}°)")
     if problems:
         report.still = False

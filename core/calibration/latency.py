@@ -106,8 +106,13 @@ def crosscheck_correlation(time_s: np.ndarray, gyro_dps: np.ndarray, mag: np.nda
     return out
 
 
-def estimate_latency(block: SampleBlock, correction=None, max_lag: int = MAX_LAG_SAMPLES) -> LatencyResult:
-    """Compass delay from a pure-rotation capture. ``correction`` (CompassCorrection) is applied first."""
+def estimate_latency(block: SampleBlock, correction="auto", max_lag: int = MAX_LAG_SAMPLES) -> LatencyResult:
+    """Compass delay from a pure-rotation capture.
+
+    correction: a CompassCorrection applied to the compass first; "auto" fits one on the capture
+    itself (rotations about three axes trace three great circles, enough for the fit; hard iron
+    would otherwise make the field–gravity angle vary at every lag); None uses the readings as they are.
+    """
     if not (block.has_sensor("acc") and block.has_sensor("mag")):
         return LatencyResult(False, "the capture needs accelerometer and compass readings")
     if len(block) < 4 * max_lag:
@@ -115,6 +120,14 @@ def estimate_latency(block: SampleBlock, correction=None, max_lag: int = MAX_LAG
     dt_ms = float(np.median(np.diff(block.time_s))) * 1000.0
     acc = np.where(block.acc_valid[:, None], block.acc_g, np.nan)
     mag = np.where(block.mag_valid[:, None], block.mag_gauss, np.nan)
+    if isinstance(correction, str) and correction == "auto":
+        from core.calibration.compass_fit import fit_ellipsoid
+        from core.errors import CalibrationError
+
+        try:
+            correction = fit_ellipsoid(mag).correction
+        except CalibrationError:
+            correction = None
     if correction is not None:
         mag = correction.apply(mag)
     result = LatencyResult(False, sample_interval_ms=dt_ms)

@@ -1,0 +1,132 @@
+"""``imuscope calibrate compass|gyro|latency IN [--out CAL.json] [--json]``.
+
+Reads any supported log, runs the calibration in ``core.calibration`` and prints the result
+(human-readable, or one JSON object with ``--json`` — also when refused). Exit 0 accepted,
+2 unreadable input (raised as ImuscopeError, printed by app.cli), 3 valid input that does not
+give a good calibration. ``--out`` is written only for an accepted calibration, so a refused one
+can never be loaded by mistake.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+
+EXIT_OK, EXIT_NOT_GOOD_ENOUGH = 0, 3
+
+
+def _fmt(values, unit: str, digits: int = 4) -> str:
+    if values is None:
+        return "—"
+    return "[" + ", ".join(f"{v:+.{digits}f}" for v in values) + f"] {unit}"
+
+
+def _read(path):
+    from core.logs import open_log
+
+    reader = open_log(path)
+    return reader.header, reader.read_all()
+
+
+def _provenance(args, header: dict) -> dict:
+    return {"serial": str(header.get("serial", "")), "source_file": str(args.input),
+            "device": header.get("device")}
+
+
+def _compass(args) -> tuple[dict, bool]:
+    from core.calibration.compass import calibrate_compass
+
+    header, block = _read(args.input)
+    block = block.slice_time(args.start_s, args.stop_s)
+    result = calibrate_compass(block, expected_field_gauss=args.field_gauss, latitude_deg=args.lat,
+                               longitude_deg=args.lon)
+    return result.as_json(_provenance(args, header)), result.accepted
+
+
+def _gyro(args) -> tuple[dict, bool]:
+    from core.calibration.gyro import calibrate_gyro
+
+    header, block = _read(args.input)
+    result = calibrate_gyro(block).as_json()
+    result["provenance"] = _provenance(args, header)
+    return result, result["accepted"]
+
+
+def _latency(args) -> tuple[dict, bool]:
+    from core.calibration.latency import estimate_latency
+
+    header, block = _read(args.input)
+    result = estimate_latency(block).as_json()
+    result["provenance"] = _provenance(args, header)
+    return result, result["accepted"]
+
+
+def _print_compass(out: dict) -> None:
+    m = out["metrics"]
+    print(f"compass calibration: {'ACCEPTED' if out['accepted'] else 'REFUSED'}")
+    if out.get("reason"):
+        print(f"  reason: {out['reason']}")
+    if out.get("offset_gauss") is not None:
+        print(f"  fit stage:      {out.get('stage')}  ({out['provenance'].get('points_used')} readings, "
+              f"{(out.get('outlier_fraction') or 0) * 100:.1f} % trimmed as outliers)")
+        print(f"  offset:         {_fmt(out['offset_gauss'], 'G')}")
+        print("  matrix:         " + "\n                  ".join(_fmt(row, '') for row in out["matrix"]))
+        print(f"  field:          {out['field_gauss']:.4f} G (fitted {out['fitted_field_gauss']:.4f} G"
+              + (f", expected {out['provenance']['expected_field_gauss']:.4f} G from "
+                 f"{out['provenance']['expected_field_source']})" if out['provenance'].get('expected_field_gauss') else ")"))
+    if m.get("gaps_pct") is not None:
+        print(f"  gaps {m['gaps_pct']:.1f} % (< 15)   variance {m['variance_pct']:.2f} % (< 4.5)   "
+              f"wobble {m['wobble_pct']:.2f} % (< 4)   fit error {m['fit_error_pct']:.2f} % (< 5)")
+    dip = out.get("dip") or {}
+    if dip.get("dip_std_deg") is not None:
+        print(f"  dip angle:      {dip['dip_mean_deg']:.2f}° ± {dip['dip_std_deg']:.2f}° over {dip['n']} readings at rest")
+    if out.get("phidget13"):
+        print("  Phidget 13:     " + " ".join(f"{v:.6g}" for v in out["phidget13"].values()))
+
+
+def _print_gyro(out: dict) -> None:
+    print(f"gyro calibration: {'ACCEPTED' if out['accepted'] else 'REFUSED'} ({out['duration_s']:.1f} s, {out['samples']} samples)")
+    if out.get("reason"):
+        print(f"  reason: {out['reason']}")
+    print(f"  offsets:        {_fmt(out['offsets_dps'], '°/s')}  ± {_fmt(out['offsets_sigma_dps'], '°/s')}")
+    print(f"  noise:          {_fmt(out['noise_dps'], '°/s')}")
+    if out.get("drift_dps_per_s") is not None:
+        print(f"  bias drift:     {_fmt(out['drift_dps_per_s'], '°/s per s', 6)}")
+        print(f"  angle drift:    {_fmt(out['angle_drift_dps'], '°/s')} at rest without offsets")
+    else:
+        print("  bias drift:     — (needs a still capture of at least 60 s)")
+
+
+def _print_latency(out: dict) -> None:
+    print(f"compass latency: {'ACCEPTED' if out['accepted'] else 'REFUSED'}")
+    if out.get("reason"):
+        print(f"  reason: {out['reason']}")
+    if out.get("latency_samples") is not None:
+        print(f"  latency:        {out['latency_samples']:.2f} samples = {out['latency_ms']:.1f} ms "
+              f"(at {out['sample_interval_ms']:.3g} ms per sample)")
+    if out.get("crosscheck_samples") is not None:
+        print(f"  cross-check:    {out['crosscheck_samples']:.2f} samples = {out['crosscheck_ms']:.1f} ms (rate correlation)")
+    curve = out.get("residual_by_lag") or []
+    if curve:
+        print("  residual linear acceleration by lag (m/s²):")
+        print("   " + "  ".join(f"{int(k)}:{r:.3f}" for k, r in curve[:16]) + ("  …" if len(curve) > 16 else ""))
+
+
+RUNNERS = {"compass": (_compass, _print_compass), "gyro": (_gyro, _print_gyro), "latency": (_latency, _print_latency)}
+
+
+def run(args) -> int:
+    compute, show = RUNNERS[args.kind]
+    out, accepted = compute(args)
+    if args.out and accepted:
+        from core.calibration.compass_formats import save_calibration
+
+        save_calibration(args.out, out)
+    if args.json:
+        json.dump(out, sys.stdout, allow_nan=False, default=float)
+        sys.stdout.write("\n")
+    else:
+        show(out)
+        if args.out:
+            print(f"  written to {args.out}" if accepted else f"  not written to {args.out} (refused)")
+    return EXIT_OK if accepted else EXIT_NOT_GOOD_ENOUGH

@@ -1,0 +1,81 @@
+"""`imuscope calibrate compass|gyro|latency` end to end on CSV v1 logs written from the simulator."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from app.cli import main
+from core.logs import write_log
+from core.samples import SampleBlock
+from core.simulator import ErrorModel, simulate
+
+
+def tumble_then_rotate(seed: int, errors: ErrorModel) -> SampleBlock:
+    """The simulator's tumble misses the poles (gaps 19 %); its rotations about each axis fill them."""
+    tumble = simulate("calibration-tumble", None, seed=seed, errors=errors)
+    rotate = simulate("rotate", None, seed=seed, errors=errors)
+    rotate.time_s = rotate.time_s + tumble.time_s[-1] + 0.004
+    return SampleBlock.concat([tumble, rotate])
+
+
+@pytest.fixture(scope="module")
+def logs(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("logs")
+    errors = ErrorModel(hard_iron_gauss=(0.12, -0.05, 0.2), compass_delay_ms=12.0)
+    out = {}
+    for name, scenario, seconds in (("rest", "rest", 10.0), ("rotate", "rotate", 20.0)):
+        path = folder / f"{name}.csv"
+        write_log(path, simulate(scenario, seconds, seed=2, errors=errors), {"serial": "301234"})
+        out[name] = path
+    out["tumble"] = folder / "tumble.csv"
+    write_log(out["tumble"], tumble_then_rotate(2, errors), {"serial": "301234"})
+    return out
+
+
+def run_json(capsys, argv):
+    code = main(argv)
+    captured = capsys.readouterr()
+    return code, json.loads(captured.out), captured.err
+
+
+def test_compass_accepts_a_tumble_and_writes_the_calibration(logs, tmp_path, capsys):
+    out = tmp_path / "cal.json"
+    code, result, _ = run_json(capsys, ["calibrate", "compass", str(logs["tumble"]), "--out", str(out), "--json"])
+    assert code == 0 and result["accepted"], result["reason"]
+    for key in ("offset_gauss", "matrix", "field_gauss", "metrics", "phidget13"):
+        assert key in result
+    assert set(result["metrics"]) >= {"gaps_pct", "variance_pct", "wobble_pct", "fit_error_pct"}
+    assert np.linalg.norm(np.array(result["offset_gauss"]) - [0.12, -0.05, 0.2]) < 0.005
+    saved = json.loads(out.read_text())
+    assert saved["offset_gauss"] == result["offset_gauss"] and saved["provenance"]["serial"] == "301234"
+
+
+def test_compass_refuses_a_still_capture_with_exit_3(logs, tmp_path, capsys):
+    out = tmp_path / "cal.json"
+    code, result, _ = run_json(capsys, ["calibrate", "compass", str(logs["rest"]), "--out", str(out), "--json"])
+    assert code == 3 and not result["accepted"] and result["reason"]
+    assert not out.exists()
+
+
+def test_gyro_and_latency(logs, capsys):
+    code, result, _ = run_json(capsys, ["calibrate", "gyro", str(logs["rest"]), "--json"])
+    assert code == 0 and len(result["offsets_dps"]) == 3 and len(result["noise_dps"]) == 3
+    assert "drift_dps_per_s" in result and result["drift_dps_per_s"] is None
+    code, result, _ = run_json(capsys, ["calibrate", "gyro", str(logs["rotate"]), "--json"])
+    assert code == 3 and not result["accepted"] and "not still" in result["reason"]
+    code, result, _ = run_json(capsys, ["calibrate", "latency", str(logs["rotate"]), "--json"])
+    assert code == 0 and abs(result["latency_samples"] - 3) <= 1 and len(result["residual_by_lag"]) == 41
+
+
+def test_human_readable_output_and_bad_input(logs, tmp_path, capsys):
+    assert main(["calibrate", "compass", str(logs["tumble"])]) == 0
+    text = capsys.readouterr().out
+    assert "ACCEPTED" in text and "gaps" in text and "Phidget 13" in text
+    bad = tmp_path / "bad.csv"
+    bad.write_text("# imuscope log v1\ntime_s,acc_x_g,acc_y_g,acc_z_g\n0.0,1,2,x\n")
+    assert main(["calibrate", "gyro", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert "bad.csv" in err and "Traceback" not in err
