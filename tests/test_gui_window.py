@@ -124,7 +124,7 @@ def test_board_x_axis_points_the_right_way_on_a_top_down_view(make_window, yaw_d
     point right when the board's x is East, and up when it is North."""
     window = make_window(start_live=False)
     scene = window.scene
-    for item in [*scene.compass_labels.values(), scene.compass_north]:
+    for item in [scene.compass_labels, scene.compass_north]:
         item.setVisible(False)  # the compass rose's red N would be in the picture too
     scene.follow_device = True
     quat = quat_from_axis_angle(np.array([0.0, 0.0, 1.0]), np.deg2rad(yaw_deg))

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 import pyqtgraph as pg
-from pyqtgraph.Qt import QtCore, QtWidgets
+from pyqtgraph.Qt import QtCore, QtGui, QtWidgets
 
 from app.gui.buffers import RollingColumns, peak_decimate
 from app.gui.plot_table import PLOTS, PlotSpec
@@ -44,6 +44,51 @@ def _title_html(spec: PlotSpec) -> str:
     return f"<span style='font-size:9pt'><b>{spec.title}</b>{unit} &nbsp; {' '.join(names)}</span>"
 
 
+class ChannelCurves(pg.GraphicsObject):
+    """Every curve of one plot in one item: one paint call and a bounding box known in advance.
+
+    pyqtgraph's PlotCurveItem recomputes its data bounds and pixel sizes (NaN-aware reductions,
+    in Python) each time the scene asks for its bounding rect — several times per curve per
+    frame, which cost more than drawing. Here the panel hands over already-decimated points
+    and the box they span.
+    """
+
+    def __init__(self, pens: list):
+        super().__init__()
+        self.pens = list(pens)
+        self.paths = [QtGui.QPainterPath() for _ in self.pens]
+        self.x = np.zeros(0)
+        self.columns: list[np.ndarray] = [np.zeros(0) for _ in self.pens]
+        self._bounds = QtCore.QRectF()
+
+    def set_curves(self, x: np.ndarray, columns: list[np.ndarray], pad_x: float, pad_y: float) -> None:
+        """Points in data coordinates: x (M,), one (M,) array per channel (NaN: a gap)."""
+        self.x, self.columns = x, columns
+        self.paths = [pg.arrayToQPath(x, y, connect="finite") if len(x) else QtGui.QPainterPath() for y in columns]
+        bounds = QtCore.QRectF()
+        if len(x):
+            lows = [float(np.fmin.reduce(y)) for y in columns]  # fmin/fmax: NaN only if all NaN
+            highs = [float(np.fmax.reduce(y)) for y in columns]
+            low = min((v for v in lows if np.isfinite(v)), default=np.nan)
+            high = max((v for v in highs if np.isfinite(v)), default=np.nan)
+            if np.isfinite(low) and np.isfinite(high):
+                # Padded so a flat line still has an area (and its pen width is inside).
+                bounds = QtCore.QRectF(float(x[0]) - pad_x, low - pad_y,
+                                       float(x[-1] - x[0]) + 2 * pad_x, high - low + 2 * pad_y)
+        if bounds != self._bounds:
+            self.prepareGeometryChange()
+            self._bounds = bounds
+        self.update()
+
+    def boundingRect(self) -> QtCore.QRectF:
+        return self._bounds
+
+    def paint(self, painter, *args) -> None:
+        for pen, path in zip(self.pens, self.paths):
+            painter.setPen(pen)
+            painter.drawPath(path)
+
+
 class PlotPanel(pg.GraphicsLayoutWidget):
     """Stacked plots with one time range and a shared draggable time cursor."""
 
@@ -55,9 +100,13 @@ class PlotPanel(pg.GraphicsLayoutWidget):
         # Items repaint only where they changed; no antialiasing adjustment of dirty rects.
         self.setOptimizationFlag(QtWidgets.QGraphicsView.OptimizationFlag.DontAdjustForAntialiasing, True)
         self.setOptimizationFlag(QtWidgets.QGraphicsView.OptimizationFlag.DontSavePainterState, True)
+        # Curves change shape every frame: keeping a BSP index of item positions up to date costs
+        # more than the linear search over a few dozen items it would save.
+        self.scene().setItemIndexMethod(QtWidgets.QGraphicsScene.ItemIndexMethod.NoIndex)
         self.specs = specs
         self.plots: dict[str, pg.PlotItem] = {}
-        self.curves: dict[str, list[tuple[str, pg.PlotCurveItem]]] = {}
+        self.items: dict[str, ChannelCurves] = {}  # plot key → its curves
+        self.columns: dict[str, list[str]] = {}  # plot key → display-frame column per channel
         self.cursors: list[pg.InfiniteLine] = []
         self.live = False
         self._cursor_time_s = 0.0
@@ -97,13 +146,12 @@ class PlotPanel(pg.GraphicsLayoutWidget):
         # X ranges are linked by value (see _on_x_range_changed), not with setXLink: pyqtgraph
         # links by screen position, which shifts the full-width flags plot against the others.
         plot.getViewBox().sigXRangeChanged.connect(self._on_x_range_changed)
-        curves = []
-        for channel in spec.channels:
-            pen = pg.mkPen(channel.colour, width=1,
-                           style=QtCore.Qt.PenStyle.DashLine if channel.dashed else QtCore.Qt.PenStyle.SolidLine)
-            curve = pg.PlotCurveItem(pen=pen, name=channel.label, connect="finite")
-            plot.addItem(curve)
-            curves.append((channel.column, curve))
+        pens = [pg.mkPen(channel.colour, width=1,
+                         style=QtCore.Qt.PenStyle.DashLine if channel.dashed else QtCore.Qt.PenStyle.SolidLine)
+                for channel in spec.channels]
+        item = ChannelCurves(pens)
+        plot.addItem(item)
+        self.items[spec.key] = item
         if spec.lanes:
             axis = plot.getAxis("left")
             axis.setTicks([[(lane * LANE_HEIGHT + LANE_FILL / 2, ch.label) for lane, ch in enumerate(spec.channels)]])
@@ -121,7 +169,7 @@ class PlotPanel(pg.GraphicsLayoutWidget):
         plot.addItem(cursor, ignoreBounds=True)
         self.cursors.append(cursor)
         self.plots[spec.key] = plot
-        self.curves[spec.key] = curves
+        self.columns[spec.key] = [channel.column for channel in spec.channels]
 
     def _set_axis_label(self, text: str) -> None:
         for key in self._bottom_keys:
@@ -161,7 +209,7 @@ class PlotPanel(pg.GraphicsLayoutWidget):
             if spec.lanes:
                 continue
             low, high = np.inf, -np.inf
-            for name, _ in self.curves[spec.key]:
+            for name in self.columns[spec.key]:
                 values = column(name)[lo:hi]
                 finite = values[np.isfinite(values)]
                 if finite.size:
@@ -184,10 +232,11 @@ class PlotPanel(pg.GraphicsLayoutWidget):
         return width_s / pixels
 
     def _set_curves(self, spec: PlotSpec, x: np.ndarray, columns: list[np.ndarray]) -> None:
-        for lane, ((_, curve), values) in enumerate(zip(self.curves[spec.key], columns)):
-            if spec.lanes:
-                values = lane * LANE_HEIGHT + LANE_FILL * np.nan_to_num(values, nan=0.0)
-            curve.setData(x, values)
+        if spec.lanes:
+            columns = [lane * LANE_HEIGHT + LANE_FILL * np.nan_to_num(values, nan=0.0)
+                       for lane, values in enumerate(columns)]
+        (x0, x1), (y0, y1) = self.plots[spec.key].viewRange()
+        self.items[spec.key].set_curves(np.asarray(x, dtype=float), columns, 0.01 * (x1 - x0), 0.01 * (y1 - y0))
 
     # --- live ------------------------------------------------------------------------------
     def begin_live(self, window_s: float) -> None:
@@ -221,7 +270,7 @@ class PlotPanel(pg.GraphicsLayoutWidget):
         for key in chosen:
             spec = specs[key]
             bin_s = self._bin_s(self.plots[key], self._live_window_s)
-            columns = [buffer.column(name) for name, _ in self.curves[key]]
+            columns = [buffer.column(name) for name in self.columns[key]]
             x, columns = peak_decimate(time_s, columns, bin_s)
             self._set_curves(spec, x - newest, columns)
         return chosen
@@ -250,17 +299,16 @@ class PlotPanel(pg.GraphicsLayoutWidget):
         lo, hi = max(lo - 1, 0), min(hi + 1, len(time_s))
         for spec in self.specs:
             bin_s = self._bin_s(self.plots[spec.key], width)
-            columns = [np.asarray(self._replay_column(name))[lo:hi] for name, _ in self.curves[spec.key]]
+            columns = [np.asarray(self._replay_column(name))[lo:hi] for name in self.columns[spec.key]]
             x, columns = peak_decimate(time_s[lo:hi], columns, bin_s)
             self._set_curves(spec, x, columns)
 
     def clear_data(self) -> None:
         # Not named clear(): GraphicsLayoutWidget binds clear() to its layout on the instance.
         self._replay_time = self._replay_column = None
-        for curves in self.curves.values():
-            for _, curve in curves:
-                if curve.xData is not None and len(curve.xData):
-                    curve.setData(np.zeros(0), np.zeros(0))
+        for key, item in self.items.items():
+            if len(item.x):
+                item.set_curves(np.zeros(0), [np.zeros(0)] * len(self.columns[key]), 0.0, 0.0)
 
     # --- the shared cursor -----------------------------------------------------------------
     def show_cursor(self, visible: bool) -> None:

@@ -19,6 +19,7 @@ import numpy as np
 import pyqtgraph.opengl as gl
 import shiboken6
 from OpenGL import GL
+from pyqtgraph.opengl.GLGraphicsItem import GLGraphicsItem
 from pyqtgraph.opengl.GLViewWidget import GLViewMixin
 from pyqtgraph.Qt import QtCore, QtGui, QtWidgets
 from PySide6 import QtOpenGL  # QOpenGLWindow (pyqtgraph.Qt does not re-export it)
@@ -201,6 +202,46 @@ class GLSceneWindow(YUpCamera, GLViewMixin, QtOpenGL.QOpenGLWindow):
         return super().event(event)
 
 
+class GLLabels(GLGraphicsItem):
+    """Text at 3D points (in this item's coordinates), all drawn in one QPainter pass.
+
+    pyqtgraph's GLTextItem opens a QPainter on the GL window per label per frame; on software
+    OpenGL each QPainter session costs about a third of a millisecond, so seven labels cost more
+    than the board and the grid together.
+    """
+
+    def __init__(self, labels, font: QtGui.QFont, parentItem=None):
+        super().__init__(parentItem=parentItem)
+        self.setGLOptions("translucent")
+        self.font = QtGui.QFont(font)
+        metrics = QtGui.QFontMetrics(self.font)
+        self.labels = []
+        for position, text, colour in labels:
+            rect = metrics.tightBoundingRect(text)  # centre the text on its point
+            self.labels.append((QtGui.QVector4D(*[float(v) for v in position], 1.0), text, QtGui.QColor(colour),
+                                QtCore.QPointF(-rect.width() / 2.0, rect.height() / 2.0)))
+
+    def paint(self):
+        view = self.view()
+        if view is None or not self.labels:
+            return
+        self.setupGLState()
+        width, height = float(view.width()), float(view.height())
+        mvp = self.mvpMatrix()
+        painter = QtGui.QPainter(view)
+        painter.setFont(self.font)
+        painter.setRenderHint(QtGui.QPainter.RenderHint.TextAntialiasing)
+        for position, text, colour, offset in self.labels:
+            clip = mvp.map(position)
+            if clip.w() <= 1e-6:
+                continue  # behind the camera
+            x = (clip.x() / clip.w() + 1.0) * 0.5 * width
+            y = (1.0 - clip.y() / clip.w()) * 0.5 * height
+            painter.setPen(colour)
+            painter.drawText(QtCore.QPointF(x, y) + offset, text)
+        painter.end()
+
+
 def _box_mesh(size: np.ndarray) -> gl.MeshData:
     """A box centred on the origin with one colour per face (top +z is the PCB's component side)."""
     hx, hy, hz = size / 2.0
@@ -244,25 +285,23 @@ class Scene3D(GLSceneWindow):
         radius = COMPASS_RADIUS_M
         angles = np.linspace(0, 2 * np.pi, 73)
         circle_enu = np.column_stack([radius * np.cos(angles), radius * np.sin(angles), np.zeros_like(angles)])
-        self.compass_circle = gl.GLLinePlotItem(pos=enu_to_gl(circle_enu), color=(0.8, 0.8, 0.8, 0.35),
-                                                width=1.0, glOptions="translucent")
-        self.addItem(self.compass_circle)
+        circle_segments = np.repeat(circle_enu, 2, axis=0)[1:-1]  # consecutive pairs, for mode="lines"
         cross_enu = np.array([[0, -radius, 0], [0, radius, 0], [-radius, 0, 0], [radius, 0, 0]], dtype=float)
-        self.compass_cross = gl.GLLinePlotItem(pos=enu_to_gl(cross_enu), mode="lines", width=1.0,
-                                               color=(0.8, 0.8, 0.8, 0.35), glOptions="translucent")
-        self.addItem(self.compass_cross)
+        # Circle and cross in one item: every item costs a shader bind and a draw call per frame.
+        self.compass_rose = gl.GLLinePlotItem(pos=enu_to_gl(np.vstack([circle_segments, cross_enu])), mode="lines",
+                                              width=1.0, color=(0.8, 0.8, 0.8, 0.35), glOptions="translucent")
+        self.addItem(self.compass_rose)
         north_enu = np.array([[0, radius * 0.75, 0], [0, radius, 0]], dtype=float)
         self.compass_north = gl.GLLinePlotItem(pos=enu_to_gl(north_enu), width=3.0, color=_rgba("#e8514a"))
         self.addItem(self.compass_north)
         font = QtGui.QFont("Sans Serif", 12)
         font.setBold(True)
-        self.compass_labels = {}
+        labels = []
         for label, direction in (("N", (0, 1, 0)), ("E", (1, 0, 0)), ("S", (0, -1, 0)), ("W", (-1, 0, 0))):
             position = enu_to_gl(np.array(direction, dtype=float) * radius * 1.1)
-            colour = (232, 81, 74) if label == "N" else (210, 210, 210)
-            item = gl.GLTextItem(pos=position, text=label, color=colour, font=font)
-            self.compass_labels[label] = item
-            self.addItem(item)
+            labels.append((position, label, "#e8514a" if label == "N" else "#d2d2d2"))
+        self.compass_labels = GLLabels(labels, font)
+        self.addItem(self.compass_labels)
 
     def _build_board(self) -> None:
         self.board = gl.GLMeshItem(meshdata=_box_mesh(BOARD_SIZE_M), smooth=False, shader=None,
@@ -275,26 +314,27 @@ class Scene3D(GLSceneWindow):
         self.board_axes = gl.GLLinePlotItem(pos=axes, color=colours, mode="lines", width=4.0,
                                             glOptions="opaque")
         self.board_axes.setParentItem(self.board)
-        self.axis_tips = {}
         font = QtGui.QFont("Sans Serif", 11)
         font.setBold(True)
+        tips = []
         for i, (label, colour) in enumerate((("x", X_COLOUR), ("y", Y_COLOUR), ("z", Z_COLOUR))):
             tip = np.zeros(3)
             tip[i] = AXIS_LENGTH_M * 1.12
-            item = gl.GLTextItem(pos=tip, text=label, color=QtGui.QColor(colour), font=font)
-            item.setParentItem(self.board)
-            self.axis_tips[label] = item
+            tips.append((tip, label, colour))
+        self.axis_labels = GLLabels(tips, font)
+        self.axis_labels.setParentItem(self.board)
         self.set_pose(np.array([1.0, 0.0, 0.0, 0.0]), np.zeros(3))
 
     def _build_vectors(self) -> None:
-        self.gravity_arrow = gl.GLLinePlotItem(pos=np.zeros((2, 3)), color=_rgba("#f5f5f5", 0.9), width=2.5,
-                                               glOptions="translucent")
-        self.field_arrow = gl.GLLinePlotItem(pos=np.zeros((2, 3)), color=_rgba("#c678dd", 0.9), width=2.5,
-                                             glOptions="translucent")
-        self.velocity_arrow = gl.GLLinePlotItem(pos=np.zeros((6, 3)), mode="lines", color=_rgba("#f0ad4e"),
-                                                width=3.0, glOptions="translucent")
-        for item in (self.gravity_arrow, self.field_arrow, self.velocity_arrow):
-            self.addItem(item)
+        # Gravity, field and velocity arrows in one item (mode="lines", 2 + 2 + 6 vertices, one
+        # colour per vertex): each GL item costs a shader bind and ~20 GL calls per frame. A
+        # hidden arrow is a zero-length segment.
+        colours = [_rgba("#f5f5f5", 0.9)] * 2 + [_rgba("#c678dd", 0.9)] * 2 + [_rgba("#f0ad4e")] * 6
+        self.vector_colours = np.array(colours, dtype=np.float32)
+        self._vector_points_enu = np.zeros((10, 3))
+        self.vectors = gl.GLLinePlotItem(pos=np.zeros((10, 3)), color=self.vector_colours, mode="lines", width=2.5,
+                                         glOptions="translucent")
+        self.addItem(self.vectors)
 
     def _build_trails(self) -> None:
         self.trail = gl.GLLinePlotItem(pos=np.zeros((2, 3)), color=(0.3, 0.8, 1.0, 0.0), width=2.0,
@@ -331,22 +371,25 @@ class Scene3D(GLSceneWindow):
         """Measured gravity (−specific force) and magnetic field, rotated into the world by the
         current attitude, and the velocity arrow; each drawn from the board's centre."""
         origin = self._board_position_enu
+        points = np.repeat(origin[None, :], 10, axis=0)  # all hidden (zero length) unless set below
+        shown = {}
 
-        def segment(direction_sensor, item):
+        def unit_world(direction_sensor):
             if direction_sensor is None or not np.all(np.isfinite(direction_sensor)) \
                     or np.linalg.norm(direction_sensor) < 1e-9:
-                item.setVisible(False)
-                return
+                return None
             world = quat_rotate(self._quat, np.asarray(direction_sensor, dtype=float))
-            world = world / np.linalg.norm(world) * VECTOR_LENGTH_M
-            item.setData(pos=enu_to_gl(np.array([origin, origin + world])))
-            item.setVisible(True)
+            return world / np.linalg.norm(world) * VECTOR_LENGTH_M
 
-        segment(None if acc_g is None else -np.asarray(acc_g, dtype=float), self.gravity_arrow)
-        segment(mag_gauss, self.field_arrow)
-        if vel_enu_mps is None or not np.all(np.isfinite(vel_enu_mps)) or np.linalg.norm(vel_enu_mps) < 1e-3:
-            self.velocity_arrow.setVisible(False)
-        else:
+        for name, first, direction in (("gravity", 0, None if acc_g is None else -np.asarray(acc_g, dtype=float)),
+                                       ("field", 2, mag_gauss)):
+            world = unit_world(direction)
+            shown[name] = world is not None
+            if world is not None:
+                points[first + 1] = origin + world
+        speed_ok = vel_enu_mps is not None and np.all(np.isfinite(vel_enu_mps)) and np.linalg.norm(vel_enu_mps) >= 1e-3
+        shown["velocity"] = bool(speed_ok)
+        if speed_ok:
             tip = origin + np.asarray(vel_enu_mps, dtype=float) * VELOCITY_SCALE_S
             shaft = tip - origin
             length = np.linalg.norm(shaft)
@@ -355,9 +398,10 @@ class Scene3D(GLSceneWindow):
             if np.linalg.norm(side) < 1e-6:
                 side = np.array([1.0, 0.0, 0.0])
             side = side / np.linalg.norm(side) * np.linalg.norm(back) * 0.6
-            points = np.array([origin, tip, tip, tip + back + side, tip, tip + back - side])
-            self.velocity_arrow.setData(pos=enu_to_gl(points))
-            self.velocity_arrow.setVisible(True)
+            points[4:] = [origin, tip, tip, tip + back + side, tip, tip + back - side]
+        self.vectors_shown = shown  # which arrows are drawn, for tests and status
+        self._vector_points_enu = points
+        self.vectors.setData(pos=enu_to_gl(points).astype(np.float32))
 
     def set_trail(self, time_s: np.ndarray, pos_enu_m: np.ndarray, tail_s: float, now_s: float | None = None) -> None:
         """The trajectory up to ``now_s``, fading out over the last ``tail_s`` seconds."""
