@@ -15,13 +15,14 @@ from core.calibration.compass_correction import CompassCorrection
 from core.calibration.compass_fit import MIN_POINTS, EllipsoidFit, fit_ellipsoid
 from core.calibration.compass_formats import all_forms, calibration_json
 from core.calibration.compass_quality import (ACCEPT_LIMITS, EARTH_FIELD_RANGE_GAUSS, N_REGIONS, CompassMetrics,
-                                              QualityGate, compute_metrics, dip_spread_deg, region_index)
+                                              QualityGate, compute_metrics, dip_spread_deg, gaps_pct, region_index)
 from core.calibration.compass_states import MixedStateReport, detect_mixed_states
 from core.errors import CalibrationError
 from core.samples import SampleBlock
 
 MAX_FIT_POINTS = 6000  # a long log is thinned evenly in time before fitting (plenty for 10 parameters)
 BARELY_ROTATING_GAPS_PCT = 60.0  # gaps beyond this: the device hardly turned
+NEIGHBOUR_RADIUS_REL = 0.15  # live buffer: readings closer than 15 % of |B| crowd each other
 
 
 @dataclass
@@ -175,22 +176,32 @@ class CompassCapture:
         self.fit: EllipsoidFit | None = None
         self.metrics: CompassMetrics | None = None
         self.accepted = False
-        self._centre = None  # current offset guess, for assigning regions
         self._history: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
         self._history_n = 0
         self.history_limit = history_limit
         self.readings_seen = 0
+        self.seen_counts: np.ndarray | None = None
 
-    def _region_of(self, mag: np.ndarray) -> np.ndarray:
-        if self._centre is None:
-            centre = self.mag.mean(axis=0) if len(self.mag) else np.zeros(3)
-        else:
-            centre = self._centre
-        directions = (mag - centre) if self.fit is None else self.fit.correction.apply(mag)
-        return region_index(directions)
+    def _radius(self) -> float:
+        if self.fit is not None:
+            return float(self.fit.fitted_field_gauss)
+        if len(self.mag) >= 2:
+            return max(float(np.median(np.linalg.norm(self.mag - self.mag.mean(axis=0), axis=1))), 1e-3)
+        return 0.5
+
+    def _recount(self) -> None:
+        """Neighbours of every buffered reading within NEIGHBOUR_RADIUS_REL·|B| (raw space)."""
+        self._rho = NEIGHBOUR_RADIUS_REL * self._radius()
+        d = np.linalg.norm(self.mag[:, None, :] - self.mag[None, :, :], axis=2)
+        self.neighbours = np.count_nonzero(d < self._rho, axis=1) - 1
 
     def add(self, block: SampleBlock) -> int:
-        """Take the compass readings of a block; returns how many were valid."""
+        """Take the compass readings of a block; returns how many were valid.
+
+        Crowding is judged in raw-field space (neighbours within a fraction of the field
+        strength), not by the current fit's regions: an early, partial fit mislabels regions and
+        would make the buffer throw away the only readings of a direction.
+        """
         valid = block.mag_valid & np.all(np.isfinite(block.mag_gauss), axis=1)
         if not np.any(valid):
             return 0
@@ -198,23 +209,55 @@ class CompassCapture:
         acc = block.acc_g[valid] if block.has_sensor("acc") else np.full_like(mag, np.nan)
         self.readings_seen += len(mag)
         self._history.append((block.time_s[valid], mag, block.gyro_dps[valid] if block.has_sensor("gyro") else
-                              np.full_like(mag, np.nan)))
+                              np.full_like(mag, np.nan), acc))
         self._history_n += len(mag)
-        regions = self._region_of(mag)
-        for reading, acc_row, region in zip(mag, acc, regions):
-            if len(self.mag) < self.capacity:
-                self.mag = np.vstack([self.mag, reading])
-                self.acc = np.vstack([self.acc, acc_row])
-                self.regions = np.append(self.regions, region)
-                continue
-            counts = np.bincount(self.regions, minlength=N_REGIONS)
-            crowded = int(np.argmax(counts))
-            if counts[region] + 1 < counts[crowded] or region == crowded:
-                slot = int(np.flatnonzero(self.regions == crowded)[0])  # oldest in the crowded region
-                self.mag = np.vstack([np.delete(self.mag, slot, 0), reading])
-                self.acc = np.vstack([np.delete(self.acc, slot, 0), acc_row])
-                self.regions = np.append(np.delete(self.regions, slot), region)
-        return int(len(mag))
+        mags, accs = list(self.mag), list(self.acc)
+        if len(mags) < 2 and len(mag):
+            self.mag = np.vstack([self.mag, mag[: 2 - len(mags)]])
+            self.acc = np.vstack([self.acc, acc[: 2 - len(mags)]])
+            mag, acc = mag[2 - len(mags):], acc[2 - len(mags):]
+            self._recount()
+        if not hasattr(self, "neighbours") or len(self.neighbours) != len(self.mag):
+            self._recount()
+        buf_mag = np.zeros((self.capacity, 3))
+        buf_acc = np.full((self.capacity, 3), np.nan)
+        order = np.zeros(self.capacity, dtype=np.int64)  # arrival number: the oldest is evicted first
+        neighbours = np.zeros(self.capacity, dtype=np.int64)
+        n = len(self.mag)
+        buf_mag[:n], buf_acc[:n], neighbours[:n] = self.mag, self.acc, self.neighbours
+        order[:n] = getattr(self, "_order", np.arange(n))[:n]
+        serial = int(order[:n].max()) + 1 if n else 0
+        rho = self._rho
+        for reading, acc_row in zip(mag, acc):
+            close = np.linalg.norm(buf_mag[:n] - reading, axis=1) < rho
+            crowd = int(np.count_nonzero(close))
+            if n < self.capacity:
+                slot = n
+                n += 1
+            else:
+                worst = neighbours[:n].max()
+                candidates = np.flatnonzero(neighbours[:n] == worst)
+                victim = int(candidates[np.argmin(order[candidates])])
+                if crowd >= worst and not close[victim]:
+                    continue  # the new reading is in a crowded place itself: nothing gained
+                gone = np.linalg.norm(buf_mag[:n] - buf_mag[victim], axis=1) < rho
+                gone[victim] = False
+                neighbours[:n][gone] -= 1
+                if close[victim]:
+                    crowd -= 1
+                close[victim] = False
+                slot = victim
+            neighbours[: len(close)][close] += 1
+            buf_mag[slot], buf_acc[slot], neighbours[slot], order[slot] = reading, acc_row, crowd, serial
+            serial += 1
+        self.mag, self.acc, self.neighbours, self._order = buf_mag[:n], buf_acc[:n], neighbours[:n], order[:n]
+        self.regions = self._region_of(self.mag)
+        return int(valid.sum())
+
+    def _region_of(self, mag: np.ndarray) -> np.ndarray:
+        if self.fit is not None:
+            return region_index(self.fit.correction.apply(mag))
+        return region_index(mag - (self.mag.mean(axis=0) if len(self.mag) else 0.0))
 
     def update(self) -> CompassMetrics | None:
         """Refit on the buffer; recompute metrics and the gate (hysteresis). None until 40 readings."""
@@ -224,10 +267,15 @@ class CompassCapture:
             self.fit = fit_ellipsoid(self.mag, expected_field_gauss=self.expected_field_gauss)
         except CalibrationError:
             return self.metrics
-        self._centre = self.fit.correction.offset_gauss
         self.regions = region_index(self.fit.correction.apply(self.mag))
+        self._recount()
         self.metrics = compute_metrics(self.fit.correction.apply(self.mag[self.fit.inliers]),
                                        self.fit.correction.field_gauss)
+        # Coverage is where the device has been: every reading seen (thinned history), labelled
+        # by the current fit; the buffer only bounds the fit's cost.
+        _, history_mag, _, _ = self.history()
+        self.seen_counts = np.bincount(region_index(self.fit.correction.apply(history_mag)), minlength=N_REGIONS)
+        self.metrics.gaps_pct = gaps_pct(self.seen_counts)
         lo, hi = EARTH_FIELD_RANGE_GAUSS
         self.accepted = self.gate.update(self.metrics) and lo <= self.fit.fitted_field_gauss <= hi
         return self.metrics
@@ -237,29 +285,27 @@ class CompassCapture:
         return self.mag.copy() if self.fit is None else self.fit.correction.apply(self.mag)
 
     def region_counts(self) -> np.ndarray:
+        """Readings seen per region (all of them, by the current fit), (100,)."""
+        if self.seen_counts is not None:
+            return self.seen_counts
         return np.bincount(self.regions, minlength=N_REGIONS) if len(self.regions) else np.zeros(N_REGIONS, int)
 
-    def history(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def history(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Every reading seen, thinned evenly to ``history_limit``: time s, raw mag G, gyro °/s, acc g."""
         if not self._history:
-            return np.zeros(0), np.zeros((0, 3)), np.zeros((0, 3))
-        t, m, g = (np.concatenate(parts) for parts in zip(*self._history))
-        keep = _thin(len(t), self.history_limit)
-        self._history = [(t[keep], m[keep], g[keep])]
-        return t[keep], m[keep], g[keep]
+            return np.zeros(0), np.zeros((0, 3)), np.zeros((0, 3)), np.zeros((0, 3))
+        t, m, g, a = (np.concatenate(parts) for parts in zip(*self._history))
+        if len(t) > self.history_limit * 1.5:  # thin rarely, so readings are not thinned twice over
+            keep = _thin(len(t), self.history_limit)
+            t, m, g, a = t[keep], m[keep], g[keep], a[keep]
+        self._history = [(t, m, g, a)]
+        return t, m, g, a
 
     def result(self, expected_field_source: str | None = None) -> CompassResult:
-        """The verdict on the buffer, with the mixed-state check over the whole history."""
-        result = evaluate(self.mag, self.acc, None, None, self.expected_field_gauss,
+        """The verdict on everything seen (the batch path on the thinned history, mixed-state
+        check included) — the same answer ``imuscope calibrate compass`` gives on a log of it."""
+        t, m, g, a = self.history()
+        result = evaluate(m, a, t, g, self.expected_field_gauss,
                           expected_field_source or ("entered" if self.expected_field_gauss else None))
         result.points_used = self.readings_seen
-        if result.correction is not None:
-            t, m, g = self.history()
-            if len(t):
-                result.time_range_s = (float(t[0]), float(t[-1]))
-                good = result.metrics.fit_error_pct < ACCEPT_LIMITS["fit_error_pct"]
-                space = result.correction.apply(m) if good else m
-                result.mixed = detect_mixed_states(t, space, g, result.correction.field_gauss)
-                if result.mixed.mixed:
-                    result.reasons.insert(0, result.mixed.reason())
-                    result.accepted = False
         return result

@@ -1,0 +1,71 @@
+"""Pieces the three wizards share: the profile to save into, styled labels, the pull timer rate."""
+
+from __future__ import annotations
+
+from PySide6 import QtCore, QtWidgets
+
+PULL_INTERVAL_MS = 40  # 25 Hz: new samples are pulled and the view updated at this rate
+
+GOOD = "#2e9d4f"
+BAD = "#c0392b"
+NEUTRAL = "#7f8c8d"
+
+
+def device_serial(device, fallback: str = "simulator") -> str:
+    info = getattr(device, "info", None)
+    serial = getattr(info, "serial", "") if info is not None else ""
+    if serial:
+        return str(serial)
+    kind = getattr(info, "kind", "") if info is not None else ""
+    return kind or fallback
+
+
+def status_label(text: str = "") -> QtWidgets.QLabel:
+    label = QtWidgets.QLabel(text)
+    label.setWordWrap(True)
+    label.setTextInteractionFlags(QtCore.Qt.TextInteractionFlag.TextSelectableByMouse)
+    return label
+
+
+def set_coloured(label: QtWidgets.QLabel, text: str, good: bool | None) -> None:
+    colour = NEUTRAL if good is None else (GOOD if good else BAD)
+    label.setText(text)
+    label.setStyleSheet(f"color: {colour};")
+
+
+class WizardBase(QtWidgets.QDialog):
+    """A non-modal dialog with a pull timer, a status line and the profile to save into."""
+
+    def __init__(self, parent, title: str, feed, device=None, serial: str | None = None):
+        super().__init__(parent)
+        self.setWindowTitle(title)
+        self.setAttribute(QtCore.Qt.WidgetAttribute.WA_DeleteOnClose, False)
+        self.feed = feed
+        self.device = device
+        self.serial = serial or device_serial(device)
+        self.saved_profile_path = None
+        self.timer = QtCore.QTimer(self)
+        self.timer.setInterval(PULL_INTERVAL_MS)
+        self.timer.timeout.connect(self.tick)
+
+    def tick(self) -> None:  # overridden
+        raise NotImplementedError
+
+    def load_profile(self):
+        from core.profiles import load_profile
+
+        return load_profile(self.serial)
+
+    def save_profile(self, profile) -> str:
+        from core.profiles import save_profile
+
+        self.saved_profile_path = save_profile(profile)
+        return str(self.saved_profile_path)
+
+    def closeEvent(self, event) -> None:
+        self.timer.stop()
+        super().closeEvent(event)
+
+    def done(self, result: int) -> None:
+        self.timer.stop()
+        super().done(result)

@@ -1,0 +1,287 @@
+"""Compass calibration wizard: live 3D point cloud on a sphere, MotionCal's metrics and gate,
+raw-versus-corrected views, then save to the profile and apply to the device.
+
+The scene is built once (wireframe sphere, reading cloud, the 100 region centres); each update
+only replaces point positions and colours. Readings are pulled at 25 Hz from the feed; the fit
+runs at most ``REFIT_HZ`` times a second on the bounded 650-reading buffer (≈ 30 ms each).
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pyqtgraph.opengl as gl
+from PySide6 import QtCore, QtWidgets
+
+from app.wizards.common import BAD, GOOD, WizardBase, set_coloured, status_label
+from core.calibration.compass import CompassCapture
+from core.calibration.compass_quality import ACCEPT_LIMITS, REGION_CENTRES
+from core.frames import enu_to_gl
+
+REFIT_HZ = 4.0
+METRIC_LABELS = (("gaps_pct", "Gaps"), ("variance_pct", "Variance"), ("wobble_pct", "Wobble"),
+                 ("fit_error_pct", "Fit error"))
+
+
+def region_colours(counts: np.ndarray) -> np.ndarray:
+    """RGBA per region: red empty, orange one reading, yellow two, green three or more."""
+    colours = np.empty((len(counts), 4))
+    colours[:] = (0.2, 0.75, 0.3, 0.9)
+    colours[counts == 0] = (0.85, 0.2, 0.2, 0.9)
+    colours[counts == 1] = (0.95, 0.55, 0.1, 0.9)
+    colours[counts == 2] = (0.95, 0.85, 0.2, 0.9)
+    return colours
+
+
+def sphere_grid(parallels_deg=(-60, -30, 0, 30, 60), meridians=12, steps: int = 72) -> np.ndarray:
+    """Line segments (2K, 3) of a unit-sphere grid: parallels and meridians (for mode='lines')."""
+    segments = []
+    angles = np.linspace(0, 2 * np.pi, steps + 1)
+    for lat in np.radians(parallels_deg):
+        ring = np.column_stack([np.cos(lat) * np.cos(angles), np.cos(lat) * np.sin(angles), np.full_like(angles, np.sin(lat))])
+        segments.append(np.repeat(ring, 2, axis=0)[1:-1])
+    half = np.linspace(-np.pi / 2, np.pi / 2, steps // 2 + 1)
+    for lon in np.linspace(0, 2 * np.pi, meridians, endpoint=False):
+        arc = np.column_stack([np.cos(half) * np.cos(lon), np.cos(half) * np.sin(lon), np.sin(half)])
+        segments.append(np.repeat(arc, 2, axis=0)[1:-1])
+    return np.vstack(segments)
+
+
+class CompassWizard(WizardBase):
+    def __init__(self, parent, feed, device=None, serial=None, expected_field_gauss=None):
+        super().__init__(parent, "Compass calibration", feed, device, serial)
+        self.capture = CompassCapture(expected_field_gauss=expected_field_gauss)
+        self.result = None
+        self._last_fit = 0.0
+        self._dirty = False
+        self.resize(1100, 700)
+        self._build()
+        self.timer.start()
+
+    # --- layout ----------------------------------------------------------------------------
+    def _build(self) -> None:
+        layout = QtWidgets.QHBoxLayout(self)
+        self.view = gl.GLViewWidget()
+        self.view.setBackgroundColor((20, 22, 28))
+        self.view.setCameraPosition(distance=3.2, elevation=20, azimuth=35)
+        self.view.setMinimumSize(560, 520)
+        self.sphere_item = gl.GLLinePlotItem(pos=enu_to_gl(sphere_grid()), mode="lines",
+                                             color=(0.55, 0.62, 0.75, 0.45), width=1.0, antialias=True,
+                                             glOptions="translucent")
+        self.view.addItem(self.sphere_item)
+        axes = gl.GLAxisItem()
+        axes.setSize(1.3, 1.3, 1.3)
+        self.view.addItem(axes)
+        self.regions_item = gl.GLScatterPlotItem(pos=enu_to_gl(REGION_CENTRES), color=region_colours(np.zeros(100)),
+                                                 size=10.0, pxMode=True, glOptions="translucent")
+        self.view.addItem(self.regions_item)
+        self.points_item = gl.GLScatterPlotItem(pos=np.zeros((1, 3)), color=(0.55, 0.8, 1.0, 0.0), size=4.0,
+                                                pxMode=True, glOptions="translucent")
+        self.view.addItem(self.points_item)
+        layout.addWidget(self.view, 3)
+
+        side = QtWidgets.QVBoxLayout()
+        layout.addLayout(side, 2)
+        intro = status_label("Turn the device slowly through every orientation — roll it over, stand it on each "
+                             "edge — until every region dot is green and all four metrics are under their limits.")
+        side.addWidget(intro)
+        legend = status_label("Region dots: <span style='color:#d93333'>●</span> empty, "
+                              "<span style='color:#f28c1a'>●</span> 1 reading, <span style='color:#f2d933'>●</span> 2, "
+                              "<span style='color:#33bf4d'>●</span> 3 or more. Blue: readings; magenta: trimmed outliers.")
+        legend.setTextFormat(QtCore.Qt.TextFormat.RichText)
+        side.addWidget(legend)
+        view_box = QtWidgets.QHBoxLayout()
+        self.raw_button = QtWidgets.QRadioButton("Raw")
+        self.corrected_button = QtWidgets.QRadioButton("Corrected")
+        self.corrected_button.setChecked(True)
+        for button in (self.raw_button, self.corrected_button):
+            button.toggled.connect(self._redraw)
+            view_box.addWidget(button)
+        side.addLayout(view_box)
+
+        form = QtWidgets.QFormLayout()
+        self.metric_labels = {}
+        for key, title in METRIC_LABELS:
+            label = QtWidgets.QLabel("—")
+            self.metric_labels[key] = label
+            form.addRow(f"{title} (< {ACCEPT_LIMITS[key]:g} %)", label)
+        self.points_label = QtWidgets.QLabel("0")
+        form.addRow("Readings (buffer / seen)", self.points_label)
+        self.stage_label = QtWidgets.QLabel("—")
+        form.addRow("Model", self.stage_label)
+        self.field_label = QtWidgets.QLabel("—")
+        form.addRow("Field strength", self.field_label)
+        self.expected_box = QtWidgets.QDoubleSpinBox(decimals=4, minimum=0.0, maximum=1.0, singleStep=0.005,
+                                                     suffix=" G", specialValueText="not set (use fitted)")
+        if self.capture.expected_field_gauss:
+            self.expected_box.setValue(self.capture.expected_field_gauss)
+        self.expected_box.valueChanged.connect(self._on_expected_changed)
+        form.addRow("Local field", self.expected_box)
+        side.addLayout(form)
+
+        self.gate_label = QtWidgets.QLabel("Keep turning")
+        font = self.gate_label.font()
+        font.setPointSize(font.pointSize() + 4)
+        font.setBold(True)
+        self.gate_label.setFont(font)
+        side.addWidget(self.gate_label)
+        self.status = status_label("")
+        side.addWidget(self.status)
+        side.addStretch(1)
+
+        buttons = QtWidgets.QGridLayout()
+        self.pause_button = QtWidgets.QPushButton("Pause")
+        self.pause_button.setCheckable(True)
+        self.pause_button.toggled.connect(lambda paused: self.timer.stop() if paused else self.timer.start())
+        self.reset_button = QtWidgets.QPushButton("Start again")
+        self.reset_button.clicked.connect(self.reset)
+        self.save_button = QtWidgets.QPushButton("Save to profile")
+        self.save_button.clicked.connect(self.save)
+        self.apply_button = QtWidgets.QPushButton("Apply to device")
+        self.apply_button.clicked.connect(self.apply_to_device)
+        self.apply_button.setEnabled(False)
+        self.export_button = QtWidgets.QPushButton("Export JSON…")
+        self.export_button.clicked.connect(self._export_dialog)
+        self.close_button = QtWidgets.QPushButton("Close")
+        self.close_button.clicked.connect(self.reject)
+        for i, button in enumerate((self.pause_button, self.reset_button, self.save_button, self.apply_button,
+                                    self.export_button, self.close_button)):
+            buttons.addWidget(button, i // 2, i % 2)
+        side.addLayout(buttons)
+        self.save_button.setEnabled(False)
+        self.export_button.setEnabled(False)
+
+    # --- data --------------------------------------------------------------------------------
+    def tick(self) -> None:
+        block = self.feed.pull()
+        if len(block):
+            if self.capture.add(block):
+                self._dirty = True
+        now = time.monotonic()
+        if self._dirty and (now - self._last_fit >= 1.0 / REFIT_HZ or self.feed.exhausted):
+            self._last_fit = now
+            self._dirty = False
+            self.capture.update()
+            self._show_metrics()
+            self._redraw()
+        if self.feed.exhausted and not self._dirty:
+            self.timer.stop()
+            self.status.setText("End of the log reached." + (" " + self.status.text() if self.status.text() else ""))
+
+    def process_all(self) -> None:
+        """Pull until the feed has nothing more (a loaded log) and refit once — for tests/scripts."""
+        while True:
+            block = self.feed.pull()
+            if not len(block):
+                break
+            self.capture.add(block)
+        self.capture.update()
+        self._show_metrics()
+        self._redraw()
+
+    def _on_expected_changed(self, value: float) -> None:
+        self.capture.expected_field_gauss = value if value > 0 else None
+        self._dirty = True
+
+    def reset(self) -> None:
+        self.capture = CompassCapture(expected_field_gauss=self.capture.expected_field_gauss)
+        self.result = None
+        self.feed.restart()
+        self.status.setText("")
+        self._show_metrics()
+        self._redraw()
+        if not self.pause_button.isChecked():
+            self.timer.start()
+
+    def _show_metrics(self) -> None:
+        metrics = self.capture.metrics
+        self.points_label.setText(f"{len(self.capture.mag)} / {self.capture.readings_seen}")
+        if metrics is None:
+            for label in self.metric_labels.values():
+                set_coloured(label, "—", None)
+            self.gate_label.setText("Keep turning")
+            self.gate_label.setStyleSheet(f"color: {BAD};")
+            self.save_button.setEnabled(False)
+            self.export_button.setEnabled(False)
+            return
+        for key, label in self.metric_labels.items():
+            value = getattr(metrics, key)
+            set_coloured(label, f"{value:.1f} %", value < ACCEPT_LIMITS[key])
+        fit = self.capture.fit
+        self.stage_label.setText({"offset": "hard iron only", "diag": "hard iron + axis gains",
+                                  "full": "hard iron + full soft iron"}.get(fit.stage, fit.stage))
+        self.field_label.setText(f"{fit.fitted_field_gauss:.3f} G fitted")
+        accepted = self.capture.accepted
+        self.gate_label.setText("Good enough — save it" if accepted else "Keep turning")
+        self.gate_label.setStyleSheet(f"color: {GOOD if accepted else BAD};")
+        self.save_button.setEnabled(accepted)
+        self.export_button.setEnabled(accepted)
+
+    def _redraw(self, *_args) -> None:
+        capture = self.capture
+        if not len(capture.mag):
+            self.points_item.setData(pos=np.zeros((1, 3)), color=(0, 0, 0, 0))
+            self.regions_item.setData(color=region_colours(np.zeros(100)))
+            return
+        if self.corrected_button.isChecked() and capture.fit is not None:
+            points = capture.corrected() / capture.fit.correction.field_gauss
+        else:
+            scale = capture.fit.fitted_field_gauss if capture.fit is not None else max(
+                float(np.median(np.linalg.norm(capture.mag, axis=1))), 1e-6)
+            points = capture.mag / scale
+        colours = np.tile((0.55, 0.8, 1.0, 0.95), (len(points), 1))
+        if capture.fit is not None:
+            colours[~capture.fit.inliers[: len(points)]] = (1.0, 0.3, 0.9, 0.95)  # trimmed outliers
+        self.points_item.setData(pos=enu_to_gl(points), color=colours)
+        self.regions_item.setData(color=region_colours(capture.region_counts()))
+
+    # --- results -------------------------------------------------------------------------
+    def final_result(self):
+        self.result = self.capture.result()
+        return self.result
+
+    def save(self) -> bool:
+        """Check the whole capture (mixed states too); save to the profile only if accepted."""
+        result = self.final_result()
+        if not result.accepted:
+            set_coloured(self.status, "Refused: " + result.reason, False)
+            self.save_button.setEnabled(False)
+            return False
+        profile = self.load_profile()
+        profile.set_compass(result.as_json({"serial": self.serial, "source": "compass wizard"}))
+        path = self.save_profile(profile)
+        set_coloured(self.status, f"Saved to the profile of {self.serial} ({path}).", True)
+        self.apply_button.setEnabled(self.device is not None)
+        return True
+
+    def apply_to_device(self) -> bool:
+        if self.result is None or not self.result.accepted or self.device is None:
+            return False
+        from core.calibration.compass_formats import to_phidget13
+
+        try:
+            self.device.set_compass_correction(to_phidget13(self.result.correction))
+        except NotImplementedError as exc:
+            set_coloured(self.status, f"Not applied: {exc}", False)
+            return False
+        set_coloured(self.status, "Applied to the device (host-side correction) and saved to the profile.", True)
+        return True
+
+    def export(self, path) -> bool:
+        from core.calibration.compass_formats import save_calibration
+
+        result = self.final_result()
+        if not result.accepted:
+            set_coloured(self.status, "Refused: " + result.reason, False)
+            return False
+        save_calibration(path, result.as_json({"serial": self.serial, "source": "compass wizard"}))
+        return True
+
+    def _export_dialog(self) -> None:
+        path, _ = QtWidgets.QFileDialog.getSaveFileName(self, "Export compass calibration", "compass-calibration.json",
+                                                        "JSON (*.json)")
+        if path:
+            self.export(path)
+
+

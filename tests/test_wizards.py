@@ -1,0 +1,204 @@
+"""Calibration wizards driven on the simulator (a live ring and a loaded log), to a saved profile,
+including the refusal paths. Real OpenGL under Xvfb."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from core.profiles import load_profile
+from core.ringbuffer import SampleRing
+from core.samples import SampleBlock
+from core.simulator import ErrorModel, simulate
+
+pytestmark = pytest.mark.gui
+
+HARD_IRON = (0.15, -0.08, 0.1)
+ERRORS = ErrorModel(hard_iron_gauss=HARD_IRON, compass_delay_ms=12.0)
+
+
+def tumble_then_rotate(seed: int = 3) -> SampleBlock:
+    """The simulator's tumble misses the poles; its per-axis rotations fill them."""
+    tumble = simulate("calibration-tumble", None, seed=seed, errors=ERRORS)
+    rotate = simulate("rotate", None, seed=seed, errors=ERRORS)
+    rotate.time_s = rotate.time_s + tumble.time_s[-1] + 0.004
+    return SampleBlock.concat([tumble, rotate])
+
+
+class FakeDevice:
+    class info:
+        serial = "301234"
+        kind = "usb"
+
+    def __init__(self):
+        self.params = None
+
+    def set_compass_correction(self, params):
+        self.params = params
+
+
+def feed_ring(ring: SampleRing, block: SampleBlock, seconds: float = 1.0):
+    """What the reader thread does: append the block in chunks."""
+    step = int(seconds / 0.004)
+    for start in range(0, len(block), step):
+        ring.on_block(block.take(slice(start, start + step)))
+        yield
+
+
+def test_compass_wizard_live_ring_to_saved_profile_and_device(qtbot, qt_warnings):
+    from app.wizards import open_compass_wizard
+
+    ring = SampleRing(250 * 60)
+    device = FakeDevice()
+    wizard = open_compass_wizard(None, ring, device=device)
+    qtbot.addWidget(wizard)
+    wizard.timer.stop()  # drive the pulls by hand: one tick per second of data
+    accepted_at = None
+    for i, _ in enumerate(feed_ring(ring, tumble_then_rotate())):
+        wizard._last_fit = 0.0
+        wizard.tick()
+        if wizard.capture.accepted and accepted_at is None:
+            accepted_at = i
+    assert accepted_at is not None and accepted_at > 20  # not before enough of the sphere was seen
+    assert wizard.save_button.isEnabled()
+    assert len(wizard.capture.mag) <= 650 and wizard.capture.readings_seen > 20000
+    assert wizard.save(), wizard.status.text()
+    profile = load_profile("301234")
+    assert np.linalg.norm(np.array(profile["compass"]["offset_gauss"]) - HARD_IRON) < 0.005
+    assert wizard.apply_to_device()
+    assert device.params["magField"] == pytest.approx(profile["compass"]["field_gauss"])
+    wizard.corrected_button.setChecked(False)  # raw view redraws without error
+    wizard.raw_button.setChecked(True)
+    wizard.close()
+
+
+def test_compass_wizard_on_a_loaded_log_refuses_a_partial_capture(qtbot, qt_warnings, tmp_path):
+    from app.wizards import open_compass_wizard
+
+    block = simulate("calibration-tumble", None, seed=3, errors=ERRORS).slice_time(0, 30)
+    wizard = open_compass_wizard(None, block, serial="partial")
+    qtbot.addWidget(wizard)
+    qtbot.waitUntil(lambda: wizard.feed.exhausted and not wizard.timer.isActive(), timeout=20000)
+    assert not wizard.capture.accepted and not wizard.save_button.isEnabled()
+    assert not wizard.save()
+    assert "Refused" in wizard.status.text() and "coverage" in wizard.status.text()
+    assert load_profile("partial")["compass"] is None
+    assert not wizard.export(tmp_path / "cal.json") and not (tmp_path / "cal.json").exists()
+    wizard.close()
+
+
+def test_compass_wizard_refuses_mixed_magnetic_states(qtbot, qt_warnings):
+    from app.wizards.compass_wizard import CompassWizard
+    from app.wizards.feed import WizardFeed
+
+    first = tumble_then_rotate(3)
+    magnet = tumble_then_rotate(3)  # the same motion again with a magnet stuck on the board
+    magnet.mag_gauss = magnet.mag_gauss + [0.0, 0.05, 0.2]
+    magnet.time_s = magnet.time_s + first.time_s[-1] + 0.004
+    wizard = CompassWizard(None, WizardFeed(SampleBlock.concat([first, magnet])), serial="mixed")
+    qtbot.addWidget(wizard)
+    wizard.timer.stop()
+    wizard.process_all()
+    assert not wizard.save()
+    assert "mixed magnetic states" in wizard.status.text()
+    assert load_profile("mixed")["compass"] is None
+    wizard.close()
+
+
+def test_compass_wizard_screenshot_mid_capture(qtbot, qt_warnings, tmp_path):
+    """Renders with real OpenGL and checks the picture is not blank (the README's screenshot)."""
+    from app.wizards.compass_wizard import CompassWizard
+    from app.wizards.feed import WizardFeed
+
+    block = simulate("calibration-tumble", None, seed=3, errors=ERRORS).slice_time(0, 75)
+    wizard = CompassWizard(None, WizardFeed(block))
+    qtbot.addWidget(wizard)
+    wizard.timer.stop()
+    wizard.show()
+    qtbot.waitExposed(wizard)
+    wizard.process_all()
+    image = wizard.view.grabFramebuffer()
+    assert image.width() > 300
+    pixels = np.array([[image.pixelColor(x, y).red() for x in range(0, image.width(), 7)]
+                       for y in range(0, image.height(), 7)])
+    assert pixels.std() > 5  # sphere, dots and readings drawn over the dark background
+    wizard.grab().save(str(tmp_path / "compass-wizard.png"))
+    assert (tmp_path / "compass-wizard.png").stat().st_size > 10000
+    wizard.close()
+
+
+def test_gyro_wizard_still_capture_saved(qtbot, qt_warnings):
+    from app.wizards import open_gyro_wizard
+
+    ring = SampleRing(250 * 30)
+    wizard = open_gyro_wizard(None, ring, serial="301234", duration_s=5.0)
+    qtbot.addWidget(wizard)
+    wizard.start()
+    wizard.timer.stop()
+    rest = simulate("rest", 8.0, seed=5)
+    for _ in feed_ring(ring, rest, 0.5):
+        wizard.tick()
+        if wizard.state != "capturing":
+            break
+    assert wizard.state == "done", wizard.status.text()
+    assert wizard.progress.value() == 1000 and wizard.rate_gauge.value() < 50
+    assert wizard.save()
+    profile = load_profile("301234")
+    assert len(profile["gyro_offsets_dps"]) == 3
+    assert np.all(np.abs(np.array(profile["gyro_offsets_dps"])) < 0.1)
+
+
+def test_gyro_wizard_refuses_when_moved_and_says_why(qtbot, qt_warnings):
+    from app.wizards import open_gyro_wizard
+
+    moving = simulate("rest", 3.0, seed=5)
+    turn = simulate("rotate", 10.0, seed=5)
+    turn.time_s = turn.time_s + moving.time_s[-1] + 0.004
+    wizard = open_gyro_wizard(None, SampleBlock.concat([moving, turn]), serial="moved", duration_s=10.0)
+    qtbot.addWidget(wizard)
+    wizard.feed.seconds_per_pull = 0.5
+    wizard.start()
+    wizard.timer.stop()
+    wizard.run_to_end()
+    assert wizard.state == "refused"
+    assert "Refused — not still" in wizard.status.text() and "3." in wizard.status.text()  # says when
+    assert not wizard.save_button.isEnabled() and not wizard.save()
+    assert load_profile("moved")["gyro_offsets_dps"] is None
+
+
+def test_latency_wizard_to_saved_profile(qtbot, qt_warnings):
+    from app.wizards import open_latency_wizard
+
+    block = simulate("rotate", None, seed=8, errors=ErrorModel(compass_delay_ms=16.0))  # 33 s: x, y, z
+    wizard = open_latency_wizard(None, block, serial="301234", duration_s=20.0)
+    qtbot.addWidget(wizard)
+    wizard.start()
+    wizard.timer.stop()
+    wizard.run_to_end()
+    assert wizard.state == "done", wizard.status.text()
+    assert all(bar.value() == bar.maximum() for bar in wizard.axis_bars)
+    assert abs(wizard.result.latency_samples - 4.0) <= 1.0 and wizard.lag_line.isVisible()
+    x, y = wizard.curve.getData()
+    assert len(x) == 41
+    assert wizard.save()
+    assert load_profile("301234")["compass_latency_ms"] == pytest.approx(wizard.result.latency_ms)
+
+
+def test_latency_wizard_refuses_a_still_capture(qtbot, qt_warnings):
+    from app.wizards import open_latency_wizard
+
+    wizard = open_latency_wizard(None, simulate("rest", 6.0, seed=1), serial="still", duration_s=5.0)
+    qtbot.addWidget(wizard)
+    wizard.start()
+    wizard.timer.stop()
+    wizard.run_to_end()
+    assert wizard.state == "refused" and "hardly turned" in wizard.status.text()
+    assert not wizard.save()
+    assert load_profile("still")["compass_latency_ms"] is None
+
+
+def test_no_source_is_a_clear_error(qtbot):
+    from app.wizards import open_gyro_wizard
+
+    with pytest.raises(ValueError, match="no data source"):
+        open_gyro_wizard(None, None)
