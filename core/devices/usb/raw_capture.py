@@ -34,7 +34,8 @@ from core.devices.base import Device
 from core.devices.usb.compass_correction import CompassCorrection
 from core.devices.usb.host_corrections import HostCorrections
 from core.devices.usb.packets import StreamDecoder
-from core.errors import LogFormatError
+from core.errors import CalibrationError, LogFormatError
+from core.jsonio import loads_strict
 from core.samples import SampleBlock
 
 MAGIC = b"IMSCRAW1"
@@ -108,9 +109,11 @@ def read_capture(path):
     (length,) = struct.unpack_from("<I", data, len(MAGIC))
     start = len(MAGIC) + 4
     try:
-        header = json.loads(data[start:start + length].decode("utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise LogFormatError(path, f"the capture header is not valid JSON: {exc}") from exc
+        header = loads_strict(data[start:start + length].decode("utf-8"), path)
+    except UnicodeDecodeError as exc:
+        raise LogFormatError(path, f"the capture header is not UTF-8 JSON: {exc}") from exc
+    if not isinstance(header, dict):
+        raise LogFormatError(path, "the capture header is not a JSON object")
     at = start + length
     records = []
     while at + RECORD_HEADER.size <= len(data):
@@ -120,9 +123,33 @@ def read_capture(path):
             break  # truncated tail
         if kind not in (KIND_IN, KIND_OUT, KIND_EVENT, KIND_IN_DISCARDED):
             raise LogFormatError(path, f"record {len(records) + 1} at byte {at - RECORD_HEADER.size} has unknown kind {kind}")
-        records.append((host_time_s, kind, data[at:at + size]))
+        payload = data[at:at + size]
+        if kind == KIND_EVENT:
+            payload = _parse_event(path, payload, at - RECORD_HEADER.size)
+        records.append((host_time_s, kind, payload))
         at += size
     return header, records
+
+
+def _parse_event(path, payload: bytes, offset: int) -> dict:
+    """An event record's JSON, checked here so that replaying can never trip over it."""
+    where = f"event record at byte {offset}"
+    try:
+        event = loads_strict(payload.decode("utf-8"), path)
+    except (UnicodeDecodeError, LogFormatError) as exc:
+        raise LogFormatError(path, f"{where} is not valid JSON") from exc
+    if not isinstance(event, dict) or not isinstance(event.get("event"), str):
+        raise LogFormatError(path, f"{where} has no event name")
+    try:
+        if event["event"] == "gyro_offsets":
+            offsets = [float(v) for v in event["offsets_dps"]]
+            if len(offsets) != 3:
+                raise ValueError("offsets_dps needs 3 values")
+        elif event["event"] == "compass_correction" and event.get("phidget13") is not None:
+            CompassCorrection.from_phidget13(event["phidget13"])
+    except (KeyError, TypeError, ValueError, CalibrationError) as exc:
+        raise LogFormatError(path, f"{where} ({event['event']}): {exc}") from exc
+    return event
 
 
 class CaptureReplay:
@@ -150,7 +177,7 @@ class CaptureReplay:
                 times.append(host_time_s)
             elif kind == KIND_EVENT:
                 flush()
-                self._event(json.loads(payload.decode("utf-8")))
+                self._event(payload)
         flush()
         blocks = [b for b in blocks if b is not None and len(b)]
         return SampleBlock.concat(blocks) if blocks else None
@@ -203,7 +230,7 @@ class CaptureDevice(Device):
         self._position += len(chunk)
         for _, kind, payload in chunk:
             if kind == KIND_EVENT:
-                event = json.loads(payload.decode("utf-8")).get("event")
+                event = payload["event"]
                 if event in ("disconnected", "reconnected"):
                     self.emit(event, f"recorded {event}", self._replay.decoder.last_time_s)
         block = self._replay.feed(chunk)
