@@ -195,3 +195,18 @@ def test_live_capture_keeps_a_bounded_buffer_and_improves_coverage():
     result = cap.result()
     assert result.accepted, result.reason
     assert np.linalg.norm(result.correction.offset_gauss - hard) < 3e-3
+
+
+def test_live_buffer_spreads_even_without_refits():
+    """Readings added in one go (no fit yet) still thin out crowded places, not new ones."""
+    rng = np.random.default_rng(12)
+    field = 0.45
+    directions = np.vstack([np.tile([0.0, 0.0, 1.0], (3000, 1)) + rng.normal(0, 0.02, (3000, 3)),  # a long dwell
+                            random_unit(rng, 3000)])
+    directions /= np.linalg.norm(directions, axis=1, keepdims=True)
+    cap = CompassCapture()
+    cap.add(SampleBlock(time_s=np.arange(6000) * 0.004, mag_gauss=directions * field + [0.1, 0.0, -0.1]))
+    assert len(cap.mag) == 650
+    buffered = region_index(cap.mag - [0.1, 0.0, -0.1])
+    assert np.count_nonzero(buffered == 0) < 100  # the dwell (north cap) no longer dominates
+    assert len(np.unique(buffered)) > 90

@@ -170,13 +170,14 @@ class CompassWizard(WizardBase):
             self.status.setText("End of the log reached." + (" " + self.status.text() if self.status.text() else ""))
 
     def process_all(self) -> None:
-        """Pull until the feed has nothing more (a loaded log) and refit once — for tests/scripts."""
+        """Pull until the feed has nothing more (a loaded log), refitting after each pull as the
+        live timer would — for tests and scripts."""
         while True:
             block = self.feed.pull()
             if not len(block):
                 break
             self.capture.add(block)
-        self.capture.update()
+            self.capture.update()
         self._show_metrics()
         self._redraw()
 

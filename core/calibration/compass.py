@@ -183,11 +183,11 @@ class CompassCapture:
         self.seen_counts: np.ndarray | None = None
 
     def _radius(self) -> float:
-        if self.fit is not None:
+        """Field strength to scale the crowding radius: the fit's, else the expected, else 0.5 G
+        (the middle of the Earth's range; a few readings' spread says nothing about it)."""
+        if self.fit is not None and EARTH_FIELD_RANGE_GAUSS[0] / 2 < self.fit.fitted_field_gauss < 2 * EARTH_FIELD_RANGE_GAUSS[1]:
             return float(self.fit.fitted_field_gauss)
-        if len(self.mag) >= 2:
-            return max(float(np.median(np.linalg.norm(self.mag - self.mag.mean(axis=0), axis=1))), 1e-3)
-        return 0.5
+        return float(self.expected_field_gauss or 0.5)
 
     def _recount(self) -> None:
         """Neighbours of every buffered reading within NEIGHBOUR_RADIUS_REL·|B| (raw space)."""
