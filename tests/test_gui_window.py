@@ -40,6 +40,8 @@ def make_window(qtbot, qt_warnings):
         window.show()
         qtbot.waitExposed(window)
         windows.append(window)
+        # The device and logs open after the first frame (start-up speed).
+        qtbot.waitUntil(lambda: window.started_up, timeout=20000)
         return window
 
     yield make
@@ -196,6 +198,26 @@ def test_dropping_a_log_loads_it_and_the_transport_moves_the_shared_cursor(make_
     assert str(sim_log.resolve()) in load_settings_after_close(window)
 
 
+def test_dropping_several_logs_lists_each_and_processes_the_chosen_one(make_window, qtbot, sim_log, tmp_path):
+    from core.logs import CsvV1Writer
+    from core.simulator import simulate
+
+    second = tmp_path / "walk.csv"
+    writer = CsvV1Writer(second, {"device": "PhidgetSpatial 3/3/3 1056", "data_interval_ms": 4})
+    writer.write(simulate("walk", duration_s=5.0, seed=2))
+    writer.close()
+    window = make_window(start_live=False)
+    with qtbot.waitSignal(window.log_loaded, timeout=60000):
+        _drop(window, [sim_log, second])
+    listed = [window.log_choice.itemData(i) for i in range(window.log_choice.count())]
+    assert listed == [str(sim_log), str(second)]
+    assert window.loaded.path == sim_log
+    with qtbot.waitSignal(window.log_loaded, timeout=60000):
+        window.log_choice.activated.emit(1)  # the user picks the second log
+    assert window.loaded.path == second
+    assert window.loaded.block.time_s[-1] - window.loaded.block.time_s[0] == pytest.approx(5.0, abs=0.05)
+
+
 def load_settings_after_close(window) -> list[str]:
     window.save_settings()
     return load_settings().recent_files
@@ -239,26 +261,58 @@ def test_settings_are_restored_across_two_starts(make_window, qtbot, config_dir)
     assert (second.width(), second.height()) == (1200, 800)
 
 
-def test_record_from_the_toolbar_writes_a_valid_csv_v1_log(make_window, qtbot, tmp_path):
+def test_record_from_the_toolbar_writes_a_valid_csv_v1_log(make_window, qtbot, tmp_path, monkeypatch):
+    from pyqtgraph.Qt import QtWidgets
+
     from core.logs import open_log
 
     window = make_window(device_url=SIM_URL)
-    window.settings.record_dir = str(tmp_path)
-    qtbot.waitUntil(lambda: window.live.ring.total_samples > 0, timeout=20000)
+    window.settings.record_dir = str(tmp_path / "default-folder")
+    chosen = tmp_path / "chosen" / "my-walk"  # the user types a name without the extension
+    asked = []
+
+    def save_dialog(parent, title, suggestion, filters):
+        asked.append(suggestion)
+        return str(chosen), filters.split(";;")[0]
+
+    monkeypatch.setattr(QtWidgets.QFileDialog, "getSaveFileName", save_dialog)
+    qtbot.waitUntil(lambda: window.live is not None and window.live.ring.total_samples > 0, timeout=20000)
     window.record_action.trigger()
+    # The dialog was prefilled with an automatic name in the recording folder.
+    assert len(asked) == 1
+    suggested = Path(asked[0])
+    assert suggested.parent == tmp_path / "default-folder" and suggested.name.startswith("imuscope-")
+    assert suggested.suffix == ".csv"
     assert window.record_action.isChecked()
     qtbot.waitUntil(lambda: window.live.recorder is not None and window.live.recorder.samples_written >= 250,
                     timeout=20000)
     window._update_record_label()
-    assert "imuscope-" in window.record_label.text()
+    assert "my-walk.csv" in window.record_label.text()
     window.record_action.trigger()
     assert not window.record_action.isChecked()
-    logs = list(tmp_path.glob("imuscope-*.csv"))
-    assert len(logs) == 1
-    assert logs[0].read_text().splitlines()[0] == "# imuscope log v1"
-    reader = open_log(logs[0])
+    log = chosen.with_name("my-walk.csv")
+    assert log.is_file()
+    assert window.settings.record_dir == str(log.parent)  # next time the dialog opens there
+    assert log.read_text().splitlines()[0] == "# imuscope log v1"
+    reader = open_log(log)
     block = reader.read_all()
     assert reader.header.get("serial") == "SIM-1056"
     assert len(block) >= 250
     assert np.all(np.diff(block.time_s) >= 0)
     assert np.nanmedian(np.linalg.norm(block.acc_g, axis=1)) == pytest.approx(1.0, abs=0.05)
+
+    # Cancelling the dialog records nothing and leaves the button up.
+    monkeypatch.setattr(QtWidgets.QFileDialog, "getSaveFileName", lambda *a, **k: ("", ""))
+    window.record_action.trigger()
+    assert not window.record_action.isChecked() and window.live.recorder is None
+
+
+def test_record_to_a_path_needs_no_dialog(make_window, qtbot, tmp_path):
+    window = make_window(device_url=SIM_URL)
+    qtbot.waitUntil(lambda: window.live is not None and window.live.ring.total_samples > 0, timeout=20000)
+    path = window.record_to(tmp_path / "direct.csv")
+    assert path == tmp_path / "direct.csv" and window.record_action.isChecked()
+    qtbot.waitUntil(lambda: window.live.recorder.samples_written >= 50, timeout=20000)
+    recorder = window.stop_recording()
+    assert recorder.error is None and recorder.samples_written >= 50
+    assert path.read_text().startswith("# imuscope log v1")

@@ -119,6 +119,41 @@ def process_whole_block(block: SampleBlock, engine: str, zupt: bool, profile=Non
     return process_block(block, **kwargs)
 
 
+def profile_from_header(header: dict) -> dict | None:
+    """The calibration a replay must apply, from a log header (None: nothing to apply).
+
+    ``profile`` (what the live pipeline applied while recording) and ``calibration`` entries in
+    the pipeline's layout (``compass``, ``gyro_offsets_dps``, … — see core.fusion.profile) are
+    passed on, with the log's ``data_interval_ms``. The 1056 driver's own record
+    ``calibration: {"host": …, "factory": …}`` describes corrections already applied to the
+    recorded numbers; the pipeline's profile reader ignores that layout, so nothing is applied
+    twice.
+    """
+    parts = {key: header[key] for key in ("calibration", "profile") if header.get(key)}
+    if not parts:
+        return None
+    if header.get("data_interval_ms") not in (None, ""):
+        parts["data_interval_ms"] = header["data_interval_ms"]
+    return parts
+
+
+def describe_profile(profile) -> str:
+    """What a profile corrects, in a few words for the status bar ('' when nothing)."""
+    if not profile:
+        return ""
+    try:
+        from core.fusion.profile import normalize_profile
+    except ImportError:
+        return ""
+    normal = normalize_profile(profile)
+    names = [label for key, label in (("compass", "compass"), ("gyro_offsets_dps", "gyro offsets"),
+                                      ("gyro_drift_dps", "gyro drift"),
+                                      ("compass_latency_samples", "compass delay"),
+                                      ("compass_latency_ms", "compass delay"), ("zupt", "ZUPT tuning"))
+             if key in normal]
+    return ", ".join(dict.fromkeys(names))
+
+
 def open_log(path):
     """``core.logs.open_log(path)``: a reader with ``.header`` and ``.iter_blocks()``."""
     from core.logs import open_log as core_open_log

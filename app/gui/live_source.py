@@ -42,6 +42,18 @@ class ArrivalClock:
         return None
 
 
+def automatic_recording_path(folder) -> Path:
+    """``folder/imuscope-YYYYMMDD-HHMMSS.csv``, with -2, -3… when that name is taken."""
+    folder = Path(folder)
+    stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
+    path = folder / f"imuscope-{stamp}.csv"
+    counter = 2
+    while path.exists():
+        path = folder / f"imuscope-{stamp}-{counter}.csv"
+        counter += 1
+    return path
+
+
 class LockedRecorder:
     """A Recorder listener whose close() waits for any write in progress."""
 
@@ -108,16 +120,15 @@ class LiveSource:
         return None if self._recording is None else self._recording.recorder
 
     def start_recording(self, folder: Path, extra_header: dict | None = None) -> Path:
+        """Record into ``folder`` under an automatic name (see :func:`automatic_recording_path`)."""
+        return self.record_to(automatic_recording_path(folder), extra_header)
+
+    def record_to(self, path, extra_header: dict | None = None) -> Path:
+        """Start writing the stream to ``path`` (CSV v1; ``.csv.gz`` compresses)."""
         from core.recorder import Recorder, log_header
 
-        folder = Path(folder)
-        folder.mkdir(parents=True, exist_ok=True)
-        stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
-        path = folder / f"imuscope-{stamp}.csv"
-        counter = 2
-        while path.exists():
-            path = folder / f"imuscope-{stamp}-{counter}.csv"
-            counter += 1
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
         recorder = Recorder(path, log_header(self.device.info.header(), extra_header))
         self._recording = LockedRecorder(recorder)
         self.reader.add_listener(self._recording)

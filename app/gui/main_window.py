@@ -20,7 +20,7 @@ from pyqtgraph.Qt import QtCore, QtGui, QtWidgets
 from app.gui import backend
 from app.gui.buffers import RollingColumns
 from app.gui.display_frame import display_columns
-from app.gui.live_source import LiveSource
+from app.gui.live_source import LiveSource, automatic_recording_path
 from app.gui.plot_table import all_columns
 from app.gui.plots import PlotPanel
 from app.gui.scene3d import Scene3D, embed_scene
@@ -35,6 +35,7 @@ from core.samples import SampleBlock
 DISPLAY_INTERVAL_MS = 25  # ~40 frames/s requested; the achieved rate is measured, not assumed
 PLOTS_PER_FRAME = 3  # live plots redrawn per display frame, in turn
 STATUS_INTERVAL_MS = 500
+STARTUP_FALLBACK_MS = 1000  # open the device even if the 3D view has not drawn by then
 Y_FIT_INTERVAL_S = 0.5  # how often the plots' y ranges follow the data (a range change redraws axes)
 DEFAULT_SIM_URL = "sim://?scenario=mixed&realtime=1"
 FIRST_RUN_HINT = "No 1056 attached — showing the simulator. Drop a log here to replay it."
@@ -64,6 +65,19 @@ def app_icon() -> QtGui.QIcon:
         if path.exists():
             icon.addFile(str(path))
     return icon
+
+
+def record_icon(size: int = 16) -> QtGui.QIcon:
+    """A red dot, the usual record symbol."""
+    pixmap = QtGui.QPixmap(size, size)
+    pixmap.fill(QtCore.Qt.GlobalColor.transparent)
+    painter = QtGui.QPainter(pixmap)
+    painter.setRenderHint(QtGui.QPainter.RenderHint.Antialiasing)
+    painter.setBrush(QtGui.QColor("#e8514a"))
+    painter.setPen(QtCore.Qt.PenStyle.NoPen)
+    painter.drawEllipse(2, 2, size - 4, size - 4)
+    painter.end()
+    return QtGui.QIcon(pixmap)
 
 
 class Banner(QtWidgets.QFrame):
@@ -129,6 +143,7 @@ class FrameStats:
 class MainWindow(QtWidgets.QMainWindow):
     """imuscope's main window. ``device_url=None`` picks a 1056 or the simulator."""
 
+    start_finished = QtCore.Signal()  # the device / logs asked for at construction are opened
     log_loaded = QtCore.Signal(object)  # LoadedLog, after processing finished
     load_failed = QtCore.Signal(str)
 
@@ -178,7 +193,20 @@ class MainWindow(QtWidgets.QMainWindow):
         self.status_timer.timeout.connect(self._update_status)
         self.status_timer.start(STATUS_INTERVAL_MS)
 
-        files = [str(f) for f in files]
+        # The window draws first; the device, the logs and the engine list (which imports the
+        # fusion libraries) come right after the first frame, or after STARTUP_FALLBACK_MS if
+        # no frame comes (a hidden window).
+        self._start_request = ([str(f) for f in files], start_live, device_url)
+        self.started_up = False
+        QtCore.QTimer.singleShot(STARTUP_FALLBACK_MS, self, self._finish_start)
+
+    def _finish_start(self) -> None:
+        if self.started_up:
+            return
+        self.started_up = True
+        files, start_live, device_url = self._start_request
+        self._fill_engine_boxes()
+        self._fill_device_box()
         if files:
             self.open_files(files)
         elif start_live:
@@ -187,6 +215,22 @@ class MainWindow(QtWidgets.QMainWindow):
             self.connect_device(url)
             if fallback:
                 self.banner.show_message(FIRST_RUN_HINT, "info")
+        self.start_finished.emit()
+
+    def _fill_engine_boxes(self) -> None:
+        names = backend.engine_names()
+        self.engine_box.clear()
+        for name in names:
+            self.engine_box.addItem(name, name)
+        index = self.engine_box.findData(self.settings.engine)
+        if index < 0:
+            index = 0
+            self.settings.engine = self.engine_box.itemData(0)
+        self.engine_box.setCurrentIndex(index)
+        self.compare_choice.clear()
+        self.compare_choice.addItem("compare: none", "")
+        for name in names:
+            self.compare_choice.addItem(f"compare: {name}", name)
 
     # ==================================================================================
     # construction
@@ -224,9 +268,7 @@ class MainWindow(QtWidgets.QMainWindow):
         self.log_choice.setMinimumWidth(160)
         self.log_choice.activated.connect(lambda i: self.open_files([self.log_choice.itemData(i)]))
         self.compare_choice = QtWidgets.QComboBox(toolTip="Show a second engine's trajectory side by side")
-        self.compare_choice.addItem("compare: none", "")
-        for name in backend.engine_names():
-            self.compare_choice.addItem(f"compare: {name}", name)
+        self.compare_choice.addItem("compare: none", "")  # engines are listed by _fill_engine_boxes
         self.compare_choice.activated.connect(self._on_compare_engine)
         self.transport.layout().insertWidget(0, self.log_choice)
         self.transport.layout().addWidget(self.compare_choice)
@@ -264,7 +306,8 @@ class MainWindow(QtWidgets.QMainWindow):
         self.connect_action = self._action("Connect", self._on_connect_toggled, checkable=True,
                                            tip="Connect to / disconnect from the chosen device")
         self.record_action = self._action("Record", self._on_record_toggled, "Ctrl+R", checkable=True,
-                                          tip="Record the live stream to a CSV v1 log", icon=sp.SP_DialogSaveButton)
+                                          tip="Record the live stream to a CSV v1 log (asks for the file name)")
+        self.record_action.setIcon(record_icon())
         self.zupt_action = self._action("ZUPT", self._on_zupt_toggled, checkable=True,
                                         tip="Zero-velocity updates on/off")
         self.zupt_action.setChecked(self.settings.zupt)
@@ -312,12 +355,13 @@ class MainWindow(QtWidgets.QMainWindow):
         self.addToolBar(bar)
         self.device_box = QtWidgets.QComboBox(toolTip="Device: attached 1056s, the simulator, recent logs")
         self.device_box.setMinimumWidth(230)
-        self.device_box.activated.connect(self._on_device_chosen)
-        self._fill_device_box()
+        self.device_box.activated.connect(self._on_device_chosen)  # filled by _finish_start
         bar.addWidget(self.device_box)
         bar.addAction(self.connect_action)
         bar.addSeparator()
         bar.addAction(self.record_action)
+        bar.widgetForAction(self.record_action).setToolButtonStyle(
+            QtCore.Qt.ToolButtonStyle.ToolButtonTextBesideIcon)
         self.record_label = QtWidgets.QLabel("")
         self.record_label.setMinimumWidth(10)
         bar.addWidget(self.record_label)
@@ -331,13 +375,7 @@ class MainWindow(QtWidgets.QMainWindow):
         bar.addWidget(self.interval_box)
         bar.addWidget(QtWidgets.QLabel(" Engine "))
         self.engine_box = QtWidgets.QComboBox(toolTip="Orientation engine")
-        for name in backend.engine_names():
-            self.engine_box.addItem(name, name)
-        index = self.engine_box.findData(self.settings.engine)
-        if index < 0:
-            index = 0
-            self.settings.engine = self.engine_box.itemData(0)
-        self.engine_box.setCurrentIndex(index)
+        self.engine_box.addItem(self.settings.engine, self.settings.engine)  # the full list after start-up
         self.engine_box.activated.connect(self._on_engine_chosen)
         bar.addWidget(self.engine_box)
         bar.addAction(self.zupt_action)
@@ -428,6 +466,9 @@ class MainWindow(QtWidgets.QMainWindow):
         self._update_pipeline_label()
 
     def _update_pipeline_label(self) -> None:
+        if not getattr(self, "started_up", False):
+            self.pipeline_label.setText("fusion: starting…")  # importing it waits for the first frame
+            return
         if not backend.pipeline_available():
             text = "fusion: stand-in (tilt+heading, no position)"
         elif self.mode == "live" and not backend.engine_is_causal(self.settings.engine):
@@ -660,17 +701,37 @@ class MainWindow(QtWidgets.QMainWindow):
             self.stop_recording()
 
     def start_recording(self) -> Path | None:
+        """The Record button: ask for a file name (prefilled with an automatic one), record."""
         if self.live is None:
             self.record_action.setChecked(False)
             self.banner.show_message("Connect a device to record.", "warning")
             return None
+        suggestion = automatic_recording_path(self.record_folder())
+        path, _ = QtWidgets.QFileDialog.getSaveFileName(
+            self, "Record to", str(suggestion), "CSV v1 log (*.csv);;Compressed CSV v1 log (*.csv.gz)")
+        if not path:
+            self.record_action.setChecked(False)
+            return None
+        return self.record_to(path)
+
+    def record_to(self, path) -> Path | None:
+        """Record the live stream to ``path`` (no dialog); the folder becomes the default one."""
+        if self.live is None:
+            self.record_action.setChecked(False)
+            self.banner.show_message("Connect a device to record.", "warning")
+            return None
+        if self.live.recorder is not None:
+            self.stop_recording()
+        path = Path(path).expanduser()
+        if not path.name.endswith((".csv", ".csv.gz")):
+            path = path.with_name(path.name + ".csv")
         try:
-            path = self.live.start_recording(self.record_folder(),
-                                             {"app_engine": self.settings.engine, "app_zupt": self.settings.zupt})
+            path = self.live.record_to(path, {"app_engine": self.settings.engine, "app_zupt": self.settings.zupt})
         except (OSError, ImuscopeError) as exc:
             self.record_action.setChecked(False)
             self.banner.show_message(f"Cannot start recording: {exc}", "error")
             return None
+        self.settings.record_dir = str(path.parent)
         self.record_action.setChecked(True)
         self.record_action.setText("Stop recording")
         self._update_record_label()
@@ -727,6 +788,10 @@ class MainWindow(QtWidgets.QMainWindow):
                 self._dropped_logs.append(path)
                 self.log_choice.addItem(Path(path).name, path)
         self.log_choice.setCurrentIndex(self.log_choice.findData(paths[0]))
+        if len(paths) > 1:
+            # Each log is processed when it is chosen (processing all at once could take minutes).
+            self.statusBar().showMessage(f"{len(paths)} logs listed in the Replay bar; showing "
+                                         f"{Path(paths[0]).name} — pick another there to process and show it.", 10000)
         self.load_log(paths[0])
 
     def _start_job(self, job, role: str, **context):
@@ -920,7 +985,7 @@ class MainWindow(QtWidgets.QMainWindow):
             return
         if self._load_job is not None:
             self._load_job.cancel()
-        job = ProcessJob(self.loaded.block, self.settings.engine, self.settings.zupt)
+        job = ProcessJob(self.loaded.block, self.settings.engine, self.settings.zupt, self.loaded.profile)
         self._load_job = job
         self._show_progress(-1.0, f"processing with {self.settings.engine}")
         self._start_job(job, "reprocess", loaded=self.loaded)
@@ -945,7 +1010,8 @@ class MainWindow(QtWidgets.QMainWindow):
         if cached is not None:
             self.scene.set_compare_trail(np.asarray(cached.pos_m) - self._position_origin_enu)
             return
-        self._start_job(ProcessJob(self.loaded.block, engine, self.settings.zupt), "compare", loaded=self.loaded)
+        self._start_job(ProcessJob(self.loaded.block, engine, self.settings.zupt, self.loaded.profile), "compare",
+                        loaded=self.loaded)
 
     def _on_compare_done(self, job, results) -> None:
         job.loaded.compare_results[job.engine] = results
@@ -1083,6 +1149,8 @@ class MainWindow(QtWidgets.QMainWindow):
         self.scene.update()
 
     def _on_frame_swapped(self) -> None:
+        if not self.started_up:
+            QtCore.QTimer.singleShot(0, self, self._finish_start)
         now = time.monotonic()
         self.stats.frame(now)
         if self._pending_arrival is not None:
@@ -1114,7 +1182,9 @@ class MainWindow(QtWidgets.QMainWindow):
                                       f"{header.get('device', 'unknown device')} · serial {header.get('serial', '?')}")
             n = len(self.loaded.block)
             self.rate_label.setText(f"{n:,} samples")
-            self.counters_label.setText(f"engine {self.loaded.engine}{'' if self.loaded.zupt else ', no ZUPT'}")
+            applied = backend.describe_profile(self.loaded.profile)
+            self.counters_label.setText(f"engine {self.loaded.engine}{'' if self.loaded.zupt else ', no ZUPT'}"
+                                        f" · calibration: {applied or 'none in the log'}")
             self.recording_label.setText("not recording")
         else:
             self.device_label.setText("no device")
@@ -1168,6 +1238,7 @@ class MainWindow(QtWidgets.QMainWindow):
 
     def shutdown(self) -> None:
         """Stop timers, the device and every worker (idempotent)."""
+        self.started_up = True  # a start-up still pending must not open the device now
         self.frame_timer.stop()
         self.status_timer.stop()
         self.cancel_loading()

@@ -30,6 +30,7 @@ class LoadedLog:
     results: Results
     engine: str
     zupt: bool
+    profile: dict | None = None  # the calibration processing applied (from the log header)
     compare_results: dict = field(default_factory=dict)  # engine name → Results
 
 
@@ -100,7 +101,10 @@ class Job:
 
 
 class LoadLogJob(Job):
-    """Read ``path`` (any supported format) and process it with ``engine``."""
+    """Read ``path`` (any supported format) and process it with ``engine``.
+
+    ``profile=None`` takes the calibration from the log's header
+    (:func:`app.gui.backend.profile_from_header`)."""
 
     def __init__(self, path, engine: str, zupt: bool, profile=None):
         super().__init__("load-log")
@@ -130,11 +134,12 @@ class LoadLogJob(Job):
         if not block.has_sensor("acc") and not block.has_sensor("gyro"):
             raise LogFormatError(self.path, "the log has neither accelerometer nor gyroscope readings")
         self.check()
+        profile = self.profile if self.profile is not None else backend.profile_from_header(header)
         self.signals.progress.emit(self, 0.5, f"processing {len(block):,} samples ({self.engine})")
-        results = backend.process_whole_block(block, self.engine, self.zupt, self.profile,
+        results = backend.process_whole_block(block, self.engine, self.zupt, profile,
                                               progress=lambda f: self.signals.progress.emit(self, 0.5 + 0.5 * f, "processing"))
         self.check()
-        return LoadedLog(self.path, header, block, results, self.engine, self.zupt)
+        return LoadedLog(self.path, header, block, results, self.engine, self.zupt, profile)
 
 
 class ProcessJob(Job):

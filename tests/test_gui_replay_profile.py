@@ -1,0 +1,76 @@
+"""Replay applies the calibration recorded in the log header — and never applies one twice.
+
+Runs the app's log-loading worker synchronously (``work()``), no display needed. Oracle: the same
+samples with the offsets subtracted by hand, processed without any profile.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+pytest.importorskip("pyqtgraph")
+
+from app.gui import backend  # noqa: E402
+from app.gui.workers import LoadLogJob  # noqa: E402
+
+GYRO_OFFSETS_DPS = np.array([0.0, 0.0, 20.0])
+
+
+@pytest.fixture(scope="module")
+def rest_block():
+    from core.simulator import simulate
+
+    return simulate("rest", duration_s=8.0, seed=1)
+
+
+def _write(path, block, header):
+    from core.logs import CsvV1Writer
+
+    writer = CsvV1Writer(path, {"device": "PhidgetSpatial 3/3/3 1056", "data_interval_ms": 4, **header})
+    writer.write(block)
+    writer.close()
+    return path
+
+
+def _heading_deg(quat) -> float:
+    from scipy.spatial.transform import Rotation
+
+    w, x, y, z = quat
+    return float(Rotation.from_quat([x, y, z, w]).as_euler("ZYX", degrees=True)[0])
+
+
+def test_the_profile_in_the_header_is_applied_to_the_replay(tmp_path, rest_block):
+    log = _write(tmp_path / "with-profile.csv", rest_block, {"profile": {"gyro_offsets_dps": GYRO_OFFSETS_DPS.tolist()}})
+    loaded = LoadLogJob(log, "default", True).work()
+    assert loaded.profile is not None and "gyro offsets" in backend.describe_profile(loaded.profile)
+
+    from core.logs import read_log
+
+    by_hand = read_log(log)
+    by_hand = replace(by_hand, gyro_dps=by_hand.gyro_dps - GYRO_OFFSETS_DPS)
+    expected = backend.process_whole_block(by_hand, "default", True, None)
+    np.testing.assert_allclose(loaded.results.quat, expected.quat, atol=1e-9)
+    # and the correction matters: 20 °/s removed about z turns the heading by far more than noise
+    plain = backend.process_whole_block(read_log(log), "default", True, None)
+    turned = abs((_heading_deg(loaded.results.quat[-1]) - _heading_deg(plain.quat[-1]) + 180) % 360 - 180)
+    assert turned > 30.0
+
+
+def test_the_drivers_record_of_corrections_already_applied_is_not_applied_again(tmp_path, rest_block):
+    # What the 1056 driver writes: the host-side and factory corrections it applied itself.
+    header = {"calibration": {"host": {"gyro_offsets_dps": GYRO_OFFSETS_DPS.tolist()}, "factory": {"gyro_gain": [1, 1, 1]}}}
+    log = _write(tmp_path / "driver.csv", rest_block, header)
+    loaded = LoadLogJob(log, "default", True).work()
+    from core.logs import read_log
+
+    plain = backend.process_whole_block(read_log(log), "default", True, None)
+    np.testing.assert_allclose(loaded.results.quat, plain.quat, atol=1e-12)
+    assert backend.describe_profile(loaded.profile) == ""
+
+
+def test_a_log_without_calibration_has_no_profile(tmp_path, rest_block):
+    log = _write(tmp_path / "plain.csv", rest_block.take(slice(0, 500)), {})
+    assert LoadLogJob(log, "default", True).work().profile is None
