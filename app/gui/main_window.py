@@ -67,6 +67,17 @@ def app_icon() -> QtGui.QIcon:
     return icon
 
 
+def device_label(url: str) -> str:
+    """A short name for the device picker: "Simulator: walk (seed=2)" for a sim:// URL."""
+    if not url.startswith("sim://"):
+        return url
+    query = dict(part.split("=", 1) for part in url.split("?", 1)[-1].split("&") if "=" in part)
+    scenario = query.pop("scenario", "mixed")
+    query.pop("realtime", None)
+    extra = ", ".join(f"{key}={value}" for key, value in query.items())
+    return f"Simulator: {scenario}" + (f" ({extra})" if extra else "")
+
+
 def record_icon(size: int = 16) -> QtGui.QIcon:
     """A red dot, the usual record symbol."""
     pixmap = QtGui.QPixmap(size, size)
@@ -520,7 +531,7 @@ class MainWindow(QtWidgets.QMainWindow):
             if self.device_box.itemData(i) == ("device", url):
                 self.device_box.setCurrentIndex(i)
                 return
-        self.device_box.insertItem(0, url, ("device", url))  # a URL given on the command line
+        self.device_box.insertItem(0, device_label(url), ("device", url))  # a URL given on the command line
         self.device_box.setCurrentIndex(0)
 
     def _on_device_chosen(self, index: int) -> None:
@@ -874,6 +885,11 @@ class MainWindow(QtWidgets.QMainWindow):
         self.settings.add_recent_file(loaded.path)
         self._fill_recent_menu()
         self._fill_device_box()
+        wanted = ("log", str(loaded.path.resolve()))
+        for index in range(self.device_box.count()):  # the picker shows what is on screen
+            if tuple(self.device_box.itemData(index) or ()) == wanted:
+                self.device_box.setCurrentIndex(index)
+                break
         if self.banner.kind == "info":
             self.banner.hide()
         self.clock.load(loaded.results.time_s if len(loaded.results) else loaded.block.time_s)

@@ -156,7 +156,7 @@ class PlotPanel(pg.GraphicsLayoutWidget):
             axis = plot.getAxis("left")
             axis.setTicks([[(lane * LANE_HEIGHT + LANE_FILL / 2, ch.label) for lane, ch in enumerate(spec.channels)]])
             axis.setStyle(textFillLimits=[(0, 1.0)])  # never drop a lane's label for lack of room
-            axis.setWidth(100)
+            axis.setWidth(125)  # a label wider than the axis would be dropped by pyqtgraph
             plot.setYRange(-0.1, len(spec.channels) * LANE_HEIGHT, padding=0)
             plot.setMouseEnabled(y=False)
         # Ranges are set by this panel (fit_y_ranges a few times a second, x by the mode), not by
@@ -173,8 +173,11 @@ class PlotPanel(pg.GraphicsLayoutWidget):
 
     def _set_axis_label(self, text: str) -> None:
         for key in self._bottom_keys:
-            self.plots[key].setLabel("bottom", text, units="s")
-            self.plots[key].getAxis("bottom").enableAutoSIPrefix(False)
+            axis = self.plots[key].getAxis("bottom")
+            # Seconds, always: no "ms"/"ks" rescaling of the ticks (pyqtgraph 0.14 freezes the
+            # scale of the moment when auto-SI is merely disabled, so allow it nowhere).
+            axis.setLabel(f"{text} (s)", siPrefixEnableRanges=())
+            axis.enableAutoSIPrefix(False)
 
     # --- ranges ----------------------------------------------------------------------------
     def _on_x_range_changed(self, viewbox, x_range) -> None:
