@@ -12,7 +12,8 @@ fusion engineer reads (all optional — None when not calibrated):
   (the report's 0.04–0.06 °/s; the seed engine's constant correction).
 - ``compass_latency_samples`` (float, samples at ``compass_latency_interval_ms``),
   ``compass_latency_ms`` (float).
-- ``zupt``: ``{"acc_threshold_g", "gyro_threshold_dps", "window_s"}`` stationary-detector thresholds.
+- ``zupt``: ``{"acc_tolerance_g", "gyro_threshold_dps", "window_s"}`` stationary-detector thresholds
+  (the fields of :class:`core.zupt.ZuptParams`; its defaults when not set).
 
 File: ``<profiles_dir>/<serial>.json`` with ``"profile_version": 1``. Older versions are migrated
 on load (v0: the flat pre-release layout, see :func:`migrate_v0_to_v1`). A file that cannot be
@@ -24,7 +25,6 @@ from __future__ import annotations
 
 import copy
 import datetime as _dt
-import json
 import logging
 import re
 from dataclasses import dataclass, field
@@ -32,11 +32,13 @@ from pathlib import Path
 
 from core.config import profiles_dir
 from core.errors import CalibrationError, LogFormatError
+from core.jsonio import dumps, loads_strict
+from core.zupt import ZuptParams
 
 log = logging.getLogger(__name__)
 
 PROFILE_VERSION = 1
-DEFAULT_ZUPT = {"acc_threshold_g": 0.02, "gyro_threshold_dps": 5.0, "window_s": 0.1}
+DEFAULT_ZUPT = ZuptParams().to_dict()
 CALIBRATION_KEYS = ("compass", "gyro_offsets_dps", "gyro_offsets_sigma_dps", "gyro_drift_dps_per_s",
                     "gyro_angle_drift_dps", "compass_latency_samples", "compass_latency_ms",
                     "compass_latency_interval_ms")
@@ -152,7 +154,7 @@ def migrate_v0_to_v1(old: dict) -> dict:
         new["compass_latency_ms"] = float(old["latency_ms"])
     if old.get("latency_samples") is not None:
         new["compass_latency_samples"] = float(old["latency_samples"])
-    zupt = {k_new: old[k_old] for k_old, k_new in (("zupt_acc_g", "acc_threshold_g"), ("zupt_gyro_dps", "gyro_threshold_dps"),
+    zupt = {k_new: old[k_old] for k_old, k_new in (("zupt_acc_g", "acc_tolerance_g"), ("zupt_gyro_dps", "gyro_threshold_dps"),
                                                     ("zupt_window_s", "window_s")) if old.get(k_old) is not None}
     if zupt:
         new["zupt"] = zupt
@@ -197,15 +199,17 @@ def load_profile(serial: str, strict: bool = False) -> Profile:
         return Profile(str(serial), path=path)
     problem = None
     try:
-        raw = json.loads(path.read_text(encoding="utf-8"))
+        raw = loads_strict(path.read_text(encoding="utf-8"), path)
         if not isinstance(raw, dict):
             raise ValueError("the file is not a JSON object")
         data, migrated = _migrate(raw)
         profile = Profile(str(serial), data=data, path=path, migrated_from=migrated)
         if profile.data.get("compass"):
             profile.compass_correction().validate()
-    except json.JSONDecodeError as exc:
-        problem, line = f"not valid JSON: {exc.msg}", exc.lineno
+    except LogFormatError as exc:
+        problem, line = exc.problem, exc.line
+    except UnicodeDecodeError:
+        problem, line = "not UTF-8 text", None
     except (ValueError, KeyError, TypeError, CalibrationError) as exc:
         problem, line = f"not a usable profile: {exc}", None
     except OSError as exc:
@@ -228,7 +232,7 @@ def save_profile(profile: Profile) -> Path:
     profile.data["updated"] = _now()
     profile.data["profile_version"] = PROFILE_VERSION
     tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(profile.data, indent=2) + "\n", encoding="utf-8")
+    tmp.write_text(dumps(profile.data, indent=2) + "\n", encoding="utf-8")
     tmp.replace(path)
     profile.path = path
     return path

@@ -20,7 +20,7 @@ def test_new_profile_has_defaults_and_lives_in_the_config_folder(config_dir):
     profile = load_profile("301234")
     assert profile.path == config_dir / "profiles" / "301234.json"
     assert profile["profile_version"] == PROFILE_VERSION and profile["compass"] is None
-    assert set(profile["zupt"]) == {"acc_threshold_g", "gyro_threshold_dps", "window_s"}
+    assert set(profile["zupt"]) == {"acc_tolerance_g", "gyro_threshold_dps", "window_s"}
     assert not profile.path.exists()  # loading never writes
 
 
@@ -54,7 +54,7 @@ def test_v0_profile_is_migrated():
     assert profile["profile_version"] == 1
     assert profile["compass"]["offset_gauss"] == [0.1, 0.2, 0.3] and profile["compass"]["field_gauss"] == 0.5
     assert profile["gyro_offsets_dps"] == [0.01, 0.02, 0.03] and profile["compass_latency_ms"] == 14.0
-    assert profile["zupt"]["gyro_threshold_dps"] == 3.0 and "acc_threshold_g" in profile["zupt"]
+    assert profile["zupt"]["gyro_threshold_dps"] == 3.0 and "acc_tolerance_g" in profile["zupt"]
     save_profile(profile)
     assert json.loads(profile_path("300001").read_text())["profile_version"] == 1
     assert migrate_v0_to_v1({})["profile_version"] == 1  # an empty v0 migrates to an empty v1

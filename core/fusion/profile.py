@@ -6,6 +6,7 @@ keys understood here, all optional (None or {} means "no calibration"):
     compass:  {"offset_gauss": [3], "matrix": [[3]×3]}   corrected = matrix · (raw − offset)
     gyro_offsets_dps: [3]            (or gyro: {"offsets_dps": [3]})  subtracted from the gyro
     gyro_drift_dps: [3]              constant residual drift, °/s, subtracted by the seed engine
+                                     (core.profiles' gyro_angle_drift_dps when no offsets are set)
     compass_latency_samples: int     (or compass_latency_ms, or latency: {latency_samples, latency_ms})
     data_interval_ms: float          the device's sample interval (for ms → samples)
     zupt: {"window_s", "acc_tolerance_g", "gyro_threshold_dps", "min_rest_s"}
@@ -61,6 +62,10 @@ def normalize_profile(profile) -> dict:
     if offsets is not None:
         out["gyro_offsets_dps"] = np.asarray(offsets, dtype=float).reshape(3)
     drift = raw.get("gyro_drift_dps", gyro.get("drift_dps"))
+    if drift is None and offsets is None:
+        # core.profiles stores the angle drift at rest measured without offsets; once offsets
+        # are subtracted it is already removed, so it only stands in when there are none
+        drift = raw.get("gyro_angle_drift_dps", gyro.get("angle_drift_dps"))
     if drift is not None:
         out["gyro_drift_dps"] = np.asarray(drift, dtype=float).reshape(3)
     latency = _as_dict(raw.get("latency"))
