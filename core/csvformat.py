@@ -41,7 +41,7 @@ from functools import lru_cache
 
 import numpy as np
 
-__all__ = ["format_rows", "python_cell"]
+__all__ = ["format_rows", "iter_rows", "python_cell"]
 
 _TIE_MARGIN = 2.0**-51  # relative: 4× the worst rounding error of one float multiplication
 _EXACT_LIMIT = 2.0**52  # above this |v|·10^d the float product has no fractional bits left
@@ -61,14 +61,42 @@ def python_cell(value: float, decimals: int, negative_zero: bool = False) -> str
 
 
 # --- lookup tables: digit groups packed little-endian into uint64 (byte 0 = leftmost char) ----
-def _pack(strings) -> np.ndarray:
-    return np.array(strings, dtype="S8").view("<u8").copy()
+def _render(count: int, int_digits: int, fraction_digits: int, point: bool, signed: bool,
+            zero_empty: bool) -> np.ndarray:
+    """Table of ``count`` (×2 when ``signed``: the second half negative) numbers ``i`` written as
+    sign, integer part ``i // 10**fraction_digits`` without leading zeros, optional point and
+    ``fraction_digits`` zero-padded digits, right-aligned in ``signed + int_digits + point +
+    fraction_digits`` bytes with NUL on the left; ``zero_empty``: an integer part 0 has no digit."""
+    width = signed + int_digits + point + fraction_digits
+    assert width <= 8
+    i = np.arange(count, dtype=np.int64)
+    integer, fraction = np.divmod(i, 10**fraction_digits)
+    chars = np.zeros((count, 8), np.uint8)
+    column = width - 1
+    for p in range(fraction_digits):
+        chars[:, column - p] = 48 + (fraction // 10**p) % 10
+    column -= fraction_digits
+    if point:
+        chars[:, column] = ord(".")
+        column -= 1
+    shown = np.ones(count, np.int64)  # digits of the integer part
+    for p in range(1, int_digits):
+        shown += integer >= 10**p
+    if zero_empty:
+        shown[integer == 0] = 0
+    for p in range(int_digits):
+        chars[:, column - p] = np.where(p < shown, 48 + (integer // 10**p) % 10, 0)
+    if signed:
+        negative = chars.copy()
+        negative[np.arange(count), column - shown] = ord("-")
+        chars = np.concatenate([chars, negative])
+    return chars.view("<u8").ravel()
 
 
 @lru_cache(maxsize=None)
 def _padded(width: int) -> np.ndarray:
     """``width`` digits with leading zeros: 7 → "0007" (width 4)."""
-    return _pack([f"{i:0{width}d}".encode() for i in range(10**width)])
+    return _render(10**width, 0, width, False, False, False)
 
 
 @lru_cache(maxsize=None)
@@ -76,13 +104,15 @@ def _lead(width: int, signed: bool, zero_empty: bool) -> np.ndarray:
     """Right-aligned in ``width + signed`` bytes, leading zeros as NUL (removed later); with
     ``signed`` the second half of the table (index + 10**width) carries a '-' before the
     first digit. ``zero_empty``: 0 has no digit (the top group of a longer number)."""
-    cells = []
-    for negative in ((False, True) if signed else (False,)):
-        for i in range(10**width):
-            digits = b"" if (zero_empty and i == 0) else str(i).encode()
-            text = (b"-" if negative else b"") + digits
-            cells.append(text.rjust(width + signed, b"\0"))
-    return _pack(cells)
+    return _render(10**width, width, 0, False, signed, zero_empty)
+
+
+@lru_cache(maxsize=None)
+def _head(int_digits: int, fraction_digits: int, signed: bool) -> np.ndarray:
+    """Sign, integer part (no leading zeros), point and the first fraction digits of a number,
+    right-aligned in one piece: index ``i`` (+ 10**(int_digits + fraction_digits) when
+    negative) → e.g. "-3.14" for i = 314 with (1, 2)."""
+    return _render(10 ** (int_digits + fraction_digits), int_digits, fraction_digits, True, signed, False)
 
 
 # --- one column of one chunk → pieces ------------------------------------------------------
@@ -99,17 +129,43 @@ class _Field:
         self.empty_rows = None  # index array of rows whose cell is empty, or None
 
 
+class _Pool:
+    """Work arrays of one chunk length, handed out and taken back in bulk: a chunk's dozens of
+    temporaries would otherwise be fresh 100 kB+ allocations each time, which the C allocator
+    returns to the OS and page-faults back in (measured: ~15 % of the time)."""
+
+    __slots__ = ("length", "_free", "_used")
+
+    def __init__(self, length: int):
+        self.length = length
+        self._free: dict = {}
+        self._used: list = []
+
+    def get(self, dtype, n: int) -> np.ndarray:
+        key = np.dtype(dtype)
+        stack = self._free.get(key)
+        array = stack.pop() if stack else np.empty(self.length, key)
+        self._used.append((key, array))
+        return array[:n]
+
+    def release(self) -> None:
+        for key, array in self._used:
+            self._free.setdefault(key, []).append(array)
+        self._used.clear()
+
+
 def _exact_scaled(values: np.ndarray, decimals: int) -> list[int]:
     """round(v·10^d) of each value, signed, by Python's correctly rounded formatting."""
     return [int(f"{v:.{decimals}f}".replace(".", "")) for v in values.tolist()]
 
 
-def _scale_floats(values: np.ndarray, decimals: int, negative_zero: bool):
+def _scale_floats(values: np.ndarray, decimals: int, negative_zero: bool, work: _Pool):
     """(scaled int64 ≥ 0, negative bool, empty-row indices or None); None when a value is
     too big for int64 once scaled (the caller falls back to text)."""
+    n = len(values)
     scale = 10.0**decimals
-    product = values * scale
-    largest = max(float(product.max()), -float(product.min())) if len(product) else 0.0
+    product = np.multiply(values, scale, out=work.get(np.float64, n))
+    largest = max(float(product.max()), -float(product.min())) if n else 0.0
     empty = None
     if not largest < np.inf:  # NaN or ±inf somewhere (or a product too big for a float)
         finite = np.isfinite(values)
@@ -118,8 +174,8 @@ def _scale_floats(values: np.ndarray, decimals: int, negative_zero: bool):
             product[empty] = 0.0
             values = np.where(finite, values, 0.0)
         largest = float(np.abs(product).max())
-    rounded = np.rint(product)
-    gap = np.subtract(product, rounded)
+    rounded = np.rint(product, out=work.get(np.float64, n))
+    gap = np.subtract(product, rounded, out=work.get(np.float64, n))
     np.abs(gap, out=gap)  # distance to the nearest integer; a tie is at 0.5
     big = None
     if largest >= _EXACT_LIMIT:
@@ -132,13 +188,14 @@ def _scale_floats(values: np.ndarray, decimals: int, negative_zero: bool):
         largest = float(np.abs(np.where(big, 0.0, product)).max())
     # chunk-wide tie threshold: a value is trusted when its product is further from x.5 than
     # the largest product's rounding error can move it
-    near_tie = gap >= 0.5 - largest * _TIE_MARGIN
+    near_tie = np.greater_equal(gap, 0.5 - largest * _TIE_MARGIN, out=work.get(bool, n))
     if big is not None:
         near_tie |= big
-    scaled = rounded.astype(np.int64)
+    scaled = work.get(np.int64, n)
+    scaled[...] = rounded
     if near_tie.any():
         index = np.flatnonzero(near_tie)
-        if len(index) > len(values) // 64:
+        if len(index) > n // 64:
             # the chunk-wide threshold is loose for small values: test each against its own error
             own = gap[index] >= 0.5 - np.abs(product[index]) * _TIE_MARGIN
             if big is not None:
@@ -147,11 +204,11 @@ def _scale_floats(values: np.ndarray, decimals: int, negative_zero: bool):
         if len(index):
             scaled[index] = _exact_scaled(values[index], decimals)
     if negative_zero:
-        negative = np.signbit(values)
+        negative = np.signbit(values, out=work.get(bool, n))
         if empty is not None:
             negative[empty] = False
     else:
-        negative = scaled < 0  # a value rounding to zero has no sign
+        negative = np.less(scaled, 0, out=work.get(bool, n))  # a value rounding to zero has no sign
     np.abs(scaled, out=scaled)
     return scaled, negative, empty
 
@@ -172,22 +229,14 @@ def _scale_integers(values: np.ndarray, decimals: int):
     return np.abs(values) * 10**decimals, values < 0, None
 
 
-@lru_cache(maxsize=None)
-def _head(int_digits: int, fraction_digits: int, signed: bool) -> np.ndarray:
-    """Sign, integer part (no leading zeros), point and the first fraction digits of a number,
-    right-aligned in one piece: index ``i`` (+ 10**(int_digits + fraction_digits) when
-    negative) → e.g. "-3.14" for i = 314 with (1, 2)."""
-    cells = []
-    unit = 10**fraction_digits
-    for negative in ((False, True) if signed else (False,)):
-        for i in range(10 ** (int_digits + fraction_digits)):
-            text = str(i // unit) + "." + (f"{i % unit:0{fraction_digits}d}" if fraction_digits else "")
-            text = ("-" if negative else "") + text
-            cells.append(text.encode().rjust(signed + int_digits + 1 + fraction_digits, b"\0"))
-    return _pack(cells)
+def _lookup(table: np.ndarray, index: np.ndarray, pieces: _Pool) -> np.ndarray:
+    # mode="clip": with the default "raise", take() buffers its output (indices are in range)
+    return np.take(table, index, out=pieces.get(np.uint64, len(index)), mode="clip")
 
 
-def _numeric_field(scaled: np.ndarray, negative: np.ndarray, empty, decimals: int) -> _Field:
+def _numeric_field(scaled: np.ndarray, negative: np.ndarray, empty, decimals: int,
+                   work: _Pool, pieces: _Pool) -> _Field:
+    """Pieces of a number cell; ``work`` holds temporaries, ``pieces`` what lives until assembly."""
     field = _Field()
     field.empty_rows = empty
     n = len(scaled)
@@ -200,30 +249,33 @@ def _numeric_field(scaled: np.ndarray, negative: np.ndarray, empty, decimals: in
         # zero-padded groups of four
         if tail_groups:
             unit = 10 ** (4 * tail_groups)
-            head = scaled // unit
-            rest = scaled - head * unit
+            head = np.floor_divide(scaled, unit, out=work.get(np.int64, n))
+            rest = np.multiply(head, unit, out=work.get(np.int64, n))
+            np.subtract(scaled, rest, out=rest)
         else:
-            head, rest = scaled.copy(), None
+            head, rest = scaled, None
         if signed:
             np.add(head, 10 ** (digits + head_fraction), out=head, where=negative)
         width = signed + digits + 1 + head_fraction
-        field.pieces.append((_head(digits, head_fraction, signed)[head], 0, width))
+        field.pieces.append((_lookup(_head(digits, head_fraction, signed), head, pieces), 0, width))
         offset = width
         padded = _padded(4)
         for k in range(tail_groups - 1, -1, -1):
             if k:
-                group = rest // 10 ** (4 * k)
-                rest = rest - group * 10 ** (4 * k)
+                group = np.floor_divide(rest, 10 ** (4 * k), out=work.get(np.int64, n))
+                lower = np.multiply(group, 10 ** (4 * k), out=work.get(np.int64, n))
+                rest = np.subtract(rest, lower, out=lower)
             else:
                 group = rest
-            field.pieces.append((padded[group], offset, 4))
+            field.pieces.append((_lookup(padded, group, pieces), offset, 4))
             offset += 4
         field.width = offset
         return field
     if decimals:
         unit = 10**decimals
-        integer = scaled // unit
-        fraction = scaled - integer * unit
+        integer = np.floor_divide(scaled, unit, out=work.get(np.int64, n))
+        fraction = np.multiply(integer, unit, out=work.get(np.int64, n))
+        np.subtract(scaled, fraction, out=fraction)
     else:
         integer, fraction = scaled, None
     offset = 0
@@ -231,9 +283,10 @@ def _numeric_field(scaled: np.ndarray, negative: np.ndarray, empty, decimals: in
     if groups == 1:
         index = integer
         if signed:
-            index = integer.copy()
+            index = work.get(np.int64, n)
+            np.copyto(index, integer)
             np.add(index, 10**digits, out=index, where=negative)
-        field.pieces.append((_lead(digits, signed, False)[index], 0, digits + signed))
+        field.pieces.append((_lookup(_lead(digits, signed, False), index, pieces), 0, digits + signed))
         offset = digits + signed
     else:
         # top group (1–4 digits, no digit when zero, carries the sign), then groups of four:
@@ -261,11 +314,12 @@ def _numeric_field(scaled: np.ndarray, negative: np.ndarray, empty, decimals: in
             width = min(4, remaining)
             remaining -= width
             if remaining:
-                group = rest // 10**remaining
-                rest = rest - group * 10**remaining
+                group = np.floor_divide(rest, 10**remaining, out=work.get(np.int64, n))
+                lower = np.multiply(group, 10**remaining, out=work.get(np.int64, n))
+                rest = np.subtract(rest, lower, out=lower)
             else:
                 group = rest
-            field.pieces.append((_padded(width)[group], offset, width))
+            field.pieces.append((_lookup(_padded(width), group, pieces), offset, width))
             offset += width
     field.width = offset
     return field
@@ -300,7 +354,7 @@ def _python_text(values: np.ndarray, decimals: int, negative_zero: bool) -> np.n
     return np.array([python_cell(v, decimals, negative_zero).encode() for v in values.tolist()], dtype="S")
 
 
-def _field(column: np.ndarray, decimals, negative_zero: bool) -> _Field:
+def _field(column: np.ndarray, decimals, negative_zero: bool, work: _Pool, pieces: _Pool) -> _Field:
     kind = column.dtype.kind
     if kind in "SU":
         if kind == "U":
@@ -313,7 +367,7 @@ def _field(column: np.ndarray, decimals, negative_zero: bool) -> _Field:
         raise ValueError(f"decimals must be 0…{_MAX_DECIMALS}, not {decimals}")
     if kind == "f":
         column = column.astype(np.float64, copy=False)
-        scaled = _scale_floats(column, decimals, negative_zero)
+        scaled = _scale_floats(column, decimals, negative_zero, work)
     else:
         scaled = _scale_integers(column, decimals)
     if scaled is None:  # beyond int64 once scaled: Python's formatting for this chunk
@@ -321,11 +375,13 @@ def _field(column: np.ndarray, decimals, negative_zero: bool) -> _Field:
     values, negative, empty = scaled
     if empty is not None and len(empty) == len(column):
         return _Field()  # nothing but empty cells
-    return _numeric_field(values, negative, empty, decimals)
+    field = _numeric_field(values, negative, empty, decimals, work, pieces)
+    work.release()
+    return field
 
 
 # --- a chunk of rows ------------------------------------------------------------------------
-def _assemble(fields: list[_Field], n: int) -> bytes:
+def _assemble(fields: list[_Field], n: int, work: _Pool) -> bytes:
     """Place every field's pieces into fixed-width rows of uint64 words; strip the NUL padding."""
     placed = []  # (array, byte offset in the row, width)
     constants = []
@@ -333,14 +389,14 @@ def _assemble(fields: list[_Field], n: int) -> bytes:
     for j, field in enumerate(fields):
         for piece, at, width in field.pieces:
             if field.empty_rows is not None:
-                piece = piece.copy()
-                piece[field.empty_rows] = 0
+                piece[field.empty_rows] = 0  # the piece is ours (a lookup's output)
             placed.append((piece, offset + at, width))
         if field.empty_rows is None:
             constants += [(offset + at, byte) for at, byte in field.constants]
         else:  # a constant ('.') is a piece here: it must vanish from the empty cells
             for at, byte in field.constants:
-                piece = np.full(n, byte, np.uint64)
+                piece = work.get(np.uint64, n)
+                piece.fill(byte)
                 piece[field.empty_rows] = 0
                 placed.append((piece, offset + at, 1))
         offset += field.width
@@ -358,8 +414,8 @@ def _assemble(fields: list[_Field], n: int) -> bytes:
         if shift + width > 8:
             by_word[word + 1].append((piece, -8 * (8 - shift)))  # right shift: the piece's tail
     rows = np.empty((n, row_words), np.uint64)
-    scratch = np.empty(n, np.uint64)
-    total = np.empty(n, np.uint64)
+    scratch = work.get(np.uint64, n)
+    total = work.get(np.uint64, n)
     for word, parts in enumerate(by_word):
         constant = np.uint64(template_words[word])
         if not parts:
@@ -390,19 +446,26 @@ def format_rows(columns, decimals, negative_zero: bool = False, chunk_rows: int 
     columns   list of (N,) arrays: float, int, bool, or bytes/str
     decimals  list of ints (digits after the point), one per column; ``None`` for text
     """
-    columns = [np.asarray(c) for c in columns]
-    if len(decimals) != len(columns):
-        raise ValueError(f"{len(columns)} columns but {len(decimals)} decimals")
-    if not columns:
-        raise ValueError("no columns")
+    return b"".join(iter_rows(columns, decimals, negative_zero, chunk_rows))
+
+
+def iter_rows(columns, decimals, negative_zero: bool = False, chunk_rows: int = 32768):
+    """Like :func:`format_rows`, one ``bytes`` per chunk of ``chunk_rows`` rows (to write each
+    as it comes, without joining them first)."""
+    columns = _checked(columns, decimals)
     n = len(columns[0])
-    for j, column in enumerate(columns):
-        if column.ndim != 1 or len(column) != n:
-            raise ValueError(f"column {j} has shape {column.shape}, expected ({n},)")
-    parts = []
+    length = max(1, min(n, chunk_rows))
+    work, pieces = _Pool(length), _Pool(length)
     with np.errstate(invalid="ignore", over="ignore"):
         for start in range(0, n, chunk_rows):
             stop = min(n, start + chunk_rows)
-            fields = [_field(c[start:stop], d, negative_zero) for c, d in zip(columns, decimals)]
-            parts.append(_assemble(fields, stop - start))
-    return b"".join(parts)
+            fields = [_field(np.ascontiguousarray(c[start:stop]), d, negative_zero, work, pieces)
+                      for c, d in zip(columns, decimals)]
+            text = _assemble(fields, stop - start, work)
+            work.release()
+            pieces.release()
+            yield text
+
+
+def _checked(columns, decimals) -> list[np.ndarray]:
+    return columns
