@@ -6,10 +6,16 @@ simulator at 250 Hz with every plot and the 3D view visible:
     xvfb-run -a -s "-screen 0 1600x1000x24 +extension GLX" .venv/bin/python benchmarks/bench_gui.py
     ... benchmarks/bench_gui.py --seconds 30 --json
     ... benchmarks/bench_gui.py --soak 60        # frame rate and RSS every 30 s for an hour
+    ... benchmarks/bench_gui.py --components     # each part's cost per frame, measured alone
 
 Delay = host time from a block's arrival in the reader thread to the first swapped GL frame
 after the window pulled it (what the user sees lagging behind the device, minus USB transfer).
 Targets (issue 6): ≥ 30 frames/s, < 60 % of one core, < 50 ms delay, < 3 s to the first frame.
+
+The machine may be shared: ``--components`` times each part of a frame on its own, many times
+over, as CPU time of this process (``time.process_time``: all threads, llvmpipe's included) and
+wall time (``time.perf_counter``), so that what an idle machine would do can be read off even
+when other jobs slow the whole-window run down.
 """
 
 from __future__ import annotations
@@ -36,8 +42,11 @@ def main(argv=None) -> int:
     parser.add_argument("--warmup", type=float, default=3.0, help="seconds ignored at the start")
     parser.add_argument("--soak", type=float, default=None, metavar="MINUTES", help="long run: print fps and RSS")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.add_argument("--components", action="store_true", help="time each part of a frame alone")
     args = parser.parse_args(argv)
     os.environ.setdefault("IMUSCOPE_CONFIG_DIR", tempfile.mkdtemp(prefix="imuscope-bench-"))
+    if args.components:
+        return components(args.json)
 
     import numpy as np
     import psutil
@@ -107,6 +116,104 @@ def main(argv=None) -> int:
         print(f"samples received       {result['samples_per_s']:.0f} /s (nominal 250)")
         print(f"memory                 {result['rss_mb']:.0f} MB RSS")
         print(f"machine                {result['cpus']} CPUs, load average {result['load_average_1min']:.1f} at the start")
+    return 0
+
+
+def _timed(function, repeats: int) -> dict:
+    """Median-free plain means over ``repeats`` calls, after 3 warm-up calls (ms per call)."""
+    for i in range(3):
+        function(i)
+    wall0, cpu0 = time.perf_counter(), time.process_time()
+    for i in range(repeats):
+        function(i)
+    return {"wall_ms": 1000.0 * (time.perf_counter() - wall0) / repeats,
+            "cpu_ms": 1000.0 * (time.process_time() - cpu0) / repeats}
+
+
+def components(as_json: bool) -> int:
+    """Each part of a live frame, alone, at the sizes the window gives it (1600×960 window)."""
+    import numpy as np
+    from pyqtgraph.Qt import QtCore, QtWidgets
+
+    QtCore.QCoreApplication.setAttribute(QtCore.Qt.ApplicationAttribute.AA_ShareOpenGLContexts)
+    app = QtWidgets.QApplication(sys.argv[:1])
+    from app.gui import backend
+    from app.gui.buffers import RollingColumns
+    from app.gui.display_frame import display_columns
+    from app.gui.main_window import PLOTS_PER_FRAME
+    from app.gui.plot_table import all_columns
+    from app.gui.plots import PlotPanel
+    from app.gui.scene3d import Scene3D, embed_scene
+    from core.frames import quat_from_axis_angle
+    from core.simulator import simulate
+
+    samples_per_frame = 7  # 250 Hz shown at ~38 frames/s
+    block = simulate("mixed", duration_s=60.0, seed=0)
+    costs = {}
+
+    # Data: the live pipeline on one frame's new samples, display columns, rolling buffers.
+    pipeline = backend.make_live_pipeline("default", True)
+    buffer = RollingColumns(2800, all_columns())
+
+    def data_frame(i):
+        new = block.take(slice(i * samples_per_frame, (i + 1) * samples_per_frame))
+        results = pipeline.process(new)
+        buffer.append(display_columns(new.take(slice(0, len(results))), results))
+
+    costs["data: pipeline + display columns + buffers"] = _timed(data_frame, 400)
+
+    # Plots: the panel at its size in the window, redrawing PLOTS_PER_FRAME plots per frame.
+    panel = PlotPanel()
+    panel.resize(820, 880)
+    panel.show()
+    for _ in range(20):
+        app.processEvents()
+    panel.begin_live(10.0)
+    panel.update_live(buffer)
+    window_end = float(buffer.time()[-1])
+    panel.fit_y_ranges(buffer.time(), buffer.column, window_end - 10.0, window_end)
+
+    def plots_frame(i):
+        data_frame(600 + i)
+        panel.update_live(buffer, PLOTS_PER_FRAME)
+        panel.viewport().repaint()  # synchronous paint of the whole panel (an upper bound)
+
+    costs[f"plots: {PLOTS_PER_FRAME} plots updated + whole panel repainted"] = _timed(plots_frame, 120)
+    costs["plots: whole panel repainted, nothing new"] = _timed(lambda i: panel.viewport().repaint(), 120)
+    panel.close()
+
+    # 3D: the scene in its native GL window at the window's size, drawn and swapped directly.
+    scene = Scene3D()
+    holder = QtWidgets.QWidget()
+    layout = QtWidgets.QVBoxLayout(holder)
+    layout.setContentsMargins(0, 0, 0, 0)
+    layout.addWidget(embed_scene(scene, holder))
+    holder.resize(780, 800)
+    holder.show()
+    deadline = time.monotonic() + 10.0
+    while not scene.isValid() and time.monotonic() < deadline:
+        app.processEvents(QtCore.QEventLoop.ProcessEventsFlag.AllEvents, 20)
+    trail = np.cumsum(np.random.default_rng(0).normal(0.0, 0.01, (2500, 3)), axis=0)
+    trail_time = np.arange(2500) * 0.004
+
+    def scene_frame(i):
+        scene.set_pose(quat_from_axis_angle(np.array([0.3, 0.2, 1.0]), 0.05 * i), trail[-1])
+        scene.set_vectors(np.array([0.0, 0.0, 1.0]), np.array([0.2, 0.0, -0.4]), np.array([0.3, 0.1, 0.0]))
+        scene.set_trail(trail_time, trail, 10.0)
+        scene.makeCurrent()
+        scene.paintGL()
+        scene.context().swapBuffers(scene)
+
+    costs["3D: scene update + draw + swap (780×800)"] = _timed(scene_frame, 150)
+    holder.close()
+
+    if as_json:
+        print(json.dumps({"components_ms_per_frame": costs, "cpus": os.cpu_count(),
+                          "load_average_1min": os.getloadavg()[0]}))
+    else:
+        for name, cost in costs.items():
+            print(f"{name:55s} {cost['cpu_ms']:6.1f} ms CPU  {cost['wall_ms']:6.1f} ms wall per frame")
+        print(f"machine: {os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.1f}")
     return 0
 
 

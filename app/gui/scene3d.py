@@ -33,7 +33,7 @@ VECTOR_LENGTH_M = 0.6  # gravity / field arrows, unit vectors drawn this long
 VELOCITY_SCALE_S = 0.5  # velocity arrow length = speed × this
 COMPASS_RADIUS_M = 1.5
 GRID_SIZE_M = 10.0
-MAX_TRAIL_POINTS = 3000
+MAX_TRAIL_POINTS = 800  # a fading tail needs no more; each point is uploaded every frame
 
 DEFAULT_CAMERA = {"distance": 3.2, "elevation": 28.0, "azimuth": -35.0}
 
@@ -276,7 +276,8 @@ class Scene3D(GLSceneWindow):
 
     # --- construction (once) ---------------------------------------------------------------
     def _build_world(self) -> None:
-        self.grid = gl.GLGridItem(color=(255, 255, 255, 40))
+        # No line smoothing: on software OpenGL smoothed lines made the grid the costliest item.
+        self.grid = gl.GLGridItem(color=(255, 255, 255, 40), antialias=False)
         self.grid.setSize(GRID_SIZE_M, GRID_SIZE_M)
         self.grid.setSpacing(0.5, 0.5)
         self.grid.setTransform(_qmatrix(enu_to_gl_matrix4()))  # its local xy plane is the ENU ground
