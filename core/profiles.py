@@ -116,17 +116,25 @@ class Profile:
 
         return to_phidget13(self.compass_correction())
 
-    def as_header(self) -> dict:
-        """Key/value pairs for a log header (CSV v1 ``# key: value``, values JSON-able)."""
-        header = {"profile_version": PROFILE_VERSION, "profile_serial": self.serial}
+    def as_header(self, applied_on_device=()) -> dict:
+        """The profile for a log header, in the layout processing reads (``core.fusion.profile``).
+
+        ``applied_on_device`` names what the device already corrected in its samples
+        ("compass correction", "gyro offsets", as :func:`apply_to_device` returns): those are
+        listed under ``applied_on_device`` instead, so ``process`` does not correct twice.
+        """
+        header = {"profile_version": PROFILE_VERSION, "serial": self.serial, "updated": self.data.get("updated"),
+                  "applied_on_device": list(applied_on_device)}
         compass = self.data.get("compass")
-        header["compass_correction"] = (
-            {k: compass[k] for k in ("offset_gauss", "matrix", "field_gauss")} if compass else None)
-        for key in ("gyro_offsets_dps", "gyro_drift_dps_per_s", "compass_latency_samples", "compass_latency_ms"):
+        if compass and "compass correction" not in applied_on_device:
+            header["compass"] = {k: compass[k] for k in ("offset_gauss", "matrix", "field_gauss")}
+        if "gyro offsets" not in applied_on_device:
+            header["gyro_offsets_dps"] = self.data.get("gyro_offsets_dps")
+        for key in ("gyro_drift_dps_per_s", "gyro_angle_drift_dps", "compass_latency_samples", "compass_latency_ms",
+                    "compass_latency_interval_ms"):
             header[key] = self.data.get(key)
         header["zupt"] = dict(self.data["zupt"])
-        header["profile_updated"] = self.data.get("updated")
-        return header
+        return {k: v for k, v in header.items() if v is not None}
 
     def to_json(self) -> dict:
         return copy.deepcopy(self.data)
@@ -239,9 +247,11 @@ def save_profile(profile: Profile) -> Path:
 
 
 def apply_to_device(profile: Profile, device) -> list[str]:
-    """Apply what the device itself can hold (the compass correction, host-side for the 1056).
+    """Apply what the device itself can hold: the compass correction and the gyro offsets (both
+    host-side for the 1056, re-applied on every attach).
 
-    Returns what was applied; devices that cannot take a correction (replays) are skipped.
+    Returns what was applied; devices that cannot take a correction (replays, the simulator) are
+    skipped, and their samples are corrected by processing instead.
     """
     applied = []
     params = profile.phidget13()
@@ -251,4 +261,8 @@ def apply_to_device(profile: Profile, device) -> list[str]:
             applied.append("compass correction")
         except NotImplementedError:
             pass
+    offsets = profile.get("gyro_offsets_dps")
+    if offsets is not None and callable(getattr(device, "set_gyro_offsets", None)):
+        device.set_gyro_offsets(offsets)
+        applied.append("gyro offsets")
     return applied

@@ -38,7 +38,15 @@ def test_save_and_load_round_trip():
     assert again.phidget13()["magField"] == pytest.approx(0.49)
     header = again.as_header()
     json.dumps(header)  # JSON-able for the log header
-    assert header["compass_correction"]["field_gauss"] == 0.49 and header["gyro_offsets_dps"] == [0.05, -0.04, 0.06]
+    assert header["compass"]["field_gauss"] == 0.49 and header["gyro_offsets_dps"] == [0.05, -0.04, 0.06]
+    # what processing reads from it: the correction and offsets, unless the device applied them
+    from core.fusion.profile import normalize_profile
+
+    read_back = normalize_profile({"profile": header})
+    np.testing.assert_allclose(read_back["compass"]["matrix"], COMPASS["matrix"])
+    np.testing.assert_allclose(read_back["gyro_offsets_dps"], [0.05, -0.04, 0.06])
+    applied = normalize_profile({"profile": again.as_header(["compass correction", "gyro offsets"])})
+    assert "compass" not in applied and "gyro_offsets_dps" not in applied
 
 
 def test_serial_cannot_escape_the_profiles_folder():

@@ -105,3 +105,30 @@ def test_file_becoming_unwritable_keeps_what_was_written(tmp_path):
     block = open_log(out).read_all()
     assert written - 50 <= len(block) <= written  # every flushed sample, as whole lines
     np.testing.assert_allclose(np.diff(block.time_s), 0.004, atol=1e-9)
+
+
+@pytest.mark.parametrize("usb", [False, True])
+def test_the_device_profile_is_applied_on_attach_and_written_in_the_header(tmp_path, config_dir, usb):
+    from core.profiles import load_profile, save_profile
+
+    profile = load_profile("SIM-1056")
+    profile.set_compass({"offset_gauss": [0.05, -0.02, 0.08], "matrix": np.eye(3).tolist(), "field_gauss": 0.49})
+    profile.set_gyro({"offsets_dps": [0.05, -0.05, 0.05]})
+    save_profile(profile)
+    out = tmp_path / "with-profile.csv"
+    url = "sim://?scenario=rest&duration_s=2&block_ms=500" + ("&usb=1" if usb else "")
+    run = subprocess.run([sys.executable, "-m", "app", "record", str(out), "--seconds", "2", "--device", url],
+                         cwd=ROOT, capture_output=True, text=True, timeout=120,
+                         env={**os.environ, "IMUSCOPE_CONFIG_DIR": str(config_dir)})
+    assert run.returncode == 0, run.stderr
+    header = open_log(out).header["profile"]
+    assert header["serial"] == "SIM-1056"
+    if usb:
+        # the driver corrects on the host: the log says so and carries no second correction
+        assert header["applied_on_device"] == ["compass correction", "gyro offsets"]
+        assert "compass" not in header and "gyro_offsets_dps" not in header
+    else:
+        # the simulator cannot: processing applies the profile from the header
+        assert header["applied_on_device"] == []
+        assert header["compass"]["offset_gauss"] == [0.05, -0.02, 0.08]
+        assert header["gyro_offsets_dps"] == [0.05, -0.05, 0.05]

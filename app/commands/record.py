@@ -6,6 +6,7 @@ import sys
 from urllib.parse import urlencode
 
 from core.devices import open_device
+from core.profiles import apply_to_device, load_profile
 from core.reader import run_for
 from core.recorder import Recorder, log_header
 
@@ -38,9 +39,14 @@ def run(args) -> int:
         return 2
     device = open_device(device_url(args))
     device.open()  # serial, firmware and calibration are known only once attached
+    profile = load_profile(device.info.serial)
+    applied = apply_to_device(profile, device)  # re-applied on every attach: the 1056 stores nothing
+    for problem in profile.problems:
+        print(f"imuscope record: {problem}", file=sys.stderr)
     simulated_fast = device.info.kind == "sim" and not args.realtime
     # the simulator knows its ground truth: keep it in the log for scoring
-    recorder = Recorder(args.out, log_header(device.info.header()), truth=device.info.kind == "sim")
+    header = log_header(device.info.header(), {"profile": profile.as_header(applied)})
+    recorder = Recorder(args.out, header, truth=device.info.kind == "sim")
     # A fast simulator ends by itself after --seconds of device time; a live device runs for wall time.
     reader = run_for(device, None if simulated_fast else args.seconds, [recorder])
     recorder.close()
