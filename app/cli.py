@@ -69,14 +69,20 @@ def _build_parser() -> argparse.ArgumentParser:
     compass.add_argument("--start-s", type=float, default=None, help="use samples from this time on")
     compass.add_argument("--stop-s", type=float, default=None, help="use samples before this time")
     compass.add_argument("--json", action="store_true")
+    compass.add_argument("--save-profile", metavar="SERIAL", nargs="?", const="", default=None,
+                        help="store an accepted result in the device's profile (serial from the log header if omitted)")
     gyro = kinds.add_parser("gyro", help="gyro offsets (and drift) from a still capture")
     gyro.add_argument("input", metavar="IN")
     gyro.add_argument("--out", metavar="CAL.json", default=None)
     gyro.add_argument("--json", action="store_true")
+    gyro.add_argument("--save-profile", metavar="SERIAL", nargs="?", const="", default=None,
+                        help="store an accepted result in the device's profile (serial from the log header if omitted)")
     latency = kinds.add_parser("latency", help="compass delay from a pure-rotation capture")
     latency.add_argument("input", metavar="IN")
     latency.add_argument("--out", metavar="CAL.json", default=None)
     latency.add_argument("--json", action="store_true")
+    latency.add_argument("--save-profile", metavar="SERIAL", nargs="?", const="", default=None,
+                        help="store an accepted result in the device's profile (serial from the log header if omitted)")
 
     bench = commands.add_parser("bench", help="speed benchmark against the peers, one run")
     bench.add_argument("--json", action="store_true")

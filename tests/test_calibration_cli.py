@@ -14,7 +14,7 @@ from core.simulator import ErrorModel, simulate
 
 
 def tumble_then_rotate(seed: int, errors: ErrorModel) -> SampleBlock:
-    """The simulator's tumble misses the poles (gaps 19 %); its rotations about each axis fill them."""
+    """A long capture: the tumble, then turns about each axis."""
     tumble = simulate("calibration-tumble", None, seed=seed, errors=errors)
     rotate = simulate("rotate", None, seed=seed, errors=errors)
     rotate.time_s = rotate.time_s + tumble.time_s[-1] + 0.004
@@ -79,3 +79,21 @@ def test_human_readable_output_and_bad_input(logs, tmp_path, capsys):
     assert main(["calibrate", "gyro", str(bad)]) == 2
     err = capsys.readouterr().err
     assert "bad.csv" in err and "Traceback" not in err
+
+
+def test_save_profile_stores_an_accepted_calibration_and_refuses_without_serial(logs, tmp_path, capsys):
+    from core.profiles import load_profile
+
+    assert main(["calibrate", "gyro", str(logs["rest"]), "--save-profile", "301234"]) == 0
+    saved = load_profile("301234")
+    assert saved["gyro_offsets_dps"] is not None and len(saved["gyro_offsets_dps"]) == 3
+    capsys.readouterr()
+    # refused calibrations never reach the profile
+    assert main(["calibrate", "compass", str(logs["rest"]), "--save-profile", "301234"]) == 3
+    assert load_profile("301234")["compass"] is None
+    capsys.readouterr()
+    # a log without a serial needs one on the command line
+    bare = tmp_path / "bare.csv"
+    write_log(bare, simulate("rest", duration_s=10, seed=2), {})
+    assert main(["calibrate", "gyro", str(bare), "--save-profile"]) == 2
+    assert "--save-profile SERIAL" in capsys.readouterr().err

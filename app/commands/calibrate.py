@@ -12,6 +12,8 @@ from __future__ import annotations
 import json
 import sys
 
+from core.errors import ImuscopeError
+
 EXIT_OK, EXIT_NOT_GOOD_ENOUGH = 0, 3
 
 
@@ -112,6 +114,18 @@ def _print_latency(out: dict) -> None:
         print("   " + "  ".join(f"{int(k)}:{r:.3f}" for k, r in curve[:16]) + ("  …" if len(curve) > 16 else ""))
 
 
+def _save_profile(args, out: dict):
+    """Store an accepted calibration in the device's profile; the serial comes from the option or the log."""
+    from core.profiles import load_profile, save_profile
+
+    serial = args.save_profile or out.get("provenance", {}).get("serial") or ""
+    if not serial:
+        raise ImuscopeError(f"{args.input}: the log names no device serial; give one: --save-profile SERIAL")
+    profile = load_profile(serial)
+    {"compass": profile.set_compass, "gyro": profile.set_gyro, "latency": profile.set_latency}[args.kind](out)
+    return save_profile(profile)
+
+
 RUNNERS = {"compass": (_compass, _print_compass), "gyro": (_gyro, _print_gyro), "latency": (_latency, _print_latency)}
 
 
@@ -122,6 +136,7 @@ def run(args) -> int:
         from core.calibration.compass_formats import save_calibration
 
         save_calibration(args.out, out)
+    saved_to = _save_profile(args, out) if accepted and args.save_profile is not None else None
     if args.json:
         json.dump(out, sys.stdout, allow_nan=False, default=float)
         sys.stdout.write("\n")
@@ -129,4 +144,6 @@ def run(args) -> int:
         show(out)
         if args.out:
             print(f"  written to {args.out}" if accepted else f"  not written to {args.out} (refused)")
+        if saved_to:
+            print(f"  stored in the profile {saved_to}")
     return EXIT_OK if accepted else EXIT_NOT_GOOD_ENOUGH
