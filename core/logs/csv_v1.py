@@ -48,6 +48,7 @@ from typing import Iterator
 
 import numpy as np
 
+from core.csvformat import format_rows
 from core.errors import LogFormatError
 from core.logs.base import BaseLogReader, format_header_value, parse_header_value
 from core.logs.csvparse import RowParser, check_time, stream_blocks
@@ -75,9 +76,8 @@ BASE_COLUMNS = (TIME_COLUMN,) + SENSOR_COLUMNS["acc"] + SENSOR_COLUMNS["gyro"] +
 TRUTH_COLUMN_LIST = TRUTH_COLUMNS["true_quat"] + TRUTH_COLUMNS["true_pos_m"] + TRUTH_COLUMNS["moving"]
 KNOWN_COLUMNS = frozenset(BASE_COLUMNS + TRUTH_COLUMN_LIST + (FLAGS_COLUMN,))
 
-# printf formats: the format's precision (see module docstring)
-_FORMATS = {TIME_COLUMN: "%.6f", "acc": "%.6f", "gyro": "%.4f", "mag": "%.6f",
-            "true_quat": "%.8f", "true_pos_m": "%.6f", "moving": "%.0f", "extra": "%.9g"}
+# digits after the point per column group (see module docstring); extra numeric columns: %.9g
+_DECIMALS = {TIME_COLUMN: 6, "acc": 6, "gyro": 4, "mag": 6, "true_quat": 8, "true_pos_m": 6, "moving": 0}
 
 
 def _is_gzip_name(path) -> bool:
@@ -149,10 +149,16 @@ class CsvV1Writer:
         self._write_text(",".join(self._columns) + "\n")
 
     # --- writing ---------------------------------------------------------------------------
-    def _write_text(self, text: str) -> None:
+    def _write_text(self, text) -> None:
+        """Write ``text`` (str, or bytes already UTF-8 encoded)."""
         if self._closed:
             raise ValueError(f"{self.path}: write to a closed log writer")
-        data = text.encode("utf-8")
+        if isinstance(text, bytes):
+            data = text
+            if not self._binary:
+                text = data.decode("utf-8")
+        else:
+            data = text.encode("utf-8")
         self._file.write(data if self._binary else text)
         self.bytes_written += len(data)
 
@@ -166,67 +172,54 @@ class CsvV1Writer:
         self._write_text(self._format_rows(block))
         self.samples_written += n
 
-    def _format_rows(self, block: SampleBlock) -> str:
+    def _format_rows(self, block: SampleBlock) -> bytes:
+        """The block's rows as CSV text (UTF-8): numbers by ``core.csvformat`` with printf's
+        text (``_DECIMALS``; negative zero kept, as ``%.6f`` prints it), extras ``%.9g``."""
         n = len(block)
-        numeric = [block.time_s.reshape(n, 1)]
-        formats = [_FORMATS[TIME_COLUMN]]
+        columns = [np.asarray(block.time_s, dtype=float)]
+        decimals = [_DECIMALS[TIME_COLUMN]]
         for sensor, name in SENSOR_FIELDS.items():
-            numeric.append(getattr(block, name))
-            formats += [_FORMATS[sensor]] * 3
+            columns += list(np.asarray(getattr(block, name), dtype=float).T)
+            decimals += [_DECIMALS[sensor]] * 3
         if self._truth:
             for name, cols in TRUTH_COLUMNS.items():
                 value = getattr(block, name)
                 if value is None:
                     value = np.full((n, len(cols)), np.nan)
-                numeric.append(np.asarray(value, dtype=float).reshape(n, len(cols)))
-                formats += [_FORMATS[name]] * len(cols)
-        text_extra = {}
+                columns += list(np.asarray(value, dtype=float).reshape(n, len(cols)).T)
+                decimals += [_DECIMALS[name]] * len(cols)
         for name in self._extra:
-            column = block.extra.get(name)
-            if column is None:
-                numeric.append(np.full((n, 1), np.nan))
-            elif np.asarray(column).dtype.kind in "biuf":
-                numeric.append(np.asarray(column, dtype=float).reshape(n, 1))
-            else:  # text: sanitised so it cannot break the row; formatted as %s below
-                text_extra[len(formats)] = [str(v).replace(",", ";").replace("\n", " ").replace("\r", " ")
-                                            for v in np.asarray(column).reshape(n)]
-                numeric.append(np.zeros((n, 1)))
-            formats.append(_FORMATS["extra"])
-        values = np.concatenate(numeric, axis=1)
-        values[~np.isfinite(values)] = np.nan
-        flags = self._flags(block)
-        if text_extra:
-            for j in text_extra:
-                formats[j] = "%s"
-            rows = values.astype(object)
-            for j, cells in text_extra.items():
-                rows[:, j] = cells
-            rows = rows.tolist()
-        else:
-            rows = values.tolist()
-        row_format = ",".join(formats) + ",%s"
-        text = "\n".join([row_format % (*row, flag) for row, flag in zip(rows, flags)])
-        # Python prints NaN as 'nan': make those cells empty (only whole cells can be 'nan').
-        text = "\n" + text + "\n"
-        text = (text.replace(",nan,", ",,").replace(",nan,", ",,").replace("\nnan,", "\n,")
-                .replace(",nan\n", ",\n"))
-        return text[1:]
+            columns.append(self._extra_cells(block.extra.get(name), n))
+            decimals.append(None)
+        columns.append(self._flags(block))
+        decimals.append(None)
+        return format_rows(columns, decimals, negative_zero=True)
 
     @staticmethod
-    def _flags(block: SampleBlock) -> list[str]:
+    def _extra_cells(column, n: int) -> np.ndarray:
+        """An extra column as text cells: numbers ``%.9g`` (NaN/inf empty), text sanitised so it
+        cannot break the row (a cell that reads ``nan`` is empty, like a NaN)."""
+        if column is None:
+            return np.zeros(n, "S1")
+        column = np.asarray(column)
+        if column.dtype.kind in "biuf":
+            cells = [("%.9g" % v if v - v == 0 else "") for v in column.astype(float).reshape(n).tolist()]
+        else:
+            cells = [str(v).replace(",", ";").replace("\n", " ").replace("\r", " ") for v in column.reshape(n)]
+            cells = ["" if c == "nan" else c for c in cells]
+        return np.array([c.encode("utf-8") for c in cells], dtype="S")
+
+    @staticmethod
+    def _flags(block: SampleBlock) -> np.ndarray:
+        """(N,) 3-byte text cells: the letter of each group whose values are present but not
+        valid, in a g m order (NUL where a letter is absent; NUL bytes are dropped on output)."""
         n = len(block)
-        letters = []
-        for sensor, name in SENSOR_FIELDS.items():
+        letters = np.zeros((n, len(SENSOR_FIELDS)), np.uint8)
+        for k, (sensor, name) in enumerate(SENSOR_FIELDS.items()):
             present = np.all(np.isfinite(getattr(block, name)), axis=1)
             flagged = present & ~getattr(block, f"{sensor}_valid")
-            if flagged.any():
-                letters.append(np.where(flagged, FLAG_LETTERS[sensor], ""))
-        if not letters:
-            return [""] * n
-        joined = letters[0]
-        for more in letters[1:]:
-            joined = np.char.add(joined, more)
-        return joined.tolist()
+            letters[flagged, k] = ord(FLAG_LETTERS[sensor])
+        return letters.view(f"S{len(SENSOR_FIELDS)}").reshape(n)
 
     def flush(self) -> None:
         """Make everything written so far readable by another process (and durable with fsync)."""
