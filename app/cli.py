@@ -60,29 +60,23 @@ def _build_parser() -> argparse.ArgumentParser:
 
     calibrate = commands.add_parser("calibrate", help="compass, gyro or latency calibration from a log")
     kinds = calibrate.add_subparsers(dest="kind", metavar="KIND", required=True)
-    compass = kinds.add_parser("compass", help="hard/soft-iron fit from a log of turning the device")
-    compass.add_argument("input", metavar="IN")
-    compass.add_argument("--out", metavar="CAL.json", default=None)
+    about = {"compass": "hard/soft-iron fit from a log of turning the device",
+             "gyro": "gyro offsets (and drift) from a still capture",
+             "latency": "compass delay from a pure-rotation capture"}
+    kind_parsers = {}
+    for kind, text in about.items():
+        sub = kind_parsers[kind] = kinds.add_parser(kind, help=text)
+        sub.add_argument("input", metavar="IN")
+        sub.add_argument("--out", metavar="CAL.json", default=None)
+        sub.add_argument("--json", action="store_true")
+        sub.add_argument("--save-profile", metavar="SERIAL", nargs="?", const="", default=None,
+                         help="store an accepted result in the device's profile (serial from the log header if omitted)")
+    compass = kind_parsers["compass"]
     compass.add_argument("--field-gauss", type=float, default=None, help="expected local field strength, G")
     compass.add_argument("--lat", type=float, default=None, help="latitude, degrees (world magnetic model)")
     compass.add_argument("--lon", type=float, default=None, help="longitude, degrees (world magnetic model)")
     compass.add_argument("--start-s", type=float, default=None, help="use samples from this time on")
     compass.add_argument("--stop-s", type=float, default=None, help="use samples before this time")
-    compass.add_argument("--json", action="store_true")
-    compass.add_argument("--save-profile", metavar="SERIAL", nargs="?", const="", default=None,
-                        help="store an accepted result in the device's profile (serial from the log header if omitted)")
-    gyro = kinds.add_parser("gyro", help="gyro offsets (and drift) from a still capture")
-    gyro.add_argument("input", metavar="IN")
-    gyro.add_argument("--out", metavar="CAL.json", default=None)
-    gyro.add_argument("--json", action="store_true")
-    gyro.add_argument("--save-profile", metavar="SERIAL", nargs="?", const="", default=None,
-                        help="store an accepted result in the device's profile (serial from the log header if omitted)")
-    latency = kinds.add_parser("latency", help="compass delay from a pure-rotation capture")
-    latency.add_argument("input", metavar="IN")
-    latency.add_argument("--out", metavar="CAL.json", default=None)
-    latency.add_argument("--json", action="store_true")
-    latency.add_argument("--save-profile", metavar="SERIAL", nargs="?", const="", default=None,
-                        help="store an accepted result in the device's profile (serial from the log header if omitted)")
 
     bench = commands.add_parser("bench", help="speed benchmark against the peers, one run")
     bench.add_argument("--json", action="store_true")

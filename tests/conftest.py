@@ -98,3 +98,25 @@ def qt_warnings(qtlog):
            if r.type in bad_types and not any(h in r.message for h in HARMLESS_QT_MESSAGES)]
     if bad:
         pytest.fail("Qt warnings during the test:\n  " + "\n  ".join(bad))
+
+
+class CollectingListener:
+    """A reader-thread listener that keeps everything it is given (blocks, event kinds, stop)."""
+
+    def __init__(self):
+        self.blocks, self.events, self.stopped = [], [], False
+
+    def on_block(self, block):
+        self.blocks.append(block)
+
+    def on_event(self, event):
+        self.events.append(event.kind)
+
+    def on_stop(self):
+        self.stopped = True
+
+
+@pytest.fixture
+def collector():
+    """A fresh CollectingListener (call the fixture's value again for more)."""
+    return CollectingListener

@@ -13,20 +13,6 @@ from core.ringbuffer import SampleRing
 from core.samples import SampleBlock
 
 
-class Collect:
-    def __init__(self):
-        self.blocks, self.events, self.stopped = [], [], False
-
-    def on_block(self, block):
-        self.blocks.append(block)
-
-    def on_event(self, event):
-        self.events.append(event.kind)
-
-    def on_stop(self):
-        self.stopped = True
-
-
 class Broken:
     def on_block(self, block):
         raise RuntimeError("listener bug")
@@ -43,8 +29,8 @@ class FailingDevice(Device):
         self.closed = True
 
 
-def test_every_listener_gets_every_sample_and_a_broken_one_is_detached():
-    good, other = Collect(), Collect()
+def test_every_listener_gets_every_sample_and_a_broken_one_is_detached(collector):
+    good, other = collector(), collector()
     device = open_device("sim://?scenario=walk&duration_s=10")
     reader = run_for(device, 30.0, [good, Broken(), other])
     assert reader.error is None
@@ -55,8 +41,8 @@ def test_every_listener_gets_every_sample_and_a_broken_one_is_detached():
     assert not reader.running and not device.is_open
 
 
-def test_device_errors_are_stored_and_reported_not_swallowed():
-    listener = Collect()
+def test_device_errors_are_stored_and_reported_not_swallowed(collector):
+    listener = collector()
     device = FailingDevice("fake://")
     reader = run_for(device, 5.0, [listener])
     assert isinstance(reader.error, OSError)

@@ -112,21 +112,8 @@ def test_seek_pause_resume_and_speed(log_path):
         assert not device.exhausted and device.read(0.1).time_s[0] == pytest.approx(0.004)
 
 
-def test_through_the_reader_thread(log_path):
-    class Collect:
-        def __init__(self):
-            self.blocks, self.events, self.stopped = [], [], False
-
-        def on_block(self, block):
-            self.blocks.append(block)
-
-        def on_event(self, event):
-            self.events.append(event.kind)
-
-        def on_stop(self):
-            self.stopped = True
-
-    listener = Collect()
+def test_through_the_reader_thread(log_path, collector):
+    listener = collector()
     reader = ReaderThread(open_device(replay_url_for(log_path, speed=0)))
     reader.add_listener(listener)
     with reader:

@@ -51,6 +51,27 @@ class WizardBase(QtWidgets.QDialog):
     def tick(self) -> None:  # overridden
         raise NotImplementedError
 
+    def add_buttons(self, layout, labels_and_slots) -> list:
+        """A row of push buttons from (label, slot) pairs; returns the buttons in order."""
+        row = QtWidgets.QHBoxLayout()
+        buttons = []
+        for label, slot in labels_and_slots:
+            button = QtWidgets.QPushButton(label)
+            button.clicked.connect(slot)
+            row.addWidget(button)
+            buttons.append(button)
+        layout.addLayout(row)
+        return buttons
+
+    def keep_new(self, blocks: list, block):
+        """Append the part of ``block`` later than what ``blocks`` holds (a ring hands out overlaps
+        when restarted); returns that part, possibly empty."""
+        if len(block) and blocks:
+            block = block.take(block.time_s > blocks[-1].time_s[-1])
+        if len(block):
+            blocks.append(block)
+        return block
+
     def load_profile(self):
         from core.profiles import load_profile
 

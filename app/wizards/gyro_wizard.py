@@ -61,17 +61,9 @@ class GyroWizard(WizardBase):
         layout.addWidget(self.status)
         self.offsets_label = status_label("")
         layout.addWidget(self.offsets_label)
-        buttons = QtWidgets.QHBoxLayout()
-        self.start_button = QtWidgets.QPushButton("Start")
-        self.start_button.clicked.connect(self.start)
-        self.save_button = QtWidgets.QPushButton("Save to profile")
-        self.save_button.clicked.connect(self.save)
+        self.start_button, self.save_button, self.close_button = self.add_buttons(
+            layout, [("Start", self.start), ("Save to profile", self.save), ("Close", self.reject)])
         self.save_button.setEnabled(False)
-        self.close_button = QtWidgets.QPushButton("Close")
-        self.close_button.clicked.connect(self.reject)
-        for button in (self.start_button, self.save_button, self.close_button):
-            buttons.addWidget(button)
-        layout.addLayout(buttons)
         self.resize(520, 360)
 
     def start(self) -> None:
@@ -92,13 +84,7 @@ class GyroWizard(WizardBase):
         if self.state != "capturing":
             self.timer.stop()
             return
-        block = self.feed.pull()
-        if len(block):
-            if self.blocks:
-                keep = block.time_s > self.blocks[-1].time_s[-1]
-                block = block.take(keep)
-            if len(block):
-                self.blocks.append(block)
+        self.keep_new(self.blocks, self.feed.pull())
         if not self.blocks:
             if self.feed.exhausted:
                 self._refuse("the log holds no samples")

@@ -55,20 +55,11 @@ class LatencyWizard(WizardBase):
         layout.addWidget(self.plot, 1)
         self.status = status_label("")
         layout.addWidget(self.status)
-        buttons = QtWidgets.QHBoxLayout()
-        self.start_button = QtWidgets.QPushButton("Start")
-        self.start_button.clicked.connect(self.start)
-        self.finish_button = QtWidgets.QPushButton("Estimate now")
-        self.finish_button.clicked.connect(self.finish)
+        self.start_button, self.finish_button, self.save_button, self.close_button = self.add_buttons(
+            layout, [("Start", self.start), ("Estimate now", self.finish), ("Save to profile", self.save),
+                     ("Close", self.reject)])
         self.finish_button.setEnabled(False)
-        self.save_button = QtWidgets.QPushButton("Save to profile")
-        self.save_button.clicked.connect(self.save)
         self.save_button.setEnabled(False)
-        self.close_button = QtWidgets.QPushButton("Close")
-        self.close_button.clicked.connect(self.reject)
-        for button in (self.start_button, self.finish_button, self.save_button, self.close_button):
-            buttons.addWidget(button)
-        layout.addLayout(buttons)
         self.resize(640, 560)
 
     def start(self) -> None:
@@ -87,15 +78,10 @@ class LatencyWizard(WizardBase):
         if self.state != "capturing":
             self.timer.stop()
             return
-        block = self.feed.pull()
-        if len(block):
-            if self.blocks:
-                block = block.take(block.time_s > self.blocks[-1].time_s[-1])
-            if len(block) > 1 and block.has_sensor("gyro"):
-                rates = np.where(block.gyro_valid[:, None], block.gyro_dps, 0.0)
-                self.turned_deg += np.sum(np.abs(rates) * block.dt_s()[:, None], axis=0)
-            if len(block):
-                self.blocks.append(block)
+        block = self.keep_new(self.blocks, self.feed.pull())
+        if len(block) > 1 and block.has_sensor("gyro"):
+            rates = np.where(block.gyro_valid[:, None], block.gyro_dps, 0.0)
+            self.turned_deg += np.sum(np.abs(rates) * block.dt_s()[:, None], axis=0)
         for bar, turned in zip(self.axis_bars, self.turned_deg):
             bar.setValue(int(min(turned, TURN_PER_AXIS_DEG)))
         pending = [axis for axis, turned in zip("xyz", self.turned_deg) if turned < TURN_PER_AXIS_DEG]
