@@ -22,59 +22,32 @@ from pathlib import Path
 import numpy as np
 
 from core.calibration.compass_correction import CompassCorrection
+from core.devices.usb.compass_correction import PHIDGET13_NAMES
+from core.devices.usb.compass_correction import CompassCorrection as PhidgetCorrection
 from core.errors import CalibrationError, LogFormatError
 
-PHIDGET13_KEYS = ("magField", "offset0", "offset1", "offset2", "gain0", "gain1", "gain2",
-                  "T0", "T1", "T2", "T3", "T4", "T5")
-PHIDGET13_RANGES = {"magField": (0.1, 1000.0), "offset": (-5.0, 5.0), "gain": (0.0, 15.0), "T": (-5.0, 5.0)}
+# The vendor's 13-number form has one implementation, the driver's (it applies it on the host).
+PHIDGET13_KEYS = PHIDGET13_NAMES
 CALIBRATION_FORMAT = "imuscope compass calibration"
 CALIBRATION_FORMAT_VERSION = 1
 
 
-def _range_of(key: str) -> tuple[float, float]:
-    for prefix in ("magField", "offset", "gain", "T"):
-        if key.startswith(prefix):
-            return PHIDGET13_RANGES[prefix]
-    raise KeyError(key)
-
-
-def check_phidget13(params: dict) -> None:
-    """Raise CalibrationError naming every value outside the vendor library's ranges."""
-    problems = []
-    for key in PHIDGET13_KEYS:
-        value = params.get(key)
-        lo, hi = _range_of(key)
-        if value is None or not np.isfinite(value):
-            problems.append(f"{key} missing or not a number")
-        elif not lo <= value <= hi:
-            problems.append(f"{key} = {value:.6g} outside {lo:g}…{hi:g}")
-    if problems:
-        raise CalibrationError("Phidget compass parameters out of the vendor's range: " + "; ".join(problems))
+def check_phidget13(params) -> None:
+    """Raise CalibrationError naming the value outside the vendor library's ranges (or a singular M)."""
+    PhidgetCorrection.from_phidget13(params)
 
 
 def to_phidget13(correction: CompassCorrection) -> dict:
     """The 13 numbers in the vendor's order (an ordered dict), range-checked."""
     correction.validate()
-    m = correction.matrix / correction.field_gauss
-    o = correction.offset_gauss
-    values = [correction.field_gauss, o[0], o[1], o[2], m[0, 0], m[1, 1], m[2, 2],
-              m[0, 1], m[0, 2], m[1, 0], m[1, 2], m[2, 0], m[2, 1]]
-    params = dict(zip(PHIDGET13_KEYS, (float(v) for v in values)))
-    check_phidget13(params)
-    return params
+    return PhidgetCorrection.from_matrix(correction.matrix, correction.offset_gauss,
+                                         correction.field_gauss).as_phidget13()
 
 
 def from_phidget13(params) -> CompassCorrection:
     """From a dict with the 13 keys or a sequence of 13 numbers in the vendor's order."""
-    if not isinstance(params, dict):
-        values = [float(v) for v in params]
-        if len(values) != 13:
-            raise CalibrationError(f"Phidget compass parameters are 13 numbers, got {len(values)}")
-        params = dict(zip(PHIDGET13_KEYS, values))
-    check_phidget13(params)
-    p = params
-    m = np.array([[p["gain0"], p["T0"], p["T1"]], [p["T2"], p["gain1"], p["T3"]], [p["T4"], p["T5"], p["gain2"]]])
-    correction = CompassCorrection([p["offset0"], p["offset1"], p["offset2"]], p["magField"] * m, p["magField"])
+    phidget = PhidgetCorrection.from_phidget13(params)
+    correction = CompassCorrection(np.asarray(phidget.offset_gauss), phidget.matrix, phidget.mag_field)
     correction.validate()
     return correction
 
