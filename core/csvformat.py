@@ -43,7 +43,7 @@ import numpy as np
 
 __all__ = ["format_rows", "iter_rows", "python_cell"]
 
-_TIE_MARGIN = 2.0**-51  # relative: 4× the worst rounding error of one float multiplication
+_TIE_MARGIN = 2.0**-51  # relative: 4× the rounding error of one float multiplication
 _EXACT_LIMIT = 2.0**52  # above this |v|·10^d the float product has no fractional bits left
 _INT64_MAX = np.iinfo(np.int64).max
 _MAX_DECIMALS = 18
@@ -186,8 +186,10 @@ def _scale_floats(values: np.ndarray, decimals: int, negative_zero: bool, work: 
         big = np.abs(product) >= _EXACT_LIMIT  # rounded by Python below
         rounded[big] = 0.0
         largest = float(np.abs(np.where(big, 0.0, product)).max())
-    # chunk-wide tie threshold: a value is trusted when its product is further from x.5 than
-    # the largest product's rounding error can move it
+    # Which values Python must round: rounding is monotonic and x.5 is a float here (< 2^52),
+    # so a product p = fl(|v|·10^d) can reach a tie but never cross it — ``gap >= 0.5`` alone
+    # would catch every doubtful value. The margin (a few ulps of the chunk's largest product)
+    # is belt and braces, at the price of a few more values rounded the slow way.
     near_tie = np.greater_equal(gap, 0.5 - largest * _TIE_MARGIN, out=work.get(bool, n))
     if big is not None:
         near_tie |= big
@@ -451,8 +453,14 @@ def format_rows(columns, decimals, negative_zero: bool = False, chunk_rows: int 
 
 def iter_rows(columns, decimals, negative_zero: bool = False, chunk_rows: int = 32768):
     """Like :func:`format_rows`, one ``bytes`` per chunk of ``chunk_rows`` rows (to write each
-    as it comes, without joining them first)."""
+    as it comes, without joining them first). Bad arguments raise at the call, not later."""
     columns = _checked(columns, decimals)
+    if chunk_rows < 1:
+        raise ValueError(f"chunk_rows must be positive, not {chunk_rows}")
+    return _chunks(columns, list(decimals), negative_zero, chunk_rows)
+
+
+def _chunks(columns, decimals, negative_zero: bool, chunk_rows: int):
     n = len(columns[0])
     length = max(1, min(n, chunk_rows))
     work, pieces = _Pool(length), _Pool(length)
@@ -468,4 +476,13 @@ def iter_rows(columns, decimals, negative_zero: bool = False, chunk_rows: int = 
 
 
 def _checked(columns, decimals) -> list[np.ndarray]:
+    columns = [np.asarray(c) for c in columns]
+    if len(decimals) != len(columns):
+        raise ValueError(f"{len(columns)} columns but {len(decimals)} decimals")
+    if not columns:
+        raise ValueError("no columns")
+    n = len(columns[0])
+    for j, column in enumerate(columns):
+        if column.ndim != 1 or len(column) != n:
+            raise ValueError(f"column {j} has shape {column.shape}, expected ({n},)")
     return columns
