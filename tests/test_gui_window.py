@@ -316,3 +316,43 @@ def test_record_to_a_path_needs_no_dialog(make_window, qtbot, tmp_path):
     recorder = window.stop_recording()
     assert recorder.error is None and recorder.samples_written >= 50
     assert path.read_text().startswith("# imuscope log v1")
+
+
+def _axis_texts(axis) -> list[str]:
+    image = QtGui.QImage(400, 400, QtGui.QImage.Format.Format_ARGB32)
+    painter = QtGui.QPainter(image)
+    try:
+        _axis, _ticks, texts = axis.generateDrawSpecs(painter)
+    finally:
+        painter.end()
+    return [text for _rect, _flags, text in texts]
+
+
+def test_live_plots_label_every_flag_lane_and_count_time_in_seconds(qtbot, qt_warnings):
+    from app.gui.buffers import RollingColumns
+    from app.gui.plot_table import PLOTS, all_columns
+    from app.gui.plots import PlotPanel
+
+    panel = PlotPanel()
+    qtbot.addWidget(panel)
+    panel.resize(820, 880)
+    panel.show()
+    qtbot.waitExposed(panel)
+    buffer = RollingColumns(3000, all_columns())
+    time_s = 100.0 + np.arange(2800) * 0.004
+    buffer.append({"time_s": time_s, "acc_g_x": np.sin(time_s), "flag_mag_dropout": (time_s % 1.0) < 0.03})
+    panel.begin_live(10.0)
+    assert set(panel.update_live(buffer)) == set(panel.plots)
+
+    flags = next(spec for spec in PLOTS if spec.lanes)
+    assert sorted(_axis_texts(panel.plots["flags"].getAxis("left"))) == sorted(ch.label for ch in flags.channels)
+    ticks = [float(text.replace("−", "-")) for text in _axis_texts(panel.plots["flags"].getAxis("bottom"))]
+    assert ticks and all(-10.0 <= t <= 0.0 for t in ticks), ticks  # seconds before the newest sample
+    # The newest sample is drawn at x = 0, the curve ends there.
+    item = panel.items["acc"]
+    assert item.x[-1] == pytest.approx(0.0, abs=0.05) and item.x[0] >= -11.5
+    # Round robin: three plots per call, every plot within a full turn.
+    seen = set()
+    for _ in range(3):
+        seen |= set(panel.update_live(buffer, 3))
+    assert seen == set(panel.plots)

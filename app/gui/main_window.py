@@ -654,9 +654,12 @@ class MainWindow(QtWidgets.QMainWindow):
         end = float(time_s[-1])
         now = time.monotonic()
         # A few plots per frame, in turn: each frame repaints part of the panel, each plot still
-        # scrolls at DISPLAY_RATE / (plots / PLOTS_PER_FRAME) ≈ 13 Hz.
-        self.plots.update_live(self.plot_buffer, PLOTS_PER_FRAME)
-        if now - self._last_y_fit >= Y_FIT_INTERVAL_S:
+        # scrolls at DISPLAY_RATE / (plots / PLOTS_PER_FRAME) ≈ 13 Hz. A closed or minimised plot
+        # dock costs nothing.
+        plots_shown = self.plots.isVisible() and not self.isMinimized()
+        if plots_shown:
+            self.plots.update_live(self.plot_buffer, PLOTS_PER_FRAME)
+        if plots_shown and now - self._last_y_fit >= Y_FIT_INTERVAL_S:
             self._last_y_fit = now
             self.plots.fit_y_ranges(time_s, self.plot_buffer.column, end - self.settings.plot_window_s, end)
         self.scene.set_pose(last["quat"], last["pos"])
