@@ -362,11 +362,14 @@ def _field(column: np.ndarray, decimals, negative_zero: bool, work: _Pool, piece
         if kind == "U":
             column = np.char.encode(column, "utf-8")
         return _text_field(column)
-    if kind not in "biuf":
-        raise TypeError(f"column of dtype {column.dtype} cannot be formatted (numbers, bool or text)")
     decimals = int(decimals)
-    if not 0 <= decimals <= _MAX_DECIMALS:
-        raise ValueError(f"decimals must be 0…{_MAX_DECIMALS}, not {decimals}")
+    if kind == "b" and decimals == 0:  # 0/1: the digit is the value plus ord("0")
+        field = _Field()
+        piece = pieces.get(np.uint64, len(column))
+        np.add(column.view(np.uint8), ord("0"), out=piece, casting="unsafe")
+        field.pieces.append((piece, 0, 1))
+        field.width = 1
+        return field
     if kind == "f":
         column = column.astype(np.float64, copy=False)
         scaled = _scale_floats(column, decimals, negative_zero, work)
@@ -482,7 +485,14 @@ def _checked(columns, decimals) -> list[np.ndarray]:
     if not columns:
         raise ValueError("no columns")
     n = len(columns[0])
-    for j, column in enumerate(columns):
+    for j, (column, places) in enumerate(zip(columns, decimals)):
         if column.ndim != 1 or len(column) != n:
             raise ValueError(f"column {j} has shape {column.shape}, expected ({n},)")
+        kind = column.dtype.kind
+        if kind in "SU":
+            continue
+        if kind not in "biuf":
+            raise TypeError(f"column {j} of dtype {column.dtype} cannot be formatted (numbers, bool or text)")
+        if not isinstance(places, (int, np.integer)) or not 0 <= places <= _MAX_DECIMALS:
+            raise ValueError(f"column {j}: decimals must be an int 0…{_MAX_DECIMALS}, not {places!r}")
     return columns
