@@ -1164,8 +1164,8 @@ class MainWindow(QtWidgets.QMainWindow):
         elif self.mode == "replay" and self.clock.playing:
             self.clock.advance(wall_dt)
             self._show_replay_position()
-        # Keep the GL view drawing at display rate even when nothing moved (orbiting camera).
-        self.scene.update()
+        # The 3D view redraws only when something changed: set_pose() (every live frame, every
+        # replay step) and the camera's mouse handlers ask for it. Idle or paused costs nothing.
 
     def _on_frame_swapped(self) -> None:
         if not self.started_up:
