@@ -32,7 +32,8 @@ each at a fixed byte offset of a fixed-width row. Pieces are shifted and ORed in
 8-byte words, constants (``.``, ``,``, ``\\n``) come from a template, and the NUL padding that
 makes every row the same width is removed at the end by one ``bytes.translate`` call. Values too
 large for int64 after scaling (|v|·10^d ≥ 2^63) make that column fall back to Python's
-formatting for the chunk (correct, slow).
+formatting for the chunk (correct, slow). Fewer than ``_SMALL_ROWS`` rows (a live recorder's
+blocks) are formatted by Python's printf directly: the same text, without numpy's per-call cost.
 """
 
 from __future__ import annotations
@@ -47,12 +48,13 @@ _TIE_MARGIN = 2.0**-51  # relative: 4× the rounding error of one float multipli
 _EXACT_LIMIT = 2.0**52  # above this |v|·10^d the float product has no fractional bits left
 _INT64_MAX = np.iinfo(np.int64).max
 _MAX_DECIMALS = 18
+_SMALL_ROWS = 200  # fewer rows are formatted by Python (same text; measured crossover ~250 rows)
 
 
 def python_cell(value: float, decimals: int, negative_zero: bool = False) -> str:
     """One cell the slow way (the reference this module matches): ``f"{value:.{decimals}f}"``,
     NaN/inf → "", and no sign on a value that rounds to zero unless ``negative_zero``."""
-    if value != value or value in (float("inf"), float("-inf")):
+    if value - value != 0.0:  # NaN or ±inf
         return ""
     text = f"{value:.{decimals}f}"
     if not negative_zero and text[0] == "-" and not text.strip("-0."):
@@ -129,6 +131,9 @@ class _Field:
         self.empty_rows = None  # index array of rows whose cell is empty, or None
 
 
+_DTYPES = {t: np.dtype(t) for t in (np.float64, np.int64, np.uint64, bool)}
+
+
 class _Pool:
     """Work arrays of one chunk length, handed out and taken back in bulk: a chunk's dozens of
     temporaries would otherwise be fresh 100 kB+ allocations each time, which the C allocator
@@ -142,7 +147,7 @@ class _Pool:
         self._used: list = []
 
     def get(self, dtype, n: int) -> np.ndarray:
-        key = np.dtype(dtype)
+        key = _DTYPES.get(dtype) or np.dtype(dtype)
         stack = self._free.get(key)
         array = stack.pop() if stack else np.empty(self.length, key)
         self._used.append((key, array))
@@ -465,6 +470,10 @@ def iter_rows(columns, decimals, negative_zero: bool = False, chunk_rows: int = 
 
 def _chunks(columns, decimals, negative_zero: bool, chunk_rows: int):
     n = len(columns[0])
+    if n < _SMALL_ROWS:  # a few rows (a live recorder's block): per-call numpy overhead dominates
+        if n:
+            yield _small_rows(columns, decimals, negative_zero)
+        return
     length = max(1, min(n, chunk_rows))
     work, pieces = _Pool(length), _Pool(length)
     with np.errstate(invalid="ignore", over="ignore"):
@@ -476,6 +485,59 @@ def _chunks(columns, decimals, negative_zero: bool, chunk_rows: int):
             work.release()
             pieces.release()
             yield text
+
+
+def _small_rows(columns, decimals, negative_zero: bool) -> bytes:
+    """The same text the slow way, with Python's formatting: one printf row format per row
+    (NaN/inf written as ``nan`` and emptied after), or cell by cell when that would be wrong."""
+    lists, formats = [], []
+    cell_by_cell = False
+    for column, places in zip(columns, decimals):
+        kind = column.dtype.kind
+        if kind in "SU":
+            texts = [v.decode("utf-8") if isinstance(v, bytes) else v for v in column.tolist()]
+            texts = [t.replace("\0", "") for t in texts]
+            for row, text in enumerate(texts):
+                if "," in text or "\n" in text or "\r" in text:
+                    raise ValueError(f"text cell {text!r} (row {row}) holds a comma or line break: it would break the row")
+            cell_by_cell |= any(t in ("nan", "inf", "-inf") for t in texts)  # would be emptied with the NaNs
+            lists.append(texts)
+            formats.append("%s")
+        elif kind in "biu":
+            lists.append([int(v) for v in column.tolist()])
+            formats.append("%d" + ("." + "0" * places if places else ""))
+        else:
+            values = column.astype(np.float64, copy=False).tolist()
+            if not negative_zero:  # a sign on a value that rounds to zero must go
+                limit = -0.5 * 10.0**-places
+                cell_by_cell |= any(v <= 0.0 and v >= limit * 2 for v in values)
+            lists.append(values)
+            formats.append(f"%.{places}f")
+    if cell_by_cell:
+        return _cells_rows(columns, decimals, negative_zero)
+    row_format = ",".join(formats)
+    text = "\n" + "\n".join([row_format % row for row in zip(*lists)]) + "\n"
+    if "n" in text:  # nan, inf, -inf (only whole cells can read so: text cells are not "nan")
+        for word in ("-inf", "inf", "nan"):
+            for _ in range(2):  # adjacent cells share a delimiter: two passes empty them all
+                for left, right in ((",", ","), ("\n", ","), (",", "\n"), ("\n", "\n")):
+                    text = text.replace(left + word + right, left + right)
+    return text[1:].encode("utf-8")
+
+
+def _cells_rows(columns, decimals, negative_zero: bool) -> bytes:
+    cells = []
+    for column, places in zip(columns, decimals):
+        kind = column.dtype.kind
+        if kind in "SU":
+            texts = [(v.decode("utf-8") if isinstance(v, bytes) else v).replace("\0", "") for v in column.tolist()]
+        elif kind in "biu":
+            suffix = "." + "0" * places if places else ""
+            texts = [f"{int(v)}{suffix}" for v in column.tolist()]
+        else:
+            texts = [python_cell(v, places, negative_zero) for v in column.astype(np.float64, copy=False).tolist()]
+        cells.append(texts)
+    return ("\n".join(map(",".join, zip(*cells))) + "\n").encode("utf-8")
 
 
 def _checked(columns, decimals) -> list[np.ndarray]:

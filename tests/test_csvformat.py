@@ -7,7 +7,16 @@ import io
 import numpy as np
 import pytest
 
+import core.csvformat
 from core.csvformat import format_rows, iter_rows
+
+
+@pytest.fixture(autouse=True, params=["vectorised", "few-rows"])
+def path(request, monkeypatch):
+    """Every test runs through both code paths: numpy for many rows, Python's formatting for a
+    few (a live recorder's small blocks), whatever the number of rows in the test."""
+    monkeypatch.setattr(core.csvformat, "_SMALL_ROWS", 0 if request.param == "vectorised" else 10**9)
+    return request.param
 
 
 def oracle(value: float, decimals: int, negative_zero: bool) -> str:
@@ -80,6 +89,9 @@ def test_nan_and_infinity_are_empty_cells_and_rows_keep_their_shape():
     a = np.array([1.0, np.nan, np.inf, -np.inf, 2.0])
     b = np.array([np.nan] * 5)
     assert format_rows([a, b, a], [2, 2, 0]) == b"1.00,,1\n,,\n,,\n,,\n2.00,,2\n"
+    assert format_rows([a], [1]) == b"1.0\n\n\n\n2.0\n"
+    words = np.array(["nan", "inf", "-inf", "x"])
+    assert format_rows([words, a[:4]], [None, 1]) == b"nan,1.0\ninf,\n-inf,\nx,\n"  # text stays text
 
 
 def test_beyond_int64_falls_back_to_exact_text():
