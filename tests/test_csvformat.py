@@ -180,3 +180,34 @@ def test_csv_v1_log_text_is_printf_byte_for_byte():
         expected += [printf(v, "%.6f") for v in mag[i]]
         expected += ["g" if not block.gyro_valid[i] else ""]
         assert body[i].split(",") == expected
+
+
+def test_results_csv_columns_and_cells(tmp_path):
+    """write_results_csv: interfaces.md's columns then the diagnostics; every cell is the value
+    rounded to the column's decimals (Python's round), no negative zero, NaN empty, bools 0/1."""
+    from core.results import RESULT_COLUMNS, Results
+    from core.results_csv import write_results_csv
+
+    rng = np.random.default_rng(8)
+    n = 700
+    quat = rng.normal(size=(n, 4))
+    quat /= np.linalg.norm(quat, axis=1, keepdims=True)
+    acc = rng.normal(0, 1, (n, 3)) * 10.0 ** rng.integers(-8, 3, (n, 3))
+    bias = rng.normal(0, 0.05, (n, 3))
+    bias[3] = np.nan
+    results = Results(np.arange(n) * 0.004 + 1234.5, quat, acc, -acc, acc * 1e4, rng.random(n) < 0.5,
+                      {"gyro_bias_dps": bias, "mag_disturbed": rng.random(n) < 0.1, "score": np.arange(n)})
+    path = tmp_path / "results.csv"
+    assert write_results_csv(results, path) == n
+    header, *rows = path.read_text().splitlines()
+    assert header.split(",") == list(RESULT_COLUMNS) + ["gyro_bias_x_dps", "gyro_bias_y_dps", "gyro_bias_z_dps",
+                                                        "mag_disturbed", "score"]
+    table = [row.split(",") for row in rows]
+    fixed = results.fixed_columns()
+    for j, d in enumerate([6, 9, 9, 9, 9] + [6] * 9):
+        assert [round(float(r[j]), d) for r in table] == [round(v, d) + 0.0 for v in fixed[:, j].tolist()]
+    assert not any(cell.startswith("-") and float(cell) == 0 for r in table for cell in r if cell)
+    assert [r[14] for r in table] == ["1" if s else "0" for s in results.stationary]
+    assert table[3][15:18] == ["", "", ""] and table[4][15] == f"{bias[4, 0]:.6f}"
+    assert [r[18] for r in table] == ["1" if m else "0" for m in results.diagnostics["mag_disturbed"]]
+    assert [r[19] for r in table] == [f"{i}.000000" for i in range(n)]
