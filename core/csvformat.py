@@ -139,10 +139,11 @@ class _Pool:
     temporaries would otherwise be fresh 100 kB+ allocations each time, which the C allocator
     returns to the OS and page-faults back in (measured: ~15 % of the time)."""
 
-    __slots__ = ("length", "_free", "_used")
+    __slots__ = ("length", "text", "_free", "_used")
 
     def __init__(self, length: int):
         self.length = length
+        self.text = bytearray()  # the chunk's fixed-width rows (see _assemble)
         self._free: dict = {}
         self._used: list = []
 
@@ -391,7 +392,7 @@ def _field(column: np.ndarray, decimals, negative_zero: bool, work: _Pool, piece
 
 
 # --- a chunk of rows ------------------------------------------------------------------------
-def _assemble(fields: list[_Field], n: int, work: _Pool) -> bytes:
+def _assemble(fields: list[_Field], n: int, work: _Pool) -> bytearray:
     """Place every field's pieces into fixed-width rows of uint64 words; strip the NUL padding."""
     placed = []  # (array, byte offset in the row, width)
     constants = []
@@ -423,31 +424,37 @@ def _assemble(fields: list[_Field], n: int, work: _Pool) -> bytes:
         by_word[word].append((piece, 8 * shift))  # left shift
         if shift + width > 8:
             by_word[word + 1].append((piece, -8 * (8 - shift)))  # right shift: the piece's tail
-    rows = np.empty((n, row_words), np.uint64)
+    # the rows live in a bytearray that the chunks reuse: translate() reads it without a copy
+    size = n * row_words * 8
+    buffer = work.text
+    if len(buffer) > size:
+        del buffer[size:]
+    elif len(buffer) < size:
+        buffer.extend(bytes(size - len(buffer)))
+    rows = np.frombuffer(buffer, np.uint64).reshape(n, row_words)
     scratch = work.get(np.uint64, n)
     total = work.get(np.uint64, n)
     for word, parts in enumerate(by_word):
         constant = np.uint64(template_words[word])
+        target = rows[:, word]
         if not parts:
-            rows[:, word] = constant
+            target[...] = constant
             continue
-        first = True
-        for piece, shift in parts:
+        accumulated = None
+        for k, (piece, shift) in enumerate(parts):
             if shift > 0:
-                np.left_shift(piece, np.uint64(shift), out=scratch)
-                source = scratch
+                source = np.left_shift(piece, np.uint64(shift), out=scratch)
             elif shift < 0:
-                np.right_shift(piece, np.uint64(-shift), out=scratch)
-                source = scratch
+                source = np.right_shift(piece, np.uint64(-shift), out=scratch)
             else:
                 source = piece
-            if first:
-                np.copyto(total, source)
-                first = False
+            out = target if k == len(parts) - 1 else total
+            if accumulated is None:  # the constant bytes come in with the first piece
+                accumulated = np.bitwise_or(source, constant, out=out)
             else:
-                np.bitwise_or(total, source, out=total)
-        np.bitwise_or(total, constant, out=rows[:, word])
-    return rows.tobytes().translate(None, b"\0")
+                accumulated = np.bitwise_or(accumulated, source, out=out)
+    del rows, target  # no numpy view may hold the buffer when the next chunk resizes it
+    return buffer.translate(None, b"\0")
 
 
 def format_rows(columns, decimals, negative_zero: bool = False, chunk_rows: int = 32768) -> bytes:
@@ -460,8 +467,9 @@ def format_rows(columns, decimals, negative_zero: bool = False, chunk_rows: int 
 
 
 def iter_rows(columns, decimals, negative_zero: bool = False, chunk_rows: int = 32768):
-    """Like :func:`format_rows`, one ``bytes`` per chunk of ``chunk_rows`` rows (to write each
-    as it comes, without joining them first). Bad arguments raise at the call, not later."""
+    """Like :func:`format_rows`, the text of each chunk of ``chunk_rows`` rows in turn (``bytes``
+    or ``bytearray``), to write each as it comes without joining them first. Bad arguments raise
+    at the call, not later."""
     columns = _checked(columns, decimals)
     if chunk_rows < 1:
         raise ValueError(f"chunk_rows must be positive, not {chunk_rows}")
