@@ -202,3 +202,20 @@ def test_no_source_is_a_clear_error(qtbot):
 
     with pytest.raises(ValueError, match="no data source"):
         open_gyro_wizard(None, None)
+
+
+def test_compass_wizard_takes_the_expected_field_from_a_location(qtbot, qt_warnings):
+    from app.wizards.compass_wizard import CompassWizard
+    from app.wizards.feed import WizardFeed
+    from core.calibration.world_field import total_field_gauss
+
+    wizard = CompassWizard(None, WizardFeed(simulate("rest", 2.0, seed=1)), serial="krakow")
+    qtbot.addWidget(wizard)
+    wizard.timer.stop()
+    wizard.latitude_box.setValue(50.06)
+    wizard.longitude_box.setValue(19.94)
+    value = wizard.field_from_model()
+    assert 0.45 < value < 0.53  # Kraków, the report's lab: about 0.50 G
+    assert wizard.expected_box.value() == pytest.approx(round(total_field_gauss(50.06, 19.94), 4))
+    assert wizard.capture.expected_field_gauss == pytest.approx(wizard.expected_box.value())
+    wizard.close()

@@ -118,6 +118,16 @@ class CompassWizard(WizardBase):
             self.expected_box.setValue(self.capture.expected_field_gauss)
         self.expected_box.valueChanged.connect(self._on_expected_changed)
         form.addRow("Local field", self.expected_box)
+        # or from where the user is: the world magnetic model gives the expected strength
+        place = QtWidgets.QHBoxLayout()
+        self.latitude_box = QtWidgets.QDoubleSpinBox(decimals=2, minimum=-90.0, maximum=90.0, suffix="° N")
+        self.longitude_box = QtWidgets.QDoubleSpinBox(decimals=2, minimum=-180.0, maximum=180.0, suffix="° E")
+        self.model_button = QtWidgets.QPushButton("From model")
+        self.model_button.setToolTip("Expected field strength at this latitude/longitude (IGRF-13, degree 3, ±5 %)")
+        self.model_button.clicked.connect(self.field_from_model)
+        for widget in (self.latitude_box, self.longitude_box, self.model_button):
+            place.addWidget(widget)
+        form.addRow("Location", place)
         side.addLayout(form)
 
         self.gate_label = QtWidgets.QLabel("Keep turning")
@@ -180,6 +190,14 @@ class CompassWizard(WizardBase):
             self.capture.update()
         self._show_metrics()
         self._redraw()
+
+    def field_from_model(self) -> float:
+        """Set the expected local field from the latitude/longitude boxes; returns it in gauss."""
+        from core.calibration.world_field import total_field_gauss
+
+        value = total_field_gauss(self.latitude_box.value(), self.longitude_box.value())
+        self.expected_box.setValue(value)  # → _on_expected_changed
+        return value
 
     def _on_expected_changed(self, value: float) -> None:
         self.capture.expected_field_gauss = value if value > 0 else None
