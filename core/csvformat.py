@@ -92,7 +92,9 @@ def _render(count: int, int_digits: int, fraction_digits: int, point: bool, sign
         negative = chars.copy()
         negative[np.arange(count), column - shown] = ord("-")
         chars = np.concatenate([chars, negative])
-    return chars.view("<u8").ravel()
+    table = chars.view("<u8").ravel()
+    table.flags.writeable = False  # shared by every call (lru_cache)
+    return table
 
 
 @lru_cache(maxsize=None)
@@ -516,9 +518,9 @@ def _small_rows(columns, decimals, negative_zero: bool) -> bytes:
             formats.append("%d" + ("." + "0" * places if places else ""))
         else:
             values = column.astype(np.float64, copy=False).tolist()
-            if not negative_zero:  # a sign on a value that rounds to zero must go
-                limit = -0.5 * 10.0**-places
-                cell_by_cell |= any(v <= 0.0 and v >= limit * 2 for v in values)
+            if not negative_zero:  # printf keeps the sign of a value rounding to zero: not wanted
+                smallest = -(10.0**-places)
+                cell_by_cell |= any(smallest <= v <= 0.0 for v in values)
             lists.append(values)
             formats.append(f"%.{places}f")
     if cell_by_cell:
