@@ -34,6 +34,10 @@ makes every row the same width is removed at the end by one ``bytes.translate`` 
 large for int64 after scaling (|v|·10^d ≥ 2^63) make that column fall back to Python's
 formatting for the chunk (correct, slow). Fewer than ``_SMALL_ROWS`` rows (a live recorder's
 blocks) are formatted by Python's printf directly: the same text, without numpy's per-call cost.
+
+Speed (``benchmarks/bench_csv.py``, 900k rows × 15 columns, one core): ~1.6 M rows/s, against
+~0.13 M for Python %-formatting and ~0.11 M for ``numpy.savetxt``. About a third of the time is
+the final ``translate`` (the NUL padding, ~250 ns a row); the rest is ~10–20 numpy passes a cell.
 """
 
 from __future__ import annotations
