@@ -141,14 +141,14 @@ class FrameStats:
         if self.first_frame_at is None:
             self.first_frame_at = now
 
-    def fps(self, over_s: float = 2.0) -> float:
-        if len(self.frame_times) < 2:
-            return 0.0
-        end = self.frame_times[-1]
-        recent = [t for t in self.frame_times if t >= end - over_s]
+    def fps(self, over_s: float = 2.0, now: float | None = None) -> float:
+        """3D frames drawn per second over the last ``over_s`` seconds up to now (0 when idle:
+        the view only redraws when something changed)."""
+        now = time.monotonic() if now is None else now
+        recent = [t for t in self.frame_times if t >= now - over_s]
         if len(recent) < 2:
             return 0.0
-        return (len(recent) - 1) / max(recent[-1] - recent[0], 1e-9)
+        return (len(recent) - 1) / max(now - recent[0], 1e-9)
 
 
 class MainWindow(QtWidgets.QMainWindow):
@@ -1177,7 +1177,8 @@ class MainWindow(QtWidgets.QMainWindow):
             self._pending_arrival = None
 
     def _update_status(self) -> None:
-        self.fps_label.setText(f"{self.stats.fps():.0f} fps")
+        fps = self.stats.fps()
+        self.fps_label.setText(f"{fps:.0f} fps" if fps > 0 else "3D idle")
         self._update_pipeline_label()
         if self.mode == "live" and self.live is not None:
             info = self.live.device.info
