@@ -1,10 +1,15 @@
 """The main window: toolbar, 3D view, plots, replay transport, status bar, settings.
 
 Data flow (never one Qt signal per sample): the device's reader thread fills a ring buffer; a
-display timer (~40 Hz) pulls what is new, runs the live pipeline on that block, appends to the
-plots' fixed-size buffers and moves the 3D scene. A loaded log is read and processed in a worker
-thread (progress bar, cancellable); the transport then moves one time cursor shared by the plots
-and the 3D view.
+display timer (~40 Hz) pulls what is new, runs the live pipeline on that block (under a
+millisecond for a frame's samples, so it stays on this thread), appends to the plots' fixed-size
+buffers, redraws a few plots in turn and moves the 3D scene. A loaded log is read and processed
+in a worker thread (progress bar, cancellable); the transport then moves one time cursor shared
+by the plots and the 3D view.
+
+Start-up: the window draws its first frame before the device is opened and before the fusion
+libraries are imported (:meth:`MainWindow._finish_start`); ``start_finished`` says when that
+is done. Speed figures and the cost of each part: ``benchmarks/bench_gui.py``.
 """
 
 from __future__ import annotations
