@@ -77,6 +77,45 @@ class LockedRecorder:
             self.recorder.close()
 
 
+class AttachWatcher:
+    """Listener: applies the device's profile on every attach and tracks the connection state.
+
+    Runs in the reader thread. On "connected" it loads the profile of the attached serial and
+    applies what the device can hold (``core.profiles.apply_to_device``); ``profile_header`` is
+    then what processing must still apply (the pipeline's profile, and the recording header).
+    A "disconnected" event marks the source as waiting for a replug; "reconnected" clears it
+    (the driver re-applies its host-side settings itself).
+    """
+
+    def __init__(self, device):
+        self.device = device
+        self.state = "connecting"  # connecting | connected | disconnected
+        self.profile_header: dict | None = None
+        self.profile_problems: list[str] = []
+        self.generation = 0  # bumps whenever profile_header changes, so the GUI can follow
+
+    def on_block(self, block) -> None:
+        pass
+
+    def on_event(self, event) -> None:
+        if event.kind == "connected":
+            self.state = "connected"
+            self._apply_profile()
+        elif event.kind == "disconnected":
+            self.state = "disconnected"
+        elif event.kind == "reconnected":
+            self.state = "connected"
+
+    def _apply_profile(self) -> None:
+        from core.profiles import apply_to_device, load_profile
+
+        profile = load_profile(self.device.info.serial or "unknown")
+        applied = apply_to_device(profile, self.device)
+        self.profile_problems = list(profile.problems)
+        self.profile_header = profile.as_header(applied)
+        self.generation += 1
+
+
 class LiveSource:
     """Open ``url``, start reading; :meth:`pull` returns the samples new since the last call."""
 
@@ -88,6 +127,8 @@ class LiveSource:
         self.reader = ReaderThread(self.device)
         self.reader.add_listener(self.ring)
         self.reader.add_listener(self.arrivals)
+        self.attach = AttachWatcher(self.device)
+        self.reader.add_listener(self.attach)
         self._cursor = 0
         self._recording: LockedRecorder | None = None
         self._rate_mark = (time.monotonic(), 0)
@@ -111,6 +152,11 @@ class LiveSource:
         return self.achieved_rate_hz
 
     @property
+    def disconnected(self) -> bool:
+        """True while the device is unplugged (the driver waits for it to come back)."""
+        return self.attach.state == "disconnected"
+
+    @property
     def nominal_rate_hz(self) -> float:
         return 1000.0 / max(self.device.info.data_interval_ms or self.device.info.sample_interval_ms, 1e-3)
 
@@ -129,7 +175,8 @@ class LiveSource:
 
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
-        recorder = Recorder(path, log_header(self.device.info.header(), extra_header))
+        extra = {"profile": self.attach.profile_header, **(extra_header or {})}
+        recorder = Recorder(path, log_header(self.device.info.header(), extra))
         self._recording = LockedRecorder(recorder)
         self.reader.add_listener(self._recording)
         return path

@@ -174,6 +174,8 @@ class MainWindow(QtWidgets.QMainWindow):
         self.resize(1500, 900)
 
         self.live: LiveSource | None = None
+        self._showing_disconnect = False
+        self._profile_generation = 0  # which of the live source's attach profiles the pipeline uses
         self.pipeline = None
         self.loaded: LoadedLog | None = None
         self.mode = "idle"  # idle | live | replay
@@ -574,6 +576,8 @@ class MainWindow(QtWidgets.QMainWindow):
             return False
         self.live = source
         self.mode = "live"
+        self._showing_disconnect = False
+        self._profile_generation = 0
         self.pipeline = self._new_live_pipeline()
         self._make_buffers(1000.0 / max(source.device.info.sample_interval_ms, 1.0))
         self._position_origin_enu = np.zeros(3)
@@ -606,7 +610,8 @@ class MainWindow(QtWidgets.QMainWindow):
     def _new_live_pipeline(self):
         self._unreleased = None
         try:
-            return backend.make_live_pipeline(self.settings.engine, self.settings.zupt)
+            profile = self.live.attach.profile_header if self.live is not None else None
+            return backend.make_live_pipeline(self.settings.engine, self.settings.zupt, profile)
         except Exception as exc:
             self.banner.show_message(f"Engine {self.settings.engine!r} cannot run live: {exc}; "
                                      "showing tilt and heading only", "warning")
@@ -1194,6 +1199,7 @@ class MainWindow(QtWidgets.QMainWindow):
             self.counters_label.setText(f"lost {counters.lost_samples} · late {counters.late_packets}"
                                         f" · bad {counters.bad_packets}")
             self._update_record_label()
+            self._follow_attach(self.live)
             reader = self.live.reader
             if reader.error is not None:
                 self.banner.show_message(f"Device stopped: {reader.error}", "error")
@@ -1215,6 +1221,26 @@ class MainWindow(QtWidgets.QMainWindow):
             self.device_label.setText("no device")
             self.rate_label.setText("")
             self.counters_label.setText("")
+
+    def _follow_attach(self, live) -> None:
+        """Show an unplugged device and rebuild the live pipeline once the profile is known."""
+        if live.disconnected:
+            if not self._showing_disconnect:
+                self._showing_disconnect = True
+                recording = " Recording continues when it comes back." if live.recorder is not None else ""
+                self.banner.show_message(f"{live.device.info.name} disconnected — waiting for it to be "
+                                         f"plugged in again.{recording}", "warning")
+            self.device_label.setText(f"{live.device.info.name} · serial {live.device.info.serial or '?'}"
+                                      " · disconnected")
+        elif self._showing_disconnect:
+            self._showing_disconnect = False
+            self.banner.hide()
+            self.statusBar().showMessage("Device reconnected; settings re-applied.", 5000)
+        if live.attach.generation != self._profile_generation:
+            self._profile_generation = live.attach.generation
+            for problem in live.attach.profile_problems:
+                self.banner.show_message(problem, "warning")
+            self.pipeline = self._new_live_pipeline()
 
     def banner_text(self) -> str:
         """The message currently shown above the 3D view ('' when none) — for users and tests."""

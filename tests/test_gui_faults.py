@@ -1,0 +1,69 @@
+"""The window through a yanked USB cable (fake 1056 behind the real driver) and an attach profile."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+pytestmark = pytest.mark.gui
+
+pytest.importorskip("pyqtgraph.opengl")
+
+from app.gui.main_window import MainWindow  # noqa: E402
+from app.settings import load_settings  # noqa: E402
+from core.logs import open_log  # noqa: E402
+
+
+@pytest.fixture
+def window(qtbot, qt_warnings):
+    win = MainWindow(load_settings(), device_url="sim://?scenario=rest&usb=1&realtime=1&seed=5")
+    qtbot.addWidget(win)
+    win.resize(1200, 800)
+    win.show()
+    qtbot.waitExposed(win)
+    qtbot.waitUntil(lambda: win.started_up, timeout=20000)
+    qtbot.waitUntil(lambda: win.live is not None and win.live.ring.total_samples > 100, timeout=20000)
+    yield win
+    win.close()
+
+
+def test_unplug_mid_recording_shows_disconnected_keeps_running_and_resumes(window, qtbot, tmp_path):
+    fake = window.live.device.fake
+    path = window.record_to(tmp_path / "yanked.csv")
+    qtbot.waitUntil(lambda: window.live.recorder.samples_written >= 250, timeout=20000)
+    fake.unplug()
+    qtbot.waitUntil(lambda: "disconnected" in window.banner_text(), timeout=10000)
+    assert "disconnected" in window.device_label.text()
+    assert window.live is not None and window.record_action.isChecked()  # still connected, still recording
+    before = window.live.ring.total_samples
+    qtbot.wait(300)  # the window keeps drawing and answering while the cable is out
+    assert window.isVisible()
+    fake.replug(counter_start_ms=0)
+    qtbot.waitUntil(lambda: "disconnected" not in window.banner_text(), timeout=10000)
+    qtbot.waitUntil(lambda: window.live.ring.total_samples > before + 250, timeout=20000)
+    recorder = window.stop_recording()
+    assert recorder.error is None
+    log = open_log(path).read_all()
+    assert np.all(np.diff(log.time_s) > 0), "the recording's timeline went backwards across the replug"
+    assert len(log) == recorder.samples_written
+
+
+def test_the_profile_is_applied_on_attach_and_reaches_the_recording(qtbot, qt_warnings, tmp_path):
+    from core.profiles import load_profile, save_profile
+
+    profile = load_profile("SIM-1056")
+    profile.set_gyro({"offsets_dps": [0.5, 0.0, 0.0]})
+    save_profile(profile)
+    win = MainWindow(load_settings(), device_url="sim://?scenario=rest&realtime=1&seed=5")
+    qtbot.addWidget(win)
+    win.show()
+    qtbot.waitUntil(lambda: win.live is not None and win.live.attach.profile_header is not None, timeout=20000)
+    header = win.live.attach.profile_header
+    # the simulator cannot hold offsets: the live pipeline and the log header carry them instead
+    assert header["gyro_offsets_dps"] == [0.5, 0.0, 0.0] and header["applied_on_device"] == []
+    qtbot.waitUntil(lambda: win._profile_generation == win.live.attach.generation, timeout=5000)
+    path = win.record_to(tmp_path / "profiled.csv")
+    qtbot.waitUntil(lambda: win.live.recorder.samples_written >= 50, timeout=20000)
+    win.stop_recording()
+    assert open_log(path).header["profile"]["gyro_offsets_dps"] == [0.5, 0.0, 0.0]
+    win.close()
