@@ -39,6 +39,7 @@ class Settings:
     last_device: str = ""  # device URL used last time
     recent_files: list = field(default_factory=list)  # most recent first, absolute paths
     record_dir: str = ""  # folder new recordings go to (empty: the home folder)
+    new_file_after_replug: bool = False  # a replugged device continues the recording (False) or starts name-2.csv
     playback_speed: float = 1.0  # replay speed factor; 0 means as fast as possible
     loop_playback: bool = False
     shown_first_run_hint: bool = False

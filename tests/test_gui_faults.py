@@ -27,7 +27,11 @@ def window(qtbot, qt_warnings):
     win.close()
 
 
-def test_unplug_mid_recording_shows_disconnected_keeps_running_and_resumes(window, qtbot, tmp_path):
+@pytest.mark.parametrize("new_file", [False, True])
+def test_unplug_mid_recording_shows_disconnected_keeps_running_and_resumes(window, qtbot, tmp_path, new_file):
+    if window.split_on_replug_action.isChecked() != new_file:
+        window.split_on_replug_action.trigger()  # File → New file after a replug
+    assert window.settings.new_file_after_replug == new_file
     fake = window.live.device.fake
     path = window.record_to(tmp_path / "yanked.csv")
     qtbot.waitUntil(lambda: window.live.recorder.samples_written >= 250, timeout=20000)
@@ -43,9 +47,10 @@ def test_unplug_mid_recording_shows_disconnected_keeps_running_and_resumes(windo
     qtbot.waitUntil(lambda: window.live.ring.total_samples > before + 250, timeout=20000)
     recorder = window.stop_recording()
     assert recorder.error is None
-    log = open_log(path).read_all()
-    assert np.all(np.diff(log.time_s) > 0), "the recording's timeline went backwards across the replug"
-    assert len(log) == recorder.samples_written
+    assert recorder.paths == ([path, tmp_path / "yanked-2.csv"] if new_file else [path])
+    times = np.concatenate([open_log(p).read_all().time_s for p in recorder.paths])
+    assert np.all(np.diff(times) > 0), "the recording's timeline went backwards across the replug"
+    assert len(times) == recorder.samples_written
 
 
 def test_the_profile_is_applied_on_attach_and_reaches_the_recording(qtbot, qt_warnings, tmp_path):

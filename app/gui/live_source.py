@@ -169,14 +169,16 @@ class LiveSource:
         """Record into ``folder`` under an automatic name (see :func:`automatic_recording_path`)."""
         return self.record_to(automatic_recording_path(folder), extra_header)
 
-    def record_to(self, path, extra_header: dict | None = None) -> Path:
-        """Start writing the stream to ``path`` (CSV v1; ``.csv.gz`` compresses)."""
+    def record_to(self, path, extra_header: dict | None = None, new_file_on_reconnect: bool = False) -> Path:
+        """Start writing the stream to ``path`` (CSV v1; ``.csv.gz`` compresses); after a replug
+        continue in the same file or, with ``new_file_on_reconnect``, in ``name-2.csv``…"""
         from core.recorder import Recorder, log_header
 
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         extra = {"profile": self.attach.profile_header, **(extra_header or {})}
-        recorder = Recorder(path, log_header(self.device.info.header(), extra))
+        recorder = Recorder(path, log_header(self.device.info.header(), extra),
+                            new_file_on_reconnect=new_file_on_reconnect)
         self._recording = LockedRecorder(recorder)
         self.reader.add_listener(self._recording)
         return path

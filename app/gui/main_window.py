@@ -418,6 +418,12 @@ class MainWindow(QtWidgets.QMainWindow):
         file_menu.addAction(self.record_action)
         choose_folder = self._action("Recording folder…", self.choose_record_folder)
         file_menu.addAction(choose_folder)
+        self.split_on_replug_action = self._action(
+            "New file after a replug", self._set_split_on_replug, checkable=True,
+            tip="When the 1056 is unplugged and plugged in again while recording, continue in a new "
+                "numbered file instead of the same one (the timeline stays monotonic either way)")
+        self.split_on_replug_action.setChecked(self.settings.new_file_after_replug)
+        file_menu.addAction(self.split_on_replug_action)
         file_menu.addSeparator()
         for action in (self.export_csv_action, self.export_3d_action, self.export_plots_action):
             file_menu.addAction(action)
@@ -713,6 +719,9 @@ class MainWindow(QtWidgets.QMainWindow):
     def record_folder(self) -> Path:
         return Path(self.settings.record_dir).expanduser() if self.settings.record_dir else Path.home() / "imuscope-logs"
 
+    def _set_split_on_replug(self, checked: bool) -> None:
+        self.settings.new_file_after_replug = bool(checked)
+
     def choose_record_folder(self) -> None:
         folder = QtWidgets.QFileDialog.getExistingDirectory(self, "Folder for recordings", str(self.record_folder()))
         if folder:
@@ -750,7 +759,8 @@ class MainWindow(QtWidgets.QMainWindow):
         if not path.name.endswith((".csv", ".csv.gz")):
             path = path.with_name(path.name + ".csv")
         try:
-            path = self.live.record_to(path, {"app_engine": self.settings.engine, "app_zupt": self.settings.zupt})
+            path = self.live.record_to(path, {"app_engine": self.settings.engine, "app_zupt": self.settings.zupt},
+                                       new_file_on_reconnect=self.settings.new_file_after_replug)
         except (OSError, ImuscopeError) as exc:
             self.record_action.setChecked(False)
             self.banner.show_message(f"Cannot start recording: {exc}", "error")
