@@ -409,6 +409,17 @@ class MainWindow(QtWidgets.QMainWindow):
         bar.addWidget(calibrate)
         self.main_toolbar = bar
 
+    def _seconds_menu(self, parent_menu, title: str, choices_s, current_s: float, choose) -> None:
+        """A submenu of exclusive "N s" choices, the current one checked; ``choose(seconds)`` on pick."""
+        menu = parent_menu.addMenu(title)
+        group = QtGui.QActionGroup(self)
+        for seconds in choices_s:
+            action = menu.addAction(f"{seconds:g} s")
+            action.setCheckable(True)
+            action.setChecked(abs(seconds - current_s) < 1e-9)
+            action.triggered.connect(lambda checked=False, s=seconds: choose(s))
+            group.addAction(action)
+
     def _build_menus(self) -> None:
         file_menu = self.menuBar().addMenu("&File")
         file_menu.addAction(self.open_action)
@@ -437,22 +448,10 @@ class MainWindow(QtWidgets.QMainWindow):
         view_menu.addAction(self.plots_dock.toggleViewAction())
         view_menu.addAction(self.transport_dock.toggleViewAction())
         view_menu.addAction(self.main_toolbar.toggleViewAction())
-        window_menu = view_menu.addMenu("Plot window")
-        group = QtGui.QActionGroup(self)
-        for seconds in WINDOW_LENGTHS_S:
-            action = window_menu.addAction(f"{seconds:g} s")
-            action.setCheckable(True)
-            action.setChecked(abs(seconds - self.settings.plot_window_s) < 1e-9)
-            action.triggered.connect(lambda checked=False, s=seconds: self.set_plot_window(s))
-            group.addAction(action)
-        trail_menu = view_menu.addMenu("Trajectory tail")
-        group = QtGui.QActionGroup(self)
-        for seconds in TRAIL_LENGTHS_S:
-            action = trail_menu.addAction(f"{seconds:g} s")
-            action.setCheckable(True)
-            action.setChecked(abs(seconds - self.settings.trail_s) < 1e-9)
-            action.triggered.connect(lambda checked=False, s=seconds: self.set_trail_length(s))
-            group.addAction(action)
+        self._seconds_menu(view_menu, "Plot window", WINDOW_LENGTHS_S, self.settings.plot_window_s,
+                           self.set_plot_window)
+        self._seconds_menu(view_menu, "Trajectory tail", TRAIL_LENGTHS_S, self.settings.trail_s,
+                           self.set_trail_length)
 
         replay_menu = self.menuBar().addMenu("&Replay")
         for action in (self.play_action, self.step_back_action, self.step_forward_action):
