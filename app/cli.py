@@ -53,6 +53,10 @@ def _build_parser() -> argparse.ArgumentParser:
     process.add_argument("--engine", default=None, help="orientation engine (see `imuscope engines`)")
     process.add_argument("--no-zupt", action="store_true", help="plain integration, no zero-velocity updates")
     process.add_argument("--offline", action="store_true", help="non-causal smoothing over the whole log")
+    process.add_argument("--profile", metavar="FILE", default=None,
+                         help="device profile or calibration JSON to apply (over what the log header says)")
+    process.add_argument("--zupt-preset", choices=("hand", "foot"), default=None,
+                         help="stationary-detector thresholds: hand-held (default) or foot-mounted")
     process.add_argument("--json", action="store_true", help="print a JSON summary")
 
     engines = commands.add_parser("engines", help="list the orientation engines --engine accepts")

@@ -197,3 +197,36 @@ def test_results_csv_numbers_round_trip(tmp_path):
     assert body[5, col] == ""  # NaN → empty cell, as in the log format
     np.testing.assert_allclose(body[6:, col].astype(float), bias[6:, 0], atol=5e-6)
     assert not any(cell.startswith("-0.000000") and float(cell) == 0 for cell in body[:, 5])
+
+
+def test_x_io_walk_closes_its_loop_better_than_x_ios_own_tracker(tmp_path, capsys):
+    """The benchmark's claim as a regression test: x-io's tracker ends 82 mm from the start."""
+    walk = need("xio-gait/short_walk.csv")
+    out = tmp_path / "walk.csv"
+    assert main(["process", str(walk), "--out", str(out), "--engine", "fusion", "--offline",
+                 "--zupt-preset", "foot", "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    loop_error_m = float(np.linalg.norm(summary["final_position_m"]))
+    assert loop_error_m < 0.082, f"loop closes to {loop_error_m * 1000:.0f} mm"
+    # without zero-velocity updates the same walk drifts off by metres
+    assert main(["process", str(walk), "--out", str(out), "--engine", "fusion", "--no-zupt", "--json"]) == 0
+    assert np.linalg.norm(json.loads(capsys.readouterr().out)["final_position_m"]) > 5.0
+
+
+def test_profile_option_applies_a_calibration_file_and_refuses_a_bad_one(csv_v1_log, tmp_path, capsys):
+    csv_v1_log = csv_v1_log[0]
+    out = tmp_path / "res.csv"
+    cal = tmp_path / "gyro.json"
+    cal.write_text(json.dumps({"accepted": True, "offsets_dps": [0.0, 0.0, 3.0]}))
+    assert main(["process", str(csv_v1_log), "--out", str(out), "--engine", "seed", "--profile", str(cal)]) == 0
+    plain = tmp_path / "plain.csv"
+    assert main(["process", str(csv_v1_log), "--out", str(plain), "--engine", "seed"]) == 0
+    with_cal, without = read_results(out)[1][:, 1:5].astype(float), read_results(plain)[1][:, 1:5].astype(float)
+    from core.frames import quat_angle_deg
+
+    assert np.max(quat_angle_deg(with_cal, without)) > 1.0  # 3 °/s removed makes a visible difference
+    broken = tmp_path / "broken.json"
+    broken.write_text('{"offsets_dps": [0, 0, NaN]}')
+    capsys.readouterr()
+    assert main(["process", str(csv_v1_log), "--out", str(out), "--profile", str(broken)]) == 2
+    assert "broken.json" in capsys.readouterr().err

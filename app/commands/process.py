@@ -65,7 +65,18 @@ def run(args) -> int:
     if not (block.has_sensor("gyro") and block.has_sensor("acc")):
         print(f"imuscope process: {args.input}: needs gyroscope and accelerometer columns", file=sys.stderr)
         return 2
-    profile = profile_from_header(getattr(reader, "header", {}) or {})
+    profile = profile_from_header(getattr(reader, "header", {}) or {}) or {}
+    if getattr(args, "profile", None):
+        from core.jsonio import load_json_file
+
+        try:
+            profile["profile"] = load_json_file(args.profile)
+        except LogFormatError as exc:
+            print(f"imuscope process: {exc}", file=sys.stderr)
+            return 2
+    if getattr(args, "zupt_preset", None):
+        profile["zupt"] = {**profile.get("zupt", {}), "preset": args.zupt_preset}
+    profile = profile or None
     name = args.engine or ("default-offline" if args.offline else "default")
     engine = get_engine(name, profile=profile, offline=args.offline)
     results = process_block(block, engine=engine, offline=args.offline, zupt=not args.no_zupt, profile=profile)
