@@ -64,11 +64,15 @@ def test_the_profile_is_applied_on_attach_and_reaches_the_recording(qtbot, qt_wa
     win.show()
     qtbot.waitUntil(lambda: win.live is not None and win.live.attach.profile_header is not None, timeout=20000)
     header = win.live.attach.profile_header
-    # the simulator cannot hold offsets: the live pipeline and the log header carry them instead
-    assert header["gyro_offsets_dps"] == [0.5, 0.0, 0.0] and header["applied_on_device"] == []
+    # the simulator takes offsets host-side like a 1056: applied on attach, not again by processing
+    assert header["applied_on_device"] == ["gyro offsets"] and "gyro_offsets_dps" not in header
     qtbot.waitUntil(lambda: win._profile_generation == win.live.attach.generation, timeout=5000)
     path = win.record_to(tmp_path / "profiled.csv")
     qtbot.waitUntil(lambda: win.live.recorder.samples_written >= 50, timeout=20000)
     win.stop_recording()
-    assert open_log(path).header["profile"]["gyro_offsets_dps"] == [0.5, 0.0, 0.0]
+    log = open_log(path)
+    assert log.header["profile"]["applied_on_device"] == ["gyro offsets"]
+    assert log.header["calibration"]["host"]["gyro_offsets_dps"] == [0.5, 0.0, 0.0]
+    truth_bias_x = win.live.device.simulator.errors.gyro_bias_dps[0]
+    assert np.mean(log.read_all().gyro_dps[:, 0]) == pytest.approx(truth_bias_x - 0.5, abs=0.05)
     win.close()

@@ -121,14 +121,16 @@ def test_the_device_profile_is_applied_on_attach_and_written_in_the_header(tmp_p
                          cwd=ROOT, capture_output=True, text=True, timeout=120,
                          env={**os.environ, "IMUSCOPE_CONFIG_DIR": str(config_dir)})
     assert run.returncode == 0, run.stderr
-    header = open_log(out).header["profile"]
+    log = open_log(out)
+    header = log.header["profile"]
     assert header["serial"] == "SIM-1056"
-    if usb:
-        # the driver corrects on the host: the log says so and carries no second correction
-        assert header["applied_on_device"] == ["compass correction", "gyro offsets"]
-        assert "compass" not in header and "gyro_offsets_dps" not in header
-    else:
-        # the simulator cannot: processing applies the profile from the header
-        assert header["applied_on_device"] == []
-        assert header["compass"]["offset_gauss"] == [0.05, -0.02, 0.08]
-        assert header["gyro_offsets_dps"] == [0.05, -0.05, 0.05]
+    # the device (the driver, or the simulator like it) corrects on the host: the log says so and
+    # carries no second correction for processing to apply
+    assert header["applied_on_device"] == ["compass correction", "gyro offsets"]
+    assert "compass" not in header and "gyro_offsets_dps" not in header
+    assert log.header["calibration"]["host"]["gyro_offsets_dps"] == [0.05, -0.05, 0.05]
+    # and the samples are corrected: the simulated bias minus the profile's offsets remains
+    from core.simulator import Simulator
+
+    bias = Simulator("rest", seed=0).errors.gyro_bias_dps
+    np.testing.assert_allclose(log.read_all().gyro_dps.mean(axis=0), bias - [0.05, -0.05, 0.05], atol=0.02)

@@ -45,8 +45,12 @@ def run(args) -> int:
         print(f"imuscope record: {problem}", file=sys.stderr)
     simulated_fast = device.info.kind == "sim" and not args.realtime
     # the simulator knows its ground truth: keep it in the log for scoring
+    # settings take effect with the next read: read once so the header shows the calibration in force
+    first = device.read(0.5)
     header = log_header(device.info.header(), {"profile": profile.as_header(applied)})
     recorder = Recorder(args.out, header, truth=device.info.kind == "sim")
+    if first is not None:
+        recorder.on_block(first)
     # A fast simulator ends by itself after --seconds of device time; a live device runs for wall time.
     reader = run_for(device, None if simulated_fast else args.seconds, [recorder])
     recorder.close()

@@ -6,7 +6,9 @@ default on for the app, off for recording), duration_s (end of stream; default e
 the packet encoder → fake USB backend → the real driver).
 
 Timestamps go through the same 16-bit counter timeline as the real device, so a long run
-exercises the wrap.
+exercises the wrap. Gyro zeroing, gyro offsets and the compass correction are applied host-side
+by the same code as the USB driver's, so the simulator takes a profile, a "Zero gyro" and a
+calibration wizard's result exactly like an attached 1056.
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ import numpy as np
 
 from core.devices.base import Device
 from core.devices.registry import query_flag
+from core.devices.usb.host_corrections import HostCorrections
 from core.samples import SampleBlock
 from core.simulator import SCENARIOS, ErrorModel, Simulator
 from core.timebase import CounterTimeline, wrap_counter_ms
@@ -67,8 +70,35 @@ class SimDevice(Device):
         self.info.firmware = "sim"
         self.info.sample_interval_ms = simulator.sample_interval_ms
         self.info.data_interval_ms = simulator.sample_interval_ms
-        self.info.calibration = {"simulator": {"scenario": simulator.scenario, "seed": simulator.seed,
-                                               "errors": simulator.errors.as_dict()}}
+        self._simulation = {"scenario": simulator.scenario, "seed": simulator.seed,
+                            "errors": simulator.errors.as_dict()}
+        self.corrections = HostCorrections(on_zero_finished=self._zero_finished,
+                                           on_setting=lambda kind, value: self._update_calibration_info())
+        self._update_calibration_info()
+
+    # --- host-side settings, as on the 1056 ----------------------------------------------------
+    def zero_gyro(self) -> None:
+        self.corrections.request_zero_gyro()
+
+    def set_gyro_offsets(self, offsets_dps) -> None:
+        self.corrections.request_gyro_offsets(offsets_dps)
+
+    def set_compass_correction(self, params) -> None:
+        self.corrections.request_compass_correction(params)
+
+    @property
+    def gyro_zero_status(self) -> tuple[str, str]:
+        """('idle' | 'zeroing' | 'done' | 'refused', reason)."""
+        return self.corrections.zeroer.status, self.corrections.zeroer.reason
+
+    def _zero_finished(self, accepted: bool, message: str) -> None:
+        self._update_calibration_info()
+        if not accepted:
+            self.emit("error", message, self._timeline.now_s)
+
+    def _update_calibration_info(self) -> None:
+        # "host": already in the samples (processing does not apply it again); "simulator": truth
+        self.info.calibration = {"host": self.corrections.as_dict(), "simulator": self._simulation}
 
     def _open(self) -> None:
         self._start_wall = time.monotonic()
@@ -100,13 +130,14 @@ class SimDevice(Device):
                 return None
             if wait > 0:
                 time.sleep(wait)
+        self.corrections.apply_pending()
         block = self._take(k0, k1)
         self._next_sample = k1
         # The device clock is the 16-bit counter: rebuild the times from it, as the driver does.
         block.time_s = self._first_time + self._timeline.advance_many(wrap_counter_ms(block.time_s))
         self.counters.packets += int(np.ceil(len(block) / 2))
         self.counters.compass_dropouts += int(np.count_nonzero(~block.mag_valid))
-        return block
+        return self.corrections.apply(block)
 
     @property
     def _last_sample(self) -> int:

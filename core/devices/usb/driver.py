@@ -20,7 +20,6 @@ from __future__ import annotations
 import errno
 import threading
 import time
-from collections import deque
 
 import numpy as np
 import usb.core
@@ -156,15 +155,13 @@ class Phidget1056Device(Device):
         self.averager = DataIntervalAverager(interval_ms)
         self.info.data_interval_ms = float(self.averager.interval_ms)
         self.info.sample_interval_ms = 4.0
-        self.corrections = HostCorrections(on_zero_finished=self._zero_finished)
+        self.corrections = HostCorrections(on_zero_finished=self._zero_finished, on_setting=self._setting_applied)
         self.decoder: StreamDecoder | None = None
         self.version: int | None = None
         self.report_lengths = hid.ReportLengths(INPUT_REPORT_BYTES, DEFAULT_OUTPUT_REPORT_BYTES)
         self.capture: RawCaptureWriter | None = None
         self._dev = None
         self._io_lock = threading.RLock()
-        self._settings_lock = threading.Lock()
-        self._settings: deque = deque()  # applied at the start of the next read (exact replays)
         self._short_reads_in_a_row = 0
         self._last_replug_attempt = 0.0
         self._replug_problem_reported = False
@@ -302,53 +299,36 @@ class Phidget1056Device(Device):
 
     def zero_gyro(self) -> None:
         """Start host-side zeroing: the next 2 s of rate become the offsets (refused if it moved)."""
-        with self._settings_lock:
-            self._settings.append(("zero_gyro", None))
+        self.corrections.request_zero_gyro()
 
     def set_gyro_offsets(self, offsets_dps) -> None:
         """Replace the gyro offsets (°/s, 3; subtracted from the readings), e.g. from a profile."""
-        offsets = [float(v) for v in np.asarray(offsets_dps, dtype=float).reshape(3)]
-        with self._settings_lock:
-            self._settings.append(("gyro_offsets", offsets))
+        self.corrections.request_gyro_offsets(offsets_dps)
 
     def set_compass_correction(self, params) -> None:
         """The 13 Phidget numbers (dict or sequence, or a CompassCorrection), None to reset.
 
         Validated now (CalibrationError with the reason); applied from the next read on.
         """
-        if params is None:
-            correction = CompassCorrection.identity()
-        elif isinstance(params, CompassCorrection):
-            params.validate()
-            correction = params
-        else:
-            correction = CompassCorrection.from_phidget13(params)
-        with self._settings_lock:
-            self._settings.append(("compass_correction", correction))
+        self.corrections.request_compass_correction(params)
 
     @property
     def gyro_zero_status(self) -> tuple[str, str]:
         """('idle' | 'zeroing' | 'done' | 'refused', reason)."""
         return self.corrections.zeroer.status, self.corrections.zeroer.reason
 
-    def _apply_settings(self) -> None:
-        with self._settings_lock:
-            pending, self._settings = list(self._settings), deque()
-        for kind, value in pending:
+    def _setting_applied(self, kind: str, value) -> None:
+        """A host-side setting took effect: note it in the capture and in the device info."""
+        if self.capture is not None:
             host = time.monotonic()
             if kind == "zero_gyro":
-                if self.corrections.zeroer.start() and self.capture is not None:
-                    self.capture.event(host, "zero_gyro")
+                self.capture.event(host, "zero_gyro")
             elif kind == "gyro_offsets":
-                self.corrections.zeroer.set_offsets(value)
-                if self.capture is not None:
-                    self.capture.event(host, "gyro_offsets", offsets_dps=value)
-            elif kind == "compass_correction":
-                self.corrections.compass = value
-                if self.capture is not None:
-                    self.capture.event(host, "compass_correction",
-                                       phidget13=None if value.is_identity else value.as_phidget13())
-            self._update_calibration_info()
+                self.capture.event(host, "gyro_offsets", offsets_dps=value)
+            else:
+                self.capture.event(host, "compass_correction",
+                                   phidget13=None if value.is_identity else value.as_phidget13())
+        self._update_calibration_info()
 
     def _zero_finished(self, accepted: bool, message: str) -> None:
         self._update_calibration_info()
@@ -364,7 +344,7 @@ class Phidget1056Device(Device):
     # --- streaming ---------------------------------------------------------------------------
     def _read(self, timeout_s: float) -> SampleBlock | None:
         with self._io_lock:
-            self._apply_settings()
+            self.corrections.apply_pending()
             if self._dev is None:
                 self._try_replug(timeout_s)
                 if self._dev is None:

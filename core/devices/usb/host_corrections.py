@@ -7,17 +7,74 @@ capture's settings records reproduce the live output exactly.
 
 from __future__ import annotations
 
+import threading
+from collections import deque
+
+import numpy as np
+
 from core.devices.usb.compass_correction import CompassCorrection
 from core.devices.usb.zero_gyro import GyroZeroer
 from core.samples import SampleBlock
 
 
 class HostCorrections:
-    """gyro − offsets (zero while zeroing), then the compass correction on valid compass samples."""
+    """gyro − offsets (zero while zeroing), then the compass correction on valid compass samples.
 
-    def __init__(self, on_zero_finished=None):
+    Settings are *requested* from any thread (the GUI) and take effect at the start of the next
+    read on the device's own thread (:meth:`apply_pending`), so a raw capture records them in the
+    same place in the stream. ``on_setting(kind, value)`` is told of each one as it takes effect.
+    """
+
+    def __init__(self, on_zero_finished=None, on_setting=None):
         self.zeroer = GyroZeroer(on_finished=on_zero_finished)
         self.compass = CompassCorrection.identity()
+        self.on_setting = on_setting
+        self._pending: deque = deque()
+        self._lock = threading.Lock()
+
+    # --- requests (any thread) ------------------------------------------------------------
+    def request_zero_gyro(self) -> None:
+        """Start host-side zeroing with the next read: 2 s of rate become the offsets."""
+        self._request("zero_gyro", None)
+
+    def request_gyro_offsets(self, offsets_dps) -> None:
+        """Replace the gyro offsets (°/s, 3; subtracted from the readings), e.g. from a profile."""
+        self._request("gyro_offsets", [float(v) for v in np.asarray(offsets_dps, dtype=float).reshape(3)])
+
+    def request_compass_correction(self, params) -> None:
+        """The 13 Phidget numbers (dict or sequence, or a CompassCorrection), None to reset.
+
+        Validated now (CalibrationError with the reason), applied from the next read on.
+        """
+        if params is None:
+            correction = CompassCorrection.identity()
+        elif isinstance(params, CompassCorrection):
+            params.validate()
+            correction = params
+        else:
+            correction = CompassCorrection.from_phidget13(params)
+        self._request("compass_correction", correction)
+
+    def _request(self, kind: str, value) -> None:
+        with self._lock:
+            self._pending.append((kind, value))
+
+    # --- the device's thread --------------------------------------------------------------
+    def apply_pending(self) -> None:
+        """Make the requested settings take effect, oldest first."""
+        with self._lock:
+            pending, self._pending = list(self._pending), deque()
+        for kind, value in pending:
+            if kind == "zero_gyro":
+                started = self.zeroer.start()
+            elif kind == "gyro_offsets":
+                self.zeroer.set_offsets(value)
+                started = True
+            else:
+                self.compass = value
+                started = True
+            if started and self.on_setting is not None:
+                self.on_setting(kind, value)
 
     def apply(self, block: SampleBlock | None) -> SampleBlock | None:
         if block is None or not len(block):
