@@ -440,3 +440,21 @@ def test_close_releases_the_device_and_is_idempotent():
     device.close()
     device.close()
     assert backend.opened_handles == 0 and not device.is_open
+
+
+def test_backend_order_system_libusb_then_the_packaged_copy(monkeypatch):
+    import core.devices.usb as usb_package
+
+    monkeypatch.delenv("IMUSCOPE_USB_BACKEND", raising=False)
+    system, packaged = object(), object()
+    monkeypatch.setattr(usb_package, "_system_libusb1", lambda: system)
+    monkeypatch.setattr(usb_package, "_packaged_libusb1", lambda: packaged)
+    assert usb_package.resolve_backend() is system
+    monkeypatch.setattr(usb_package, "_system_libusb1", lambda: None)  # a fresh machine: no libusb installed
+    assert usb_package.resolve_backend() is packaged
+
+    def broken():
+        raise OSError("libusb-1.0.so: cannot open shared object file")
+
+    monkeypatch.setattr(usb_package, "_system_libusb1", broken)
+    assert usb_package.resolve_backend() is packaged

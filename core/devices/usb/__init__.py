@@ -35,23 +35,35 @@ def _load_factory(spec: str):
 
 
 def resolve_backend(spec: str | None = None):
-    """The pyusb backend: ``spec`` (module:factory), else $IMUSCOPE_USB_BACKEND, else libusb-package's
-    libusb-1.0, else None (pyusb then looks for a system libusb itself)."""
+    """The pyusb backend: ``spec`` (module:factory), else $IMUSCOPE_USB_BACKEND, else the system's
+    libusb-1.0 when one is installed, else the copy libusb-package ships (so a fresh machine
+    needs no system libusb), else None (pyusb's own search)."""
     spec = spec or os.environ.get(BACKEND_ENV) or None
     if spec:
         backend = _load_factory(spec)()
         if backend is None:
             raise DeviceError(f"USB backend {spec!r} returned no backend")
         return backend
-    try:
-        import libusb_package
-
-        backend = libusb_package.get_libusb1_backend()
+    for find in (_system_libusb1, _packaged_libusb1):
+        try:
+            backend = find()
+        except Exception:  # noqa: BLE001 - a broken libusb must not stop the next one being tried
+            backend = None
         if backend is not None:
             return backend
-    except Exception:  # noqa: BLE001 - a broken optional package must not stop the system libusb
-        pass
     return None
+
+
+def _system_libusb1():
+    import usb.backend.libusb1
+
+    return usb.backend.libusb1.get_backend()
+
+
+def _packaged_libusb1():
+    import libusb_package
+
+    return libusb_package.get_libusb1_backend()
 
 
 def _flag(query: dict, key: str, default: bool) -> bool:
