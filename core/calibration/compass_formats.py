@@ -25,6 +25,7 @@ from core.calibration.compass_correction import CompassCorrection
 from core.devices.usb.compass_correction import PHIDGET13_NAMES
 from core.devices.usb.compass_correction import CompassCorrection as PhidgetCorrection
 from core.errors import CalibrationError, LogFormatError
+from core.jsonio import dumps, load_json_file
 
 # The vendor's 13-number form has one implementation, the driver's (it applies it on the host).
 PHIDGET13_KEYS = PHIDGET13_NAMES
@@ -114,23 +115,21 @@ def calibration_json(correction: CompassCorrection, metrics: dict | None = None,
 def save_calibration(path, data: dict) -> None:
     path = Path(path)
     tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
+    tmp.write_text(dumps(data, indent=2) + "\n", encoding="utf-8")
     tmp.replace(path)
 
 
 def load_calibration(path) -> CompassCorrection:
-    """Read a compass correction from our JSON, or any file holding phidget13 / fusion / magneto forms."""
-    path = Path(path)
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise LogFormatError(path, f"cannot read: {exc.strerror or exc}") from exc
-    except json.JSONDecodeError as exc:
-        raise LogFormatError(path, f"not JSON: {exc.msg}", line=exc.lineno) from exc
+    """Read a compass correction from our JSON, or any file holding phidget13 / fusion / magneto forms.
+
+    Parsed strictly (no NaN, no duplicated keys); anything unusable is a LogFormatError naming
+    the file and the problem.
+    """
+    data = load_json_file(path)
     try:
         return correction_from_any(data)
-    except CalibrationError as exc:
-        raise LogFormatError(path, str(exc)) from exc
+    except (CalibrationError, ValueError, TypeError, KeyError, IndexError) as exc:
+        raise LogFormatError(path, f"not a usable compass calibration: {exc}") from exc
 
 
 def correction_from_any(data) -> CompassCorrection:
