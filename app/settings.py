@@ -17,6 +17,8 @@ from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 
 from core.config import config_dir
+from core.errors import LogFormatError
+from core.jsonio import loads_strict
 
 SETTINGS_VERSION = 1
 SETTINGS_FILE = "settings.json"
@@ -84,10 +86,10 @@ def load_settings(path: Path | None = None) -> Settings:
     except OSError:
         return defaults
     try:
-        stored = json.loads(text)
+        stored = loads_strict(text, path)
         if not isinstance(stored, dict):
             raise ValueError("settings are not a JSON object")
-    except ValueError:
+    except (ValueError, LogFormatError):
         # Keep the broken file for the user to look at, start fresh.
         try:
             os.replace(path, path.with_name(path.name + ".bad"))

@@ -35,6 +35,13 @@ def test_no_code_runs_from_data(pattern, why):
     assert not offenders, f"{why}:\n" + "\n".join(offenders)
 
 
+def test_every_json_read_goes_through_the_strict_parser():
+    loose = [f"{path.relative_to(ROOT)}:{number}" for path in SOURCES if path.name != "jsonio.py"
+             for number, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1)
+             if re.search(r"\bjson\.loads?\(", line.split("#", 1)[0])]
+    assert not loose, "JSON read without core.jsonio (NaN and duplicated keys slip through): " + ", ".join(loose)
+
+
 @pytest.mark.parametrize("text,problem", [
     ('{"offset": NaN}', "NaN"),
     ('{"gain": Infinity}', "Infinity"),

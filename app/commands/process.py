@@ -21,6 +21,8 @@ import time
 
 import numpy as np
 
+from core.errors import LogFormatError
+from core.jsonio import loads_strict
 from core.results_csv import write_results_csv
 
 
@@ -31,8 +33,8 @@ def profile_from_header(header: dict):
         value = header.get(key)
         if isinstance(value, str):
             try:
-                value = json.loads(value)
-            except ValueError:
+                value = loads_strict(value)
+            except LogFormatError:
                 continue
         if isinstance(value, dict):
             found[key] = value

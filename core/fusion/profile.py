@@ -18,10 +18,11 @@ passed as it is.
 
 from __future__ import annotations
 
-import json
 
 import numpy as np
 
+from core.errors import LogFormatError
+from core.jsonio import loads_strict
 from core.samples import SampleBlock
 
 DEFAULT_COMPASS_LATENCY_MS = 12.0
@@ -33,8 +34,8 @@ def _as_dict(value) -> dict:
         return {}
     if isinstance(value, str):
         try:
-            value = json.loads(value)
-        except ValueError:
+            value = loads_strict(value)
+        except LogFormatError:
             return {}
     if hasattr(value, "to_dict"):
         value = value.to_dict()
