@@ -77,6 +77,16 @@ class WizardBase(QtWidgets.QDialog):
 
         return load_profile(self.serial)
 
+    def save_result(self, setter_name: str) -> bool:
+        """Store an accepted ``self.result`` in the profile with ``Profile.<setter_name>``."""
+        if self.result is None or not self.result.accepted:
+            return False
+        profile = self.load_profile()
+        getattr(profile, setter_name)(self.result.as_json())
+        path = self.save_profile(profile)
+        set_coloured(self.status, f"Saved to the profile of {self.serial} ({path}).", True)
+        return True
+
     def save_profile(self, profile) -> str:
         from core.profiles import save_profile
 

@@ -124,10 +124,4 @@ class LatencyWizard(WizardBase):
         self.save_button.setEnabled(True)
 
     def save(self) -> bool:
-        if self.result is None or not self.result.accepted:
-            return False
-        profile = self.load_profile()
-        profile.set_latency(self.result.as_json())
-        path = self.save_profile(profile)
-        set_coloured(self.status, f"Saved to the profile of {self.serial} ({path}).", True)
-        return True
+        return self.save_result("set_latency")
