@@ -8,6 +8,12 @@ World frame ENU throughout; see ``core.results.Results`` for the fields. ``proce
 ``offline=True`` uses the offline smoother (unless another engine is named) and the offline
 zero-velocity correction (retrospective de-drift of each motion segment); live processing only
 accepts causal engines.
+
+A silence in the samples longer than ``MAX_GAP_S`` (the cable pulled out and plugged back, a burst
+of lost packets) restarts the estimation in both: the attitude is found afresh from the sensors and
+the velocity starts from rest, while the position carries on from where it was. Integrating the
+last rate and acceleration across the silence instead would turn the gap into a wrong turn and a
+runaway velocity.
 """
 
 from __future__ import annotations
@@ -20,7 +26,15 @@ from core.fusion.profile import apply_profile, normalize_profile
 from core.integration import TrapezoidIntegrator, linear_acceleration_enu
 from core.results import Results
 from core.samples import SampleBlock
+from core.timebase import MAX_GAP_S
 from core.zupt import CausalZupt, StationaryDetector, ZuptParams, offline_zupt_velocity
+
+
+def stream_segments(time_s: np.ndarray, max_gap_s: float = MAX_GAP_S) -> list[slice]:
+    """The runs of samples without a silence longer than ``max_gap_s`` between neighbours."""
+    breaks = np.flatnonzero(np.diff(np.asarray(time_s, dtype=float)) > max_gap_s) + 1
+    edges = [0, *breaks.tolist(), len(time_s)]
+    return [slice(a, b) for a, b in zip(edges[:-1], edges[1:])]
 
 
 def _engine(engine, profile, offline: bool) -> Engine:
@@ -42,10 +56,23 @@ def process_block(block: SampleBlock, engine="default", offline: bool = False, z
     """Whole recording → Results (one row per input row). ``engine``: a name or an Engine."""
     profile_n = normalize_profile(profile)
     block = apply_profile(block, profile_n)
-    n = len(block)
-    if n == 0:
+    if len(block) == 0:
         return Results.empty()
     eng = _engine(engine, profile_n, offline)
+    fresh = eng.get_state()
+    parts, position_m = [], np.zeros(3)
+    for index, segment in enumerate(stream_segments(block.time_s)):
+        if index:
+            eng.set_state(fresh)  # after a silence: start over, as on a new attach
+        part = _process_segment(block.take(segment), eng, offline, zupt, profile_n)
+        part.pos_m += position_m
+        position_m = part.pos_m[-1].copy()
+        parts.append(part)
+    return parts[0] if len(parts) == 1 else Results.concat(parts)
+
+
+def _process_segment(block: SampleBlock, eng: Engine, offline: bool, zupt: bool, profile_n: dict) -> Results:
+    n = len(block)
     out = eng.process(block)
     interval = nominal_interval_s(block.time_s)
     inputs = InputState(interval).prepare(block, need_mag=False)
@@ -75,10 +102,17 @@ class LivePipeline:
             raise ValueError(f"engine {self.engine.name!r} needs the whole recording; use process_block(offline=True)")
         self.zupt = zupt
         self.params = ZuptParams.from_profile(self.profile)
+        self._fresh_engine_state = self.engine.get_state()
+        self._position = TrapezoidIntegrator()
+        self._last_time_s: float | None = None
+        self._start_over()
+
+    def _start_over(self) -> None:
+        """Forget the attitude and the velocity (a new stream, or one after a silence); keep the position."""
         self._inputs = InputState()
         self._detector = StationaryDetector(self.params)
         self._velocity = CausalZupt()
-        self._position = TrapezoidIntegrator()
+        self._position.last_value = np.zeros(3)  # the velocity the next step starts from
         self._pending = None  # dict of arrays: time_s, dt_s, acc_g, gyro_dps (samples not yet released)
 
     def _append_pending(self, inputs):
@@ -91,9 +125,22 @@ class LivePipeline:
     def process(self, block: SampleBlock) -> Results:
         if len(block) == 0:
             return Results.empty()
+        gap_before = self._last_time_s is not None and block.time_s[0] - self._last_time_s > MAX_GAP_S
+        self._last_time_s = float(block.time_s[-1])
+        parts = [self._process_run(block.take(segment), restart=index > 0 or gap_before)
+                 for index, segment in enumerate(stream_segments(block.time_s))]
+        return parts[0] if len(parts) == 1 else Results.concat(parts)
+
+    def _process_run(self, block: SampleBlock, restart: bool) -> Results:
+        released = []
+        if restart:
+            released.append(self.flush())  # what the engine still holds belongs before the silence
+            self.engine.set_state(self._fresh_engine_state)
+            self._start_over()
         block = apply_profile(block, self.profile)
         self._append_pending(self._inputs.prepare(block, need_mag=False))
-        return self._finish_rows(self.engine.update(block))
+        released.append(self._finish_rows(self.engine.update(block)))
+        return Results.concat(released)
 
     def flush(self) -> Results:
         return self._finish_rows(self.engine.finish())
@@ -122,13 +169,14 @@ class LivePipeline:
 
     def get_state(self) -> dict:
         pending = None if self._pending is None else {k: v.tolist() for k, v in self._pending.items()}
-        return {"engine": self.engine.get_state(), "inputs": self._inputs.to_dict(),
+        return {"engine": self.engine.get_state(), "inputs": self._inputs.to_dict(), "last_time_s": self._last_time_s,
                 "detector": self._detector.get_state(), "velocity": self._velocity.get_state(),
                 "position": self._position.get_state(), "pending": pending}
 
     def set_state(self, state: dict) -> None:
         self.engine.set_state(state["engine"])
         self._inputs = InputState.from_dict(state["inputs"])
+        self._last_time_s = state.get("last_time_s")
         self._detector.set_state(state["detector"])
         self._velocity.set_state(state["velocity"])
         self._position.set_state(state["position"])

@@ -11,6 +11,10 @@ import numpy as np
 
 COUNTER_MODULUS_MS = 1 << 16
 
+MAX_GAP_S = 0.25
+"""Longest silence between two samples (s) that processing bridges; a longer one (a replug, a lost
+burst of packets) restarts the estimation, and the live plots show it as a gap."""
+
 
 class CounterTimeline:
     """Accumulates 16-bit ms counter readings into seconds since the first reading."""

@@ -49,3 +49,19 @@ def test_sparse_data_is_left_alone():
     x, (y,) = peak_decimate(time_s, [values], 0.1)
     np.testing.assert_array_equal(x, time_s)
     np.testing.assert_array_equal(y, values)
+
+
+def test_a_silence_becomes_a_gap_in_the_plot_buffer():
+    from app.gui.buffers import RollingColumns
+
+    buffer = RollingColumns(100, ("acc_g_x",))
+    buffer.append({"time_s": np.array([0.0, 0.004, 0.008]), "acc_g_x": np.ones(3)}, break_gaps_s=0.25)
+    buffer.append({"time_s": np.array([2.0, 2.004]), "acc_g_x": np.full(2, 2.0)}, break_gaps_s=0.25)
+    values = buffer.column("acc_g_x")
+    assert np.isnan(values[3]) and buffer.time()[3] == pytest.approx(1.004)  # the break sits mid-silence
+    times, (decimated,) = peak_decimate(buffer.time(), [values], bin_s=0.1, max_points_per_bin=1)
+    assert np.isnan(decimated).any()  # and survives decimation to a pixel per 0.1 s
+    np.testing.assert_array_equal(values[[0, 1, 2, 4, 5]], [1, 1, 1, 2, 2])
+    assert np.all(np.diff(buffer.time()) > 0)
+    buffer.append({"time_s": np.array([2.008]), "acc_g_x": np.array([3.0])}, break_gaps_s=0.25)
+    assert buffer.count == 7  # no break without a silence

@@ -27,8 +27,12 @@ class RollingColumns:
         self._head = 0
         self.count = 0
 
-    def append(self, values: dict[str, np.ndarray]) -> None:
-        """Add N samples: ``values['time_s']`` (N,) and any of the columns (missing → NaN)."""
+    def append(self, values: dict[str, np.ndarray], break_gaps_s: float | None = None) -> None:
+        """Add N samples: ``values['time_s']`` (N,) and any of the columns (missing → NaN).
+
+        With ``break_gaps_s``, a silence longer than that (before or inside the new samples) gets a
+        row of NaN, so the plots show a gap instead of a straight line across it.
+        """
         time_s = np.asarray(values["time_s"], dtype=float)
         n = time_s.shape[0]
         if n == 0:
@@ -38,6 +42,15 @@ class RollingColumns:
             column = values.get(name)
             if column is not None:
                 block[:, i] = column
+        if break_gaps_s is not None:
+            previous = self._time[(self._head - 1) % self.capacity] if self.count else time_s[0]
+            before = np.concatenate([[previous], time_s[:-1]])
+            gaps = np.flatnonzero(time_s - before > break_gaps_s)
+            if gaps.size:
+                # mid-silence, so that even after peak decimation the break has a time bin of its own
+                time_s = np.insert(time_s, gaps, 0.5 * (before[gaps] + time_s[gaps]))
+                block = np.insert(block, gaps, np.nan, axis=0)
+                n = time_s.shape[0]
         if n >= self.capacity:
             time_s, block, n = time_s[-self.capacity:], block[-self.capacity:], self.capacity
         cap = self.capacity

@@ -36,6 +36,7 @@ from core import __version__
 from core.errors import ImuscopeError
 from core.results import RESULT_COLUMNS
 from core.samples import SampleBlock
+from core.timebase import MAX_GAP_S
 
 DISPLAY_INTERVAL_MS = 25  # ~40 frames/s requested; the achieved rate is measured, not assumed
 PLOTS_PER_FRAME = 3  # live plots redrawn per display frame, in turn
@@ -655,7 +656,7 @@ class MainWindow(QtWidgets.QMainWindow):
         pos = np.asarray(results.pos_m, dtype=float) - self._position_origin_enu
         for i, axis in enumerate("xyz"):
             columns[f"pos_m_{axis}"] = pos[:, i]
-        self.plot_buffer.append(columns)
+        self.plot_buffer.append(columns, break_gaps_s=MAX_GAP_S)  # a replug shows as a gap, not a line
         self.trail_buffer.append(columns)
         last = self._last_live
         last["quat"], last["pos"] = results.quat[-1], pos[-1]
