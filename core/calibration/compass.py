@@ -211,11 +211,11 @@ class CompassCapture:
         self._history.append((block.time_s[valid], mag, block.gyro_dps[valid] if block.has_sensor("gyro") else
                               np.full_like(mag, np.nan), acc))
         self._history_n += len(mag)
-        mags, accs = list(self.mag), list(self.acc)
-        if len(mags) < 2 and len(mag):
-            self.mag = np.vstack([self.mag, mag[: 2 - len(mags)]])
-            self.acc = np.vstack([self.acc, acc[: 2 - len(mags)]])
-            mag, acc = mag[2 - len(mags):], acc[2 - len(mags):]
+        held = len(self.mag)
+        if held < 2 and len(mag):
+            self.mag = np.vstack([self.mag, mag[: 2 - held]])
+            self.acc = np.vstack([self.acc, acc[: 2 - held]])
+            mag, acc = mag[2 - held:], acc[2 - held:]
             self._recount()
         if not hasattr(self, "neighbours") or len(self.neighbours) != len(self.mag):
             self._recount()

@@ -35,10 +35,6 @@ class CompassCorrection:
         raw = np.asarray(raw_gauss, dtype=float)
         return (raw - self.offset_gauss) @ self.matrix.T
 
-    def unapply(self, corrected_gauss: np.ndarray) -> np.ndarray:
-        """Raw reading that the correction maps to ``corrected_gauss`` (the inverse model)."""
-        return np.asarray(corrected_gauss, dtype=float) @ np.linalg.inv(self.matrix).T + self.offset_gauss
-
     def validate(self) -> None:
         """Raise CalibrationError naming the problem if this is not a usable correction."""
         if not (np.all(np.isfinite(self.offset_gauss)) and np.all(np.isfinite(self.matrix))

@@ -16,7 +16,7 @@ expected local field given, the correction is scaled to it instead.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import least_squares

@@ -16,26 +16,18 @@ Our form: ``b = matrix · (m − offset_gauss)``, |b| = field_gauss. The others:
 from __future__ import annotations
 
 import datetime as _dt
-import json
 from pathlib import Path
 
 import numpy as np
 
 from core.calibration.compass_correction import CompassCorrection
-from core.devices.usb.compass_correction import PHIDGET13_NAMES
 from core.devices.usb.compass_correction import CompassCorrection as PhidgetCorrection
 from core.errors import CalibrationError, LogFormatError
 from core.jsonio import dumps, load_json_file
 
 # The vendor's 13-number form has one implementation, the driver's (it applies it on the host).
-PHIDGET13_KEYS = PHIDGET13_NAMES
 CALIBRATION_FORMAT = "imuscope compass calibration"
 CALIBRATION_FORMAT_VERSION = 1
-
-
-def check_phidget13(params) -> None:
-    """Raise CalibrationError naming the value outside the vendor library's ranges (or a singular M)."""
-    PhidgetCorrection.from_phidget13(params)
 
 
 def to_phidget13(correction: CompassCorrection) -> dict:

@@ -8,7 +8,7 @@ the CLI's ``--help`` never loads pyusb.
 from __future__ import annotations
 
 import importlib
-from urllib.parse import parse_qs, urlsplit
+from urllib.parse import parse_qs
 
 from core.errors import DeviceNotFound
 
@@ -72,8 +72,3 @@ def query_flag(query: dict[str, str], key: str, default: bool = False) -> bool:
     if value is None:
         return default
     return value.strip().lower() in ("1", "true", "yes", "on", "")
-
-
-def split_url(url: str):
-    """urllib's view of a URL, for backends that need host/path details."""
-    return urlsplit(url)

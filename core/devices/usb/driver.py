@@ -21,14 +21,12 @@ import errno
 import threading
 import time
 
-import numpy as np
 import usb.core
 import usb.util
 
 from core.devices.base import Device
 from core.devices.usb import hid
 from core.devices.usb.calibration_packet import CALIBRATION_PACKET_TYPE, is_neg_gain_version
-from core.devices.usb.compass_correction import CompassCorrection
 from core.devices.usb.host_corrections import HostCorrections
 from core.devices.usb.interval import DataIntervalAverager, validate_interval_ms
 from core.devices.usb.packets import INPUT_REPORT_BYTES, StreamDecoder
