@@ -63,11 +63,15 @@ def _latency(args) -> tuple[dict, bool]:
     return result, result["accepted"]
 
 
-def _print_compass(out: dict) -> None:
-    m = out["metrics"]
-    print(f"compass calibration: {'ACCEPTED' if out['accepted'] else 'REFUSED'}")
+def _print_verdict(title: str, out: dict) -> None:
+    print(f"{title}: {'ACCEPTED' if out['accepted'] else 'REFUSED'}")
     if out.get("reason"):
         print(f"  reason: {out['reason']}")
+
+
+def _print_compass(out: dict) -> None:
+    m = out["metrics"]
+    _print_verdict("compass calibration", out)
     if out.get("offset_gauss") is not None:
         print(f"  fit stage:      {out.get('stage')}  ({out['provenance'].get('points_used')} readings, "
               f"{(out.get('outlier_fraction') or 0) * 100:.1f} % trimmed as outliers)")
@@ -100,9 +104,7 @@ def _print_gyro(out: dict) -> None:
 
 
 def _print_latency(out: dict) -> None:
-    print(f"compass latency: {'ACCEPTED' if out['accepted'] else 'REFUSED'}")
-    if out.get("reason"):
-        print(f"  reason: {out['reason']}")
+    _print_verdict("compass latency", out)
     if out.get("latency_samples") is not None:
         print(f"  latency:        {out['latency_samples']:.2f} samples = {out['latency_ms']:.1f} ms "
               f"(at {out['sample_interval_ms']:.3g} ms per sample)")

@@ -27,6 +27,16 @@ def status_label(text: str = "") -> QtWidgets.QLabel:
     return label
 
 
+def big_label(text: str, larger_pt: int) -> QtWidgets.QLabel:
+    """A bold label ``larger_pt`` points above the default size (verdicts, countdowns)."""
+    label = QtWidgets.QLabel(text)
+    font = label.font()
+    font.setPointSize(font.pointSize() + larger_pt)
+    font.setBold(True)
+    label.setFont(font)
+    return label
+
+
 def set_coloured(label: QtWidgets.QLabel, text: str, good: bool | None) -> None:
     colour = NEUTRAL if good is None else (GOOD if good else BAD)
     label.setText(text)

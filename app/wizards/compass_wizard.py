@@ -14,7 +14,7 @@ import numpy as np
 import pyqtgraph.opengl as gl
 from PySide6 import QtCore, QtWidgets
 
-from app.wizards.common import BAD, GOOD, WizardBase, set_coloured, status_label
+from app.wizards.common import BAD, GOOD, WizardBase, big_label, set_coloured, status_label
 from core.calibration.compass import CompassCapture
 from core.calibration.compass_quality import ACCEPT_LIMITS, REGION_CENTRES
 from core.frames import enu_to_gl
@@ -130,11 +130,7 @@ class CompassWizard(WizardBase):
         form.addRow("Location", place)
         side.addLayout(form)
 
-        self.gate_label = QtWidgets.QLabel("Keep turning")
-        font = self.gate_label.font()
-        font.setPointSize(font.pointSize() + 4)
-        font.setBold(True)
-        self.gate_label.setFont(font)
+        self.gate_label = big_label("Keep turning", 4)
         side.addWidget(self.gate_label)
         self.status = status_label("")
         side.addWidget(self.status)

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 from PySide6 import QtWidgets
 
-from app.wizards.common import WizardBase, set_coloured, status_label
+from app.wizards.common import WizardBase, big_label, set_coloured, status_label
 from core.calibration.gyro import MIN_DRIFT_DURATION_S, StillnessLimits, calibrate_gyro, check_stillness
 from core.samples import SampleBlock
 
@@ -40,11 +40,7 @@ class GyroWizard(WizardBase):
         row.addWidget(self.duration_box)
         row.addStretch(1)
         layout.addLayout(row)
-        self.countdown = QtWidgets.QLabel("Ready")
-        font = self.countdown.font()
-        font.setPointSize(font.pointSize() + 6)
-        font.setBold(True)
-        self.countdown.setFont(font)
+        self.countdown = big_label("Ready", 6)
         layout.addWidget(self.countdown)
         self.progress = QtWidgets.QProgressBar(minimum=0, maximum=1000)
         self.progress.setFormat("%p %")
