@@ -12,7 +12,8 @@
    and ``CsvV1Writer`` on that log (blocks of one minute) — the previous versions are kept below,
    verbatim in behaviour, only to measure them.
 3. ``imuscope bench``'s measurement for the ``seed`` engine: engine alone, pipeline, CSV, and the
-   pipeline's overhead over the engine without and with CSV out (issue 4: ≤ 30 %).
+   pipeline's overhead over the engine without and with CSV out (issue 4: ≤ 30 %); and the floor
+   under any formatter: writing the same file's finished text, as a share of the engine's time.
 
 Timing: CPU seconds of this process (``time.process_time``), best of ``--repeats``.
 """
@@ -226,13 +227,26 @@ def bench_writers(seconds: float, repeats: int, tmp: str) -> tuple[list[dict], o
     return table, block
 
 
-def bench_pipeline(block) -> dict:
+def bench_pipeline(block, tmp: str) -> dict:
     from app.commands.bench import measure
+    from core.pipeline import process_block
 
     row = measure(block, engines=["seed"], peers=False)["engines"][0]
     engine_s = row["samples"] / row["engine_samples_per_s"]
     process_s = row["samples"] / row["process_samples_per_s"]
     row["overhead_with_csv_pct"] = 100.0 * (process_s - engine_s) / engine_s
+    # the floor under any formatter: handing the finished text of the same file to the OS
+    path = os.path.join(tmp, "floor.csv")
+    write_results_csv(process_block(block, engine="seed"), path)
+    text = memoryview(Path(path).read_bytes())
+
+    def write_text():
+        with open(path, "wb") as out:
+            for start in range(0, len(text), 1 << 21):
+                out.write(text[start:start + (1 << 21)])
+
+    row["csv_bytes"] = len(text)
+    row["write_only_pct_of_engine"] = 100.0 * cpu_seconds(write_text, 2) / engine_s
     return row
 
 
@@ -257,7 +271,7 @@ def main(argv=None) -> int:
         differing = lines_differing_from_previous()
         formatters = bench_formatters(args.rows, args.repeats, tmp)
         writers, block = bench_writers(args.seconds, args.repeats, tmp)
-    pipeline = bench_pipeline(block)
+        pipeline = bench_pipeline(block, tmp)
     result = {"lines_differing_from_previous_of_100k": differing, "formatters": formatters, "writers": writers, "seed_pipeline": pipeline}
     if args.json:
         print(json.dumps(result))
@@ -275,6 +289,8 @@ def main(argv=None) -> int:
           f"pipeline+CSV {p['process_samples_per_s']:,.0f}/s")
     print(f"  overhead over the engine: {p['pipeline_overhead_pct']:.0f} % without CSV, "
           f"{p['overhead_with_csv_pct']:.0f} % with CSV (issue 4: <= 30 %)")
+    print(f"  writing the finished text alone ({p['csv_bytes'] / 1e6:.0f} MB, no formatting): "
+          f"{p['write_only_pct_of_engine']:.0f} % of the engine's time")
     return 0
 
 

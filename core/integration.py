@@ -69,8 +69,8 @@ class TrapezoidIntegrator:
             return np.zeros((0, 3))
         # (3, N) layout: cumulative sums along contiguous rows are several times faster
         inc = trapezoid_increments_3n(np.ascontiguousarray(np.asarray(values, dtype=float).T), dt_s, self.last_value)
+        inc[:, 0] += self.total  # the running sum starts from the total so far
         np.cumsum(inc, axis=1, out=inc)
-        inc += self.total[:, None]
         self.total = inc[:, -1].copy()
         self.last_value = np.asarray(values[-1], dtype=float).copy()
         return inc.T

@@ -71,13 +71,13 @@ def _run_lengths(quiet: np.ndarray, carry: int) -> np.ndarray:
     """Length of the quiet run ending at each sample (0 where not quiet), continuing ``carry``."""
     n = len(quiet)
     idx = np.arange(n)
-    last_break = np.where(~quiet, idx, -1)
+    last_break = np.where(quiet, -1, idx)
     np.maximum.accumulate(last_break, out=last_break)
-    run = idx - last_break
-    # Runs that started in an earlier block continue its count.
-    never_broken = last_break < 0
-    run = np.where(never_broken, run + carry, run)
-    return np.where(quiet, run, 0)
+    run = np.subtract(idx, last_break, out=idx)  # 0 on a loud sample: it is its own last break
+    if carry:  # the run that started in an earlier block continues its count
+        first_break = int(np.argmin(quiet)) if not quiet.all() else n
+        run[:first_break] += carry
+    return run
 
 
 class StationaryDetector:
@@ -129,9 +129,8 @@ class CausalZupt:
         if last_reset[0] < 0:
             before = last_reset < 0
             base[:, before] = -self.velocity[:, None]
-        velocity = total - base
-        velocity *= moving
-        velocity = velocity.T
+        # (a stationary sample is its own last reset: total - base is exactly 0 there)
+        velocity = np.subtract(total, base, out=base).T
         self.velocity = velocity[-1].copy()
         self.last_acc = np.asarray(lin_acc_mps2[-1], dtype=float).copy()
         return velocity

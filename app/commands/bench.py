@@ -63,8 +63,13 @@ def measure(block, engines=None, csv: bool = True, peers: bool = True, imufusion
         if name == "fusion" and imufusion_seconds is not None:
             sub = block.slice_time(block.time_s[0], block.time_s[0] + imufusion_seconds)  # per-sample loop: slow
         m = len(sub)
-        _, engine_s = _timed(lambda: get_engine(name).process(sub))
-        results, pipeline_s = _timed(lambda: process_block(sub, engine=name, offline=not ENGINES[name].causal))
+        # engine and pipeline measured in turns, best of three each: a slow moment of the shared
+        # machine or the first touch of fresh memory then cannot favour either side
+        engine_s = pipeline_s = float("inf")
+        for _ in range(3):
+            engine_s = min(engine_s, _timed(lambda: get_engine(name).process(sub), repeats=1)[1])
+            results, seconds = _timed(lambda: process_block(sub, engine=name, offline=not ENGINES[name].causal), repeats=1)
+            pipeline_s = min(pipeline_s, seconds)
         row = {"engine": name, "samples": m, "engine_samples_per_s": m / engine_s,
                "pipeline_samples_per_s": m / pipeline_s,
                "pipeline_overhead_pct": 100.0 * (pipeline_s - engine_s) / engine_s}
