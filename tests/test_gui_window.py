@@ -356,3 +356,28 @@ def test_live_plots_label_every_flag_lane_and_count_time_in_seconds(qtbot, qt_wa
     for _ in range(3):
         seen |= set(panel.update_live(buffer, 3))
     assert seen == set(panel.plots)
+
+
+def test_a_silence_breaks_the_flag_lanes_instead_of_dipping_them(qtbot, qt_warnings):
+    from app.gui.buffers import RollingColumns
+    from app.gui.plot_table import PLOTS, all_columns
+    from app.gui.plots import LANE_FILL, LANE_HEIGHT, PlotPanel
+
+    panel = PlotPanel()
+    qtbot.addWidget(panel)
+    panel.resize(820, 880)
+    panel.show()
+    qtbot.waitExposed(panel)
+    flags = next(spec for spec in PLOTS if spec.lanes)
+    buffer = RollingColumns(3000, all_columns())
+    for start in (0.0, 3.0):  # 2 s of samples, a 1 s silence, 2 s more
+        time_s = start + np.arange(500) * 0.004
+        buffer.append({"time_s": time_s, **{name: np.ones(500, bool) for name in panel.columns[flags.key]}},
+                      break_gaps_s=0.25)
+    panel.begin_live(10.0)
+    panel.update_live(buffer)
+    item = panel.items[flags.key]
+    for lane, y in enumerate(item.columns):
+        drawn = y[np.isfinite(y)]
+        assert drawn.size and np.allclose(drawn, lane * LANE_HEIGHT + LANE_FILL)  # set all along, no dip
+    assert any(np.isnan(y).any() for y in item.columns)  # the silence is a break in the curves

@@ -236,8 +236,8 @@ class PlotPanel(pg.GraphicsLayoutWidget):
 
     def _set_curves(self, spec: PlotSpec, x: np.ndarray, columns: list[np.ndarray]) -> None:
         if spec.lanes:
-            columns = [lane * LANE_HEIGHT + LANE_FILL * np.nan_to_num(values, nan=0.0)
-                       for lane, values in enumerate(columns)]
+            # a NaN (a silence in the stream) stays NaN: a break in the lane, not a dip to "off"
+            columns = [lane * LANE_HEIGHT + LANE_FILL * values for lane, values in enumerate(columns)]
         (x0, x1), (y0, y1) = self.plots[spec.key].viewRange()
         self.items[spec.key].set_curves(np.asarray(x, dtype=float), columns, 0.01 * (x1 - x0), 0.01 * (y1 - y0))
 
