@@ -1,7 +1,8 @@
 """Comma-separated rows → float arrays, fast, with errors that name the line and the column.
 
 The fast path hands a whole chunk of lines to numpy's C parser (``np.loadtxt``) after turning
-empty cells into ``nan``; it reads ~1 M rows/s. When numpy refuses a chunk, the chunk is parsed
+empty cells into ``nan`` (one vectorised pass over the bytes); a CSV v1 log reads at ~490 k
+rows/s, of which numpy's parser is two thirds. When numpy refuses a chunk, the chunk is parsed
 again cell by cell in Python, which either finds the exact line, column and value to report or
 (for columns we only keep, not understand) turns the text into NaN with a warning.
 """
@@ -9,6 +10,7 @@ again cell by cell in Python, which either finds the exact line, column and valu
 from __future__ import annotations
 
 import io
+import re
 from dataclasses import dataclass
 
 import numpy as np
@@ -26,6 +28,12 @@ class ParsedRows:
     values: np.ndarray
     texts: dict
     line_numbers: np.ndarray
+
+
+# a line that is blank, a comment, or starts with blanks: one regex pass (four ``in`` tests of
+# the chunk took eight times as long)
+_ODD_LINE_START = re.compile(r"\n[\n# \t]")
+_EMPTY_CELL = re.compile(r",[,\n]|\n,")  # inside the text; its two ends are tested apart
 
 
 def _short(text: str, limit: int = 40) -> str:
@@ -67,8 +75,7 @@ class RowParser:
     def _data_text(self, chunk: LineChunk):
         """Drop blank and comment lines and a truncated last line: (text, line count, numbers|None)."""
         text, count, numbers = chunk.text, chunk.count, None
-        if (not text or text[0] in "#\n \t" or text.endswith("\n") or "\n\n" in text or "\n#" in text
-                or "\n " in text or "\n\t" in text):
+        if not text or text[0] in "#\n \t" or text.endswith("\n") or _ODD_LINE_START.search(text):
             kept = [(line, chunk.first_line + i) for i, line in enumerate(chunk.lines)
                     if line.strip() and not line.lstrip().startswith("#")]
             text = "\n".join(line for line, _ in kept)
@@ -91,12 +98,13 @@ class RowParser:
     def _parse_fast(self, text: str, n: int, numbers) -> ParsedRows | None:
         texts = {}
         ncols_numeric = self.ncols
+        parsed_columns = self.ncols  # an all-empty text column is parsed (as NaN), then blanked
         if self.text_columns:  # one text column, last: split it off unless every cell is empty
             ncols_numeric -= 1
             if text.count(",\n") + text.endswith(",") == n:
                 texts[self.ncols - 1] = None
-                text = text.replace(",\n", "\n")[:-1]
             else:
+                parsed_columns -= 1
                 heads, tails = [], []
                 for line in text.split("\n"):
                     head, comma, tail = line.rpartition(",")
@@ -108,22 +116,19 @@ class RowParser:
                 text = "\n".join(heads)
         if ncols_numeric == 0:
             return None
-        if ncols_numeric > 1:
-            padded = "\n" + text + "\n"
-            if ",,,\n" in padded:  # the 1056's compass dropout (mag group last), in one pass
-                padded = padded.replace(",,,\n", ",nan,nan,nan\n")
-            if ",," in padded or ",\n" in padded or "\n," in padded:
-                padded = (padded.replace("\n,", "\nnan,").replace(",\n", ",nan\n")
-                          .replace(",,", ",nan,").replace(",,", ",nan,"))
-            text = padded[1:-1]
+        if parsed_columns > 1 and (text.startswith(",") or text.endswith(",") or _EMPTY_CELL.search(text)):
+            text = _fill_empty_cells(text)
         try:
             values = np.loadtxt(io.StringIO(text), delimiter=",", comments=None, ndmin=2, dtype=float)
         except Exception:  # noqa: BLE001 — any refusal means "look closer", never a crash
             return None
-        if values.shape != (n, ncols_numeric):
+        if values.shape != (n, parsed_columns):
             return None
         if self.text_columns:
-            values = np.concatenate([values, np.full((n, 1), np.nan)], axis=1)
+            if parsed_columns == self.ncols:
+                values[:, -1] = np.nan  # the text column, empty in every row
+            else:
+                values = np.concatenate([values, np.full((n, 1), np.nan)], axis=1)
         return ParsedRows(values, texts, numbers)
 
     # --- slow path -------------------------------------------------------------------------
@@ -155,6 +160,20 @@ class RowParser:
                                          line=int(numbers[row]), column=self.columns[j]) from None
         texts = {j: (cells if any(cells) else None) for j, cells in texts.items()}
         return ParsedRows(values, texts, numbers)
+
+
+_NAN = np.frombuffer(b"nan", np.uint8)
+
+
+def _fill_empty_cells(text: str) -> str:
+    """``nan`` in every empty cell (numpy's parser refuses empty fields): one vectorised pass
+    over the bytes instead of a chain of ``str.replace`` copies (a third of the read time)."""
+    raw = np.frombuffer(("\n" + text + "\n").encode(), np.uint8)
+    separator = (raw == 44) | (raw == 10)  # ',' or '\n'
+    # a cell is empty where a separator follows a separator (blank lines were dropped before)
+    empty = np.flatnonzero(separator[:-1] & separator[1:]) + 1
+    filled = np.insert(raw, np.repeat(empty, 3), np.tile(_NAN, len(empty)))
+    return filled[1:-1].tobytes().decode()
 
 
 def check_time(path, time_s: np.ndarray, line_numbers: np.ndarray, previous_time: float | None,
