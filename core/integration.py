@@ -23,7 +23,7 @@ def linear_acceleration_enu(quat: np.ndarray, acc_g: np.ndarray) -> np.ndarray:
     force in g (N, 3): the specific force rotated into ENU, less standard gravity (up)."""
     from core.fusion.quat_scan import rotate4
 
-    world = rotate4(np.ascontiguousarray(np.asarray(quat, dtype=float).T), np.ascontiguousarray(np.asarray(acc_g, dtype=float).T))
+    world = rotate4(np.asarray(quat, dtype=float).T, np.asarray(acc_g, dtype=float).T)  # views, no copies
     world *= GRAVITY_MPS2
     world[2] -= GRAVITY_MPS2
     return world.T  # (N, 3) view of (3, N) memory: the integrators read it without copying

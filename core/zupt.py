@@ -118,9 +118,10 @@ class CausalZupt:
             return np.zeros((0, 3))
         from core.integration import trapezoid_increments_3n
 
-        inc = trapezoid_increments_3n(np.ascontiguousarray(np.asarray(lin_acc_mps2, dtype=float).T), dt_s, self.last_acc)
         moving = ~np.asarray(stationary, bool)
-        inc *= moving
+        # a stationary sample adds nothing: its Δt is zeroed (an (N,) product, not a (3, N) one)
+        inc = trapezoid_increments_3n(np.ascontiguousarray(np.asarray(lin_acc_mps2, dtype=float).T),
+                                      np.asarray(dt_s, dtype=float) * moving, self.last_acc)
         total = np.cumsum(inc, axis=1, out=inc)
         # velocity = integral since the last reset (or since the block start, plus the carried velocity)
         last_reset = np.where(moving, -1, np.arange(n))

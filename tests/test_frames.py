@@ -5,6 +5,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from core import frames
+from core.fusion.quat_scan import ROTATE_CHUNK, rotate4
 
 rng = np.random.default_rng(7)
 Q = frames.quat_normalize(rng.standard_normal((2000, 4)))
@@ -18,6 +19,16 @@ def scipy_rotation(q):
 def test_rotate_matches_scipy():
     np.testing.assert_allclose(frames.quat_rotate(Q, V), scipy_rotation(Q).apply(V), atol=1e-12)
     np.testing.assert_allclose(frames.quat_rotate_inverse(Q, V), scipy_rotation(Q).inv().apply(V), atol=1e-12)
+
+
+@pytest.mark.parametrize("n", [1, ROTATE_CHUNK, 2 * ROTATE_CHUNK + 37])
+def test_the_blocked_rotation_kernel_matches_scipy_across_its_chunks(n):
+    """rotate4 works through cache-sized chunks on strided views of (n, 4) and (n, 3) arrays; every
+    chunk, the short last one included, must rotate exactly like scipy."""
+    q = frames.quat_normalize(rng.standard_normal((n, 4)))
+    v = rng.standard_normal((n, 3))
+    world = rotate4(q.T, v.T)  # views with a 32- and 24-byte stride, as the pipeline passes them
+    np.testing.assert_allclose(world.T, scipy_rotation(q).apply(v), atol=1e-12)
 
 
 def test_multiply_composes_like_scipy():

@@ -94,7 +94,10 @@ def remove_gravity_fast(acc_g_3n, quat_4n, q0, a0_g) -> np.ndarray:
     """Same result as :func:`remove_gravity_report` in one rotation, (3, n) layout:
     R_now·(A + R_Δᵀ(−A0)) = R_now·A − R_0·A0, since R_now R_Δᵀ = R_0."""
     gravity0 = quat_rotate(q0, np.asarray(a0_g, dtype=float))
-    return (rotate4(quat_4n, acc_g_3n) - gravity0[:, None]) * GRAVITY_MPS2
+    world = rotate4(quat_4n, acc_g_3n)
+    world -= gravity0[:, None]
+    world *= GRAVITY_MPS2
+    return world
 
 
 # --- the engine ------------------------------------------------------------------------------
