@@ -328,9 +328,7 @@ def _axis_texts(axis) -> list[str]:
     return [text for _rect, _flags, text in texts]
 
 
-def test_live_plots_label_every_flag_lane_and_count_time_in_seconds(qtbot, qt_warnings):
-    from app.gui.buffers import RollingColumns
-    from app.gui.plot_table import PLOTS, all_columns
+def _shown_plot_panel(qtbot):
     from app.gui.plots import PlotPanel
 
     panel = PlotPanel()
@@ -338,6 +336,14 @@ def test_live_plots_label_every_flag_lane_and_count_time_in_seconds(qtbot, qt_wa
     panel.resize(820, 880)
     panel.show()
     qtbot.waitExposed(panel)
+    return panel
+
+
+def test_live_plots_label_every_flag_lane_and_count_time_in_seconds(qtbot, qt_warnings):
+    from app.gui.buffers import RollingColumns
+    from app.gui.plot_table import PLOTS, all_columns
+
+    panel = _shown_plot_panel(qtbot)
     buffer = RollingColumns(3000, all_columns())
     time_s = 100.0 + np.arange(2800) * 0.004
     buffer.append({"time_s": time_s, "acc_g_x": np.sin(time_s), "flag_mag_dropout": (time_s % 1.0) < 0.03})
@@ -361,13 +367,9 @@ def test_live_plots_label_every_flag_lane_and_count_time_in_seconds(qtbot, qt_wa
 def test_a_silence_breaks_the_flag_lanes_instead_of_dipping_them(qtbot, qt_warnings):
     from app.gui.buffers import RollingColumns
     from app.gui.plot_table import PLOTS, all_columns
-    from app.gui.plots import LANE_FILL, LANE_HEIGHT, PlotPanel
+    from app.gui.plots import LANE_FILL, LANE_HEIGHT
 
-    panel = PlotPanel()
-    qtbot.addWidget(panel)
-    panel.resize(820, 880)
-    panel.show()
-    qtbot.waitExposed(panel)
+    panel = _shown_plot_panel(qtbot)
     flags = next(spec for spec in PLOTS if spec.lanes)
     buffer = RollingColumns(3000, all_columns())
     for start in (0.0, 3.0):  # 2 s of samples, a 1 s silence, 2 s more
