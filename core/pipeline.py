@@ -75,7 +75,9 @@ def _process_segment(block: SampleBlock, eng: Engine, offline: bool, zupt: bool,
     n = len(block)
     out = eng.process(block)
     interval = nominal_interval_s(block.time_s)
-    inputs = InputState(interval).prepare(block, need_mag=False)
+    inputs = out.inputs  # the engine's own, when it kept them: the same Δt, gyro and accelerometer
+    if inputs is None or len(inputs) != n:
+        inputs = InputState(interval).prepare(block, need_mag=False)
     lin = out.lin_acc_mps2 if out.lin_acc_mps2 is not None else linear_acceleration_enu(out.quat, inputs.acc_g)
     params = ZuptParams.from_profile(profile_n)
     if zupt:

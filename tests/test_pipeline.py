@@ -126,6 +126,34 @@ def test_live_pipeline_equals_batch_and_resumes_from_state():
         assert (streamed.stationary == batch.stationary).all()
 
 
+@pytest.mark.parametrize("engine", ["tuned", "smooth", "fusion"])
+def test_reusing_the_engines_inputs_gives_the_same_motion_as_preparing_them_again(engine):
+    """The pipeline takes Δt, gyro and accelerometer from the engine when it kept them; on a log
+    with lost packets, bridged readings and jittered timestamps that must change nothing."""
+    from dataclasses import replace
+
+    from core.fusion import get_engine
+
+    block = simulate("walk", duration_s=12, seed=5, sample_interval_ms=4)
+    rng = np.random.default_rng(5)
+    keep = rng.random(len(block)) > 0.02  # 2 % of the samples lost
+    block = block.take(np.flatnonzero(keep))
+    block = replace(block, time_s=block.time_s + rng.uniform(-4e-4, 4e-4, len(block)))
+    gyro_dps = block.gyro_dps.copy()
+    gyro_dps[rng.random(len(block)) < 0.01] = np.nan  # readings to bridge
+    block = replace(block, gyro_dps=gyro_dps)
+
+    class Forgetful(type(get_engine(engine))):
+        def process(self, sample_block):
+            return replace(super().process(sample_block), inputs=None)
+
+    kept = process_block(block, engine=get_engine(engine))
+    prepared = process_block(block, engine=Forgetful())
+    for field in ("lin_acc_mps2", "vel_mps", "pos_m", "stationary"):
+        np.testing.assert_array_equal(getattr(kept, field), getattr(prepared, field), err_msg=field)
+    assert np.abs(kept.pos_m).max() > 0.1  # it moved: the comparison is not of zeros
+
+
 def test_live_pipeline_refuses_offline_engines_and_resets_position():
     with pytest.raises(ValueError, match="whole recording"):
         LivePipeline(engine="smooth")

@@ -125,7 +125,7 @@ class ImufusionEngine(Engine):
         self._last_quat = np.array(last, dtype=float)
         diag = {"gyro_bias_dps": bias, "acc_rejected": acc_rejected, "mag_disturbed": mag_disturbed,
                 "gyro_bridged": inputs.gyro_bridged, "acc_bridged": inputs.acc_bridged}
-        return EngineOutput(quat, diag)
+        return EngineOutput(quat, diag, inputs=inputs)
 
     def finish(self):
         if self._held is not None and self._ahrs is None:

@@ -76,7 +76,7 @@ class VqfEngine(Engine):
         else:
             out = self._vqf.updateBatch(gyr, acc)
             quat = out["quat6D"]
-        return EngineOutput(np.asarray(quat, dtype=float), _diagnostics(inputs, out, self.use_mag))
+        return EngineOutput(np.asarray(quat, dtype=float), _diagnostics(inputs, out, self.use_mag), inputs=inputs)
 
     def finish(self):
         if self._held is not None and self._vqf is None:
@@ -158,4 +158,4 @@ class OfflineVqfEngine(_WholeRecordingEngine):
         inputs = InputState().prepare(block)
         use_mag = self.use_mag and bool(inputs.mag_ok.any())
         quat, out = run_offline_vqf(inputs, nominal_interval_s(block.time_s), use_mag, self.vqf_params)
-        return EngineOutput(quat, _diagnostics(inputs, out, use_mag))
+        return EngineOutput(quat, _diagnostics(inputs, out, use_mag), inputs=inputs)
