@@ -30,7 +30,7 @@ def normalize4(q):
     return q / np.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
 
 
-ROTATE_CHUNK = 8192  # samples per pass of rotate4: its five work rows (~330 kB) stay in cache
+ROTATE_CHUNK = 8192  # samples per pass of rotate4: its four scratch rows (256 kB) stay in cache
 
 
 def rotate4(q, v):
