@@ -147,6 +147,7 @@ def test_reusing_the_engines_inputs_gives_the_same_motion_as_preparing_them_agai
         def process(self, sample_block):
             return replace(super().process(sample_block), inputs=None)
 
+    assert get_engine(engine).process(block).inputs is not None  # the engine does keep them
     kept = process_block(block, engine=get_engine(engine))
     prepared = process_block(block, engine=Forgetful())
     for field in ("lin_acc_mps2", "vel_mps", "pos_m", "stationary"):

@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from core.fusion.inputs import EngineInputs
 from core.samples import SampleBlock
 
 
@@ -31,7 +32,7 @@ class EngineOutput:
                   ``acc_rejected`` (n,) bool, ``rest_detected``, ``gyro_bridged``, ``acc_bridged``…
     lin_acc_mps2  (n, 3) ENU acceleration without gravity, only from engines that remove gravity
                   their own way (the report's method); None → the pipeline removes it.
-    inputs        the cleaned inputs (``core.fusion.inputs.EngineInputs``) these n estimates came
+    inputs        the cleaned inputs (:class:`EngineInputs`) these n estimates came
                   from, row for row, when the engine has them; the pipeline then reuses them
                   instead of preparing the block a second time. None (the default) → it prepares.
     """
@@ -39,7 +40,7 @@ class EngineOutput:
     quat: np.ndarray
     diagnostics: dict = field(default_factory=dict)
     lin_acc_mps2: np.ndarray | None = None
-    inputs: object | None = None
+    inputs: EngineInputs | None = None
 
     def __len__(self) -> int:
         return int(self.quat.shape[0])

@@ -38,7 +38,7 @@ def rotate4(q, v):
 
     Rows may be strided views (``quat.T`` of an (n, 4) array): the work goes through cache-sized
     chunks with in-place products, so nothing is copied and no full-length temporary is made,
-    ~3× faster than the plain expression with its dozen n-long temporaries."""
+    ~2.5× faster than the plain expression with its dozen n-long temporaries and the copies."""
     n = q.shape[1]
     out = np.empty((3, n))
     work = np.empty((4, min(n, ROTATE_CHUNK)))
