@@ -126,6 +126,24 @@ def test_six_axis_log_runs_every_engine():
     for name in ENGINES:
         out = get_engine(name).process(six)
         assert len(out) == len(six) and np.isfinite(out.quat).all(), name
+        # no compass, so nothing can be magnetically disturbed (VQF and Fusion flagged every sample)
+        assert not out.diagnostics.get("mag_disturbed", np.zeros(1, bool)).any(), name
+
+
+@pytest.mark.parametrize("name", ["tuned", "vqf", "fusion", "smooth"])
+def test_mag_disturbed_flags_a_magnet_and_holds_through_a_compass_gap(name, mixed):
+    from core.fusion.profile import apply_profile
+
+    block = apply_profile(mixed[0], mixed[1])
+    t, mag = block.time_s, block.mag_gauss.copy()
+    mag[(t >= 20) & (t < 30)] += [0.4, 0.0, 0.3]  # a magnet near the sensor, 10 s
+    gap = (t >= 23) & (t < 23.2)  # a compass dropout while it is there
+    mag[gap] = np.nan
+    flag = get_engine(name).process(SampleBlock(time_s=t, acc_g=block.acc_g, gyro_dps=block.gyro_dps,
+                                                mag_gauss=mag)).diagnostics["mag_disturbed"]
+    assert flag[(t >= 20.5) & (t < 25)].mean() > 0.9  # Fusion gives up rejecting after 5 s
+    assert flag[gap].all()
+    assert not flag[t >= 32].any()  # the magnet is gone
 
 
 def test_zero_dt_rows_add_no_rotation():

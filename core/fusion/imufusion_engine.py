@@ -50,6 +50,7 @@ class ImufusionEngine(Engine):
         self._ahrs = None
         self._bias = None
         self._last_quat = np.array([1.0, 0.0, 0.0, 0.0])
+        self._mag_disturbed = False  # Fusion's last verdict on a compass reading
         self._held: SampleBlock | None = None  # a lone first sample, until the interval is known
 
     def _build(self, restore: dict | None = None):
@@ -81,6 +82,7 @@ class ImufusionEngine(Engine):
             self._ahrs.set_quaternion(np.asarray(restore["quat"], dtype=float))
             self._bias.set_offset(np.asarray(restore["bias_dps"], dtype=float))
             self._last_quat = np.asarray(restore["quat"], dtype=float)
+            self._mag_disturbed = bool(restore.get("mag_disturbed", False))
 
     def _update(self, block):
         if self._ahrs is None:
@@ -102,11 +104,12 @@ class ImufusionEngine(Engine):
         ahrs, offset = self._ahrs, self._bias
         gyro, acc, mag, dt, mag_ok = inputs.gyro_dps, inputs.acc_g, inputs.mag_gauss, inputs.dt_s, inputs.mag_ok
         last_period = None
-        last = self._last_quat
+        last, disturbed = self._last_quat, self._mag_disturbed
         for i in range(n):
             if dt[i] <= 0.0:
                 quat[i] = last
                 bias[i] = offset.get_offset()
+                mag_disturbed[i] = disturbed
                 continue
             if dt[i] != last_period:
                 ahrs.set_sample_period(dt[i])
@@ -121,8 +124,13 @@ class ImufusionEngine(Engine):
             bias[i] = offset.get_offset()
             states = ahrs.get_internal_states()
             acc_rejected[i] = states.accelerometer_ignored
-            mag_disturbed[i] = states.magnetometer_ignored
+            # Fusion "ignores" the compass on a 6D update too, but a missing reading is no
+            # disturbance: the flag holds its last verdict through a compass gap (as VQF's does)
+            if mag_ok[i]:
+                disturbed = states.magnetometer_ignored
+            mag_disturbed[i] = disturbed
         self._last_quat = np.array(last, dtype=float)
+        self._mag_disturbed = disturbed
         diag = {"gyro_bias_dps": bias, "acc_rejected": acc_rejected, "mag_disturbed": mag_disturbed,
                 "gyro_bridged": inputs.gyro_bridged, "acc_bridged": inputs.acc_bridged}
         return EngineOutput(quat, diag, inputs=inputs)
@@ -139,12 +147,14 @@ class ImufusionEngine(Engine):
         if self._ahrs is not None:
             state["ahrs"] = {"quat": [float(x) for x in self._last_quat],
                              "bias_dps": [float(x) for x in self._bias.get_offset()],
-                             "startup": bool(self._ahrs.get_flags().startup)}
+                             "startup": bool(self._ahrs.get_flags().startup),
+                             "mag_disturbed": bool(self._mag_disturbed)}
         return state
 
     def set_state(self, state):
         self._inputs = InputState.from_dict(state["inputs"])
         self._held = block_from_state(state.get("held"))
         self._ahrs = None
+        self._mag_disturbed = False
         if state.get("ahrs") is not None:
             self._build(state["ahrs"])

@@ -6,6 +6,8 @@
 - A missing or saturated gyro/accelerometer sample is *bridged*: the last valid reading is held
   and the sample is flagged (``gyro_bridged``, ``acc_bridged``), so no NaN reaches a filter.
 - A missing compass sample stays missing: engines do a 6D update for it (``mag_ok`` False).
+  ``mag_seen`` tells from which sample on the run has had a compass reading at all: before it
+  (and throughout a 6-axis log) no engine can call the field "disturbed".
 
 The small amount of memory needed across blocks (last time, last valid readings) is the
 ``InputState``, part of every engine's state.
@@ -25,7 +27,8 @@ class EngineInputs:
     """n samples ready for a filter. SI and native units side by side to avoid re-conversion.
 
     time_s (n,); dt_s (n,) s ≥ 0; gyro_dps (n, 3); acc_g (n, 3); mag_gauss (n, 3) NaN where missing;
-    mag_ok, gyro_bridged, acc_bridged (n,) bool.
+    mag_ok, gyro_bridged, acc_bridged (n,) bool; mag_seen_before: an earlier block of the run had
+    a compass reading.
     """
 
     time_s: np.ndarray
@@ -36,6 +39,7 @@ class EngineInputs:
     mag_ok: np.ndarray
     gyro_bridged: np.ndarray
     acc_bridged: np.ndarray
+    mag_seen_before: bool = False
 
     def __len__(self):
         return int(self.time_s.shape[0])
@@ -51,6 +55,13 @@ class EngineInputs:
     @property
     def mag_microtesla(self):
         return self.mag_gauss * 100.0
+
+    @property
+    def mag_seen(self) -> np.ndarray:
+        """(n,) bool: this sample or an earlier one of the run had a compass reading."""
+        if self.mag_seen_before:
+            return np.ones(len(self), bool)
+        return np.logical_or.accumulate(self.mag_ok)
 
 
 def nominal_interval_s(time_s: np.ndarray, default_s: float = 0.004) -> float:
@@ -91,6 +102,7 @@ class InputState:
         self.last_time_s: float | None = None
         self.last_gyro_dps: np.ndarray | None = None
         self.last_acc_g: np.ndarray | None = None
+        self.mag_seen = False
 
     def prepare(self, block: SampleBlock, gyro_offsets_dps=None, need_mag: bool = True) -> EngineInputs:
         t = block.time_s
@@ -112,12 +124,14 @@ class InputState:
             return EngineInputs(t, dt, gyro, acc, np.broadcast_to(np.nan, (n, 3)), np.zeros(n, bool), ~gyro_valid, ~acc_valid)
         mag_ok = block.mag_valid & rows_finite(block.mag_gauss)
         mag = block.mag_gauss if mag_ok.all() else np.where(mag_ok[:, None], block.mag_gauss, np.nan)
-        return EngineInputs(t, dt, gyro, acc, mag, mag_ok, ~gyro_valid, ~acc_valid)
+        seen_before, self.mag_seen = self.mag_seen, self.mag_seen or bool(mag_ok.any())
+        return EngineInputs(t, dt, gyro, acc, mag, mag_ok, ~gyro_valid, ~acc_valid, seen_before)
 
     def to_dict(self) -> dict:
         as_list = lambda v: None if v is None else [float(x) for x in v]
         return {"nominal_dt_s": self.nominal_dt_s, "last_time_s": self.last_time_s,
-                "last_gyro_dps": as_list(self.last_gyro_dps), "last_acc_g": as_list(self.last_acc_g)}
+                "last_gyro_dps": as_list(self.last_gyro_dps), "last_acc_g": as_list(self.last_acc_g),
+                "mag_seen": self.mag_seen}
 
     @classmethod
     def from_dict(cls, state: dict) -> "InputState":
@@ -126,4 +140,5 @@ class InputState:
         as_array = lambda v: None if v is None else np.asarray(v, dtype=float)
         new.last_gyro_dps = as_array(state.get("last_gyro_dps"))
         new.last_acc_g = as_array(state.get("last_acc_g"))
+        new.mag_seen = bool(state.get("mag_seen", False))
         return new

@@ -33,8 +33,10 @@ def _diagnostics(inputs, out: dict, use_mag: bool) -> dict:
     diag = {
         "gyro_bias_dps": np.rad2deg(np.asarray(out["bias"], dtype=float).reshape(n, 3)),
         "rest_detected": np.asarray(out["restDetected"], dtype=bool).reshape(n),
-        "mag_disturbed": (np.asarray(out["magDistDetected"], dtype=bool).reshape(n) if use_mag and "magDistDetected" in out
-                          else np.zeros(n, bool)),
+        # VQF starts out "disturbed" and holds the flag while no compass reading comes; without
+        # any reading yet (a 6-axis log) there is no field to be disturbed
+        "mag_disturbed": (np.asarray(out["magDistDetected"], dtype=bool).reshape(n) & inputs.mag_seen
+                          if use_mag and "magDistDetected" in out else np.zeros(n, bool)),
         "acc_rejected": np.zeros(n, bool),
         "gyro_bridged": inputs.gyro_bridged,
         "acc_bridged": inputs.acc_bridged,
