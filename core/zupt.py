@@ -55,6 +55,22 @@ ZUPT_PRESETS = {
 }
 
 
+def zupt_preset(profile) -> str:
+    """Name of the preset a profile asks for ("hand" unless its ``zupt`` dict says otherwise)."""
+    name = str(normalize_profile(profile).get("zupt", {}).get("preset", "hand"))
+    return name if name in ZUPT_PRESETS else "hand"
+
+
+def with_zupt_preset(profile, preset: str) -> dict:
+    """A copy of ``profile`` (None: empty) whose ``zupt`` dict asks for ``preset``; thresholds the
+    profile sets itself still override the preset's."""
+    if preset not in ZUPT_PRESETS:
+        raise ValueError(f"unknown ZUPT preset {preset!r}; expected one of {', '.join(ZUPT_PRESETS)}")
+    profile = dict(profile or {})
+    profile["zupt"] = {**profile.get("zupt", {}), "preset": preset}
+    return profile
+
+
 def quiet_samples(acc_g: np.ndarray, gyro_dps: np.ndarray, params: ZuptParams) -> np.ndarray:
     """(N,) bool: |‖acc‖ − 1 g| < tolerance and ‖gyro‖ < threshold, per sample."""
     # compared as squares: no square root per sample

@@ -24,6 +24,7 @@ import numpy as np
 from core.errors import LogFormatError
 from core.jsonio import loads_strict
 from core.results_csv import write_results_csv
+from core.zupt import ZuptParams, with_zupt_preset, zupt_preset
 
 
 def profile_from_header(header: dict):
@@ -77,7 +78,7 @@ def run(args) -> int:
             print(f"imuscope process: {exc}", file=sys.stderr)
             return 2
     if getattr(args, "zupt_preset", None):
-        profile["zupt"] = {**profile.get("zupt", {}), "preset": args.zupt_preset}
+        profile = with_zupt_preset(profile, args.zupt_preset)
     profile = profile or None
     name = args.engine or ("default-offline" if args.offline else "default")
     engine = get_engine(name, profile=profile, offline=args.offline)
@@ -87,9 +88,11 @@ def run(args) -> int:
     except OSError as exc:
         print(f"imuscope process: {args.out}: cannot write: {exc.strerror or exc}", file=sys.stderr)
         return 2
+    hint = None if args.no_zupt else zupt_hint(block, profile)
     elapsed = time.perf_counter() - started
     summary = {"input": os.fspath(args.input), "format": getattr(reader, "format", None), "output": os.fspath(args.out),
-               "engine": engine.name, "offline": bool(args.offline), "zupt": not args.no_zupt, "rows": rows,
+               "engine": engine.name, "offline": bool(args.offline), "zupt": not args.no_zupt,
+               "zupt_preset": zupt_preset(profile), "hint": hint, "rows": rows,
                "profile_applied": bool(profile) and any(k in profile for k in ("profile", "calibration")), "final_position_m": results.pos_m[-1].tolist(),
                "stationary_fraction": float(np.mean(results.stationary)), "seconds": elapsed}
     if args.json:
@@ -97,4 +100,18 @@ def run(args) -> int:
     else:
         print(f"{args.out}: {rows} rows, engine {engine.name}{' (offline)' if args.offline else ''}, "
               f"{'no ' if args.no_zupt else ''}ZUPT, {elapsed:.2f} s", file=sys.stderr)
+    if hint:
+        print(f"imuscope process: hint: {args.input}: {hint}", file=sys.stderr)
     return 0
+
+
+def zupt_hint(block, profile) -> str | None:
+    """Advice when the detector in use misses the stance phases of a foot-mounted walk."""
+    from core.fusion.inputs import nominal_interval_s
+    from core.gait import suggest_foot_preset
+
+    if zupt_preset(profile) == "foot":
+        return None
+    reason = suggest_foot_preset(block.time_s, block.acc_g, block.gyro_dps, nominal_interval_s(block.time_s),
+                                 ZuptParams.from_profile(profile))
+    return f"{reason}; try --zupt-preset foot" if reason else None

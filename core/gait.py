@@ -1,0 +1,114 @@
+"""Recognising a foot-mounted walk in a log, so the app and ``process`` can suggest the ``foot``
+zero-velocity preset when the hand-held detector misses the stance phases.
+
+A stride, as seen by a sensor on the foot: the foot-preset detector (core.zupt) marks a stance,
+then 0.3–2 s of motion in which the angular rate passes ``STRIDE_GYRO_DPS`` (the swing) and the
+specific force passes ``STRIDE_ACC_G`` (the heel strike), then the next stance. A walk is at least
+``MIN_STRIDES`` such strides at a steady cadence (stride periods within ``MAX_CADENCE_CV`` of
+their mean). Measured on the shared recordings (``tests/test_gait.py``): x-io's foot-mounted
+walk has 16 strides at a 5 % spread; no BROAD trial (hand-held rotation, translation, tapping,
+magnets) has more than 7, and its tapping is irregular; a hand-carried unit never reaches 2 g
+with 200 °/s in one motion phase.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from core.zupt import ZUPT_PRESETS, StationaryDetector, ZuptParams
+
+STRIDE_SECONDS = (0.3, 2.0)
+"""Duration of one stride's motion phase, between two stances, s."""
+STRIDE_GYRO_DPS = 200.0
+"""Peak |angular rate| of the swing, °/s (a walking foot turns at 300–600 °/s)."""
+STRIDE_ACC_G = 2.0
+"""Peak |specific force| of the heel strike, g."""
+MIN_STRIDES = 8
+MAX_CADENCE_CV = 0.25
+"""Largest spread (standard deviation / mean) of the stride periods that still counts as walking."""
+MAX_STRIDE_PERIOD_S = 3.0
+"""Stride periods longer than this are pauses, not part of the cadence."""
+
+
+@dataclass(frozen=True)
+class Strides:
+    """The strides found in a log: motion-phase start and end times, s."""
+
+    start_s: np.ndarray
+    end_s: np.ndarray
+
+    def __len__(self) -> int:
+        return int(self.start_s.shape[0])
+
+    @property
+    def cadence_cv(self) -> float:
+        """Spread of the stride periods (NaN with fewer than three strides in a row)."""
+        periods = np.diff(self.start_s)
+        periods = periods[periods < MAX_STRIDE_PERIOD_S]
+        return float(periods.std() / periods.mean()) if periods.size >= 2 else float("nan")
+
+    @property
+    def is_walk(self) -> bool:
+        return len(self) >= MIN_STRIDES and self.cadence_cv <= MAX_CADENCE_CV
+
+
+def find_strides(time_s, acc_g, gyro_dps, sample_interval_s: float) -> Strides:
+    """The foot strides of a recording (native units: g, °/s; ``sample_interval_s`` nominal)."""
+    time_s, acc_g, gyro_dps = np.asarray(time_s, float), np.asarray(acc_g, float), np.asarray(gyro_dps, float)
+    if len(time_s) < 2:
+        return Strides(np.zeros(0), np.zeros(0))
+    acc_g, gyro_dps = np.nan_to_num(acc_g), np.nan_to_num(gyro_dps)
+    stance = StationaryDetector(ZUPT_PRESETS["foot"]).detect(acc_g, gyro_dps, sample_interval_s)
+    change = np.diff(stance.astype(np.int8))
+    lift_offs = np.flatnonzero(change == -1) + 1
+    landings = np.flatnonzero(change == 1) + 1
+    # pair each lift-off with the first landing after it (a motion phase)
+    following = np.searchsorted(landings, lift_offs, side="right")
+    has_landing = following < len(landings)
+    lift_offs, landings = lift_offs[has_landing], landings[following[has_landing]]
+    if not len(lift_offs):
+        return Strides(np.zeros(0), np.zeros(0))
+    gyro2 = np.einsum("ij,ij->i", gyro_dps, gyro_dps)
+    acc2 = np.einsum("ij,ij->i", acc_g, acc_g)
+    # peaks over each motion phase [lift-off, landing): reduceat over the interleaved edges, every
+    # other result (the others are the stances)
+    edges = np.column_stack([lift_offs, landings]).ravel()
+    peak_gyro2 = np.maximum.reduceat(gyro2, edges)[::2]
+    peak_acc2 = np.maximum.reduceat(acc2, edges)[::2]
+    duration = time_s[landings] - time_s[lift_offs]
+    low, high = STRIDE_SECONDS
+    stride = ((duration > low) & (duration < high)
+              & (peak_gyro2 > STRIDE_GYRO_DPS**2) & (peak_acc2 > STRIDE_ACC_G**2))
+    return Strides(time_s[lift_offs[stride]], time_s[landings[stride]])
+
+
+def stances_seen(strides: Strides, time_s, stationary) -> int:
+    """How many of the gaps between consecutive strides hold at least one stationary sample."""
+    if len(strides) < 2:
+        return 0
+    seen = np.concatenate([[0], np.cumsum(np.asarray(stationary, dtype=np.int64))])
+    first = np.searchsorted(time_s, strides.end_s[:-1], side="left")
+    last = np.searchsorted(time_s, strides.start_s[1:], side="right")
+    return int(np.count_nonzero(seen[last] - seen[first]))
+
+
+def suggest_foot_preset(time_s, acc_g, gyro_dps, sample_interval_s: float,
+                        params: ZuptParams) -> str | None:
+    """A one-line reason to switch to the ``foot`` preset, or None.
+
+    Suggests it when the recording is a foot-mounted walk and the detector with ``params`` finds a
+    stance between fewer than half of its strides (so its velocity is never reset while walking).
+    """
+    strides = find_strides(time_s, acc_g, gyro_dps, sample_interval_s)
+    if not strides.is_walk:
+        return None
+    stationary = StationaryDetector(params).detect(np.nan_to_num(np.asarray(acc_g, float)),
+                                                   np.nan_to_num(np.asarray(gyro_dps, float)), sample_interval_s)
+    gaps = len(strides) - 1
+    seen = stances_seen(strides, np.asarray(time_s, float), stationary)
+    if seen * 2 >= gaps:
+        return None
+    return (f"this looks like a foot-mounted walk ({len(strides)} strides at a steady cadence), and the "
+            f"stationary detector finds a stance between only {seen} of {gaps} of them")

@@ -1,0 +1,96 @@
+"""Recognising a foot-mounted walk (core.gait) on the shared recordings, and the hint it gives.
+
+x-io's walk is the one foot-mounted recording we have; every other shared recording (BROAD's
+hand-held trials, VQF's and x-io's handling logs) and every simulator scenario must stay quiet —
+a hint that fires on hand-held motion would push users to the wrong thresholds.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from app.cli import main
+from core.fusion.inputs import nominal_interval_s
+from core.gait import MIN_STRIDES, Strides, find_strides, stances_seen, suggest_foot_preset
+from core.logs import read_log
+from core.simulator import SCENARIOS, simulate
+from core.zupt import ZUPT_PRESETS, StationaryDetector
+from tests.test_fusion_engines import shared_data
+
+
+def need(relative: str):
+    path = shared_data() / relative
+    if not path.exists():
+        pytest.skip(f"shared data file {path} not found (set IMUSCOPE_SHARED_DATA)")
+    return path
+
+
+def strides_of(block) -> Strides:
+    return find_strides(block.time_s, block.acc_g, block.gyro_dps, nominal_interval_s(block.time_s))
+
+
+def hint_for(block, preset: str):
+    return suggest_foot_preset(block.time_s, block.acc_g, block.gyro_dps, nominal_interval_s(block.time_s),
+                               ZUPT_PRESETS[preset])
+
+
+@pytest.fixture(scope="module")
+def walk():
+    return read_log(need("xio-gait/short_walk.csv"))
+
+
+def test_x_io_walk_is_a_walk_whose_stances_the_hand_detector_misses(walk):
+    strides = strides_of(walk)
+    # the walk has 16 swings (|gyro| rising past 200 °/s at least 0.5 s apart, 1.10–1.31 s apart)
+    assert 14 <= len(strides) <= 18
+    assert strides.cadence_cv < 0.1
+    assert np.all(strides.end_s > strides.start_s) and np.all(np.diff(strides.start_s) > 0.5)
+    dt = nominal_interval_s(walk.time_s)
+    hand = StationaryDetector(ZUPT_PRESETS["hand"]).detect(walk.acc_g, walk.gyro_dps, dt)
+    foot = StationaryDetector(ZUPT_PRESETS["foot"]).detect(walk.acc_g, walk.gyro_dps, dt)
+    assert stances_seen(strides, walk.time_s, foot) == len(strides) - 1
+    assert stances_seen(strides, walk.time_s, hand) <= 2
+    assert "foot-mounted walk" in hint_for(walk, "hand")
+    assert hint_for(walk, "foot") is None  # that detector already sees every stance
+
+
+HAND_HELD = ["xio-fusion/sensor_data.csv", "vqf/imu_data.npz", "broad/24_disturbed_tapping_A.mat",
+             "broad/09_undisturbed_fast_rotation_with_breaks_B.mat", "broad/16_undisturbed_fast_translation_B.mat",
+             "broad/21_undisturbed_fast_combined.mat"]
+
+
+@pytest.mark.parametrize("relative", HAND_HELD)
+def test_hand_held_recordings_get_no_hint(relative):
+    block = read_log(need(relative))
+    assert not strides_of(block).is_walk
+    assert hint_for(block, "hand") is None
+
+
+@pytest.mark.parametrize("scenario", list(SCENARIOS))
+def test_simulator_scenarios_get_no_hint(scenario):
+    assert hint_for(simulate(scenario, duration_s=60.0, seed=0), "hand") is None
+
+
+def test_a_steady_cadence_is_needed():
+    steady = np.arange(MIN_STRIDES) * 1.1
+    assert Strides(steady, steady + 0.6).is_walk
+    assert not Strides(steady[:-1], steady[:-1] + 0.6).is_walk  # too few
+    rng = np.random.default_rng(0)
+    irregular = np.cumsum(rng.uniform(0.4, 2.5, MIN_STRIDES * 2))  # tapping, handling
+    assert not Strides(irregular, irregular + 0.3).is_walk
+
+
+def test_process_prints_the_hint_and_not_with_the_foot_preset(walk, tmp_path, capsys):
+    path, out = need("xio-gait/short_walk.csv"), tmp_path / "walk.csv"
+    assert main(["process", str(path), "--out", str(out), "--json"]) == 0
+    captured = capsys.readouterr()
+    summary = json.loads(captured.out)
+    assert summary["zupt_preset"] == "hand" and "--zupt-preset foot" in summary["hint"]
+    assert main(["process", str(path), "--out", str(out)]) == 0
+    assert "hint: " in capsys.readouterr().err
+    assert main(["process", str(path), "--out", str(out), "--zupt-preset", "foot", "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["zupt_preset"] == "foot" and summary["hint"] is None
