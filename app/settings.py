@@ -36,6 +36,7 @@ class Settings:
     trail_s: float = 10.0  # the 3D trajectory's fading tail, seconds
     engine: str = "default"  # orientation engine name (core.fusion.ENGINES)
     zupt: bool = True  # zero-velocity updates on
+    zupt_preset: str = "hand"  # stationary-detector thresholds: "hand" (held, carried) or "foot" (mounted on a shoe)
     follow_device: bool = True  # the 3D camera follows the board
     data_interval_ms: float = 4.0  # requested device data interval
     last_device: str = ""  # device URL used last time

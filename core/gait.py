@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from core.zupt import ZUPT_PRESETS, StationaryDetector, ZuptParams
+from core.zupt import ZUPT_PRESETS, StationaryDetector, ZuptParams, zupt_preset
 
 STRIDE_SECONDS = (0.3, 2.0)
 """Duration of one stride's motion phase, between two stances, s."""
@@ -112,3 +112,14 @@ def suggest_foot_preset(time_s, acc_g, gyro_dps, sample_interval_s: float,
         return None
     return (f"this looks like a foot-mounted walk ({len(strides)} strides at a steady cadence), and the "
             f"stationary detector finds a stance between only {seen} of {gaps} of them")
+
+
+def advise_foot_preset(block, profile=None) -> str | None:
+    """:func:`suggest_foot_preset` for a SampleBlock processed with ``profile``'s detector (None
+    when the profile already asks for the foot preset)."""
+    from core.fusion.inputs import nominal_interval_s
+
+    if zupt_preset(profile) == "foot" or not (block.has_sensor("acc") and block.has_sensor("gyro")):
+        return None
+    return suggest_foot_preset(block.time_s, block.acc_g, block.gyro_dps, nominal_interval_s(block.time_s),
+                               ZuptParams.from_profile(profile))

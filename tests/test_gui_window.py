@@ -383,3 +383,49 @@ def test_a_silence_breaks_the_flag_lanes_instead_of_dipping_them(qtbot, qt_warni
         drawn = y[np.isfinite(y)]
         assert drawn.size and np.allclose(drawn, lane * LANE_HEIGHT + LANE_FILL)  # set all along, no dip
     assert any(np.isnan(y).any() for y in item.columns)  # the silence is a break in the curves
+
+
+def test_a_foot_mounted_walk_offers_the_foot_detector_and_it_closes_the_loop(make_window, qtbot):
+    from tests.test_fusion_engines import shared_data
+
+    walk = shared_data() / "xio-gait" / "short_walk.csv"
+    if not walk.exists():
+        pytest.skip(f"shared data file {walk} not found (set IMUSCOPE_SHARED_DATA)")
+    window = make_window(start_live=False)
+    with qtbot.waitSignal(window.log_loaded, timeout=60000):
+        window.open_files([walk])
+    hand = window.loaded.results
+    assert window.settings.zupt_preset == "hand"
+    assert "foot-mounted walk" in window.banner_text() and window.banner.action_button.isVisible()
+    assert np.linalg.norm(hand.pos_m[-1]) > 5.0  # the hand-held detector misses the stances
+
+    window.banner.action_button.click()  # "Use foot-mounted ZUPT"
+    qtbot.waitUntil(lambda: window.loaded.zupt_preset == "foot", timeout=60000)
+    foot = window.loaded.results
+    assert np.linalg.norm(foot.pos_m[-1]) < 0.5  # the walk ends where it began
+    assert foot.stationary.mean() > hand.stationary.mean() + 0.1
+    assert window.banner_text() == ""
+    assert window.zupt_preset_actions["foot"].isChecked()
+    assert "ZUPT foot" in window.counters_label.text()
+    window.close()
+    assert load_settings().zupt_preset == "foot"
+
+    # the toolbar's ZUPT button carries the detector menu; choosing "hand" there goes back
+    again = make_window(start_live=False)
+    button = again.main_toolbar.widgetForAction(again.zupt_action)
+    assert button.menu() is again.zupt_menu and again.zupt_preset_actions["foot"].isChecked()
+    with qtbot.waitSignal(again.log_loaded, timeout=60000):
+        again.open_files([walk])
+    assert again.banner_text() == ""  # nothing to advise: the foot detector is in use
+    index = again.compare_choice.findData("seed")  # a second engine's trail beside the first
+    again.compare_choice.setCurrentIndex(index)
+    again.compare_choice.activated.emit(index)
+    qtbot.waitUntil(lambda: "seed" in again.loaded.compare_results, timeout=60000)
+    seed_foot_end = again.loaded.compare_results["seed"].pos_m[-1].copy()
+    again.zupt_preset_actions["hand"].trigger()
+    qtbot.waitUntil(lambda: again.loaded.zupt_preset == "hand", timeout=60000)
+    assert np.linalg.norm(again.loaded.results.pos_m[-1]) > 5.0
+    assert "foot-mounted walk" in again.banner_text()
+    # the comparison trail is recomputed with the hand detector too, not left from the foot one
+    qtbot.waitUntil(lambda: "seed" in again.loaded.compare_results, timeout=60000)
+    assert np.linalg.norm(again.loaded.compare_results["seed"].pos_m[-1] - seed_foot_end) > 1.0

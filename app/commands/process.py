@@ -24,7 +24,8 @@ import numpy as np
 from core.errors import LogFormatError
 from core.jsonio import loads_strict
 from core.results_csv import write_results_csv
-from core.zupt import ZuptParams, with_zupt_preset, zupt_preset
+from core.gait import advise_foot_preset
+from core.zupt import with_zupt_preset, zupt_preset
 
 
 def profile_from_header(header: dict):
@@ -88,7 +89,8 @@ def run(args) -> int:
     except OSError as exc:
         print(f"imuscope process: {args.out}: cannot write: {exc.strerror or exc}", file=sys.stderr)
         return 2
-    hint = None if args.no_zupt else zupt_hint(block, profile)
+    reason = None if args.no_zupt else advise_foot_preset(block, profile)
+    hint = f"{reason}; try --zupt-preset foot" if reason else None
     elapsed = time.perf_counter() - started
     summary = {"input": os.fspath(args.input), "format": getattr(reader, "format", None), "output": os.fspath(args.out),
                "engine": engine.name, "offline": bool(args.offline), "zupt": not args.no_zupt,
@@ -103,15 +105,3 @@ def run(args) -> int:
     if hint:
         print(f"imuscope process: hint: {args.input}: {hint}", file=sys.stderr)
     return 0
-
-
-def zupt_hint(block, profile) -> str | None:
-    """Advice when the detector in use misses the stance phases of a foot-mounted walk."""
-    from core.fusion.inputs import nominal_interval_s
-    from core.gait import suggest_foot_preset
-
-    if zupt_preset(profile) == "foot":
-        return None
-    reason = suggest_foot_preset(block.time_s, block.acc_g, block.gyro_dps, nominal_interval_s(block.time_s),
-                                 ZuptParams.from_profile(profile))
-    return f"{reason}; try --zupt-preset foot" if reason else None

@@ -93,8 +93,9 @@ class TiltHeadingPipeline:
         return tilt_heading_results(block)
 
 
-def make_live_pipeline(engine: str, zupt: bool, profile=None):
-    """``core.pipeline.LivePipeline(engine, zupt, profile)`` or the stand-in.
+def make_live_pipeline(engine: str, zupt: bool, profile=None, zupt_preset: str | None = None):
+    """``core.pipeline.LivePipeline(engine, zupt, profile)`` or the stand-in; ``zupt_preset``
+    ("hand"/"foot", core.zupt.ZUPT_PRESETS) overrides the profile's detector preset.
 
     An engine that needs the whole recording (an offline smoother) runs live as "default";
     the window says so in its status bar.
@@ -103,17 +104,27 @@ def make_live_pipeline(engine: str, zupt: bool, profile=None):
         from core.pipeline import LivePipeline
     except ImportError:
         return TiltHeadingPipeline()
-    return LivePipeline(engine if engine_is_causal(engine) else "default", zupt, profile)
+    return LivePipeline(engine if engine_is_causal(engine) else "default", zupt,
+                        _with_preset(profile, zupt_preset))
+
+
+def _with_preset(profile, zupt_preset: str | None):
+    if zupt_preset is None:
+        return profile
+    from core.zupt import with_zupt_preset
+
+    return with_zupt_preset(profile, zupt_preset)
 
 
 def process_whole_block(block: SampleBlock, engine: str, zupt: bool, profile=None,
-                        progress: Callable[[float], None] | None = None) -> Results:
-    """The offline (non-causal) pipeline on a whole log; ``progress(fraction)`` when supported."""
+                        progress: Callable[[float], None] | None = None, zupt_preset: str | None = None) -> Results:
+    """The offline (non-causal) pipeline on a whole log; ``progress(fraction)`` when supported;
+    ``zupt_preset`` as in :func:`make_live_pipeline`."""
     try:
         from core.pipeline import process_block
     except ImportError:
         return tilt_heading_results(block)
-    kwargs = dict(engine=engine, offline=True, zupt=zupt, profile=profile)
+    kwargs = dict(engine=engine, offline=True, zupt=zupt, profile=_with_preset(profile, zupt_preset))
     if progress is not None and "progress" in inspect.signature(process_block).parameters:
         kwargs["progress"] = progress
     return process_block(block, **kwargs)
@@ -159,3 +170,12 @@ def open_log(path):
     from core.logs import open_log as core_open_log
 
     return core_open_log(path)
+
+
+def foot_preset_advice(block: SampleBlock, profile=None) -> str | None:
+    """Why the foot-mounted ZUPT preset would suit this log better than the profile's (core.gait)."""
+    try:
+        from core.gait import advise_foot_preset
+    except ImportError:
+        return None
+    return advise_foot_preset(block, profile)

@@ -97,6 +97,17 @@ def record_icon(size: int = 16) -> QtGui.QIcon:
     return QtGui.QIcon(pixmap)
 
 
+ZUPT_PRESET_LABELS = {"hand": "Hand-held detector", "foot": "Foot-mounted detector (walking)"}
+"""The stationary-detector presets of core.zupt.ZUPT_PRESETS, as the ZUPT menu names them."""
+
+
+def zupt_text(zupt: bool, preset: str) -> str:
+    """Status-bar suffix: nothing for the default (ZUPT on, hand-held)."""
+    if not zupt:
+        return ", no ZUPT"
+    return "" if preset == "hand" else f", ZUPT {preset}"
+
+
 class Banner(QtWidgets.QFrame):
     """A non-modal message strip above the 3D view (hints and errors; never blocks the app)."""
 
@@ -117,19 +128,43 @@ class Banner(QtWidgets.QFrame):
         close = QtWidgets.QToolButton(text="✕", toolTip="Dismiss")
         close.setAutoRaise(True)
         close.clicked.connect(self.hide)
+        self.action_button = QtWidgets.QPushButton()
+        self.action_button.clicked.connect(self._run_action)
+        self.action_button.hide()
+        self._action = None
         layout.addWidget(self.label, 1)
+        layout.addWidget(self.action_button)
         layout.addWidget(close)
         self.kind = ""
+        self.topic = ""
         self.hide()
 
-    def show_message(self, text: str, kind: str = "info") -> None:
+    def show_message(self, text: str, kind: str = "info", action=None, topic: str = "") -> None:
+        """Show ``text``; ``action=(label, callback)`` adds a button that runs it and hides the
+        banner; ``topic`` names the message so that its sender can take it back (:meth:`retract`)."""
         self.kind = kind
+        self.topic = topic
         self.label.setText(text)
+        self._action = action
+        self.action_button.setVisible(action is not None)
+        if action is not None:
+            self.action_button.setText(action[0])
         self.setStyleSheet(f"QFrame#banner {{{self.STYLES.get(kind, '')}}} QLabel {{{self.STYLES.get(kind, '')}}}")
         self.show()
 
     def text(self) -> str:
         return self.label.text() if self.isVisible() else ""
+
+    def retract(self, topic: str) -> None:
+        """Hide the banner if it is showing the message about ``topic``."""
+        if self.isVisible() and self.topic == topic:
+            self.hide()
+
+    def _run_action(self) -> None:
+        action, self._action = self._action, None
+        self.hide()
+        if action is not None:
+            action[1]()
 
 
 class FrameStats:
@@ -168,6 +203,8 @@ class MainWindow(QtWidgets.QMainWindow):
                  start_live: bool = True):
         super().__init__()
         self.settings = settings if settings is not None else load_settings()
+        if self.settings.zupt_preset not in ZUPT_PRESET_LABELS:
+            self.settings.zupt_preset = "hand"
         self.setWindowTitle("imuscope")
         self.setWindowIcon(app_icon())
         self.setObjectName("imuscope-main")
@@ -328,8 +365,18 @@ class MainWindow(QtWidgets.QMainWindow):
                                           tip="Record the live stream to a CSV v1 log (asks for the file name)")
         self.record_action.setIcon(record_icon())
         self.zupt_action = self._action("ZUPT", self._on_zupt_toggled, checkable=True,
-                                        tip="Zero-velocity updates on/off")
+                                        tip="Zero-velocity updates on/off (the arrow: hand-held or foot-mounted detector)")
         self.zupt_action.setChecked(self.settings.zupt)
+        self.zupt_menu = QtWidgets.QMenu("ZUPT detector", self)
+        self.zupt_preset_actions = {}
+        group = QtGui.QActionGroup(self)
+        for preset, label in ZUPT_PRESET_LABELS.items():
+            action = self.zupt_menu.addAction(label)
+            action.setCheckable(True)
+            action.setChecked(preset == self.settings.zupt_preset)
+            action.triggered.connect(lambda checked=False, p=preset: self.set_zupt_preset(p))
+            group.addAction(action)
+            self.zupt_preset_actions[preset] = action
         self.reset_position_action = self._action("Reset position", self.reset_position,
                                                   tip="Put the board back at the origin")
         self.zero_gyro_action = self._action("Zero gyro", self.zero_gyro,
@@ -398,6 +445,9 @@ class MainWindow(QtWidgets.QMainWindow):
         self.engine_box.activated.connect(self._on_engine_chosen)
         bar.addWidget(self.engine_box)
         bar.addAction(self.zupt_action)
+        zupt_button = bar.widgetForAction(self.zupt_action)
+        zupt_button.setMenu(self.zupt_menu)
+        zupt_button.setPopupMode(QtWidgets.QToolButton.ToolButtonPopupMode.MenuButtonPopup)
         bar.addSeparator()
         bar.addAction(self.reset_position_action)
         bar.addAction(self.zero_gyro_action)
@@ -460,6 +510,7 @@ class MainWindow(QtWidgets.QMainWindow):
         device_menu = self.menuBar().addMenu("&Device")
         for action in (self.connect_action, self.zupt_action, self.reset_position_action, self.zero_gyro_action):
             device_menu.addAction(action)
+        device_menu.addMenu(self.zupt_menu)
         device_menu.addSeparator()
         for action in self.wizard_actions:
             device_menu.addAction(action)
@@ -498,7 +549,7 @@ class MainWindow(QtWidgets.QMainWindow):
         elif self.mode == "live" and not backend.engine_is_causal(self.settings.engine):
             text = f"fusion: {self.settings.engine} needs the whole log; live uses default"
         else:
-            text = f"fusion: {self.settings.engine}{'' if self.settings.zupt else ', no ZUPT'}"
+            text = f"fusion: {self.settings.engine}{zupt_text(self.settings.zupt, self.settings.zupt_preset)}"
         self.pipeline_label.setText(text)
 
     def _make_buffers(self, rate_hz: float = 250.0) -> None:
@@ -617,7 +668,8 @@ class MainWindow(QtWidgets.QMainWindow):
         self._unreleased = None
         try:
             profile = self.live.attach.profile_header if self.live is not None else None
-            return backend.make_live_pipeline(self.settings.engine, self.settings.zupt, profile)
+            return backend.make_live_pipeline(self.settings.engine, self.settings.zupt, profile,
+                                              self.settings.zupt_preset)
         except Exception as exc:
             self.banner.show_message(f"Engine {self.settings.engine!r} cannot run live: {exc}; "
                                      "showing tilt and heading only", "warning")
@@ -759,7 +811,8 @@ class MainWindow(QtWidgets.QMainWindow):
         if not path.name.endswith((".csv", ".csv.gz")):
             path = path.with_name(path.name + ".csv")
         try:
-            path = self.live.record_to(path, {"app_engine": self.settings.engine, "app_zupt": self.settings.zupt},
+            path = self.live.record_to(path, {"app_engine": self.settings.engine, "app_zupt": self.settings.zupt,
+                                              "app_zupt_preset": self.settings.zupt_preset},
                                        new_file_on_reconnect=self.settings.new_file_after_replug)
         except (OSError, ImuscopeError) as exc:
             self.record_action.setChecked(False)
@@ -841,7 +894,7 @@ class MainWindow(QtWidgets.QMainWindow):
 
     def load_log(self, path: str) -> None:
         self.cancel_loading()
-        job = LoadLogJob(path, self.settings.engine, self.settings.zupt)
+        job = LoadLogJob(path, self.settings.engine, self.settings.zupt, zupt_preset=self.settings.zupt_preset)
         self._load_job = job
         self._show_progress(0.0, f"reading {Path(path).name}")
         self._start_job(job, "load", log_path=path)
@@ -915,6 +968,7 @@ class MainWindow(QtWidgets.QMainWindow):
                 break
         if self.banner.kind == "info":
             self.banner.hide()
+        self._show_zupt_advice()
         self.clock.load(loaded.results.time_s if len(loaded.results) else loaded.block.time_s)
         self.clock.speed = self.settings.playback_speed
         self.clock.loop = self.settings.loop_playback
@@ -1024,7 +1078,8 @@ class MainWindow(QtWidgets.QMainWindow):
             return
         if self._load_job is not None:
             self._load_job.cancel()
-        job = ProcessJob(self.loaded.block, self.settings.engine, self.settings.zupt, self.loaded.profile)
+        job = ProcessJob(self.loaded.block, self.settings.engine, self.settings.zupt, self.loaded.profile,
+                         self.settings.zupt_preset)
         self._load_job = job
         self._show_progress(-1.0, f"processing with {self.settings.engine}")
         self._start_job(job, "reprocess", loaded=self.loaded)
@@ -1035,7 +1090,12 @@ class MainWindow(QtWidgets.QMainWindow):
         self._load_job = None
         self._hide_progress()
         loaded = self.loaded
-        loaded.results, loaded.engine, loaded.zupt = results, job.engine, job.zupt
+        detector_changed = (job.zupt, job.zupt_preset) != (loaded.zupt, loaded.zupt_preset)
+        loaded.results, loaded.engine, loaded.zupt, loaded.zupt_preset = results, job.engine, job.zupt, job.zupt_preset
+        if detector_changed:
+            loaded.compare_results.clear()  # computed with the other detector
+            self._on_compare_engine(self.compare_choice.currentIndex())  # recompute the one shown
+            self._show_zupt_advice()
         self._show_full_log()
         self._show_replay_position(force=True)
         self._update_status()
@@ -1049,7 +1109,8 @@ class MainWindow(QtWidgets.QMainWindow):
         if cached is not None:
             self.scene.set_compare_trail(np.asarray(cached.pos_m) - self._position_origin_enu)
             return
-        self._start_job(ProcessJob(self.loaded.block, engine, self.settings.zupt, self.loaded.profile), "compare",
+        self._start_job(ProcessJob(self.loaded.block, engine, self.settings.zupt, self.loaded.profile,
+                                   self.settings.zupt_preset), "compare",
                         loaded=self.loaded)
 
     def _on_compare_done(self, job, results) -> None:
@@ -1121,6 +1182,32 @@ class MainWindow(QtWidgets.QMainWindow):
             self.pipeline = self._new_live_pipeline()
         elif self.mode == "replay":
             self._reprocess()
+
+    def set_zupt_preset(self, preset: str) -> None:
+        """Use the "hand" or "foot" stationary-detector thresholds, live and on the loaded log."""
+        if preset not in ZUPT_PRESET_LABELS:
+            raise ValueError(f"unknown ZUPT preset {preset!r}")
+        self.zupt_preset_actions[preset].setChecked(True)
+        if preset == self.settings.zupt_preset:
+            return
+        self.settings.zupt_preset = preset
+        if self.mode == "live":
+            self.pipeline = self._new_live_pipeline()
+        elif self.mode == "replay":
+            self._reprocess()
+        self._update_pipeline_label()
+
+    def _show_zupt_advice(self) -> None:
+        """Offer the foot preset when the loaded log is a walk whose stances the detector misses."""
+        loaded = self.loaded
+        wanted = loaded is not None and loaded.zupt and loaded.zupt_preset != "foot"
+        advice = loaded.zupt_advice if wanted else None
+        if advice:
+            self.banner.show_message(f"{loaded.path.name}: {advice}. Zero-velocity updates need the "
+                                     "foot-mounted detector for it.", "info", topic="zupt-advice",
+                                     action=("Use foot-mounted ZUPT", lambda: self.set_zupt_preset("foot")))
+        else:
+            self.banner.retract("zupt-advice")
 
     def _on_interval_chosen(self, index: int) -> None:
         interval_ms = float(self.interval_box.itemData(index))
@@ -1224,7 +1311,7 @@ class MainWindow(QtWidgets.QMainWindow):
             n = len(self.loaded.block)
             self.rate_label.setText(f"{n:,} samples")
             applied = backend.describe_profile(self.loaded.profile)
-            self.counters_label.setText(f"engine {self.loaded.engine}{'' if self.loaded.zupt else ', no ZUPT'}"
+            self.counters_label.setText(f"engine {self.loaded.engine}{zupt_text(self.loaded.zupt, self.loaded.zupt_preset)}"
                                         f" · calibration: {applied or 'none in the log'}")
             self.recording_label.setText("not recording")
         else:

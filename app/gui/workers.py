@@ -31,6 +31,8 @@ class LoadedLog:
     engine: str
     zupt: bool
     profile: dict | None = None  # the calibration processing applied (from the log header)
+    zupt_preset: str = "hand"  # the stationary detector's preset (core.zupt.ZUPT_PRESETS)
+    zupt_advice: str | None = None  # why the foot preset would suit this log better than the hand one (core.gait)
     compare_results: dict = field(default_factory=dict)  # engine name → Results
 
 
@@ -106,12 +108,13 @@ class LoadLogJob(Job):
     ``profile=None`` takes the calibration from the log's header
     (:func:`app.gui.backend.profile_from_header`)."""
 
-    def __init__(self, path, engine: str, zupt: bool, profile=None):
+    def __init__(self, path, engine: str, zupt: bool, profile=None, zupt_preset: str = "hand"):
         super().__init__("load-log")
         self.path = Path(path)
         self.engine = engine
         self.zupt = zupt
         self.profile = profile
+        self.zupt_preset = zupt_preset
 
     def work(self) -> LoadedLog:
         self.signals.progress.emit(self, 0.0, f"reading {self.path.name}")
@@ -137,25 +140,29 @@ class LoadLogJob(Job):
         profile = self.profile if self.profile is not None else backend.profile_from_header(header)
         self.signals.progress.emit(self, 0.5, f"processing {len(block):,} samples ({self.engine})")
         results = backend.process_whole_block(block, self.engine, self.zupt, profile,
-                                              progress=lambda f: self.signals.progress.emit(self, 0.5 + 0.5 * f, "processing"))
+                                              progress=lambda f: self.signals.progress.emit(self, 0.5 + 0.5 * f, "processing"),
+                                              zupt_preset=self.zupt_preset)
         self.check()
-        return LoadedLog(self.path, header, block, results, self.engine, self.zupt, profile)
+        advice = backend.foot_preset_advice(block, profile)  # shown while ZUPT is on and not "foot"
+        return LoadedLog(self.path, header, block, results, self.engine, self.zupt, profile, self.zupt_preset, advice)
 
 
 class ProcessJob(Job):
     """Reprocess an already loaded block (engine or ZUPT changed, or a comparison engine)."""
 
-    def __init__(self, block: SampleBlock, engine: str, zupt: bool, profile=None):
+    def __init__(self, block: SampleBlock, engine: str, zupt: bool, profile=None, zupt_preset: str = "hand"):
         super().__init__("process")
         self.block = block
         self.engine = engine
         self.zupt = zupt
         self.profile = profile
+        self.zupt_preset = zupt_preset
 
     def work(self) -> Results:
         self.signals.progress.emit(self, -1.0, f"processing {len(self.block):,} samples ({self.engine})")
         results = backend.process_whole_block(self.block, self.engine, self.zupt, self.profile,
-                                              progress=lambda f: self.signals.progress.emit(self, f, "processing"))
+                                              progress=lambda f: self.signals.progress.emit(self, f, "processing"),
+                                              zupt_preset=self.zupt_preset)
         self.check()
         return results
 
