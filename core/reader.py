@@ -11,6 +11,8 @@ from __future__ import annotations
 import threading
 import time
 
+import numpy as np
+
 from core.devices.base import Device, DeviceEvent
 
 
@@ -115,15 +117,52 @@ class ReaderThread:
             self.finished.set()
 
 
-def run_for(device: Device, seconds: float | None, listeners, poll_s: float = 0.05) -> ReaderThread:
-    """Run a reader with ``listeners`` until the device ends or ``seconds`` of wall time pass."""
+class DeviceTimeLimit:
+    """A listener in front of ``listener`` that passes on the first ``seconds`` of device time
+    (samples with ``time_s < first + seconds``) and then sets ``done``; events and the stop go
+    through unchanged. How ``record --seconds`` gets exactly S seconds of samples from any
+    device, however fast it delivers them (a simulator runs ~100× faster than real time)."""
+
+    def __init__(self, listener, seconds: float):
+        self.listener = listener
+        self.seconds = float(seconds)
+        self.start_s: float | None = None
+        self.done = threading.Event()
+
+    def on_block(self, block) -> None:
+        if self.done.is_set() or len(block) == 0:
+            return
+        if self.start_s is None:
+            self.start_s = float(block.time_s[0])
+        keep = int(np.searchsorted(block.time_s, self.start_s + self.seconds, side="left"))
+        if keep < len(block):
+            block = block[:keep]
+            self.done.set()
+        if len(block):
+            self.listener.on_block(block)
+
+    def on_event(self, event) -> None:
+        handler = getattr(self.listener, "on_event", None)
+        if handler is not None:
+            handler(event)
+
+    def on_stop(self) -> None:
+        handler = getattr(self.listener, "on_stop", None)
+        if handler is not None:
+            handler()
+
+
+def run_for(device: Device, seconds: float | None, listeners, poll_s: float = 0.05,
+            until: threading.Event | None = None) -> ReaderThread:
+    """Run a reader with ``listeners`` until the device ends, ``seconds`` of wall time pass
+    (None: no limit) or ``until`` is set."""
     reader = ReaderThread(device)
     for listener in listeners:
         reader.add_listener(listener)
     reader.start()
     deadline = None if seconds is None else time.monotonic() + seconds
     try:
-        while not reader.finished.is_set():
+        while not reader.finished.is_set() and not (until is not None and until.is_set()):
             if deadline is not None and time.monotonic() >= deadline:
                 break
             reader.finished.wait(poll_s)

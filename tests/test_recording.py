@@ -38,6 +38,45 @@ def test_record_command_writes_a_valid_log_with_the_header(tmp_path):
     np.testing.assert_array_equal(block.mag_valid, expected.mag_valid)
 
 
+@pytest.mark.parametrize("url", ["sim://?scenario=calibration-tumble", "sim://?scenario=rest&usb=1"])
+def test_record_seconds_is_device_time_for_a_device_url_too(tmp_path, url):
+    # a URL as `imuscope devices` lists it, with no duration: the simulator runs ~100x faster than
+    # real time and never ends by itself (this recorded 3 GB in 14 minutes for --seconds 60)
+    out = tmp_path / "tumble.csv"
+    result = subprocess.run([sys.executable, "-m", "app", "record", str(out), "--seconds", "3", "--device", url],
+                            cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    block = open_log(out).read_all()
+    assert len(block) == 750  # 3 s at 4 ms
+    assert block.time_s[-1] - block.time_s[0] == pytest.approx(3.0 - 0.004)
+
+
+def test_device_time_limit_cuts_the_block_that_crosses_it():
+    from core.reader import DeviceTimeLimit
+
+    class Collect:
+        def __init__(self):
+            self.blocks, self.stopped = [], False
+
+        def on_block(self, block):
+            self.blocks.append(block)
+
+        def on_stop(self):
+            self.stopped = True
+
+    block = simulate("rest", duration_s=2.0, seed=0)  # 0.004 … 2.000 s
+    sink = Collect()
+    limit = DeviceTimeLimit(sink, 1.0)
+    limit.on_block(block[:100])
+    assert not limit.done.is_set()
+    limit.on_block(block[100:])
+    limit.on_block(block)  # after the limit: nothing more
+    limit.on_stop()
+    assert limit.done.is_set() and sink.stopped
+    times = np.concatenate([b.time_s for b in sink.blocks])
+    assert len(times) == 250 and times[0] == pytest.approx(0.004) and times[-1] == pytest.approx(1.0)
+
+
 def test_gzip_recording_reads_back(tmp_path):
     out = tmp_path / "rest.csv.gz"
     recorder = Recorder(out, log_header({"serial": "X"}))

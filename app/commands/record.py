@@ -7,8 +7,11 @@ from urllib.parse import urlencode
 
 from core.devices import open_device
 from core.profiles import apply_to_device, load_profile
-from core.reader import run_for
+from core.reader import DeviceTimeLimit, run_for
 from core.recorder import Recorder, log_header
+
+WALL_GRACE_S = 5.0
+"""Wall time, beyond --seconds, a real device may take to deliver its last samples."""
 
 
 def device_url(args) -> str:
@@ -43,16 +46,19 @@ def run(args) -> int:
     applied = apply_to_device(profile, device)  # re-applied on every attach: the 1056 stores nothing
     for problem in profile.problems:
         print(f"imuscope record: {problem}", file=sys.stderr)
-    simulated_fast = device.info.kind == "sim" and not args.realtime
-    # the simulator knows its ground truth: keep it in the log for scoring
     # settings take effect with the next read: read once so the header shows the calibration in force
     first = device.read(0.5)
     header = log_header(device.info.header(), {"profile": profile.as_header(applied)})
+    # the simulator knows its ground truth: keep it in the log for scoring
     recorder = Recorder(args.out, header, truth=device.info.kind == "sim")
+    # --seconds is device time, whatever the pace: a simulator (also one given as a URL, e.g. from
+    # `imuscope devices`) delivers it faster than real time; a 1056 that stops sending samples is
+    # given up on after WALL_GRACE_S more of wall time
+    limit = DeviceTimeLimit(recorder, args.seconds)
     if first is not None:
-        recorder.on_block(first)
-    # A fast simulator ends by itself after --seconds of device time; a live device runs for wall time.
-    reader = run_for(device, None if simulated_fast else args.seconds, [recorder])
+        limit.on_block(first)
+    wall_s = None if device.info.kind == "sim" else args.seconds + WALL_GRACE_S
+    reader = run_for(device, wall_s, [limit], until=limit.done)
     recorder.close()
     if reader.error is not None:
         print(f"imuscope record: {reader.error}", file=sys.stderr)
