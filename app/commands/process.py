@@ -22,31 +22,13 @@ import time
 import numpy as np
 
 from core.errors import LogFormatError
-from core.jsonio import loads_strict
+from core.fusion.profile import profile_from_header
 from core.results_csv import write_results_csv
 from core.gait import advise_foot_preset
 from core.zupt import with_zupt_preset, zupt_preset
 
 
-def profile_from_header(header: dict):
-    """The calibration/profile a log's header carries (``calibration`` and ``profile`` keys), or None."""
-    found = {}
-    for key in ("profile", "calibration"):
-        value = header.get(key)
-        if isinstance(value, str):
-            try:
-                value = loads_strict(value)
-            except LogFormatError:
-                continue
-        if isinstance(value, dict):
-            found[key] = value
-    if "data_interval_ms" in header:
-        found["data_interval_ms"] = header["data_interval_ms"]
-    return found or None
-
-
 def run(args) -> int:
-    from core.errors import LogFormatError
     from core.fusion import get_engine
     from core.logs import open_log
     from core.pipeline import process_block

@@ -131,21 +131,13 @@ def process_whole_block(block: SampleBlock, engine: str, zupt: bool, profile=Non
 
 
 def profile_from_header(header: dict) -> dict | None:
-    """The calibration a replay must apply, from a log header (None: nothing to apply).
-
-    ``profile`` (what the live pipeline applied while recording) and ``calibration`` entries in
-    the pipeline's layout (``compass``, ``gyro_offsets_dps``, … — see core.fusion.profile) are
-    passed on, with the log's ``data_interval_ms``. The 1056 driver's own record
-    ``calibration: {"host": …, "factory": …}`` describes corrections already applied to the
-    recorded numbers; the pipeline's profile reader ignores that layout, so nothing is applied
-    twice.
-    """
-    parts = {key: header[key] for key in ("calibration", "profile") if header.get(key)}
-    if not parts:
+    """The calibration a replay must apply, from a log header (None: nothing to apply); the same
+    as ``imuscope process`` applies (core.fusion.profile.profile_from_header)."""
+    try:
+        from core.fusion.profile import profile_from_header as from_header
+    except ImportError:
         return None
-    if header.get("data_interval_ms") not in (None, ""):
-        parts["data_interval_ms"] = header["data_interval_ms"]
-    return parts
+    return from_header(header)
 
 
 def describe_profile(profile) -> str:

@@ -86,6 +86,29 @@ def normalize_profile(profile) -> dict:
     return out
 
 
+def profile_from_header(header: dict) -> dict | None:
+    """The calibration a log's header asks processing to apply (None: nothing to apply).
+
+    ``profile`` (what the live pipeline applied while recording) and ``calibration`` entries,
+    as dicts or JSON text (text that is not a JSON object is ignored), with the log's
+    ``data_interval_ms``. What the 1056 driver records under ``calibration`` — ``host`` (corrections
+    it applied on the host) and ``factory`` (conversion constants) — and the simulator's
+    ``simulator`` entry (its error model) are layouts :func:`normalize_profile` does not read, so
+    nothing already in the samples is applied twice. Used by ``process`` and by the app's replay,
+    so both apply the same calibration to the same log.
+    """
+    found = {}
+    for key in ("profile", "calibration"):
+        value = _as_dict(header.get(key))
+        if value:
+            found[key] = value
+    if not found:
+        return None
+    if header.get("data_interval_ms") not in (None, ""):
+        found["data_interval_ms"] = header["data_interval_ms"]
+    return found
+
+
 def compass_latency_samples(profile, sample_interval_s: float) -> int:
     """k for the report's latency pairing: calibrated samples, else ms / interval, else 12 ms."""
     p = normalize_profile(profile)
