@@ -358,8 +358,8 @@ def test_live_plots_label_every_flag_lane_and_count_time_in_seconds(qtbot, qt_wa
     item = panel.items["acc"]
     assert item.x[-1] == pytest.approx(0.0, abs=0.05) and item.x[0] >= -11.5
     # Round robin: three plots per call, every plot within a full turn.
-    seen = set()
-    for _ in range(3):
+    seen, turn = set(), -(-len(panel.plots) // 3)
+    for _ in range(turn):
         seen |= set(panel.update_live(buffer, 3))
     assert seen == set(panel.plots)
 

@@ -11,6 +11,11 @@ import numpy as np
 from core.frames import quat_to_euler_deg
 from core.results import Results
 from core.samples import SampleBlock
+from core.zupt import ZuptParams
+
+DETECTOR_CLIP = 3.0
+"""The stationary-detector plot shows its statistics up to this many times their threshold: the
+interesting part is near 1, and motion reaches hundreds."""
 
 # Names the pipeline may use for the corrected compass field and the disturbance flag.
 _CORRECTED_MAG_KEYS = ("mag_corrected_gauss", "mag_gauss_corrected", "mag_calibrated_gauss")
@@ -27,8 +32,23 @@ def _first(diagnostics: dict, keys, n: int, width: int | None):
     return None
 
 
-def display_columns(block: SampleBlock, results: Results | None) -> dict[str, np.ndarray]:
-    """Columns named as in :data:`app.gui.plot_table.PLOTS` for the samples of ``block``."""
+def detector_columns(block: SampleBlock, params: ZuptParams) -> dict[str, np.ndarray]:
+    """What the stationary detector (core.zupt) compares, as multiples of its thresholds:
+    ``zupt_acc_ratio`` = |‖a‖ − 1 g| / acc_tolerance_g, ``zupt_gyro_ratio`` = ‖ω‖ /
+    gyro_threshold_dps (clipped at DETECTOR_CLIP; NaN without a reading) and ``zupt_threshold``
+    (1). The device counts as still once both stay below 1 for window_s."""
+    acc = np.where(block.acc_valid[:, None], block.acc_g, np.nan)
+    gyro = np.where(block.gyro_valid[:, None], block.gyro_dps, np.nan)
+    acc_ratio = np.abs(np.linalg.norm(acc, axis=1) - 1.0) / params.acc_tolerance_g
+    gyro_ratio = np.linalg.norm(gyro, axis=1) / params.gyro_threshold_dps
+    return {"zupt_acc_ratio": np.fmin(acc_ratio, DETECTOR_CLIP), "zupt_gyro_ratio": np.fmin(gyro_ratio, DETECTOR_CLIP),
+            "zupt_threshold": np.ones(len(block))}
+
+
+def display_columns(block: SampleBlock, results: Results | None,
+                    zupt_params: ZuptParams | None = None) -> dict[str, np.ndarray]:
+    """Columns named as in :data:`app.gui.plot_table.PLOTS` for the samples of ``block``;
+    ``zupt_params``: the stationary detector's thresholds in use (default: the hand preset)."""
     n = len(block)
     columns: dict[str, np.ndarray] = {"time_s": block.time_s}
 
@@ -58,13 +78,18 @@ def display_columns(block: SampleBlock, results: Results | None) -> dict[str, np
         columns["flag_stationary"] = np.asarray(results.stationary, dtype=float)
         disturbed = _first(diagnostics, _DISTURBANCE_KEYS, n, None)
         columns["flag_mag_disturbed"] = np.zeros(n) if disturbed is None else (disturbed.reshape(n, -1)[:, 0] > 0).astype(float)
+        rejected = _first(diagnostics, ("acc_rejected",), n, None)
+        columns["flag_acc_rejected"] = np.zeros(n) if rejected is None else (rejected.reshape(n, -1)[:, 0] > 0).astype(float)
+        bias = _first(diagnostics, ("gyro_bias_dps",), n, 3)  # an engine without an estimate: no curve
+        put_xyz("gyro_bias_dps", np.full((n, 3), np.nan) if bias is None else bias)
     else:
         nan = np.full(n, np.nan)
         for name in ("roll_deg", "pitch_deg", "yaw_deg", "qw", "qx", "qy", "qz", "flag_stationary",
-                     "flag_mag_disturbed"):
+                     "flag_mag_disturbed", "flag_acc_rejected"):
             columns[name] = nan
-        for prefix in ("lin_acc_mps2", "vel_mps", "pos_m"):
+        for prefix in ("lin_acc_mps2", "vel_mps", "pos_m", "gyro_bias_dps"):
             put_xyz(prefix, np.full((n, 3), np.nan))
+    columns.update(detector_columns(block, zupt_params or ZuptParams()))
 
     columns["flag_mag_dropout"] = (~block.mag_valid).astype(float)
     # Saturated: a reading present (finite) but marked invalid by the driver.

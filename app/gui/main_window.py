@@ -37,6 +37,7 @@ from core.errors import ImuscopeError
 from core.results import RESULT_COLUMNS
 from core.samples import SampleBlock
 from core.timebase import MAX_GAP_S
+from core.zupt import ZuptParams, with_zupt_preset
 
 DISPLAY_INTERVAL_MS = 25  # ~40 frames/s requested; the achieved rate is measured, not assumed
 PLOTS_PER_FRAME = 3  # live plots redrawn per display frame, in turn
@@ -215,6 +216,7 @@ class MainWindow(QtWidgets.QMainWindow):
         self._showing_disconnect = False
         self._profile_generation = 0  # which of the live source's attach profiles the pipeline uses
         self.pipeline = None
+        self._live_zupt_params = ZuptParams()  # the detector thresholds the live plots compare with
         self.loaded: LoadedLog | None = None
         self.mode = "idle"  # idle | live | replay
         self.clock = PlaybackClock()
@@ -664,10 +666,16 @@ class MainWindow(QtWidgets.QMainWindow):
         self.record_action.setEnabled(False)
         self._update_status()
 
+    def _zupt_params(self, profile, preset: str):
+        """The stationary detector's thresholds for ``profile`` with the ZUPT menu's ``preset``."""
+        return ZuptParams.from_profile(with_zupt_preset(profile, preset))
+
     def _new_live_pipeline(self):
         self._unreleased = None
+        profile = self.live.attach.profile_header if self.live is not None else None
+        self._live_zupt_params = ZuptParams()
         try:
-            profile = self.live.attach.profile_header if self.live is not None else None
+            self._live_zupt_params = self._zupt_params(profile, self.settings.zupt_preset)
             return backend.make_live_pipeline(self.settings.engine, self.settings.zupt, profile,
                                               self.settings.zupt_preset)
         except Exception as exc:
@@ -704,7 +712,7 @@ class MainWindow(QtWidgets.QMainWindow):
             self._unreleased = None
         if not len(block):
             return
-        columns = display_columns(block, results)
+        columns = display_columns(block, results, self._live_zupt_params)
         pos = np.asarray(results.pos_m, dtype=float) - self._position_origin_enu
         for i, axis in enumerate("xyz"):
             columns[f"pos_m_{axis}"] = pos[:, i]
@@ -1003,7 +1011,8 @@ class MainWindow(QtWidgets.QMainWindow):
 
     def _show_full_log(self) -> None:
         loaded = self.loaded
-        self._replay_columns = display_columns(loaded.block, loaded.results)
+        self._replay_columns = display_columns(loaded.block, loaded.results,
+                                               self._zupt_params(loaded.profile, loaded.zupt_preset))
         pos = np.asarray(loaded.results.pos_m, dtype=float) - self._position_origin_enu
         for i, axis in enumerate("xyz"):
             self._replay_columns[f"pos_m_{axis}"] = pos[:, i]

@@ -55,9 +55,15 @@ PLOTS: tuple[PlotSpec, ...] = (
     PlotSpec("lin_acc", "Linear acceleration (ENU)", "m/s²", _xyz("lin_acc_mps2", labels=("E", "N", "U"))),
     PlotSpec("vel", "Velocity (ENU)", "m/s", _xyz("vel_mps", labels=("E", "N", "U"))),
     PlotSpec("pos", "Position (ENU)", "m", _xyz("pos_m", labels=("E", "N", "U"))),
+    PlotSpec("bias", "Gyro bias estimate", "°/s", _xyz("gyro_bias_dps")),
+    # what the zero-velocity detector compares, so its thresholds (the ZUPT preset) can be judged
+    PlotSpec("zupt", "Stationary detector (× threshold)", "",
+             (Channel("|‖a‖−1 g|", "zupt_acc_ratio", X_COLOUR), Channel("‖ω‖", "zupt_gyro_ratio", Z_COLOUR),
+              Channel("threshold", "zupt_threshold", W_COLOUR, dashed=True))),
     PlotSpec("flags", "Flags", "", (
         Channel("stationary", "flag_stationary", "#5cb85c"),
         Channel("mag disturbed", "flag_mag_disturbed", "#f0ad4e"),
+        Channel("acc rejected", "flag_acc_rejected", "#4a90e2"),
         Channel("compass dropout", "flag_mag_dropout", "#9b59b6"),
         Channel("saturated", "flag_saturated", "#e8514a"),
     ), lanes=True),

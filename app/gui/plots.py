@@ -24,7 +24,7 @@ from app.gui.plot_table import PLOTS, PlotSpec
 
 LANE_HEIGHT = 1.0
 LANE_FILL = 0.7  # a set flag fills this share of its lane
-LANE_PLOT_HEIGHT_PX = 150  # tall enough for all four lane labels
+LANE_PLOT_HEIGHT_PX = 170  # tall enough for all five lane labels
 REPLAY_MARGIN = 0.25  # replay decimates this share of the view width beyond each edge (panning)
 LIVE_AXIS_LABEL = "time relative to the newest sample"
 REPLAY_AXIS_LABEL = "time"

@@ -1,0 +1,65 @@
+"""The plots' data (Qt-free): the diagnostics lanes and curves, and the stationary detector's view.
+
+What a user reads off the plots must be what processing did: the detector plot crosses 1 exactly
+where the detector's own test (core.zupt.quiet_samples) flips, with the thresholds of the preset
+in use; the gyro bias curve and the acceleration-rejection lane are the engine's own outputs.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+pytest.importorskip("pyqtgraph")  # app.gui imports Qt on package import
+
+from app.gui.display_frame import DETECTOR_CLIP, display_columns  # noqa: E402
+from app.gui.plot_table import all_columns  # noqa: E402
+from core.pipeline import process_block  # noqa: E402
+from core.simulator import simulate  # noqa: E402
+from core.zupt import ZUPT_PRESETS, quiet_samples  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def mixed():
+    block = simulate("mixed", duration_s=30.0, seed=3)
+    return block, process_block(block, engine="fusion")
+
+
+@pytest.mark.parametrize("preset", ["hand", "foot"])
+def test_detector_plot_crosses_one_where_the_detector_flips(mixed, preset):
+    block, results = mixed
+    params = ZUPT_PRESETS[preset]
+    columns = display_columns(block, results, params)
+    below = (columns["zupt_acc_ratio"] < 1) & (columns["zupt_gyro_ratio"] < 1)
+    quiet = quiet_samples(block.acc_g, block.gyro_dps, params)
+    valid = block.acc_valid & block.gyro_valid
+    assert quiet.any() and (~quiet).any()
+    np.testing.assert_array_equal(below[valid], quiet[valid])
+    assert np.nanmax(columns["zupt_gyro_ratio"]) == DETECTOR_CLIP  # motion is clipped, not scaled
+    assert (columns["zupt_threshold"] == 1).all()
+
+
+def test_looser_thresholds_give_smaller_ratios(mixed):
+    block, results = mixed
+    hand = display_columns(block, results, ZUPT_PRESETS["hand"])
+    foot = display_columns(block, results, ZUPT_PRESETS["foot"])
+    unclipped = hand["zupt_gyro_ratio"] < 1
+    np.testing.assert_allclose(foot["zupt_gyro_ratio"][unclipped],
+                               hand["zupt_gyro_ratio"][unclipped] * 8.0 / 60.0, rtol=1e-12)
+
+
+def test_bias_curve_and_rejection_lane_are_the_engines_outputs(mixed):
+    block, results = mixed
+    columns = display_columns(block, results)
+    bias = results.diagnostics["gyro_bias_dps"]
+    for i, axis in enumerate("xyz"):
+        np.testing.assert_array_equal(columns[f"gyro_bias_dps_{axis}"], bias[:, i])
+    np.testing.assert_array_equal(columns["flag_acc_rejected"], results.diagnostics["acc_rejected"].astype(float))
+    assert set(all_columns()) <= set(columns) | {"time_s"}  # every plotted column is provided
+
+
+def test_without_results_the_engine_curves_are_empty_but_the_detector_is_drawn(mixed):
+    block, _ = mixed
+    columns = display_columns(block, None)
+    assert np.isnan(columns["gyro_bias_dps_x"]).all() and np.isnan(columns["flag_acc_rejected"]).all()
+    assert np.isfinite(columns["zupt_gyro_ratio"]).any()
