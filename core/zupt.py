@@ -62,12 +62,13 @@ def zupt_preset(profile) -> str:
 
 
 def with_zupt_preset(profile, preset: str) -> dict:
-    """A copy of ``profile`` (None: empty) whose ``zupt`` dict asks for ``preset``; thresholds the
-    profile sets itself still override the preset's."""
+    """A copy of ``profile`` (None: empty) whose detector is ``preset``'s: the preset's thresholds
+    replace any the profile sets (a device profile always carries the hand-held ones, so merging
+    would leave a chosen preset without effect)."""
     if preset not in ZUPT_PRESETS:
         raise ValueError(f"unknown ZUPT preset {preset!r}; expected one of {', '.join(ZUPT_PRESETS)}")
     profile = dict(profile or {})
-    profile["zupt"] = {**profile.get("zupt", {}), "preset": preset}
+    profile["zupt"] = {"preset": preset}
     return profile
 
 

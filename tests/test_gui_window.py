@@ -429,3 +429,21 @@ def test_a_foot_mounted_walk_offers_the_foot_detector_and_it_closes_the_loop(mak
     # the comparison trail is recomputed with the hand detector too, not left from the foot one
     qtbot.waitUntil(lambda: "seed" in again.loaded.compare_results, timeout=60000)
     assert np.linalg.norm(again.loaded.compare_results["seed"].pos_m[-1] - seed_foot_end) > 1.0
+
+
+def test_live_a_foot_mounted_walk_gets_the_same_offer(make_window, qtbot):
+    from core.devices.replay import replay_url_for
+    from tests.test_fusion_engines import shared_data
+
+    walk = shared_data() / "xio-gait" / "short_walk.csv"
+    if not walk.exists():
+        pytest.skip(f"shared data file {walk} not found (set IMUSCOPE_SHARED_DATA)")
+    # the walk streamed as a live device, in a loop, 4x faster than it was recorded
+    window = make_window(device_url=replay_url_for(walk, speed=4.0, loop=True))
+    assert window.mode == "live"
+    qtbot.waitUntil(lambda: "foot-mounted walk" in window.banner_text(), timeout=60000)
+    assert "over the last 30 s" in window.banner_text()
+    assert window._live_zupt_params.gyro_threshold_dps == 8.0
+    window.banner.action_button.click()
+    assert window.mode == "live" and window.settings.zupt_preset == "foot" and window.banner_text() == ""
+    assert window._live_zupt_params.gyro_threshold_dps == 60.0  # the live pipeline was rebuilt with it

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from core.simulator import Simulator
 from core.zupt import CausalZupt, StationaryDetector, ZuptParams, offline_zupt_velocity, quiet_samples
@@ -63,3 +64,17 @@ def test_foot_preset_and_overrides():
     tweaked = ZuptParams.from_profile({"zupt": {"preset": "foot", "window_s": 0.2}})
     assert tweaked.window_s == 0.2 and tweaked.gyro_threshold_dps == 60.0
     assert ZuptParams.from_profile(None) == ZuptParams()
+
+
+def test_a_chosen_preset_replaces_the_thresholds_a_device_profile_carries():
+    from core.profiles import load_profile
+    from core.zupt import ZUPT_PRESETS, ZuptParams, with_zupt_preset, zupt_preset
+
+    header = load_profile("SIM-1056").as_header([])  # what a recording's header and the live pipeline get
+    assert ZuptParams.from_profile(header) == ZUPT_PRESETS["hand"]  # it spells the hand thresholds out
+    foot = with_zupt_preset(header, "foot")
+    assert ZuptParams.from_profile(foot) == ZUPT_PRESETS["foot"] and zupt_preset(foot) == "foot"
+    # the same when the header is nested as `process` passes it
+    assert ZuptParams.from_profile(with_zupt_preset({"profile": header}, "foot")) == ZUPT_PRESETS["foot"]
+    with pytest.raises(ValueError, match="shoe"):
+        with_zupt_preset(header, "shoe")

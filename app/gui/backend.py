@@ -105,11 +105,14 @@ def make_live_pipeline(engine: str, zupt: bool, profile=None, zupt_preset: str |
     except ImportError:
         return TiltHeadingPipeline()
     return LivePipeline(engine if engine_is_causal(engine) else "default", zupt,
-                        _with_preset(profile, zupt_preset))
+                        zupt_profile(profile, zupt_preset))
 
 
-def _with_preset(profile, zupt_preset: str | None):
-    if zupt_preset is None:
+def zupt_profile(profile, zupt_preset: str | None):
+    """``profile`` with the detector the app's ZUPT menu chose: "hand" (or None) keeps the
+    profile's own thresholds (the hand-held preset unless tuned in the profile), "foot" puts the
+    foot-mounted preset in their place."""
+    if zupt_preset in (None, "hand"):
         return profile
     from core.zupt import with_zupt_preset
 
@@ -124,7 +127,7 @@ def process_whole_block(block: SampleBlock, engine: str, zupt: bool, profile=Non
         from core.pipeline import process_block
     except ImportError:
         return tilt_heading_results(block)
-    kwargs = dict(engine=engine, offline=True, zupt=zupt, profile=_with_preset(profile, zupt_preset))
+    kwargs = dict(engine=engine, offline=True, zupt=zupt, profile=zupt_profile(profile, zupt_preset))
     if progress is not None and "progress" in inspect.signature(process_block).parameters:
         kwargs["progress"] = progress
     return process_block(block, **kwargs)

@@ -37,11 +37,13 @@ from core.errors import ImuscopeError
 from core.results import RESULT_COLUMNS
 from core.samples import SampleBlock
 from core.timebase import MAX_GAP_S
-from core.zupt import ZuptParams, with_zupt_preset
+from core.zupt import ZuptParams
 
 DISPLAY_INTERVAL_MS = 25  # ~40 frames/s requested; the achieved rate is measured, not assumed
 PLOTS_PER_FRAME = 3  # live plots redrawn per display frame, in turn
 STATUS_INTERVAL_MS = 500
+LIVE_ADVICE_WINDOW_S = 30.0  # live, the foot-preset advice looks at this much of the newest data
+LIVE_ADVICE_EVERY_S = 5.0  # … this often, until it has been given once for the device
 STARTUP_FALLBACK_MS = 1000  # open the device even if the 3D view has not drawn by then
 Y_FIT_INTERVAL_S = 0.5  # how often the plots' y ranges follow the data (a range change redraws axes)
 DEFAULT_SIM_URL = "sim://?scenario=mixed&realtime=1"
@@ -636,6 +638,7 @@ class MainWindow(QtWidgets.QMainWindow):
         self.live = source
         self.mode = "live"
         self._showing_disconnect = False
+        self._live_advice_due_s = time.monotonic() + LIVE_ADVICE_EVERY_S  # None once given
         self._profile_generation = 0
         self.pipeline = self._new_live_pipeline()
         self._make_buffers(1000.0 / max(source.device.info.sample_interval_ms, 1.0))
@@ -668,7 +671,7 @@ class MainWindow(QtWidgets.QMainWindow):
 
     def _zupt_params(self, profile, preset: str):
         """The stationary detector's thresholds for ``profile`` with the ZUPT menu's ``preset``."""
-        return ZuptParams.from_profile(with_zupt_preset(profile, preset))
+        return ZuptParams.from_profile(backend.zupt_profile(profile, preset))
 
     def _new_live_pipeline(self):
         self._unreleased = None
@@ -1200,11 +1203,32 @@ class MainWindow(QtWidgets.QMainWindow):
         if preset == self.settings.zupt_preset:
             return
         self.settings.zupt_preset = preset
+        if preset == "foot":
+            self.banner.retract("zupt-advice")
         if self.mode == "live":
             self.pipeline = self._new_live_pipeline()
         elif self.mode == "replay":
             self._reprocess()
         self._update_pipeline_label()
+
+    def _check_live_zupt_advice(self) -> None:
+        """Live: offer the foot preset (once per device) when the newest data is a foot-mounted
+        walk whose stances the detector in use misses."""
+        due = getattr(self, "_live_advice_due_s", None)
+        if (due is None or time.monotonic() < due or not self.settings.zupt
+                or self.settings.zupt_preset == "foot"):
+            return
+        self._live_advice_due_s = time.monotonic() + LIVE_ADVICE_EVERY_S
+        if self.banner.isVisible() and self.banner.kind != "info":
+            return  # a warning or an error stays in view
+        live = self.live
+        advice = backend.foot_preset_advice(live.ring.latest(LIVE_ADVICE_WINDOW_S), live.attach.profile_header)
+        if advice:
+            self._live_advice_due_s = None
+            self.banner.show_message(f"{live.device.info.name}: {advice} over the last {LIVE_ADVICE_WINDOW_S:g} s. "
+                                     "Zero-velocity updates need the foot-mounted detector for it.", "info",
+                                     topic="zupt-advice",
+                                     action=("Use foot-mounted ZUPT", lambda: self.set_zupt_preset("foot")))
 
     def _show_zupt_advice(self) -> None:
         """Offer the foot preset when the loaded log is a walk whose stances the detector misses."""
@@ -1306,6 +1330,7 @@ class MainWindow(QtWidgets.QMainWindow):
                                         f" · bad {counters.bad_packets}")
             self._update_record_label()
             self._follow_attach(self.live)
+            self._check_live_zupt_advice()
             reader = self.live.reader
             if reader.error is not None:
                 self.banner.show_message(f"Device stopped: {reader.error}", "error")
