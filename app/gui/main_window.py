@@ -23,6 +23,7 @@ import numpy as np
 from pyqtgraph.Qt import QtCore, QtGui, QtWidgets
 
 from app.gui import backend
+from app.gui.banner import Banner
 from app.gui.buffers import RollingColumns
 from app.gui.display_frame import display_columns
 from app.gui.live_source import LiveSource, automatic_recording_path
@@ -111,65 +112,6 @@ def zupt_text(zupt: bool, preset: str) -> str:
     return "" if preset == "hand" else f", ZUPT {preset}"
 
 
-class Banner(QtWidgets.QFrame):
-    """A non-modal message strip above the 3D view (hints and errors; never blocks the app)."""
-
-    STYLES = {
-        "info": "background:#24405e; color:#e8eef5;",
-        "error": "background:#6b2424; color:#fbeaea;",
-        "warning": "background:#5e4a1f; color:#fbf3e0;",
-    }
-
-    def __init__(self, parent=None):
-        super().__init__(parent)
-        self.setObjectName("banner")
-        layout = QtWidgets.QHBoxLayout(self)
-        layout.setContentsMargins(10, 6, 6, 6)
-        self.label = QtWidgets.QLabel()
-        self.label.setWordWrap(True)
-        self.label.setTextInteractionFlags(QtCore.Qt.TextInteractionFlag.TextSelectableByMouse)
-        close = QtWidgets.QToolButton(text="✕", toolTip="Dismiss")
-        close.setAutoRaise(True)
-        close.clicked.connect(self.hide)
-        self.action_button = QtWidgets.QPushButton()
-        self.action_button.clicked.connect(self._run_action)
-        self.action_button.hide()
-        self._action = None
-        layout.addWidget(self.label, 1)
-        layout.addWidget(self.action_button)
-        layout.addWidget(close)
-        self.kind = ""
-        self.topic = ""
-        self.hide()
-
-    def show_message(self, text: str, kind: str = "info", action=None, topic: str = "") -> None:
-        """Show ``text``; ``action=(label, callback)`` adds a button that runs it and hides the
-        banner; ``topic`` names the message so that its sender can take it back (:meth:`retract`)."""
-        self.kind = kind
-        self.topic = topic
-        self.label.setText(text)
-        self._action = action
-        self.action_button.setVisible(action is not None)
-        if action is not None:
-            self.action_button.setText(action[0])
-        self.setStyleSheet(f"QFrame#banner {{{self.STYLES.get(kind, '')}}} QLabel {{{self.STYLES.get(kind, '')}}}")
-        self.show()
-
-    def text(self) -> str:
-        return self.label.text() if self.isVisible() else ""
-
-    def retract(self, topic: str) -> None:
-        """Hide the banner if it is showing the message about ``topic``."""
-        if self.isVisible() and self.topic == topic:
-            self.hide()
-
-    def _run_action(self) -> None:
-        action, self._action = self._action, None
-        self.hide()
-        if action is not None:
-            action[1]()
-
-
 class FrameStats:
     """Frame times and sample-to-screen delays, for the status bar and the benchmark."""
 
@@ -218,6 +160,7 @@ class MainWindow(QtWidgets.QMainWindow):
         self._showing_disconnect = False
         self._profile_generation = 0  # which of the live source's attach profiles the pipeline uses
         self.pipeline = None
+        self._live_advice_due_s: float | None = None  # monotonic s of the next live foot-preset check
         self._live_zupt_params = ZuptParams()  # the detector thresholds the live plots compare with
         self.loaded: LoadedLog | None = None
         self.mode = "idle"  # idle | live | replay
@@ -1214,7 +1157,7 @@ class MainWindow(QtWidgets.QMainWindow):
     def _check_live_zupt_advice(self) -> None:
         """Live: offer the foot preset (once per device) when the newest data is a foot-mounted
         walk whose stances the detector in use misses."""
-        due = getattr(self, "_live_advice_due_s", None)
+        due = self._live_advice_due_s
         if (due is None or time.monotonic() < due or not self.settings.zupt
                 or self.settings.zupt_preset == "foot"):
             return
