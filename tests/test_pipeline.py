@@ -126,7 +126,7 @@ def test_live_pipeline_equals_batch_and_resumes_from_state():
         assert (streamed.stationary == batch.stationary).all()
 
 
-@pytest.mark.parametrize("engine", ["tuned", "smooth", "fusion"])
+@pytest.mark.parametrize("engine", ["tuned", "smooth", "fusion", "seed", "seed-compass"])
 def test_reusing_the_engines_inputs_gives_the_same_motion_as_preparing_them_again(engine):
     """The pipeline takes Δt, gyro and accelerometer from the engine when it kept them; on a log
     with lost packets, bridged readings and jittered timestamps that must change nothing."""

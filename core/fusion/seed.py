@@ -134,6 +134,7 @@ class SeedEngine(Engine):
         self._last_mag = np.full(3, np.nan)
         self._last_source = None
         self._pending = {"acc_g": np.zeros((0, 3)), "gyro_bridged": np.zeros(0, bool), "acc_bridged": np.zeros(0, bool)}
+        self._run_inputs: list | None = None  # during process(): the inputs of each _run
 
     @property
     def lookahead_samples(self) -> int:
@@ -152,6 +153,23 @@ class SeedEngine(Engine):
             interval = self._inputs.nominal_dt_s
             self._delay = compass_latency_samples(self._profile_norm, interval)
         self._initialised = True
+
+    def process(self, block: SampleBlock) -> EngineOutput:
+        """Whole recording in one call. From a fresh start the recording goes through one
+        ``_run``, so its cleaned inputs line up with the n estimates row for row and are handed
+        on (the pipeline then does not prepare them again; streamed blocks do not line up: the
+        output lags the input by the compass-latency delay)."""
+        fresh = not self._initialised and not self._preinit
+        self._run_inputs = []
+        try:
+            out = super().process(block)
+            runs = self._run_inputs
+        finally:
+            self._run_inputs = None  # streamed blocks keep nothing
+        whole = runs[0] if fresh and len(runs) == 1 else None
+        if whole is not None and len(whole) == len(out):
+            out.inputs = whole
+        return out
 
     def _update(self, block):
         if self._inputs.nominal_dt_s is None:
@@ -223,6 +241,8 @@ class SeedEngine(Engine):
 
     def _run(self, block) -> EngineOutput:
         inputs = self._inputs.prepare(block)
+        if self._run_inputs is not None:
+            self._run_inputs.append(inputs)
         sources = self._sources(inputs)
         self._last_source = sources[:, -1].copy()
         pending = {"acc_g": np.concatenate([self._pending["acc_g"], inputs.acc_g]),
