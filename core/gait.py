@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from core.fusion.inputs import nominal_interval_s
 from core.zupt import ZUPT_PRESETS, StationaryDetector, ZuptParams, zupt_preset
 
 STRIDE_SECONDS = (0.3, 2.0)
@@ -117,8 +118,6 @@ def suggest_foot_preset(time_s, acc_g, gyro_dps, sample_interval_s: float,
 def advise_foot_preset(block, profile=None) -> str | None:
     """:func:`suggest_foot_preset` for a SampleBlock processed with ``profile``'s detector (None
     when the profile already asks for the foot preset)."""
-    from core.fusion.inputs import nominal_interval_s
-
     if zupt_preset(profile) == "foot" or not (block.has_sensor("acc") and block.has_sensor("gyro")):
         return None
     return suggest_foot_preset(block.time_s, block.acc_g, block.gyro_dps, nominal_interval_s(block.time_s),

@@ -74,3 +74,12 @@ def test_the_drivers_record_of_corrections_already_applied_is_not_applied_again(
 def test_a_log_without_calibration_has_no_profile(tmp_path, rest_block):
     log = _write(tmp_path / "plain.csv", rest_block.take(slice(0, 500)), {})
     assert LoadLogJob(log, "default", True).work().profile is None
+
+
+def test_the_status_names_zupt_tuning_only_when_the_thresholds_are_not_the_defaults():
+    from core.profiles import load_profile
+
+    recorded = {"profile": load_profile("SIM-1056").as_header([])}  # spells out the hand thresholds
+    assert "ZUPT" not in backend.describe_profile(recorded)
+    assert backend.describe_profile({"zupt": {"gyro_threshold_dps": 20.0}}) == "ZUPT tuning"
+    assert backend.describe_profile(backend.zupt_profile(recorded, "foot")) == "ZUPT tuning"

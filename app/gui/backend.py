@@ -151,12 +151,17 @@ def describe_profile(profile) -> str:
         from core.fusion.profile import normalize_profile
     except ImportError:
         return ""
+    from core.zupt import ZUPT_PRESETS, ZuptParams
+
     normal = normalize_profile(profile)
     names = [label for key, label in (("compass", "compass"), ("gyro_offsets_dps", "gyro offsets"),
                                       ("gyro_drift_dps", "gyro drift"),
                                       ("compass_latency_samples", "compass delay"),
-                                      ("compass_latency_ms", "compass delay"), ("zupt", "ZUPT tuning"))
+                                      ("compass_latency_ms", "compass delay"))
              if key in normal]
+    # every recording's profile spells out the default (hand-held) thresholds: only others are news
+    if "zupt" in normal and ZuptParams.from_profile(normal) != ZUPT_PRESETS["hand"]:
+        names.append("ZUPT tuning")
     return ", ".join(dict.fromkeys(names))
 
 

@@ -1168,10 +1168,7 @@ class MainWindow(QtWidgets.QMainWindow):
         advice = backend.foot_preset_advice(live.ring.latest(LIVE_ADVICE_WINDOW_S), live.attach.profile_header)
         if advice:
             self._live_advice_due_s = None
-            self.banner.show_message(f"{live.device.info.name}: {advice} over the last {LIVE_ADVICE_WINDOW_S:g} s. "
-                                     "Zero-velocity updates need the foot-mounted detector for it.", "info",
-                                     topic="zupt-advice",
-                                     action=("Use foot-mounted ZUPT", lambda: self.set_zupt_preset("foot")))
+            self._offer_foot_preset(f"{live.device.info.name}: {advice} over the last {LIVE_ADVICE_WINDOW_S:g} s")
 
     def _show_zupt_advice(self) -> None:
         """Offer the foot preset when the loaded log is a walk whose stances the detector misses."""
@@ -1179,11 +1176,15 @@ class MainWindow(QtWidgets.QMainWindow):
         wanted = loaded is not None and loaded.zupt and loaded.zupt_preset != "foot"
         advice = loaded.zupt_advice if wanted else None
         if advice:
-            self.banner.show_message(f"{loaded.path.name}: {advice}. Zero-velocity updates need the "
-                                     "foot-mounted detector for it.", "info", topic="zupt-advice",
-                                     action=("Use foot-mounted ZUPT", lambda: self.set_zupt_preset("foot")))
+            self._offer_foot_preset(f"{loaded.path.name}: {advice}")
         else:
             self.banner.retract("zupt-advice")
+
+    def _offer_foot_preset(self, why: str) -> None:
+        """The banner that offers the foot-mounted detector, with a button that switches to it."""
+        self.banner.show_message(f"{why}. Zero-velocity updates need the foot-mounted detector for it.", "info",
+                                 topic="zupt-advice",
+                                 action=("Use foot-mounted ZUPT", lambda: self.set_zupt_preset("foot")))
 
     def _on_interval_chosen(self, index: int) -> None:
         interval_ms = float(self.interval_box.itemData(index))
