@@ -6,7 +6,12 @@
    acceleration, velocity, position, stationary; their decimals), written to a temporary file:
    Python ``%``-formatting (one row-format string per row, what the CSV v1 writer did),
    ``numpy.savetxt`` (the peer: printf per value), the previous vectorised results writer
-   (3-digit tables, byte-column buffer, transposed), and ``core.csvformat.iter_rows``.
+   (3-digit tables, byte-column buffer, transposed), and ``core.csvformat.iter_rows``; and,
+   when they are installed (they are not the project's dependencies), the well-kept columnar
+   writers as peers: ``polars.DataFrame.write_csv(float_precision=6)`` (multi-threaded Rust; one
+   precision for every column, so its quaternions get 6 decimals instead of 9) and
+   ``pyarrow.csv.write_csv`` on the columns rounded to their decimals (C++; shortest text, no
+   trailing zeros). CPU time counts every thread, so the wall time is printed beside it.
 2. The two writers end to end, before and after: ``write_results_csv`` on the ``seed`` engine's
    results of ``--seconds`` of the simulator's ``mixed`` scenario at 250 Hz (with diagnostics),
    and ``CsvV1Writer`` on that log (blocks of one minute) — the previous versions are kept below,
@@ -40,12 +45,46 @@ from core.results_csv import FIXED_DECIMALS, diagnostic_columns, write_results_c
 
 
 def cpu_seconds(fn, repeats: int) -> float:
-    best = float("inf")
+    return cpu_and_wall_seconds(fn, repeats)[0]
+
+
+def cpu_and_wall_seconds(fn, repeats: int) -> tuple[float, float]:
+    """Best CPU seconds (all threads of this process) and best wall seconds of ``repeats`` runs."""
+    best_cpu = best_wall = float("inf")
     for _ in range(repeats):
-        start = time.process_time()
+        cpu, wall = time.process_time(), time.perf_counter()
         fn()
-        best = min(best, time.process_time() - start)
-    return max(best, 1e-9)
+        best_cpu = min(best_cpu, time.process_time() - cpu)
+        best_wall = min(best_wall, time.perf_counter() - wall)
+    return max(best_cpu, 1e-9), max(best_wall, 1e-9)
+
+
+def columnar_peers(columns, decimals, path) -> list[tuple[str, object]]:
+    """(name, writer) of polars and pyarrow when importable; each writes ``path``."""
+    peers = []
+    names = [f"c{i}" for i in range(len(columns))]
+    try:
+        import polars
+    except ImportError:
+        pass
+    else:
+        def polars_csv():
+            frame = polars.DataFrame({n: c for n, c in zip(names, columns)})
+            frame.write_csv(path, include_header=False, float_precision=6)
+        peers.append((f"polars {polars.__version__} write_csv (peer)", polars_csv))
+    try:
+        import pyarrow
+        import pyarrow.csv
+    except ImportError:
+        pass
+    else:
+        def arrow_csv():
+            rounded = {n: (np.round(c, d) if d else np.asarray(c, np.int8))
+                       for n, c, d in zip(names, columns, decimals)}
+            options = pyarrow.csv.WriteOptions(include_header=False)
+            pyarrow.csv.write_csv(pyarrow.table(rounded), path, write_options=options)
+        peers.append((f"pyarrow {pyarrow.__version__} csv.write_csv (peer)", arrow_csv))
+    return peers
 
 
 def fixed_columns(rows: int, seed: int = 0) -> list[np.ndarray]:
@@ -193,11 +232,12 @@ def bench_formatters(rows: int, repeats: int, tmp: str) -> list[dict]:
              ("numpy.savetxt (peer)", write(lambda out: np.savetxt(out, data, fmt=fmt, delimiter=",")), 1),
              ("previous numpy results writer", write(lambda out: previous_numpy_rows(columns, decimals, out)), repeats),
              ("core.csvformat.iter_rows", write(new), repeats)]
+    cases += [(name, fn, repeats) for name, fn in columnar_peers(columns, decimals, path)]
     table = []
     for name, fn, reps in cases:
-        seconds = cpu_seconds(fn, reps)
-        table.append({"method": name, "rows": rows, "columns": len(columns), "rows_per_s": rows / seconds,
-                      "bytes": os.path.getsize(path)})
+        cpu, wall = cpu_and_wall_seconds(fn, reps)
+        table.append({"method": name, "rows": rows, "columns": len(columns), "rows_per_s": rows / cpu,
+                      "wall_rows_per_s": rows / wall, "bytes": os.path.getsize(path)})
     return table
 
 
@@ -276,9 +316,10 @@ def main(argv=None) -> int:
     if args.json:
         print(json.dumps(result))
         return 0
-    print(f"formatters, {args.rows} rows x 15 columns (results CSV's fixed columns), CPU time:")
+    print(f"formatters, {args.rows} rows x 15 columns (results CSV's fixed columns), CPU and wall time:")
     for r in formatters:
-        print(f"  {r['method']:<46}{r['rows_per_s']:>14,.0f} rows/s  ({r['bytes'] / r['rows']:.0f} B/row)")
+        print(f"  {r['method']:<46}{r['rows_per_s']:>12,.0f} rows/s CPU{r['wall_rows_per_s']:>12,.0f} rows/s wall"
+              f"  ({r['bytes'] / r['rows']:.0f} B/row)")
     print(f"  lines of 100k where the new text differs from the previous writer's: {differing}")
     print(f"writers end to end ({args.seconds:.0f} s at 250 Hz, simulator 'mixed'):")
     for r in writers:
