@@ -1,4 +1,5 @@
-"""core/ runs headless: importing every core module with Qt, pyqtgraph and OpenGL blocked works."""
+"""Layering: core/ runs headless (every core module imports with Qt, pyqtgraph and OpenGL
+blocked), and the estimators and file formats never reach into the device layer."""
 
 import subprocess
 import sys
@@ -25,6 +26,33 @@ def test_core_imports_without_any_gui_module():
     result = subprocess.run([sys.executable, "-c", BLOCK_GUI], cwd=ROOT, capture_output=True, text=True, timeout=120)
     assert result.returncode == 0, result.stderr
     assert result.stdout.startswith("ok")
+
+
+# Maths and formats: they describe and estimate; devices apply. Only the reader, the recorder and
+# the device backends themselves may import core.devices.
+MODEL_PACKAGES = ("core.calibration", "core.fusion", "core.logs", "core.zupt", "core.integration",
+                  "core.gait", "core.pipeline", "core.results", "core.results_csv", "core.profiles")
+
+BLOCK_DEVICES = r"""
+import importlib, pkgutil, sys
+class Blocker:
+    def find_spec(self, name, path=None, target=None):
+        if name == 'core.devices' or name.startswith('core.devices.'):
+            raise ImportError(f'{name} imported by a model module')
+sys.meta_path.insert(0, Blocker())
+for package in sys.argv[1:]:
+    module = importlib.import_module(package)
+    for info in pkgutil.walk_packages(getattr(module, '__path__', []), package + '.'):
+        importlib.import_module(info.name)
+print('ok')
+"""
+
+
+def test_estimators_and_formats_do_not_import_the_device_layer():
+    result = subprocess.run([sys.executable, "-c", BLOCK_DEVICES, *MODEL_PACKAGES], cwd=ROOT,
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.strip() == "ok"
 
 
 def test_cli_help_and_version_are_fast_and_do_not_load_qt():

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from core.devices.usb.compass_correction import CompassCorrection
+from core.calibration.phidget13 import Phidget13Correction
 from core.devices.usb.interval import (
     DataIntervalAverager,
     DataIntervalError,
@@ -151,7 +151,7 @@ PARAMS = [0.52, 0.01, -0.02, 0.03, 1.9, 2.1, 2.0, 0.02, -0.01, 0.015, 0.005, -0.
 
 
 def test_correction_matches_the_vendor_formula_written_out():
-    correction = CompassCorrection.from_phidget13(PARAMS)
+    correction = Phidget13Correction.from_phidget13(PARAMS)
     mf, o0, o1, o2, g0, g1, g2, t0, t1, t2, t3, t4, t5 = PARAMS
     rng = np.random.default_rng(5)
     field = rng.uniform(-0.6, 0.6, (50, 3))
@@ -164,22 +164,22 @@ def test_correction_matches_the_vendor_formula_written_out():
 
 
 def test_correction_leaves_missing_and_invalid_samples_alone():
-    correction = CompassCorrection.from_phidget13(PARAMS)
+    correction = Phidget13Correction.from_phidget13(PARAMS)
     field = np.array([[0.1, 0.2, 0.3], [np.nan] * 3, [4.1, 0.0, 0.0]])
     out = correction.apply(field, valid=[True, False, False])
     assert np.isnan(out[1]).all() and out[2] == pytest.approx([4.1, 0, 0])
 
 
 def test_reset_is_the_identity_and_dict_round_trip():
-    identity = CompassCorrection.identity()
+    identity = Phidget13Correction.identity()
     field = np.array([[0.1, -0.2, 0.3]])
     assert np.array_equal(identity.apply(field), field)
     assert identity.as_phidget13() == {"magField": 1.0, "offset0": 0.0, "offset1": 0.0, "offset2": 0.0,
                                        "gain0": 1.0, "gain1": 1.0, "gain2": 1.0, "T0": 0.0, "T1": 0.0,
                                        "T2": 0.0, "T3": 0.0, "T4": 0.0, "T5": 0.0}
-    correction = CompassCorrection.from_phidget13(PARAMS)
-    assert CompassCorrection.from_phidget13(correction.as_phidget13()) == correction
-    again = CompassCorrection.from_matrix(correction.matrix, correction.offset_gauss, correction.mag_field)
+    correction = Phidget13Correction.from_phidget13(PARAMS)
+    assert Phidget13Correction.from_phidget13(correction.as_phidget13()) == correction
+    again = Phidget13Correction.from_matrix(correction.matrix, correction.offset_gauss, correction.mag_field)
     assert np.allclose(again.apply(field), correction.apply(field))
 
 
@@ -191,16 +191,16 @@ def test_vendor_ranges_refuse_with_the_reason(index, value, name):
     params = list(PARAMS)
     params[index] = value
     with pytest.raises(CalibrationError, match=rf"{name} = .* outside the allowed range"):
-        CompassCorrection.from_phidget13(params)
+        Phidget13Correction.from_phidget13(params)
 
 
 def test_range_edges_are_accepted():
-    CompassCorrection.from_phidget13([0.1, 5, -5, 0, 15, 0.001, 1, 5, -5, 0, 0, 0, 0])
-    CompassCorrection.from_phidget13([1000, 0, 0, 0, 1, 1, 1, 0, 0, 0, 0, 0, 0])
+    Phidget13Correction.from_phidget13([0.1, 5, -5, 0, 15, 0.001, 1, 5, -5, 0, 0, 0, 0])
+    Phidget13Correction.from_phidget13([1000, 0, 0, 0, 1, 1, 1, 0, 0, 0, 0, 0, 0])
 
 
 def test_non_invertible_matrix_refused():
     with pytest.raises(CalibrationError, match="not invertible"):
-        CompassCorrection.from_phidget13([0.5, 0, 0, 0, 1, 1, 0, 0, 0, 0, 0, 0, 0])  # gain2 = 0: z collapses
+        Phidget13Correction.from_phidget13([0.5, 0, 0, 0, 1, 1, 0, 0, 0, 0, 0, 0, 0])  # gain2 = 0: z collapses
     with pytest.raises(CalibrationError, match="13 numbers"):
-        CompassCorrection.from_phidget13(PARAMS[:12])
+        Phidget13Correction.from_phidget13(PARAMS[:12])

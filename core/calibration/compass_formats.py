@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from core.calibration.compass_correction import CompassCorrection
-from core.devices.usb.compass_correction import CompassCorrection as PhidgetCorrection
+from core.calibration.phidget13 import Phidget13Correction
 from core.errors import CalibrationError, LogFormatError
 from core.jsonio import dumps, load_json_file
 
@@ -33,13 +33,13 @@ CALIBRATION_FORMAT_VERSION = 1
 def to_phidget13(correction: CompassCorrection) -> dict:
     """The 13 numbers in the vendor's order (an ordered dict), range-checked."""
     correction.validate()
-    return PhidgetCorrection.from_matrix(correction.matrix, correction.offset_gauss,
+    return Phidget13Correction.from_matrix(correction.matrix, correction.offset_gauss,
                                          correction.field_gauss).as_phidget13()
 
 
 def from_phidget13(params) -> CompassCorrection:
     """From a dict with the 13 keys or a sequence of 13 numbers in the vendor's order."""
-    phidget = PhidgetCorrection.from_phidget13(params)
+    phidget = Phidget13Correction.from_phidget13(params)
     correction = CompassCorrection(np.asarray(phidget.offset_gauss), phidget.matrix, phidget.mag_field)
     correction.validate()
     return correction

@@ -304,7 +304,7 @@ class Phidget1056Device(Device):
         self.corrections.request_gyro_offsets(offsets_dps)
 
     def set_compass_correction(self, params) -> None:
-        """The 13 Phidget numbers (dict or sequence, or a CompassCorrection), None to reset.
+        """The 13 Phidget numbers (dict or sequence, or a Phidget13Correction), None to reset.
 
         Validated now (CalibrationError with the reason); applied from the next read on.
         """

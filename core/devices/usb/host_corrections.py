@@ -12,7 +12,7 @@ from collections import deque
 
 import numpy as np
 
-from core.devices.usb.compass_correction import CompassCorrection
+from core.calibration.phidget13 import Phidget13Correction
 from core.devices.usb.zero_gyro import GyroZeroer
 from core.samples import SampleBlock
 
@@ -27,7 +27,7 @@ class HostCorrections:
 
     def __init__(self, on_zero_finished=None, on_setting=None):
         self.zeroer = GyroZeroer(on_finished=on_zero_finished)
-        self.compass = CompassCorrection.identity()
+        self.compass = Phidget13Correction.identity()
         self.on_setting = on_setting
         self._pending: deque = deque()
         self._lock = threading.Lock()
@@ -42,17 +42,17 @@ class HostCorrections:
         self._request("gyro_offsets", [float(v) for v in np.asarray(offsets_dps, dtype=float).reshape(3)])
 
     def request_compass_correction(self, params) -> None:
-        """The 13 Phidget numbers (dict or sequence, or a CompassCorrection), None to reset.
+        """The 13 Phidget numbers (dict or sequence, or a Phidget13Correction), None to reset.
 
         Validated now (CalibrationError with the reason), applied from the next read on.
         """
         if params is None:
-            correction = CompassCorrection.identity()
-        elif isinstance(params, CompassCorrection):
+            correction = Phidget13Correction.identity()
+        elif isinstance(params, Phidget13Correction):
             params.validate()
             correction = params
         else:
-            correction = CompassCorrection.from_phidget13(params)
+            correction = Phidget13Correction.from_phidget13(params)
         self._request("compass_correction", correction)
 
     def _request(self, kind: str, value) -> None:

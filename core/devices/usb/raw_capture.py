@@ -31,7 +31,7 @@ from pathlib import Path
 
 from core import __version__
 from core.devices.base import Device
-from core.devices.usb.compass_correction import CompassCorrection
+from core.calibration.phidget13 import Phidget13Correction
 from core.devices.usb.host_corrections import HostCorrections
 from core.devices.usb.packets import StreamDecoder
 from core.errors import CalibrationError, LogFormatError
@@ -146,7 +146,7 @@ def _parse_event(path, payload: bytes, offset: int) -> dict:
             if len(offsets) != 3:
                 raise ValueError("offsets_dps needs 3 values")
         elif event["event"] == "compass_correction" and event.get("phidget13") is not None:
-            CompassCorrection.from_phidget13(event["phidget13"])
+            Phidget13Correction.from_phidget13(event["phidget13"])
     except (KeyError, TypeError, ValueError, CalibrationError) as exc:
         raise LogFormatError(path, f"{where} ({event['event']}): {exc}") from exc
     return event
@@ -192,8 +192,8 @@ class CaptureReplay:
             self.corrections.zeroer.set_offsets(event["offsets_dps"])
         elif kind == "compass_correction":
             params = event.get("phidget13")
-            self.corrections.compass = (CompassCorrection.identity() if params is None
-                                        else CompassCorrection.from_phidget13(params))
+            self.corrections.compass = (Phidget13Correction.identity() if params is None
+                                        else Phidget13Correction.from_phidget13(params))
 
 
 def replay_capture(path) -> SampleBlock:

@@ -1,4 +1,4 @@
-"""Compass correction, host-side as the vendor library does it for the 1056 (spec §3.4).
+"""The vendor's 13-number compass correction, applied host-side as its library does (spec §3.4).
 
 The 13 Phidget numbers (magField, offset0..2, gain0..2, T0..T5, in that order) define
 B' = magField · M · (B − offset) with M's rows [gain0, T0, T1], [T2, gain1, T3], [T4, T5, gain2],
@@ -23,7 +23,7 @@ _MIN_ABS_DETERMINANT = 1e-9
 
 
 @dataclass(frozen=True)
-class CompassCorrection:
+class Phidget13Correction:
     """magField (gauss, local total field), offset_gauss (3), gain (3), transform T0..T5 (6)."""
 
     mag_field: float = 1.0
@@ -32,12 +32,12 @@ class CompassCorrection:
     transform: tuple = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
     @classmethod
-    def identity(cls) -> "CompassCorrection":
+    def identity(cls) -> "Phidget13Correction":
         """The reset value: magField 1, offsets 0, gains 1, T 0 (no change to the field)."""
         return cls()
 
     @classmethod
-    def from_phidget13(cls, values) -> "CompassCorrection":
+    def from_phidget13(cls, values) -> "Phidget13Correction":
         """From the 13 numbers, as a sequence in vendor order or a dict keyed magField, offset0, …, T5.
 
         Validated: raises CalibrationError naming the parameter, its value and the allowed range.
@@ -58,7 +58,7 @@ class CompassCorrection:
         return correction
 
     @classmethod
-    def from_matrix(cls, matrix, offset_gauss, field_gauss: float) -> "CompassCorrection":
+    def from_matrix(cls, matrix, offset_gauss, field_gauss: float) -> "Phidget13Correction":
         """From the calibration JSON form: corrected = matrix · (B − offset), matrix = magField · M."""
         matrix = np.asarray(matrix, dtype=float).reshape(3, 3)
         m = matrix / float(field_gauss)
@@ -84,7 +84,7 @@ class CompassCorrection:
 
     @property
     def is_identity(self) -> bool:
-        return self == CompassCorrection.identity()
+        return self == Phidget13Correction.identity()
 
     def validate(self) -> None:
         """Raise CalibrationError (with the reason) unless every value is in the vendor's range and M is invertible."""
