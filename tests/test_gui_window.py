@@ -218,6 +218,39 @@ def test_dropping_several_logs_lists_each_and_processes_the_chosen_one(make_wind
     assert window.loaded.block.time_s[-1] - window.loaded.block.time_s[0] == pytest.approx(5.0, abs=0.05)
 
 
+def test_exported_results_are_the_file_process_writes_and_a_failed_export_keeps_the_last(
+        make_window, qtbot, sim_log, tmp_path, monkeypatch):
+    import errno
+
+    import core.results_csv
+    from app.cli import main as cli
+
+    window = make_window(start_live=False)
+    with qtbot.waitSignal(window.log_loaded, timeout=60000):
+        window.open_files([sim_log])
+    exported = tmp_path / "from-the-app.csv"
+    with qtbot.waitSignal(window.results_exported, timeout=30000):
+        window.export_results_csv(str(exported))
+    # Loaded logs are processed offline; the same options on the command line give the same file.
+    by_cli = tmp_path / "from-process.csv"
+    assert cli(["process", str(sim_log), "--out", str(by_cli), "--offline", "--engine", window.loaded.engine]) == 0
+    assert exported.read_bytes() == by_cli.read_bytes()
+    assert "gyro_bias_x_dps" in exported.read_text().splitlines()[0]  # diagnostics included
+    assert f"{len(window.loaded.results):,} rows" in window.statusBar().currentMessage()
+
+    def disk_full(results, path, **kwargs):
+        Path(path).write_bytes(b"time_s,qw")  # a few bytes, then the disk is full
+        raise OSError(errno.ENOSPC, "No space left on device", str(path))
+
+    monkeypatch.setattr(core.results_csv, "write_results_csv", disk_full)
+    before = exported.read_bytes()
+    window.export_results_csv(str(exported))
+    qtbot.waitUntil(lambda: "Cannot export" in window.banner_text(), timeout=30000)
+    assert str(exported) in window.banner_text() and "No space left" in window.banner_text()
+    assert exported.read_bytes() == before  # the earlier export is intact
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["from-process.csv", "from-the-app.csv"]
+
+
 def load_settings_after_close(window) -> list[str]:
     window.save_settings()
     return load_settings().recent_files

@@ -31,11 +31,10 @@ from app.gui.plot_table import all_columns
 from app.gui.plots import PlotPanel
 from app.gui.scene3d import Scene3D, embed_scene
 from app.gui.transport import PlaybackClock, TransportBar
-from app.gui.workers import LoadedLog, LoadLogJob, ProcessJob
+from app.gui.workers import ExportResultsJob, LoadedLog, LoadLogJob, ProcessJob
 from app.settings import Settings, load_settings, save_settings
 from core import __version__
 from core.errors import ImuscopeError
-from core.results import RESULT_COLUMNS
 from core.samples import SampleBlock
 from core.timebase import MAX_GAP_S
 from core.zupt import ZuptParams
@@ -143,6 +142,7 @@ class MainWindow(QtWidgets.QMainWindow):
     start_finished = QtCore.Signal()  # the device / logs asked for at construction are opened
     log_loaded = QtCore.Signal(object)  # LoadedLog, after processing finished
     load_failed = QtCore.Signal(str)
+    results_exported = QtCore.Signal(object)  # Path of a results CSV written completely
 
     def __init__(self, settings: Settings | None = None, device_url: str | None = None, files=(),
                  start_live: bool = True):
@@ -871,6 +871,8 @@ class MainWindow(QtWidgets.QMainWindow):
             self._on_reprocessed(job, result)
         elif job.role == "compare":
             self._on_compare_done(job, result)
+        elif job.role == "export":
+            self._on_results_exported(job, result)
 
     def _on_job_failed(self, job, message: str) -> None:
         self._forget_job(job)
@@ -885,6 +887,9 @@ class MainWindow(QtWidgets.QMainWindow):
                 self._dropped_logs.remove(path)
             self.banner.show_message(f"Cannot replay {Path(path).name}: {message}", "error")
             self.load_failed.emit(message)
+        elif job.role == "export":
+            self.statusBar().clearMessage()
+            self.banner.show_message(f"Cannot export the results: {message}", "error")
         else:
             self.banner.show_message(f"Processing failed: {message}", "error")
 
@@ -1079,20 +1084,22 @@ class MainWindow(QtWidgets.QMainWindow):
         return path
 
     def export_results_csv(self, path: str | None = None) -> Path | None:
-        """Write the loaded log's results in the results-CSV layout of interfaces.md."""
+        """Write the loaded log's results, as shown (engine, ZUPT detector), in the layout
+        ``imuscope process`` writes (interfaces.md, with the diagnostics), in the background;
+        ``results_exported`` says when the file is complete. Returns the path being written."""
         if self.loaded is None:
             return None
         path = path or self._save_path("Export results", f"{self.loaded.path.stem}-results.csv", "CSV (*.csv)")
         if not path:
             return None
-        columns = self.loaded.results.fixed_columns()
-        formats = ["%.6f"] + ["%.8f"] * 4 + ["%.6f"] * 9 + ["%d"]
-        try:
-            np.savetxt(path, columns, delimiter=",", fmt=formats, header=",".join(RESULT_COLUMNS), comments="")
-        except OSError as exc:
-            self.banner.show_message(f"Cannot write {path}: {exc.strerror or exc}", "error")
-            return None
-        return Path(path)
+        path = Path(path)
+        self._start_job(ExportResultsJob(self.loaded.results, path), "export")
+        self.statusBar().showMessage(f"Writing {path.name}…")
+        return path
+
+    def _on_results_exported(self, job, rows: int) -> None:
+        self.statusBar().showMessage(f"Saved {job.path} ({rows:,} rows)", 5000)
+        self.results_exported.emit(job.path)
 
     def export_scene_png(self, path: str | None = None) -> Path | None:
         path = path or self._save_path("Export 3D view", "imuscope-3d.png", "PNG (*.png)")

@@ -1,4 +1,4 @@
-"""Background work for replay: reading a log and running the offline pipeline on it.
+"""Background work for replay: reading a log, running the offline pipeline on it, exporting.
 
 Runs in a Python thread so the window never freezes; results come back to the GUI thread through
 Qt signals (queued across threads). Cancellation is cooperative: it is checked between chunks
@@ -7,6 +7,7 @@ and the result of a cancelled job is dropped. ``join()`` is always called on clo
 
 from __future__ import annotations
 
+import os
 import threading
 import traceback
 from dataclasses import dataclass, field
@@ -165,6 +166,34 @@ class ProcessJob(Job):
                                               zupt_preset=self.zupt_preset)
         self.check()
         return results
+
+
+class ExportResultsJob(Job):
+    """Write ``results`` as the results CSV that ``imuscope process`` writes (same columns,
+    diagnostics and digits: core.results_csv) to ``path``; the result is the number of rows.
+
+    The text goes to a temporary file beside ``path`` that replaces it only when complete, so a
+    full disk or a cancel never leaves half a file in place of an earlier export."""
+
+    def __init__(self, results: Results, path):
+        super().__init__("export-results")
+        self.results = results
+        self.path = Path(path)
+
+    def work(self) -> int:
+        from core.results_csv import write_results_csv
+
+        self.signals.progress.emit(self, -1.0, f"writing {self.path.name}")
+        partial = self.path.with_name(f".{self.path.name}.partial")
+        try:
+            rows = write_results_csv(self.results, partial)
+            self.check()
+            os.replace(partial, self.path)
+        except OSError as exc:  # name the file the user chose, not the temporary one
+            raise OSError(exc.errno, exc.strerror, str(self.path)) from exc
+        finally:
+            partial.unlink(missing_ok=True)
+        return rows
 
 
 def _total_samples_hint(reader) -> int | None:
