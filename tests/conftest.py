@@ -100,6 +100,46 @@ def qt_warnings(qtlog):
         pytest.fail("Qt warnings during the test:\n  " + "\n  ".join(bad))
 
 
+@pytest.fixture
+def make_window(qtbot, qt_warnings):
+    """``make(size=(w, h), **MainWindow kwargs)``: a shown main window whose start-up (device,
+    logs) is done; every window is closed after the test (settings saved, threads stopped)."""
+    from app.gui.main_window import MainWindow
+    from app.settings import load_settings
+
+    windows = []
+
+    def make(size=(1400, 900), **kwargs):
+        window = MainWindow(load_settings(), **kwargs)
+        qtbot.addWidget(window)
+        if size:
+            window.resize(*size)
+        window.show()
+        qtbot.waitExposed(window)
+        windows.append(window)
+        # The device and logs open after the first frame (start-up speed).
+        qtbot.waitUntil(lambda: window.started_up, timeout=20000)
+        return window
+
+    yield make
+    for window in windows:
+        window.close()  # saves settings, stops the reader thread and every worker
+
+
+@pytest.fixture(scope="module")
+def sim_log(tmp_path_factory):
+    """A 12 s figure-8 log in CSV v1, written by the project's own log writer."""
+    from core.logs import CsvV1Writer
+    from core.simulator import simulate
+
+    path = tmp_path_factory.mktemp("logs") / "figure8.csv"
+    block = simulate("figure8", duration_s=12.0, seed=1)
+    writer = CsvV1Writer(path, {"device": "PhidgetSpatial 3/3/3 1056", "serial": "SIM-1056", "data_interval_ms": 4})
+    writer.write(block)
+    writer.close()
+    return path
+
+
 class CollectingListener:
     """A reader-thread listener that keeps everything it is given (blocks, event kinds, stop)."""
 

@@ -28,41 +28,6 @@ from core.frames import ENU_TO_GL, quat_from_axis_angle  # noqa: E402
 SIM_URL = "sim://?scenario=rotate&realtime=1&seed=3"
 
 
-@pytest.fixture
-def make_window(qtbot, qt_warnings):
-    windows = []
-
-    def make(size=(1400, 900), **kwargs):
-        window = MainWindow(load_settings(), **kwargs)
-        qtbot.addWidget(window)
-        if size:
-            window.resize(*size)
-        window.show()
-        qtbot.waitExposed(window)
-        windows.append(window)
-        # The device and logs open after the first frame (start-up speed).
-        qtbot.waitUntil(lambda: window.started_up, timeout=20000)
-        return window
-
-    yield make
-    for window in windows:
-        window.close()  # saves settings, stops the reader thread and every worker
-
-
-@pytest.fixture(scope="module")
-def sim_log(tmp_path_factory) -> Path:
-    """A 12 s figure-8 log in CSV v1, written by the project's own log writer."""
-    from core.logs import CsvV1Writer
-    from core.simulator import simulate
-
-    path = tmp_path_factory.mktemp("logs") / "figure8.csv"
-    block = simulate("figure8", duration_s=12.0, seed=1)
-    writer = CsvV1Writer(path, {"device": "PhidgetSpatial 3/3/3 1056", "serial": "SIM-1056", "data_interval_ms": 4})
-    writer.write(block)
-    writer.close()
-    return path
-
-
 def _framebuffer(window) -> np.ndarray:
     image = window.scene.render_image().convertToFormat(QtGui.QImage.Format.Format_RGB888)
     width, height = image.width(), image.height()

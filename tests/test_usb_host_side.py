@@ -6,12 +6,14 @@ import numpy as np
 import pytest
 
 from core.calibration.phidget13 import Phidget13Correction
-from core.devices.usb.interval import (
+from core.devices.interval import (
+    AveragingListener,
     DataIntervalAverager,
     DataIntervalError,
     coerce_interval_ms,
     validate_interval_ms,
 )
+from core.devices.usb.host_corrections import HostCorrections
 from core.devices.usb.zero_gyro import GyroZeroer
 from core.errors import CalibrationError
 from core.samples import SampleBlock
@@ -76,6 +78,40 @@ def test_missing_compass_left_out_of_the_average():
     assert out.mag_gauss[0] == pytest.approx([1.0] * 3) and out.mag_gauss[1] == pytest.approx([3.0] * 3)
     assert out.mag_valid.tolist() == [True, True, False]
     assert np.isnan(out.mag_gauss[2]).all()
+
+
+def test_a_listener_follows_an_interval_change_from_the_next_block(collector):
+    received = collector()
+    listener = AveragingListener(received, interval_ms=4)
+    listener.on_block(_stream(8))
+    listener.interval_ms = 16  # what the window does from the GUI thread
+    listener.on_block(_stream(16, start_index=8))
+    assert [len(b) for b in received.blocks] == [8, 4]
+    assert np.diff(received.blocks[1].time_s) == pytest.approx([0.016] * 3)
+    with pytest.raises(DataIntervalError):
+        listener.interval_ms = 12
+    assert listener.interval_ms == 16
+
+
+def test_the_simulator_takes_the_intervals_a_1056_takes():
+    from core.devices import open_device
+
+    with open_device("sim://?scenario=rest&duration_s=1") as device:
+        device.set_data_interval_ms(24)
+        assert device.info.data_interval_ms == 24.0
+        with pytest.raises(DataIntervalError, match="steps of 8"):
+            device.set_data_interval_ms(10)
+        assert device.info.data_interval_ms == 24.0
+        assert len(device.read(0.1)) > 1  # the samples stay raw: consumers group them
+
+
+def test_zero_status_says_zeroing_from_the_request_on():
+    corrections = HostCorrections()
+    corrections.zeroer.status, corrections.zeroer.reason = "refused", "gyro zeroing refused: it moved"
+    corrections.request_zero_gyro()
+    assert corrections.zero_status() == ("zeroing", "")  # not the previous attempt's outcome
+    corrections.apply_pending()
+    assert corrections.zero_status() == ("zeroing", "")
 
 
 def test_missing_compass_mean_of_known_values_only():

@@ -3,6 +3,10 @@
 Qt-free. The reader thread fans blocks out to the :class:`~core.ringbuffer.SampleRing`, an
 arrival clock (host time each block arrived, for the latency figure) and, while recording, a
 :class:`~core.recorder.Recorder` behind a lock so that stopping a recording never races a write.
+
+The data interval is the vendor's: the ring (what the plots, the 3D view, the live pipeline and
+the wizards see) gets the stream grouped into events at the chosen interval, averaged as the
+vendor library does (``core.devices.interval``); the recorder always gets every raw sample.
 """
 
 from __future__ import annotations
@@ -14,6 +18,7 @@ from datetime import datetime
 from pathlib import Path
 
 from core.devices import open_device
+from core.devices.interval import AveragingListener
 from core.reader import ReaderThread
 from core.ringbuffer import SampleRing
 from core.samples import SampleBlock
@@ -125,7 +130,9 @@ class LiveSource:
         self.ring = SampleRing(int(RING_SECONDS * 1000.0 / max(self.device.info.sample_interval_ms, 1.0)) + 1)
         self.arrivals = ArrivalClock()
         self.reader = ReaderThread(self.device)
-        self.reader.add_listener(self.ring)
+        self.grouping = AveragingListener(self.ring, self._valid_interval_ms(self.device.info.data_interval_ms),
+                                          self.device.info.sample_interval_ms)
+        self.reader.add_listener(self.grouping)
         self.reader.add_listener(self.arrivals)
         self.attach = AttachWatcher(self.device)
         self.reader.add_listener(self.attach)
@@ -137,6 +144,22 @@ class LiveSource:
     def start(self) -> "LiveSource":
         self.reader.start()
         return self
+
+    def set_data_interval_ms(self, interval_ms: float) -> None:
+        """Set the device's data interval (DataIntervalError if the 1056 would refuse it); the
+        ring's events follow from the next block."""
+        self.device.set_data_interval_ms(interval_ms)
+        self.grouping.interval_ms = self._valid_interval_ms(self.device.info.data_interval_ms)
+
+    @staticmethod
+    def _valid_interval_ms(interval_ms: float) -> int:
+        """A backend's native interval that is no 1056 interval (a 10 ms simulator) → every sample."""
+        from core.devices.interval import FASTEST_INTERVAL_MS, DataIntervalError, validate_interval_ms
+
+        try:
+            return validate_interval_ms(interval_ms)
+        except DataIntervalError:
+            return FASTEST_INTERVAL_MS
 
     def pull(self) -> SampleBlock:
         block, self._cursor = self.ring.read_new(self._cursor)
@@ -158,7 +181,8 @@ class LiveSource:
 
     @property
     def nominal_rate_hz(self) -> float:
-        return 1000.0 / max(self.device.info.data_interval_ms or self.device.info.sample_interval_ms, 1e-3)
+        info = self.device.info
+        return 1000.0 / max(info.data_interval_ms or 0.0, info.sample_interval_ms, 1e-3)
 
     # --- recording -------------------------------------------------------------------------
     @property

@@ -178,6 +178,7 @@ class MainWindow(QtWidgets.QMainWindow):
         self._unreleased: SampleBlock | None = None  # samples whose live results are not out yet
         self._dropped_logs: list[str] = []
         self._started_on_sim_fallback = False
+        self._awaiting_gyro_zero = False  # Zero gyro was pressed; its outcome is not shown yet
 
         self._build_central()
         self._build_docks()
@@ -572,7 +573,7 @@ class MainWindow(QtWidgets.QMainWindow):
         self._leave_replay()
         try:
             source = LiveSource(url)
-            source.device.set_data_interval_ms(float(self.interval_box.currentData()))
+            source.set_data_interval_ms(float(self.interval_box.currentData()))
             source.start()
         except (ImuscopeError, OSError, ValueError) as exc:
             self.banner.show_message(f"Cannot open {url}: {exc}", "error")
@@ -582,6 +583,7 @@ class MainWindow(QtWidgets.QMainWindow):
         self.mode = "live"
         self._showing_disconnect = False
         self._live_advice_due_s = time.monotonic() + LIVE_ADVICE_EVERY_S  # None once given
+        self._awaiting_gyro_zero = False
         self._profile_generation = 0
         self.pipeline = self._new_live_pipeline()
         self._make_buffers(1000.0 / max(source.device.info.sample_interval_ms, 1.0))
@@ -719,7 +721,25 @@ class MainWindow(QtWidgets.QMainWindow):
         except ImuscopeError as exc:
             self.banner.show_message(f"Zero gyro failed: {exc}", "error")
             return
-        self.statusBar().showMessage("Zeroing the gyro: keep the board still…", 3000)
+        self._awaiting_gyro_zero = True
+        self.statusBar().showMessage("Zeroing the gyro: keep the board still…")
+
+    def _show_gyro_zero_outcome(self) -> None:
+        """Once the device has finished zeroing: the new offsets, or why it refused (it keeps the
+        old offsets when the board moved during the 2 s)."""
+        status, reason = getattr(self.live.device, "gyro_zero_status", ("done", ""))
+        if status == "zeroing":
+            return
+        self._awaiting_gyro_zero = False
+        if status == "refused":
+            self.statusBar().clearMessage()
+            self.banner.show_message(f"{reason[:1].upper()}{reason[1:]}. Keep the board still and try again.",
+                                     "warning", topic="gyro-zero")
+            return
+        self.banner.retract("gyro-zero")
+        offsets = self.live.device.info.calibration.get("host", {}).get("gyro_offsets_dps")
+        detail = f": offsets {', '.join(f'{v:+.3f}' for v in offsets)} °/s" if offsets else ""
+        self.statusBar().showMessage(f"Gyro zeroed{detail}", 8000)
 
     # --- recording -------------------------------------------------------------------------
     def record_folder(self) -> Path:
@@ -1198,9 +1218,12 @@ class MainWindow(QtWidgets.QMainWindow):
         self.settings.data_interval_ms = interval_ms
         if self.live is not None:
             try:
-                self.live.device.set_data_interval_ms(interval_ms)
+                self.live.set_data_interval_ms(interval_ms)
             except (ImuscopeError, ValueError) as exc:
                 self.banner.show_message(f"Cannot set the data interval: {exc}", "error")
+                return
+            # the engines and the stationary detector size their windows from the first interval
+            self.pipeline = self._new_live_pipeline()
 
     def _on_follow_toggled(self, checked: bool) -> None:
         self.settings.follow_device = bool(checked)
@@ -1282,6 +1305,8 @@ class MainWindow(QtWidgets.QMainWindow):
             self._update_record_label()
             self._follow_attach(self.live)
             self._check_live_zupt_advice()
+            if self._awaiting_gyro_zero:
+                self._show_gyro_zero_outcome()
             reader = self.live.reader
             if reader.error is not None:
                 self.banner.show_message(f"Device stopped: {reader.error}", "error")

@@ -18,6 +18,7 @@ import time
 import numpy as np
 
 from core.devices.base import Device
+from core.devices.interval import validate_interval_ms
 from core.devices.registry import query_flag
 from core.devices.usb.host_corrections import HostCorrections
 from core.samples import SampleBlock
@@ -86,10 +87,15 @@ class SimDevice(Device):
     def set_compass_correction(self, params) -> None:
         self.corrections.request_compass_correction(params)
 
+    def set_data_interval_ms(self, interval_ms: float) -> None:
+        """As on the 1056: 4, or 8…1000 ms in steps of 8 (DataIntervalError otherwise); the
+        samples stay raw, consumers group them (core.devices.interval)."""
+        self.info.data_interval_ms = float(validate_interval_ms(interval_ms))
+
     @property
     def gyro_zero_status(self) -> tuple[str, str]:
         """('idle' | 'zeroing' | 'done' | 'refused', reason)."""
-        return self.corrections.zeroer.status, self.corrections.zeroer.reason
+        return self.corrections.zero_status()
 
     def _zero_finished(self, accepted: bool, message: str) -> None:
         self._update_calibration_info()

@@ -28,7 +28,7 @@ from core.devices.base import Device
 from core.devices.usb import hid
 from core.devices.usb.calibration_packet import CALIBRATION_PACKET_TYPE, is_neg_gain_version
 from core.devices.usb.host_corrections import HostCorrections
-from core.devices.usb.interval import DataIntervalAverager, validate_interval_ms
+from core.devices.interval import DataIntervalAverager, validate_interval_ms
 from core.devices.usb.packets import INPUT_REPORT_BYTES, StreamDecoder
 from core.devices.usb.raw_capture import RawCaptureWriter
 from core.errors import DeviceError, DeviceNotFound, DevicePermissionDenied, UnsupportedDevice
@@ -313,7 +313,7 @@ class Phidget1056Device(Device):
     @property
     def gyro_zero_status(self) -> tuple[str, str]:
         """('idle' | 'zeroing' | 'done' | 'refused', reason)."""
-        return self.corrections.zeroer.status, self.corrections.zeroer.reason
+        return self.corrections.zero_status()
 
     def _setting_applied(self, kind: str, value) -> None:
         """A host-side setting took effect: note it in the capture and in the device info."""

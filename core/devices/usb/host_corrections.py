@@ -55,6 +55,14 @@ class HostCorrections:
             correction = Phidget13Correction.from_phidget13(params)
         self._request("compass_correction", correction)
 
+    def zero_status(self) -> tuple[str, str]:
+        """('idle' | 'zeroing' | 'done' | 'refused', reason); 'zeroing' from the moment zeroing is
+        requested, so a caller polling for the outcome never reads the previous attempt's."""
+        with self._lock:
+            if any(kind == "zero_gyro" for kind, _ in self._pending):
+                return "zeroing", ""
+        return self.zeroer.status, self.zeroer.reason
+
     def _request(self, kind: str, value) -> None:
         with self._lock:
             self._pending.append((kind, value))

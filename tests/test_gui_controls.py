@@ -1,0 +1,200 @@
+"""The window's controls, each doing what its label says (real window, real OpenGL under Xvfb).
+
+Device picker and Connect, the data interval, Zero gyro (its outcome, not just its request),
+Reset position live and on a replay, changing the engine of a loaded log, cancelling a load, the
+trajectory tail, the PNG exports and the calibration wizards opened from the menu.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+pytestmark = pytest.mark.gui
+
+pytest.importorskip("pyqtgraph.opengl")
+from pyqtgraph.Qt import QtGui, QtWidgets  # noqa: E402
+
+REST_URL = "sim://?scenario=rest&realtime=1&seed=4"
+WALK_URL = "sim://?scenario=walk&realtime=1&seed=4"
+
+
+def _device_index(window, url: str) -> int:
+    for i in range(window.device_box.count()):
+        if window.device_box.itemData(i) == ("device", url):
+            return i
+    raise AssertionError(f"{url} is not in the device picker")
+
+
+def test_the_device_picker_switches_the_simulator_and_connect_toggles_the_stream(make_window, qtbot):
+    window = make_window(device_url=REST_URL)
+    assert window.mode == "live" and window.live.url == REST_URL
+    walk = "sim://?scenario=walk&realtime=1"
+    window.device_box.activated.emit(_device_index(window, walk))  # the user picks "Simulator: walk"
+    assert window.live.url == walk
+    qtbot.waitUntil(lambda: window.plot_buffer.count > 50, timeout=20000)
+    reader = window.live.reader
+
+    window.connect_action.trigger()  # Disconnect
+    assert window.mode == "idle" and window.live is None
+    assert not reader.running  # the reader thread has ended
+    assert window.connect_action.text() == "Connect" and not window.record_action.isEnabled()
+
+    window.connect_action.trigger()  # Connect again: the device shown in the picker
+    assert window.mode == "live" and window.live.url == walk
+    assert window.connect_action.text() == "Disconnect"
+
+
+def test_the_data_interval_groups_the_live_stream_like_the_vendor_library(make_window, qtbot):
+    window = make_window(device_url=REST_URL)
+    qtbot.waitUntil(lambda: window.plot_buffer.count > 50, timeout=20000)
+    assert np.median(np.diff(window.plot_buffer.time()[-40:])) == pytest.approx(0.004, abs=1e-6)
+    raw_noise_g = np.nanstd(window.plot_buffer.column("acc_g_z")[-40:])
+
+    window.interval_box.activated.emit(window.interval_box.findData(16.0))
+    assert window.live.device.info.data_interval_ms == 16.0
+    before = window.plot_buffer.count
+    qtbot.waitUntil(lambda: window.plot_buffer.count > before + 40, timeout=20000)
+    steps = np.diff(window.plot_buffer.time()[-30:])
+    assert np.median(steps) == pytest.approx(0.016, abs=1e-6)
+    # four samples averaged into each event: the accelerometer's noise falls by about √4 = 2
+    assert np.nanstd(window.plot_buffer.column("acc_g_z")[-30:]) < 0.75 * raw_noise_g
+    qtbot.waitUntil(lambda: window.live.update_rate() == pytest.approx(62.5, rel=0.15), timeout=10000)
+    window._update_status()
+    assert window.rate_label.text().endswith("/ 62 Hz")
+
+
+def test_zero_gyro_shows_the_new_offsets_at_rest_and_says_why_it_refused_in_motion(make_window, qtbot):
+    window = make_window(device_url=REST_URL)
+    qtbot.waitUntil(lambda: window.plot_buffer.count > 50, timeout=20000)
+    window.zero_gyro_action.trigger()
+    assert "keep the board still" in window.statusBar().currentMessage()
+    qtbot.waitUntil(lambda: window.statusBar().currentMessage().startswith("Gyro zeroed: offsets"), timeout=15000)
+    offsets = window.live.device.info.calibration["host"]["gyro_offsets_dps"]
+    assert 0.02 < np.max(np.abs(offsets)) < 0.1  # the simulator's 0.04–0.06 °/s bias, measured
+
+    window.connect_device(WALK_URL)
+
+    def walking():
+        gyro = np.column_stack([window.plot_buffer.column(f"gyro_dps_{a}")[-25:] for a in "xyz"])
+        return window.plot_buffer.count > 25 and np.nanmax(np.abs(gyro)) > 30.0
+
+    qtbot.waitUntil(walking, timeout=20000)  # the walk begins after 2 s standing
+    window.zero_gyro_action.trigger()
+    qtbot.waitUntil(lambda: "refused" in window.banner_text(), timeout=15000)
+    assert "moved" in window.banner_text() and window.banner.kind == "warning"
+    assert window.live.device.info.calibration["host"]["gyro_offsets_dps"] == [0.0, 0.0, 0.0]  # kept
+
+
+def test_reset_position_puts_the_board_back_at_the_origin_live_and_on_a_replay(make_window, qtbot, sim_log):
+    from app.gui.scene3d import board_gl_matrix
+
+    window = make_window(device_url=WALK_URL)
+    qtbot.waitUntil(lambda: np.linalg.norm(window._last_live["pos"]) > 0.5, timeout=30000)
+    window.reset_position_action.trigger()
+    assert window.trail_buffer.count == 0
+    count = window.plot_buffer.count
+    qtbot.waitUntil(lambda: window.plot_buffer.count > count + 10, timeout=10000)
+    assert np.linalg.norm(window._last_live["pos"]) < 0.3  # walking on from the origin
+
+    with qtbot.waitSignal(window.log_loaded, timeout=60000):
+        window.open_files([sim_log])
+    window.seek(window.clock.start_s + 6.0)
+    index = window.clock.index()
+    assert np.linalg.norm(window.loaded.results.pos_m[index]) > 0.05
+    window.reset_position_action.trigger()
+    board = np.array(window.scene.board.transform().data()).reshape(4, 4).T
+    np.testing.assert_allclose(board, board_gl_matrix(window.loaded.results.quat[index], np.zeros(3)), atol=1e-9)
+    assert window.plots.cursor_time_s == pytest.approx(window.clock.position_s)
+
+
+def test_changing_the_engine_reprocesses_the_loaded_log(make_window, qtbot, sim_log):
+    window = make_window(start_live=False)
+    with qtbot.waitSignal(window.log_loaded, timeout=60000):
+        window.open_files([sim_log])
+    first_engine, first = window.loaded.engine, window.loaded.results
+    other = next(window.engine_box.itemData(i) for i in range(window.engine_box.count())
+                 if window.engine_box.itemData(i) not in (first_engine, "fusion"))
+    window.engine_box.activated.emit(window.engine_box.findData(other))
+    qtbot.waitUntil(lambda: window.loaded.engine == other, timeout=60000)
+    assert window.loaded.results is not first
+    assert not np.allclose(window.loaded.results.quat, first.quat, atol=1e-6)
+    window._update_status()
+    assert f"engine {other}" in window.counters_label.text()
+    assert window.settings.engine == other
+
+
+def test_cancelling_a_load_keeps_the_window_as_it_was(make_window, qtbot, tmp_path):
+    from core.logs import CsvV1Writer
+    from core.simulator import simulate
+
+    path = tmp_path / "long.csv"
+    with CsvV1Writer(path, {"device": "PhidgetSpatial 3/3/3 1056", "data_interval_ms": 4}) as writer:
+        writer.write(simulate("mixed", duration_s=300.0, seed=5))
+    window = make_window(start_live=False)
+    loaded = []
+    window.log_loaded.connect(loaded.append)
+    window.open_files([path])
+    assert window.progress.isVisible() and window.cancel_button.isVisible()
+    window.cancel_button.click()
+    assert not window.progress.isVisible() and not window.cancel_button.isVisible()
+    qtbot.wait(3000)  # the worker notices at its next chunk and its result is dropped
+    assert loaded == [] and window.mode == "idle" and window.loaded is None
+
+
+def test_the_trajectory_tail_shows_only_the_chosen_seconds(make_window, qtbot, sim_log):
+    window = make_window(start_live=False)
+    with qtbot.waitSignal(window.log_loaded, timeout=60000):
+        window.open_files([sim_log])
+    window.seek(window.clock.start_s + 10.0)
+    from core.frames import enu_to_gl
+
+    now = window.clock.position_s
+    results = window.loaded.results
+
+    def tail_span():
+        """Indices of the first and last sample the trail shows, found by their positions."""
+        shown = np.asarray(window.scene.trail.pos)
+        gl = enu_to_gl(window._replay_pos)
+        return [int(np.argmin(np.linalg.norm(gl - point, axis=1))) for point in (shown[0], shown[-1])]
+
+    for tail_s in (5.0, 10.0):
+        window.set_trail_length(tail_s)
+        first, last = tail_span()
+        assert results.time_s[last] == pytest.approx(now)
+        assert results.time_s[first] == pytest.approx(now - tail_s, abs=0.005)
+    assert window.settings.trail_s == 10.0
+
+
+def test_the_png_exports_are_pictures_of_what_is_on_screen(make_window, qtbot, sim_log, tmp_path):
+    window = make_window(start_live=False)
+    with qtbot.waitSignal(window.log_loaded, timeout=60000):
+        window.open_files([sim_log])
+    scene_png = window.export_scene_png(str(tmp_path / "scene.png"))
+    plots_png = window.export_plots_png(str(tmp_path / "plots.png"))
+    for path, widget in ((scene_png, window.scene_view), (plots_png, window.plots)):
+        image = QtGui.QImage(str(path))
+        assert not image.isNull(), path
+        ratio = widget.devicePixelRatioF()
+        assert (image.width(), image.height()) == (round(widget.width() * ratio), round(widget.height() * ratio))
+        colours = {image.pixel(x, y) for x in range(0, image.width(), 7) for y in range(0, image.height(), 7)}
+        assert len(colours) > 20, f"{path.name} is nearly one colour"
+    bad = window.export_scene_png(str(tmp_path / "no-such-folder" / "scene.png"))
+    assert bad is None and "Cannot write" in window.banner_text()
+
+
+@pytest.mark.parametrize("label, title_word", [("Gyro calibration…", "Gyro"),
+                                               ("Compass calibration…", "Compass"),
+                                               ("Compass latency…", "latency")])
+def test_the_calibration_menu_opens_each_wizard_on_the_live_device(make_window, qtbot, label, title_word):
+    window = make_window(device_url=REST_URL)
+    action = next(a for a in window.wizard_actions if a.text() == label)
+    assert action.isEnabled(), action.toolTip()
+    action.trigger()
+    dialogs = [w for w in QtWidgets.QApplication.topLevelWidgets()
+               if isinstance(w, QtWidgets.QDialog) and w.isVisible()]
+    assert len(dialogs) == 1, [d.windowTitle() for d in dialogs]
+    assert title_word.lower() in dialogs[0].windowTitle().lower()
+    assert window.banner.kind != "error" or "wizard" not in window.banner_text()
+    dialogs[0].reject()
+    qtbot.waitUntil(lambda: not dialogs[0].isVisible(), timeout=5000)
