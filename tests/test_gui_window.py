@@ -207,6 +207,7 @@ def test_exported_results_are_the_file_process_writes_and_a_failed_export_keeps_
         Path(path).write_bytes(b"time_s,qw")  # a few bytes, then the disk is full
         raise OSError(errno.ENOSPC, "No space left on device", str(path))
 
+    write_results_csv = core.results_csv.write_results_csv
     monkeypatch.setattr(core.results_csv, "write_results_csv", disk_full)
     before = exported.read_bytes()
     window.export_results_csv(str(exported))
@@ -214,6 +215,13 @@ def test_exported_results_are_the_file_process_writes_and_a_failed_export_keeps_
     assert str(exported) in window.banner_text() and "No space left" in window.banner_text()
     assert exported.read_bytes() == before  # the earlier export is intact
     assert sorted(p.name for p in tmp_path.iterdir()) == ["from-process.csv", "from-the-app.csv"]
+
+    # Quitting right after asking for an export finishes the file instead of dropping it.
+    monkeypatch.setattr(core.results_csv, "write_results_csv", write_results_csv)  # the disk has room again
+    on_quit = tmp_path / "on-quit.csv"
+    window.export_results_csv(str(on_quit))
+    window.close()
+    assert on_quit.read_bytes() == by_cli.read_bytes()
 
 
 def load_settings_after_close(window) -> list[str]:

@@ -1401,7 +1401,8 @@ class MainWindow(QtWidgets.QMainWindow):
         self.status_timer.stop()
         self.cancel_loading()
         for job in list(self._jobs):
-            job.cancel()
+            if job.role != "export":  # an export in progress is finished, not thrown away
+                job.cancel()
         for job in list(self._jobs):
             job.join(5.0)
         self._jobs.clear()
