@@ -59,6 +59,8 @@ def test_the_data_interval_groups_the_live_stream_like_the_vendor_library(make_w
     assert np.median(steps) == pytest.approx(0.016, abs=1e-6)
     # four samples averaged into each event: the accelerometer's noise falls by about √4 = 2
     assert np.nanstd(window.plot_buffer.column("acc_g_z")[-30:]) < 0.75 * raw_noise_g
+    # what the wizards read and what a recording writes stays every raw 4 ms sample
+    assert np.median(np.diff(window.live.ring.latest(0.5).time_s)) == pytest.approx(0.004, abs=1e-6)
     qtbot.waitUntil(lambda: window.live.update_rate() == pytest.approx(62.5, rel=0.15), timeout=10000)
     window._update_status()
     assert window.rate_label.text().endswith("/ 62 Hz")

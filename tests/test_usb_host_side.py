@@ -7,7 +7,6 @@ import pytest
 
 from core.calibration.phidget13 import Phidget13Correction
 from core.devices.interval import (
-    AveragingListener,
     DataIntervalAverager,
     DataIntervalError,
     coerce_interval_ms,
@@ -78,19 +77,6 @@ def test_missing_compass_left_out_of_the_average():
     assert out.mag_gauss[0] == pytest.approx([1.0] * 3) and out.mag_gauss[1] == pytest.approx([3.0] * 3)
     assert out.mag_valid.tolist() == [True, True, False]
     assert np.isnan(out.mag_gauss[2]).all()
-
-
-def test_a_listener_follows_an_interval_change_from_the_next_block(collector):
-    received = collector()
-    listener = AveragingListener(received, interval_ms=4)
-    listener.on_block(_stream(8))
-    listener.interval_ms = 16  # what the window does from the GUI thread
-    listener.on_block(_stream(16, start_index=8))
-    assert [len(b) for b in received.blocks] == [8, 4]
-    assert np.diff(received.blocks[1].time_s) == pytest.approx([0.016] * 3)
-    with pytest.raises(DataIntervalError):
-        listener.interval_ms = 12
-    assert listener.interval_ms == 16
 
 
 def test_the_simulator_takes_the_intervals_a_1056_takes():

@@ -4,9 +4,10 @@ Qt-free. The reader thread fans blocks out to the :class:`~core.ringbuffer.Sampl
 arrival clock (host time each block arrived, for the latency figure) and, while recording, a
 :class:`~core.recorder.Recorder` behind a lock so that stopping a recording never races a write.
 
-The data interval is the vendor's: the ring (what the plots, the 3D view, the live pipeline and
-the wizards see) gets the stream grouped into events at the chosen interval, averaged as the
-vendor library does (``core.devices.interval``); the recorder always gets every raw sample.
+The data interval is the vendor's: :meth:`LiveSource.pull` (what the plots, the 3D view and the
+live pipeline get) groups the stream into events at the chosen interval, averaged as the vendor
+library does (``core.devices.interval``). The ring, the wizards that read it and the recorder
+keep every raw sample (compass latency, for one, is counted in 4 ms samples).
 """
 
 from __future__ import annotations
@@ -18,7 +19,8 @@ from datetime import datetime
 from pathlib import Path
 
 from core.devices import open_device
-from core.devices.interval import AveragingListener
+from core.devices.interval import (FASTEST_INTERVAL_MS, DataIntervalAverager, DataIntervalError,
+                                   validate_interval_ms)
 from core.reader import ReaderThread
 from core.ringbuffer import SampleRing
 from core.samples import SampleBlock
@@ -130,14 +132,14 @@ class LiveSource:
         self.ring = SampleRing(int(RING_SECONDS * 1000.0 / max(self.device.info.sample_interval_ms, 1.0)) + 1)
         self.arrivals = ArrivalClock()
         self.reader = ReaderThread(self.device)
-        self.grouping = AveragingListener(self.ring, self._valid_interval_ms(self.device.info.data_interval_ms),
-                                          self.device.info.sample_interval_ms)
-        self.reader.add_listener(self.grouping)
+        self.reader.add_listener(self.ring)
         self.reader.add_listener(self.arrivals)
         self.attach = AttachWatcher(self.device)
         self.reader.add_listener(self.attach)
         self._cursor = 0
         self._recording: LockedRecorder | None = None
+        self._grouping = self._averager()  # the data interval, applied by pull()
+        self._events_pulled = 0
         self._rate_mark = (time.monotonic(), 0)
         self.achieved_rate_hz = 0.0
 
@@ -146,28 +148,29 @@ class LiveSource:
         return self
 
     def set_data_interval_ms(self, interval_ms: float) -> None:
-        """Set the device's data interval (DataIntervalError if the 1056 would refuse it); the
-        ring's events follow from the next block."""
+        """Set the device's data interval (DataIntervalError if the 1056 would refuse it); what
+        :meth:`pull` returns follows from the next call."""
         self.device.set_data_interval_ms(interval_ms)
-        self.grouping.interval_ms = self._valid_interval_ms(self.device.info.data_interval_ms)
+        self._grouping = self._averager()
 
-    @staticmethod
-    def _valid_interval_ms(interval_ms: float) -> int:
-        """A backend's native interval that is no 1056 interval (a 10 ms simulator) → every sample."""
-        from core.devices.interval import FASTEST_INTERVAL_MS, DataIntervalError, validate_interval_ms
-
+    def _averager(self) -> DataIntervalAverager:
+        info = self.device.info
         try:
-            return validate_interval_ms(interval_ms)
-        except DataIntervalError:
-            return FASTEST_INTERVAL_MS
+            interval_ms = validate_interval_ms(info.data_interval_ms)
+        except DataIntervalError:  # a backend's native interval that no 1056 has (a 10 ms simulator)
+            interval_ms = FASTEST_INTERVAL_MS  # → every sample
+        return DataIntervalAverager(interval_ms, info.sample_interval_ms)
 
     def pull(self) -> SampleBlock:
+        """The events completed since the last call, at the device's data interval."""
         block, self._cursor = self.ring.read_new(self._cursor)
-        return block
+        events = self._grouping.process(block)
+        self._events_pulled += len(events)
+        return events
 
     def update_rate(self) -> float:
-        """Samples per second received since the previous call (for the status bar)."""
-        now, total = time.monotonic(), self.ring.total_samples
+        """Events per second pulled since the previous call (for the status bar)."""
+        now, total = time.monotonic(), self._events_pulled
         then, before = self._rate_mark
         if now - then >= 0.5:
             self.achieved_rate_hz = (total - before) / (now - then)

@@ -1,5 +1,6 @@
-"""The data interval, host-side as the vendor library does it for the 1056 (spec §3.2); every
-backend that plays a 1056 (the USB driver, the simulator) validates and groups with it.
+"""The data interval, host-side as the vendor library does it for the 1056 (spec §3.2). Every
+backend that plays a 1056 (the USB driver, the simulator) validates the interval with it; what
+shows events (the driver's ``read_averaged``, the app's live view) groups with it.
 
 The device always samples every 4 ms; the data interval only decides how the host groups samples
 into events:
@@ -133,25 +134,11 @@ class DataIntervalAverager:
 
 
 class AveragingListener:
-    """A reader-thread listener that forwards events at ``interval_ms`` to another listener.
+    """A reader-thread listener that forwards events at ``interval_ms`` to another listener."""
 
-    ``interval_ms`` may be set from another thread (the GUI): the new grouping starts with the
-    next block (the samples buffered for the old one are dropped, under one old interval)."""
-
-    def __init__(self, downstream, interval_ms: float = 8, sample_interval_ms: float = 4.0):
+    def __init__(self, downstream, interval_ms: float = 8):
         self.downstream = downstream
-        self.sample_interval_ms = float(sample_interval_ms)
-        self.averager = DataIntervalAverager(interval_ms, self.sample_interval_ms)
-
-    @property
-    def interval_ms(self) -> int:
-        return self.averager.interval_ms
-
-    @interval_ms.setter
-    def interval_ms(self, value: float) -> None:
-        if validate_interval_ms(value) != self.averager.interval_ms:
-            # one assignment: the reader thread uses either the old averager or the new one
-            self.averager = DataIntervalAverager(value, self.sample_interval_ms)
+        self.averager = DataIntervalAverager(interval_ms)
 
     def on_block(self, block: SampleBlock) -> None:
         events = self.averager.process(block)
