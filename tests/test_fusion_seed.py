@@ -208,6 +208,16 @@ def test_compass_latency_default_and_from_profile():
     assert compass_latency_samples({"latency": {"latency_ms": 20}}, 0.004) == 5
 
 
+def test_the_latency_of_a_recording_counts_its_raw_samples_not_the_display_interval():
+    from core.fusion.profile import profile_from_header
+
+    # recorded from the app with the data interval at 16 ms: the file still holds every 4 ms sample
+    header = {"data_interval_ms": 16.0, "sample_interval_ms": 4.0, "profile": {"compass_latency_ms": 12.0}}
+    assert compass_latency_samples(profile_from_header(header), 0.004) == 3
+    older = {"data_interval_ms": 10.0, "profile": {"compass_latency_ms": 20.0}}  # no sample interval written
+    assert compass_latency_samples(profile_from_header(older), 0.010) == 2
+
+
 def test_seed_compass_pairing_removes_the_compass_latency():
     # compass delayed by 6 samples at 2 ms (the report's k = 6), turning at 90 °/s about the
     # sensor's z: the unpaired attitude lags by 90 °/s × 12 ms ≈ 1.1°

@@ -104,8 +104,12 @@ def profile_from_header(header: dict) -> dict | None:
             found[key] = value
     if not found:
         return None
-    if header.get("data_interval_ms") not in (None, ""):
-        found["data_interval_ms"] = header["data_interval_ms"]
+    # ms → samples needs the spacing of the samples in the file: a 1056 recording holds every raw
+    # sample (sample_interval_ms) whatever data interval the user chose for the display
+    for key in ("sample_interval_ms", "data_interval_ms"):
+        if header.get(key) not in (None, ""):
+            found["data_interval_ms"] = header[key]
+            break
     return found
 
 
