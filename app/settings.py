@@ -53,6 +53,14 @@ class Settings:
         self.recent_files = [path] + [p for p in self.recent_files if p != path]
         del self.recent_files[MAX_RECENT_FILES:]
 
+    def forget_recent_file(self, path) -> bool:
+        """Drop ``path`` from the recent files (it is gone); True if it was listed."""
+        path = str(Path(path).resolve())
+        kept = [p for p in self.recent_files if p != path]
+        forgotten = len(kept) != len(self.recent_files)
+        self.recent_files = kept
+        return forgotten
+
 
 def settings_path() -> Path:
     return config_dir() / SETTINGS_FILE

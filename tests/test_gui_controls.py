@@ -200,3 +200,23 @@ def test_the_calibration_menu_opens_each_wizard_on_the_live_device(make_window, 
     assert window.banner.kind != "error" or "wizard" not in window.banner_text()
     dialogs[0].reject()
     qtbot.waitUntil(lambda: not dialogs[0].isVisible(), timeout=5000)
+
+
+def test_a_recent_file_that_is_gone_says_so_and_leaves_the_recent_list(make_window, qtbot, tmp_path):
+    from core.logs import CsvV1Writer
+    from core.simulator import simulate
+
+    path = tmp_path / "short.csv"
+    with CsvV1Writer(path, {"device": "PhidgetSpatial 3/3/3 1056", "data_interval_ms": 4}) as writer:
+        writer.write(simulate("rest", duration_s=2.0, seed=6))
+    window = make_window(device_url=REST_URL)
+    window.settings.add_recent_file(path)
+    window._fill_recent_menu()
+    window._fill_device_box()
+    path.unlink()  # moved or deleted since
+    [action] = window.recent_menu.actions()
+    action.trigger()
+    assert "no such file" in window.banner_text() and str(path) in window.banner_text()
+    assert window.settings.recent_files == [] and not window.recent_menu.isEnabled()
+    assert ("log", str(path.resolve())) not in [window.device_box.itemData(i) for i in range(window.device_box.count())]
+    assert window.device_box.currentData() == ("device", REST_URL) and window.mode == "live"  # still live

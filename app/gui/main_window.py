@@ -517,6 +517,7 @@ class MainWindow(QtWidgets.QMainWindow):
     # ==================================================================================
     def _fill_device_box(self) -> None:
         box = self.device_box
+        shown = box.currentData()
         box.clear()
         try:
             from core.devices import available_devices
@@ -537,12 +538,24 @@ class MainWindow(QtWidgets.QMainWindow):
             box.addItem(f"Simulator: {name}", ("device", f"sim://?scenario={name}&realtime=1"))
         for path in self.settings.recent_files:
             box.addItem(f"Log: {Path(path).name}", ("log", path))
+        # keep showing what is on screen (a device given by URL is listed again)
+        if shown is not None and shown[0] == "device":
+            self._select_device_item(shown[1])
+        elif shown is not None and self._device_box_index(shown) >= 0:
+            box.setCurrentIndex(self._device_box_index(shown))
+
+    def _device_box_index(self, data) -> int:
+        """Row of the picker holding ``data`` (("device", url) or ("log", path)), −1 if none."""
+        for index in range(self.device_box.count()):
+            if tuple(self.device_box.itemData(index) or ()) == tuple(data):
+                return index
+        return -1
 
     def _select_device_item(self, url: str) -> None:
-        for i in range(self.device_box.count()):
-            if self.device_box.itemData(i) == ("device", url):
-                self.device_box.setCurrentIndex(i)
-                return
+        index = self._device_box_index(("device", url))
+        if index >= 0:
+            self.device_box.setCurrentIndex(index)
+            return
         self.device_box.insertItem(0, device_label(url), ("device", url))  # a URL given on the command line
         self.device_box.setCurrentIndex(0)
 
@@ -841,6 +854,9 @@ class MainWindow(QtWidgets.QMainWindow):
         missing = [p for p in paths if not Path(p).is_file()]
         for path in missing:
             self.banner.show_message(f"Cannot open {path}: no such file", "error")
+            if self.settings.forget_recent_file(path):  # moved or deleted: not offered again
+                self._fill_recent_menu()
+                self._fill_device_box()
         paths = [p for p in paths if p not in missing]
         if not paths:
             return
@@ -940,11 +956,9 @@ class MainWindow(QtWidgets.QMainWindow):
         self.settings.add_recent_file(loaded.path)
         self._fill_recent_menu()
         self._fill_device_box()
-        wanted = ("log", str(loaded.path.resolve()))
-        for index in range(self.device_box.count()):  # the picker shows what is on screen
-            if tuple(self.device_box.itemData(index) or ()) == wanted:
-                self.device_box.setCurrentIndex(index)
-                break
+        index = self._device_box_index(("log", str(loaded.path.resolve())))
+        if index >= 0:  # the picker shows what is on screen
+            self.device_box.setCurrentIndex(index)
         if self.banner.kind == "info":
             self.banner.hide()
         self._show_zupt_advice()
