@@ -1,0 +1,65 @@
+"""Exports from the main window: the results CSV (as ``imuscope process`` writes it) and PNGs.
+
+A mixin of :class:`app.gui.main_window.MainWindow`.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from pyqtgraph.Qt import QtCore, QtGui, QtWidgets
+
+from app.gui.workers import ExportResultsJob
+
+
+class Exports:
+    """File → Export… (mixin)."""
+
+    def _save_path(self, title: str, suggestion: str, pattern: str) -> str:
+        path, _ = QtWidgets.QFileDialog.getSaveFileName(self, title, str(Path.home() / suggestion), pattern)
+        return path
+
+    def export_results_csv(self, path: str | None = None) -> Path | None:
+        """Write the loaded log's results, as shown (engine, ZUPT detector), in the layout
+        ``imuscope process`` writes (interfaces.md, with the diagnostics), in the background;
+        ``results_exported`` says when the file is complete. Returns the path being written."""
+        if self.loaded is None:
+            return None
+        path = path or self._save_path("Export results", f"{self.loaded.path.stem}-results.csv", "CSV (*.csv)")
+        if not path:
+            return None
+        path = Path(path)
+        self._start_job(ExportResultsJob(self.loaded.results, path), "export")
+        self.statusBar().showMessage(f"Writing {path.name}…")
+        return path
+
+    def _on_results_exported(self, job, rows: int) -> None:
+        self.statusBar().showMessage(f"Saved {job.path} ({rows:,} rows)", 5000)
+        self.results_exported.emit(job.path)
+
+    def export_scene_png(self, path: str | None = None) -> Path | None:
+        path = path or self._save_path("Export 3D view", "imuscope-3d.png", "PNG (*.png)")
+        if not path:
+            return None
+        if not self.scene.render_image().save(path):
+            self.banner.show_message(f"Cannot write {path}", "error")
+            return None
+        return Path(path)
+
+    def grab_image(self) -> QtGui.QImage:
+        """The whole window as the user sees it. QWidget.grab() cannot see into the 3D view's
+        native GL window, so the scene is rendered and drawn over its place."""
+        image = self.grab().toImage()
+        painter = QtGui.QPainter(image)
+        painter.drawImage(self.scene_view.mapTo(self, QtCore.QPoint(0, 0)), self.scene.render_image())
+        painter.end()
+        return image
+
+    def export_plots_png(self, path: str | None = None) -> Path | None:
+        path = path or self._save_path("Export plots", "imuscope-plots.png", "PNG (*.png)")
+        if not path:
+            return None
+        if not self.plots.grab().save(path):
+            self.banner.show_message(f"Cannot write {path}", "error")
+            return None
+        return Path(path)

@@ -1,0 +1,101 @@
+"""Recording from the main window: the Record button, its file dialog, folder and status.
+
+A mixin of :class:`app.gui.main_window.MainWindow`; the writing itself is the live source's
+recorder (``app.gui.live_source``, ``core.recorder``), in its own thread.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from pyqtgraph.Qt import QtWidgets
+
+from app.gui.live_source import automatic_recording_path
+from core.errors import ImuscopeError
+
+
+class RecordingControls:
+    """Record / stop, the recording folder and the toolbar's recording label (mixin)."""
+
+    def record_folder(self) -> Path:
+        return Path(self.settings.record_dir).expanduser() if self.settings.record_dir else Path.home() / "imuscope-logs"
+
+    def _set_split_on_replug(self, checked: bool) -> None:
+        self.settings.new_file_after_replug = bool(checked)
+
+    def choose_record_folder(self) -> None:
+        folder = QtWidgets.QFileDialog.getExistingDirectory(self, "Folder for recordings", str(self.record_folder()))
+        if folder:
+            self.settings.record_dir = folder
+
+    def _on_record_toggled(self, checked: bool) -> None:
+        if checked:
+            self.start_recording()
+        else:
+            self.stop_recording()
+
+    def start_recording(self) -> Path | None:
+        """The Record button: ask for a file name (prefilled with an automatic one), record."""
+        if self.live is None:
+            self.record_action.setChecked(False)
+            self.banner.show_message("Connect a device to record.", "warning")
+            return None
+        suggestion = automatic_recording_path(self.record_folder())
+        path, _ = QtWidgets.QFileDialog.getSaveFileName(
+            self, "Record to", str(suggestion), "CSV v1 log (*.csv);;Compressed CSV v1 log (*.csv.gz)")
+        if not path:
+            self.record_action.setChecked(False)
+            return None
+        return self.record_to(path)
+
+    def record_to(self, path) -> Path | None:
+        """Record the live stream to ``path`` (no dialog); the folder becomes the default one."""
+        if self.live is None:
+            self.record_action.setChecked(False)
+            self.banner.show_message("Connect a device to record.", "warning")
+            return None
+        if self.live.recorder is not None:
+            self.stop_recording()
+        path = Path(path).expanduser()
+        if not path.name.endswith((".csv", ".csv.gz")):
+            path = path.with_name(path.name + ".csv")
+        try:
+            path = self.live.record_to(path, {"app_engine": self.settings.engine, "app_zupt": self.settings.zupt,
+                                              "app_zupt_preset": self.settings.zupt_preset},
+                                       new_file_on_reconnect=self.settings.new_file_after_replug)
+        except (OSError, ImuscopeError) as exc:
+            self.record_action.setChecked(False)
+            self.banner.show_message(f"Cannot start recording: {exc}", "error")
+            return None
+        self.settings.record_dir = str(path.parent)
+        self.record_action.setChecked(True)
+        self.record_action.setText("Stop recording")
+        self._update_record_label()
+        return path
+
+    def stop_recording(self):
+        recorder = self.live.stop_recording() if self.live is not None else None
+        self.record_action.setChecked(False)
+        self.record_action.setText("Record")
+        if recorder is not None:
+            if recorder.error:
+                self.banner.show_message(recorder.error, "error")
+            else:
+                self.statusBar().showMessage(f"Saved {recorder.path}", 5000)
+                self.settings.add_recent_file(recorder.path)
+                self._fill_recent_menu()
+        self._update_record_label()
+        return recorder
+
+    def _update_record_label(self) -> None:
+        recorder = self.live.recorder if self.live is not None else None
+        if recorder is None:
+            self.record_label.setText("")
+            self.recording_label.setText("not recording")
+            return
+        elapsed = int(recorder.elapsed_s)
+        size = recorder.bytes_written
+        size_text = f"{size / 1e6:.1f} MB" if size >= 1e6 else f"{size / 1e3:.0f} kB"
+        text = f"● {recorder.path.name}  {elapsed // 60:02d}:{elapsed % 60:02d}  {size_text}"
+        self.record_label.setText(f"<span style='color:#e8514a'>{text}</span>")
+        self.recording_label.setText("recording" if recorder.error is None else "recording stopped (error)")

@@ -1,0 +1,296 @@
+"""Replaying logs in the main window: opening, background processing, transport, comparison.
+
+A mixin of :class:`app.gui.main_window.MainWindow`. A log is read and processed by a worker
+(``app.gui.workers``, cancellable progress in the status bar); the transport then moves one
+time cursor (:class:`app.gui.transport.PlaybackClock`) shared by the plots and the 3D view.
+Changing the engine or the ZUPT detector reprocesses in the background; a second engine's
+trajectory can be shown beside the first.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+from pyqtgraph.Qt import QtWidgets
+
+from app.gui.display_frame import display_columns
+from app.gui.workers import LoadedLog, LoadLogJob, ProcessJob
+
+Y_FIT_INTERVAL_S = 0.5  # how often the plots' y ranges follow the data (a range change redraws axes)
+
+
+class ReplayMode:
+    """Open, process, play, seek and compare loaded logs (mixin; see the module)."""
+
+    def open_dialog(self) -> None:
+        paths, _ = QtWidgets.QFileDialog.getOpenFileNames(
+            self, "Open logs", str(Path.home()),
+            "Logs (*.csv *.csv.gz *.txt *.mat *.hdf5 *.h5 *.npz);;All files (*)")
+        if paths:
+            self.open_files(paths)
+
+    def open_files(self, paths) -> None:
+        """Load logs (drop, File → Open, recent, command line): the first is shown; all are listed."""
+        paths = [str(Path(p).expanduser()) for p in paths if str(p)]
+        missing = [p for p in paths if not Path(p).is_file()]
+        for path in missing:
+            self.banner.show_message(f"Cannot open {path}: no such file", "error")
+            if self.settings.forget_recent_file(path):  # moved or deleted: not offered again
+                self._fill_recent_menu()
+                self._fill_device_box()
+        paths = [p for p in paths if p not in missing]
+        if not paths:
+            return
+        for path in paths:
+            if path not in self._dropped_logs:
+                self._dropped_logs.append(path)
+                self.log_choice.addItem(Path(path).name, path)
+        self.log_choice.setCurrentIndex(self.log_choice.findData(paths[0]))
+        if len(paths) > 1:
+            # Each log is processed when it is chosen (processing all at once could take minutes).
+            self.statusBar().showMessage(f"{len(paths)} logs listed in the Replay bar; showing "
+                                         f"{Path(paths[0]).name} — pick another there to process and show it.", 10000)
+        self.load_log(paths[0])
+
+    def _start_job(self, job, role: str, **context):
+        job.role = role
+        for key, value in context.items():
+            setattr(job, key, value)
+        job.signals.progress.connect(self._on_job_progress)
+        job.signals.finished.connect(self._on_job_finished)
+        job.signals.failed.connect(self._on_job_failed)
+        self._jobs.append(job)
+        job.start()
+        return job
+
+    def load_log(self, path: str) -> None:
+        self.cancel_loading()
+        job = LoadLogJob(path, self.settings.engine, self.settings.zupt, zupt_preset=self.settings.zupt_preset)
+        self._load_job = job
+        self._show_progress(0.0, f"reading {Path(path).name}")
+        self._start_job(job, "load", log_path=path)
+
+    def cancel_loading(self) -> None:
+        if self._load_job is not None:
+            self._load_job.cancel()
+            self._load_job = None
+        self._hide_progress()
+
+    def _on_job_progress(self, job, fraction: float, text: str) -> None:
+        if job is self._load_job:
+            self._show_progress(fraction, text)
+
+    def _on_job_finished(self, job, result) -> None:
+        self._forget_job(job)
+        if job.role == "load":
+            self._on_log_loaded(job, result)
+        elif job.role == "reprocess":
+            self._on_reprocessed(job, result)
+        elif job.role == "compare":
+            self._on_compare_done(job, result)
+        elif job.role == "export":
+            self._on_results_exported(job, result)
+
+    def _on_job_failed(self, job, message: str) -> None:
+        self._forget_job(job)
+        if job is self._load_job:
+            self._load_job = None
+            self._hide_progress()
+        if job.role == "load":
+            path = job.log_path
+            index = self.log_choice.findData(path)
+            if index >= 0 and (self.loaded is None or str(self.loaded.path) != path):
+                self.log_choice.removeItem(index)
+                self._dropped_logs.remove(path)
+            self.banner.show_message(f"Cannot replay {Path(path).name}: {message}", "error")
+            self.load_failed.emit(message)
+        elif job.role == "export":
+            self.statusBar().clearMessage()
+            self.banner.show_message(f"Cannot export the results: {message}", "error")
+        else:
+            self.banner.show_message(f"Processing failed: {message}", "error")
+
+    def _show_progress(self, fraction: float, text: str) -> None:
+        if fraction < 0:
+            self.progress.setRange(0, 0)
+        else:
+            self.progress.setRange(0, 1000)
+            self.progress.setValue(int(fraction * 1000))
+        self.progress.setFormat(text)
+        self.progress.setToolTip(text)
+        self.progress.show()
+        self.cancel_button.show()
+
+    def _hide_progress(self) -> None:
+        self.progress.hide()
+        self.cancel_button.hide()
+
+    def _on_log_loaded(self, job, loaded: LoadedLog) -> None:
+        if job is not self._load_job:
+            return  # superseded or cancelled
+        self._load_job = None
+        self._hide_progress()
+        self.disconnect_device()
+        self.loaded = loaded
+        self.mode = "replay"
+        self._position_origin_enu = np.zeros(3)
+        self.settings.add_recent_file(loaded.path)
+        self._fill_recent_menu()
+        self._fill_device_box()
+        index = self._device_box_index(("log", str(loaded.path.resolve())))
+        if index >= 0:  # the picker shows what is on screen
+            self.device_box.setCurrentIndex(index)
+        if self.banner.kind == "info":
+            self.banner.hide()
+        self._show_zupt_advice()
+        self.clock.load(loaded.results.time_s if len(loaded.results) else loaded.block.time_s)
+        self.clock.speed = self.settings.playback_speed
+        self.clock.loop = self.settings.loop_playback
+        self.transport.set_range(self.clock.start_s, self.clock.stop_s)
+        self.transport_dock.setEnabled(True)
+        self.export_csv_action.setEnabled(True)
+        self.scene.set_compare_trail(None)
+        self.compare_choice.setCurrentIndex(0)
+        self._show_full_log()
+        self.plots.show_cursor(True)
+        self.plots.set_x_window(self.clock.start_s, min(self.clock.stop_s, self.clock.start_s + self.settings.plot_window_s))
+        self._show_replay_position(force=True)
+        self.setWindowTitle(f"imuscope — {loaded.path.name}")
+        self._update_status()
+        self.log_loaded.emit(loaded)
+
+    def _leave_replay(self) -> None:
+        if self.mode != "replay":
+            return
+        self.clock.playing = False
+        self.loaded = None
+        self.mode = "idle"
+        self.transport_dock.setEnabled(False)
+        self.export_csv_action.setEnabled(False)
+        self.scene.set_compare_trail(None)
+        self.setWindowTitle("imuscope")
+
+    def _forget_job(self, job) -> None:
+        job.join(2.0)
+        if job in self._jobs:
+            self._jobs.remove(job)
+
+    def _show_full_log(self) -> None:
+        loaded = self.loaded
+        self._replay_columns = display_columns(loaded.block, loaded.results,
+                                               self._zupt_params(loaded.profile, loaded.zupt_preset))
+        pos = np.asarray(loaded.results.pos_m, dtype=float) - self._position_origin_enu
+        for i, axis in enumerate("xyz"):
+            self._replay_columns[f"pos_m_{axis}"] = pos[:, i]
+        self._replay_pos = pos
+        self.plots.set_data(loaded.block.time_s, self._replay_columns.__getitem__)
+        self._last_shown_position = None
+
+    def _show_replay_position(self, force: bool = False) -> None:
+        loaded = self.loaded
+        if loaded is None:
+            return
+        position = self.clock.position_s
+        if not force and self._last_shown_position == position:
+            return
+        self._last_shown_position = position
+        index = self.clock.index()
+        results, block = loaded.results, loaded.block
+        self.scene.set_pose(results.quat[index], self._replay_pos[index])
+        acc = block.acc_g[index] if block.acc_valid[index] else None
+        valid_mag = np.flatnonzero(block.mag_valid[: index + 1])
+        mag = block.mag_gauss[valid_mag[-1]] if len(valid_mag) else None
+        self.scene.set_vectors(acc, mag, results.vel_mps[index])
+        self.scene.set_trail(results.time_s, self._replay_pos, self.settings.trail_s, position)
+        self.plots.set_cursor(position)
+        if self.clock.playing or force:
+            self.plots.keep_cursor_visible()
+            now = time.monotonic()
+            if force or now - self._last_y_fit >= Y_FIT_INTERVAL_S:
+                self._last_y_fit = now
+                start, stop = self.plots.x_window()
+                self.plots.fit_y_ranges(block.time_s, self._replay_columns.__getitem__, start, stop)
+        self.transport.show_position(position, self.clock.playing)
+
+    def toggle_play(self) -> None:
+        if self.mode != "replay":
+            return
+        if not self.clock.playing and self.clock.position_s >= self.clock.stop_s:
+            self.clock.seek(self.clock.start_s)  # play again from the start
+        self.clock.playing = not self.clock.playing
+        self._last_frame_wall = time.monotonic()
+        self._show_replay_position(force=True)
+
+    def step(self, samples: int) -> None:
+        if self.mode != "replay":
+            return
+        self.clock.step(samples)
+        self._show_replay_position(force=True)
+
+    def seek(self, time_s: float) -> None:
+        if self.mode != "replay":
+            return
+        self.clock.seek(time_s)
+        self._show_replay_position(force=True)
+
+    def _on_cursor_dragged(self, time_s: float) -> None:
+        if self.mode != "replay":
+            return
+        self.clock.seek(time_s)
+        self._show_replay_position()
+
+    def _on_speed(self, speed: float) -> None:
+        self.clock.speed = speed
+        self.settings.playback_speed = speed
+
+    def _on_loop(self, loop: bool) -> None:
+        self.clock.loop = loop
+        self.settings.loop_playback = loop
+
+    def _reprocess(self) -> None:
+        """Engine or ZUPT changed on a loaded log: rerun the pipeline in the background."""
+        if self.loaded is None:
+            return
+        if self._load_job is not None:
+            self._load_job.cancel()
+        job = ProcessJob(self.loaded.block, self.settings.engine, self.settings.zupt, self.loaded.profile,
+                         self.settings.zupt_preset)
+        self._load_job = job
+        self._show_progress(-1.0, f"processing with {self.settings.engine}")
+        self._start_job(job, "reprocess", loaded=self.loaded)
+
+    def _on_reprocessed(self, job, results) -> None:
+        if job is not self._load_job or job.loaded is not self.loaded:
+            return
+        self._load_job = None
+        self._hide_progress()
+        loaded = self.loaded
+        detector_changed = (job.zupt, job.zupt_preset) != (loaded.zupt, loaded.zupt_preset)
+        loaded.results, loaded.engine, loaded.zupt, loaded.zupt_preset = results, job.engine, job.zupt, job.zupt_preset
+        if detector_changed:
+            loaded.compare_results.clear()  # computed with the other detector
+            self._on_compare_engine(self.compare_choice.currentIndex())  # recompute the one shown
+            self._show_zupt_advice()
+        self._show_full_log()
+        self._show_replay_position(force=True)
+        self._update_status()
+
+    def _on_compare_engine(self, index: int) -> None:
+        engine = self.compare_choice.itemData(index)
+        if not engine or self.loaded is None:
+            self.scene.set_compare_trail(None)
+            return
+        cached = self.loaded.compare_results.get(engine)
+        if cached is not None:
+            self.scene.set_compare_trail(np.asarray(cached.pos_m) - self._position_origin_enu)
+            return
+        self._start_job(ProcessJob(self.loaded.block, engine, self.settings.zupt, self.loaded.profile,
+                                   self.settings.zupt_preset), "compare",
+                        loaded=self.loaded)
+
+    def _on_compare_done(self, job, results) -> None:
+        job.loaded.compare_results[job.engine] = results
+        if job.loaded is self.loaded and self.compare_choice.currentData() == job.engine:
+            self.scene.set_compare_trail(np.asarray(results.pos_m) - self._position_origin_enu)

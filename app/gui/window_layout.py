@@ -1,0 +1,315 @@
+"""The main window's furniture: central 3D view, docks, actions, toolbar, menus, status bar.
+
+Construction only, as a mixin of :class:`app.gui.main_window.MainWindow` (which calls these
+builders in order from ``__init__``); what the controls do lives in the window and its other
+mixins (``replay_mode``, ``recording_controls``, ``exports``).
+"""
+
+from __future__ import annotations
+
+import base64
+from pathlib import Path
+
+from pyqtgraph.Qt import QtCore, QtGui, QtWidgets
+
+from app.gui.banner import Banner
+from app.gui.buffers import RollingColumns
+from app.gui.plot_table import all_columns
+from app.gui.plots import PlotPanel
+from app.gui.scene3d import Scene3D, embed_scene
+from app.gui.transport import TransportBar
+
+DATA_INTERVALS_MS = (4, 8, 16, 24, 32, 64, 128, 256, 512, 1000)
+WINDOW_LENGTHS_S = (5.0, 10.0, 30.0, 60.0, 120.0)
+TRAIL_LENGTHS_S = (5.0, 10.0, 30.0, 60.0, 300.0)
+ASSETS_DIR = Path(__file__).resolve().parents[2] / "assets"
+
+ZUPT_PRESET_LABELS = {"hand": "Hand-held detector", "foot": "Foot-mounted detector (walking)"}
+"""The stationary-detector presets of core.zupt.ZUPT_PRESETS, as the ZUPT menu names them."""
+
+
+def app_icon() -> QtGui.QIcon:
+    icon = QtGui.QIcon()
+    for name in ("imuscope.svg", "imuscope-256.png"):
+        path = ASSETS_DIR / name
+        if path.exists():
+            icon.addFile(str(path))
+    return icon
+
+
+def record_icon(size: int = 16) -> QtGui.QIcon:
+    """A red dot, the usual record symbol."""
+    pixmap = QtGui.QPixmap(size, size)
+    pixmap.fill(QtCore.Qt.GlobalColor.transparent)
+    painter = QtGui.QPainter(pixmap)
+    painter.setRenderHint(QtGui.QPainter.RenderHint.Antialiasing)
+    painter.setBrush(QtGui.QColor("#e8514a"))
+    painter.setPen(QtCore.Qt.PenStyle.NoPen)
+    painter.drawEllipse(2, 2, size - 4, size - 4)
+    painter.end()
+    return QtGui.QIcon(pixmap)
+
+
+class WindowLayout:
+    """Builds the widgets, actions and menus of the main window (mixin; see the module)."""
+
+    def _build_central(self) -> None:
+        container = QtWidgets.QWidget()
+        layout = QtWidgets.QVBoxLayout(container)
+        layout.setContentsMargins(0, 0, 0, 0)
+        layout.setSpacing(0)
+        self.banner = Banner()
+        self.scene = Scene3D()
+        self.scene.follow_device = self.settings.follow_device
+        self.scene.frameSwapped.connect(self._on_frame_swapped)
+        self.scene.drop_paths.connect(self._open_dropped)
+        # The GL scene is a native window inside this container (see scene3d.GLSceneWindow).
+        self.scene_view = embed_scene(self.scene, container)
+        self.scene_view.setMinimumSize(320, 240)
+        self.scene_view.setFocusPolicy(QtCore.Qt.FocusPolicy.ClickFocus)
+        layout.addWidget(self.banner)
+        layout.addWidget(self.scene_view, 1)
+        self.setCentralWidget(container)
+
+    def _build_docks(self) -> None:
+        self.plots = PlotPanel()
+        self.plots.cursor_dragged.connect(self._on_cursor_dragged)
+        self.plots_dock = QtWidgets.QDockWidget("Plots", self)
+        self.plots_dock.setObjectName("plots-dock")
+        self.plots_dock.setWidget(self.plots)
+        self.addDockWidget(QtCore.Qt.DockWidgetArea.RightDockWidgetArea, self.plots_dock)
+
+        self.transport = TransportBar()
+        for button in (self.transport.back_button, self.transport.play_button, self.transport.forward_button):
+            button.setFocusPolicy(QtCore.Qt.FocusPolicy.NoFocus)
+        self.log_choice = QtWidgets.QComboBox(toolTip="Loaded logs (drop more files to add)")
+        self.log_choice.setMinimumWidth(160)
+        self.log_choice.activated.connect(lambda i: self.open_files([self.log_choice.itemData(i)]))
+        self.compare_choice = QtWidgets.QComboBox(toolTip="Show a second engine's trajectory side by side")
+        self.compare_choice.addItem("compare: none", "")  # engines are listed by _fill_engine_boxes
+        self.compare_choice.activated.connect(self._on_compare_engine)
+        self.transport.layout().insertWidget(0, self.log_choice)
+        self.transport.layout().addWidget(self.compare_choice)
+        self.transport.play_toggled.connect(self.toggle_play)
+        self.transport.step_requested.connect(self.step)
+        self.transport.seek_requested.connect(self.seek)
+        self.transport.speed_changed.connect(self._on_speed)
+        self.transport.loop_changed.connect(self._on_loop)
+        self.transport.set_speed(self.settings.playback_speed)
+        self.transport.loop_box.setChecked(self.settings.loop_playback)
+        self.transport_dock = QtWidgets.QDockWidget("Replay", self)
+        self.transport_dock.setObjectName("transport-dock")
+        self.transport_dock.setWidget(self.transport)
+        self.transport_dock.setEnabled(False)
+        self.addDockWidget(QtCore.Qt.DockWidgetArea.BottomDockWidgetArea, self.transport_dock)
+        self.resizeDocks([self.plots_dock], [820], QtCore.Qt.Orientation.Horizontal)
+
+    def _action(self, text: str, slot=None, shortcut=None, checkable=False, tip=None, icon=None) -> QtGui.QAction:
+        action = QtGui.QAction(text, self)
+        if icon is not None:
+            action.setIcon(self.style().standardIcon(icon))
+        if shortcut:
+            action.setShortcut(QtGui.QKeySequence(shortcut))
+        action.setCheckable(checkable)
+        if tip:
+            action.setToolTip(tip)
+            action.setStatusTip(tip)
+        if slot is not None:
+            action.triggered.connect(slot)
+        self.addAction(action)
+        return action
+
+    def _build_actions(self) -> None:
+        sp = QtWidgets.QStyle.StandardPixmap
+        self.connect_action = self._action("Connect", self._on_connect_toggled, checkable=True,
+                                           tip="Connect to / disconnect from the chosen device")
+        self.record_action = self._action("Record", self._on_record_toggled, "Ctrl+R", checkable=True,
+                                          tip="Record the live stream to a CSV v1 log (asks for the file name)")
+        self.record_action.setIcon(record_icon())
+        self.zupt_action = self._action("ZUPT", self._on_zupt_toggled, checkable=True,
+                                        tip="Zero-velocity updates on/off (the arrow: hand-held or foot-mounted detector)")
+        self.zupt_action.setChecked(self.settings.zupt)
+        self.zupt_menu = QtWidgets.QMenu("ZUPT detector", self)
+        self.zupt_preset_actions = {}
+        group = QtGui.QActionGroup(self)
+        for preset, label in ZUPT_PRESET_LABELS.items():
+            action = self.zupt_menu.addAction(label)
+            action.setCheckable(True)
+            action.setChecked(preset == self.settings.zupt_preset)
+            action.triggered.connect(lambda checked=False, p=preset: self.set_zupt_preset(p))
+            group.addAction(action)
+            self.zupt_preset_actions[preset] = action
+        self.reset_position_action = self._action("Reset position", self.reset_position,
+                                                  tip="Put the board back at the origin")
+        self.zero_gyro_action = self._action("Zero gyro", self.zero_gyro,
+                                             tip="Measure and remove the gyro offsets (keep the board still)")
+        self.open_action = self._action("Open…", self.open_dialog, "Ctrl+O", icon=sp.SP_DialogOpenButton)
+        self.export_csv_action = self._action("Export results CSV…", lambda: self.export_results_csv())
+        self.export_3d_action = self._action("Export 3D view PNG…", lambda: self.export_scene_png())
+        self.export_plots_action = self._action("Export plots PNG…", lambda: self.export_plots_png())
+        self.quit_action = self._action("Quit", self.close, "Ctrl+Q")
+        self.follow_action = self._action("Follow device", self._on_follow_toggled, checkable=True)
+        self.follow_action.setChecked(self.settings.follow_device)
+        self.reset_view_action = self._action("Reset view", self.scene.reset_view, "Home")
+        self.play_action = self._action("Play/pause", self.toggle_play, "Space")
+        self.step_back_action = self._action("Step back", lambda: self.step(-1), "Left")
+        self.step_forward_action = self._action("Step forward", lambda: self.step(1), "Right")
+        for action in (self.export_csv_action,):
+            action.setEnabled(False)
+        self.wizard_actions = self._wizard_actions()
+
+    def _wizard_actions(self) -> list[QtGui.QAction]:
+        """Calibration wizards from app.wizards; disabled (with the reason) when not importable."""
+        try:
+            import app.wizards as wizards
+        except Exception as exc:  # being written by the calibration engineer
+            wizards, reason = None, f"calibration wizards unavailable: {exc}"
+        actions = []
+        for label, name in (("Compass calibration…", "open_compass_wizard"),
+                            ("Gyro calibration…", "open_gyro_wizard"),
+                            ("Compass latency…", "open_latency_wizard")):
+            function = getattr(wizards, name, None) if wizards is not None else None
+            action = self._action(label, (lambda checked=False, f=function: self._open_wizard(f)))
+            if function is None:
+                action.setEnabled(False)
+                action.setToolTip(reason if wizards is None else f"{name} is not in app.wizards")
+            actions.append(action)
+        return actions
+
+    def _build_toolbar(self) -> None:
+        bar = QtWidgets.QToolBar("Main", self)
+        bar.setObjectName("main-toolbar")
+        bar.setMovable(True)
+        self.addToolBar(bar)
+        self.device_box = QtWidgets.QComboBox(toolTip="Device: attached 1056s, the simulator, recent logs")
+        self.device_box.setMinimumWidth(230)
+        self.device_box.activated.connect(self._on_device_chosen)  # filled by _finish_start
+        bar.addWidget(self.device_box)
+        bar.addAction(self.connect_action)
+        bar.addSeparator()
+        bar.addAction(self.record_action)
+        bar.widgetForAction(self.record_action).setToolButtonStyle(
+            QtCore.Qt.ToolButtonStyle.ToolButtonTextBesideIcon)
+        self.record_label = QtWidgets.QLabel("")
+        self.record_label.setMinimumWidth(10)
+        bar.addWidget(self.record_label)
+        bar.addSeparator()
+        bar.addWidget(QtWidgets.QLabel(" Interval "))
+        self.interval_box = QtWidgets.QComboBox(toolTip="Data interval (ms between samples delivered)")
+        for ms in DATA_INTERVALS_MS:
+            self.interval_box.addItem(f"{ms} ms", float(ms))
+        self.interval_box.setCurrentIndex(max(0, self.interval_box.findData(float(self.settings.data_interval_ms))))
+        self.interval_box.activated.connect(self._on_interval_chosen)
+        bar.addWidget(self.interval_box)
+        bar.addWidget(QtWidgets.QLabel(" Engine "))
+        self.engine_box = QtWidgets.QComboBox(toolTip="Orientation engine")
+        self.engine_box.addItem(self.settings.engine, self.settings.engine)  # the full list after start-up
+        self.engine_box.activated.connect(self._on_engine_chosen)
+        bar.addWidget(self.engine_box)
+        bar.addAction(self.zupt_action)
+        zupt_button = bar.widgetForAction(self.zupt_action)
+        zupt_button.setMenu(self.zupt_menu)
+        zupt_button.setPopupMode(QtWidgets.QToolButton.ToolButtonPopupMode.MenuButtonPopup)
+        bar.addSeparator()
+        bar.addAction(self.reset_position_action)
+        bar.addAction(self.zero_gyro_action)
+        calibrate = QtWidgets.QToolButton(text="Calibrate", toolTip="Calibration wizards")
+        calibrate.setPopupMode(QtWidgets.QToolButton.ToolButtonPopupMode.InstantPopup)
+        menu = QtWidgets.QMenu(calibrate)
+        for action in self.wizard_actions:
+            menu.addAction(action)
+        calibrate.setMenu(menu)
+        bar.addWidget(calibrate)
+        self.main_toolbar = bar
+
+    def _seconds_menu(self, parent_menu, title: str, choices_s, current_s: float, choose) -> None:
+        """A submenu of exclusive "N s" choices, the current one checked; ``choose(seconds)`` on pick."""
+        menu = parent_menu.addMenu(title)
+        group = QtGui.QActionGroup(self)
+        for seconds in choices_s:
+            action = menu.addAction(f"{seconds:g} s")
+            action.setCheckable(True)
+            action.setChecked(abs(seconds - current_s) < 1e-9)
+            action.triggered.connect(lambda checked=False, s=seconds: choose(s))
+            group.addAction(action)
+
+    def _build_menus(self) -> None:
+        file_menu = self.menuBar().addMenu("&File")
+        file_menu.addAction(self.open_action)
+        self.recent_menu = file_menu.addMenu("Recent files")
+        self._fill_recent_menu()
+        file_menu.addSeparator()
+        file_menu.addAction(self.record_action)
+        choose_folder = self._action("Recording folder…", self.choose_record_folder)
+        file_menu.addAction(choose_folder)
+        self.split_on_replug_action = self._action(
+            "New file after a replug", self._set_split_on_replug, checkable=True,
+            tip="When the 1056 is unplugged and plugged in again while recording, continue in a new "
+                "numbered file instead of the same one (the timeline stays monotonic either way)")
+        self.split_on_replug_action.setChecked(self.settings.new_file_after_replug)
+        file_menu.addAction(self.split_on_replug_action)
+        file_menu.addSeparator()
+        for action in (self.export_csv_action, self.export_3d_action, self.export_plots_action):
+            file_menu.addAction(action)
+        file_menu.addSeparator()
+        file_menu.addAction(self.quit_action)
+
+        view_menu = self.menuBar().addMenu("&View")
+        view_menu.addAction(self.follow_action)
+        view_menu.addAction(self.reset_view_action)
+        view_menu.addSeparator()
+        view_menu.addAction(self.plots_dock.toggleViewAction())
+        view_menu.addAction(self.transport_dock.toggleViewAction())
+        view_menu.addAction(self.main_toolbar.toggleViewAction())
+        self._seconds_menu(view_menu, "Plot window", WINDOW_LENGTHS_S, self.settings.plot_window_s,
+                           self.set_plot_window)
+        self._seconds_menu(view_menu, "Trajectory tail", TRAIL_LENGTHS_S, self.settings.trail_s,
+                           self.set_trail_length)
+
+        replay_menu = self.menuBar().addMenu("&Replay")
+        for action in (self.play_action, self.step_back_action, self.step_forward_action):
+            replay_menu.addAction(action)
+        device_menu = self.menuBar().addMenu("&Device")
+        for action in (self.connect_action, self.zupt_action, self.reset_position_action, self.zero_gyro_action):
+            device_menu.addAction(action)
+        device_menu.addMenu(self.zupt_menu)
+        device_menu.addSeparator()
+        for action in self.wizard_actions:
+            device_menu.addAction(action)
+        help_menu = self.menuBar().addMenu("&Help")
+        help_menu.addAction(self._action("About imuscope", self._about))
+
+    def _build_status_bar(self) -> None:
+        bar = self.statusBar()
+        self.device_label = QtWidgets.QLabel("no device")
+        self.rate_label = QtWidgets.QLabel("")
+        self.counters_label = QtWidgets.QLabel("")
+        self.pipeline_label = QtWidgets.QLabel("")
+        self.recording_label = QtWidgets.QLabel("not recording")
+        self.fps_label = QtWidgets.QLabel("")
+        self.progress = QtWidgets.QProgressBar()
+        self.progress.setMaximumWidth(220)
+        self.progress.setTextVisible(True)
+        self.progress.hide()
+        self.cancel_button = QtWidgets.QPushButton("Cancel")
+        self.cancel_button.clicked.connect(self.cancel_loading)
+        self.cancel_button.hide()
+        for widget in (self.device_label, self.rate_label, self.counters_label, self.recording_label,
+                       self.pipeline_label):
+            bar.addWidget(widget)
+        bar.addPermanentWidget(self.progress)
+        bar.addPermanentWidget(self.cancel_button)
+        bar.addPermanentWidget(self.fps_label)
+        self._update_pipeline_label()
+
+    def _make_buffers(self, rate_hz: float = 250.0) -> None:
+        capacity = int(self.settings.plot_window_s * rate_hz * 1.1) + 16
+        self.plot_buffer = RollingColumns(capacity, all_columns())
+        trail_capacity = int(max(self.settings.trail_s, 1.0) * rate_hz * 1.1) + 16
+        self.trail_buffer = RollingColumns(trail_capacity, ("pos_m_x", "pos_m_y", "pos_m_z"))
+
+    def _restore_window_state(self) -> None:
+        if self.settings.window_geometry_b64:
+            self.restoreGeometry(QtCore.QByteArray(base64.b64decode(self.settings.window_geometry_b64)))
+        if self.settings.window_state_b64:
+            self.restoreState(QtCore.QByteArray(base64.b64decode(self.settings.window_state_b64)))
