@@ -115,6 +115,14 @@ def test_changing_the_engine_reprocesses_the_loaded_log(make_window, qtbot, sim_
     with qtbot.waitSignal(window.log_loaded, timeout=60000):
         window.open_files([sim_log])
     first_engine, first = window.loaded.engine, window.loaded.results
+    # "default" says what it stands for, in the picker and, resolved, in the status bar
+    from core.fusion import DEFAULT_OFFLINE, DEFAULT_ONLINE
+
+    assert first_engine == "default"
+    default_text = window.engine_box.itemText(window.engine_box.findData("default"))
+    assert DEFAULT_ONLINE in default_text and DEFAULT_OFFLINE in default_text
+    window._update_status()
+    assert f"engine {DEFAULT_OFFLINE} (default)" in window.counters_label.text()
     other = next(window.engine_box.itemData(i) for i in range(window.engine_box.count())
                  if window.engine_box.itemData(i) not in (first_engine, "fusion"))
     window.engine_box.activated.emit(window.engine_box.findData(other))

@@ -27,6 +27,28 @@ def engine_names() -> list[str]:
     return ["default"] + [name for name in ENGINES if name != "default"]
 
 
+def engine_label(engine: str) -> str:
+    """The engine picker's text: "default" says which engines it stands for."""
+    if engine != "default":
+        return engine
+    try:
+        from core.fusion import DEFAULT_OFFLINE, DEFAULT_ONLINE
+    except ImportError:
+        return engine
+    return f"default ({DEFAULT_ONLINE} live, {DEFAULT_OFFLINE} on logs)"
+
+
+def engine_in_use(engine: str, offline: bool) -> str:
+    """For the status bar: the engine that runs, "tuned (default)" when the choice is "default"."""
+    if engine != "default":
+        return engine
+    try:
+        from core.fusion import DEFAULT_OFFLINE, DEFAULT_ONLINE
+    except ImportError:
+        return engine
+    return f"{DEFAULT_OFFLINE if offline else DEFAULT_ONLINE} (default)"
+
+
 def engine_is_causal(engine: str) -> bool:
     """True when ``engine`` can run live (sample by sample); "default" always can."""
     try:

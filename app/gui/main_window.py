@@ -200,7 +200,7 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, Exports, QtWidgets
         names = backend.engine_names()
         self.engine_box.clear()
         for name in names:
-            self.engine_box.addItem(name, name)
+            self.engine_box.addItem(backend.engine_label(name), name)
         index = self.engine_box.findData(self.settings.engine)
         if index < 0:
             index = 0
@@ -218,9 +218,11 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, Exports, QtWidgets
         if not backend.pipeline_available():
             text = "fusion: stand-in (tilt+heading, no position)"
         elif self.mode == "live" and not backend.engine_is_causal(self.settings.engine):
-            text = f"fusion: {self.settings.engine} needs the whole log; live uses default"
+            text = (f"fusion: {self.settings.engine} needs the whole log; live uses "
+                    f"{backend.engine_in_use('default', offline=False)}")
         else:
-            text = f"fusion: {self.settings.engine}{zupt_text(self.settings.zupt, self.settings.zupt_preset)}"
+            engine = backend.engine_in_use(self.settings.engine, offline=self.mode == "replay")
+            text = f"fusion: {engine}{zupt_text(self.settings.zupt, self.settings.zupt_preset)}"
         self.pipeline_label.setText(text)
 
     # ==================================================================================
@@ -638,7 +640,8 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, Exports, QtWidgets
             n = len(self.loaded.block)
             self.rate_label.setText(f"{n:,} samples")
             applied = backend.describe_profile(self.loaded.profile)
-            self.counters_label.setText(f"engine {self.loaded.engine}{zupt_text(self.loaded.zupt, self.loaded.zupt_preset)}"
+            engine = backend.engine_in_use(self.loaded.engine, offline=True)
+            self.counters_label.setText(f"engine {engine}{zupt_text(self.loaded.zupt, self.loaded.zupt_preset)}"
                                         f" · calibration: {applied or 'none in the log'}")
             self.recording_label.setText("not recording")
         else:
