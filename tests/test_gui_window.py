@@ -224,6 +224,35 @@ def test_exported_results_are_the_file_process_writes_and_a_failed_export_keeps_
     assert on_quit.read_bytes() == by_cli.read_bytes()
 
 
+def test_dropping_a_dataset_folder_lists_its_logs_and_skips_the_rest(make_window, qtbot, sim_log, tmp_path):
+    import shutil
+
+    folder = tmp_path / "dataset"
+    (folder / "session-2").mkdir(parents=True)
+    (folder / ".cache").mkdir()
+    shutil.copy(sim_log, folder / "a-figure8.csv")
+    shutil.copy(sim_log, folder / "session-2" / "b-again.csv")
+    shutil.copy(sim_log, folder / ".cache" / "hidden.csv")
+    (folder / "README.md").write_text("# my recordings\n")
+    (folder / "LICENSE.txt").write_text("Attribution 4.0 International\n")
+    window = make_window(start_live=False)
+    with qtbot.waitSignal(window.log_loaded, timeout=60000):
+        _drop(window, [folder])
+    listed = [window.log_choice.itemData(i) for i in range(window.log_choice.count())]
+    assert listed == [str(folder / "a-figure8.csv"), str(folder / "session-2" / "b-again.csv")]
+    assert window.loaded.path == folder / "a-figure8.csv"
+    assert window.banner.kind != "error" or not window.banner.isVisible()
+    message = window.statusBar().currentMessage()
+    assert "skipped 2 files" in message and "README.md" in message and "LICENSE.txt" in message
+
+    empty = tmp_path / "notes"
+    empty.mkdir()
+    (empty / "todo.md").write_text("nothing here\n")
+    _drop(window, [empty])
+    assert window.banner.kind == "error" and "No logs in" in window.banner_text() and str(empty) in window.banner_text()
+    assert window.loaded.path == folder / "a-figure8.csv"  # the replay carries on
+
+
 def load_settings_after_close(window) -> list[str]:
     window.save_settings()
     return load_settings().recent_files

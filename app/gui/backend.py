@@ -9,6 +9,7 @@ at rest, wrong in motion, no velocity or position. The status bar says which one
 from __future__ import annotations
 
 import inspect
+from pathlib import Path
 from typing import Callable
 
 import numpy as np
@@ -192,6 +193,29 @@ def open_log(path):
     from core.logs import open_log as core_open_log
 
     return core_open_log(path)
+
+
+def logs_in_folder(folder, limit: int = 500) -> tuple[list[str], list[str]]:
+    """(logs, skipped): the files under ``folder`` (subfolders too, sorted, hidden ones left out)
+    that a log reader recognises from their content (``core.logs.detect_format``), and the names
+    of the other files; at most ``limit`` logs."""
+    from core.errors import LogFormatError
+    from core.logs import detect_format
+
+    folder = Path(folder)
+    logs, skipped = [], []
+    for path in sorted(folder.rglob("*")):
+        if not path.is_file() or any(part.startswith(".") for part in path.relative_to(folder).parts):
+            continue
+        try:
+            detect_format(path)
+        except LogFormatError:
+            skipped.append(str(path.relative_to(folder)))
+            continue
+        logs.append(str(path))
+        if len(logs) >= limit:
+            break
+    return logs, skipped
 
 
 def foot_preset_advice(block: SampleBlock, profile=None) -> str | None:

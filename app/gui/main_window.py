@@ -701,12 +701,27 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, Exports, QtWidgets
         self._open_dropped(paths)
 
     def _open_dropped(self, paths) -> None:
-        """Dropped files and folders (a folder: the files in it)."""
-        files = []
+        """Dropped files and folders. A file is opened whatever it is (a bad one gets its error);
+        from a folder (subfolders too) only the files a log reader recognises are listed, so a
+        dataset folder with its README and licences drops cleanly."""
+        files, skipped = [], []
         for path in paths:
-            folder = Path(path)
-            files.extend(sorted(str(p) for p in folder.iterdir() if p.is_file()) if folder.is_dir() else [path])
+            if Path(path).is_dir():
+                logs, others = backend.logs_in_folder(path)
+                files += logs
+                skipped += others
+                if not logs:
+                    self.banner.show_message(f"No logs in {path}: none of its {len(others)} files is in a "
+                                             "supported format", "error")
+            else:
+                files.append(path)
         self.open_files(files)
+        if skipped and files:
+            shown = ", ".join(skipped[:3]) + (f" and {len(skipped) - 3} more" if len(skipped) > 3 else "")
+            plural = "s that are" if len(skipped) > 1 else " that is"
+            before = self.statusBar().currentMessage()
+            self.statusBar().showMessage((f"{before} · " if before else "")
+                                         + f"skipped {len(skipped)} file{plural} not a log: {shown}", 10000)
 
     def save_settings(self) -> None:
         self.settings.window_geometry_b64 = base64.b64encode(bytes(self.saveGeometry())).decode("ascii")
