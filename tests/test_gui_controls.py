@@ -45,8 +45,9 @@ def test_the_device_picker_switches_the_simulator_and_connect_toggles_the_stream
     assert window.connect_action.text() == "Disconnect"
 
 
-def test_the_data_interval_groups_the_live_stream_like_the_vendor_library(make_window, qtbot):
-    window = make_window(device_url=REST_URL)
+@pytest.mark.parametrize("url", [REST_URL, REST_URL + "&usb=1"], ids=["simulator", "simulator-through-usb-driver"])
+def test_the_data_interval_groups_the_live_stream_like_the_vendor_library(make_window, qtbot, url):
+    window = make_window(device_url=url)
     qtbot.waitUntil(lambda: window.plot_buffer.count > 50, timeout=20000)
     assert np.median(np.diff(window.plot_buffer.time()[-40:])) == pytest.approx(0.004, abs=1e-6)
     raw_noise_g = np.nanstd(window.plot_buffer.column("acc_g_z")[-40:])
