@@ -229,3 +229,38 @@ def test_a_recent_file_that_is_gone_says_so_and_leaves_the_recent_list(make_wind
     assert window.settings.recent_files == [] and not window.recent_menu.isEnabled()
     assert ("log", str(path.resolve())) not in [window.device_box.itemData(i) for i in range(window.device_box.count())]
     assert window.device_box.currentData() == ("device", REST_URL) and window.mode == "live"  # still live
+
+
+def test_a_second_gyro_calibration_on_the_live_device_finds_the_same_offsets_and_puts_them_in_force(
+        make_window, qtbot):
+    window = make_window(device_url=REST_URL)
+    qtbot.waitUntil(lambda: window.plot_buffer.count > 50, timeout=20000)
+    device = window.live.device
+    true_bias = np.array(device.info.calibration["simulator"]["errors"]["gyro_bias_dps"])
+    action = next(a for a in window.wizard_actions if a.text() == "Gyro calibration…")
+    for attempt in ("first", "second"):
+        generation = window.live.attach.generation
+        action.trigger()
+        [wizard] = [w for w in QtWidgets.QApplication.topLevelWidgets()
+                    if isinstance(w, QtWidgets.QDialog) and w.isVisible()]
+        wizard.duration_box.setValue(2.0)  # the shortest the box offers
+        wizard.start_button.click()
+        qtbot.waitUntil(lambda: wizard.state != "capturing", timeout=20000)
+        assert wizard.state == "done", wizard.status.text()
+        measured = np.array(wizard.result.offsets_dps)
+        # measured on raw readings: the second time too, although the first offsets are in force
+        assert np.abs(measured - true_bias).max() < 0.01, attempt
+        assert wizard.save()
+        wizard.close()
+        # saved → in force now, as after a replug: the device's offsets and the live pipeline's profile
+        qtbot.waitUntil(lambda: np.allclose(device.info.calibration["host"]["gyro_offsets_dps"], measured),
+                        timeout=5000)
+        assert window.live.attach.generation == generation + 1
+        assert "applied" in window.statusBar().currentMessage()
+        window._update_status()
+        assert window._profile_generation == window.live.attach.generation  # pipeline rebuilt on it
+    # the rate the window shows at rest is now centred on zero
+    count = window.plot_buffer.count
+    qtbot.waitUntil(lambda: window.plot_buffer.count > count + 250, timeout=10000)
+    gyro = np.column_stack([window.plot_buffer.column(f"gyro_dps_{a}")[-250:] for a in "xyz"])
+    assert np.abs(np.nanmean(gyro, axis=0)).max() < 0.01

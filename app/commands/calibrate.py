@@ -24,10 +24,13 @@ def _fmt(values, unit: str, digits: int = 4) -> str:
 
 
 def _read(path):
+    """(header, block) of the log, the block as the sensor measured it: the host-side
+    corrections the recording device applied (``calibration.host``) undone."""
+    from core.calibration.raw_readings import host_corrections, undo_host_corrections
     from core.logs import open_log
 
     reader = open_log(path)
-    return reader.header, reader.read_all()
+    return reader.header, undo_host_corrections(reader.read_all(), host_corrections(reader.header.get("calibration")))
 
 
 def _provenance(args, header: dict) -> dict:

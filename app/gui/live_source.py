@@ -113,6 +113,10 @@ class AttachWatcher:
         elif event.kind == "reconnected":
             self.state = "connected"
 
+    def reapply(self) -> None:
+        """Load and apply the profile again now (a wizard has just saved it), as an attach would."""
+        self._apply_profile()
+
     def _apply_profile(self) -> None:
         from core.profiles import apply_to_device, load_profile
 

@@ -576,10 +576,28 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, Exports, QtWidgets
             return
         source = self.live.ring if self.live is not None else (self.loaded.block if self.loaded else None)
         device = self.live.device if self.live is not None else None
+        header = self.loaded.header if self.live is None and self.loaded is not None else None
         try:
-            function(self, source, device=device)
+            wizard = function(self, source, device=device, header=header)
         except Exception as exc:
             self.banner.show_message(f"Calibration wizard failed: {exc}", "error")
+            return
+        saved = getattr(wizard, "profile_saved", None)
+        if saved is not None:
+            saved.connect(self._on_profile_saved)
+
+    def _on_profile_saved(self, serial: str) -> None:
+        """A wizard stored a calibration for ``serial``: if that is the live device, put the
+        profile in force now, as a replug would (device corrections, live pipeline, the header of
+        the next recording)."""
+        from app.wizards.common import device_serial
+
+        live = self.live
+        if live is None or device_serial(live.device) != serial:
+            return
+        live.attach.reapply()
+        note = " (the recording in progress keeps the header it started with)" if live.recorder is not None else ""
+        self.statusBar().showMessage(f"Calibration saved to the profile of {serial} and applied{note}", 8000)
 
     def _about(self) -> None:
         QtWidgets.QMessageBox.about(self, "About imuscope",

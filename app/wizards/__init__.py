@@ -2,46 +2,59 @@
 
 Each opener shows a non-modal dialog and returns it:
 
-    open_compass_wizard(parent, source, device=None, serial=None, expected_field_gauss=None)
-    open_gyro_wizard(parent, source, device=None, serial=None, duration_s=10.0)
-    open_latency_wizard(parent, source, device=None, serial=None, duration_s=20.0)
+    open_compass_wizard(parent, source, device=None, serial=None, expected_field_gauss=None, header=None)
+    open_gyro_wizard(parent, source, device=None, serial=None, duration_s=10.0, header=None)
+    open_latency_wizard(parent, source, device=None, serial=None, duration_s=20.0, header=None)
 
 ``source``: a :class:`core.ringbuffer.SampleRing` (live device or simulator; anything with
 ``read_new(cursor)`` or ``latest(seconds)``) or a :class:`core.samples.SampleBlock` (a loaded
-log). ``device``: the open device to apply a compass correction to (optional). Results are saved
-into the profile of ``serial`` (default: the device's serial, else "simulator").
+log). ``device``: the open device the samples come from (its host-side corrections in force are
+undone before measuring; a compass correction can be applied to it); ``header``: a loaded log's
+header (its recorded ``calibration.host`` is undone the same way). Results are saved into the
+profile of ``serial`` (default: the device's serial, else "simulator"); each wizard's
+``profile_saved`` signal says when.
 """
 
 from __future__ import annotations
 
 
-def _feed(source):
+def _feed(source, device=None, header=None):
     from app.wizards.feed import WizardFeed
+    from core.calibration.raw_readings import host_corrections, undo_host_corrections
 
-    return WizardFeed(source)
+    if device is not None:  # what is in force now (a wizard may change it while capturing)
+        def raw_of(block):
+            return undo_host_corrections(block, host_corrections(getattr(device.info, "calibration", None)))
+    else:
+        host = host_corrections((header or {}).get("calibration"))
+
+        def raw_of(block):
+            return undo_host_corrections(block, host)
+    return WizardFeed(source, raw_of=raw_of)
 
 
-def open_compass_wizard(parent, source, device=None, serial=None, expected_field_gauss=None):
+def open_compass_wizard(parent, source, device=None, serial=None, expected_field_gauss=None, header=None):
     from app.wizards.compass_wizard import CompassWizard
 
-    wizard = CompassWizard(parent, _feed(source), device=device, serial=serial,
+    wizard = CompassWizard(parent, _feed(source, device, header), device=device, serial=serial,
                            expected_field_gauss=expected_field_gauss)
     wizard.show()
     return wizard
 
 
-def open_gyro_wizard(parent, source, device=None, serial=None, duration_s: float = 10.0):
+def open_gyro_wizard(parent, source, device=None, serial=None, duration_s: float = 10.0, header=None):
     from app.wizards.gyro_wizard import GyroWizard
 
-    wizard = GyroWizard(parent, _feed(source), device=device, serial=serial, duration_s=duration_s)
+    wizard = GyroWizard(parent, _feed(source, device, header), device=device, serial=serial, duration_s=duration_s)
     wizard.show()
     return wizard
 
 
-def open_latency_wizard(parent, source, device=None, serial=None, duration_s: float = 20.0):
+def open_latency_wizard(parent, source, device=None, serial=None, duration_s: float = 20.0, header=None):
     from app.wizards.latency_wizard import LatencyWizard
 
-    wizard = LatencyWizard(parent, _feed(source), device=device, serial=serial, duration_s=duration_s)
+    wizard = LatencyWizard(parent, _feed(source, device, header), device=device, serial=serial,
+                           duration_s=duration_s)
     wizard.show()
     return wizard
 

@@ -46,6 +46,8 @@ def set_coloured(label: QtWidgets.QLabel, text: str, good: bool | None) -> None:
 class WizardBase(QtWidgets.QDialog):
     """A non-modal dialog with a pull timer, a status line and the profile to save into."""
 
+    profile_saved = QtCore.Signal(str)  # the serial whose profile was just written
+
     def __init__(self, parent, title: str, feed, device=None, serial: str | None = None):
         super().__init__(parent)
         self.setWindowTitle(title)
@@ -101,6 +103,7 @@ class WizardBase(QtWidgets.QDialog):
         from core.profiles import save_profile
 
         self.saved_profile_path = save_profile(profile)
+        self.profile_saved.emit(self.serial)
         return str(self.saved_profile_path)
 
     def closeEvent(self, event) -> None:

@@ -8,6 +8,10 @@ call it from a QTimer at display rate (≈25 Hz), never per sample.
 - anything with only ``latest(seconds)``: the samples newer than the last time seen;
 - a :class:`core.samples.SampleBlock` (a loaded log): played from its start, ``seconds_per_pull``
   of log time per pull, so the user sees the capture build up (fast: 2 s per pull ≈ 50× real time).
+
+``raw_of(block)``, when given, turns each pulled block back into raw readings (the host-side
+corrections undone, ``core.calibration.raw_readings``): a calibration is measured on what the
+sensor gave, never on samples corrected by the calibration it replaces.
 """
 
 from __future__ import annotations
@@ -16,10 +20,11 @@ from core.samples import SampleBlock
 
 
 class WizardFeed:
-    def __init__(self, source, seconds_per_pull: float = 2.0):
+    def __init__(self, source, seconds_per_pull: float = 2.0, raw_of=None):
         if source is None:
             raise ValueError("no data source: connect a device or the simulator, or open a log")
         self.source = source
+        self.raw_of = raw_of
         self.seconds_per_pull = float(seconds_per_pull)
         self.is_log = isinstance(source, SampleBlock)
         self._cursor = None
@@ -40,6 +45,10 @@ class WizardFeed:
             self._cursor = self.source.total_samples if hasattr(self.source, "total_samples") else 0
 
     def pull(self) -> SampleBlock:
+        block = self._pull_new()
+        return self.raw_of(block) if self.raw_of is not None and len(block) else block
+
+    def _pull_new(self) -> SampleBlock:
         if self.is_log:
             block = self.source
             if self._log_position >= len(block):

@@ -137,7 +137,9 @@ def calibrate_gyro(block: SampleBlock, limits: StillnessLimits = StillnessLimits
     t = block.time_s[block.gyro_valid]
     gyro = block.gyro_dps[block.gyro_valid]
     duration = float(t[-1] - t[0]) if len(t) > 1 else 0.0
-    if duration < MIN_STILL_DURATION_S:
+    # n samples cover n intervals: 500 samples at 4 ms are a 2 s capture, though 1.996 s apart
+    covered_s = duration + (float(np.median(np.diff(t))) if len(t) > 1 else 0.0)
+    if covered_s < MIN_STILL_DURATION_S - 1e-9:
         return GyroCalibration(False, f"capture of {duration:.1f} s is too short; hold still ≥ {MIN_STILL_DURATION_S:g} s",
                                duration_s=duration, samples=len(t))
     stillness = check_stillness(block, limits)
