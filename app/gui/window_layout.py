@@ -203,6 +203,8 @@ class WindowLayout:
         bar.addWidget(self.interval_box)
         bar.addWidget(QtWidgets.QLabel(" Engine "))
         self.engine_box = QtWidgets.QComboBox(toolTip="Orientation engine")
+        # filled after start-up: grow to the longest name then ("default (… live, … on logs)")
+        self.engine_box.setSizeAdjustPolicy(QtWidgets.QComboBox.SizeAdjustPolicy.AdjustToContents)
         self.engine_box.addItem(self.settings.engine, self.settings.engine)  # the full list after start-up
         self.engine_box.activated.connect(self._on_engine_chosen)
         bar.addWidget(self.engine_box)
