@@ -66,6 +66,17 @@ def test_process_csv_v1(csv_v1_log, tmp_path, capsys):
         assert extra in header
 
 
+def test_a_gz_output_is_the_same_results_compressed(csv_v1_log, tmp_path):
+    import gzip
+
+    path, _ = csv_v1_log
+    plain, packed = tmp_path / "out.csv", tmp_path / "out.csv.gz"
+    assert main(["process", str(path), "--out", str(plain)]) == 0
+    assert main(["process", str(path), "--out", str(packed)]) == 0
+    assert gzip.decompress(packed.read_bytes()) == plain.read_bytes()
+    assert packed.stat().st_size < plain.stat().st_size / 2
+
+
 @pytest.mark.parametrize("relative", ["xio-fusion/sensor_data.csv", "xio-gait/short_walk.csv", "vqf/imu_data.npz",
                                       "broad/16_undisturbed_fast_translation_B.mat"])
 def test_process_shared_formats(relative, tmp_path):

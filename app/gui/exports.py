@@ -25,7 +25,8 @@ class Exports:
         ``results_exported`` says when the file is complete. Returns the path being written."""
         if self.loaded is None:
             return None
-        path = path or self._save_path("Export results", f"{self.loaded.path.stem}-results.csv", "CSV (*.csv)")
+        path = path or self._save_path("Export results", f"{self.loaded.path.stem}-results.csv",
+                                   "CSV (*.csv);;Compressed CSV (*.csv.gz)")
         if not path:
             return None
         path = Path(path)

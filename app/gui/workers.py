@@ -184,7 +184,7 @@ class ExportResultsJob(Job):
         from core.results_csv import write_results_csv
 
         self.signals.progress.emit(self, -1.0, f"writing {self.path.name}")
-        partial = self.path.with_name(f".{self.path.name}.partial")
+        partial = self.path.with_name(f".partial-{self.path.name}")  # keeps a .gz ending: compressed too
         try:
             rows = write_results_csv(self.results, partial)
             self.check()
