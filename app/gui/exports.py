@@ -39,13 +39,7 @@ class Exports:
         self.results_exported.emit(job.path)
 
     def export_scene_png(self, path: str | None = None) -> Path | None:
-        path = path or self._save_path("Export 3D view", "imuscope-3d.png", "PNG (*.png)")
-        if not path:
-            return None
-        if not self.scene.render_image().save(path):
-            self.banner.show_message(f"Cannot write {path}", "error")
-            return None
-        return Path(path)
+        return self._export_png(path, "Export 3D view", "imuscope-3d.png", self.scene.render_image)
 
     def grab_image(self) -> QtGui.QImage:
         """The whole window as the user sees it. QWidget.grab() cannot see into the 3D view's
@@ -57,10 +51,15 @@ class Exports:
         return image
 
     def export_plots_png(self, path: str | None = None) -> Path | None:
-        path = path or self._save_path("Export plots", "imuscope-plots.png", "PNG (*.png)")
+        return self._export_png(path, "Export plots", "imuscope-plots.png", self.plots.grab)
+
+    def _export_png(self, path, title: str, suggestion: str, render) -> Path | None:
+        """``render()`` (a QImage or QPixmap) saved to ``path`` (asked for when None); None when
+        cancelled or not written (the banner says so)."""
+        path = path or self._save_path(title, suggestion, "PNG (*.png)")
         if not path:
             return None
-        if not self.plots.grab().save(path):
+        if not render().save(path):
             self.banner.show_message(f"Cannot write {path}", "error")
             return None
         return Path(path)
