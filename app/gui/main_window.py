@@ -333,6 +333,9 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, Exports, QtWidgets
             self.stop_recording()
         live, self.live = self.live, None
         live.close()
+        if self._awaiting_gyro_zero:  # its outcome will not come
+            self._awaiting_gyro_zero = False
+            self.statusBar().clearMessage()
         if self.mode == "live":
             self.mode = "idle"
         self.connect_action.setChecked(False)
