@@ -9,8 +9,9 @@ World frame ENU throughout; see ``core.results.Results`` for the fields. ``proce
 zero-velocity correction (retrospective de-drift of each motion segment); live processing only
 accepts causal engines.
 
-A silence in the samples longer than ``MAX_GAP_S`` (the cable pulled out and plugged back, a burst
-of lost packets) restarts the estimation in both: the attitude is found afresh from the sensors and
+A silence in the samples (longer than ``MAX_GAP_S``, or three intervals at slow data intervals:
+``core.timebase.silence_s``; the cable pulled out and plugged back, a burst of lost packets)
+restarts the estimation in both: the attitude is found afresh from the sensors and
 the velocity starts from rest, while the position carries on from where it was. Integrating the
 last rate and acceleration across the silence instead would turn the gap into a wrong turn and a
 runaway velocity.
@@ -26,13 +27,17 @@ from core.fusion.profile import apply_profile, normalize_profile
 from core.integration import TrapezoidIntegrator, linear_acceleration_enu
 from core.results import Results
 from core.samples import SampleBlock
-from core.timebase import MAX_GAP_S
+from core.timebase import silence_s
 from core.zupt import CausalZupt, StationaryDetector, ZuptParams, offline_zupt_velocity
 
 
-def stream_segments(time_s: np.ndarray, max_gap_s: float = MAX_GAP_S) -> list[slice]:
-    """The runs of samples without a silence longer than ``max_gap_s`` between neighbours."""
-    breaks = np.flatnonzero(np.diff(np.asarray(time_s, dtype=float)) > max_gap_s) + 1
+def stream_segments(time_s: np.ndarray, max_gap_s: float | None = None) -> list[slice]:
+    """The runs of samples without a silence longer than ``max_gap_s`` between neighbours
+    (default: :func:`core.timebase.silence_s` of the samples' nominal interval)."""
+    time_s = np.asarray(time_s, dtype=float)
+    if max_gap_s is None:
+        max_gap_s = silence_s(nominal_interval_s(time_s)) if len(time_s) > 1 else silence_s(None)
+    breaks = np.flatnonzero(np.diff(time_s) > max_gap_s) + 1
     edges = [0, *breaks.tolist(), len(time_s)]
     return [slice(a, b) for a, b in zip(edges[:-1], edges[1:])]
 
@@ -97,9 +102,15 @@ class LivePipeline:
     """Causal, streaming pipeline. ``process(block) -> Results`` for the samples the engine has
     released (all of them for engines without look-ahead); ``flush()`` releases the rest."""
 
-    def __init__(self, engine="default", zupt: bool = True, profile=None):
+    def __init__(self, engine="default", zupt: bool = True, profile=None, interval_s: float | None = None):
+        """``interval_s``: the stream's interval between samples when known (the device's data
+        interval); otherwise it is taken from the samples (the shortest step seen)."""
         self.profile = normalize_profile(profile)
-        self.engine = _engine(engine, self.profile, offline=False)
+        self.interval_s = interval_s
+        if interval_s is not None and not isinstance(engine, Engine):
+            self.engine = get_engine(engine, profile=self.profile, offline=False, sample_interval_s=interval_s)
+        else:
+            self.engine = _engine(engine, self.profile, offline=False)
         if not self.engine.causal:
             raise ValueError(f"engine {self.engine.name!r} needs the whole recording; use process_block(offline=True)")
         self.zupt = zupt
@@ -107,11 +118,12 @@ class LivePipeline:
         self._fresh_engine_state = self.engine.get_state()
         self._position = TrapezoidIntegrator()
         self._last_time_s: float | None = None
+        self._shortest_step_s: float | None = None
         self._start_over()
 
     def _start_over(self) -> None:
         """Forget the attitude and the velocity (a new stream, or one after a silence); keep the position."""
-        self._inputs = InputState()
+        self._inputs = InputState(self.interval_s)
         self._detector = StationaryDetector(self.params)
         self._velocity = CausalZupt()
         self._position.last_value = np.zeros(3)  # the velocity the next step starts from
@@ -127,11 +139,22 @@ class LivePipeline:
     def process(self, block: SampleBlock) -> Results:
         if len(block) == 0:
             return Results.empty()
-        gap_before = self._last_time_s is not None and block.time_s[0] - self._last_time_s > MAX_GAP_S
+        self._note_steps(block.time_s)
+        silence = silence_s(self.interval_s if self.interval_s is not None else self._shortest_step_s)
+        gap_before = self._last_time_s is not None and block.time_s[0] - self._last_time_s > silence
         self._last_time_s = float(block.time_s[-1])
         parts = [self._process_run(block.take(segment), restart=index > 0 or gap_before)
-                 for index, segment in enumerate(stream_segments(block.time_s))]
+                 for index, segment in enumerate(stream_segments(block.time_s, silence))]
         return parts[0] if len(parts) == 1 else Results.concat(parts)
+
+    def _note_steps(self, time_s: np.ndarray) -> None:
+        """Keep the shortest positive step between samples seen so far (s): the stream's interval
+        when none was given, whether blocks hold many samples or one event each."""
+        steps = np.diff(time_s if self._last_time_s is None else np.r_[self._last_time_s, time_s])
+        steps = steps[steps > 0]
+        if len(steps):
+            shortest = float(steps.min())
+            self._shortest_step_s = shortest if self._shortest_step_s is None else min(self._shortest_step_s, shortest)
 
     def _process_run(self, block: SampleBlock, restart: bool) -> Results:
         released = []
@@ -172,6 +195,7 @@ class LivePipeline:
     def get_state(self) -> dict:
         pending = None if self._pending is None else {k: v.tolist() for k, v in self._pending.items()}
         return {"engine": self.engine.get_state(), "inputs": self._inputs.to_dict(), "last_time_s": self._last_time_s,
+                "shortest_step_s": self._shortest_step_s,
                 "detector": self._detector.get_state(), "velocity": self._velocity.get_state(),
                 "position": self._position.get_state(), "pending": pending}
 
@@ -179,6 +203,7 @@ class LivePipeline:
         self.engine.set_state(state["engine"])
         self._inputs = InputState.from_dict(state["inputs"])
         self._last_time_s = state.get("last_time_s")
+        self._shortest_step_s = state.get("shortest_step_s")
         self._detector.set_state(state["detector"])
         self._velocity.set_state(state["velocity"])
         self._position.set_state(state["position"])

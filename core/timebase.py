@@ -13,7 +13,20 @@ COUNTER_MODULUS_MS = 1 << 16
 
 MAX_GAP_S = 0.25
 """Longest silence between two samples (s) that processing bridges; a longer one (a replug, a lost
-burst of packets) restarts the estimation, and the live plots show it as a gap."""
+burst of packets) restarts the estimation, and the live plots show it as a gap. At slow data
+intervals a silence is longer: see :func:`silence_s`."""
+
+SILENCE_INTERVALS = 3.0
+"""At slow data intervals (the 1056 offers up to 1000 ms), a silence is more than this many
+intervals: the next event being 1 s away is not a replug."""
+
+
+def silence_s(interval_s: float | None) -> float:
+    """The shortest step between samples (s) that counts as a silence, for a stream whose samples
+    are ``interval_s`` apart: MAX_GAP_S, or SILENCE_INTERVALS intervals when that is longer."""
+    if interval_s is None or not np.isfinite(interval_s) or interval_s <= 0:
+        return MAX_GAP_S
+    return max(MAX_GAP_S, SILENCE_INTERVALS * float(interval_s))
 
 
 class CounterTimeline:

@@ -264,3 +264,16 @@ def test_a_second_gyro_calibration_on_the_live_device_finds_the_same_offsets_and
     qtbot.waitUntil(lambda: window.plot_buffer.count > count + 250, timeout=10000)
     gyro = np.column_stack([window.plot_buffer.column(f"gyro_dps_{a}")[-250:] for a in "xyz"])
     assert np.abs(np.nanmean(gyro, axis=0)).max() < 0.01
+
+
+def test_at_a_slow_data_interval_the_live_plots_still_draw_lines(make_window, qtbot):
+    window = make_window(device_url=REST_URL)
+    qtbot.waitUntil(lambda: window.plot_buffer.count > 20, timeout=20000)
+    window.interval_box.activated.emit(window.interval_box.findData(256.0))
+    assert window.pipeline.interval_s == pytest.approx(0.256)  # the live pipeline knows the new spacing
+    count = window.plot_buffer.count
+    qtbot.waitUntil(lambda: window.plot_buffer.count >= count + 6, timeout=20000)
+    times = window.plot_buffer.time()[-5:]
+    assert np.diff(times) == pytest.approx([0.256] * 4, abs=1e-6)
+    # one event every 256 ms is the stream, not a silence: no gap rows between them
+    assert np.isfinite(window.plot_buffer.column("acc_g_z")[-5:]).all()

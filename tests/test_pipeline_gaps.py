@@ -38,8 +38,7 @@ def test_a_silence_restarts_attitude_and_velocity_and_keeps_the_position(monkeyp
     assert np.linalg.norm(results.vel_mps[gap + 1]) < 0.1  # restarts from rest
 
     # the same log bridged across the silence: the last rates integrated for 2 s go badly wrong
-    monkeypatch.setattr(pipeline, "MAX_GAP_S", 1e9)
-    monkeypatch.setattr(pipeline.stream_segments, "__defaults__", (1e9,))
+    monkeypatch.setattr(pipeline, "silence_s", lambda interval_s: 1e9)
     bridged_deg, bridged_speed = after_gap_error(process_block(block, engine="default"), block)
     assert bridged_deg > 40.0 and bridged_speed > 10.0, (bridged_deg, bridged_speed)  # measured 89°, 42 m/s
 
@@ -55,3 +54,25 @@ def test_live_and_batch_agree_across_a_silence(engine):
     assert len(streamed) == len(block)
     assert np.max(quat_angle_deg(streamed.quat, batch.quat)) < 1e-3
     np.testing.assert_allclose(streamed.pos_m, batch.pos_m, atol=1e-6)
+
+
+def test_a_slow_data_interval_is_not_a_silence_but_a_real_one_still_is():
+    from core.devices.interval import DataIntervalAverager
+
+    events = DataIntervalAverager(1000).process(simulate("figure8", seed=3))  # the 1056's slowest: 1 a second
+    assert len(events) > 10 and len(stream_segments(events.time_s)) == 1
+    batch = process_block(events, engine="default")
+    for interval_s in (None, 1.0):  # taken from the samples, or given by the device
+        live = LivePipeline(engine="default", interval_s=interval_s)
+        restarts = []
+        set_state = live.engine.set_state
+        live.engine.set_state = lambda state: (restarts.append(state), set_state(state))
+        parts = [live.process(events.take(slice(i, i + 1))) for i in range(len(events))]  # one event a pull
+        parts.append(live.flush())
+        streamed = type(batch).concat(parts)
+        assert restarts == [], interval_s  # the estimation carried on from event to event
+        assert len(streamed) == len(events)
+        assert np.max(quat_angle_deg(streamed.quat, batch.quat)) < 1e-3
+    # five seconds without an event is a silence at that interval too
+    holey = events.take((events.time_s < 10.0) | (events.time_s > 15.0))
+    assert len(stream_segments(holey.time_s)) == 2

@@ -116,9 +116,11 @@ class TiltHeadingPipeline:
         return tilt_heading_results(block)
 
 
-def make_live_pipeline(engine: str, zupt: bool, profile=None, zupt_preset: str | None = None):
-    """``core.pipeline.LivePipeline(engine, zupt, profile)`` or the stand-in; ``zupt_preset``
-    ("hand"/"foot", core.zupt.ZUPT_PRESETS) overrides the profile's detector preset.
+def make_live_pipeline(engine: str, zupt: bool, profile=None, zupt_preset: str | None = None,
+                       interval_s: float | None = None):
+    """``core.pipeline.LivePipeline(engine, zupt, profile, interval_s)`` or the stand-in;
+    ``zupt_preset`` ("hand"/"foot", core.zupt.ZUPT_PRESETS) overrides the profile's detector
+    preset; ``interval_s`` is the interval between the samples it will get (the data interval).
 
     An engine that needs the whole recording (an offline smoother) runs live as "default";
     the window says so in its status bar.
@@ -128,7 +130,7 @@ def make_live_pipeline(engine: str, zupt: bool, profile=None, zupt_preset: str |
     except ImportError:
         return TiltHeadingPipeline()
     return LivePipeline(engine if engine_is_causal(engine) else "default", zupt,
-                        zupt_profile(profile, zupt_preset))
+                        zupt_profile(profile, zupt_preset), interval_s=interval_s)
 
 
 def zupt_profile(profile, zupt_preset: str | None):

@@ -165,6 +165,13 @@ class LiveSource:
             interval_ms = FASTEST_INTERVAL_MS  # → every sample
         return DataIntervalAverager(interval_ms, info.sample_interval_ms)
 
+    @property
+    def event_interval_s(self) -> float:
+        """Interval between the events :meth:`pull` returns, s (the data interval, at least the
+        native sample interval)."""
+        averager = self._grouping
+        return max(averager.interval_ms, averager.sample_interval_ms) / 1000.0
+
     def pull(self) -> SampleBlock:
         """The events completed since the last call, at the device's data interval."""
         block, self._cursor = self.ring.read_new(self._cursor)

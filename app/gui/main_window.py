@@ -40,7 +40,7 @@ from app.settings import Settings, load_settings, save_settings
 from core import __version__
 from core.errors import ImuscopeError
 from core.samples import SampleBlock
-from core.timebase import MAX_GAP_S
+from core.timebase import silence_s
 from core.zupt import ZuptParams
 
 __all__ = ["MainWindow", "app_icon", "FIRST_RUN_HINT", "PLOTS_PER_FRAME"]
@@ -354,7 +354,8 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, Exports, QtWidgets
         try:
             self._live_zupt_params = self._zupt_params(profile, self.settings.zupt_preset)
             return backend.make_live_pipeline(self.settings.engine, self.settings.zupt, profile,
-                                              self.settings.zupt_preset)
+                                              self.settings.zupt_preset,
+                                              self.live.event_interval_s if self.live is not None else None)
         except Exception as exc:
             self.banner.show_message(f"Engine {self.settings.engine!r} cannot run live: {exc}; "
                                      "showing tilt and heading only", "warning")
@@ -393,7 +394,8 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, Exports, QtWidgets
         pos = np.asarray(results.pos_m, dtype=float) - self._position_origin_enu
         for i, axis in enumerate("xyz"):
             columns[f"pos_m_{axis}"] = pos[:, i]
-        self.plot_buffer.append(columns, break_gaps_s=MAX_GAP_S)  # a replug shows as a gap, not a line
+        # a replug shows as a gap, not a line (at a 1 s data interval, the next second is no gap)
+        self.plot_buffer.append(columns, break_gaps_s=silence_s(self.live.event_interval_s))
         self.trail_buffer.append(columns)
         last = self._last_live
         last["quat"], last["pos"] = results.quat[-1], pos[-1]
