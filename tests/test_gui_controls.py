@@ -48,18 +48,18 @@ def test_the_device_picker_switches_the_simulator_and_connect_toggles_the_stream
 @pytest.mark.parametrize("url", [REST_URL, REST_URL + "&usb=1"], ids=["simulator", "simulator-through-usb-driver"])
 def test_the_data_interval_groups_the_live_stream_like_the_vendor_library(make_window, qtbot, url):
     window = make_window(device_url=url)
-    qtbot.waitUntil(lambda: window.plot_buffer.count > 50, timeout=20000)
-    assert np.median(np.diff(window.plot_buffer.time()[-40:])) == pytest.approx(0.004, abs=1e-6)
-    raw_noise_g = np.nanstd(window.plot_buffer.column("acc_g_z")[-40:])
+    qtbot.waitUntil(lambda: window.plot_buffer.count > 120, timeout=20000)
+    assert np.median(np.diff(window.plot_buffer.time()[-100:])) == pytest.approx(0.004, abs=1e-6)
+    raw_noise_g = np.nanstd(window.plot_buffer.column("acc_g_z")[-100:])
 
     window.interval_box.activated.emit(window.interval_box.findData(16.0))
     assert window.live.device.info.data_interval_ms == 16.0
     before = window.plot_buffer.count
-    qtbot.waitUntil(lambda: window.plot_buffer.count > before + 40, timeout=20000)
-    steps = np.diff(window.plot_buffer.time()[-30:])
+    qtbot.waitUntil(lambda: window.plot_buffer.count > before + 50, timeout=20000)
+    steps = np.diff(window.plot_buffer.time()[-40:])
     assert np.median(steps) == pytest.approx(0.016, abs=1e-6)
     # four samples averaged into each event: the accelerometer's noise falls by about √4 = 2
-    assert np.nanstd(window.plot_buffer.column("acc_g_z")[-30:]) < 0.75 * raw_noise_g
+    assert np.nanstd(window.plot_buffer.column("acc_g_z")[-40:]) < 0.75 * raw_noise_g
     # what the wizards read and what a recording writes stays every raw 4 ms sample
     assert np.median(np.diff(window.live.ring.latest(0.5).time_s)) == pytest.approx(0.004, abs=1e-6)
     qtbot.waitUntil(lambda: window.live.update_rate() == pytest.approx(62.5, rel=0.15), timeout=10000)
@@ -249,7 +249,8 @@ def test_a_second_gyro_calibration_on_the_live_device_finds_the_same_offsets_and
         assert wizard.state == "done", wizard.status.text()
         measured = np.array(wizard.result.offsets_dps)
         # measured on raw readings: the second time too, although the first offsets are in force
-        assert np.abs(measured - true_bias).max() < 0.01, attempt
+        # (2 s of 0.095 °/s noise: σ of the mean 0.004 °/s; without the fix the second gives ~0)
+        assert np.abs(measured - true_bias).max() < 0.02, attempt
         assert wizard.save()
         wizard.close()
         # saved → in force now, as after a replug: the device's offsets and the live pipeline's profile
@@ -259,11 +260,11 @@ def test_a_second_gyro_calibration_on_the_live_device_finds_the_same_offsets_and
         assert "applied" in window.statusBar().currentMessage()
         window._update_status()
         assert window._profile_generation == window.live.attach.generation  # pipeline rebuilt on it
-    # the rate the window shows at rest is now centred on zero
+    # the rate the window shows at rest is now centred on zero, not on the ≥ 0.05 °/s bias
     count = window.plot_buffer.count
-    qtbot.waitUntil(lambda: window.plot_buffer.count > count + 250, timeout=10000)
-    gyro = np.column_stack([window.plot_buffer.column(f"gyro_dps_{a}")[-250:] for a in "xyz"])
-    assert np.abs(np.nanmean(gyro, axis=0)).max() < 0.01
+    qtbot.waitUntil(lambda: window.plot_buffer.count > count + 500, timeout=10000)
+    gyro = np.column_stack([window.plot_buffer.column(f"gyro_dps_{a}")[-500:] for a in "xyz"])
+    assert np.abs(np.nanmean(gyro, axis=0)).max() < 0.025
 
 
 def test_at_a_slow_data_interval_the_live_plots_still_draw_lines(make_window, qtbot):
