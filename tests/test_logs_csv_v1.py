@@ -311,7 +311,10 @@ def test_unknown_format(tmp_path):
 
 
 def test_binary_garbage_is_unknown_format(tmp_path):
-    expect_error(tmp_path, bytes(range(256)) * 4, None, "unknown log format")
+    expect_error(tmp_path, bytes(range(256)) * 4, None, "a binary file that is none of the supported log formats")
+    # an image dropped by mistake: said plainly, not as a first "line" of mojibake
+    png = b"\x89PNG\r\n\x1a\n\x00\x00\x00\rIHDR" + bytes(64)
+    expect_error(tmp_path, png, None, "a binary file", name="photo.png")
 
 
 def test_newer_version_refused(tmp_path):

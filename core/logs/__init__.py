@@ -70,6 +70,9 @@ def detect_format(path) -> str:
 
     if looks_like_xio(text):
         return "xio-csv"
+    if b"\x00" in head[:4096]:  # an image or an archive dropped by mistake: no "first line" to show
+        raise LogFormatError(path, f"a binary file that is none of the supported log formats "
+                                   f"({', '.join(FORMATS)})")
     first = next((line.strip() for line in text.splitlines() if line.strip()), "")
     shown = first[:60] + ("…" if len(first) > 60 else "")
     raise LogFormatError(path, f"unknown log format (first line {shown!r}); expected one of "
