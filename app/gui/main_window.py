@@ -220,8 +220,10 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, Exports, QtWidgets
         elif self.mode == "live" and not backend.engine_is_causal(self.settings.engine):
             text = (f"fusion: {self.settings.engine} needs the whole log; live uses "
                     f"{backend.engine_in_use('default', offline=False)}")
+        elif self.mode == "replay":
+            text = ""  # the replay's own label names the engine its results came from
         else:
-            engine = backend.engine_in_use(self.settings.engine, offline=self.mode == "replay")
+            engine = backend.engine_in_use(self.settings.engine, offline=False)
             text = f"fusion: {engine}{zupt_text(self.settings.zupt, self.settings.zupt_preset)}"
         self.pipeline_label.setText(text)
 
