@@ -87,6 +87,21 @@ def test_compass_wizard_on_a_loaded_log_refuses_a_partial_capture(qtbot, qt_warn
     wizard.close()
 
 
+def test_compass_wizard_on_a_log_without_a_compass_says_so_once(qtbot, qt_warnings):
+    from app.wizards import open_compass_wizard
+
+    block = simulate("rotate", 6.0, seed=3)
+    six_axis = SampleBlock(time_s=block.time_s, acc_g=block.acc_g, gyro_dps=block.gyro_dps)  # like x-io's walk
+    wizard = open_compass_wizard(None, six_axis, serial="no-compass")
+    qtbot.addWidget(wizard)
+    qtbot.waitUntil(lambda: wizard.feed.exhausted and not wizard.timer.isActive(), timeout=20000)
+    text = wizard.status.text()
+    assert "no compass readings" in text and text.count("End of the log") == 0
+    wizard.tick()  # a late tick (a queued timer event) does not add to it
+    assert wizard.status.text() == text and not wizard.save_button.isEnabled()
+    wizard.close()
+
+
 def test_compass_wizard_refuses_mixed_magnetic_states(qtbot, qt_warnings):
     from app.wizards.compass_wizard import CompassWizard
     from app.wizards.feed import WizardFeed

@@ -171,8 +171,11 @@ class CompassWizard(WizardBase):
             self.capture.update()
             self._show_metrics()
             self._redraw()
-        if self.feed.exhausted and not self._dirty:
+        if self.feed.exhausted and not self._dirty and self.timer.isActive():
             self.timer.stop()
+            if self.capture.readings_seen == 0:
+                set_coloured(self.status, "This log has no compass readings: there is nothing to calibrate.", False)
+                return
             self.status.setText("End of the log reached." + (" " + self.status.text() if self.status.text() else ""))
 
     def process_all(self) -> None:
