@@ -51,6 +51,24 @@ def test_record_seconds_is_device_time_for_a_device_url_too(tmp_path, url):
     assert block.time_s[-1] - block.time_s[0] == pytest.approx(3.0 - 0.004)
 
 
+def test_record_makes_the_folders_it_needs_and_says_plainly_when_it_cannot_write(tmp_path):
+    def record(out):
+        return subprocess.run([sys.executable, "-m", "app", "record", str(out), "--seconds", "1", "--device", "sim"],
+                              cwd=ROOT, capture_output=True, text=True, timeout=120)
+
+    nested = tmp_path / "2026" / "december" / "rest.csv"
+    assert record(nested).returncode == 0 and len(open_log(nested).read_all()) == 250
+    in_the_way = tmp_path / "notes.txt"
+    in_the_way.write_text("a file, not a folder\n")
+    a_folder = tmp_path / "already-a-folder.csv"
+    a_folder.mkdir()  # the log's name is taken by a folder: it cannot be opened as a file
+    for out in (in_the_way / "log.csv", a_folder):
+        result = record(out)
+        assert result.returncode == 2, result.stderr
+        assert "Traceback" not in result.stderr and str(out) in result.stderr
+    assert in_the_way.read_text() == "a file, not a folder\n"  # nothing clobbered
+
+
 def test_device_time_limit_cuts_the_block_that_crosses_it():
     from core.reader import DeviceTimeLimit
 

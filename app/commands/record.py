@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import sys
+from pathlib import Path
 from urllib.parse import urlencode
 
 from core.devices import open_device
@@ -40,7 +41,21 @@ def run(args) -> int:
     if args.seconds <= 0:
         print("imuscope record: --seconds must be positive", file=sys.stderr)
         return 2
+    # the output first: a path that cannot be written must not wait for a device
+    out = Path(args.out)
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        print(f"imuscope record: {out}: cannot create the folder {out.parent}: {exc.strerror or exc}", file=sys.stderr)
+        return 2
     device = open_device(device_url(args))
+    try:
+        return _record(args, device)
+    finally:
+        device.close()
+
+
+def _record(args, device) -> int:
     device.open()  # serial, firmware and calibration are known only once attached
     profile = load_profile(device.info.serial)
     applied = apply_to_device(profile, device)  # re-applied on every attach: the 1056 stores nothing
@@ -49,8 +64,12 @@ def run(args) -> int:
     # settings take effect with the next read: read once so the header shows the calibration in force
     first = device.read(0.5)
     header = log_header(device.info.header(), {"profile": profile.as_header(applied)})
-    # the simulator knows its ground truth: keep it in the log for scoring
-    recorder = Recorder(args.out, header, truth=device.info.kind == "sim")
+    try:
+        # the simulator knows its ground truth: keep it in the log for scoring
+        recorder = Recorder(args.out, header, truth=device.info.kind == "sim")
+    except OSError as exc:
+        print(f"imuscope record: {args.out}: cannot write: {exc.strerror or exc}", file=sys.stderr)
+        return 2
     # --seconds is device time, whatever the pace: a simulator (also one given as a URL, e.g. from
     # `imuscope devices`) delivers it faster than real time; a 1056 that stops sending samples is
     # given up on after WALL_GRACE_S more of wall time
