@@ -70,7 +70,7 @@ def test_a_gz_output_is_the_same_results_compressed(csv_v1_log, tmp_path):
     import gzip
 
     path, _ = csv_v1_log
-    plain, packed = tmp_path / "out.csv", tmp_path / "out.csv.gz"
+    plain, packed = tmp_path / "out.csv", tmp_path / "compressed" / "out.csv.gz"  # a folder made for it too
     assert main(["process", str(path), "--out", str(plain)]) == 0
     assert main(["process", str(path), "--out", str(packed)]) == 0
     assert gzip.decompress(packed.read_bytes()) == plain.read_bytes()

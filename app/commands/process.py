@@ -18,6 +18,7 @@ import json
 import os
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -67,6 +68,7 @@ def run(args) -> int:
     engine = get_engine(name, profile=profile, offline=args.offline)
     results = process_block(block, engine=engine, offline=args.offline, zupt=not args.no_zupt, profile=profile)
     try:
+        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
         rows = write_results_csv(results, args.out)
     except OSError as exc:
         print(f"imuscope process: {args.out}: cannot write: {exc.strerror or exc}", file=sys.stderr)
