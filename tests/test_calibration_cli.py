@@ -42,7 +42,7 @@ def run_json(capsys, argv):
 
 
 def test_compass_accepts_a_tumble_and_writes_the_calibration(logs, tmp_path, capsys):
-    out = tmp_path / "cal.json"
+    out = tmp_path / "calibrations" / "cal.json"  # its folder is made
     code, result, _ = run_json(capsys, ["calibrate", "compass", str(logs["tumble"]), "--out", str(out), "--json"])
     assert code == 0 and result["accepted"], result["reason"]
     for key in ("offset_gauss", "matrix", "field_gauss", "metrics", "phidget13"):
@@ -97,3 +97,11 @@ def test_save_profile_stores_an_accepted_calibration_and_refuses_without_serial(
     write_log(bare, simulate("rest", duration_s=10, seed=2), {})
     assert main(["calibrate", "gyro", str(bare), "--save-profile"]) == 2
     assert "--save-profile SERIAL" in capsys.readouterr().err
+
+
+def test_an_output_that_cannot_be_written_is_a_clean_error(logs, tmp_path, capsys):
+    in_the_way = tmp_path / "a-file"
+    in_the_way.write_text("x")
+    code = main(["calibrate", "compass", str(logs["tumble"]), "--out", str(in_the_way / "cal.json")])
+    err = capsys.readouterr().err
+    assert code == 2 and str(in_the_way / "cal.json") in err and "cannot write" in err

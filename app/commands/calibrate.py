@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import sys
+from pathlib import Path
 
 from core.errors import ImuscopeError
 
@@ -140,7 +141,11 @@ def run(args) -> int:
     if args.out and accepted:
         from core.calibration.compass_formats import save_calibration
 
-        save_calibration(args.out, out)
+        try:
+            Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+            save_calibration(args.out, out)
+        except OSError as exc:
+            raise ImuscopeError(f"{args.out}: cannot write: {exc.strerror or exc}") from exc
     saved_to = _save_profile(args, out) if accepted and args.save_profile is not None else None
     if args.json:
         json.dump(out, sys.stdout, allow_nan=False, default=float)
