@@ -45,7 +45,7 @@ def feed_ring(ring: SampleRing, block: SampleBlock, seconds: float = 1.0):
         yield
 
 
-def test_compass_wizard_live_ring_to_saved_profile_and_device(qtbot, qt_warnings):
+def test_compass_wizard_live_ring_to_saved_profile_and_device(qtbot, qt_warnings, tmp_path, monkeypatch):
     from app.wizards import open_compass_wizard
 
     ring = SampleRing(250 * 60)
@@ -69,6 +69,19 @@ def test_compass_wizard_live_ring_to_saved_profile_and_device(qtbot, qt_warnings
     assert device.params["magField"] == pytest.approx(profile["compass"]["field_gauss"])
     wizard.corrected_button.setChecked(False)  # raw view redraws without error
     wizard.raw_button.setChecked(True)
+    # writing where it cannot: the status says so, nothing is raised into Qt's event loop
+    in_the_way = tmp_path / "a-file"
+    in_the_way.write_text("x")
+    assert not wizard.export(in_the_way / "cal.json")
+    assert "Not exported" in wizard.status.text() and str(in_the_way / "cal.json") in wizard.status.text()
+    assert wizard.export(tmp_path / "cal.json") and "Exported" in wizard.status.text()
+    import core.profiles
+
+    def full_disk(profile):
+        raise OSError(28, "No space left on device", str(profile.path or "profile.json"))
+
+    monkeypatch.setattr(core.profiles, "save_profile", full_disk)
+    assert not wizard.save() and "Not saved" in wizard.status.text() and "No space left" in wizard.status.text()
     wizard.close()
 
 

@@ -96,13 +96,21 @@ class WizardBase(QtWidgets.QDialog):
         profile = self.load_profile()
         getattr(profile, setter_name)(self.result.as_json())
         path = self.save_profile(profile)
+        if path is None:
+            return False
         set_coloured(self.status, f"Saved to the profile of {self.serial} ({path}).", True)
         return True
 
-    def save_profile(self, profile) -> str:
+    def save_profile(self, profile) -> str | None:
+        """Write the profile; None (and the reason in the status line) when it cannot be written."""
         from core.profiles import save_profile
 
-        self.saved_profile_path = save_profile(profile)
+        try:
+            self.saved_profile_path = save_profile(profile)
+        except OSError as exc:
+            set_coloured(self.status, f"Not saved: cannot write {exc.filename or 'the profile'}: "
+                                      f"{exc.strerror or exc}.", False)
+            return None
         self.profile_saved.emit(self.serial)
         return str(self.saved_profile_path)
 

@@ -269,6 +269,8 @@ class CompassWizard(WizardBase):
         profile = self.load_profile()
         profile.set_compass(result.as_json({"serial": self.serial, "source": "compass wizard"}))
         path = self.save_profile(profile)
+        if path is None:
+            return False
         set_coloured(self.status, f"Saved to the profile of {self.serial} ({path}).", True)
         self.apply_button.setEnabled(self.device is not None)
         return True
@@ -293,7 +295,12 @@ class CompassWizard(WizardBase):
         if not result.accepted:
             set_coloured(self.status, "Refused: " + result.reason, False)
             return False
-        save_calibration(path, result.as_json({"serial": self.serial, "source": "compass wizard"}))
+        try:
+            save_calibration(path, result.as_json({"serial": self.serial, "source": "compass wizard"}))
+        except OSError as exc:
+            set_coloured(self.status, f"Not exported: cannot write {path}: {exc.strerror or exc}.", False)
+            return False
+        set_coloured(self.status, f"Exported to {path}.", True)
         return True
 
     def _export_dialog(self) -> None:
