@@ -278,3 +278,17 @@ def test_at_a_slow_data_interval_the_live_plots_still_draw_lines(make_window, qt
     assert np.diff(times) == pytest.approx([0.256] * 4, abs=1e-6)
     # one event every 256 ms is the stream, not a silence: no gap rows between them
     assert np.isfinite(window.plot_buffer.column("acc_g_z")[-5:]).all()
+
+
+def test_a_bug_in_an_event_handler_is_shown_in_the_banner(make_window):
+    from app.commands.gui import error_banner_hook
+
+    window = make_window(start_live=False)
+    printed = []
+    hook = error_banner_hook(window, previous=lambda *exc: printed.append(exc))
+    try:
+        raise ZeroDivisionError("division by zero")
+    except ZeroDivisionError as exc:
+        hook(type(exc), exc, exc.__traceback__)
+    assert len(printed) == 1  # still printed as before
+    assert window.banner.kind == "error" and "ZeroDivisionError: division by zero" in window.banner_text()

@@ -23,5 +23,24 @@ def run(args) -> int:
     app.setDesktopFileName("imuscope")
     app.setWindowIcon(app_icon())
     window = MainWindow(device_url=getattr(args, "device", None), files=getattr(args, "files", []) or [])
+    sys.excepthook = error_banner_hook(window)
     window.show()
     return int(app.exec())
+
+
+def error_banner_hook(window, previous=None):
+    """An excepthook for the app: a bug in an event handler is printed as usual and also shown in
+    the window's banner, so the user learns something failed (Qt only prints it)."""
+    previous = previous or sys.__excepthook__
+
+    def hook(kind, value, traceback):
+        previous(kind, value, traceback)
+        if issubclass(kind, KeyboardInterrupt):
+            return
+        try:
+            window.banner.show_message(f"Unexpected error: {kind.__name__}: {value} (details on the terminal; "
+                                       "please report it)", "error")
+        except RuntimeError:  # the window is already gone
+            pass
+
+    return hook
