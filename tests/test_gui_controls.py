@@ -292,3 +292,16 @@ def test_a_bug_in_an_event_handler_is_shown_in_the_banner(make_window):
         hook(type(exc), exc, exc.__traceback__)
     assert len(printed) == 1  # still printed as before
     assert window.banner.kind == "error" and "ZeroDivisionError: division by zero" in window.banner_text()
+
+
+def test_a_folder_on_the_command_line_opens_like_a_dropped_one(make_window, qtbot, sim_log, tmp_path):
+    import shutil
+
+    folder = tmp_path / "session"
+    folder.mkdir()
+    shutil.copy(sim_log, folder / "figure8.csv")
+    (folder / "notes.md").write_text("# notes\n")
+    window = make_window(start_live=False, files=[folder])  # `imuscope session/`
+    qtbot.waitUntil(lambda: window.loaded is not None, timeout=60000)
+    assert window.loaded.path == folder / "figure8.csv" and window.mode == "replay"
+    assert window.banner.kind != "error" or not window.banner.isVisible()

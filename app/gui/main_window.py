@@ -187,7 +187,7 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, Exports, QtWidgets
         self._fill_engine_boxes()
         self._fill_device_box()
         if files:
-            self.open_files(files)
+            self.open_paths(files)  # `imuscope FILE|FOLDER…`, as if dropped
         elif start_live:
             url, fallback = (device_url, False) if device_url else default_device_url()
             self._started_on_sim_fallback = fallback
@@ -723,12 +723,12 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, Exports, QtWidgets
             event.ignore()
             return
         event.acceptProposedAction()
-        self._open_dropped(paths)
+        self.open_paths(paths)
 
-    def _open_dropped(self, paths) -> None:
-        """Dropped files and folders. A file is opened whatever it is (a bad one gets its error);
-        from a folder (subfolders too) only the files a log reader recognises are listed, so a
-        dataset folder with its README and licences drops cleanly."""
+    def open_paths(self, paths) -> None:
+        """Files and folders dropped or given on the command line. A file is opened whatever it
+        is (a bad one gets its error); from a folder (subfolders too) only the files a log reader
+        recognises are listed, so a dataset folder with its README and licences opens cleanly."""
         files, skipped = [], []
         for path in paths:
             if Path(path).is_dir():

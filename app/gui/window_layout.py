@@ -62,7 +62,7 @@ class WindowLayout:
         self.scene = Scene3D()
         self.scene.follow_device = self.settings.follow_device
         self.scene.frameSwapped.connect(self._on_frame_swapped)
-        self.scene.drop_paths.connect(self._open_dropped)
+        self.scene.drop_paths.connect(self.open_paths)
         # The GL scene is a native window inside this container (see scene3d.GLSceneWindow).
         self.scene_view = embed_scene(self.scene, container)
         self.scene_view.setMinimumSize(320, 240)
