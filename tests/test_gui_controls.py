@@ -305,3 +305,16 @@ def test_a_folder_on_the_command_line_opens_like_a_dropped_one(make_window, qtbo
     qtbot.waitUntil(lambda: window.loaded is not None, timeout=60000)
     assert window.loaded.path == folder / "figure8.csv" and window.mode == "replay"
     assert window.banner.kind != "error" or not window.banner.isVisible()
+
+
+def test_file_open_folder_lists_the_logs_of_the_chosen_folder(make_window, qtbot, sim_log, tmp_path, monkeypatch):
+    import shutil
+
+    shutil.copy(sim_log, tmp_path / "a.csv")
+    shutil.copy(sim_log, tmp_path / "b.csv")
+    window = make_window(start_live=False)
+    monkeypatch.setattr(QtWidgets.QFileDialog, "getExistingDirectory", lambda *args, **kwargs: str(tmp_path))
+    with qtbot.waitSignal(window.log_loaded, timeout=60000):
+        window.open_folder_action.trigger()
+    assert [window.log_choice.itemData(i) for i in range(window.log_choice.count())] == [
+        str(tmp_path / "a.csv"), str(tmp_path / "b.csv")]

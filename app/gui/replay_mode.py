@@ -31,6 +31,11 @@ class ReplayMode:
         if paths:
             self.open_files(paths)
 
+    def open_folder_dialog(self) -> None:
+        folder = QtWidgets.QFileDialog.getExistingDirectory(self, "Open the logs in a folder", str(Path.home()))
+        if folder:
+            self.open_paths([folder])
+
     def open_files(self, paths) -> None:
         """Load logs (drop, File → Open, recent, command line): the first is shown; all are listed."""
         paths = [str(Path(p).expanduser()) for p in paths if str(p)]

@@ -144,6 +144,8 @@ class WindowLayout:
         self.zero_gyro_action = self._action("Zero gyro", self.zero_gyro,
                                              tip="Measure and remove the gyro offsets (keep the board still)")
         self.open_action = self._action("Open…", self.open_dialog, "Ctrl+O", icon=sp.SP_DialogOpenButton)
+        self.open_folder_action = self._action("Open folder…", self.open_folder_dialog, "Ctrl+Shift+O",
+                                               tip="List every log in a folder (subfolders too) and show the first")
         self.export_csv_action = self._action("Export results CSV…", lambda: self.export_results_csv())
         self.export_3d_action = self._action("Export 3D view PNG…", lambda: self.export_scene_png())
         self.export_plots_action = self._action("Export plots PNG…", lambda: self.export_plots_png())
@@ -238,6 +240,7 @@ class WindowLayout:
     def _build_menus(self) -> None:
         file_menu = self.menuBar().addMenu("&File")
         file_menu.addAction(self.open_action)
+        file_menu.addAction(self.open_folder_action)
         self.recent_menu = file_menu.addMenu("Recent files")
         self._fill_recent_menu()
         file_menu.addSeparator()
