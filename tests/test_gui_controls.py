@@ -318,3 +318,17 @@ def test_file_open_folder_lists_the_logs_of_the_chosen_folder(make_window, qtbot
         window.open_folder_action.trigger()
     assert [window.log_choice.itemData(i) for i in range(window.log_choice.count())] == [
         str(tmp_path / "a.csv"), str(tmp_path / "b.csv")]
+
+
+def test_a_huge_folder_is_looked_through_only_so_far(sim_log, tmp_path):
+    import shutil
+
+    from app.gui.backend import logs_in_folder
+
+    for name in ("a.csv", "b.csv", "c.csv"):
+        shutil.copy(sim_log, tmp_path / name)
+    (tmp_path / "d.txt").write_text("notes\n")
+    assert logs_in_folder(tmp_path) == ([str(tmp_path / n) for n in ("a.csv", "b.csv", "c.csv")], ["d.txt"], False)
+    logs, skipped, stopped = logs_in_folder(tmp_path, max_files=2)  # e.g. a home folder dropped by mistake
+    assert logs == [str(tmp_path / "a.csv"), str(tmp_path / "b.csv")] and skipped == [] and stopped
+    assert logs_in_folder(tmp_path, limit=1)[2]

@@ -729,24 +729,30 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, Exports, QtWidgets
         """Files and folders dropped or given on the command line. A file is opened whatever it
         is (a bad one gets its error); from a folder (subfolders too) only the files a log reader
         recognises are listed, so a dataset folder with its README and licences opens cleanly."""
-        files, skipped = [], []
+        files, skipped, stopped = [], [], []
         for path in paths:
             if Path(path).is_dir():
-                logs, others = backend.logs_in_folder(path)
+                logs, others, stopped_early = backend.logs_in_folder(path)
                 files += logs
                 skipped += others
+                if stopped_early:
+                    stopped.append(str(path))
                 if not logs:
-                    self.banner.show_message(f"No logs in {path}: none of its {len(others)} files is in a "
-                                             "supported format", "error")
+                    self.banner.show_message(f"No logs in {path}: none of the {len(others)} files looked at is "
+                                             "in a supported format", "error")
             else:
                 files.append(path)
         self.open_files(files)
+        notes = []
         if skipped and files:
             shown = ", ".join(skipped[:3]) + (f" and {len(skipped) - 3} more" if len(skipped) > 3 else "")
             plural = "s that are" if len(skipped) > 1 else " that is"
+            notes.append(f"skipped {len(skipped)} file{plural} not a log: {shown}")
+        if stopped:
+            notes.append(f"stopped early in {', '.join(stopped)}: too many files (drop a smaller folder for the rest)")
+        if notes:
             before = self.statusBar().currentMessage()
-            self.statusBar().showMessage((f"{before} · " if before else "")
-                                         + f"skipped {len(skipped)} file{plural} not a log: {shown}", 10000)
+            self.statusBar().showMessage(" · ".join(([before] if before else []) + notes), 10000)
 
     def save_settings(self) -> None:
         self.settings.window_geometry_b64 = base64.b64encode(bytes(self.saveGeometry())).decode("ascii")
