@@ -1,7 +1,7 @@
 """Per-device profiles: one versioned JSON file per serial in ``core.config.profiles_dir()``.
 
 A profile holds what a device needs applied on attach and what the pipeline reads. Keys the
-fusion engineer reads (all optional — None when not calibrated):
+processing reads (``core.fusion.profile``; all optional — None when not calibrated):
 
 - ``compass``: ``{"offset_gauss": [3], "matrix": [[3]×3], "field_gauss": float}`` — the corrected
   field is ``matrix · (B_raw − offset_gauss)``, gauss; plus ``phidget13`` (the vendor's 13

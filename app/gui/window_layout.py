@@ -164,7 +164,7 @@ class WindowLayout:
         """Calibration wizards from app.wizards; disabled (with the reason) when not importable."""
         try:
             import app.wizards as wizards
-        except Exception as exc:  # being written by the calibration engineer
+        except Exception as exc:  # a broken install (a missing Qt module) must not stop the window
             wizards, reason = None, f"calibration wizards unavailable: {exc}"
         actions = []
         for label, name in (("Compass calibration…", "open_compass_wizard"),
