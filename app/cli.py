@@ -40,7 +40,8 @@ def _build_parser() -> argparse.ArgumentParser:
     record.add_argument("--seconds", type=float, required=True, help="how long to record, s")
     record.add_argument("--device", default="sim", help="usb, sim, or a device URL (default: sim)")
     record.add_argument("--interval-ms", type=float, default=None,
-                        help="data interval in ms (usb: 4 or 8..1000 in steps of 8; sim: the sample interval)")
+                        help="data interval in ms (usb: 4 or 8..1000 in steps of 8, noted in the header — the log "
+                             "keeps every raw 4 ms sample; sim: the sample interval)")
     record.add_argument("--scenario", default=None, help="simulator scenario (sim only)")
     record.add_argument("--seed", type=int, default=None, help="simulator seed (sim only)")
     record.add_argument("--raw", metavar="OUT.bin", default=None,
