@@ -36,6 +36,17 @@ def loads_strict(text: str, source="<text>", line_offset: int = 0):
         raise LogFormatError(source, f"invalid JSON: {exc}", line=line_offset + 1 if line_offset else None) from exc
 
 
+def json_object(value) -> dict:
+    """A header or profile value as a dict: a dict as it is, JSON text of an object parsed
+    strictly; anything else (None, a number, bad or non-object JSON) → {}."""
+    if isinstance(value, str):
+        try:
+            value = loads_strict(value)
+        except LogFormatError:
+            return {}
+    return dict(value) if isinstance(value, dict) else {}
+
+
 def load_json_file(path, max_bytes: int = 16 * 1024 * 1024):
     """Read and strictly parse a JSON file no larger than ``max_bytes``."""
     path = Path(path)

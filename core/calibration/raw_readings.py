@@ -17,21 +17,14 @@ from dataclasses import replace
 import numpy as np
 
 from core.calibration.phidget13 import Phidget13Correction
-from core.errors import LogFormatError
-from core.jsonio import loads_strict
+from core.jsonio import json_object
 from core.samples import SampleBlock
 
 
 def host_corrections(calibration) -> dict:
     """The ``host`` entry of a device's or a log header's ``calibration`` (a dict or its JSON
     text, as a CSV v1 header holds it); {} when there is none."""
-    if isinstance(calibration, str):
-        try:
-            calibration = loads_strict(calibration)
-        except LogFormatError:
-            return {}
-    host = calibration.get("host") if isinstance(calibration, dict) else None
-    return dict(host) if isinstance(host, dict) else {}
+    return json_object(json_object(calibration).get("host"))
 
 
 def undo_host_corrections(block: SampleBlock, host: dict | None) -> SampleBlock:

@@ -21,8 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from core.errors import LogFormatError
-from core.jsonio import loads_strict
+from core.jsonio import json_object
 from core.samples import SampleBlock
 
 DEFAULT_COMPASS_LATENCY_MS = 12.0
@@ -30,16 +29,8 @@ DEFAULT_COMPASS_LATENCY_MS = 12.0
 
 
 def _as_dict(value) -> dict:
-    if value is None:
-        return {}
-    if isinstance(value, str):
-        try:
-            value = loads_strict(value)
-        except LogFormatError:
-            return {}
-    if hasattr(value, "to_dict"):
-        value = value.to_dict()
-    return dict(value) if isinstance(value, dict) else {}
+    """A profile given as a dict, JSON text or an object with ``to_dict()`` (core.profiles.Profile)."""
+    return json_object(value.to_dict() if hasattr(value, "to_dict") else value)
 
 
 def normalize_profile(profile) -> dict:
@@ -90,8 +81,8 @@ def profile_from_header(header: dict) -> dict | None:
     """The calibration a log's header asks processing to apply (None: nothing to apply).
 
     ``profile`` (what the live pipeline applied while recording) and ``calibration`` entries,
-    as dicts or JSON text (text that is not a JSON object is ignored), with the log's
-    ``data_interval_ms``. What the 1056 driver records under ``calibration`` — ``host`` (corrections
+    as dicts or JSON text (text that is not a JSON object is ignored), with the spacing of the
+    log's samples as ``data_interval_ms`` (its ``sample_interval_ms`` when the header has one). What the 1056 driver records under ``calibration`` — ``host`` (corrections
     it applied on the host) and ``factory`` (conversion constants) — and the simulator's
     ``simulator`` entry (its error model) are layouts :func:`normalize_profile` does not read, so
     nothing already in the samples is applied twice. Used by ``process`` and by the app's replay,
