@@ -42,10 +42,11 @@ def stream_segments(time_s: np.ndarray, max_gap_s: float | None = None) -> list[
     return [slice(a, b) for a, b in zip(edges[:-1], edges[1:])]
 
 
-def _engine(engine, profile, offline: bool) -> Engine:
+def _engine(engine, profile, offline: bool, sample_interval_s: float | None = None) -> Engine:
     if isinstance(engine, Engine):
         return engine
-    return get_engine(engine, profile=profile, offline=offline)
+    params = {} if sample_interval_s is None else {"sample_interval_s": sample_interval_s}
+    return get_engine(engine, profile=profile, offline=offline, **params)
 
 
 def _diagnostics(out: EngineOutput, n: int) -> dict:
@@ -107,10 +108,7 @@ class LivePipeline:
         interval); otherwise it is taken from the samples (the shortest step seen)."""
         self.profile = normalize_profile(profile)
         self.interval_s = interval_s
-        if interval_s is not None and not isinstance(engine, Engine):
-            self.engine = get_engine(engine, profile=self.profile, offline=False, sample_interval_s=interval_s)
-        else:
-            self.engine = _engine(engine, self.profile, offline=False)
+        self.engine = _engine(engine, self.profile, offline=False, sample_interval_s=interval_s)
         if not self.engine.causal:
             raise ValueError(f"engine {self.engine.name!r} needs the whole recording; use process_block(offline=True)")
         self.zupt = zupt
@@ -139,7 +137,8 @@ class LivePipeline:
     def process(self, block: SampleBlock) -> Results:
         if len(block) == 0:
             return Results.empty()
-        self._note_steps(block.time_s)
+        if self.interval_s is None:
+            self._note_steps(block.time_s)
         silence = silence_s(self.interval_s if self.interval_s is not None else self._shortest_step_s)
         gap_before = self._last_time_s is not None and block.time_s[0] - self._last_time_s > silence
         self._last_time_s = float(block.time_s[-1])

@@ -29,26 +29,25 @@ def engine_names() -> list[str]:
     return ["default"] + [name for name in ENGINES if name != "default"]
 
 
-def engine_label(engine: str) -> str:
-    """The engine picker's text: "default" says which engines it stands for."""
-    if engine != "default":
-        return engine
+def _default_engines() -> tuple[str, str] | None:
+    """(online, offline) engines "default" stands for; None without the fusion package."""
     try:
         from core.fusion import DEFAULT_OFFLINE, DEFAULT_ONLINE
     except ImportError:
-        return engine
-    return f"default ({DEFAULT_ONLINE} live, {DEFAULT_OFFLINE} on logs)"
+        return None
+    return DEFAULT_ONLINE, DEFAULT_OFFLINE
+
+
+def engine_label(engine: str) -> str:
+    """The engine picker's text: "default" says which engines it stands for."""
+    defaults = _default_engines() if engine == "default" else None
+    return f"default ({defaults[0]} live, {defaults[1]} on logs)" if defaults else engine
 
 
 def engine_in_use(engine: str, offline: bool) -> str:
     """For the status bar: the engine that runs, "tuned (default)" when the choice is "default"."""
-    if engine != "default":
-        return engine
-    try:
-        from core.fusion import DEFAULT_OFFLINE, DEFAULT_ONLINE
-    except ImportError:
-        return engine
-    return f"{DEFAULT_OFFLINE if offline else DEFAULT_ONLINE} (default)"
+    defaults = _default_engines() if engine == "default" else None
+    return f"{defaults[1] if offline else defaults[0]} (default)" if defaults else engine
 
 
 def engine_is_causal(engine: str) -> bool:

@@ -36,9 +36,7 @@ class RecordingControls:
 
     def start_recording(self) -> Path | None:
         """The Record button: ask for a file name (prefilled with an automatic one), record."""
-        if self.live is None:
-            self.record_action.setChecked(False)
-            self.banner.show_message("Connect a device to record.", "warning")
+        if not self._can_record():
             return None
         suggestion = automatic_recording_path(self.record_folder())
         path, _ = QtWidgets.QFileDialog.getSaveFileName(
@@ -50,9 +48,7 @@ class RecordingControls:
 
     def record_to(self, path) -> Path | None:
         """Record the live stream to ``path`` (no dialog); the folder becomes the default one."""
-        if self.live is None:
-            self.record_action.setChecked(False)
-            self.banner.show_message("Connect a device to record.", "warning")
+        if not self._can_record():
             return None
         if self.live.recorder is not None:
             self.stop_recording()
@@ -72,6 +68,14 @@ class RecordingControls:
         self.record_action.setText("Stop recording")
         self._update_record_label()
         return path
+
+    def _can_record(self) -> bool:
+        """A live device to record from; else the button is released and the banner says why."""
+        if self.live is not None:
+            return True
+        self.record_action.setChecked(False)
+        self.banner.show_message("Connect a device to record.", "warning")
+        return False
 
     def stop_recording(self):
         recorder = self.live.stop_recording() if self.live is not None else None
