@@ -332,3 +332,27 @@ def test_a_huge_folder_is_looked_through_only_so_far(sim_log, tmp_path):
     logs, skipped, stopped = logs_in_folder(tmp_path, max_files=2)  # e.g. a home folder dropped by mistake
     assert logs == [str(tmp_path / "a.csv"), str(tmp_path / "b.csv")] and skipped == [] and stopped
     assert logs_in_folder(tmp_path, limit=1)[2]
+
+
+def test_a_calibration_from_a_loaded_log_goes_into_the_profile_of_the_device_that_recorded_it(
+        make_window, qtbot, tmp_path):
+    from core.logs import CsvV1Writer
+    from core.profiles import load_profile
+    from core.simulator import simulate
+
+    path = tmp_path / "still.csv"
+    with CsvV1Writer(path, {"device": "PhidgetSpatial 3/3/3 1056", "serial": "301999", "data_interval_ms": 4}) as w:
+        w.write(simulate("rest", duration_s=12.0, seed=7))
+    window = make_window(start_live=False)
+    with qtbot.waitSignal(window.log_loaded, timeout=60000):
+        window.open_files([path])
+    next(a for a in window.wizard_actions if a.text() == "Gyro calibration…").trigger()
+    [wizard] = [w for w in QtWidgets.QApplication.topLevelWidgets()
+                if isinstance(w, QtWidgets.QDialog) and w.isVisible()]
+    wizard.start()
+    wizard.run_to_end()
+    assert wizard.state == "done", wizard.status.text()
+    assert wizard.save()
+    wizard.close()
+    assert load_profile("301999")["gyro_offsets_dps"] == pytest.approx(wizard.result.offsets_dps)
+    assert load_profile("simulator")["gyro_offsets_dps"] is None  # not some default name

@@ -113,6 +113,11 @@ class AttachWatcher:
         elif event.kind == "reconnected":
             self.state = "connected"
 
+    @property
+    def profile_serial(self) -> str:
+        """The name of the profile this device loads (and a wizard on it must save into)."""
+        return str(self.device.info.serial or "unknown")
+
     def reapply(self) -> None:
         """Load and apply the profile again now (a wizard has just saved it), as an attach would."""
         self._apply_profile()
@@ -120,7 +125,7 @@ class AttachWatcher:
     def _apply_profile(self) -> None:
         from core.profiles import apply_to_device, load_profile
 
-        profile = load_profile(self.device.info.serial or "unknown")
+        profile = load_profile(self.profile_serial)
         applied = apply_to_device(profile, self.device)
         self.profile_problems = list(profile.problems)
         self.profile_header = profile.as_header(applied)

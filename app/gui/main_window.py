@@ -581,11 +581,16 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, Exports, QtWidgets
     def _open_wizard(self, function) -> None:
         if function is None:
             return
-        source = self.live.ring if self.live is not None else (self.loaded.block if self.loaded else None)
-        device = self.live.device if self.live is not None else None
-        header = self.loaded.header if self.live is None and self.loaded is not None else None
+        live, loaded = self.live, self.loaded
+        if live is not None:  # saved where the device's profile is loaded from, so it can be put in force
+            source, device, header, serial = live.ring, live.device, None, live.attach.profile_serial
+        elif loaded is not None:  # into the profile of the device that recorded the log
+            source, device, header = loaded.block, None, loaded.header
+            serial = str(loaded.header.get("serial") or "") or None
+        else:
+            source = device = header = serial = None
         try:
-            wizard = function(self, source, device=device, header=header)
+            wizard = function(self, source, device=device, serial=serial, header=header)
         except Exception as exc:
             self.banner.show_message(f"Calibration wizard failed: {exc}", "error")
             return
@@ -597,10 +602,8 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, Exports, QtWidgets
         """A wizard stored a calibration for ``serial``: if that is the live device, put the
         profile in force now, as a replug would (device corrections, live pipeline, the header of
         the next recording)."""
-        from app.wizards.common import device_serial
-
         live = self.live
-        if live is None or device_serial(live.device) != serial:
+        if live is None or live.attach.profile_serial != serial:
             return
         live.attach.reapply()
         note = " (the recording in progress keeps the header it started with)" if live.recorder is not None else ""
