@@ -7,6 +7,8 @@ trajectory tail, the PNG exports and the calibration wizards opened from the men
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -24,6 +26,21 @@ def _device_index(window, url: str) -> int:
         if window.device_box.itemData(i) == ("device", url):
             return i
     raise AssertionError(f"{url} is not in the device picker")
+
+
+def _simulated_log(path, scenario: str, seconds: float, seed: int, **header) -> Path:
+    """A CSV v1 log of a simulator scenario, written by the project's own writer."""
+    from core.logs import CsvV1Writer
+    from core.simulator import simulate
+
+    with CsvV1Writer(path, {"device": "PhidgetSpatial 3/3/3 1056", "data_interval_ms": 4, **header}) as writer:
+        writer.write(simulate(scenario, duration_s=seconds, seed=seed))
+    return path
+
+
+def _open_dialogs() -> list:
+    """The dialogs (wizards) on screen."""
+    return [w for w in QtWidgets.QApplication.topLevelWidgets() if isinstance(w, QtWidgets.QDialog) and w.isVisible()]
 
 
 def test_the_device_picker_switches_the_simulator_and_connect_toggles_the_stream(make_window, qtbot):
@@ -136,12 +153,7 @@ def test_changing_the_engine_reprocesses_the_loaded_log(make_window, qtbot, sim_
 
 
 def test_cancelling_a_load_keeps_the_window_as_it_was(make_window, qtbot, tmp_path):
-    from core.logs import CsvV1Writer
-    from core.simulator import simulate
-
-    path = tmp_path / "long.csv"
-    with CsvV1Writer(path, {"device": "PhidgetSpatial 3/3/3 1056", "data_interval_ms": 4}) as writer:
-        writer.write(simulate("mixed", duration_s=300.0, seed=5))
+    path = _simulated_log(tmp_path / "long.csv", "mixed", 300.0, seed=5)
     window = make_window(start_live=False)
     loaded = []
     window.log_loaded.connect(loaded.append)
@@ -202,8 +214,7 @@ def test_the_calibration_menu_opens_each_wizard_on_the_live_device(make_window, 
     action = next(a for a in window.wizard_actions if a.text() == label)
     assert action.isEnabled(), action.toolTip()
     action.trigger()
-    dialogs = [w for w in QtWidgets.QApplication.topLevelWidgets()
-               if isinstance(w, QtWidgets.QDialog) and w.isVisible()]
+    dialogs = _open_dialogs()
     assert len(dialogs) == 1, [d.windowTitle() for d in dialogs]
     assert title_word.lower() in dialogs[0].windowTitle().lower()
     assert window.banner.kind != "error" or "wizard" not in window.banner_text()
@@ -212,12 +223,7 @@ def test_the_calibration_menu_opens_each_wizard_on_the_live_device(make_window, 
 
 
 def test_a_recent_file_that_is_gone_says_so_and_leaves_the_recent_list(make_window, qtbot, tmp_path):
-    from core.logs import CsvV1Writer
-    from core.simulator import simulate
-
-    path = tmp_path / "short.csv"
-    with CsvV1Writer(path, {"device": "PhidgetSpatial 3/3/3 1056", "data_interval_ms": 4}) as writer:
-        writer.write(simulate("rest", duration_s=2.0, seed=6))
+    path = _simulated_log(tmp_path / "short.csv", "rest", 2.0, seed=6)
     window = make_window(device_url=REST_URL)
     window.settings.add_recent_file(path)
     window._fill_recent_menu()
@@ -241,8 +247,7 @@ def test_a_second_gyro_calibration_on_the_live_device_finds_the_same_offsets_and
     for attempt in ("first", "second"):
         generation = window.live.attach.generation
         action.trigger()
-        [wizard] = [w for w in QtWidgets.QApplication.topLevelWidgets()
-                    if isinstance(w, QtWidgets.QDialog) and w.isVisible()]
+        [wizard] = _open_dialogs()
         wizard.duration_box.setValue(2.0)  # the shortest the box offers
         wizard.start_button.click()
         qtbot.waitUntil(lambda: wizard.state != "capturing", timeout=20000)
@@ -336,19 +341,14 @@ def test_a_huge_folder_is_looked_through_only_so_far(sim_log, tmp_path):
 
 def test_a_calibration_from_a_loaded_log_goes_into_the_profile_of_the_device_that_recorded_it(
         make_window, qtbot, tmp_path):
-    from core.logs import CsvV1Writer
     from core.profiles import load_profile
-    from core.simulator import simulate
 
-    path = tmp_path / "still.csv"
-    with CsvV1Writer(path, {"device": "PhidgetSpatial 3/3/3 1056", "serial": "301999", "data_interval_ms": 4}) as w:
-        w.write(simulate("rest", duration_s=12.0, seed=7))
+    path = _simulated_log(tmp_path / "still.csv", "rest", 12.0, seed=7, serial="301999")
     window = make_window(start_live=False)
     with qtbot.waitSignal(window.log_loaded, timeout=60000):
         window.open_files([path])
     next(a for a in window.wizard_actions if a.text() == "Gyro calibration…").trigger()
-    [wizard] = [w for w in QtWidgets.QApplication.topLevelWidgets()
-                if isinstance(w, QtWidgets.QDialog) and w.isVisible()]
+    [wizard] = _open_dialogs()
     wizard.start()
     wizard.run_to_end()
     assert wizard.state == "done", wizard.status.text()
