@@ -138,7 +138,7 @@ class LiveSource:
     def __init__(self, url: str):
         self.url = url
         self.device = open_device(url)
-        self.ring = SampleRing(int(RING_SECONDS * 1000.0 / max(self.device.info.sample_interval_ms, 1.0)) + 1)
+        self.ring = SampleRing(int(RING_SECONDS * self.sample_rate_hz) + 1)
         self.arrivals = ArrivalClock()
         self.reader = ReaderThread(self.device)
         self.reader.add_listener(self.ring)
@@ -169,6 +169,12 @@ class LiveSource:
         except DataIntervalError:  # a backend's native interval that no 1056 has (a 10 ms simulator)
             interval_ms = FASTEST_INTERVAL_MS  # → every sample
         return DataIntervalAverager(interval_ms, info.sample_interval_ms)
+
+    @property
+    def sample_rate_hz(self) -> float:
+        """The device's native samples per second: an upper bound on the events :meth:`pull`
+        returns, whatever data interval is chosen (buffers are sized by it)."""
+        return 1000.0 / max(self.device.info.sample_interval_ms, 1.0)
 
     @property
     def event_interval_s(self) -> float:

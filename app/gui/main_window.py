@@ -314,7 +314,7 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, Exports, QtWidgets
         self._awaiting_gyro_zero = False
         self._profile_generation = 0
         self.pipeline = self._new_live_pipeline()
-        self._make_buffers(1000.0 / max(source.device.info.sample_interval_ms, 1.0))
+        self._make_buffers(source.sample_rate_hz)
         self._position_origin_enu = np.zeros(3)
         self.plots.begin_live(self.settings.plot_window_s)
         self.connect_action.setChecked(True)
@@ -558,7 +558,7 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, Exports, QtWidgets
     def set_plot_window(self, seconds: float) -> None:
         self.settings.plot_window_s = float(seconds)
         if self.mode == "live" and self.live is not None:
-            self._make_buffers(1000.0 / max(self.live.device.info.sample_interval_ms, 1.0))
+            self._make_buffers(self.live.sample_rate_hz)
             self.plots.set_live_window(seconds)
         elif self.mode == "replay":
             start, _ = self.plots.x_window()
@@ -567,7 +567,7 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, Exports, QtWidgets
     def set_trail_length(self, seconds: float) -> None:
         self.settings.trail_s = float(seconds)
         if self.mode == "live" and self.live is not None:
-            self._make_buffers(1000.0 / max(self.live.device.info.sample_interval_ms, 1.0))
+            self._make_buffers(self.live.sample_rate_hz)
         else:
             self._show_replay_position(force=True)
 
