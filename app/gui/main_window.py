@@ -32,7 +32,7 @@ from app.gui.display_frame import display_columns
 from app.gui.exports import Exports
 from app.gui.live_source import LiveSource
 from app.gui.recording_controls import RecordingControls
-from app.gui.replay_mode import Y_FIT_INTERVAL_S, ReplayMode
+from app.gui.replay_mode import READOUT_INTERVAL_S, Y_FIT_INTERVAL_S, ReplayMode
 from app.gui.transport import PlaybackClock
 from app.gui.window_layout import ZUPT_PRESET_LABELS, WindowLayout, app_icon
 from app.gui.workers import LoadedLog, LoadLogJob
@@ -415,7 +415,9 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, Exports, QtWidgets
         # dock costs nothing.
         plots_shown = self.plots.isVisible() and not self.isMinimized()
         if plots_shown:
-            self.plots.update_live(self.plot_buffer, PLOTS_PER_FRAME)
+            redrawn = self.plots.update_live(self.plot_buffer, PLOTS_PER_FRAME)
+            newest = self.plot_buffer  # each redrawn plot reads out its newest sample
+            self.plots.show_values(lambda name: float(newest.column(name)[-1]), redrawn, READOUT_INTERVAL_S)
         if plots_shown and now - self._last_y_fit >= Y_FIT_INTERVAL_S:
             self._last_y_fit = now
             self.plots.fit_y_ranges(time_s, self.plot_buffer.column, end - self.settings.plot_window_s, end)
@@ -554,6 +556,12 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, Exports, QtWidgets
     def _on_follow_toggled(self, checked: bool) -> None:
         self.settings.follow_device = bool(checked)
         self.scene.follow_device = bool(checked)
+
+    def _on_values_toggled(self, checked: bool) -> None:
+        self.settings.show_values = bool(checked)
+        self.plots.set_values_visible(checked)
+        if checked and self.mode == "replay":
+            self._show_replay_position(force=True)
 
     def set_plot_window(self, seconds: float) -> None:
         self.settings.plot_window_s = float(seconds)

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from app.gui.display_frame import DETECTOR_CLIP
+
 # Colour-blind-friendly x/y/z (+ a fourth and a norm), consistent across every plot and the 3D view.
 X_COLOUR = "#e8514a"
 Y_COLOUR = "#5cb85c"
@@ -32,6 +34,7 @@ class PlotSpec:
     unit: str
     channels: tuple[Channel, ...]
     lanes: bool = False  # flag lanes: each channel is a 0/1 signal drawn in its own band
+    ceiling: float | None = None  # the display frame clips values here; the readout says "≥ ceiling"
 
 
 def _xyz(prefix: str, dashed: bool = False, labels=("x", "y", "z")) -> tuple[Channel, ...]:
@@ -59,7 +62,7 @@ PLOTS: tuple[PlotSpec, ...] = (
     # what the zero-velocity detector compares, so its thresholds (the ZUPT preset) can be judged
     PlotSpec("zupt", "Stationary detector (× threshold)", "",
              (Channel("|‖a‖−1 g|", "zupt_acc_ratio", X_COLOUR), Channel("‖ω‖", "zupt_gyro_ratio", Z_COLOUR),
-              Channel("threshold", "zupt_threshold", W_COLOUR, dashed=True))),
+              Channel("threshold", "zupt_threshold", W_COLOUR, dashed=True)), ceiling=DETECTOR_CLIP),
     PlotSpec("flags", "Flags", "", (
         Channel("stationary", "flag_stationary", "#5cb85c"),
         Channel("mag disturbed", "flag_mag_disturbed", "#f0ad4e"),

@@ -10,10 +10,13 @@ Drawing costs, not data, limit a live plot on software rendering, so the panel d
   frame repaints only part of the panel; y ranges follow the data a few times a second.
 
 One time cursor (an InfiniteLine per plot, all moving together) is shared with the 3D view in
-replay: dragging it emits :attr:`PlotPanel.cursor_dragged`.
+replay: dragging it emits :attr:`PlotPanel.cursor_dragged`. Each plot's corner reads out its
+channels' values (:meth:`PlotPanel.show_values`, :mod:`app.gui.readout`).
 """
 
 from __future__ import annotations
+
+import time
 
 import numpy as np
 import pyqtgraph as pg
@@ -21,6 +24,7 @@ from pyqtgraph.Qt import QtCore, QtGui, QtWidgets
 
 from app.gui.buffers import RollingColumns, peak_decimate
 from app.gui.plot_table import PLOTS, PlotSpec
+from app.gui.readout import ValueReadout, readout_html
 
 LANE_HEIGHT = 1.0
 LANE_FILL = 0.7  # a set flag fills this share of its lane
@@ -108,6 +112,9 @@ class PlotPanel(pg.GraphicsLayoutWidget):
         self.items: dict[str, ChannelCurves] = {}  # plot key → its curves
         self.columns: dict[str, list[str]] = {}  # plot key → display-frame column per channel
         self.cursors: list[pg.InfiniteLine] = []
+        self.readouts: dict[str, ValueReadout] = {}  # plot key → its value readout
+        self.values_visible = True
+        self._readout_at: dict[str, float] = {}  # plot key → time.monotonic() of its last readout
         self.live = False
         self._cursor_time_s = 0.0
         self._syncing = False
@@ -170,6 +177,7 @@ class PlotPanel(pg.GraphicsLayoutWidget):
         self.cursors.append(cursor)
         self.plots[spec.key] = plot
         self.columns[spec.key] = [channel.column for channel in spec.channels]
+        self.readouts[spec.key] = ValueReadout(plot.getViewBox())
 
     def _set_axis_label(self, text: str) -> None:
         for key in self._bottom_keys:
@@ -309,9 +317,38 @@ class PlotPanel(pg.GraphicsLayoutWidget):
     def clear_data(self) -> None:
         # Not named clear(): GraphicsLayoutWidget binds clear() to its layout on the instance.
         self._replay_time = self._replay_column = None
+        self.clear_values()
         for key, item in self.items.items():
             if len(item.x):
                 item.set_curves(np.zeros(0), [np.zeros(0)] * len(self.columns[key]), 0.0, 0.0)
+
+    # --- value readouts --------------------------------------------------------------------
+    def show_values(self, value_of, keys=None, every_s: float = 0.0) -> None:
+        """The plots' readouts from ``value_of(column) -> float`` (NaN: no value there), e.g.
+        the samples at the cursor; digits follow each plot's current y span. ``keys``: only these
+        plots (default: all); ``every_s``: leave a readout that changed less than this long ago.
+
+        Live, pass the plots just redrawn: a readout changing on a plot that is not being
+        redrawn anyway would repaint the curves beneath it (measured: +5 % of a core)."""
+        if not self.values_visible:
+            return
+        now = time.monotonic()
+        specs = {spec.key: spec for spec in self.specs}
+        for key in self.plots if keys is None else keys:
+            if every_s and now - self._readout_at.get(key, -np.inf) < every_s:
+                continue
+            self._readout_at[key] = now
+            low, high = self.plots[key].viewRange()[1]
+            self.readouts[key].show_html(readout_html(specs[key], value_of, high - low))
+
+    def set_values_visible(self, visible: bool) -> None:
+        self.values_visible = bool(visible)
+        for readout in self.readouts.values():
+            readout.setVisible(self.values_visible)
+
+    def clear_values(self) -> None:
+        for readout in self.readouts.values():
+            readout.show_html("")
 
     # --- the shared cursor -----------------------------------------------------------------
     def show_cursor(self, visible: bool) -> None:

@@ -19,6 +19,7 @@ from app.gui.display_frame import display_columns
 from app.gui.workers import LoadedLog, LoadLogJob, ProcessJob
 
 Y_FIT_INTERVAL_S = 0.5  # how often the plots' y ranges follow the data (a range change redraws axes)
+READOUT_INTERVAL_S = 0.2  # how often the plots' value readouts change while data moves (rich text re-layout)
 
 
 class ReplayMode:
@@ -217,6 +218,9 @@ class ReplayMode:
                 self._last_y_fit = now
                 start, stop = self.plots.x_window()
                 self.plots.fit_y_ranges(block.time_s, self._replay_columns.__getitem__, start, stop)
+        columns = self._replay_columns  # paused or seeking: at once; playing: a few times a second
+        self.plots.show_values(lambda name: float(columns[name][index]),
+                               every_s=READOUT_INTERVAL_S if self.clock.playing and not force else 0.0)
         self.transport.show_position(position, self.clock.playing)
 
     def toggle_play(self) -> None:

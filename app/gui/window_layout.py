@@ -73,6 +73,7 @@ class WindowLayout:
 
     def _build_docks(self) -> None:
         self.plots = PlotPanel()
+        self.plots.set_values_visible(self.settings.show_values)
         self.plots.cursor_dragged.connect(self._on_cursor_dragged)
         self.plots_dock = QtWidgets.QDockWidget("Plots", self)
         self.plots_dock.setObjectName("plots-dock")
@@ -153,6 +154,9 @@ class WindowLayout:
         self.follow_action = self._action("Follow device", self._on_follow_toggled, checkable=True)
         self.follow_action.setChecked(self.settings.follow_device)
         self.reset_view_action = self._action("Reset view", self.scene.reset_view, "Home")
+        self.values_action = self._action("Values in the plots", self._on_values_toggled, checkable=True,
+                                          tip="Each plot reads out its values at the cursor (live: the newest sample)")
+        self.values_action.setChecked(self.settings.show_values)
         self.play_action = self._action("Play/pause", self.toggle_play, "Space")
         self.step_back_action = self._action("Step back", lambda: self.step(-1), "Left")
         self.step_forward_action = self._action("Step forward", lambda: self.step(1), "Right")
@@ -262,6 +266,7 @@ class WindowLayout:
         view_menu = self.menuBar().addMenu("&View")
         view_menu.addAction(self.follow_action)
         view_menu.addAction(self.reset_view_action)
+        view_menu.addAction(self.values_action)
         view_menu.addSeparator()
         view_menu.addAction(self.plots_dock.toggleViewAction())
         view_menu.addAction(self.transport_dock.toggleViewAction())
