@@ -3,7 +3,8 @@
     xvfb-run -a -s "-screen 0 1600x1000x24 +extension GLX" .venv/bin/python benchmarks/screenshots.py
 
 Writes assets/screenshots/main-window-live.png (simulator, walk scenario) and
-main-window-replay.png (a simulated figure-8 log, paused mid-way). Uses a temporary config folder.
+main-window-replay.png (a simulated figure-8 log, paused mid-way) and main-window-range.png (the
+same with a time range selected and its statistics). Uses a temporary config folder.
 """
 
 from __future__ import annotations
@@ -59,8 +60,11 @@ def main() -> int:
     window.seek(window.clock.start_s + 14.0)
     pump(1.0)
     window.grab_image().save(str(out / "main-window-replay.png"))
+    window.select_range(window.clock.start_s + 8.0, window.clock.start_s + 12.5)
+    pump(1.0)
+    window.grab_image().save(str(out / "main-window-range.png"))
     window.close()
-    print(f"saved {out / 'main-window-live.png'} and {out / 'main-window-replay.png'}")
+    print(f"saved {out / 'main-window-live.png'}, {out / 'main-window-replay.png'} and {out / 'main-window-range.png'}")
     return 0
 
 

@@ -67,7 +67,7 @@ def test_the_flag_readout_names_the_flags_that_are_set():
 
 
 # --- in the window -----------------------------------------------------------------------------
-def _expected(window, key: str, label: str, value: float) -> str:
+def _expected(window, key: str, value: float) -> str:
     return value_text(value, decimals_for_span(_span(window, key)))
 
 
@@ -82,15 +82,15 @@ def test_on_a_replay_each_plot_reads_out_the_samples_and_results_at_the_cursor(m
         index = window.clock.index()
         acc = _values(window, "acc")
         for axis, label in enumerate("xyz"):
-            assert acc[label] == _expected(window, "acc", label, block.acc_g[index, axis])
+            assert acc[label] == _expected(window, "acc", block.acc_g[index, axis])
         gyro = _values(window, "gyro")
-        assert gyro["z"] == _expected(window, "gyro", "z", block.gyro_dps[index, 2])
+        assert gyro["z"] == _expected(window, "gyro", block.gyro_dps[index, 2])
         quat = _values(window, "quat")
         for axis, label in enumerate("wxyz"):
-            assert quat[label] == _expected(window, "quat", label, results.quat[index, axis])
+            assert quat[label] == _expected(window, "quat", results.quat[index, axis])
         pos = _values(window, "pos")
         for axis, label in enumerate("ENU"):
-            assert pos[label] == _expected(window, "pos", label, results.pos_m[index, axis])
+            assert pos[label] == _expected(window, "pos", results.pos_m[index, axis])
         return index
 
     window.seek(window.clock.start_s + 6.0)

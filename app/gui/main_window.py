@@ -14,7 +14,8 @@ is done. Speed figures and the cost of each part: ``benchmarks/bench_gui.py``.
 This module holds the window's state, start-up, the device picker, the live view, the settings
 the toolbar changes, the per-frame and status updates, drag and drop and closing. Its other
 parts are mixins, one job each: ``window_layout`` (building the widgets and menus),
-``replay_mode`` (loaded logs), ``recording_controls`` (the Record button), ``exports``.
+``replay_mode`` (loaded logs), ``range_selection`` (a time range's statistics and cut),
+``recording_controls`` (the Record button), ``exports``.
 """
 
 from __future__ import annotations
@@ -31,6 +32,7 @@ from app.gui import backend
 from app.gui.display_frame import display_columns
 from app.gui.exports import Exports
 from app.gui.live_source import LiveSource
+from app.gui.range_selection import RangeSelection
 from app.gui.recording_controls import RecordingControls
 from app.gui.replay_mode import READOUT_INTERVAL_S, Y_FIT_INTERVAL_S, ReplayMode
 from app.gui.transport import PlaybackClock
@@ -111,13 +113,14 @@ class FrameStats:
         return (len(recent) - 1) / max(now - recent[0], 1e-9)
 
 
-class MainWindow(WindowLayout, RecordingControls, ReplayMode, Exports, QtWidgets.QMainWindow):
+class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Exports, QtWidgets.QMainWindow):
     """imuscope's main window. ``device_url=None`` picks a 1056 or the simulator."""
 
     start_finished = QtCore.Signal()  # the device / logs asked for at construction are opened
     log_loaded = QtCore.Signal(object)  # LoadedLog, after processing finished
     load_failed = QtCore.Signal(str)
     results_exported = QtCore.Signal(object)  # Path of a results CSV written completely
+    range_exported = QtCore.Signal(object)  # Path of a range cut out as a log, written completely
 
     def __init__(self, settings: Settings | None = None, device_url: str | None = None, files=(),
                  start_live: bool = True):

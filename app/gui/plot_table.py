@@ -25,6 +25,7 @@ class Channel:
     column: str  # display-frame column
     colour: str
     dashed: bool = False
+    statistics: bool = True  # listed in a time range's statistics (not a constant reference line)
 
 
 @dataclass(frozen=True)
@@ -62,7 +63,7 @@ PLOTS: tuple[PlotSpec, ...] = (
     # what the zero-velocity detector compares, so its thresholds (the ZUPT preset) can be judged
     PlotSpec("zupt", "Stationary detector (× threshold)", "",
              (Channel("|‖a‖−1 g|", "zupt_acc_ratio", X_COLOUR), Channel("‖ω‖", "zupt_gyro_ratio", Z_COLOUR),
-              Channel("threshold", "zupt_threshold", W_COLOUR, dashed=True)), ceiling=DETECTOR_CLIP),
+              Channel("threshold", "zupt_threshold", W_COLOUR, dashed=True, statistics=False)), ceiling=DETECTOR_CLIP),
     PlotSpec("flags", "Flags", "", (
         Channel("stationary", "flag_stationary", "#5cb85c"),
         Channel("mag disturbed", "flag_mag_disturbed", "#f0ad4e"),

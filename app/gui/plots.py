@@ -30,6 +30,7 @@ LANE_HEIGHT = 1.0
 LANE_FILL = 0.7  # a set flag fills this share of its lane
 LANE_PLOT_HEIGHT_PX = 170  # tall enough for all five lane labels
 REPLAY_MARGIN = 0.25  # replay decimates this share of the view width beyond each edge (panning)
+RANGE_COLOUR = "#8ecae6"  # the selected time range (the cursor is amber)
 LIVE_AXIS_LABEL = "time relative to the newest sample"
 REPLAY_AXIS_LABEL = "time"
 
@@ -88,6 +89,9 @@ class ChannelCurves(pg.GraphicsObject):
         return self._bounds
 
     def paint(self, painter, *args) -> None:
+        # The view does not save painter state between items (DontSavePainterState): without
+        # this, a brush left by an item painted before (the selected range) fills the curves.
+        painter.setBrush(QtCore.Qt.BrushStyle.NoBrush)
         for pen, path in zip(self.pens, self.paths):
             painter.setPen(pen)
             painter.drawPath(path)
@@ -97,6 +101,7 @@ class PlotPanel(pg.GraphicsLayoutWidget):
     """Stacked plots with one time range and a shared draggable time cursor."""
 
     cursor_dragged = QtCore.Signal(float)  # seconds, when the user drags the cursor
+    range_dragged = QtCore.Signal(float, float)  # seconds (start, stop), when the user drags the range
 
     def __init__(self, specs: tuple[PlotSpec, ...] = PLOTS, parent=None):
         super().__init__(parent)
@@ -112,6 +117,8 @@ class PlotPanel(pg.GraphicsLayoutWidget):
         self.items: dict[str, ChannelCurves] = {}  # plot key → its curves
         self.columns: dict[str, list[str]] = {}  # plot key → display-frame column per channel
         self.cursors: list[pg.InfiniteLine] = []
+        self.regions: list[pg.LinearRegionItem] = []  # the selected time range, one per plot
+        self._selected_range: tuple[float, float] | None = None
         self.readouts: dict[str, ValueReadout] = {}  # plot key → its value readout
         self.values_visible = True
         self._readout_at: dict[str, float] = {}  # plot key → time.monotonic() of its last readout
@@ -175,6 +182,13 @@ class PlotPanel(pg.GraphicsLayoutWidget):
         cursor.sigPositionChanged.connect(self._on_cursor_moved)
         plot.addItem(cursor, ignoreBounds=True)
         self.cursors.append(cursor)
+        region = pg.LinearRegionItem(brush=pg.mkBrush(RANGE_COLOUR + "30"), hoverBrush=pg.mkBrush(RANGE_COLOUR + "50"),
+                                     pen=pg.mkPen(RANGE_COLOUR, width=1), hoverPen=pg.mkPen("#ffffff", width=2))
+        region.setZValue(-5)  # under the curves; its edges and body still take the mouse
+        region.setVisible(False)
+        region.sigRegionChanged.connect(self._on_region_moved)
+        plot.addItem(region, ignoreBounds=True)
+        self.regions.append(region)
         self.plots[spec.key] = plot
         self.columns[spec.key] = [channel.column for channel in spec.channels]
         self.readouts[spec.key] = ValueReadout(plot.getViewBox())
@@ -255,6 +269,7 @@ class PlotPanel(pg.GraphicsLayoutWidget):
         self.live = True
         self._replay_time = self._replay_column = None
         self.show_cursor(False)
+        self.clear_range()
         self.clear_data()
         self._set_axis_label(LIVE_AXIS_LABEL)
         for plot in self.plots.values():
@@ -376,6 +391,34 @@ class PlotPanel(pg.GraphicsLayoutWidget):
         t = self._cursor_time_s
         if t < start or t > stop:
             self.set_x_window(t - margin_fraction * width, t + (1 - margin_fraction) * width)
+
+    # --- the selected time range -----------------------------------------------------------
+    @property
+    def selected_range(self) -> tuple[float, float] | None:
+        """(start_s, stop_s) of the range shown in every plot, or None."""
+        return self._selected_range
+
+    def set_range(self, start_s: float, stop_s: float) -> None:
+        """Show the range ``start_s``–``stop_s`` in every plot (no signal: the caller knows)."""
+        self._selected_range = tuple(sorted((float(start_s), float(stop_s))))
+        self._syncing = True
+        try:
+            for region in self.regions:
+                region.setRegion(self._selected_range)
+                region.setVisible(True)
+        finally:
+            self._syncing = False
+
+    def clear_range(self) -> None:
+        self._selected_range = None
+        for region in self.regions:
+            region.setVisible(False)
+
+    def _on_region_moved(self, region: pg.LinearRegionItem) -> None:
+        if self._syncing:
+            return
+        self.set_range(*region.getRegion())
+        self.range_dragged.emit(*self._selected_range)
 
     def _on_cursor_moved(self, line: pg.InfiniteLine) -> None:
         if self._syncing:

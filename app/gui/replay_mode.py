@@ -98,6 +98,8 @@ class ReplayMode:
             self._on_compare_done(job, result)
         elif job.role == "export":
             self._on_results_exported(job, result)
+        elif job.role == "export-log":
+            self._on_range_exported(job, result)
 
     def _on_job_failed(self, job, message: str) -> None:
         self._forget_job(job)
@@ -112,9 +114,10 @@ class ReplayMode:
                 self._dropped_logs.remove(path)
             self.banner.show_message(f"Cannot replay {Path(path).name}: {message}", "error")
             self.load_failed.emit(message)
-        elif job.role == "export":
+        elif job.role in ("export", "export-log"):
+            what = "the results" if job.role == "export" else "the range"
             self.statusBar().clearMessage()
-            self.banner.show_message(f"Cannot export the results: {message}", "error")
+            self.banner.show_message(f"Cannot export {what}: {message}", "error")
         else:
             self.banner.show_message(f"Processing failed: {message}", "error")
 
@@ -140,6 +143,7 @@ class ReplayMode:
         self._hide_progress()
         self.disconnect_device()
         self.loaded = loaded
+        self.clear_range()  # a range of the previous log means nothing here
         self.mode = "replay"
         self._position_origin_enu = np.zeros(3)
         self.settings.add_recent_file(loaded.path)
@@ -172,6 +176,7 @@ class ReplayMode:
             return
         self.clock.playing = False
         self.loaded = None
+        self.clear_range()
         self.mode = "idle"
         self.transport_dock.setEnabled(False)
         self.export_csv_action.setEnabled(False)
@@ -193,6 +198,7 @@ class ReplayMode:
         self._replay_pos = pos
         self.plots.set_data(loaded.block.time_s, self._replay_columns.__getitem__)
         self._last_shown_position = None
+        self._show_range_stats()  # a reprocessed log: the same range, the new results
 
     def _show_replay_position(self, force: bool = False) -> None:
         loaded = self.loaded

@@ -68,13 +68,20 @@ class WindowLayout:
         self.scene_view.setMinimumSize(320, 240)
         self.scene_view.setFocusPolicy(QtCore.Qt.FocusPolicy.ClickFocus)
         layout.addWidget(self.banner)
-        layout.addWidget(self.scene_view, 1)
+        # Under the 3D view, the selected time range's statistics (shown while a range exists):
+        # the plots keep their height and the transport its width.
+        self.central_splitter = QtWidgets.QSplitter(QtCore.Qt.Orientation.Vertical)
+        self.central_splitter.setChildrenCollapsible(False)
+        self.central_splitter.addWidget(self.scene_view)
+        self._build_range_panel(self.central_splitter)
+        layout.addWidget(self.central_splitter, 1)
         self.setCentralWidget(container)
 
     def _build_docks(self) -> None:
         self.plots = PlotPanel()
         self.plots.set_values_visible(self.settings.show_values)
         self.plots.cursor_dragged.connect(self._on_cursor_dragged)
+        self._connect_range()
         self.plots_dock = QtWidgets.QDockWidget("Plots", self)
         self.plots_dock.setObjectName("plots-dock")
         self.plots_dock.setWidget(self.plots)
@@ -160,7 +167,8 @@ class WindowLayout:
         self.play_action = self._action("Play/pause", self.toggle_play, "Space")
         self.step_back_action = self._action("Step back", lambda: self.step(-1), "Left")
         self.step_forward_action = self._action("Step forward", lambda: self.step(1), "Right")
-        for action in (self.export_csv_action,):
+        self.range_actions = self._build_range_actions()
+        for action in (self.export_csv_action, self.export_range_action):
             action.setEnabled(False)
         self.wizard_actions = self._wizard_actions()
 
@@ -258,7 +266,7 @@ class WindowLayout:
         self.split_on_replug_action.setChecked(self.settings.new_file_after_replug)
         file_menu.addAction(self.split_on_replug_action)
         file_menu.addSeparator()
-        for action in (self.export_csv_action, self.export_3d_action, self.export_plots_action):
+        for action in (self.export_csv_action, self.export_range_action, self.export_3d_action, self.export_plots_action):
             file_menu.addAction(action)
         file_menu.addSeparator()
         file_menu.addAction(self.quit_action)
@@ -278,6 +286,9 @@ class WindowLayout:
 
         replay_menu = self.menuBar().addMenu("&Replay")
         for action in (self.play_action, self.step_back_action, self.step_forward_action):
+            replay_menu.addAction(action)
+        replay_menu.addSeparator()
+        for action in self.range_actions:
             replay_menu.addAction(action)
         device_menu = self.menuBar().addMenu("&Device")
         for action in (self.connect_action, self.zupt_action, self.reset_position_action, self.zero_gyro_action):

@@ -184,16 +184,48 @@ class ExportResultsJob(Job):
         from core.results_csv import write_results_csv
 
         self.signals.progress.emit(self, -1.0, f"writing {self.path.name}")
-        partial = self.path.with_name(f".partial-{self.path.name}")  # keeps a .gz ending: compressed too
+        return _write_whole(self, self.path, lambda partial: write_results_csv(self.results, partial))
+
+
+class ExportLogJob(Job):
+    """Write ``block`` as a CSV v1 log with ``header`` to ``path`` (a time range cut out of a
+    loaded log: it replays and calibrates like any recording); the result is the number of rows.
+    Like :class:`ExportResultsJob`, the file appears only when complete."""
+
+    def __init__(self, block: SampleBlock, header: dict, path):
+        super().__init__("export-log")
+        self.block = block
+        self.header = header
+        self.path = Path(path)
+
+    def work(self) -> int:
+        from core.logs import CsvV1Writer
+
+        def write(partial: Path) -> int:
+            with CsvV1Writer(partial, self.header) as writer:
+                writer.write(self.block)
+            return len(self.block)
+
+        self.signals.progress.emit(self, -1.0, f"writing {self.path.name}")
+        return _write_whole(self, self.path, write)
+
+
+def _write_whole(job: Job, path: Path, write):
+    """``write(partial_path)`` into a temporary file beside ``path`` that replaces ``path`` only
+    once complete and not cancelled; errors name ``path``, the file the user chose."""
+    partial = path.with_name(f".partial-{path.name}")  # keeps a .gz ending: compressed too
+    try:
+        result = write(partial)
+        job.check()
+        os.replace(partial, path)
+    except OSError as exc:
+        raise OSError(exc.errno, exc.strerror, str(path)) from exc
+    finally:
         try:
-            rows = write_results_csv(self.results, partial)
-            self.check()
-            os.replace(partial, self.path)
-        except OSError as exc:  # name the file the user chose, not the temporary one
-            raise OSError(exc.errno, exc.strerror, str(self.path)) from exc
-        finally:
             partial.unlink(missing_ok=True)
-        return rows
+        except OSError:  # e.g. the folder is a file: nothing was written, keep the first error
+            pass
+    return result
 
 
 def _total_samples_hint(reader) -> int | None:

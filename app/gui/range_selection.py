@@ -1,0 +1,190 @@
+"""A time range of a loaded log: marked at the cursor ([ and ]), taken from the plots' view, or
+dragged in any plot; a panel under the 3D view lists each channel's statistics over it (copied as
+text for a spreadsheet), and File → Export range as log… cuts it out as a CSV v1 log of its own, with the
+source's header (device, calibration), to replay, calibrate or process.
+
+A mixin of :class:`app.gui.main_window.MainWindow`.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from pyqtgraph.Qt import QtCore, QtWidgets
+
+from app.gui.range_stats import channel_statistics, range_slice, significant, stats_table_text
+from app.gui.workers import ExportLogJob
+
+RANGE_PANEL_HEIGHT_PX = 330  # about a dozen table rows
+STATS_DELAY_MS = 60  # statistics follow a dragged range at most this often (a pass over each column)
+COLUMNS = ("plot", "channel", "mean", "sd", "min", "max", "change")
+HINT = ("No range selected. In a replay press [ and ] at the cursor, or Replay → Select the visible "
+        "range; drag its edges in any plot.")
+
+
+class RangePanel(QtWidgets.QWidget):
+    """The range panel: what the range is, a table of statistics, and its actions."""
+
+    def __init__(self, parent=None):
+        super().__init__(parent)
+        self.summary = QtWidgets.QLabel(HINT)
+        self.summary.setWordWrap(True)
+        self.table = QtWidgets.QTableWidget(0, len(COLUMNS))
+        self.table.setHorizontalHeaderLabels(COLUMNS)
+        self.table.verticalHeader().setVisible(False)
+        self.table.verticalHeader().setDefaultSectionSize(self.fontMetrics().height() + 6)  # compact rows
+        self.table.setAlternatingRowColors(True)
+        self.table.setEditTriggers(QtWidgets.QAbstractItemView.EditTrigger.NoEditTriggers)
+        self.table.horizontalHeader().setSectionResizeMode(QtWidgets.QHeaderView.ResizeMode.ResizeToContents)
+        self.copy_button = QtWidgets.QPushButton("Copy")
+        self.copy_button.setToolTip("The statistics as tab-separated text, for a spreadsheet")
+        self.export_button = QtWidgets.QPushButton("Export range as log…")
+        self.clear_button = QtWidgets.QPushButton("Clear")
+        buttons = QtWidgets.QHBoxLayout()
+        for button in (self.copy_button, self.export_button, self.clear_button):
+            buttons.addWidget(button)
+        buttons.addStretch(1)
+        layout = QtWidgets.QVBoxLayout(self)
+        layout.setContentsMargins(4, 2, 4, 2)
+        layout.addWidget(self.summary)
+        layout.addWidget(self.table, 1)
+        layout.addLayout(buttons)
+        self.text = ""  # what Copy puts on the clipboard
+        self.show_empty()
+
+    def show_empty(self) -> None:
+        self.summary.setText(HINT)
+        self.table.setRowCount(0)
+        self.text = ""
+        for button in (self.copy_button, self.export_button, self.clear_button):
+            button.setEnabled(False)
+
+    def show_stats(self, rows, start_s: float, stop_s: float, samples: int) -> None:
+        self.summary.setText(f"{start_s:.3f} s → {stop_s:.3f} s · {stop_s - start_s:.3f} s · {samples:,} samples")
+        self.table.setRowCount(len(rows))
+        for r, row in enumerate(rows):
+            unit = f" ({row.unit})" if row.unit else ""
+            if row.flag:
+                numbers = [f"set {100 * row.share:.1f} %" if row.count else "–", "", "", "", ""]
+            else:
+                numbers = [significant(v) for v in (row.mean, row.sd, row.minimum, row.maximum, row.change)]
+            for c, text in enumerate([row.plot + unit, row.channel, *numbers]):
+                item = QtWidgets.QTableWidgetItem(text)
+                if c >= 2:
+                    item.setTextAlignment(QtCore.Qt.AlignmentFlag.AlignRight | QtCore.Qt.AlignmentFlag.AlignVCenter)
+                self.table.setItem(r, c, item)
+        self.text = stats_table_text(rows, start_s, stop_s, samples)
+        for button in (self.copy_button, self.export_button, self.clear_button):
+            button.setEnabled(True)
+
+
+class RangeSelection:
+    """Replay → ranges (mixin)."""
+
+    def _build_range_panel(self, splitter: QtWidgets.QSplitter) -> None:
+        """The statistics panel, added to ``splitter`` under the 3D view, hidden until a range
+        is selected; the plots' range signal is connected in :meth:`_connect_range`."""
+        self.range_panel = RangePanel()
+        splitter.addWidget(self.range_panel)
+        self.range_panel.hide()
+        self.range_panel.copy_button.clicked.connect(self.copy_range_stats)
+        self.range_panel.export_button.clicked.connect(lambda: self.export_range_log())
+        self.range_panel.clear_button.clicked.connect(self.clear_range)
+        self._range_timer = QtCore.QTimer(self, singleShot=True, interval=STATS_DELAY_MS)
+        self._range_timer.timeout.connect(self._show_range_stats)
+
+    def _connect_range(self) -> None:
+        self.plots.range_dragged.connect(lambda start, stop: self._range_timer.start())
+
+    def _build_range_actions(self) -> list:
+        self.mark_start_action = self._action("Range start at the cursor", self.mark_range_start, "[",
+                                              tip="Start the selected range at the time cursor")
+        self.mark_end_action = self._action("Range end at the cursor", self.mark_range_end, "]",
+                                            tip="End the selected range at the time cursor")
+        self.visible_range_action = self._action("Select the visible range", self.select_visible_range,
+                                                 tip="Select what the plots show")
+        self.clear_range_action = self._action("Clear range", self.clear_range, "Escape")
+        self.export_range_action = self._action("Export range as log…", lambda: self.export_range_log())
+        return [self.mark_start_action, self.mark_end_action, self.visible_range_action, self.clear_range_action]
+
+    # --- choosing ----------------------------------------------------------------------------
+    def mark_range_start(self) -> None:
+        """Start the range at the cursor; it ends where it did, or at the log's end."""
+        if self.mode != "replay":
+            return
+        now, current = self.clock.position_s, self.plots.selected_range
+        self.select_range(now, current[1] if current and current[1] > now else self.clock.stop_s)
+
+    def mark_range_end(self) -> None:
+        """End the range at the cursor; it starts where it did, or at the log's start."""
+        if self.mode != "replay":
+            return
+        now, current = self.clock.position_s, self.plots.selected_range
+        self.select_range(current[0] if current and current[0] < now else self.clock.start_s, now)
+
+    def select_visible_range(self) -> None:
+        if self.mode == "replay":
+            self.select_range(*self.plots.x_window())
+
+    def select_range(self, start_s: float, stop_s: float) -> None:
+        """Select ``start_s``–``stop_s`` (clipped to the log) and show its statistics."""
+        if self.mode != "replay":
+            return
+        start_s, stop_s = sorted((start_s, stop_s))
+        start_s = min(max(start_s, self.clock.start_s), self.clock.stop_s)
+        stop_s = min(max(stop_s, self.clock.start_s), self.clock.stop_s)
+        self.plots.set_range(start_s, stop_s)
+        if not self.range_panel.isVisible():
+            self.range_panel.show()
+            height = self.central_splitter.height()
+            self.central_splitter.setSizes([height - RANGE_PANEL_HEIGHT_PX, RANGE_PANEL_HEIGHT_PX])
+        self._show_range_stats()
+
+    def clear_range(self) -> None:
+        self._range_timer.stop()
+        self.plots.clear_range()
+        self.range_panel.show_empty()
+        self.range_panel.hide()
+        self.export_range_action.setEnabled(False)
+
+    def _range_samples(self) -> slice | None:
+        chosen = self.plots.selected_range
+        if self.loaded is None or chosen is None:
+            return None
+        return range_slice(self.loaded.block.time_s, *chosen)
+
+    def _show_range_stats(self) -> None:
+        index = self._range_samples()
+        if index is None:
+            return
+        rows = channel_statistics(self._replay_columns.__getitem__, index)
+        self.range_panel.show_stats(rows, *self.plots.selected_range, index.stop - index.start)
+        self.export_range_action.setEnabled(index.stop > index.start)
+
+    def copy_range_stats(self) -> None:
+        if self.range_panel.text:
+            QtWidgets.QApplication.clipboard().setText(self.range_panel.text)
+            self.statusBar().showMessage("Range statistics copied", 3000)
+
+    # --- cutting it out ----------------------------------------------------------------------
+    def export_range_log(self, path: str | None = None) -> Path | None:
+        """Write the range's samples as a CSV v1 log (the source's header, plus where it was cut
+        from) in the background; ``range_exported`` says when complete. Returns the path."""
+        index = self._range_samples()
+        if index is None or index.stop <= index.start:
+            return None
+        start_s, stop_s = self.plots.selected_range
+        source = self.loaded.path
+        path = path or self._save_path("Export range as log", f"{source.stem}-{start_s:.0f}s-{stop_s:.0f}s.csv",
+                                       "CSV log (*.csv);;Compressed CSV log (*.csv.gz)")
+        if not path:
+            return None
+        header = {key: value for key, value in self.loaded.header.items() if key not in ("cut_from", "cut_range_s")}
+        header.update({"cut_from": source.name, "cut_range_s": f"{start_s:.6f} to {stop_s:.6f}"})
+        self._start_job(ExportLogJob(self.loaded.block.take(index), header, path), "export-log")
+        self.statusBar().showMessage(f"Writing {Path(path).name}…")
+        return Path(path)
+
+    def _on_range_exported(self, job, rows: int) -> None:
+        self.statusBar().showMessage(f"Saved {job.path} ({rows:,} samples)", 5000)
+        self.range_exported.emit(job.path)
