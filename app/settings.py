@@ -38,6 +38,7 @@ class Settings:
     zupt: bool = True  # zero-velocity updates on
     zupt_preset: str = "hand"  # stationary-detector thresholds: "hand" (held, carried) or "foot" (mounted on a shoe)
     follow_device: bool = True  # the 3D camera follows the board
+    hidden_plots: list = field(default_factory=list)  # keys of the plots the user hid (app.gui.plot_table)
     show_values: bool = True  # each plot reads out its values at the cursor (live: the newest sample)
     data_interval_ms: float = 4.0  # requested device data interval
     last_device: str = ""  # device URL used last time

@@ -131,22 +131,44 @@ class PlotPanel(pg.GraphicsLayoutWidget):
         self._replay_column = None
         self._refresh_timer = QtCore.QTimer(self, singleShot=True, interval=0)
         self._refresh_timer.timeout.connect(self._refresh_replay)
-        normal = [spec for spec in specs if not spec.lanes]
-        lanes = [spec for spec in specs if spec.lanes]
+        self._axis_label = REPLAY_AXIS_LABEL
+        self._bottom_keys: set[str] = set()
+        for spec in specs:
+            plot = pg.PlotItem()
+            self._setup_plot(plot, spec)
+            if spec.lanes:
+                plot.setFixedHeight(LANE_PLOT_HEIGHT_PX)
+        self.ci.layout.setSpacing(2)
+        self.shown_keys: list[str] = []
+        self.show_plots([spec.key for spec in specs])
+
+    def show_plots(self, keys) -> None:
+        """Show only the plots ``keys`` (at least one; in table order), laid out again so they
+        share the room: two columns (an odd last plot takes the whole row), flag lanes full width
+        at the bottom. A hidden plot costs
+        nothing: it is out of the scene and never redrawn."""
+        wanted = set(keys)
+        shown = [spec for spec in self.specs if spec.key in wanted] or list(self.specs[:1])
+        for key in self.shown_keys:
+            self.ci.removeItem(self.plots[key])
+        normal = [spec for spec in shown if not spec.lanes]
+        lanes = [spec for spec in shown if spec.lanes]
         for index, spec in enumerate(normal):
             row, col = divmod(index, 2)
-            self._setup_plot(self.addPlot(row=row, col=col), spec)
+            alone = index == len(normal) - 1 and col == 0  # an odd last plot takes the whole row
+            self.ci.addItem(self.plots[spec.key], row=row, col=col, colspan=2 if alone else 1)
         for offset, spec in enumerate(lanes):
-            plot = self.addPlot(row=(len(normal) + 1) // 2 + offset, col=0, colspan=2)
-            self._setup_plot(plot, spec)
-            plot.setFixedHeight(LANE_PLOT_HEIGHT_PX)
-        self.ci.layout.setSpacing(2)
-        # One time axis, at the bottom: fewer axes to draw.
-        self._bottom_keys = {spec.key for spec in lanes} or {normal[-1].key}
+            self.ci.addItem(self.plots[spec.key], row=(len(normal) + 1) // 2 + offset, col=0, colspan=2)
+        self.shown_keys = [spec.key for spec in shown]
+        # One time axis, at the bottom: fewer axes to draw. Without lanes, the last row's plots.
+        last_row = normal[-2:] if len(normal) % 2 == 0 else normal[-1:]
+        self._bottom_keys = {spec.key for spec in lanes} or {spec.key for spec in last_row}
         for key, plot in self.plots.items():
-            if key not in self._bottom_keys:
-                plot.hideAxis("bottom")
-        self._set_axis_label(REPLAY_AXIS_LABEL)
+            plot.showAxis("bottom", key in self._bottom_keys)
+        self._set_axis_label(self._axis_label)
+        self._live_turn = 0
+        if not self.live and self._replay_time is not None:
+            self._refresh_timer.start()  # a plot shown again gets the log's curves
 
     def _setup_plot(self, plot: pg.PlotItem, spec: PlotSpec) -> None:
         plot.setTitle(_title_html(spec))
@@ -194,6 +216,7 @@ class PlotPanel(pg.GraphicsLayoutWidget):
         self.readouts[spec.key] = ValueReadout(plot.getViewBox())
 
     def _set_axis_label(self, text: str) -> None:
+        self._axis_label = text
         for key in self._bottom_keys:
             axis = self.plots[key].getAxis("bottom")
             # Seconds, always: no "ms"/"ks" rescaling of the ticks (pyqtgraph 0.14 freezes the
@@ -216,12 +239,14 @@ class PlotPanel(pg.GraphicsLayoutWidget):
             self._refresh_timer.start()  # once per event-loop pass, however many plots moved
 
     def set_x_window(self, start_s: float, stop_s: float) -> None:
-        first = next(iter(self.plots.values()))
-        first.setXRange(start_s, stop_s, padding=0)
+        self.plots[self.shown_keys[0]].setXRange(start_s, stop_s, padding=0)
 
     def x_window(self) -> tuple[float, float]:
-        first = next(iter(self.plots.values()))
-        return tuple(first.viewRange()[0])
+        return tuple(self.plots[self.shown_keys[0]].viewRange()[0])
+
+    def _shown_specs(self) -> list[PlotSpec]:
+        shown = set(self.shown_keys)
+        return [spec for spec in self.specs if spec.key in shown]
 
     def fit_y_ranges(self, time_s: np.ndarray, column, start_s: float, stop_s: float) -> None:
         """Fit each plot's y range to its data between start_s and stop_s (with hysteresis:
@@ -230,7 +255,7 @@ class PlotPanel(pg.GraphicsLayoutWidget):
         hi = int(np.searchsorted(time_s, stop_s, side="right"))
         if hi - lo < 1:
             return
-        for spec in self.specs:
+        for spec in self._shown_specs():
             if spec.lanes:
                 continue
             low, high = np.inf, -np.inf
@@ -288,7 +313,7 @@ class PlotPanel(pg.GraphicsLayoutWidget):
         if time_s.shape[0] < 2:
             return []
         newest = float(time_s[-1])
-        keys = list(self.plots)
+        keys = self.shown_keys
         count = len(keys) if plots_per_call is None else min(plots_per_call, len(keys))
         chosen = [keys[(self._live_turn + i) % len(keys)] for i in range(count)]
         self._live_turn = (self._live_turn + count) % len(keys)
@@ -323,7 +348,7 @@ class PlotPanel(pg.GraphicsLayoutWidget):
         lo = int(np.searchsorted(time_s, start - REPLAY_MARGIN * width, side="left"))
         hi = int(np.searchsorted(time_s, stop + REPLAY_MARGIN * width, side="right"))
         lo, hi = max(lo - 1, 0), min(hi + 1, len(time_s))
-        for spec in self.specs:
+        for spec in self._shown_specs():
             bin_s = self._bin_s(self.plots[spec.key], width)
             columns = [np.asarray(self._replay_column(name))[lo:hi] for name in self.columns[spec.key]]
             x, columns = peak_decimate(time_s[lo:hi], columns, bin_s)
@@ -349,7 +374,7 @@ class PlotPanel(pg.GraphicsLayoutWidget):
             return
         now = time.monotonic()
         specs = {spec.key: spec for spec in self.specs}
-        for key in self.plots if keys is None else keys:
+        for key in self.shown_keys if keys is None else keys:
             if every_s and now - self._readout_at.get(key, -np.inf) < every_s:
                 continue
             self._readout_at[key] = now

@@ -14,7 +14,7 @@ from pyqtgraph.Qt import QtCore, QtGui, QtWidgets
 
 from app.gui.banner import Banner
 from app.gui.buffers import RollingColumns
-from app.gui.plot_table import all_columns
+from app.gui.plot_table import PLOTS, all_columns
 from app.gui.plots import PlotPanel
 from app.gui.scene3d import Scene3D, embed_scene
 from app.gui.transport import TransportBar
@@ -79,6 +79,7 @@ class WindowLayout:
 
     def _build_docks(self) -> None:
         self.plots = PlotPanel()
+        self.plots.show_plots([spec.key for spec in PLOTS if spec.key not in self.settings.hidden_plots])
         self.plots.set_values_visible(self.settings.show_values)
         self.plots.cursor_dragged.connect(self._on_cursor_dragged)
         self._connect_range()
@@ -277,6 +278,7 @@ class WindowLayout:
         view_menu.addAction(self.values_action)
         view_menu.addSeparator()
         view_menu.addAction(self.plots_dock.toggleViewAction())
+        self._plots_menu(view_menu)
         view_menu.addAction(self.transport_dock.toggleViewAction())
         view_menu.addAction(self.main_toolbar.toggleViewAction())
         self._seconds_menu(view_menu, "Plot window", WINDOW_LENGTHS_S, self.settings.plot_window_s,
@@ -299,6 +301,32 @@ class WindowLayout:
             device_menu.addAction(action)
         help_menu = self.menuBar().addMenu("&Help")
         help_menu.addAction(self._action("About imuscope", self._about))
+
+    def _plots_menu(self, parent_menu: QtWidgets.QMenu) -> None:
+        """View → Plots: one check per plot (the others share the room), and Show all."""
+        menu = parent_menu.addMenu("Plots")
+        self.plot_actions: dict[str, QtGui.QAction] = {}
+        for spec in PLOTS:
+            action = menu.addAction(spec.title)
+            action.setCheckable(True)
+            action.setChecked(spec.key in self.plots.shown_keys)
+            action.toggled.connect(lambda checked: self.show_plots(
+                [key for key, choice in self.plot_actions.items() if choice.isChecked()]))
+            self.plot_actions[spec.key] = action
+        menu.addSeparator()
+        menu.addAction("Show all", lambda: self.show_plots(list(self.plot_actions)))
+
+    def show_plots(self, keys) -> None:
+        """Show the plots ``keys`` (the last one shown cannot be hidden), remembered."""
+        self.plots.show_plots(list(keys) or self.plots.shown_keys)
+        shown = set(self.plots.shown_keys)
+        for key, action in self.plot_actions.items():
+            action.blockSignals(True)
+            action.setChecked(key in shown)
+            action.blockSignals(False)
+        self.settings.hidden_plots = [spec.key for spec in PLOTS if spec.key not in shown]
+        if self.mode == "replay":
+            self._show_replay_position(force=True)  # the shown plots' readouts and y ranges
 
     def _build_status_bar(self) -> None:
         bar = self.statusBar()
