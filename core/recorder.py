@@ -7,21 +7,30 @@ loses at most the last second. A failing disk (full, removed, read-only) stops t
 a clear message in ``error`` — what was already written stays a valid log — while the reader and
 the live view carry on. On a device reconnect it either continues the same file (the timeline
 is already monotonic) or starts a new numbered file, as the user chose.
+
+Markers: with ``markers=True`` the log gets an extra column ``marker`` (interfaces.md allows new
+columns): empty, except on the sample recorded next after :meth:`Recorder.add_marker`, which holds
+the marker's number (1, 2, …). Readers that do not know the column keep it as an extra, as any
+other; the app shows the markers on replay.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import queue
 import threading
 import time
 from datetime import datetime, timezone
 from pathlib import Path
 
+import numpy as np
+
 from core import __version__
 from core.devices.base import DeviceEvent
 from core.samples import SampleBlock
 
 _CLOSE = object()
+MARKER_COLUMN = "marker"  # extra log column: a marker's number on the sample it marks, else empty
 
 
 def log_header(device_info_header: dict, extra: dict | None = None) -> dict:
@@ -40,7 +49,7 @@ class Recorder:
 
     def __init__(self, path, header: dict, flush_interval_s: float = 0.5, fsync_interval_s: float = 1.0,
                  new_file_on_reconnect: bool = False, fsync: bool = True, max_queued_samples: int = 250 * 60,
-                 truth: bool | None = None):
+                 truth: bool | None = None, markers: bool = False):
         from core.logs import CsvV1Writer  # the log format lives with the readers
 
         self._writer_class = CsvV1Writer
@@ -64,7 +73,11 @@ class Recorder:
         # Declaring the columns up front (truth known) makes even a recording killed before its
         # first sample a valid, empty log; None defers them to the first block.
         self.truth = truth
-        self._writer = CsvV1Writer(self.path, self.header, truth=truth)
+        self.markers = markers
+        self.markers_added = 0
+        self._pending_markers: list[int] = []
+        self._marker_lock = threading.Lock()
+        self._writer = self._new_writer(self.path)
         self._queue: queue.SimpleQueue = queue.SimpleQueue()
         self._idle = threading.Event()
         self._idle.set()
@@ -86,9 +99,30 @@ class Recorder:
         writer = self._writer
         return self._bytes_closed_files + (writer.bytes_written if writer is not None else 0)
 
+    # --- markers ---------------------------------------------------------------------------
+    def add_marker(self) -> int:
+        """Mark the next sample recorded (any thread); returns the marker's number, 1, 2, …"""
+        if not self.markers:
+            raise ValueError("this recording was started without a marker column")
+        with self._marker_lock:
+            self.markers_added += 1
+            self._pending_markers.append(self.markers_added)
+            return self.markers_added
+
+    def _with_markers(self, block: SampleBlock) -> SampleBlock:
+        """``block`` with the marker column: the pending markers on its first samples."""
+        existing = block.extra.get(MARKER_COLUMN)  # a replayed log with markers of its own keeps them
+        column = np.full(len(block), np.nan) if existing is None else np.array(existing, dtype=float)
+        with self._marker_lock:
+            marked, self._pending_markers = self._pending_markers[:len(block)], self._pending_markers[len(block):]
+        column[:len(marked)] = marked
+        return dataclasses.replace(block, extra={**block.extra, MARKER_COLUMN: column})
+
     # --- listener (reader thread) ----------------------------------------------------------
     def on_block(self, block: SampleBlock) -> None:
         if self.recording and len(block):
+            if self.markers:
+                block = self._with_markers(block)
             with self._queue_room:
                 self._queue_room.wait_for(
                     lambda: self._queued_samples < self.max_queued_samples or not self.recording, timeout=10.0)
@@ -195,7 +229,13 @@ class Recorder:
         suffix = "".join(self.path.suffixes)
         next_path = self.path.with_name(f"{stem}-{len(self.paths) + 1}{suffix}")
         self.paths.append(next_path)
-        self._writer = self._writer_class(next_path, self.header, truth=self.truth)
+        self._writer = self._new_writer(next_path)
+
+    def _new_writer(self, path):
+        # Columns declared up front (truth known) include the marker column; deferred ones come
+        # from the first block, which carries it (see on_block).
+        extra = [MARKER_COLUMN] if self.markers and self.truth is not None else None
+        return self._writer_class(path, self.header, truth=self.truth, extra_columns=extra)
 
     def _fail(self, exc: OSError) -> None:
         reason = exc.strerror or str(exc)

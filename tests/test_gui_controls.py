@@ -356,3 +356,19 @@ def test_a_calibration_from_a_loaded_log_goes_into_the_profile_of_the_device_tha
     wizard.close()
     assert load_profile("301999")["gyro_offsets_dps"] == pytest.approx(wizard.result.offsets_dps)
     assert load_profile("simulator")["gyro_offsets_dps"] is None  # not some default name
+
+
+def test_help_lists_every_keyboard_shortcut_the_window_has(make_window):
+    window = make_window(start_live=False)
+    dialog = window.show_shortcuts()
+    table = dialog.findChild(QtWidgets.QTableWidget)
+    listed = {(table.item(r, 0).text(), table.item(r, 1).text()) for r in range(table.rowCount())}
+    for key, does in (("Space", "Play/pause"), ("M", "Add marker"), ("[", "Range start at the cursor"),
+                      ("]", "Range end at the cursor"), ("N", "Next marker"), ("Shift+N", "Previous marker"),
+                      ("Ctrl+O", "Open"), ("Esc", "Clear range"), ("F1", "Keyboard shortcuts")):
+        assert (key, does) in listed, (key, does)
+    # and nothing it lists is made up: each row is an action of the window with that key
+    actions = {(a.shortcut().toString(QtGui.QKeySequence.SequenceFormat.NativeText), a.text().rstrip("…"))
+               for a in window.actions()}
+    assert listed <= actions
+    dialog.close()

@@ -227,10 +227,15 @@ class LiveSource:
         path.parent.mkdir(parents=True, exist_ok=True)
         extra = {"profile": self.attach.profile_header, **(extra_header or {})}
         recorder = Recorder(path, log_header(self.device.info.header(), extra),
-                            new_file_on_reconnect=new_file_on_reconnect)
+                            new_file_on_reconnect=new_file_on_reconnect, markers=True)
         self._recording = LockedRecorder(recorder)
         self.reader.add_listener(self._recording)
         return path
+
+    def add_marker(self) -> int | None:
+        """Mark the next sample recorded; its number, or None when not recording."""
+        recorder = self.recorder
+        return None if recorder is None or not recorder.recording else recorder.add_marker()
 
     def stop_recording(self):
         """Stop and close the recording; returns the Recorder (for its path and error)."""

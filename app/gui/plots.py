@@ -30,6 +30,8 @@ LANE_HEIGHT = 1.0
 LANE_FILL = 0.7  # a set flag fills this share of its lane
 LANE_PLOT_HEIGHT_PX = 170  # tall enough for all five lane labels
 REPLAY_MARGIN = 0.25  # replay decimates this share of the view width beyond each edge (panning)
+MARKER_COLOUR = "#f4a261"  # markers set while recording
+MAX_MARKERS_SHOWN = 200  # more lines than this would cost more to draw than they tell
 RANGE_COLOUR = "#8ecae6"  # the selected time range (the cursor is amber)
 LIVE_AXIS_LABEL = "time relative to the newest sample"
 REPLAY_AXIS_LABEL = "time"
@@ -119,6 +121,7 @@ class PlotPanel(pg.GraphicsLayoutWidget):
         self.cursors: list[pg.InfiniteLine] = []
         self.regions: list[pg.LinearRegionItem] = []  # the selected time range, one per plot
         self._selected_range: tuple[float, float] | None = None
+        self._marker_lines: list[tuple[pg.PlotItem, pg.InfiniteLine]] = []
         self.readouts: dict[str, ValueReadout] = {}  # plot key → its value readout
         self.values_visible = True
         self._readout_at: dict[str, float] = {}  # plot key → time.monotonic() of its last readout
@@ -295,6 +298,7 @@ class PlotPanel(pg.GraphicsLayoutWidget):
         self._replay_time = self._replay_column = None
         self.show_cursor(False)
         self.clear_range()
+        self.set_markers([], [])
         self.clear_data()
         self._set_axis_label(LIVE_AXIS_LABEL)
         for plot in self.plots.values():
@@ -416,6 +420,21 @@ class PlotPanel(pg.GraphicsLayoutWidget):
         t = self._cursor_time_s
         if t < start or t > stop:
             self.set_x_window(t - margin_fraction * width, t + (1 - margin_fraction) * width)
+
+    # --- markers -----------------------------------------------------------------------------
+    def set_markers(self, times_s, labels) -> None:
+        """Dashed lines at ``times_s`` with their ``labels`` in every plot (replay); none: removed.
+        At most MAX_MARKERS_SHOWN."""
+        for plot, line in self._marker_lines:
+            plot.removeItem(line)
+        self._marker_lines = []
+        pen = pg.mkPen(MARKER_COLOUR, width=1, style=QtCore.Qt.PenStyle.DashLine)
+        for key, plot in self.plots.items():
+            for time_s, label in list(zip(times_s, labels))[:MAX_MARKERS_SHOWN]:
+                line = pg.InfiniteLine(pos=float(time_s), angle=90, movable=False, pen=pen, label=str(label),
+                                       labelOpts={"position": 0.92, "color": MARKER_COLOUR, "anchors": [(0, 0.5), (0, 0.5)]})
+                plot.addItem(line, ignoreBounds=True)
+                self._marker_lines.append((plot, line))
 
     # --- the selected time range -----------------------------------------------------------
     @property

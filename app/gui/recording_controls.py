@@ -91,8 +91,19 @@ class RecordingControls:
         self._update_record_label()
         return recorder
 
+    def add_marker(self) -> int | None:
+        """File → Add marker (M): mark the moment in the recording; its number, or None."""
+        number = self.live.add_marker() if self.live is not None else None
+        if number is None:
+            self.statusBar().showMessage("Markers go into a recording: press Record first", 4000)
+        else:
+            self.statusBar().showMessage(f"Marker {number} set", 3000)
+            self._update_record_label()
+        return number
+
     def _update_record_label(self) -> None:
         recorder = self.live.recorder if self.live is not None else None
+        self.marker_action.setEnabled(recorder is not None and recorder.error is None)
         if recorder is None:
             self.record_label.setText("")
             self.recording_label.setText("not recording")
@@ -100,6 +111,7 @@ class RecordingControls:
         elapsed = int(recorder.elapsed_s)
         size = recorder.bytes_written
         size_text = f"{size / 1e6:.1f} MB" if size >= 1e6 else f"{size / 1e3:.0f} kB"
-        text = f"● {recorder.path.name}  {elapsed // 60:02d}:{elapsed % 60:02d}  {size_text}"
+        markers = f"  {recorder.markers_added} marker{'s' * (recorder.markers_added != 1)}" if recorder.markers_added else ""
+        text = f"● {recorder.path.name}  {elapsed // 60:02d}:{elapsed % 60:02d}  {size_text}{markers}"
         self.record_label.setText(f"<span style='color:#e8514a'>{text}</span>")
         self.recording_label.setText("recording" if recorder.error is None else "recording stopped (error)")

@@ -17,6 +17,7 @@ from pyqtgraph.Qt import QtWidgets
 
 from app.gui.display_frame import display_columns
 from app.gui.workers import LoadedLog, LoadLogJob, ProcessJob
+from core.recorder import MARKER_COLUMN
 
 Y_FIT_INTERVAL_S = 0.5  # how often the plots' y ranges follow the data (a range change redraws axes)
 READOUT_INTERVAL_S = 0.2  # how often the plots' value readouts change while data moves (rich text re-layout)
@@ -164,6 +165,7 @@ class ReplayMode:
         self.scene.set_compare_trail(None)
         self.compare_choice.setCurrentIndex(0)
         self._show_full_log()
+        self._show_markers()
         self.plots.show_cursor(True)
         self.plots.set_x_window(self.clock.start_s, min(self.clock.stop_s, self.clock.start_s + self.settings.plot_window_s))
         self._show_replay_position(force=True)
@@ -228,6 +230,30 @@ class ReplayMode:
         self.plots.show_values(lambda name: float(columns[name][index]),
                                every_s=READOUT_INTERVAL_S if self.clock.playing and not force else 0.0)
         self.transport.show_position(position, self.clock.playing)
+
+    def _show_markers(self) -> None:
+        """The markers set while the log was recorded (its ``marker`` column), in the plots."""
+        block = self.loaded.block
+        marks = block.extra.get(MARKER_COLUMN)
+        if marks is None:
+            self._marker_times = np.zeros(0)
+            self.plots.set_markers([], [])
+            return
+        at = np.flatnonzero(np.isfinite(np.asarray(marks, dtype=float)))
+        self._marker_times = np.asarray(block.time_s[at], dtype=float)
+        self.plots.set_markers(self._marker_times, [f"{marks[i]:g}" for i in at])
+
+    def jump_to_marker(self, direction: int) -> None:
+        """Seek to the next (+1) or previous (−1) marker of the loaded log."""
+        if self.mode != "replay":
+            return
+        times = getattr(self, "_marker_times", np.zeros(0))
+        now = self.clock.position_s
+        ahead = times[times > now + 1e-6] if direction > 0 else times[times < now - 1e-6]
+        if not len(ahead):
+            self.statusBar().showMessage("No further marker" if len(times) else "This log has no markers", 3000)
+            return
+        self.seek(float(ahead[0] if direction > 0 else ahead[-1]))
 
     def toggle_play(self) -> None:
         if self.mode != "replay":

@@ -152,6 +152,11 @@ class WindowLayout:
                                                   tip="Put the board back at the origin")
         self.zero_gyro_action = self._action("Zero gyro", self.zero_gyro,
                                              tip="Measure and remove the gyro offsets (keep the board still)")
+        self.marker_action = self._action("Add marker", self.add_marker, "M",
+                                          tip="Mark this moment in the recording (replay: N and Shift+N jump between markers)")
+        self.marker_action.setEnabled(False)
+        self.next_marker_action = self._action("Next marker", lambda: self.jump_to_marker(+1), "N")
+        self.previous_marker_action = self._action("Previous marker", lambda: self.jump_to_marker(-1), "Shift+N")
         self.open_action = self._action("Open…", self.open_dialog, "Ctrl+O", icon=sp.SP_DialogOpenButton)
         self.open_folder_action = self._action("Open folder…", self.open_folder_dialog, "Ctrl+Shift+O",
                                                tip="List every log in a folder (subfolders too) and show the first")
@@ -258,6 +263,7 @@ class WindowLayout:
         self._fill_recent_menu()
         file_menu.addSeparator()
         file_menu.addAction(self.record_action)
+        file_menu.addAction(self.marker_action)
         choose_folder = self._action("Recording folder…", self.choose_record_folder)
         file_menu.addAction(choose_folder)
         self.split_on_replug_action = self._action(
@@ -289,6 +295,8 @@ class WindowLayout:
         replay_menu = self.menuBar().addMenu("&Replay")
         for action in (self.play_action, self.step_back_action, self.step_forward_action):
             replay_menu.addAction(action)
+        replay_menu.addAction(self.next_marker_action)
+        replay_menu.addAction(self.previous_marker_action)
         replay_menu.addSeparator()
         for action in self.range_actions:
             replay_menu.addAction(action)
@@ -300,7 +308,41 @@ class WindowLayout:
         for action in self.wizard_actions:
             device_menu.addAction(action)
         help_menu = self.menuBar().addMenu("&Help")
+        help_menu.addAction(self._action("Keyboard shortcuts", self.show_shortcuts, "F1"))
         help_menu.addAction(self._action("About imuscope", self._about))
+
+    def shortcut_rows(self) -> list[tuple[str, str]]:
+        """(key, what it does) for every action with a shortcut, read from the actions themselves
+        so the list cannot fall behind them."""
+        rows = []
+        for action in self.actions():
+            key = action.shortcut().toString(QtGui.QKeySequence.SequenceFormat.NativeText)
+            if key:
+                rows.append((key, action.text().replace("&", "").rstrip("…")))
+        return rows
+
+    def show_shortcuts(self) -> QtWidgets.QDialog:
+        dialog = QtWidgets.QDialog(self)
+        dialog.setWindowTitle("Keyboard shortcuts")
+        table = QtWidgets.QTableWidget(0, 2, dialog)
+        table.setHorizontalHeaderLabels(["key", "does"])
+        table.verticalHeader().setVisible(False)
+        table.setEditTriggers(QtWidgets.QAbstractItemView.EditTrigger.NoEditTriggers)
+        for key, text in self.shortcut_rows():
+            row = table.rowCount()
+            table.insertRow(row)
+            table.setItem(row, 0, QtWidgets.QTableWidgetItem(key))
+            table.setItem(row, 1, QtWidgets.QTableWidgetItem(text))
+        table.resizeColumnsToContents()
+        table.horizontalHeader().setStretchLastSection(True)
+        buttons = QtWidgets.QDialogButtonBox(QtWidgets.QDialogButtonBox.StandardButton.Close, parent=dialog)
+        buttons.rejected.connect(dialog.close)
+        layout = QtWidgets.QVBoxLayout(dialog)
+        layout.addWidget(table)
+        layout.addWidget(buttons)
+        dialog.resize(420, 520)
+        dialog.show()
+        return dialog
 
     def _plots_menu(self, parent_menu: QtWidgets.QMenu) -> None:
         """View → Plots: one check per plot (the others share the room), and Show all."""

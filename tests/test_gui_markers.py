@@ -1,0 +1,53 @@
+"""Markers from the window: M while recording, shown on replay, N / Shift+N jump between them."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+pytestmark = pytest.mark.gui
+
+pytest.importorskip("pyqtgraph.opengl")
+
+
+def test_markers_set_while_recording_show_on_replay_and_n_jumps_between_them(make_window, qtbot, tmp_path):
+    from core.recorder import MARKER_COLUMN
+
+    window = make_window(device_url="sim://?scenario=walk&realtime=1&seed=4")
+    assert not window.marker_action.isEnabled()
+    assert window.add_marker() is None and "press Record first" in window.statusBar().currentMessage()
+    path = window.record_to(tmp_path / "marked.csv")
+    assert window.marker_action.isEnabled()
+    qtbot.waitUntil(lambda: window.live.recorder.samples_written > 100, timeout=20000)
+    window.marker_action.trigger()  # M
+    qtbot.wait(700)
+    window.marker_action.trigger()
+    assert "Marker 2 set" in window.statusBar().currentMessage()
+    assert "2 markers" in window.record_label.text()
+    qtbot.wait(300)
+    window.stop_recording()
+    assert not window.marker_action.isEnabled()
+
+    with qtbot.waitSignal(window.log_loaded, timeout=60000):
+        window.open_files([path])
+    block = window.loaded.block
+    marks = block.extra[MARKER_COLUMN]
+    at = np.flatnonzero(np.isfinite(marks))
+    np.testing.assert_array_equal(marks[at], [1, 2])
+    times = block.time_s[at]
+    assert 0.6 < times[1] - times[0] < 1.5  # the presses were 0.7 s apart (+ a frame or two)
+    lines = [line for _, line in window.plots._marker_lines]
+    assert len(lines) == 2 * len(window.plots.plots)
+    assert sorted({round(line.value(), 6) for line in lines}) == pytest.approx(times)
+
+    window.seek(window.clock.start_s)
+    window.next_marker_action.trigger()  # N
+    assert window.clock.position_s == pytest.approx(times[0], abs=0.005)
+    window.next_marker_action.trigger()
+    assert window.clock.position_s == pytest.approx(times[1], abs=0.005)
+    window.next_marker_action.trigger()
+    assert window.clock.position_s == pytest.approx(times[1], abs=0.005)
+    assert "No further marker" in window.statusBar().currentMessage()
+    window.previous_marker_action.trigger()  # Shift+N
+    assert window.clock.position_s == pytest.approx(times[0], abs=0.005)
+    assert window.plots.cursor_time_s == pytest.approx(times[0], abs=0.005)
