@@ -431,8 +431,9 @@ class PlotPanel(pg.GraphicsLayoutWidget):
         pen = pg.mkPen(MARKER_COLOUR, width=1, style=QtCore.Qt.PenStyle.DashLine)
         for key, plot in self.plots.items():
             for time_s, label in list(zip(times_s, labels))[:MAX_MARKERS_SHOWN]:
+                # the number near the bottom: the value readout holds the top-left corner
                 line = pg.InfiniteLine(pos=float(time_s), angle=90, movable=False, pen=pen, label=str(label),
-                                       labelOpts={"position": 0.92, "color": MARKER_COLOUR, "anchors": [(0, 0.5), (0, 0.5)]})
+                                       labelOpts={"position": 0.1, "color": MARKER_COLOUR, "anchors": [(0, 0.5), (0, 0.5)]})
                 plot.addItem(line, ignoreBounds=True)
                 self._marker_lines.append((plot, line))
 
