@@ -73,7 +73,7 @@ def main(argv=None) -> int:
     pump(args.warmup)
 
     def measure(seconds: float) -> dict:
-        frames0, delays0 = window.stats.frames, len(window.stats.delays_s)
+        frames0 = window.stats.frames
         window.stats.delays_s.clear()
         cpu0, wall0 = process.cpu_times(), time.monotonic()
         samples0 = window.live.ring.total_samples if window.live else 0

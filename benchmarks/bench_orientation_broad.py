@@ -32,6 +32,7 @@ sys.path.insert(0, str(ROOT))
 
 from core.frames import quat_from_axis_angle, quat_multiply  # noqa: E402
 from core.samples import SampleBlock  # noqa: E402
+from core.truth import attitude_errors_deg, rmse  # noqa: E402
 
 
 def shared_data() -> Path:
@@ -60,15 +61,8 @@ def load_trial(path: Path) -> dict:
 
 def score(q_est: np.ndarray, q_ref: np.ndarray, movement: np.ndarray) -> dict:
     """BROAD's errors (degrees): RMSE of total, heading and inclination over movement == 1."""
-    e = quat_multiply(q_est, q_ref * np.array([1.0, -1.0, -1.0, -1.0]))
-    ok = movement & np.all(np.isfinite(q_ref), axis=1) & np.all(np.isfinite(q_est), axis=1)
-    e = e[ok]
-    ew, ez = e[:, 0], e[:, 3]
-    total = 2 * np.arccos(np.clip(np.abs(ew), 0, 1))
-    heading = 2 * np.arctan(np.abs(ez / ew))
-    inclination = 2 * np.arccos(np.clip(np.sqrt(ew * ew + ez * ez), 0, 1))
-    rmse = lambda x: float(np.rad2deg(np.sqrt(np.mean(x * x))))
-    return {"total": rmse(total), "heading": rmse(heading), "inclination": rmse(inclination)}
+    errors = attitude_errors_deg(q_est, q_ref)  # NaN where the reference is hidden
+    return {name: rmse(values, movement) for name, values in errors.items()}
 
 
 def rest_gyro_calibration(trial: dict, seconds: float = 2.0) -> dict:

@@ -112,7 +112,6 @@ def test_gate_has_hysteresis():
 
 
 def test_dip_angle_constant_for_a_correct_calibration():
-    rng = np.random.default_rng(5)
     field_enu = np.array([0.0, 0.20, -0.45])
     rotations = Rotation.random(300, random_state=7)
     acc = rotations.inv().apply([0, 0, 1.0])  # gravity reading (+1 g up) in the sensor frame

@@ -54,7 +54,8 @@ def test_hiding_plots_gives_the_rest_the_room_and_is_remembered(make_window, qtb
     assert [key for key, action in again.plot_actions.items() if action.isChecked()] == ["gyro", "pos"]
     menu_show_all = [a for a in again.findChildren(type(again.plot_actions["gyro"])) if a.text() == "Show all"]
     menu_show_all[0].trigger()
-    assert again.plots.shown_keys == ALL and again.settings.hidden_plots == []
+    assert again.plots.wanted_keys == ALL and again.settings.hidden_plots == []
+    assert again.plots.shown_keys == [key for key in ALL if key != "truth"]  # no log with a truth yet
 
 
 def test_live_a_hidden_plot_is_never_redrawn(make_window, qtbot):

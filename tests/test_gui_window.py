@@ -20,7 +20,7 @@ pytestmark = pytest.mark.gui
 pytest.importorskip("pyqtgraph.opengl")
 from pyqtgraph.Qt import QtCore, QtGui  # noqa: E402
 
-from app.gui.main_window import FIRST_RUN_HINT, MainWindow  # noqa: E402
+from app.gui.main_window import FIRST_RUN_HINT  # noqa: E402
 from app.gui.scene3d import AXIS_LENGTH_M, BOARD_SIZE_M  # noqa: E402
 from app.settings import load_settings  # noqa: E402
 from core.frames import ENU_TO_GL, quat_from_axis_angle  # noqa: E402
@@ -383,7 +383,8 @@ def test_live_plots_label_every_flag_lane_and_count_time_in_seconds(qtbot, qt_wa
     time_s = 100.0 + np.arange(2800) * 0.004
     buffer.append({"time_s": time_s, "acc_g_x": np.sin(time_s), "flag_mag_dropout": (time_s % 1.0) < 0.03})
     panel.begin_live(10.0)
-    assert set(panel.update_live(buffer)) == set(panel.plots)
+    assert set(panel.update_live(buffer)) == set(panel.shown_keys)  # all but the truth plot: live has no truth
+    assert set(panel.shown_keys) == {spec.key for spec in PLOTS if not spec.needs_truth}
 
     flags = next(spec for spec in PLOTS if spec.lanes)
     assert sorted(_axis_texts(panel.plots["flags"].getAxis("left"))) == sorted(ch.label for ch in flags.channels)
@@ -393,10 +394,10 @@ def test_live_plots_label_every_flag_lane_and_count_time_in_seconds(qtbot, qt_wa
     item = panel.items["acc"]
     assert item.x[-1] == pytest.approx(0.0, abs=0.05) and item.x[0] >= -11.5
     # Round robin: three plots per call, every plot within a full turn.
-    seen, turn = set(), -(-len(panel.plots) // 3)
+    seen, turn = set(), -(-len(panel.shown_keys) // 3)
     for _ in range(turn):
         seen |= set(panel.update_live(buffer, 3))
-    assert seen == set(panel.plots)
+    assert seen == set(panel.shown_keys)
 
 
 def test_a_silence_breaks_the_flag_lanes_instead_of_dipping_them(qtbot, qt_warnings):

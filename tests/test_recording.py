@@ -12,7 +12,7 @@ import pytest
 
 from core.devices import open_device
 from core.logs import open_log
-from core.reader import ReaderThread, run_for
+from core.reader import run_for
 from core.recorder import Recorder, log_header
 from core.ringbuffer import SampleRing
 from core.simulator import simulate

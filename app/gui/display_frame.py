@@ -11,6 +11,7 @@ import numpy as np
 from core.frames import quat_to_euler_deg
 from core.results import Results
 from core.samples import SampleBlock
+from core.truth import aligned_reference_position, attitude_errors_deg
 from core.zupt import ZuptParams
 
 DETECTOR_CLIP = 3.0
@@ -43,6 +44,26 @@ def detector_columns(block: SampleBlock, params: ZuptParams) -> dict[str, np.nda
     gyro_ratio = np.linalg.norm(gyro, axis=1) / params.gyro_threshold_dps
     return {"zupt_acc_ratio": np.fmin(acc_ratio, DETECTOR_CLIP), "zupt_gyro_ratio": np.fmin(gyro_ratio, DETECTOR_CLIP),
             "zupt_threshold": np.ones(len(block))}
+
+
+TRUTH_COLUMNS = ("err_total_deg", "err_heading_deg", "err_inclination_deg", "true_pos_m_x", "true_pos_m_y", "true_pos_m_z")
+
+
+def truth_columns(block: SampleBlock, results: Results | None) -> dict[str, np.ndarray]:
+    """Against the log's ground truth (simulator, BROAD): the attitude errors in degrees (BROAD's
+    total, heading, inclination; :mod:`core.truth`) and the reference position, moved to start
+    where the estimate starts. NaN without a truth (live, most logs) or where it is unknown."""
+    n = len(block)
+    columns = {name: np.full(n, np.nan) for name in TRUTH_COLUMNS}
+    if results is None or not block.has_truth:
+        return columns
+    for name, values in attitude_errors_deg(results.quat, block.true_quat).items():
+        columns[f"err_{name}_deg"] = values
+    if block.true_pos_m is not None:
+        reference = aligned_reference_position(block.true_pos_m, results.pos_m)
+        for i, axis in enumerate("xyz"):
+            columns[f"true_pos_m_{axis}"] = reference[:, i]
+    return columns
 
 
 def display_columns(block: SampleBlock, results: Results | None,
@@ -90,6 +111,7 @@ def display_columns(block: SampleBlock, results: Results | None,
         for prefix in ("lin_acc_mps2", "vel_mps", "pos_m", "gyro_bias_dps"):
             put_xyz(prefix, np.full((n, 3), np.nan))
     columns.update(detector_columns(block, zupt_params or ZuptParams()))
+    columns.update(truth_columns(block, results if results is not None and len(results) == n else None))
 
     columns["flag_mag_dropout"] = (~block.mag_valid).astype(float)
     # Saturated: a reading present (finite) but marked invalid by the driver.

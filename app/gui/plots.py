@@ -142,16 +142,28 @@ class PlotPanel(pg.GraphicsLayoutWidget):
             if spec.lanes:
                 plot.setFixedHeight(LANE_PLOT_HEIGHT_PX)
         self.ci.layout.setSpacing(2)
-        self.shown_keys: list[str] = []
+        self.shown_keys: list[str] = []  # on screen now
+        self.wanted_keys: list[str] = []  # the user's choice (a truth plot waits for a log with truth)
+        self.truth_available = False
         self.show_plots([spec.key for spec in specs])
 
     def show_plots(self, keys) -> None:
         """Show only the plots ``keys`` (at least one; in table order), laid out again so they
         share the room: two columns (an odd last plot takes the whole row), flag lanes full width
-        at the bottom. A hidden plot costs
-        nothing: it is out of the scene and never redrawn."""
-        wanted = set(keys)
-        shown = [spec for spec in self.specs if spec.key in wanted] or list(self.specs[:1])
+        at the bottom. A hidden plot costs nothing: it is out of the scene and never redrawn.
+        Plots that need a ground truth appear only while :attr:`truth_available`."""
+        self.wanted_keys = [spec.key for spec in self.specs if spec.key in set(keys)]
+        self._lay_out()
+
+    def set_truth_available(self, available: bool) -> None:
+        if bool(available) != self.truth_available:
+            self.truth_available = bool(available)
+            self._lay_out()
+
+    def _lay_out(self) -> None:
+        wanted = set(self.wanted_keys)
+        possible = [spec for spec in self.specs if self.truth_available or not spec.needs_truth]
+        shown = [spec for spec in possible if spec.key in wanted] or possible[:1]
         for key in self.shown_keys:
             self.ci.removeItem(self.plots[key])
         normal = [spec for spec in shown if not spec.lanes]
@@ -247,7 +259,7 @@ class PlotPanel(pg.GraphicsLayoutWidget):
     def x_window(self) -> tuple[float, float]:
         return tuple(self.plots[self.shown_keys[0]].viewRange()[0])
 
-    def _shown_specs(self) -> list[PlotSpec]:
+    def shown_specs(self) -> list[PlotSpec]:
         shown = set(self.shown_keys)
         return [spec for spec in self.specs if spec.key in shown]
 
@@ -258,7 +270,7 @@ class PlotPanel(pg.GraphicsLayoutWidget):
         hi = int(np.searchsorted(time_s, stop_s, side="right"))
         if hi - lo < 1:
             return
-        for spec in self._shown_specs():
+        for spec in self.shown_specs():
             if spec.lanes:
                 continue
             low, high = np.inf, -np.inf
@@ -299,6 +311,7 @@ class PlotPanel(pg.GraphicsLayoutWidget):
         self.show_cursor(False)
         self.clear_range()
         self.set_markers([], [])
+        self.set_truth_available(False)  # the live stream carries no truth
         self.clear_data()
         self._set_axis_label(LIVE_AXIS_LABEL)
         for plot in self.plots.values():
@@ -352,7 +365,7 @@ class PlotPanel(pg.GraphicsLayoutWidget):
         lo = int(np.searchsorted(time_s, start - REPLAY_MARGIN * width, side="left"))
         hi = int(np.searchsorted(time_s, stop + REPLAY_MARGIN * width, side="right"))
         lo, hi = max(lo - 1, 0), min(hi + 1, len(time_s))
-        for spec in self._shown_specs():
+        for spec in self.shown_specs():
             bin_s = self._bin_s(self.plots[spec.key], width)
             columns = [np.asarray(self._replay_column(name))[lo:hi] for name in self.columns[spec.key]]
             x, columns = peak_decimate(time_s[lo:hi], columns, bin_s)

@@ -157,7 +157,7 @@ class RangeSelection:
         index = self._range_samples()
         if index is None:
             return
-        rows = channel_statistics(self._replay_columns.__getitem__, index)
+        rows = channel_statistics(self._replay_columns.__getitem__, index, tuple(self.plots.shown_specs()))
         self.range_panel.show_stats(rows, *self.plots.selected_range, index.stop - index.start)
         self.export_range_action.setEnabled(index.stop > index.start)
 

@@ -19,6 +19,7 @@ from app.gui.display_frame import display_columns
 from app.gui.workers import LoadedLog, LoadLogJob, ProcessJob
 from core.recorder import MARKER_COLUMN
 
+REFERENCE_TRAIL = "@reference"  # the compare box's entry for the log's reference trajectory (no engine name)
 Y_FIT_INTERVAL_S = 0.5  # how often the plots' y ranges follow the data (a range change redraws axes)
 READOUT_INTERVAL_S = 0.2  # how often the plots' value readouts change while data moves (rich text re-layout)
 
@@ -164,6 +165,8 @@ class ReplayMode:
         self.export_csv_action.setEnabled(True)
         self.scene.set_compare_trail(None)
         self.compare_choice.setCurrentIndex(0)
+        self._offer_reference_trail(loaded.block.true_pos_m is not None
+                                    and bool(np.isfinite(loaded.block.true_pos_m).all(axis=1).any()))
         self._show_full_log()
         self._show_markers()
         self.plots.show_cursor(True)
@@ -197,8 +200,11 @@ class ReplayMode:
         pos = np.asarray(loaded.results.pos_m, dtype=float) - self._position_origin_enu
         for i, axis in enumerate("xyz"):
             self._replay_columns[f"pos_m_{axis}"] = pos[:, i]
+            self._replay_columns[f"true_pos_m_{axis}"] = self._replay_columns[f"true_pos_m_{axis}"] - self._position_origin_enu[i]
         self._replay_pos = pos
+        self.plots.set_truth_available(loaded.block.has_truth)
         self.plots.set_data(loaded.block.time_s, self._replay_columns.__getitem__)
+        self._refresh_compare_trail()
         self._last_shown_position = None
         self._show_range_stats()  # a reprocessed log: the same range, the new results
 
@@ -318,14 +324,31 @@ class ReplayMode:
         self._show_replay_position(force=True)
         self._update_status()
 
+    def _offer_reference_trail(self, available: bool) -> None:
+        """List "compare: reference" while the loaded log has a reference position."""
+        index = self.compare_choice.findData(REFERENCE_TRAIL)
+        if available and index < 0:
+            self.compare_choice.insertItem(1, "compare: reference (truth)", REFERENCE_TRAIL)
+        elif not available and index >= 0:
+            self.compare_choice.removeItem(index)
+
+    def _refresh_compare_trail(self) -> bool:
+        """Show the chosen second trajectory if it is at hand (the reference, or an engine's
+        results computed before), from the current origin; False when it must be computed."""
+        choice = self.compare_choice.currentData()
+        if not choice or self.loaded is None:
+            self.scene.set_compare_trail(None)
+            return True
+        if choice == REFERENCE_TRAIL:
+            self.scene.set_compare_trail(np.column_stack([self._replay_columns[f"true_pos_m_{a}"] for a in "xyz"]))
+            return True
+        cached = self.loaded.compare_results.get(choice)
+        self.scene.set_compare_trail(None if cached is None else np.asarray(cached.pos_m) - self._position_origin_enu)
+        return cached is not None
+
     def _on_compare_engine(self, index: int) -> None:
         engine = self.compare_choice.itemData(index)
-        if not engine or self.loaded is None:
-            self.scene.set_compare_trail(None)
-            return
-        cached = self.loaded.compare_results.get(engine)
-        if cached is not None:
-            self.scene.set_compare_trail(np.asarray(cached.pos_m) - self._position_origin_enu)
+        if self._refresh_compare_trail():
             return
         self._start_job(ProcessJob(self.loaded.block, engine, self.settings.zupt, self.loaded.profile,
                                    self.settings.zupt_preset), "compare",

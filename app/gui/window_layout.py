@@ -351,7 +351,7 @@ class WindowLayout:
         for spec in PLOTS:
             action = menu.addAction(spec.title)
             action.setCheckable(True)
-            action.setChecked(spec.key in self.plots.shown_keys)
+            action.setChecked(spec.key in self.plots.wanted_keys)
             action.toggled.connect(lambda checked: self.show_plots(
                 [key for key, choice in self.plot_actions.items() if choice.isChecked()]))
             self.plot_actions[spec.key] = action
@@ -359,9 +359,10 @@ class WindowLayout:
         menu.addAction("Show all", lambda: self.show_plots(list(self.plot_actions)))
 
     def show_plots(self, keys) -> None:
-        """Show the plots ``keys`` (the last one shown cannot be hidden), remembered."""
-        self.plots.show_plots(list(keys) or self.plots.shown_keys)
-        shown = set(self.plots.shown_keys)
+        """Show the plots ``keys`` (the last one chosen cannot be unchosen), remembered; a plot
+        that needs a ground truth shows once a log with one is loaded."""
+        self.plots.show_plots(list(keys) or self.plots.wanted_keys)
+        shown = set(self.plots.wanted_keys)
         for key, action in self.plot_actions.items():
             action.blockSignals(True)
             action.setChecked(key in shown)
