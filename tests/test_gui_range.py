@@ -32,13 +32,14 @@ def test_the_statistics_of_each_channel_skip_missing_values_and_constant_referen
     assert [(r.plot, r.channel) for r in rows] == [("Speed", "v"), ("Flags", "moving")]
     v, moving = rows
     assert (v.count, v.mean, v.minimum, v.maximum, v.change) == (4, 4.0, 1.0, 9.0, 8.0)
+    assert v.rms == pytest.approx(np.sqrt((1 + 4 + 16 + 81) / 4))
     assert v.sd == pytest.approx(np.std([1.0, 2.0, 4.0, 9.0], ddof=1))
     assert moving.flag and moving.count == 4 and moving.share == 0.75
     empty = channel_statistics({"v": np.full(3, np.nan), "limit": np.zeros(3)}.__getitem__, slice(0, 3), (spec,))[0]
     assert empty.count == 0 and math.isnan(empty.mean)
     text = stats_table_text(rows, 0.5, 2.5, 5).splitlines()
     assert text[0] == "# range 0.500000 s to 2.500000 s, 5 samples"
-    assert text[2].split("\t") == ["Speed", "v", "m/s", "4", "3.559", "1", "9", "8", ""]
+    assert text[2].split("\t") == ["Speed", "v", "m/s", "4", "3.559", "5.05", "1", "9", "8", ""]
     assert text[3].split("\t")[-1] == "0.75"
 
 
@@ -79,11 +80,11 @@ def test_a_range_marked_at_the_cursor_lists_each_channels_statistics(make_window
     def check(lo_s, hi_s):
         index = (block.time_s >= lo_s) & (block.time_s <= hi_s)
         gyro_z = block.gyro_dps[index, 2]
-        mean, sd, low, high = _row(window, "Gyroscope", "z")[2:6]
+        mean, sd, _, low, high = _row(window, "Gyroscope", "z")[2:7]
         assert (mean, sd, low, high) == (significant(gyro_z.mean()), significant(gyro_z.std(ddof=1)),
                                          significant(gyro_z.min()), significant(gyro_z.max()))
         east = results.pos_m[index, 0]
-        assert _row(window, "Position", "E")[6] == significant(east[-1] - east[0])  # displacement
+        assert _row(window, "Position", "E")[7] == significant(east[-1] - east[0])  # displacement
         assert f"{np.count_nonzero(index):,} samples" in window.range_panel.summary.text()
 
     check(*window.plots.selected_range)

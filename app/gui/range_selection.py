@@ -17,7 +17,7 @@ from app.gui.workers import ExportLogJob
 
 RANGE_PANEL_HEIGHT_PX = 330  # about a dozen table rows
 STATS_DELAY_MS = 60  # statistics follow a dragged range at most this often (a pass over each column)
-COLUMNS = ("plot", "channel", "mean", "sd", "min", "max", "change")
+COLUMNS = ("plot", "channel", "mean", "sd", "rms", "min", "max", "change")
 HINT = ("No range selected. In a replay press [ and ] at the cursor, or Replay → Select the visible "
         "range; drag its edges in any plot.")
 
@@ -65,9 +65,9 @@ class RangePanel(QtWidgets.QWidget):
         for r, row in enumerate(rows):
             unit = f" ({row.unit})" if row.unit else ""
             if row.flag:
-                numbers = [f"set {100 * row.share:.1f} %" if row.count else "–", "", "", "", ""]
+                numbers = [f"set {100 * row.share:.1f} %" if row.count else "–", "", "", "", "", ""]
             else:
-                numbers = [significant(v) for v in (row.mean, row.sd, row.minimum, row.maximum, row.change)]
+                numbers = [significant(v) for v in (row.mean, row.sd, row.rms, row.minimum, row.maximum, row.change)]
             for c, text in enumerate([row.plot + unit, row.channel, *numbers]):
                 item = QtWidgets.QTableWidgetItem(text)
                 if c >= 2:

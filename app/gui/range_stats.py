@@ -27,6 +27,7 @@ class ChannelStats:
     flag: bool  # a 0/1 lane: only ``share`` is meaningful
     mean: float
     sd: float  # sample standard deviation (n − 1)
+    rms: float  # root mean square (an error channel's RMSE, as BROAD scores)
     minimum: float
     maximum: float
     change: float  # last − first value with a reading, in the range
@@ -47,12 +48,12 @@ def _one(values: np.ndarray, spec: PlotSpec, label: str) -> ChannelStats:
     n = int(finite.size)
     if not n:
         nan = float("nan")
-        return ChannelStats(spec.title, label, spec.unit, spec.lanes, nan, nan, nan, nan, nan, nan, 0)
+        return ChannelStats(spec.title, label, spec.unit, spec.lanes, nan, nan, nan, nan, nan, nan, nan, 0)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)  # a single sample has no spread
         sd = float(np.std(finite, ddof=1)) if n > 1 else float("nan")
     return ChannelStats(spec.title, label, spec.unit, spec.lanes, float(finite.mean()), sd,
-                        float(finite.min()), float(finite.max()), float(finite[-1] - finite[0]),
+                        float(np.sqrt(np.mean(finite * finite))), float(finite.min()), float(finite.max()), float(finite[-1] - finite[0]),
                         float(np.count_nonzero(finite > 0.5)) / n, n)
 
 
@@ -81,11 +82,11 @@ def stats_table_text(rows: list[ChannelStats], start_s: float, stop_s: float, sa
     """The statistics as tab-separated text with a header line (what Copy puts on the clipboard,
     ready for a spreadsheet)."""
     lines = [f"# range {start_s:.6f} s to {stop_s:.6f} s, {samples} samples",
-             "plot\tchannel\tunit\tmean\tsd\tmin\tmax\tchange\tshare set"]
+             "plot\tchannel\tunit\tmean\tsd\trms\tmin\tmax\tchange\tshare set"]
     for row in rows:
         if row.flag:
-            lines.append(f"{row.plot}\t{row.channel}\t\t\t\t\t\t\t{significant(row.share)}")
+            lines.append(f"{row.plot}\t{row.channel}\t\t\t\t\t\t\t\t{significant(row.share)}")
         else:
-            cells = [significant(v) for v in (row.mean, row.sd, row.minimum, row.maximum, row.change)]
+            cells = [significant(v) for v in (row.mean, row.sd, row.rms, row.minimum, row.maximum, row.change)]
             lines.append("\t".join([row.plot, row.channel, row.unit, *cells, ""]))
     return "\n".join(lines) + "\n"
