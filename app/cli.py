@@ -19,7 +19,7 @@ EXIT_OK = 0
 EXIT_BAD_INPUT = 2
 EXIT_NOT_GOOD_ENOUGH = 3
 
-SUBCOMMANDS = ("devices", "record", "process", "engines", "calibrate", "bench", "gui")
+SUBCOMMANDS = ("devices", "record", "process", "engines", "calibrate", "noise", "bench", "gui")
 
 
 def _build_parser() -> argparse.ArgumentParser:
@@ -82,6 +82,13 @@ def _build_parser() -> argparse.ArgumentParser:
     compass.add_argument("--lon", type=float, default=None, help="longitude, degrees (world magnetic model)")
     compass.add_argument("--start-s", type=float, default=None, help="use samples from this time on")
     compass.add_argument("--stop-s", type=float, default=None, help="use samples before this time")
+
+    noise = commands.add_parser("noise", help="sensor noise (Allan deviation) from a still log: random walk, "
+                                              "bias instability")
+    noise.add_argument("input", metavar="IN")
+    noise.add_argument("--start-s", type=float, default=None, help="use samples from this time on")
+    noise.add_argument("--stop-s", type=float, default=None, help="use samples before this time")
+    noise.add_argument("--json", action="store_true", help="print one JSON object (curves included)")
 
     bench = commands.add_parser("bench", help="speed benchmark against the peers, one run")
     bench.add_argument("--json", action="store_true")

@@ -1,0 +1,38 @@
+"""``imuscope noise IN [--start-s S] [--stop-s S] [--json]``: the sensors' noise from a still log.
+
+Allan deviation (``core.allan``) of the gyroscope and the accelerometer, and the figures data
+sheets quote: angle / velocity random walk, bias instability and, on a long enough log, rate
+random walk. Exit 0 with the figures; 2 unreadable input; 3 when the log cannot give them: too
+short, or the board moves (motion is not noise).
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+
+from core.errors import ImuscopeError
+
+EXIT_OK, EXIT_NOT_GOOD_ENOUGH = 0, 3
+
+
+def run(args) -> int:
+    from core.allan import figure_lines, report_json, still_allan_report
+    from core.logs import open_log
+
+    block = open_log(args.input).read_all().slice_time(args.start_s, args.stop_s)
+    try:
+        report = still_allan_report(block)
+    except ValueError as exc:
+        raise ImuscopeError(f"{args.input}: {exc}") from exc
+    reason = report["reason"]
+    if args.json:
+        out = report_json(report)
+        out.update(accepted=reason is None, reason=reason, source_file=str(args.input))
+        json.dump(out, sys.stdout, allow_nan=False)
+        sys.stdout.write("\n")
+    else:
+        print(f"noise: {'REFUSED' if reason else 'ACCEPTED'} ({report['duration_s']:.1f} s, {report['samples']} "
+              f"samples at {1e3 * report['sample_interval_s']:.3g} ms, still {100 * report['still_fraction']:.0f} %)")
+        print(f"  reason: {reason}" if reason else "\n".join("  " + line for line in figure_lines(report)))
+    return EXIT_OK if reason is None else EXIT_NOT_GOOD_ENOUGH
