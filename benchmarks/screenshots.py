@@ -4,7 +4,8 @@
 
 Writes assets/screenshots/main-window-live.png (simulator, walk scenario) and
 main-window-replay.png (a simulated figure-8 log, paused mid-way) and main-window-range.png (the
-same with a time range selected and its statistics). Uses a temporary config folder.
+same with a time range selected and its statistics) and noise-dialog.png (the Allan deviation of
+a simulated 15-minute still recording). Uses a temporary config folder.
 """
 
 from __future__ import annotations
@@ -64,7 +65,26 @@ def main() -> int:
     pump(1.0)
     window.grab_image().save(str(out / "main-window-range.png"))
     window.close()
-    print(f"saved {out / 'main-window-live.png'}, {out / 'main-window-replay.png'} and {out / 'main-window-range.png'}")
+
+    still = Path(os.environ["IMUSCOPE_CONFIG_DIR"]) / "still-15min.csv"
+    with CsvV1Writer(still, {"device": "PhidgetSpatial 3/3/3 1056", "serial": "SIM-1056", "data_interval_ms": 4}) as writer:
+        writer.write(simulate("rest", duration_s=900.0, seed=14))
+    window = MainWindow(files=[str(still)])
+    window.resize(1600, 960)
+    window.show()
+    while window.loaded is None:
+        pump(0.1)
+    window.select_range(window.clock.start_s, window.clock.stop_s)
+    dialogs = []
+    window.noise_shown.connect(dialogs.append)
+    window.show_range_noise()
+    while not dialogs:
+        pump(0.1)
+    pump(1.0)
+    dialogs[0].grab().save(str(out / "noise-dialog.png"))
+    window.close()
+    print(f"saved {out / 'main-window-live.png'}, {out / 'main-window-replay.png'}, "
+          f"{out / 'main-window-range.png'} and {out / 'noise-dialog.png'}")
     return 0
 
 

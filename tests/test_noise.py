@@ -116,3 +116,56 @@ def test_noise_refuses_a_moving_board_and_a_short_log_and_names_a_bad_file(tmp_p
     broken.write_text("# imuscope log v1\ntime_s,acc_x_g\n0.0,zero\n")
     result = _noise(broken)
     assert result.returncode == 2 and "broken.csv" in result.stderr and "Traceback" not in result.stderr
+
+
+# --- in the window -----------------------------------------------------------------------------
+@pytest.mark.gui
+def test_the_noise_of_a_selected_still_range_is_shown_with_its_curves(make_window, qtbot, tmp_path, sim_log):
+    pytest.importorskip("pyqtgraph.opengl")
+    from core.logs import CsvV1Writer
+
+    log = tmp_path / "still.csv"
+    with CsvV1Writer(log, {"device": "PhidgetSpatial 3/3/3 1056", "data_interval_ms": 4}) as writer:
+        writer.write(simulate("rest", duration_s=60.0, seed=14))
+    window = make_window(start_live=False)
+    with qtbot.waitSignal(window.log_loaded, timeout=60000):
+        window.open_files([log])
+    window.select_range(window.clock.start_s + 5.0, window.clock.start_s + 55.0)
+    with qtbot.waitSignal(window.noise_shown, timeout=60000) as shown:
+        window.range_panel.noise_button.click()
+    dialog = shown.args[0]
+    assert dialog.isVisible() and dialog.report["reason"] is None
+    assert dialog.report["samples"] == pytest.approx(50 / DT, abs=2)
+    text = dialog.figures.text()
+    assert "angle random walk 0.3" in text and "velocity random walk 0.01" in text
+    for plot in dialog.plots.values():
+        curves = plot.getPlotItem().listDataItems()
+        assert len(curves) == 3 and len(curves[0].xData) > 20
+    dialog.close()
+
+    # a moving stretch: no figures, and the dialog says why
+    with qtbot.waitSignal(window.log_loaded, timeout=60000):
+        window.open_files([sim_log])
+    window.select_range(window.clock.start_s, window.clock.stop_s)
+    with qtbot.waitSignal(window.noise_shown, timeout=60000) as shown:
+        window.range_panel.noise_button.click()
+    assert "Not noise figures: the board moves" in shown.args[0].figures.text()
+    shown.args[0].close()
+
+
+def test_one_real_imu_gives_the_same_noise_figures_in_two_recordings():
+    """BROAD trials 14 and 21 start with ~35 s of rest, recorded with the same IMU: white noise is
+    a property of the sensor, so both must read the same figures (and as still)."""
+    broad = ROOT.parent / "shared" / "data" / "broad"
+    paths = [broad / "14_undisturbed_slow_translation_with_breaks_B.mat", broad / "21_undisturbed_fast_combined.mat"]
+    if not all(p.exists() for p in paths):
+        pytest.skip(f"the shared BROAD recordings are not at {broad}")
+    from core.allan import still_allan_report
+    from core.logs import open_log
+
+    reports = [still_allan_report(open_log(p).read_all().slice_time(1.0, 30.0)) for p in paths]
+    assert all(r["reason"] is None and r["still_fraction"] > 0.99 for r in reports)
+    for sensor, key in (("gyro", "arw_deg_per_sqrt_h"), ("acc", "vrw_mps_per_sqrt_h")):
+        first, second = (r["figures"][sensor].quoted() for r in reports)
+        for axis in "xyz":
+            assert first[axis][key] == pytest.approx(second[axis][key], rel=0.15), (sensor, axis)

@@ -121,6 +121,7 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
     load_failed = QtCore.Signal(str)
     results_exported = QtCore.Signal(object)  # Path of a results CSV written completely
     range_exported = QtCore.Signal(object)  # Path of a range cut out as a log, written completely
+    noise_shown = QtCore.Signal(object)  # the NoiseDialog of a range, once computed
 
     def __init__(self, settings: Settings | None = None, device_url: str | None = None, files=(),
                  start_live: bool = True):

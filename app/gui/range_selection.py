@@ -13,7 +13,7 @@ from pathlib import Path
 from pyqtgraph.Qt import QtCore, QtWidgets
 
 from app.gui.range_stats import channel_statistics, range_slice, significant, stats_table_text
-from app.gui.workers import ExportLogJob
+from app.gui.workers import ExportLogJob, NoiseJob
 
 RANGE_PANEL_HEIGHT_PX = 330  # about a dozen table rows
 STATS_DELAY_MS = 60  # statistics follow a dragged range at most this often (a pass over each column)
@@ -36,12 +36,14 @@ class RangePanel(QtWidgets.QWidget):
         self.table.setAlternatingRowColors(True)
         self.table.setEditTriggers(QtWidgets.QAbstractItemView.EditTrigger.NoEditTriggers)
         self.table.horizontalHeader().setSectionResizeMode(QtWidgets.QHeaderView.ResizeMode.ResizeToContents)
+        self.noise_button = QtWidgets.QPushButton("Noise (Allan)…")
+        self.noise_button.setToolTip("Allan deviation of a still range: random walk and bias instability")
         self.copy_button = QtWidgets.QPushButton("Copy")
         self.copy_button.setToolTip("The statistics as tab-separated text, for a spreadsheet")
         self.export_button = QtWidgets.QPushButton("Export range as log…")
         self.clear_button = QtWidgets.QPushButton("Clear")
         buttons = QtWidgets.QHBoxLayout()
-        for button in (self.copy_button, self.export_button, self.clear_button):
+        for button in self.buttons():
             buttons.addWidget(button)
         buttons.addStretch(1)
         layout = QtWidgets.QVBoxLayout(self)
@@ -56,8 +58,11 @@ class RangePanel(QtWidgets.QWidget):
         self.summary.setText(HINT)
         self.table.setRowCount(0)
         self.text = ""
-        for button in (self.copy_button, self.export_button, self.clear_button):
+        for button in self.buttons():
             button.setEnabled(False)
+
+    def buttons(self) -> tuple:
+        return self.noise_button, self.copy_button, self.export_button, self.clear_button
 
     def show_stats(self, rows, start_s: float, stop_s: float, samples: int) -> None:
         self.summary.setText(f"{start_s:.3f} s → {stop_s:.3f} s · {stop_s - start_s:.3f} s · {samples:,} samples")
@@ -74,7 +79,7 @@ class RangePanel(QtWidgets.QWidget):
                     item.setTextAlignment(QtCore.Qt.AlignmentFlag.AlignRight | QtCore.Qt.AlignmentFlag.AlignVCenter)
                 self.table.setItem(r, c, item)
         self.text = stats_table_text(rows, start_s, stop_s, samples)
-        for button in (self.copy_button, self.export_button, self.clear_button):
+        for button in self.buttons():
             button.setEnabled(True)
 
 
@@ -87,6 +92,7 @@ class RangeSelection:
         self.range_panel = RangePanel()
         splitter.addWidget(self.range_panel)
         self.range_panel.hide()
+        self.range_panel.noise_button.clicked.connect(self.show_range_noise)
         self.range_panel.copy_button.clicked.connect(self.copy_range_stats)
         self.range_panel.export_button.clicked.connect(lambda: self.export_range_log())
         self.range_panel.clear_button.clicked.connect(self.clear_range)
@@ -165,6 +171,26 @@ class RangeSelection:
         if self.range_panel.text:
             QtWidgets.QApplication.clipboard().setText(self.range_panel.text)
             self.statusBar().showMessage("Range statistics copied", 3000)
+
+    # --- its noise ---------------------------------------------------------------------------
+    def show_range_noise(self) -> None:
+        """Compute the range's Allan deviation in the background; a dialog shows it
+        (``noise_shown`` says when)."""
+        index = self._range_samples()
+        if index is None or index.stop <= index.start:
+            return
+        self._start_job(NoiseJob(self.loaded.block.take(index)), "noise", range_s=self.plots.selected_range)
+        self.statusBar().showMessage("Computing the Allan deviation…")
+
+    def _on_noise_done(self, job, report: dict) -> None:
+        from app.gui.noise_dialog import NoiseDialog
+
+        self.statusBar().clearMessage()
+        start_s, stop_s = job.range_s
+        name = self.loaded.path.name if self.loaded is not None else "range"
+        self.noise_dialog = NoiseDialog(report, f"{name}, {start_s:.1f}–{stop_s:.1f} s", self)
+        self.noise_dialog.show()
+        self.noise_shown.emit(self.noise_dialog)
 
     # --- cutting it out ----------------------------------------------------------------------
     def export_range_log(self, path: str | None = None) -> Path | None:

@@ -102,6 +102,8 @@ class ReplayMode:
             self._on_results_exported(job, result)
         elif job.role == "export-log":
             self._on_range_exported(job, result)
+        elif job.role == "noise":
+            self._on_noise_done(job, result)
 
     def _on_job_failed(self, job, message: str) -> None:
         self._forget_job(job)
@@ -116,6 +118,9 @@ class ReplayMode:
                 self._dropped_logs.remove(path)
             self.banner.show_message(f"Cannot replay {Path(path).name}: {message}", "error")
             self.load_failed.emit(message)
+        elif job.role == "noise":
+            self.statusBar().clearMessage()
+            self.banner.show_message(f"Cannot compute the noise of the range: {message}", "error")
         elif job.role in ("export", "export-log"):
             what = "the results" if job.role == "export" else "the range"
             self.statusBar().clearMessage()

@@ -210,6 +210,24 @@ class ExportLogJob(Job):
         return _write_whole(self, self.path, write)
 
 
+class NoiseJob(Job):
+    """The Allan deviation of ``block`` and its noise figures (``core.allan``); a stretch that
+    cannot give them still returns its report, with the ``reason``."""
+
+    def __init__(self, block: SampleBlock):
+        super().__init__("noise")
+        self.block = block
+
+    def work(self) -> dict:
+        from core.allan import still_allan_report
+
+        self.signals.progress.emit(self, -1.0, f"Allan deviation of {len(self.block):,} samples")
+        try:
+            return still_allan_report(self.block)
+        except ValueError as exc:  # too few samples, gaps: say so in the window
+            raise ImuscopeError(str(exc)) from exc
+
+
 def _write_whole(job: Job, path: Path, write):
     """``write(partial_path)`` into a temporary file beside ``path`` that replaces ``path`` only
     once complete and not cancelled; errors name ``path``, the file the user chose."""
