@@ -9,9 +9,10 @@ Drawing costs, not data, limit a live plot on software rendering, so the panel d
 - live, a few plots are redrawn per frame in turn (:meth:`PlotPanel.update_live`), so each
   frame repaints only part of the panel; y ranges follow the data a few times a second.
 
-One time cursor (an InfiniteLine per plot, all moving together) is shared with the 3D view in
-replay: dragging it emits :attr:`PlotPanel.cursor_dragged`. Each plot's corner reads out its
-channels' values (:meth:`PlotPanel.show_values`, :mod:`app.gui.readout`).
+Drawn across every plot at once (:mod:`app.gui.plot_overlays`): one time cursor, shared with the
+3D view in replay (dragging it emits :attr:`PlotPanel.cursor_dragged`), the selected time range
+and the recording's markers. Each plot's corner reads out its channels' values
+(:meth:`PlotPanel.show_values`, :mod:`app.gui.readout`).
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ import pyqtgraph as pg
 from pyqtgraph.Qt import QtCore, QtGui, QtWidgets
 
 from app.gui.buffers import RollingColumns, peak_decimate
+from app.gui.plot_overlays import PlotOverlays
 from app.gui.plot_table import PLOTS, PlotSpec
 from app.gui.readout import ValueReadout, readout_html
 
@@ -30,9 +32,6 @@ LANE_HEIGHT = 1.0
 LANE_FILL = 0.7  # a set flag fills this share of its lane
 LANE_PLOT_HEIGHT_PX = 170  # tall enough for all five lane labels
 REPLAY_MARGIN = 0.25  # replay decimates this share of the view width beyond each edge (panning)
-MARKER_COLOUR = "#f4a261"  # markers set while recording
-MAX_MARKERS_SHOWN = 200  # more lines than this would cost more to draw than they tell
-RANGE_COLOUR = "#8ecae6"  # the selected time range (the cursor is amber)
 LIVE_AXIS_LABEL = "time relative to the newest sample"
 REPLAY_AXIS_LABEL = "time"
 
@@ -99,7 +98,7 @@ class ChannelCurves(pg.GraphicsObject):
             painter.drawPath(path)
 
 
-class PlotPanel(pg.GraphicsLayoutWidget):
+class PlotPanel(PlotOverlays, pg.GraphicsLayoutWidget):
     """Stacked plots with one time range and a shared draggable time cursor."""
 
     cursor_dragged = QtCore.Signal(float)  # seconds, when the user drags the cursor
@@ -118,16 +117,11 @@ class PlotPanel(pg.GraphicsLayoutWidget):
         self.plots: dict[str, pg.PlotItem] = {}
         self.items: dict[str, ChannelCurves] = {}  # plot key → its curves
         self.columns: dict[str, list[str]] = {}  # plot key → display-frame column per channel
-        self.cursors: list[pg.InfiniteLine] = []
-        self.regions: list[pg.LinearRegionItem] = []  # the selected time range, one per plot
-        self._selected_range: tuple[float, float] | None = None
-        self._marker_lines: list[tuple[pg.PlotItem, pg.InfiniteLine]] = []
+        self._init_overlays()
         self.readouts: dict[str, ValueReadout] = {}  # plot key → its value readout
         self.values_visible = True
         self._readout_at: dict[str, float] = {}  # plot key → time.monotonic() of its last readout
         self.live = False
-        self._cursor_time_s = 0.0
-        self._syncing = False
         self._linking = False
         self._live_turn = 0
         self._replay_time: np.ndarray | None = None
@@ -213,19 +207,7 @@ class PlotPanel(pg.GraphicsLayoutWidget):
         # Ranges are set by this panel (fit_y_ranges a few times a second, x by the mode), not by
         # pyqtgraph's per-frame auto-range: a changing range redraws the axis, the costliest item.
         plot.enableAutoRange(x=False, y=False)
-        cursor = pg.InfiniteLine(angle=90, movable=True, pen=pg.mkPen("#ffd166", width=1.5),
-                                 hoverPen=pg.mkPen("#ffffff", width=2))
-        cursor.setVisible(False)
-        cursor.sigPositionChanged.connect(self._on_cursor_moved)
-        plot.addItem(cursor, ignoreBounds=True)
-        self.cursors.append(cursor)
-        region = pg.LinearRegionItem(brush=pg.mkBrush(RANGE_COLOUR + "30"), hoverBrush=pg.mkBrush(RANGE_COLOUR + "50"),
-                                     pen=pg.mkPen(RANGE_COLOUR, width=1), hoverPen=pg.mkPen("#ffffff", width=2))
-        region.setZValue(-5)  # under the curves; its edges and body still take the mouse
-        region.setVisible(False)
-        region.sigRegionChanged.connect(self._on_region_moved)
-        plot.addItem(region, ignoreBounds=True)
-        self.regions.append(region)
+        self._add_overlays(plot)
         self.plots[spec.key] = plot
         self.columns[spec.key] = [channel.column for channel in spec.channels]
         self.readouts[spec.key] = ValueReadout(plot.getViewBox())
@@ -406,80 +388,3 @@ class PlotPanel(pg.GraphicsLayoutWidget):
     def clear_values(self) -> None:
         for readout in self.readouts.values():
             readout.show_html("")
-
-    # --- the shared cursor -----------------------------------------------------------------
-    def show_cursor(self, visible: bool) -> None:
-        for cursor in self.cursors:
-            cursor.setVisible(visible)
-
-    @property
-    def cursor_time_s(self) -> float:
-        return self._cursor_time_s
-
-    def set_cursor(self, time_s: float) -> None:
-        """Move every plot's cursor to ``time_s`` (no signal: the caller already knows)."""
-        self._cursor_time_s = float(time_s)
-        self._syncing = True
-        try:
-            for cursor in self.cursors:
-                cursor.setValue(self._cursor_time_s)
-        finally:
-            self._syncing = False
-
-    def keep_cursor_visible(self, margin_fraction: float = 0.75) -> None:
-        """Scroll the x range (keeping its width) so the cursor is on screen."""
-        start, stop = self.x_window()
-        width = max(stop - start, 1e-3)
-        t = self._cursor_time_s
-        if t < start or t > stop:
-            self.set_x_window(t - margin_fraction * width, t + (1 - margin_fraction) * width)
-
-    # --- markers -----------------------------------------------------------------------------
-    def set_markers(self, times_s, labels) -> None:
-        """Dashed lines at ``times_s`` with their ``labels`` in every plot (replay); none: removed.
-        At most MAX_MARKERS_SHOWN."""
-        for plot, line in self._marker_lines:
-            plot.removeItem(line)
-        self._marker_lines = []
-        pen = pg.mkPen(MARKER_COLOUR, width=1, style=QtCore.Qt.PenStyle.DashLine)
-        for key, plot in self.plots.items():
-            for time_s, label in list(zip(times_s, labels))[:MAX_MARKERS_SHOWN]:
-                # the number near the bottom: the value readout holds the top-left corner
-                line = pg.InfiniteLine(pos=float(time_s), angle=90, movable=False, pen=pen, label=str(label),
-                                       labelOpts={"position": 0.1, "color": MARKER_COLOUR, "anchors": [(0, 0.5), (0, 0.5)]})
-                plot.addItem(line, ignoreBounds=True)
-                self._marker_lines.append((plot, line))
-
-    # --- the selected time range -----------------------------------------------------------
-    @property
-    def selected_range(self) -> tuple[float, float] | None:
-        """(start_s, stop_s) of the range shown in every plot, or None."""
-        return self._selected_range
-
-    def set_range(self, start_s: float, stop_s: float) -> None:
-        """Show the range ``start_s``–``stop_s`` in every plot (no signal: the caller knows)."""
-        self._selected_range = tuple(sorted((float(start_s), float(stop_s))))
-        self._syncing = True
-        try:
-            for region in self.regions:
-                region.setRegion(self._selected_range)
-                region.setVisible(True)
-        finally:
-            self._syncing = False
-
-    def clear_range(self) -> None:
-        self._selected_range = None
-        for region in self.regions:
-            region.setVisible(False)
-
-    def _on_region_moved(self, region: pg.LinearRegionItem) -> None:
-        if self._syncing:
-            return
-        self.set_range(*region.getRegion())
-        self.range_dragged.emit(*self._selected_range)
-
-    def _on_cursor_moved(self, line: pg.InfiniteLine) -> None:
-        if self._syncing:
-            return
-        self.set_cursor(line.value())
-        self.cursor_dragged.emit(self._cursor_time_s)

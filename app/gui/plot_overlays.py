@@ -1,0 +1,122 @@
+"""What the plot panel draws across every plot at once: the time cursor, the selected time range
+and the recording's markers (a mixin of :class:`app.gui.plots.PlotPanel`, which holds the signals
+``cursor_dragged`` and ``range_dragged``: Qt signals belong to the QObject class itself).
+
+One item per plot for each, all moved together; ``_syncing`` keeps the items' own change signals
+from echoing while the panel moves them.
+"""
+
+from __future__ import annotations
+
+import pyqtgraph as pg
+from pyqtgraph.Qt import QtCore
+
+CURSOR_COLOUR = "#ffd166"
+MARKER_COLOUR = "#f4a261"  # markers set while recording
+MAX_MARKERS_SHOWN = 200  # more lines than this would cost more to draw than they tell
+RANGE_COLOUR = "#8ecae6"  # the selected time range (the cursor is amber)
+
+
+class PlotOverlays:
+    """Cursor, range and markers of the plot panel (mixin)."""
+
+    def _init_overlays(self) -> None:
+        self.cursors: list[pg.InfiniteLine] = []  # one per plot
+        self.regions: list[pg.LinearRegionItem] = []  # the selected time range, one per plot
+        self._selected_range: tuple[float, float] | None = None
+        self._marker_lines: list[tuple[pg.PlotItem, pg.InfiniteLine]] = []
+        self._cursor_time_s = 0.0
+        self._syncing = False
+
+    def _add_overlays(self, plot: pg.PlotItem) -> None:
+        """The cursor and the range items of one plot (hidden until used)."""
+        cursor = pg.InfiniteLine(angle=90, movable=True, pen=pg.mkPen(CURSOR_COLOUR, width=1.5),
+                                 hoverPen=pg.mkPen("#ffffff", width=2))
+        cursor.setVisible(False)
+        cursor.sigPositionChanged.connect(self._on_cursor_moved)
+        plot.addItem(cursor, ignoreBounds=True)
+        self.cursors.append(cursor)
+        region = pg.LinearRegionItem(brush=pg.mkBrush(RANGE_COLOUR + "30"), hoverBrush=pg.mkBrush(RANGE_COLOUR + "50"),
+                                     pen=pg.mkPen(RANGE_COLOUR, width=1), hoverPen=pg.mkPen("#ffffff", width=2))
+        region.setZValue(-5)  # under the curves; its edges and body still take the mouse
+        region.setVisible(False)
+        region.sigRegionChanged.connect(self._on_region_moved)
+        plot.addItem(region, ignoreBounds=True)
+        self.regions.append(region)
+
+    # --- the shared cursor -----------------------------------------------------------------
+    def show_cursor(self, visible: bool) -> None:
+        for cursor in self.cursors:
+            cursor.setVisible(visible)
+
+    @property
+    def cursor_time_s(self) -> float:
+        return self._cursor_time_s
+
+    def set_cursor(self, time_s: float) -> None:
+        """Move every plot's cursor to ``time_s`` (no signal: the caller already knows)."""
+        self._cursor_time_s = float(time_s)
+        self._syncing = True
+        try:
+            for cursor in self.cursors:
+                cursor.setValue(self._cursor_time_s)
+        finally:
+            self._syncing = False
+
+    def keep_cursor_visible(self, margin_fraction: float = 0.75) -> None:
+        """Scroll the x range (keeping its width) so the cursor is on screen."""
+        start, stop = self.x_window()
+        width = max(stop - start, 1e-3)
+        t = self._cursor_time_s
+        if t < start or t > stop:
+            self.set_x_window(t - margin_fraction * width, t + (1 - margin_fraction) * width)
+
+    # --- markers --------------------------------------------------------------------------
+    def set_markers(self, times_s, labels) -> None:
+        """Dashed lines at ``times_s`` with their ``labels`` in every plot (replay); none: removed.
+        At most MAX_MARKERS_SHOWN."""
+        for plot, line in self._marker_lines:
+            plot.removeItem(line)
+        self._marker_lines = []
+        pen = pg.mkPen(MARKER_COLOUR, width=1, style=QtCore.Qt.PenStyle.DashLine)
+        for key, plot in self.plots.items():
+            for time_s, label in list(zip(times_s, labels))[:MAX_MARKERS_SHOWN]:
+                # the number near the bottom: the value readout holds the top-left corner
+                line = pg.InfiniteLine(pos=float(time_s), angle=90, movable=False, pen=pen, label=str(label),
+                                       labelOpts={"position": 0.1, "color": MARKER_COLOUR, "anchors": [(0, 0.5), (0, 0.5)]})
+                plot.addItem(line, ignoreBounds=True)
+                self._marker_lines.append((plot, line))
+
+    # --- the selected time range -----------------------------------------------------------
+    @property
+    def selected_range(self) -> tuple[float, float] | None:
+        """(start_s, stop_s) of the range shown in every plot, or None."""
+        return self._selected_range
+
+    def set_range(self, start_s: float, stop_s: float) -> None:
+        """Show the range ``start_s``–``stop_s`` in every plot (no signal: the caller knows)."""
+        self._selected_range = tuple(sorted((float(start_s), float(stop_s))))
+        self._syncing = True
+        try:
+            for region in self.regions:
+                region.setRegion(self._selected_range)
+                region.setVisible(True)
+        finally:
+            self._syncing = False
+
+    def clear_range(self) -> None:
+        self._selected_range = None
+        for region in self.regions:
+            region.setVisible(False)
+
+    def _on_region_moved(self, region: pg.LinearRegionItem) -> None:
+        if self._syncing:
+            return
+        self.set_range(*region.getRegion())
+        self.range_dragged.emit(*self._selected_range)
+
+    def _on_cursor_moved(self, line: pg.InfiniteLine) -> None:
+        if self._syncing:
+            return
+        self.set_cursor(line.value())
+        self.cursor_dragged.emit(self._cursor_time_s)
