@@ -46,7 +46,7 @@ def test_hiding_plots_gives_the_rest_the_room_and_is_remembered(make_window, qtb
     # a plot shown again on a replay gets the log's curves and its readout
     window.plot_actions["gyro"].trigger()
     qtbot.waitUntil(lambda: len(window.plots.items["gyro"].x) > 10, timeout=3000)
-    assert window.plots.readouts["gyro"].item.toPlainText().startswith("x ")
+    assert window.plots.readouts["gyro"].toPlainText().startswith("x ")
     window.close()
 
     again = make_window(start_live=False)

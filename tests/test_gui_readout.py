@@ -23,7 +23,7 @@ def _plain(html: str) -> str:
 
 def _values(window, key: str) -> dict[str, str]:
     """label → the text the readout of plot ``key`` shows for it."""
-    text = window.plots.readouts[key].item.toPlainText()
+    text = window.plots.readouts[key].toPlainText()
     labels = [c.label for c in SPECS[key].channels if not c.dashed]
     pattern = "|".join(re.escape(label) for label in sorted(labels, key=len, reverse=True))
     return {m.group(1): m.group(2) for m in re.finditer(rf"({pattern})\s+(\S+)", text)}
@@ -126,7 +126,7 @@ def test_the_flag_readout_follows_the_stationary_detector_on_a_walk(make_window,
     results = window.loaded.results
     stationary = np.asarray(results.stationary, dtype=bool)
     assert stationary.any() and not stationary.all()
-    flags = window.plots.readouts["flags"].item
+    flags = window.plots.readouts["flags"]
     for index in (int(np.flatnonzero(stationary)[len(np.flatnonzero(stationary)) // 2]),
                   int(np.flatnonzero(~stationary)[len(np.flatnonzero(~stationary)) // 2])):
         window.seek(float(results.time_s[index]))

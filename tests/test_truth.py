@@ -66,7 +66,7 @@ def test_a_log_with_a_ground_truth_shows_its_errors_and_reference_trajectory(mak
     window.seek(window.clock.start_s + 7.0)
     index = window.clock.index()
     expected = attitude_errors_deg(results.quat[index:index + 1], block.true_quat[index:index + 1])
-    readout = window.plots.readouts["truth"].item.toPlainText()
+    readout = window.plots.readouts["truth"].toPlainText()
     total = float(readout.split("total")[1].split()[0])
     span = np.subtract(*window.plots.plots["truth"].viewRange()[1][::-1])
     assert total == pytest.approx(float(expected["total"][0]), abs=10 ** -(3 - np.floor(np.log10(span))))

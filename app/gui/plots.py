@@ -70,11 +70,13 @@ class ChannelCurves(pg.GraphicsObject):
     def set_curves(self, x: np.ndarray, columns: list[np.ndarray], pad_x: float, pad_y: float) -> None:
         """Points in data coordinates: x (M,), one (M,) array per channel (NaN: a gap)."""
         self.x, self.columns = x, columns
-        self.paths = [pg.arrayToQPath(x, y, connect="finite") if len(x) else QtGui.QPainterPath() for y in columns]
+        lows = [float(np.fmin.reduce(y)) if len(y) else np.nan for y in columns]  # fmin/fmax: NaN only if all NaN
+        highs = [float(np.fmax.reduce(y)) if len(y) else np.nan for y in columns]
+        # a channel with no value in view (the reference, live) costs no path
+        self.paths = [pg.arrayToQPath(x, y, connect="finite") if np.isfinite(low) else QtGui.QPainterPath()
+                      for y, low in zip(columns, lows)]
         bounds = QtCore.QRectF()
         if len(x):
-            lows = [float(np.fmin.reduce(y)) for y in columns]  # fmin/fmax: NaN only if all NaN
-            highs = [float(np.fmax.reduce(y)) for y in columns]
             low = min((v for v in lows if np.isfinite(v)), default=np.nan)
             high = max((v for v in highs if np.isfinite(v)), default=np.nan)
             if np.isfinite(low) and np.isfinite(high):

@@ -60,23 +60,31 @@ def readout_html(spec: PlotSpec, value_of, span: float) -> str:
     return " &nbsp;".join(cells)
 
 
-class ValueReadout(pg.LabelItem):
-    """A small label pinned to a plot's top-left corner, on a translucent background."""
+class ValueReadout(QtWidgets.QGraphicsTextItem):
+    """A small text pinned to a plot's top-left corner, on a translucent background.
+
+    A plain text item rather than pyqtgraph's LabelItem: a LabelItem is a layout widget, and each
+    new text asked its parent for a new geometry (measured: 2.4× the cost of an update)."""
 
     def __init__(self, viewbox: pg.ViewBox):
-        super().__init__("", justify="left", size="8pt", color="#e6e6e6")
-        self.setParentItem(viewbox)
-        self.anchor(itemPos=(0, 0), parentPos=(0, 0), offset=(4, 2))
+        super().__init__()
+        self.setParentItem(viewbox)  # the view box itself is not scaled: pixels from its corner
+        self.setPos(4, 2)
+        self.setDefaultTextColor(QtGui.QColor("#e6e6e6"))
+        font = self.font()
+        font.setPointSize(8)
+        self.setFont(font)
         self.setZValue(10)  # above the curves and the cursor
         # the curves beneath repaint every few frames; the text is a pixmap until it changes
-        self.item.setCacheMode(QtWidgets.QGraphicsItem.CacheMode.DeviceCoordinateCache)
+        self.setCacheMode(QtWidgets.QGraphicsItem.CacheMode.DeviceCoordinateCache)
         self.html = ""
 
     def show_html(self, html: str) -> None:
         if html != self.html:  # re-laying out rich text is the cost; skip when unchanged
             self.html = html
-            self.setText(html)
+            self.setHtml(html)
 
-    def paint(self, painter, *args) -> None:
+    def paint(self, painter, option, widget=None) -> None:
         if self.html:
             painter.fillRect(self.boundingRect(), READOUT_BACKGROUND)
+            super().paint(painter, option, widget)
