@@ -372,3 +372,25 @@ def test_help_lists_every_keyboard_shortcut_the_window_has(make_window):
                for a in window.actions()}
     assert listed <= actions
     dialog.close()
+
+
+def test_space_holds_the_live_display_while_the_data_goes_on(make_window, qtbot, tmp_path):
+    window = make_window(device_url=WALK_URL)
+    qtbot.waitUntil(lambda: window.plot_buffer.count > 200, timeout=20000)
+    path = window.record_to(tmp_path / "during-pause.csv")
+    window.play_action.trigger()  # Space
+    assert window.display_paused and "Display paused" in window.banner_text()
+    qtbot.wait(150)  # a frame already under way finishes
+    held = window.plots.items["acc"].x.copy()
+    held_board = np.array(window.scene.board.transform().data())
+    held_newest, held_written = float(window.plot_buffer.time()[-1]), window.live.recorder.samples_written
+    qtbot.wait(800)
+    assert np.array_equal(window.plots.items["acc"].x, held)  # the plot holds still
+    assert np.array_equal(np.array(window.scene.board.transform().data()), held_board)  # and so does the board
+    assert window.live.recorder.samples_written > held_written + 100  # the recording goes on
+    assert float(window.plot_buffer.time()[-1]) > held_newest + 0.5  # and the fusion, into the buffers
+    window.play_action.trigger()
+    assert not window.display_paused and "Display paused" not in window.banner_text()
+    qtbot.waitUntil(lambda: not np.array_equal(window.plots.items["acc"].x, held), timeout=5000)
+    window.stop_recording()
+    assert path.exists()

@@ -154,6 +154,7 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
         self._last_live = {"quat": np.array([1.0, 0, 0, 0]), "pos": np.zeros(3), "acc": None, "mag": None, "vel": None}
         self._pipeline_warned = False
         self._last_y_fit = 0.0
+        self.display_paused = False  # live: the plots and the 3D view hold still (Space); the data goes on
         self._unreleased: SampleBlock | None = None  # samples whose live results are not out yet
         self._dropped_logs: list[str] = []
         self._started_on_sim_fallback = False
@@ -313,6 +314,7 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
             return False
         self.live = source
         self.mode = "live"
+        self.pause_live_display(False)
         self._showing_disconnect = False
         self._live_advice_due_s = time.monotonic() + LIVE_ADVICE_EVERY_S  # None once given
         self._awaiting_gyro_zero = False
@@ -344,6 +346,7 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
             self.statusBar().clearMessage()
         if self.mode == "live":
             self.mode = "idle"
+        self.pause_live_display(False)
         self.connect_action.setChecked(False)
         self.connect_action.setText("Connect")
         self.record_action.setEnabled(False)
@@ -410,6 +413,8 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
             last["acc"] = block.acc_g[np.flatnonzero(block.acc_valid)[-1]]
         if block.mag_valid.any():
             last["mag"] = block.mag_gauss[np.flatnonzero(block.mag_valid)[-1]]
+        if self.display_paused:
+            return  # the buffers, the pipeline and any recording stay current; the screen holds
 
         time_s = self.plot_buffer.time()
         end = float(time_s[-1])
@@ -432,6 +437,16 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
         arrival = self.live.arrivals.arrival_of(float(block.time_s[-1]))
         if arrival is not None and self._pending_arrival is None:
             self._pending_arrival = arrival
+
+    def pause_live_display(self, paused: bool) -> None:
+        """Live: hold the plots and the 3D view still to look at them (Space); the device, the
+        pipeline and any recording go on, and resuming shows the present at once."""
+        self.display_paused = bool(paused) and self.mode == "live"
+        if self.display_paused:
+            self.banner.show_message("Display paused: the device, the fusion and any recording go on. "
+                                     "Space resumes.", "info", topic="display-paused")
+        else:
+            self.banner.retract("display-paused")
 
     def reset_position(self) -> None:
         if self.mode == "live":

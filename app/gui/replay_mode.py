@@ -267,6 +267,10 @@ class ReplayMode:
         self.seek(float(ahead[0] if direction > 0 else ahead[-1]))
 
     def toggle_play(self) -> None:
+        """Space: play / pause a replay; live, pause / resume the display."""
+        if self.mode == "live":
+            self.pause_live_display(not self.display_paused)
+            return
         if self.mode != "replay":
             return
         if not self.clock.playing and self.clock.position_s >= self.clock.stop_s:

@@ -170,7 +170,8 @@ class WindowLayout:
         self.values_action = self._action("Values in the plots", self._on_values_toggled, checkable=True,
                                           tip="Each plot reads out its values at the cursor (live: the newest sample)")
         self.values_action.setChecked(self.settings.show_values)
-        self.play_action = self._action("Play/pause", self.toggle_play, "Space")
+        self.play_action = self._action("Play/pause", self.toggle_play, "Space",
+                                        tip="Play / pause the replay; live, hold the display still (the data goes on)")
         self.step_back_action = self._action("Step back", lambda: self.step(-1), "Left")
         self.step_forward_action = self._action("Step forward", lambda: self.step(1), "Right")
         self.range_actions = self._build_range_actions()
