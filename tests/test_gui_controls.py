@@ -394,3 +394,36 @@ def test_space_holds_the_live_display_while_the_data_goes_on(make_window, qtbot,
     qtbot.waitUntil(lambda: not np.array_equal(window.plots.items["acc"].x, held), timeout=5000)
     window.stop_recording()
     assert path.exists()
+
+
+def test_an_uncalibrated_compass_whose_field_strength_changes_gets_an_offer_to_calibrate(make_window, qtbot):
+    window = make_window(device_url=WALK_URL)  # the simulated unit's hard and soft iron, no calibration yet
+    assert "compass" not in (window.live.attach.profile_header or {})
+    qtbot.waitUntil(lambda: "field strength changes" in window.banner_text(), timeout=40000)
+    assert "no calibration" in window.banner_text()
+    window.banner.action_button.click()  # "Calibrate the compass"
+    qtbot.waitUntil(lambda: any("ompass" in d.windowTitle() for d in _open_dialogs()), timeout=5000)
+    for dialog in _open_dialogs():
+        dialog.close()
+
+
+def test_a_calibrated_compass_gets_no_such_offer(make_window, qtbot):
+    from core.profiles import load_profile, save_profile
+    from core.simulator.errors import ErrorModel, resolve_errors
+
+    units = resolve_errors(ErrorModel(), 4)  # the simulated unit of WALK_URL (seed 4)
+    profile = load_profile("SIM-1056")
+    profile.set_compass({"offset_gauss": units.hard_iron_gauss.tolist(), "matrix": np.linalg.inv(units.soft_iron).tolist(),
+                         "field_gauss": float(np.linalg.norm(units.field_enu_gauss))})
+    save_profile(profile)
+    window = make_window(device_url=WALK_URL)
+    qtbot.waitUntil(lambda: window.live.attach.profile_header is not None, timeout=10000)  # attached
+    header = window.live.attach.profile_header
+    assert "compass" in header or "compass correction" in header.get("applied_on_device", ())
+    qtbot.waitUntil(lambda: window.plot_buffer.count > 0 and window.plot_buffer.time()[-1] - window.plot_buffer.time()[0] > 9.5,
+                    timeout=40000)
+    qtbot.wait(5500)  # one more advice check
+    assert "field strength changes" not in window.banner_text()
+    strength = window.plot_buffer.column("mag_norm_gauss")[-2500:]
+    strength = strength[np.isfinite(strength)]
+    assert np.std(strength) / np.mean(strength) < 0.005  # calibrated: the same |B| in every orientation

@@ -24,7 +24,15 @@ def test_markers_set_while_recording_show_on_replay_and_n_jumps_between_them(mak
     window.marker_action.trigger()
     assert "Marker 2 set" in window.statusBar().currentMessage()
     assert "2 markers" in window.record_label.text()
+    # live, each marker is a line in every plot that scrolls with the data
+    live_lines = window.plots._marker_lines
+    assert len(live_lines) == 2 * len(window.plots.plots)
     qtbot.wait(300)
+    newest = float(window.plot_buffer.time()[-1])
+    acc_lines = [(line, time_s) for key, line, time_s in live_lines if key == "acc"]
+    assert acc_lines[1][1] - acc_lines[0][1] == pytest.approx(0.7, abs=0.3)
+    for line, time_s in acc_lines:
+        assert -1.5 < line.value() < 0.0 and line.value() == pytest.approx(time_s - newest, abs=0.2)
     window.stop_recording()
     assert not window.marker_action.isEnabled()
 
@@ -36,7 +44,7 @@ def test_markers_set_while_recording_show_on_replay_and_n_jumps_between_them(mak
     np.testing.assert_array_equal(marks[at], [1, 2])
     times = block.time_s[at]
     assert 0.6 < times[1] - times[0] < 1.5  # the presses were 0.7 s apart (+ a frame or two)
-    lines = [line for _, line in window.plots._marker_lines]
+    lines = [line for _, line, _ in window.plots._marker_lines]
     assert len(lines) == 2 * len(window.plots.plots)
     assert sorted({round(line.value(), 6) for line in lines}) == pytest.approx(times)
 

@@ -51,6 +51,9 @@ DISPLAY_INTERVAL_MS = 25  # ~40 frames/s requested; the achieved rate is measure
 PLOTS_PER_FRAME = 3  # live plots redrawn per display frame, in turn
 STATUS_INTERVAL_MS = 500
 LIVE_ADVICE_WINDOW_S = 30.0  # live, the foot-preset advice looks at this much of the newest data
+COMPASS_ADVICE_WINDOW_S = 10.0  # live, the compass advice looks at this much of the newest data …
+COMPASS_ADVICE_SPREAD = 0.015  # … and speaks when |B| varies more than this (sd / mean) …
+COMPASS_ADVICE_TURN_DEG = 180.0  # … while the board turned at least this much (simulated: 0.2 % calibrated, 1.8–4.8 % not)
 LIVE_ADVICE_EVERY_S = 5.0  # … this often, until it has been given once for the device
 STARTUP_FALLBACK_MS = 1000  # open the device even if the 3D view has not drawn by then
 DEFAULT_SIM_URL = "sim://?scenario=mixed&realtime=1"
@@ -155,6 +158,7 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
         self._pipeline_warned = False
         self._last_y_fit = 0.0
         self.display_paused = False  # live: the plots and the 3D view hold still (Space); the data goes on
+        self._live_markers: list[tuple[float, int]] = []  # (device time s, number) set while recording, live
         self._unreleased: SampleBlock | None = None  # samples whose live results are not out yet
         self._dropped_logs: list[str] = []
         self._started_on_sim_fallback = False
@@ -315,8 +319,10 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
         self.live = source
         self.mode = "live"
         self.pause_live_display(False)
+        self._live_markers = []
         self._showing_disconnect = False
         self._live_advice_due_s = time.monotonic() + LIVE_ADVICE_EVERY_S  # None once given
+        self._compass_advice_due_s: float | None = time.monotonic() + LIVE_ADVICE_EVERY_S  # None once given
         self._awaiting_gyro_zero = False
         self._profile_generation = 0
         self.pipeline = self._new_live_pipeline()
@@ -425,6 +431,7 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
         plots_shown = self.plots.isVisible() and not self.isMinimized()
         if plots_shown:
             redrawn = self.plots.update_live(self.plot_buffer, PLOTS_PER_FRAME)
+            self.plots.shift_markers(end, redrawn)
             newest = self.plot_buffer  # each redrawn plot reads out its newest sample
             self.plots.show_values(lambda name: float(newest.column(name)[-1]), redrawn, READOUT_INTERVAL_S)
         if plots_shown and now - self._last_y_fit >= Y_FIT_INTERVAL_S:
@@ -543,6 +550,39 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
         if advice:
             self._live_advice_due_s = None
             self._offer_foot_preset(f"{live.device.info.name}: {advice} over the last {LIVE_ADVICE_WINDOW_S:g} s")
+
+    def _check_live_compass_advice(self) -> None:
+        """Live: when the device has no compass calibration and the field strength changes as the
+        board turns (hard and soft iron do that; a calibrated compass reads the same |B| in every
+        orientation), say so once per connection, with a button to the compass wizard."""
+        due = self._compass_advice_due_s
+        header = self.live.attach.profile_header or {}
+        if header.get("compass") or "compass correction" in header.get("applied_on_device", ()):
+            self.banner.retract("compass-advice")  # calibrated meanwhile
+            return
+        if due is None or time.monotonic() < due:
+            return
+        self._compass_advice_due_s = time.monotonic() + LIVE_ADVICE_EVERY_S
+        time_s = self.plot_buffer.time()
+        window_s = min(COMPASS_ADVICE_WINDOW_S, 0.9 * self.settings.plot_window_s)  # what the plot buffer holds
+        if self.banner.isVisible() or not len(time_s) or time_s[-1] - time_s[0] < window_s:
+            return  # another message stays in view; or too little data yet
+        recent = time_s >= time_s[-1] - window_s
+        strength = self.plot_buffer.column("mag_norm_gauss")[recent]
+        strength = strength[np.isfinite(strength)]
+        rates = np.column_stack([self.plot_buffer.column(f"gyro_dps_{axis}")[recent] for axis in "xyz"])
+        turned_deg = float(np.nansum(np.linalg.norm(rates, axis=1) * np.gradient(time_s[recent])))
+        if len(strength) < 10 or turned_deg < COMPASS_ADVICE_TURN_DEG:
+            return  # no compass, or the board has not turned enough to tell
+        spread = float(np.std(strength) / np.mean(strength))
+        if spread > COMPASS_ADVICE_SPREAD:
+            self._compass_advice_due_s = None
+            wizard = next(a for a in self.wizard_actions if a.text().startswith("Compass"))
+            self.banner.show_message(
+                f"{self.live.device.info.name}: the field strength changes by ±{100 * spread:.1f} % as the board "
+                "turns, and the compass has no calibration (hard and soft iron do this), so heading will be off. "
+                "Calibrate it once for this device.", "info", topic="compass-advice",
+                action=("Calibrate the compass", wizard.trigger))
 
     def _show_zupt_advice(self) -> None:
         """Offer the foot preset when the loaded log is a walk whose stances the detector misses."""
@@ -679,6 +719,7 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
             self._update_record_label()
             self._follow_attach(self.live)
             self._check_live_zupt_advice()
+            self._check_live_compass_advice()
             if self._awaiting_gyro_zero:
                 self._show_gyro_zero_outcome()
             reader = self.live.reader

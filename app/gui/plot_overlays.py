@@ -24,7 +24,7 @@ class PlotOverlays:
         self.cursors: list[pg.InfiniteLine] = []  # one per plot
         self.regions: list[pg.LinearRegionItem] = []  # the selected time range, one per plot
         self._selected_range: tuple[float, float] | None = None
-        self._marker_lines: list[tuple[pg.PlotItem, pg.InfiniteLine]] = []
+        self._marker_lines: list[tuple[str, pg.InfiniteLine, float]] = []  # (plot key, line, time s)
         self._cursor_time_s = 0.0
         self._syncing = False
 
@@ -72,20 +72,28 @@ class PlotOverlays:
             self.set_x_window(t - margin_fraction * width, t + (1 - margin_fraction) * width)
 
     # --- markers --------------------------------------------------------------------------
-    def set_markers(self, times_s, labels) -> None:
-        """Dashed lines at ``times_s`` with their ``labels`` in every plot (replay); none: removed.
-        At most MAX_MARKERS_SHOWN."""
-        for plot, line in self._marker_lines:
-            plot.removeItem(line)
+    def set_markers(self, times_s, labels, offset_s: float = 0.0) -> None:
+        """Dashed lines at ``times_s`` (drawn at time − ``offset_s``: live, the newest sample's
+        time) with their ``labels`` in every plot; none: removed. At most MAX_MARKERS_SHOWN."""
+        for key, line, _ in self._marker_lines:
+            self.plots[key].removeItem(line)
         self._marker_lines = []
         pen = pg.mkPen(MARKER_COLOUR, width=1, style=QtCore.Qt.PenStyle.DashLine)
         for key, plot in self.plots.items():
-            for time_s, label in list(zip(times_s, labels))[:MAX_MARKERS_SHOWN]:
+            for time_s, label in list(zip(times_s, labels))[-MAX_MARKERS_SHOWN:]:
                 # the number near the bottom: the value readout holds the top-left corner
-                line = pg.InfiniteLine(pos=float(time_s), angle=90, movable=False, pen=pen, label=str(label),
+                line = pg.InfiniteLine(pos=float(time_s) - offset_s, angle=90, movable=False, pen=pen, label=str(label),
                                        labelOpts={"position": 0.1, "color": MARKER_COLOUR, "anchors": [(0, 0.5), (0, 0.5)]})
                 plot.addItem(line, ignoreBounds=True)
-                self._marker_lines.append((plot, line))
+                self._marker_lines.append((key, line, float(time_s)))
+
+    def shift_markers(self, offset_s: float, keys) -> None:
+        """Live: move the markers of the plots ``keys`` (those being redrawn anyway) to time −
+        ``offset_s``, so they scroll with the data."""
+        keys = set(keys)
+        for key, line, time_s in self._marker_lines:
+            if key in keys:
+                line.setValue(time_s - offset_s)
 
     # --- the selected time range -----------------------------------------------------------
     @property

@@ -99,6 +99,11 @@ class RecordingControls:
         else:
             self.statusBar().showMessage(f"Marker {number} set", 3000)
             self._update_record_label()
+            # shown live at the newest sample on screen (the log holds it on the next one recorded)
+            newest = float(self.plot_buffer.time()[-1]) if self.plot_buffer.count else 0.0
+            self._live_markers.append((newest, number))
+            times, numbers = zip(*self._live_markers)
+            self.plots.set_markers(times, numbers, offset_s=newest)
         return number
 
     def _update_record_label(self) -> None:
