@@ -427,3 +427,27 @@ def test_a_calibrated_compass_gets_no_such_offer(make_window, qtbot):
     strength = window.plot_buffer.column("mag_norm_gauss")[-2500:]
     strength = strength[np.isfinite(strength)]
     assert np.std(strength) / np.mean(strength) < 0.005  # calibrated: the same |B| in every orientation
+
+
+def test_top_view_is_a_map_north_up_and_fit_frames_the_whole_trajectory(make_window, qtbot, sim_log):
+    window = make_window(start_live=False)
+    with qtbot.waitSignal(window.log_loaded, timeout=60000):
+        window.open_files([sim_log])
+    window.top_view_action.trigger()  # T
+    scene = window.scene
+    centre = np.array([scene.opts["center"].x(), -scene.opts["center"].z(), scene.opts["center"].y()])  # GL → ENU
+    cx, cy = scene.project_enu(centre)
+    nx, ny = scene.project_enu(centre + [0.0, 0.5, 0.0])  # half a metre north
+    ex, ey = scene.project_enu(centre + [0.5, 0.0, 0.0])  # and east
+    assert ny < cy - 20 and abs(nx - cx) < 1.0  # north is up the screen
+    assert ex > cx + 20 and abs(ey - cy) < 1.0  # east is to the right
+    assert window.follow_action.isChecked()
+
+    window.fit_view_action.trigger()  # F
+    assert not window.follow_action.isChecked() and not scene.follow_device
+    path = window._replay_pos[::25]
+    pixels = np.array([scene.project_enu(p) for p in path])
+    assert np.all((pixels[:, 0] > 0) & (pixels[:, 0] < scene.width()))
+    assert np.all((pixels[:, 1] > 0) & (pixels[:, 1] < scene.height()))
+    spread = pixels.max(axis=0) - pixels.min(axis=0)
+    assert spread.max() > 0.3 * min(scene.width(), scene.height())  # framed, not a dot in the middle

@@ -41,6 +41,7 @@ from app.gui.workers import LoadedLog, LoadLogJob
 from app.settings import Settings, load_settings, save_settings
 from core import __version__
 from core.errors import ImuscopeError
+from core.frames import gl_to_enu
 from core.samples import SampleBlock
 from core.timebase import silence_s
 from core.zupt import ZuptParams
@@ -615,6 +616,19 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
     def _on_follow_toggled(self, checked: bool) -> None:
         self.settings.follow_device = bool(checked)
         self.scene.follow_device = bool(checked)
+
+    def fit_trajectory(self) -> None:
+        """View → Fit the trajectory: the whole log's path (and a second one shown beside it) on
+        a replay, the trail live; following the board stops, or it would pull the view away."""
+        if self.mode == "replay" and self.loaded is not None:
+            points = self._replay_pos
+            if self.scene.trail_compare.visible():
+                points = np.vstack([points, gl_to_enu(np.asarray(self.scene.trail_compare.pos, dtype=float))])
+        else:
+            points = np.column_stack([self.trail_buffer.column(f"pos_m_{a}") for a in "xyz"])
+        if self.scene.fit_view(points) and self.follow_action.isChecked():
+            self.follow_action.setChecked(False)
+            self._on_follow_toggled(False)
 
     def _on_values_toggled(self, checked: bool) -> None:
         self.settings.show_values = bool(checked)

@@ -446,6 +446,28 @@ class Scene3D(GLSceneWindow):
         self.opts["center"] = QtGui.QVector3D(*enu_to_gl(self._board_position_enu).tolist())
         self.update()
 
+    def top_view(self) -> None:
+        """Look straight down on the ground: a map, north up and east to the right."""
+        self.opts["elevation"], self.opts["azimuth"] = 90.0, 0.0
+        self.update()
+
+    def fit_view(self, points_enu: np.ndarray, margin: float = 1.15) -> bool:
+        """Centre the camera on ``points_enu`` (N, 3; NaN rows ignored) and back off until the
+        sphere around them fits the narrower side of the view. False when there are none."""
+        points = np.asarray(points_enu, dtype=float).reshape(-1, 3)
+        points = points[np.all(np.isfinite(points), axis=1)]
+        if not len(points):
+            return False
+        low, high = points.min(axis=0), points.max(axis=0)
+        radius = max(0.5 * float(np.linalg.norm(high - low)), float(BOARD_SIZE_M.max()))
+        half_fov = 0.5 * radians(self.opts["fov"])  # vertical; the narrower side when wider than tall
+        aspect = max(self.width(), 1) / max(self.height(), 1)
+        half_fov = min(half_fov, np.arctan(np.tan(half_fov) * aspect))
+        self.opts["center"] = QtGui.QVector3D(*enu_to_gl(0.5 * (low + high)).tolist())
+        self.opts["distance"] = margin * radius / np.sin(half_fov)
+        self.update()
+        return True
+
     def project_enu(self, point_enu: np.ndarray) -> tuple[float, float]:
         """Widget pixel (x right, y down) where a world ENU point is drawn."""
         gl_point = enu_to_gl(np.asarray(point_enu, dtype=float))

@@ -167,6 +167,10 @@ class WindowLayout:
         self.follow_action = self._action("Follow device", self._on_follow_toggled, checkable=True)
         self.follow_action.setChecked(self.settings.follow_device)
         self.reset_view_action = self._action("Reset view", self.scene.reset_view, "Home")
+        self.top_view_action = self._action("Top view", self.scene.top_view, "T",
+                                            tip="Look straight down: a map of the trajectory, north up")
+        self.fit_view_action = self._action("Fit the trajectory", self.fit_trajectory, "F",
+                                            tip="Frame the whole trajectory (stops following the board)")
         self.values_action = self._action("Values in the plots", self._on_values_toggled, checkable=True,
                                           tip="Each plot reads out its values at the cursor (live: the newest sample)")
         self.values_action.setChecked(self.settings.show_values)
@@ -282,6 +286,8 @@ class WindowLayout:
         view_menu = self.menuBar().addMenu("&View")
         view_menu.addAction(self.follow_action)
         view_menu.addAction(self.reset_view_action)
+        view_menu.addAction(self.top_view_action)
+        view_menu.addAction(self.fit_view_action)
         view_menu.addAction(self.values_action)
         view_menu.addSeparator()
         view_menu.addAction(self.plots_dock.toggleViewAction())
