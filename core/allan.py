@@ -161,7 +161,7 @@ def still_allan_report(block: SampleBlock) -> dict:
 def _refusal(report: dict) -> str | None:
     if report["still_fraction"] < MIN_STILL_FRACTION:
         return (f"the board moves in {100 * (1 - report['still_fraction']):.0f} % of the samples; "
-                "an Allan deviation needs it still (take a still stretch)")
+                "an Allan deviation needs it still (take a still stretch: --start-s / --stop-s, or a range in the app)")
     length_s = report["samples"] * report["sample_interval_s"]  # 5000 samples at 4 ms: 20 s
     if length_s < MIN_LENGTH_S - 1e-9:
         return f"too short: {length_s:.1f} s; record at least {MIN_LENGTH_S:.0f} s with the board still"
