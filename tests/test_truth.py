@@ -115,3 +115,32 @@ def test_a_log_with_a_ground_truth_shows_its_errors_and_reference_trajectory(mak
     assert "truth" not in window.plots.shown_keys and "truth" in window.plots.wanted_keys
     assert window.compare_choice.findData("@reference") < 0
     assert not window.scene.trail_compare.visible()
+
+
+@pytest.mark.gui
+def test_live_on_the_simulator_the_errors_against_its_truth_are_plotted(make_window, qtbot, sim_log):
+    pytest.importorskip("pyqtgraph.opengl")
+    window = make_window(device_url="sim://?scenario=figure8&realtime=1&seed=3")
+    assert window.live.has_truth and "truth" in window.plots.shown_keys
+    qtbot.waitUntil(lambda: window.plot_buffer.count > 500, timeout=20000)
+    inclination = window.plot_buffer.column("err_inclination_deg")
+    assert np.isfinite(inclination).all() and np.nanmax(inclination[-250:]) < 5.0  # tilt from gravity: good
+    reference = np.column_stack([window.plot_buffer.column(f"true_pos_m_{a}") for a in "xyz"])
+    estimate = np.column_stack([window.plot_buffer.column(f"pos_m_{a}") for a in "xyz"])
+    assert np.isfinite(reference).all()
+    first = np.flatnonzero(np.isfinite(estimate).all(axis=1))[0]
+    np.testing.assert_allclose(reference[first], estimate[first], atol=1e-9)  # aligned where the estimate starts
+    qtbot.waitUntil(lambda: window.plots.readouts["truth"].toPlainText().startswith("total"), timeout=5000)
+
+    # behind the USB driver (packets, decoder, device clock) the truth still lines up
+    window.connect_device("sim://?scenario=figure8&realtime=1&seed=3&usb=1")
+    qtbot.waitUntil(lambda: window.live is not None and window.plot_buffer.count > 500, timeout=20000)
+    assert window.live.has_truth and np.nanmax(window.plot_buffer.column("err_inclination_deg")[-250:]) < 5.0
+
+    # a replayed log streamed as a device carries no truth live: no error plot
+    from core.devices.replay import replay_url_for
+
+    window.connect_device(replay_url_for(sim_log, speed=1.0))
+    qtbot.waitUntil(lambda: window.live is not None and window.plot_buffer.count > 50, timeout=20000)
+    assert not window.live.has_truth and "truth" not in window.plots.shown_keys
+    assert np.isnan(window.plot_buffer.column("err_total_deg")).all()

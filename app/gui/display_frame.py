@@ -53,16 +53,22 @@ def truth_columns(block: SampleBlock, results: Results | None) -> dict[str, np.n
     """Against the log's ground truth (simulator, BROAD): the attitude errors in degrees (BROAD's
     total, heading, inclination; :mod:`core.truth`) and the reference position, moved to start
     where the estimate starts. NaN without a truth (live, most logs) or where it is unknown."""
-    n = len(block)
-    columns = {name: np.full(n, np.nan) for name in TRUTH_COLUMNS}
     if results is None or not block.has_truth:
-        return columns
-    for name, values in attitude_errors_deg(results.quat, block.true_quat).items():
-        columns[f"err_{name}_deg"] = values
-    if block.true_pos_m is not None:
-        reference = aligned_reference_position(block.true_pos_m, results.pos_m)
+        return reference_columns(len(block), None, None, None)
+    reference = None if block.true_pos_m is None else aligned_reference_position(block.true_pos_m, results.pos_m)
+    return reference_columns(len(block), results.quat, block.true_quat, reference)
+
+
+def reference_columns(n: int, quat_est, quat_ref, reference_pos_m) -> dict[str, np.ndarray]:
+    """The truth columns from an estimated and a reference attitude (N, 4) and the reference
+    position (N, 3) as it is to be drawn (already aligned); None: not known (NaN columns)."""
+    columns = {name: np.full(n, np.nan) for name in TRUTH_COLUMNS}
+    if quat_est is not None and quat_ref is not None:
+        for name, values in attitude_errors_deg(quat_est, quat_ref).items():
+            columns[f"err_{name}_deg"] = values
+    if reference_pos_m is not None:
         for i, axis in enumerate("xyz"):
-            columns[f"true_pos_m_{axis}"] = reference[:, i]
+            columns[f"true_pos_m_{axis}"] = np.asarray(reference_pos_m, dtype=float)[:, i]
     return columns
 
 

@@ -15,6 +15,8 @@ from __future__ import annotations
 import collections
 import threading
 import time
+
+import numpy as np
 from datetime import datetime
 from pathlib import Path
 
@@ -231,6 +233,21 @@ class LiveSource:
         self._recording = LockedRecorder(recorder)
         self.reader.add_listener(self._recording)
         return path
+
+    @property
+    def has_truth(self) -> bool:
+        return getattr(self.device, "simulator", None) is not None
+
+    def truth_at(self, time_s: np.ndarray):
+        """The simulator's ground truth (quaternion (N, 4), position (N, 3) m) at device times
+        ``time_s`` (also when it runs behind the USB driver: same clock); None for a device that
+        has none (a 1056, a replayed log). Its trajectories are closed-form, so any time can be
+        asked for."""
+        simulator = getattr(self.device, "simulator", None)
+        if simulator is None or not len(time_s):
+            return None
+        truth = simulator.trajectory.evaluate(np.asarray(time_s, dtype=float))
+        return truth.quat, truth.pos_m
 
     def add_marker(self) -> int | None:
         """Mark the next sample recorded; its number, or None when not recording."""

@@ -29,7 +29,7 @@ import numpy as np
 from pyqtgraph.Qt import QtCore, QtGui, QtWidgets
 
 from app.gui import backend
-from app.gui.display_frame import display_columns
+from app.gui.display_frame import display_columns, reference_columns
 from app.gui.exports import Exports
 from app.gui.live_source import LiveSource
 from app.gui.range_selection import RangeSelection
@@ -160,6 +160,7 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
         self._last_y_fit = 0.0
         self.display_paused = False  # live: the plots and the 3D view hold still (Space); the data goes on
         self._live_markers: list[tuple[float, int]] = []  # (device time s, number) set while recording, live
+        self._live_truth_offset: np.ndarray | None = None  # moves the simulator's true position onto the estimate's start
         self._unreleased: SampleBlock | None = None  # samples whose live results are not out yet
         self._dropped_logs: list[str] = []
         self._started_on_sim_fallback = False
@@ -330,6 +331,8 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
         self._make_buffers(source.sample_rate_hz)
         self._position_origin_enu = np.zeros(3)
         self.plots.begin_live(self.settings.plot_window_s)
+        self.plots.set_truth_available(source.has_truth)  # the simulator: errors against its truth, live
+        self._live_truth_offset = None
         self.connect_action.setChecked(True)
         self.connect_action.setText("Disconnect")
         self.record_action.setEnabled(True)
@@ -410,6 +413,12 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
         pos = np.asarray(results.pos_m, dtype=float) - self._position_origin_enu
         for i, axis in enumerate("xyz"):
             columns[f"pos_m_{axis}"] = pos[:, i]
+        truth = self.live.truth_at(block.time_s)
+        if truth is not None:  # the simulator: its ground truth, aligned where the estimate starts
+            quat_ref, pos_ref = truth
+            if self._live_truth_offset is None:
+                self._live_truth_offset = pos[0] - pos_ref[0]
+            columns.update(reference_columns(len(block), results.quat, quat_ref, pos_ref + self._live_truth_offset))
         # a replug shows as a gap, not a line (at a 1 s data interval, the next second is no gap)
         self.plot_buffer.append(columns, break_gaps_s=silence_s(self.live.event_interval_s))
         self.trail_buffer.append(columns)
@@ -458,6 +467,7 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
 
     def reset_position(self) -> None:
         if self.mode == "live":
+            self._live_truth_offset = None  # the reference starts again where the estimate does
             reset = getattr(self.pipeline, "reset_position", None)
             if callable(reset):
                 reset()
