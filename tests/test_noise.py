@@ -141,6 +141,11 @@ def test_the_noise_of_a_selected_still_range_is_shown_with_its_curves(make_windo
     for plot in dialog.plots.values():
         curves = plot.getPlotItem().listDataItems()
         assert len(curves) == 3 and len(curves[0].xData) > 20
+    picture = tmp_path / "allan.png"
+    assert dialog.save_png(str(picture))
+    from pyqtgraph.Qt import QtGui
+    image = QtGui.QImage(str(picture))
+    assert image.width() == dialog.width() and image.height() == dialog.height()
     dialog.close()
 
     # a moving stretch: no figures, and the dialog says why

@@ -413,7 +413,7 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
         pos = np.asarray(results.pos_m, dtype=float) - self._position_origin_enu
         for i, axis in enumerate("xyz"):
             columns[f"pos_m_{axis}"] = pos[:, i]
-        truth = self.live.truth_at(block.time_s)
+        truth = self.live.truth_at(block.time_s) if self._truth_shown() else None
         if truth is not None:  # the simulator: its ground truth, aligned where the estimate starts
             quat_ref, pos_ref = truth
             if self._live_truth_offset is None:
@@ -454,6 +454,10 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
         arrival = self.live.arrivals.arrival_of(float(block.time_s[-1]))
         if arrival is not None and self._pending_arrival is None:
             self._pending_arrival = arrival
+
+    def _truth_shown(self) -> bool:
+        """Whether a shown plot draws the live truth (its evaluation costs ~0.3 ms a frame)."""
+        return "truth" in self.plots.shown_keys or "pos" in self.plots.shown_keys
 
     def pause_live_display(self, paused: bool) -> None:
         """Live: hold the plots and the 3D view still to look at them (Space); the device, the

@@ -50,5 +50,19 @@ class NoiseDialog(QtWidgets.QDialog):
         layout.addWidget(self.figures)
         buttons = QtWidgets.QDialogButtonBox(QtWidgets.QDialogButtonBox.StandardButton.Close, parent=self)
         buttons.rejected.connect(self.close)
+        save = buttons.addButton("Save PNG…", QtWidgets.QDialogButtonBox.ButtonRole.ActionRole)
+        save.clicked.connect(lambda: self.save_png())
         layout.addWidget(buttons)
         self.resize(1000, 620)
+
+    def save_png(self, path: str | None = None) -> bool:
+        """The dialog as a picture (curves and figures) at ``path``, asked for when None."""
+        if path is None:
+            path, _ = QtWidgets.QFileDialog.getSaveFileName(self, "Save the Allan deviation", "allan-deviation.png",
+                                                            "PNG (*.png)")
+            if not path:
+                return False
+        if self.grab().save(path):
+            return True
+        QtWidgets.QMessageBox.warning(self, "Save PNG", f"Cannot write {path}")
+        return False
