@@ -63,6 +63,11 @@ def test_a_log_with_a_ground_truth_shows_its_errors_and_reference_trajectory(mak
         window.open_files([sim_log])
     block, results = window.loaded.block, window.loaded.results
     assert block.has_truth and "truth" in window.plots.shown_keys
+    # the error plot takes the whole row above the flag lanes, its time axis lined up with theirs
+    qtbot.wait(100)
+    boxes = {key: window.plots.plots[key].getViewBox().sceneBoundingRect() for key in ("truth", "flags")}
+    assert boxes["truth"].left() == pytest.approx(boxes["flags"].left(), abs=1.0)
+    assert boxes["truth"].width() == pytest.approx(boxes["flags"].width(), abs=1.0)
     window.seek(window.clock.start_s + 7.0)
     index = window.clock.index()
     expected = attitude_errors_deg(results.quat[index:index + 1], block.true_quat[index:index + 1])
@@ -82,7 +87,7 @@ def test_a_log_with_a_ground_truth_shows_its_errors_and_reference_trajectory(mak
     inside = (block.time_s >= window.clock.start_s + 2.0) & (block.time_s <= window.clock.start_s + 9.0)
     table = window.range_panel.table
     row = next(r for r in range(table.rowCount())
-               if table.item(r, 0).text().startswith("Attitude error") and table.item(r, 1).text() == "heading")
+               if table.item(r, 0).text().startswith("Error vs ref.") and table.item(r, 1).text() == "heading")
     assert table.item(row, 4).text() == significant(rmse(every["heading"][inside]))
     # the reference position is drawn dashed in the position plot, aligned to the estimate's start
     curves = window.plots.items["pos"].columns

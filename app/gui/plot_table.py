@@ -37,6 +37,11 @@ class PlotSpec:
     lanes: bool = False  # flag lanes: each channel is a 0/1 signal drawn in its own band
     ceiling: float | None = None  # the display frame clips values here; the readout says "≥ ceiling"
     needs_truth: bool = False  # shown only for a log with a ground truth (a simulator recording, BROAD)
+    short: str = ""  # a name for narrow places (the range table); the title when empty
+
+    @property
+    def short_title(self) -> str:
+        return self.short or self.title
 
 
 def _xyz(prefix: str, dashed: bool = False, labels=("x", "y", "z")) -> tuple[Channel, ...]:
@@ -50,26 +55,28 @@ PLOTS: tuple[PlotSpec, ...] = (
     PlotSpec("gyro", "Gyroscope", "°/s", _xyz("gyro_dps")),
     PlotSpec("mag", "Compass (raw dashed, corrected solid)", "G",
              _xyz("mag_raw_gauss", dashed=True, labels=("x raw", "y raw", "z raw"))
-             + _xyz("mag_gauss") + (Channel("|B|", "mag_norm_gauss", NORM_COLOUR),)),
+             + _xyz("mag_gauss") + (Channel("|B|", "mag_norm_gauss", NORM_COLOUR),), short="Compass"),
     PlotSpec("euler", "Attitude (Euler ZYX)", "°",
              (Channel("roll", "roll_deg", X_COLOUR), Channel("pitch", "pitch_deg", Y_COLOUR),
-              Channel("yaw", "yaw_deg", Z_COLOUR))),
+              Channel("yaw", "yaw_deg", Z_COLOUR)), short="Euler ZYX"),
     PlotSpec("quat", "Attitude (quaternion, sensor→ENU)", "",
              (Channel("w", "qw", W_COLOUR), Channel("x", "qx", X_COLOUR), Channel("y", "qy", Y_COLOUR),
-              Channel("z", "qz", Z_COLOUR))),
-    PlotSpec("lin_acc", "Linear acceleration (ENU)", "m/s²", _xyz("lin_acc_mps2", labels=("E", "N", "U"))),
+              Channel("z", "qz", Z_COLOUR)), short="Quaternion"),
+    PlotSpec("lin_acc", "Linear acceleration (ENU)", "m/s²", _xyz("lin_acc_mps2", labels=("E", "N", "U")),
+             short="Linear acc."),
     PlotSpec("vel", "Velocity (ENU)", "m/s", _xyz("vel_mps", labels=("E", "N", "U"))),
     PlotSpec("pos", "Position (ENU)", "m", _xyz("pos_m", labels=("E", "N", "U"))
              + _xyz("true_pos_m", dashed=True, labels=("E ref", "N ref", "U ref"))),  # the truth, when known
-    PlotSpec("bias", "Gyro bias estimate", "°/s", _xyz("gyro_bias_dps")),
+    PlotSpec("bias", "Gyro bias estimate", "°/s", _xyz("gyro_bias_dps"), short="Gyro bias"),
     # what the zero-velocity detector compares, so its thresholds (the ZUPT preset) can be judged
     PlotSpec("zupt", "Stationary detector (× threshold)", "",
              (Channel("|‖a‖−1 g|", "zupt_acc_ratio", X_COLOUR), Channel("‖ω‖", "zupt_gyro_ratio", Z_COLOUR),
-              Channel("threshold", "zupt_threshold", W_COLOUR, dashed=True, statistics=False)), ceiling=DETECTOR_CLIP),
+              Channel("threshold", "zupt_threshold", W_COLOUR, dashed=True, statistics=False)), ceiling=DETECTOR_CLIP,
+             short="Detector"),
     # BROAD's three errors against the log's reference attitude (core.truth)
     PlotSpec("truth", "Attitude error vs reference", "°",
              (Channel("total", "err_total_deg", W_COLOUR), Channel("heading", "err_heading_deg", Z_COLOUR),
-              Channel("inclination", "err_inclination_deg", X_COLOUR)), needs_truth=True),
+              Channel("inclination", "err_inclination_deg", X_COLOUR)), needs_truth=True, short="Error vs ref."),
     PlotSpec("flags", "Flags", "", (
         Channel("stationary", "flag_stationary", "#5cb85c"),
         Channel("mag disturbed", "flag_mag_disturbed", "#f0ad4e"),

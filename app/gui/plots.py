@@ -31,6 +31,8 @@ from app.gui.readout import ValueReadout, readout_html
 LANE_HEIGHT = 1.0
 LANE_FILL = 0.7  # a set flag fills this share of its lane
 LANE_PLOT_HEIGHT_PX = 170  # tall enough for all five lane labels
+LEFT_AXIS_PX = 44
+LANE_AXIS_PX = 125  # a lane label wider than the axis would be dropped by pyqtgraph
 REPLAY_MARGIN = 0.25  # replay decimates this share of the view width beyond each edge (panning)
 LIVE_AXIS_LABEL = "time relative to the newest sample"
 REPLAY_AXIS_LABEL = "time"
@@ -168,6 +170,8 @@ class PlotPanel(PlotOverlays, pg.GraphicsLayoutWidget):
             row, col = divmod(index, 2)
             alone = index == len(normal) - 1 and col == 0  # an odd last plot takes the whole row
             self.ci.addItem(self.plots[spec.key], row=row, col=col, colspan=2 if alone else 1)
+            # full width, its time axis lines up with the flag lanes' below it
+            self.plots[spec.key].getAxis("left").setWidth(LANE_AXIS_PX if alone and lanes else LEFT_AXIS_PX)
         for offset, spec in enumerate(lanes):
             self.ci.addItem(self.plots[spec.key], row=(len(normal) + 1) // 2 + offset, col=0, colspan=2)
         self.shown_keys = [spec.key for spec in shown]
@@ -189,7 +193,7 @@ class PlotPanel(PlotOverlays, pg.GraphicsLayoutWidget):
         plot.hideButtons()
         for name in ("left", "bottom"):
             plot.getAxis(name).setCacheMode(_CACHED)  # axes and grid: a pixmap until the range moves
-        plot.getAxis("left").setWidth(44)
+        plot.getAxis("left").setWidth(LEFT_AXIS_PX)
         # X ranges are linked by value (see _on_x_range_changed), not with setXLink: pyqtgraph
         # links by screen position, which shifts the full-width flags plot against the others.
         plot.getViewBox().sigXRangeChanged.connect(self._on_x_range_changed)
@@ -203,7 +207,7 @@ class PlotPanel(PlotOverlays, pg.GraphicsLayoutWidget):
             axis = plot.getAxis("left")
             axis.setTicks([[(lane * LANE_HEIGHT + LANE_FILL / 2, ch.label) for lane, ch in enumerate(spec.channels)]])
             axis.setStyle(textFillLimits=[(0, 1.0)])  # never drop a lane's label for lack of room
-            axis.setWidth(125)  # a label wider than the axis would be dropped by pyqtgraph
+            axis.setWidth(LANE_AXIS_PX)
             plot.setYRange(-0.1, len(spec.channels) * LANE_HEIGHT, padding=0)
             plot.setMouseEnabled(y=False)
         # Ranges are set by this panel (fit_y_ranges a few times a second, x by the mode), not by

@@ -21,7 +21,7 @@ NO_VALUE = "–"
 
 @dataclass(frozen=True)
 class ChannelStats:
-    plot: str  # the plot's title
+    plot: str  # the plot's short title (PlotSpec.short_title)
     channel: str  # the channel's label
     unit: str
     flag: bool  # a 0/1 lane: only ``share`` is meaningful
@@ -48,11 +48,11 @@ def _one(values: np.ndarray, spec: PlotSpec, label: str) -> ChannelStats:
     n = int(finite.size)
     if not n:
         nan = float("nan")
-        return ChannelStats(spec.title, label, spec.unit, spec.lanes, nan, nan, nan, nan, nan, nan, nan, 0)
+        return ChannelStats(spec.short_title, label, spec.unit, spec.lanes, nan, nan, nan, nan, nan, nan, nan, 0)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)  # a single sample has no spread
         sd = float(np.std(finite, ddof=1)) if n > 1 else float("nan")
-    return ChannelStats(spec.title, label, spec.unit, spec.lanes, float(finite.mean()), sd,
+    return ChannelStats(spec.short_title, label, spec.unit, spec.lanes, float(finite.mean()), sd,
                         float(np.sqrt(np.mean(finite * finite))), float(finite.min()), float(finite.max()), float(finite[-1] - finite[0]),
                         float(np.count_nonzero(finite > 0.5)) / n, n)
 
