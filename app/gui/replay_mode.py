@@ -19,6 +19,16 @@ from app.gui.display_frame import display_columns
 from app.gui.workers import LoadedLog, LoadLogJob, ProcessJob
 from core.recorder import MARKER_COLUMN
 
+# what each background job's end does: (the window's handler of its result, what a failure
+# could not do, whether the job announced itself in the status bar); a failed load is special
+JOB_ROLES = {
+    "load": ("_on_log_loaded", None, False),  # a failed load names the file (_on_job_failed)
+    "reprocess": ("_on_reprocessed", "Processing failed", False),
+    "compare": ("_on_compare_done", "Processing failed", False),
+    "export": ("_on_results_exported", "Cannot export the results", True),
+    "export-log": ("_on_range_exported", "Cannot export the range", True),
+    "noise": ("_on_noise_done", "Cannot compute the noise of the range", True),
+}
 REFERENCE_TRAIL = "@reference"  # the compare box's entry for the log's reference trajectory (no engine name)
 Y_FIT_INTERVAL_S = 0.5  # how often the plots' y ranges follow the data (a range change redraws axes)
 READOUT_INTERVAL_S = 0.2  # how often the plots' value readouts change while data moves (rich text re-layout)
@@ -92,18 +102,7 @@ class ReplayMode:
 
     def _on_job_finished(self, job, result) -> None:
         self._forget_job(job)
-        if job.role == "load":
-            self._on_log_loaded(job, result)
-        elif job.role == "reprocess":
-            self._on_reprocessed(job, result)
-        elif job.role == "compare":
-            self._on_compare_done(job, result)
-        elif job.role == "export":
-            self._on_results_exported(job, result)
-        elif job.role == "export-log":
-            self._on_range_exported(job, result)
-        elif job.role == "noise":
-            self._on_noise_done(job, result)
+        getattr(self, JOB_ROLES[job.role][0])(job, result)
 
     def _on_job_failed(self, job, message: str) -> None:
         self._forget_job(job)
@@ -118,15 +117,11 @@ class ReplayMode:
                 self._dropped_logs.remove(path)
             self.banner.show_message(f"Cannot replay {Path(path).name}: {message}", "error")
             self.load_failed.emit(message)
-        elif job.role == "noise":
-            self.statusBar().clearMessage()
-            self.banner.show_message(f"Cannot compute the noise of the range: {message}", "error")
-        elif job.role in ("export", "export-log"):
-            what = "the results" if job.role == "export" else "the range"
-            self.statusBar().clearMessage()
-            self.banner.show_message(f"Cannot export {what}: {message}", "error")
         else:
-            self.banner.show_message(f"Processing failed: {message}", "error")
+            _, failed, said_in_status = JOB_ROLES[job.role]
+            if said_in_status:  # "Writing …" / "Computing …" is no longer true
+                self.statusBar().clearMessage()
+            self.banner.show_message(f"{failed}: {message}", "error")
 
     def _show_progress(self, fraction: float, text: str) -> None:
         if fraction < 0:
