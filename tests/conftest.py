@@ -126,18 +126,40 @@ def make_window(qtbot, qt_warnings):
         window.close()  # saves settings, stops the reader thread and every worker
 
 
-@pytest.fixture(scope="module")
-def sim_log(tmp_path_factory):
-    """A 12 s figure-8 log in CSV v1, written by the project's own log writer."""
+def simulated_log(path, scenario: str, seconds: float, seed: int, **header):
+    """A CSV v1 log of a simulator scenario (ground truth included), written by the project's
+    own writer; ``header`` adds to / replaces the device and data interval keys."""
     from core.logs import CsvV1Writer
     from core.simulator import simulate
 
-    path = tmp_path_factory.mktemp("logs") / "figure8.csv"
-    block = simulate("figure8", duration_s=12.0, seed=1)
-    writer = CsvV1Writer(path, {"device": "PhidgetSpatial 3/3/3 1056", "serial": "SIM-1056", "data_interval_ms": 4})
-    writer.write(block)
-    writer.close()
+    with CsvV1Writer(path, {"device": "PhidgetSpatial 3/3/3 1056", "data_interval_ms": 4, **header}) as writer:
+        writer.write(simulate(scenario, duration_s=seconds, seed=seed))
     return path
+
+
+@pytest.fixture
+def write_sim_log():
+    """``write_sim_log(path, scenario, seconds, seed, **header)``: see :func:`simulated_log`."""
+    return simulated_log
+
+
+@pytest.fixture(scope="module")
+def sim_log(tmp_path_factory):
+    """A 12 s figure-8 log in CSV v1, written by the project's own log writer."""
+    return simulated_log(tmp_path_factory.mktemp("logs") / "figure8.csv", "figure8", 12.0, seed=1, serial="SIM-1056")
+
+
+@pytest.fixture
+def replay(make_window, qtbot):
+    """``replay(path, **MainWindow kwargs)``: a shown window, no live device, with the log at
+    ``path`` loaded and processed."""
+    def open_replay(path, **kwargs):
+        window = make_window(start_live=False, **kwargs)
+        with qtbot.waitSignal(window.log_loaded, timeout=60000):
+            window.open_files([path])
+        return window
+
+    return open_replay
 
 
 class CollectingListener:

@@ -7,7 +7,6 @@ trajectory tail, the PNG exports and the calibration wizards opened from the men
 
 from __future__ import annotations
 
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -26,16 +25,6 @@ def _device_index(window, url: str) -> int:
         if window.device_box.itemData(i) == ("device", url):
             return i
     raise AssertionError(f"{url} is not in the device picker")
-
-
-def _simulated_log(path, scenario: str, seconds: float, seed: int, **header) -> Path:
-    """A CSV v1 log of a simulator scenario, written by the project's own writer."""
-    from core.logs import CsvV1Writer
-    from core.simulator import simulate
-
-    with CsvV1Writer(path, {"device": "PhidgetSpatial 3/3/3 1056", "data_interval_ms": 4, **header}) as writer:
-        writer.write(simulate(scenario, duration_s=seconds, seed=seed))
-    return path
 
 
 def _open_dialogs() -> list:
@@ -152,8 +141,8 @@ def test_changing_the_engine_reprocesses_the_loaded_log(make_window, qtbot, sim_
     assert window.settings.engine == other
 
 
-def test_cancelling_a_load_keeps_the_window_as_it_was(make_window, qtbot, tmp_path):
-    path = _simulated_log(tmp_path / "long.csv", "mixed", 300.0, seed=5)
+def test_cancelling_a_load_keeps_the_window_as_it_was(make_window, qtbot, tmp_path, write_sim_log):
+    path = write_sim_log(tmp_path / "long.csv", "mixed", 300.0, seed=5)
     window = make_window(start_live=False)
     loaded = []
     window.log_loaded.connect(loaded.append)
@@ -222,8 +211,8 @@ def test_the_calibration_menu_opens_each_wizard_on_the_live_device(make_window, 
     qtbot.waitUntil(lambda: not dialogs[0].isVisible(), timeout=5000)
 
 
-def test_a_recent_file_that_is_gone_says_so_and_leaves_the_recent_list(make_window, qtbot, tmp_path):
-    path = _simulated_log(tmp_path / "short.csv", "rest", 2.0, seed=6)
+def test_a_recent_file_that_is_gone_says_so_and_leaves_the_recent_list(make_window, qtbot, tmp_path, write_sim_log):
+    path = write_sim_log(tmp_path / "short.csv", "rest", 2.0, seed=6)
     window = make_window(device_url=REST_URL)
     window.settings.add_recent_file(path)
     window._fill_recent_menu()
@@ -340,10 +329,10 @@ def test_a_huge_folder_is_looked_through_only_so_far(sim_log, tmp_path):
 
 
 def test_a_calibration_from_a_loaded_log_goes_into_the_profile_of_the_device_that_recorded_it(
-        make_window, qtbot, tmp_path):
+        make_window, qtbot, tmp_path, write_sim_log):
     from core.profiles import load_profile
 
-    path = _simulated_log(tmp_path / "still.csv", "rest", 12.0, seed=7, serial="301999")
+    path = write_sim_log(tmp_path / "still.csv", "rest", 12.0, seed=7, serial="301999")
     window = make_window(start_live=False)
     with qtbot.waitSignal(window.log_loaded, timeout=60000):
         window.open_files([path])

@@ -21,10 +21,8 @@ def _bottom_axis_shown(window, key: str) -> bool:
     return window.plots.plots[key].getAxis("bottom").isVisible()
 
 
-def test_hiding_plots_gives_the_rest_the_room_and_is_remembered(make_window, qtbot, sim_log):
-    window = make_window(start_live=False)
-    with qtbot.waitSignal(window.log_loaded, timeout=60000):
-        window.open_files([sim_log])
+def test_hiding_plots_gives_the_rest_the_room_and_is_remembered(replay, make_window, qtbot, sim_log):
+    window = replay(sim_log)
     assert window.plots.shown_keys == ALL
     before = _height(window, "pos")
     for key in ALL:

@@ -60,10 +60,8 @@ def _row(window, plot_prefix: str, channel: str) -> list[str]:
 
 
 @pytest.mark.gui
-def test_a_range_marked_at_the_cursor_lists_each_channels_statistics(make_window, qtbot, sim_log):
-    window = make_window(start_live=False)
-    with qtbot.waitSignal(window.log_loaded, timeout=60000):
-        window.open_files([sim_log])
+def test_a_range_marked_at_the_cursor_lists_each_channels_statistics(replay, qtbot, sim_log):
+    window = replay(sim_log)
     block, results = window.loaded.block, window.loaded.results
     assert not window.range_panel.isVisible() and not window.export_range_action.isEnabled()
     start = window.clock.start_s
@@ -110,12 +108,10 @@ def test_a_range_marked_at_the_cursor_lists_each_channels_statistics(make_window
 
 
 @pytest.mark.gui
-def test_a_range_cut_out_as_a_log_holds_exactly_its_samples_and_the_sources_header(make_window, qtbot, sim_log, tmp_path):
+def test_a_range_cut_out_as_a_log_holds_exactly_its_samples_and_the_sources_header(replay, qtbot, sim_log, tmp_path):
     from core.logs import open_log
 
-    window = make_window(start_live=False)
-    with qtbot.waitSignal(window.log_loaded, timeout=60000):
-        window.open_files([sim_log])
+    window = replay(sim_log)
     block = window.loaded.block
     start = window.clock.start_s
     window.select_range(start + 4.0, start + 7.5)
@@ -145,10 +141,8 @@ def test_a_range_cut_out_as_a_log_holds_exactly_its_samples_and_the_sources_head
 
 
 @pytest.mark.gui
-def test_an_export_into_a_path_that_cannot_be_a_folder_names_the_chosen_file(make_window, qtbot, sim_log, tmp_path):
-    window = make_window(start_live=False)
-    with qtbot.waitSignal(window.log_loaded, timeout=60000):
-        window.open_files([sim_log])
+def test_an_export_into_a_path_that_cannot_be_a_folder_names_the_chosen_file(replay, qtbot, sim_log, tmp_path):
+    window = replay(sim_log)
     window.select_range(window.clock.start_s + 1.0, window.clock.start_s + 2.0)
     blocker = tmp_path / "a-file"
     blocker.write_text("not a folder")
@@ -172,13 +166,11 @@ def test_ranges_belong_to_replays(make_window, qtbot):
 
 
 @pytest.mark.gui
-def test_selecting_a_range_changes_nothing_in_the_plots_outside_it(make_window, qtbot, sim_log):
+def test_selecting_a_range_changes_nothing_in_the_plots_outside_it(replay, qtbot, sim_log):
     """The range shades its own span only (a brush it left behind once filled every curve)."""
     from pyqtgraph.Qt import QtCore
 
-    window = make_window(start_live=False)
-    with qtbot.waitSignal(window.log_loaded, timeout=60000):
-        window.open_files([sim_log])
+    window = replay(sim_log)
     start = window.clock.start_s
     window.plots.set_x_window(start, start + 10.0)
     window.seek(start + 9.0)

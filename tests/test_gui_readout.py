@@ -72,10 +72,8 @@ def _expected(window, key: str, value: float) -> str:
 
 
 @pytest.mark.gui
-def test_on_a_replay_each_plot_reads_out_the_samples_and_results_at_the_cursor(make_window, qtbot, sim_log):
-    window = make_window(start_live=False)
-    with qtbot.waitSignal(window.log_loaded, timeout=60000):
-        window.open_files([sim_log])
+def test_on_a_replay_each_plot_reads_out_the_samples_and_results_at_the_cursor(replay, qtbot, sim_log):
+    window = replay(sim_log)
     block, results = window.loaded.block, window.loaded.results
 
     def check_at_cursor():
@@ -113,16 +111,8 @@ def test_on_a_replay_each_plot_reads_out_the_samples_and_results_at_the_cursor(m
 
 
 @pytest.mark.gui
-def test_the_flag_readout_follows_the_stationary_detector_on_a_walk(make_window, qtbot, tmp_path):
-    from core.logs import CsvV1Writer
-    from core.simulator import simulate
-
-    path = tmp_path / "walk.csv"
-    with CsvV1Writer(path, {"device": "PhidgetSpatial 3/3/3 1056", "data_interval_ms": 4}) as writer:
-        writer.write(simulate("walk", duration_s=12.0, seed=3))
-    window = make_window(start_live=False)
-    with qtbot.waitSignal(window.log_loaded, timeout=60000):
-        window.open_files([path])
+def test_the_flag_readout_follows_the_stationary_detector_on_a_walk(replay, write_sim_log, tmp_path):
+    window = replay(write_sim_log(tmp_path / "walk.csv", "walk", 12.0, seed=3))
     results = window.loaded.results
     stationary = np.asarray(results.stationary, dtype=bool)
     assert stationary.any() and not stationary.all()

@@ -86,12 +86,8 @@ def _noise(*args):
                           capture_output=True, text=True, timeout=120)
 
 
-def test_noise_on_a_still_recording_prints_the_data_sheet_figures(tmp_path):
-    from core.logs import CsvV1Writer
-
-    log = tmp_path / "still.csv"
-    with CsvV1Writer(log, {"device": "PhidgetSpatial 3/3/3 1056", "data_interval_ms": 4}) as writer:
-        writer.write(simulate("rest", duration_s=60.0, seed=13))
+def test_noise_on_a_still_recording_prints_the_data_sheet_figures(tmp_path, write_sim_log):
+    log = write_sim_log(tmp_path / "still.csv", "rest", 60.0, seed=13)
     result = _noise(log)
     assert result.returncode == 0, result.stderr
     assert "ACCEPTED" in result.stdout and "angle random walk 0.3" in result.stdout
@@ -102,15 +98,10 @@ def test_noise_on_a_still_recording_prints_the_data_sheet_figures(tmp_path):
     assert len(out["curves"]["acc"]["tau_s"]) == len(out["curves"]["acc"]["adev"])
 
 
-def test_noise_refuses_a_moving_board_and_a_short_log_and_names_a_bad_file(tmp_path, sim_log):
+def test_noise_refuses_a_moving_board_and_a_short_log_and_names_a_bad_file(tmp_path, sim_log, write_sim_log):
     moving = _noise(sim_log)
     assert moving.returncode == 3 and "the board moves" in moving.stdout
-    from core.logs import CsvV1Writer
-
-    short = tmp_path / "short.csv"
-    with CsvV1Writer(short, {"device": "PhidgetSpatial 3/3/3 1056", "data_interval_ms": 4}) as writer:
-        writer.write(simulate("rest", duration_s=5.0, seed=1))
-    result = _noise(short)
+    result = _noise(write_sim_log(tmp_path / "short.csv", "rest", 5.0, seed=1))
     assert result.returncode == 3 and "too short" in result.stdout
     broken = tmp_path / "broken.csv"
     broken.write_text("# imuscope log v1\ntime_s,acc_x_g\n0.0,zero\n")
@@ -120,16 +111,9 @@ def test_noise_refuses_a_moving_board_and_a_short_log_and_names_a_bad_file(tmp_p
 
 # --- in the window -----------------------------------------------------------------------------
 @pytest.mark.gui
-def test_the_noise_of_a_selected_still_range_is_shown_with_its_curves(make_window, qtbot, tmp_path, sim_log):
+def test_the_noise_of_a_selected_still_range_is_shown_with_its_curves(replay, write_sim_log, qtbot, tmp_path, sim_log):
     pytest.importorskip("pyqtgraph.opengl")
-    from core.logs import CsvV1Writer
-
-    log = tmp_path / "still.csv"
-    with CsvV1Writer(log, {"device": "PhidgetSpatial 3/3/3 1056", "data_interval_ms": 4}) as writer:
-        writer.write(simulate("rest", duration_s=60.0, seed=14))
-    window = make_window(start_live=False)
-    with qtbot.waitSignal(window.log_loaded, timeout=60000):
-        window.open_files([log])
+    window = replay(write_sim_log(tmp_path / "still.csv", "rest", 60.0, seed=14))
     window.select_range(window.clock.start_s + 5.0, window.clock.start_s + 55.0)
     with qtbot.waitSignal(window.noise_shown, timeout=60000) as shown:
         window.range_panel.noise_button.click()
