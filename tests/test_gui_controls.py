@@ -7,7 +7,6 @@ trajectory tail, the PNG exports and the calibration wizards opened from the men
 
 from __future__ import annotations
 
-
 import numpy as np
 import pytest
 
