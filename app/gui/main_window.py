@@ -34,7 +34,9 @@ from app.gui.exports import Exports
 from app.gui.live_source import LiveSource
 from app.gui.range_selection import RangeSelection
 from app.gui.recording_controls import RecordingControls
+from app.gui.plot_table import PLOTS
 from app.gui.replay_mode import READOUT_INTERVAL_S, Y_FIT_INTERVAL_S, ReplayMode
+from app.gui.shortcuts import show_shortcuts
 from app.gui.transport import PlaybackClock
 from app.gui.window_layout import ZUPT_PRESET_LABELS, WindowLayout, app_icon
 from app.gui.workers import LoadedLog, LoadLogJob
@@ -630,6 +632,22 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
     def _on_follow_toggled(self, checked: bool) -> None:
         self.settings.follow_device = bool(checked)
         self.scene.follow_device = bool(checked)
+
+    def show_plots(self, keys) -> None:
+        """Show the plots ``keys`` (the last one chosen cannot be unchosen), remembered; a plot
+        that needs a ground truth shows once a log with one is loaded."""
+        self.plots.show_plots(list(keys) or self.plots.wanted_keys)
+        shown = set(self.plots.wanted_keys)
+        for key, action in self.plot_actions.items():
+            action.blockSignals(True)
+            action.setChecked(key in shown)
+            action.blockSignals(False)
+        self.settings.hidden_plots = [spec.key for spec in PLOTS if spec.key not in shown]
+        if self.mode == "replay":
+            self._show_replay_position(force=True)  # the shown plots' readouts and y ranges
+
+    def show_shortcuts(self) -> QtWidgets.QDialog:
+        return show_shortcuts(self)
 
     def fit_trajectory(self) -> None:
         """View → Fit the trajectory: the whole log's path (and a second one shown beside it) on

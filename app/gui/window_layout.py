@@ -2,7 +2,7 @@
 
 Construction only, as a mixin of :class:`app.gui.main_window.MainWindow` (which calls these
 builders in order from ``__init__``); what the controls do lives in the window and its other
-mixins (``replay_mode``, ``recording_controls``, ``exports``).
+mixins (``replay_mode``, ``range_selection``, ``recording_controls``, ``exports``).
 """
 
 from __future__ import annotations
@@ -318,39 +318,6 @@ class WindowLayout:
         help_menu.addAction(self._action("Keyboard shortcuts", self.show_shortcuts, "F1"))
         help_menu.addAction(self._action("About imuscope", self._about))
 
-    def shortcut_rows(self) -> list[tuple[str, str]]:
-        """(key, what it does) for every action with a shortcut, read from the actions themselves
-        so the list cannot fall behind them."""
-        rows = []
-        for action in self.actions():
-            key = action.shortcut().toString(QtGui.QKeySequence.SequenceFormat.NativeText)
-            if key:
-                rows.append((key, action.text().replace("&", "").rstrip("…")))
-        return rows
-
-    def show_shortcuts(self) -> QtWidgets.QDialog:
-        dialog = QtWidgets.QDialog(self)
-        dialog.setWindowTitle("Keyboard shortcuts")
-        table = QtWidgets.QTableWidget(0, 2, dialog)
-        table.setHorizontalHeaderLabels(["key", "does"])
-        table.verticalHeader().setVisible(False)
-        table.setEditTriggers(QtWidgets.QAbstractItemView.EditTrigger.NoEditTriggers)
-        for key, text in self.shortcut_rows():
-            row = table.rowCount()
-            table.insertRow(row)
-            table.setItem(row, 0, QtWidgets.QTableWidgetItem(key))
-            table.setItem(row, 1, QtWidgets.QTableWidgetItem(text))
-        table.resizeColumnsToContents()
-        table.horizontalHeader().setStretchLastSection(True)
-        buttons = QtWidgets.QDialogButtonBox(QtWidgets.QDialogButtonBox.StandardButton.Close, parent=dialog)
-        buttons.rejected.connect(dialog.close)
-        layout = QtWidgets.QVBoxLayout(dialog)
-        layout.addWidget(table)
-        layout.addWidget(buttons)
-        dialog.resize(420, 520)
-        dialog.show()
-        return dialog
-
     def _plots_menu(self, parent_menu: QtWidgets.QMenu) -> None:
         """View → Plots: one check per plot (the others share the room), and Show all."""
         menu = parent_menu.addMenu("Plots")
@@ -364,19 +331,6 @@ class WindowLayout:
             self.plot_actions[spec.key] = action
         menu.addSeparator()
         menu.addAction("Show all", lambda: self.show_plots(list(self.plot_actions)))
-
-    def show_plots(self, keys) -> None:
-        """Show the plots ``keys`` (the last one chosen cannot be unchosen), remembered; a plot
-        that needs a ground truth shows once a log with one is loaded."""
-        self.plots.show_plots(list(keys) or self.plots.wanted_keys)
-        shown = set(self.plots.wanted_keys)
-        for key, action in self.plot_actions.items():
-            action.blockSignals(True)
-            action.setChecked(key in shown)
-            action.blockSignals(False)
-        self.settings.hidden_plots = [spec.key for spec in PLOTS if spec.key not in shown]
-        if self.mode == "replay":
-            self._show_replay_position(force=True)  # the shown plots' readouts and y ranges
 
     def _build_status_bar(self) -> None:
         bar = self.statusBar()
