@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 import pytest
 
@@ -98,6 +100,22 @@ def test_zero_status_says_zeroing_from_the_request_on():
     assert corrections.zero_status() == ("zeroing", "")  # not the previous attempt's outcome
     corrections.apply_pending()
     assert corrections.zero_status() == ("zeroing", "")
+
+
+def test_waiting_for_a_setting_ends_only_once_it_is_in_force():
+    import threading
+
+    seen = []
+    corrections = HostCorrections(on_setting=lambda kind, value: (time.sleep(0.05), seen.append(kind)))
+    assert corrections.wait_settled(0.0)  # nothing requested
+    corrections.request_gyro_offsets([0.5, 0.0, 0.0])
+    assert not corrections.wait_settled(0.05)  # requested, no read yet
+    device_thread = threading.Thread(target=corrections.apply_pending)
+    device_thread.start()
+    assert corrections.wait_settled(2.0)
+    assert seen == ["gyro_offsets"]  # the device info was updated before the wait ended
+    assert corrections.as_dict()["gyro_offsets_dps"] == [0.5, 0.0, 0.0]
+    device_thread.join()
 
 
 def test_missing_compass_mean_of_known_values_only():

@@ -227,6 +227,10 @@ class LiveSource:
 
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
+        # A setting just requested (the profile on attach, a wizard's result) takes effect with the
+        # device's next read; the header must describe the corrections in the samples it gets.
+        if self.reader.running:
+            self.device.wait_for_settings(timeout_s=1.0)
         extra = {"profile": self.attach.profile_header, **(extra_header or {})}
         recorder = Recorder(path, log_header(self.device.info.header(), extra),
                             new_file_on_reconnect=new_file_on_reconnect, markers=True)

@@ -147,6 +147,11 @@ class Device(ABC):
         """Apply a compass correction (the 13 Phidget numbers as a dict) or None to reset."""
         raise NotImplementedError(f"{self.info.kind} devices cannot take a compass correction")
 
+    def wait_for_settings(self, timeout_s: float = 1.0) -> bool:
+        """Wait until the settings requested so far apply to every block delivered from now on
+        (True) or ``timeout_s`` passed (False). A backend without host-side settings has none."""
+        return True
+
     # --- backend hooks ---------------------------------------------------------------------
     @abstractmethod
     def _open(self) -> None: ...

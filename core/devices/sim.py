@@ -87,6 +87,9 @@ class SimDevice(Device):
     def set_compass_correction(self, params) -> None:
         self.corrections.request_compass_correction(params)
 
+    def wait_for_settings(self, timeout_s: float = 1.0) -> bool:
+        return self.corrections.wait_settled(timeout_s)
+
     def set_data_interval_ms(self, interval_ms: float) -> None:
         """As on the 1056: 4, or 8…1000 ms in steps of 8 (DataIntervalError otherwise); the
         samples stay raw, consumers group them (core.devices.interval)."""

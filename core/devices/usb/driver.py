@@ -310,6 +310,9 @@ class Phidget1056Device(Device):
         """
         self.corrections.request_compass_correction(params)
 
+    def wait_for_settings(self, timeout_s: float = 1.0) -> bool:
+        return self.corrections.wait_settled(timeout_s)
+
     @property
     def gyro_zero_status(self) -> tuple[str, str]:
         """('idle' | 'zeroing' | 'done' | 'refused', reason)."""

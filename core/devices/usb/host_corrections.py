@@ -31,6 +31,7 @@ class HostCorrections:
         self.on_setting = on_setting
         self._pending: deque = deque()
         self._lock = threading.Lock()
+        self._settled = threading.Condition(self._lock)
 
     # --- requests (any thread) ------------------------------------------------------------
     def request_zero_gyro(self) -> None:
@@ -63,15 +64,26 @@ class HostCorrections:
                 return "zeroing", ""
         return self.zeroer.status, self.zeroer.reason
 
+    def wait_settled(self, timeout_s: float) -> bool:
+        """Wait until every requested setting has taken effect (True), or ``timeout_s`` passed.
+
+        From then on every block delivered carries them: they are applied at the start of a read,
+        and the reader hands a block on before it reads the next. So a recording started after
+        this describes its first sample's corrections in its header.
+        """
+        with self._settled:
+            return self._settled.wait_for(lambda: not self._pending, timeout=timeout_s)
+
     def _request(self, kind: str, value) -> None:
         with self._lock:
             self._pending.append((kind, value))
 
     # --- the device's thread --------------------------------------------------------------
     def apply_pending(self) -> None:
-        """Make the requested settings take effect, oldest first."""
+        """Make the requested settings take effect, oldest first. They stay listed as pending
+        until they have (device info included), so :meth:`wait_settled` never returns early."""
         with self._lock:
-            pending, self._pending = list(self._pending), deque()
+            pending = list(self._pending)
         for kind, value in pending:
             if kind == "zero_gyro":
                 started = self.zeroer.start()
@@ -83,6 +95,11 @@ class HostCorrections:
                 started = True
             if started and self.on_setting is not None:
                 self.on_setting(kind, value)
+        with self._settled:
+            for _ in pending:
+                self._pending.popleft()
+            if not self._pending:
+                self._settled.notify_all()
 
     def apply(self, block: SampleBlock | None) -> SampleBlock | None:
         if block is None or not len(block):
