@@ -6,7 +6,11 @@ tens of milliseconds) never stalls the reader and the device. The writer flushes
 loses at most the last second. A failing disk (full, removed, read-only) stops the recording with
 a clear message in ``error`` — what was already written stays a valid log — while the reader and
 the live view carry on. On a device reconnect it either continues the same file (the timeline
-is already monotonic) or starts a new numbered file, as the user chose.
+is already monotonic) or starts a new numbered file, as the user chose. When the device's
+corrections change mid-recording (a wizard's result put in force, gyro zeroing), the recording
+goes on in the next numbered file under a header that describes them
+(:meth:`Recorder.continue_in_new_file`), so every file's header is true of all its samples; each
+later file names the one it continues (``continues_from``) and why (``continued_because``).
 
 Markers: with ``markers=True`` the log gets an extra column ``marker`` (interfaces.md allows new
 columns): empty, except on the sample recorded next after :meth:`Recorder.add_marker`, which holds
@@ -30,6 +34,14 @@ from core.devices.base import DeviceEvent
 from core.samples import SampleBlock
 
 _CLOSE = object()
+
+
+@dataclasses.dataclass
+class _NextFile:
+    """Queue item: the blocks after it go into the next file, under ``header``."""
+
+    header: dict
+    reason: str
 MARKER_COLUMN = "marker"  # extra log column: a marker's number on the sample it marks, else empty
 
 
@@ -62,6 +74,8 @@ class Recorder:
         self.paths = [self.path]
         self.error: str | None = None
         self.samples_written = 0
+        self._file_samples = 0  # in the file being written
+        self._continuation: dict = {}  # header keys of a later file: which one it continues, why
         self.samples_received = 0
         # Back-pressure: a producer faster than the disk (a simulator running flat out) waits
         # rather than piling blocks up in memory. A live 1056 never gets near this.
@@ -131,6 +145,14 @@ class Recorder:
             self._idle.clear()
             self._queue.put(block)
 
+    def continue_in_new_file(self, header: dict, reason: str) -> None:
+        """Write the blocks received from now on into the next numbered file, under ``header``
+        (any thread; call it before the first block the new header is true of). A file that has
+        no samples yet is started again under the new header instead."""
+        if self.recording:
+            self._idle.clear()
+            self._queue.put(_NextFile(dict(header), reason))
+
     def on_event(self, event: DeviceEvent) -> None:
         if self.recording and event.kind in ("disconnected", "reconnected"):
             self._idle.clear()
@@ -166,10 +188,14 @@ class Recorder:
                     if self._writer is not None:
                         self._writer.write(item)
                         self.samples_written += len(item)
+                        self._file_samples += len(item)
                     self._release(len(item))
+                elif isinstance(item, _NextFile) and self._writer is not None:
+                    self.header = item.header
+                    self._roll_over(item.reason)
                 elif isinstance(item, DeviceEvent) and self._writer is not None:
                     if item.kind == "reconnected" and self.new_file_on_reconnect:
-                        self._roll_over()
+                        self._roll_over("the device was plugged in again")
                     else:
                         last_flush = 0.0  # flush at once: the cable may be gone for good
                 now = time.monotonic()
@@ -222,20 +248,31 @@ class Recorder:
                 pass
         self._bytes_closed_files += writer.bytes_written
 
-    def _roll_over(self) -> None:
+    def _roll_over(self, reason: str) -> None:
+        """Go on in the next numbered file (``name-2.csv``, …) under ``self.header``; a file with
+        no samples yet is rewritten in place instead."""
+        self._writer.flush()
+        if self.fsync:
+            self._fsync()  # the finished part is as safe as the rest of the recording
         self._writer.close()
+        if self._file_samples == 0:
+            self._writer = self._new_writer(self.paths[-1])
+            return
         self._bytes_closed_files += self._writer.bytes_written
+        previous = self.paths[-1]
         stem = self.path.name.split(".")[0]
         suffix = "".join(self.path.suffixes)
         next_path = self.path.with_name(f"{stem}-{len(self.paths) + 1}{suffix}")
         self.paths.append(next_path)
+        self._continuation = {"continues_from": previous.name, "continued_because": reason}
         self._writer = self._new_writer(next_path)
+        self._file_samples = 0
 
     def _new_writer(self, path):
         # Columns declared up front (truth known) include the marker column; deferred ones come
         # from the first block, which carries it (see on_block).
         extra = [MARKER_COLUMN] if self.markers and self.truth is not None else None
-        return self._writer_class(path, self.header, truth=self.truth, extra_columns=extra)
+        return self._writer_class(path, {**self.header, **self._continuation}, truth=self.truth, extra_columns=extra)
 
     def _fail(self, exc: OSError) -> None:
         reason = exc.strerror or str(exc)

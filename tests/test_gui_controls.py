@@ -15,6 +15,8 @@ pytestmark = pytest.mark.gui
 pytest.importorskip("pyqtgraph.opengl")
 from pyqtgraph.Qt import QtGui, QtWidgets  # noqa: E402
 
+from core.logs import open_log  # noqa: E402
+
 REST_URL = "sim://?scenario=rest&realtime=1&seed=4"
 WALK_URL = "sim://?scenario=walk&realtime=1&seed=4"
 
@@ -258,6 +260,37 @@ def test_a_second_gyro_calibration_on_the_live_device_finds_the_same_offsets_and
     qtbot.waitUntil(lambda: window.plot_buffer.count > count + 500, timeout=10000)
     gyro = np.column_stack([window.plot_buffer.column(f"gyro_dps_{a}")[-500:] for a in "xyz"])
     assert np.abs(np.nanmean(gyro, axis=0)).max() < 0.025
+
+
+def test_a_calibration_saved_while_recording_goes_on_in_a_new_file_that_says_so(make_window, qtbot, tmp_path):
+    window = make_window(device_url=REST_URL)
+    qtbot.waitUntil(lambda: window.plot_buffer.count > 50, timeout=20000)
+    path = window.record_to(tmp_path / "session.csv")
+    qtbot.waitUntil(lambda: window.live.recorder.samples_written > 100, timeout=20000)
+    action = next(a for a in window.wizard_actions if a.text() == "Gyro calibration…")
+    action.trigger()
+    [wizard] = _open_dialogs()
+    wizard.duration_box.setValue(2.0)
+    wizard.start_button.click()
+    qtbot.waitUntil(lambda: wizard.state != "capturing", timeout=20000)
+    assert wizard.state == "done", wizard.status.text()
+    assert wizard.save()
+    wizard.close()
+    assert "the recording goes on in a new file" in window.statusBar().currentMessage()
+    recorder = window.live.recorder
+    qtbot.waitUntil(lambda: len(recorder.paths) == 2, timeout=5000)
+    window._update_record_label()
+    assert "session-2.csv" in window.record_label.text()  # the file being written now
+    count = recorder.samples_written
+    qtbot.waitUntil(lambda: recorder.samples_written > count + 100, timeout=20000)
+    window.stop_recording()
+    assert "and 1 more part(s), to session-2.csv" in window.statusBar().currentMessage()
+    first, second = (open_log(p) for p in [path, tmp_path / "session-2.csv"])
+    assert first.header["calibration"]["host"]["gyro_offsets_dps"] == [0.0, 0.0, 0.0]
+    np.testing.assert_allclose(second.header["calibration"]["host"]["gyro_offsets_dps"], wizard.result.offsets_dps)
+    assert second.header["profile"]["applied_on_device"] == ["gyro offsets"]
+    # the second part is centred on zero at rest: its header is true of its samples
+    assert np.abs(second.read_all().gyro_dps.mean(axis=0)).max() < 0.03
 
 
 def test_at_a_slow_data_interval_the_live_plots_still_draw_lines(make_window, qtbot):

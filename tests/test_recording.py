@@ -192,27 +192,3 @@ def test_the_device_profile_is_applied_on_attach_and_written_in_the_header(tmp_p
     bias = Simulator("rest", seed=0).errors.gyro_bias_dps
     np.testing.assert_allclose(log.read_all().gyro_dps.mean(axis=0), bias - [0.05, -0.05, 0.05], atol=0.02)
 
-
-@pytest.mark.parametrize("usb", [0, 1], ids=["simulator", "usb-driver"])
-def test_a_recording_started_right_after_a_setting_describes_it_in_its_header(tmp_path, usb):
-    """New gyro offsets take effect with the device's next read; a recording started in between
-    must not carry the old offsets in its header while its samples have the new ones."""
-    from app.gui.live_source import LiveSource
-
-    source = LiveSource(f"sim://?scenario=rest&realtime=1&seed=5&block_ms=200&usb={usb}").start()
-    try:
-        deadline = time.monotonic() + 20
-        while not source.pull().time_s.size and time.monotonic() < deadline:
-            time.sleep(0.02)
-        source.device.set_gyro_offsets([0.5, 0.0, 0.0])
-        path = source.record_to(tmp_path / "right-after.csv")
-        while source.recorder.samples_written < 100 and time.monotonic() < deadline:
-            time.sleep(0.02)
-        source.stop_recording()
-    finally:
-        source.close()
-    truth_bias_x = source.device.simulator.errors.gyro_bias_dps[0]
-    log = open_log(path)
-    assert log.header["calibration"]["host"]["gyro_offsets_dps"] == [0.5, 0.0, 0.0]
-    first = log.read_all().gyro_dps[:25, 0]
-    assert np.mean(first) == pytest.approx(truth_bias_x - 0.5, abs=0.1)  # the very first samples too

@@ -64,10 +64,15 @@ def automatic_recording_path(folder) -> Path:
 
 
 class LockedRecorder:
-    """A Recorder listener whose close() waits for any write in progress."""
+    """A Recorder listener whose close() waits for any write in progress.
 
-    def __init__(self, recorder):
+    When the device announces new corrections (a "calibration" event, dispatched before the
+    first block that carries them) the recorder goes on in its next file under ``header_now()``.
+    """
+
+    def __init__(self, recorder, header_now):
         self.recorder = recorder
+        self.header_now = header_now
         self._lock = threading.Lock()
 
     def on_block(self, block):
@@ -76,7 +81,14 @@ class LockedRecorder:
 
     def on_event(self, event):
         with self._lock:
-            self.recorder.on_event(event)
+            if event.kind == "calibration":
+                self.recorder.continue_in_new_file(self.header_now(), "the device's corrections changed")
+            else:
+                self.recorder.on_event(event)
+
+    def continue_in_new_file(self, reason: str) -> None:
+        with self._lock:
+            self.recorder.continue_in_new_file(self.header_now(), reason)
 
     def on_stop(self):
         self.close()
@@ -102,6 +114,9 @@ class AttachWatcher:
         self.profile_header: dict | None = None
         self.profile_problems: list[str] = []
         self.generation = 0  # bumps whenever profile_header changes, so the GUI can follow
+        # Held while a profile is applied: the settings it requests may take effect on the reader
+        # thread before profile_header is set, and a recording's next header must see both.
+        self.lock = threading.Lock()
 
     def on_block(self, block) -> None:
         pass
@@ -127,11 +142,17 @@ class AttachWatcher:
     def _apply_profile(self) -> None:
         from core.profiles import apply_to_device, load_profile
 
-        profile = load_profile(self.profile_serial)
-        applied = apply_to_device(profile, self.device)
-        self.profile_problems = list(profile.problems)
-        self.profile_header = profile.as_header(applied)
-        self.generation += 1
+        with self.lock:
+            profile = load_profile(self.profile_serial)
+            applied = apply_to_device(profile, self.device)
+            self.profile_problems = list(profile.problems)
+            self.profile_header = profile.as_header(applied)
+            self.generation += 1
+
+    def current_profile_header(self) -> dict | None:
+        """``profile_header``, never in the middle of applying a profile."""
+        with self.lock:
+            return self.profile_header
 
 
 class LiveSource:
@@ -231,12 +252,33 @@ class LiveSource:
         # device's next read; the header must describe the corrections in the samples it gets.
         if self.reader.running:
             self.device.wait_for_settings(timeout_s=1.0)
-        extra = {"profile": self.attach.profile_header, **(extra_header or {})}
-        recorder = Recorder(path, log_header(self.device.info.header(), extra),
-                            new_file_on_reconnect=new_file_on_reconnect, markers=True)
-        self._recording = LockedRecorder(recorder)
+        extra = dict(extra_header or {})
+
+        def header_now() -> dict:
+            return log_header(self.device.info.header(), {"profile": self.attach.current_profile_header(), **extra})
+
+        recorder = Recorder(path, header_now(), new_file_on_reconnect=new_file_on_reconnect, markers=True)
+        self._recording = LockedRecorder(recorder, header_now)
         self.reader.add_listener(self._recording)
         return path
+
+    def reapply_profile(self) -> bool:
+        """Load and apply the device's profile again now (a wizard saved it), as an attach would.
+
+        A recording in progress goes on in its next file under a header that says so: from the
+        first sample the new corrections apply to (the device announces them), or at once when
+        only what processing applies changed (compass latency, say). True if anything changed.
+        """
+        host_before = self.device.info.calibration.get("host")
+        profile_before = self.attach.current_profile_header()
+        self.attach.reapply()
+        self.device.wait_for_settings(timeout_s=1.0)
+        device_changed = self.device.info.calibration.get("host") != host_before
+        profile_changed = self.attach.current_profile_header() != profile_before
+        recording = self._recording
+        if recording is not None and profile_changed and not device_changed:
+            recording.continue_in_new_file("the device's profile changed")
+        return device_changed or profile_changed
 
     @property
     def has_truth(self) -> bool:

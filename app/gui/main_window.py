@@ -714,12 +714,12 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
     def _on_profile_saved(self, serial: str) -> None:
         """A wizard stored a calibration for ``serial``: if that is the live device, put the
         profile in force now, as a replug would (device corrections, live pipeline, the header of
-        the next recording)."""
+        the header of a recording: one in progress goes on in its next file)."""
         live = self.live
         if live is None or live.attach.profile_serial != serial:
             return
-        live.attach.reapply()
-        note = " (the recording in progress keeps the header it started with)" if live.recorder is not None else ""
+        changed = live.reapply_profile()
+        note = "; the recording goes on in a new file with the new calibration" if changed and live.recorder is not None else ""
         self.statusBar().showMessage(f"Calibration saved to the profile of {serial} and applied{note}", 8000)
 
     def _about(self) -> None:

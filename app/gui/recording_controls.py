@@ -85,7 +85,8 @@ class RecordingControls:
             if recorder.error:
                 self.banner.show_message(recorder.error, "error")
             else:
-                self.statusBar().showMessage(f"Saved {recorder.path}", 5000)
+                parts = f" and {len(recorder.paths) - 1} more part(s), to {recorder.paths[-1].name}" if len(recorder.paths) > 1 else ""
+                self.statusBar().showMessage(f"Saved {recorder.path}{parts}", 5000)
                 self.settings.add_recent_file(recorder.path)
                 self._fill_recent_menu()
         self._update_record_label()
@@ -117,6 +118,6 @@ class RecordingControls:
         size = recorder.bytes_written
         size_text = f"{size / 1e6:.1f} MB" if size >= 1e6 else f"{size / 1e3:.0f} kB"
         markers = f"  {recorder.markers_added} marker{'s' * (recorder.markers_added != 1)}" if recorder.markers_added else ""
-        text = f"● {recorder.path.name}  {elapsed // 60:02d}:{elapsed % 60:02d}  {size_text}{markers}"
+        text = f"● {recorder.paths[-1].name}  {elapsed // 60:02d}:{elapsed % 60:02d}  {size_text}{markers}"
         self.record_label.setText(f"<span style='color:#e8514a'>{text}</span>")
         self.recording_label.setText("recording" if recorder.error is None else "recording stopped (error)")

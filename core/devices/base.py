@@ -46,7 +46,9 @@ class DeviceInfo:
 
 @dataclass
 class DeviceEvent:
-    """A status change. ``kind`` is one of connected, disconnected, reconnected, end, error."""
+    """A status change. ``kind`` is one of connected, disconnected, reconnected, end, error, and
+    calibration: the host-side corrections changed, announced before the first block carrying
+    them (a recorder starts its next file there)."""
 
     kind: str
     message: str = ""
@@ -134,6 +136,15 @@ class Device(ABC):
         with self._events_lock:
             events, self._events = self._events, []
         return events
+
+    def _publish_calibration(self, calibration: dict, time_s: float | None = None) -> None:
+        """Put the corrections now in force into the device info. Settings take effect inside a
+        read, so once streaming a change is announced with a "calibration" event that the reader
+        dispatches before the block that is the first to carry it."""
+        changed = self.info.calibration.get("host") != calibration.get("host")
+        self.info.calibration = calibration
+        if changed and self._opened:
+            self.emit("calibration", "host-side corrections changed", time_s)
 
     # --- settings (live devices override; replays refuse politely) ------------------------
     def set_data_interval_ms(self, interval_ms: float) -> None:

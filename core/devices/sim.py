@@ -107,7 +107,8 @@ class SimDevice(Device):
 
     def _update_calibration_info(self) -> None:
         # "host": already in the samples (processing does not apply it again); "simulator": truth
-        self.info.calibration = {"host": self.corrections.as_dict(), "simulator": self._simulation}
+        self._publish_calibration({"host": self.corrections.as_dict(), "simulator": self._simulation},
+                                  self._timeline.now_s)
 
     def _open(self) -> None:
         self._start_wall = time.monotonic()

@@ -340,7 +340,7 @@ class Phidget1056Device(Device):
         calibration = {"host": self.corrections.as_dict()}
         if self.decoder is not None and self.decoder.calibration is not None:
             calibration["factory"] = self.decoder.calibration.as_dict()
-        self.info.calibration = calibration
+        self._publish_calibration(calibration, self.decoder.last_time_s if self.decoder else None)
 
     # --- streaming ---------------------------------------------------------------------------
     def _read(self, timeout_s: float) -> SampleBlock | None:
