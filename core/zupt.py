@@ -84,6 +84,15 @@ def quiet_samples(acc_g: np.ndarray, gyro_dps: np.ndarray, params: ZuptParams) -
     return quiet
 
 
+def detector_ratios(acc_g: np.ndarray, gyro_dps: np.ndarray, params: ZuptParams) -> tuple[np.ndarray, np.ndarray]:
+    """What :func:`quiet_samples` compares, as multiples of its thresholds (for plots):
+    |‖acc‖ − 1 g| / acc_tolerance_g and ‖gyro‖ / gyro_threshold_dps. A sample is quiet exactly
+    when both are below 1 (NaN rows give NaN)."""
+    acc_ratio = np.abs(np.linalg.norm(acc_g, axis=1) - 1.0) / params.acc_tolerance_g
+    gyro_ratio = np.linalg.norm(gyro_dps, axis=1) / params.gyro_threshold_dps
+    return acc_ratio, gyro_ratio
+
+
 def _run_lengths(quiet: np.ndarray, carry: int) -> np.ndarray:
     """Length of the quiet run ending at each sample (0 where not quiet), continuing ``carry``."""
     n = len(quiet)

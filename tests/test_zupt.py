@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from core.simulator import Simulator
-from core.zupt import CausalZupt, StationaryDetector, ZuptParams, offline_zupt_velocity, quiet_samples
+from core.zupt import (CausalZupt, StationaryDetector, ZuptParams, detector_ratios, offline_zupt_velocity,
+                       quiet_samples)
 
 
 def walk():
@@ -78,3 +79,16 @@ def test_a_chosen_preset_replaces_the_thresholds_a_device_profile_carries():
     assert ZuptParams.from_profile(with_zupt_preset({"profile": header}, "foot")) == ZUPT_PRESETS["foot"]
     with pytest.raises(ValueError, match="shoe"):
         with_zupt_preset(header, "shoe")
+
+
+def test_the_plotted_detector_ratios_are_below_one_exactly_where_the_detector_sees_quiet():
+    rng = np.random.default_rng(7)
+    params = ZuptParams(acc_tolerance_g=0.05, gyro_threshold_dps=20.0)
+    directions = rng.normal(size=(4000, 3))
+    directions /= np.linalg.norm(directions, axis=1, keepdims=True)
+    acc = directions * rng.uniform(0.9, 1.1, size=(4000, 1))  # straddles the ±0.05 g band
+    gyro = rng.normal(scale=15.0, size=(4000, 3))
+    acc_ratio, gyro_ratio = detector_ratios(acc, gyro, params)
+    quiet = quiet_samples(acc, gyro, params)
+    assert 0.1 < quiet.mean() < 0.6  # both outcomes well represented
+    np.testing.assert_array_equal((acc_ratio < 1) & (gyro_ratio < 1), quiet)

@@ -12,7 +12,7 @@ from core.frames import quat_to_euler_deg
 from core.results import Results
 from core.samples import SampleBlock
 from core.truth import aligned_reference_position, attitude_errors_deg
-from core.zupt import ZuptParams
+from core.zupt import ZuptParams, detector_ratios
 
 DETECTOR_CLIP = 3.0
 """The stationary-detector plot shows its statistics up to this many times their threshold: the
@@ -40,8 +40,7 @@ def detector_columns(block: SampleBlock, params: ZuptParams) -> dict[str, np.nda
     (1). The device counts as still once both stay below 1 for window_s."""
     acc = np.where(block.acc_valid[:, None], block.acc_g, np.nan)
     gyro = np.where(block.gyro_valid[:, None], block.gyro_dps, np.nan)
-    acc_ratio = np.abs(np.linalg.norm(acc, axis=1) - 1.0) / params.acc_tolerance_g
-    gyro_ratio = np.linalg.norm(gyro, axis=1) / params.gyro_threshold_dps
+    acc_ratio, gyro_ratio = detector_ratios(acc, gyro, params)
     return {"zupt_acc_ratio": np.fmin(acc_ratio, DETECTOR_CLIP), "zupt_gyro_ratio": np.fmin(gyro_ratio, DETECTOR_CLIP),
             "zupt_threshold": np.ones(len(block))}
 
