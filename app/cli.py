@@ -19,7 +19,7 @@ EXIT_OK = 0
 EXIT_BAD_INPUT = 2
 EXIT_NOT_GOOD_ENOUGH = 3
 
-SUBCOMMANDS = ("devices", "record", "process", "engines", "calibrate", "noise", "bench", "gui")
+SUBCOMMANDS = ("devices", "record", "process", "engines", "calibrate", "noise", "spectrum", "bench", "gui")
 
 
 def _build_parser() -> argparse.ArgumentParser:
@@ -80,15 +80,21 @@ def _build_parser() -> argparse.ArgumentParser:
     compass.add_argument("--field-gauss", type=float, default=None, help="expected local field strength, G")
     compass.add_argument("--lat", type=float, default=None, help="latitude, degrees (world magnetic model)")
     compass.add_argument("--lon", type=float, default=None, help="longitude, degrees (world magnetic model)")
-    compass.add_argument("--start-s", type=float, default=None, help="use samples from this time on")
-    compass.add_argument("--stop-s", type=float, default=None, help="use samples before this time")
+    _add_stretch_arguments(compass)
 
     noise = commands.add_parser("noise", help="sensor noise (Allan deviation) from a still log: random walk, "
                                               "bias instability")
     noise.add_argument("input", metavar="IN")
-    noise.add_argument("--start-s", type=float, default=None, help="use samples from this time on")
-    noise.add_argument("--stop-s", type=float, default=None, help="use samples before this time")
+    _add_stretch_arguments(noise)
     noise.add_argument("--json", action="store_true", help="print one JSON object (curves included)")
+
+    spectrum = commands.add_parser("spectrum", help="amplitude spectral density of the sensors: noise floor "
+                                                    "and vibration lines")
+    spectrum.add_argument("input", metavar="IN")
+    _add_stretch_arguments(spectrum)
+    spectrum.add_argument("--json", action="store_true", help="print one JSON object (spectra included)")
+    spectrum.add_argument("--csv", metavar="OUT", default=None,
+                          help="also write the spectra: freq_hz and one column per sensor axis (unit/√Hz)")
 
     bench = commands.add_parser("bench", help="speed benchmark against the peers, one run")
     bench.add_argument("--json", action="store_true")
@@ -98,6 +104,11 @@ def _build_parser() -> argparse.ArgumentParser:
     gui.add_argument("files", nargs="*", metavar="FILE", help="logs to replay")
     gui.add_argument("--device", default=None, help="device URL to start on (default: a 1056, else the simulator)")
     return parser
+
+
+def _add_stretch_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--start-s", type=float, default=None, help="use samples from this time on")
+    parser.add_argument("--stop-s", type=float, default=None, help="use samples before this time")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -66,26 +66,40 @@ def main() -> int:
     window.grab_image().save(str(out / "main-window-range.png"))
     window.close()
 
-    still = Path(os.environ["IMUSCOPE_CONFIG_DIR"]) / "still-15min.csv"
-    with CsvV1Writer(still, {"device": "PhidgetSpatial 3/3/3 1056", "serial": "SIM-1056", "data_interval_ms": 4}) as writer:
+    logs = Path(os.environ["IMUSCOPE_CONFIG_DIR"])
+    header = {"device": "PhidgetSpatial 3/3/3 1056", "serial": "SIM-1056", "data_interval_ms": 4}
+    still = logs / "still-15min.csv"
+    with CsvV1Writer(still, header) as writer:
         writer.write(simulate("rest", duration_s=900.0, seed=14))
-    window = MainWindow(files=[str(still)])
+    analysis_picture(still, "noise", out / "noise-dialog.png", pump)
+    walk = logs / "walk-40s.csv"
+    with CsvV1Writer(walk, header) as writer:
+        writer.write(simulate("walk", duration_s=40.0, seed=3))
+    analysis_picture(walk, "spectrum", out / "spectrum-dialog.png", pump, margin_s=5.0)
+    print(f"saved {out / 'main-window-live.png'}, {out / 'main-window-replay.png'}, "
+          f"{out / 'main-window-range.png'}, {out / 'noise-dialog.png'} and {out / 'spectrum-dialog.png'}")
+    return 0
+
+
+def analysis_picture(log: Path, analysis: str, picture: Path, pump, margin_s: float = 0.0) -> None:
+    """Open ``log``, select all of it but ``margin_s`` at each end, run the range panel's
+    ``analysis`` ("noise" or "spectrum") and save its dialog as ``picture``."""
+    from app.gui.main_window import MainWindow
+
+    window = MainWindow(files=[str(log)])
     window.resize(1600, 960)
     window.show()
     while window.loaded is None:
         pump(0.1)
-    window.select_range(window.clock.start_s, window.clock.stop_s)
+    window.select_range(window.clock.start_s + margin_s, window.clock.stop_s - margin_s)
     dialogs = []
-    window.noise_shown.connect(dialogs.append)
-    window.show_range_noise()
+    getattr(window, f"{analysis}_shown").connect(dialogs.append)
+    getattr(window, f"show_range_{analysis}")()
     while not dialogs:
         pump(0.1)
     pump(1.0)
-    dialogs[0].grab().save(str(out / "noise-dialog.png"))
+    dialogs[0].grab().save(str(picture))
     window.close()
-    print(f"saved {out / 'main-window-live.png'}, {out / 'main-window-replay.png'}, "
-          f"{out / 'main-window-range.png'} and {out / 'noise-dialog.png'}")
-    return 0
 
 
 if __name__ == "__main__":

@@ -128,6 +128,7 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
     results_exported = QtCore.Signal(object)  # Path of a results CSV written completely
     range_exported = QtCore.Signal(object)  # Path of a range cut out as a log, written completely
     noise_shown = QtCore.Signal(object)  # the NoiseDialog of a range, once computed
+    spectrum_shown = QtCore.Signal(object)  # the SpectrumDialog of a range, once computed
 
     def __init__(self, settings: Settings | None = None, device_url: str | None = None, files=(),
                  start_live: bool = True):

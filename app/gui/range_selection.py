@@ -13,7 +13,7 @@ from pathlib import Path
 from pyqtgraph.Qt import QtCore, QtWidgets
 
 from app.gui.range_stats import channel_statistics, range_slice, significant, stats_table_text
-from app.gui.workers import ExportLogJob, NoiseJob
+from app.gui.workers import ExportLogJob, NoiseJob, SpectrumJob
 
 RANGE_PANEL_HEIGHT_PX = 330  # about a dozen table rows
 STATS_DELAY_MS = 60  # statistics follow a dragged range at most this often (a pass over each column)
@@ -38,6 +38,8 @@ class RangePanel(QtWidgets.QWidget):
         self.table.horizontalHeader().setSectionResizeMode(QtWidgets.QHeaderView.ResizeMode.ResizeToContents)
         self.noise_button = QtWidgets.QPushButton("Noise (Allan)…")
         self.noise_button.setToolTip("Allan deviation of a still range: random walk and bias instability")
+        self.spectrum_button = QtWidgets.QPushButton("Spectrum…")
+        self.spectrum_button.setToolTip("Amplitude spectral density: noise floor and vibration lines")
         self.copy_button = QtWidgets.QPushButton("Copy")
         self.copy_button.setToolTip("The statistics as tab-separated text, for a spreadsheet")
         self.export_button = QtWidgets.QPushButton("Export range as log…")
@@ -62,7 +64,7 @@ class RangePanel(QtWidgets.QWidget):
             button.setEnabled(False)
 
     def buttons(self) -> tuple:
-        return self.noise_button, self.copy_button, self.export_button, self.clear_button
+        return self.noise_button, self.spectrum_button, self.copy_button, self.export_button, self.clear_button
 
     def show_stats(self, rows, start_s: float, stop_s: float, samples: int) -> None:
         self.summary.setText(f"{start_s:.3f} s → {stop_s:.3f} s · {stop_s - start_s:.3f} s · {samples:,} samples")
@@ -93,6 +95,7 @@ class RangeSelection:
         splitter.addWidget(self.range_panel)
         self.range_panel.hide()
         self.range_panel.noise_button.clicked.connect(self.show_range_noise)
+        self.range_panel.spectrum_button.clicked.connect(self.show_range_spectrum)
         self.range_panel.copy_button.clicked.connect(self.copy_range_stats)
         self.range_panel.export_button.clicked.connect(lambda: self.export_range_log())
         self.range_panel.clear_button.clicked.connect(self.clear_range)
@@ -186,11 +189,33 @@ class RangeSelection:
         from app.gui.noise_dialog import NoiseDialog
 
         self.statusBar().clearMessage()
-        start_s, stop_s = job.range_s
-        name = self.loaded.path.name if self.loaded is not None else "range"
-        self.noise_dialog = NoiseDialog(report, f"{name}, {start_s:.1f}–{stop_s:.1f} s", self)
+        self.noise_dialog = NoiseDialog(report, self._range_title(job), self)
         self.noise_dialog.show()
         self.noise_shown.emit(self.noise_dialog)
+
+    def _range_title(self, job) -> str:
+        """"file, start–stop s": which range an analysis dialog shows."""
+        start_s, stop_s = job.range_s
+        name = self.loaded.path.name if self.loaded is not None else "range"
+        return f"{name}, {start_s:.1f}–{stop_s:.1f} s"
+
+    # --- its spectrum ------------------------------------------------------------------------
+    def show_range_spectrum(self) -> None:
+        """Compute the range's spectra in the background; a dialog shows them (``spectrum_shown``
+        says when)."""
+        index = self._range_samples()
+        if index is None or index.stop <= index.start:
+            return
+        self._start_job(SpectrumJob(self.loaded.block.take(index)), "spectrum", range_s=self.plots.selected_range)
+        self.statusBar().showMessage("Computing the spectrum…")
+
+    def _on_spectrum_done(self, job, report) -> None:
+        from app.gui.spectrum_dialog import SpectrumDialog
+
+        self.statusBar().clearMessage()
+        self.spectrum_dialog = SpectrumDialog(report, self._range_title(job), self)
+        self.spectrum_dialog.show()
+        self.spectrum_shown.emit(self.spectrum_dialog)
 
     # --- cutting it out ----------------------------------------------------------------------
     def export_range_log(self, path: str | None = None) -> Path | None:

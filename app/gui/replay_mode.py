@@ -28,6 +28,7 @@ JOB_ROLES = {
     "export": ("_on_results_exported", "Cannot export the results", True),
     "export-log": ("_on_range_exported", "Cannot export the range", True),
     "noise": ("_on_noise_done", "Cannot compute the noise of the range", True),
+    "spectrum": ("_on_spectrum_done", "Cannot compute the spectrum of the range", True),
 }
 REFERENCE_TRAIL = "@reference"  # the compare box's entry for the log's reference trajectory (no engine name)
 Y_FIT_INTERVAL_S = 0.5  # how often the plots' y ranges follow the data (a range change redraws axes)

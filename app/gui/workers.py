@@ -228,6 +228,23 @@ class NoiseJob(Job):
             raise ImuscopeError(str(exc)) from exc
 
 
+class SpectrumJob(Job):
+    """The amplitude spectra of ``block`` (``core.spectrum``)."""
+
+    def __init__(self, block: SampleBlock):
+        super().__init__("spectrum")
+        self.block = block
+
+    def work(self):
+        from core.spectrum import spectrum_report
+
+        self.signals.progress.emit(self, -1.0, f"spectrum of {len(self.block):,} samples")
+        try:
+            return spectrum_report(self.block)
+        except ValueError as exc:  # too few samples, a gap: say so in the window
+            raise ImuscopeError(str(exc)) from exc
+
+
 def _write_whole(job: Job, path: Path, write):
     """``write(partial_path)`` into a temporary file beside ``path`` that replaces ``path`` only
     once complete and not cancelled; errors name ``path``, the file the user chose."""
