@@ -11,20 +11,15 @@ from __future__ import annotations
 import json
 import sys
 
-from core.errors import ImuscopeError
+from app.commands import analyse_stretch
 
 EXIT_OK, EXIT_NOT_GOOD_ENOUGH = 0, 3
 
 
 def run(args) -> int:
     from core.allan import figure_lines, report_json, still_allan_report
-    from core.logs import open_log
 
-    block = open_log(args.input).read_all().slice_time(args.start_s, args.stop_s)
-    try:
-        report = still_allan_report(block)
-    except ValueError as exc:
-        raise ImuscopeError(f"{args.input}: {exc}") from exc
+    report = analyse_stretch(args, still_allan_report)
     reason = report["reason"]
     if args.json:
         out = report_json(report)

@@ -15,18 +15,14 @@ from pathlib import Path
 
 import numpy as np
 
+from app.commands import analyse_stretch
 from core.errors import ImuscopeError
 
 
 def run(args) -> int:
-    from core.logs import open_log
     from core.spectrum import report_json, report_lines, spectrum_report
 
-    block = open_log(args.input).read_all().slice_time(args.start_s, args.stop_s)
-    try:
-        report = spectrum_report(block)
-    except ValueError as exc:
-        raise ImuscopeError(f"{args.input}: {exc}") from exc
+    report = analyse_stretch(args, spectrum_report)
     if args.csv:
         write_spectra_csv(args.csv, report)
     if args.json:
