@@ -23,6 +23,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from core.samples import SampleBlock
+from core.timebase import longest_silence
 
 POINTS_PER_DECADE = 12
 MIN_CLUSTERS = 9  # the longest τ keeps at least this many independent clusters (N / m)
@@ -139,7 +140,8 @@ def allan_report(block: SampleBlock, still_fraction: float | None = None) -> dic
         raise ValueError("the log has no time steps")
     interval = float(np.median(dt))
     report = {"samples": len(block), "duration_s": float(block.time_s[-1] - block.time_s[0]),
-              "sample_interval_s": interval, "still_fraction": still_fraction, "curves": {}, "figures": {}}
+              "sample_interval_s": interval, "still_fraction": still_fraction,
+              "silence": longest_silence(block.time_s, interval), "curves": {}, "figures": {}}
     for sensor, values, unit in (("gyro", block.gyro_dps, "°/s"), ("acc", block.acc_g, "g")):
         curve = allan_deviation(values, interval, unit)
         report["curves"][sensor] = curve
@@ -162,6 +164,10 @@ def _refusal(report: dict) -> str | None:
     if report["still_fraction"] < MIN_STILL_FRACTION:
         return (f"the board moves in {100 * (1 - report['still_fraction']):.0f} % of the samples; "
                 "an Allan deviation needs it still (take a still stretch: --start-s / --stop-s, or a range in the app)")
+    if report["silence"] is not None:
+        length_s, after_s = report["silence"]
+        return (f"a silence of {length_s:.3f} s after {after_s:.3f} s: the Allan deviation needs one unbroken "
+                "stretch (take one without it: --start-s / --stop-s, or a range in the app)")
     length_s = report["samples"] * report["sample_interval_s"]  # 5000 samples at 4 ms: 20 s
     if length_s < MIN_LENGTH_S - 1e-9:
         return f"too short: {length_s:.1f} s; record at least {MIN_LENGTH_S:.0f} s with the board still"

@@ -140,7 +140,7 @@ def _refined_freq(freq_hz: np.ndarray, psd: np.ndarray, k: int, df: float) -> fl
 def _even_grid(block: SampleBlock) -> tuple[np.ndarray, np.ndarray, float]:
     """(grid times s, index of the samples with rising times, interval s): the grid runs at the
     median interval from the first sample to the last."""
-    from core.timebase import silence_s
+    from core.timebase import longest_silence
 
     if len(block) < MIN_SAMPLES:
         raise ValueError(f"too short: {len(block)} samples; a spectrum needs at least {MIN_SAMPLES}")
@@ -150,9 +150,9 @@ def _even_grid(block: SampleBlock) -> tuple[np.ndarray, np.ndarray, float]:
     interval = float(np.median(steps)) if len(steps) else 0.0
     if not interval > 0:
         raise ValueError("the samples have no time steps")
-    worst = int(np.argmax(steps))
-    if steps[worst] >= silence_s(interval):
-        raise ValueError(f"a silence of {steps[worst]:.3f} s after {time_s[keep][worst]:.3f} s: the spectrum needs one "
+    silence = longest_silence(time_s[keep], interval)
+    if silence is not None:
+        raise ValueError(f"a silence of {silence[0]:.3f} s after {silence[1]:.3f} s: the spectrum needs one "
                          "unbroken stretch; take a stretch without it")
     count = int(np.floor((time_s[keep][-1] - time_s[keep][0]) / interval + 1e-6)) + 1
     if count < MIN_SAMPLES:

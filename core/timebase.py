@@ -29,6 +29,18 @@ def silence_s(interval_s: float | None) -> float:
     return max(MAX_GAP_S, SILENCE_INTERVALS * float(interval_s))
 
 
+def longest_silence(time_s: np.ndarray, interval_s: float) -> tuple[float, float] | None:
+    """(its length s, the time s of the sample before it) of the longest silence in ``time_s``
+    — a step of at least :func:`silence_s` of ``interval_s`` — or None when there is none."""
+    if len(time_s) < 2:
+        return None
+    steps = np.diff(time_s)
+    worst = int(np.argmax(steps))
+    if steps[worst] < silence_s(interval_s):
+        return None
+    return float(steps[worst]), float(time_s[worst])
+
+
 class CounterTimeline:
     """Accumulates 16-bit ms counter readings into seconds since the first reading."""
 

@@ -80,6 +80,15 @@ def test_gaps_and_too_few_samples_are_refused_plainly():
         allan_deviation(values, DT, "g")
 
 
+def test_a_still_stretch_with_a_silence_is_refused_with_where_it_is(ten_minutes_still):
+    from core.allan import still_allan_report
+
+    whole = ten_minutes_still.take(slice(0, 15000))  # 60 s
+    assert still_allan_report(whole)["reason"] is None
+    paused = whole.take(np.flatnonzero((whole.time_s < 30.0) | (whole.time_s > 30.5)))  # the device paused
+    assert still_allan_report(paused)["reason"].startswith("a silence of 0.508 s after 29.996 s")
+
+
 # --- the command -------------------------------------------------------------------------------
 def _noise(*args):
     return subprocess.run([sys.executable, "-m", "app", "noise", *map(str, args)], cwd=ROOT,

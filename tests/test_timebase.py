@@ -1,6 +1,7 @@
 """The 1056's 16-bit millisecond counter becomes a monotonic timeline across wraps and replugs."""
 
 import numpy as np
+import pytest
 
 from core.timebase import COUNTER_MODULUS_MS, CounterTimeline, wrap_counter_ms
 
@@ -30,3 +31,15 @@ def test_replug_restart_keeps_time_going_forward():
     after = timeline.advance_many([0, 8, 16])  # the counter restarts after a replug
     assert after[0] >= before[-1] + 0.5
     assert np.all(np.diff(np.concatenate([before, after])) > 0)
+
+
+def test_the_longest_silence_is_found_and_short_steps_are_none():
+    from core.timebase import longest_silence
+
+    time_s = np.concatenate([np.arange(0, 10, 0.004), np.arange(10.3, 11, 0.004)])
+    length_s, after_s = longest_silence(time_s, 0.004)
+    assert length_s == pytest.approx(0.304) and after_s == pytest.approx(9.996)
+    assert longest_silence(time_s[:2000], 0.004) is None
+    # one event a second is a slow data interval, not a silence; four seconds between them is
+    assert longest_silence(np.array([0.0, 1.0, 2.0, 3.0]), 1.0) is None
+    assert longest_silence(np.array([0.0, 1.0, 5.0]), 1.0) == (4.0, 1.0)
