@@ -34,6 +34,7 @@ from core.devices.base import DeviceEvent
 from core.samples import SampleBlock
 
 _CLOSE = object()
+MARKER_COLUMN = "marker"  # extra log column: a marker's number on the sample it marks, else empty
 
 
 @dataclasses.dataclass
@@ -42,7 +43,6 @@ class _NextFile:
 
     header: dict
     reason: str
-MARKER_COLUMN = "marker"  # extra log column: a marker's number on the sample it marks, else empty
 
 
 def log_header(device_info_header: dict, extra: dict | None = None) -> dict:
