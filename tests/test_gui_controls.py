@@ -395,6 +395,26 @@ def test_help_lists_every_keyboard_shortcut_the_window_has(make_window):
     dialog.close()
 
 
+def test_no_menu_offers_two_entries_of_the_same_name_and_the_panel_toggles_work(make_window):
+    window = make_window(start_live=False)
+
+    def entries(menu):
+        return [a.text() for a in menu.actions() if not a.isSeparator()]
+
+    for top in window.menuBar().actions():
+        menus = [top.menu()] + [a.menu() for a in top.menu().actions() if a.menu() is not None]
+        for menu in menus:
+            names = entries(menu)
+            assert len(names) == len(set(names)), (menu.title(), names)
+    view = next(a.menu() for a in window.menuBar().actions() if a.text() == "&View")
+    toggles = {a.text(): a for a in view.actions()}
+    assert {"Plots panel", "Replay bar", "Toolbar", "Plots"} <= set(toggles)
+    toggles["Plots panel"].trigger()
+    assert not window.plots_dock.isVisible()
+    toggles["Plots panel"].trigger()
+    assert window.plots_dock.isVisible()
+
+
 def test_space_holds_the_live_display_while_the_data_goes_on(make_window, qtbot, tmp_path):
     window = make_window(device_url=WALK_URL)
     qtbot.waitUntil(lambda: window.plot_buffer.count > 200, timeout=20000)

@@ -290,14 +290,18 @@ class WindowLayout:
         view_menu.addAction(self.fit_view_action)
         view_menu.addAction(self.values_action)
         view_menu.addSeparator()
-        view_menu.addAction(self.plots_dock.toggleViewAction())
         self._plots_menu(view_menu)
-        view_menu.addAction(self.transport_dock.toggleViewAction())
-        view_menu.addAction(self.main_toolbar.toggleViewAction())
         self._seconds_menu(view_menu, "Plot window", WINDOW_LENGTHS_S, self.settings.plot_window_s,
                            self.set_plot_window)
         self._seconds_menu(view_menu, "Trajectory tail", TRAIL_LENGTHS_S, self.settings.trail_s,
                            self.set_trail_length)
+        view_menu.addSeparator()
+        # the docks' and the toolbar's own show/hide actions, named for what they show
+        for widget, label in ((self.plots_dock, "Plots panel"), (self.transport_dock, "Replay bar"),
+                              (self.main_toolbar, "Toolbar")):
+            toggle = widget.toggleViewAction()
+            toggle.setText(label)
+            view_menu.addAction(toggle)
 
         replay_menu = self.menuBar().addMenu("&Replay")
         for action in (self.play_action, self.step_back_action, self.step_forward_action):
