@@ -17,6 +17,7 @@ from pyqtgraph.Qt import QtWidgets
 
 from app.gui.display_frame import display_columns
 from app.gui.workers import LoadedLog, LoadLogJob, ProcessJob
+from core.memory import release_freed_memory
 from core.recorder import MARKER_COLUMN
 
 # what each background job's end does: (the window's handler of its result, what a failure
@@ -104,6 +105,7 @@ class ReplayMode:
     def _on_job_finished(self, job, result) -> None:
         self._forget_job(job)
         getattr(self, JOB_ROLES[job.role][0])(job, result)
+        release_freed_memory()  # the job's temporaries: an hour's log leaves ~350 MB free but held
 
     def _on_job_failed(self, job, message: str) -> None:
         self._forget_job(job)
@@ -123,6 +125,7 @@ class ReplayMode:
             if said_in_status:  # "Writing …" / "Computing …" is no longer true
                 self.statusBar().clearMessage()
             self.banner.show_message(f"{failed}: {message}", "error")
+        release_freed_memory()
 
     def _show_progress(self, fraction: float, text: str) -> None:
         if fraction < 0:
