@@ -90,3 +90,35 @@ def test_long_lines_make_smaller_chunks_not_bigger_memory(tmp_path):
     reader = open_log(path)
     sizes = [len(b) for b in reader.iter_blocks(chunk_samples=4096)]
     assert sum(sizes) == 200 and max(sizes) < 200  # split although 4096 were asked for
+
+
+@pytest.mark.parametrize("marker_column", [False, True])
+def test_streamed_blocks_hold_their_own_samples_and_nothing_of_the_parse(tmp_path, marker_column):
+    """A column taken as a view of a parsed chunk would keep every column of it alive for as long
+    as the block: a loaded log would hold twice its size."""
+    import dataclasses
+
+    from core.logs import CsvV1Writer
+    from core.simulator import simulate
+
+    block = simulate("mixed", duration_s=120.0, seed=1)
+    if marker_column:
+        block = dataclasses.replace(block, extra={"marker": np.where(np.arange(len(block)) % 1000 == 0, 1.0, np.nan)})
+    path = tmp_path / "two-minutes.csv"
+    with CsvV1Writer(path, {"device": "PhidgetSpatial 3/3/3 1056"}) as writer:
+        writer.write(block)
+    tracemalloc.start()
+    try:
+        before = tracemalloc.get_traced_memory()[0]
+        blocks = list(open_log(path).iter_blocks(chunk_samples=5000))
+        held = tracemalloc.get_traced_memory()[0] - before
+    finally:
+        tracemalloc.stop()
+
+    def own_bytes(b) -> int:
+        arrays = [getattr(b, f.name) for f in dataclasses.fields(b)] + list(b.extra.values())
+        return sum(a.nbytes for a in arrays if isinstance(a, np.ndarray))
+
+    own = sum(own_bytes(b) for b in blocks)
+    assert sum(len(b) for b in blocks) == len(block)
+    assert held < 1.2 * own, f"the blocks hold {held / own:.2f}× their own arrays"

@@ -449,7 +449,9 @@ class CsvV1Reader(BaseLogReader):
 
     def _to_block(self, rows, previous_time) -> SampleBlock:
         values, lines = rows.values, rows.line_numbers
-        time_s = check_time(self.path, values[:, self._index[TIME_COLUMN]], lines, previous_time, TIME_COLUMN)
+        # Copies, not views: a view of one column would keep the whole parsed chunk (every
+        # column) alive as long as the block, doubling a loaded log's memory.
+        time_s = check_time(self.path, values[:, self._index[TIME_COLUMN]].copy(), lines, previous_time, TIME_COLUMN)
         flags = rows.texts.get(self._flags_index) if self._flags_index is not None else None
         n = len(time_s)
         fields = {"time_s": time_s}
@@ -478,7 +480,7 @@ class CsvV1Reader(BaseLogReader):
         if infinite:
             self.warn(f"{self.path}: infinite values treated as missing ({infinite} in lines "
                       f"{int(lines[0])}–{int(lines[-1])})")
-        fields["extra"] = {c: values[:, j] for c, j in self._extra_index.items()}
+        fields["extra"] = {c: values[:, j].copy() for c, j in self._extra_index.items()}
         return SampleBlock(**fields) if n else SampleBlock.empty()
 
 

@@ -126,7 +126,7 @@ class XioCsvReader(BaseLogReader):
             group = values[:, index] * factor
             group[np.isinf(group)] = np.nan
             fields[_FIELDS[sensor]] = group
-        fields["extra"] = {name: values[:, j] for name, j in self._extra_index.items()}
+        fields["extra"] = {name: values[:, j].copy() for name, j in self._extra_index.items()}  # not views: see csv_v1
         return SampleBlock(**fields)
 
     def _iter_chunks(self, chunk_samples: int, start_s: float | None = None) -> Iterator[SampleBlock]:
