@@ -199,3 +199,12 @@ def test_selecting_a_range_changes_nothing_in_the_plots_outside_it(replay, qtbot
                 outside += changed
     assert inside > 100  # the range is shaded
     assert outside == 0
+
+
+def test_the_spread_of_a_large_steady_value_is_exact():
+    # an accelerometer at rest: 1 g with 0.3 mg of noise (a one-pass Σx² − n·mean² would cancel)
+    values = 1.0 + 3e-4 * np.random.default_rng(5).standard_normal(200_000)
+    spec = PlotSpec("acc", "Accelerometer", "g", (Channel("z", "z", "#fff"),))
+    [row] = channel_statistics({"z": values}.__getitem__, slice(None), (spec,))
+    assert row.sd == pytest.approx(np.std(values, ddof=1), rel=1e-9)
+    assert row.mean == pytest.approx(np.mean(values), rel=1e-12)

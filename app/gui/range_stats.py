@@ -8,7 +8,6 @@ gives the share of the range it was set.
 
 from __future__ import annotations
 
-import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -44,17 +43,21 @@ def range_slice(time_s: np.ndarray, start_s: float, stop_s: float) -> slice:
 
 
 def _one(values: np.ndarray, spec: PlotSpec, label: str) -> ChannelStats:
-    finite = values[np.isfinite(values)]
+    # A handful of passes, no mask unless a value is missing: a range over an hour's log is
+    # 900 000 samples in each of ~45 channels, recomputed as the range is dragged.
+    total = float(np.sum(values))
+    finite = values if np.isfinite(total) else values[np.isfinite(values)]
     n = int(finite.size)
+    nan = float("nan")
     if not n:
-        nan = float("nan")
         return ChannelStats(spec.short_title, label, spec.unit, spec.lanes, nan, nan, nan, nan, nan, nan, nan, 0)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)  # a single sample has no spread
-        sd = float(np.std(finite, ddof=1)) if n > 1 else float("nan")
-    return ChannelStats(spec.short_title, label, spec.unit, spec.lanes, float(finite.mean()), sd,
-                        float(np.sqrt(np.mean(finite * finite))), float(finite.min()), float(finite.max()), float(finite[-1] - finite[0]),
-                        float(np.count_nonzero(finite > 0.5)) / n, n)
+    mean = (total if finite is values else float(np.sum(finite))) / n
+    deviation = finite - mean
+    sd = float(np.sqrt(np.dot(deviation, deviation) / (n - 1))) if n > 1 else nan  # two-pass: no cancellation
+    rms = float(np.sqrt(np.dot(finite, finite) / n))
+    share = float(np.count_nonzero(finite > 0.5)) / n if spec.lanes else nan
+    return ChannelStats(spec.short_title, label, spec.unit, spec.lanes, mean, sd, rms, float(finite.min()),
+                        float(finite.max()), float(finite[-1] - finite[0]), share, n)
 
 
 def channel_statistics(column_of, index: slice, specs: tuple[PlotSpec, ...] = PLOTS) -> list[ChannelStats]:
