@@ -17,7 +17,7 @@ import threading
 import time
 
 import numpy as np
-from datetime import datetime
+from datetime import datetime, timedelta, timezone
 from pathlib import Path
 
 from core.devices import open_device
@@ -51,16 +51,34 @@ class ArrivalClock:
         return None
 
 
-def automatic_recording_path(folder) -> Path:
-    """``folder/imuscope-YYYYMMDD-HHMMSS.csv``, with -2, -3… when that name is taken."""
+def automatic_recording_path(folder, when: datetime | None = None, suffix: str = "") -> Path:
+    """``folder/imuscope-YYYYMMDD-HHMMSS<suffix>.csv`` (``when``, default now), with -2, -3…
+    when that name is taken."""
     folder = Path(folder)
-    stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
+    stamp = (when or datetime.now()).strftime("%Y%m%d-%H%M%S") + suffix
     path = folder / f"imuscope-{stamp}.csv"
     counter = 2
     while path.exists():
         path = folder / f"imuscope-{stamp}-{counter}.csv"
         counter += 1
     return path
+
+
+class CorrectionsEpoch:
+    """Listener: how many samples the ring had received when the device's corrections last
+    changed. The "calibration" event comes before the first block carrying the new ones, so a log
+    cut from the ring from there on is described by one header."""
+
+    def __init__(self, ring: SampleRing):
+        self.ring = ring
+        self.first_sample = 0
+
+    def on_block(self, block) -> None:
+        pass
+
+    def on_event(self, event) -> None:
+        if event.kind == "calibration":
+            self.first_sample = self.ring.total_samples
 
 
 class LockedRecorder:
@@ -168,6 +186,8 @@ class LiveSource:
         self.reader.add_listener(self.arrivals)
         self.attach = AttachWatcher(self.device)
         self.reader.add_listener(self.attach)
+        self.corrections_epoch = CorrectionsEpoch(self.ring)
+        self.reader.add_listener(self.corrections_epoch)
         self._cursor = 0
         self._recording: LockedRecorder | None = None
         self._grouping = self._averager()  # the data interval, applied by pull()
@@ -244,7 +264,7 @@ class LiveSource:
     def record_to(self, path, extra_header: dict | None = None, new_file_on_reconnect: bool = False) -> Path:
         """Start writing the stream to ``path`` (CSV v1; ``.csv.gz`` compresses); after a replug
         continue in the same file or, with ``new_file_on_reconnect``, in ``name-2.csv``…"""
-        from core.recorder import Recorder, log_header
+        from core.recorder import Recorder
 
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -255,12 +275,32 @@ class LiveSource:
         extra = dict(extra_header or {})
 
         def header_now() -> dict:
-            return log_header(self.device.info.header(), {"profile": self.attach.current_profile_header(), **extra})
+            return self.log_header(extra)
 
         recorder = Recorder(path, header_now(), new_file_on_reconnect=new_file_on_reconnect, markers=True)
         self._recording = LockedRecorder(recorder, header_now)
         self.reader.add_listener(self._recording)
         return path
+
+    def log_header(self, extra: dict | None = None) -> dict:
+        """The header a recording of this device starts with now: the device's info (the
+        corrections in force), the profile processing must still apply, and ``extra``."""
+        from core.recorder import log_header
+
+        return log_header(self.device.info.header(), {"profile": self.attach.current_profile_header(), **(extra or {})})
+
+    def buffered_log(self, extra_header: dict | None = None) -> tuple[SampleBlock, dict]:
+        """What the ring still holds, as a log one could have recorded: every raw sample of the
+        last RING_SECONDS since the corrections last changed, the simulator's ground truth
+        where it has one, and the header a recording started then would carry."""
+        block, _ = self.ring.read_new(self.corrections_epoch.first_sample)
+        truth = self.truth_at(block.time_s)
+        if truth is not None:
+            block.true_quat, block.true_pos_m = truth
+        began = datetime.now(timezone.utc) - timedelta(seconds=block.duration_s if len(block) else 0.0)
+        extra = {**(extra_header or {}), "recorded_at": began.isoformat(timespec="seconds"),
+                 "saved_from_live_buffer_s": round(block.duration_s, 3) if len(block) else 0.0}
+        return block, self.log_header(extra)
 
     def reapply_profile(self) -> bool:
         """Load and apply the device's profile again now (a wizard saved it), as an attach would.

@@ -6,11 +6,13 @@ recorder (``app.gui.live_source``, ``core.recorder``), in its own thread.
 
 from __future__ import annotations
 
+from datetime import datetime
 from pathlib import Path
 
 from pyqtgraph.Qt import QtWidgets
 
 from app.gui.live_source import automatic_recording_path
+from app.gui.workers import ExportLogJob
 from core.errors import ImuscopeError
 
 
@@ -91,6 +93,34 @@ class RecordingControls:
                 self._fill_recent_menu()
         self._update_record_label()
         return recorder
+
+    def save_live_buffer(self, path=None) -> Path | None:
+        """File → Save the last 2 minutes: what the live buffer holds, written in the background
+        as the log a recording started then would have made (``buffer_saved`` says when), into
+        the recording folder under an automatic name unless ``path`` is given."""
+        if not self._can_record():
+            return None
+        block, header = self.live.buffered_log({"app_engine": self.settings.engine, "app_zupt": self.settings.zupt,
+                                                "app_zupt_preset": self.settings.zupt_preset})
+        if len(block) < 2:
+            self.banner.show_message("Nothing received yet to save.", "warning")
+            return None
+        began = datetime.fromisoformat(header["recorded_at"]).astimezone()
+        path = Path(path) if path is not None else automatic_recording_path(self.record_folder(), began, "-buffer")
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            self.banner.show_message(f"Cannot save the last 2 minutes: {path.parent}: {exc.strerror or exc}", "error")
+            return None
+        self._start_job(ExportLogJob(block, header, path), "save-buffer", seconds=block.duration_s)
+        self.statusBar().showMessage(f"Writing {path.name}…")
+        return path
+
+    def _on_buffer_saved(self, job, rows: int) -> None:
+        self.statusBar().showMessage(f"Saved the last {job.seconds:.0f} s ({rows:,} samples) to {job.path}", 8000)
+        self.settings.add_recent_file(job.path)
+        self._fill_recent_menu()
+        self.buffer_saved.emit(job.path)
 
     def add_marker(self) -> int | None:
         """File → Add marker (M): mark the moment in the recording; its number, or None."""

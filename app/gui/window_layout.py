@@ -135,6 +135,10 @@ class WindowLayout:
         self.record_action = self._action("Record", self._on_record_toggled, "Ctrl+R", checkable=True,
                                           tip="Record the live stream to a CSV v1 log (asks for the file name)")
         self.record_action.setIcon(record_icon())
+        self.save_buffer_action = self._action(
+            "Save the last 2 minutes", lambda: self.save_live_buffer(), "Ctrl+Shift+R",
+            tip="Forgot to press Record? Write the samples of the last 2 minutes, already received, as a "
+                "log into the recording folder; the device stays live")
         self.zupt_action = self._action("ZUPT", self._on_zupt_toggled, checkable=True,
                                         tip="Zero-velocity updates on/off (the arrow: hand-held or foot-mounted detector)")
         self.zupt_action.setChecked(self.settings.zupt)
@@ -268,6 +272,7 @@ class WindowLayout:
         self._fill_recent_menu()
         file_menu.addSeparator()
         file_menu.addAction(self.record_action)
+        file_menu.addAction(self.save_buffer_action)
         file_menu.addAction(self.marker_action)
         choose_folder = self._action("Recording folder…", self.choose_record_folder)
         file_menu.addAction(choose_folder)

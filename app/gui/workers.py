@@ -189,7 +189,8 @@ class ExportResultsJob(Job):
 
 class ExportLogJob(Job):
     """Write ``block`` as a CSV v1 log with ``header`` to ``path`` (a time range cut out of a
-    loaded log: it replays and calibrates like any recording); the result is the number of rows.
+    loaded log, or the live buffer: it replays and calibrates like any recording); the result is
+    the number of rows.
     Like :class:`ExportResultsJob`, the file appears only when complete."""
 
     def __init__(self, block: SampleBlock, header: dict, path):
