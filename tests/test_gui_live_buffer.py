@@ -39,10 +39,14 @@ def test_the_last_minutes_become_a_log_with_the_truth_and_the_device_stays_live(
     np.testing.assert_allclose(block.true_pos_m, pos, atol=1e-6)
     started = datetime.fromisoformat(log.header["recorded_at"])
     assert (datetime.now(timezone.utc) - started).total_seconds() == pytest.approx(block.duration_s, abs=3.0)
-    assert str(path) in window.settings.recent_files and "Saved the last" in window.statusBar().currentMessage()
+    assert str(path) in window.settings.recent_files and "Saved the last" in window.banner.text()
     assert window.mode == "live" and window.live is not None  # nothing interrupted
     count = window.live.ring.total_samples
     qtbot.waitUntil(lambda: window.live.ring.total_samples > count + 50, timeout=10000)
+    # the banner's button replays the clip
+    with qtbot.waitSignal(window.log_loaded, timeout=60000):
+        window.banner.action_button.click()
+    assert window.mode == "replay" and window.loaded.path == path and len(window.loaded.block) == len(block)
 
 
 def test_a_saved_buffer_starts_where_the_corrections_last_changed(make_window, qtbot, tmp_path):

@@ -117,8 +117,11 @@ class RecordingControls:
         return path
 
     def _on_buffer_saved(self, job, rows: int) -> None:
-        self.statusBar().showMessage(f"Saved the last {job.seconds:.0f} s ({rows:,} samples) to {job.path}", 8000)
-        self.settings.add_recent_file(job.path)
+        path = job.path
+        # a banner, not just the status line: its button replays the clip (ranges, noise, spectrum)
+        self.banner.show_message(f"Saved the last {job.seconds:.0f} s ({rows:,} samples) to {path}", "info",
+                                 topic="buffer-saved", action=("Replay it", lambda: self.open_files([str(path)])))
+        self.settings.add_recent_file(path)
         self._fill_recent_menu()
         self.buffer_saved.emit(job.path)
 
