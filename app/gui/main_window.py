@@ -651,6 +651,23 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
     def show_shortcuts(self) -> QtWidgets.QDialog:
         return show_shortcuts(self)
 
+    def show_information(self) -> QtWidgets.QDialog | None:
+        """Device → Information…: the live device's facts (refreshed) or the loaded log's header."""
+        from app.gui.info_dialog import InfoDialog, live_information, log_information
+
+        live, loaded = self.live, self.loaded
+        if self.mode == "live" and live is not None:
+            name = live.device.info.serial or live.url
+            self.info_dialog = InfoDialog(f"Device {name}", lambda: live_information(live), live=True, parent=self)
+        elif loaded is not None:
+            self.info_dialog = InfoDialog(f"Log {loaded.path.name}", lambda: log_information(loaded), live=False,
+                                          parent=self)
+        else:
+            self.banner.show_message("No device connected and no log loaded: nothing to describe.", "warning")
+            return None
+        self.info_dialog.show()
+        return self.info_dialog
+
     def fit_trajectory(self) -> None:
         """View → Fit the trajectory: the whole log's path (and a second one shown beside it) on
         a replay, the trail live; following the board stops, or it would pull the view away."""

@@ -320,6 +320,8 @@ class WindowLayout:
         for action in (self.connect_action, self.zupt_action, self.reset_position_action, self.zero_gyro_action):
             device_menu.addAction(action)
         device_menu.addMenu(self.zupt_menu)
+        device_menu.addAction(self._action("Information…", self.show_information, "Ctrl+I",
+                                           tip="What the device says about itself, or the loaded log's header"))
         device_menu.addSeparator()
         for action in self.wizard_actions:
             device_menu.addAction(action)

@@ -1,0 +1,134 @@
+"""Device → Information: what the live device says about itself (serial, firmware, intervals,
+the corrections in force, the profile, its counters, refreshed twice a second) or, on a replay,
+the log's header, as an expandable tree. Copy gives it as JSON, for a bug report or a notebook.
+
+The window supplies the facts (:func:`live_information`, :func:`log_information`: no Qt in
+them); the dialog only shows them.
+"""
+
+from __future__ import annotations
+
+import json
+
+from pyqtgraph.Qt import QtCore, QtWidgets
+
+REFRESH_MS = 500
+
+
+def live_information(live) -> dict:
+    """The live source's device: its info, corrections, profile and counters (JSON types)."""
+    from core.profiles import profile_path
+
+    info = live.device.info
+    header = info.header()
+    calibration = header.pop("calibration", {})
+    return {
+        "device": header,
+        "state": live.attach.state,
+        "rate_hz": {"nominal": round(live.nominal_rate_hz, 3), "achieved": round(live.achieved_rate_hz, 1)},
+        "corrections in force": calibration,
+        "profile": {"file": str(profile_path(live.attach.profile_serial)),
+                    "processing applies": live.attach.current_profile_header(),
+                    "problems": list(live.attach.profile_problems)},
+        "counters": live.device.counters.as_dict(),
+    }
+
+
+def log_information(loaded) -> dict:
+    """A loaded log: its file, length, how it was processed, and its header as written."""
+    block = loaded.block
+    return {
+        "file": str(loaded.path),
+        "samples": len(block),
+        "duration_s": round(block.duration_s, 3),
+        "processed with": {"engine": loaded.engine, "zupt": loaded.zupt, "zupt_preset": loaded.zupt_preset},
+        "header": dict(loaded.header),
+    }
+
+
+class InfoDialog(QtWidgets.QDialog):
+    """``facts()`` as a tree; refreshed every REFRESH_MS when ``live``. Non-modal."""
+
+    def __init__(self, title: str, facts, live: bool, parent=None):
+        super().__init__(parent)
+        self.setWindowTitle(title)
+        self.facts = facts
+        self.tree = QtWidgets.QTreeWidget()
+        self.tree.setHeaderLabels(["", "value"])
+        self.tree.setAlternatingRowColors(True)
+        buttons = QtWidgets.QDialogButtonBox(QtWidgets.QDialogButtonBox.StandardButton.Close, parent=self)
+        buttons.rejected.connect(self.close)
+        copy = buttons.addButton("Copy as JSON", QtWidgets.QDialogButtonBox.ButtonRole.ActionRole)
+        copy.clicked.connect(self.copy)
+        layout = QtWidgets.QVBoxLayout(self)
+        layout.addWidget(self.tree, 1)
+        layout.addWidget(buttons)
+        self.resize(720, 560)
+        self.shown: dict = {}
+        self.refresh()
+        self.tree.expandToDepth(0)
+        self.tree.resizeColumnToContents(0)
+        self._timer = QtCore.QTimer(self, interval=REFRESH_MS)
+        self._timer.timeout.connect(self.refresh)
+        if live:
+            self._timer.start()
+
+    def refresh(self) -> None:
+        """Read the facts again; the rows keep their place and their expanded state."""
+        try:
+            self.shown = self.facts()
+        except Exception as exc:  # the device went away under us: say so, keep the last facts
+            self.setWindowTitle(f"{self.windowTitle().split(' — ')[0]} — not updated: {exc}")
+            self._timer.stop()
+            return
+        _fill(self.tree.invisibleRootItem(), self.shown)
+
+    def value(self, *path: str) -> str:
+        """The text shown at ``path`` (top-level key, then nested keys), for tests and scripts."""
+        item = self.tree.invisibleRootItem()
+        for key in path:
+            item = next(item.child(i) for i in range(item.childCount()) if item.child(i).text(0) == key)
+        return item.text(1)
+
+    def copy(self) -> str:
+        text = json.dumps(self.shown, indent=2, default=str, allow_nan=True)
+        QtWidgets.QApplication.clipboard().setText(text)
+        return text
+
+    def closeEvent(self, event) -> None:
+        self._timer.stop()
+        super().closeEvent(event)
+
+
+def _fill(parent: QtWidgets.QTreeWidgetItem, facts: dict) -> None:
+    """Make ``parent``'s children show ``facts``: dicts nest, anything else is one line."""
+    existing = {parent.child(i).text(0): parent.child(i) for i in range(parent.childCount())}
+    for key, value in facts.items():
+        key = str(key)
+        item = existing.pop(key, None)
+        if item is None:
+            item = QtWidgets.QTreeWidgetItem(parent, [key, ""])
+        if isinstance(value, dict) and value:
+            item.setText(1, "")
+            _fill(item, value)
+        else:
+            item.takeChildren()
+            item.setText(1, _one_line(value))
+    for item in existing.values():
+        parent.removeChild(item)
+
+
+def _one_line(value) -> str:
+    """A leaf as text: numbers to 6 significant digits, lists of them (a matrix too) bracketed;
+    Copy as JSON keeps every digit."""
+    if value is None:
+        return "–"
+    if isinstance(value, str):
+        return value
+    if isinstance(value, bool):
+        return json.dumps(value)
+    if isinstance(value, float):
+        return f"{value:.6g}"
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_one_line(v) for v in value) + "]"
+    return json.dumps(value, default=str)
