@@ -11,6 +11,8 @@ with, and what the data interval (host-side averaging) cuts off.
 - **noise floor**: the median ASD over the upper half of the band (fs/4 … fs/2), which hand,
   foot or vehicle motion hardly reaches. White noise of σ per sample gives σ·√(2/fs) there, which
   is √2 times the Allan white-noise coefficient N of ``core.allan`` (one-sided against two-sided).
+  On a moving board, impacts reach that band too: the report says how much of the stretch the
+  stationary detector calls still, and the text warns below 95 %.
 - **lines**: local maxima standing :data:`LINE_FACTOR` times above the running median of the
   spectrum, the :data:`MAX_LINES` strongest per axis. Their frequency is refined between bins, and
   their RMS amplitude is the square root of the power over the line's bins, less the floor's
@@ -37,6 +39,7 @@ LINE_FACTOR = 10.0  # a line stands this many times above the running median (20
 MAX_LINES = 5
 LINE_HALF_WIDTH_BINS = 3  # a Hann window's main lobe is ±2 bins; one more for a line between bins
 MAX_BRIDGED_FRACTION = 0.05
+STILL_FOR_NOISE = 0.95  # below this share of still samples, the floor is not the sensor's noise alone
 SENSORS = (("acc", "acc_g", "acc_valid", "g"), ("gyro", "gyro_dps", "gyro_valid", "°/s"),
            ("mag", "mag_gauss", "mag_valid", "G"))
 
@@ -68,6 +71,7 @@ class SpectrumReport:
     sensors: dict = field(default_factory=dict)  # sensor → SensorSpectrum
     left_out: dict = field(default_factory=dict)  # sensor → why it has no spectrum
     bridged: dict = field(default_factory=dict)  # sensor → share of the grid with no reading of its own
+    still_fraction: float = float("nan")  # share of the samples the (hand-held) stationary detector calls still
 
 
 def spectrum_report(block: SampleBlock) -> SpectrumReport:
@@ -77,7 +81,8 @@ def spectrum_report(block: SampleBlock) -> SpectrumReport:
     n = len(times)
     segment = min(MAX_SEGMENT, 1 << int(np.log2(n // 4)))
     report = SpectrumReport(samples=n, duration_s=float(times[-1] - times[0]),
-                            sample_interval_s=interval_s, resolution_hz=1.0 / (segment * interval_s))
+                            sample_interval_s=interval_s, resolution_hz=1.0 / (segment * interval_s),
+                            still_fraction=_still_fraction(block))
     for sensor, values_name, valid_name, unit in SENSORS:
         values, valid = getattr(block, values_name)[keep], getattr(block, valid_name)[keep]
         good = valid & np.isfinite(values).all(axis=1)
@@ -93,6 +98,13 @@ def spectrum_report(block: SampleBlock) -> SpectrumReport:
         on_grid = np.column_stack([np.interp(times, block.time_s[keep][good], values[good, i]) for i in range(3)])
         report.sensors[sensor] = sensor_spectrum(sensor, unit, on_grid, interval_s, segment)
     return report
+
+
+def _still_fraction(block: SampleBlock) -> float:
+    from core.zupt import ZuptParams, quiet_samples
+
+    quiet = quiet_samples(block.acc_g, block.gyro_dps, ZuptParams()) & block.acc_valid & block.gyro_valid
+    return float(np.mean(quiet))
 
 
 def sensor_spectrum(sensor: str, unit: str, values: np.ndarray, interval_s: float, segment: int) -> SensorSpectrum:
@@ -173,6 +185,9 @@ def report_lines(report: SpectrumReport) -> list[str]:
         for i, axis in enumerate("xyz"):
             found = ", ".join(f"{line.freq_hz:.3g} Hz {line.rms:.3g} {unit} rms" for line in spectrum.lines[axis])
             lines.append(f"  {axis}: noise floor {spectrum.floor[i]:.3g} {unit}/√Hz; lines: {found or 'none'}")
+    if report.still_fraction < STILL_FOR_NOISE:
+        lines.append(f"note: the board moves in {100 * (1 - report.still_fraction):.0f} % of the stretch, so the floors "
+                     "include motion; a still stretch gives the sensors' own noise")
     for sensor, reason in report.left_out.items():
         lines.append(f"{NAMES[sensor]}: left out: {reason}")
     bridged = [f"{NAMES[sensor]} {100 * share:.1f} %" for sensor, share in report.bridged.items()
@@ -185,7 +200,8 @@ def report_lines(report: SpectrumReport) -> list[str]:
 def report_json(report: SpectrumReport, curves: bool = True) -> dict:
     out = {"samples": report.samples, "duration_s": report.duration_s,
            "sample_interval_s": report.sample_interval_s, "resolution_hz": report.resolution_hz,
-           "left_out": dict(report.left_out), "bridged": dict(report.bridged), "sensors": {}}
+           "left_out": dict(report.left_out), "bridged": dict(report.bridged),
+           "still_fraction": report.still_fraction, "sensors": {}}
     for sensor, spectrum in report.sensors.items():
         entry = {"unit": spectrum.unit, "floor_per_sqrt_hz": dict(zip("xyz", spectrum.floor.tolist())),
                  "lines": {axis: [{"freq_hz": line.freq_hz, "rms": line.rms} for line in found]

@@ -15,7 +15,7 @@ import pytest
 from core.logs import open_log
 from core.simulator import simulate
 from core.simulator.errors import ErrorModel
-from core.spectrum import MAX_BRIDGED_FRACTION, spectrum_report
+from core.spectrum import MAX_BRIDGED_FRACTION, report_lines, spectrum_report
 
 ROOT = Path(__file__).resolve().parents[1]
 FS_HZ = 250.0
@@ -38,6 +38,9 @@ def test_the_noise_floor_is_the_simulated_white_noise(two_minutes_still):
     np.testing.assert_allclose(report.sensors["acc"].floor, ACC_WHITE_G * np.sqrt(2 / FS_HZ), rtol=0.05)
     for spectrum in report.sensors.values():
         assert all(not lines for lines in spectrum.lines.values()), "white noise has no lines"
+    assert report.still_fraction == 1.0 and "include motion" not in "\n".join(report_lines(report))
+    walking = spectrum_report(simulate("walk", duration_s=20.0, seed=2))
+    assert walking.still_fraction < 0.6 and "floors include motion" in "\n".join(report_lines(walking))
 
 
 def test_the_floor_agrees_with_the_allan_white_noise_of_the_same_samples(two_minutes_still):
