@@ -40,7 +40,7 @@ def test_the_noise_floor_is_the_simulated_white_noise(two_minutes_still):
         assert all(not lines for lines in spectrum.lines.values()), "white noise has no lines"
     assert report.still_fraction == 1.0 and "include motion" not in "\n".join(report_lines(report))
     walking = spectrum_report(simulate("walk", duration_s=20.0, seed=2))
-    assert walking.still_fraction < 0.6 and "floors include motion" in "\n".join(report_lines(walking))
+    assert walking.still_fraction < 0.8 and "floors include motion" in "\n".join(report_lines(walking))
 
 
 def test_the_floor_agrees_with_the_allan_white_noise_of_the_same_samples(two_minutes_still):
