@@ -141,6 +141,26 @@ def test_a_range_cut_out_as_a_log_holds_exactly_its_samples_and_the_sources_head
 
 
 @pytest.mark.gui
+def test_a_ranges_results_are_the_whole_logs_rows_of_it_and_zoom_shows_it(replay, qtbot, sim_log, tmp_path):
+    window = replay(sim_log)
+    start = window.clock.start_s
+    window.select_range(start + 4.0, start + 7.5)
+    window.zoom_range_action.trigger()
+    low, high = window.plots.x_window()
+    assert (low, high) == pytest.approx((start + 4.0 - 0.175, start + 7.5 + 0.175), abs=1e-6)
+    whole, part = tmp_path / "whole.csv", tmp_path / "part.csv"
+    for path, export in ((whole, window.export_results_csv), (part, window.export_range_results)):
+        with qtbot.waitSignal(window.results_exported, timeout=30000):
+            assert export(str(path)) == path
+    whole_lines, part_lines = whole.read_text().splitlines(), part.read_text().splitlines()
+    assert part_lines[0] == whole_lines[0]  # the same columns, diagnostics included
+    times = np.array([float(line.split(",")[0]) for line in whole_lines[1:]])
+    inside = np.flatnonzero((times >= start + 4.0 - 1e-9) & (times <= start + 7.5 + 1e-9))
+    # exactly the whole export's rows of the range, byte for byte
+    assert part_lines[1:] == [whole_lines[1 + i] for i in inside]
+
+
+@pytest.mark.gui
 def test_an_export_into_a_path_that_cannot_be_a_folder_names_the_chosen_file(replay, qtbot, sim_log, tmp_path):
     window = replay(sim_log)
     window.select_range(window.clock.start_s + 1.0, window.clock.start_s + 2.0)

@@ -19,18 +19,21 @@ class Exports:
         path, _ = QtWidgets.QFileDialog.getSaveFileName(self, title, str(Path.home() / suggestion), pattern)
         return path
 
-    def export_results_csv(self, path: str | None = None) -> Path | None:
+    def export_results_csv(self, path: str | None = None, index: slice | None = None) -> Path | None:
         """Write the loaded log's results, as shown (engine, ZUPT detector), in the layout
         ``imuscope process`` writes (interfaces.md, with the diagnostics), in the background;
-        ``results_exported`` says when the file is complete. Returns the path being written."""
+        ``results_exported`` says when the file is complete. ``index``: only those rows (a
+        selected range; times and positions as in the whole log). Returns the path being written."""
         if self.loaded is None:
             return None
-        path = path or self._save_path("Export results", f"{self.loaded.path.stem}-results.csv",
-                                   "CSV (*.csv);;Compressed CSV (*.csv.gz)")
+        results = self.loaded.results if index is None else self.loaded.results.take(index)
+        suffix = "" if index is None else f"-{results.time_s[0]:.0f}s-{results.time_s[-1]:.0f}s"
+        path = path or self._save_path("Export results", f"{self.loaded.path.stem}{suffix}-results.csv",
+                                       "CSV (*.csv);;Compressed CSV (*.csv.gz)")
         if not path:
             return None
         path = Path(path)
-        self._start_job(ExportResultsJob(self.loaded.results, path), "export")
+        self._start_job(ExportResultsJob(results, path), "export")
         self.statusBar().showMessage(f"Writing {path.name}…")
         return path
 

@@ -43,11 +43,17 @@ class RangePanel(QtWidgets.QWidget):
         self.copy_button = QtWidgets.QPushButton("Copy")
         self.copy_button.setToolTip("The statistics as tab-separated text, for a spreadsheet")
         self.export_button = QtWidgets.QPushButton("Export range as log…")
+        self.results_button = QtWidgets.QPushButton("Export range results…")
+        self.results_button.setToolTip("The range's rows of the results CSV, as imuscope process writes it")
         self.clear_button = QtWidgets.QPushButton("Clear")
-        buttons = QtWidgets.QHBoxLayout()
-        for button in self.buttons():
-            buttons.addWidget(button)
-        buttons.addStretch(1)
+        # two rows (look at it, take it out) so the panel never widens the 3D view's column
+        buttons = QtWidgets.QGridLayout()
+        rows = ((self.noise_button, self.spectrum_button, self.copy_button),
+                (self.export_button, self.results_button, self.clear_button))
+        for r, row in enumerate(rows):
+            for c, button in enumerate(row):
+                buttons.addWidget(button, r, c)
+        buttons.setColumnStretch(len(rows[0]), 1)
         layout = QtWidgets.QVBoxLayout(self)
         layout.setContentsMargins(4, 2, 4, 2)
         layout.addWidget(self.summary)
@@ -64,7 +70,8 @@ class RangePanel(QtWidgets.QWidget):
             button.setEnabled(False)
 
     def buttons(self) -> tuple:
-        return self.noise_button, self.spectrum_button, self.copy_button, self.export_button, self.clear_button
+        return (self.noise_button, self.spectrum_button, self.copy_button, self.export_button, self.results_button,
+                self.clear_button)
 
     def show_stats(self, rows, start_s: float, stop_s: float, samples: int) -> None:
         self.summary.setText(f"{start_s:.3f} s → {stop_s:.3f} s · {stop_s - start_s:.3f} s · {samples:,} samples")
@@ -98,6 +105,7 @@ class RangeSelection:
         self.range_panel.spectrum_button.clicked.connect(self.show_range_spectrum)
         self.range_panel.copy_button.clicked.connect(self.copy_range_stats)
         self.range_panel.export_button.clicked.connect(lambda: self.export_range_log())
+        self.range_panel.results_button.clicked.connect(lambda: self.export_range_results())
         self.range_panel.clear_button.clicked.connect(self.clear_range)
         self._range_timer = QtCore.QTimer(self, singleShot=True, interval=STATS_DELAY_MS)
         self._range_timer.timeout.connect(self._show_range_stats)
@@ -112,9 +120,20 @@ class RangeSelection:
                                             tip="End the selected range at the time cursor")
         self.visible_range_action = self._action("Select the visible range", self.select_visible_range,
                                                  tip="Select what the plots show")
+        self.zoom_range_action = self._action("Zoom to the range", self.zoom_to_range, "Z",
+                                              tip="Show the selected range across the plots' width")
         self.clear_range_action = self._action("Clear range", self.clear_range, "Escape")
         self.export_range_action = self._action("Export range as log…", lambda: self.export_range_log())
-        return [self.mark_start_action, self.mark_end_action, self.visible_range_action, self.clear_range_action]
+        return [self.mark_start_action, self.mark_end_action, self.visible_range_action, self.zoom_range_action,
+                self.clear_range_action]
+
+    def zoom_to_range(self) -> None:
+        """The plots show the selected range, with a twentieth of it either side."""
+        chosen = self.plots.selected_range
+        if self.mode != "replay" or chosen is None:
+            return
+        margin = 0.05 * (chosen[1] - chosen[0])
+        self.plots.set_x_window(chosen[0] - margin, chosen[1] + margin)
 
     # --- choosing ----------------------------------------------------------------------------
     def mark_range_start(self) -> None:
@@ -235,6 +254,13 @@ class RangeSelection:
         self._start_job(ExportLogJob(self.loaded.block.take(index), header, path), "export-log")
         self.statusBar().showMessage(f"Writing {Path(path).name}…")
         return Path(path)
+
+    def export_range_results(self, path: str | None = None) -> Path | None:
+        """The range's rows of the results CSV (File → Export results CSV… writes them all)."""
+        index = self._range_samples()
+        if index is None or index.stop <= index.start:
+            return None
+        return self.export_results_csv(path, index)
 
     def _on_range_exported(self, job, rows: int) -> None:
         self.statusBar().showMessage(f"Saved {job.path} ({rows:,} samples)", 5000)
