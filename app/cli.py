@@ -59,6 +59,7 @@ def _build_parser() -> argparse.ArgumentParser:
     process.add_argument("--zupt-preset", choices=("hand", "foot"), default=None,
                          help="stationary-detector thresholds: hand-held (default) or foot-mounted")
     process.add_argument("--json", action="store_true", help="print a JSON summary")
+    _add_stretch_arguments(process)  # processing starts afresh at --start-s: attitude initialised there
 
     engines = commands.add_parser("engines", help="list the orientation engines --engine accepts")
     engines.add_argument("--json", action="store_true")

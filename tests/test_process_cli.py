@@ -241,3 +241,20 @@ def test_profile_option_applies_a_calibration_file_and_refuses_a_bad_one(csv_v1_
     capsys.readouterr()
     assert main(["process", str(csv_v1_log), "--out", str(out), "--profile", str(broken)]) == 2
     assert "broken.json" in capsys.readouterr().err
+
+
+def test_a_stretch_of_a_log_is_processed_on_its_own(csv_v1_log, tmp_path, capsys):
+    path, _ = csv_v1_log
+    part, piece = tmp_path / "part.csv", tmp_path / "piece.csv"
+    assert main(["process", str(path), "--out", str(part), "--start-s", "2", "--stop-s", "5"]) == 0
+    _, fixed = check_results(part, 750)  # 2.000 ≤ t < 5.000 s at 4 ms
+    assert fixed[0, 0] == pytest.approx(2.0) and fixed[-1, 0] == pytest.approx(4.996)
+    # the same as processing that stretch cut out as a log of its own: it starts afresh there
+    cut = tmp_path / "cut.csv"
+    write_log(cut, simulate("walk", duration_s=8, seed=1).slice_time(2.0, 5.0),
+              {"device": "PhidgetSpatial 3/3/3 1056", "data_interval_ms": 4})
+    assert main(["process", str(cut), "--out", str(piece)]) == 0
+    assert part.read_bytes() == piece.read_bytes()
+    capsys.readouterr()
+    assert main(["process", str(path), "--out", str(tmp_path / "none.csv"), "--start-s", "20"]) == 2
+    assert "walk.csv: no samples from 20.0 s" in capsys.readouterr().err

@@ -1,4 +1,4 @@
-"""``imuscope process IN --out OUT.csv [--engine NAME] [--no-zupt] [--offline] [--json]``.
+"""``imuscope process IN --out OUT.csv [--engine NAME] [--no-zupt] [--offline] [--json] [--start-s S] [--stop-s S]``.
 
 Reads any supported log (``core.logs.open_log``), applies the calibration/profile found in its
 header (keys ``calibration`` and/or ``profile``, in the layouts ``core.fusion.profile`` reads:
@@ -46,6 +46,12 @@ def run(args) -> int:
     except LogFormatError as exc:
         print(f"imuscope process: {exc}", file=sys.stderr)
         return 2
+    if len(block) and (args.start_s is not None or args.stop_s is not None):
+        block = block.slice_time(args.start_s, args.stop_s)
+        if len(block) == 0:
+            print(f"imuscope process: {args.input}: no samples from {args.start_s} s to {args.stop_s} s",
+                  file=sys.stderr)
+            return 2
     if len(block) == 0:
         print(f"imuscope process: {args.input}: no samples", file=sys.stderr)
         return 2
