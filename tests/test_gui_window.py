@@ -483,3 +483,35 @@ def test_live_a_foot_mounted_walk_gets_the_same_offer(make_window, qtbot):
     window.banner.action_button.click()
     assert window.mode == "live" and window.settings.zupt_preset == "foot" and window.banner_text() == ""
     assert window._live_zupt_params.gyro_threshold_dps == 60.0  # the live pipeline was rebuilt with it
+
+
+def test_another_listed_log_is_compared_as_this_one_is_processed(make_window, qtbot, tmp_path, write_sim_log):
+    from core.frames import enu_to_gl
+
+    first = write_sim_log(tmp_path / "trial-1.csv", "figure8", 10.0, seed=1)
+    second = write_sim_log(tmp_path / "trial-2.csv", "figure8", 10.0, seed=2)
+    window = make_window(start_live=False)
+    with qtbot.waitSignal(window.log_loaded, timeout=60000):
+        window.open_files([first, second])
+    assert window.compare_choice.findData(f"@log:{first}") < 0  # not the log on screen
+    index = window.compare_choice.findData(f"@log:{second}")
+    assert window.compare_choice.itemText(index) == "compare: log trial-2.csv"
+    window.compare_choice.setCurrentIndex(index)
+    window.compare_choice.activated.emit(index)
+    qtbot.waitUntil(lambda: window.scene.trail_compare.visible(), timeout=60000)
+    key = f"@log:{second}"
+    # another engine on screen: the other trial is processed again with it, not left as it was
+    before = window.loaded.compare_results[key]
+    window.engine_box.activated.emit(window.engine_box.findData("seed"))
+    qtbot.waitUntil(lambda: window.loaded.engine == "seed"
+                    and window.loaded.compare_results.get(key, before) is not before, timeout=60000)
+    assert not np.allclose(window.loaded.compare_results[key].pos_m, before.pos_m, atol=1e-3)
+    qtbot.waitUntil(lambda: window.scene.trail_compare.visible(), timeout=10000)
+    trail = np.asarray(window.scene.trail_compare.pos, dtype=float)
+    # the other trial, read and processed as this one is (engine, ZUPT detector)
+    with qtbot.waitSignal(window.log_loaded, timeout=60000):
+        window.load_log(str(second))
+    expected = enu_to_gl(window.loaded.results.pos_m)
+    np.testing.assert_allclose(trail, expected[:: int(np.ceil(len(expected) / len(trail)))][: len(trail)], atol=1e-9)
+    # now the first trial is the other one
+    assert window.compare_choice.findData(f"@log:{first}") >= 0 and window.compare_choice.findData(f"@log:{second}") < 0

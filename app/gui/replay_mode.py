@@ -26,6 +26,7 @@ JOB_ROLES = {
     "load": ("_on_log_loaded", None, False),  # a failed load names the file (_on_job_failed)
     "reprocess": ("_on_reprocessed", "Processing failed", False),
     "compare": ("_on_compare_done", "Processing failed", False),
+    "compare-log": ("_on_compare_log_done", "Cannot compare with that log", False),
     "export": ("_on_results_exported", "Cannot export the results", True),
     "export-log": ("_on_range_exported", "Cannot export the range", True),
     "save-buffer": ("_on_buffer_saved", "Cannot save the last 2 minutes", True),
@@ -33,6 +34,7 @@ JOB_ROLES = {
     "spectrum": ("_on_spectrum_done", "Cannot compute the spectrum of the range", True),
 }
 REFERENCE_TRAIL = "@reference"  # the compare box's entry for the log's reference trajectory (no engine name)
+LOG_TRAIL = "@log:"  # + a path: the compare box's entry for another listed log's trajectory
 Y_FIT_INTERVAL_S = 0.5  # how often the plots' y ranges follow the data (a range change redraws axes)
 READOUT_INTERVAL_S = 0.2  # how often the plots' value readouts change while data moves (rich text re-layout)
 
@@ -170,6 +172,7 @@ class ReplayMode:
         self.export_csv_action.setEnabled(True)
         self.scene.set_compare_trail(None)
         self.compare_choice.setCurrentIndex(0)
+        self._offer_log_trails()
         self._offer_reference_trail(loaded.block.true_pos_m is not None
                                     and bool(np.isfinite(loaded.block.true_pos_m).all(axis=1).any()))
         self._show_full_log()
@@ -324,10 +327,16 @@ class ReplayMode:
         self._hide_progress()
         loaded = self.loaded
         detector_changed = (job.zupt, job.zupt_preset) != (loaded.zupt, loaded.zupt_preset)
+        engine_changed = job.engine != loaded.engine
         loaded.results, loaded.engine, loaded.zupt, loaded.zupt_preset = results, job.engine, job.zupt, job.zupt_preset
+        if detector_changed or engine_changed:
+            stale = [key for key in loaded.compare_results  # another log is processed as this one is
+                     if detector_changed or str(key).startswith(LOG_TRAIL)]
+            for key in stale:
+                del loaded.compare_results[key]
+            if stale:
+                self._on_compare_engine(self.compare_choice.currentIndex())  # recompute the one shown
         if detector_changed:
-            loaded.compare_results.clear()  # computed with the other detector
-            self._on_compare_engine(self.compare_choice.currentIndex())  # recompute the one shown
             self._show_zupt_advice()
         self._show_full_log()
         self._show_replay_position(force=True)
@@ -340,6 +349,17 @@ class ReplayMode:
             self.compare_choice.insertItem(1, "compare: reference (truth)", REFERENCE_TRAIL)
         elif not available and index >= 0:
             self.compare_choice.removeItem(index)
+
+    def _offer_log_trails(self) -> None:
+        """List "compare: log NAME" for every other log in the Replay bar: a second trial of the
+        same path, a run before and after a calibration."""
+        for index in reversed(range(self.compare_choice.count())):
+            if str(self.compare_choice.itemData(index)).startswith(LOG_TRAIL):
+                self.compare_choice.removeItem(index)
+        shown = str(self.loaded.path) if self.loaded is not None else None
+        for path in self._dropped_logs:
+            if path != shown:
+                self.compare_choice.addItem(f"compare: log {Path(path).name}", LOG_TRAIL + path)
 
     def _refresh_compare_trail(self) -> bool:
         """Show the chosen second trajectory if it is at hand (the reference, or an engine's
@@ -359,11 +379,21 @@ class ReplayMode:
         engine = self.compare_choice.itemData(index)
         if self._refresh_compare_trail():
             return
+        if engine.startswith(LOG_TRAIL):  # the other log, read and processed as this one is
+            self._start_job(LoadLogJob(engine[len(LOG_TRAIL):], self.settings.engine, self.settings.zupt,
+                                       zupt_preset=self.settings.zupt_preset), "compare-log",
+                            loaded=self.loaded, choice=engine)
+            self.statusBar().showMessage(f"Processing {Path(engine[len(LOG_TRAIL):]).name} to compare…", 5000)
+            return
         self._start_job(ProcessJob(self.loaded.block, engine, self.settings.zupt, self.loaded.profile,
                                    self.settings.zupt_preset), "compare",
                         loaded=self.loaded)
 
+    def _on_compare_log_done(self, job, other) -> None:
+        self._on_compare_done(job, other.results)
+
     def _on_compare_done(self, job, results) -> None:
-        job.loaded.compare_results[job.engine] = results
-        if job.loaded is self.loaded and self.compare_choice.currentData() == job.engine:
+        choice = getattr(job, "choice", None) or job.engine
+        job.loaded.compare_results[choice] = results
+        if job.loaded is self.loaded and self.compare_choice.currentData() == choice:
             self.scene.set_compare_trail(np.asarray(results.pos_m) - self._position_origin_enu)

@@ -34,7 +34,7 @@ class LoadedLog:
     profile: dict | None = None  # the calibration processing applied (from the log header)
     zupt_preset: str = "hand"  # the stationary detector's preset (core.zupt.ZUPT_PRESETS)
     zupt_advice: str | None = None  # why the foot preset would suit this log better than the hand one (core.gait)
-    compare_results: dict = field(default_factory=dict)  # engine name → Results
+    compare_results: dict = field(default_factory=dict)  # engine name (or @log:path, another log) → Results
 
 
 class _Signals(QtCore.QObject):
