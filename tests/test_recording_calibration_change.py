@@ -37,25 +37,27 @@ def _blocks(seconds: float = 2.0, per_block: int = 25):
 
 
 # --- the recorder ----------------------------------------------------------------------------
-def test_the_recorder_goes_on_in_the_next_file_under_the_new_header(tmp_path):
+@pytest.mark.parametrize("suffix", [".csv", ".csv.gz"])
+def test_the_recorder_goes_on_in_the_next_file_under_the_new_header(tmp_path, suffix):
     blocks, whole = _blocks()
-    recorder = Recorder(tmp_path / "walk.csv", HEADER, fsync=False)
+    recorder = Recorder(tmp_path / f"walk{suffix}", HEADER)  # fsync on, as in the app
     for block in blocks[:12]:
         recorder.on_block(block)
     recorder.continue_in_new_file({**HEADER, "calibration": {"host": "new"}}, "the device's corrections changed")
     for block in blocks[12:]:
         recorder.on_block(block)
     recorder.close()
-    assert recorder.paths == [tmp_path / "walk.csv", tmp_path / "walk-2.csv"] and recorder.error is None
+    assert recorder.paths == [tmp_path / f"walk{suffix}", tmp_path / f"walk-2{suffix}"] and recorder.error is None
     first, second = (open_log(p) for p in recorder.paths)
     assert first.header["calibration"] == {"host": "old"} and "continues_from" not in first.header
     assert second.header["calibration"] == {"host": "new"}
-    assert second.header["continues_from"] == "walk.csv"
+    assert second.header["continues_from"] == f"walk{suffix}"
     assert second.header["continued_because"] == "the device's corrections changed"
     times = np.concatenate([first.read_all().time_s, second.read_all().time_s])
     np.testing.assert_allclose(times, whole.time_s, atol=1e-6)  # cut exactly there: nothing lost or doubled
     assert len(first.read_all()) == 12 * 25
-    assert recorder.bytes_written == sum(p.stat().st_size for p in recorder.paths)
+    if suffix == ".csv":  # (compressed, the count is of the text written)
+        assert recorder.bytes_written == sum(p.stat().st_size for p in recorder.paths)
 
 
 def test_a_file_with_no_samples_yet_is_started_again_under_the_new_header(tmp_path):
