@@ -38,6 +38,8 @@ MAX_SEGMENT = 4096  # 16 s at 4 ms: 0.06 Hz resolution, enough for a walking cad
 LINE_FACTOR = 10.0  # a line stands this many times above the running median (20 dB)
 MAX_LINES = 5
 LINE_HALF_WIDTH_BINS = 3  # a Hann window's main lobe is ±2 bins; one more for a line between bins
+MIN_LINE_RMS = 1e-9  # sensor units; far below any IMU's resolution (the 1056 steps 2e-4 g, 0.02 °/s, 1e-4 G):
+# a constant channel's rounding noise has "lines" of 1e-19
 MAX_BRIDGED_FRACTION = 0.05
 STILL_FOR_NOISE = 0.95  # below this share of still samples, the floor is not the sensor's noise alone
 SENSORS = (("acc", "acc_g", "acc_valid", "g"), ("gyro", "gyro_dps", "gyro_valid", "°/s"),
@@ -133,7 +135,9 @@ def find_lines(freq_hz: np.ndarray, psd: np.ndarray) -> list[Line]:
     for k in peaks:
         around = slice(k - LINE_HALF_WIDTH_BINS, min(len(psd), k + LINE_HALF_WIDTH_BINS + 1))
         power = float(np.sum(psd[around] - background[around]) * df)
-        lines.append(Line(_refined_freq(freq_hz, psd, k, df), float(np.sqrt(max(power, 0.0)))))
+        rms = float(np.sqrt(max(power, 0.0)))
+        if rms >= MIN_LINE_RMS:
+            lines.append(Line(_refined_freq(freq_hz, psd, k, df), rms))
     lines.sort(key=lambda line: line.rms, reverse=True)
     return lines[:MAX_LINES]
 

@@ -86,6 +86,14 @@ def test_short_gaps_are_bridged_and_said_a_silence_or_a_short_stretch_refused(tw
         spectrum_report(block.take(slice(0, 100)))
 
 
+def test_a_constant_channel_has_no_lines():
+    from core.simulator.errors import ErrorModel
+
+    ideal = spectrum_report(simulate("rest", duration_s=10.0, seed=1, errors=ErrorModel.ideal()))
+    for spectrum in ideal.sensors.values():  # only rounding noise, 1e-19 and below: nothing to report
+        assert not any(spectrum.lines.values()) and np.all(spectrum.floor < 1e-12)
+
+
 def test_a_compass_with_too_many_dropouts_is_left_out_with_the_reason(two_minutes_still):
     block = two_minutes_still.take(slice(0, 5000))
     block.mag_valid = np.random.default_rng(1).random(len(block)) > 2 * MAX_BRIDGED_FRACTION
