@@ -75,15 +75,18 @@ def main() -> int:
     walk = logs / "walk-40s.csv"
     with CsvV1Writer(walk, header) as writer:
         writer.write(simulate("walk", duration_s=40.0, seed=3))
-    analysis_picture(walk, "spectrum", out / "spectrum-dialog.png", pump, margin_s=5.0)
+    analysis_picture(walk, "spectrum", out / "spectrum-dialog.png", pump, margin_s=5.0,
+                     other_pages={1: out / "spectrogram-dialog.png"})
     print(f"saved {out / 'main-window-live.png'}, {out / 'main-window-replay.png'}, "
-          f"{out / 'main-window-range.png'}, {out / 'noise-dialog.png'} and {out / 'spectrum-dialog.png'}")
+          f"{out / 'main-window-range.png'}, {out / 'noise-dialog.png'}, {out / 'spectrum-dialog.png'} and {out / 'spectrogram-dialog.png'}")
     return 0
 
 
-def analysis_picture(log: Path, analysis: str, picture: Path, pump, margin_s: float = 0.0) -> None:
+def analysis_picture(log: Path, analysis: str, picture: Path, pump, margin_s: float = 0.0,
+                     other_pages: dict | None = None) -> None:
     """Open ``log``, select all of it but ``margin_s`` at each end, run the range panel's
-    ``analysis`` ("noise" or "spectrum") and save its dialog as ``picture``."""
+    ``analysis`` ("noise" or "spectrum") and save its dialog as ``picture`` (and its tab page
+    ``i`` as ``other_pages[i]``)."""
     from app.gui.main_window import MainWindow
 
     window = MainWindow(files=[str(log)])
@@ -99,6 +102,10 @@ def analysis_picture(log: Path, analysis: str, picture: Path, pump, margin_s: fl
         pump(0.1)
     pump(1.0)
     dialogs[0].grab().save(str(picture))
+    for index, page_picture in (other_pages or {}).items():
+        dialogs[0].tabs.setCurrentIndex(index)
+        pump(0.5)
+        dialogs[0].grab().save(str(page_picture))
     window.close()
 
 

@@ -102,6 +102,53 @@ def spectrum_report(block: SampleBlock) -> SpectrumReport:
     return report
 
 
+@dataclass
+class Spectrogram:
+    """How one sensor's spectrum changes along the stretch: ``asd`` (T, F) in unit/√Hz, the
+    three axes' power summed (the vector's), at segment centres ``time_s`` (T,) and ``freq_hz`` (F,)."""
+
+    sensor: str
+    unit: str
+    time_s: np.ndarray
+    freq_hz: np.ndarray
+    asd: np.ndarray
+
+
+SPECTROGRAM_COLUMNS = 128  # at least this many time steps, when the stretch is long enough
+
+
+def spectrogram(block: SampleBlock, sensor: str) -> Spectrogram:
+    """The spectrogram of one sensor ("acc", "gyro" or "mag") over ``block``: Hann segments of a
+    power-of-two length (64 samples at least), half overlapping, giving :data:`SPECTROGRAM_COLUMNS`
+    to twice as many time steps (ValueError when the stretch or the sensor cannot give one)."""
+    from scipy.signal import spectrogram as scipy_spectrogram
+
+    _, values_name, valid_name, unit = next(entry for entry in SENSORS if entry[0] == sensor)
+    times, keep, interval_s = _even_grid(block)
+    values, valid = getattr(block, values_name)[keep], getattr(block, valid_name)[keep]
+    good = valid & np.isfinite(values).all(axis=1)
+    if np.count_nonzero(good) < (1.0 - MAX_BRIDGED_FRACTION) * len(times):
+        raise ValueError(f"too few {NAMES[sensor]} readings for a spectrogram")
+    on_grid = np.column_stack([np.interp(times, block.time_s[keep][good], values[good, i]) for i in range(3)])
+    segment = int(np.clip(1 << int(np.log2(max(2, 2 * len(times) // SPECTROGRAM_COLUMNS))), 64, MAX_SEGMENT))
+    segment = min(segment, 1 << int(np.log2(len(times))))
+    freq, centres, psd = scipy_spectrogram(on_grid, fs=1.0 / interval_s, window="hann", nperseg=segment,
+                                           noverlap=segment // 2, detrend="linear", scaling="density", axis=0)
+    # psd: (F, 3, T) → the vector's power, (T, F)
+    return Spectrogram(sensor, unit, times[0] + centres, freq, np.sqrt(psd.sum(axis=1)).T)
+
+
+def spectrograms(block: SampleBlock, sensors) -> dict:
+    """sensor → :class:`Spectrogram` for each of ``sensors`` that can give one."""
+    out = {}
+    for sensor in sensors:
+        try:
+            out[sensor] = spectrogram(block, sensor)
+        except ValueError:
+            continue
+    return out
+
+
 def _still_fraction(block: SampleBlock) -> float:
     from core.zupt import ZuptParams, quiet_samples
 

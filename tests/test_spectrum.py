@@ -70,6 +70,24 @@ def test_injected_vibrations_are_found_at_their_frequency_and_amplitude(two_minu
         assert not any(lines[other] for other in "xyz" if other != axis)
 
 
+def test_the_spectrogram_follows_a_rising_vibration(two_minutes_still):
+    from core.spectrum import spectrogram
+
+    block = two_minutes_still.take(slice(0, 15000))  # 60 s
+    block.acc_g = block.acc_g.copy()
+    t = block.time_s - block.time_s[0]
+    block.acc_g[:, 1] += 0.05 * np.sin(2 * np.pi * (5.0 * t + 0.5 * (35.0 / 60.0) * t ** 2))  # 5 → 40 Hz
+    result = spectrogram(block, "acc")
+    assert result.unit == "g" and result.asd.shape == (len(result.time_s), len(result.freq_hz))
+    assert len(result.time_s) >= 128
+    bin_hz = result.freq_hz[1] - result.freq_hz[0]
+    expected_hz = 5.0 + 35.0 * (result.time_s - block.time_s[0]) / 60.0
+    brightest_hz = result.freq_hz[np.argmax(result.asd, axis=1)]
+    assert np.max(np.abs(brightest_hz - expected_hz)) <= bin_hz  # within a bin, all along
+    with pytest.raises(ValueError, match="too short"):
+        spectrogram(block.take(slice(0, 100)), "acc")
+
+
 def test_short_gaps_are_bridged_and_said_a_silence_or_a_short_stretch_refused(two_minutes_still):
     block = two_minutes_still.take(slice(0, 20000))
     gappy = block.take(np.flatnonzero(np.arange(len(block)) % 100 != 50))  # one sample in 100 lost
@@ -176,6 +194,14 @@ def test_the_spectrum_of_a_selected_range_is_shown_with_its_lines(replay, write_
     assert sum(len(m.xData) for m in markers) == sum(len(lines) for lines in gyro.lines.values()) > 0
     strongest = max((line for lines in gyro.lines.values() for line in lines), key=lambda line: line.rms)
     assert f"{strongest.freq_hz:.3g} Hz" in dialog.figures.text()
+    # the second page: one spectrogram a sensor, its cells spanning the range and the band
+    assert [dialog.tabs.tabText(i) for i in range(dialog.tabs.count())] == ["Spectrum", "Spectrogram"]
+    assert set(dialog.spectrograms) == {"acc", "gyro", "mag"}
+    result, image = dialog.spectrograms["gyro"]
+    rect = image.mapRectToParent(image.boundingRect())
+    assert rect.left() < window.clock.start_s + 5.5 and rect.right() > window.clock.start_s + 34.5
+    assert rect.top() == pytest.approx(-0.5 * (result.freq_hz[1] - result.freq_hz[0]))
+    assert rect.bottom() == pytest.approx(FS_HZ / 2 + 0.5 * (result.freq_hz[1] - result.freq_hz[0]))
     picture = tmp_path / "spectrum.png"
     assert dialog.save_png(str(picture))
     dialog.close()

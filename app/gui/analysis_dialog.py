@@ -28,7 +28,8 @@ class AnalysisDialog(QtWidgets.QDialog):
         self._layout.addLayout(self._plot_row, 1)
         self.plots: dict[str, pg.PlotWidget] = {}
 
-    def add_log_plot(self, key: str, title: str, x_label: str, y_label: str) -> pg.PlotWidget:
+    def add_log_plot(self, key: str, title: str, x_label: str, y_label: str, into=None) -> pg.PlotWidget:
+        """A log-log plot in the row under the summary (or in the layout ``into``)."""
         plot = pg.PlotWidget(title=title)
         plot.setLogMode(x=True, y=True)
         plot.showGrid(x=True, y=True, alpha=0.25)
@@ -37,8 +38,19 @@ class AnalysisDialog(QtWidgets.QDialog):
         plot.getAxis("left").enableAutoSIPrefix(False)  # "(x0.001)" on a log axis reads as a unit change
         plot.addLegend(offset=(-10, 10))
         self.plots[key] = plot
-        self._plot_row.addWidget(plot)
+        (into if into is not None else self._plot_row).addWidget(plot)
         return plot
+
+    def add_page(self, tabs: QtWidgets.QTabWidget | None, title: str) -> tuple[QtWidgets.QTabWidget, QtWidgets.QHBoxLayout]:
+        """A page of plots side by side in ``tabs`` (made in the plot row when None)."""
+        if tabs is None:
+            tabs = QtWidgets.QTabWidget()
+            self._plot_row.addWidget(tabs)
+        page = QtWidgets.QWidget()
+        row = QtWidgets.QHBoxLayout(page)
+        row.setContentsMargins(0, 0, 0, 0)
+        tabs.addTab(page, title)
+        return tabs, row
 
     def finish(self, figures: str, refusal: str | None = None, size=(1000, 620)) -> None:
         """The figures under the plots (``refusal`` instead, in red), then the buttons."""

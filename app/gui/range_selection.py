@@ -228,11 +228,12 @@ class RangeSelection:
         self._start_job(SpectrumJob(self.loaded.block.take(index)), "spectrum", range_s=self.plots.selected_range)
         self.statusBar().showMessage("Computing the spectrum…")
 
-    def _on_spectrum_done(self, job, report) -> None:
+    def _on_spectrum_done(self, job, result) -> None:
         from app.gui.spectrum_dialog import SpectrumDialog
 
+        report, spectrograms = result
         self.statusBar().clearMessage()
-        self.spectrum_dialog = SpectrumDialog(report, self._range_title(job), self)
+        self.spectrum_dialog = SpectrumDialog(report, self._range_title(job), self, spectrograms=spectrograms)
         self.spectrum_dialog.show()
         self.spectrum_shown.emit(self.spectrum_dialog)
 

@@ -230,20 +230,23 @@ class NoiseJob(Job):
 
 
 class SpectrumJob(Job):
-    """The amplitude spectra of ``block`` (``core.spectrum``)."""
+    """The amplitude spectra of ``block`` and the spectrograms of its sensors (``core.spectrum``):
+    the result is ``(SpectrumReport, {sensor: Spectrogram})``."""
 
     def __init__(self, block: SampleBlock):
         super().__init__("spectrum")
         self.block = block
 
     def work(self):
-        from core.spectrum import spectrum_report
+        from core.spectrum import spectrograms, spectrum_report
 
         self.signals.progress.emit(self, -1.0, f"spectrum of {len(self.block):,} samples")
         try:
-            return spectrum_report(self.block)
+            report = spectrum_report(self.block)
         except ValueError as exc:  # too few samples, a gap: say so in the window
             raise ImuscopeError(str(exc)) from exc
+        self.check()
+        return report, spectrograms(self.block, report.sensors)
 
 
 def _write_whole(job: Job, path: Path, write):
