@@ -109,6 +109,18 @@ class Recorder:
         return time.monotonic() - self._started
 
     @property
+    def size_on_disk(self) -> int:
+        """Bytes of the recording's files on disk now (compressed, for ``.csv.gz``; the last
+        file lags its text by what the writer still buffers)."""
+        total = 0
+        for path in list(self.paths):
+            try:
+                total += path.stat().st_size
+            except OSError:
+                pass  # not created yet, or gone with a failing disk
+        return total
+
+    @property
     def bytes_written(self) -> int:
         writer = self._writer
         return self._bytes_closed_files + (writer.bytes_written if writer is not None else 0)

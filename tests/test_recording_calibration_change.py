@@ -56,8 +56,12 @@ def test_the_recorder_goes_on_in_the_next_file_under_the_new_header(tmp_path, su
     times = np.concatenate([first.read_all().time_s, second.read_all().time_s])
     np.testing.assert_allclose(times, whole.time_s, atol=1e-6)  # cut exactly there: nothing lost or doubled
     assert len(first.read_all()) == 12 * 25
-    if suffix == ".csv":  # (compressed, the count is of the text written)
-        assert recorder.bytes_written == sum(p.stat().st_size for p in recorder.paths)
+    on_disk = sum(p.stat().st_size for p in recorder.paths)
+    assert recorder.size_on_disk == on_disk  # what the status bar shows
+    if suffix == ".csv":
+        assert recorder.bytes_written == on_disk
+    else:  # the text written, against what it takes compressed
+        assert recorder.bytes_written > 3 * on_disk
 
 
 def test_a_file_with_no_samples_yet_is_started_again_under_the_new_header(tmp_path):

@@ -148,7 +148,7 @@ class RecordingControls:
             self.recording_label.setText("not recording")
             return
         elapsed = int(recorder.elapsed_s)
-        size = recorder.bytes_written
+        size = recorder.size_on_disk  # what the files take, compressed or not
         size_text = f"{size / 1e6:.1f} MB" if size >= 1e6 else f"{size / 1e3:.0f} kB"
         markers = f"  {recorder.markers_added} marker{'s' * (recorder.markers_added != 1)}" if recorder.markers_added else ""
         text = f"● {recorder.paths[-1].name}  {elapsed // 60:02d}:{elapsed % 60:02d}  {size_text}{markers}"
