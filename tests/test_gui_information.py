@@ -11,7 +11,7 @@ pytestmark = pytest.mark.gui
 pytest.importorskip("pyqtgraph.opengl")
 
 
-def test_the_live_device_describes_itself_and_its_counters_move(make_window, qtbot):
+def test_the_live_device_describes_itself_and_its_counters_move(make_window, qtbot, tmp_path):
     window = make_window(device_url="sim://?scenario=rest&realtime=1&seed=4&usb=1")
     qtbot.waitUntil(lambda: window.live.device.counters.samples > 100, timeout=20000)
     dialog = window.show_information()
@@ -26,6 +26,11 @@ def test_the_live_device_describes_itself_and_its_counters_move(make_window, qtb
     qtbot.waitUntil(lambda: int(dialog.value("counters", "samples")) > samples + 100, timeout=5000)  # refreshed
     copied = json.loads(dialog.copy())
     assert copied["device"]["serial"] == "SIM-1056" and copied["counters"]["samples"] > samples
+    assert dialog.value("recording") == "not recording"
+    window.record_to(tmp_path / "described.csv")
+    qtbot.waitUntil(lambda: str(dialog.value("recording", "file")).endswith("described.csv")
+                    and int(dialog.value("recording", "samples_written")) > 0, timeout=5000)
+    window.stop_recording()
     dialog.close()
 
 

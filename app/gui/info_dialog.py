@@ -31,7 +31,15 @@ def live_information(live) -> dict:
                     "processing applies": live.attach.current_profile_header(),
                     "problems": list(live.attach.profile_problems)},
         "counters": live.device.counters.as_dict(),
+        "recording": _recording_information(live.recorder),
     }
+
+
+def _recording_information(recorder) -> dict | str:
+    if recorder is None:
+        return "not recording"
+    return {"file": str(recorder.paths[-1]), "parts": len(recorder.paths), "samples_written": recorder.samples_written,
+            "on_disk_bytes": recorder.size_on_disk, "markers": recorder.markers_added, "error": recorder.error}
 
 
 def log_information(loaded) -> dict:
@@ -83,11 +91,14 @@ class InfoDialog(QtWidgets.QDialog):
             return
         _fill(self.tree.invisibleRootItem(), self.shown)
 
-    def value(self, *path: str) -> str:
-        """The text shown at ``path`` (top-level key, then nested keys), for tests and scripts."""
+    def value(self, *path: str) -> str | None:
+        """The text shown at ``path`` (top-level key, then nested keys), None where nothing is
+        shown; for tests and scripts."""
         item = self.tree.invisibleRootItem()
         for key in path:
-            item = next(item.child(i) for i in range(item.childCount()) if item.child(i).text(0) == key)
+            item = next((item.child(i) for i in range(item.childCount()) if item.child(i).text(0) == key), None)
+            if item is None:
+                return None
         return item.text(1)
 
     def copy(self) -> str:
