@@ -68,11 +68,22 @@ class SampleRing:
             return self._gather(first, stop), stop
 
     def latest(self, seconds: float | None = None) -> SampleBlock:
-        """The most recent ``seconds`` of samples (all that is held when None)."""
+        """The most recent ``seconds`` of samples (all that is held when None). Only those are
+        copied: the ring may hold many minutes, and the wizards ask for a few seconds a frame."""
         with self._lock:
             stop = self._total
             first = max(stop - self.capacity, 0)
-            block = self._gather(first, stop)
-        if seconds is None or not len(block):
-            return block
-        return block.slice_time(block.time_s[-1] - seconds + 1e-12, None)
+            if seconds is not None and stop > first:
+                first = self._first_at_or_after(first, stop, self._time[(stop - 1) % self.capacity] - seconds + 1e-12)
+            return self._gather(first, stop)
+
+    def _first_at_or_after(self, first: int, stop: int, time_s: float) -> int:
+        """The first sample counter in [first, stop) whose time is ≥ ``time_s`` (times rise)."""
+        low, high = first, stop
+        while low < high:
+            middle = (low + high) // 2
+            if self._time[middle % self.capacity] < time_s:
+                low = middle + 1
+            else:
+                high = middle
+        return low

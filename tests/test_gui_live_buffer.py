@@ -1,4 +1,4 @@
-"""File → Save the last 2 minutes: what the live buffer holds becomes the log a recording started
+"""File → Save the last 10 minutes: what the live buffer holds becomes the log a recording started
 then would have made, while the device stays live."""
 
 from __future__ import annotations

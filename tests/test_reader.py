@@ -82,3 +82,14 @@ def test_ring_hands_out_only_new_samples_and_keeps_the_latest():
     last_second = ring.latest(0.1)
     assert len(last_second) == 25
     np.testing.assert_allclose(last_second.acc_g[:, 0], last_second.time_s)
+
+
+@pytest.mark.parametrize("written", [50, 100, 137, 250])  # not yet full, full, wrapped, wrapped twice
+def test_the_latest_seconds_are_the_same_across_the_rings_wrap(written):
+    ring = SampleRing(capacity_samples=100)
+    for start in range(0, written, 7):
+        ring.on_block(block_of(start, min(7, written - start)))
+    held = ring.latest()
+    for seconds in (0.0, 0.004, 0.05, 0.2, 1.0):
+        expected = held.slice_time(held.time_s[-1] - seconds + 1e-12, None)
+        np.testing.assert_array_equal(ring.latest(seconds).time_s, expected.time_s)

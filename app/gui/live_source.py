@@ -27,7 +27,8 @@ from core.reader import ReaderThread
 from core.ringbuffer import SampleRing
 from core.samples import SampleBlock
 
-RING_SECONDS = 120.0
+RING_SECONDS = 600.0  # the live buffer: what "Save the last 10 minutes" writes (~12 MB at 250 Hz)
+BUFFER_NAME = f"the last {RING_SECONDS / 60:g} minutes"
 
 
 class ArrivalClock:

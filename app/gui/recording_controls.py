@@ -11,7 +11,7 @@ from pathlib import Path
 
 from pyqtgraph.Qt import QtWidgets
 
-from app.gui.live_source import automatic_recording_path
+from app.gui.live_source import BUFFER_NAME, automatic_recording_path
 from app.gui.workers import ExportLogJob
 from core.errors import ImuscopeError
 
@@ -95,7 +95,7 @@ class RecordingControls:
         return recorder
 
     def save_live_buffer(self, path=None) -> Path | None:
-        """File → Save the last 2 minutes: what the live buffer holds, written in the background
+        """File → Save the last 10 minutes (BUFFER_NAME): what the live buffer holds, written in the background
         as the log a recording started then would have made (``buffer_saved`` says when), into
         the recording folder under an automatic name unless ``path`` is given."""
         if not self._can_record():
@@ -110,7 +110,7 @@ class RecordingControls:
         try:
             path.parent.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
-            self.banner.show_message(f"Cannot save the last 2 minutes: {path.parent}: {exc.strerror or exc}", "error")
+            self.banner.show_message(f"Cannot save {BUFFER_NAME}: {path.parent}: {exc.strerror or exc}", "error")
             return None
         self._start_job(ExportLogJob(block, header, path), "save-buffer", seconds=block.duration_s)
         self.statusBar().showMessage(f"Writing {path.name}…")

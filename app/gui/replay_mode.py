@@ -29,7 +29,7 @@ JOB_ROLES = {
     "compare-log": ("_on_compare_log_done", "Cannot compare with that log", False),
     "export": ("_on_results_exported", "Cannot export the results", True),
     "export-log": ("_on_range_exported", "Cannot export the range", True),
-    "save-buffer": ("_on_buffer_saved", "Cannot save the last 2 minutes", True),
+    "save-buffer": ("_on_buffer_saved", "Cannot save the live buffer", True),
     "noise": ("_on_noise_done", "Cannot compute the noise of the range", True),
     "spectrum": ("_on_spectrum_done", "Cannot compute the spectrum of the range", True),
 }

@@ -14,6 +14,7 @@ from pyqtgraph.Qt import QtCore, QtGui, QtWidgets
 
 from app.gui.banner import Banner
 from app.gui.buffers import RollingColumns
+from app.gui.live_source import BUFFER_NAME
 from app.gui.plot_table import PLOTS, all_columns
 from app.gui.plots import PlotPanel
 from app.gui.scene3d import Scene3D, embed_scene
@@ -136,8 +137,8 @@ class WindowLayout:
                                           tip="Record the live stream to a CSV v1 log (asks for the file name)")
         self.record_action.setIcon(record_icon())
         self.save_buffer_action = self._action(
-            "Save the last 2 minutes", lambda: self.save_live_buffer(), "Ctrl+Shift+R",
-            tip="Forgot to press Record? Write the samples of the last 2 minutes, already received, as a "
+            f"Save {BUFFER_NAME}", lambda: self.save_live_buffer(), "Ctrl+Shift+R",
+            tip=f"Forgot to press Record? Write the samples of {BUFFER_NAME}, already received, as a "
                 "log into the recording folder; the device stays live")
         self.zupt_action = self._action("ZUPT", self._on_zupt_toggled, checkable=True,
                                         tip="Zero-velocity updates on/off (the arrow: hand-held or foot-mounted detector)")
