@@ -41,6 +41,10 @@ def test_a_loaded_log_shows_its_header_as_written(replay, write_sim_log, tmp_pat
     assert dialog.windowTitle() == "Log described.csv"
     assert dialog.value("header", "serial") == "301234" and dialog.value("header", "site") == "bench 4"
     assert dialog.value("samples") == "750" and dialog.value("processed with", "engine") == window.loaded.engine
+    assert dialog.value("sample interval_ms", "median") == "4"
+    mag_valid = window.loaded.block.mag_valid  # the simulator drops compass readings now and then
+    assert dialog.value("valid readings", "compass") == f"{mag_valid.sum():,} ({100 * mag_valid.mean():.1f} %)"
+    assert dialog.value("valid readings", "gyroscope") == "750 (100.0 %)"
     assert json.loads(dialog.copy())["file"] == str(path)
     dialog.close()
 
