@@ -205,3 +205,21 @@ def test_the_spectrum_of_a_selected_range_is_shown_with_its_lines(replay, write_
     picture = tmp_path / "spectrum.png"
     assert dialog.save_png(str(picture))
     dialog.close()
+
+
+def test_the_command_says_so_when_no_sensor_gives_a_spectrum(tmp_path):
+    from core.logs import write_log
+
+    block = simulate("rest", duration_s=5.0, seed=1)
+    for sensor, field in (("acc", "acc_g"), ("gyro", "gyro_dps"), ("mag", "mag_gauss")):
+        values = getattr(block, field).copy()
+        values[::2] = np.nan  # every other reading lost
+        setattr(block, field, values)
+        setattr(block, f"{sensor}_valid", np.isfinite(values).all(axis=1))
+    path = tmp_path / "half.csv"
+    write_log(path, block, {"device": "PhidgetSpatial 3/3/3 1056"})
+    result = _spectrum(path, "--json", "--csv", tmp_path / "none.csv")
+    assert result.returncode == 3, result.stderr
+    out = json.loads(result.stdout)
+    assert out["accepted"] is False and "no sensor gave a spectrum" in out["reason"] and "50 %" in out["reason"]
+    assert not (tmp_path / "none.csv").exists()

@@ -4,7 +4,8 @@ the sensors' signal is.
 The amplitude spectral density of the accelerometer, the gyroscope and the compass
 (``core.spectrum``): each axis's noise floor and its strongest lines (a vibration, a cadence).
 ``--csv`` also writes the spectra, one row per frequency. Exit 0; 2 for an unreadable log, a
-stretch that cannot give a spectrum (too short, a gap in time) or an unwritable ``--csv``.
+stretch that cannot give a spectrum (too short, a gap in time) or an unwritable ``--csv``; 3 when
+no sensor has enough readings for one (``--json`` then says why, with ``"accepted": false``).
 """
 
 from __future__ import annotations
@@ -18,23 +19,27 @@ import numpy as np
 from app.commands import analyse_stretch
 from core.errors import ImuscopeError
 
+EXIT_OK, EXIT_NOT_GOOD_ENOUGH = 0, 3
+
 
 def run(args) -> int:
     from core.spectrum import report_json, report_lines, spectrum_report
 
     report = analyse_stretch(args, spectrum_report)
-    if args.csv:
+    reason = None if report.sensors else "no sensor gave a spectrum: " + "; ".join(
+        f"{sensor}: {why}" for sensor, why in report.left_out.items())
+    if args.csv and reason is None:
         write_spectra_csv(args.csv, report)
     if args.json:
         out = report_json(report)
-        out["source_file"] = str(args.input)
+        out.update(accepted=reason is None, reason=reason, source_file=str(args.input))
         json.dump(out, sys.stdout, allow_nan=False)
         sys.stdout.write("\n")
     else:
         print(f"spectrum: {report.duration_s:.1f} s, {report.samples} samples at {1e3 * report.sample_interval_s:.3g} ms, "
               f"resolution {report.resolution_hz:.3g} Hz")
         print("\n".join("  " + line for line in report_lines(report)))
-    return 0
+    return EXIT_OK if reason is None else EXIT_NOT_GOOD_ENOUGH
 
 
 UNIT_SLUGS = {"g": "g", "°/s": "dps", "G": "gauss"}  # as in the log's column names
