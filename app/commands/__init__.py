@@ -12,3 +12,18 @@ def analyse_stretch(args, analyse):
         return analyse(block)
     except ValueError as exc:
         raise ImuscopeError(f"{args.input}: {exc}") from exc
+
+
+EXIT_OK, EXIT_NOT_GOOD_ENOUGH = 0, 3  # interfaces.md: 3 = valid input, but the job cannot be done well
+
+
+def print_json_verdict(out: dict, reason: str | None, args) -> int:
+    """``out`` as one JSON object on stdout with interfaces.md's verdict (``accepted``,
+    ``reason``) and the source file; returns the exit status that goes with it."""
+    import json
+    import sys
+
+    out.update(accepted=reason is None, reason=reason, source_file=str(args.input))
+    json.dump(out, sys.stdout, allow_nan=False)
+    sys.stdout.write("\n")
+    return EXIT_OK if reason is None else EXIT_NOT_GOOD_ENOUGH

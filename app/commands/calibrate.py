@@ -13,9 +13,8 @@ import json
 import sys
 from pathlib import Path
 
+from app.commands import EXIT_NOT_GOOD_ENOUGH, EXIT_OK
 from core.errors import ImuscopeError
-
-EXIT_OK, EXIT_NOT_GOOD_ENOUGH = 0, 3
 
 
 def _fmt(values, unit: str, digits: int = 4) -> str:

@@ -8,12 +8,7 @@ short, or the board moves (motion is not noise).
 
 from __future__ import annotations
 
-import json
-import sys
-
-from app.commands import analyse_stretch
-
-EXIT_OK, EXIT_NOT_GOOD_ENOUGH = 0, 3
+from app.commands import EXIT_NOT_GOOD_ENOUGH, EXIT_OK, analyse_stretch, print_json_verdict
 
 
 def run(args) -> int:
@@ -22,10 +17,7 @@ def run(args) -> int:
     report = analyse_stretch(args, still_allan_report)
     reason = report["reason"]
     if args.json:
-        out = report_json(report)
-        out.update(accepted=reason is None, reason=reason, source_file=str(args.input))
-        json.dump(out, sys.stdout, allow_nan=False)
-        sys.stdout.write("\n")
+        return print_json_verdict(report_json(report), reason, args)
     else:
         print(f"noise: {'REFUSED' if reason else 'ACCEPTED'} ({report['duration_s']:.1f} s, {report['samples']} "
               f"samples at {1e3 * report['sample_interval_s']:.3g} ms, still {100 * report['still_fraction']:.0f} %)")

@@ -10,16 +10,13 @@ no sensor has enough readings for one (``--json`` then says why, with ``"accepte
 
 from __future__ import annotations
 
-import json
-import sys
 from pathlib import Path
 
 import numpy as np
 
-from app.commands import analyse_stretch
+from app.commands import EXIT_NOT_GOOD_ENOUGH, EXIT_OK, analyse_stretch, print_json_verdict
 from core.errors import ImuscopeError
 
-EXIT_OK, EXIT_NOT_GOOD_ENOUGH = 0, 3
 
 
 def run(args) -> int:
@@ -31,10 +28,7 @@ def run(args) -> int:
     if args.csv and reason is None:
         write_spectra_csv(args.csv, report)
     if args.json:
-        out = report_json(report)
-        out.update(accepted=reason is None, reason=reason, source_file=str(args.input))
-        json.dump(out, sys.stdout, allow_nan=False)
-        sys.stdout.write("\n")
+        return print_json_verdict(report_json(report), reason, args)
     else:
         print(f"spectrum: {report.duration_s:.1f} s, {report.samples} samples at {1e3 * report.sample_interval_s:.3g} ms, "
               f"resolution {report.resolution_hz:.3g} Hz")
