@@ -494,8 +494,13 @@ def test_another_listed_log_is_compared_as_this_one_is_processed(make_window, qt
     with qtbot.waitSignal(window.log_loaded, timeout=60000):
         window.open_files([first, second])
     assert window.compare_choice.findData(f"@log:{first}") < 0  # not the log on screen
+    # listing the engines again (as the start-up does after the first frame, which a fast load can
+    # beat) keeps what the loaded log offered
+    window._fill_engine_boxes()
+    assert window.compare_choice.findData("@reference") >= 0
     index = window.compare_choice.findData(f"@log:{second}")
     assert window.compare_choice.itemText(index) == "compare: log trial-2.csv"
+    assert not window.compare_choice.itemIcon(index).isNull()  # the second trail's colour as its legend
     window.compare_choice.setCurrentIndex(index)
     window.compare_choice.activated.emit(index)
     qtbot.waitUntil(lambda: window.scene.trail_compare.visible(), timeout=60000)

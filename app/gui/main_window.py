@@ -221,10 +221,15 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
             index = 0
             self.settings.engine = self.engine_box.itemData(0)
         self.engine_box.setCurrentIndex(index)
+        # the engines are listed anew; what a loaded log offered (its reference, other logs) stays
+        offered = [(self.compare_choice.itemText(i), self.compare_choice.itemData(i))
+                   for i in range(self.compare_choice.count()) if str(self.compare_choice.itemData(i)).startswith("@")]
         self.compare_choice.clear()
         self.compare_choice.addItem("compare: none", "")
+        for text, data in offered:
+            self.add_compare_item(text, data)
         for name in names:
-            self.compare_choice.addItem(f"compare: {name}", name)
+            self.add_compare_item(f"compare: {name}", name)
 
     def _update_pipeline_label(self) -> None:
         if not getattr(self, "started_up", False):

@@ -16,6 +16,8 @@ import numpy as np
 from pyqtgraph.Qt import QtWidgets
 
 from app.gui.display_frame import display_columns
+from app.gui.scene3d import COMPARE_TRAIL_COLOUR
+from app.gui.window_layout import line_icon
 from app.gui.workers import LoadedLog, LoadLogJob, ProcessJob
 from core.memory import release_freed_memory
 from core.recorder import MARKER_COLUMN
@@ -346,9 +348,17 @@ class ReplayMode:
         """List "compare: reference" while the loaded log has a reference position."""
         index = self.compare_choice.findData(REFERENCE_TRAIL)
         if available and index < 0:
-            self.compare_choice.insertItem(1, "compare: reference (truth)", REFERENCE_TRAIL)
+            self.add_compare_item("compare: reference (truth)", REFERENCE_TRAIL, index=1)
         elif not available and index >= 0:
             self.compare_choice.removeItem(index)
+
+    def add_compare_item(self, text: str, data: str, index: int | None = None) -> None:
+        """An entry of the compare box, with the second trajectory's colour as its legend."""
+        icon = line_icon(COMPARE_TRAIL_COLOUR)
+        if index is None:
+            self.compare_choice.addItem(icon, text, data)
+        else:
+            self.compare_choice.insertItem(index, icon, text, data)
 
     def _offer_log_trails(self) -> None:
         """List "compare: log NAME" for every other log in the Replay bar: a second trial of the
@@ -359,7 +369,7 @@ class ReplayMode:
         shown = str(self.loaded.path) if self.loaded is not None else None
         for path in self._dropped_logs:
             if path != shown:
-                self.compare_choice.addItem(f"compare: log {Path(path).name}", LOG_TRAIL + path)
+                self.add_compare_item(f"compare: log {Path(path).name}", LOG_TRAIL + path)
 
     def _refresh_compare_trail(self) -> bool:
         """Show the chosen second trajectory if it is at hand (the reference, or an engine's
@@ -390,6 +400,7 @@ class ReplayMode:
                         loaded=self.loaded)
 
     def _on_compare_log_done(self, job, other) -> None:
+        self.statusBar().clearMessage()  # "Processing … to compare…" is done
         self._on_compare_done(job, other.results)
 
     def _on_compare_done(self, job, results) -> None:

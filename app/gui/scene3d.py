@@ -36,6 +36,7 @@ GRID_SIZE_M = 10.0
 MAX_TRAIL_POINTS = 800  # a fading tail needs no more; each point is uploaded every frame
 
 DEFAULT_CAMERA = {"distance": 3.2, "elevation": 28.0, "azimuth": -35.0}
+COMPARE_TRAIL_COLOUR = "#ff79c6"  # the second trajectory; the compare box shows it beside its entries
 
 
 def _rgba(hex_colour: str, alpha: float = 1.0) -> tuple[float, float, float, float]:
@@ -342,7 +343,7 @@ class Scene3D(GLSceneWindow):
                                        glOptions="translucent")
         self.addItem(self.trail)
         # A second engine's trajectory, side by side (replay comparison).
-        self.trail_compare = gl.GLLinePlotItem(pos=np.zeros((2, 3)), color=_rgba("#ff79c6", 0.8), width=1.5,
+        self.trail_compare = gl.GLLinePlotItem(pos=np.zeros((2, 3)), color=_rgba(COMPARE_TRAIL_COLOUR, 0.8), width=1.5,
                                                glOptions="translucent")
         self.trail_compare.setVisible(False)
         self.addItem(self.trail_compare)

@@ -38,6 +38,17 @@ def app_icon() -> QtGui.QIcon:
     return icon
 
 
+def line_icon(colour: str, size: int = 16) -> QtGui.QIcon:
+    """A short thick line in ``colour``: a legend swatch for a trajectory."""
+    pixmap = QtGui.QPixmap(size, size)
+    pixmap.fill(QtCore.Qt.GlobalColor.transparent)
+    painter = QtGui.QPainter(pixmap)
+    painter.setPen(QtGui.QPen(QtGui.QColor(colour), 3))
+    painter.drawLine(1, size // 2, size - 2, size // 2)
+    painter.end()
+    return QtGui.QIcon(pixmap)
+
+
 def record_icon(size: int = 16) -> QtGui.QIcon:
     """A red dot, the usual record symbol."""
     pixmap = QtGui.QPixmap(size, size)
@@ -95,8 +106,12 @@ class WindowLayout:
         self.log_choice = QtWidgets.QComboBox(toolTip="Loaded logs (drop more files to add)")
         self.log_choice.setMinimumWidth(160)
         self.log_choice.activated.connect(lambda i: self.open_files([self.log_choice.itemData(i)]))
-        self.compare_choice = QtWidgets.QComboBox(toolTip="Show a second engine's trajectory side by side")
+        self.compare_choice = QtWidgets.QComboBox(
+            toolTip="Show a second trajectory beside the first: another engine's, the reference, another log's")
         self.compare_choice.addItem("compare: none", "")  # engines are listed by _fill_engine_boxes
+        # wide enough for "compare: log <a file name>" (longer names are elided in the middle)
+        self.compare_choice.setSizeAdjustPolicy(QtWidgets.QComboBox.SizeAdjustPolicy.AdjustToMinimumContentsLengthWithIcon)
+        self.compare_choice.setMinimumContentsLength(26)
         self.compare_choice.activated.connect(self._on_compare_engine)
         self.transport.layout().insertWidget(0, self.log_choice)
         self.transport.layout().addWidget(self.compare_choice)
