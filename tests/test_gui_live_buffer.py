@@ -69,3 +69,15 @@ def test_with_no_device_it_says_so(make_window, tmp_path):
     assert window.save_live_buffer(tmp_path / "nothing.csv") is None
     assert window.banner.isVisible() and "Connect a device" in window.banner.text()
     assert not (tmp_path / "nothing.csv").exists()
+
+
+def test_from_the_menu_it_goes_into_the_recording_folder_named_by_its_start(make_window, qtbot, tmp_path):
+    window = make_window(device_url=REST_URL)
+    window.settings.record_dir = str(tmp_path / "logs")
+    qtbot.waitUntil(lambda: window.live.ring.total_samples > 500, timeout=20000)
+    with qtbot.waitSignal(window.buffer_saved, timeout=20000) as saved:
+        window.save_buffer_action.trigger()
+    path = saved.args[0]
+    assert path.parent == tmp_path / "logs" and path.name.endswith("-buffer.csv")
+    started = datetime.fromisoformat(open_log(path).header["recorded_at"]).astimezone()
+    assert path.name.startswith(f"imuscope-{started:%Y%m%d-%H%M%S}")  # named by when its first sample came
