@@ -96,6 +96,26 @@ def test_zero_gyro_shows_the_new_offsets_at_rest_and_says_why_it_refused_in_moti
     assert window.live.device.info.calibration["host"]["gyro_offsets_dps"] == [0.0, 0.0, 0.0]  # kept
 
 
+def test_zeroing_while_recording_goes_on_in_a_new_file_from_the_new_offsets(make_window, qtbot, tmp_path):
+    window = make_window(device_url=REST_URL)
+    qtbot.waitUntil(lambda: window.plot_buffer.count > 50, timeout=20000)
+    path = window.record_to(tmp_path / "zeroed.csv")
+    qtbot.waitUntil(lambda: window.live.recorder.samples_written > 100, timeout=20000)
+    window.zero_gyro_action.trigger()
+    qtbot.waitUntil(lambda: window.statusBar().currentMessage().startswith("Gyro zeroed: offsets"), timeout=15000)
+    assert window.statusBar().currentMessage().endswith("the recording goes on in a new file with them")
+    recorder = window.live.recorder
+    qtbot.waitUntil(lambda: len(recorder.paths) == 2, timeout=5000)
+    count = recorder.samples_written
+    qtbot.waitUntil(lambda: recorder.samples_written > count + 100, timeout=20000)
+    window.stop_recording()
+    before, after = (open_log(p) for p in (path, tmp_path / "zeroed-2.csv"))
+    offsets = window.live.device.info.calibration["host"]["gyro_offsets_dps"]
+    assert before.header["calibration"]["host"]["gyro_offsets_dps"] == [0.0, 0.0, 0.0]
+    assert after.header["calibration"]["host"]["gyro_offsets_dps"] == offsets
+    assert np.abs(after.read_all().gyro_dps.mean(axis=0)).max() < 0.03  # its samples carry them: centred on 0
+
+
 def test_reset_position_puts_the_board_back_at_the_origin_live_and_on_a_replay(make_window, qtbot, sim_log):
     from app.gui.scene3d import board_gl_matrix
 

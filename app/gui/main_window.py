@@ -524,7 +524,9 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
         self.banner.retract("gyro-zero")
         offsets = self.live.device.info.calibration.get("host", {}).get("gyro_offsets_dps")
         detail = f": offsets {', '.join(f'{v:+.3f}' for v in offsets)} °/s" if offsets else ""
-        self.statusBar().showMessage(f"Gyro zeroed{detail}", 8000)
+        # the recorder starts its next file where the new offsets begin (core.recorder)
+        recording = "; the recording goes on in a new file with them" if self.live.recorder is not None else ""
+        self.statusBar().showMessage(f"Gyro zeroed{detail}{recording}", 8000)
 
     # ==================================================================================
     # settings-driven changes
