@@ -85,21 +85,29 @@ def spectrum_report(block: SampleBlock) -> SpectrumReport:
     report = SpectrumReport(samples=n, duration_s=float(times[-1] - times[0]),
                             sample_interval_s=interval_s, resolution_hz=1.0 / (segment * interval_s),
                             still_fraction=_still_fraction(block))
-    for sensor, values_name, valid_name, unit in SENSORS:
-        values, valid = getattr(block, values_name)[keep], getattr(block, valid_name)[keep]
-        good = valid & np.isfinite(values).all(axis=1)
-        bridged = 1.0 - min(1.0, np.count_nonzero(good) / n)
-        report.bridged[sensor] = bridged
-        if not good.any():
-            report.left_out[sensor] = "the log has no readings of it"
+    for sensor, _, _, unit in SENSORS:
+        on_grid, report.bridged[sensor], why_not = _sensor_on_grid(block, times, keep, sensor)
+        if why_not is not None:
+            report.left_out[sensor] = why_not
             continue
-        if bridged > MAX_BRIDGED_FRACTION:
-            report.left_out[sensor] = (f"{100 * bridged:.0f} % of its readings are missing or invalid "
-                                       f"(at most {100 * MAX_BRIDGED_FRACTION:.0f} % can be bridged)")
-            continue
-        on_grid = np.column_stack([np.interp(times, block.time_s[keep][good], values[good, i]) for i in range(3)])
         report.sensors[sensor] = sensor_spectrum(sensor, unit, on_grid, interval_s, segment)
     return report
+
+
+def _sensor_on_grid(block: SampleBlock, times: np.ndarray, keep: np.ndarray, sensor: str):
+    """(N, 3) readings of ``sensor`` interpolated onto the grid ``times`` (from the samples
+    ``keep``), the share of the grid bridged, and why the sensor cannot be used (None if it can)."""
+    _, values_name, valid_name, _ = next(entry for entry in SENSORS if entry[0] == sensor)
+    values, valid = getattr(block, values_name)[keep], getattr(block, valid_name)[keep]
+    good = valid & np.isfinite(values).all(axis=1)
+    bridged = 1.0 - min(1.0, np.count_nonzero(good) / len(times))
+    if not good.any():
+        return None, bridged, "the log has no readings of it"
+    if bridged > MAX_BRIDGED_FRACTION:
+        return None, bridged, (f"{100 * bridged:.0f} % of its readings are missing or invalid "
+                               f"(at most {100 * MAX_BRIDGED_FRACTION:.0f} % can be bridged)")
+    time_s = block.time_s[keep][good]
+    return np.column_stack([np.interp(times, time_s, values[good, i]) for i in range(3)]), bridged, None
 
 
 @dataclass
@@ -117,19 +125,18 @@ class Spectrogram:
 SPECTROGRAM_COLUMNS = 128  # at least this many time steps, when the stretch is long enough
 
 
-def spectrogram(block: SampleBlock, sensor: str) -> Spectrogram:
+def spectrogram(block: SampleBlock, sensor: str, grid=None) -> Spectrogram:
     """The spectrogram of one sensor ("acc", "gyro" or "mag") over ``block``: Hann segments of a
     power-of-two length (64 samples at least), half overlapping, giving :data:`SPECTROGRAM_COLUMNS`
-    to twice as many time steps (ValueError when the stretch or the sensor cannot give one)."""
+    to twice as many time steps (ValueError when the stretch or the sensor cannot give one).
+    ``grid``: the stretch's even grid when already made (see :func:`spectrograms`)."""
     from scipy.signal import spectrogram as scipy_spectrogram
 
-    _, values_name, valid_name, unit = next(entry for entry in SENSORS if entry[0] == sensor)
-    times, keep, interval_s = _even_grid(block)
-    values, valid = getattr(block, values_name)[keep], getattr(block, valid_name)[keep]
-    good = valid & np.isfinite(values).all(axis=1)
-    if np.count_nonzero(good) < (1.0 - MAX_BRIDGED_FRACTION) * len(times):
-        raise ValueError(f"too few {NAMES[sensor]} readings for a spectrogram")
-    on_grid = np.column_stack([np.interp(times, block.time_s[keep][good], values[good, i]) for i in range(3)])
+    unit = next(entry[3] for entry in SENSORS if entry[0] == sensor)
+    times, keep, interval_s = grid or _even_grid(block)
+    on_grid, _, why_not = _sensor_on_grid(block, times, keep, sensor)
+    if why_not is not None:
+        raise ValueError(f"{NAMES[sensor]}: {why_not}")
     segment = int(np.clip(1 << int(np.log2(max(2, 2 * len(times) // SPECTROGRAM_COLUMNS))), 64, MAX_SEGMENT))
     segment = min(segment, 1 << int(np.log2(len(times))))
     freq, centres, psd = scipy_spectrogram(on_grid, fs=1.0 / interval_s, window="hann", nperseg=segment,
@@ -140,10 +147,11 @@ def spectrogram(block: SampleBlock, sensor: str) -> Spectrogram:
 
 def spectrograms(block: SampleBlock, sensors) -> dict:
     """sensor → :class:`Spectrogram` for each of ``sensors`` that can give one."""
+    grid = _even_grid(block)  # once for all of them
     out = {}
     for sensor in sensors:
         try:
-            out[sensor] = spectrogram(block, sensor)
+            out[sensor] = spectrogram(block, sensor, grid)
         except ValueError:
             continue
     return out
