@@ -13,12 +13,13 @@ keep every raw sample (compass latency, for one, is counted in 4 ms samples).
 from __future__ import annotations
 
 import collections
+import functools
 import threading
 import time
-
-import numpy as np
 from datetime import datetime, timedelta, timezone
 from pathlib import Path
+
+import numpy as np
 
 from core.devices import open_device
 from core.devices.interval import (FASTEST_INTERVAL_MS, DataIntervalAverager, DataIntervalError,
@@ -273,11 +274,7 @@ class LiveSource:
         # device's next read; the header must describe the corrections in the samples it gets.
         if self.reader.running:
             self.device.wait_for_settings(timeout_s=1.0)
-        extra = dict(extra_header or {})
-
-        def header_now() -> dict:
-            return self.log_header(extra)
-
+        header_now = functools.partial(self.log_header, dict(extra_header or {}))
         recorder = Recorder(path, header_now(), new_file_on_reconnect=new_file_on_reconnect, markers=True)
         self._recording = LockedRecorder(recorder, header_now)
         self.reader.add_listener(self._recording)

@@ -35,7 +35,7 @@ from app.gui.live_source import LiveSource
 from app.gui.range_selection import RangeSelection
 from app.gui.recording_controls import RecordingControls
 from app.gui.plot_table import PLOTS
-from app.gui.replay_mode import READOUT_INTERVAL_S, Y_FIT_INTERVAL_S, ReplayMode
+from app.gui.replay_mode import READOUT_INTERVAL_S, Y_FIT_INTERVAL_S, ReplayMode, offered_by_the_log
 from app.gui.shortcuts import show_shortcuts
 from app.gui.transport import PlaybackClock
 from app.gui.window_layout import ZUPT_PRESET_LABELS, WindowLayout, app_icon
@@ -223,7 +223,7 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
         self.engine_box.setCurrentIndex(index)
         # the engines are listed anew; what a loaded log offered (its reference, other logs) stays
         offered = [(self.compare_choice.itemText(i), self.compare_choice.itemData(i))
-                   for i in range(self.compare_choice.count()) if str(self.compare_choice.itemData(i)).startswith("@")]
+                   for i in range(self.compare_choice.count()) if offered_by_the_log(self.compare_choice.itemData(i))]
         self.compare_choice.clear()
         self.compare_choice.addItem("compare: none", "")
         for text, data in offered:
@@ -739,8 +739,8 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
 
     def _on_profile_saved(self, serial: str) -> None:
         """A wizard stored a calibration for ``serial``: if that is the live device, put the
-        profile in force now, as a replug would (device corrections, live pipeline, the header of
-        the header of a recording: one in progress goes on in its next file)."""
+        profile in force now, as a replug would (device corrections, live pipeline, recording
+        headers: a recording in progress goes on in its next file)."""
         live = self.live
         if live is None or live.attach.profile_serial != serial:
             return

@@ -16,7 +16,7 @@ from app.gui.range_stats import channel_statistics, range_slice, significant, st
 from app.gui.workers import ExportLogJob, NoiseJob, SpectrumJob
 
 RANGE_PANEL_HEIGHT_PX = 330  # about a dozen table rows
-STATS_DELAY_MS = 60  # statistics follow a dragged range at most this often (a pass over each column)
+STATS_DELAY_MS = 60  # a dragged range's statistics are recomputed once it rests this long (a pass over each column)
 COLUMNS = ("plot", "channel", "mean", "sd", "rms", "min", "max", "change")
 HINT = ("No range selected. In a replay press [ and ] at the cursor, or Replay → Select the visible "
         "range; drag its edges in any plot.")
@@ -181,6 +181,11 @@ class RangeSelection:
             return None
         return range_slice(self.loaded.block.time_s, *chosen)
 
+    def _samples_to_take(self) -> slice | None:
+        """The range's samples for an action on them (analysis, export); None when it holds none."""
+        index = self._range_samples()
+        return None if index is None or index.stop <= index.start else index
+
     def _show_range_stats(self) -> None:
         index = self._range_samples()
         if index is None:
@@ -198,8 +203,8 @@ class RangeSelection:
     def show_range_noise(self) -> None:
         """Compute the range's Allan deviation in the background; a dialog shows it
         (``noise_shown`` says when)."""
-        index = self._range_samples()
-        if index is None or index.stop <= index.start:
+        index = self._samples_to_take()
+        if index is None:
             return
         self._start_job(NoiseJob(self.loaded.block.take(index)), "noise", range_s=self.plots.selected_range)
         self.statusBar().showMessage("Computing the Allan deviation…")
@@ -222,8 +227,8 @@ class RangeSelection:
     def show_range_spectrum(self) -> None:
         """Compute the range's spectra in the background; a dialog shows them (``spectrum_shown``
         says when)."""
-        index = self._range_samples()
-        if index is None or index.stop <= index.start:
+        index = self._samples_to_take()
+        if index is None:
             return
         self._start_job(SpectrumJob(self.loaded.block.take(index)), "spectrum", range_s=self.plots.selected_range)
         self.statusBar().showMessage("Computing the spectrum…")
@@ -241,8 +246,8 @@ class RangeSelection:
     def export_range_log(self, path: str | None = None) -> Path | None:
         """Write the range's samples as a CSV v1 log (the source's header, plus where it was cut
         from) in the background; ``range_exported`` says when complete. Returns the path."""
-        index = self._range_samples()
-        if index is None or index.stop <= index.start:
+        index = self._samples_to_take()
+        if index is None:
             return None
         start_s, stop_s = self.plots.selected_range
         source = self.loaded.path
@@ -258,8 +263,8 @@ class RangeSelection:
 
     def export_range_results(self, path: str | None = None) -> Path | None:
         """The range's rows of the results CSV (File → Export results CSV… writes them all)."""
-        index = self._range_samples()
-        if index is None or index.stop <= index.start:
+        index = self._samples_to_take()
+        if index is None:
             return None
         return self.export_results_csv(path, index)
 

@@ -37,6 +37,13 @@ JOB_ROLES = {
 }
 REFERENCE_TRAIL = "@reference"  # the compare box's entry for the log's reference trajectory (no engine name)
 LOG_TRAIL = "@log:"  # + a path: the compare box's entry for another listed log's trajectory
+
+
+def offered_by_the_log(data) -> bool:
+    """Whether a compare box entry is one the loaded log offers (its reference, other logs),
+    not an engine."""
+    return data == REFERENCE_TRAIL or str(data).startswith(LOG_TRAIL)
+
 Y_FIT_INTERVAL_S = 0.5  # how often the plots' y ranges follow the data (a range change redraws axes)
 READOUT_INTERVAL_S = 0.2  # how often the plots' value readouts change while data moves (rich text re-layout)
 
@@ -390,21 +397,21 @@ class ReplayMode:
         if self._refresh_compare_trail():
             return
         if engine.startswith(LOG_TRAIL):  # the other log, read and processed as this one is
-            self._start_job(LoadLogJob(engine[len(LOG_TRAIL):], self.settings.engine, self.settings.zupt,
+            path = engine[len(LOG_TRAIL):]
+            self._start_job(LoadLogJob(path, self.settings.engine, self.settings.zupt,
                                        zupt_preset=self.settings.zupt_preset), "compare-log",
                             loaded=self.loaded, choice=engine)
-            self.statusBar().showMessage(f"Processing {Path(engine[len(LOG_TRAIL):]).name} to compare…", 5000)
+            self.statusBar().showMessage(f"Processing {Path(path).name} to compare…", 5000)
             return
         self._start_job(ProcessJob(self.loaded.block, engine, self.settings.zupt, self.loaded.profile,
                                    self.settings.zupt_preset), "compare",
-                        loaded=self.loaded)
+                        loaded=self.loaded, choice=engine)
 
     def _on_compare_log_done(self, job, other) -> None:
         self.statusBar().clearMessage()  # "Processing … to compare…" is done
         self._on_compare_done(job, other.results)
 
     def _on_compare_done(self, job, results) -> None:
-        choice = getattr(job, "choice", None) or job.engine
-        job.loaded.compare_results[choice] = results
-        if job.loaded is self.loaded and self.compare_choice.currentData() == choice:
+        job.loaded.compare_results[job.choice] = results
+        if job.loaded is self.loaded and self.compare_choice.currentData() == job.choice:
             self.scene.set_compare_trail(np.asarray(results.pos_m) - self._position_origin_enu)
