@@ -157,6 +157,12 @@ def spectrograms(block: SampleBlock, sensors) -> dict:
     return out
 
 
+def spectra_and_spectrograms(block: SampleBlock) -> tuple[SpectrumReport, dict]:
+    """:func:`spectrum_report` and the :func:`spectrograms` of the sensors it could use."""
+    report = spectrum_report(block)
+    return report, spectrograms(block, report.sensors)
+
+
 def _still_fraction(block: SampleBlock) -> float:
     from core.zupt import ZuptParams, quiet_samples
 

@@ -13,7 +13,7 @@ from pathlib import Path
 from pyqtgraph.Qt import QtCore, QtWidgets
 
 from app.gui.range_stats import channel_statistics, range_slice, significant, stats_table_text
-from app.gui.workers import ExportLogJob, NoiseJob, SpectrumJob
+from app.gui.workers import AnalysisJob, ExportLogJob
 
 RANGE_PANEL_HEIGHT_PX = 330  # about a dozen table rows
 STATS_DELAY_MS = 60  # a dragged range's statistics are recomputed once it rests this long (a pass over each column)
@@ -206,7 +206,10 @@ class RangeSelection:
         index = self._samples_to_take()
         if index is None:
             return
-        self._start_job(NoiseJob(self.loaded.block.take(index)), "noise", range_s=self.plots.selected_range)
+        from core.allan import still_allan_report  # a stretch that cannot give figures still has its report
+
+        self._start_job(AnalysisJob("noise", self.loaded.block.take(index), still_allan_report, "Allan deviation"),
+                        "noise", range_s=self.plots.selected_range)
         self.statusBar().showMessage("Computing the Allan deviation…")
 
     def _on_noise_done(self, job, report: dict) -> None:
@@ -230,7 +233,10 @@ class RangeSelection:
         index = self._samples_to_take()
         if index is None:
             return
-        self._start_job(SpectrumJob(self.loaded.block.take(index)), "spectrum", range_s=self.plots.selected_range)
+        from core.spectrum import spectra_and_spectrograms
+
+        self._start_job(AnalysisJob("spectrum", self.loaded.block.take(index), spectra_and_spectrograms, "spectrum"),
+                        "spectrum", range_s=self.plots.selected_range)
         self.statusBar().showMessage("Computing the spectrum…")
 
     def _on_spectrum_done(self, job, result) -> None:

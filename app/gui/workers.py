@@ -211,42 +211,23 @@ class ExportLogJob(Job):
         return _write_whole(self, self.path, write)
 
 
-class NoiseJob(Job):
-    """The Allan deviation of ``block`` and its noise figures (``core.allan``); a stretch that
-    cannot give them still returns its report, with the ``reason``."""
+class AnalysisJob(Job):
+    """``analyse(block)`` of a range in the background (its noise, its spectra); the result is
+    what it returns. A stretch it refuses (ValueError: too few samples, a gap) fails with the
+    reason, which the window shows."""
 
-    def __init__(self, block: SampleBlock):
-        super().__init__("noise")
+    def __init__(self, role: str, block: SampleBlock, analyse, what: str):
+        super().__init__(role)
         self.block = block
-
-    def work(self) -> dict:
-        from core.allan import still_allan_report
-
-        self.signals.progress.emit(self, -1.0, f"Allan deviation of {len(self.block):,} samples")
-        try:
-            return still_allan_report(self.block)
-        except ValueError as exc:  # too few samples, gaps: say so in the window
-            raise ImuscopeError(str(exc)) from exc
-
-
-class SpectrumJob(Job):
-    """The amplitude spectra of ``block`` and the spectrograms of its sensors (``core.spectrum``):
-    the result is ``(SpectrumReport, {sensor: Spectrogram})``."""
-
-    def __init__(self, block: SampleBlock):
-        super().__init__("spectrum")
-        self.block = block
+        self.analyse = analyse
+        self.what = what  # for the progress text: "Allan deviation", "spectrum"
 
     def work(self):
-        from core.spectrum import spectrograms, spectrum_report
-
-        self.signals.progress.emit(self, -1.0, f"spectrum of {len(self.block):,} samples")
+        self.signals.progress.emit(self, -1.0, f"{self.what} of {len(self.block):,} samples")
         try:
-            report = spectrum_report(self.block)
-        except ValueError as exc:  # too few samples, a gap: say so in the window
+            return self.analyse(self.block)
+        except ValueError as exc:
             raise ImuscopeError(str(exc)) from exc
-        self.check()
-        return report, spectrograms(self.block, report.sensors)
 
 
 def _write_whole(job: Job, path: Path, write):
