@@ -199,18 +199,29 @@ class RangeSelection:
             QtWidgets.QApplication.clipboard().setText(self.range_panel.text)
             self.statusBar().showMessage("Range statistics copied", 3000)
 
-    # --- its noise ---------------------------------------------------------------------------
+    # --- its noise and its spectrum ----------------------------------------------------------
     def show_range_noise(self) -> None:
         """Compute the range's Allan deviation in the background; a dialog shows it
-        (``noise_shown`` says when)."""
+        (``noise_shown`` says when); a stretch that cannot give figures (moving, too short) says why."""
+        from core.allan import still_allan_report
+
+        self._analyse_range("noise", still_allan_report, "Allan deviation")
+
+    def show_range_spectrum(self) -> None:
+        """Compute the range's spectra in the background; a dialog shows them (``spectrum_shown``
+        says when)."""
+        from core.spectrum import spectra_and_spectrograms
+
+        self._analyse_range("spectrum", spectra_and_spectrograms, "spectrum")
+
+    def _analyse_range(self, role: str, analyse, what: str) -> None:
+        """``analyse`` the range's samples in the background; JOB_ROLES[role] shows the result."""
         index = self._samples_to_take()
         if index is None:
             return
-        from core.allan import still_allan_report  # a stretch that cannot give figures still has its report
-
-        self._start_job(AnalysisJob("noise", self.loaded.block.take(index), still_allan_report, "Allan deviation"),
-                        "noise", range_s=self.plots.selected_range)
-        self.statusBar().showMessage("Computing the Allan deviation…")
+        self._start_job(AnalysisJob(role, self.loaded.block.take(index), analyse, what), role,
+                        range_s=self.plots.selected_range)
+        self.statusBar().showMessage(f"Computing the {what}…")
 
     def _on_noise_done(self, job, report: dict) -> None:
         from app.gui.noise_dialog import NoiseDialog
@@ -225,19 +236,6 @@ class RangeSelection:
         start_s, stop_s = job.range_s
         name = self.loaded.path.name if self.loaded is not None else "range"
         return f"{name}, {start_s:.1f}–{stop_s:.1f} s"
-
-    # --- its spectrum ------------------------------------------------------------------------
-    def show_range_spectrum(self) -> None:
-        """Compute the range's spectra in the background; a dialog shows them (``spectrum_shown``
-        says when)."""
-        index = self._samples_to_take()
-        if index is None:
-            return
-        from core.spectrum import spectra_and_spectrograms
-
-        self._start_job(AnalysisJob("spectrum", self.loaded.block.take(index), spectra_and_spectrograms, "spectrum"),
-                        "spectrum", range_s=self.plots.selected_range)
-        self.statusBar().showMessage("Computing the spectrum…")
 
     def _on_spectrum_done(self, job, result) -> None:
         from app.gui.spectrum_dialog import SpectrumDialog
