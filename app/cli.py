@@ -19,7 +19,7 @@ EXIT_OK = 0
 EXIT_BAD_INPUT = 2
 EXIT_NOT_GOOD_ENOUGH = 3
 
-SUBCOMMANDS = ("devices", "record", "process", "engines", "calibrate", "noise", "spectrum", "bench", "gui")
+SUBCOMMANDS = ("devices", "record", "stream", "process", "engines", "calibrate", "noise", "spectrum", "bench", "gui")
 
 
 def _build_parser() -> argparse.ArgumentParser:
@@ -38,26 +38,27 @@ def _build_parser() -> argparse.ArgumentParser:
     record = commands.add_parser("record", help="record a CSV v1 log headless")
     record.add_argument("out", metavar="OUT.csv", help="log file to write (.csv or .csv.gz)")
     record.add_argument("--seconds", type=float, required=True, help="how long to record, s")
-    record.add_argument("--device", default="sim", help="usb, sim, or a device URL (default: sim)")
-    record.add_argument("--interval-ms", type=float, default=None,
-                        help="data interval in ms (usb: 4 or 8..1000 in steps of 8, noted in the header — the log "
-                             "keeps every raw 4 ms sample; sim: the sample interval)")
-    record.add_argument("--scenario", default=None, help="simulator scenario (sim only)")
-    record.add_argument("--seed", type=int, default=None, help="simulator seed (sim only)")
+    _add_device_arguments(record, "noted in the header — the log keeps every raw 4 ms sample")
     record.add_argument("--raw", metavar="OUT.bin", default=None,
                         help="also save every USB packet with its host arrival time (usb devices)")
     record.add_argument("--realtime", action="store_true", help="pace the simulator in real time")
 
+    stream = commands.add_parser("stream", help="the live device through the pipeline, out over UDP as JSON "
+                                                "(one message per sample, e.g. for PlotJuggler)")
+    stream.add_argument("target", metavar="HOST:PORT", help="where to send the datagrams (port default 9870)")
+    stream.add_argument("--seconds", type=float, default=None, help="stop after this much device time, s "
+                                                                     "(default: until Ctrl+C)")
+    _add_device_arguments(stream, "the vendor's averaged events go out at it")
+    stream.add_argument("--fast", action="store_true", help="run the simulator as fast as it can, not in real time")
+    _add_pipeline_arguments(stream)
+
     process = commands.add_parser("process", help="run the pipeline on a log and write the results CSV")
     process.add_argument("input", metavar="IN", help="log in any supported format")
     process.add_argument("--out", metavar="OUT.csv", required=True, help="results CSV to write")
-    process.add_argument("--engine", default=None, help="orientation engine (see `imuscope engines`)")
-    process.add_argument("--no-zupt", action="store_true", help="plain integration, no zero-velocity updates")
+    _add_pipeline_arguments(process)
     process.add_argument("--offline", action="store_true", help="non-causal smoothing over the whole log")
     process.add_argument("--profile", metavar="FILE", default=None,
                          help="device profile or calibration JSON to apply (over what the log header says)")
-    process.add_argument("--zupt-preset", choices=("hand", "foot"), default=None,
-                         help="stationary-detector thresholds: hand-held (default) or foot-mounted")
     process.add_argument("--json", action="store_true", help="print a JSON summary")
     _add_stretch_arguments(process)  # processing starts afresh at --start-s: attitude initialised there
 
@@ -105,6 +106,22 @@ def _build_parser() -> argparse.ArgumentParser:
     gui.add_argument("files", nargs="*", metavar="FILE", help="logs to replay")
     gui.add_argument("--device", default=None, help="device URL to start on (default: a 1056, else the simulator)")
     return parser
+
+
+def _add_device_arguments(parser: argparse.ArgumentParser, usb_interval: str) -> None:
+    parser.add_argument("--device", default="sim", help="usb, sim, or a device URL (default: sim)")
+    parser.add_argument("--interval-ms", type=float, default=None,
+                        help=f"data interval in ms (usb: 4 or 8..1000 in steps of 8, {usb_interval}; "
+                             "sim: the sample interval)")
+    parser.add_argument("--scenario", default=None, help="simulator scenario (sim only)")
+    parser.add_argument("--seed", type=int, default=None, help="simulator seed (sim only)")
+
+
+def _add_pipeline_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--engine", default=None, help="orientation engine (see `imuscope engines`)")
+    parser.add_argument("--no-zupt", action="store_true", help="plain integration, no zero-velocity updates")
+    parser.add_argument("--zupt-preset", choices=("hand", "foot"), default=None,
+                        help="stationary-detector thresholds: hand-held (default) or foot-mounted")
 
 
 def _add_stretch_arguments(parser: argparse.ArgumentParser) -> None:

@@ -212,3 +212,25 @@ class LivePipeline:
         else:
             self._pending = {k: np.asarray(v, dtype=float).reshape((-1, 3) if k in ("acc_g", "gyro_dps") else (-1,))
                              for k, v in p.items()}
+
+
+class ReleasedSamples:
+    """Pairs each sample with its result. An engine with look-ahead releases results after the
+    samples arrive; ``pair(block, results)`` returns the samples the results are for, keeping the
+    rest until their results come. ``forget()`` when the pipeline is replaced."""
+
+    def __init__(self):
+        self._unreleased: SampleBlock | None = None
+
+    def forget(self) -> None:
+        self._unreleased = None
+
+    def pair(self, block: SampleBlock, results: Results) -> SampleBlock:
+        if self._unreleased is not None and len(self._unreleased):
+            block = SampleBlock.concat([self._unreleased, block])
+        released = len(results)
+        if released < len(block):
+            self._unreleased, block = block.take(slice(released, len(block))), block.take(slice(0, released))
+        else:
+            self._unreleased = None
+        return block

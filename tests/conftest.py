@@ -179,6 +179,16 @@ class CollectingListener:
 
 
 @pytest.fixture
+def udp_listener():
+    """A :class:`tests.udp_listener.UdpListener` on a free local port, closed after the test."""
+    from tests.udp_listener import UdpListener
+
+    listener = UdpListener()
+    yield listener
+    listener.close()
+
+
+@pytest.fixture
 def collector():
     """A fresh CollectingListener (call the fixture's value again for more)."""
     return CollectingListener

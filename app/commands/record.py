@@ -16,14 +16,16 @@ WALL_GRACE_S = 5.0
 
 
 def device_url(args) -> str:
-    """The device URL for the command's options; the simulator runs as fast as possible."""
+    """The device URL for the command's options (the simulator paced in real time only with ``args.realtime``)."""
     if "://" in args.device:
         return args.device
     if args.device == "sim":
         query = {"scenario": args.scenario or "mixed", "seed": 0 if args.seed is None else args.seed,
-                 "duration_s": args.seconds, "realtime": int(bool(args.realtime)),
+                 "realtime": int(bool(args.realtime)),
                  # big blocks when running as fast as possible: generation costs per call
                  "block_ms": 20 if args.realtime else 1000}
+        if args.seconds is not None:
+            query["duration_s"] = args.seconds
         if args.interval_ms is not None:
             query["interval_ms"] = args.interval_ms
         return "sim://?" + urlencode(query)
@@ -31,10 +33,10 @@ def device_url(args) -> str:
         query = {}
         if args.interval_ms is not None:
             query["interval_ms"] = args.interval_ms
-        if args.raw:
+        if getattr(args, "raw", None):
             query["raw"] = args.raw
         return "usb://" + ("?" + urlencode(query) if query else "")
-    raise SystemExit(f"imuscope record: unknown --device {args.device!r} (usb, sim or a device URL)")
+    raise SystemExit(f"imuscope {args.command}: unknown --device {args.device!r} (usb, sim or a device URL)")
 
 
 def run(args) -> int:
@@ -55,15 +57,21 @@ def run(args) -> int:
         device.close()
 
 
-def _record(args, device) -> int:
+def attach_with_profile(device, command: str):
+    """Open ``device``, apply its profile and read once (settings take effect with the next
+    read, so what follows is under the calibration in force). Returns (the profile's header: what
+    processing must still apply, the first block read or None)."""
     device.open()  # serial, firmware and calibration are known only once attached
     profile = load_profile(device.info.serial)
     applied = apply_to_device(profile, device)  # re-applied on every attach: the 1056 stores nothing
     for problem in profile.problems:
-        print(f"imuscope record: {problem}", file=sys.stderr)
-    # settings take effect with the next read: read once so the header shows the calibration in force
-    first = device.read(0.5)
-    header = log_header(device.info.header(), {"profile": profile.as_header(applied)})
+        print(f"imuscope {command}: {problem}", file=sys.stderr)
+    return profile.as_header(applied), device.read(0.5)
+
+
+def _record(args, device) -> int:
+    profile_header, first = attach_with_profile(device, "record")
+    header = log_header(device.info.header(), {"profile": profile_header})
     try:
         # the simulator knows its ground truth: keep it in the log for scoring
         recorder = Recorder(args.out, header, truth=device.info.kind == "sim")

@@ -38,13 +38,14 @@ from app.gui.plot_table import PLOTS
 from app.gui.replay_mode import READOUT_INTERVAL_S, Y_FIT_INTERVAL_S, ReplayMode, offered_by_the_log
 from app.gui.shortcuts import show_shortcuts
 from app.gui.transport import PlaybackClock
+from app.gui.udp_output import UdpOutput
 from app.gui.window_layout import ZUPT_PRESET_LABELS, WindowLayout, app_icon
 from app.gui.workers import LoadedLog, LoadLogJob
 from app.settings import Settings, load_settings, save_settings
 from core import __version__
 from core.errors import ImuscopeError
 from core.frames import gl_to_enu
-from core.samples import SampleBlock
+from core.pipeline import ReleasedSamples
 from core.timebase import silence_s
 from core.zupt import ZuptParams
 
@@ -119,7 +120,8 @@ class FrameStats:
         return (len(recent) - 1) / max(now - recent[0], 1e-9)
 
 
-class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Exports, QtWidgets.QMainWindow):
+class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Exports, UdpOutput,
+                 QtWidgets.QMainWindow):
     """imuscope's main window. ``device_url=None`` picks a 1056 or the simulator."""
 
     start_finished = QtCore.Signal()  # the device / logs asked for at construction are opened
@@ -165,7 +167,7 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
         self.display_paused = False  # live: the plots and the 3D view hold still (Space); the data goes on
         self._live_markers: list[tuple[float, int]] = []  # (device time s, number) set while recording, live
         self._live_truth_offset: np.ndarray | None = None  # moves the simulator's true position onto the estimate's start
-        self._unreleased: SampleBlock | None = None  # samples whose live results are not out yet
+        self._released = ReleasedSamples()  # pairs live samples with their results (look-ahead engines)
         self._dropped_logs: list[str] = []
         self._started_on_sim_fallback = False
         self._awaiting_gyro_zero = False  # Zero gyro was pressed; its outcome is not shown yet
@@ -376,7 +378,7 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
         return ZuptParams.from_profile(backend.zupt_profile(profile, preset))
 
     def _new_live_pipeline(self):
-        self._unreleased = None
+        self._released.forget()
         profile = self.live.attach.profile_header if self.live is not None else None
         self._live_zupt_params = ZuptParams()
         try:
@@ -407,21 +409,14 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
         if not len(block):
             return
         results = self._process_live(block)
-        # Engines with look-ahead release results later than the samples arrive: show samples
-        # together with their results, keeping the rest until their results come.
-        if self._unreleased is not None and len(self._unreleased):
-            block = SampleBlock.concat([self._unreleased, block])
-        released = len(results)
-        if released < len(block):
-            self._unreleased, block = block.take(slice(released, len(block))), block.take(slice(0, released))
-        else:
-            self._unreleased = None
+        block = self._released.pair(block, results)
         if not len(block):
             return
         columns = display_columns(block, results, self._live_zupt_params)
         pos = np.asarray(results.pos_m, dtype=float) - self._position_origin_enu
         for i, axis in enumerate("xyz"):
             columns[f"pos_m_{axis}"] = pos[:, i]
+        self._send_live_udp(block, results, pos)
         truth = self.live.truth_at(block.time_s) if self._truth_shown() else None
         if truth is not None:  # the simulator: its ground truth, aligned where the estimate starts
             quat_ref, pos_ref = truth
@@ -780,6 +775,7 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
         fps = self.stats.fps()
         self.fps_label.setText(f"{fps:.0f} fps" if fps > 0 else "3D idle")
         self._update_pipeline_label()
+        self._update_udp_label()
         if self.mode == "live" and self.live is not None:
             info = self.live.device.info
             counters = self.live.device.counters
@@ -916,6 +912,7 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
             job.join(5.0)
         self._jobs.clear()
         self.disconnect_device()
+        self.stop_udp_stream()
 
     def closeEvent(self, event: QtGui.QCloseEvent) -> None:
         try:

@@ -234,6 +234,7 @@ class ReplayMode:
             return
         self._last_shown_position = position
         index = self.clock.index()
+        self._send_replay_udp(index, jumped=force)
         results, block = loaded.results, loaded.block
         self.scene.set_pose(results.quat[index], self._replay_pos[index])
         acc = block.acc_g[index] if block.acc_valid[index] else None

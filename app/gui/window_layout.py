@@ -155,6 +155,10 @@ class WindowLayout:
             f"Save {BUFFER_NAME}", lambda: self.save_live_buffer(), "Ctrl+Shift+R",
             tip=f"Forgot to press Record? Write the samples of {BUFFER_NAME}, already received, as a "
                 "log into the recording folder; the device stays live")
+        self.udp_action = self._action(
+            "Stream over UDP…", self._on_udp_toggled, checkable=True,
+            tip="Send every sample, with its attitude, velocity and position, as JSON datagrams to HOST:PORT "
+                "(e.g. PlotJuggler's UDP server); live, and a replay as it plays")
         self.zupt_action = self._action("ZUPT", self._on_zupt_toggled, checkable=True,
                                         tip="Zero-velocity updates on/off (the arrow: hand-held or foot-mounted detector)")
         self.zupt_action.setChecked(self.settings.zupt)
@@ -338,6 +342,7 @@ class WindowLayout:
         device_menu.addMenu(self.zupt_menu)
         device_menu.addAction(self._action("Information…", self.show_information, "Ctrl+I",
                                            tip="What the device says about itself, or the loaded log's header"))
+        device_menu.addAction(self.udp_action)
         device_menu.addSeparator()
         for action in self.wizard_actions:
             device_menu.addAction(action)
@@ -367,6 +372,8 @@ class WindowLayout:
         self.pipeline_label = QtWidgets.QLabel("")
         self.recording_label = QtWidgets.QLabel("not recording")
         self.fps_label = QtWidgets.QLabel("")
+        self.udp_label = QtWidgets.QLabel("")
+        self.udp_label.hide()
         self.progress = QtWidgets.QProgressBar()
         self.progress.setMaximumWidth(220)
         self.progress.setTextVisible(True)
@@ -375,7 +382,7 @@ class WindowLayout:
         self.cancel_button.clicked.connect(self.cancel_loading)
         self.cancel_button.hide()
         for widget in (self.device_label, self.rate_label, self.counters_label, self.recording_label,
-                       self.pipeline_label):
+                       self.pipeline_label, self.udp_label):
             bar.addWidget(widget)
         bar.addPermanentWidget(self.progress)
         bar.addPermanentWidget(self.cancel_button)

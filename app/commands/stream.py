@@ -1,0 +1,90 @@
+"""``imuscope stream HOST:PORT``: the live device through the pipeline, out over UDP as JSON.
+
+One datagram per sample (``core.udp_stream``): raw readings, attitude, linear acceleration,
+velocity and position, for PlotJuggler's UDP server (JSON, timestamp field ``timestamp``), a
+game engine or a script. Runs until ``--seconds`` of device time have gone out, the device ends,
+or Ctrl+C; then prints what was sent.
+"""
+
+from __future__ import annotations
+
+import sys
+
+from app.commands.record import WALL_GRACE_S, attach_with_profile, device_url
+from core.devices import open_device
+from core.devices.interval import FASTEST_INTERVAL_MS, AveragingListener
+from core.pipeline import LivePipeline, ReleasedSamples
+from core.reader import DeviceTimeLimit, run_for
+from core.samples import SampleBlock
+from core.udp_stream import UdpStreamer, parse_address
+from core.zupt import with_zupt_preset
+
+
+class PipelineToUdp:
+    """Reader-thread listener: each block through the live pipeline, each sample with its result
+    out to the streamer."""
+
+    def __init__(self, pipeline: LivePipeline, streamer: UdpStreamer):
+        self.pipeline = pipeline
+        self.streamer = streamer
+        self._released = ReleasedSamples()
+
+    def on_block(self, block) -> None:
+        results = self.pipeline.process(block)
+        self.streamer.send(self._released.pair(block, results), results)
+
+    def on_stop(self) -> None:
+        results = self.pipeline.flush()
+        if len(results):  # an engine with look-ahead: its last samples
+            self.streamer.send(self._released.pair(SampleBlock.empty(), results), results)
+
+
+def run(args) -> int:
+    try:
+        address = parse_address(args.target)
+        streamer = UdpStreamer(address)
+    except ValueError as exc:
+        print(f"imuscope stream: {exc}", file=sys.stderr)
+        return 2
+    if args.seconds is not None and args.seconds <= 0:
+        print("imuscope stream: --seconds must be positive", file=sys.stderr)
+        return 2
+    args.realtime = not args.fast  # a stream is watched as it happens
+    device = open_device(device_url(args))
+    try:
+        with streamer:
+            return _stream(args, device, streamer)
+    finally:
+        device.close()
+
+
+def _stream(args, device, streamer: UdpStreamer) -> int:
+    profile_header, first = attach_with_profile(device, "stream")
+    profile = with_zupt_preset(profile_header, args.zupt_preset) if args.zupt_preset else profile_header
+    averaged = device.info.kind == "usb" and (args.interval_ms or FASTEST_INTERVAL_MS) > FASTEST_INTERVAL_MS
+    interval_s = args.interval_ms / 1000.0 if averaged else None
+    pipeline = LivePipeline(args.engine or "default", not args.no_zupt, profile, interval_s=interval_s)
+    listener = PipelineToUdp(pipeline, streamer)
+    if averaged:  # the 1056 samples every 4 ms; its data interval groups them into events host-side
+        listener = AveragingListener(listener, args.interval_ms)
+    limit = DeviceTimeLimit(listener, args.seconds) if args.seconds is not None else None
+    head = limit or listener
+    if first is not None:
+        head.on_block(first)
+    print(f"imuscope stream: {device.info.kind} device → udp://{streamer.target} "
+          f"(engine {pipeline.engine.name}; Ctrl+C stops)", file=sys.stderr)
+    wall_s = None
+    if args.seconds is not None and device.info.kind != "sim":
+        wall_s = args.seconds + WALL_GRACE_S
+    interrupted = False
+    try:
+        reader = run_for(device, wall_s, [head], until=limit.done if limit else None)
+    except KeyboardInterrupt:  # run_for has stopped the reader on its way out
+        reader, interrupted = None, True
+    if reader is not None and reader.error is not None:
+        print(f"imuscope stream: {reader.error}", file=sys.stderr)
+        return 2
+    lost = f", {streamer.dropped} not sent ({streamer.last_error})" if streamer.dropped else ""
+    print(f"udp://{streamer.target}: {streamer.sent} messages{lost}" + (" (interrupted)" if interrupted else ""),
+          file=sys.stderr)
+    return 0

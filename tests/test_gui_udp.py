@@ -1,0 +1,119 @@
+"""Device → Stream over UDP: what the window shows goes out as one JSON datagram per sample,
+live and on a replay as it plays."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+from pyqtgraph.Qt import QtWidgets
+
+pytestmark = pytest.mark.gui
+
+pytest.importorskip("pyqtgraph.opengl")
+
+WALK_URL = "sim://?scenario=walk&realtime=1&seed=2"
+
+
+def _answer_the_dialog(monkeypatch, text: str, accepted: bool = True):
+    asked = []
+
+    def get_text(parent, title, label, text=""):
+        asked.append(text)
+        return answer, accepted
+    answer = text
+    monkeypatch.setattr(QtWidgets.QInputDialog, "getText", staticmethod(get_text))
+    return asked
+
+
+def _column(messages, key, names="xyz"):
+    return np.array([[m[key][name] for name in names] for m in messages])
+
+
+def test_live_samples_go_out_with_the_attitude_and_position_on_screen(make_window, qtbot, monkeypatch, udp_listener):
+    window = make_window(device_url=WALK_URL)
+    asked = _answer_the_dialog(monkeypatch, udp_listener.address)
+    window.udp_action.trigger()  # Device → Stream over UDP…
+    assert asked == ["127.0.0.1:9870"]  # the dialog offers the default (then the last address used)
+    assert window.udp is not None and window.settings.udp_target == udp_listener.address
+    qtbot.waitUntil(lambda: udp_listener.poll() >= 500, timeout=20000)  # 2 s of samples
+    messages = udp_listener.messages
+    assert [m["seq"] for m in messages] == list(range(len(messages)))
+    times = np.array([m["timestamp"] for m in messages])
+    assert np.allclose(np.diff(times), 0.004)  # every sample of the 4 ms data interval, in order
+    # the values are those the plots show for the same samples
+    shown_t = window.plot_buffer.time()
+    rows = np.searchsorted(shown_t, times)
+    inside = rows < len(shown_t)
+    rows = rows[inside]
+    assert inside.sum() > 400 and np.array_equal(shown_t[rows], times[inside])
+    for key, names, columns in (("quat", "wxyz", ("qw", "qx", "qy", "qz")),
+                                ("pos_m", "xyz", ("pos_m_x", "pos_m_y", "pos_m_z")),
+                                ("gyro_dps", "xyz", ("gyro_dps_x", "gyro_dps_y", "gyro_dps_z"))):
+        shown = np.column_stack([window.plot_buffer.column(c)[rows] for c in columns])
+        np.testing.assert_allclose(_column(messages, key, names)[inside], shown, rtol=1e-6, atol=1e-9, err_msg=key)
+    window._update_status()
+    assert window.udp_label.isVisible() and f"UDP → {udp_listener.address} · " in window.udp_label.text()
+
+    # Reset position resets it for the listener too
+    window.reset_position()
+    count = udp_listener.poll()
+    qtbot.waitUntil(lambda: udp_listener.poll() > count + 25, timeout=10000)
+    after = udp_listener.messages[count + 1:count + 25]
+    assert np.abs(_column(after, "pos_m")).max() < 0.05
+
+    # unchecked: nothing more goes out
+    window.udp_action.trigger()
+    assert window.udp is None and not window.udp_action.isChecked() and not window.udp_label.isVisible()
+    qtbot.wait(100)
+    count = udp_listener.poll()
+    qtbot.wait(400)
+    assert udp_listener.poll() == count
+
+
+def test_a_wrong_address_is_refused_in_the_banner_and_nothing_is_streamed(make_window, monkeypatch):
+    window = make_window(device_url=WALK_URL)
+    _answer_the_dialog(monkeypatch, "localhost:70000")
+    window.udp_action.trigger()
+    assert window.udp is None and not window.udp_action.isChecked()
+    assert "Cannot stream over UDP" in window.banner.text() and "65535" in window.banner.text()
+    _answer_the_dialog(monkeypatch, "127.0.0.1:9999", accepted=False)  # Cancel
+    window.udp_action.trigger()
+    assert window.udp is None and not window.udp_action.isChecked()
+    assert window.settings.udp_target == "127.0.0.1:9870"
+
+
+def test_a_replay_streams_the_rows_the_cursor_passes_while_it_plays(replay, sim_log, qtbot, udp_listener):
+    window = replay(sim_log)
+    assert window.stream_udp_to(udp_listener.address)
+    qtbot.wait(300)
+    assert udp_listener.poll() == 0  # a paused replay sends nothing
+    window.toggle_play()
+    qtbot.waitUntil(lambda: udp_listener.poll() >= 250, timeout=20000)  # 1 s of the log
+    window.toggle_play()
+    qtbot.wait(100)
+    messages = list(udp_listener.messages[:udp_listener.poll()])
+    block, results = window.loaded.block, window.loaded.results
+    first = int(np.searchsorted(block.time_s, messages[0]["timestamp"]))
+    rows = slice(first, first + len(messages))
+    # consecutive rows of the log, none skipped or repeated, with the log's own times
+    assert [m["timestamp"] for m in messages] == block.time_s[rows].tolist()
+    np.testing.assert_allclose(_column(messages, "quat", "wxyz"), results.quat[rows], rtol=1e-6, atol=1e-9)
+    np.testing.assert_allclose(_column(messages, "pos_m"), window._replay_pos[rows], rtol=1e-6, atol=1e-9)
+    count = len(udp_listener.messages)
+    qtbot.wait(300)
+    assert udp_listener.poll() == count  # paused again: nothing more
+
+    # a seek while playing sends the sample it lands on, not everything skipped over
+    window.toggle_play()
+    window.seek(9.0)
+    deadline = time.monotonic() + 10
+    while udp_listener.poll() < count + 10 and time.monotonic() < deadline:
+        qtbot.wait(20)
+    window.toggle_play()
+    after_seek = [m["timestamp"] for m in udp_listener.messages[count:]]
+    jump = int(np.argmax(np.array(after_seek) >= 9.0 - 1e-9))
+    assert after_seek[jump] == pytest.approx(9.0, abs=0.1)
+    assert len(after_seek) - jump < 250  # not the ~1500 samples between the old cursor and 9 s
+    assert np.all(np.diff(after_seek[jump:]) > 0)
