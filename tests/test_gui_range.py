@@ -11,6 +11,7 @@ import pytest
 pytest.importorskip("pyqtgraph")
 from app.gui.plot_table import Channel, PlotSpec  # noqa: E402
 from app.gui.range_stats import channel_statistics, range_slice, significant, stats_table_text  # noqa: E402
+from core.trajectory import describe_trajectory, summarise_trajectory  # noqa: E402
 
 
 # --- the statistics ----------------------------------------------------------------------------
@@ -84,6 +85,10 @@ def test_a_range_marked_at_the_cursor_lists_each_channels_statistics(replay, qtb
         east = results.pos_m[index, 0]
         assert _row(window, "Position", "E")[7] == significant(east[-1] - east[0])  # displacement
         assert f"{np.count_nonzero(index):,} samples" in window.range_panel.summary.text()
+        # the range's path: the positions on screen from its first sample to its last
+        trajectory = describe_trajectory(summarise_trajectory(results.time_s[index], results.pos_m[index],
+                                                              results.vel_mps[index]))
+        assert trajectory.startswith("path ") and f"Trajectory: {trajectory}" in window.range_panel.summary.text()
 
     check(*window.plots.selected_range)
 
@@ -99,6 +104,7 @@ def test_a_range_marked_at_the_cursor_lists_each_channels_statistics(replay, qtb
     copied = QtWidgets.QApplication.clipboard().text()
     assert copied.startswith(f"# range {start + 3.0:.6f} s to {start + 5.0:.6f} s")
     assert copied == window.range_panel.text
+    assert copied.splitlines()[1].startswith("# trajectory: path ")
 
     window.clear_range_action.trigger()  # Escape
     assert window.plots.selected_range is None

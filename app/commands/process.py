@@ -26,6 +26,7 @@ from core.errors import LogFormatError
 from core.fusion.profile import profile_from_header
 from core.results_csv import write_results_csv
 from core.gait import advise_foot_preset
+from core.trajectory import describe_trajectory, summarise_trajectory
 from core.zupt import with_zupt_preset, zupt_preset
 
 
@@ -82,16 +83,18 @@ def run(args) -> int:
     reason = None if args.no_zupt else advise_foot_preset(block, profile)
     hint = f"{reason}; try --zupt-preset foot" if reason else None
     elapsed = time.perf_counter() - started
+    trajectory = summarise_trajectory(results.time_s, results.pos_m, results.vel_mps)
     summary = {"input": os.fspath(args.input), "format": getattr(reader, "format", None), "output": os.fspath(args.out),
                "engine": engine.name, "offline": bool(args.offline), "zupt": not args.no_zupt,
                "zupt_preset": zupt_preset(profile), "hint": hint, "rows": rows,
                "profile_applied": bool(profile) and any(k in profile for k in ("profile", "calibration")), "final_position_m": results.pos_m[-1].tolist(),
-               "stationary_fraction": float(np.mean(results.stationary)), "seconds": elapsed}
+               "stationary_fraction": float(np.mean(results.stationary)), "seconds": elapsed,
+               "trajectory": trajectory.as_dict()}
     if args.json:
         print(json.dumps(summary))
     else:
         print(f"{args.out}: {rows} rows, engine {engine.name}{' (offline)' if args.offline else ''}, "
-              f"{'no ' if args.no_zupt else ''}ZUPT, {elapsed:.2f} s", file=sys.stderr)
+              f"{'no ' if args.no_zupt else ''}ZUPT, {elapsed:.2f} s; {describe_trajectory(trajectory)}", file=sys.stderr)
     if hint:
         print(f"imuscope process: hint: {args.input}: {hint}", file=sys.stderr)
     return 0

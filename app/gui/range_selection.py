@@ -14,6 +14,7 @@ from pyqtgraph.Qt import QtCore, QtWidgets
 
 from app.gui.range_stats import channel_statistics, range_slice, significant, stats_table_text
 from app.gui.workers import AnalysisJob, ExportLogJob
+from core.trajectory import describe_trajectory, summarise_trajectory
 
 RANGE_PANEL_HEIGHT_PX = 330  # about a dozen table rows
 STATS_DELAY_MS = 60  # a dragged range's statistics are recomputed once it rests this long (a pass over each column)
@@ -73,8 +74,10 @@ class RangePanel(QtWidgets.QWidget):
         return (self.noise_button, self.spectrum_button, self.copy_button, self.export_button, self.results_button,
                 self.clear_button)
 
-    def show_stats(self, rows, start_s: float, stop_s: float, samples: int) -> None:
-        self.summary.setText(f"{start_s:.3f} s → {stop_s:.3f} s · {stop_s - start_s:.3f} s · {samples:,} samples")
+    def show_stats(self, rows, start_s: float, stop_s: float, samples: int, trajectory: str = "") -> None:
+        """``trajectory``: the line of ``core.trajectory.describe_trajectory`` for the range."""
+        heading = f"{start_s:.3f} s → {stop_s:.3f} s · {stop_s - start_s:.3f} s · {samples:,} samples"
+        self.summary.setText(heading + (f"\nTrajectory: {trajectory}" if trajectory else ""))
         self.table.setRowCount(len(rows))
         for r, row in enumerate(rows):
             unit = f" ({row.unit})" if row.unit else ""
@@ -87,7 +90,7 @@ class RangePanel(QtWidgets.QWidget):
                 if c >= 2:
                     item.setTextAlignment(QtCore.Qt.AlignmentFlag.AlignRight | QtCore.Qt.AlignmentFlag.AlignVCenter)
                 self.table.setItem(r, c, item)
-        self.text = stats_table_text(rows, start_s, stop_s, samples)
+        self.text = stats_table_text(rows, start_s, stop_s, samples, trajectory)
         for button in self.buttons():
             button.setEnabled(True)
 
@@ -191,7 +194,10 @@ class RangeSelection:
         if index is None:
             return
         rows = channel_statistics(self._replay_columns.__getitem__, index, tuple(self.plots.shown_specs()))
-        self.range_panel.show_stats(rows, *self.plots.selected_range, index.stop - index.start)
+        results = self.loaded.results
+        trajectory = summarise_trajectory(results.time_s[index], self._replay_pos[index], results.vel_mps[index])
+        self.range_panel.show_stats(rows, *self.plots.selected_range, index.stop - index.start,
+                                    describe_trajectory(trajectory))
         self.export_range_action.setEnabled(index.stop > index.start)
 
     def copy_range_stats(self) -> None:

@@ -81,11 +81,14 @@ def significant(value: float, digits: int = SIGNIFICANT_DIGITS) -> str:
     return text[1:] if text.startswith("-") and not text.strip("-0.") else text
 
 
-def stats_table_text(rows: list[ChannelStats], start_s: float, stop_s: float, samples: int) -> str:
+def stats_table_text(rows: list[ChannelStats], start_s: float, stop_s: float, samples: int,
+                     trajectory: str = "") -> str:
     """The statistics as tab-separated text with a header line (what Copy puts on the clipboard,
-    ready for a spreadsheet)."""
-    lines = [f"# range {start_s:.6f} s to {stop_s:.6f} s, {samples} samples",
-             "plot\tchannel\tunit\tmean\tsd\trms\tmin\tmax\tchange\tshare set"]
+    ready for a spreadsheet); ``trajectory``, a line about the range's path, as a comment."""
+    lines = [f"# range {start_s:.6f} s to {stop_s:.6f} s, {samples} samples"]
+    if trajectory:
+        lines.append(f"# trajectory: {trajectory}")
+    lines.append("plot\tchannel\tunit\tmean\tsd\trms\tmin\tmax\tchange\tshare set")
     for row in rows:
         if row.flag:
             lines.append(f"{row.plot}\t{row.channel}\t\t\t\t\t\t\t\t{significant(row.share)}")
