@@ -30,6 +30,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from bench_orientation_broad import broad_dir, load_trial, rest_gyro_calibration, shared_data  # noqa: E402
 from core.pipeline import process_block  # noqa: E402
+from core.trajectory import summarise_trajectory  # noqa: E402
 
 FOOT_ZUPT = {"zupt": {"preset": "foot"}}
 XIO_LOOP_CLOSURE_M = 0.082
@@ -42,15 +43,16 @@ def loop_closure() -> list[str]:
     if not path.exists():
         return [f"(skipped: {path} not found)"]
     block = read_log(path)
-    lines = ["1. x-io walk loop closure (final − start position, m); x-io's tracker: 0.082 m",
-             f"{'engine':<14}{'live ZUPT':>11}{'offline ZUPT':>14}{'no ZUPT':>10}{'path m':>9}"]
+    lines = ["1. x-io walk loop closure (end − start position, m; 'ground': E and N only); x-io's tracker: 0.082 m",
+             f"{'engine':<14}{'live ZUPT':>11}{'offline ZUPT':>14}{'ground':>9}{'no ZUPT':>10}{'path m':>9}"]
     for engine in ("tuned", "fusion", "vqf", "smooth", "seed"):
-        live = process_block(block, engine=engine, profile=FOOT_ZUPT)
-        offline = process_block(block, engine=engine, profile=FOOT_ZUPT, offline=True)
-        plain = process_block(block, engine=engine, zupt=False)
-        closure = lambda r: float(np.linalg.norm(r.pos_m[-1] - r.pos_m[0]))
-        path_m = float(np.sum(np.linalg.norm(np.diff(offline.pos_m[:, :2], axis=0), axis=1)))
-        lines.append(f"{engine:<14}{closure(live):>11.3f}{closure(offline):>14.3f}{closure(plain):>10.1f}{path_m:>9.1f}")
+        live, offline, plain = (summarise_trajectory(r.time_s, r.pos_m, r.vel_mps) for r in (
+            process_block(block, engine=engine, profile=FOOT_ZUPT),
+            process_block(block, engine=engine, profile=FOOT_ZUPT, offline=True),
+            process_block(block, engine=engine, zupt=False)))
+        lines.append(f"{engine:<14}{live.end_to_start_m:>11.3f}{offline.end_to_start_m:>14.3f}"
+                     f"{offline.end_to_start_horizontal_m:>9.3f}{plain.end_to_start_m:>10.1f}"
+                     f"{offline.path_horizontal_m:>9.1f}")
     return lines
 
 
