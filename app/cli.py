@@ -19,7 +19,7 @@ EXIT_OK = 0
 EXIT_BAD_INPUT = 2
 EXIT_NOT_GOOD_ENOUGH = 3
 
-SUBCOMMANDS = ("devices", "record", "stream", "process", "engines", "calibrate", "noise", "spectrum", "bench", "gui")
+SUBCOMMANDS = ("devices", "record", "stream", "process", "score", "engines", "calibrate", "noise", "spectrum", "bench", "gui")
 
 
 def _build_parser() -> argparse.ArgumentParser:
@@ -61,6 +61,18 @@ def _build_parser() -> argparse.ArgumentParser:
                          help="device profile or calibration JSON to apply (over what the log header says)")
     process.add_argument("--json", action="store_true", help="print a JSON summary")
     _add_stretch_arguments(process)  # processing starts afresh at --start-s: attitude initialised there
+
+    score = commands.add_parser("score", help="every engine on logs, scored against their reference: attitude "
+                                              "RMSE, position error, loop closure, speed")
+    score.add_argument("inputs", nargs="+", metavar="IN", help="logs in any supported format, or folders of them")
+    score.add_argument("--engines", default="all", help="NAME[,NAME…] or all (default: all; see `imuscope engines`)")
+    score.add_argument("--offline", action="store_true",
+                       help="every engine with the offline zero-velocity correction (smoothers always run offline)")
+    score.add_argument("--no-zupt", action="store_true", help="plain integration, no zero-velocity updates")
+    score.add_argument("--zupt-preset", choices=("hand", "foot"), default=None,
+                       help="stationary-detector thresholds: hand-held (default) or foot-mounted")
+    score.add_argument("--json", action="store_true", help="print one JSON object")
+    score.add_argument("--csv", metavar="OUT", default=None, help="also write one row per log and engine")
 
     engines = commands.add_parser("engines", help="list the orientation engines --engine accepts")
     engines.add_argument("--json", action="store_true")

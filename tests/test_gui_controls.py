@@ -369,7 +369,7 @@ def test_file_open_folder_lists_the_logs_of_the_chosen_folder(make_window, qtbot
 def test_a_huge_folder_is_looked_through_only_so_far(sim_log, tmp_path):
     import shutil
 
-    from app.gui.backend import logs_in_folder
+    from core.logs.folders import logs_in_folder
 
     for name in ("a.csv", "b.csv", "c.csv"):
         shutil.copy(sim_log, tmp_path / name)

@@ -30,6 +30,11 @@ from core.trajectory import describe_trajectory, summarise_trajectory
 from core.zupt import with_zupt_preset, zupt_preset
 
 
+def header_profile(reader) -> dict:
+    """The calibration and profile the log's header asks processing to apply ({} for none)."""
+    return profile_from_header(getattr(reader, "header", {}) or {}) or {}
+
+
 def run(args) -> int:
     from core.fusion import get_engine
     from core.logs import open_log
@@ -59,7 +64,7 @@ def run(args) -> int:
     if not (block.has_sensor("gyro") and block.has_sensor("acc")):
         print(f"imuscope process: {args.input}: needs gyroscope and accelerometer columns", file=sys.stderr)
         return 2
-    profile = profile_from_header(getattr(reader, "header", {}) or {}) or {}
+    profile = header_profile(reader)
     if getattr(args, "profile", None):
         from core.jsonio import load_json_file
 

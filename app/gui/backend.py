@@ -9,8 +9,6 @@ at rest, wrong in motion, no velocity or position. The status bar says which one
 from __future__ import annotations
 
 import inspect
-import os
-from pathlib import Path
 from typing import Callable
 
 import numpy as np
@@ -195,35 +193,6 @@ def open_log(path):
     from core.logs import open_log as core_open_log
 
     return core_open_log(path)
-
-
-MAX_FILES_EXAMINED = 2000  # a home folder dropped by mistake must not freeze the window
-
-
-def logs_in_folder(folder, limit: int = 500, max_files: int = MAX_FILES_EXAMINED) -> tuple[list[str], list[str], bool]:
-    """(logs, skipped, stopped_early): the files under ``folder`` (subfolders too, in sorted
-    order, hidden ones left out) that a log reader recognises from their content
-    (``core.logs.detect_format``), the names of the other files, and whether the walk stopped
-    at ``limit`` logs or ``max_files`` files looked at."""
-    from core.errors import LogFormatError
-    from core.logs import detect_format
-
-    folder = Path(folder)
-    logs, skipped, examined = [], [], 0
-    for root, dirs, files in os.walk(folder):
-        dirs[:] = sorted(d for d in dirs if not d.startswith("."))
-        for name in sorted(f for f in files if not f.startswith(".")):
-            if len(logs) >= limit or examined >= max_files:
-                return logs, skipped, True
-            examined += 1
-            path = Path(root) / name
-            try:
-                detect_format(path)
-            except LogFormatError:
-                skipped.append(str(path.relative_to(folder)))
-                continue
-            logs.append(str(path))
-    return logs, skipped, False
 
 
 def foot_preset_advice(block: SampleBlock, profile=None) -> str | None:

@@ -45,6 +45,7 @@ from app.settings import Settings, load_settings, save_settings
 from core import __version__
 from core.errors import ImuscopeError
 from core.frames import gl_to_enu
+from core.logs.folders import logs_in_folder
 from core.pipeline import ReleasedSamples
 from core.timebase import silence_s
 from core.zupt import ZuptParams
@@ -871,7 +872,7 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
         files, skipped, stopped = [], [], []
         for path in paths:
             if Path(path).is_dir():
-                logs, others, stopped_early = backend.logs_in_folder(path)
+                logs, others, stopped_early = logs_in_folder(path)
                 files += logs
                 skipped += others
                 if stopped_early:

@@ -1,0 +1,153 @@
+"""``imuscope score IN… [--engines NAME,…|all] [--offline] [--no-zupt] [--zupt-preset P] [--json] [--csv OUT]``.
+
+Runs every engine named on every log given (a folder: the logs in it) and prints one table per
+log: attitude RMSE against the log's reference (total, heading, inclination, as BROAD scores),
+the position error against its reference position, where the trajectory ended against its start,
+and the speed. With several logs, a last table gives each engine's mean over the logs that have
+a reference. A log that cannot be read is named with its problem and the others go on (exit 2 at
+the end); nothing to score at all is exit 2 as well.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import sys
+from pathlib import Path
+
+from app.commands.process import header_profile
+from core.errors import LogFormatError
+from core.logs import open_log
+from core.logs.folders import logs_in_folder
+from core.scoring import EngineScore, engine_names, has_reference_attitude, has_reference_position, mean_scores, score_engine
+from core.zupt import with_zupt_preset
+
+CSV_COLUMNS = ("log", "engine", "offline", "total_rmse_deg", "heading_rmse_deg", "inclination_rmse_deg",
+               "position_rmse_m", "position_final_m", "path_m", "path_horizontal_m", "end_to_start_m",
+               "end_to_start_horizontal_m", "samples_per_cpu_s")
+
+
+def log_paths(inputs) -> tuple[list[str], list[str]]:
+    """(logs, problems): the files given, and the logs in the folders given."""
+    logs, problems = [], []
+    for given in inputs:
+        path = Path(given)
+        if path.is_dir():
+            found, _, _ = logs_in_folder(path)
+            if not found:
+                problems.append(f"{path}: no log in this folder")
+            logs += found
+        elif path.exists():
+            logs.append(str(path))
+        else:
+            problems.append(f"{path}: no such file or folder")
+    return logs, problems
+
+
+def _cell(value: float, digits: int) -> str:
+    return "–" if not math.isfinite(value) else f"{value:.{digits}f}"
+
+
+def score_table(scores: list[EngineScore]) -> list[str]:
+    lines = [f"  {'engine':<13}{'mode':<9}{'total°':>8}{'heading°':>10}{'inclin.°':>10}{'pos RMSE m':>12}"
+             f"{'pos end m':>11}{'path m':>9}{'end→start m':>13}{'k samples/s':>13}"]
+    for s in scores:
+        lines.append(f"  {s.engine:<13}{'offline' if s.offline else 'online':<9}{_cell(s.total_rmse_deg, 2):>8}"
+                     f"{_cell(s.heading_rmse_deg, 2):>10}{_cell(s.inclination_rmse_deg, 2):>10}"
+                     f"{_cell(s.position_rmse_m, 3):>12}{_cell(s.position_final_m, 3):>11}"
+                     f"{_cell(s.trajectory.path_m, 2):>9}{_cell(s.trajectory.end_to_start_m, 3):>13}"
+                     f"{_cell(s.samples_per_cpu_s / 1e3, 0):>13}")
+    return lines
+
+
+def mean_table(means: dict) -> list[str]:
+    lines = [f"  {'engine':<13}{'logs':>5}{'total°':>8}{'heading°':>10}{'inclin.°':>10}{'pos RMSE m':>12}{'pos end m':>11}"]
+    for engine, m in means.items():
+        lines.append(f"  {engine:<13}{m['total_rmse_deg_logs']:>5}{_cell(m['total_rmse_deg'], 2):>8}"
+                     f"{_cell(m['heading_rmse_deg'], 2):>10}{_cell(m['inclination_rmse_deg'], 2):>10}"
+                     f"{_cell(m['position_rmse_m'], 3):>12}{_cell(m['position_final_m'], 3):>11}")
+    return lines
+
+
+def _read(path: str, args):
+    """(block, profile, reference text) of one log; LogFormatError or ValueError say what is wrong."""
+    reader = open_log(path)
+    block = reader.read_all()
+    if not (len(block) and block.has_sensor("gyro") and block.has_sensor("acc")):
+        raise ValueError(f"{path}: needs gyroscope and accelerometer samples")
+    profile = header_profile(reader)
+    if args.zupt_preset:
+        profile = with_zupt_preset(profile, args.zupt_preset)
+    references = [name for name, present in (("attitude", has_reference_attitude(block)),
+                                            ("position", has_reference_position(block))) if present]
+    about = f"reference {' and '.join(references)}" if references else "no reference: trajectory only"
+    return block, profile or None, f"{block.duration_s:.1f} s, {len(block):,} samples, {about}"
+
+
+def run(args) -> int:
+    try:
+        engines = engine_names(args.engines)
+    except ValueError as exc:
+        print(f"imuscope score: {exc}", file=sys.stderr)
+        return 2
+    paths, problems = log_paths(args.inputs)
+    per_log, records = [], []
+    for path in paths:
+        try:
+            block, profile, about = _read(path, args)
+        except (LogFormatError, ValueError) as exc:
+            problems.append(str(exc))
+            continue
+        scores = [score_engine(block, name, profile, offline=args.offline, zupt=not args.no_zupt) for name in engines]
+        per_log.append(scores)
+        records.append({"log": path, "duration_s": block.duration_s, "samples": len(block),
+                        "scores": [s.as_dict() for s in scores]})
+        if not args.json:
+            print(f"{path} ({about})", *score_table(scores), sep="\n")
+    for problem in problems:
+        print(f"imuscope score: {problem}", file=sys.stderr)
+    if not per_log:
+        print("imuscope score: nothing to score", file=sys.stderr)
+        return 2
+    means = mean_scores(per_log) if len(per_log) > 1 else None
+    if args.json:
+        report = {"logs": records, "mean": means, "problems": problems}
+        print(json.dumps(_nan_as_null(report), allow_nan=False))
+    elif means:
+        print(f"mean over the {len(per_log)} logs (each figure over the logs that have its reference)",
+              *mean_table(means), sep="\n")
+    if args.csv:
+        _write_csv(args.csv, records)
+    return 2 if problems else 0
+
+
+def _nan_as_null(value):
+    """JSON has no NaN: a figure without a reference is null."""
+    if isinstance(value, dict):
+        return {k: _nan_as_null(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_nan_as_null(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def _write_csv(out, records) -> None:
+    with open(out, "w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(CSV_COLUMNS)
+        for record in records:
+            for s in record["scores"]:
+                flat = {**s, **{k: s["trajectory"][k] for k in ("path_m", "path_horizontal_m", "end_to_start_m",
+                                                                "end_to_start_horizontal_m")}}
+                writer.writerow([record["log"], *(_csv_value(flat[c]) for c in CSV_COLUMNS[1:])])
+
+
+def _csv_value(value):
+    """As the results CSV writes them: NaN as an empty cell, flags as 0/1."""
+    if isinstance(value, bool):
+        return int(value)
+    if isinstance(value, float) and not math.isfinite(value):
+        return ""
+    return value

@@ -1,0 +1,108 @@
+"""Every engine on one log, scored: what ``imuscope score`` prints.
+
+For a log with a reference (a simulator recording's truth, BROAD's optical motion capture) each
+engine's attitude gets the BROAD benchmark's total / heading / inclination RMSE (over the moving
+samples when the log marks them, ``core.truth``) and its position the error against the
+reference moved to start where the estimate starts. Every log, with a reference or without, gets
+the trajectory's summary (``core.trajectory``: path, how far from its start it ended) and the
+speed of the whole pipeline, in samples per CPU second.
+
+Causal engines run as they would live; an engine that needs the whole recording runs offline,
+and so does every engine with ``offline=True`` (the retrospective zero-velocity correction).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from core.fusion import ENGINES, get_engine
+from core.pipeline import process_block
+from core.samples import SampleBlock
+from core.trajectory import TrajectorySummary, summarise_trajectory
+from core.truth import truth_scores
+
+NAN = float("nan")
+
+
+@dataclass(frozen=True)
+class EngineScore:
+    engine: str
+    offline: bool
+    total_rmse_deg: float  # NaN without a reference attitude
+    heading_rmse_deg: float
+    inclination_rmse_deg: float
+    position_rmse_m: float  # NaN without a reference position
+    position_final_m: float
+    trajectory: TrajectorySummary
+    samples_per_cpu_s: float
+
+    def as_dict(self) -> dict:
+        return {"engine": self.engine, "offline": self.offline, "total_rmse_deg": self.total_rmse_deg,
+                "heading_rmse_deg": self.heading_rmse_deg, "inclination_rmse_deg": self.inclination_rmse_deg,
+                "position_rmse_m": self.position_rmse_m, "position_final_m": self.position_final_m,
+                "trajectory": self.trajectory.as_dict(), "samples_per_cpu_s": self.samples_per_cpu_s}
+
+
+def engine_names(text: str | None) -> list[str]:
+    """``"tuned,smooth"`` → the names, checked; None or "all" → every engine. ValueError names a wrong one."""
+    if text is None or text.strip() == "all":
+        return list(ENGINES)
+    names = [name.strip() for name in text.split(",") if name.strip()]
+    for name in names:
+        get_engine(name)  # raises ValueError listing the valid names
+    if not names:
+        raise ValueError("no engine named: give NAME[,NAME…] or all")
+    return names
+
+
+def has_reference_attitude(block: SampleBlock) -> bool:
+    return block.true_quat is not None and bool(np.isfinite(block.true_quat).all(axis=1).any())
+
+
+def has_reference_position(block: SampleBlock) -> bool:
+    return block.true_pos_m is not None and bool(np.isfinite(block.true_pos_m).all(axis=1).any())
+
+
+def score_engine(block: SampleBlock, engine_name: str, profile=None, offline: bool = False,
+                 zupt: bool = True) -> EngineScore:
+    """``engine_name`` through the whole pipeline on ``block``, scored."""
+    engine = get_engine(engine_name, profile=profile, offline=offline)
+    offline = offline or not engine.causal
+    started = time.process_time()
+    results = process_block(block, engine=engine, offline=offline, zupt=zupt, profile=profile)
+    cpu_s = time.process_time() - started
+    scores = {"total_rmse_deg": NAN, "heading_rmse_deg": NAN, "inclination_rmse_deg": NAN,
+              "position_rmse_m": NAN, "position_final_m": NAN}
+    if has_reference_attitude(block) or has_reference_position(block):
+        n = len(block)
+        q_ref = block.true_quat if block.true_quat is not None else np.full((n, 4), np.nan)
+        pos_ref = block.true_pos_m if has_reference_position(block) else np.full((n, 3), np.nan)
+        found = truth_scores(results.quat, q_ref, results.pos_m, pos_ref, block.moving)
+        scores.update(total_rmse_deg=found["total_rmse_deg"], heading_rmse_deg=found["heading_rmse_deg"],
+                      inclination_rmse_deg=found["inclination_rmse_deg"])
+        if has_reference_position(block):
+            scores.update(position_rmse_m=found["position_rmse_m"], position_final_m=found["position_final_m"])
+    return EngineScore(engine=engine.name, offline=offline, **scores,
+                       trajectory=summarise_trajectory(results.time_s, results.pos_m, results.vel_mps),
+                       samples_per_cpu_s=len(block) / cpu_s if cpu_s > 0 else NAN)
+
+
+def mean_scores(per_log: list[list[EngineScore]]) -> dict[str, dict[str, float]]:
+    """Engine → the mean of each attitude and position figure over the logs that have it."""
+    figures = ("total_rmse_deg", "heading_rmse_deg", "inclination_rmse_deg", "position_rmse_m", "position_final_m")
+    by_engine: dict[str, list[EngineScore]] = {}
+    for scores in per_log:
+        for score in scores:
+            by_engine.setdefault(score.engine, []).append(score)
+    means = {}
+    for engine, scores in by_engine.items():
+        means[engine] = {"logs": len(scores)}
+        for figure in figures:
+            values = np.array([getattr(s, figure) for s in scores])
+            known = values[np.isfinite(values)]
+            means[engine][figure] = float(known.mean()) if len(known) else NAN
+            means[engine][f"{figure}_logs"] = int(len(known))
+    return means
