@@ -25,6 +25,7 @@ from core.trajectory import TrajectorySummary, summarise_trajectory
 from core.truth import truth_scores
 
 NAN = float("nan")
+WARM_UP_SAMPLES = 500
 
 
 @dataclass(frozen=True)
@@ -71,6 +72,9 @@ def score_engine(block: SampleBlock, engine_name: str, profile=None, offline: bo
     """``engine_name`` through the whole pipeline on ``block``, scored."""
     engine = get_engine(engine_name, profile=profile, offline=offline)
     offline = offline or not engine.causal
+    # a first call pays for imports and caches: time the engine, not them
+    process_block(block.take(slice(0, WARM_UP_SAMPLES)), engine=get_engine(engine_name, profile=profile, offline=offline),
+                  offline=offline, zupt=zupt, profile=profile)
     started = time.process_time()
     results = process_block(block, engine=engine, offline=offline, zupt=zupt, profile=profile)
     cpu_s = time.process_time() - started
