@@ -117,3 +117,13 @@ def test_a_replay_streams_the_rows_the_cursor_passes_while_it_plays(replay, sim_
     assert after_seek[jump] == pytest.approx(9.0, abs=0.1)
     assert len(after_seek) - jump < 250  # not the ~1500 samples between the old cursor and 9 s
     assert np.all(np.diff(after_seek[jump:]) > 0)
+
+    # a frame too short to reach the next sample sends nothing more (no sample twice)
+    count = udp_listener.poll()
+    window.clock.playing = True  # no event is processed in between: the frame timer cannot move it
+    index = window.clock.index()
+    window._send_replay_udp(index, jumped=True)
+    window._send_replay_udp(index)
+    window.clock.playing = False
+    qtbot.wait(100)
+    assert udp_listener.poll() == count + 1

@@ -65,8 +65,12 @@ class UdpOutput:
         last, self._udp_replay_index = self._udp_replay_index, index
         if not self.clock.playing:
             return
-        passed = not jumped and last is not None and last < index  # a loop back starts afresh
-        start = last + 1 if passed else index
+        if jumped or last is None or index < last:  # a seek, the first frame, a loop back
+            start = index
+        elif index == last:  # a frame too short to reach the next sample
+            return
+        else:
+            start = last + 1
         rows = slice(start, index + 1)
         results = self.loaded.results.take(rows)
         self.udp.send(self.loaded.block.take(rows), replace(results, pos_m=self._replay_pos[rows]))
