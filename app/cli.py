@@ -73,6 +73,7 @@ def _build_parser() -> argparse.ArgumentParser:
                        help="stationary-detector thresholds: hand-held (default) or foot-mounted")
     score.add_argument("--json", action="store_true", help="print one JSON object")
     score.add_argument("--csv", metavar="OUT", default=None, help="also write one row per log and engine")
+    _add_stretch_arguments(score)  # each log's stretch is scored as a log of its own
 
     engines = commands.add_parser("engines", help="list the orientation engines --engine accepts")
     engines.add_argument("--json", action="store_true")

@@ -4,8 +4,9 @@
 
 Writes assets/screenshots/main-window-live.png (simulator, walk scenario) and
 main-window-replay.png (a simulated figure-8 log, paused mid-way) and main-window-range.png (the
-same with a time range selected and its statistics) and noise-dialog.png (the Allan deviation of
-a simulated 15-minute still recording). Uses a temporary config folder.
+same with a time range selected and its statistics), score-dialog.png (every engine scored on that
+log), noise-dialog.png (the Allan deviation of a simulated 15-minute still recording) and the
+spectrum dialog's two pages. Uses a temporary config folder.
 """
 
 from __future__ import annotations
@@ -64,6 +65,14 @@ def main() -> int:
     window.select_range(window.clock.start_s + 8.0, window.clock.start_s + 12.5)
     pump(1.0)
     window.grab_image().save(str(out / "main-window-range.png"))
+    window.clear_range()
+    dialogs = []
+    window.scores_shown.connect(dialogs.append)
+    window.score_engines()
+    while not dialogs:
+        pump(0.1)
+    pump(0.5)
+    dialogs[0].grab().save(str(out / "score-dialog.png"))
     window.close()
 
     logs = Path(os.environ["IMUSCOPE_CONFIG_DIR"])
@@ -78,7 +87,7 @@ def main() -> int:
     analysis_picture(walk, "spectrum", out / "spectrum-dialog.png", pump, margin_s=5.0,
                      other_pages={1: out / "spectrogram-dialog.png"})
     print(f"saved {out / 'main-window-live.png'}, {out / 'main-window-replay.png'}, "
-          f"{out / 'main-window-range.png'}, {out / 'noise-dialog.png'}, {out / 'spectrum-dialog.png'} and {out / 'spectrogram-dialog.png'}")
+          f"{out / 'main-window-range.png'}, {out / 'score-dialog.png'}, {out / 'noise-dialog.png'}, {out / 'spectrum-dialog.png'} and {out / 'spectrogram-dialog.png'}")
     return 0
 
 

@@ -13,8 +13,10 @@ and so does every engine with ``offline=True`` (the retrospective zero-velocity 
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 
@@ -45,6 +47,35 @@ class EngineScore:
                 "heading_rmse_deg": self.heading_rmse_deg, "inclination_rmse_deg": self.inclination_rmse_deg,
                 "position_rmse_m": self.position_rmse_m, "position_final_m": self.position_final_m,
                 "trajectory": self.trajectory.as_dict(), "samples_per_cpu_s": self.samples_per_cpu_s}
+
+
+@dataclass(frozen=True)
+class ScoreColumn:
+    """One figure of a score table, as ``imuscope score`` and the window's dialog show it."""
+
+    title: str
+    digits: int
+    value: Callable[[EngineScore], float]
+    error: bool = True  # lower is better (the dialog marks the best)
+
+
+SCORE_COLUMNS = (
+    ScoreColumn("total°", 2, lambda s: s.total_rmse_deg),
+    ScoreColumn("heading°", 2, lambda s: s.heading_rmse_deg),
+    ScoreColumn("inclin.°", 2, lambda s: s.inclination_rmse_deg),
+    ScoreColumn("pos RMSE m", 3, lambda s: s.position_rmse_m),
+    ScoreColumn("pos end m", 3, lambda s: s.position_final_m),
+    ScoreColumn("path m", 2, lambda s: s.trajectory.path_m, error=False),
+    ScoreColumn("end→start m", 3, lambda s: s.trajectory.end_to_start_m),
+    ScoreColumn("on ground m", 3, lambda s: s.trajectory.end_to_start_horizontal_m),
+    ScoreColumn("k samples/s", 0, lambda s: s.samples_per_cpu_s / 1e3, error=False),
+)
+"""The attitude and position errors need the log's reference; the rest is there for every log."""
+
+
+def figure_text(value: float, digits: int) -> str:
+    """A figure with ``digits`` decimals; "–" when the log has nothing to give it."""
+    return "–" if not math.isfinite(value) else f"{value:.{digits}f}"
 
 
 def engine_names(text: str | None) -> list[str]:
@@ -92,6 +123,11 @@ def score_engine(block: SampleBlock, engine_name: str, profile=None, offline: bo
     return EngineScore(engine=engine.name, offline=offline, **scores,
                        trajectory=summarise_trajectory(results.time_s, results.pos_m, results.vel_mps),
                        samples_per_cpu_s=len(block) / cpu_s if cpu_s > 0 else NAN)
+
+
+def score_engines(block: SampleBlock, names, profile=None, offline: bool = False, zupt: bool = True) -> list[EngineScore]:
+    """:func:`score_engine` for each engine in ``names``, in that order."""
+    return [score_engine(block, name, profile, offline=offline, zupt=zupt) for name in names]
 
 
 def mean_scores(per_log: list[list[EngineScore]]) -> dict[str, dict[str, float]]:

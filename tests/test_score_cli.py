@@ -81,6 +81,17 @@ def test_the_text_report_has_a_table_per_log_and_the_means(logs, capsys):
     assert "mean over the 2 logs" in text and smooth_rows[2][1] == "1"  # one log with a reference
 
 
+def test_a_stretch_is_scored_as_the_window_scores_a_range(logs, capsys):
+    assert main(["score", str(logs / "a-figure8.csv"), "--engines", "tuned", "--start-s", "5", "--stop-s", "12",
+                 "--json"]) == 0
+    score = json.loads(capsys.readouterr().out)["logs"][0]
+    block = open_log(logs / "a-figure8.csv").read_all().slice_time(5.0, 12.0)
+    results = process_block(block, engine="tuned")
+    assert score["samples"] == len(block) and score["duration_s"] == pytest.approx(block.duration_s)
+    assert score["scores"][0]["total_rmse_deg"] == pytest.approx(
+        _rotation_rmse_deg(results.quat, block.true_quat, block.moving), rel=1e-6)
+
+
 def test_a_bad_log_is_named_and_the_others_still_scored(logs, tmp_path, capsys):
     broken = tmp_path / "broken.csv"
     broken.write_text("# imuscope log v1\ntime_s,acc_x_g\n0.0,abc\n")

@@ -1,4 +1,5 @@
-"""``imuscope score IN… [--engines NAME,…|all] [--offline] [--no-zupt] [--zupt-preset P] [--json] [--csv OUT]``.
+"""``imuscope score IN… [--engines NAME,…|all] [--offline] [--no-zupt] [--zupt-preset P] [--json] [--csv OUT]
+[--start-s S] [--stop-s S]``.
 
 Runs every engine named on every log given (a folder: the logs in it) and prints one table per
 log: attitude RMSE against the log's reference (total, heading, inclination, as BROAD scores),
@@ -20,7 +21,8 @@ from app.commands.process import header_profile
 from core.errors import LogFormatError
 from core.logs import open_log
 from core.logs.folders import logs_in_folder
-from core.scoring import EngineScore, engine_names, has_reference_attitude, has_reference_position, mean_scores, score_engine
+from core.scoring import (SCORE_COLUMNS, EngineScore, engine_names, figure_text, has_reference_attitude,
+                          has_reference_position, mean_scores, score_engines)
 from core.zupt import with_zupt_preset
 
 CSV_COLUMNS = ("log", "engine", "offline", "total_rmse_deg", "heading_rmse_deg", "inclination_rmse_deg",
@@ -45,28 +47,21 @@ def log_paths(inputs) -> tuple[list[str], list[str]]:
     return logs, problems
 
 
-def _cell(value: float, digits: int) -> str:
-    return "–" if not math.isfinite(value) else f"{value:.{digits}f}"
-
-
 def score_table(scores: list[EngineScore]) -> list[str]:
-    lines = [f"  {'engine':<13}{'mode':<9}{'total°':>8}{'heading°':>10}{'inclin.°':>10}{'pos RMSE m':>12}"
-             f"{'pos end m':>11}{'path m':>9}{'end→start m':>13}{'k samples/s':>13}"]
+    widths = [max(len(column.title) + 2, 9) for column in SCORE_COLUMNS]
+    lines = [f"  {'engine':<13}{'mode':<9}" + "".join(f"{c.title:>{w}}" for c, w in zip(SCORE_COLUMNS, widths))]
     for s in scores:
-        lines.append(f"  {s.engine:<13}{'offline' if s.offline else 'online':<9}{_cell(s.total_rmse_deg, 2):>8}"
-                     f"{_cell(s.heading_rmse_deg, 2):>10}{_cell(s.inclination_rmse_deg, 2):>10}"
-                     f"{_cell(s.position_rmse_m, 3):>12}{_cell(s.position_final_m, 3):>11}"
-                     f"{_cell(s.trajectory.path_m, 2):>9}{_cell(s.trajectory.end_to_start_m, 3):>13}"
-                     f"{_cell(s.samples_per_cpu_s / 1e3, 0):>13}")
+        cells = "".join(f"{figure_text(c.value(s), c.digits):>{w}}" for c, w in zip(SCORE_COLUMNS, widths))
+        lines.append(f"  {s.engine:<13}{'offline' if s.offline else 'online':<9}{cells}")
     return lines
 
 
 def mean_table(means: dict) -> list[str]:
     lines = [f"  {'engine':<13}{'logs':>5}{'total°':>8}{'heading°':>10}{'inclin.°':>10}{'pos RMSE m':>12}{'pos end m':>11}"]
     for engine, m in means.items():
-        lines.append(f"  {engine:<13}{m['total_rmse_deg_logs']:>5}{_cell(m['total_rmse_deg'], 2):>8}"
-                     f"{_cell(m['heading_rmse_deg'], 2):>10}{_cell(m['inclination_rmse_deg'], 2):>10}"
-                     f"{_cell(m['position_rmse_m'], 3):>12}{_cell(m['position_final_m'], 3):>11}")
+        lines.append(f"  {engine:<13}{m['total_rmse_deg_logs']:>5}{figure_text(m['total_rmse_deg'], 2):>8}"
+                     f"{figure_text(m['heading_rmse_deg'], 2):>10}{figure_text(m['inclination_rmse_deg'], 2):>10}"
+                     f"{figure_text(m['position_rmse_m'], 3):>12}{figure_text(m['position_final_m'], 3):>11}")
     return lines
 
 
@@ -74,6 +69,8 @@ def _read(path: str, args):
     """(block, profile, reference text) of one log; LogFormatError or ValueError say what is wrong."""
     reader = open_log(path)
     block = reader.read_all()
+    if len(block) and (args.start_s is not None or args.stop_s is not None):
+        block = block.slice_time(args.start_s, args.stop_s)
     if not (len(block) and block.has_sensor("gyro") and block.has_sensor("acc")):
         raise ValueError(f"{path}: needs gyroscope and accelerometer samples")
     profile = header_profile(reader)
@@ -99,7 +96,7 @@ def run(args) -> int:
         except (LogFormatError, ValueError) as exc:
             problems.append(str(exc))
             continue
-        scores = [score_engine(block, name, profile, offline=args.offline, zupt=not args.no_zupt) for name in engines]
+        scores = score_engines(block, engines, profile, offline=args.offline, zupt=not args.no_zupt)
         per_log.append(scores)
         records.append({"log": path, "duration_s": block.duration_s, "samples": len(block),
                         "scores": [s.as_dict() for s in scores]})

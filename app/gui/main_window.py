@@ -30,6 +30,7 @@ from pyqtgraph.Qt import QtCore, QtGui, QtWidgets
 
 from app.gui import backend
 from app.gui.display_frame import display_columns, reference_columns
+from app.gui.engine_scores import EngineScores
 from app.gui.exports import Exports
 from app.gui.live_source import LiveSource
 from app.gui.range_selection import RangeSelection
@@ -121,7 +122,7 @@ class FrameStats:
         return (len(recent) - 1) / max(now - recent[0], 1e-9)
 
 
-class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Exports, UdpOutput,
+class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Exports, UdpOutput, EngineScores,
                  QtWidgets.QMainWindow):
     """imuscope's main window. ``device_url=None`` picks a 1056 or the simulator."""
 
@@ -133,6 +134,7 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
     buffer_saved = QtCore.Signal(object)  # Path of the live buffer saved as a log, written completely
     noise_shown = QtCore.Signal(object)  # the NoiseDialog of a range, once computed
     spectrum_shown = QtCore.Signal(object)  # the SpectrumDialog of a range, once computed
+    scores_shown = QtCore.Signal(object)  # the ScoreDialog of Replay → Score the engines…, once computed
 
     def __init__(self, settings: Settings | None = None, device_url: str | None = None, files=(),
                  start_live: bool = True):

@@ -34,6 +34,7 @@ JOB_ROLES = {
     "save-buffer": ("_on_buffer_saved", "Cannot save the live buffer", True),
     "noise": ("_on_noise_done", "Cannot compute the noise of the range", True),
     "spectrum": ("_on_spectrum_done", "Cannot compute the spectrum of the range", True),
+    "score": ("_on_scores_done", "Cannot score the engines", True),
 }
 REFERENCE_TRAIL = "@reference"  # the compare box's entry for the log's reference trajectory (no engine name)
 LOG_TRAIL = "@log:"  # + a path: the compare box's entry for another listed log's trajectory
@@ -179,6 +180,7 @@ class ReplayMode:
         self.transport.set_range(self.clock.start_s, self.clock.stop_s)
         self.transport_dock.setEnabled(True)
         self.export_csv_action.setEnabled(True)
+        self.score_action.setEnabled(True)
         self.scene.set_compare_trail(None)
         self.compare_choice.setCurrentIndex(0)
         self._offer_log_trails()
@@ -202,6 +204,7 @@ class ReplayMode:
         self.mode = "idle"
         self.transport_dock.setEnabled(False)
         self.export_csv_action.setEnabled(False)
+        self.score_action.setEnabled(False)
         self.scene.set_compare_trail(None)
         self.setWindowTitle("imuscope")
 

@@ -203,7 +203,11 @@ class WindowLayout:
         self.step_back_action = self._action("Step back", lambda: self.step(-1), "Left")
         self.step_forward_action = self._action("Step forward", lambda: self.step(1), "Right")
         self.range_actions = self._build_range_actions()
-        for action in (self.export_csv_action, self.export_range_action):
+        self.score_action = self._action(
+            "Score the engines…", self.score_engines,
+            tip="Every engine on the loaded log (or the selected range): attitude error against its reference, "
+                "position error, where the trajectory ended, speed")
+        for action in (self.export_csv_action, self.export_range_action, self.score_action):
             action.setEnabled(False)
         self.wizard_actions = self._wizard_actions()
 
@@ -336,6 +340,8 @@ class WindowLayout:
         replay_menu.addSeparator()
         for action in self.range_actions:
             replay_menu.addAction(action)
+        replay_menu.addSeparator()
+        replay_menu.addAction(self.score_action)
         device_menu = self.menuBar().addMenu("&Device")
         for action in (self.connect_action, self.zupt_action, self.reset_position_action, self.zero_gyro_action):
             device_menu.addAction(action)

@@ -1,0 +1,99 @@
+"""Replay → Score the engines…: every engine on the loaded log (or the selected range), as
+``imuscope score`` prints it, with the best figure of each column in bold and a button that
+puts the chosen engine on screen."""
+
+from __future__ import annotations
+
+from pyqtgraph.Qt import QtCore, QtGui, QtWidgets
+
+from core.scoring import SCORE_COLUMNS, EngineScore, figure_text
+
+HEADINGS = ("engine", *(column.title for column in SCORE_COLUMNS))
+
+
+def best_rows(scores: list[EngineScore]) -> dict[int, int]:
+    """Column index (in SCORE_COLUMNS) → the row with the lowest error, where some row has a value."""
+    best = {}
+    for c, column in enumerate(SCORE_COLUMNS):
+        if not column.error:
+            continue
+        values = [(column.value(s), r) for r, s in enumerate(scores)]
+        known = [(v, r) for v, r in values if v == v]  # NaN is not equal to itself
+        if known:
+            best[c] = min(known)[1]
+    return best
+
+
+def scores_text(scores: list[EngineScore], title: str) -> str:
+    """Tab-separated, with a comment line saying what was scored (what Copy takes)."""
+    lines = [f"# {title}", "\t".join(HEADINGS)]
+    for s in scores:
+        lines.append("\t".join([s.engine, *(figure_text(c.value(s), c.digits) for c in SCORE_COLUMNS)]))
+    return "\n".join(lines) + "\n"
+
+
+class ScoreDialog(QtWidgets.QDialog):
+    engine_chosen = QtCore.Signal(str)
+
+    def __init__(self, scores: list[EngineScore], title: str, note: str, parent=None):
+        super().__init__(parent)
+        self.setWindowTitle(f"Engines on {title}")
+        self.scores = scores
+        self.text = scores_text(scores, title)
+        self.note = QtWidgets.QLabel(note)
+        self.note.setWordWrap(True)
+        self.table = QtWidgets.QTableWidget(len(scores), len(HEADINGS))
+        self.table.setHorizontalHeaderLabels(HEADINGS)
+        self.table.verticalHeader().setVisible(False)
+        self.table.setEditTriggers(QtWidgets.QAbstractItemView.EditTrigger.NoEditTriggers)
+        self.table.setSelectionBehavior(QtWidgets.QAbstractItemView.SelectionBehavior.SelectRows)
+        self.table.setSelectionMode(QtWidgets.QAbstractItemView.SelectionMode.SingleSelection)
+        best = best_rows(scores)
+        bold = QtGui.QFont(self.font())
+        bold.setBold(True)
+        for r, score in enumerate(scores):
+            self.table.setItem(r, 0, QtWidgets.QTableWidgetItem(score.engine))
+            for c, column in enumerate(SCORE_COLUMNS):
+                item = QtWidgets.QTableWidgetItem(figure_text(column.value(score), column.digits))
+                item.setTextAlignment(QtCore.Qt.AlignmentFlag.AlignRight | QtCore.Qt.AlignmentFlag.AlignVCenter)
+                if best.get(c) == r:
+                    item.setFont(bold)
+                self.table.setItem(r, c + 1, item)
+        self.table.resizeColumnsToContents()
+        self.table.itemSelectionChanged.connect(self._on_selection)
+        self.table.itemDoubleClicked.connect(lambda item: self._use(item.row()))
+        self.use_button = QtWidgets.QPushButton("Use this engine")
+        self.use_button.setEnabled(False)
+        self.use_button.clicked.connect(lambda: self._use(self.table.currentRow()))
+        copy_button = QtWidgets.QPushButton("Copy")
+        copy_button.clicked.connect(lambda: QtWidgets.QApplication.clipboard().setText(self.text))
+        close_button = QtWidgets.QPushButton("Close")
+        close_button.clicked.connect(self.close)
+        buttons = QtWidgets.QHBoxLayout()
+        buttons.addWidget(self.use_button)
+        buttons.addStretch(1)
+        buttons.addWidget(copy_button)
+        buttons.addWidget(close_button)
+        layout = QtWidgets.QVBoxLayout(self)
+        layout.addWidget(self.note)
+        layout.addWidget(self.table, 1)
+        layout.addLayout(buttons)
+        header = self.table.horizontalHeader()
+        width = sum(header.sectionSize(i) for i in range(self.table.columnCount())) + 40
+        self.resize(max(width, 640), 120 + self.table.verticalHeader().defaultSectionSize() * (len(scores) + 3))
+
+    def value(self, engine: str, heading: str) -> str:
+        """The cell shown for ``engine`` under ``heading`` (for tests and scripts)."""
+        row = [s.engine for s in self.scores].index(engine)
+        return self.table.item(row, HEADINGS.index(heading)).text()
+
+    def is_best(self, engine: str, heading: str) -> bool:
+        row = [s.engine for s in self.scores].index(engine)
+        return self.table.item(row, HEADINGS.index(heading)).font().bold()
+
+    def _on_selection(self) -> None:
+        self.use_button.setEnabled(self.table.currentRow() >= 0)
+
+    def _use(self, row: int) -> None:
+        if 0 <= row < len(self.scores):
+            self.engine_chosen.emit(self.scores[row].engine)
