@@ -56,21 +56,29 @@ class ScoreColumn:
     title: str
     digits: int
     value: Callable[[EngineScore], float]
-    error: bool = True  # lower is better (the dialog marks the best)
+    description: str
+    error: bool = True  # an error against the reference: lower is better (the dialog marks the best)
 
 
 SCORE_COLUMNS = (
-    ScoreColumn("total°", 2, lambda s: s.total_rmse_deg),
-    ScoreColumn("heading°", 2, lambda s: s.heading_rmse_deg),
-    ScoreColumn("inclin.°", 2, lambda s: s.inclination_rmse_deg),
-    ScoreColumn("pos RMSE m", 3, lambda s: s.position_rmse_m),
-    ScoreColumn("pos end m", 3, lambda s: s.position_final_m),
-    ScoreColumn("path m", 2, lambda s: s.trajectory.path_m, error=False),
-    ScoreColumn("end→start m", 3, lambda s: s.trajectory.end_to_start_m),
-    ScoreColumn("on ground m", 3, lambda s: s.trajectory.end_to_start_horizontal_m),
-    ScoreColumn("k samples/s", 0, lambda s: s.samples_per_cpu_s / 1e3, error=False),
+    ScoreColumn("total°", 2, lambda s: s.total_rmse_deg, "RMSE of the whole attitude error against the reference, °"),
+    ScoreColumn("heading°", 2, lambda s: s.heading_rmse_deg, "RMSE of the heading error (about the vertical), °"),
+    ScoreColumn("inclin.°", 2, lambda s: s.inclination_rmse_deg, "RMSE of the inclination (tilt) error, °"),
+    ScoreColumn("pos RMSE m", 3, lambda s: s.position_rmse_m,
+                "RMSE of the distance to the reference position, moved to start where the estimate starts, m"),
+    ScoreColumn("pos end m", 3, lambda s: s.position_final_m, "distance to the reference position at the end, m"),
+    ScoreColumn("path m", 2, lambda s: s.trajectory.path_m, "length of the estimated path, m", error=False),
+    ScoreColumn("end→start m", 3, lambda s: s.trajectory.end_to_start_m,
+                "how far from its start the estimate ended (a walk back to its start: the loop-closure error), m",
+                error=False),
+    ScoreColumn("on ground m", 3, lambda s: s.trajectory.end_to_start_horizontal_m,
+                "the same on the ground plane (E, N only), m", error=False),
+    ScoreColumn("k samples/s", 0, lambda s: s.samples_per_cpu_s / 1e3,
+                "the whole pipeline's speed, thousands of samples per CPU second", error=False),
 )
-"""The attitude and position errors need the log's reference; the rest is there for every log."""
+"""The attitude and position errors need the log's reference; the rest is there for every log.
+Where a trajectory ends against its start is an error only when the motion returned to its start,
+which the user knows and the log does not say, so it is never marked as the best."""
 
 
 def figure_text(value: float, digits: int) -> str:

@@ -35,6 +35,8 @@ def test_every_engine_is_scored_on_the_log_and_the_chosen_one_is_used(replay, si
     best = min(totals, key=totals.get)
     assert dialog.is_best(best, "total°") and sum(dialog.is_best(n, "total°") for n in totals) == 1
     assert not any(dialog.is_best(n, "k samples/s") for n in totals)  # speed is not an error
+    assert not any(dialog.is_best(n, "end→start m") for n in totals)  # nor is a figure-eight's end
+    assert "loop-closure" in dialog.table.horizontalHeaderItem(7).toolTip()
     assert dialog.text.splitlines()[0] == "# figure8.csv, the whole log"
 
     # choosing an engine processes the log with it, as the engine box would
@@ -56,6 +58,23 @@ def test_with_a_range_selected_the_range_is_scored_as_a_log_of_its_own(replay, s
                             zupt=loaded.zupt)
     assert dialog.value("tuned", "total°") == figure_text(expected.total_rmse_deg, 2)
     assert dialog.value("tuned", "path m") == figure_text(expected.trajectory.path_m, 2)
+
+
+def test_a_log_without_a_reference_gets_its_trajectories_and_no_best(replay, qtbot, tmp_path):
+    from dataclasses import replace
+
+    from core.logs import CsvV1Writer
+    from core.simulator import simulate
+
+    path = tmp_path / "walk.csv"
+    with CsvV1Writer(path, {"device": "PhidgetSpatial 3/3/3 1056"}) as writer:
+        writer.write(replace(simulate("walk", duration_s=15.0, seed=2), true_quat=None, true_pos_m=None, moving=None))
+    window = replay(path)
+    dialog = _scores(window, qtbot)
+    assert "no reference" in dialog.note.text() and "loop-closure error" in dialog.note.text()
+    assert all(dialog.value(s.engine, "total°") == "–" and float(dialog.value(s.engine, "path m")) > 1.0
+               for s in dialog.scores)
+    assert not any(dialog.is_best(s.engine, heading) for s in dialog.scores for heading in ("total°", "end→start m"))
 
 
 def test_scoring_belongs_to_replays(make_window):

@@ -43,7 +43,8 @@ class EngineScores:
 
         self.statusBar().clearMessage()
         reference = ("against the log's reference" if has_reference_attitude(job.block)
-                     else "the log has no reference: where each trajectory ended against its start")
+                     else "the log has no reference: where each trajectory ended against its start (for a walk "
+                          "back to its start, the loop-closure error)")
         note = (f"Each engine offline, as the window processes a loaded log, with its calibration and the ZUPT "
                 f"settings in use; {reference}. Bold: the best of a column. Double-click an engine to use it.")
         self.score_dialog = ScoreDialog(scores, job.title, note, self)

@@ -44,6 +44,8 @@ class ScoreDialog(QtWidgets.QDialog):
         self.note.setWordWrap(True)
         self.table = QtWidgets.QTableWidget(len(scores), len(HEADINGS))
         self.table.setHorizontalHeaderLabels(HEADINGS)
+        for c, column in enumerate(SCORE_COLUMNS):
+            self.table.horizontalHeaderItem(c + 1).setToolTip(column.description)
         self.table.verticalHeader().setVisible(False)
         self.table.setEditTriggers(QtWidgets.QAbstractItemView.EditTrigger.NoEditTriggers)
         self.table.setSelectionBehavior(QtWidgets.QAbstractItemView.SelectionBehavior.SelectRows)
