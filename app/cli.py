@@ -19,7 +19,7 @@ EXIT_OK = 0
 EXIT_BAD_INPUT = 2
 EXIT_NOT_GOOD_ENOUGH = 3
 
-SUBCOMMANDS = ("devices", "record", "stream", "process", "score", "engines", "calibrate", "noise", "spectrum", "bench", "gui")
+SUBCOMMANDS = ("devices", "record", "stream", "process", "score", "info", "convert", "engines", "calibrate", "noise", "spectrum", "bench", "gui")
 
 
 def _build_parser() -> argparse.ArgumentParser:
@@ -74,6 +74,17 @@ def _build_parser() -> argparse.ArgumentParser:
     score.add_argument("--json", action="store_true", help="print one JSON object")
     score.add_argument("--csv", metavar="OUT", default=None, help="also write one row per log and engine")
     _add_stretch_arguments(score)  # each log's stretch is scored as a log of its own
+
+    info = commands.add_parser("info", help="what each log holds: format, length, sample interval, valid "
+                                            "readings, reference, markers, header")
+    info.add_argument("inputs", nargs="+", metavar="IN", help="logs in any supported format")
+    info.add_argument("--json", action="store_true", help="print one JSON object, headers whole")
+
+    convert = commands.add_parser("convert", help="any supported log as a CSV v1 log (a stretch of it with "
+                                                  "--start-s/--stop-s)")
+    convert.add_argument("input", metavar="IN", help="log in any supported format")
+    convert.add_argument("out", metavar="OUT.csv", help="CSV v1 log to write (.csv or .csv.gz)")
+    _add_stretch_arguments(convert)
 
     engines = commands.add_parser("engines", help="list the orientation engines --engine accepts")
     engines.add_argument("--json", action="store_true")

@@ -31,10 +31,10 @@ import numpy as np
 
 from core import __version__
 from core.devices.base import DeviceEvent
+from core.logs.columns import MARKER_COLUMN  # the column belongs to the log format; recording fills it
 from core.samples import SampleBlock
 
 _CLOSE = object()
-MARKER_COLUMN = "marker"  # extra log column: a marker's number on the sample it marks, else empty
 
 
 @dataclasses.dataclass

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import json
 
-import numpy as np
 from pyqtgraph.Qt import QtCore, QtWidgets
 
 REFRESH_MS = 500
@@ -44,22 +43,14 @@ def _recording_information(recorder) -> dict | str:
 
 
 def log_information(loaded) -> dict:
-    """A loaded log: its file, length, how it was processed, and its header as written."""
-    block = loaded.block
-    steps = np.diff(block.time_s)
-    readings = {name: f"{np.count_nonzero(valid):,} ({100 * np.mean(valid):.1f} %)" if len(block) else "–"
-                for name, valid in (("accelerometer", block.acc_valid), ("gyroscope", block.gyro_valid),
-                                    ("compass", block.mag_valid))}
-    return {
-        "file": str(loaded.path),
-        "samples": len(block),
-        "duration_s": round(block.duration_s, 3),
-        "sample interval_ms": {"median": round(1e3 * float(np.median(steps)), 4) if len(steps) else None,
-                               "longest step": round(1e3 * float(steps.max()), 4) if len(steps) else None},
-        "valid readings": readings,
-        "processed with": {"engine": loaded.engine, "zupt": loaded.zupt, "zupt_preset": loaded.zupt_preset},
-        "header": dict(loaded.header),
-    }
+    """A loaded log: its file, length, how it was processed, and its header as written
+    (``core.logs.facts``, as ``imuscope info`` prints them)."""
+    from core.logs.facts import log_facts
+
+    facts = log_facts(loaded.path, loaded.header, loaded.block)
+    header = facts.pop("header")
+    return {**facts, "processed with": {"engine": loaded.engine, "zupt": loaded.zupt,
+                                        "zupt_preset": loaded.zupt_preset}, "header": header}
 
 
 class InfoDialog(QtWidgets.QDialog):
