@@ -47,6 +47,7 @@ class Settings:
     new_file_after_replug: bool = False  # a replugged device continues the recording (False) or starts name-2.csv
     playback_speed: float = 1.0  # replay speed factor; 0 means as fast as possible
     loop_playback: bool = False
+    timed_record_min: float = 10.0  # File → Record for a set time…: the last length chosen, minutes
     udp_target: str = "127.0.0.1:9870"  # Device → Stream over UDP: where the JSON datagrams go (HOST:PORT)
     shown_first_run_hint: bool = False
 

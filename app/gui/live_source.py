@@ -192,6 +192,7 @@ class LiveSource:
         self.reader.add_listener(self.corrections_epoch)
         self._cursor = 0
         self._recording: LockedRecorder | None = None
+        self._time_limit = None  # a DeviceTimeLimit in front of a recording of a set time
         self._grouping = self._averager()  # the data interval, applied by pull()
         self._events_pulled = 0
         self._rate_mark = (time.monotonic(), 0)
@@ -263,9 +264,13 @@ class LiveSource:
         """Record into ``folder`` under an automatic name (see :func:`automatic_recording_path`)."""
         return self.record_to(automatic_recording_path(folder), extra_header)
 
-    def record_to(self, path, extra_header: dict | None = None, new_file_on_reconnect: bool = False) -> Path:
+    def record_to(self, path, extra_header: dict | None = None, new_file_on_reconnect: bool = False,
+                  seconds: float | None = None) -> Path:
         """Start writing the stream to ``path`` (CSV v1; ``.csv.gz`` compresses); after a replug
-        continue in the same file or, with ``new_file_on_reconnect``, in ``name-2.csv``…"""
+        continue in the same file or, with ``new_file_on_reconnect``, in ``name-2.csv``…
+        ``seconds``: write exactly that much device time, then ``recording_complete`` is True
+        (the window then stops the recording)."""
+        from core.reader import DeviceTimeLimit
         from core.recorder import Recorder
 
         path = Path(path)
@@ -274,11 +279,24 @@ class LiveSource:
         # device's next read; the header must describe the corrections in the samples it gets.
         if self.reader.running:
             self.device.wait_for_settings(timeout_s=1.0)
-        header_now = functools.partial(self.log_header, dict(extra_header or {}))
+        extra = dict(extra_header or {})
+        if seconds is not None:
+            extra["planned_duration_s"] = float(seconds)
+        header_now = functools.partial(self.log_header, extra)
         recorder = Recorder(path, header_now(), new_file_on_reconnect=new_file_on_reconnect, markers=True)
         self._recording = LockedRecorder(recorder, header_now)
-        self.reader.add_listener(self._recording)
+        self._time_limit = None if seconds is None else DeviceTimeLimit(self._recording, seconds)
+        self.reader.add_listener(self._time_limit or self._recording)
         return path
+
+    @property
+    def recording_complete(self) -> bool:
+        """A recording of a set time has all its samples."""
+        return self._time_limit is not None and self._time_limit.done.is_set()
+
+    @property
+    def planned_recording_s(self) -> float | None:
+        return None if self._time_limit is None else self._time_limit.seconds
 
     def log_header(self, extra: dict | None = None) -> dict:
         """The header a recording of this device starts with now: the device's info (the
@@ -341,9 +359,10 @@ class LiveSource:
     def stop_recording(self):
         """Stop and close the recording; returns the Recorder (for its path and error)."""
         recording, self._recording = self._recording, None
+        limit, self._time_limit = self._time_limit, None
         if recording is None:
             return None
-        self.reader.remove_listener(recording)  # calls on_stop → close, after any write finishes
+        self.reader.remove_listener(limit or recording)  # calls on_stop → close, after any write finishes
         return recording.recorder
 
     def close(self) -> None:

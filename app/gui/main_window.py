@@ -132,6 +132,7 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
     results_exported = QtCore.Signal(object)  # Path of a results CSV written completely
     range_exported = QtCore.Signal(object)  # Path of a range cut out as a log, written completely
     buffer_saved = QtCore.Signal(object)  # Path of the live buffer saved as a log, written completely
+    recording_finished = QtCore.Signal(object)  # Path of a recording of a set time, stopped by itself when complete
     noise_shown = QtCore.Signal(object)  # the NoiseDialog of a range, once computed
     spectrum_shown = QtCore.Signal(object)  # the SpectrumDialog of a range, once computed
     scores_shown = QtCore.Signal(object)  # the ScoreDialog of Replay → Score the engines…, once computed
@@ -350,6 +351,7 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
         self.connect_action.setChecked(True)
         self.connect_action.setText("Disconnect")
         self.record_action.setEnabled(True)
+        self.timed_record_action.setEnabled(True)
         self.zero_gyro_action.setEnabled(source.device.info.is_live)
         self.settings.last_device = url
         self._select_device_item(url)
@@ -374,6 +376,7 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
         self.connect_action.setChecked(False)
         self.connect_action.setText("Connect")
         self.record_action.setEnabled(False)
+        self.timed_record_action.setEnabled(False)
         self._update_status()
 
     def _zupt_params(self, profile, preset: str):

@@ -40,16 +40,37 @@ class RecordingControls:
         """The Record button: ask for a file name (prefilled with an automatic one), record."""
         if not self._can_record():
             return None
+        path = self._ask_record_path("Record to")
+        return self.record_to(path) if path else None
+
+    def _ask_record_path(self, title: str) -> str:
+        """The file dialog of a recording, prefilled with an automatic name; "" when cancelled."""
         suggestion = automatic_recording_path(self.record_folder())
         path, _ = QtWidgets.QFileDialog.getSaveFileName(
-            self, "Record to", str(suggestion), "CSV v1 log (*.csv);;Compressed CSV v1 log (*.csv.gz)")
+            self, title, str(suggestion), "CSV v1 log (*.csv);;Compressed CSV v1 log (*.csv.gz)")
         if not path:
             self.record_action.setChecked(False)
-            return None
-        return self.record_to(path)
+        return path
 
-    def record_to(self, path) -> Path | None:
-        """Record the live stream to ``path`` (no dialog); the folder becomes the default one."""
+    def start_timed_recording(self) -> Path | None:
+        """File → Record for a set time…: ask how long and where, record exactly that much (a
+        still capture for the noise figures, a calibration run, a trial), then stop by itself."""
+        if not self._can_record():
+            return None
+        minutes, accepted = QtWidgets.QInputDialog.getDouble(
+            self, "Record for a set time", "Minutes of samples to record:", self.settings.timed_record_min,
+            0.05, 24 * 60.0, 2)
+        if not accepted:
+            return None
+        path = self._ask_record_path(f"Record {minutes:g} min to")
+        if not path:
+            return None
+        self.settings.timed_record_min = minutes
+        return self.record_to(path, seconds=60.0 * minutes)
+
+    def record_to(self, path, seconds: float | None = None) -> Path | None:
+        """Record the live stream to ``path`` (no dialog); the folder becomes the default one.
+        ``seconds``: that much device time, then the recording stops by itself."""
         if not self._can_record():
             return None
         if self.live.recorder is not None:
@@ -60,7 +81,7 @@ class RecordingControls:
         try:
             path = self.live.record_to(path, {"app_engine": self.settings.engine, "app_zupt": self.settings.zupt,
                                               "app_zupt_preset": self.settings.zupt_preset},
-                                       new_file_on_reconnect=self.settings.new_file_after_replug)
+                                       new_file_on_reconnect=self.settings.new_file_after_replug, seconds=seconds)
         except (OSError, ImuscopeError) as exc:
             self.record_action.setChecked(False)
             self.banner.show_message(f"Cannot start recording: {exc}", "error")
@@ -140,7 +161,21 @@ class RecordingControls:
             self.plots.set_markers(times, numbers, offset_s=newest)
         return number
 
+    def _finish_timed_recording(self) -> None:
+        """A recording of a set time has all its samples: stop it, and offer to replay it."""
+        planned_s = self.live.planned_recording_s
+        recorder = self.stop_recording()
+        if recorder is None or recorder.error:
+            return
+        minutes, seconds = divmod(int(round(planned_s)), 60)
+        self.banner.show_message(f"Recorded {minutes:02d}:{seconds:02d} ({recorder.samples_written:,} samples) to "
+                                 f"{recorder.paths[-1]}", "info", topic="timed-recording",
+                                 action=("Replay it", lambda: self.open_files([str(recorder.path)])))
+        self.recording_finished.emit(recorder.path)
+
     def _update_record_label(self) -> None:
+        if self.live is not None and self.live.recording_complete:
+            self._finish_timed_recording()
         recorder = self.live.recorder if self.live is not None else None
         self.marker_action.setEnabled(recorder is not None and recorder.error is None)
         if recorder is None:
@@ -151,6 +186,8 @@ class RecordingControls:
         size = recorder.size_on_disk  # what the files take, compressed or not
         size_text = f"{size / 1e6:.1f} MB" if size >= 1e6 else f"{size / 1e3:.0f} kB"
         markers = f"  {recorder.markers_added} marker{'s' * (recorder.markers_added != 1)}" if recorder.markers_added else ""
-        text = f"● {recorder.paths[-1].name}  {elapsed // 60:02d}:{elapsed % 60:02d}  {size_text}{markers}"
+        planned = self.live.planned_recording_s
+        of = "" if planned is None else f" / {int(planned) // 60:02d}:{int(planned) % 60:02d}"
+        text = f"● {recorder.paths[-1].name}  {elapsed // 60:02d}:{elapsed % 60:02d}{of}  {size_text}{markers}"
         self.record_label.setText(f"<span style='color:#e8514a'>{text}</span>")
         self.recording_label.setText("recording" if recorder.error is None else "recording stopped (error)")

@@ -151,6 +151,10 @@ class WindowLayout:
         self.record_action = self._action("Record", self._on_record_toggled, "Ctrl+R", checkable=True,
                                           tip="Record the live stream to a CSV v1 log (asks for the file name)")
         self.record_action.setIcon(record_icon())
+        self.timed_record_action = self._action(
+            "Record for a set time…", lambda: self.start_timed_recording(), "Ctrl+Alt+R",
+            tip="Record exactly so many minutes of samples (a still capture for the noise figures, a trial), "
+                "then stop by itself")
         self.save_buffer_action = self._action(
             f"Save {BUFFER_NAME}", lambda: self.save_live_buffer(), "Ctrl+Shift+R",
             tip=f"Forgot to press Record? Write the samples of {BUFFER_NAME}, already received, as a "
@@ -296,6 +300,7 @@ class WindowLayout:
         self._fill_recent_menu()
         file_menu.addSeparator()
         file_menu.addAction(self.record_action)
+        file_menu.addAction(self.timed_record_action)
         file_menu.addAction(self.save_buffer_action)
         file_menu.addAction(self.marker_action)
         choose_folder = self._action("Recording folder…", self.choose_record_folder)
