@@ -258,3 +258,42 @@ def test_a_stretch_of_a_log_is_processed_on_its_own(csv_v1_log, tmp_path, capsys
     capsys.readouterr()
     assert main(["process", str(path), "--out", str(tmp_path / "none.csv"), "--start-s", "20"]) == 2
     assert "walk.csv: no samples from 20.0 s" in capsys.readouterr().err
+
+
+def test_a_folder_of_logs_is_processed_log_by_log_into_a_folder(tmp_path, capsys):
+    from tests.conftest import simulated_log
+
+    logs = tmp_path / "trials"
+    (logs / "day2").mkdir(parents=True)
+    simulated_log(logs / "a.csv", "figure8", 6.0, seed=1)
+    simulated_log(logs / "day2" / "b.csv", "rotate", 6.0, seed=2)
+    (logs / "README.md").write_text("# notes\n")
+    out = logs / "results"  # inside the folder: a second run must not take the results for logs
+    assert main(["process", str(logs), "--out", str(out), "--json"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert [json.loads(line)["input"] for line in lines] == [str(logs / "a.csv"), str(logs / "day2" / "b.csv")]
+    for log, written in ((logs / "a.csv", out / "a-results.csv"), (logs / "day2" / "b.csv", out / "day2" / "b-results.csv")):
+        single = tmp_path / "single.csv"
+        assert main(["process", str(log), "--out", str(single)]) == 0
+        assert written.read_bytes() == single.read_bytes()  # what processing the log alone writes
+    assert main(["process", str(logs), "--out", str(out)]) == 0
+    assert "2 of 2 logs processed" in capsys.readouterr().err
+
+
+def test_a_folder_run_names_a_bad_log_and_refuses_a_file_as_its_output(tmp_path, capsys):
+    from tests.conftest import simulated_log
+
+    logs = tmp_path / "trials"
+    logs.mkdir()
+    simulated_log(logs / "good.csv", "rest", 3.0, seed=1)
+    (logs / "bad.csv").write_text("# imuscope log v1\ntime_s,acc_x_g,acc_y_g,acc_z_g\n0.0,0,0,abc\n")
+    assert main(["process", str(logs), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert f"imuscope process: {logs / 'bad.csv'}" in err and "1 of 2 logs processed" in err
+    assert (tmp_path / "out" / "good-results.csv").is_file()
+    (tmp_path / "a-file").write_text("")
+    assert main(["process", str(logs), "--out", str(tmp_path / "a-file")]) == 2
+    assert "for a folder of logs, --out names a folder" in capsys.readouterr().err
+    (tmp_path / "empty").mkdir()
+    assert main(["process", str(tmp_path / "empty"), "--out", str(tmp_path / "o")]) == 2
+    assert "no log in this folder" in capsys.readouterr().err

@@ -1,5 +1,8 @@
 """``imuscope process IN --out OUT.csv [--engine NAME] [--no-zupt] [--offline] [--json] [--start-s S] [--stop-s S]``.
 
+IN may be a folder: every log in it (subfolders too) is processed into the folder ``--out``, as
+``NAME-results.csv`` in the same subfolder, one ``--json`` summary a line.
+
 Reads any supported log (``core.logs.open_log``), applies the calibration/profile found in its
 header (keys ``calibration`` and/or ``profile``, in the layouts ``core.fusion.profile`` reads:
 ``compass``, ``gyro_offsets_dps``/``gyro``, latency, ``zupt``), runs ``core.pipeline.process_block`` and writes
@@ -35,7 +38,53 @@ def header_profile(reader) -> dict:
     return profile_from_header(getattr(reader, "header", {}) or {}) or {}
 
 
+LOG_SUFFIXES = (".csv.gz", ".csv", ".mat", ".hdf5", ".h5", ".npz")
+
+
+def results_name(log_name: str) -> str:
+    """``walk.csv`` → ``walk-results.csv``: a log's results file in a folder's run."""
+    for suffix in LOG_SUFFIXES:
+        if log_name.lower().endswith(suffix):
+            log_name = log_name[: -len(suffix)]
+            break
+    return f"{log_name}-results.csv"
+
+
 def run(args) -> int:
+    if Path(args.input).is_dir():
+        return _run_folder(args)
+    return _run_one(args)
+
+
+def _run_folder(args) -> int:
+    """Every log in the folder ``args.input`` (subfolders too), each to ``args.out``/same
+    subfolder/NAME-results.csv; with --json one summary a line. The worst exit status."""
+    import argparse
+
+    from core.logs.folders import logs_in_folder
+
+    folder, out_dir = Path(args.input), Path(args.out)
+    if out_dir.exists() and not out_dir.is_dir():
+        print(f"imuscope process: {out_dir}: for a folder of logs, --out names a folder", file=sys.stderr)
+        return 2
+    logs, _, stopped_early = logs_in_folder(folder)
+    # results written into the folder itself (an earlier run's) are not logs to process
+    logs = [log for log in logs if not Path(log).resolve().is_relative_to(out_dir.resolve())]
+    if not logs:
+        print(f"imuscope process: {folder}: no log in this folder", file=sys.stderr)
+        return 2
+    statuses = []
+    for log in logs:
+        relative = Path(log).relative_to(folder)
+        out = out_dir / relative.parent / results_name(relative.name)
+        statuses.append(_run_one(argparse.Namespace(**{**vars(args), "input": log, "out": str(out)})))
+    failed = sum(status != 0 for status in statuses)
+    more = " (the folder holds more: only the first ones were looked at)" if stopped_early else ""
+    print(f"imuscope process: {len(logs) - failed} of {len(logs)} logs processed into {out_dir}{more}", file=sys.stderr)
+    return max(statuses)
+
+
+def _run_one(args) -> int:
     from core.fusion import get_engine
     from core.logs import open_log
     from core.pipeline import process_block
