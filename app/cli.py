@@ -19,7 +19,7 @@ EXIT_OK = 0
 EXIT_BAD_INPUT = 2
 EXIT_NOT_GOOD_ENOUGH = 3
 
-SUBCOMMANDS = ("devices", "record", "stream", "process", "score", "info", "convert", "engines", "calibrate", "noise", "spectrum", "bench", "gui")
+SUBCOMMANDS = ("devices", "record", "stream", "process", "score", "info", "convert", "profile", "engines", "calibrate", "noise", "spectrum", "bench", "gui")
 
 
 def _build_parser() -> argparse.ArgumentParser:
@@ -85,6 +85,16 @@ def _build_parser() -> argparse.ArgumentParser:
     convert.add_argument("input", metavar="IN", help="log in any supported format")
     convert.add_argument("out", metavar="OUT.csv", help="CSV v1 log to write (.csv or .csv.gz)")
     _add_stretch_arguments(convert)
+
+    profile = commands.add_parser("profile", help="what a device's profile holds (calibrations applied on attach); "
+                                                  "import a calibration file, forget one")
+    profile.add_argument("serial", metavar="SERIAL", help="the device's serial (`imuscope devices`; the simulator: SIM-1056)")
+    profile.add_argument("--import", dest="import_files", action="append", metavar="CAL.json",
+                         help="put a calibration file into the profile: imuscope calibrate's (compass, gyro, latency), "
+                              "or a compass correction as the vendor's 13 numbers, x-io Fusion's or Magneto's")
+    profile.add_argument("--forget", action="append", choices=("compass", "gyro", "latency"),
+                         help="take that calibration out of the profile")
+    profile.add_argument("--json", action="store_true", help="print one JSON object")
 
     engines = commands.add_parser("engines", help="list the orientation engines --engine accepts")
     engines.add_argument("--json", action="store_true")

@@ -246,12 +246,14 @@ def save_profile(profile: Profile) -> Path:
     return path
 
 
-def apply_to_device(profile: Profile, device) -> list[str]:
+def apply_to_device(profile: Profile, device, previously_applied=()) -> list[str]:
     """Apply what the device itself can hold: the compass correction and the gyro offsets (both
     host-side for the 1056, re-applied on every attach).
 
     Returns what was applied; devices that cannot take a correction (replays, the simulator) are
-    skipped, and their samples are corrected by processing instead.
+    skipped, and their samples are corrected by processing instead. ``previously_applied``: what
+    an earlier call put on this device; what the profile no longer holds (a calibration forgotten)
+    is taken off it again.
     """
     applied = []
     params = profile.phidget13()
@@ -265,4 +267,9 @@ def apply_to_device(profile: Profile, device) -> list[str]:
     if offsets is not None and callable(getattr(device, "set_gyro_offsets", None)):
         device.set_gyro_offsets(offsets)
         applied.append("gyro offsets")
+    withdrawn = set(previously_applied) - set(applied)
+    if "compass correction" in withdrawn:
+        device.set_compass_correction(None)
+    if "gyro offsets" in withdrawn:
+        device.set_gyro_offsets([0.0, 0.0, 0.0])
     return applied

@@ -134,6 +134,7 @@ class AttachWatcher:
         self.profile_header: dict | None = None
         self.profile_problems: list[str] = []
         self.generation = 0  # bumps whenever profile_header changes, so the GUI can follow
+        self._applied: list[str] = []  # what the profile last put on the device (core.profiles.apply_to_device)
         # Held while a profile is applied: the settings it requests may take effect on the reader
         # thread before profile_header is set, and a recording's next header must see both.
         self.lock = threading.Lock()
@@ -164,7 +165,8 @@ class AttachWatcher:
 
         with self.lock:
             profile = load_profile(self.profile_serial)
-            applied = apply_to_device(profile, self.device)
+            applied = apply_to_device(profile, self.device, self._applied)
+            self._applied = applied
             self.profile_problems = list(profile.problems)
             self.profile_header = profile.as_header(applied)
             self.generation += 1

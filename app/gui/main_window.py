@@ -676,6 +676,23 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
         self.info_dialog.show()
         return self.info_dialog
 
+    def show_profile(self) -> QtWidgets.QDialog | None:
+        """Device → Profile…: the live device's profile (or that of the device a loaded log names),
+        to import a calibration file or forget one; a change is put in force on the live device."""
+        from app.gui.profile_dialog import ProfileDialog
+
+        if self.live is not None:
+            serial = self.live.attach.profile_serial
+        elif self.loaded is not None and self.loaded.header.get("serial"):
+            serial = str(self.loaded.header["serial"])
+        else:
+            self.banner.show_message("No device connected and no log naming one: no profile to show.", "warning")
+            return None
+        self.profile_dialog = ProfileDialog(serial, parent=self)
+        self.profile_dialog.profile_saved.connect(self._on_profile_saved)
+        self.profile_dialog.show()
+        return self.profile_dialog
+
     def fit_trajectory(self) -> None:
         """View → Fit the trajectory: the whole log's path (and a second one shown beside it) on
         a replay, the trail live; following the board stops, or it would pull the view away."""
@@ -739,15 +756,15 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
             saved.connect(self._on_profile_saved)
 
     def _on_profile_saved(self, serial: str) -> None:
-        """A wizard stored a calibration for ``serial``: if that is the live device, put the
-        profile in force now, as a replug would (device corrections, live pipeline, recording
+        """A wizard stored a calibration for ``serial`` (or Device → Profile… changed it): if that
+        is the live device, put the profile in force now, as a replug would (device corrections, live pipeline, recording
         headers: a recording in progress goes on in its next file)."""
         live = self.live
         if live is None or live.attach.profile_serial != serial:
             return
         changed = live.reapply_profile()
         note = "; the recording goes on in a new file with the new calibration" if changed and live.recorder is not None else ""
-        self.statusBar().showMessage(f"Calibration saved to the profile of {serial} and applied{note}", 8000)
+        self.statusBar().showMessage(f"The profile of {serial} is saved and in force{note}", 8000)
 
     def _about(self) -> None:
         QtWidgets.QMessageBox.about(self, "About imuscope",

@@ -353,6 +353,9 @@ class WindowLayout:
         device_menu.addMenu(self.zupt_menu)
         device_menu.addAction(self._action("Information…", self.show_information, "Ctrl+I",
                                            tip="What the device says about itself, or the loaded log's header"))
+        device_menu.addAction(self._action("Profile…", self.show_profile,
+                                           tip="The calibrations put in force on every attach: import a calibration "
+                                               "file, forget one"))
         device_menu.addAction(self.udp_action)
         device_menu.addSeparator()
         for action in self.wizard_actions:
