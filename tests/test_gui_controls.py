@@ -272,7 +272,7 @@ def test_a_second_gyro_calibration_on_the_live_device_finds_the_same_offsets_and
         qtbot.waitUntil(lambda: np.allclose(device.info.calibration["host"]["gyro_offsets_dps"], measured),
                         timeout=5000)
         assert window.live.attach.generation == generation + 1
-        assert "applied" in window.statusBar().currentMessage()
+        assert "saved and in force" in window.statusBar().currentMessage()
         window._update_status()
         assert window._profile_generation == window.live.attach.generation  # pipeline rebuilt on it
     # the rate the window shows at rest is now centred on zero, not on the ≥ 0.05 °/s bias
