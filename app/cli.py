@@ -19,7 +19,7 @@ EXIT_OK = 0
 EXIT_BAD_INPUT = 2
 EXIT_NOT_GOOD_ENOUGH = 3
 
-SUBCOMMANDS = ("devices", "record", "stream", "process", "score", "info", "convert", "profile", "engines", "calibrate", "noise", "spectrum", "bench", "gui")
+SUBCOMMANDS = ("devices", "record", "stream", "process", "score", "report", "info", "convert", "profile", "engines", "calibrate", "noise", "spectrum", "bench", "gui")
 
 
 def _build_parser() -> argparse.ArgumentParser:
@@ -74,6 +74,14 @@ def _build_parser() -> argparse.ArgumentParser:
     score.add_argument("--json", action="store_true", help="print one JSON object")
     score.add_argument("--csv", metavar="OUT", default=None, help="also write one row per log and engine")
     _add_stretch_arguments(score)  # each log's stretch is scored as a log of its own
+
+    report = commands.add_parser("report", help="the log as one self-contained HTML page: what it holds, its "
+                                                "trajectory and charts, every engine's scores, its header")
+    report.add_argument("input", metavar="IN", help="log in any supported format")
+    report.add_argument("--out", metavar="REPORT.html", required=True, help="the page to write")
+    _add_pipeline_arguments(report)
+    report.add_argument("--no-scores", action="store_true", help="leave out the table of every engine's scores")
+    _add_stretch_arguments(report)
 
     info = commands.add_parser("info", help="what each log holds: format, length, sample interval, valid "
                                             "readings, reference, markers, header")

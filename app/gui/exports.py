@@ -41,6 +41,32 @@ class Exports:
         self.statusBar().showMessage(f"Saved {job.path} ({rows:,} rows)", 5000)
         self.results_exported.emit(job.path)
 
+    def save_report(self, path: str | None = None) -> Path | None:
+        """File → Save report…: the loaded log as one HTML page (``imuscope report``'s, with the
+        engine and detector on screen), written in the background; ``report_saved`` says when."""
+        from app.gui import backend
+        from app.gui.workers import ReportJob
+
+        loaded = self.loaded
+        if loaded is None:
+            return None
+        path = path or self._save_path("Save report", f"{loaded.path.stem}-report.html", "HTML page (*.html)")
+        if not path:
+            return None
+        zupt = "no ZUPT" if not loaded.zupt else f"ZUPT ({loaded.zupt_preset} detector)"
+        processing = f"engine {backend.engine_in_use(loaded.engine, offline=True)}, offline, {zupt}"
+        self._start_job(ReportJob(loaded, processing, path), "report")
+        self.statusBar().showMessage(f"Writing {Path(path).name}…")
+        return Path(path)
+
+    def _on_report_saved(self, job, size: int) -> None:
+        path = job.path
+        self.statusBar().clearMessage()
+        self.banner.show_message(f"Saved the report of {job.loaded.path.name} to {path} ({size / 1e3:.0f} kB)", "info",
+                                 topic="report-saved",
+                                 action=("Open it", lambda: QtGui.QDesktopServices.openUrl(QtCore.QUrl.fromLocalFile(str(path)))))
+        self.report_saved.emit(path)
+
     def export_scene_png(self, path: str | None = None) -> Path | None:
         return self._export_png(path, "Export 3D view", "imuscope-3d.png", self.scene.render_image)
 

@@ -132,6 +132,7 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
     results_exported = QtCore.Signal(object)  # Path of a results CSV written completely
     range_exported = QtCore.Signal(object)  # Path of a range cut out as a log, written completely
     buffer_saved = QtCore.Signal(object)  # Path of the live buffer saved as a log, written completely
+    report_saved = QtCore.Signal(object)  # Path of File → Save report…'s page, written completely
     recording_finished = QtCore.Signal(object)  # Path of a recording of a set time, stopped by itself when complete
     noise_shown = QtCore.Signal(object)  # the NoiseDialog of a range, once computed
     spectrum_shown = QtCore.Signal(object)  # the SpectrumDialog of a range, once computed

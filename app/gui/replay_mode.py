@@ -35,6 +35,7 @@ JOB_ROLES = {
     "noise": ("_on_noise_done", "Cannot compute the noise of the range", True),
     "spectrum": ("_on_spectrum_done", "Cannot compute the spectrum of the range", True),
     "score": ("_on_scores_done", "Cannot score the engines", True),
+    "report": ("_on_report_saved", "Cannot save the report", True),
 }
 REFERENCE_TRAIL = "@reference"  # the compare box's entry for the log's reference trajectory (no engine name)
 LOG_TRAIL = "@log:"  # + a path: the compare box's entry for another listed log's trajectory
@@ -181,6 +182,7 @@ class ReplayMode:
         self.transport_dock.setEnabled(True)
         self.export_csv_action.setEnabled(True)
         self.score_action.setEnabled(True)
+        self.report_action.setEnabled(True)
         self.scene.set_compare_trail(None)
         self.compare_choice.setCurrentIndex(0)
         self._offer_log_trails()
@@ -205,6 +207,7 @@ class ReplayMode:
         self.transport_dock.setEnabled(False)
         self.export_csv_action.setEnabled(False)
         self.score_action.setEnabled(False)
+        self.report_action.setEnabled(False)
         self.scene.set_compare_trail(None)
         self.setWindowTitle("imuscope")
 

@@ -211,7 +211,10 @@ class WindowLayout:
             "Score the engines…", self.score_engines,
             tip="Every engine on the loaded log (or the selected range): attitude error against its reference, "
                 "position error, where the trajectory ended, speed")
-        for action in (self.export_csv_action, self.export_range_action, self.score_action):
+        self.report_action = self._action(
+            "Save report…", lambda: self.save_report(),
+            tip="The loaded log as one HTML page: what it holds, its trajectory and charts, every engine's scores")
+        for action in (self.export_csv_action, self.export_range_action, self.score_action, self.report_action):
             action.setEnabled(False)
         self.wizard_actions = self._wizard_actions()
 
@@ -312,7 +315,8 @@ class WindowLayout:
         self.split_on_replug_action.setChecked(self.settings.new_file_after_replug)
         file_menu.addAction(self.split_on_replug_action)
         file_menu.addSeparator()
-        for action in (self.export_csv_action, self.export_range_action, self.export_3d_action, self.export_plots_action):
+        for action in (self.export_csv_action, self.export_range_action, self.report_action, self.export_3d_action,
+                       self.export_plots_action):
             file_menu.addAction(action)
         file_menu.addSeparator()
         file_menu.addAction(self.quit_action)

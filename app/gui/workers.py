@@ -211,6 +211,43 @@ class ExportLogJob(Job):
         return _write_whole(self, self.path, write)
 
 
+class ReportJob(Job):
+    """Write a loaded log's report (``core.report``) to ``path``: its results as shown and every
+    engine's scores, computed here; the result is the page's size in bytes. Like the other
+    exports, the file appears only when complete."""
+
+    def __init__(self, loaded: LoadedLog, processing: str, path):
+        super().__init__("report")
+        self.loaded = loaded
+        self.processing = processing
+        self.path = Path(path)
+
+    def work(self) -> int:
+        from app.gui.backend import zupt_profile
+        from core.errors import LogFormatError
+        from core.fusion import ENGINES
+        from core.logs import detect_format
+        from core.report import log_report
+        from core.scoring import score_engines
+
+        loaded = self.loaded
+        self.signals.progress.emit(self, -1.0, "scoring every engine for the report")
+        scores = score_engines(loaded.block, list(ENGINES), zupt_profile(loaded.profile, loaded.zupt_preset),
+                               offline=True, zupt=loaded.zupt)
+        self.check()
+        try:
+            log_format = detect_format(loaded.path)
+        except (LogFormatError, OSError):  # the file went away since it was loaded: the page says so
+            log_format = "unknown (the file is gone)"
+        page = log_report(loaded.path, loaded.block, loaded.header, loaded.results, log_format, self.processing, scores)
+
+        def write(partial: Path) -> int:
+            partial.write_text(page, encoding="utf-8")
+            return len(page.encode())
+
+        return _write_whole(self, self.path, write)
+
+
 class AnalysisJob(Job):
     """``analyse(block)`` of a range in the background (its noise, its spectra); the result is
     what it returns. A stretch it refuses (ValueError: too few samples, a gap) fails with the

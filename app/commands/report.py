@@ -1,0 +1,61 @@
+"""``imuscope report IN --out REPORT.html [--engine NAME] [--no-zupt] [--zupt-preset P] [--no-scores]
+[--start-s S] [--stop-s S]``: the log as one self-contained HTML page (``core.report``): what it
+holds, its trajectory and charts, every engine's scores, its header. Processed offline, as the
+window processes a loaded log, with the calibration its header carries."""
+
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+
+from app.commands.process import header_profile
+from core.errors import LogFormatError
+from core.logs import open_log
+from core.zupt import with_zupt_preset
+
+
+def run(args) -> int:
+    from core.fusion import ENGINES, get_engine
+    from core.pipeline import process_block
+    from core.report import log_report
+    from core.scoring import score_engines
+
+    try:
+        engine = get_engine(args.engine or "default-offline", offline=True)
+        reader = open_log(args.input)
+        block = reader.read_all()
+    except (ValueError, LogFormatError) as exc:
+        print(f"imuscope report: {exc}", file=sys.stderr)
+        return 2
+    if len(block) and (args.start_s is not None or args.stop_s is not None):
+        block = block.slice_time(args.start_s, args.stop_s)
+    if len(block) < 2 or not (block.has_sensor("gyro") and block.has_sensor("acc")):
+        print(f"imuscope report: {args.input}: needs gyroscope and accelerometer samples", file=sys.stderr)
+        return 2
+    profile = header_profile(reader)
+    if args.zupt_preset:
+        profile = with_zupt_preset(profile, args.zupt_preset)
+    profile = profile or None
+    engine = get_engine(engine.name, profile=profile, offline=True)
+    results = process_block(block, engine=engine, offline=True, zupt=not args.no_zupt, profile=profile)
+    zupt = "no ZUPT" if args.no_zupt else f"ZUPT ({args.zupt_preset or 'the profile'}'s detector)"
+    processing = f"engine {engine.name}, offline, {zupt}" + (
+        f", {args.start_s if args.start_s is not None else 'start'} s to {args.stop_s if args.stop_s is not None else 'end'}"
+        if args.start_s is not None or args.stop_s is not None else "")
+    scores = None if args.no_scores else score_engines(block, list(ENGINES), profile, offline=True, zupt=not args.no_zupt)
+    page = log_report(Path(args.input), block, getattr(reader, "header", {}) or {}, results,
+                      getattr(reader, "format", None), processing, scores)
+    out = Path(args.out)
+    partial = out.with_name(f".partial-{out.name}")
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        partial.write_text(page, encoding="utf-8")
+        os.replace(partial, out)
+    except OSError as exc:
+        print(f"imuscope report: {out}: cannot write: {exc.strerror or exc}", file=sys.stderr)
+        return 2
+    finally:
+        partial.unlink(missing_ok=True)
+    print(f"{out}: report of {args.input} ({len(page) / 1e3:.0f} kB)", file=sys.stderr)
+    return 0

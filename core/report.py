@@ -1,0 +1,130 @@
+"""A log as one self-contained HTML page: what it holds, how it was processed, where the
+trajectory went and, with a reference, how good every engine is on it. Charts are inline SVG
+(``core.svg_chart``), so the page needs nothing else to open, print or mail; every text that
+comes from the file (its header, its name) is escaped.
+
+    page = log_report(path, block, header, results, log_format, processing, scores)
+
+What ``imuscope report`` writes, and the window's File → Save report… for a loaded log.
+"""
+
+from __future__ import annotations
+
+import json
+from datetime import datetime, timezone
+from html import escape
+
+import numpy as np
+
+from core import __version__
+from core.frames import quat_to_euler_deg
+from core.logs.facts import log_facts
+from core.scoring import SCORE_COLUMNS, figure_text
+from core.svg_chart import Series, line_chart, xy_chart
+from core.trajectory import describe_trajectory, summarise_trajectory
+from core.truth import aligned_reference_position, attitude_errors_deg
+
+X, Y, Z, W = "#e8514a", "#3a9e4f", "#2a6fdb", "#444"
+
+STYLE = """
+body { font-family: sans-serif; margin: 24px auto; max-width: 800px; color: #222; }
+h1 { font-size: 20px; margin-bottom: 4px; } h2 { font-size: 16px; margin-top: 28px; }
+table { border-collapse: collapse; font-size: 13px; margin: 6px 0; }
+td, th { border: 1px solid #ccc; padding: 3px 8px; text-align: left; vertical-align: top; }
+td.n { text-align: right; font-variant-numeric: tabular-nums; } .best { font-weight: bold; }
+.note { color: #555; font-size: 12px; } svg { display: block; margin: 8px 0; }
+"""
+
+
+def _rows(pairs) -> str:
+    return "".join(f"<tr><th>{escape(str(k))}</th><td>{escape(str(v))}</td></tr>" for k, v in pairs)
+
+
+def _value(value) -> str:
+    if isinstance(value, float):
+        return f"{value:.6g}"
+    if isinstance(value, (dict, list)):
+        return json.dumps(value, default=str)
+    return "–" if value is None else str(value)
+
+
+def _facts_table(facts: dict) -> str:
+    interval = facts["sample interval_ms"]
+    return "<table>" + _rows([
+        ("file", facts["file"]), ("format", facts.get("format") or "–"),
+        ("samples", f"{facts['samples']:,} over {facts['duration_s']:.3f} s"),
+        ("sample interval", f"{interval['median']} ms median, longest step {interval['longest step']} ms"),
+        ("valid readings", ", ".join(f"{k} {v}" for k, v in facts["valid readings"].items())),
+        ("reference", facts["reference"]), ("markers", facts["markers"])]) + "</table>"
+
+
+def _header_table(header: dict) -> str:
+    if not header:
+        return '<p class="note">The file has no header.</p>'
+    return "<table>" + _rows((key, _value(value)) for key, value in header.items()) + "</table>"
+
+
+def _scores_table(scores) -> str:
+    best = {}
+    for c, column in enumerate(SCORE_COLUMNS):
+        known = [(column.value(s), r) for r, s in enumerate(scores) if column.error and column.value(s) == column.value(s)]
+        if known:
+            best[c] = min(known)[1]
+    head = "".join(f"<th>{escape(c.title)}</th>" for c in SCORE_COLUMNS)
+    rows = []
+    for r, s in enumerate(scores):
+        cells = "".join(f'<td class="n{" best" if best.get(c) == r else ""}" title="{escape(col.description)}">'
+                        f"{figure_text(col.value(s), col.digits)}</td>" for c, col in enumerate(SCORE_COLUMNS))
+        rows.append(f"<tr><th>{escape(s.engine)}</th>{cells}</tr>")
+    return f"<table><tr><th>engine</th>{head}</tr>{''.join(rows)}</table>"
+
+
+def log_report(path, block, header: dict, results, log_format: str | None, processing: str,
+               scores=None) -> str:
+    """The HTML page. ``results``: the pipeline's on ``block``; ``processing``: how, in words;
+    ``scores``: ``core.scoring`` EngineScores to tabulate (None: no table)."""
+    facts = log_facts(path, header, block, log_format)
+    t = results.time_s
+    trajectory = summarise_trajectory(t, results.pos_m, results.vel_mps)
+    euler = quat_to_euler_deg(results.quat)
+    charts = [
+        line_chart(block.time_s, [Series(f"acc {a}", block.acc_g[:, i], c) for i, (a, c) in enumerate(zip("xyz", (X, Y, Z)))],
+                   "Accelerometer", "g"),
+        line_chart(block.time_s, [Series(f"gyro {a}", block.gyro_dps[:, i], c) for i, (a, c) in enumerate(zip("xyz", (X, Y, Z)))],
+                   "Gyroscope", "°/s"),
+        line_chart(t, [Series(n, euler[:, i], c) for i, (n, c) in enumerate(zip(("roll", "pitch", "yaw"), (X, Y, Z)))],
+                   "Attitude (Euler ZYX, yaw counter-clockwise from east)", "°"),
+        line_chart(t, [Series(n, results.vel_mps[:, i], c) for i, (n, c) in enumerate(zip("ENU", (X, Y, Z)))],
+                   "Velocity", "m/s"),
+        line_chart(t, [Series(n, results.pos_m[:, i], c) for i, (n, c) in enumerate(zip("ENU", (X, Y, Z)))],
+                   "Position", "m"),
+    ]
+    reference = None
+    if block.true_pos_m is not None and np.isfinite(block.true_pos_m).all(axis=1).any():
+        ref = aligned_reference_position(block.true_pos_m, results.pos_m)
+        reference = (ref[:, 0], ref[:, 1], "reference", W)
+    charts.insert(0, xy_chart(results.pos_m[:, 0], results.pos_m[:, 1], "Trajectory seen from above (north up)",
+                              other=reference))
+    if block.true_quat is not None and np.isfinite(block.true_quat).all(axis=1).any():
+        errors = attitude_errors_deg(results.quat, block.true_quat)
+        charts.append(line_chart(t, [Series("total", errors["total"], W), Series("heading", errors["heading"], Z),
+                                     Series("inclination", errors["inclination"], X)],
+                                 "Attitude error against the reference", "°"))
+    name = escape(str(getattr(path, "name", path)))
+    made = datetime.now(timezone.utc).isoformat(timespec="seconds")
+    parts = [
+        "<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">',
+        f"<title>imuscope report: {name}</title><style>{STYLE}</style></head><body>",
+        f"<h1>{name}</h1>",
+        f'<p class="note">imuscope {escape(__version__)} · {escape(made)} · {escape(processing)}</p>',
+        "<h2>What the log holds</h2>", _facts_table(facts),
+        "<h2>Trajectory</h2>", f"<p>{escape(describe_trajectory(trajectory))}; "
+                               f"it rose {trajectory.rise_m:.3g} m.</p>",
+        *charts,
+    ]
+    if scores:
+        parts += ["<h2>Every engine on this log</h2>",
+                  '<p class="note">Offline, with the log\'s calibration; bold: the best of an error column '
+                  "against the reference (hover a figure for what it is).</p>", _scores_table(scores)]
+    parts += ["<h2>Header as written</h2>", _header_table(facts["header"]), "</body></html>"]
+    return "\n".join(parts) + "\n"

@@ -1,0 +1,30 @@
+"""File → Save report…: the loaded log as one HTML page, with the engine and detector on screen."""
+
+from __future__ import annotations
+
+import pytest
+
+pytestmark = pytest.mark.gui
+
+pytest.importorskip("pyqtgraph.opengl")
+
+from core.trajectory import describe_trajectory, summarise_trajectory  # noqa: E402
+
+
+def test_the_report_of_the_loaded_log_shows_what_the_window_shows(replay, sim_log, qtbot, tmp_path):
+    window = replay(sim_log)
+    assert window.report_action.isEnabled()
+    out = tmp_path / "figure8-report.html"
+    with qtbot.waitSignal(window.report_saved, timeout=120000) as saved:
+        assert window.save_report(str(out)) == out
+    assert saved.args[0] == out and "Saved the report of figure8.csv" in window.banner.text()
+    page = out.read_text()
+    results = window.loaded.results
+    assert describe_trajectory(summarise_trajectory(results.time_s, results.pos_m, results.vel_mps)) in page
+    assert "engine smooth (default), offline, ZUPT (hand detector)" in page
+    assert "csv-v1" in page and page.count("<svg") == 7 and "<tr><th>seed</th>" in page
+
+
+def test_reports_belong_to_replays(make_window):
+    window = make_window(start_live=False)
+    assert not window.report_action.isEnabled() and window.save_report("/tmp/never.html") is None
