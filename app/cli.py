@@ -115,7 +115,14 @@ def _build_parser() -> argparse.ArgumentParser:
     kind_parsers = {}
     for kind, text in about.items():
         sub = kind_parsers[kind] = kinds.add_parser(kind, help=text)
-        sub.add_argument("input", metavar="IN")
+        sub.add_argument("input", metavar="IN", nargs="?", help="the log to calibrate from (or --device)")
+        sub.add_argument("--device", default=None,
+                         help="capture from a device first (usb, sim or a device URL) instead of reading IN")
+        sub.add_argument("--seconds", type=float, default=None, help="with --device: how long to capture, s "
+                                                                     "(gyro 10, compass 60, latency 20)")
+        sub.add_argument("--keep-log", metavar="LOG.csv", default=None, help="with --device: keep the capture there")
+        sub.add_argument("--scenario", default=None, help=argparse.SUPPRESS)  # with --device sim: another motion
+        sub.add_argument("--seed", type=int, default=None, help=argparse.SUPPRESS)
         sub.add_argument("--out", metavar="CAL.json", default=None)
         sub.add_argument("--json", action="store_true")
         sub.add_argument("--save-profile", metavar="SERIAL", nargs="?", const="", default=None,

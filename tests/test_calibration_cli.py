@@ -105,3 +105,27 @@ def test_an_output_that_cannot_be_written_is_a_clean_error(logs, tmp_path, capsy
     code = main(["calibrate", "compass", str(logs["tumble"]), "--out", str(in_the_way / "cal.json")])
     err = capsys.readouterr().err
     assert code == 2 and str(in_the_way / "cal.json") in err and "cannot write" in err
+
+
+def test_a_calibration_captured_from_a_device_goes_into_its_profile_in_one_command(tmp_path, capsys):
+    from core.logs import open_log
+    from core.profiles import load_profile
+
+    kept = tmp_path / "still.csv"
+    code, result, err = run_json(capsys, ["calibrate", "gyro", "--device", "sim", "--seconds", "8", "--keep-log",
+                                          str(kept), "--save-profile", "--json"])
+    assert code == 0 and result["accepted"] and result["duration_s"] == pytest.approx(8.0, abs=0.01)
+    block = open_log(kept).read_all()
+    assert len(block) == 2000  # the capture is kept, 8 s at 4 ms
+    bias = open_log(kept).header["calibration"]["simulator"]["errors"]["gyro_bias_dps"]
+    assert np.abs(np.array(result["offsets_dps"]) - bias).max() < 0.01  # the simulator's own bias, found
+    assert load_profile("SIM-1056")["gyro_offsets_dps"] == result["offsets_dps"]  # in the profile of its serial
+    # the compass: the simulator tumbles by itself; a capture not kept leaves nothing behind
+    code, result, _ = run_json(capsys, ["calibrate", "compass", "--device", "sim", "--json"])
+    assert code == 0 and result["accepted"] and "not kept" in result["provenance"]["source_file"]
+
+
+def test_a_log_or_a_device_is_needed_not_both(logs, capsys):
+    assert main(["calibrate", "gyro"]) == 2
+    assert main(["calibrate", "gyro", str(logs["rest"]), "--device", "sim"]) == 2
+    assert "give a log to calibrate from, or --device" in capsys.readouterr().err

@@ -1,4 +1,8 @@
-"""``imuscope calibrate compass|gyro|latency IN [--out CAL.json] [--json]``.
+"""``imuscope calibrate compass|gyro|latency IN|--device D [--seconds S] [--out CAL.json] [--json]``.
+
+With ``--device`` the capture is recorded first (what to do meanwhile is printed; the simulator
+performs the motion itself), then calibrated as any log: one command from a 1056 to its profile
+with ``--save-profile``.
 
 Reads any supported log, runs the calibration in ``core.calibration`` and prints the result
 (human-readable, or one JSON object with ``--json`` — also when refused). Exit 0 accepted,
@@ -34,7 +38,9 @@ def _read(path):
 
 
 def _provenance(args, header: dict) -> dict:
-    return {"serial": str(header.get("serial", "")), "source_file": str(args.input),
+    # a capture not kept names the device it came from, not a temporary file that is gone
+    source = args.input if args.device is None or args.keep_log else f"{args.device} ({args.kind} capture, not kept)"
+    return {"serial": str(header.get("serial", "")), "source_file": str(source),
             "device": header.get("device")}
 
 
@@ -134,7 +140,49 @@ def _save_profile(args, out: dict):
 RUNNERS = {"compass": (_compass, _print_compass), "gyro": (_gyro, _print_gyro), "latency": (_latency, _print_latency)}
 
 
+CAPTURE = {  # kind → (seconds, what to do meanwhile, the simulator's scenario for it)
+    "gyro": (10.0, "hold the 1056 still", "rest"),
+    "compass": (60.0, "turn the 1056 slowly through every orientation (roll it over, stand it on each edge)",
+                "calibration-tumble"),
+    "latency": (20.0, "turn the 1056 back and forth about each axis in turn, without moving it along", "rotate"),
+}
+
+
+def _capture(args, path: Path) -> None:
+    """``--device``: record the capture into ``path``, then calibrate from it as from any log."""
+    import argparse
+
+    from app.commands import record
+
+    seconds, what, scenario = CAPTURE[args.kind]
+    seconds = args.seconds or seconds
+    if not args.device.startswith("sim"):
+        print(f"imuscope calibrate: capturing {seconds:g} s: {what}", file=sys.stderr)
+    capture = argparse.Namespace(command="calibrate", out=str(path), seconds=seconds, device=args.device,
+                                 interval_ms=None, scenario=args.scenario or scenario, seed=args.seed, raw=None,
+                                 realtime=False)
+    if record.run(capture) != EXIT_OK:
+        raise ImuscopeError(f"{args.device}: the capture failed (see above)")
+    args.input = str(path)
+
+
 def run(args) -> int:
+    if (args.input is None) == (args.device is None):
+        print("imuscope calibrate: give a log to calibrate from, or --device to capture one", file=sys.stderr)
+        return 2
+    if args.device is None:
+        return _calibrate(args)
+    if args.keep_log:
+        _capture(args, Path(args.keep_log))
+        return _calibrate(args)
+    import tempfile
+
+    with tempfile.TemporaryDirectory(prefix="imuscope-capture-") as folder:  # gone afterwards
+        _capture(args, Path(folder) / f"{args.kind}-capture.csv")
+        return _calibrate(args)
+
+
+def _calibrate(args) -> int:
     compute, show = RUNNERS[args.kind]
     out, accepted = compute(args)
     if args.out and accepted:
