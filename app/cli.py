@@ -19,7 +19,8 @@ EXIT_OK = 0
 EXIT_BAD_INPUT = 2
 EXIT_NOT_GOOD_ENOUGH = 3
 
-SUBCOMMANDS = ("devices", "record", "stream", "process", "score", "report", "info", "convert", "profile", "engines", "calibrate", "noise", "spectrum", "bench", "gui")
+SUBCOMMANDS = ("devices", "record", "stream", "process", "score", "report", "info", "convert", "profile", "engines",
+               "calibrate", "noise", "spectrum", "bench", "gui")
 
 
 def _build_parser() -> argparse.ArgumentParser:

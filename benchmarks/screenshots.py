@@ -86,8 +86,9 @@ def main() -> int:
         writer.write(simulate("walk", duration_s=40.0, seed=3))
     analysis_picture(walk, "spectrum", out / "spectrum-dialog.png", pump, margin_s=5.0,
                      other_pages={1: out / "spectrogram-dialog.png"})
-    print(f"saved {out / 'main-window-live.png'}, {out / 'main-window-replay.png'}, "
-          f"{out / 'main-window-range.png'}, {out / 'score-dialog.png'}, {out / 'noise-dialog.png'}, {out / 'spectrum-dialog.png'} and {out / 'spectrogram-dialog.png'}")
+    names = ("main-window-live", "main-window-replay", "main-window-range", "score-dialog", "noise-dialog",
+             "spectrum-dialog", "spectrogram-dialog")
+    print("saved " + ", ".join(str(out / f"{name}.png") for name in names))
     return 0
 
 

@@ -104,7 +104,8 @@ def test_info_tells_what_each_log_holds(tmp_path, capsys):
     text = captured.out
     assert "format           csv-v1" in text and "1,250 over 4.996 s" in text
     compass = np.count_nonzero(block.mag_valid)  # the simulator's own dropouts and ours
-    assert compass < 1125 and f"compass {compass:,} ({100 * compass / 1250:.1f} %)" in text and "reference        attitude and position" in text
+    assert compass < 1125 and f"compass {compass:,} ({100 * compass / 1250:.1f} %)" in text
+    assert "reference        attitude and position" in text
     assert "header note: line one line two" in text  # a multi-line value on one line
     assert main(["info", str(source), "--json"]) == 0
     facts = json.loads(capsys.readouterr().out)["logs"][0]

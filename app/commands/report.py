@@ -40,9 +40,11 @@ def run(args) -> int:
     engine = get_engine(engine.name, profile=profile, offline=True)
     results = process_block(block, engine=engine, offline=True, zupt=not args.no_zupt, profile=profile)
     zupt = "no ZUPT" if args.no_zupt else f"ZUPT ({args.zupt_preset or 'the profile'}'s detector)"
-    processing = f"engine {engine.name}, offline, {zupt}" + (
-        f", {args.start_s if args.start_s is not None else 'start'} s to {args.stop_s if args.stop_s is not None else 'end'}"
-        if args.start_s is not None or args.stop_s is not None else "")
+    processing = f"engine {engine.name}, offline, {zupt}"
+    if args.start_s is not None or args.stop_s is not None:
+        start = "the start" if args.start_s is None else f"{args.start_s:g} s"
+        stop = "the end" if args.stop_s is None else f"{args.stop_s:g} s"
+        processing += f", from {start} to {stop}"
     scores = None if args.no_scores else score_engines(block, list(ENGINES), profile, offline=True, zupt=not args.no_zupt)
     page = log_report(Path(args.input), block, getattr(reader, "header", {}) or {}, results,
                       getattr(reader, "format", None), processing, scores)

@@ -758,8 +758,8 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
 
     def _on_profile_saved(self, serial: str) -> None:
         """A wizard stored a calibration for ``serial`` (or Device → Profile… changed it): if that
-        is the live device, put the profile in force now, as a replug would (device corrections, live pipeline, recording
-        headers: a recording in progress goes on in its next file)."""
+        is the live device, put the profile in force now, as a replug would (device corrections,
+        live pipeline, recording headers: a recording in progress goes on in its next file)."""
         live = self.live
         if live is None or live.attach.profile_serial != serial:
             return

@@ -180,9 +180,8 @@ class ReplayMode:
         self.clock.loop = self.settings.loop_playback
         self.transport.set_range(self.clock.start_s, self.clock.stop_s)
         self.transport_dock.setEnabled(True)
-        self.export_csv_action.setEnabled(True)
-        self.score_action.setEnabled(True)
-        self.report_action.setEnabled(True)
+        for action in self.replay_actions:
+            action.setEnabled(True)
         self.scene.set_compare_trail(None)
         self.compare_choice.setCurrentIndex(0)
         self._offer_log_trails()
@@ -205,9 +204,8 @@ class ReplayMode:
         self.clear_range()
         self.mode = "idle"
         self.transport_dock.setEnabled(False)
-        self.export_csv_action.setEnabled(False)
-        self.score_action.setEnabled(False)
-        self.report_action.setEnabled(False)
+        for action in self.replay_actions:
+            action.setEnabled(False)
         self.scene.set_compare_trail(None)
         self.setWindowTitle("imuscope")
 

@@ -3,8 +3,8 @@
 A mixin of :class:`app.gui.main_window.MainWindow`; the messages are ``core.udp_stream``'s, as
 ``imuscope stream`` sends them. Live, every sample the live pipeline releases goes out with its
 result. On a replay, the samples the cursor passes while it plays go out, with the log's own
-times (a paused cursor sends nothing, a seek while playing only the sample it lands on). Positions are the ones on screen, so
-Reset position resets them for the listener too.
+times (a paused cursor sends nothing, a seek while playing only the sample it lands on).
+Positions are the ones on screen, so Reset position resets them for the listener too.
 """
 
 from __future__ import annotations

@@ -214,7 +214,9 @@ class WindowLayout:
         self.report_action = self._action(
             "Save report…", lambda: self.save_report(),
             tip="The loaded log as one HTML page: what it holds, its trajectory and charts, every engine's scores")
-        for action in (self.export_csv_action, self.export_range_action, self.score_action, self.report_action):
+        # what needs a loaded log: enabled while one is replayed (the range's export: while a range is)
+        self.replay_actions = (self.export_csv_action, self.score_action, self.report_action)
+        for action in (*self.replay_actions, self.export_range_action):
             action.setEnabled(False)
         self.wizard_actions = self._wizard_actions()
 
