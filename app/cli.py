@@ -101,7 +101,7 @@ def _build_parser() -> argparse.ArgumentParser:
     profile.add_argument("--import", dest="import_files", action="append", metavar="CAL.json",
                          help="put a calibration file into the profile: imuscope calibrate's (compass, gyro, latency), "
                               "or a compass correction as the vendor's 13 numbers, x-io Fusion's or Magneto's")
-    profile.add_argument("--forget", action="append", choices=("compass", "gyro", "latency"),
+    profile.add_argument("--forget", action="append", choices=("compass", "accelerometer", "gyro", "latency"),
                          help="take that calibration out of the profile")
     profile.add_argument("--json", action="store_true", help="print one JSON object")
 
@@ -111,6 +111,7 @@ def _build_parser() -> argparse.ArgumentParser:
     calibrate = commands.add_parser("calibrate", help="compass, gyro or latency calibration from a log")
     kinds = calibrate.add_subparsers(dest="kind", metavar="KIND", required=True)
     about = {"compass": "hard/soft-iron fit from a log of turning the device",
+             "accelerometer": "offsets and gains from the device held still on each of its six faces",
              "gyro": "gyro offsets (and drift) from a still capture",
              "latency": "compass delay from a pure-rotation capture"}
     kind_parsers = {}
@@ -120,7 +121,8 @@ def _build_parser() -> argparse.ArgumentParser:
         sub.add_argument("--device", default=None,
                          help="capture from a device first (usb, sim or a device URL) instead of reading IN")
         sub.add_argument("--seconds", type=float, default=None, help="with --device: how long to capture, s "
-                                                                     "(gyro 10, compass 60, latency 20)")
+                                                                     "(gyro 10, compass 60, accelerometer 49, "
+                                                                     "latency 20)")
         sub.add_argument("--keep-log", metavar="LOG.csv", default=None, help="with --device: keep the capture there")
         sub.add_argument("--scenario", default=None, help=argparse.SUPPRESS)  # with --device sim: another motion
         sub.add_argument("--seed", type=int, default=None, help=argparse.SUPPRESS)

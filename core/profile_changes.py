@@ -1,9 +1,9 @@
 """Managing a device's profile by hand: what it holds, a calibration file put into it, one
 calibration taken out. What ``imuscope profile`` and the window's Device → Profile… do.
 
-A calibration file is any that ``imuscope calibrate --out`` writes (compass, gyro, latency) or
-another tool's compass correction (the vendor's 13 numbers, x-io Fusion's, Magneto's: see
-``core.calibration.compass_formats``). A result the calibration itself refused is not taken.
+A calibration file is any that ``imuscope calibrate --out`` writes (compass, accelerometer, gyro,
+latency) or another tool's compass correction (the vendor's 13 numbers, x-io Fusion's,
+Magneto's: see ``core.calibration.compass_formats``). A result the calibration itself refused is not taken.
 """
 
 from __future__ import annotations
@@ -16,6 +16,7 @@ from core.profiles import Profile
 
 KINDS = {
     "compass": ("compass",),
+    "accelerometer": ("accelerometer",),
     "gyro": ("gyro_offsets_dps", "gyro_offsets_sigma_dps", "gyro_drift_dps_per_s", "gyro_angle_drift_dps"),
     "latency": ("compass_latency_samples", "compass_latency_ms", "compass_latency_interval_ms"),
 }
@@ -47,6 +48,9 @@ def import_calibration(profile: Profile, path) -> str:
         if isinstance(data, dict) and "latency_samples" in data:
             profile.set_latency(data)
             return "latency"
+        if isinstance(data, dict) and "offset_g" in data and "gain" in data:
+            profile.set_accelerometer(data)
+            return "accelerometer"
         profile.set_compass(_compass_entry(data, name))
         return "compass"
     except (CalibrationError, ValueError, TypeError, KeyError, IndexError) as exc:
@@ -75,6 +79,7 @@ def profile_facts(profile: Profile) -> dict:
                          **({"fit": metrics} if metrics else {}), **({"from": provenance} if provenance else {})}
     else:
         compass_facts = "not calibrated"
+    accelerometer = data.get("accelerometer") or "not calibrated"
     gyro = ({"offsets_dps": data.get("gyro_offsets_dps"), "offsets_sigma_dps": data.get("gyro_offsets_sigma_dps"),
              "drift_dps_per_s": data.get("gyro_drift_dps_per_s"), "angle_drift_dps": data.get("gyro_angle_drift_dps")}
             if data.get("gyro_offsets_dps") is not None else "not calibrated")
@@ -82,6 +87,7 @@ def profile_facts(profile: Profile) -> dict:
                 "at interval_ms": data.get("compass_latency_interval_ms")}
                if data.get("compass_latency_samples") is not None else "not calibrated (the device's default)")
     return {"serial": profile.serial, "file": str(profile.path) if profile.path else None,
-            "saved": data.get("updated") or "never", "compass": compass_facts, "gyro": gyro,
+            "saved": data.get("updated") or "never", "compass": compass_facts, "accelerometer": accelerometer,
+            "gyro": gyro,
             "compass latency": latency, "stationary detector": dict(data.get("zupt") or {}),
             **({"problems": list(profile.problems)} if profile.problems else {})}

@@ -6,6 +6,9 @@ processing reads (``core.fusion.profile``; all optional — None when not calibr
 - ``compass``: ``{"offset_gauss": [3], "matrix": [[3]×3], "field_gauss": float}`` — the corrected
   field is ``matrix · (B_raw − offset_gauss)``, gauss; plus ``phidget13`` (the vendor's 13
   numbers), ``metrics`` and ``provenance`` (date, points used, local field source).
+- ``accelerometer``: ``{"offset_g": [3], "gain": [3], "residual_mg", "orientations"}`` — the
+  corrected reading is ``(raw − offset_g) / gain``, g (applied by processing; the 1056 has no
+  host-side accelerometer correction).
 - ``gyro_offsets_dps``: [3], subtract from the gyro readings, °/s; ``gyro_offsets_sigma_dps`` [3].
 - ``gyro_drift_dps_per_s``: [3], rate of change of the gyro bias, °/s per s (line fit on a long
   still capture); ``gyro_angle_drift_dps``: [3], angle drift rate at rest without offsets, °/s
@@ -39,7 +42,7 @@ log = logging.getLogger(__name__)
 
 PROFILE_VERSION = 1
 DEFAULT_ZUPT = ZuptParams().to_dict()
-CALIBRATION_KEYS = ("compass", "gyro_offsets_dps", "gyro_offsets_sigma_dps", "gyro_drift_dps_per_s",
+CALIBRATION_KEYS = ("compass", "accelerometer", "gyro_offsets_dps", "gyro_offsets_sigma_dps", "gyro_drift_dps_per_s",
                     "gyro_angle_drift_dps", "compass_latency_samples", "compass_latency_ms",
                     "compass_latency_interval_ms")
 
@@ -96,6 +99,15 @@ class Profile:
             self.data["gyro_drift_dps_per_s"] = list(gyro["drift_dps_per_s"])
             self.data["gyro_angle_drift_dps"] = gyro.get("angle_drift_dps")
 
+    def set_accelerometer(self, calibration: dict) -> None:
+        """Store an accelerometer calibration (AccelerometerCalibration.as_json(): offset_g, gain)."""
+        gain = [float(v) for v in calibration["gain"]]
+        if len(gain) != 3 or not all(0.5 < v < 2.0 for v in gain):
+            raise CalibrationError(f"accelerometer gains {gain} are not three numbers near 1")
+        self.data["accelerometer"] = {"offset_g": [float(v) for v in calibration["offset_g"]], "gain": gain,
+                                      "residual_mg": calibration.get("residual_mg"),
+                                      "orientations": len(calibration.get("orientations") or [])}
+
     def set_latency(self, latency: dict) -> None:
         self.data["compass_latency_samples"] = float(latency["latency_samples"])
         self.data["compass_latency_ms"] = float(latency["latency_ms"])
@@ -130,6 +142,9 @@ class Profile:
             header["compass"] = {k: compass[k] for k in ("offset_gauss", "matrix", "field_gauss")}
         if "gyro offsets" not in applied_on_device:
             header["gyro_offsets_dps"] = self.data.get("gyro_offsets_dps")
+        accelerometer = self.data.get("accelerometer")
+        if accelerometer:  # no 1056 corrects its accelerometer itself: processing always applies it
+            header["accelerometer"] = {k: accelerometer[k] for k in ("offset_g", "gain")}
         for key in ("gyro_drift_dps_per_s", "gyro_angle_drift_dps", "compass_latency_samples", "compass_latency_ms",
                     "compass_latency_interval_ms"):
             header[key] = self.data.get(key)

@@ -85,8 +85,8 @@ def test_forgetting_takes_out_exactly_that_calibration(calibrations):
     header = profile.as_header()
     assert "gyro_offsets_dps" not in header and "compass" in header
     assert profile_facts(profile)["gyro"] == "not calibrated"
-    with pytest.raises(ValueError, match="one of: compass, gyro, latency"):
-        forget_calibration(profile, "accelerometer")
+    with pytest.raises(ValueError, match="one of: compass, accelerometer, gyro, latency"):
+        forget_calibration(profile, "barometer")
 
 
 def test_imuscope_profile_imports_forgets_and_the_next_recording_has_it(calibrations, tmp_path, capsys):

@@ -1,4 +1,4 @@
-"""``imuscope calibrate compass|gyro|latency IN|--device D [--seconds S] [--out CAL.json] [--json]``.
+"""``imuscope calibrate compass|accelerometer|gyro|latency IN|--device D [--seconds S] [--out CAL.json] [--json]``.
 
 With ``--device`` the capture is recorded first (what to do meanwhile is printed; the simulator
 performs the motion itself), then calibrated as any log: one command from a 1056 to its profile
@@ -72,6 +72,26 @@ def _latency(args) -> tuple[dict, bool]:
     return result, result["accepted"]
 
 
+def _accelerometer(args) -> tuple[dict, bool]:
+    from core.calibration.accelerometer import calibrate_accelerometer
+
+    header, block = _read(args.input)
+    result = calibrate_accelerometer(block).as_json()
+    result["provenance"] = _provenance(args, header)
+    return result, result["accepted"]
+
+
+def _print_accelerometer(out: dict) -> None:
+    _print_verdict("accelerometer calibration", out)
+    print(f"  still orientations: {len(out['orientations'] or [])} (from {out['holds']} holds)")
+    if out.get("offset_g") is not None:
+        print(f"  offset:         {_fmt([1e3 * v for v in out['offset_g']], 'mg', 2)}")
+        print(f"  gain:           {_fmt(out['gain'], '', 5)}")
+        check = (f"over {out['redundancy']} orientation{'s' * (out['redundancy'] != 1)} more than the 6 unknowns"
+                 if out["redundancy"] else "6 orientations for 6 unknowns: hold a tilted one too, to check the fit")
+        print(f"  residual:       {out['residual_mg']:.2f} mg RMS ({check})")
+
+
 def _print_verdict(title: str, out: dict) -> None:
     print(f"{title}: {'ACCEPTED' if out['accepted'] else 'REFUSED'}")
     if out.get("reason"):
@@ -133,11 +153,13 @@ def _save_profile(args, out: dict):
     if not serial:
         raise ImuscopeError(f"{args.input}: the log names no device serial; give one: --save-profile SERIAL")
     profile = load_profile(serial)
-    {"compass": profile.set_compass, "gyro": profile.set_gyro, "latency": profile.set_latency}[args.kind](out)
+    {"compass": profile.set_compass, "accelerometer": profile.set_accelerometer, "gyro": profile.set_gyro,
+     "latency": profile.set_latency}[args.kind](out)
     return save_profile(profile)
 
 
-RUNNERS = {"compass": (_compass, _print_compass), "gyro": (_gyro, _print_gyro), "latency": (_latency, _print_latency)}
+RUNNERS = {"compass": (_compass, _print_compass), "accelerometer": (_accelerometer, _print_accelerometer),
+           "gyro": (_gyro, _print_gyro), "latency": (_latency, _print_latency)}
 
 
 CAPTURE = {  # kind → (seconds, what to do meanwhile, the simulator's scenario for it)
@@ -145,6 +167,8 @@ CAPTURE = {  # kind → (seconds, what to do meanwhile, the simulator's scenario
     "compass": (60.0, "turn the 1056 slowly through every orientation (roll it over, stand it on each edge)",
                 "calibration-tumble"),
     "latency": (20.0, "turn the 1056 back and forth about each axis in turn, without moving it along", "rotate"),
+    "accelerometer": (49.0, "hold the 1056 still for 3 s on each of its six faces in turn, and at a tilt or two",
+                      "six-faces"),
 }
 
 

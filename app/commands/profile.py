@@ -1,4 +1,4 @@
-"""``imuscope profile SERIAL [--import CAL.json]… [--forget compass|gyro|latency]… [--json]``: what a
+"""``imuscope profile SERIAL [--import CAL.json]… [--forget compass|accelerometer|gyro|latency]… [--json]``: what a
 device's profile holds, and changing it by hand (``core.profile_changes``). The profile is what
 the app and ``imuscope record`` apply to that 1056 on every attach."""
 

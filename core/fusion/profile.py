@@ -5,6 +5,7 @@ keys understood here, all optional (None or {} means "no calibration"):
 
     compass:  {"offset_gauss": [3], "matrix": [[3]×3]}   corrected = matrix · (raw − offset)
     gyro_offsets_dps: [3]            (or gyro: {"offsets_dps": [3]})  subtracted from the gyro
+    accelerometer: {"offset_g": [3], "gain": [3]}   corrected = (raw − offset_g) / gain
     gyro_drift_dps: [3]              constant residual drift, °/s, subtracted by the seed engine
                                      (core.profiles' gyro_angle_drift_dps when no offsets are set)
     compass_latency_samples: int     (or compass_latency_ms, or latency: {latency_samples, latency_ms})
@@ -49,6 +50,12 @@ def normalize_profile(profile) -> dict:
             "offset_gauss": np.asarray(compass.get("offset_gauss", [0.0, 0.0, 0.0]), dtype=float).reshape(3),
             "matrix": np.asarray(compass.get("matrix", np.eye(3)), dtype=float).reshape(3, 3),
         }
+    acc = _as_dict(raw.get("accelerometer"))
+    if not acc and "offset_g" in raw and "gain" in raw:  # the calibration command's JSON, as it is
+        acc = {"offset_g": raw["offset_g"], "gain": raw["gain"]}
+    if acc.get("offset_g") is not None and acc.get("gain") is not None:
+        out["accelerometer"] = {"offset_g": np.asarray(acc["offset_g"], dtype=float).reshape(3),
+                                "gain": np.asarray(acc["gain"], dtype=float).reshape(3)}
     gyro = _as_dict(raw.get("gyro"))
     offsets = raw.get("gyro_offsets_dps", gyro.get("offsets_dps", raw.get("offsets_dps")))
     if offsets is not None:
@@ -115,11 +122,14 @@ def compass_latency_samples(profile, sample_interval_s: float) -> int:
 
 
 def apply_profile(block: SampleBlock, profile) -> SampleBlock:
-    """The block with the profile's gyro offsets and compass correction applied (a copy)."""
+    """The block with the profile's gyro offsets, accelerometer and compass corrections applied (a copy)."""
     p = normalize_profile(profile)
-    if not p.get("compass") and p.get("gyro_offsets_dps") is None:
+    if not p.get("compass") and p.get("gyro_offsets_dps") is None and not p.get("accelerometer"):
         return block
     changes = {}
+    if p.get("accelerometer"):
+        acc = p["accelerometer"]
+        changes["acc_g"] = (block.acc_g - acc["offset_g"]) / acc["gain"]
     if p.get("gyro_offsets_dps") is not None:
         changes["gyro_dps"] = block.gyro_dps - p["gyro_offsets_dps"]
     if p.get("compass"):

@@ -35,6 +35,7 @@ class ErrorModel:
     gyro_bias_walk_dps_per_sqrt_s: float = 1e-4  # bias instability (random walk)
     gyro_drift_dps_per_s2: tuple | None = (0.0, 0.0, 0.0)  # linear change of the bias, °/s per s
     accel_bias_g: tuple = (0.0, 0.0, 0.0)
+    accel_gain: tuple = (1.0, 1.0, 1.0)  # scale of each axis (1.002: reads 0.2 % high); the 1056 leaves the factory calibrated
     hard_iron_gauss: tuple | None = None  # None: drawn, up to ±0.1 G per axis
     soft_iron: tuple | None = None  # 3×3 rows; None: identity + symmetric ±5 %
     compass_delay_ms: float = 12.0

@@ -106,6 +106,19 @@ def _calibration_tumble(duration_s: float = 90.0) -> Trajectory:
     )
 
 
+def _six_faces(hold_s: float = 3.0, turn_s: float = 2.0) -> Trajectory:
+    """Held still on each of its six faces in turn, as an accelerometer calibration asks, and at
+    two tilts between them that check the fit: level, rolled 45°, 90° (a side), 180° (upside
+    down), 270° (the other side), back level, then nose up, nose down, 45° down and level again;
+    each hold ``hold_s``, back at the start at the end."""
+    components, t = [], 2.0 + hold_s
+    for channel, quarters in ((ROLL, (0.5, 0.5, 1, 1, 1)), (PITCH, (1, -2, 0.5, 0.5))):
+        for quarter in quarters:
+            components.append(Ramp(channel, t, t + turn_s * abs(quarter), quarter * np.pi / 2))
+            t += turn_s * abs(quarter) + hold_s
+    return Trajectory(t + 1.0, [0, 0, 30 * DEG, 0, 0, 0], components)
+
+
 def _mixed() -> Trajectory:
     """Everything in one loop for the live default: rest, turns, figure-eight, a walk, rest."""
     components, t = _rotate_components(4.0, turn_s=3.0, swing_s=3.0)
@@ -122,6 +135,7 @@ SCENARIOS = {
     "figure8": (_figure8, "hand-held figure-eight with translation"),
     "walk": (_walk, "foot-mounted walk out and back with stance phases"),
     "calibration-tumble": (_calibration_tumble, "slow tumbling that covers the sphere (compass calibration)"),
+    "six-faces": (_six_faces, "held still on each of its six faces in turn (accelerometer calibration)"),
     "mixed": (_mixed, "rest, turns, figure-eight and a walk in one loop (the live default)"),
 }
 

@@ -100,7 +100,8 @@ class Simulator:
 
         gravity_enu_g = np.array([0.0, 0.0, 1.0])  # −g, in g: what the accelerometer feels at rest
         specific_force_g = quat_rotate_inverse(truth.quat, truth.acc_mps2 / GRAVITY_MPS2 + gravity_enu_g)
-        acc = specific_force_g + units.accel_bias_g + self._noise(_STREAM_ACC, k0, k1) * model.accel_noise_g
+        acc = (specific_force_g * np.asarray(model.accel_gain, dtype=float) + units.accel_bias_g
+               + self._noise(_STREAM_ACC, k0, k1) * model.accel_noise_g)
 
         gyro = np.rad2deg(truth.body_rate_radps) + self._gyro_bias(time_s) + self._noise(_STREAM_GYRO, k0, k1) * model.gyro_noise_dps
 
