@@ -247,3 +247,45 @@ def test_compass_wizard_takes_the_expected_field_from_a_location(qtbot, qt_warni
     assert wizard.expected_box.value() == pytest.approx(round(total_field_gauss(50.06, 19.94), 4))
     assert wizard.capture.expected_field_gauss == pytest.approx(wizard.expected_box.value())
     wizard.close()
+
+
+def test_accelerometer_wizard_lights_each_face_and_saves_the_offsets_and_gains(qtbot, qt_warnings):
+    from app.wizards import open_accelerometer_wizard
+
+    errors = ErrorModel(accel_bias_g=(0.015, -0.01, 0.02), accel_gain=(1.012, 0.993, 1.006))
+    ring = SampleRing(250 * 120)
+    wizard = open_accelerometer_wizard(None, ring, serial="301234")
+    qtbot.addWidget(wizard)
+    wizard.start()
+    wizard.timer.stop()
+    faces = simulate("six-faces", None, seed=4, errors=errors)
+    lit_after_the_rolls = None
+    for _ in feed_ring(ring, faces, 0.5):
+        wizard.tick()
+        if lit_after_the_rolls is None and wizard.blocks and wizard.blocks[-1].time_s[-1] > 26.0:
+            lit_after_the_rolls = [label.text().startswith("✔") for label in wizard.face_labels]
+        if wizard.state != "capturing":
+            break
+    # level and the rolls light z and y; the nose up and down come later
+    assert lit_after_the_rolls == [True, True, False, False, True, True]
+    assert wizard.state == "done", wizard.status.text()
+    assert all(label.text().startswith("✔") for label in wizard.face_labels)
+    assert "Gains" in wizard.figures.text() and "more orientation" in wizard.figures.text()
+    assert wizard.save()
+    stored = load_profile("301234")["accelerometer"]
+    np.testing.assert_allclose(stored["offset_g"], errors.accel_bias_g, atol=3e-4)
+    np.testing.assert_allclose(stored["gain"], errors.accel_gain, atol=3e-4)
+
+
+def test_accelerometer_wizard_on_a_log_held_on_one_face_says_what_is_missing(qtbot, qt_warnings):
+    from app.wizards import open_accelerometer_wizard
+
+    wizard = open_accelerometer_wizard(None, simulate("rest", 10.0, seed=2), serial="flat")
+    qtbot.addWidget(wizard)
+    wizard.feed.seconds_per_pull = 1.0
+    wizard.start()
+    wizard.timer.stop()
+    wizard.run_to_end()
+    assert wizard.state == "refused" and "before every face was held still" in wizard.status.text()
+    assert [label.text().startswith("✔") for label in wizard.face_labels] == [True] + [False] * 5
+    assert not wizard.save() and load_profile("flat")["accelerometer"] is None

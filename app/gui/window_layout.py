@@ -229,6 +229,7 @@ class WindowLayout:
         actions = []
         for label, name in (("Compass calibration…", "open_compass_wizard"),
                             ("Gyro calibration…", "open_gyro_wizard"),
+                            ("Accelerometer calibration…", "open_accelerometer_wizard"),
                             ("Compass latency…", "open_latency_wizard")):
             function = getattr(wizards, name, None) if wizards is not None else None
             action = self._action(label, (lambda checked=False, f=function: self._open_wizard(f)))

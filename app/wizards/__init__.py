@@ -1,9 +1,10 @@
-"""Calibration wizards (Qt): compass, gyro offsets, compass latency.
+"""Calibration wizards (Qt): compass, gyro offsets, accelerometer offsets and gains, compass latency.
 
 Each opener shows a non-modal dialog and returns it:
 
     open_compass_wizard(parent, source, device=None, serial=None, expected_field_gauss=None, header=None)
     open_gyro_wizard(parent, source, device=None, serial=None, duration_s=10.0, header=None)
+    open_accelerometer_wizard(parent, source, device=None, serial=None, header=None)
     open_latency_wizard(parent, source, device=None, serial=None, duration_s=20.0, header=None)
 
 ``source``: a :class:`core.ringbuffer.SampleRing` (live device or simulator; anything with
@@ -50,6 +51,14 @@ def open_gyro_wizard(parent, source, device=None, serial=None, duration_s: float
     return wizard
 
 
+def open_accelerometer_wizard(parent, source, device=None, serial=None, header=None):
+    from app.wizards.accelerometer_wizard import AccelerometerWizard
+
+    wizard = AccelerometerWizard(parent, _feed(source, device, header), device=device, serial=serial)
+    wizard.show()
+    return wizard
+
+
 def open_latency_wizard(parent, source, device=None, serial=None, duration_s: float = 20.0, header=None):
     from app.wizards.latency_wizard import LatencyWizard
 
@@ -59,4 +68,4 @@ def open_latency_wizard(parent, source, device=None, serial=None, duration_s: fl
     return wizard
 
 
-__all__ = ["open_compass_wizard", "open_gyro_wizard", "open_latency_wizard"]
+__all__ = ["open_compass_wizard", "open_gyro_wizard", "open_accelerometer_wizard", "open_latency_wizard"]
