@@ -37,6 +37,9 @@ def make_log(seconds: float, interval_ms: float = 4.0):
         return SampleBlock(time_s=t, acc_g=acc, gyro_dps=gyro, mag_gauss=mag)
 
 
+TURNS = 5  # three were not enough on a noisy day: seed alone read 1.75 M/s in one run, 3.0 M/s timed apart
+
+
 def _timed(fn, repeats: int = 2):
     """(value, CPU seconds of this process, best of ``repeats``): CPU time, so that other work on
     a shared machine does not count against the engine (all engines here are single-threaded);
@@ -63,10 +66,10 @@ def measure(block, engines=None, csv: bool = True, peers: bool = True, imufusion
         if name == "fusion" and imufusion_seconds is not None:
             sub = block.slice_time(block.time_s[0], block.time_s[0] + imufusion_seconds)  # per-sample loop: slow
         m = len(sub)
-        # engine and pipeline measured in turns, best of three each: a slow moment of the shared
+        # engine and pipeline measured in turns, best of TURNS each: a slow moment of the shared
         # machine or the first touch of fresh memory then cannot favour either side
         engine_s = pipeline_s = float("inf")
-        for _ in range(3):
+        for _ in range(TURNS):
             engine_s = min(engine_s, _timed(lambda: get_engine(name).process(sub), repeats=1)[1])
             results, seconds = _timed(lambda: process_block(sub, engine=name, offline=not ENGINES[name].causal), repeats=1)
             pipeline_s = min(pipeline_s, seconds)
