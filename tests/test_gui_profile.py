@@ -53,3 +53,40 @@ def test_a_refused_calibration_is_not_imported_and_the_dialog_says_why(make_wind
 def test_without_a_device_or_a_serial_there_is_no_profile_to_show(make_window):
     window = make_window(start_live=False)
     assert window.show_profile() is None and "no profile to show" in window.banner.text()
+
+
+def test_a_calibration_file_dropped_on_the_window_goes_into_the_profile_after_asking(make_window, qtbot, tmp_path,
+                                                                                   monkeypatch):
+    from pyqtgraph.Qt import QtWidgets
+
+    window = make_window(device_url=REST_URL)
+    qtbot.waitUntil(lambda: window.live.ring.total_samples > 50, timeout=20000)
+    offsets = [0.125, 0.25, -0.375]
+    calibration = tmp_path / "gyro.json"
+    calibration.write_text(json.dumps({"accepted": True, "offsets_dps": offsets}))
+    asked = []
+
+    def answer(parent, title, text, *rest):
+        asked.append(text)
+        return QtWidgets.QMessageBox.StandardButton.No if len(asked) == 1 else QtWidgets.QMessageBox.StandardButton.Yes
+    monkeypatch.setattr(QtWidgets.QMessageBox, "question", staticmethod(answer))
+    window.open_paths([str(calibration)])  # as a drop: the first answer is No
+    assert "the gyro calibration of gyro.json into the profile of SIM-1056" in asked[0]
+    assert load_profile("SIM-1056")["gyro_offsets_dps"] is None and window.mode == "live"
+    window.open_paths([str(calibration)])  # Yes
+    assert load_profile("SIM-1056")["gyro_offsets_dps"] == offsets
+    qtbot.waitUntil(lambda: _host_gyro_offsets(window) == offsets, timeout=10000)  # in force at once
+    assert window.mode == "live"  # no log was opened
+
+    refused = tmp_path / "refused.json"
+    refused.write_text(json.dumps({"accepted": False, "reason": "the board moved", "offsets_dps": [1, 2, 3]}))
+    window.open_paths([str(refused)])
+    assert "Not imported" in window.banner.text() and len(asked) == 2  # nothing to ask about
+
+
+def test_a_calibration_dropped_with_no_device_says_what_to_do(make_window, tmp_path):
+    window = make_window(start_live=False)
+    calibration = tmp_path / "gyro.json"
+    calibration.write_text(json.dumps({"accepted": True, "offsets_dps": [0, 0, 0]}))
+    window.open_paths([str(calibration)])
+    assert "connect the device it is for" in window.banner.text()

@@ -694,6 +694,44 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
         self.profile_dialog.show()
         return self.profile_dialog
 
+    def import_calibration_file(self, path, confirm: bool = True) -> str | None:
+        """A calibration file dropped on the window (``imuscope calibrate --out``'s, another
+        tool's compass correction): into the profile of the live device, or of the device a
+        loaded log names, after asking; put in force at once. Its kind, or None."""
+        from core.errors import LogFormatError
+        from core.profile_changes import import_calibration
+        from core.profiles import load_profile, save_profile
+
+        if self.live is not None:
+            serial = self.live.attach.profile_serial
+        elif self.loaded is not None and self.loaded.header.get("serial"):
+            serial = str(self.loaded.header["serial"])
+        else:
+            self.banner.show_message(f"{Path(path).name} is a calibration: connect the device it is for, then drop "
+                                     "it again (or: imuscope profile SERIAL --import FILE)", "warning")
+            return None
+        profile = load_profile(serial)
+        try:
+            kind = import_calibration(profile, path)
+        except LogFormatError as exc:
+            self.banner.show_message(f"Not imported: {exc}", "error")
+            return None
+        if confirm:
+            answer = QtWidgets.QMessageBox.question(
+                self, "Import a calibration", f"Put the {kind} calibration of {Path(path).name} into the profile of "
+                f"{serial}, in place of the one it holds?")
+            if answer != QtWidgets.QMessageBox.StandardButton.Yes:
+                return None
+        try:
+            save_profile(profile)
+        except OSError as exc:
+            self.banner.show_message(f"Not imported: {profile.path}: {exc.strerror or exc}", "error")
+            return None
+        self._on_profile_saved(serial)
+        if self.live is None or self.live.attach.profile_serial != serial:
+            self.statusBar().showMessage(f"The {kind} calibration is in the profile of {serial}", 8000)
+        return kind
+
     def fit_trajectory(self) -> None:
         """View → Fit the trajectory: the whole log's path (and a second one shown beside it) on
         a replay, the trail live; following the board stops, or it would pull the view away."""
@@ -903,9 +941,12 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
                 if not logs:
                     self.banner.show_message(f"No logs in {path}: none of the {len(others)} files looked at is "
                                              "in a supported format", "error")
+            elif str(path).lower().endswith(".json"):  # a calibration file, not a log
+                self.import_calibration_file(path)
             else:
                 files.append(path)
-        self.open_files(files)
+        if files:
+            self.open_files(files)
         notes = []
         if skipped and files:
             shown = ", ".join(skipped[:3]) + (f" and {len(skipped) - 3} more" if len(skipped) > 3 else "")
