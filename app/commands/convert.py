@@ -12,10 +12,10 @@ put in place only when complete, so a failure leaves no half-written log.
 
 from __future__ import annotations
 
-import os
 import sys
 from pathlib import Path
 
+from core.complete_files import replace_when_complete
 from core.errors import LogFormatError
 from core.logs import CsvV1Writer, open_log
 
@@ -44,28 +44,21 @@ def run(args) -> int:
     except OSError as exc:
         print(f"imuscope convert: {out}: cannot create the folder {out.parent}: {exc.strerror or exc}", file=sys.stderr)
         return 2
-    partial = out.with_name(f".partial-{out.name}")
     try:
-        samples = _write(reader, header, partial, args.start_s, args.stop_s)
-        if samples == 0:
-            print(f"imuscope convert: {args.input}: no samples"
-                  + (f" from {args.start_s} s to {args.stop_s} s" if args.start_s or args.stop_s else ""),
-                  file=sys.stderr)
-            return 2
-        os.replace(partial, out)
+        samples = replace_when_complete(out, lambda partial: _write(reader, header, partial, args))
     except LogFormatError as exc:
         print(f"imuscope convert: {exc}", file=sys.stderr)
         return 2
     except OSError as exc:
         print(f"imuscope convert: {out}: cannot write: {exc.strerror or exc}", file=sys.stderr)
         return 2
-    finally:
-        partial.unlink(missing_ok=True)
     print(f"{out}: {samples:,} samples from {args.input}", file=sys.stderr)
     return 0
 
 
-def _write(reader, header: dict, path: Path, start_s, stop_s) -> int:
+def _write(reader, header: dict, path: Path, args) -> int:
+    """The stretch of ``reader``'s log into ``path``; how many samples (none: LogFormatError)."""
+    start_s, stop_s = args.start_s, args.stop_s
     samples = 0
     with CsvV1Writer(path, header) as writer:
         for block in reader.iter_blocks(CHUNK_SAMPLES, start_s=start_s):
@@ -76,4 +69,8 @@ def _write(reader, header: dict, path: Path, start_s, stop_s) -> int:
                 samples += len(block)
             elif stop_s is not None and samples:
                 break  # past the stretch
+    if samples == 0:
+        stretch = "".join(part for part, given in ((f" from {start_s} s", start_s is not None),
+                                                   (f" before {stop_s} s", stop_s is not None)) if given)
+        raise LogFormatError(args.input, f"no samples{stretch}")
     return samples

@@ -5,11 +5,11 @@ window processes a loaded log, with the calibration its header carries."""
 
 from __future__ import annotations
 
-import os
 import sys
 from pathlib import Path
 
 from app.commands.process import header_profile
+from core.complete_files import replace_when_complete
 from core.errors import LogFormatError
 from core.logs import open_log
 from core.zupt import with_zupt_preset
@@ -49,15 +49,11 @@ def run(args) -> int:
     page = log_report(Path(args.input), block, getattr(reader, "header", {}) or {}, results,
                       getattr(reader, "format", None), processing, scores)
     out = Path(args.out)
-    partial = out.with_name(f".partial-{out.name}")
     try:
         out.parent.mkdir(parents=True, exist_ok=True)
-        partial.write_text(page, encoding="utf-8")
-        os.replace(partial, out)
+        replace_when_complete(out, lambda partial: partial.write_text(page, encoding="utf-8"))
     except OSError as exc:
         print(f"imuscope report: {out}: cannot write: {exc.strerror or exc}", file=sys.stderr)
         return 2
-    finally:
-        partial.unlink(missing_ok=True)
     print(f"{out}: report of {args.input} ({len(page) / 1e3:.0f} kB)", file=sys.stderr)
     return 0

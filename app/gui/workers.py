@@ -7,7 +7,6 @@ and the result of a cancelled job is dropped. ``join()`` is always called on clo
 
 from __future__ import annotations
 
-import os
 import threading
 import traceback
 from dataclasses import dataclass, field
@@ -16,6 +15,7 @@ from pathlib import Path
 from pyqtgraph.Qt import QtCore
 
 from app.gui import backend
+from core.complete_files import replace_when_complete
 from core.errors import ImuscopeError, LogFormatError
 from core.results import Results
 from core.samples import SampleBlock
@@ -269,20 +269,8 @@ class AnalysisJob(Job):
 
 def _write_whole(job: Job, path: Path, write):
     """``write(partial_path)`` into a temporary file beside ``path`` that replaces ``path`` only
-    once complete and not cancelled; errors name ``path``, the file the user chose."""
-    partial = path.with_name(f".partial-{path.name}")  # keeps a .gz ending: compressed too
-    try:
-        result = write(partial)
-        job.check()
-        os.replace(partial, path)
-    except OSError as exc:
-        raise OSError(exc.errno, exc.strerror, str(path)) from exc
-    finally:
-        try:
-            partial.unlink(missing_ok=True)
-        except OSError:  # e.g. the folder is a file: nothing was written, keep the first error
-            pass
-    return result
+    once complete and not cancelled (``core.complete_files``); errors name ``path``."""
+    return replace_when_complete(path, write, before_replace=job.check)
 
 
 def _total_samples_hint(reader) -> int | None:

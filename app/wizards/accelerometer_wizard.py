@@ -53,13 +53,7 @@ class AccelerometerWizard(WizardBase):
         layout.addLayout(grid)
         self.verdict = big_label("Ready", 4)
         layout.addWidget(self.verdict)
-        self.status = status_label("")
-        layout.addWidget(self.status)
-        self.figures = status_label("")
-        layout.addWidget(self.figures)
-        self.start_button, self.save_button, self.close_button = self.add_buttons(
-            layout, [("Start", self.start), ("Save to profile", self.save), ("Close", self.reject)])
-        self.save_button.setEnabled(False)
+        self.figures = self.add_status_result_and_buttons(layout)
         self.resize(520, 340)
 
     def start(self) -> None:
@@ -76,13 +70,7 @@ class AccelerometerWizard(WizardBase):
         self.timer.start()
 
     def tick(self) -> None:
-        if self.state != "capturing":
-            self.timer.stop()
-            return
-        self.keep_new(self.blocks, self.feed.pull())
-        if not self.blocks:
-            if self.feed.exhausted:
-                self._stop("the log holds no samples")
+        if not self.pull_while_capturing(self.blocks, self._stop):
             return
         last = float(self.blocks[-1].time_s[-1])
         if self._searched_to_s is None or last - self._searched_to_s >= REFIT_EVERY_S or self.feed.exhausted:
@@ -133,13 +121,6 @@ class AccelerometerWizard(WizardBase):
         self.state = "refused"
         self.verdict.setText("Refused")
         set_coloured(self.status, f"Refused — {reason}.", False)
-
-    def run_to_end(self, max_pulls: int = 100000) -> None:
-        """Drive the capture without the timer (tests, scripts) until it finishes or is refused."""
-        for _ in range(max_pulls):
-            if self.state != "capturing":
-                return
-            self.tick()
 
     def save(self) -> bool:
         return self.save_result("set_accelerometer")

@@ -60,8 +60,17 @@ class WizardBase(QtWidgets.QDialog):
         self.timer.setInterval(PULL_INTERVAL_MS)
         self.timer.timeout.connect(self.tick)
 
+    state = "idle"  # the wizards' own: idle | capturing | done | refused
+
     def tick(self) -> None:  # overridden
         raise NotImplementedError
+
+    def run_to_end(self, max_pulls: int = 100000) -> None:
+        """Drive the capture without the timer (tests, scripts) until it finishes or is refused."""
+        for _ in range(max_pulls):
+            if self.state != "capturing":
+                return
+            self.tick()
 
     def add_buttons(self, layout, labels_and_slots) -> list:
         """A row of push buttons from (label, slot) pairs; returns the buttons in order."""
@@ -74,6 +83,31 @@ class WizardBase(QtWidgets.QDialog):
             buttons.append(button)
         layout.addLayout(row)
         return buttons
+
+    def add_status_result_and_buttons(self, layout):
+        """The status line (``self.status``), a label for the result (returned), and the Start,
+        Save to profile (disabled until there is a result) and Close buttons."""
+        self.status = status_label("")
+        layout.addWidget(self.status)
+        result = status_label("")
+        layout.addWidget(result)
+        self.start_button, self.save_button, self.close_button = self.add_buttons(
+            layout, [("Start", self.start), ("Save to profile", self.save), ("Close", self.reject)])
+        self.save_button.setEnabled(False)
+        return result
+
+    def pull_while_capturing(self, blocks: list, refuse) -> bool:
+        """One tick's pull into ``blocks``: False when not capturing (the timer stops) or when
+        nothing is collected yet; a log that ends before its first sample is ``refuse``d."""
+        if self.state != "capturing":
+            self.timer.stop()
+            return False
+        self.keep_new(blocks, self.feed.pull())
+        if not blocks:
+            if self.feed.exhausted:
+                refuse("the log holds no samples")
+            return False
+        return True
 
     def keep_new(self, blocks: list, block):
         """Append the part of ``block`` later than what ``blocks`` holds (a ring hands out overlaps

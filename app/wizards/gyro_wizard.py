@@ -53,13 +53,7 @@ class GyroWizard(WizardBase):
         self.acc_gauge.setFormat("%v % of the limit")
         form.addRow(f"Shake (limit {self.limits.max_acc_norm_dev_g * 1000:.0f} mg)", self.acc_gauge)
         layout.addLayout(form)
-        self.status = status_label("")
-        layout.addWidget(self.status)
-        self.offsets_label = status_label("")
-        layout.addWidget(self.offsets_label)
-        self.start_button, self.save_button, self.close_button = self.add_buttons(
-            layout, [("Start", self.start), ("Save to profile", self.save), ("Close", self.reject)])
-        self.save_button.setEnabled(False)
+        self.offsets_label = self.add_status_result_and_buttons(layout)
         self.resize(520, 360)
 
     def start(self) -> None:
@@ -77,13 +71,7 @@ class GyroWizard(WizardBase):
         return SampleBlock.concat(self.blocks)
 
     def tick(self) -> None:
-        if self.state != "capturing":
-            self.timer.stop()
-            return
-        self.keep_new(self.blocks, self.feed.pull())
-        if not self.blocks:
-            if self.feed.exhausted:
-                self._refuse("the log holds no samples")
+        if not self.pull_while_capturing(self.blocks, self._refuse):
             return
         first = self.blocks[0].time_s[0]
         last = self.blocks[-1].time_s[-1]
@@ -102,13 +90,6 @@ class GyroWizard(WizardBase):
         self.progress.setValue(int(min(1.0, self.collected_s / self.duration_s) * 1000))
         if self.collected_s >= self.duration_s or self.feed.exhausted:
             self._finish()
-
-    def run_to_end(self, max_pulls: int = 100000) -> None:
-        """Drive the capture without the timer (tests, scripts) until it finishes or is refused."""
-        for _ in range(max_pulls):
-            if self.state != "capturing":
-                return
-            self.tick()
 
     def _refuse(self, reason: str) -> None:
         self.timer.stop()

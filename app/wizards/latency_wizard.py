@@ -92,12 +92,6 @@ class LatencyWizard(WizardBase):
         if (not pending and elapsed >= self.duration_s) or elapsed >= 3 * self.duration_s or self.feed.exhausted:
             self.finish()
 
-    def run_to_end(self, max_pulls: int = 100000) -> None:
-        for _ in range(max_pulls):
-            if self.state != "capturing":
-                return
-            self.tick()
-
     def finish(self) -> None:
         self.timer.stop()
         self.finish_button.setEnabled(False)
