@@ -83,3 +83,32 @@ def test_the_status_names_zupt_tuning_only_when_the_thresholds_are_not_the_defau
     assert "ZUPT" not in backend.describe_profile(recorded)
     assert backend.describe_profile({"zupt": {"gyro_threshold_dps": 20.0}}) == "ZUPT tuning"
     assert backend.describe_profile(backend.zupt_profile(recorded, "foot")) == "ZUPT tuning"
+
+
+@pytest.mark.gui
+def test_the_compare_choice_draws_its_attitude_dashed_in_the_attitude_plot(replay, sim_log, qtbot):
+    """Another engine on the same samples, or the reference: its Euler angles beside the shown ones."""
+    from pyqtgraph.Qt import QtCore
+
+    from core.frames import quat_to_euler_deg
+
+    window = replay(sim_log)
+    columns = window._replay_columns
+    assert np.isnan(columns["cmp_yaw_deg"]).all()  # no compare choice: nothing dashed
+    index = window.compare_choice.findData("seed")
+    window.compare_choice.setCurrentIndex(index)
+    window._on_compare_engine(index)
+    qtbot.waitUntil(lambda: "seed" in window.loaded.compare_results, timeout=60000)
+    qtbot.waitUntil(lambda: not np.isnan(window._replay_columns["cmp_yaw_deg"]).all(), timeout=5000)
+    expected = quat_to_euler_deg(window.loaded.compare_results["seed"].quat)
+    np.testing.assert_allclose(window._replay_columns["cmp_roll_deg"], expected[:, 0])
+    curves = window.plots.items["euler"]  # the attitude plot's paths: three solid, three dashed
+    dashed = [path for pen, path in zip(curves.pens, curves.paths) if pen.style() == QtCore.Qt.PenStyle.DashLine]
+    assert len(dashed) == 3 and all(path.elementCount() > 10 for path in dashed)  # drawn
+    reference = window.compare_choice.findData("@reference")
+    window.compare_choice.setCurrentIndex(reference)
+    window._on_compare_engine(reference)
+    np.testing.assert_allclose(window._replay_columns["cmp_yaw_deg"], quat_to_euler_deg(window.loaded.block.true_quat)[:, 2])
+    window.compare_choice.setCurrentIndex(0)
+    window._on_compare_engine(0)
+    assert np.isnan(window._replay_columns["cmp_pitch_deg"]).all()

@@ -48,6 +48,18 @@ def detector_columns(block: SampleBlock, params: ZuptParams) -> dict[str, np.nda
 TRUTH_COLUMNS = ("err_total_deg", "err_heading_deg", "err_inclination_deg", "true_pos_m_x", "true_pos_m_y", "true_pos_m_z")
 
 
+COMPARE_ATTITUDE_COLUMNS = ("cmp_roll_deg", "cmp_pitch_deg", "cmp_yaw_deg")
+
+
+def compare_attitude_columns(n: int, quat=None) -> dict[str, np.ndarray]:
+    """The second attitude the attitude plot draws dashed (another engine's on the same samples,
+    or the reference): Euler angles of ``quat`` (n, 4), NaN without one (live, most replays)."""
+    if quat is None or len(quat) != n:
+        return {name: np.full(n, np.nan) for name in COMPARE_ATTITUDE_COLUMNS}
+    euler = quat_to_euler_deg(np.asarray(quat, dtype=float))
+    return {name: euler[:, i] for i, name in enumerate(COMPARE_ATTITUDE_COLUMNS)}
+
+
 def truth_columns(block: SampleBlock, results: Results | None) -> dict[str, np.ndarray]:
     """Against the log's ground truth (simulator, BROAD): the attitude errors in degrees (BROAD's
     total, heading, inclination; :mod:`core.truth`) and the reference position, moved to start
@@ -117,6 +129,7 @@ def display_columns(block: SampleBlock, results: Results | None,
             put_xyz(prefix, np.full((n, 3), np.nan))
     columns.update(detector_columns(block, zupt_params or ZuptParams()))
     columns.update(truth_columns(block, results if results is not None and len(results) == n else None))
+    columns.update(compare_attitude_columns(n))
 
     columns["flag_mag_dropout"] = (~block.mag_valid).astype(float)
     # Saturated: a reading present (finite) but marked invalid by the driver.

@@ -56,9 +56,13 @@ PLOTS: tuple[PlotSpec, ...] = (
     PlotSpec("mag", "Compass (raw dashed, corrected solid)", "G",
              _xyz("mag_raw_gauss", dashed=True, labels=("x raw", "y raw", "z raw"))
              + _xyz("mag_gauss") + (Channel("|B|", "mag_norm_gauss", NORM_COLOUR),), short="Compass"),
-    PlotSpec("euler", "Attitude (Euler ZYX)", "°",
+    PlotSpec("euler", "Attitude (Euler ZYX)", "°",  # dashed: the compare choice (see below)
              (Channel("roll", "roll_deg", X_COLOUR), Channel("pitch", "pitch_deg", Y_COLOUR),
-              Channel("yaw", "yaw_deg", Z_COLOUR)), short="Euler ZYX"),
+              Channel("yaw", "yaw_deg", Z_COLOUR))
+             # another engine's attitude on the same samples, or the reference (the Replay bar's compare box)
+             + tuple(Channel(f"{name} compared", f"cmp_{name}_deg", colour, dashed=True, statistics=False)
+                     for name, colour in (("roll", X_COLOUR), ("pitch", Y_COLOUR), ("yaw", Z_COLOUR))),
+             short="Euler ZYX"),
     PlotSpec("quat", "Attitude (quaternion, sensor→ENU)", "",
              (Channel("w", "qw", W_COLOUR), Channel("x", "qx", X_COLOUR), Channel("y", "qy", Y_COLOUR),
               Channel("z", "qz", Z_COLOUR)), short="Quaternion"),

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 from pyqtgraph.Qt import QtWidgets
 
-from app.gui.display_frame import display_columns
+from app.gui.display_frame import COMPARE_ATTITUDE_COLUMNS, compare_attitude_columns, display_columns
 from app.gui.scene3d import COMPARE_TRAIL_COLOUR
 from app.gui.window_layout import line_icon
 from app.gui.workers import LoadedLog, LoadLogJob, ProcessJob
@@ -385,17 +385,30 @@ class ReplayMode:
 
     def _refresh_compare_trail(self) -> bool:
         """Show the chosen second trajectory if it is at hand (the reference, or an engine's
-        results computed before), from the current origin; False when it must be computed."""
+        results computed before), from the current origin, and its attitude dashed in the
+        attitude plot (on the same samples only: another log's is not); False when it must be
+        computed."""
         choice = self.compare_choice.currentData()
         if not choice or self.loaded is None:
             self.scene.set_compare_trail(None)
+            self._show_compare_attitude(None)
             return True
         if choice == REFERENCE_TRAIL:
             self.scene.set_compare_trail(np.column_stack([self._replay_columns[f"true_pos_m_{a}"] for a in "xyz"]))
+            self._show_compare_attitude(self.loaded.block.true_quat)
             return True
         cached = self.loaded.compare_results.get(choice)
         self.scene.set_compare_trail(None if cached is None else np.asarray(cached.pos_m) - self._position_origin_enu)
+        self._show_compare_attitude(None if cached is None or str(choice).startswith(LOG_TRAIL) else cached.quat)
         return cached is not None
+
+    def _show_compare_attitude(self, quat) -> None:
+        """The attitude plot's dashed second attitude: ``quat`` (one per sample of the log) or none."""
+        columns = self._replay_columns
+        if quat is None and np.isnan(columns[COMPARE_ATTITUDE_COLUMNS[0]]).all():
+            return  # nothing shown, nothing to show: no redraw
+        columns.update(compare_attitude_columns(len(self.loaded.block), quat))
+        self.plots.set_data(self.loaded.block.time_s, columns.__getitem__)
 
     def _on_compare_engine(self, index: int) -> None:
         engine = self.compare_choice.itemData(index)
@@ -419,4 +432,4 @@ class ReplayMode:
     def _on_compare_done(self, job, results) -> None:
         job.loaded.compare_results[job.choice] = results
         if job.loaded is self.loaded and self.compare_choice.currentData() == job.choice:
-            self.scene.set_compare_trail(np.asarray(results.pos_m) - self._position_origin_enu)
+            self._refresh_compare_trail()
