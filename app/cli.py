@@ -108,7 +108,8 @@ def _build_parser() -> argparse.ArgumentParser:
     engines = commands.add_parser("engines", help="list the orientation engines --engine accepts")
     engines.add_argument("--json", action="store_true")
 
-    calibrate = commands.add_parser("calibrate", help="compass, gyro or latency calibration from a log")
+    calibrate = commands.add_parser("calibrate", help="compass, accelerometer, gyro or latency calibration, from "
+                                                      "a log or captured from a device")
     kinds = calibrate.add_subparsers(dest="kind", metavar="KIND", required=True)
     about = {"compass": "hard/soft-iron fit from a log of turning the device",
              "accelerometer": "offsets and gains from the device held still on each of its six faces",

@@ -24,14 +24,19 @@ class ProfileDialog(InfoDialog):
                          parent=parent)
         role = QtWidgets.QDialogButtonBox.ButtonRole.ActionRole
         self.buttons.addButton("Import calibration…", role).clicked.connect(lambda: self.import_file())
+        # a row of their own above Import / Copy / Close, so the dialog stays narrow
+        forget_row = QtWidgets.QHBoxLayout()
         self.forget_buttons = {}
         for kind in KINDS:
-            button = self.buttons.addButton(f"Forget {kind}", role)
+            button = QtWidgets.QPushButton(f"Forget {kind}")
             button.clicked.connect(lambda checked=False, k=kind: self.forget(k))
+            forget_row.addWidget(button)
             self.forget_buttons[kind] = button
+        forget_row.addStretch(1)
         self.message = QtWidgets.QLabel("")
         self.message.setWordWrap(True)
         self.layout().insertWidget(1, self.message)
+        self.layout().insertLayout(2, forget_row)
         self.tree.expandAll()
 
     def import_file(self, path: str | None = None) -> str | None:
