@@ -5,7 +5,8 @@
 Writes assets/screenshots/main-window-live.png (simulator, walk scenario) and
 main-window-replay.png (a simulated figure-8 log, paused mid-way) and main-window-range.png (the
 same with a time range selected and its statistics), score-dialog.png (every engine scored on that
-log), noise-dialog.png (the Allan deviation of a simulated 15-minute still recording) and the
+log), main-window-compare.png (the seed engine beside it: its trajectory, its attitude dashed),
+noise-dialog.png (the Allan deviation of a simulated 15-minute still recording) and the
 spectrum dialog's two pages. Uses a temporary config folder.
 """
 
@@ -73,6 +74,14 @@ def main() -> int:
         pump(0.1)
     pump(0.5)
     dialogs[0].grab().save(str(out / "score-dialog.png"))
+    dialogs[0].close()
+    index = window.compare_choice.findData("seed")  # the report's method beside the default: dashed attitude
+    window.compare_choice.setCurrentIndex(index)
+    window._on_compare_engine(index)
+    while "seed" not in window.loaded.compare_results:
+        pump(0.1)
+    pump(1.0)
+    window.grab_image().save(str(out / "main-window-compare.png"))
     window.close()
 
     logs = Path(os.environ["IMUSCOPE_CONFIG_DIR"])
@@ -86,7 +95,8 @@ def main() -> int:
         writer.write(simulate("walk", duration_s=40.0, seed=3))
     analysis_picture(walk, "spectrum", out / "spectrum-dialog.png", pump, margin_s=5.0,
                      other_pages={1: out / "spectrogram-dialog.png"})
-    names = ("main-window-live", "main-window-replay", "main-window-range", "score-dialog", "noise-dialog",
+    names = ("main-window-live", "main-window-replay", "main-window-range", "score-dialog", "main-window-compare",
+             "noise-dialog",
              "spectrum-dialog", "spectrogram-dialog")
     print("saved " + ", ".join(str(out / f"{name}.png") for name in names))
     return 0
