@@ -49,6 +49,7 @@ from core.frames import gl_to_enu
 from core.logs.folders import logs_in_folder
 from core.pipeline import ReleasedSamples
 from core.timebase import silence_s
+from core.udp_stream import DEFAULT_PORT as UDP_PORT
 from core.zupt import ZuptParams
 
 __all__ = ["MainWindow", "app_icon", "FIRST_RUN_HINT", "PLOTS_PER_FRAME"]
@@ -278,6 +279,8 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
             scenarios = ["mixed"]
         for name in scenarios:
             box.addItem(f"Simulator: {name}", ("device", f"sim://?scenario={name}&realtime=1"))
+        # what another machine's imuscope stream sends (core.devices.udp)
+        box.addItem(f"UDP stream (port {UDP_PORT})", ("device", f"udp://:{UDP_PORT}"))
         for path in self.settings.recent_files:
             box.addItem(f"Log: {Path(path).name}", ("log", path))
         # keep showing what is on screen (a device given by URL is listed again)

@@ -1,5 +1,5 @@
 """Opening devices by URL: ``sim://?scenario=walk&seed=1``, ``replay://path.csv?speed=2``,
-``usb://`` or ``usb://301234`` (serial).
+``usb://`` or ``usb://301234`` (serial), ``udp://:9870`` (a stream from ``imuscope stream``).
 
 Backends register a factory for their scheme; modules are imported lazily so that, for example,
 the CLI's ``--help`` never loads pyusb.
@@ -18,6 +18,7 @@ _SCHEMES: dict[str, str] = {
     "replay": "core.devices.replay:open_replay_url",
     "usb": "core.devices.usb:open_usb_url",
     "usbcapture": "core.devices.usb.raw_capture:open_capture_url",
+    "udp": "core.devices.udp:open_udp_url",
 }
 
 # scheme → "module:function" returning a list of (url, description) of attached devices
