@@ -120,3 +120,13 @@ def test_one_machine_streams_another_records_the_samples(tmp_path):
     rows = np.searchsorted(truth.time_s, block.time_s)
     assert np.allclose(truth.time_s[rows], block.time_s, atol=1e-6)
     np.testing.assert_allclose(block.gyro_dps, truth.gyro_dps[rows], atol=1e-4)  # the log keeps 1e-4 °/s
+
+
+def test_nan_and_repeated_keys_are_bad_datagrams_as_everywhere_json_is_read():
+    port = _free_port()
+    with open_device(f"udp://127.0.0.1:{port}") as device:
+        _send(port, [b'{"seq": 0, "timestamp": NaN}', b'{"seq": 0, "timestamp": 1, "timestamp": 2}',
+                     b'{"seq": 0, "timestamp": 0.004, "gyro_dps": {"x": Infinity, "y": 0, "z": 0}}', b"\xff\xfe",
+                     _sample(0, 0.004)])
+        got = _drain(device, 6)
+    assert len(got) == 1 and device.counters.bad_packets == 4

@@ -20,7 +20,6 @@ Query parameters: ``interval_ms`` (the stream's sample interval, default 4), ``q
 
 from __future__ import annotations
 
-import json
 import math
 import select
 import socket
@@ -29,7 +28,8 @@ import time
 import numpy as np
 
 from core.devices.base import Device
-from core.errors import DeviceError
+from core.errors import DeviceError, LogFormatError
+from core.jsonio import loads_strict
 from core.samples import SampleBlock
 from core.udp_stream import DEFAULT_PORT, parse_address
 
@@ -133,7 +133,7 @@ class UdpDevice(Device):
     def _parse(self, data: bytes):
         """(time s, acc, gyro, mag) of one datagram, None when it is dropped (and counted)."""
         try:
-            message = json.loads(data)
+            message = loads_strict(data.decode("utf-8"), self.url)  # no NaN, no repeated keys
             if not isinstance(message, dict):
                 raise ValueError("not a JSON object")
             stamp = float(message["timestamp"])
@@ -142,7 +142,7 @@ class UdpDevice(Device):
             readings = [_vector(message, key) for key, _ in SENSOR_FIELDS]
             seq = message.get("seq")
             seq = None if seq is None else int(seq)
-        except (ValueError, KeyError, TypeError, UnicodeDecodeError):
+        except (LogFormatError, ValueError, KeyError, TypeError, UnicodeDecodeError):
             self.counters.bad_packets += 1
             return None
         # a restart: seq back to 0, or (without seq) time more than RESTART_BACK_S back; a datagram
