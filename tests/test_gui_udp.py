@@ -127,3 +127,36 @@ def test_a_replay_streams_the_rows_the_cursor_passes_while_it_plays(replay, sim_
     window.clock.playing = False
     qtbot.wait(100)
     assert udp_listener.poll() == count + 1
+
+
+def test_the_window_shows_a_stream_received_from_another_machine(make_window, qtbot, tmp_path):
+    """Device picker → UDP stream: what another imuscope sends is plotted, fused and recorded here."""
+    import socket
+
+    from core.logs import open_log
+    from core.pipeline import process_block
+    from core.simulator import simulate
+    from core.udp_stream import UdpStreamer
+
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    window = make_window(device_url=f"udp://127.0.0.1:{port}")
+    assert window.mode == "live" and not window.zero_gyro_action.isEnabled()  # the remote 1056 is not ours to zero
+    block = simulate("rotate", duration_s=6.0, seed=2)
+    results = process_block(block)
+    path = window.record_to(tmp_path / "remote.csv")
+    with UdpStreamer(("127.0.0.1", port)) as streamer:
+        for start in range(0, len(block), 25):  # 0.1 s of samples at a time, in about real time
+            streamer.send(block.take(slice(start, start + 25)), results.take(slice(start, start + 25)))
+            qtbot.wait(20)
+    qtbot.waitUntil(lambda: window.plot_buffer.count >= 1000, timeout=20000)
+    window._update_status()
+    assert f"UDP stream on port {port}" in window.device_label.text()
+    shown = window.plot_buffer.time()
+    rows = np.searchsorted(block.time_s, shown)
+    np.testing.assert_allclose(window.plot_buffer.column("gyro_dps_z"), block.gyro_dps[rows, 2], rtol=1e-6, atol=1e-9)
+    assert np.isfinite(window.plot_buffer.column("qw")).all()  # fused here
+    window.stop_recording()
+    log = open_log(path).read_all()
+    assert len(log) >= 1000 and np.allclose(log.time_s, block.time_s[np.searchsorted(block.time_s, log.time_s)])

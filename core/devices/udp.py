@@ -169,7 +169,7 @@ class UdpDevice(Device):
     def _block(self, rows) -> SampleBlock:
         n = len(rows)
         values = {}
-        for index, (key, sensor) in enumerate(SENSOR_FIELDS, start=1):
+        for index, (key, _) in enumerate(SENSOR_FIELDS, start=1):
             array = np.full((n, 3), np.nan)
             for i, row in enumerate(rows):
                 if row[index] is not None:
