@@ -51,6 +51,8 @@ def _build_parser() -> argparse.ArgumentParser:
                                                                      "(default: until Ctrl+C)")
     _add_device_arguments(stream, "the vendor's averaged events go out at it")
     stream.add_argument("--fast", action="store_true", help="run the simulator as fast as it can, not in real time")
+    stream.add_argument("--record", metavar="OUT.csv", default=None,
+                        help="also record every raw sample to this CSV v1 log, as `imuscope record` does")
     _add_pipeline_arguments(stream)
 
     process = commands.add_parser("process", help="run the pipeline on a log and write the results CSV")

@@ -152,6 +152,29 @@ class DeviceTimeLimit:
             handler()
 
 
+class Fanout:
+    """One listener in front of several (each block, event and the stop to every one in turn):
+    what a DeviceTimeLimit wraps when its samples go more than one way."""
+
+    def __init__(self, listeners):
+        self.listeners = list(listeners)
+
+    def _each(self, method: str, *args) -> None:
+        for listener in self.listeners:
+            handler = getattr(listener, method, None)
+            if handler is not None:
+                handler(*args)
+
+    def on_block(self, block) -> None:
+        self._each("on_block", block)
+
+    def on_event(self, event) -> None:
+        self._each("on_event", event)
+
+    def on_stop(self) -> None:
+        self._each("on_stop")
+
+
 def run_for(device: Device, seconds: float | None, listeners, poll_s: float = 0.05,
             until: threading.Event | None = None) -> ReaderThread:
     """Run a reader with ``listeners`` until the device ends, ``seconds`` of wall time pass

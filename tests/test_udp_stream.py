@@ -155,3 +155,20 @@ def test_imuscope_stream_refuses_a_wrong_address_before_opening_a_device():
     run = _run_stream("localhost:99999", "--device", "usb://NO-SUCH-SERIAL")
     assert run.returncode == 2
     assert "imuscope stream: 'localhost:99999': the port must be a number from 1 to 65535" in run.stderr
+
+
+def test_imuscope_stream_can_record_what_it_streams(udp_listener, tmp_path):
+    from core.logs import open_log
+
+    log = tmp_path / "streamed.csv"
+    udp_listener.drain_in_background()
+    run = _run_stream(udp_listener.address, "--seconds", "1", "--scenario", "rotate", "--record", str(log))
+    messages = udp_listener.join()
+    assert run.returncode == 0, run.stderr
+    assert f"{log}: 250 samples" in run.stderr
+    recorded = open_log(log)
+    block = recorded.read_all()
+    np.testing.assert_allclose([m["timestamp"] for m in messages], block.time_s, rtol=0, atol=5e-7)  # the same samples
+    assert len(messages) == len(block) == 250
+    np.testing.assert_allclose([_vector(m, "gyro_dps") for m in messages], block.gyro_dps, atol=1e-4)
+    assert recorded.header["serial"] == "SIM-1056" and block.true_quat is not None  # the simulator's truth kept

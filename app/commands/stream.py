@@ -2,8 +2,9 @@
 
 One datagram per sample (``core.udp_stream``): raw readings, attitude, linear acceleration,
 velocity and position, for PlotJuggler's UDP server (JSON, timestamp field ``timestamp``), a
-game engine or a script. Runs until ``--seconds`` of device time have gone out, the device ends,
-or Ctrl+C; then prints what was sent.
+game engine or a script; with ``--record OUT.csv`` every raw sample goes into a log too (a headless
+capture watched live elsewhere). Runs until ``--seconds`` of device time have gone out, the
+device ends, or Ctrl+C; then prints what was sent.
 """
 
 from __future__ import annotations
@@ -14,7 +15,8 @@ from app.commands.record import WALL_GRACE_S, attach_with_profile, device_url
 from core.devices import open_device
 from core.devices.interval import FASTEST_INTERVAL_MS, AveragingListener
 from core.pipeline import LivePipeline, ReleasedSamples
-from core.reader import DeviceTimeLimit, run_for
+from core.reader import DeviceTimeLimit, Fanout, run_for
+from core.recorder import Recorder, log_header
 from core.samples import SampleBlock
 from core.udp_stream import UdpStreamer, parse_address
 from core.zupt import with_zupt_preset
@@ -67,6 +69,15 @@ def _stream(args, device, streamer: UdpStreamer) -> int:
     listener = PipelineToUdp(pipeline, streamer)
     if averaged:  # the 1056 samples every 4 ms; its data interval groups them into events host-side
         listener = AveragingListener(listener, args.interval_ms)
+    recorder = None
+    if args.record:  # every raw sample into a log as well, as `imuscope record` writes it
+        header = log_header(device.info.header(), {"profile": profile_header})
+        try:
+            recorder = Recorder(args.record, header, truth=device.info.kind == "sim")
+        except OSError as exc:
+            print(f"imuscope stream: {args.record}: cannot write: {exc.strerror or exc}", file=sys.stderr)
+            return 2
+        listener = Fanout([listener, recorder])
     limit = DeviceTimeLimit(listener, args.seconds) if args.seconds is not None else None
     head = limit or listener
     if first is not None:
@@ -81,6 +92,12 @@ def _stream(args, device, streamer: UdpStreamer) -> int:
         reader = run_for(device, wall_s, [head], until=limit.done if limit else None)
     except KeyboardInterrupt:  # run_for has stopped the reader on its way out
         reader, interrupted = None, True
+    if recorder is not None:
+        recorder.close()
+        if recorder.error:
+            print(f"imuscope stream: {recorder.error}", file=sys.stderr)
+            return 2
+        print(f"{args.record}: {recorder.samples_written} samples", file=sys.stderr)
     if reader is not None and reader.error is not None:
         print(f"imuscope stream: {reader.error}", file=sys.stderr)
         return 2
