@@ -69,14 +69,22 @@ def attach_with_profile(device, command: str):
     return profile.as_header(applied), device.read(0.5)
 
 
-def _record(args, device) -> int:
-    profile_header, first = attach_with_profile(device, "record")
+def open_recorder(device, profile_header: dict, path, command: str):
+    """A Recorder of ``device``'s samples into ``path`` under the header a recording of it
+    carries; None, with the reason printed, when the file cannot be written."""
     header = log_header(device.info.header(), {"profile": profile_header})
     try:
         # the simulator knows its ground truth: keep it in the log for scoring
-        recorder = Recorder(args.out, header, truth=device.info.kind == "sim")
+        return Recorder(path, header, truth=device.info.kind == "sim")
     except OSError as exc:
-        print(f"imuscope record: {args.out}: cannot write: {exc.strerror or exc}", file=sys.stderr)
+        print(f"imuscope {command}: {path}: cannot write: {exc.strerror or exc}", file=sys.stderr)
+        return None
+
+
+def _record(args, device) -> int:
+    profile_header, first = attach_with_profile(device, "record")
+    recorder = open_recorder(device, profile_header, args.out, "record")
+    if recorder is None:
         return 2
     # --seconds is device time, whatever the pace: a simulator (also one given as a URL, e.g. from
     # `imuscope devices`) delivers it faster than real time; a 1056 that stops sending samples is

@@ -11,12 +11,11 @@ from __future__ import annotations
 
 import sys
 
-from app.commands.record import WALL_GRACE_S, attach_with_profile, device_url
+from app.commands.record import WALL_GRACE_S, attach_with_profile, device_url, open_recorder
 from core.devices import open_device
 from core.devices.interval import FASTEST_INTERVAL_MS, AveragingListener
 from core.pipeline import LivePipeline, ReleasedSamples
 from core.reader import DeviceTimeLimit, Fanout, run_for
-from core.recorder import Recorder, log_header
 from core.samples import SampleBlock
 from core.udp_stream import UdpStreamer, parse_address
 from core.zupt import with_zupt_preset
@@ -71,11 +70,8 @@ def _stream(args, device, streamer: UdpStreamer) -> int:
         listener = AveragingListener(listener, args.interval_ms)
     recorder = None
     if args.record:  # every raw sample into a log as well, as `imuscope record` writes it
-        header = log_header(device.info.header(), {"profile": profile_header})
-        try:
-            recorder = Recorder(args.record, header, truth=device.info.kind == "sim")
-        except OSError as exc:
-            print(f"imuscope stream: {args.record}: cannot write: {exc.strerror or exc}", file=sys.stderr)
+        recorder = open_recorder(device, profile_header, args.record, "stream")
+        if recorder is None:
             return 2
         listener = Fanout([listener, recorder])
     limit = DeviceTimeLimit(listener, args.seconds) if args.seconds is not None else None
