@@ -22,6 +22,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from core.jsonio import json_safe
 from core.samples import SampleBlock
 from core.timebase import longest_silence
 
@@ -196,20 +197,10 @@ def figure_lines(report: dict) -> list[str]:
     return lines
 
 
-def _finite_or_none(value):
-    if isinstance(value, dict):
-        return {key: _finite_or_none(v) for key, v in value.items()}
-    if isinstance(value, list):
-        return [_finite_or_none(v) for v in value]
-    if isinstance(value, float) and not np.isfinite(value):
-        return None
-    return value
-
-
 def report_json(report: dict) -> dict:
     """``allan_report``'s result as plain JSON types (curves as lists, a figure the curve does
     not show as null)."""
-    return _finite_or_none({
+    return json_safe({
         **{key: report.get(key) for key in ("samples", "duration_s", "sample_interval_s", "still_fraction")},
         "curves": {sensor: {"tau_s": curve.tau_s.tolist(), "adev": curve.adev.tolist(), "unit": curve.unit}
                    for sensor, curve in report["curves"].items()},

@@ -8,9 +8,29 @@ the file, the line and the problem. No code ever runs from data: JSON only, neve
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 from core.errors import LogFormatError
+
+
+def json_safe(value):
+    """A JSON-able copy for writing: NaN and ±inf become null (strict JSON has neither, and a
+    figure without a value is unknown, not a number), numpy arrays and scalars Python values,
+    tuples lists and keys text."""
+    import numpy as np
+
+    if isinstance(value, np.ndarray):
+        value = value.tolist()
+    elif isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {str(k): json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [json_safe(v) for v in value]
+    return value
 
 
 def _refuse_constant(name: str):

@@ -31,7 +31,7 @@ import numpy as np
 
 from core import __version__
 from core.devices.base import DeviceEvent
-from core.logs.columns import MARKER_COLUMN  # the column belongs to the log format; recording fills it
+from core.log_columns import MARKER_COLUMN  # the column belongs to the log format; recording fills it
 from core.samples import SampleBlock
 
 _CLOSE = object()

@@ -14,15 +14,15 @@ import json
 from datetime import datetime, timezone
 from html import escape
 
-import numpy as np
 
 from core import __version__
 from core.frames import quat_to_euler_deg
 from core.logs.facts import log_facts
-from core.scoring import SCORE_COLUMNS, figure_text
+from core.scoring import SCORE_COLUMNS, best_rows, figure_text
 from core.svg_chart import Series, line_chart, xy_chart
 from core.trajectory import describe_trajectory, summarise_trajectory
-from core.truth import aligned_reference_position, attitude_errors_deg
+from core.truth import (aligned_reference_position, attitude_errors_deg, has_reference_attitude,
+                        has_reference_position)
 
 X, Y, Z, W = "#e8514a", "#3a9e4f", "#2a6fdb", "#444"
 
@@ -65,11 +65,7 @@ def _header_table(header: dict) -> str:
 
 
 def _scores_table(scores) -> str:
-    best = {}
-    for c, column in enumerate(SCORE_COLUMNS):
-        known = [(column.value(s), r) for r, s in enumerate(scores) if column.error and column.value(s) == column.value(s)]
-        if known:
-            best[c] = min(known)[1]
+    best = best_rows(scores)
     head = "".join(f"<th>{escape(c.title)}</th>" for c in SCORE_COLUMNS)
     rows = []
     for r, s in enumerate(scores):
@@ -100,12 +96,12 @@ def log_report(path, block, header: dict, results, log_format: str | None, proce
                    "Position", "m"),
     ]
     reference = None
-    if block.true_pos_m is not None and np.isfinite(block.true_pos_m).all(axis=1).any():
+    if has_reference_position(block):
         ref = aligned_reference_position(block.true_pos_m, results.pos_m)
         reference = (ref[:, 0], ref[:, 1], "reference", W)
     charts.insert(0, xy_chart(results.pos_m[:, 0], results.pos_m[:, 1], "Trajectory seen from above (north up)",
                               other=reference))
-    if block.true_quat is not None and np.isfinite(block.true_quat).all(axis=1).any():
+    if has_reference_attitude(block):
         errors = attitude_errors_deg(results.quat, block.true_quat)
         charts.append(line_chart(t, [Series("total", errors["total"], W), Series("heading", errors["heading"], Z),
                                      Series("inclination", errors["inclination"], X)],

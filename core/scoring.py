@@ -24,7 +24,7 @@ from core.fusion import ENGINES, get_engine
 from core.pipeline import process_block
 from core.samples import SampleBlock
 from core.trajectory import TrajectorySummary, summarise_trajectory
-from core.truth import truth_scores
+from core.truth import has_reference_attitude, has_reference_position, truth_scores
 
 NAN = float("nan")
 WARM_UP_SAMPLES = 500
@@ -81,6 +81,17 @@ Where a trajectory ends against its start is an error only when the motion retur
 which the user knows and the log does not say, so it is never marked as the best."""
 
 
+def best_rows(scores) -> dict[int, int]:
+    """Column index (in SCORE_COLUMNS) → the row with the lowest error, for the error columns
+    some score has a value in (what the dialog and the report mark as the best)."""
+    best = {}
+    for c, column in enumerate(SCORE_COLUMNS):
+        known = [(column.value(s), r) for r, s in enumerate(scores) if column.error and math.isfinite(column.value(s))]
+        if known:
+            best[c] = min(known)[1]
+    return best
+
+
 def figure_text(value: float, digits: int) -> str:
     """A figure with ``digits`` decimals; "–" when the log has nothing to give it."""
     return "–" if not math.isfinite(value) else f"{value:.{digits}f}"
@@ -96,14 +107,6 @@ def engine_names(text: str | None) -> list[str]:
     if not names:
         raise ValueError("no engine named: give NAME[,NAME…] or all")
     return names
-
-
-def has_reference_attitude(block: SampleBlock) -> bool:
-    return block.true_quat is not None and bool(np.isfinite(block.true_quat).all(axis=1).any())
-
-
-def has_reference_position(block: SampleBlock) -> bool:
-    return block.true_pos_m is not None and bool(np.isfinite(block.true_pos_m).all(axis=1).any())
 
 
 def score_engine(block: SampleBlock, engine_name: str, profile=None, offline: bool = False,

@@ -16,6 +16,22 @@ import numpy as np
 from core.frames import quat_conjugate, quat_multiply
 
 
+def has_reference_attitude(block) -> bool:
+    """Whether a SampleBlock carries a reference attitude for at least one sample."""
+    return block.true_quat is not None and bool(np.isfinite(block.true_quat).all(axis=1).any())
+
+
+def has_reference_position(block) -> bool:
+    """Whether a SampleBlock carries a reference position for at least one sample."""
+    return block.true_pos_m is not None and bool(np.isfinite(block.true_pos_m).all(axis=1).any())
+
+
+def reference_names(block) -> list[str]:
+    """What reference a SampleBlock carries: ["attitude", "position"], either, or []."""
+    return [name for name, present in (("attitude", has_reference_attitude(block)),
+                                       ("position", has_reference_position(block))) if present]
+
+
 def attitude_errors_deg(q_est: np.ndarray, q_ref: np.ndarray) -> dict[str, np.ndarray]:
     """(N,) total, heading and inclination errors in degrees; NaN where either is unknown."""
     e = quat_multiply(np.asarray(q_est, dtype=float), quat_conjugate(np.asarray(q_ref, dtype=float)))

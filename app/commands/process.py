@@ -33,9 +33,11 @@ from core.trajectory import describe_trajectory, summarise_trajectory
 from core.zupt import with_zupt_preset, zupt_preset
 
 
-def header_profile(reader) -> dict:
-    """The calibration and profile the log's header asks processing to apply ({} for none)."""
-    return profile_from_header(getattr(reader, "header", {}) or {}) or {}
+def header_profile(reader, zupt_preset: str | None = None) -> dict:
+    """The calibration and profile the log's header asks processing to apply ({} for none),
+    with the stationary detector of ``zupt_preset`` ("hand", "foot") in place of its own when given."""
+    profile = profile_from_header(getattr(reader, "header", {}) or {}) or {}
+    return with_zupt_preset(profile, zupt_preset) if zupt_preset else profile
 
 
 LOG_SUFFIXES = (".csv.gz", ".csv", ".mat", ".hdf5", ".h5", ".npz")

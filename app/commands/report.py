@@ -12,7 +12,6 @@ from app.commands.process import header_profile
 from core.complete_files import replace_when_complete
 from core.errors import LogFormatError
 from core.logs import open_log
-from core.zupt import with_zupt_preset
 
 
 def run(args) -> int:
@@ -33,9 +32,7 @@ def run(args) -> int:
     if len(block) < 2 or not (block.has_sensor("gyro") and block.has_sensor("acc")):
         print(f"imuscope report: {args.input}: needs gyroscope and accelerometer samples", file=sys.stderr)
         return 2
-    profile = header_profile(reader)
-    if args.zupt_preset:
-        profile = with_zupt_preset(profile, args.zupt_preset)
+    profile = header_profile(reader, args.zupt_preset)
     profile = profile or None
     engine = get_engine(engine.name, profile=profile, offline=True)
     results = process_block(block, engine=engine, offline=True, zupt=not args.no_zupt, profile=profile)

@@ -19,11 +19,11 @@ from pathlib import Path
 
 from app.commands.process import header_profile
 from core.errors import LogFormatError
+from core.jsonio import json_safe
 from core.logs import open_log
 from core.logs.folders import logs_in_folder
-from core.scoring import (SCORE_COLUMNS, EngineScore, engine_names, figure_text, has_reference_attitude,
-                          has_reference_position, mean_scores, score_engines)
-from core.zupt import with_zupt_preset
+from core.scoring import SCORE_COLUMNS, EngineScore, engine_names, figure_text, mean_scores, score_engines
+from core.truth import reference_names
 
 CSV_COLUMNS = ("log", "engine", "offline", "total_rmse_deg", "heading_rmse_deg", "inclination_rmse_deg",
                "position_rmse_m", "position_final_m", "path_m", "path_horizontal_m", "end_to_start_m",
@@ -73,11 +73,8 @@ def _read(path: str, args):
         block = block.slice_time(args.start_s, args.stop_s)
     if not (len(block) and block.has_sensor("gyro") and block.has_sensor("acc")):
         raise ValueError(f"{path}: needs gyroscope and accelerometer samples")
-    profile = header_profile(reader)
-    if args.zupt_preset:
-        profile = with_zupt_preset(profile, args.zupt_preset)
-    references = [name for name, present in (("attitude", has_reference_attitude(block)),
-                                            ("position", has_reference_position(block))) if present]
+    profile = header_profile(reader, args.zupt_preset)
+    references = reference_names(block)
     about = f"reference {' and '.join(references)}" if references else "no reference: trajectory only"
     return block, profile or None, f"{block.duration_s:.1f} s, {len(block):,} samples, {about}"
 
@@ -110,24 +107,13 @@ def run(args) -> int:
     means = mean_scores(per_log) if len(per_log) > 1 else None
     if args.json:
         report = {"logs": records, "mean": means, "problems": problems}
-        print(json.dumps(_nan_as_null(report), allow_nan=False))
+        print(json.dumps(json_safe(report), allow_nan=False))  # a figure without a reference: null
     elif means:
         print(f"mean over the {len(per_log)} logs (each figure over the logs that have its reference)",
               *mean_table(means), sep="\n")
     if args.csv:
         _write_csv(args.csv, records)
     return 2 if problems else 0
-
-
-def _nan_as_null(value):
-    """JSON has no NaN: a figure without a reference is null."""
-    if isinstance(value, dict):
-        return {k: _nan_as_null(v) for k, v in value.items()}
-    if isinstance(value, list):
-        return [_nan_as_null(v) for v in value]
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
 
 
 def _write_csv(out, records) -> None:

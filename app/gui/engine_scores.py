@@ -39,7 +39,7 @@ class EngineScores:
 
     def _on_scores_done(self, job, scores) -> None:
         from app.gui.score_dialog import ScoreDialog
-        from core.scoring import has_reference_attitude
+        from core.truth import has_reference_attitude
 
         self.statusBar().clearMessage()
         reference = ("against the log's reference" if has_reference_attitude(job.block)

@@ -46,7 +46,6 @@ from app.settings import Settings, load_settings, save_settings
 from core import __version__
 from core.errors import ImuscopeError
 from core.frames import gl_to_enu
-from core.logs.folders import logs_in_folder
 from core.pipeline import ReleasedSamples
 from core.timebase import silence_s
 from core.udp_stream import DEFAULT_PORT as UDP_PORT
@@ -933,6 +932,8 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
         """Files and folders dropped or given on the command line. A file is opened whatever it
         is (a bad one gets its error); from a folder (subfolders too) only the files a log reader
         recognises are listed, so a dataset folder with its README and licences opens cleanly."""
+        from core.logs.folders import logs_in_folder  # the log readers load when first needed, not at start-up
+
         files, skipped, stopped = [], [], []
         for path in paths:
             if Path(path).is_dir():

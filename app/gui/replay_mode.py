@@ -21,6 +21,7 @@ from app.gui.window_layout import line_icon
 from app.gui.workers import LoadedLog, LoadLogJob, ProcessJob
 from core.memory import release_freed_memory
 from core.recorder import MARKER_COLUMN
+from core.truth import has_reference_position
 
 # what each background job's end does: (the window's handler of its result, what a failure
 # could not do, whether the job announced itself in the status bar); a failed load is special
@@ -185,8 +186,7 @@ class ReplayMode:
         self.scene.set_compare_trail(None)
         self.compare_choice.setCurrentIndex(0)
         self._offer_log_trails()
-        self._offer_reference_trail(loaded.block.true_pos_m is not None
-                                    and bool(np.isfinite(loaded.block.true_pos_m).all(axis=1).any()))
+        self._offer_reference_trail(has_reference_position(loaded.block))
         self._show_full_log()
         self._show_markers()
         self.plots.show_cursor(True)

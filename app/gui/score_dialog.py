@@ -6,22 +6,9 @@ from __future__ import annotations
 
 from pyqtgraph.Qt import QtCore, QtGui, QtWidgets
 
-from core.scoring import SCORE_COLUMNS, EngineScore, figure_text
+from core.scoring import SCORE_COLUMNS, EngineScore, best_rows, figure_text
 
 HEADINGS = ("engine", *(column.title for column in SCORE_COLUMNS))
-
-
-def best_rows(scores: list[EngineScore]) -> dict[int, int]:
-    """Column index (in SCORE_COLUMNS) → the row with the lowest error, where some row has a value."""
-    best = {}
-    for c, column in enumerate(SCORE_COLUMNS):
-        if not column.error:
-            continue
-        values = [(column.value(s), r) for r, s in enumerate(scores)]
-        known = [(v, r) for v, r in values if v == v]  # NaN is not equal to itself
-        if known:
-            best[c] = min(known)[1]
-    return best
 
 
 def scores_text(scores: list[EngineScore], title: str) -> str:

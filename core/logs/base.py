@@ -15,7 +15,7 @@ from typing import Iterator, Protocol, runtime_checkable
 import numpy as np
 
 from core.errors import LogFormatError
-from core.jsonio import loads_strict
+from core.jsonio import json_safe, loads_strict
 from core.samples import SampleBlock
 
 DEFAULT_CHUNK_SAMPLES = 4096
@@ -53,22 +53,7 @@ def format_header_value(value) -> str:
         if "\n" in value or "\r" in value or value != value.strip():
             return json.dumps(value)  # a JSON string keeps newlines and spaces safe on one line
         return value
-    return json.dumps(_finite(value), separators=(",", ":"), default=_json_default, allow_nan=False)
-
-
-def _finite(value):
-    """JSON-able copy with NaN/inf as null (strict JSON has no NaN), numpy values as Python ones."""
-    if isinstance(value, np.ndarray):
-        value = value.tolist()
-    elif isinstance(value, np.generic):
-        value = value.item()
-    if isinstance(value, float) and not np.isfinite(value):
-        return None
-    if isinstance(value, dict):
-        return {str(k): _finite(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_finite(v) for v in value]
-    return value
+    return json.dumps(json_safe(value), separators=(",", ":"), default=_json_default, allow_nan=False)
 
 
 def _json_default(value):

@@ -6,8 +6,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from core.logs.columns import MARKER_COLUMN
+from core.log_columns import MARKER_COLUMN
 from core.samples import SampleBlock
+from core.truth import reference_names
 
 
 def valid_readings(block: SampleBlock) -> dict[str, str]:
@@ -20,8 +21,7 @@ def valid_readings(block: SampleBlock) -> dict[str, str]:
 def log_facts(path, header: dict, block: SampleBlock, log_format: str | None = None) -> dict:
     """The facts of the log at ``path`` with ``header`` and samples ``block`` (JSON types)."""
     steps = np.diff(block.time_s)
-    reference = [name for name, values in (("attitude", block.true_quat), ("position", block.true_pos_m))
-                 if values is not None and bool(np.isfinite(values).all(axis=1).any())]
+    reference = reference_names(block)
     markers = block.extra.get(MARKER_COLUMN)
     facts = {
         "file": str(path),
