@@ -28,6 +28,7 @@ from core.truth import has_reference_attitude, has_reference_position, truth_sco
 
 NAN = float("nan")
 WARM_UP_SAMPLES = 500
+_WARMED: set[str] = set()  # engines run once in this process already (the warm-up is needed once)
 
 
 @dataclass(frozen=True)
@@ -114,9 +115,11 @@ def score_engine(block: SampleBlock, engine_name: str, profile=None, offline: bo
     """``engine_name`` through the whole pipeline on ``block``, scored."""
     engine = get_engine(engine_name, profile=profile, offline=offline)
     offline = offline or not engine.causal
-    # a first call pays for imports and caches: time the engine, not them
-    process_block(block.take(slice(0, WARM_UP_SAMPLES)), engine=get_engine(engine_name, profile=profile, offline=offline),
-                  offline=offline, zupt=zupt, profile=profile)
+    if engine.name not in _WARMED:  # a first call pays for imports and caches: time the engine, not them
+        process_block(block.take(slice(0, WARM_UP_SAMPLES)), engine=get_engine(engine_name, profile=profile,
+                                                                              offline=offline),
+                      offline=offline, zupt=zupt, profile=profile)
+        _WARMED.add(engine.name)
     started = time.process_time()
     results = process_block(block, engine=engine, offline=offline, zupt=zupt, profile=profile)
     cpu_s = time.process_time() - started
