@@ -7,20 +7,10 @@ from __future__ import annotations
 import json
 import sys
 
+from app.fact_text import one_line
 from core.errors import LogFormatError
 from core.profile_changes import forget_calibration, import_calibration, profile_facts
 from core.profiles import load_profile, save_profile
-
-
-def _text(value) -> str:
-    """A value for people: 6 significant digits (--json keeps them all), lists bracketed."""
-    if value is None:
-        return "–"
-    if isinstance(value, float):
-        return f"{value:.6g}"
-    if isinstance(value, (list, tuple)):
-        return "[" + ", ".join(_text(v) for v in value) + "]"
-    return str(value)
 
 
 def _lines(facts: dict, indent: str = "  ") -> list[str]:
@@ -30,7 +20,7 @@ def _lines(facts: dict, indent: str = "  ") -> list[str]:
             lines.append(f"{indent}{key}:")
             lines += _lines(value, indent + "  ")
         else:
-            lines.append(f"{indent}{key}: {_text(value)}")
+            lines.append(f"{indent}{key}: {one_line(value)}")
     return lines
 
 

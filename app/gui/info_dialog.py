@@ -12,6 +12,8 @@ import json
 
 from pyqtgraph.Qt import QtCore, QtWidgets
 
+from app.fact_text import one_line
+
 REFRESH_MS = 500
 
 
@@ -123,22 +125,6 @@ def _fill(parent: QtWidgets.QTreeWidgetItem, facts: dict) -> None:
             _fill(item, value)
         else:
             item.takeChildren()
-            item.setText(1, _one_line(value))
+            item.setText(1, one_line(value))
     for item in existing.values():
         parent.removeChild(item)
-
-
-def _one_line(value) -> str:
-    """A leaf as text: numbers to 6 significant digits, lists of them (a matrix too) bracketed;
-    Copy as JSON keeps every digit."""
-    if value is None:
-        return "–"
-    if isinstance(value, str):
-        return value
-    if isinstance(value, bool):
-        return json.dumps(value)
-    if isinstance(value, float):
-        return f"{value:.6g}"
-    if isinstance(value, (list, tuple)):
-        return "[" + ", ".join(_one_line(v) for v in value) + "]"
-    return json.dumps(value, default=str)
