@@ -68,7 +68,11 @@ def _build_parser() -> argparse.ArgumentParser:
     score = commands.add_parser("score", help="every engine on logs, scored against their reference: attitude "
                                               "RMSE, position error, loop closure, speed")
     score.add_argument("inputs", nargs="+", metavar="IN", help="logs in any supported format, or folders of them")
-    score.add_argument("--engines", default="all", help="NAME[,NAME…] or all (default: all; see `imuscope engines`)")
+    score.add_argument("--engines", default="all",
+                       help="NAME[,NAME…] or all (default: all; see `imuscope engines`); a name may set parameters: "
+                            "vqf:tauMag=15,tauAcc=2")
+    score.add_argument("--sweep", action="append", metavar="NAME=V1,V2…",
+                       help="score each engine once per value of this parameter (repeat for every combination)")
     score.add_argument("--offline", action="store_true",
                        help="every engine with the offline zero-velocity correction (smoothers always run offline)")
     score.add_argument("--no-zupt", action="store_true", help="plain integration, no zero-velocity updates")
@@ -107,7 +111,10 @@ def _build_parser() -> argparse.ArgumentParser:
                          help="take that calibration out of the profile")
     profile.add_argument("--json", action="store_true", help="print one JSON object")
 
-    engines = commands.add_parser("engines", help="list the orientation engines --engine accepts")
+    engines = commands.add_parser("engines", help="list the orientation engines --engine accepts",
+                                  description="list the orientation engines --engine accepts; with NAME, that "
+                                              "engine's parameters, which --engine NAME:PARAM=VALUE[,PARAM=VALUE…] sets")
+    engines.add_argument("name", nargs="?", metavar="NAME", help="show this engine's parameters")
     engines.add_argument("--json", action="store_true")
 
     calibrate = commands.add_parser("calibrate", help="compass, accelerometer, gyro or latency calibration, from "
@@ -173,7 +180,9 @@ def _add_device_arguments(parser: argparse.ArgumentParser, usb_interval: str) ->
 
 
 def _add_pipeline_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--engine", default=None, help="orientation engine (see `imuscope engines`)")
+    parser.add_argument("--engine", default=None, metavar="ENGINE",
+                        help="orientation engine (see `imuscope engines`), with parameters if wanted: "
+                             "vqf:tauMag=15,tauAcc=2 (`imuscope engines NAME` lists them)")
     parser.add_argument("--no-zupt", action="store_true", help="plain integration, no zero-velocity updates")
     parser.add_argument("--zupt-preset", choices=("hand", "foot"), default=None,
                         help="stationary-detector thresholds: hand-held (default) or foot-mounted")

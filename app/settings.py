@@ -35,6 +35,7 @@ class Settings:
     plot_window_s: float = 10.0  # live plots show the last this-many seconds
     trail_s: float = 10.0  # the 3D trajectory's fading tail, seconds
     engine: str = "default"  # orientation engine name (core.fusion.ENGINES)
+    engine_params: dict = field(default_factory=dict)  # engine name → {parameter: value} set in Engine parameters…
     zupt: bool = True  # zero-velocity updates on
     zupt_preset: str = "hand"  # stationary-detector thresholds: "hand" (held, carried) or "foot" (mounted on a shoe)
     follow_device: bool = True  # the 3D camera follows the board
@@ -83,6 +84,11 @@ def _coerce(name: str, value, default):
             return str(value)
         if isinstance(default, list):
             return [str(v) for v in value] if isinstance(value, list) else list(default)
+        if isinstance(default, dict):  # engine_params: {name: {parameter: number or bool}}; checked when used
+            if not isinstance(value, dict):
+                return dict(default)
+            return {str(k): {str(p): v for p, v in inner.items() if isinstance(v, (bool, int, float))}
+                    for k, inner in value.items() if isinstance(inner, dict)}
     except (TypeError, ValueError):
         pass
     return default

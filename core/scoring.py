@@ -21,6 +21,7 @@ from typing import Callable
 import numpy as np
 
 from core.fusion import ENGINES, get_engine
+from core.fusion.registry import split_spec_list, sweep_specs
 from core.pipeline import process_block
 from core.samples import SampleBlock
 from core.trajectory import TrajectorySummary, summarise_trajectory
@@ -33,7 +34,7 @@ _WARMED: set[str] = set()  # engines run once in this process already (the warm-
 
 @dataclass(frozen=True)
 class EngineScore:
-    engine: str
+    engine: str  # its spec: the name, with the parameters that differ from the defaults
     offline: bool
     total_rmse_deg: float  # NaN without a reference attitude
     heading_rmse_deg: float
@@ -98,21 +99,22 @@ def figure_text(value: float, digits: int) -> str:
     return "–" if not math.isfinite(value) else f"{value:.{digits}f}"
 
 
-def engine_names(text: str | None) -> list[str]:
-    """``"tuned,smooth"`` → the names, checked; None or "all" → every engine. ValueError names a wrong one."""
+def engine_specs(text: str | None, sweeps=(), offline: bool = False) -> list[str]:
+    """``"tuned,vqf:tauMag=15,tauAcc=2"`` → the engines' canonical specs, checked (None or "all":
+    every engine); each ``sweeps`` entry ("tauMag=5,10,20") multiplies them by its values
+    (core.fusion.registry.sweep_specs). ValueError names a wrong engine or parameter."""
     if text is None or text.strip() == "all":
-        return list(ENGINES)
-    names = [name.strip() for name in text.split(",") if name.strip()]
-    for name in names:
-        get_engine(name)  # raises ValueError listing the valid names
-    if not names:
+        specs = list(ENGINES)
+    else:
+        specs = split_spec_list(text)
+    if not specs:
         raise ValueError("no engine named: give NAME[,NAME…] or all")
-    return names
+    return sweep_specs(specs, list(sweeps), offline)
 
 
 def score_engine(block: SampleBlock, engine_name: str, profile=None, offline: bool = False,
                  zupt: bool = True) -> EngineScore:
-    """``engine_name`` through the whole pipeline on ``block``, scored."""
+    """``engine_name`` (a name or a spec, "vqf:tauMag=15") through the whole pipeline on ``block``, scored."""
     engine = get_engine(engine_name, profile=profile, offline=offline)
     offline = offline or not engine.causal
     if engine.name not in _WARMED:  # a first call pays for imports and caches: time the engine, not them
@@ -134,7 +136,7 @@ def score_engine(block: SampleBlock, engine_name: str, profile=None, offline: bo
                       inclination_rmse_deg=found["inclination_rmse_deg"])
         if has_reference_position(block):
             scores.update(position_rmse_m=found["position_rmse_m"], position_final_m=found["position_final_m"])
-    return EngineScore(engine=engine.name, offline=offline, **scores,
+    return EngineScore(engine=engine.spec, offline=offline, **scores,
                        trajectory=summarise_trajectory(results.time_s, results.pos_m, results.vel_mps),
                        samples_per_cpu_s=len(block) / cpu_s if cpu_s > 0 else NAN)
 

@@ -127,8 +127,7 @@ def _run_one(args) -> int:
     if getattr(args, "zupt_preset", None):
         profile = with_zupt_preset(profile, args.zupt_preset)
     profile = profile or None
-    name = args.engine or ("default-offline" if args.offline else "default")
-    engine = get_engine(name, profile=profile, offline=args.offline)
+    engine = get_engine(engine.spec if engine else None, profile=profile, offline=args.offline)
     results = process_block(block, engine=engine, offline=args.offline, zupt=not args.no_zupt, profile=profile)
     try:
         Path(args.out).parent.mkdir(parents=True, exist_ok=True)
@@ -141,7 +140,7 @@ def _run_one(args) -> int:
     elapsed = time.perf_counter() - started
     trajectory = summarise_trajectory(results.time_s, results.pos_m, results.vel_mps)
     summary = {"input": os.fspath(args.input), "format": getattr(reader, "format", None), "output": os.fspath(args.out),
-               "engine": engine.name, "offline": bool(args.offline), "zupt": not args.no_zupt,
+               "engine": engine.spec, "engine_parameters": engine.parameter_values(), "offline": bool(args.offline), "zupt": not args.no_zupt,
                "zupt_preset": zupt_preset(profile), "hint": hint, "rows": rows,
                "profile_applied": bool(profile) and any(k in profile for k in ("profile", "calibration")), "final_position_m": results.pos_m[-1].tolist(),
                "stationary_fraction": float(np.mean(results.stationary)), "seconds": elapsed,
@@ -149,7 +148,7 @@ def _run_one(args) -> int:
     if args.json:
         print(json.dumps(summary))
     else:
-        print(f"{args.out}: {rows} rows, engine {engine.name}{' (offline)' if args.offline else ''}, "
+        print(f"{args.out}: {rows} rows, engine {engine.spec}{' (offline)' if args.offline else ''}, "
               f"{'no ' if args.no_zupt else ''}ZUPT, {elapsed:.2f} s; {describe_trajectory(trajectory)}", file=sys.stderr)
     if hint:
         print(f"imuscope process: hint: {args.input}: {hint}", file=sys.stderr)

@@ -34,10 +34,10 @@ def run(args) -> int:
         return 2
     profile = header_profile(reader, args.zupt_preset)
     profile = profile or None
-    engine = get_engine(engine.name, profile=profile, offline=True)
+    engine = get_engine(engine.spec, profile=profile, offline=True)
     results = process_block(block, engine=engine, offline=True, zupt=not args.no_zupt, profile=profile)
     zupt = "no ZUPT" if args.no_zupt else f"ZUPT ({args.zupt_preset or 'the profile'}'s detector)"
-    processing = f"engine {engine.name}, offline, {zupt}"
+    processing = f"engine {engine.spec}, offline, {zupt}"
     if args.start_s is not None or args.stop_s is not None:
         start = "the start" if args.start_s is None else f"{args.start_s:g} s"
         stop = "the end" if args.stop_s is None else f"{args.stop_s:g} s"

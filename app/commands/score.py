@@ -1,4 +1,4 @@
-"""``imuscope score IN… [--engines NAME,…|all] [--offline] [--no-zupt] [--zupt-preset P] [--json] [--csv OUT]
+"""``imuscope score IN… [--engines SPEC,…|all] [--sweep NAME=V1,V2…] [--offline] [--no-zupt] [--zupt-preset P] [--json] [--csv OUT]
 [--start-s S] [--stop-s S]``.
 
 Runs every engine named on every log given (a folder: the logs in it) and prints one table per
@@ -7,6 +7,10 @@ the position error against its reference position, where the trajectory ended ag
 and the speed. With several logs, a last table gives each engine's mean over the logs that have
 a reference. A log that cannot be read is named with its problem and the others go on (exit 2 at
 the end); nothing to score at all is exit 2 as well.
+
+An engine may come with parameters (``vqf:tauMag=15,tauAcc=2``, see ``imuscope engines NAME``), and
+``--sweep tauMag=5,10,20`` scores each engine named once per value (several sweeps: every
+combination), to find the setting that suits the logs; each row names its spec.
 """
 
 from __future__ import annotations
@@ -22,7 +26,7 @@ from core.errors import LogFormatError
 from core.jsonio import json_safe
 from core.logs import open_log
 from core.logs.folders import logs_in_folder
-from core.scoring import SCORE_COLUMNS, EngineScore, engine_names, figure_text, mean_scores, score_engines
+from core.scoring import SCORE_COLUMNS, EngineScore, engine_specs, figure_text, mean_scores, score_engines
 from core.truth import reference_names
 
 CSV_COLUMNS = ("log", "engine", "offline", "total_rmse_deg", "heading_rmse_deg", "inclination_rmse_deg",
@@ -47,19 +51,26 @@ def log_paths(inputs) -> tuple[list[str], list[str]]:
     return logs, problems
 
 
+def _engine_width(engines) -> int:
+    """The engine column's width: 13, or more for long specs ("vqf:tauMag=15,tauAcc=2")."""
+    return max([13, *(len(engine) + 2 for engine in engines)])
+
+
 def score_table(scores: list[EngineScore]) -> list[str]:
     widths = [max(len(column.title) + 2, 9) for column in SCORE_COLUMNS]
-    lines = [f"  {'engine':<13}{'mode':<9}" + "".join(f"{c.title:>{w}}" for c, w in zip(SCORE_COLUMNS, widths))]
+    name = _engine_width(s.engine for s in scores)
+    lines = [f"  {'engine':<{name}}{'mode':<9}" + "".join(f"{c.title:>{w}}" for c, w in zip(SCORE_COLUMNS, widths))]
     for s in scores:
         cells = "".join(f"{figure_text(c.value(s), c.digits):>{w}}" for c, w in zip(SCORE_COLUMNS, widths))
-        lines.append(f"  {s.engine:<13}{'offline' if s.offline else 'online':<9}{cells}")
+        lines.append(f"  {s.engine:<{name}}{'offline' if s.offline else 'online':<9}{cells}")
     return lines
 
 
 def mean_table(means: dict) -> list[str]:
-    lines = [f"  {'engine':<13}{'logs':>5}{'total°':>8}{'heading°':>10}{'inclin.°':>10}{'pos RMSE m':>12}{'pos end m':>11}"]
+    name = _engine_width(means)
+    lines = [f"  {'engine':<{name}}{'logs':>5}{'total°':>8}{'heading°':>10}{'inclin.°':>10}{'pos RMSE m':>12}{'pos end m':>11}"]
     for engine, m in means.items():
-        lines.append(f"  {engine:<13}{m['total_rmse_deg_logs']:>5}{figure_text(m['total_rmse_deg'], 2):>8}"
+        lines.append(f"  {engine:<{name}}{m['total_rmse_deg_logs']:>5}{figure_text(m['total_rmse_deg'], 2):>8}"
                      f"{figure_text(m['heading_rmse_deg'], 2):>10}{figure_text(m['inclination_rmse_deg'], 2):>10}"
                      f"{figure_text(m['position_rmse_m'], 3):>12}{figure_text(m['position_final_m'], 3):>11}")
     return lines
@@ -81,7 +92,7 @@ def _read(path: str, args):
 
 def run(args) -> int:
     try:
-        engines = engine_names(args.engines)
+        engines = engine_specs(args.engines, args.sweep or (), offline=args.offline)
     except ValueError as exc:
         print(f"imuscope score: {exc}", file=sys.stderr)
         return 2

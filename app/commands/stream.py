@@ -42,6 +42,10 @@ class PipelineToUdp:
 
 def run(args) -> int:
     try:
+        if args.engine:
+            from core.fusion import parse_engine_spec
+
+            parse_engine_spec(args.engine)  # a wrong engine or parameter is said before the device opens
         address = parse_address(args.target)
         streamer = UdpStreamer(address)
     except ValueError as exc:
@@ -79,7 +83,7 @@ def _stream(args, device, streamer: UdpStreamer) -> int:
     if first is not None:
         head.on_block(first)
     print(f"imuscope stream: {device.info.kind} device → udp://{streamer.target} "
-          f"(engine {pipeline.engine.name}; Ctrl+C stops)", file=sys.stderr)
+          f"(engine {pipeline.engine.spec}; Ctrl+C stops)", file=sys.stderr)
     wall_s = None
     if args.seconds is not None and device.info.kind != "sim":
         wall_s = args.seconds + WALL_GRACE_S

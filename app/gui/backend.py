@@ -49,13 +49,46 @@ def engine_in_use(engine: str, offline: bool) -> str:
 
 
 def engine_is_causal(engine: str) -> bool:
-    """True when ``engine`` can run live (sample by sample); "default" always can."""
+    """True when ``engine`` (a name or a spec) can run live (sample by sample); "default" always can."""
     try:
         from core.fusion import ENGINES
+        from core.fusion.parameters import spec_name
     except ImportError:
         return True
-    cls = ENGINES.get(engine)
+    cls = ENGINES.get(spec_name(engine))
     return True if cls is None else bool(getattr(cls, "causal", True))
+
+
+def engine_to_tune(choice: str, offline: bool) -> str | None:
+    """The engine whose parameters apply to the window's engine ``choice``: "default" is the
+    online or the offline default; an offline-only engine live is the online default. None
+    without the fusion package or for an unknown name."""
+    try:
+        from core.fusion import resolve_engine_name
+    except ImportError:
+        return None
+    if not offline and not engine_is_causal(choice):
+        choice = "default"  # what live processing runs instead (make_live_pipeline)
+    try:
+        return resolve_engine_name(choice, offline)
+    except KeyError:
+        return None
+
+
+def engine_spec_for(choice: str, params_by_engine: dict, offline: bool) -> str:
+    """What the window runs for its engine ``choice`` with the parameters the user set
+    (``params_by_engine``: engine name → {parameter: value}): "vqf:tauMag=15", or the choice
+    itself when none is set (so "default" still reads "tuned (default)"). Values that no longer
+    fit (a hand-edited settings file) are left out: the engine's defaults run."""
+    name = engine_to_tune(choice, offline)
+    if name is None:
+        return choice
+    from core.fusion import ENGINES, engine_spec
+    from core.fusion.parameters import usable_values
+
+    values = usable_values(ENGINES[name].parameters, (params_by_engine or {}).get(name) or {})
+    spec = engine_spec(name, values)
+    return choice if spec == name else spec
 
 
 def pipeline_available() -> bool:

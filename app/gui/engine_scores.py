@@ -31,7 +31,7 @@ class EngineScores:
             return
         start_s, stop_s = (float(block.time_s[0]), float(block.time_s[-1]))
         what = "the whole log" if index is None else f"{start_s:.1f}–{stop_s:.1f} s"
-        score = partial(score_engines, names=list(ENGINES), profile=backend.zupt_profile(loaded.profile, loaded.zupt_preset),
+        score = partial(score_engines, names=[self.engine_spec(name, offline=True) for name in ENGINES], profile=backend.zupt_profile(loaded.profile, loaded.zupt_preset),
                         offline=True, zupt=loaded.zupt)
         self._start_job(AnalysisJob("score", block, score, "scores of every engine"), "score",
                         title=f"{loaded.path.name}, {what}")
@@ -45,16 +45,19 @@ class EngineScores:
         reference = ("against the log's reference" if has_reference_attitude(job.block)
                      else "the log has no reference: where each trajectory ended against its start (for a walk "
                           "back to its start, the loop-closure error)")
-        note = (f"Each engine offline, as the window processes a loaded log, with its calibration and the ZUPT "
-                f"settings in use; {reference}. Bold: the best of a column. Double-click an engine to use it.")
+        note = (f"Each engine offline, as the window processes a loaded log, with its calibration, the ZUPT "
+                f"settings and the engine parameters in use; {reference}. Bold: the best of a column. Double-click an engine to use it.")
         self.score_dialog = ScoreDialog(scores, job.title, note, self)
         self.score_dialog.engine_chosen.connect(self.use_engine)
         self.score_dialog.show()
         self.scores_shown.emit(self.score_dialog)
 
     def use_engine(self, name: str) -> None:
-        """Put ``name`` in the engine box and process with it (as choosing it there does)."""
-        index = self.engine_box.findData(name)
+        """Put ``name`` (or a spec's engine: its parameters are the ones set) in the engine box and
+        process with it (as choosing it there does)."""
+        from core.fusion.parameters import spec_name
+
+        index = self.engine_box.findData(spec_name(name))
         if index < 0:
             return
         self.engine_box.setCurrentIndex(index)

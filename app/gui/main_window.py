@@ -31,6 +31,7 @@ from pyqtgraph.Qt import QtCore, QtGui, QtWidgets
 from app.gui import backend
 from app.gui.display_frame import display_columns, reference_columns
 from app.gui.engine_scores import EngineScores
+from app.gui.engine_tuning import EngineTuning
 from app.gui.exports import Exports
 from app.gui.live_source import LiveSource
 from app.gui.range_selection import RangeSelection
@@ -122,7 +123,7 @@ class FrameStats:
         return (len(recent) - 1) / max(now - recent[0], 1e-9)
 
 
-class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Exports, UdpOutput, EngineScores,
+class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Exports, UdpOutput, EngineScores, EngineTuning,
                  QtWidgets.QMainWindow):
     """imuscope's main window. ``device_url=None`` picks a 1056 or the simulator."""
 
@@ -245,12 +246,13 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
         if not backend.pipeline_available():
             text = "fusion: stand-in (tilt+heading, no position)"
         elif self.mode == "live" and not backend.engine_is_causal(self.settings.engine):
+            live = self.engine_spec(offline=False)
             text = (f"fusion: {self.settings.engine} needs the whole log; live uses "
-                    f"{backend.engine_in_use('default', offline=False)}")
+                    f"{backend.engine_in_use('default' if not backend.engine_is_causal(live) else live, offline=False)}")
         elif self.mode == "replay":
             text = ""  # the replay's own label names the engine its results came from
         else:
-            engine = backend.engine_in_use(self.settings.engine, offline=False)
+            engine = backend.engine_in_use(self.engine_spec(offline=False), offline=False)
             text = f"fusion: {engine}{zupt_text(self.settings.zupt, self.settings.zupt_preset)}"
         self.pipeline_label.setText(text)
 
@@ -392,11 +394,11 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
         self._live_zupt_params = ZuptParams()
         try:
             self._live_zupt_params = self._zupt_params(profile, self.settings.zupt_preset)
-            return backend.make_live_pipeline(self.settings.engine, self.settings.zupt, profile,
+            return backend.make_live_pipeline(self.engine_spec(offline=False), self.settings.zupt, profile,
                                               self.settings.zupt_preset,
                                               self.live.event_interval_s if self.live is not None else None)
         except Exception as exc:
-            self.banner.show_message(f"Engine {self.settings.engine!r} cannot run live: {exc}; "
+            self.banner.show_message(f"Engine {self.engine_spec(offline=False)!r} cannot run live: {exc}; "
                                      "showing tilt and heading only", "warning")
             return backend.TiltHeadingPipeline()
 

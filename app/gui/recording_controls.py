@@ -79,7 +79,7 @@ class RecordingControls:
         if not path.name.endswith((".csv", ".csv.gz")):
             path = path.with_name(path.name + ".csv")
         try:
-            path = self.live.record_to(path, {"app_engine": self.settings.engine, "app_zupt": self.settings.zupt,
+            path = self.live.record_to(path, {"app_engine": self.engine_spec(offline=False), "app_zupt": self.settings.zupt,
                                               "app_zupt_preset": self.settings.zupt_preset},
                                        new_file_on_reconnect=self.settings.new_file_after_replug, seconds=seconds)
         except (OSError, ImuscopeError) as exc:
@@ -121,7 +121,7 @@ class RecordingControls:
         the recording folder under an automatic name unless ``path`` is given."""
         if not self._can_record():
             return None
-        block, header = self.live.buffered_log({"app_engine": self.settings.engine, "app_zupt": self.settings.zupt,
+        block, header = self.live.buffered_log({"app_engine": self.engine_spec(offline=False), "app_zupt": self.settings.zupt,
                                                 "app_zupt_preset": self.settings.zupt_preset})
         if len(block) < 2:
             self.banner.show_message("Nothing received yet to save.", "warning")

@@ -102,7 +102,7 @@ class ReplayMode:
 
     def load_log(self, path: str) -> None:
         self.cancel_loading()
-        job = LoadLogJob(path, self.settings.engine, self.settings.zupt, zupt_preset=self.settings.zupt_preset)
+        job = LoadLogJob(path, self.engine_spec(offline=True), self.settings.zupt, zupt_preset=self.settings.zupt_preset)
         self._load_job = job
         self._show_progress(0.0, f"reading {Path(path).name}")
         self._start_job(job, "load", log_path=path)
@@ -328,11 +328,22 @@ class ReplayMode:
             return
         if self._load_job is not None:
             self._load_job.cancel()
-        job = ProcessJob(self.loaded.block, self.settings.engine, self.settings.zupt, self.loaded.profile,
-                         self.settings.zupt_preset)
+        engine = self.engine_spec(offline=True)
+        job = ProcessJob(self.loaded.block, engine, self.settings.zupt, self.loaded.profile, self.settings.zupt_preset)
         self._load_job = job
-        self._show_progress(-1.0, f"processing with {self.settings.engine}")
+        self._show_progress(-1.0, f"processing with {engine}")
         self._start_job(job, "reprocess", loaded=self.loaded)
+
+    def engine_params_changed(self, main_changed: bool) -> None:
+        """Engine parameters were set: process the log again if its engine's changed, and the
+        engines compared (their results are kept by name) when shown."""
+        loaded = self.loaded
+        for key in [key for key in loaded.compare_results if not str(key).startswith(LOG_TRAIL)]:
+            del loaded.compare_results[key]
+        if main_changed:
+            self._reprocess()  # another log compared is processed again when this one is done
+        if not str(self.compare_choice.currentData()).startswith(LOG_TRAIL):
+            self._on_compare_engine(self.compare_choice.currentIndex())
 
     def _on_reprocessed(self, job, results) -> None:
         if job is not self._load_job or job.loaded is not self.loaded:
@@ -416,12 +427,13 @@ class ReplayMode:
             return
         if engine.startswith(LOG_TRAIL):  # the other log, read and processed as this one is
             path = engine[len(LOG_TRAIL):]
-            self._start_job(LoadLogJob(path, self.settings.engine, self.settings.zupt,
+            self._start_job(LoadLogJob(path, self.engine_spec(offline=True), self.settings.zupt,
                                        zupt_preset=self.settings.zupt_preset), "compare-log",
                             loaded=self.loaded, choice=engine)
             self.statusBar().showMessage(f"Processing {Path(path).name} to compare…", 5000)
             return
-        self._start_job(ProcessJob(self.loaded.block, engine, self.settings.zupt, self.loaded.profile,
+        self._start_job(ProcessJob(self.loaded.block, self.engine_spec(engine, offline=True), self.settings.zupt,
+                                   self.loaded.profile,
                                    self.settings.zupt_preset), "compare",
                         loaded=self.loaded, choice=engine)
 

@@ -163,6 +163,10 @@ class WindowLayout:
             "Stream over UDP…", self._on_udp_toggled, checkable=True,
             tip="Send every sample, with its attitude, velocity and position, as JSON datagrams to HOST:PORT "
                 "(e.g. PlotJuggler's UDP server); live, and a replay as it plays")
+        self.engine_params_action = self._action(
+            "Engine parameters…", lambda: self.edit_engine_parameters(), "Ctrl+E",
+            tip="Set the orientation engines' parameters (VQF's time constants, Fusion's gain, …); live and the "
+                "loaded log are processed with them")
         self.zupt_action = self._action("ZUPT", self._on_zupt_toggled, checkable=True,
                                         tip="Zero-velocity updates on/off (the arrow: hand-held or foot-mounted detector)")
         self.zupt_action.setChecked(self.settings.zupt)
@@ -271,6 +275,9 @@ class WindowLayout:
         self.engine_box.addItem(self.settings.engine, self.settings.engine)  # the full list after start-up
         self.engine_box.activated.connect(self._on_engine_chosen)
         bar.addWidget(self.engine_box)
+        tune = QtWidgets.QToolButton(text="…", toolTip="Engine parameters (Ctrl+E)")
+        tune.clicked.connect(self.engine_params_action.trigger)
+        bar.addWidget(tune)
         bar.addAction(self.zupt_action)
         zupt_button = bar.widgetForAction(self.zupt_action)
         zupt_button.setMenu(self.zupt_menu)
@@ -358,6 +365,7 @@ class WindowLayout:
         for action in (self.connect_action, self.zupt_action, self.reset_position_action, self.zero_gyro_action):
             device_menu.addAction(action)
         device_menu.addMenu(self.zupt_menu)
+        device_menu.addAction(self.engine_params_action)
         device_menu.addAction(self._action("Information…", self.show_information, "Ctrl+I",
                                            tip="What the device says about itself, or the loaded log's header"))
         device_menu.addAction(self._action("Profile…", self.show_profile,

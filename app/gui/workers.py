@@ -216,11 +216,13 @@ class ReportJob(Job):
     engine's scores, computed here; the result is the page's size in bytes. Like the other
     exports, the file appears only when complete."""
 
-    def __init__(self, loaded: LoadedLog, processing: str, path):
+    def __init__(self, loaded: LoadedLog, processing: str, path, engines: list[str] | None = None):
+        """``engines``: the specs to score (default: every engine on its defaults)."""
         super().__init__("report")
         self.loaded = loaded
         self.processing = processing
         self.path = Path(path)
+        self.engines = engines
 
     def work(self) -> int:
         from app.gui.backend import zupt_profile
@@ -232,7 +234,7 @@ class ReportJob(Job):
 
         loaded = self.loaded
         self.signals.progress.emit(self, -1.0, "scoring every engine for the report")
-        scores = score_engines(loaded.block, list(ENGINES), zupt_profile(loaded.profile, loaded.zupt_preset),
+        scores = score_engines(loaded.block, self.engines or list(ENGINES), zupt_profile(loaded.profile, loaded.zupt_preset),
                                offline=True, zupt=loaded.zupt)
         self.check()
         try:

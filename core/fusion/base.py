@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from core.fusion.inputs import EngineInputs
+from core.fusion.parameters import spec_text
 from core.samples import SampleBlock
 
 
@@ -85,6 +86,7 @@ class Engine(ABC):
     name: str = "engine"
     description: str = ""
     causal: bool = True
+    parameters: tuple = ()  # the ones a user may set (core.fusion.parameters.Parameter), in help order
 
     def __init__(self, profile=None, **params):
         self.profile = profile
@@ -94,6 +96,15 @@ class Engine(ABC):
     def lookahead_samples(self) -> int:
         """How many future samples the engine waits for before it returns an estimate."""
         return 0
+
+    def parameter_values(self) -> dict:
+        """Every user-settable parameter's value in force (its default unless set), in help order."""
+        return {p.name: self.params.get(p.name, p.default) for p in self.parameters}
+
+    @property
+    def spec(self) -> str:
+        """The spec that builds this engine again: "vqf:tauMag=15", just "vqf" with the defaults."""
+        return spec_text(self.name, self.parameters, self.parameter_values())
 
     def update(self, block: SampleBlock) -> EngineOutput:
         """Feed ``block``; returns the estimates that became final (see module docstring)."""

@@ -22,8 +22,9 @@ import imufusion
 import numpy as np
 
 from core.fusion.base import Engine, EngineOutput, block_from_state, block_to_state
-from core.samples import SampleBlock
 from core.fusion.inputs import InputState, nominal_interval_s
+from core.fusion.parameters import Parameter
+from core.samples import SampleBlock
 
 GYRO_RANGE_DPS = 2000.0
 """Gyro full scale given to Fusion (its angular-rate recovery triggers near it). The 1056 saturates
@@ -37,6 +38,21 @@ class ImufusionEngine(Engine):
 
     name = "fusion"
     description = "x-io Fusion AHRS (imufusion 1.3), ENU, gain 0.5, rejection 10°, run-time gyro offset"
+    # what x-io's documentation says each does; the gyro range is the device's, not a tuning
+    parameters = (
+        Parameter("gain", 0.5, "", "how strongly the accelerometer and compass correct the gyro (0: gyro "
+                  "alone)", 0.0, 10.0),
+        Parameter("acceleration_rejection_deg", 10.0, "°", "an accelerometer reading this far from the "
+                  "expected gravity is ignored (0: never ignored)", 0.0, 180.0),
+        Parameter("magnetic_rejection_deg", 10.0, "°", "a compass reading this far from the expected field "
+                  "is ignored (0: never ignored)", 0.0, 180.0),
+        Parameter("rejection_timeout_s", 5.0, "s", "longest time readings are ignored before the filter "
+                  "starts over from them", 0.0, 600.0),
+        Parameter("bias_threshold_dps", 3.0, "°/s", "run-time gyro offset: below this rate on every axis the "
+                  "board counts as still", 0.0, 100.0),
+        Parameter("bias_period_s", 3.0, "s", "run-time gyro offset: how long it must be still before the "
+                  "offset is learnt", 0.0, 600.0),
+    )
 
     def __init__(self, profile=None, sample_interval_s: float | None = None, gain: float = 0.5,
                  acceleration_rejection_deg: float = 10.0, magnetic_rejection_deg: float = 10.0,

@@ -20,7 +20,7 @@ chosen on the 14 BROAD trials in ``../shared/data/broad`` (``benchmarks/bench_or
 
 from __future__ import annotations
 
-from core.fusion.vqf_engines import OfflineVqfEngine, VqfEngine
+from core.fusion.vqf_engines import OfflineVqfEngine, VqfEngine, vqf_parameters
 
 TUNED_TAU_MAG_S = 20.0
 SMOOTH_TAU_MAG_S = 40.0
@@ -29,6 +29,7 @@ SMOOTH_TAU_MAG_S = 40.0
 class TunedEngine(VqfEngine):
     name = "tuned"
     description = f"default online: VQF with tauMag {TUNED_TAU_MAG_S:g} s (tuned on BROAD; best online here)"
+    parameters = vqf_parameters(TUNED_TAU_MAG_S)
 
     def __init__(self, profile=None, **params):
         params.setdefault("tauMag", TUNED_TAU_MAG_S)
@@ -38,6 +39,7 @@ class TunedEngine(VqfEngine):
 class SmoothEngine(OfflineVqfEngine):
     name = "smooth"
     description = f"default offline: non-causal VQF smoother, tauMag {SMOOTH_TAU_MAG_S:g} s, whole recording"
+    parameters = vqf_parameters(SMOOTH_TAU_MAG_S)
 
     def __init__(self, profile=None, **params):
         params.setdefault("tauMag", SMOOTH_TAU_MAG_S)

@@ -5,6 +5,7 @@ from __future__ import annotations
 from core.fusion.base import Engine
 from core.fusion.imufusion_engine import ImufusionEngine
 from core.fusion.imuscope_engines import SmoothEngine, TunedEngine
+from core.fusion.parameters import SPEC_SEPARATOR, parse_settings, spec_text, split_spec
 from core.fusion.seed import SeedCompassEngine, SeedEngine
 from core.fusion.vqf_engines import OfflineVqfEngine, VqfEngine
 
@@ -29,20 +30,78 @@ def resolve_engine_name(name: str | None, offline: bool = False) -> str:
     return name
 
 
-def get_engine(name: str | None = "default", profile=None, offline: bool = False, **params) -> Engine:
-    """A new engine by name (see ``ENGINES``). Unknown name → ValueError listing the valid ones."""
+def parse_engine_spec(spec: str | None, offline: bool = False) -> tuple[str, dict]:
+    """(engine name, parameter values) of a spec such as ``"vqf:tauMag=15,tauAcc=2"``
+    (core.fusion.parameters); "default" resolves as in :func:`resolve_engine_name`. An unknown
+    engine, an unknown parameter or a value out of range → ValueError saying which."""
+    name, settings = split_spec(spec) if spec is not None else (None, "")
     try:
         resolved = resolve_engine_name(name, offline)
     except KeyError:
         valid = ", ".join(sorted(ENGINES))
         raise ValueError(f"unknown engine {name!r}; valid: {valid}") from None
-    return ENGINES[resolved](profile=profile, **params)
+    return resolved, parse_settings(ENGINES[resolved].parameters, settings, resolved)
+
+
+def engine_spec(name: str, values: dict | None = None) -> str:
+    """The canonical spec of engine ``name`` with ``values``: the changed ones only, in the order
+    the engine declares them ("vqf" when nothing differs from the defaults)."""
+    return spec_text(name, ENGINES[name].parameters, values or {})
+
+
+def split_spec_list(text: str) -> list[str]:
+    """``"tuned,vqf:tauMag=15,tauAcc=2,fusion"`` → ["tuned", "vqf:tauMag=15,tauAcc=2", "fusion"]: a
+    comma starts a new engine unless what follows it sets a parameter (engine names hold no "=")."""
+    specs: list[str] = []
+    for piece in (part.strip() for part in text.split(",")):
+        if not piece:
+            continue
+        if "=" in piece and SPEC_SEPARATOR not in piece and specs:
+            specs[-1] += "," + piece
+        else:
+            specs.append(piece)
+    return specs
+
+
+def sweep_specs(specs: list[str], sweeps: list[str], offline: bool = False) -> list[str]:
+    """Every engine of ``specs`` with every combination of the ``sweeps`` ("tauMag=5,10,20" each;
+    a sweep's value replaces the spec's own), as canonical specs, each once, in order."""
+    grids = []
+    for sweep in sweeps:
+        key, equals, values = sweep.partition("=")
+        texts = [v.strip() for v in values.split(",") if v.strip()]
+        if not equals or not key.strip() or not texts:
+            raise ValueError(f"sweep {sweep!r} is not NAME=VALUE[,VALUE…]")
+        grids.append((key.strip(), texts))
+    out: list[str] = []
+    for spec in specs:
+        name, values = parse_engine_spec(spec, offline)
+        combinations = [dict(values)]
+        for key, texts in grids:
+            combinations = [{**combo, key: text} for combo in combinations for text in texts]
+        for combo in combinations:
+            settings = ",".join(f"{k}={v}" for k, v in combo.items())
+            _, checked = parse_engine_spec(f"{name}{SPEC_SEPARATOR}{settings}", offline)
+            canonical = engine_spec(name, checked)
+            if canonical not in out:
+                out.append(canonical)
+    return out
+
+
+def get_engine(spec: str | None = "default", profile=None, offline: bool = False, **params) -> Engine:
+    """A new engine from a name or a spec (see ``ENGINES``, :func:`parse_engine_spec`); ``params``
+    (the program's own, e.g. ``sample_interval_s``) come on top. Bad spec → ValueError."""
+    name, values = parse_engine_spec(spec, offline)
+    return ENGINES[name](profile=profile, **values, **params)
 
 
 def engine_descriptions() -> list[dict]:
-    """[{name, description, causal, default}] for ``imuscope engines``."""
+    """[{name, description, causal, default, parameters}] for ``imuscope engines``."""
     rows = []
     for name, cls in ENGINES.items():
         default = "online" if name == DEFAULT_ONLINE else "offline" if name == DEFAULT_OFFLINE else None
-        rows.append({"name": name, "description": cls.description, "causal": cls.causal, "default": default})
+        parameters = [{"name": p.name, "default": p.default, "unit": p.unit, "minimum": p.minimum,
+                       "maximum": p.maximum, "description": p.description} for p in cls.parameters]
+        rows.append({"name": name, "description": cls.description, "causal": cls.causal, "default": default,
+                     "parameters": parameters})
     return rows

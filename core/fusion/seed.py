@@ -33,6 +33,7 @@ import numpy as np
 from core.frames import quat_from_euler_deg, quat_rotate, quat_rotate_inverse
 from core.fusion.base import Engine, EngineOutput
 from core.fusion.inputs import InputState
+from core.fusion.parameters import Parameter
 from core.fusion.profile import compass_latency_samples, normalize_profile
 from core.fusion.quat_scan import cumulative_product, normalize4, qmul4, rotate4, rotvec_to_quat4
 from core.samples import GRAVITY_MPS2, SampleBlock
@@ -107,6 +108,11 @@ class SeedEngine(Engine):
 
     name = "seed"
     description = "the report's method: gyro variant (10-sample mean, 5-sample delay, constant drift correction)"
+    parameters = (
+        Parameter("window_samples", 10, "samples", "length of the moving average of the gyro attitude "
+                  "(the report: 10); the acceleration is taken from its middle", 1, 1000),
+        Parameter("init_samples", 20, "samples", "still samples averaged for the initial attitude", 1, 100000),
+    )
 
     def __init__(self, profile=None, variant: str = "gyro", window_samples: int = 10, init_samples: int = 20,
                  sample_interval_s: float | None = None):
@@ -301,6 +307,7 @@ class SeedEngine(Engine):
 class SeedCompassEngine(SeedEngine):
     name = "seed-compass"
     description = "the report's compass variant: e-compass attitude per sample, compass-latency pairing (k samples)"
+    parameters = SeedEngine.parameters[1:]  # no gyro window: the compass gives each attitude
 
     def __init__(self, profile=None, **params):
         params.setdefault("variant", "compass")

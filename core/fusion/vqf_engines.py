@@ -17,7 +17,64 @@ from vqf import VQF, offlineVQF
 
 from core.fusion.base import Engine, EngineOutput, block_from_state, block_to_state, to_jsonable
 from core.fusion.inputs import InputState, nominal_interval_s
+from core.fusion.parameters import Parameter
 from core.samples import SampleBlock
+
+# VQF's own parameters (vqf 2.x ``VQFParams``), their defaults, units and meaning as its
+# documentation gives them; the ranges are ours: wide, but keeping out values that make no sense.
+VQF_PARAMETERS = (
+    Parameter("tauAcc", 3.0, "s", "accelerometer low-pass time constant: smaller trusts the accelerometer's "
+              "inclination more, larger the gyro", 0.01, 1000.0),
+    Parameter("tauMag", 9.0, "s", "heading correction time constant: smaller trusts the compass more, larger "
+              "the gyro", 0.01, 1000.0),
+    Parameter("motionBiasEstEnabled", True, "", "estimate the gyro bias while moving (from the inclination "
+              "correction)"),
+    Parameter("restBiasEstEnabled", True, "", "detect rest and estimate the gyro bias from it"),
+    Parameter("magDistRejectionEnabled", True, "", "detect magnetic disturbances and stop (or slow) the "
+              "heading correction during them"),
+    Parameter("biasSigmaInit", 0.5, "°/s", "uncertainty of the gyro bias at the start", 0.0, 20.0),
+    Parameter("biasForgettingTime", 100.0, "s", "time for the bias uncertainty to grow from 0 to 0.1 °/s "
+              "(the bias filter's system noise)", 0.1, 100000.0),
+    Parameter("biasClip", 2.0, "°/s", "largest gyro bias expected; also keeps a slow steady turn from "
+              "passing for rest", 0.01, 100.0),
+    Parameter("biasSigmaMotion", 0.1, "°/s", "converged bias uncertainty while moving (smaller: faster "
+              "convergence)", 0.001, 20.0),
+    Parameter("biasVerticalForgettingFactor", 0.0001, "", "weight pulling the unobservable vertical bias "
+              "to zero while moving", 0.0, 1.0),
+    Parameter("biasSigmaRest", 0.03, "°/s", "converged bias uncertainty at rest (smaller: faster "
+              "convergence)", 0.001, 20.0),
+    Parameter("restMinT", 1.5, "s", "how long the readings must stay near their low-passed values to count "
+              "as rest", 0.01, 600.0),
+    Parameter("restFilterTau", 0.5, "s", "time constant of the rest detector's low-pass reference", 0.01, 60.0),
+    Parameter("restThGyr", 2.0, "°/s", "rest detector's angular-rate threshold", 0.01, 100.0),
+    Parameter("restThAcc", 0.5, "m/s²", "rest detector's acceleration threshold", 0.01, 20.0),
+    Parameter("magCurrentTau", 0.05, "s", "low-pass of the field's norm and dip for the disturbance test "
+              "(-1: none)", -1.0, 10.0),
+    Parameter("magRefTau", 20.0, "s", "how fast the reference field follows the undisturbed field",
+              0.1, 10000.0),
+    Parameter("magNormTh", 0.1, "", "disturbance threshold on the field strength, relative to the "
+              "reference (0.1 = 10 %)", 0.001, 10.0),
+    Parameter("magDipTh", 10.0, "°", "disturbance threshold on the field's dip angle", 0.1, 90.0),
+    Parameter("magNewTime", 20.0, "s", "time in a new homogeneous field (while turning) before it is "
+              "accepted", 0.0, 10000.0),
+    Parameter("magNewFirstTime", 5.0, "s", "the same for the first field, when there is none yet",
+              0.0, 10000.0),
+    Parameter("magNewMinGyr", 20.0, "°/s", "turn rate below which time does not count towards accepting a "
+              "new field", 0.0, 2000.0),
+    Parameter("magMinUndisturbedTime", 0.5, "s", "time within the thresholds before the field counts as "
+              "undisturbed again", 0.0, 600.0),
+    Parameter("magMaxRejectionTime", 60.0, "s", "longest full rejection of a disturbed field; after it, the "
+              "heading is corrected slowly", 0.0, 100000.0),
+    Parameter("magRejectionFactor", 2.0, "", "how much slower the heading correction is after the longest "
+              "rejection", 1.0, 1000.0),
+)
+
+
+def vqf_parameters(tau_mag_s: float | None = None) -> tuple[Parameter, ...]:
+    """VQF's parameters, with another default ``tauMag`` for imuscope's retuned engines."""
+    if tau_mag_s is None:
+        return VQF_PARAMETERS
+    return tuple(p.with_default(tau_mag_s) if p.name == "tauMag" else p for p in VQF_PARAMETERS)
 
 
 def _vqf_arrays(inputs, ts_s: float):
@@ -50,6 +107,7 @@ class VqfEngine(Engine):
     name = "vqf"
     description = "VQF 9D online (vqf package), default parameters; 6D without a compass"
     causal = True
+    parameters = VQF_PARAMETERS
 
     def __init__(self, profile=None, sample_interval_s: float | None = None, use_mag: bool = True, **vqf_params):
         super().__init__(profile, sample_interval_s=sample_interval_s, use_mag=use_mag, **vqf_params)
@@ -150,6 +208,7 @@ class OfflineVqfEngine(_WholeRecordingEngine):
 
     name = "vqf-offline"
     description = "offline VQF (vqf package), default parameters, whole recording (non-causal)"
+    parameters = VQF_PARAMETERS
 
     def __init__(self, profile=None, use_mag: bool = True, **vqf_params):
         super().__init__(profile, use_mag=use_mag, **vqf_params)

@@ -1,0 +1,167 @@
+"""Device → Engine parameters…: set any engine's parameters (``core.fusion.parameters``).
+
+One engine at a time (the picker at the top starts on the one in use): a row per parameter with
+its value, its range and what it does; a changed value's name is bold. Values are read with the
+same parser as ``--engine NAME:PARAM=VALUE``, so a wrong one gets the command line's message and
+OK waits until it is mended. OK hands back every engine's changed values; the window stores them
+and reprocesses what they change.
+"""
+
+from __future__ import annotations
+
+from pyqtgraph.Qt import QtCore, QtWidgets
+
+from core.fusion.parameters import Parameter, changed_values
+
+ERROR_STYLE = "color: #b00020"
+
+
+class EngineParametersDialog(QtWidgets.QDialog):
+    def __init__(self, parameters_by_engine: dict[str, tuple[Parameter, ...]], values_by_engine: dict,
+                 current: str, descriptions: dict[str, str] | None = None, parent=None):
+        """``parameters_by_engine``: engine name → its parameters; ``values_by_engine``: what the
+        user set before (name → {parameter: value}); ``current``: the engine shown first."""
+        super().__init__(parent)
+        self.setWindowTitle("Engine parameters")
+        self._parameters = dict(parameters_by_engine)
+        self._descriptions = dict(descriptions or {})
+        self._values = {name: dict(values) for name, values in (values_by_engine or {}).items()}
+        self._editors: dict[str, QtWidgets.QWidget] = {}
+        self._labels: dict[str, QtWidgets.QLabel] = {}
+        self._errors: dict[str, str] = {}
+
+        layout = QtWidgets.QVBoxLayout(self)
+        top = QtWidgets.QHBoxLayout()
+        top.addWidget(QtWidgets.QLabel("Engine"))
+        self.engine_box = QtWidgets.QComboBox()
+        for name in self._parameters:
+            self.engine_box.addItem(name, name)
+        top.addWidget(self.engine_box)
+        top.addStretch(1)
+        layout.addLayout(top)
+        self.about = QtWidgets.QLabel("", wordWrap=True)
+        layout.addWidget(self.about)
+        self.scroll = QtWidgets.QScrollArea(widgetResizable=True)
+        self.scroll.setHorizontalScrollBarPolicy(QtCore.Qt.ScrollBarPolicy.ScrollBarAlwaysOff)
+        layout.addWidget(self.scroll, 1)
+        self.message = QtWidgets.QLabel("", wordWrap=True)
+        self.message.setStyleSheet(ERROR_STYLE)
+        layout.addWidget(self.message)
+        self.buttons = QtWidgets.QDialogButtonBox(QtWidgets.QDialogButtonBox.StandardButton.Ok
+                                                  | QtWidgets.QDialogButtonBox.StandardButton.Cancel)
+        self.defaults_button = self.buttons.addButton("Restore defaults",
+                                                      QtWidgets.QDialogButtonBox.ButtonRole.ResetRole)
+        self.defaults_button.clicked.connect(self.restore_defaults)
+        self.buttons.accepted.connect(self.accept)
+        self.buttons.rejected.connect(self.reject)
+        layout.addWidget(self.buttons)
+
+        self.engine_box.currentIndexChanged.connect(self._on_engine_changed)
+        index = max(0, self.engine_box.findData(current))
+        self.engine_box.setCurrentIndex(index)
+        self._show(self.engine_box.itemData(index))
+        self.resize(860, 560)
+
+    # ------------------------------------------------------------------ what it hands back
+    @property
+    def engine(self) -> str:
+        """The engine shown."""
+        return self.engine_box.currentData()
+
+    def values_by_engine(self) -> dict:
+        """Engine name → {parameter: value} for every engine with a value off its default."""
+        out = {}
+        for name, values in self._values.items():
+            changed = changed_values(self._parameters.get(name, ()), values)
+            if changed:
+                out[name] = changed
+        return out
+
+    def set_text(self, name: str, text: str) -> None:
+        """Type ``text`` into parameter ``name``'s field (a checkbox takes true/false), as a user would."""
+        editor = self._editors[name]
+        if isinstance(editor, QtWidgets.QCheckBox):
+            editor.setChecked(text.strip().lower() in ("1", "true", "yes", "on"))
+        else:
+            editor.setText(text)
+            editor.editingFinished.emit()
+
+    def accept(self) -> None:
+        if self._errors:
+            return  # the message says what to mend
+        super().accept()
+
+    def restore_defaults(self) -> None:
+        """Every parameter of the engine shown back to its default."""
+        self._values.pop(self.engine, None)
+        self._show(self.engine)
+
+    # ------------------------------------------------------------------ the form
+    def _on_engine_changed(self, index: int) -> None:
+        self._show(self.engine_box.itemData(index))
+
+    def _show(self, name: str) -> None:
+        self._editors, self._labels, self._errors = {}, {}, {}
+        self.message.setText("")  # a wrong value left in the engine shown before is dropped with it
+        self.buttons.button(QtWidgets.QDialogButtonBox.StandardButton.Ok).setEnabled(True)
+        parameters = self._parameters.get(name, ())
+        self.about.setText(self._descriptions.get(name, ""))
+        form = QtWidgets.QWidget()
+        grid = QtWidgets.QGridLayout(form)
+        grid.setColumnStretch(2, 1)
+        values = self._values.get(name, {})
+        for row, parameter in enumerate(parameters):
+            label = QtWidgets.QLabel(parameter.name, toolTip=parameter.description)
+            value = values.get(parameter.name, parameter.default)
+            if parameter.kind is bool:
+                editor = QtWidgets.QCheckBox(toolTip=parameter.description)
+                editor.setChecked(bool(value))
+                editor.toggled.connect(lambda checked, p=parameter: self._set(p, checked))
+            else:
+                editor = QtWidgets.QLineEdit(parameter.value_text(value), toolTip=parameter.description)
+                editor.setPlaceholderText(parameter.value_text(parameter.default))
+                editor.setMaximumWidth(120)
+                editor.editingFinished.connect(lambda p=parameter, e=editor: self._read(p, e))
+            unit = QtWidgets.QLabel(parameter.unit)
+            help_text = QtWidgets.QLabel(f"{parameter.description} (default {parameter.value_text(parameter.default)}"
+                                         f"{' ' + parameter.unit if parameter.unit else ''}; {parameter.range_text()})",
+                                         wordWrap=True)
+            help_text.setStyleSheet("color: palette(mid)")
+            grid.addWidget(label, row, 0)
+            cell = QtWidgets.QHBoxLayout()
+            cell.addWidget(editor)
+            cell.addWidget(unit)
+            grid.addLayout(cell, row, 1)
+            grid.addWidget(help_text, row, 2)
+            self._editors[parameter.name] = editor
+            self._labels[parameter.name] = label
+            self._mark(parameter, value)
+        if not parameters:
+            grid.addWidget(QtWidgets.QLabel("This engine has no parameters to set."), 0, 0)
+        grid.setRowStretch(len(parameters) + 1, 1)
+        self.scroll.setWidget(form)
+        self.defaults_button.setEnabled(bool(parameters))
+
+    def _read(self, parameter: Parameter, editor: QtWidgets.QLineEdit) -> None:
+        text = editor.text().strip() or parameter.value_text(parameter.default)
+        try:
+            value = parameter.parse(text)
+        except ValueError as exc:
+            self._errors[parameter.name] = str(exc)
+            editor.setStyleSheet(f"QLineEdit {{ {ERROR_STYLE} }}")
+        else:
+            self._errors.pop(parameter.name, None)
+            editor.setStyleSheet("")
+            self._set(parameter, value)
+        self.message.setText("; ".join(self._errors.values()))
+        self.buttons.button(QtWidgets.QDialogButtonBox.StandardButton.Ok).setEnabled(not self._errors)
+
+    def _set(self, parameter: Parameter, value) -> None:
+        values = self._values.setdefault(self.engine, {})
+        values[parameter.name] = value
+        self._mark(parameter, value)
+
+    def _mark(self, parameter: Parameter, value) -> None:
+        font = self._labels[parameter.name].font()
+        font.setBold(value != parameter.default)
+        self._labels[parameter.name].setFont(font)

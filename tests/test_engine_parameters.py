@@ -1,0 +1,139 @@
+"""Engine parameters: declared per engine, true to what each engine runs with, set through a spec
+("vqf:tauMag=15"), refused with a clear message when wrong, and really in force."""
+
+from __future__ import annotations
+
+import inspect
+
+import numpy as np
+import pytest
+from vqf import VQF
+
+from core.fusion import ENGINES, engine_spec, get_engine, parse_engine_spec
+from core.fusion.imufusion_engine import ImufusionEngine
+from core.fusion.registry import split_spec_list, sweep_specs
+from core.fusion.seed import SeedEngine
+from core.pipeline import process_block
+from core.simulator import simulate
+
+
+@pytest.fixture(scope="module")
+def figure8():
+    return simulate("figure8", duration_s=12.0, seed=1)
+
+
+def test_the_declared_defaults_are_what_each_engine_runs_with_unset():
+    vqf_defaults = VQF(0.004).params
+    for name in ("vqf", "vqf-offline"):
+        declared = {p.name: p.default for p in ENGINES[name].parameters}
+        assert declared == vqf_defaults  # every VQF parameter, with VQF's own default
+    for name, tau_mag in (("tuned", 20.0), ("smooth", 40.0)):
+        declared = {p.name: p.default for p in ENGINES[name].parameters}
+        assert declared == {**vqf_defaults, "tauMag": tau_mag}
+        assert get_engine(name).parameter_values()["tauMag"] == tau_mag
+    for cls in (ImufusionEngine, SeedEngine):
+        signature = inspect.signature(cls.__init__).parameters
+        for p in cls.parameters:
+            assert signature[p.name].default == p.default and type(signature[p.name].default) is p.kind
+    assert [p.name for p in ENGINES["seed-compass"].parameters] == ["init_samples"]
+
+
+def test_every_default_is_inside_its_own_range_and_reads_back():
+    for cls in ENGINES.values():
+        for p in cls.parameters:
+            assert p.check(p.default) == p.default
+            assert p.parse(p.value_text(p.default)) == p.default
+
+
+def test_a_spec_reaches_the_library_and_changes_the_attitude(figure8):
+    engine = get_engine("vqf:tauMag=2,tauAcc=1.5")
+    tuned = engine.process(figure8)
+    assert engine._vqf.params["tauMag"] == 2.0 and engine._vqf.params["tauAcc"] == 1.5
+    direct = get_engine("vqf", tauMag=2.0, tauAcc=1.5).process(figure8)
+    np.testing.assert_array_equal(tuned.quat, direct.quat)
+    default = get_engine("vqf").process(figure8)
+    assert np.max(np.abs(tuned.quat - default.quat)) > 1e-3
+
+
+def test_switching_off_bias_estimation_leaves_the_bias_at_zero(figure8):
+    still = simulate("rest", duration_s=6.0, seed=3)  # the simulated unit has a gyro bias
+    on = get_engine("vqf").process(still).diagnostics["gyro_bias_dps"]
+    off = get_engine("vqf:motionBiasEstEnabled=off,restBiasEstEnabled=false").process(still).diagnostics["gyro_bias_dps"]
+    assert np.max(np.abs(on[-1])) > 0.05
+    assert np.all(off == 0.0)
+
+
+def test_fusion_gain_zero_is_the_gyro_alone(figure8):
+    from core.truth import truth_scores
+
+    def heading_error(spec):
+        results = process_block(figure8, engine=spec, zupt=False)
+        return truth_scores(results.quat, figure8.true_quat, results.pos_m, figure8.true_pos_m,
+                            figure8.moving)["total_rmse_deg"]
+
+    assert heading_error("fusion:gain=0") > heading_error("fusion")  # no correction: the bias drifts
+
+
+def test_seed_window_sets_its_look_ahead():
+    assert get_engine("seed").lookahead_samples == 5
+    assert get_engine("seed:window_samples=20").lookahead_samples == 10
+
+
+def test_a_tuned_engine_splits_and_resumes_like_one_run(figure8):
+    whole = get_engine("vqf:tauMag=3,restThGyr=1").process(figure8).quat
+    first = get_engine("vqf:tauMag=3,restThGyr=1")
+    head = first.update(figure8.take(slice(0, 1000))).quat
+    second = get_engine("vqf:tauMag=3,restThGyr=1")
+    second.set_state(first.get_state())
+    tail = second.process(figure8.take(slice(1000, None))).quat
+    np.testing.assert_allclose(np.concatenate([head, tail]), whole, atol=1e-12)
+
+
+@pytest.mark.parametrize("spec, words", [
+    ("vqf:tauMagic=3", ["'vqf'", "no parameter 'tauMagic'", "tauAcc, tauMag"]),
+    ("vqf:tauMag=-3", ["'vqf'", "tauMag = -3", "0.01 … 1000 s"]),
+    ("vqf:tauMag=fast", ["tauMag is a number", "'fast'"]),
+    ("vqf:tauMag=inf", ["finite"]),
+    ("seed:window_samples=2.5", ["window_samples is a whole number"]),
+    ("vqf:restBiasEstEnabled=maybe", ["on or off"]),
+    ("vqf:tauMag", ["not NAME=VALUE"]),
+    ("vqf:tauMag=1,tauMag=2", ["tauMag is set twice"]),
+    ("seed-compass:window_samples=4", ["no parameter 'window_samples'", "init_samples"]),
+    ("madgwick:beta=0.1", ["unknown engine 'madgwick'", "vqf"]),
+])
+def test_a_wrong_spec_says_what_is_wrong(spec, words):
+    with pytest.raises(ValueError) as raised:
+        get_engine(spec)
+    for word in words:
+        assert word in str(raised.value)
+
+
+def test_the_canonical_spec_leaves_out_defaults_and_keeps_the_declared_order():
+    assert engine_spec("vqf", {"tauMag": 9.0}) == "vqf"
+    assert engine_spec("vqf", {"restThGyr": 1.0, "tauAcc": 2.0}) == "vqf:tauAcc=2,restThGyr=1"
+    assert engine_spec("tuned", {"tauMag": 9.0}) == "tuned:tauMag=9"  # its own default is 20 s
+    assert engine_spec("vqf", {"magDistRejectionEnabled": False}) == "vqf:magDistRejectionEnabled=false"
+    for spec in ("vqf:tauAcc=2,restThGyr=1", "fusion:gain=0.25,bias_period_s=5", "seed:window_samples=4"):
+        name, values = parse_engine_spec(spec)
+        assert engine_spec(name, values) == spec == get_engine(spec).spec
+    assert get_engine(" vqf : restThGyr=1 , tauAcc=2 ").spec == "vqf:tauAcc=2,restThGyr=1"
+    assert parse_engine_spec("default:tauMag=3") == ("tuned", {"tauMag": 3.0})
+    assert parse_engine_spec("default:tauMag=3", offline=True) == ("smooth", {"tauMag": 3.0})
+
+
+def test_a_list_of_specs_splits_where_an_engine_starts():
+    assert split_spec_list("tuned,vqf:tauMag=15,tauAcc=2,fusion:gain=0.3") == [
+        "tuned", "vqf:tauMag=15,tauAcc=2", "fusion:gain=0.3"]
+    assert split_spec_list(" smooth , ,seed ") == ["smooth", "seed"]
+
+
+def test_a_sweep_gives_every_combination_once():
+    specs = sweep_specs(["vqf", "tuned:tauAcc=2"], ["tauMag=5,9", "restThGyr=1,2"])
+    assert specs == ["vqf:tauMag=5,restThGyr=1", "vqf:tauMag=5", "vqf:restThGyr=1", "vqf",
+                     "tuned:tauAcc=2,tauMag=5,restThGyr=1", "tuned:tauAcc=2,tauMag=5",
+                     "tuned:tauAcc=2,tauMag=9,restThGyr=1", "tuned:tauAcc=2,tauMag=9"]
+    assert sweep_specs(["vqf:tauMag=3"], ["tauMag=3,4"]) == ["vqf:tauMag=3", "vqf:tauMag=4"]  # the sweep wins
+    with pytest.raises(ValueError, match="engine 'fusion' has no parameter 'tauMag'"):
+        sweep_specs(["vqf", "fusion"], ["tauMag=5,9"])
+    with pytest.raises(ValueError, match="not NAME=VALUE"):
+        sweep_specs(["vqf"], ["tauMag"])
