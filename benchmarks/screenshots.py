@@ -82,6 +82,11 @@ def main() -> int:
         pump(0.1)
     pump(1.0)
     window.grab_image().save(str(out / "main-window-compare.png"))
+    tuning = window.edit_engine_parameters()  # the smoother of the loaded log, one value changed
+    tuning.set_text("tauMag", "30")
+    pump(0.5)
+    tuning.grab().save(str(out / "engine-parameters.png"))
+    tuning.reject()
     window.close()
 
     logs = Path(os.environ["IMUSCOPE_CONFIG_DIR"])
@@ -96,7 +101,7 @@ def main() -> int:
     analysis_picture(walk, "spectrum", out / "spectrum-dialog.png", pump, margin_s=5.0,
                      other_pages={1: out / "spectrogram-dialog.png"})
     names = ("main-window-live", "main-window-replay", "main-window-range", "score-dialog", "main-window-compare",
-             "noise-dialog",
+             "engine-parameters", "noise-dialog",
              "spectrum-dialog", "spectrogram-dialog")
     print("saved " + ", ".join(str(out / f"{name}.png") for name in names))
     return 0

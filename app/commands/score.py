@@ -119,9 +119,16 @@ def run(args) -> int:
     if args.json:
         report = {"logs": records, "mean": means, "problems": problems}
         print(json.dumps(json_safe(report), allow_nan=False))  # a figure without a reference: null
-    elif means:
-        print(f"mean over the {len(per_log)} logs (each figure over the logs that have its reference)",
-              *mean_table(means), sep="\n")
+    else:
+        if means:
+            print(f"mean over the {len(per_log)} logs (each figure over the logs that have its reference)",
+                  *mean_table(means), sep="\n")
+        totals = ({engine: m["total_rmse_deg"] for engine, m in means.items()} if means
+                  else {s.engine: s.total_rmse_deg for s in per_log[0]})
+        totals = {engine: total for engine, total in totals.items() if math.isfinite(total)}
+        if len(totals) > 1:  # the answer a sweep or a comparison is run for
+            best = min(totals, key=totals.get)
+            print(f"lowest {'mean ' if means else ''}total RMSE: {best} ({totals[best]:.2f}°)")
     if args.csv:
         _write_csv(args.csv, records)
     return 2 if problems else 0

@@ -126,7 +126,7 @@ class EngineParametersDialog(QtWidgets.QDialog):
             help_text = QtWidgets.QLabel(f"{parameter.description} (default {parameter.value_text(parameter.default)}"
                                          f"{' ' + parameter.unit if parameter.unit else ''}; {parameter.range_text()})",
                                          wordWrap=True)
-            help_text.setStyleSheet("color: palette(mid)")
+            help_text.setStyleSheet("color: palette(dark)")
             grid.addWidget(label, row, 0)
             cell = QtWidgets.QHBoxLayout()
             cell.addWidget(editor)

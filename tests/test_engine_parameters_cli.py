@@ -1,0 +1,115 @@
+"""Engine parameters on the command line: ``imuscope engines NAME`` lists them, ``--engine
+NAME:PARAM=VALUE`` runs with them (process, score, report, stream) and ``score --sweep`` scores
+every value; a wrong one is refused before anything is written or opened."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from app.cli import main
+from core.fusion import ENGINES, get_engine
+from core.logs import CsvV1Writer, open_log
+from core.pipeline import process_block
+from core.results_csv import write_results_csv
+from core.scoring import score_engine
+from core.simulator import simulate
+
+
+@pytest.fixture(scope="module")
+def log(tmp_path_factory):
+    path = tmp_path_factory.mktemp("logs") / "figure8.csv"
+    with CsvV1Writer(path, {"device": "PhidgetSpatial 3/3/3 1056", "data_interval_ms": 4}) as writer:
+        writer.write(simulate("figure8", duration_s=12.0, seed=1))
+    return path
+
+
+def test_engines_name_lists_every_parameter_with_its_default_and_range(capsys):
+    assert main(["engines", "vqf"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].startswith("vqf: VQF 9D online")
+    rows = {line.split()[0]: line for line in lines[2:-1]}
+    assert list(rows) == [p.name for p in ENGINES["vqf"].parameters]
+    assert "9 s" in rows["tauMag"] and "0.01 … 1000 s" in rows["tauMag"] and "compass" in rows["tauMag"]
+    assert "true" in rows["restBiasEstEnabled"] and "on/off" in rows["restBiasEstEnabled"]
+    assert lines[-1] == "set them as --engine vqf:tauAcc=3[,NAME=VALUE…]"
+    assert main(["engines", "default", "--json"]) == 0
+    row = json.loads(capsys.readouterr().out)
+    assert row["name"] == "tuned" and {"name": "tauMag", "default": 20.0, "unit": "s", "minimum": 0.01,
+                                       "maximum": 1000.0} .items() <= row["parameters"][1].items()
+    assert main(["engines", "kalman"]) == 2
+    assert "unknown engine 'kalman'; valid:" in capsys.readouterr().err
+
+
+def test_the_plain_list_is_unchanged_one_engine_a_line(capsys):
+    assert main(["engines"]) == 0
+    names = [line.split()[0] for line in capsys.readouterr().out.splitlines()]
+    assert names == list(ENGINES)
+
+
+def test_process_runs_the_engine_with_the_parameters_given(log, tmp_path, capsys):
+    out = tmp_path / "tuned.csv"
+    assert main(["process", str(log), "--out", str(out), "--engine", "vqf:tauMag=2,tauAcc=1.5", "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["engine"] == "vqf:tauAcc=1.5,tauMag=2"  # canonical: in the order the engine declares them
+    assert summary["engine_parameters"]["tauMag"] == 2.0 and summary["engine_parameters"]["restThGyr"] == 2.0
+    expected = tmp_path / "expected.csv"
+    block = open_log(log).read_all()
+    write_results_csv(process_block(block, engine=get_engine("vqf", tauMag=2.0, tauAcc=1.5)), expected)
+    assert out.read_bytes() == expected.read_bytes()
+    plain = tmp_path / "plain.csv"
+    assert main(["process", str(log), "--out", str(plain), "--engine", "vqf"]) == 0
+    assert plain.read_bytes() != out.read_bytes()
+    assert "engine vqf," in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("command", ["process", "report"])
+def test_a_wrong_parameter_is_refused_and_nothing_is_written(log, tmp_path, capsys, command):
+    out = tmp_path / "out.file"
+    assert main([command, str(log), "--out", str(out), "--engine", "vqf:tauMagic=3"]) == 2
+    err = capsys.readouterr().err
+    assert f"imuscope {command}: engine 'vqf' has no parameter 'tauMagic'; its parameters: tauAcc, tauMag" in err
+    assert not out.exists()
+
+
+def test_report_names_the_engine_with_its_parameters(log, tmp_path):
+    out = tmp_path / "page.html"
+    assert main(["report", str(log), "--out", str(out), "--engine", "smooth:tauMag=10", "--no-scores"]) == 0
+    assert "engine smooth:tauMag=10, offline" in out.read_text(encoding="utf-8")
+
+
+def test_a_sweep_scores_each_value_as_scoring_it_alone_does(log, capsys):
+    assert main(["score", str(log), "--engines", "tuned,fusion:gain=0.2", "--sweep", "tauMag=5,40", "--json"]) == 2
+    assert "engine 'fusion' has no parameter 'tauMag'" in capsys.readouterr().err  # the sweep must fit every engine
+    assert main(["score", str(log), "--engines", "tuned", "--sweep", "tauMag=2,5,20", "--json"]) == 0
+    scores = json.loads(capsys.readouterr().out)["logs"][0]["scores"]
+    assert [s["engine"] for s in scores] == ["tuned:tauMag=2", "tuned:tauMag=5", "tuned"]
+    block = open_log(log).read_all()
+    for score in scores:
+        expected = score_engine(block, score["engine"])
+        assert score["total_rmse_deg"] == pytest.approx(expected.total_rmse_deg, rel=1e-12)
+    totals = [s["total_rmse_deg"] for s in scores]
+    # each value gave its own attitude (within its first tauMag seconds VQF converges alike: a 12 s log)
+    assert len(set(np.round(totals, 9))) == 3
+
+
+def test_score_text_table_widens_for_long_specs(log, capsys):
+    assert main(["score", str(log), "--engines", "vqf:tauAcc=2,tauMag=30,restThGyr=1.5,seed"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    header, vqf, seed = lines[1], lines[2], lines[3]
+    assert vqf.split()[:2] == ["vqf:tauAcc=2,tauMag=30,restThGyr=1.5", "online"]
+    assert seed.split()[0] == "seed"
+    assert header.index("mode") == vqf.index("online") == seed.index("online")
+    totals = {row.split()[0]: float(row.split()[2]) for row in (vqf, seed)}
+    best = min(totals, key=totals.get)
+    assert lines[-1] == f"lowest total RMSE: {best} ({totals[best]:.2f}°)"
+
+
+def test_stream_refuses_a_wrong_engine_before_opening_the_device(capsys, monkeypatch):
+    import app.commands.stream as stream
+
+    monkeypatch.setattr(stream, "open_device", lambda url: pytest.fail("the device was opened"))
+    assert main(["stream", "127.0.0.1:9", "--engine", "fusion:gain=-1", "--seconds", "1"]) == 2
+    assert "imuscope stream: engine 'fusion': gain = -1 is outside its range 0 … 10" in capsys.readouterr().err

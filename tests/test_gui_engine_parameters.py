@@ -1,0 +1,128 @@
+"""Device → Engine parameters…: a value set in the dialog is what the loaded log, the live
+pipeline, the compared engine and the scores run with; a wrong value waits to be mended; the
+values are remembered."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+pytestmark = pytest.mark.gui
+
+pytest.importorskip("pyqtgraph.opengl")
+
+from app.gui import backend  # noqa: E402
+from app.settings import load_settings  # noqa: E402
+from core.fusion import ENGINES  # noqa: E402
+
+
+def _dialog(window):
+    window.engine_params_action.trigger()
+    return window.engine_params_dialog
+
+
+def test_a_value_set_on_a_replay_reprocesses_the_log_with_it(replay, sim_log, qtbot):
+    window = replay(sim_log)
+    dialog = _dialog(window)
+    assert dialog.engine == "smooth"  # "default" on a loaded log is the offline smoother
+    assert dialog.values_by_engine() == {}
+    dialog.set_text("tauMag", "10")
+    dialog.set_text("restBiasEstEnabled", "false")
+    assert dialog._labels["tauMag"].font().bold() and not dialog._labels["tauAcc"].font().bold()
+    dialog.accept()
+    qtbot.waitUntil(lambda: window.loaded.engine == "smooth:tauMag=10,restBiasEstEnabled=false", timeout=60000)
+    expected = backend.process_whole_block(window.loaded.block, "smooth:tauMag=10,restBiasEstEnabled=false",
+                                           window.loaded.zupt, window.loaded.profile)
+    np.testing.assert_array_equal(window.loaded.results.quat, expected.quat)
+    default = backend.process_whole_block(window.loaded.block, "smooth", window.loaded.zupt, window.loaded.profile)
+    assert np.max(np.abs(expected.quat - default.quat)) > 1e-4
+    assert "engine smooth:tauMag=10,restBiasEstEnabled=false" in window.counters_label.text()
+    assert window.settings.engine_params == {"smooth": {"tauMag": 10.0, "restBiasEstEnabled": False}}
+    assert load_settings().engine_params == window.settings.engine_params  # saved at once
+
+
+def test_a_wrong_value_is_named_and_ok_waits(replay, sim_log, qtbot):
+    window = replay(sim_log)
+    dialog = _dialog(window)
+    ok = dialog.buttons.button(dialog.buttons.StandardButton.Ok)
+    dialog.set_text("tauAcc", "-2")
+    assert "tauAcc = -2 is outside its range 0.01 … 1000 s" in dialog.message.text()
+    assert not ok.isEnabled()
+    dialog.accept()
+    assert dialog.isVisible()  # nothing taken while a value is wrong
+    dialog.set_text("tauAcc", "quick")
+    assert "tauAcc is a number, not 'quick'" in dialog.message.text()
+    dialog.set_text("tauAcc", "2")
+    assert ok.isEnabled() and dialog.message.text() == ""
+    assert dialog.values_by_engine() == {"smooth": {"tauAcc": 2.0}}
+    dialog.restore_defaults()
+    assert dialog.values_by_engine() == {} and dialog._editors["tauAcc"].text() == "3"
+    dialog.reject()
+    assert window.settings.engine_params == {}
+
+
+def test_each_engine_keeps_its_own_values_in_the_dialog(replay, sim_log, qtbot):
+    window = replay(sim_log)
+    dialog = _dialog(window)
+    dialog.set_text("tauMag", "12")
+    dialog.engine_box.setCurrentIndex(dialog.engine_box.findData("fusion"))
+    assert [dialog._labels[p.name].text() for p in ENGINES["fusion"].parameters][0] == "gain"
+    dialog.set_text("gain", "0.25")
+    dialog.engine_box.setCurrentIndex(dialog.engine_box.findData("seed-compass"))
+    assert list(dialog._editors) == ["init_samples"]
+    dialog.engine_box.setCurrentIndex(dialog.engine_box.findData("smooth"))
+    assert dialog._editors["tauMag"].text() == "12"
+    assert dialog.values_by_engine() == {"smooth": {"tauMag": 12.0}, "fusion": {"gain": 0.25}}
+
+
+def test_the_compared_engine_and_the_scores_run_with_their_parameters(replay, sim_log, qtbot):
+    window = replay(sim_log)
+    window.compare_choice.setCurrentIndex(window.compare_choice.findData("vqf"))
+    window._on_compare_engine(window.compare_choice.currentIndex())
+    qtbot.waitUntil(lambda: "vqf" in window.loaded.compare_results, timeout=60000)
+    before = window.loaded.compare_results["vqf"].quat.copy()
+    window.set_engine_params({"vqf": {"tauMag": 2.0}})
+    assert window.loaded.engine == "default"  # the loaded log's engine is not vqf: not processed again
+    qtbot.waitUntil(lambda: "vqf" in window.loaded.compare_results, timeout=60000)
+    after = window.loaded.compare_results["vqf"]
+    expected = backend.process_whole_block(window.loaded.block, "vqf:tauMag=2", window.loaded.zupt,
+                                           window.loaded.profile)
+    np.testing.assert_array_equal(after.quat, expected.quat)
+    assert np.max(np.abs(after.quat - before)) > 1e-4
+
+    with qtbot.waitSignal(window.scores_shown, timeout=120000) as shown:
+        window.score_action.trigger()
+    engines = [s.engine for s in shown.args[0].scores]
+    assert engines == [("vqf:tauMag=2" if name == "vqf" else name) for name in ENGINES]
+    dialog = shown.args[0]
+    dialog.table.selectRow(engines.index("vqf:tauMag=2"))
+    dialog.use_button.click()
+    qtbot.waitUntil(lambda: window.loaded.engine == "vqf:tauMag=2", timeout=60000)
+    assert window.engine_box.currentData() == "vqf"
+
+
+def test_live_the_pipeline_runs_the_online_engine_with_its_parameters(make_window, qtbot):
+    window = make_window()
+    qtbot.waitUntil(lambda: window.mode == "live" and window.pipeline is not None, timeout=20000)
+    assert window.pipeline.engine.spec == "tuned"
+    dialog = _dialog(window)
+    assert dialog.engine == "tuned"  # "default" live is the online engine
+    dialog.set_text("tauAcc", "1.5")
+    dialog.accept()
+    assert window.pipeline.engine.spec == "tuned:tauAcc=1.5"
+    assert window.pipeline.engine._vqf is None or window.pipeline.engine._vqf.params["tauAcc"] == 1.5
+    assert "fusion: tuned:tauAcc=1.5" in window.pipeline_label.text()
+    qtbot.waitUntil(lambda: window.pipeline.engine._vqf is not None, timeout=20000)
+    assert window.pipeline.engine._vqf.params["tauAcc"] == 1.5
+
+
+def test_remembered_values_apply_at_the_next_start_and_bad_ones_are_left_out(make_window, qtbot, tmp_path):
+    from app.settings import save_settings
+
+    settings = load_settings()
+    settings.engine = "fusion"
+    settings.engine_params = {"fusion": {"gain": 0.3, "magnetic_rejection_deg": 900.0, "beta": 1.0}}
+    save_settings(settings)
+    window = make_window()
+    qtbot.waitUntil(lambda: window.mode == "live" and window.pipeline is not None, timeout=20000)
+    assert window.pipeline.engine.spec == "fusion:gain=0.3"  # out of range and unknown: the defaults
