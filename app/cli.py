@@ -76,8 +76,8 @@ def _build_parser() -> argparse.ArgumentParser:
     score.add_argument("--offline", action="store_true",
                        help="every engine with the offline zero-velocity correction (smoothers always run offline)")
     score.add_argument("--no-zupt", action="store_true", help="plain integration, no zero-velocity updates")
-    score.add_argument("--zupt-preset", choices=("hand", "foot"), default=None,
-                       help="stationary-detector thresholds: hand-held (default) or foot-mounted")
+    score.add_argument("--zupt-preset", type=detector_spec_argument, default=None, metavar="PRESET",
+                       help=DETECTOR_HELP)
     score.add_argument("--json", action="store_true", help="print one JSON object")
     score.add_argument("--csv", metavar="OUT", default=None, help="also write one row per log and engine")
     _add_stretch_arguments(score)  # each log's stretch is scored as a log of its own
@@ -179,13 +179,28 @@ def _add_device_arguments(parser: argparse.ArgumentParser, usb_interval: str) ->
     parser.add_argument("--seed", type=int, default=None, help="simulator seed (sim only)")
 
 
+DETECTOR_HELP = ("stationary-detector thresholds: hand (hand-held, the default) or foot (foot-mounted), "
+                 "with thresholds of its own if wanted: foot:gyro_threshold_dps=40,window_s=0.08 "
+                 "(window_s, acc_tolerance_g, gyro_threshold_dps)")
+
+
+def detector_spec_argument(text: str) -> str:
+    """``--zupt-preset``'s value as a canonical detector spec; a wrong one is a usage error."""
+    from core.zupt import detector_spec, parse_detector_spec
+
+    try:
+        return detector_spec(*parse_detector_spec(text))
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
 def _add_pipeline_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--engine", default=None, metavar="ENGINE",
                         help="orientation engine (see `imuscope engines`), with parameters if wanted: "
                              "vqf:tauMag=15,tauAcc=2 (`imuscope engines NAME` lists them)")
     parser.add_argument("--no-zupt", action="store_true", help="plain integration, no zero-velocity updates")
-    parser.add_argument("--zupt-preset", choices=("hand", "foot"), default=None,
-                        help="stationary-detector thresholds: hand-held (default) or foot-mounted")
+    parser.add_argument("--zupt-preset", type=detector_spec_argument, default=None, metavar="PRESET",
+                        help=DETECTOR_HELP)
 
 
 def _add_stretch_arguments(parser: argparse.ArgumentParser) -> None:

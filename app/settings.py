@@ -38,6 +38,7 @@ class Settings:
     engine_params: dict = field(default_factory=dict)  # engine name → {parameter: value} set in Engine parameters…
     zupt: bool = True  # zero-velocity updates on
     zupt_preset: str = "hand"  # stationary-detector thresholds: "hand" (held, carried) or "foot" (mounted on a shoe)
+    zupt_params: dict = field(default_factory=dict)  # preset → {threshold: value} set in Detector thresholds…
     follow_device: bool = True  # the 3D camera follows the board
     hidden_plots: list = field(default_factory=list)  # keys of the plots the user hid (app.gui.plot_table)
     show_values: bool = True  # each plot reads out its values at the cursor (live: the newest sample)
@@ -84,7 +85,7 @@ def _coerce(name: str, value, default):
             return str(value)
         if isinstance(default, list):
             return [str(v) for v in value] if isinstance(value, list) else list(default)
-        if isinstance(default, dict):  # engine_params: {name: {parameter: number or bool}}; checked when used
+        if isinstance(default, dict):  # engine_params, zupt_params: {name: {parameter: number or bool}}; checked when used
             if not isinstance(value, dict):
                 return dict(default)
             return {str(k): {str(p): v for p, v in inner.items() if isinstance(v, (bool, int, float))}

@@ -23,6 +23,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from core.fusion.parameters import Parameter, changed_values, parse_settings, spec_text, split_spec
 from core.fusion.profile import normalize_profile
 
 
@@ -55,6 +56,36 @@ ZUPT_PRESETS = {
 }
 
 
+DETECTOR_PARAMETERS = (
+    Parameter("window_s", 0.1, "s", "quiet time needed before the board counts as still", 0.004, 10.0),
+    Parameter("acc_tolerance_g", 0.03, "g", "largest deviation of the measured |acceleration| from 1 g while "
+              "still", 0.001, 1.0),
+    Parameter("gyro_threshold_dps", 8.0, "°/s", "largest |angular rate| while still", 0.05, 500.0),
+)
+"""The detector's thresholds as a user may set them, with the hand-held preset's defaults."""
+
+
+def detector_parameters(preset: str) -> tuple[Parameter, ...]:
+    """:data:`DETECTOR_PARAMETERS` with ``preset``'s values as their defaults."""
+    values = ZUPT_PRESETS[preset].to_dict()
+    return tuple(p.with_default(values[p.name]) for p in DETECTOR_PARAMETERS)
+
+
+def parse_detector_spec(spec: str) -> tuple[str, dict]:
+    """("foot", {"gyro_threshold_dps": 40.0}) from ``"foot:gyro_threshold_dps=40"``; a plain
+    preset has no values. Unknown preset or threshold, or a value out of range → ValueError."""
+    preset, settings = split_spec(spec)
+    if preset not in ZUPT_PRESETS:
+        raise ValueError(f"unknown ZUPT preset {preset!r}; expected one of {', '.join(ZUPT_PRESETS)}")
+    values = parse_settings(detector_parameters(preset), settings, f"the {preset} detector")
+    return preset, changed_values(detector_parameters(preset), values)
+
+
+def detector_spec(preset: str, values: dict | None = None) -> str:
+    """The canonical detector spec: the preset, then the thresholds that differ from it."""
+    return spec_text(preset, detector_parameters(preset), values or {})
+
+
 def zupt_preset(profile) -> str:
     """Name of the preset a profile asks for ("hand" unless its ``zupt`` dict says otherwise)."""
     name = str(normalize_profile(profile).get("zupt", {}).get("preset", "hand"))
@@ -62,13 +93,13 @@ def zupt_preset(profile) -> str:
 
 
 def with_zupt_preset(profile, preset: str) -> dict:
-    """A copy of ``profile`` (None: empty) whose detector is ``preset``'s: the preset's thresholds
-    replace any the profile sets (a device profile always carries the hand-held ones, so merging
-    would leave a chosen preset without effect)."""
-    if preset not in ZUPT_PRESETS:
-        raise ValueError(f"unknown ZUPT preset {preset!r}; expected one of {', '.join(ZUPT_PRESETS)}")
+    """A copy of ``profile`` (None: empty) whose detector is ``preset``'s — a name ("foot") or a
+    spec with thresholds of its own ("foot:gyro_threshold_dps=40") — in place of any thresholds
+    the profile sets (a device profile always carries the hand-held ones, so merging would leave
+    a chosen preset without effect)."""
+    name, values = parse_detector_spec(preset)
     profile = dict(profile or {})
-    profile["zupt"] = {"preset": preset}
+    profile["zupt"] = {"preset": name, **values}
     return profile
 
 

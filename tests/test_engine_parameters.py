@@ -137,3 +137,37 @@ def test_a_sweep_gives_every_combination_once():
         sweep_specs(["vqf", "fusion"], ["tauMag=5,9"])
     with pytest.raises(ValueError, match="not NAME=VALUE"):
         sweep_specs(["vqf"], ["tauMag"])
+
+
+# --- the stationary detector's thresholds, set the same way ------------------------------------
+def test_a_detector_spec_sets_thresholds_over_its_preset():
+    from core.zupt import ZUPT_PRESETS, ZuptParams, detector_spec, parse_detector_spec, with_zupt_preset
+
+    assert parse_detector_spec("foot") == ("foot", {})
+    assert parse_detector_spec("foot:gyro_threshold_dps=40,window_s=0.05") == ("foot", {"gyro_threshold_dps": 40.0})
+    assert detector_spec("hand", {"window_s": 0.2, "gyro_threshold_dps": 8.0}) == "hand:window_s=0.2"
+    profile = with_zupt_preset({"zupt": {"gyro_threshold_dps": 3.0}}, "foot:gyro_threshold_dps=40")
+    assert ZuptParams.from_profile(profile) == ZuptParams(window_s=ZUPT_PRESETS["foot"].window_s,
+                                                          acc_tolerance_g=ZUPT_PRESETS["foot"].acc_tolerance_g,
+                                                          gyro_threshold_dps=40.0)
+    for spec, words in (("walk", "unknown ZUPT preset 'walk'; expected one of hand, foot"),
+                        ("foot:gyro=3", "the foot detector has no parameter 'gyro'; its parameters: window_s"),
+                        ("hand:window_s=0", "the hand detector: window_s = 0 is outside its range 0.004 … 10 s")):
+        with pytest.raises(ValueError) as raised:
+            parse_detector_spec(spec)
+        assert words in str(raised.value)
+
+
+def test_a_looser_detector_finds_more_stillness_and_a_stricter_less():
+    from core.zupt import with_zupt_preset
+
+    walk = simulate("walk", duration_s=15.0, seed=2)
+
+    def still(spec):
+        return process_block(walk, engine="tuned", profile=with_zupt_preset(None, spec)).stationary
+
+    default = still("hand")
+    loose = still("hand:gyro_threshold_dps=60,acc_tolerance_g=0.2")
+    strict = still("hand:window_s=0.5")
+    assert loose.sum() > default.sum() > strict.sum() > 0
+    assert np.all(loose[default]) and np.all(default[strict])  # each finds what the stricter one does

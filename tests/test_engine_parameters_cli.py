@@ -113,3 +113,23 @@ def test_stream_refuses_a_wrong_engine_before_opening_the_device(capsys, monkeyp
     monkeypatch.setattr(stream, "open_device", lambda url: pytest.fail("the device was opened"))
     assert main(["stream", "127.0.0.1:9", "--engine", "fusion:gain=-1", "--seconds", "1"]) == 2
     assert "imuscope stream: engine 'fusion': gain = -1 is outside its range 0 … 10" in capsys.readouterr().err
+
+
+def test_process_takes_detector_thresholds_and_reports_them(log, tmp_path, capsys):
+    from core.zupt import with_zupt_preset
+
+    out = tmp_path / "loose.csv"
+    assert main(["process", str(log), "--out", str(out), "--engine", "tuned", "--zupt-preset",
+                 "hand:gyro_threshold_dps=60,acc_tolerance_g=0.2", "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["zupt_thresholds"] == {"window_s": 0.1, "acc_tolerance_g": 0.2, "gyro_threshold_dps": 60.0}
+    expected = tmp_path / "expected.csv"
+    block = open_log(log).read_all()
+    write_results_csv(process_block(block, engine="tuned", profile=with_zupt_preset(
+        {"zupt": {"preset": "hand"}}, "hand:gyro_threshold_dps=60,acc_tolerance_g=0.2")), expected)
+    assert out.read_bytes() == expected.read_bytes()
+    with pytest.raises(SystemExit) as raised:
+        main(["process", str(log), "--out", str(tmp_path / "bad.csv"), "--zupt-preset", "foot:gyro=3"])
+    assert raised.value.code == 2
+    assert "the foot detector has no parameter 'gyro'" in capsys.readouterr().err
+    assert not (tmp_path / "bad.csv").exists()

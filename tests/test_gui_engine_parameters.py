@@ -24,8 +24,8 @@ def _dialog(window):
 def test_a_value_set_on_a_replay_reprocesses_the_log_with_it(replay, sim_log, qtbot):
     window = replay(sim_log)
     dialog = _dialog(window)
-    assert dialog.engine == "smooth"  # "default" on a loaded log is the offline smoother
-    assert dialog.values_by_engine() == {}
+    assert dialog.owner == "smooth"  # "default" on a loaded log is the offline smoother
+    assert dialog.values_by_owner() == {}
     dialog.set_text("tauMag", "10")
     dialog.set_text("restBiasEstEnabled", "false")
     assert dialog._labels["tauMag"].font().bold() and not dialog._labels["tauAcc"].font().bold()
@@ -54,9 +54,9 @@ def test_a_wrong_value_is_named_and_ok_waits(replay, sim_log, qtbot):
     assert "tauAcc is a number, not 'quick'" in dialog.message.text()
     dialog.set_text("tauAcc", "2")
     assert ok.isEnabled() and dialog.message.text() == ""
-    assert dialog.values_by_engine() == {"smooth": {"tauAcc": 2.0}}
+    assert dialog.values_by_owner() == {"smooth": {"tauAcc": 2.0}}
     dialog.restore_defaults()
-    assert dialog.values_by_engine() == {} and dialog._editors["tauAcc"].text() == "3"
+    assert dialog.values_by_owner() == {} and dialog._editors["tauAcc"].text() == "3"
     dialog.reject()
     assert window.settings.engine_params == {}
 
@@ -65,14 +65,14 @@ def test_each_engine_keeps_its_own_values_in_the_dialog(replay, sim_log, qtbot):
     window = replay(sim_log)
     dialog = _dialog(window)
     dialog.set_text("tauMag", "12")
-    dialog.engine_box.setCurrentIndex(dialog.engine_box.findData("fusion"))
+    dialog.owner_box.setCurrentIndex(dialog.owner_box.findData("fusion"))
     assert [dialog._labels[p.name].text() for p in ENGINES["fusion"].parameters][0] == "gain"
     dialog.set_text("gain", "0.25")
-    dialog.engine_box.setCurrentIndex(dialog.engine_box.findData("seed-compass"))
+    dialog.owner_box.setCurrentIndex(dialog.owner_box.findData("seed-compass"))
     assert list(dialog._editors) == ["init_samples"]
-    dialog.engine_box.setCurrentIndex(dialog.engine_box.findData("smooth"))
+    dialog.owner_box.setCurrentIndex(dialog.owner_box.findData("smooth"))
     assert dialog._editors["tauMag"].text() == "12"
-    assert dialog.values_by_engine() == {"smooth": {"tauMag": 12.0}, "fusion": {"gain": 0.25}}
+    assert dialog.values_by_owner() == {"smooth": {"tauMag": 12.0}, "fusion": {"gain": 0.25}}
 
 
 def test_the_compared_engine_and_the_scores_run_with_their_parameters(replay, sim_log, qtbot):
@@ -106,7 +106,7 @@ def test_live_the_pipeline_runs_the_online_engine_with_its_parameters(make_windo
     qtbot.waitUntil(lambda: window.mode == "live" and window.pipeline is not None, timeout=20000)
     assert window.pipeline.engine.spec == "tuned"
     dialog = _dialog(window)
-    assert dialog.engine == "tuned"  # "default" live is the online engine
+    assert dialog.owner == "tuned"  # "default" live is the online engine
     dialog.set_text("tauAcc", "1.5")
     dialog.accept()
     assert window.pipeline.engine.spec == "tuned:tauAcc=1.5"
@@ -126,3 +126,36 @@ def test_remembered_values_apply_at_the_next_start_and_bad_ones_are_left_out(mak
     window = make_window()
     qtbot.waitUntil(lambda: window.mode == "live" and window.pipeline is not None, timeout=20000)
     assert window.pipeline.engine.spec == "fusion:gain=0.3"  # out of range and unknown: the defaults
+
+
+# --- ZUPT → Detector thresholds… ---------------------------------------------------------------
+def test_detector_thresholds_reprocess_the_log_and_rescale_the_detector_plot(replay, sim_log, qtbot):
+    window = replay(sim_log)
+    before = window.loaded.results.stationary.copy()
+    gyro_ratio = window._replay_columns["zupt_gyro_ratio"].copy()
+    window.detector_action.trigger()
+    dialog = window.detector_dialog
+    assert dialog.owner == "hand" and [dialog.owner_box.itemData(i) for i in range(dialog.owner_box.count())] == [
+        "hand", "foot"]
+    assert dialog._editors["gyro_threshold_dps"].text() == "8"
+    dialog.set_text("gyro_threshold_dps", "4")
+    dialog.accept()
+    qtbot.waitUntil(lambda: window.loaded.zupt_preset == "hand:gyro_threshold_dps=4", timeout=60000)
+    assert window.settings.zupt_params == {"hand": {"gyro_threshold_dps": 4.0}}
+    assert window.loaded.results.stationary.sum() < before.sum()
+    assert np.all(before[window.loaded.results.stationary])  # a stricter detector: a subset of the stillness
+    # the plot shows the statistic as a multiple of the new threshold: twice what it was (below the clip)
+    shown = window._replay_columns["zupt_gyro_ratio"]
+    low = gyro_ratio < 1.0
+    np.testing.assert_allclose(shown[low], 2.0 * gyro_ratio[low], rtol=1e-12)
+    assert ", ZUPT hand:gyro_threshold_dps=4" in window.counters_label.text()
+
+
+def test_foot_thresholds_apply_when_the_foot_preset_is_chosen_live(make_window, qtbot):
+    window = make_window()
+    qtbot.waitUntil(lambda: window.mode == "live" and window.pipeline is not None, timeout=20000)
+    window.set_zupt_params({"foot": {"gyro_threshold_dps": 40.0}})
+    assert window.pipeline.params.gyro_threshold_dps == 8.0  # the hand preset is in use: unchanged
+    window.set_zupt_preset("foot")
+    assert window.pipeline.params.gyro_threshold_dps == 40.0 and window.pipeline.params.window_s == 0.05
+    assert "ZUPT foot:gyro_threshold_dps=40" in window.pipeline_label.text()

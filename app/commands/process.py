@@ -30,7 +30,7 @@ from core.fusion.profile import profile_from_header
 from core.results_csv import write_results_csv
 from core.gait import advise_foot_preset
 from core.trajectory import describe_trajectory, summarise_trajectory
-from core.zupt import with_zupt_preset, zupt_preset
+from core.zupt import ZuptParams, with_zupt_preset, zupt_preset
 
 
 def header_profile(reader, zupt_preset: str | None = None) -> dict:
@@ -141,7 +141,8 @@ def _run_one(args) -> int:
     trajectory = summarise_trajectory(results.time_s, results.pos_m, results.vel_mps)
     summary = {"input": os.fspath(args.input), "format": getattr(reader, "format", None), "output": os.fspath(args.out),
                "engine": engine.spec, "engine_parameters": engine.parameter_values(), "offline": bool(args.offline), "zupt": not args.no_zupt,
-               "zupt_preset": zupt_preset(profile), "hint": hint, "rows": rows,
+               "zupt_preset": zupt_preset(profile), "zupt_thresholds": ZuptParams.from_profile(profile).to_dict(),
+               "hint": hint, "rows": rows,
                "profile_applied": bool(profile) and any(k in profile for k in ("profile", "calibration")), "final_position_m": results.pos_m[-1].tolist(),
                "stationary_fraction": float(np.mean(results.stationary)), "seconds": elapsed,
                "trajectory": trajectory.as_dict()}

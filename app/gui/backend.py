@@ -167,12 +167,33 @@ def make_live_pipeline(engine: str, zupt: bool, profile=None, zupt_preset: str |
 def zupt_profile(profile, zupt_preset: str | None):
     """``profile`` with the detector the app's ZUPT menu chose: "hand" (or None) keeps the
     profile's own thresholds (the hand-held preset unless tuned in the profile), "foot" puts the
-    foot-mounted preset in their place."""
+    foot-mounted preset in their place; a spec's thresholds ("hand:window_s=0.2") go over either."""
     if zupt_preset in (None, "hand"):
         return profile
-    from core.zupt import with_zupt_preset
+    from core.fusion.profile import normalize_profile
+    from core.zupt import parse_detector_spec, with_zupt_preset
 
-    return with_zupt_preset(profile, zupt_preset)
+    name, values = parse_detector_spec(zupt_preset)
+    if name != "hand":
+        return with_zupt_preset(profile, zupt_preset)
+    changed = dict(profile or {})
+    changed["zupt"] = {**normalize_profile(profile).get("zupt", {}), **values}
+    return changed
+
+
+def detector_spec_for(preset: str, params_by_preset: dict) -> str:
+    """The detector the window runs for its ZUPT ``preset`` with the thresholds the user set
+    (``params_by_preset``: preset → {threshold: value}), as :func:`engine_spec_for` does for
+    engines; values that do not fit are left out."""
+    try:
+        from core.fusion.parameters import usable_values
+        from core.zupt import ZUPT_PRESETS, detector_parameters, detector_spec
+    except ImportError:
+        return preset
+    if preset not in ZUPT_PRESETS:
+        return preset
+    values = usable_values(detector_parameters(preset), (params_by_preset or {}).get(preset) or {})
+    return detector_spec(preset, values)
 
 
 def process_whole_block(block: SampleBlock, engine: str, zupt: bool, profile=None,

@@ -31,7 +31,7 @@ from pyqtgraph.Qt import QtCore, QtGui, QtWidgets
 from app.gui import backend
 from app.gui.display_frame import display_columns, reference_columns
 from app.gui.engine_scores import EngineScores
-from app.gui.engine_tuning import EngineTuning
+from app.gui.tuning import Tuning
 from app.gui.exports import Exports
 from app.gui.live_source import LiveSource
 from app.gui.range_selection import RangeSelection
@@ -123,7 +123,7 @@ class FrameStats:
         return (len(recent) - 1) / max(now - recent[0], 1e-9)
 
 
-class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Exports, UdpOutput, EngineScores, EngineTuning,
+class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Exports, UdpOutput, EngineScores, Tuning,
                  QtWidgets.QMainWindow):
     """imuscope's main window. ``device_url=None`` picks a 1056 or the simulator."""
 
@@ -253,7 +253,7 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
             text = ""  # the replay's own label names the engine its results came from
         else:
             engine = backend.engine_in_use(self.engine_spec(offline=False), offline=False)
-            text = f"fusion: {engine}{zupt_text(self.settings.zupt, self.settings.zupt_preset)}"
+            text = f"fusion: {engine}{zupt_text(self.settings.zupt, self.zupt_spec())}"
         self.pipeline_label.setText(text)
 
     # ==================================================================================
@@ -393,9 +393,9 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
         profile = self.live.attach.profile_header if self.live is not None else None
         self._live_zupt_params = ZuptParams()
         try:
-            self._live_zupt_params = self._zupt_params(profile, self.settings.zupt_preset)
+            self._live_zupt_params = self._zupt_params(profile, self.zupt_spec())
             return backend.make_live_pipeline(self.engine_spec(offline=False), self.settings.zupt, profile,
-                                              self.settings.zupt_preset,
+                                              self.zupt_spec(),
                                               self.live.event_interval_s if self.live is not None else None)
         except Exception as exc:
             self.banner.show_message(f"Engine {self.engine_spec(offline=False)!r} cannot run live: {exc}; "
@@ -619,7 +619,7 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
     def _show_zupt_advice(self) -> None:
         """Offer the foot preset when the loaded log is a walk whose stances the detector misses."""
         loaded = self.loaded
-        wanted = loaded is not None and loaded.zupt and loaded.zupt_preset != "foot"
+        wanted = loaded is not None and loaded.zupt and loaded.zupt_preset.partition(":")[0] != "foot"
         advice = loaded.zupt_advice if wanted else None
         if advice:
             self._offer_foot_preset(f"{loaded.path.name}: {advice}")

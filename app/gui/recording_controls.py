@@ -80,7 +80,7 @@ class RecordingControls:
             path = path.with_name(path.name + ".csv")
         try:
             path = self.live.record_to(path, {"app_engine": self.engine_spec(offline=False), "app_zupt": self.settings.zupt,
-                                              "app_zupt_preset": self.settings.zupt_preset},
+                                              "app_zupt_preset": self.zupt_spec()},
                                        new_file_on_reconnect=self.settings.new_file_after_replug, seconds=seconds)
         except (OSError, ImuscopeError) as exc:
             self.record_action.setChecked(False)
@@ -122,7 +122,7 @@ class RecordingControls:
         if not self._can_record():
             return None
         block, header = self.live.buffered_log({"app_engine": self.engine_spec(offline=False), "app_zupt": self.settings.zupt,
-                                                "app_zupt_preset": self.settings.zupt_preset})
+                                                "app_zupt_preset": self.zupt_spec()})
         if len(block) < 2:
             self.banner.show_message("Nothing received yet to save.", "warning")
             return None

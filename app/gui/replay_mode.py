@@ -102,7 +102,7 @@ class ReplayMode:
 
     def load_log(self, path: str) -> None:
         self.cancel_loading()
-        job = LoadLogJob(path, self.engine_spec(offline=True), self.settings.zupt, zupt_preset=self.settings.zupt_preset)
+        job = LoadLogJob(path, self.engine_spec(offline=True), self.settings.zupt, zupt_preset=self.zupt_spec())
         self._load_job = job
         self._show_progress(0.0, f"reading {Path(path).name}")
         self._start_job(job, "load", log_path=path)
@@ -329,7 +329,7 @@ class ReplayMode:
         if self._load_job is not None:
             self._load_job.cancel()
         engine = self.engine_spec(offline=True)
-        job = ProcessJob(self.loaded.block, engine, self.settings.zupt, self.loaded.profile, self.settings.zupt_preset)
+        job = ProcessJob(self.loaded.block, engine, self.settings.zupt, self.loaded.profile, self.zupt_spec())
         self._load_job = job
         self._show_progress(-1.0, f"processing with {engine}")
         self._start_job(job, "reprocess", loaded=self.loaded)
@@ -428,13 +428,13 @@ class ReplayMode:
         if engine.startswith(LOG_TRAIL):  # the other log, read and processed as this one is
             path = engine[len(LOG_TRAIL):]
             self._start_job(LoadLogJob(path, self.engine_spec(offline=True), self.settings.zupt,
-                                       zupt_preset=self.settings.zupt_preset), "compare-log",
+                                       zupt_preset=self.zupt_spec()), "compare-log",
                             loaded=self.loaded, choice=engine)
             self.statusBar().showMessage(f"Processing {Path(path).name} to compare…", 5000)
             return
         self._start_job(ProcessJob(self.loaded.block, self.engine_spec(engine, offline=True), self.settings.zupt,
                                    self.loaded.profile,
-                                   self.settings.zupt_preset), "compare",
+                                   self.zupt_spec()), "compare",
                         loaded=self.loaded, choice=engine)
 
     def _on_compare_log_done(self, job, other) -> None:

@@ -180,6 +180,12 @@ class WindowLayout:
             action.triggered.connect(lambda checked=False, p=preset: self.set_zupt_preset(p))
             group.addAction(action)
             self.zupt_preset_actions[preset] = action
+        self.zupt_menu.addSeparator()
+        self.detector_action = self._action(
+            "Detector thresholds…", lambda: self.edit_detector_thresholds(),
+            tip="Set the stationary detector's thresholds for each preset (quiet time, |a| − 1 g, |ω|); the "
+                "detector plot shows them as its dashed 1")
+        self.zupt_menu.addAction(self.detector_action)
         self.reset_position_action = self._action("Reset position", self.reset_position,
                                                   tip="Put the board back at the origin")
         self.zero_gyro_action = self._action("Zero gyro", self.zero_gyro,

@@ -110,41 +110,26 @@ def spec_name(spec: str | None) -> str | None:
     return None if spec is None else split_spec(spec)[0]
 
 
-def parse_settings(parameters, settings: str, engine: str) -> dict:
-    """``"tauMag=15,tauAcc=2"`` → {"tauMag": 15.0, "tauAcc": 2.0}, checked against ``parameters``."""
+def parse_settings(parameters, settings: str, owner: str) -> dict:
+    """``"tauMag=15,tauAcc=2"`` → {"tauMag": 15.0, "tauAcc": 2.0}, checked against ``parameters``;
+    ``owner`` names whose they are in a message ("engine 'vqf'", "the foot detector")."""
     by_name = {p.name: p for p in parameters}
     values: dict = {}
     for item in filter(None, (part.strip() for part in settings.split(","))):
         key, equals, text = item.partition("=")
         key = key.strip()
         if not equals or not key:
-            raise ValueError(f"engine {engine!r}: {item!r} is not NAME=VALUE")
+            raise ValueError(f"{owner}: {item!r} is not NAME=VALUE")
         if key not in by_name:
             valid = ", ".join(by_name) if by_name else "none"
-            raise ValueError(f"engine {engine!r} has no parameter {key!r}; its parameters: {valid}")
+            raise ValueError(f"{owner} has no parameter {key!r}; its parameters: {valid}")
         if key in values:
-            raise ValueError(f"engine {engine!r}: {key} is set twice")
+            raise ValueError(f"{owner}: {key} is set twice")
         try:
             values[key] = by_name[key].parse(text)
         except ValueError as exc:
-            raise ValueError(f"engine {engine!r}: {exc}") from None
+            raise ValueError(f"{owner}: {exc}") from None
     return values
-
-
-def check_values(parameters, values: dict, engine: str) -> dict:
-    """``values`` (name → value, e.g. from the settings file) checked and typed; ValueError names
-    the first bad one."""
-    by_name = {p.name: p for p in parameters}
-    checked = {}
-    for key, value in values.items():
-        if key not in by_name:
-            valid = ", ".join(by_name) if by_name else "none"
-            raise ValueError(f"engine {engine!r} has no parameter {key!r}; its parameters: {valid}")
-        try:
-            checked[key] = by_name[key].check(value)
-        except ValueError as exc:
-            raise ValueError(f"engine {engine!r}: {exc}") from None
-    return checked
 
 
 def usable_values(parameters, values: dict) -> dict:

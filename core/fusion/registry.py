@@ -40,7 +40,7 @@ def parse_engine_spec(spec: str | None, offline: bool = False) -> tuple[str, dic
     except KeyError:
         valid = ", ".join(sorted(ENGINES))
         raise ValueError(f"unknown engine {name!r}; valid: {valid}") from None
-    return resolved, parse_settings(ENGINES[resolved].parameters, settings, resolved)
+    return resolved, parse_settings(ENGINES[resolved].parameters, settings, f"engine {resolved!r}")
 
 
 def engine_spec(name: str, values: dict | None = None) -> str:

@@ -1,10 +1,11 @@
-"""Device → Engine parameters…: set any engine's parameters (``core.fusion.parameters``).
+"""A dialog that sets parameters (``core.fusion.parameters``) of several owners: Device → Engine
+parameters… (an owner per engine) and ZUPT → Detector thresholds… (one per preset).
 
-One engine at a time (the picker at the top starts on the one in use): a row per parameter with
+One owner at a time (the picker at the top starts on the one in use): a row per parameter with
 its value, its range and what it does; a changed value's name is bold. Values are read with the
-same parser as ``--engine NAME:PARAM=VALUE``, so a wrong one gets the command line's message and
-OK waits until it is mended. OK hands back every engine's changed values; the window stores them
-and reprocesses what they change.
+same parser as the command line's ``NAME:PARAM=VALUE``, so a wrong one gets its message and OK
+waits until it is mended. OK hands back every owner's changed values; the window stores them and
+reprocesses what they change.
 """
 
 from __future__ import annotations
@@ -16,27 +17,28 @@ from core.fusion.parameters import Parameter, changed_values
 ERROR_STYLE = "color: #b00020"
 
 
-class EngineParametersDialog(QtWidgets.QDialog):
-    def __init__(self, parameters_by_engine: dict[str, tuple[Parameter, ...]], values_by_engine: dict,
-                 current: str, descriptions: dict[str, str] | None = None, parent=None):
-        """``parameters_by_engine``: engine name → its parameters; ``values_by_engine``: what the
-        user set before (name → {parameter: value}); ``current``: the engine shown first."""
+class ParametersDialog(QtWidgets.QDialog):
+    def __init__(self, title: str, owner_label: str, parameters_by_owner: dict[str, tuple[Parameter, ...]],
+                 values_by_owner: dict, current: str, descriptions: dict[str, str] | None = None, parent=None):
+        """``parameters_by_owner``: owner (an engine, a preset) → its parameters;
+        ``values_by_owner``: what the user set before (owner → {parameter: value}); ``current``:
+        the owner shown first; ``owner_label`` names the picker ("Engine", "Preset")."""
         super().__init__(parent)
-        self.setWindowTitle("Engine parameters")
-        self._parameters = dict(parameters_by_engine)
+        self.setWindowTitle(title)
+        self._parameters = dict(parameters_by_owner)
         self._descriptions = dict(descriptions or {})
-        self._values = {name: dict(values) for name, values in (values_by_engine or {}).items()}
+        self._values = {name: dict(values) for name, values in (values_by_owner or {}).items()}
         self._editors: dict[str, QtWidgets.QWidget] = {}
         self._labels: dict[str, QtWidgets.QLabel] = {}
         self._errors: dict[str, str] = {}
 
         layout = QtWidgets.QVBoxLayout(self)
         top = QtWidgets.QHBoxLayout()
-        top.addWidget(QtWidgets.QLabel("Engine"))
-        self.engine_box = QtWidgets.QComboBox()
+        top.addWidget(QtWidgets.QLabel(owner_label))
+        self.owner_box = QtWidgets.QComboBox()
         for name in self._parameters:
-            self.engine_box.addItem(name, name)
-        top.addWidget(self.engine_box)
+            self.owner_box.addItem(name, name)
+        top.addWidget(self.owner_box)
         top.addStretch(1)
         layout.addLayout(top)
         self.about = QtWidgets.QLabel("", wordWrap=True)
@@ -56,20 +58,20 @@ class EngineParametersDialog(QtWidgets.QDialog):
         self.buttons.rejected.connect(self.reject)
         layout.addWidget(self.buttons)
 
-        self.engine_box.currentIndexChanged.connect(self._on_engine_changed)
-        index = max(0, self.engine_box.findData(current))
-        self.engine_box.setCurrentIndex(index)
-        self._show(self.engine_box.itemData(index))
+        self.owner_box.currentIndexChanged.connect(self._on_owner_changed)
+        index = max(0, self.owner_box.findData(current))
+        self.owner_box.setCurrentIndex(index)
+        self._show(self.owner_box.itemData(index))
         self.resize(860, 560)
 
     # ------------------------------------------------------------------ what it hands back
     @property
-    def engine(self) -> str:
-        """The engine shown."""
-        return self.engine_box.currentData()
+    def owner(self) -> str:
+        """The owner shown (an engine, a preset)."""
+        return self.owner_box.currentData()
 
-    def values_by_engine(self) -> dict:
-        """Engine name → {parameter: value} for every engine with a value off its default."""
+    def values_by_owner(self) -> dict:
+        """Owner → {parameter: value} for every owner with a value off its default."""
         out = {}
         for name, values in self._values.items():
             changed = changed_values(self._parameters.get(name, ()), values)
@@ -92,17 +94,17 @@ class EngineParametersDialog(QtWidgets.QDialog):
         super().accept()
 
     def restore_defaults(self) -> None:
-        """Every parameter of the engine shown back to its default."""
-        self._values.pop(self.engine, None)
-        self._show(self.engine)
+        """Every parameter of the owner shown back to its default."""
+        self._values.pop(self.owner, None)
+        self._show(self.owner)
 
     # ------------------------------------------------------------------ the form
-    def _on_engine_changed(self, index: int) -> None:
-        self._show(self.engine_box.itemData(index))
+    def _on_owner_changed(self, index: int) -> None:
+        self._show(self.owner_box.itemData(index))
 
     def _show(self, name: str) -> None:
         self._editors, self._labels, self._errors = {}, {}, {}
-        self.message.setText("")  # a wrong value left in the engine shown before is dropped with it
+        self.message.setText("")  # a wrong value left in the owner shown before is dropped with it
         self.buttons.button(QtWidgets.QDialogButtonBox.StandardButton.Ok).setEnabled(True)
         parameters = self._parameters.get(name, ())
         self.about.setText(self._descriptions.get(name, ""))
@@ -137,7 +139,7 @@ class EngineParametersDialog(QtWidgets.QDialog):
             self._labels[parameter.name] = label
             self._mark(parameter, value)
         if not parameters:
-            grid.addWidget(QtWidgets.QLabel("This engine has no parameters to set."), 0, 0)
+            grid.addWidget(QtWidgets.QLabel("Nothing to set here."), 0, 0)
         grid.setRowStretch(len(parameters) + 1, 1)
         self.scroll.setWidget(form)
         self.defaults_button.setEnabled(bool(parameters))
@@ -157,7 +159,7 @@ class EngineParametersDialog(QtWidgets.QDialog):
         self.buttons.button(QtWidgets.QDialogButtonBox.StandardButton.Ok).setEnabled(not self._errors)
 
     def _set(self, parameter: Parameter, value) -> None:
-        values = self._values.setdefault(self.engine, {})
+        values = self._values.setdefault(self.owner, {})
         values[parameter.name] = value
         self._mark(parameter, value)
 

@@ -1,0 +1,89 @@
+"""The window's engine parameters and detector thresholds (mixin): what each job runs, Device →
+Engine parameters… and ZUPT → Detector thresholds….
+
+The engine box holds a name ("default", "vqf", …) and the ZUPT menu a preset ("hand", "foot");
+the values the user set live beside them in ``settings.engine_params`` (engine name →
+{parameter: value}) and ``settings.zupt_params`` (preset → {threshold: value}).
+:meth:`engine_spec` and :meth:`zupt_spec` join each pair into the spec every job, the live
+pipeline and the scores are given ("vqf:tauMag=15", "foot:gyro_threshold_dps=40"), so a setting
+holds wherever it applies: live, on a loaded log, for the compared engine or log, in the scores
+and in a saved report.
+"""
+
+from __future__ import annotations
+
+from app.gui import backend
+
+
+class Tuning:
+    """Parameters per engine and thresholds per detector preset, applied live and on the loaded
+    log (mixin of the main window)."""
+
+    def engine_spec(self, choice: str | None = None, offline: bool = False) -> str:
+        """The spec to run for ``choice`` (default: the engine box's), live (``offline`` False) or
+        on a loaded log, with the parameters set for it (backend.engine_spec_for)."""
+        return backend.engine_spec_for(choice or self.settings.engine, self.settings.engine_params, offline)
+
+    def edit_engine_parameters(self):
+        """Open Device → Engine parameters… on the engine in use; OK puts the values in force."""
+        from app.gui.parameters_dialog import ParametersDialog
+        from core.fusion import ENGINES
+
+        current = backend.engine_to_tune(self.settings.engine, offline=self.mode == "replay")
+        dialog = ParametersDialog("Engine parameters", "Engine", {name: cls.parameters for name, cls in ENGINES.items()},
+                                        self.settings.engine_params, current,
+                                        {name: cls.description for name, cls in ENGINES.items()}, self)
+        dialog.accepted.connect(lambda: self.set_engine_params(dialog.values_by_owner()))
+        self.engine_params_dialog = dialog
+        dialog.open()
+        return dialog
+
+    def set_engine_params(self, params_by_engine: dict) -> None:
+        """Put ``params_by_engine`` (engine name → {parameter: value}) in force: the live
+        pipeline starts again and the loaded log is processed again when their engine's
+        parameters changed; compared engines are computed again when shown."""
+        live_before, replay_before = self.engine_spec(offline=False), self.engine_spec(offline=True)
+        self.settings.engine_params = {name: dict(values) for name, values in params_by_engine.items() if values}
+        self.save_settings()
+        if self.mode == "live" and self.engine_spec(offline=False) != live_before:
+            self.pipeline = self._new_live_pipeline()
+        elif self.mode == "replay" and self.loaded is not None:
+            self.engine_params_changed(main_changed=self.engine_spec(offline=True) != replay_before)
+        self._update_pipeline_label()
+        changed = ", ".join(backend.engine_spec_for(name, self.settings.engine_params, True)
+                            for name in self.settings.engine_params) or "every engine on its defaults"
+        self.statusBar().showMessage(f"Engine parameters: {changed}", 5000)
+
+    def zupt_spec(self) -> str:
+        """The detector to run: the ZUPT menu's preset with the thresholds set for it
+        ("foot:gyro_threshold_dps=40"), or the preset's name when none is set."""
+        return backend.detector_spec_for(self.settings.zupt_preset, self.settings.zupt_params)
+
+    def edit_detector_thresholds(self):
+        """Open ZUPT → Detector thresholds… on the preset in use; OK puts the values in force."""
+        from app.gui.parameters_dialog import ParametersDialog
+        from core.zupt import ZUPT_PRESETS, detector_parameters
+
+        about = {"hand": "Hand-held or carried: still means no turn above a few degrees a second.",
+                 "foot": "Foot-mounted: a stance still shows up to tens of degrees a second and a tenth of a g."}
+        dialog = ParametersDialog("Detector thresholds", "Preset",
+                                  {name: detector_parameters(name) for name in ZUPT_PRESETS},
+                                  self.settings.zupt_params, self.settings.zupt_preset, about, self)
+        dialog.accepted.connect(lambda: self.set_zupt_params(dialog.values_by_owner()))
+        self.detector_dialog = dialog
+        dialog.open()
+        return dialog
+
+    def set_zupt_params(self, params_by_preset: dict) -> None:
+        """Put ``params_by_preset`` (preset → {threshold: value}) in force: live and the loaded
+        log are processed again when the detector in use changed (its plot's ratios too)."""
+        before = self.zupt_spec()
+        self.settings.zupt_params = {name: dict(values) for name, values in params_by_preset.items() if values}
+        self.save_settings()
+        if self.zupt_spec() != before:
+            if self.mode == "live":
+                self.pipeline = self._new_live_pipeline()
+            elif self.mode == "replay":
+                self._reprocess()
+        self._update_pipeline_label()
+        self.statusBar().showMessage(f"Stationary detector: {self.zupt_spec()}", 5000)
