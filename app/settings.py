@@ -41,6 +41,7 @@ class Settings:
     zupt_params: dict = field(default_factory=dict)  # preset → {threshold: value} set in Detector thresholds…
     follow_device: bool = True  # the 3D camera follows the board
     hidden_plots: list = field(default_factory=list)  # keys of the plots the user hid (app.gui.plot_table)
+    custom_plots: list = field(default_factory=list)  # plots of one's own: [{"title": str, "columns": [str, …]}]
     show_values: bool = True  # each plot reads out its values at the cursor (live: the newest sample)
     data_interval_ms: float = 4.0  # requested device data interval
     last_device: str = ""  # device URL used last time
@@ -83,6 +84,9 @@ def _coerce(name: str, value, default):
             return float(value)
         if isinstance(default, str):
             return str(value)
+        if name == "custom_plots":
+            return [{"title": str(p["title"]), "columns": [str(c) for c in p["columns"]]} for p in value
+                    if isinstance(p, dict) and isinstance(p.get("columns"), list) and "title" in p]
         if isinstance(default, list):
             return [str(v) for v in value] if isinstance(value, list) else list(default)
         if isinstance(default, dict):  # engine_params, zupt_params: {name: {parameter: number or bool}}; checked when used

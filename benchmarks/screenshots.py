@@ -66,6 +66,10 @@ def main() -> int:
     window.select_range(window.clock.start_s + 8.0, window.clock.start_s + 12.5)
     pump(1.0)
     window.grab_image().save(str(out / "main-window-range.png"))
+    key = window.add_custom_plot("Yaw and its rate", ["yaw_deg", "gyro_dps_z"])  # a plot of one's own
+    pump(1.0)
+    window.grab_image().save(str(out / "main-window-own-plot.png"))
+    window.remove_custom_plot(key)
     window.clear_range()
     dialogs = []
     window.scores_shown.connect(dialogs.append)
@@ -100,7 +104,7 @@ def main() -> int:
         writer.write(simulate("walk", duration_s=40.0, seed=3))
     analysis_picture(walk, "spectrum", out / "spectrum-dialog.png", pump, margin_s=5.0,
                      other_pages={1: out / "spectrogram-dialog.png"})
-    names = ("main-window-live", "main-window-replay", "main-window-range", "score-dialog", "main-window-compare",
+    names = ("main-window-live", "main-window-replay", "main-window-range", "main-window-own-plot", "score-dialog", "main-window-compare",
              "engine-parameters", "noise-dialog",
              "spectrum-dialog", "spectrogram-dialog")
     print("saved " + ", ".join(str(out / f"{name}.png") for name in names))

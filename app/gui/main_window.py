@@ -29,6 +29,7 @@ import numpy as np
 from pyqtgraph.Qt import QtCore, QtGui, QtWidgets
 
 from app.gui import backend
+from app.gui.custom_plots import CustomPlots
 from app.gui.display_frame import display_columns, reference_columns
 from app.gui.engine_scores import EngineScores
 from app.gui.tuning import Tuning
@@ -36,7 +37,6 @@ from app.gui.exports import Exports
 from app.gui.live_source import LiveSource
 from app.gui.range_selection import RangeSelection
 from app.gui.recording_controls import RecordingControls
-from app.gui.plot_table import PLOTS
 from app.gui.replay_mode import READOUT_INTERVAL_S, Y_FIT_INTERVAL_S, ReplayMode, offered_by_the_log
 from app.gui.shortcuts import show_shortcuts
 from app.gui.transport import PlaybackClock
@@ -123,7 +123,7 @@ class FrameStats:
         return (len(recent) - 1) / max(now - recent[0], 1e-9)
 
 
-class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Exports, UdpOutput, EngineScores, Tuning,
+class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Exports, UdpOutput, EngineScores, Tuning, CustomPlots,
                  QtWidgets.QMainWindow):
     """imuscope's main window. ``device_url=None`` picks a 1056 or the simulator."""
 
@@ -657,9 +657,10 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
             action.blockSignals(True)
             action.setChecked(key in shown)
             action.blockSignals(False)
-        self.settings.hidden_plots = [spec.key for spec in PLOTS if spec.key not in shown]
+        self.settings.hidden_plots = [spec.key for spec in self.plots.specs if spec.key not in shown]
         if self.mode == "replay":
             self._show_replay_position(force=True)  # the shown plots' readouts and y ranges
+            self._show_range_stats()  # a selected range lists the shown plots' channels
 
     def show_shortcuts(self) -> QtWidgets.QDialog:
         return show_shortcuts(self)

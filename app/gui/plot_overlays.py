@@ -27,6 +27,8 @@ class PlotOverlays:
         self._marker_lines: list[tuple[str, pg.InfiniteLine, float]] = []  # (plot key, line, time s)
         self._cursor_time_s = 0.0
         self._syncing = False
+        self._overlay_of: dict = {}  # plot → (its cursor, its range item)
+        self._marker_args: tuple = ((), (), 0.0)  # the last set_markers call, for a plot added later
 
     def _add_overlays(self, plot: pg.PlotItem) -> None:
         """The cursor and the range items of one plot (hidden until used)."""
@@ -43,6 +45,28 @@ class PlotOverlays:
         region.sigRegionChanged.connect(self._on_region_moved)
         plot.addItem(region, ignoreBounds=True)
         self.regions.append(region)
+        self._overlay_of[plot] = (cursor, region)
+
+    def _match_overlays(self, plot: pg.PlotItem) -> None:
+        """A plot added later shows the cursor, range and markers the others show."""
+        cursor, region = self._overlay_of[plot]
+        self._syncing = True
+        try:
+            cursor.setVisible(any(c.isVisible() for c in self.cursors if c is not cursor))
+            cursor.setValue(self._cursor_time_s)
+            if self._selected_range is not None:
+                region.setRegion(self._selected_range)
+                region.setVisible(True)
+        finally:
+            self._syncing = False
+        self.set_markers(*self._marker_args)
+
+    def _forget_overlays(self, key: str, plot: pg.PlotItem) -> None:
+        """The overlays of a plot taken off the panel."""
+        cursor, region = self._overlay_of.pop(plot)
+        self.cursors.remove(cursor)
+        self.regions.remove(region)
+        self._marker_lines = [entry for entry in self._marker_lines if entry[0] != key]
 
     # --- the shared cursor -----------------------------------------------------------------
     def show_cursor(self, visible: bool) -> None:
@@ -75,6 +99,7 @@ class PlotOverlays:
     def set_markers(self, times_s, labels, offset_s: float = 0.0) -> None:
         """Dashed lines at ``times_s`` (drawn at time − ``offset_s``: live, the newest sample's
         time) with their ``labels`` in every plot; none: removed. At most MAX_MARKERS_SHOWN."""
+        self._marker_args = (list(times_s), list(labels), offset_s)
         for key, line, _ in self._marker_lines:
             self.plots[key].removeItem(line)
         self._marker_lines = []

@@ -98,3 +98,42 @@ def all_columns() -> tuple[str, ...]:
         for channel in spec.channels:
             seen.setdefault(channel.column, None)
     return tuple(seen)
+
+
+# --- plots of the user's own (View → Plots → New plot…) -------------------------------------
+CUSTOM_KEY_PREFIX = "custom:"
+CUSTOM_COLOURS = ("#e8514a", "#5cb85c", "#4a90e2", "#f0ad4e", "#9b59b6", "#1abc9c", "#e67e22", "#c0c0c0")
+"""Channels of a plot of one's own are told apart by colour, in this order (their source
+plots' x/y/z colours would repeat)."""
+
+
+def channel_choices() -> list[tuple[PlotSpec, Channel]]:
+    """Every channel a plot of one's own may take: each plot's own channels (not the constant
+    threshold line or the compared attitude, which have no meaning outside their plot)."""
+    return [(spec, channel) for spec in PLOTS for channel in spec.channels if channel.statistics]
+
+
+# how a channel is named in a plot of one's own: "gyro z", "vel E", "yaw"
+CHANNEL_PREFIXES = {"acc": "acc", "gyro": "gyro", "mag": "mag", "euler": "", "quat": "q", "lin_acc": "lin",
+                    "vel": "vel", "pos": "pos", "bias": "bias", "zupt": "detector", "truth": "error", "flags": ""}
+TITLE_MAX_CHARS = 40
+
+
+def custom_plot_spec(title: str, columns) -> PlotSpec:
+    """A plot titled ``title`` drawing the display-frame ``columns`` (each named after its
+    source: "Gyroscope z"); the unit is theirs when they share one. Columns no plot knows (a
+    settings file from another version) are left out; ValueError when none is left or the
+    title is empty."""
+    title = " ".join(str(title).split())[:TITLE_MAX_CHARS]
+    if not title:
+        raise ValueError("a plot needs a title")
+    known = {channel.column: (spec, channel) for spec, channel in channel_choices()}
+    chosen = [known[column] for column in dict.fromkeys(columns) if column in known]
+    if not chosen:
+        raise ValueError(f"plot {title!r}: none of its channels is known")
+    channels = tuple(Channel(f"{CHANNEL_PREFIXES.get(spec.key, spec.key)} {channel.label}".strip(), channel.column,
+                             CUSTOM_COLOURS[index % len(CUSTOM_COLOURS)])  # solid: dashed is for a reference beside its estimate
+                     for index, (spec, channel) in enumerate(chosen))
+    units = {spec.unit for spec, _ in chosen}
+    return PlotSpec(CUSTOM_KEY_PREFIX + title, title, units.pop() if len(units) == 1 else "", channels,
+                    needs_truth=any(spec.needs_truth for spec, _ in chosen))

@@ -40,14 +40,22 @@ REPLAY_AXIS_LABEL = "time"
 _CACHED = QtWidgets.QGraphicsItem.CacheMode.DeviceCoordinateCache
 
 
+TITLE_CHARS = 60  # a longer title would widen its plot, and the panel with it: the rest of the legend is "…"
+
+
 def _title_html(spec: PlotSpec) -> str:
     """Title with the unit and each channel's name in its colour (a legend that never overlaps)."""
     unit = f" ({spec.unit})" if spec.unit else ""
     seen, names = set(), []
+    length = len(spec.title) + len(unit) + 2
     for channel in spec.channels:
         if channel.dashed or channel.label in seen or spec.lanes:
             continue
         seen.add(channel.label)
+        length += len(channel.label) + 1
+        if length > TITLE_CHARS:
+            names.append("…")
+            break
         names.append(f"<span style='color:{channel.colour}'>{channel.label}</span>")
     return f"<span style='font-size:9pt'><b>{spec.title}</b>{unit} &nbsp; {' '.join(names)}</span>"
 
@@ -117,7 +125,7 @@ class PlotPanel(PlotOverlays, pg.GraphicsLayoutWidget):
         # Curves change shape every frame: keeping a BSP index of item positions up to date costs
         # more than the linear search over a few dozen items it would save.
         self.scene().setItemIndexMethod(QtWidgets.QGraphicsScene.ItemIndexMethod.NoIndex)
-        self.specs = specs
+        self.specs = tuple(specs)
         self.plots: dict[str, pg.PlotItem] = {}
         self.items: dict[str, ChannelCurves] = {}  # plot key → its curves
         self.columns: dict[str, list[str]] = {}  # plot key → display-frame column per channel
@@ -152,6 +160,48 @@ class PlotPanel(PlotOverlays, pg.GraphicsLayoutWidget):
         Plots that need a ground truth appear only while :attr:`truth_available`."""
         self.wanted_keys = [spec.key for spec in self.specs if spec.key in set(keys)]
         self._lay_out()
+
+    def add_plot(self, spec: PlotSpec, shown: bool = True) -> None:
+        """Add a plot after the others (a plot of one's own), shown unless ``shown`` is False;
+        a plot with the same key is replaced."""
+        if spec.key in self.plots:
+            self.remove_plot(spec.key)
+        window = self.x_window() if self.shown_keys else None
+        self.specs = (*self.specs, spec)
+        plot = pg.PlotItem()
+        self._linking = True  # its default x range must not reach the others
+        try:
+            self._setup_plot(plot, spec)
+            if window is not None:
+                plot.setXRange(*window, padding=0)
+        finally:
+            self._linking = False
+        self._match_overlays(plot)
+        if self.live:
+            plot.setMouseEnabled(x=False)
+        self.wanted_keys = [s.key for s in self.specs if s.key in set(self.wanted_keys) or shown and s.key == spec.key]
+        self._lay_out()
+        self._fit_to_view()
+
+    def remove_plot(self, key: str) -> None:
+        """Take the plot ``key`` off the panel for good."""
+        if key not in self.plots:
+            return
+        if key in self.shown_keys:
+            self.ci.removeItem(self.plots[key])
+            self.shown_keys.remove(key)
+        self.specs = tuple(spec for spec in self.specs if spec.key != key)
+        self._forget_overlays(key, self.plots[key])
+        for table in (self.plots, self.items, self.columns, self.readouts, self._readout_at):
+            table.pop(key, None)
+        self.wanted_keys = [k for k in self.wanted_keys if k != key]
+        self._lay_out()
+        self._fit_to_view()
+
+    def _fit_to_view(self) -> None:
+        """The layout back to the view's size: a plot added or removed can leave it at its own
+        preferred width, wider than the dock (measured: 838 px in an 820 px dock)."""
+        self.setRange(QtCore.QRectF(0, 0, self.width(), self.height()), padding=0, disableAutoPixel=False)
 
     def set_truth_available(self, available: bool) -> None:
         if bool(available) != self.truth_available:

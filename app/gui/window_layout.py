@@ -15,7 +15,7 @@ from pyqtgraph.Qt import QtCore, QtGui, QtWidgets
 from app.gui.banner import Banner
 from app.gui.buffers import RollingColumns
 from app.gui.live_source import BUFFER_NAME
-from app.gui.plot_table import PLOTS, all_columns
+from app.gui.plot_table import CUSTOM_KEY_PREFIX, all_columns
 from app.gui.plots import PlotPanel
 from app.gui.scene3d import Scene3D, embed_scene
 from app.gui.transport import TransportBar
@@ -91,7 +91,8 @@ class WindowLayout:
 
     def _build_docks(self) -> None:
         self.plots = PlotPanel()
-        self.plots.show_plots([spec.key for spec in PLOTS if spec.key not in self.settings.hidden_plots])
+        self._add_remembered_plots()  # plots of one's own (app.gui.custom_plots)
+        self.plots.show_plots([spec.key for spec in self.plots.specs if spec.key not in self.settings.hidden_plots])
         self.plots.set_values_visible(self.settings.show_values)
         self.plots.cursor_dragged.connect(self._on_cursor_dragged)
         self._connect_range()
@@ -386,10 +387,15 @@ class WindowLayout:
         help_menu.addAction(self._action("About imuscope", self._about))
 
     def _plots_menu(self, parent_menu: QtWidgets.QMenu) -> None:
-        """View → Plots: one check per plot (the others share the room), and Show all."""
-        menu = parent_menu.addMenu("Plots")
+        """View → Plots: one check per plot (the others share the room), New plot…, Show all."""
+        self.plots_menu = parent_menu.addMenu("Plots")
+        self._fill_plots_menu()
+
+    def _fill_plots_menu(self) -> None:
+        menu = self.plots_menu
+        menu.clear()
         self.plot_actions: dict[str, QtGui.QAction] = {}
-        for spec in PLOTS:
+        for spec in self.plots.specs:
             action = menu.addAction(spec.title)
             action.setCheckable(True)
             action.setChecked(spec.key in self.plots.wanted_keys)
@@ -397,6 +403,12 @@ class WindowLayout:
                 [key for key, choice in self.plot_actions.items() if choice.isChecked()]))
             self.plot_actions[spec.key] = action
         menu.addSeparator()
+        menu.addAction("New plot…", lambda: self.new_plot())
+        customs = [spec for spec in self.plots.specs if spec.key.startswith(CUSTOM_KEY_PREFIX)]
+        if customs:
+            remove = menu.addMenu("Remove plot")
+            for spec in customs:
+                remove.addAction(spec.title, lambda key=spec.key: self.remove_custom_plot(key))
         menu.addAction("Show all", lambda: self.show_plots(list(self.plot_actions)))
 
     def _build_status_bar(self) -> None:
