@@ -34,6 +34,7 @@ from app.gui.display_frame import display_columns, reference_columns
 from app.gui.engine_scores import EngineScores
 from app.gui.tuning import Tuning
 from app.gui.exports import Exports
+from app.gui.live_compare import LiveCompareMode
 from app.gui.live_source import LiveSource
 from app.gui.range_selection import RangeSelection
 from app.gui.recording_controls import RecordingControls
@@ -123,7 +124,7 @@ class FrameStats:
         return (len(recent) - 1) / max(now - recent[0], 1e-9)
 
 
-class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Exports, UdpOutput, EngineScores, Tuning, CustomPlots,
+class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Exports, UdpOutput, EngineScores, Tuning, CustomPlots, LiveCompareMode,
                  QtWidgets.QMainWindow):
     """imuscope's main window. ``device_url=None`` picks a 1056 or the simulator."""
 
@@ -254,6 +255,8 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
         else:
             engine = backend.engine_in_use(self.engine_spec(offline=False), offline=False)
             text = f"fusion: {engine}{zupt_text(self.settings.zupt, self.zupt_spec())}"
+            if self.live_compare is not None:
+                text += f" · compare: {self.engine_spec(self.live_compare.name, offline=False)}"
         self.pipeline_label.setText(text)
 
     # ==================================================================================
@@ -340,6 +343,10 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
             return False
         self.live = source
         self.mode = "live"
+        self._live_compare_choice = ""  # a new connection compares nothing until asked
+        self.scene.set_compare_trail(None)
+        self.compare_choice.setCurrentIndex(0)
+        self.enable_replay_bar("live")
         self.pause_live_display(False)
         self._live_markers = []
         self._showing_disconnect = False
@@ -377,6 +384,9 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
             self.statusBar().clearMessage()
         if self.mode == "live":
             self.mode = "idle"
+            self.enable_replay_bar("idle")
+        self.live_compare = None
+        self.scene.set_compare_trail(None)
         self.pause_live_display(False)
         self.connect_action.setChecked(False)
         self.connect_action.setText("Connect")
@@ -394,9 +404,11 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
         self._live_zupt_params = ZuptParams()
         try:
             self._live_zupt_params = self._zupt_params(profile, self.zupt_spec())
-            return backend.make_live_pipeline(self.engine_spec(offline=False), self.settings.zupt, profile,
-                                              self.zupt_spec(),
-                                              self.live.event_interval_s if self.live is not None else None)
+            pipeline = backend.make_live_pipeline(self.engine_spec(offline=False), self.settings.zupt, profile,
+                                                  self.zupt_spec(),
+                                                  self.live.event_interval_s if self.live is not None else None)
+            self._restart_live_compare()  # the compared engine starts with it, on the same settings
+            return pipeline
         except Exception as exc:
             self.banner.show_message(f"Engine {self.engine_spec(offline=False)!r} cannot run live: {exc}; "
                                      "showing tilt and heading only", "warning")
@@ -419,11 +431,15 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
         block = self.live.pull()
         if not len(block):
             return
+        pulled = block
         results = self._process_live(block)
         block = self._released.pair(block, results)
         if not len(block):
+            if self.live_compare is not None:
+                self.live_compare.process(pulled)  # it sees every sample, as the first engine does
             return
         columns = display_columns(block, results, self._live_zupt_params)
+        self._compare_live_columns(pulled, block, columns)
         pos = np.asarray(results.pos_m, dtype=float) - self._position_origin_enu
         for i, axis in enumerate("xyz"):
             columns[f"pos_m_{axis}"] = pos[:, i]
@@ -466,6 +482,7 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
         self.scene.set_vectors(last["acc"], last["mag"], last["vel"])
         trail = np.column_stack([self.trail_buffer.column(f"pos_m_{a}") for a in "xyz"])
         self.scene.set_trail(self.trail_buffer.time(), trail, self.settings.trail_s, end)
+        self._show_live_compare_trail()
         arrival = self.live.arrivals.arrival_of(float(block.time_s[-1]))
         if arrival is not None and self._pending_arrival is None:
             self._pending_arrival = arrival
@@ -494,6 +511,8 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
             else:
                 self._position_origin_enu = self._position_origin_enu + np.asarray(self._last_live["pos"])
             self.trail_buffer.clear()
+            if self.live_compare is not None:  # the compared engine starts again at the origin too
+                self.live_compare.reset_position()
         elif self.mode == "replay" and self.loaded is not None:
             index = self.clock.index()
             self._position_origin_enu = np.asarray(self.loaded.results.pos_m[index], dtype=float)

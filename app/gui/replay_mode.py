@@ -180,7 +180,7 @@ class ReplayMode:
         self.clock.speed = self.settings.playback_speed
         self.clock.loop = self.settings.loop_playback
         self.transport.set_range(self.clock.start_s, self.clock.stop_s)
-        self.transport_dock.setEnabled(True)
+        self.enable_replay_bar("replay")
         for action in self.replay_actions:
             action.setEnabled(True)
         self.scene.set_compare_trail(None)
@@ -203,7 +203,7 @@ class ReplayMode:
         self.loaded = None
         self.clear_range()
         self.mode = "idle"
-        self.transport_dock.setEnabled(False)
+        self.enable_replay_bar("idle")
         for action in self.replay_actions:
             action.setEnabled(False)
         self.scene.set_compare_trail(None)
@@ -334,6 +334,16 @@ class ReplayMode:
         self._show_progress(-1.0, f"processing with {engine}")
         self._start_job(job, "reprocess", loaded=self.loaded)
 
+    def enable_replay_bar(self, mode: str) -> None:
+        """The Replay bar: all of it on a replay; live only its compare box (a second engine
+        beside the first); otherwise none of it."""
+        self.transport_dock.setEnabled(mode in ("replay", "live"))
+        layout = self.transport.layout()
+        for i in range(layout.count()):
+            widget = layout.itemAt(i).widget()
+            if widget is not None and widget is not self.compare_choice:
+                widget.setEnabled(mode == "replay")
+
     def engine_params_changed(self, main_changed: bool) -> None:
         """Engine parameters were set: process the log again if its engine's changed, and the
         engines compared (their results are kept by name) when shown."""
@@ -423,6 +433,11 @@ class ReplayMode:
 
     def _on_compare_engine(self, index: int) -> None:
         engine = self.compare_choice.itemData(index)
+        if self.mode == "live":  # a second engine on the live samples (app.gui.live_compare)
+            self.set_live_compare(engine)
+            if engine and not self._live_compare_choice:
+                self.compare_choice.setCurrentIndex(0)
+            return
         if self._refresh_compare_trail():
             return
         if engine.startswith(LOG_TRAIL):  # the other log, read and processed as this one is

@@ -43,10 +43,13 @@ class Tuning:
         pipeline starts again and the loaded log is processed again when their engine's
         parameters changed; compared engines are computed again when shown."""
         live_before, replay_before = self.engine_spec(offline=False), self.engine_spec(offline=True)
+        compared_before = self.live_compare_spec()
         self.settings.engine_params = {name: dict(values) for name, values in params_by_engine.items() if values}
         self.save_settings()
         if self.mode == "live" and self.engine_spec(offline=False) != live_before:
-            self.pipeline = self._new_live_pipeline()
+            self.pipeline = self._new_live_pipeline()  # the compared engine starts again with it
+        elif self.mode == "live" and self.live_compare_spec() != compared_before:
+            self._restart_live_compare()
         elif self.mode == "replay" and self.loaded is not None:
             self.engine_params_changed(main_changed=self.engine_spec(offline=True) != replay_before)
         self._update_pipeline_label()

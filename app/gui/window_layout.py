@@ -440,7 +440,8 @@ class WindowLayout:
         capacity = int(self.settings.plot_window_s * rate_hz * 1.1) + 16
         self.plot_buffer = RollingColumns(capacity, all_columns())
         trail_capacity = int(max(self.settings.trail_s, 1.0) * rate_hz * 1.1) + 16
-        self.trail_buffer = RollingColumns(trail_capacity, ("pos_m_x", "pos_m_y", "pos_m_z"))
+        self.trail_buffer = RollingColumns(trail_capacity, ("pos_m_x", "pos_m_y", "pos_m_z",  # and the compared engine's
+                                                            "cmp_pos_m_x", "cmp_pos_m_y", "cmp_pos_m_z"))
 
     def _restore_window_state(self) -> None:
         if self.settings.window_geometry_b64:

@@ -1,0 +1,114 @@
+"""A second engine on the live samples (the compare box, live): its estimates, matched by time
+to the samples the first engine has released.
+
+Both engines get every block the device delivers; an engine with look-ahead (the report's
+method holds 5 samples back) releases later than one without, so the two are matched by sample
+time, not by position in a block. Qt-free.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from core.samples import SampleBlock
+
+HELD_S = 5.0  # estimates older than this behind the newest one asked for are dropped unmatched
+
+
+class LiveComparison:
+    """``process(block)`` feeds the second engine; ``take(time_s)`` returns its attitude and
+    position at those sample times (NaN where it has none yet) and forgets what is older."""
+
+    def __init__(self, pipeline, name: str):
+        self.pipeline = pipeline
+        self.name = name  # the compare box's choice (an engine name)
+        self._time_s = np.zeros(0)
+        self._quat = np.zeros((0, 4))
+        self._pos_m = np.zeros((0, 3))
+
+    def process(self, block: SampleBlock) -> None:
+        results = self.pipeline.process(block)
+        if len(results):
+            self._time_s = np.concatenate([self._time_s, results.time_s])
+            self._quat = np.concatenate([self._quat, results.quat])
+            self._pos_m = np.concatenate([self._pos_m, results.pos_m])
+
+    def take(self, time_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(quat (n, 4), pos_m (n, 3)) at the sample times ``time_s`` (ascending)."""
+        time_s = np.asarray(time_s, dtype=float)
+        quat = np.full((len(time_s), 4), np.nan)
+        pos = np.full((len(time_s), 3), np.nan)
+        if len(self._time_s) and len(time_s):
+            index = np.clip(np.searchsorted(self._time_s, time_s), 0, len(self._time_s) - 1)
+            found = self._time_s[index] == time_s
+            quat[found], pos[found] = self._quat[index[found]], self._pos_m[index[found]]
+            keep = self._time_s > min(float(time_s[-1]), float(self._time_s[-1]) - HELD_S)
+            self._time_s, self._quat, self._pos_m = self._time_s[keep], self._quat[keep], self._pos_m[keep]
+        return quat, pos
+
+    def reset_position(self) -> None:
+        reset = getattr(self.pipeline, "reset_position", None)
+        if callable(reset):
+            reset()
+
+
+class LiveCompareMode:
+    """The compare box while live: a second engine on the same samples, its trajectory beside the
+    first in the 3D view and its attitude dashed in the attitude plot (mixin of the main window)."""
+
+    live_compare: LiveComparison | None = None
+    _live_compare_choice: str = ""
+
+    def set_live_compare(self, choice: str) -> None:
+        """Run engine ``choice`` beside the one in use ("" or an engine that needs the whole
+        recording: none)."""
+        from app.gui import backend
+
+        causal = bool(choice) and choice in backend.engine_names() and backend.engine_is_causal(choice)
+        if choice and not causal:
+            self.statusBar().showMessage(f"compare: {choice} needs the whole log, so it is offered on replays only", 5000)
+        self._live_compare_choice = choice if causal else ""
+        self._restart_live_compare()
+        self._update_pipeline_label()
+
+    def live_compare_spec(self) -> str:
+        """The spec the compared engine runs live ("" when none is compared)."""
+        return self.engine_spec(self._live_compare_choice, offline=False) if self._live_compare_choice else ""
+
+    def _restart_live_compare(self) -> None:
+        """The second engine from the start (a new connection, engine, detector or setting)."""
+        from app.gui import backend
+
+        self.live_compare = None
+        self._compare_origin_enu = np.zeros(3)
+        if self.mode != "live" or self.live is None or not self._live_compare_choice:
+            self.scene.set_compare_trail(None)
+            return
+        pipeline = backend.make_live_pipeline(self.live_compare_spec(),
+                                              self.settings.zupt, self.live.attach.profile_header, self.zupt_spec(),
+                                              self.live.event_interval_s)
+        self.live_compare = LiveComparison(pipeline, self._live_compare_choice)
+
+    def _compare_live_columns(self, pulled: SampleBlock, released: SampleBlock, columns: dict) -> None:
+        """Feed the second engine what the device delivered; put its estimates for the released
+        samples into ``columns`` (dashed attitude, ``cmp_pos_m_*`` for the 3D view)."""
+        from app.gui.display_frame import compare_attitude_columns
+
+        if self.live_compare is None:
+            return
+        try:
+            self.live_compare.process(pulled)
+        except Exception as exc:  # an engine failing on the device's data must not stop the first
+            self.banner.show_message(f"compare: {self.live_compare.name} failed ({type(exc).__name__}: {exc})", "warning")
+            self.set_live_compare("")
+            return
+        quat, pos = self.live_compare.take(released.time_s)
+        columns.update(compare_attitude_columns(len(released), quat))
+        pos = pos - self._compare_origin_enu
+        for i, axis in enumerate("xyz"):
+            columns[f"cmp_pos_m_{axis}"] = pos[:, i]
+
+    def _show_live_compare_trail(self) -> None:
+        if self.live_compare is None:
+            return
+        self.scene.set_compare_trail(np.column_stack([self.trail_buffer.column(f"cmp_pos_m_{a}") for a in "xyz"]))
