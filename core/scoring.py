@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Callable
 
 import numpy as np
@@ -26,6 +26,7 @@ from core.pipeline import process_block
 from core.samples import SampleBlock
 from core.trajectory import TrajectorySummary, summarise_trajectory
 from core.truth import has_reference_attitude, has_reference_position, truth_scores
+from core.zupt import with_zupt_preset
 
 NAN = float("nan")
 WARM_UP_SAMPLES = 500
@@ -43,9 +44,15 @@ class EngineScore:
     position_final_m: float
     trajectory: TrajectorySummary
     samples_per_cpu_s: float
+    detector: str = ""  # the stationary detector's spec when one was chosen for it (a sweep), else ""
+
+    @property
+    def label(self) -> str:
+        """The row's name: the engine's spec, and the detector's when one was chosen."""
+        return f"{self.engine} [{self.detector}]" if self.detector else self.engine
 
     def as_dict(self) -> dict:
-        return {"engine": self.engine, "offline": self.offline, "total_rmse_deg": self.total_rmse_deg,
+        return {"engine": self.engine, "detector": self.detector, "offline": self.offline, "total_rmse_deg": self.total_rmse_deg,
                 "heading_rmse_deg": self.heading_rmse_deg, "inclination_rmse_deg": self.inclination_rmse_deg,
                 "position_rmse_m": self.position_rmse_m, "position_final_m": self.position_final_m,
                 "trajectory": self.trajectory.as_dict(), "samples_per_cpu_s": self.samples_per_cpu_s}
@@ -141,18 +148,27 @@ def score_engine(block: SampleBlock, engine_name: str, profile=None, offline: bo
                        samples_per_cpu_s=len(block) / cpu_s if cpu_s > 0 else NAN)
 
 
-def score_engines(block: SampleBlock, names, profile=None, offline: bool = False, zupt: bool = True) -> list[EngineScore]:
-    """:func:`score_engine` for each engine in ``names``, in that order."""
-    return [score_engine(block, name, profile, offline=offline, zupt=zupt) for name in names]
+def score_engines(block: SampleBlock, names, profile=None, offline: bool = False, zupt: bool = True,
+                  detectors=(None,)) -> list[EngineScore]:
+    """:func:`score_engine` for each engine in ``names``, in that order; with ``detectors``
+    (stationary-detector specs, core.zupt), each engine once per detector, the detector's
+    thresholds in place of the profile's."""
+    scores = []
+    for detector in detectors:
+        chosen = profile if detector is None else with_zupt_preset(profile, detector)
+        for name in names:
+            score = score_engine(block, name, chosen, offline=offline, zupt=zupt)
+            scores.append(score if detector is None else replace(score, detector=detector))
+    return scores
 
 
 def mean_scores(per_log: list[list[EngineScore]]) -> dict[str, dict[str, float]]:
-    """Engine → the mean of each attitude and position figure over the logs that have it."""
+    """Row label (the engine, and the detector of a sweep) → the mean of each attitude and position figure over the logs that have it."""
     figures = ("total_rmse_deg", "heading_rmse_deg", "inclination_rmse_deg", "position_rmse_m", "position_final_m")
     by_engine: dict[str, list[EngineScore]] = {}
     for scores in per_log:
         for score in scores:
-            by_engine.setdefault(score.engine, []).append(score)
+            by_engine.setdefault(score.label, []).append(score)
     means = {}
     for engine, scores in by_engine.items():
         means[engine] = {"logs": len(scores)}

@@ -86,6 +86,34 @@ def detector_spec(preset: str, values: dict | None = None) -> str:
     return spec_text(preset, detector_parameters(preset), values or {})
 
 
+def detector_sweep(base: str | None, sweeps) -> list[str | None]:
+    """Detector specs for every combination of ``sweeps`` ("gyro_threshold_dps=4,8,16" each)
+    over ``base`` (a preset or spec; None: the hand-held preset), each once; [None] without
+    sweeps (the profile's own detector)."""
+    if not sweeps:
+        return [None]
+    preset, values = parse_detector_spec(base or "hand")
+    combinations = [dict(values)]
+    for sweep in sweeps:
+        key, equals, texts = sweep.partition("=")
+        texts = [t.strip() for t in texts.split(",") if t.strip()]
+        if not equals or not key.strip() or not texts:
+            raise ValueError(f"sweep {sweep!r} is not NAME=VALUE[,VALUE…]")
+        combinations = [{**combo, key.strip(): text} for combo in combinations for text in texts]
+    specs: list[str | None] = []
+    for combo in combinations:
+        settings = ",".join(f"{k}={v}" for k, v in combo.items())
+        spec = detector_spec(*parse_detector_spec(f"{preset}:{settings}" if settings else preset))
+        if spec not in specs:
+            specs.append(spec)
+    return specs
+
+
+def is_detector_parameter(name: str) -> bool:
+    """True for a threshold of the stationary detector (what a ``--sweep`` of it names)."""
+    return name in {p.name for p in DETECTOR_PARAMETERS}
+
+
 def zupt_preset(profile) -> str:
     """Name of the preset a profile asks for ("hand" unless its ``zupt`` dict says otherwise)."""
     name = str(normalize_profile(profile).get("zupt", {}).get("preset", "hand"))

@@ -171,3 +171,14 @@ def test_a_looser_detector_finds_more_stillness_and_a_stricter_less():
     strict = still("hand:window_s=0.5")
     assert loose.sum() > default.sum() > strict.sum() > 0
     assert np.all(loose[default]) and np.all(default[strict])  # each finds what the stricter one does
+
+
+def test_a_detector_sweep_combines_its_thresholds_over_the_base_preset():
+    from core.zupt import detector_sweep
+
+    assert detector_sweep(None, []) == [None]  # no sweep: the profile's own detector
+    assert detector_sweep(None, ["gyro_threshold_dps=4,8"]) == ["hand:gyro_threshold_dps=4", "hand"]
+    assert detector_sweep("foot:window_s=0.2", ["gyro_threshold_dps=60,30"]) == [
+        "foot:window_s=0.2", "foot:window_s=0.2,gyro_threshold_dps=30"]
+    with pytest.raises(ValueError, match="outside its range"):
+        detector_sweep(None, ["window_s=0,1"])

@@ -104,7 +104,8 @@ def test_score_text_table_widens_for_long_specs(log, capsys):
     assert header.index("mode") == vqf.index("online") == seed.index("online")
     totals = {row.split()[0]: float(row.split()[2]) for row in (vqf, seed)}
     best = min(totals, key=totals.get)
-    assert lines[-1] == f"lowest total RMSE: {best} ({totals[best]:.2f}°)"
+    assert lines[-2] == f"lowest total RMSE: {best} ({totals[best]:.2f}°)"
+    assert lines[-1].startswith("lowest final position error: ")
 
 
 def test_stream_refuses_a_wrong_engine_before_opening_the_device(capsys, monkeypatch):
@@ -133,3 +134,36 @@ def test_process_takes_detector_thresholds_and_reports_them(log, tmp_path, capsy
     assert raised.value.code == 2
     assert "the foot detector has no parameter 'gyro'" in capsys.readouterr().err
     assert not (tmp_path / "bad.csv").exists()
+
+
+def test_a_detector_sweep_scores_each_threshold_with_every_engine(log, tmp_path, capsys):
+    from app.commands.process import header_profile
+    from core.zupt import with_zupt_preset
+
+    out = tmp_path / "scores.csv"
+    assert main(["score", str(log), "--engines", "tuned", "--sweep", "tauMag=5,20", "--sweep",
+                 "gyro_threshold_dps=4,16", "--json", "--csv", str(out)]) == 0
+    scores = json.loads(capsys.readouterr().out)["logs"][0]["scores"]
+    assert [(s["engine"], s["detector"]) for s in scores] == [
+        ("tuned:tauMag=5", "hand:gyro_threshold_dps=4"), ("tuned", "hand:gyro_threshold_dps=4"),
+        ("tuned:tauMag=5", "hand:gyro_threshold_dps=16"), ("tuned", "hand:gyro_threshold_dps=16")]
+    block = open_log(log).read_all()
+    profile = header_profile(open_log(log))
+    for score in scores:
+        expected = score_engine(block, score["engine"], with_zupt_preset(profile, score["detector"]))
+        assert score["position_final_m"] == pytest.approx(expected.position_final_m, rel=1e-12)
+    assert scores[1]["position_final_m"] != scores[3]["position_final_m"]  # the detector changed the path
+    assert scores[1]["total_rmse_deg"] == scores[3]["total_rmse_deg"]  # and not the attitude
+    rows = list(__import__("csv").DictReader(out.open()))
+    assert [row["detector"] for row in rows] == [s["detector"] for s in scores]
+
+
+def test_a_detector_sweep_in_text_names_the_lowest_position_error(log, capsys):
+    assert main(["score", str(log), "--engines", "smooth", "--zupt-preset", "foot",
+                 "--sweep", "gyro_threshold_dps=20,60"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    rows = {line.split()[0] + " " + line.split()[1]: float(line.split()[7]) for line in lines[2:4]}
+    assert list(rows) == ["smooth [foot:gyro_threshold_dps=20]", "smooth [foot]"]
+    best = min(rows, key=rows.get)
+    assert lines[-1] == f"lowest final position error: {best} ({rows[best]:.3f} m)"
+    assert not any(line.startswith("lowest total RMSE") for line in lines)  # the detector leaves it alone

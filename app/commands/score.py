@@ -28,10 +28,11 @@ from core.logs import open_log
 from core.logs.folders import logs_in_folder
 from core.scoring import SCORE_COLUMNS, EngineScore, engine_specs, figure_text, mean_scores, score_engines
 from core.truth import reference_names
+from core.zupt import detector_sweep, is_detector_parameter
 
 CSV_COLUMNS = ("log", "engine", "offline", "total_rmse_deg", "heading_rmse_deg", "inclination_rmse_deg",
                "position_rmse_m", "position_final_m", "path_m", "path_horizontal_m", "end_to_start_m",
-               "end_to_start_horizontal_m", "samples_per_cpu_s")
+               "end_to_start_horizontal_m", "samples_per_cpu_s", "detector")
 
 
 def log_paths(inputs) -> tuple[list[str], list[str]]:
@@ -58,11 +59,11 @@ def _engine_width(engines) -> int:
 
 def score_table(scores: list[EngineScore]) -> list[str]:
     widths = [max(len(column.title) + 2, 9) for column in SCORE_COLUMNS]
-    name = _engine_width(s.engine for s in scores)
+    name = _engine_width(s.label for s in scores)
     lines = [f"  {'engine':<{name}}{'mode':<9}" + "".join(f"{c.title:>{w}}" for c, w in zip(SCORE_COLUMNS, widths))]
     for s in scores:
         cells = "".join(f"{figure_text(c.value(s), c.digits):>{w}}" for c, w in zip(SCORE_COLUMNS, widths))
-        lines.append(f"  {s.engine:<{name}}{'offline' if s.offline else 'online':<9}{cells}")
+        lines.append(f"  {s.label:<{name}}{'offline' if s.offline else 'online':<9}{cells}")
     return lines
 
 
@@ -92,7 +93,11 @@ def _read(path: str, args):
 
 def run(args) -> int:
     try:
-        engines = engine_specs(args.engines, args.sweep or (), offline=args.offline)
+        sweeps = args.sweep or []
+        detector_sweeps = [sweep for sweep in sweeps if is_detector_parameter(sweep.partition("=")[0].strip())]
+        engine_sweeps = [sweep for sweep in sweeps if sweep not in detector_sweeps]
+        engines = engine_specs(args.engines, engine_sweeps, offline=args.offline)
+        detectors = detector_sweep(args.zupt_preset, detector_sweeps)
     except ValueError as exc:
         print(f"imuscope score: {exc}", file=sys.stderr)
         return 2
@@ -104,7 +109,8 @@ def run(args) -> int:
         except (LogFormatError, ValueError) as exc:
             problems.append(str(exc))
             continue
-        scores = score_engines(block, engines, profile, offline=args.offline, zupt=not args.no_zupt)
+        scores = score_engines(block, engines, profile, offline=args.offline, zupt=not args.no_zupt,
+                               detectors=detectors)
         per_log.append(scores)
         records.append({"log": path, "duration_s": block.duration_s, "samples": len(block),
                         "scores": [s.as_dict() for s in scores]})
@@ -123,15 +129,28 @@ def run(args) -> int:
         if means:
             print(f"mean over the {len(per_log)} logs (each figure over the logs that have its reference)",
                   *mean_table(means), sep="\n")
-        totals = ({engine: m["total_rmse_deg"] for engine, m in means.items()} if means
-                  else {s.engine: s.total_rmse_deg for s in per_log[0]})
-        totals = {engine: total for engine, total in totals.items() if math.isfinite(total)}
-        if len(totals) > 1:  # the answer a sweep or a comparison is run for
-            best = min(totals, key=totals.get)
-            print(f"lowest {'mean ' if means else ''}total RMSE: {best} ({totals[best]:.2f}°)")
+        for line in lowest_lines(means, per_log[0]):
+            print(line)
     if args.csv:
         _write_csv(args.csv, records)
     return 2 if problems else 0
+
+
+LOWEST = (("total_rmse_deg", "total RMSE", "°", 2), ("position_final_m", "final position error", " m", 3))
+
+
+def lowest_lines(means: dict | None, scores: list[EngineScore]) -> list[str]:
+    """"lowest total RMSE: tuned (2.19°)" for each error figure that tells the rows apart (the
+    answer a sweep or a comparison is run for): over the means with several logs."""
+    lines = []
+    for key, what, unit, digits in LOWEST:
+        values = ({label: m[key] for label, m in means.items()} if means
+                  else {s.label: getattr(s, key) for s in scores})
+        values = {label: value for label, value in values.items() if math.isfinite(value)}
+        if len(values) > 1 and len({round(v, digits + 2) for v in values.values()}) > 1:
+            best = min(values, key=values.get)
+            lines.append(f"lowest {'mean ' if means else ''}{what}: {best} ({values[best]:.{digits}f}{unit})")
+    return lines
 
 
 def _write_csv(out, records) -> None:
