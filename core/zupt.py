@@ -23,7 +23,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from core.fusion.parameters import Parameter, changed_values, parse_settings, spec_text, split_spec
+from core.fusion.parameters import (Parameter, changed_values, parse_settings, settings_of, spec_text, split_spec,
+                                    sweep_combinations)
 from core.fusion.profile import normalize_profile
 
 
@@ -93,17 +94,9 @@ def detector_sweep(base: str | None, sweeps) -> list[str | None]:
     if not sweeps:
         return [None]
     preset, values = parse_detector_spec(base or "hand")
-    combinations = [dict(values)]
-    for sweep in sweeps:
-        key, equals, texts = sweep.partition("=")
-        texts = [t.strip() for t in texts.split(",") if t.strip()]
-        if not equals or not key.strip() or not texts:
-            raise ValueError(f"sweep {sweep!r} is not NAME=VALUE[,VALUE…]")
-        combinations = [{**combo, key.strip(): text} for combo in combinations for text in texts]
     specs: list[str | None] = []
-    for combo in combinations:
-        settings = ",".join(f"{k}={v}" for k, v in combo.items())
-        spec = detector_spec(*parse_detector_spec(f"{preset}:{settings}" if settings else preset))
+    for combo in sweep_combinations(values, sweeps):
+        spec = detector_spec(*parse_detector_spec(f"{preset}:{settings_of(combo)}"))
         if spec not in specs:
             specs.append(spec)
     return specs

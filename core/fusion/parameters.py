@@ -161,3 +161,22 @@ def settings_text(parameters, values: dict) -> str:
     changed = changed_values(parameters, values)
     by_name = {p.name: p for p in parameters}
     return ",".join(f"{key}={by_name[key].value_text(value)}" for key, value in changed.items())
+
+
+def sweep_combinations(values: dict, sweeps) -> list[dict]:
+    """Every combination of the ``sweeps`` ("tauMag=5,10,20" each: a name and the values it
+    takes, as text) over ``values``, a sweep's value replacing the one in ``values``; ValueError
+    for a sweep that is not NAME=VALUE[,VALUE…]. The values are checked where they are used."""
+    combinations = [dict(values)]
+    for sweep in sweeps:
+        key, equals, texts = str(sweep).partition("=")
+        texts = [text.strip() for text in texts.split(",") if text.strip()]
+        if not equals or not key.strip() or not texts:
+            raise ValueError(f"sweep {sweep!r} is not NAME=VALUE[,VALUE…]")
+        combinations = [{**combo, key.strip(): text} for combo in combinations for text in texts]
+    return combinations
+
+
+def settings_of(values: dict) -> str:
+    """``{"tauMag": "5", "tauAcc": 2.0}`` → "tauMag=5,tauAcc=2.0", for a spec to parse."""
+    return ",".join(f"{key}={value}" for key, value in values.items())

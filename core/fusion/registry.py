@@ -5,7 +5,8 @@ from __future__ import annotations
 from core.fusion.base import Engine
 from core.fusion.imufusion_engine import ImufusionEngine
 from core.fusion.imuscope_engines import SmoothEngine, TunedEngine
-from core.fusion.parameters import SPEC_SEPARATOR, parse_settings, spec_text, split_spec
+from core.fusion.parameters import (SPEC_SEPARATOR, parse_settings, settings_of, spec_text, split_spec,
+                                    sweep_combinations)
 from core.fusion.seed import SeedCompassEngine, SeedEngine
 from core.fusion.vqf_engines import OfflineVqfEngine, VqfEngine
 
@@ -66,22 +67,11 @@ def split_spec_list(text: str) -> list[str]:
 def sweep_specs(specs: list[str], sweeps: list[str], offline: bool = False) -> list[str]:
     """Every engine of ``specs`` with every combination of the ``sweeps`` ("tauMag=5,10,20" each;
     a sweep's value replaces the spec's own), as canonical specs, each once, in order."""
-    grids = []
-    for sweep in sweeps:
-        key, equals, values = sweep.partition("=")
-        texts = [v.strip() for v in values.split(",") if v.strip()]
-        if not equals or not key.strip() or not texts:
-            raise ValueError(f"sweep {sweep!r} is not NAME=VALUE[,VALUE…]")
-        grids.append((key.strip(), texts))
     out: list[str] = []
     for spec in specs:
         name, values = parse_engine_spec(spec, offline)
-        combinations = [dict(values)]
-        for key, texts in grids:
-            combinations = [{**combo, key: text} for combo in combinations for text in texts]
-        for combo in combinations:
-            settings = ",".join(f"{k}={v}" for k, v in combo.items())
-            _, checked = parse_engine_spec(f"{name}{SPEC_SEPARATOR}{settings}", offline)
+        for combo in sweep_combinations(values, sweeps):
+            _, checked = parse_engine_spec(f"{name}{SPEC_SEPARATOR}{settings_of(combo)}", offline)
             canonical = engine_spec(name, checked)
             if canonical not in out:
                 out.append(canonical)
