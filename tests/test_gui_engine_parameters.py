@@ -159,3 +159,48 @@ def test_foot_thresholds_apply_when_the_foot_preset_is_chosen_live(make_window, 
     window.set_zupt_preset("foot")
     assert window.pipeline.params.gyro_threshold_dps == 40.0 and window.pipeline.params.window_s == 0.05
     assert "ZUPT foot:gyro_threshold_dps=40" in window.pipeline_label.text()
+
+
+# --- Replay → Tune an engine… ------------------------------------------------------------------
+def test_suggested_values_spread_around_the_value_in_force_within_range():
+    from app.gui.tune_dialog import suggested_values
+
+    parameters = {p.name: p for cls in ENGINES.values() for p in cls.parameters}
+    assert suggested_values(parameters["gain"], 0.5) == "0.125,0.25,0.5,1,2"
+    assert suggested_values(parameters["window_samples"], 10) == "2,5,10,20,40"
+    assert suggested_values(parameters["restBiasEstEnabled"], True) == "true,false"
+    assert suggested_values(parameters["biasVerticalForgettingFactor"], 0.5) == "0.125,0.25,0.5,1"  # ≤ 1
+
+
+def test_tuning_scores_each_value_and_the_row_chosen_is_put_in_force(replay, sim_log, qtbot):
+    from core.scoring import score_engine
+
+    window = replay(sim_log)
+    dialog = window.tune_engine()
+    assert dialog.engine == "smooth" and dialog.parameter_box.currentData() == "tauAcc"
+    assert dialog.values_edit.text() == "0.75,1.5,3,6,12"  # around its 3 s
+    dialog.choose("smooth", "tauMag")
+    assert dialog.values_edit.text() == "10,20,40,80,160"
+    dialog.choose("smooth", "tauMag", "10,20,40")
+    with qtbot.waitSignal(window.scores_shown, timeout=120000) as shown:
+        dialog.accept()
+    scores = shown.args[0].scores
+    assert [s.engine for s in scores] == ["smooth:tauMag=10", "smooth:tauMag=20", "smooth"]
+    loaded = window.loaded
+    for score in scores:
+        expected = score_engine(loaded.block, score.engine, loaded.profile, offline=True, zupt=loaded.zupt)
+        assert score.total_rmse_deg == pytest.approx(expected.total_rmse_deg, rel=1e-12)
+    scores_dialog = shown.args[0]
+    scores_dialog.table.selectRow(1)
+    scores_dialog.use_button.click()
+    qtbot.waitUntil(lambda: window.loaded.engine == "smooth:tauMag=20", timeout=60000)
+    assert window.settings.engine_params == {"smooth": {"tauMag": 20.0}}
+    assert window.engine_box.currentData() == "smooth"
+
+
+def test_tuning_refuses_values_out_of_range(replay, sim_log):
+    window = replay(sim_log)
+    dialog = window.tune_engine()
+    dialog.choose("fusion", "gain", "0.5,-1")
+    dialog.accept()
+    assert "engine 'fusion': gain = -1 is outside its range 0 … 10" in dialog.message.text() and dialog.isVisible()

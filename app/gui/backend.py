@@ -75,6 +75,14 @@ def engine_to_tune(choice: str, offline: bool) -> str | None:
         return None
 
 
+def usable_engine_values(name: str, params_by_engine: dict) -> dict:
+    """The values set for engine ``name`` that still fit its parameters ({} for none)."""
+    from core.fusion import ENGINES
+    from core.fusion.parameters import usable_values
+
+    return usable_values(ENGINES[name].parameters, (params_by_engine or {}).get(name) or {})
+
+
 def engine_spec_for(choice: str, params_by_engine: dict, offline: bool) -> str:
     """What the window runs for its engine ``choice`` with the parameters the user set
     (``params_by_engine``: engine name → {parameter: value}): "vqf:tauMag=15", or the choice
@@ -83,11 +91,9 @@ def engine_spec_for(choice: str, params_by_engine: dict, offline: bool) -> str:
     name = engine_to_tune(choice, offline)
     if name is None:
         return choice
-    from core.fusion import ENGINES, engine_spec
-    from core.fusion.parameters import usable_values
+    from core.fusion import engine_spec
 
-    values = usable_values(ENGINES[name].parameters, (params_by_engine or {}).get(name) or {})
-    spec = engine_spec(name, values)
+    spec = engine_spec(name, usable_engine_values(name, params_by_engine))
     return choice if spec == name else spec
 
 

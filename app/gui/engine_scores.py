@@ -19,6 +19,28 @@ class EngineScores:
     def score_engines(self) -> None:
         """Score every engine on the loaded log, or on the selected range; ``scores_shown`` says when."""
         from core.fusion import ENGINES
+
+        self._score_specs([self.engine_spec(name, offline=True) for name in ENGINES], "every engine")
+
+    def tune_engine(self):
+        """Replay → Tune an engine…: ask for an engine, a parameter and values; score each value
+        on the loaded log (or the range) as Score the engines… does; the dialog's engine in use."""
+        from app.gui.tune_dialog import TuneDialog
+        from core.fusion import ENGINES
+
+        if self.loaded is None:
+            return None
+        values = {name: backend.usable_engine_values(name, self.settings.engine_params) for name in ENGINES}
+        dialog = TuneDialog({name: cls.parameters for name, cls in ENGINES.items()}, values,
+                            backend.engine_to_tune(self.settings.engine, offline=True), self)
+        dialog.accepted.connect(lambda: self._score_specs(
+            dialog.specs, f"{dialog.parameter_box.currentData()} of {dialog.engine}"))
+        self.tune_dialog = dialog
+        dialog.open()
+        return dialog
+
+    def _score_specs(self, specs: list[str], what: str) -> None:
+        """Score ``specs`` on the loaded log or the selected range in the background."""
         from core.scoring import score_engines
 
         if self.loaded is None:
@@ -30,12 +52,12 @@ class EngineScores:
             self.banner.show_message("The range holds no samples to score the engines on.", "warning")
             return
         start_s, stop_s = (float(block.time_s[0]), float(block.time_s[-1]))
-        what = "the whole log" if index is None else f"{start_s:.1f}–{stop_s:.1f} s"
-        score = partial(score_engines, names=[self.engine_spec(name, offline=True) for name in ENGINES], profile=backend.zupt_profile(loaded.profile, loaded.zupt_preset),
+        where = "the whole log" if index is None else f"{start_s:.1f}–{stop_s:.1f} s"
+        score = partial(score_engines, names=specs, profile=backend.zupt_profile(loaded.profile, loaded.zupt_preset),
                         offline=True, zupt=loaded.zupt)
-        self._start_job(AnalysisJob("score", block, score, "scores of every engine"), "score",
-                        title=f"{loaded.path.name}, {what}")
-        self.statusBar().showMessage(f"Scoring every engine on {what}…")
+        self._start_job(AnalysisJob("score", block, score, f"scores of {what}"), "score",
+                        title=f"{loaded.path.name}, {where}")
+        self.statusBar().showMessage(f"Scoring {what} on {where}…")
 
     def _on_scores_done(self, job, scores) -> None:
         from app.gui.score_dialog import ScoreDialog
@@ -53,11 +75,14 @@ class EngineScores:
         self.scores_shown.emit(self.score_dialog)
 
     def use_engine(self, name: str) -> None:
-        """Put ``name`` (or a spec's engine: its parameters are the ones set) in the engine box and
-        process with it (as choosing it there does)."""
-        from core.fusion.parameters import spec_name
+        """Put ``name`` in the engine box and process with it (as choosing it there does); a spec
+        ("smooth:tauMag=20", a row of a tuning) sets that engine's parameters to its values first."""
+        from core.fusion import parse_engine_spec
 
-        index = self.engine_box.findData(spec_name(name))
+        name, values = parse_engine_spec(name, offline=True) if name != "default" else (name, None)
+        if values is not None and values != backend.usable_engine_values(name, self.settings.engine_params):
+            self.set_engine_params({**self.settings.engine_params, name: values})
+        index = self.engine_box.findData(name)
         if index < 0:
             return
         self.engine_box.setCurrentIndex(index)

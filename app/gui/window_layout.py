@@ -226,7 +226,11 @@ class WindowLayout:
             "Save report…", lambda: self.save_report(),
             tip="The loaded log as one HTML page: what it holds, its trajectory and charts, every engine's scores")
         # what needs a loaded log: enabled while one is replayed (the range's export: while a range is)
-        self.replay_actions = (self.export_csv_action, self.score_action, self.report_action)
+        self.tune_action = self._action(
+            "Tune an engine…", lambda: self.tune_engine(),
+            tip="Score the loaded log (or the selected range) with several values of one engine parameter; "
+                "the row chosen puts that value in force")
+        self.replay_actions = (self.export_csv_action, self.score_action, self.tune_action, self.report_action)
         for action in (*self.replay_actions, self.export_range_action):
             action.setEnabled(False)
         self.wizard_actions = self._wizard_actions()
@@ -368,6 +372,7 @@ class WindowLayout:
             replay_menu.addAction(action)
         replay_menu.addSeparator()
         replay_menu.addAction(self.score_action)
+        replay_menu.addAction(self.tune_action)
         device_menu = self.menuBar().addMenu("&Device")
         for action in (self.connect_action, self.zupt_action, self.reset_position_action, self.zero_gyro_action):
             device_menu.addAction(action)
