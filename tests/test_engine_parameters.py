@@ -182,3 +182,9 @@ def test_a_detector_sweep_combines_its_thresholds_over_the_base_preset():
         "foot:window_s=0.2", "foot:window_s=0.2,gyro_threshold_dps=30"]
     with pytest.raises(ValueError, match="outside its range"):
         detector_sweep(None, ["window_s=0,1"])
+
+
+def test_a_spec_keeps_every_digit_it_was_given():
+    engine = get_engine("vqf:tauMag=123.456789,biasVerticalForgettingFactor=0.000012345")
+    assert engine.spec == "vqf:tauMag=123.456789,biasVerticalForgettingFactor=1.2345e-05"
+    assert get_engine(engine.spec).parameter_values() == engine.parameter_values()

@@ -96,7 +96,7 @@ class Parameter:
         """A value as it reads in a spec: "15", "0.3", "false"."""
         if self.kind is bool:
             return "true" if value else "false"
-        return f"{value:g}" if self.kind is float else str(int(value))
+        return f"{value:.12g}" if self.kind is float else str(int(value))  # 12 digits: a spec reads back the same
 
 
 def split_spec(spec: str) -> tuple[str, str]:
