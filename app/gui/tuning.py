@@ -31,8 +31,8 @@ class Tuning:
 
         current = backend.engine_to_tune(self.settings.engine, offline=self.mode == "replay")
         dialog = ParametersDialog("Engine parameters", "Engine", {name: cls.parameters for name, cls in ENGINES.items()},
-                                        self.settings.engine_params, current,
-                                        {name: cls.description for name, cls in ENGINES.items()}, self)
+                                  self.settings.engine_params, current,
+                                  {name: cls.description for name, cls in ENGINES.items()}, self)
         dialog.accepted.connect(lambda: self.set_engine_params(dialog.values_by_owner()))
         self.engine_params_dialog = dialog
         dialog.open()
