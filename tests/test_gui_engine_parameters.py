@@ -204,3 +204,30 @@ def test_tuning_refuses_values_out_of_range(replay, sim_log):
     dialog.choose("fusion", "gain", "0.5,-1")
     dialog.accept()
     assert "engine 'fusion': gain = -1 is outside its range 0 … 10" in dialog.message.text() and dialog.isVisible()
+
+
+def test_tuning_the_detector_scores_each_threshold_and_puts_the_chosen_one_in_force(replay, sim_log, qtbot):
+    from app.gui.tune_dialog import DETECTOR_PREFIX
+    from core.scoring import score_engine
+    from core.zupt import with_zupt_preset
+
+    window = replay(sim_log)
+    dialog = window.tune_engine()
+    dialog.choose(DETECTOR_PREFIX + "hand", "gyro_threshold_dps")
+    assert dialog.values_edit.text() == "2,4,8,16,32"
+    dialog.choose(DETECTOR_PREFIX + "hand", "gyro_threshold_dps", "4,8")
+    with qtbot.waitSignal(window.scores_shown, timeout=120000) as shown:
+        dialog.accept()
+    scores_dialog = shown.args[0]
+    assert [s.label for s in scores_dialog.scores] == ["smooth [hand:gyro_threshold_dps=4]", "smooth [hand]"]
+    loaded = window.loaded
+    for score in scores_dialog.scores:
+        expected = score_engine(loaded.block, "smooth", with_zupt_preset(loaded.profile, score.detector),
+                                offline=True, zupt=True)
+        assert score.position_final_m == pytest.approx(expected.position_final_m, rel=1e-12)
+        assert scores_dialog.value(score.label, "pos end m") != ""
+    scores_dialog.table.selectRow(0)
+    scores_dialog.use_button.click()
+    qtbot.waitUntil(lambda: window.loaded.zupt_preset == "hand:gyro_threshold_dps=4", timeout=60000)
+    assert window.settings.zupt_params == {"hand": {"gyro_threshold_dps": 4.0}}
+    assert window.settings.engine == "default"  # the engine in use stays as it was

@@ -23,24 +23,32 @@ class EngineScores:
         self._score_specs([self.engine_spec(name, offline=True) for name in ENGINES], "every engine")
 
     def tune_engine(self):
-        """Replay → Tune an engine…: ask for an engine, a parameter and values; score each value
-        on the loaded log (or the range) as Score the engines… does; the dialog's engine in use."""
-        from app.gui.tune_dialog import TuneDialog
+        """Replay → Tune an engine…: ask for an engine (or the stationary detector), a parameter
+        and values; score each value on the loaded log (or the range) as Score the engines…
+        does, the engine in use with the detector's values."""
+        from app.gui.tune_dialog import DETECTOR_PREFIX, TuneDialog
         from core.fusion import ENGINES
+        from core.zupt import ZUPT_PRESETS, detector_parameters, parse_detector_spec
 
         if self.loaded is None:
             return None
+        parameters = {name: cls.parameters for name, cls in ENGINES.items()}
         values = {name: backend.usable_engine_values(name, self.settings.engine_params) for name in ENGINES}
-        dialog = TuneDialog({name: cls.parameters for name, cls in ENGINES.items()}, values,
-                            backend.engine_to_tune(self.settings.engine, offline=True), self)
+        for preset in ZUPT_PRESETS:  # the detector's thresholds, tuned under the engine in use
+            parameters[DETECTOR_PREFIX + preset] = detector_parameters(preset)
+            values[DETECTOR_PREFIX + preset] = parse_detector_spec(
+                backend.detector_spec_for(preset, self.settings.zupt_params))[1]
+        dialog = TuneDialog(parameters, values, backend.engine_to_tune(self.settings.engine, offline=True), self)
         dialog.accepted.connect(lambda: self._score_specs(
-            dialog.specs, f"{dialog.parameter_box.currentData()} of {dialog.engine}"))
+            dialog.specs or [self.engine_spec(offline=True)], f"{dialog.parameter_box.currentData()} of {dialog.engine}",
+            dialog.detectors))
         self.tune_dialog = dialog
         dialog.open()
         return dialog
 
-    def _score_specs(self, specs: list[str], what: str) -> None:
-        """Score ``specs`` on the loaded log or the selected range in the background."""
+    def _score_specs(self, specs: list[str], what: str, detectors=(None,)) -> None:
+        """Score ``specs`` (each once per detector of ``detectors``, None: the one in use) on the
+        loaded log or the selected range in the background."""
         from core.scoring import score_engines
 
         if self.loaded is None:
@@ -54,7 +62,7 @@ class EngineScores:
         start_s, stop_s = (float(block.time_s[0]), float(block.time_s[-1]))
         where = "the whole log" if index is None else f"{start_s:.1f}–{stop_s:.1f} s"
         score = partial(score_engines, names=specs, profile=backend.zupt_profile(loaded.profile, loaded.zupt_preset),
-                        offline=True, zupt=loaded.zupt)
+                        offline=True, zupt=loaded.zupt, detectors=tuple(detectors))
         self._start_job(AnalysisJob("score", block, score, f"scores of {what}"), "score",
                         title=f"{loaded.path.name}, {where}")
         self.statusBar().showMessage(f"Scoring {what} on {where}…")
@@ -70,9 +78,29 @@ class EngineScores:
         note = (f"Each engine offline, as the window processes a loaded log, with its calibration, the ZUPT "
                 f"settings and the engine parameters in use; {reference}. Bold: the best of a column. Double-click an engine to use it.")
         self.score_dialog = ScoreDialog(scores, job.title, note, self)
-        self.score_dialog.engine_chosen.connect(self.use_engine)
+        self.score_dialog.score_chosen.connect(self.use_score)
         self.score_dialog.show()
         self.scores_shown.emit(self.score_dialog)
+
+    def use_score(self, score) -> None:
+        """A row of a score table put in force: its detector's thresholds (a detector tuning),
+        then its engine with its parameters."""
+        if score.detector:
+            from core.zupt import parse_detector_spec
+
+            preset, values = parse_detector_spec(score.detector)
+            self.set_zupt_params({**self.settings.zupt_params, preset: values})
+            self.set_zupt_preset(preset)
+            if score.engine == self._resolved_engine_spec():
+                return  # the engine in use ("default" too): processed with the new detector already
+        self.use_engine(score.engine)
+
+    def _resolved_engine_spec(self) -> str:
+        """The spec of the engine a loaded log runs, "default" resolved ("smooth:tauMag=20")."""
+        from core.fusion import engine_spec
+
+        name = backend.engine_to_tune(self.settings.engine, offline=True)
+        return engine_spec(name, backend.usable_engine_values(name, self.settings.engine_params))
 
     def use_engine(self, name: str) -> None:
         """Put ``name`` in the engine box and process with it (as choosing it there does); a spec

@@ -15,12 +15,13 @@ def scores_text(scores: list[EngineScore], title: str) -> str:
     """Tab-separated, with a comment line saying what was scored (what Copy takes)."""
     lines = [f"# {title}", "\t".join(HEADINGS)]
     for s in scores:
-        lines.append("\t".join([s.engine, *(figure_text(c.value(s), c.digits) for c in SCORE_COLUMNS)]))
+        lines.append("\t".join([s.label, *(figure_text(c.value(s), c.digits) for c in SCORE_COLUMNS)]))
     return "\n".join(lines) + "\n"
 
 
 class ScoreDialog(QtWidgets.QDialog):
-    engine_chosen = QtCore.Signal(str)
+    engine_chosen = QtCore.Signal(str)  # the chosen row's engine spec
+    score_chosen = QtCore.Signal(object)  # the chosen row's EngineScore (its engine and its detector)
 
     def __init__(self, scores: list[EngineScore], title: str, note: str, parent=None):
         super().__init__(parent)
@@ -41,7 +42,7 @@ class ScoreDialog(QtWidgets.QDialog):
         bold = QtGui.QFont(self.font())
         bold.setBold(True)
         for r, score in enumerate(scores):
-            self.table.setItem(r, 0, QtWidgets.QTableWidgetItem(score.engine))
+            self.table.setItem(r, 0, QtWidgets.QTableWidgetItem(score.label))
             for c, column in enumerate(SCORE_COLUMNS):
                 item = QtWidgets.QTableWidgetItem(figure_text(column.value(score), column.digits))
                 item.setTextAlignment(QtCore.Qt.AlignmentFlag.AlignRight | QtCore.Qt.AlignmentFlag.AlignVCenter)
@@ -72,12 +73,12 @@ class ScoreDialog(QtWidgets.QDialog):
         self.resize(max(width, 640), 120 + self.table.verticalHeader().defaultSectionSize() * (len(scores) + 3))
 
     def value(self, engine: str, heading: str) -> str:
-        """The cell shown for ``engine`` under ``heading`` (for tests and scripts)."""
-        row = [s.engine for s in self.scores].index(engine)
+        """The cell shown for the row ``engine`` (its label) under ``heading`` (for tests and scripts)."""
+        row = [s.label for s in self.scores].index(engine)
         return self.table.item(row, HEADINGS.index(heading)).text()
 
     def is_best(self, engine: str, heading: str) -> bool:
-        row = [s.engine for s in self.scores].index(engine)
+        row = [s.label for s in self.scores].index(engine)
         return self.table.item(row, HEADINGS.index(heading)).font().bold()
 
     def _on_selection(self) -> None:
@@ -86,3 +87,4 @@ class ScoreDialog(QtWidgets.QDialog):
     def _use(self, row: int) -> None:
         if 0 <= row < len(self.scores):
             self.engine_chosen.emit(self.scores[row].engine)
+            self.score_chosen.emit(self.scores[row])

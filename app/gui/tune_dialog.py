@@ -1,6 +1,6 @@
 """Replay → Tune an engine…: which values of one parameter to score the loaded log with.
 
-An engine, one of its parameters and the values to try (a suggestion around the value in force:
+An engine (or the stationary detector's preset), one of its parameters and the values to try (a suggestion around the value in force:
 ¼×, ½×, 1×, 2×, 4× of a number, both states of a switch). OK checks them as ``imuscope score
 --sweep`` does and keeps the specs to score (``specs``).
 """
@@ -12,6 +12,7 @@ from pyqtgraph.Qt import QtCore, QtWidgets
 from core.fusion.parameters import Parameter
 
 FACTORS = (0.25, 0.5, 1.0, 2.0, 4.0)
+DETECTOR_PREFIX = "stationary detector: "  # an owner that is a detector preset, not an engine
 
 
 def suggested_values(parameter: Parameter, value) -> str:
@@ -37,7 +38,8 @@ class TuneDialog(QtWidgets.QDialog):
         self.setWindowTitle("Tune an engine")
         self._parameters = {name: params for name, params in parameters_by_engine.items() if params}
         self._values = values_by_engine or {}
-        self.specs: list[str] = []
+        self.specs: list[str] = []  # the engine specs to score ([] for a detector: the engine in use)
+        self.detectors: list = [None]  # the detector specs to score each with (None: the one in use)
         layout = QtWidgets.QFormLayout(self)
         self.engine_box = QtWidgets.QComboBox()
         for name in self._parameters:
@@ -77,10 +79,17 @@ class TuneDialog(QtWidgets.QDialog):
         from core.fusion import engine_spec
         from core.fusion.registry import sweep_specs
 
-        base = engine_spec(self.engine, self._values.get(self.engine, {}))
+        sweep = f"{self.parameter_box.currentData()}={self.values_edit.text()}"
         try:
-            self.specs = sweep_specs([base], [f"{self.parameter_box.currentData()}={self.values_edit.text()}"],
-                                     offline=True)
+            if self.engine.startswith(DETECTOR_PREFIX):
+                from core.zupt import detector_spec, detector_sweep
+
+                preset = self.engine[len(DETECTOR_PREFIX):]
+                self.specs, self.detectors = [], detector_sweep(detector_spec(preset, self._values.get(self.engine)),
+                                                                [sweep])
+            else:
+                base = engine_spec(self.engine, self._values.get(self.engine, {}))
+                self.specs, self.detectors = sweep_specs([base], [sweep], offline=True), [None]
         except ValueError as exc:
             self.message.setText(str(exc))
             return
