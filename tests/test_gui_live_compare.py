@@ -53,7 +53,8 @@ def test_live_a_second_engine_is_drawn_beside_the_first(make_window, qtbot):
     difference = np.abs((yaw[both] - other[both] + 180.0) % 360.0 - 180.0)
     assert np.median(difference) < 10.0  # two engines on the same turns
     assert np.max(np.abs(window.plot_buffer.column("cmp_roll_deg")[both] - window.plot_buffer.column("roll_deg")[both])) > 0
-    qtbot.waitUntil(lambda: window.scene.trail_compare.visible(), timeout=10000)
+    qtbot.waitUntil(lambda: window.scene.trail_compare.visible() and window.scene.board_compare.visible(),
+                    timeout=10000)
 
     window.set_engine_params({"fusion": {"gain": 0.2}})  # the compared engine runs with its parameters
     assert window.live_compare.pipeline.engine.spec == "fusion:gain=0.2"
@@ -61,6 +62,8 @@ def test_live_a_second_engine_is_drawn_beside_the_first(make_window, qtbot):
     window.compare_choice.setCurrentIndex(0)
     window._on_compare_engine(0)
     assert window.live_compare is None and not window.scene.trail_compare.visible()
+    qtbot.wait(100)
+    assert not window.scene.board_compare.visible()
     assert "compare" not in window.pipeline_label.text()
 
 
@@ -87,3 +90,24 @@ def test_the_comparison_restarts_with_the_first_engine_and_ends_with_the_connect
     with qtbot.waitSignal(window.log_loaded, timeout=60000):
         window.open_files([sim_log])
     assert window.live_compare is None and window.transport.play_button.isEnabled()
+
+
+@pytest.mark.gui
+def test_the_compared_attitude_is_an_outline_around_the_board(replay, sim_log, qtbot):
+    pytest.importorskip("pyqtgraph.opengl")
+    from app.gui.scene3d import board_gl_matrix
+
+    window = replay(sim_log)
+    assert not window.scene.board_compare.visible()
+    index = window.compare_choice.findData("@reference")
+    window.compare_choice.setCurrentIndex(index)
+    window._on_compare_engine(index)
+    window.seek(window.clock.start_s + 6.0)
+    at = window.clock.index()
+    assert window.scene.board_compare.visible()
+    outline = np.array(window.scene.board_compare.transform().data()).reshape(4, 4).T
+    expected = board_gl_matrix(window.loaded.block.true_quat[at], window._replay_pos[at])
+    np.testing.assert_allclose(outline, expected, atol=1e-5)  # the reference's attitude, at the board
+    window.compare_choice.setCurrentIndex(0)
+    window._on_compare_engine(0)
+    assert not window.scene.board_compare.visible()

@@ -57,6 +57,7 @@ class LiveCompareMode:
     first in the 3D view and its attitude dashed in the attitude plot (mixin of the main window)."""
 
     live_compare: LiveComparison | None = None
+    live_compare_quat: np.ndarray | None = None  # the compared engine's newest attitude
     _live_compare_choice: str = ""
 
     def set_live_compare(self, choice: str) -> None:
@@ -80,9 +81,11 @@ class LiveCompareMode:
         from app.gui import backend
 
         self.live_compare = None
+        self.live_compare_quat = None
         self._compare_origin_enu = np.zeros(3)
         if self.mode != "live" or self.live is None or not self._live_compare_choice:
             self.scene.set_compare_trail(None)
+            self.scene.set_compare_pose(None)
             return
         pipeline = backend.make_live_pipeline(self.live_compare_spec(),
                                               self.settings.zupt, self.live.attach.profile_header, self.zupt_spec(),
@@ -103,12 +106,18 @@ class LiveCompareMode:
             self.set_live_compare("")
             return
         quat, pos = self.live_compare.take(released.time_s)
+        known = np.flatnonzero(np.isfinite(quat[:, 0]))
+        if len(known):
+            self.live_compare_quat = quat[known[-1]]  # for the 3D view's outline of the board
         columns.update(compare_attitude_columns(len(released), quat))
         pos = pos - self._compare_origin_enu
         for i, axis in enumerate("xyz"):
             columns[f"cmp_pos_m_{axis}"] = pos[:, i]
 
     def _show_live_compare_trail(self) -> None:
+        """Its trajectory and its attitude (an outline around the board) in the 3D view."""
         if self.live_compare is None:
+            self.scene.set_compare_pose(None)
             return
+        self.scene.set_compare_pose(self.live_compare_quat)
         self.scene.set_compare_trail(np.column_stack([self.trail_buffer.column(f"cmp_pos_m_{a}") for a in "xyz"]))

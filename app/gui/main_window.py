@@ -387,6 +387,7 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
             self.enable_replay_bar("idle")
         self.live_compare = None
         self.scene.set_compare_trail(None)
+        self.scene.set_compare_pose(None)
         self.pause_live_display(False)
         self.connect_action.setChecked(False)
         self.connect_action.setText("Connect")

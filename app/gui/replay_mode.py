@@ -54,6 +54,8 @@ READOUT_INTERVAL_S = 0.2  # how often the plots' value readouts change while dat
 class ReplayMode:
     """Open, process, play, seek and compare loaded logs (mixin; see the module)."""
 
+    _compare_quat: np.ndarray | None = None  # the compared attitude per sample of the log (engine, reference)
+
     def open_dialog(self) -> None:
         paths, _ = QtWidgets.QFileDialog.getOpenFileNames(
             self, "Open logs", str(Path.home()),
@@ -184,6 +186,8 @@ class ReplayMode:
         for action in self.replay_actions:
             action.setEnabled(True)
         self.scene.set_compare_trail(None)
+        self._compare_quat = None
+        self.scene.set_compare_pose(None)
         self.compare_choice.setCurrentIndex(0)
         self._offer_log_trails()
         self._offer_reference_trail(has_reference_position(loaded.block))
@@ -207,6 +211,8 @@ class ReplayMode:
         for action in self.replay_actions:
             action.setEnabled(False)
         self.scene.set_compare_trail(None)
+        self._compare_quat = None
+        self.scene.set_compare_pose(None)
         self.setWindowTitle("imuscope")
 
     def _forget_job(self, job) -> None:
@@ -241,6 +247,8 @@ class ReplayMode:
         self._send_replay_udp(index, jumped=force)
         results, block = loaded.results, loaded.block
         self.scene.set_pose(results.quat[index], self._replay_pos[index])
+        compared = self._compare_quat  # another engine's or the reference's, on the same samples
+        self.scene.set_compare_pose(None if compared is None else compared[index])
         acc = block.acc_g[index] if block.acc_valid[index] else None
         valid_mag = np.flatnonzero(block.mag_valid[: index + 1])
         mag = block.mag_gauss[valid_mag[-1]] if len(valid_mag) else None
@@ -424,7 +432,12 @@ class ReplayMode:
         return cached is not None
 
     def _show_compare_attitude(self, quat) -> None:
-        """The attitude plot's dashed second attitude: ``quat`` (one per sample of the log) or none."""
+        """The attitude plot's dashed second attitude, and the 3D view's outline of the board:
+        ``quat`` (one per sample of the log) or none."""
+        self._compare_quat = None if quat is None else np.asarray(quat, dtype=float)
+        if self.loaded is not None and self.clock.index() < len(self.loaded.block):
+            index = self.clock.index()
+            self.scene.set_compare_pose(None if self._compare_quat is None else self._compare_quat[index])
         columns = self._replay_columns
         if quat is None and np.isnan(columns[COMPARE_ATTITUDE_COLUMNS[0]]).all():
             return  # nothing shown, nothing to show: no redraw

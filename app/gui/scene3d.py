@@ -262,6 +262,14 @@ def _box_mesh(size: np.ndarray) -> gl.MeshData:
     return gl.MeshData(vertexes=corners, faces=np.array(faces), faceColors=np.array(face_colours))
 
 
+def _box_edges(size: np.ndarray) -> np.ndarray:
+    """The 12 edges of a box centred on the origin, as vertex pairs (for mode="lines")."""
+    hx, hy, hz = size / 2.0
+    corners = np.array([[sx * hx, sy * hy, sz * hz] for sz in (-1, 1) for sy in (-1, 1) for sx in (-1, 1)])
+    edges = [(a, b) for a in range(8) for b in range(a + 1, 8) if bin(a ^ b).count("1") == 1]
+    return corners[np.array(edges).ravel()]
+
+
 class Scene3D(GLSceneWindow):
     """The 3D view. Feed it with :meth:`set_pose`, :meth:`set_vectors`, :meth:`set_trail`."""
 
@@ -325,6 +333,12 @@ class Scene3D(GLSceneWindow):
             tips.append((tip, label, colour))
         self.axis_labels = GLLabels(tips, font)
         self.axis_labels.setParentItem(self.board)
+        # The compared attitude (another engine's, the reference): the board's outline in the
+        # compare colour, around the board, so the two attitudes differ where they are drawn.
+        self.board_compare = gl.GLLinePlotItem(pos=_box_edges(BOARD_SIZE_M * 1.08), mode="lines", width=1.5,
+                                               color=_rgba(COMPARE_TRAIL_COLOUR, 0.95), glOptions="translucent")
+        self.board_compare.setVisible(False)
+        self.addItem(self.board_compare)
         self.set_pose(np.array([1.0, 0.0, 0.0, 0.0]), np.zeros(3))
 
     def _build_vectors(self) -> None:
@@ -367,6 +381,16 @@ class Scene3D(GLSceneWindow):
         if self.follow_device:
             self.opts["center"] = QtGui.QVector3D(*enu_to_gl(position).tolist())
         self.update()
+
+    def set_compare_pose(self, quat_sensor_to_enu: np.ndarray | None) -> None:
+        """The compared attitude as an outline around the board (None or no value: hidden)."""
+        quat = None if quat_sensor_to_enu is None else np.asarray(quat_sensor_to_enu, dtype=float)
+        if quat is None or not np.all(np.isfinite(quat)) or np.linalg.norm(quat) < 1e-9:
+            if self.board_compare.visible():
+                self.board_compare.setVisible(False)
+            return
+        self.board_compare.setTransform(_qmatrix(board_gl_matrix(quat, self._board_position_enu)))
+        self.board_compare.setVisible(True)
 
     def set_vectors(self, acc_g: np.ndarray | None, mag_gauss: np.ndarray | None,
                     vel_enu_mps: np.ndarray | None) -> None:
