@@ -22,6 +22,9 @@ def test_the_live_device_describes_itself_and_its_counters_move(make_window, qtb
     assert dialog.value("corrections in force", "host", "gyro_offsets_dps") == "[0, 0, 0]"
     assert dialog.value("corrections in force", "factory", "accel_gain_pos").startswith("[1.02")
     assert dialog.value("profile", "file").endswith("SIM-1056.json")
+    # how the samples are processed: the engine with every parameter in force, the detector
+    assert dialog.value("processing", "engine") == "tuned" and dialog.value("processing", "engine_parameters", "tauMag") == "20"
+    assert dialog.value("processing", "zupt_thresholds", "window_s") == "0.1"
     samples = int(dialog.value("counters", "samples"))
     qtbot.waitUntil(lambda: int(dialog.value("counters", "samples")) > samples + 100, timeout=5000)  # refreshed
     copied = json.loads(dialog.copy())
@@ -41,6 +44,9 @@ def test_a_loaded_log_shows_its_header_as_written(replay, write_sim_log, tmp_pat
     assert dialog.windowTitle() == "Log described.csv"
     assert dialog.value("header", "serial") == "301234" and dialog.value("header", "site") == "bench 4"
     assert dialog.value("samples") == "750" and dialog.value("processed with", "engine") == window.loaded.engine
+    assert dialog.value("processed with", "engine in use") == "smooth"  # what "default" ran on a log
+    assert dialog.value("processed with", "engine_parameters", "tauMag") == "40"
+    assert dialog.value("processed with", "zupt_thresholds", "gyro_threshold_dps") == "8"
     assert dialog.value("sample interval_ms", "median") == "4"
     mag_valid = window.loaded.block.mag_valid  # the simulator drops compass readings now and then
     assert dialog.value("valid readings", "compass") == f"{mag_valid.sum():,} ({100 * mag_valid.mean():.1f} %)"

@@ -17,8 +17,9 @@ from app.fact_text import one_line
 REFRESH_MS = 500
 
 
-def live_information(live) -> dict:
-    """The live source's device: its info, corrections, profile and counters (JSON types)."""
+def live_information(live, pipeline=None, compared=None) -> dict:
+    """The live source's device: its info, corrections, profile and counters (JSON types), and
+    how its samples are processed (``pipeline``, and the engine ``compared`` beside it)."""
     from core.profiles import profile_path
 
     info = live.device.info
@@ -34,7 +35,22 @@ def live_information(live) -> dict:
                     "problems": list(live.attach.profile_problems)},
         "counters": live.device.counters.as_dict(),
         "recording": _recording_information(live.recorder),
+        **({"processing": _pipeline_information(pipeline, compared)} if pipeline is not None else {}),
     }
+
+
+def _pipeline_information(pipeline, compared=None) -> dict | str:
+    """The live pipeline's engine with every parameter in force and its detector's thresholds."""
+    engine = getattr(pipeline, "engine", None)
+    if engine is None:
+        return getattr(pipeline, "name", "stand-in")
+    facts = {"engine": engine.spec, "engine_parameters": engine.parameter_values(), "zupt": pipeline.zupt,
+             "zupt_thresholds": pipeline.params.to_dict()}
+    compared_engine = getattr(getattr(compared, "pipeline", None), "engine", None)
+    if compared_engine is not None:
+        facts["compared engine"] = {"engine": compared_engine.spec,
+                                    "engine_parameters": compared_engine.parameter_values()}
+    return facts
 
 
 def _recording_information(recorder) -> dict | str:
@@ -51,8 +67,22 @@ def log_information(loaded) -> dict:
 
     facts = log_facts(loaded.path, loaded.header, loaded.block)
     header = facts.pop("header")
-    return {**facts, "processed with": {"engine": loaded.engine, "zupt": loaded.zupt,
-                                        "zupt_preset": loaded.zupt_preset}, "header": header}
+    return {**facts, "processed with": _log_processing(loaded), "header": header}
+
+
+def _log_processing(loaded) -> dict:
+    """The engine a loaded log was processed with, every parameter in force, the detector's thresholds."""
+    processed = {"engine": loaded.engine, "zupt": loaded.zupt, "zupt_preset": loaded.zupt_preset}
+    try:
+        from app.gui.backend import zupt_profile
+        from core.fusion import get_engine
+        from core.zupt import ZuptParams
+    except ImportError:  # no fusion package: the stand-in ran
+        return processed
+    engine = get_engine(loaded.engine, offline=True)
+    processed.update({"engine in use": engine.spec, "engine_parameters": engine.parameter_values()},
+                     zupt_thresholds=ZuptParams.from_profile(zupt_profile(loaded.profile, loaded.zupt_preset)).to_dict())
+    return processed
 
 
 class InfoDialog(QtWidgets.QDialog):

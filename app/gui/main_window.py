@@ -692,7 +692,8 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
         live, loaded = self.live, self.loaded
         if self.mode == "live" and live is not None:
             name = live.device.info.serial or live.url
-            self.info_dialog = InfoDialog(f"Device {name}", lambda: live_information(live), live=True, parent=self)
+            self.info_dialog = InfoDialog(f"Device {name}", lambda: live_information(live, self.pipeline, self.live_compare),
+                                          live=True, parent=self)
         elif loaded is not None:
             self.info_dialog = InfoDialog(f"Log {loaded.path.name}", lambda: log_information(loaded), live=False,
                                           parent=self)
