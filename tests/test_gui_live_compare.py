@@ -111,3 +111,34 @@ def test_the_compared_attitude_is_an_outline_around_the_board(replay, sim_log, q
     window.compare_choice.setCurrentIndex(0)
     window._on_compare_engine(0)
     assert not window.scene.board_compare.visible()
+
+
+@pytest.mark.gui
+def test_the_engine_on_its_defaults_shows_what_the_parameters_changed(replay, make_window, sim_log, qtbot):
+    pytest.importorskip("pyqtgraph.opengl")
+    from app.gui import backend
+    from app.gui.replay_mode import DEFAULTS_TRAIL
+
+    window = replay(sim_log)
+    window.set_engine_params({"smooth": {"tauMag": 5.0}})
+    qtbot.waitUntil(lambda: window.loaded.engine == "smooth:tauMag=5", timeout=60000)
+    index = window.compare_choice.findData(DEFAULTS_TRAIL)
+    window.compare_choice.setCurrentIndex(index)
+    window._on_compare_engine(index)
+    qtbot.waitUntil(lambda: DEFAULTS_TRAIL in window.loaded.compare_results, timeout=60000)
+    expected = backend.process_whole_block(window.loaded.block, "smooth", window.loaded.zupt, window.loaded.profile)
+    np.testing.assert_array_equal(window.loaded.compare_results[DEFAULTS_TRAIL].quat, expected.quat)
+    window.use_engine("vqf")  # another engine on screen: its defaults are compared, computed again
+    qtbot.waitUntil(lambda: window.loaded.engine == "vqf" and DEFAULTS_TRAIL in window.loaded.compare_results,
+                    timeout=60000)
+    vqf = backend.process_whole_block(window.loaded.block, "vqf", window.loaded.zupt, window.loaded.profile)
+    np.testing.assert_array_equal(window.loaded.compare_results[DEFAULTS_TRAIL].quat, vqf.quat)
+    window.close()
+
+    live = make_window()
+    qtbot.waitUntil(lambda: live.mode == "live", timeout=20000)
+    live.use_engine("default")  # the replay above left "vqf" in the settings
+    live.set_engine_params({"tuned": {"tauAcc": 1.0}})
+    live.set_live_compare(DEFAULTS_TRAIL)
+    assert live.pipeline.engine.spec == "tuned:tauAcc=1" and live.live_compare.pipeline.engine.spec == "tuned"
+    assert "· compare: tuned" in live.pipeline_label.text()

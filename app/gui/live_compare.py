@@ -3,13 +3,14 @@ to the samples the first engine has released.
 
 Both engines get every block the device delivers; an engine with look-ahead (the report's
 method holds 5 samples back) releases later than one without, so the two are matched by sample
-time, not by position in a block. Qt-free.
+time, not by position in a block. (LiveComparison is Qt-free.)
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from app.gui.replay_mode import DEFAULTS_TRAIL
 from core.samples import SampleBlock
 
 HELD_S = 5.0  # estimates older than this behind the newest one asked for are dropped unmatched
@@ -65,7 +66,8 @@ class LiveCompareMode:
         recording: none)."""
         from app.gui import backend
 
-        causal = bool(choice) and choice in backend.engine_names() and backend.engine_is_causal(choice)
+        causal = bool(choice) and (choice == DEFAULTS_TRAIL
+                                   or choice in backend.engine_names() and backend.engine_is_causal(choice))
         if choice and not causal:
             self.statusBar().showMessage(f"compare: {choice} needs the whole log, so it is offered on replays only", 5000)
         self._live_compare_choice = choice if causal else ""
@@ -73,7 +75,12 @@ class LiveCompareMode:
         self._update_pipeline_label()
 
     def live_compare_spec(self) -> str:
-        """The spec the compared engine runs live ("" when none is compared)."""
+        """The spec the compared engine runs live ("" when none is compared): the engine chosen
+        with its parameters, or the engine in use on its defaults."""
+        from app.gui import backend
+
+        if self._live_compare_choice == DEFAULTS_TRAIL:
+            return backend.engine_to_tune(self.settings.engine, offline=False) or ""
         return self.engine_spec(self._live_compare_choice, offline=False) if self._live_compare_choice else ""
 
     def _restart_live_compare(self) -> None:

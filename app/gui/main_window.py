@@ -38,7 +38,7 @@ from app.gui.live_compare import LiveCompareMode
 from app.gui.live_source import LiveSource
 from app.gui.range_selection import RangeSelection
 from app.gui.recording_controls import RecordingControls
-from app.gui.replay_mode import READOUT_INTERVAL_S, Y_FIT_INTERVAL_S, ReplayMode, offered_by_the_log
+from app.gui.replay_mode import DEFAULTS_TRAIL, READOUT_INTERVAL_S, Y_FIT_INTERVAL_S, ReplayMode, offered_by_the_log
 from app.gui.shortcuts import show_shortcuts
 from app.gui.transport import PlaybackClock
 from app.gui.udp_output import UdpOutput
@@ -239,6 +239,8 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
             self.add_compare_item(text, data)
         for name in names:
             self.add_compare_item(f"compare: {name}", name)
+        if len(names) > 1:  # the fusion package is there: engines have parameters
+            self.add_compare_item("compare: the engine on its defaults", DEFAULTS_TRAIL)
 
     def _update_pipeline_label(self) -> None:
         if not getattr(self, "started_up", False):
@@ -256,7 +258,7 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
             engine = backend.engine_in_use(self.engine_spec(offline=False), offline=False)
             text = f"fusion: {engine}{zupt_text(self.settings.zupt, self.zupt_spec())}"
             if self.live_compare is not None:
-                text += f" · compare: {self.engine_spec(self.live_compare.name, offline=False)}"
+                text += f" · compare: {self.live_compare_spec()}"
         self.pipeline_label.setText(text)
 
     # ==================================================================================

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 from pyqtgraph.Qt import QtWidgets
 
+from app.gui import backend
 from app.gui.display_frame import COMPARE_ATTITUDE_COLUMNS, compare_attitude_columns, display_columns
 from app.gui.scene3d import COMPARE_TRAIL_COLOUR
 from app.gui.window_layout import line_icon
@@ -39,6 +40,7 @@ JOB_ROLES = {
     "report": ("_on_report_saved", "Cannot save the report", True),
 }
 REFERENCE_TRAIL = "@reference"  # the compare box's entry for the log's reference trajectory (no engine name)
+DEFAULTS_TRAIL = "@defaults"  # the compare box's entry for the engine in use on its default parameters
 LOG_TRAIL = "@log:"  # + a path: the compare box's entry for another listed log's trajectory
 
 
@@ -374,7 +376,7 @@ class ReplayMode:
         loaded.results, loaded.engine, loaded.zupt, loaded.zupt_preset = results, job.engine, job.zupt, job.zupt_preset
         if detector_changed or engine_changed:
             stale = [key for key in loaded.compare_results  # another log is processed as this one is
-                     if detector_changed or str(key).startswith(LOG_TRAIL)]
+                     if detector_changed or str(key).startswith(LOG_TRAIL) or key == DEFAULTS_TRAIL]
             for key in stale:
                 del loaded.compare_results[key]
             if stale:
@@ -452,6 +454,11 @@ class ReplayMode:
                 self.compare_choice.setCurrentIndex(0)
             return
         if self._refresh_compare_trail():
+            return
+        if engine == DEFAULTS_TRAIL:  # the engine on screen without the parameters set: what the tuning changed
+            self._start_job(ProcessJob(self.loaded.block, backend.engine_to_tune(self.settings.engine, offline=True),
+                                       self.settings.zupt, self.loaded.profile, self.zupt_spec()), "compare",
+                            loaded=self.loaded, choice=engine)
             return
         if engine.startswith(LOG_TRAIL):  # the other log, read and processed as this one is
             path = engine[len(LOG_TRAIL):]
