@@ -231,3 +231,21 @@ def test_tuning_the_detector_scores_each_threshold_and_puts_the_chosen_one_in_fo
     qtbot.waitUntil(lambda: window.loaded.zupt_preset == "hand:gyro_threshold_dps=4", timeout=60000)
     assert window.settings.zupt_params == {"hand": {"gyro_threshold_dps": 4.0}}
     assert window.settings.engine == "default"  # the engine in use stays as it was
+
+
+def test_apply_puts_the_values_in_force_and_keeps_the_dialog_open(make_window, qtbot):
+    window = make_window()
+    qtbot.waitUntil(lambda: window.mode == "live" and window.pipeline is not None, timeout=20000)
+    window.use_engine("default")
+    dialog = _dialog(window)
+    apply = dialog.buttons.button(dialog.buttons.StandardButton.Apply)
+    dialog.set_text("tauMag", "0")
+    assert not apply.isEnabled()
+    dialog.set_text("tauMag", "12")
+    apply.click()
+    assert window.pipeline.engine.spec == "tuned:tauMag=12" and dialog.isVisible()
+    dialog.set_text("tauMag", "15")
+    apply.click()
+    assert window.pipeline.engine.spec == "tuned:tauMag=15"
+    dialog.reject()  # Cancel after Apply: what was applied stays
+    assert window.settings.engine_params == {"tuned": {"tauMag": 15.0}}

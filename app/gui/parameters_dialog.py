@@ -4,8 +4,8 @@ parameters… (an owner per engine) and ZUPT → Detector thresholds… (one per
 One owner at a time (the picker at the top starts on the one in use): a row per parameter with
 its value, its range and what it does; a changed value's name is bold. Values are read with the
 same parser as the command line's ``NAME:PARAM=VALUE``, so a wrong one gets its message and OK
-waits until it is mended. OK hands back every owner's changed values; the window stores them and
-reprocesses what they change.
+waits until it is mended. OK (or Apply, which leaves the dialog open) hands back every owner's changed values; the window
+stores them and reprocesses what they change.
 """
 
 from __future__ import annotations
@@ -18,6 +18,8 @@ ERROR_STYLE = "color: #b00020"
 
 
 class ParametersDialog(QtWidgets.QDialog):
+    applied = QtCore.Signal(dict)  # Apply or OK: every owner's changed values (values_by_owner)
+
     def __init__(self, title: str, owner_label: str, parameters_by_owner: dict[str, tuple[Parameter, ...]],
                  values_by_owner: dict, current: str, descriptions: dict[str, str] | None = None, parent=None):
         """``parameters_by_owner``: owner (an engine, a preset) → its parameters;
@@ -50,7 +52,10 @@ class ParametersDialog(QtWidgets.QDialog):
         self.message.setStyleSheet(ERROR_STYLE)
         layout.addWidget(self.message)
         self.buttons = QtWidgets.QDialogButtonBox(QtWidgets.QDialogButtonBox.StandardButton.Ok
+                                                  | QtWidgets.QDialogButtonBox.StandardButton.Apply
                                                   | QtWidgets.QDialogButtonBox.StandardButton.Cancel)
+        # Apply: in force at once, the dialog stays open (tuning live while watching the plots)
+        self.buttons.button(QtWidgets.QDialogButtonBox.StandardButton.Apply).clicked.connect(self.apply)
         self.defaults_button = self.buttons.addButton("Restore defaults",
                                                       QtWidgets.QDialogButtonBox.ButtonRole.ResetRole)
         self.defaults_button.clicked.connect(self.restore_defaults)
@@ -88,10 +93,16 @@ class ParametersDialog(QtWidgets.QDialog):
             editor.setText(text)
             editor.editingFinished.emit()
 
-    def accept(self) -> None:
+    def apply(self) -> bool:
+        """Hand the values over (``applied``) and stay open; False while a value is wrong."""
         if self._errors:
-            return  # the message says what to mend
-        super().accept()
+            return False  # the message says what to mend
+        self.applied.emit(self.values_by_owner())
+        return True
+
+    def accept(self) -> None:
+        if self.apply():
+            super().accept()
 
     def restore_defaults(self) -> None:
         """Every parameter of the owner shown back to its default."""
@@ -105,7 +116,8 @@ class ParametersDialog(QtWidgets.QDialog):
     def _show(self, name: str) -> None:
         self._editors, self._labels, self._errors = {}, {}, {}
         self.message.setText("")  # a wrong value left in the owner shown before is dropped with it
-        self.buttons.button(QtWidgets.QDialogButtonBox.StandardButton.Ok).setEnabled(True)
+        for button in (QtWidgets.QDialogButtonBox.StandardButton.Ok, QtWidgets.QDialogButtonBox.StandardButton.Apply):
+            self.buttons.button(button).setEnabled(True)
         parameters = self._parameters.get(name, ())
         self.about.setText(self._descriptions.get(name, ""))
         form = QtWidgets.QWidget()
@@ -156,7 +168,8 @@ class ParametersDialog(QtWidgets.QDialog):
             editor.setStyleSheet("")
             self._set(parameter, value)
         self.message.setText("; ".join(self._errors.values()))
-        self.buttons.button(QtWidgets.QDialogButtonBox.StandardButton.Ok).setEnabled(not self._errors)
+        for button in (QtWidgets.QDialogButtonBox.StandardButton.Ok, QtWidgets.QDialogButtonBox.StandardButton.Apply):
+            self.buttons.button(button).setEnabled(not self._errors)
 
     def _set(self, parameter: Parameter, value) -> None:
         values = self._values.setdefault(self.owner, {})

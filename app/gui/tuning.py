@@ -33,7 +33,7 @@ class Tuning:
         dialog = ParametersDialog("Engine parameters", "Engine", {name: cls.parameters for name, cls in ENGINES.items()},
                                   self.settings.engine_params, current,
                                   {name: cls.description for name, cls in ENGINES.items()}, self)
-        dialog.accepted.connect(lambda: self.set_engine_params(dialog.values_by_owner()))
+        dialog.applied.connect(self.set_engine_params)
         self.engine_params_dialog = dialog
         dialog.open()
         return dialog
@@ -72,7 +72,7 @@ class Tuning:
         dialog = ParametersDialog("Detector thresholds", "Preset",
                                   {name: detector_parameters(name) for name in ZUPT_PRESETS},
                                   self.settings.zupt_params, self.settings.zupt_preset, about, self)
-        dialog.accepted.connect(lambda: self.set_zupt_params(dialog.values_by_owner()))
+        dialog.applied.connect(self.set_zupt_params)
         self.detector_dialog = dialog
         dialog.open()
         return dialog
