@@ -4,8 +4,8 @@ parameters… (an owner per engine) and ZUPT → Detector thresholds… (one per
 One owner at a time (the picker at the top starts on the one in use): a row per parameter with
 its value, its range and what it does; a changed value's name is bold. Values are read with the
 same parser as the command line's ``NAME:PARAM=VALUE``, so a wrong one gets its message and OK
-waits until it is mended. OK (or Apply, which leaves the dialog open) hands back every owner's changed values; the window
-stores them and reprocesses what they change.
+waits until it is mended. OK (or Apply, which leaves the dialog open) hands back every owner's
+changed values; the window stores them and reprocesses what they change.
 """
 
 from __future__ import annotations
