@@ -73,7 +73,7 @@ def settings_path() -> Path:
     return config_dir() / SETTINGS_FILE
 
 
-def _coerce(name: str, value, default):
+def coerce_setting(name: str, value, default):
     """Value converted to the type of the default, or the default when it cannot be."""
     try:
         if isinstance(default, bool):
@@ -124,7 +124,7 @@ def load_settings(path: Path | None = None) -> Settings:
     for f in fields(Settings):
         default = getattr(defaults, f.name)
         if f.name in stored:
-            values[f.name] = _coerce(f.name, stored[f.name], default)
+            values[f.name] = coerce_setting(f.name, stored[f.name], default)
     values["version"] = SETTINGS_VERSION  # migrated on load; older versions had a subset of keys
     return Settings(**values)
 

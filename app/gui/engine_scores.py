@@ -93,7 +93,7 @@ class EngineScores:
             self.set_zupt_preset(preset)
             if score.engine == self._resolved_engine_spec():
                 return  # the engine in use ("default" too): processed with the new detector already
-        self.use_engine(score.engine)
+        self.use_engine(score.engine, exact=True)
 
     def _resolved_engine_spec(self) -> str:
         """The spec of the engine a loaded log runs, "default" resolved ("smooth:tauMag=20")."""
@@ -102,12 +102,19 @@ class EngineScores:
         name = backend.engine_to_tune(self.settings.engine, offline=True)
         return engine_spec(name, backend.usable_engine_values(name, self.settings.engine_params))
 
-    def use_engine(self, name: str) -> None:
-        """Put ``name`` in the engine box and process with it (as choosing it there does); a spec
-        ("smooth:tauMag=20", a row of a tuning) sets that engine's parameters to its values first."""
+    def use_engine(self, name: str, exact: bool = False) -> None:
+        """Put ``name`` in the engine box and process with it (as choosing it there does). A spec
+        ("smooth:tauMag=20") sets that engine's parameters to its values first; with ``exact``
+        (a row of a score table) a bare name too, to the engine's defaults; otherwise a bare name
+        keeps the parameters set for it."""
         from core.fusion import parse_engine_spec
+        from core.fusion.parameters import split_spec
 
-        name, values = parse_engine_spec(name, offline=True) if name != "default" else (name, None)
+        values = None
+        if name != "default" and (exact or split_spec(name)[1]):
+            name, values = parse_engine_spec(name, offline=True)
+        else:
+            name = split_spec(name)[0]
         if values is not None and values != backend.usable_engine_values(name, self.settings.engine_params):
             self.set_engine_params({**self.settings.engine_params, name: values})
         index = self.engine_box.findData(name)

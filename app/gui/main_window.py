@@ -954,6 +954,18 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
         event.acceptProposedAction()
         self.open_paths(paths)
 
+    @staticmethod
+    def _is_setup_file(path) -> bool:
+        """A JSON file marked as an imuscope setup (anything unreadable is left to the calibration import)."""
+        from app.setup_file import is_setup
+        from core.errors import LogFormatError
+        from core.jsonio import load_json_file
+
+        try:
+            return is_setup(load_json_file(path))
+        except LogFormatError:
+            return False
+
     def open_paths(self, paths) -> None:
         """Files and folders dropped or given on the command line. A file is opened whatever it
         is (a bad one gets its error); from a folder (subfolders too) only the files a log reader
@@ -971,8 +983,11 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
                 if not logs:
                     self.banner.show_message(f"No logs in {path}: none of the {len(others)} files looked at is "
                                              "in a supported format", "error")
-            elif str(path).lower().endswith(".json"):  # a calibration file, not a log
-                self.import_calibration_file(path)
+            elif str(path).lower().endswith(".json"):  # a setup or a calibration file, not a log
+                if self._is_setup_file(path):
+                    self.import_setup(path)
+                else:
+                    self.import_calibration_file(path)
             else:
                 files.append(path)
         if files:

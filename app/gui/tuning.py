@@ -12,6 +12,8 @@ and in a saved report.
 
 from __future__ import annotations
 
+from pyqtgraph.Qt import QtWidgets
+
 from app.gui import backend
 
 
@@ -90,3 +92,65 @@ class Tuning:
                 self._reprocess()
         self._update_pipeline_label()
         self.statusBar().showMessage(f"Stationary detector: {self.zupt_spec()}", 5000)
+
+    # --- the whole setup (app.setup_file) ------------------------------------------------------
+    def export_setup(self, path: str | None = None):
+        """File → Export setup…: engine, parameters, detector and plots as one JSON file."""
+        from app.setup_file import write_setup
+
+        path = path or self._save_path("Export setup", "imuscope-setup.json", "imuscope setup (*.json)")
+        if not path:
+            return None
+        try:
+            written = write_setup(self.settings, path)
+        except OSError as exc:
+            self.banner.show_message(f"Cannot write {path}: {exc.strerror or exc}", "error")
+            return None
+        self.statusBar().showMessage(f"Saved the setup to {written}", 5000)
+        return written
+
+    def import_setup(self, path: str | None = None) -> bool:
+        """File → Import setup… (or a setup dropped on the window): put its engine, parameters,
+        detector and plots in force; a bad file changes nothing and says why."""
+        from app.setup_file import read_setup
+        from core.errors import LogFormatError
+
+        if path is None:
+            path, _ = QtWidgets.QFileDialog.getOpenFileName(self, "Import setup", "", "imuscope setup (*.json)")
+            if not path:
+                return False
+        try:
+            setup = read_setup(path)
+        except LogFormatError as exc:
+            self.banner.show_message(f"Not imported: {exc}", "error")
+            return False
+        self._apply_setup(setup)
+        self.statusBar().showMessage(f"Setup of {path} in force", 5000)
+        return True
+
+    def _apply_setup(self, setup: dict) -> None:
+        from app.gui.plot_table import CUSTOM_KEY_PREFIX
+
+        if "custom_plots" in setup:  # the file's plots of one's own in place of these
+            for key in [spec.key for spec in self.plots.specs if spec.key.startswith(CUSTOM_KEY_PREFIX)]:
+                self.remove_custom_plot(key)
+            for entry in setup["custom_plots"]:
+                try:
+                    self.add_custom_plot(entry["title"], entry["columns"])
+                except ValueError:
+                    continue  # its channels are unknown here
+        if "hidden_plots" in setup:
+            hidden = set(setup["hidden_plots"])
+            self.show_plots([spec.key for spec in self.plots.specs if spec.key not in hidden])
+        if "zupt_params" in setup:
+            self.set_zupt_params(setup["zupt_params"])
+        if setup.get("zupt_preset") in self.zupt_preset_actions:
+            self.set_zupt_preset(setup["zupt_preset"])
+        if "zupt" in setup and bool(setup["zupt"]) != self.settings.zupt:
+            self.zupt_action.setChecked(bool(setup["zupt"]))
+            self._on_zupt_toggled(bool(setup["zupt"]))
+        if "engine_params" in setup:
+            self.set_engine_params(setup["engine_params"])
+        if "engine" in setup and self.engine_box.findData(setup["engine"]) >= 0:
+            self.use_engine(setup["engine"])
+        self.save_settings()

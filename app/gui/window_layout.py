@@ -340,6 +340,13 @@ class WindowLayout:
                        self.export_plots_action):
             file_menu.addAction(action)
         file_menu.addSeparator()
+        file_menu.addAction(self._action(
+            "Export setup…", lambda: self.export_setup(),
+            tip="The engine and its parameters, the detector's thresholds and the plots, as a file to share"))
+        file_menu.addAction(self._action(
+            "Import setup…", lambda: self.import_setup(),
+            tip="Put a setup file in force (dropping it on the window does the same)"))
+        file_menu.addSeparator()
         file_menu.addAction(self.quit_action)
 
         view_menu = self.menuBar().addMenu("&View")
