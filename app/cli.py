@@ -71,6 +71,7 @@ def _build_parser() -> argparse.ArgumentParser:
     score.add_argument("--engines", default="all",
                        help="NAME[,NAME…] or all (default: all; see `imuscope engines`); a name may set parameters: "
                             "vqf:tauMag=15,tauAcc=2")
+    score.add_argument("--setup", metavar="SETUP.json", default=None, help=SETUP_HELP)
     score.add_argument("--sweep", action="append", metavar="NAME=V1,V2…",
                        help="score each engine once per value of this parameter (repeat for every combination)")
     score.add_argument("--offline", action="store_true",
@@ -194,7 +195,12 @@ def detector_spec_argument(text: str) -> str:
         raise argparse.ArgumentTypeError(str(exc)) from None
 
 
+SETUP_HELP = ("an imuscope setup (the app's File → Export setup…): its engine, the engines' parameters and "
+              "the detector, where the command line leaves them unsaid")
+
+
 def _add_pipeline_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--setup", metavar="SETUP.json", default=None, help=SETUP_HELP)
     parser.add_argument("--engine", default=None, metavar="ENGINE",
                         help="orientation engine (see `imuscope engines`), with parameters if wanted: "
                              "vqf:tauMag=15,tauAcc=2 (`imuscope engines NAME` lists them)")
@@ -218,7 +224,25 @@ def main(argv: list[str] | None = None) -> int:
     if args.command is None:
         parser.print_help()
         return EXIT_BAD_INPUT
+    if getattr(args, "setup", None):
+        status = _apply_setup(args)
+        if status:
+            return status
     return run_command(args)
+
+
+def _apply_setup(args: argparse.Namespace) -> int:
+    """``--setup FILE`` into the arguments (app.setup_file); 0, or the exit status of a bad file."""
+    from app.setup_file import apply_setup_to_arguments, read_setup
+    from core.errors import LogFormatError
+
+    try:
+        apply_setup_to_arguments(args, read_setup(args.setup), offline=bool(getattr(args, "offline", False))
+                                 or args.command == "report")
+    except (LogFormatError, ValueError) as exc:
+        print(f"imuscope {args.command}: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    return 0
 
 
 def run_command(args: argparse.Namespace) -> int:

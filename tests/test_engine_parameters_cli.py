@@ -167,3 +167,36 @@ def test_a_detector_sweep_in_text_names_the_lowest_position_error(log, capsys):
     best = min(rows, key=rows.get)
     assert lines[-1] == f"lowest final position error: {best} ({rows[best]:.3f} m)"
     assert not any(line.startswith("lowest total RMSE") for line in lines)  # the detector leaves it alone
+
+
+@pytest.fixture
+def setup_file(tmp_path):
+    from app.settings import Settings
+    from app.setup_file import write_setup
+
+    settings = Settings(engine="vqf", engine_params={"vqf": {"tauMag": 2.0}}, zupt_preset="foot",
+                        zupt_params={"foot": {"gyro_threshold_dps": 40.0}})
+    return write_setup(settings, tmp_path / "study.json")
+
+
+def test_a_setup_from_the_app_runs_the_same_engine_and_detector_headless(log, setup_file, tmp_path, capsys):
+    assert main(["process", str(log), "--out", str(tmp_path / "a.csv"), "--setup", str(setup_file), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["engine"] == "vqf:tauMag=2"
+    assert summary["zupt_thresholds"] == {"window_s": 0.05, "acc_tolerance_g": 0.1, "gyro_threshold_dps": 40.0}
+    # what the command line says comes first; the setup fills in the rest
+    assert main(["process", str(log), "--out", str(tmp_path / "b.csv"), "--setup", str(setup_file), "--json",
+                 "--engine", "vqf:tauAcc=1", "--zupt-preset", "hand"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["engine"] == "vqf:tauAcc=1,tauMag=2" and summary["zupt_thresholds"]["gyro_threshold_dps"] == 8.0
+    assert main(["score", str(log), "--engines", "tuned,vqf", "--setup", str(setup_file), "--json"]) == 0
+    scores = json.loads(capsys.readouterr().out)["logs"][0]["scores"]
+    assert [s["engine"] for s in scores] == ["tuned", "vqf:tauMag=2"]
+
+
+def test_a_bad_setup_is_named_and_nothing_runs(log, tmp_path, capsys):
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"engine": "vqf"}')
+    assert main(["process", str(log), "--out", str(tmp_path / "c.csv"), "--setup", str(bad)]) == 2
+    assert f"imuscope process: {bad}: not an imuscope setup" in capsys.readouterr().err
+    assert not (tmp_path / "c.csv").exists()
