@@ -79,6 +79,14 @@ def main() -> int:
     pump(0.5)
     dialogs[0].grab().save(str(out / "score-dialog.png"))
     dialogs[0].close()
+    tune = window.tune_engine()  # Replay → Tune an engine…: tauMag of the loaded log's smoother
+    tune.choose("smooth", "tauMag")
+    tune.accept()
+    while len(dialogs) < 2:
+        pump(0.1)
+    pump(0.5)
+    dialogs[1].grab().save(str(out / "tune-result.png"))
+    dialogs[1].close()
     index = window.compare_choice.findData("seed")  # the report's method beside the default: dashed attitude
     window.compare_choice.setCurrentIndex(index)
     window._on_compare_engine(index)
@@ -104,7 +112,7 @@ def main() -> int:
         writer.write(simulate("walk", duration_s=40.0, seed=3))
     analysis_picture(walk, "spectrum", out / "spectrum-dialog.png", pump, margin_s=5.0,
                      other_pages={1: out / "spectrogram-dialog.png"})
-    names = ("main-window-live", "main-window-replay", "main-window-range", "main-window-own-plot", "score-dialog", "main-window-compare",
+    names = ("main-window-live", "main-window-replay", "main-window-range", "main-window-own-plot", "score-dialog", "tune-result", "main-window-compare",
              "engine-parameters", "noise-dialog",
              "spectrum-dialog", "spectrogram-dialog")
     print("saved " + ", ".join(str(out / f"{name}.png") for name in names))

@@ -191,6 +191,9 @@ def test_tuning_scores_each_value_and_the_row_chosen_is_put_in_force(replay, sim
         expected = score_engine(loaded.block, score.engine, loaded.profile, offline=True, zupt=loaded.zupt)
         assert score.total_rmse_deg == pytest.approx(expected.total_rmse_deg, rel=1e-12)
     scores_dialog = shown.args[0]
+    title, xs, ys = scores_dialog.chart_figures  # the chart under the table: the error against the value
+    assert title == "total°" and xs == [10.0, 20.0, 40.0]
+    assert ys == [s.total_rmse_deg for s in scores]
     scores_dialog.table.selectRow(1)
     scores_dialog.use_button.click()
     qtbot.waitUntil(lambda: window.loaded.engine == "smooth:tauMag=20", timeout=60000)
@@ -220,6 +223,8 @@ def test_tuning_the_detector_scores_each_threshold_and_puts_the_chosen_one_in_fo
         dialog.accept()
     scores_dialog = shown.args[0]
     assert [s.label for s in scores_dialog.scores] == ["smooth [hand:gyro_threshold_dps=4]", "smooth [hand]"]
+    title, xs, _ = scores_dialog.chart_figures  # the attitude is the same: the position error is charted
+    assert title in ("pos RMSE m", "pos end m") and xs == [4.0, 8.0]
     loaded = window.loaded
     for score in scores_dialog.scores:
         expected = score_engine(loaded.block, "smooth", with_zupt_preset(loaded.profile, score.detector),

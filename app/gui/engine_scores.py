@@ -41,12 +41,12 @@ class EngineScores:
         dialog = TuneDialog(parameters, values, backend.engine_to_tune(self.settings.engine, offline=True), self)
         dialog.accepted.connect(lambda: self._score_specs(
             dialog.specs or [self.engine_spec(offline=True)], f"{dialog.parameter_box.currentData()} of {dialog.engine}",
-            dialog.detectors))
+            dialog.detectors, swept=(dialog.parameter_box.currentData(), dialog.swept_values())))
         self.tune_dialog = dialog
         dialog.open()
         return dialog
 
-    def _score_specs(self, specs: list[str], what: str, detectors=(None,)) -> None:
+    def _score_specs(self, specs: list[str], what: str, detectors=(None,), swept=None) -> None:
         """Score ``specs`` (each once per detector of ``detectors``, None: the one in use) on the
         loaded log or the selected range in the background."""
         from core.scoring import score_engines
@@ -64,7 +64,7 @@ class EngineScores:
         score = partial(score_engines, names=specs, profile=backend.zupt_profile(loaded.profile, loaded.zupt_preset),
                         offline=True, zupt=loaded.zupt, detectors=tuple(detectors))
         self._start_job(AnalysisJob("score", block, score, f"scores of {what}"), "score",
-                        title=f"{loaded.path.name}, {where}")
+                        title=f"{loaded.path.name}, {where}", swept=swept)
         self.statusBar().showMessage(f"Scoring {what} on {where}…")
 
     def _on_scores_done(self, job, scores) -> None:
@@ -77,7 +77,7 @@ class EngineScores:
                           "back to its start, the loop-closure error)")
         note = (f"Each engine offline, as the window processes a loaded log, with its calibration, the ZUPT "
                 f"settings and the engine parameters in use; {reference}. Bold: the best of a column. Double-click an engine to use it.")
-        self.score_dialog = ScoreDialog(scores, job.title, note, self)
+        self.score_dialog = ScoreDialog(scores, job.title, note, self, swept=getattr(job, "swept", None))
         self.score_dialog.score_chosen.connect(self.use_score)
         self.score_dialog.show()
         self.scores_shown.emit(self.score_dialog)

@@ -23,7 +23,10 @@ class ScoreDialog(QtWidgets.QDialog):
     engine_chosen = QtCore.Signal(str)  # the chosen row's engine spec
     score_chosen = QtCore.Signal(object)  # the chosen row's EngineScore (its engine and its detector)
 
-    def __init__(self, scores: list[EngineScore], title: str, note: str, parent=None):
+    def __init__(self, scores: list[EngineScore], title: str, note: str, parent=None,
+                 swept: tuple[str, list[float]] | None = None):
+        """``swept``: (parameter, its value on each row) for a tuning: a chart of the error
+        against the value is drawn under the table."""
         super().__init__(parent)
         self.setWindowTitle(f"Engines on {title}")
         self.scores = scores
@@ -67,10 +70,45 @@ class ScoreDialog(QtWidgets.QDialog):
         layout = QtWidgets.QVBoxLayout(self)
         layout.addWidget(self.note)
         layout.addWidget(self.table, 1)
+        self.chart = None if swept is None else self._sweep_chart(*swept)
+        if self.chart is not None:
+            layout.addWidget(self.chart, 1)
         layout.addLayout(buttons)
         header = self.table.horizontalHeader()
         width = sum(header.sectionSize(i) for i in range(self.table.columnCount())) + 40
-        self.resize(max(width, 640), 120 + self.table.verticalHeader().defaultSectionSize() * (len(scores) + 3))
+        self.resize(max(width, 640), 120 + self.table.verticalHeader().defaultSectionSize() * (len(scores) + 3)
+                    + (260 if self.chart is not None else 0))
+
+    def _sweep_chart(self, parameter: str, values: list[float]):
+        """The error column that tells the rows apart against the swept value (None: none does)."""
+        import math
+
+        import pyqtgraph as pg
+
+        for column in SCORE_COLUMNS:
+            figures = [column.value(s) for s in self.scores]
+            if column.error and all(math.isfinite(f) for f in figures) and len({round(f, 9) for f in figures}) > 1:
+                break
+        else:
+            return None
+        order = sorted(range(len(values)), key=values.__getitem__)
+        chart = pg.PlotWidget(background="w")
+        chart.setMinimumHeight(220)
+        chart.plot([values[i] for i in order], [figures[i] for i in order], pen=pg.mkPen("#4a90e2", width=2),
+                   symbol="o", symbolBrush="#4a90e2", symbolPen=None)
+        best = min(range(len(figures)), key=figures.__getitem__)
+        chart.plot([values[best]], [figures[best]], pen=None, symbol="o", symbolSize=12, symbolBrush="#e8514a",
+                   symbolPen=None)
+        chart.setLabel("bottom", parameter)
+        chart.setLabel("left", column.title)
+        chart.showGrid(x=True, y=True, alpha=0.3)
+        chart.setTitle(f"{column.title} for each {parameter} scored; red: the lowest")
+        positive = [v for v in values if v > 0]
+        if len(positive) == len(values) and max(values) >= 8 * min(values):
+            chart.setLogMode(x=True)  # values spread by factors (¼×…4×): evenly along the axis
+            chart.getAxis("bottom").setTicks([[(math.log10(v), f"{v:g}") for v in sorted(set(values))]])
+        self.chart_figures = (column.title, [values[i] for i in order], [figures[i] for i in order])
+        return chart
 
     def value(self, engine: str, heading: str) -> str:
         """The cell shown for the row ``engine`` (its label) under ``heading`` (for tests and scripts)."""

@@ -95,6 +95,19 @@ class TuneDialog(QtWidgets.QDialog):
             return
         super().accept()
 
+    def swept_values(self) -> list[float]:
+        """The value on each row to be scored (after OK), in the rows' order, as numbers."""
+        from core.fusion import parse_engine_spec
+        from core.zupt import parse_detector_spec
+
+        name = self.parameter_box.currentData()
+        parameter = next(p for p in self._parameters[self.engine] if p.name == name)
+        if self.engine.startswith(DETECTOR_PREFIX):
+            rows = [parse_detector_spec(spec)[1] for spec in self.detectors]
+        else:
+            rows = [parse_engine_spec(spec, offline=True)[1] for spec in self.specs]
+        return [float(row.get(name, parameter.default)) for row in rows]
+
     def _fill_parameters(self) -> None:
         self.parameter_box.blockSignals(True)
         self.parameter_box.clear()
