@@ -71,14 +71,28 @@ def _scores_table(scores) -> str:
     for r, s in enumerate(scores):
         cells = "".join(f'<td class="n{" best" if best.get(c) == r else ""}" title="{escape(col.description)}">'
                         f"{figure_text(col.value(s), col.digits)}</td>" for c, col in enumerate(SCORE_COLUMNS))
-        rows.append(f"<tr><th>{escape(s.engine)}</th>{cells}</tr>")
+        rows.append(f"<tr><th>{escape(s.label)}</th>{cells}</tr>")
     return f"<table><tr><th>engine</th>{head}</tr>{''.join(rows)}</table>"
 
 
+def _parameters_table(engine) -> str:
+    """Every parameter of the engine that ran: its value, its default, its unit; set ones in bold."""
+    values = engine.parameter_values()
+    rows = []
+    for p in engine.parameters:
+        changed = values[p.name] != p.default
+        cell = f'<td class="n{" best" if changed else ""}">{escape(p.value_text(values[p.name]))}</td>'
+        rows.append(f'<tr><th title="{escape(p.description)}">{escape(p.name)}</th>{cell}'
+                    f'<td class="n">{escape(p.value_text(p.default))}</td><td>{escape(p.unit)}</td></tr>')
+    return ("<table><tr><th>parameter</th><th>value</th><th>default</th><th>unit</th></tr>"
+            + "".join(rows) + "</table>")
+
+
 def log_report(path, block, header: dict, results, log_format: str | None, processing: str,
-               scores=None) -> str:
+               scores=None, engine=None) -> str:
     """The HTML page. ``results``: the pipeline's on ``block``; ``processing``: how, in words;
-    ``scores``: ``core.scoring`` EngineScores to tabulate (None: no table)."""
+    ``scores``: ``core.scoring`` EngineScores to tabulate (None: no table); ``engine``: the
+    engine that ran, for a table of its parameters (None: none)."""
     facts = log_facts(path, header, block, log_format)
     t = results.time_s
     trajectory = summarise_trajectory(t, results.pos_m, results.vel_mps)
@@ -118,6 +132,9 @@ def log_report(path, block, header: dict, results, log_format: str | None, proce
                                f"it rose {trajectory.rise_m:.3g} m.</p>",
         *charts,
     ]
+    if engine is not None and engine.parameters:
+        parts += [f"<h2>Parameters of {escape(engine.name)}</h2>",
+                  '<p class="note">Bold: set away from its default.</p>', _parameters_table(engine)]
     if scores:
         parts += ["<h2>Every engine on this log</h2>",
                   '<p class="note">Offline, with the log\'s calibration; bold: the best of an error column '

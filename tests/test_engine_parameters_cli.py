@@ -200,3 +200,12 @@ def test_a_bad_setup_is_named_and_nothing_runs(log, tmp_path, capsys):
     assert main(["process", str(log), "--out", str(tmp_path / "c.csv"), "--setup", str(bad)]) == 2
     assert f"imuscope process: {bad}: not an imuscope setup" in capsys.readouterr().err
     assert not (tmp_path / "c.csv").exists()
+
+
+def test_the_report_lists_the_engines_parameters_with_the_set_ones_marked(log, tmp_path):
+    out = tmp_path / "page.html"
+    assert main(["report", str(log), "--out", str(out), "--engine", "smooth:tauMag=10", "--no-scores"]) == 0
+    page = out.read_text(encoding="utf-8")
+    assert "<h2>Parameters of smooth</h2>" in page
+    assert '>tauMag</th><td class="n best">10</td><td class="n">40</td><td>s</td>' in page
+    assert '>tauAcc</th><td class="n">3</td><td class="n">3</td>' in page

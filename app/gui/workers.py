@@ -241,7 +241,10 @@ class ReportJob(Job):
             log_format = detect_format(loaded.path)
         except (LogFormatError, OSError):  # the file went away since it was loaded: the page says so
             log_format = "unknown (the file is gone)"
-        page = log_report(loaded.path, loaded.block, loaded.header, loaded.results, log_format, self.processing, scores)
+        from core.fusion import get_engine
+
+        page = log_report(loaded.path, loaded.block, loaded.header, loaded.results, log_format, self.processing, scores,
+                          engine=get_engine(loaded.engine, offline=True))
 
         def write(partial: Path) -> int:
             partial.write_text(page, encoding="utf-8")
