@@ -52,7 +52,7 @@ def apply_setup_to_arguments(args, setup: dict, offline: bool) -> None:
     the ones the command line sets; the setup's engine when none is named; its detector preset and
     thresholds when ``--zupt-preset`` is not given; no ZUPT when the setup switched it off."""
     from core.fusion import ENGINES, engine_spec, parse_engine_spec
-    from core.fusion.parameters import split_spec, usable_values
+    from core.fusion.parameters import usable_values
     from core.fusion.registry import split_spec_list
     from core.zupt import ZUPT_PRESETS, detector_parameters, detector_spec
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from pyqtgraph.Qt import QtCore, QtWidgets
 
-from app.gui.plot_table import CUSTOM_KEY_PREFIX, TITLE_MAX_CHARS, channel_choices, custom_plot_spec
+from app.gui.plot_table import TITLE_MAX_CHARS, channel_choices, custom_key, custom_plot_spec
 
 
 class NewPlotDialog(QtWidgets.QDialog):
@@ -97,8 +97,7 @@ class CustomPlots:
         """Add (or replace) the plot ``title`` of ``columns``, shown and remembered; its key."""
         spec = custom_plot_spec(title, columns)
         self.plots.add_plot(spec)
-        self.settings.custom_plots = [entry for entry in self.settings.custom_plots
-                                      if CUSTOM_KEY_PREFIX + " ".join(entry["title"].split()) != spec.key]
+        self.settings.custom_plots = [entry for entry in self.settings.custom_plots if custom_key(entry["title"]) != spec.key]
         self.settings.custom_plots.append({"title": spec.title, "columns": [c.column for c in spec.channels]})
         self._fill_plots_menu()
         self.show_plots(self.plots.wanted_keys)
@@ -107,7 +106,6 @@ class CustomPlots:
     def remove_custom_plot(self, key: str) -> None:
         """Take a plot of one's own away for good."""
         self.plots.remove_plot(key)
-        self.settings.custom_plots = [entry for entry in self.settings.custom_plots
-                                      if CUSTOM_KEY_PREFIX + " ".join(entry["title"].split()) != key]
+        self.settings.custom_plots = [entry for entry in self.settings.custom_plots if custom_key(entry["title"]) != key]
         self._fill_plots_menu()
         self.show_plots(self.plots.wanted_keys)

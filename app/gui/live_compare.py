@@ -89,7 +89,6 @@ class LiveCompareMode:
 
         self.live_compare = None
         self.live_compare_quat = None
-        self._compare_origin_enu = np.zeros(3)
         if self.mode != "live" or self.live is None or not self._live_compare_choice:
             self.scene.set_compare_trail(None)
             self.scene.set_compare_pose(None)
@@ -111,14 +110,14 @@ class LiveCompareMode:
         except Exception as exc:  # an engine failing on the device's data must not stop the first
             self.banner.show_message(f"compare: {self.live_compare.name} failed ({type(exc).__name__}: {exc})", "warning")
             self.set_live_compare("")
+            self.compare_choice.setCurrentIndex(0)
             return
         quat, pos = self.live_compare.take(released.time_s)
         known = np.flatnonzero(np.isfinite(quat[:, 0]))
         if len(known):
             self.live_compare_quat = quat[known[-1]]  # for the 3D view's outline of the board
         columns.update(compare_attitude_columns(len(released), quat))
-        pos = pos - self._compare_origin_enu
-        for i, axis in enumerate("xyz"):
+        for i, axis in enumerate("xyz"):  # Reset position resets its pipeline too: no origin of its own
             columns[f"cmp_pos_m_{axis}"] = pos[:, i]
 
     def _show_live_compare_trail(self) -> None:

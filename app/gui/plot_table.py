@@ -119,6 +119,11 @@ CHANNEL_PREFIXES = {"acc": "acc", "gyro": "gyro", "mag": "mag", "euler": "", "qu
 TITLE_MAX_CHARS = 40
 
 
+def custom_key(title: str) -> str:
+    """The plot key of a plot of one's own titled ``title`` (spaces folded, as it is shown)."""
+    return CUSTOM_KEY_PREFIX + " ".join(str(title).split())[:TITLE_MAX_CHARS]
+
+
 def custom_plot_spec(title: str, columns) -> PlotSpec:
     """A plot titled ``title`` drawing the display-frame ``columns`` (each named after its
     source: "Gyroscope z"); the unit is theirs when they share one. Columns no plot knows (a
@@ -135,5 +140,5 @@ def custom_plot_spec(title: str, columns) -> PlotSpec:
                              CUSTOM_COLOURS[index % len(CUSTOM_COLOURS)])  # solid: dashed is for a reference beside its estimate
                      for index, (spec, channel) in enumerate(chosen))
     units = {spec.unit for spec, _ in chosen}
-    return PlotSpec(CUSTOM_KEY_PREFIX + title, title, units.pop() if len(units) == 1 else "", channels,
+    return PlotSpec(custom_key(title), title, units.pop() if len(units) == 1 else "", channels,
                     needs_truth=any(spec.needs_truth for spec, _ in chosen))
