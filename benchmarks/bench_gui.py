@@ -43,6 +43,8 @@ def main(argv=None) -> int:
     parser.add_argument("--soak", type=float, default=None, metavar="MINUTES", help="long run: print fps and RSS")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("--components", action="store_true", help="time each part of a frame alone")
+    parser.add_argument("--compare", default=None, metavar="ENGINE",
+                        help="run this engine live beside the default one (the compare box), to see its cost")
     args = parser.parse_args(argv)
     os.environ.setdefault("IMUSCOPE_CONFIG_DIR", tempfile.mkdtemp(prefix="imuscope-bench-"))
     if args.components:
@@ -70,6 +72,13 @@ def main(argv=None) -> int:
     while window.stats.first_frame_at is None and time.monotonic() - T0_MONOTONIC < 60:
         pump(0.01)
     start_to_first_frame_s = (window.stats.first_frame_at or time.monotonic()) - T0_MONOTONIC
+    if args.compare:
+        while not window.started_up:
+            pump(0.05)
+        window.set_live_compare(args.compare)
+        if window.live_compare is None:
+            print(f"bench_gui: cannot compare {args.compare!r} live", file=sys.stderr)
+            return 2
     pump(args.warmup)
 
     def measure(seconds: float) -> dict:
@@ -91,7 +100,7 @@ def main(argv=None) -> int:
             "rss_mb": process.memory_info().rss / 1e6,
         }
 
-    result = {"start_to_first_frame_s": start_to_first_frame_s, "seconds": args.seconds,
+    result = {"start_to_first_frame_s": start_to_first_frame_s, "seconds": args.seconds, "compare": args.compare,
               "cpus": os.cpu_count(), "load_average_1min": os.getloadavg()[0]}
     if args.soak:
         end = time.monotonic() + args.soak * 60.0
