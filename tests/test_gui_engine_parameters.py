@@ -254,3 +254,17 @@ def test_apply_puts_the_values_in_force_and_keeps_the_dialog_open(make_window, q
     assert window.pipeline.engine.spec == "tuned:tauMag=15"
     dialog.reject()  # Cancel after Apply: what was applied stays
     assert window.settings.engine_params == {"tuned": {"tauMag": 15.0}}
+
+
+def test_live_a_change_of_processing_is_marked_in_the_plots(make_window, qtbot):
+    window = make_window()
+    qtbot.waitUntil(lambda: window.mode == "live" and window.plot_buffer.count > 50, timeout=20000)
+    window.use_engine("default")
+    window.set_engine_params({"tuned": {"tauMag": 12.0}})
+    times, labels, _ = window.plots._marker_args
+    assert labels[-1] == "tuned:tauMag=12" and times[-1] == pytest.approx(float(window.plot_buffer.time()[-1]), abs=0.2)
+    window.set_zupt_params({"hand": {"gyro_threshold_dps": 4.0}})
+    assert window.plots._marker_args[1][-1] == "ZUPT hand:gyro_threshold_dps=4"
+    count = len(window.plots._marker_args[1])
+    window.set_engine_params({"tuned": {"tauMag": 12.0}})  # nothing changed: no new line
+    assert len(window.plots._marker_args[1]) == count

@@ -172,7 +172,7 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
         self._pipeline_warned = False
         self._last_y_fit = 0.0
         self.display_paused = False  # live: the plots and the 3D view hold still (Space); the data goes on
-        self._live_markers: list[tuple[float, int]] = []  # (device time s, number) set while recording, live
+        self._live_markers: list[tuple[float, int | str]] = []  # (device time s, label): recording markers, processing changes
         self._live_truth_offset: np.ndarray | None = None  # moves the simulator's true position onto the estimate's start
         self._released = ReleasedSamples()  # pairs live samples with their results (look-ahead engines)
         self._dropped_logs: list[str] = []
@@ -563,6 +563,7 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
         self.settings.engine = self.engine_box.itemData(index)
         if self.mode == "live":
             self.pipeline = self._new_live_pipeline()
+            self.mark_live_change(backend.engine_in_use(self.engine_spec(offline=False), offline=False))
         elif self.mode == "replay":
             self._reprocess()
 

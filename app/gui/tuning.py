@@ -50,6 +50,7 @@ class Tuning:
         self.save_settings()
         if self.mode == "live" and self.engine_spec(offline=False) != live_before:
             self.pipeline = self._new_live_pipeline()  # the compared engine starts again with it
+            self.mark_live_change(self.engine_spec(offline=False))
         elif self.mode == "live" and self.live_compare_spec() != compared_before:
             self._restart_live_compare()
         elif self.mode == "replay" and self.loaded is not None:
@@ -58,6 +59,16 @@ class Tuning:
         changed = ", ".join(backend.engine_spec_for(name, self.settings.engine_params, True)
                             for name in self.settings.engine_params) or "every engine on its defaults"
         self.statusBar().showMessage(f"Engine parameters: {changed}", 5000)
+
+    def mark_live_change(self, text: str) -> None:
+        """Live: a labelled dashed line in the plots at the newest sample, where the processing
+        changed (engine, parameters, detector), so what came before and after is told apart."""
+        if self.mode != "live" or not self.plot_buffer.count:
+            return
+        newest = float(self.plot_buffer.time()[-1])
+        self._live_markers.append((newest, text))
+        times, labels = zip(*self._live_markers)
+        self.plots.set_markers(times, labels, offset_s=newest)
 
     def zupt_spec(self) -> str:
         """The detector to run: the ZUPT menu's preset with the thresholds set for it
@@ -88,6 +99,7 @@ class Tuning:
         if self.zupt_spec() != before:
             if self.mode == "live":
                 self.pipeline = self._new_live_pipeline()
+                self.mark_live_change(f"ZUPT {self.zupt_spec()}")
             elif self.mode == "replay":
                 self._reprocess()
         self._update_pipeline_label()
