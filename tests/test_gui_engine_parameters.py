@@ -268,3 +268,17 @@ def test_live_a_change_of_processing_is_marked_in_the_plots(make_window, qtbot):
     count = len(window.plots._marker_args[1])
     window.set_engine_params({"tuned": {"tauMag": 12.0}})  # nothing changed: no new line
     assert len(window.plots._marker_args[1]) == count
+
+
+def test_the_pickers_say_which_engines_have_parameters_set(replay, sim_log):
+    window = replay(sim_log)
+    window.set_engine_params({"vqf": {"tauMag": 15.0}, "smooth": {"tauMag": 30.0, "tauAcc": 2.0, "restThGyr": 1.5}})
+    texts = {window.engine_box.itemData(i): window.engine_box.itemText(i) for i in range(window.engine_box.count())}
+    assert texts["vqf"] == "vqf (tauMag=15)" and texts["fusion"] == "fusion"
+    assert texts["smooth"] == "smooth (3 parameters set)"  # too long to spell out
+    assert texts["default"] == "default (tuned live, smooth (3 parameters set) on logs)"
+    compare = {window.compare_choice.itemData(i): window.compare_choice.itemText(i)
+               for i in range(window.compare_choice.count())}
+    assert compare["vqf"] == "compare: vqf (tauMag=15)"
+    window.set_engine_params({})
+    assert window.engine_box.itemText(window.engine_box.findData("vqf")) == "vqf"

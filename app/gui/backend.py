@@ -36,10 +36,33 @@ def _default_engines() -> tuple[str, str] | None:
     return DEFAULT_ONLINE, DEFAULT_OFFLINE
 
 
-def engine_label(engine: str) -> str:
-    """The engine picker's text: "default" says which engines it stands for."""
+LABEL_SETTINGS_CHARS = 24  # longer settings are counted, not spelled out, in a picker's text
+
+
+def engine_label(engine: str, params_by_engine: dict | None = None) -> str:
+    """The engine picker's text: "default" says which engines it stands for; an engine with
+    parameters set says so, "vqf (tauMag=15)" or "vqf (3 parameters set)"."""
     defaults = _default_engines() if engine == "default" else None
-    return f"default ({defaults[0]} live, {defaults[1]} on logs)" if defaults else engine
+    if defaults:
+        live, logs = (_tuned_label(name, params_by_engine) for name in defaults)
+        return f"default ({live} live, {logs} on logs)"
+    return _tuned_label(engine, params_by_engine)
+
+
+def _tuned_label(name: str, params_by_engine: dict | None) -> str:
+    if not params_by_engine:
+        return name
+    try:
+        from core.fusion.parameters import split_spec
+    except ImportError:
+        return name
+    settings = split_spec(engine_spec_for(name, params_by_engine, offline=True))[1]
+    if not settings:
+        return name
+    if len(settings) > LABEL_SETTINGS_CHARS:
+        count = settings.count(",") + 1
+        return f"{name} ({count} parameter{'s' if count > 1 else ''} set)"
+    return f"{name} ({settings})"
 
 
 def engine_in_use(engine: str, offline: bool) -> str:

@@ -224,7 +224,7 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
         names = backend.engine_names()
         self.engine_box.clear()
         for name in names:
-            self.engine_box.addItem(backend.engine_label(name), name)
+            self.engine_box.addItem(backend.engine_label(name, self.settings.engine_params), name)
         index = self.engine_box.findData(self.settings.engine)
         if index < 0:
             index = 0
@@ -238,9 +238,20 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
         for text, data in offered:
             self.add_compare_item(text, data)
         for name in names:
-            self.add_compare_item(f"compare: {name}", name)
+            self.add_compare_item(f"compare: {backend.engine_label(name, self.settings.engine_params)}", name)
         if len(names) > 1:  # the fusion package is there: engines have parameters
             self.add_compare_item("compare: the engine on its defaults", DEFAULTS_TRAIL)
+
+    def label_engine_boxes(self) -> None:
+        """The engine box's and the compare box's texts again, after parameters were set."""
+        params = self.settings.engine_params
+        for index in range(self.engine_box.count()):
+            self.engine_box.setItemText(index, backend.engine_label(self.engine_box.itemData(index), params))
+        engines = set(backend.engine_names())
+        for index in range(self.compare_choice.count()):
+            name = self.compare_choice.itemData(index)
+            if name in engines:
+                self.compare_choice.setItemText(index, f"compare: {backend.engine_label(name, params)}")
 
     def _update_pipeline_label(self) -> None:
         if not getattr(self, "started_up", False):

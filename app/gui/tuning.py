@@ -48,6 +48,7 @@ class Tuning:
         compared_before = self.live_compare_spec()
         self.settings.engine_params = {name: dict(values) for name, values in params_by_engine.items() if values}
         self.save_settings()
+        self.label_engine_boxes()
         if self.mode == "live" and self.engine_spec(offline=False) != live_before:
             self.pipeline = self._new_live_pipeline()  # the compared engine starts again with it
             self.mark_live_change(self.engine_spec(offline=False))

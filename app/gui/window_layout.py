@@ -227,7 +227,7 @@ class WindowLayout:
             tip="The loaded log as one HTML page: what it holds, its trajectory and charts, every engine's scores")
         # what needs a loaded log: enabled while one is replayed (the range's export: while a range is)
         self.tune_action = self._action(
-            "Tune an engine…", lambda: self.tune_engine(),
+            "Tune an engine…", lambda: self.tune_engine(), "Ctrl+Shift+T",
             tip="Score the loaded log (or the selected range) with several values of one engine parameter; "
                 "the row chosen puts that value in force")
         self.replay_actions = (self.export_csv_action, self.score_action, self.tune_action, self.report_action)
