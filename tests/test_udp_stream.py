@@ -172,3 +172,16 @@ def test_imuscope_stream_can_record_what_it_streams(udp_listener, tmp_path):
     assert len(messages) == len(block) == 250
     np.testing.assert_allclose([_vector(m, "gyro_dps") for m in messages], block.gyro_dps, atol=1e-4)
     assert recorded.header["serial"] == "SIM-1056" and block.true_quat is not None  # the simulator's truth kept
+
+
+def test_imuscope_stream_takes_its_engine_from_a_setup(udp_listener, tmp_path):
+    from app.settings import Settings
+    from app.setup_file import write_setup
+
+    setup = write_setup(Settings(engine="vqf", engine_params={"vqf": {"tauMag": 2.0}}), tmp_path / "study.json")
+    udp_listener.drain_in_background()
+    run = _run_stream(udp_listener.address, "--seconds", "0.5", "--device", "sim://?scenario=rotate&seed=5&realtime=1",
+                      "--setup", str(setup))
+    udp_listener.join()
+    assert run.returncode == 0, run.stderr
+    assert "(engine vqf:tauMag=2; Ctrl+C stops)" in run.stderr  # live: the setup's engine with its parameters
