@@ -52,15 +52,14 @@ def apply_setup_to_arguments(args, setup: dict, offline: bool) -> None:
     the ones the command line sets; the setup's engine when none is named; its detector preset and
     thresholds when ``--zupt-preset`` is not given; no ZUPT when the setup switched it off."""
     from core.fusion import ENGINES, engine_spec, parse_engine_spec
-    from core.fusion.parameters import usable_values
-    from core.fusion.registry import split_spec_list
-    from core.zupt import ZUPT_PRESETS, detector_parameters, detector_spec
+    from core.fusion.registry import split_spec_list, usable_engine_values
+    from core.zupt import ZUPT_PRESETS, detector_spec_for
 
     params = setup.get("engine_params", {})
 
     def with_parameters(spec: str) -> str:
         name, given = parse_engine_spec(spec, offline)
-        return engine_spec(name, {**usable_values(ENGINES[name].parameters, params.get(name, {})), **given})
+        return engine_spec(name, {**usable_engine_values(name, params), **given})
 
     if hasattr(args, "engines"):  # score: every engine scored with the setup's parameters for it
         names = list(ENGINES) if args.engines in (None, "all") else split_spec_list(args.engines)
@@ -69,7 +68,6 @@ def apply_setup_to_arguments(args, setup: dict, offline: bool) -> None:
         args.engine = with_parameters(args.engine or setup["engine"])  # "default" resolves online or offline
     preset = setup.get("zupt_preset")
     if getattr(args, "zupt_preset", None) is None and preset in ZUPT_PRESETS:
-        values = usable_values(detector_parameters(preset), setup.get("zupt_params", {}).get(preset, {}))
-        args.zupt_preset = detector_spec(preset, values)
+        args.zupt_preset = detector_spec_for(preset, setup.get("zupt_params"))
     if setup.get("zupt") is False and hasattr(args, "no_zupt"):
         args.no_zupt = True

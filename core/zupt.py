@@ -24,7 +24,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from core.fusion.parameters import (Parameter, changed_values, parse_settings, settings_of, spec_text, split_spec,
-                                    sweep_combinations)
+                                    sweep_combinations, usable_values)
 from core.fusion.profile import normalize_profile
 
 
@@ -85,6 +85,13 @@ def parse_detector_spec(spec: str) -> tuple[str, dict]:
 def detector_spec(preset: str, values: dict | None = None) -> str:
     """The canonical detector spec: the preset, then the thresholds that differ from it."""
     return spec_text(preset, detector_parameters(preset), values or {})
+
+
+def detector_spec_for(preset: str, params_by_preset: dict | None) -> str:
+    """The spec of ``preset`` with the thresholds ``params_by_preset`` (preset → {threshold:
+    value}, from settings or a setup file) holds for it, those that fit; the preset's name when none."""
+    values = usable_values(detector_parameters(preset), (params_by_preset or {}).get(preset) or {})
+    return detector_spec(preset, values)
 
 
 def detector_sweep(base: str | None, sweeps) -> list[str | None]:

@@ -56,7 +56,7 @@ def _tuned_label(name: str, params_by_engine: dict | None) -> str:
         from core.fusion.parameters import split_spec
     except ImportError:
         return name
-    settings = split_spec(engine_spec_for(name, params_by_engine, offline=True))[1]
+    settings = split_spec(resolved_engine_spec(name, params_by_engine, offline=True) or name)[1]
     if not settings:
         return name
     if len(settings) > LABEL_SETTINGS_CHARS:
@@ -99,11 +99,21 @@ def engine_to_tune(choice: str, offline: bool) -> str | None:
 
 
 def usable_engine_values(name: str, params_by_engine: dict) -> dict:
-    """The values set for engine ``name`` that still fit its parameters ({} for none)."""
-    from core.fusion import ENGINES
-    from core.fusion.parameters import usable_values
+    """The values set for engine ``name`` that still fit its parameters (core.fusion.registry)."""
+    from core.fusion.registry import usable_engine_values as usable
 
-    return usable_values(ENGINES[name].parameters, (params_by_engine or {}).get(name) or {})
+    return usable(name, params_by_engine)
+
+
+def resolved_engine_spec(choice: str, params_by_engine: dict, offline: bool) -> str | None:
+    """The spec that runs for the engine ``choice``, "default" resolved ("smooth:tauMag=20",
+    "smooth"); None without the fusion package or for an unknown name."""
+    name = engine_to_tune(choice, offline)
+    if name is None:
+        return None
+    from core.fusion import engine_spec
+
+    return engine_spec(name, usable_engine_values(name, params_by_engine))
 
 
 def engine_spec_for(choice: str, params_by_engine: dict, offline: bool) -> str:
@@ -111,13 +121,8 @@ def engine_spec_for(choice: str, params_by_engine: dict, offline: bool) -> str:
     (``params_by_engine``: engine name → {parameter: value}): "vqf:tauMag=15", or the choice
     itself when none is set (so "default" still reads "tuned (default)"). Values that no longer
     fit (a hand-edited settings file) are left out: the engine's defaults run."""
-    name = engine_to_tune(choice, offline)
-    if name is None:
-        return choice
-    from core.fusion import engine_spec
-
-    spec = engine_spec(name, usable_engine_values(name, params_by_engine))
-    return choice if spec == name else spec
+    spec = resolved_engine_spec(choice, params_by_engine, offline)
+    return choice if spec is None or spec == engine_to_tune(choice, offline) else spec
 
 
 def pipeline_available() -> bool:
@@ -212,17 +217,12 @@ def zupt_profile(profile, zupt_preset: str | None):
 
 def detector_spec_for(preset: str, params_by_preset: dict) -> str:
     """The detector the window runs for its ZUPT ``preset`` with the thresholds the user set
-    (``params_by_preset``: preset → {threshold: value}), as :func:`engine_spec_for` does for
-    engines; values that do not fit are left out."""
+    (core.zupt.detector_spec_for), or the preset itself for one it does not know."""
     try:
-        from core.fusion.parameters import usable_values
-        from core.zupt import ZUPT_PRESETS, detector_parameters, detector_spec
+        from core.zupt import ZUPT_PRESETS, detector_spec_for as spec_for
     except ImportError:
         return preset
-    if preset not in ZUPT_PRESETS:
-        return preset
-    values = usable_values(detector_parameters(preset), (params_by_preset or {}).get(preset) or {})
-    return detector_spec(preset, values)
+    return spec_for(preset, params_by_preset) if preset in ZUPT_PRESETS else preset
 
 
 def process_whole_block(block: SampleBlock, engine: str, zupt: bool, profile=None,

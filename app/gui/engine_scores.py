@@ -18,9 +18,7 @@ class EngineScores:
 
     def score_engines(self) -> None:
         """Score every engine on the loaded log, or on the selected range; ``scores_shown`` says when."""
-        from core.fusion import ENGINES
-
-        self._score_specs([self.engine_spec(name, offline=True) for name in ENGINES], "every engine")
+        self._score_specs(self.every_engine_spec(), "every engine")
 
     def tune_engine(self):
         """Replay → Tune an engine…: ask for an engine (or the stationary detector), a parameter
@@ -91,16 +89,9 @@ class EngineScores:
             preset, values = parse_detector_spec(score.detector)
             self.set_zupt_params({**self.settings.zupt_params, preset: values})
             self.set_zupt_preset(preset)
-            if score.engine == self._resolved_engine_spec():
+            if score.engine == backend.resolved_engine_spec(self.settings.engine, self.settings.engine_params, True):
                 return  # the engine in use ("default" too): processed with the new detector already
         self.use_engine(score.engine, exact=True)
-
-    def _resolved_engine_spec(self) -> str:
-        """The spec of the engine a loaded log runs, "default" resolved ("smooth:tauMag=20")."""
-        from core.fusion import engine_spec
-
-        name = backend.engine_to_tune(self.settings.engine, offline=True)
-        return engine_spec(name, backend.usable_engine_values(name, self.settings.engine_params))
 
     def use_engine(self, name: str, exact: bool = False) -> None:
         """Put ``name`` in the engine box and process with it (as choosing it there does). A spec

@@ -55,10 +55,7 @@ class Exports:
             return None
         zupt = "no ZUPT" if not loaded.zupt else f"ZUPT ({loaded.zupt_preset} detector)"
         processing = f"engine {backend.engine_in_use(loaded.engine, offline=True)}, offline, {zupt}"
-        from core.fusion import ENGINES
-
-        engines = [self.engine_spec(name, offline=True) for name in ENGINES]  # with the parameters set
-        self._start_job(ReportJob(loaded, processing, path, engines), "report")
+        self._start_job(ReportJob(loaded, processing, path, self.every_engine_spec()), "report")
         self.statusBar().showMessage(f"Writing {Path(path).name}…")
         return Path(path)
 

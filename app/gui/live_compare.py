@@ -98,11 +98,8 @@ class LiveCompareMode:
                                               self.live.event_interval_s)
         self.live_compare = LiveComparison(pipeline, self._live_compare_choice)
 
-    def _compare_live_columns(self, pulled: SampleBlock, released: SampleBlock, columns: dict) -> None:
-        """Feed the second engine what the device delivered; put its estimates for the released
-        samples into ``columns`` (dashed attitude, ``cmp_pos_m_*`` for the 3D view)."""
-        from app.gui.display_frame import compare_attitude_columns
-
+    def _feed_live_compare(self, pulled: SampleBlock) -> None:
+        """Give the second engine what the device delivered (a failing engine is dropped, the first goes on)."""
         if self.live_compare is None:
             return
         try:
@@ -111,6 +108,13 @@ class LiveCompareMode:
             self.banner.show_message(f"compare: {self.live_compare.name} failed ({type(exc).__name__}: {exc})", "warning")
             self.set_live_compare("")
             self.compare_choice.setCurrentIndex(0)
+
+    def _compare_live_columns(self, released: SampleBlock, columns: dict) -> None:
+        """The second engine's estimates for the samples the first released, into ``columns``
+        (dashed attitude, ``cmp_pos_m_*`` for the 3D view)."""
+        from app.gui.display_frame import compare_attitude_columns
+
+        if self.live_compare is None:
             return
         quat, pos = self.live_compare.take(released.time_s)
         known = np.flatnonzero(np.isfinite(quat[:, 0]))

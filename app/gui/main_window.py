@@ -48,6 +48,7 @@ from app.settings import Settings, load_settings, save_settings
 from core import __version__
 from core.errors import ImuscopeError
 from core.frames import gl_to_enu
+from core.fusion.parameters import spec_name
 from core.pipeline import ReleasedSamples
 from core.timebase import silence_s
 from core.udp_stream import DEFAULT_PORT as UDP_PORT
@@ -445,15 +446,13 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
         block = self.live.pull()
         if not len(block):
             return
-        pulled = block
         results = self._process_live(block)
+        self._feed_live_compare(block)  # the compared engine sees every sample, as the first one does
         block = self._released.pair(block, results)
         if not len(block):
-            if self.live_compare is not None:
-                self.live_compare.process(pulled)  # it sees every sample, as the first engine does
             return
         columns = display_columns(block, results, self._live_zupt_params)
-        self._compare_live_columns(pulled, block, columns)
+        self._compare_live_columns(block, columns)
         pos = np.asarray(results.pos_m, dtype=float) - self._position_origin_enu
         for i, axis in enumerate("xyz"):
             columns[f"pos_m_{axis}"] = pos[:, i]
@@ -653,7 +652,7 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
     def _show_zupt_advice(self) -> None:
         """Offer the foot preset when the loaded log is a walk whose stances the detector misses."""
         loaded = self.loaded
-        wanted = loaded is not None and loaded.zupt and loaded.zupt_preset.partition(":")[0] != "foot"
+        wanted = loaded is not None and loaded.zupt and spec_name(loaded.zupt_preset) != "foot"
         advice = loaded.zupt_advice if wanted else None
         if advice:
             self._offer_foot_preset(f"{loaded.path.name}: {advice}")

@@ -26,6 +26,13 @@ class Tuning:
         on a loaded log, with the parameters set for it (backend.engine_spec_for)."""
         return backend.engine_spec_for(choice or self.settings.engine, self.settings.engine_params, offline)
 
+    def every_engine_spec(self) -> list[str]:
+        """Every engine, each with the parameters set for it, as a loaded log runs them (the
+        scores, a saved report)."""
+        from core.fusion import ENGINES
+
+        return [self.engine_spec(name, offline=True) for name in ENGINES]
+
     def edit_engine_parameters(self):
         """Open Device → Engine parameters… on the engine in use; OK puts the values in force."""
         from app.gui.parameters_dialog import ParametersDialog
@@ -155,15 +162,27 @@ class Tuning:
         if "hidden_plots" in setup:
             hidden = set(setup["hidden_plots"])
             self.show_plots([spec.key for spec in self.plots.specs if spec.key not in hidden])
-        if "zupt_params" in setup:
-            self.set_zupt_params(setup["zupt_params"])
+        # the processing choices all at once, then one restart or one reprocess, not one per choice
+        settings = self.settings
+        for key in ("engine_params", "zupt_params"):
+            if key in setup:
+                setattr(settings, key, {name: dict(values) for name, values in setup[key].items() if values})
         if setup.get("zupt_preset") in self.zupt_preset_actions:
-            self.set_zupt_preset(setup["zupt_preset"])
-        if "zupt" in setup and bool(setup["zupt"]) != self.settings.zupt:
-            self.zupt_action.setChecked(bool(setup["zupt"]))
-            self._on_zupt_toggled(bool(setup["zupt"]))
-        if "engine_params" in setup:
-            self.set_engine_params(setup["engine_params"])
+            settings.zupt_preset = setup["zupt_preset"]
+            self.zupt_preset_actions[settings.zupt_preset].setChecked(True)
+            if settings.zupt_preset == "foot":
+                self.banner.retract("zupt-advice")  # as choosing it in the menu does
+        if "zupt" in setup:
+            settings.zupt = bool(setup["zupt"])
+            self.zupt_action.setChecked(settings.zupt)
         if "engine" in setup and self.engine_box.findData(setup["engine"]) >= 0:
-            self.use_engine(setup["engine"])
+            settings.engine = setup["engine"]
+            self.engine_box.setCurrentIndex(self.engine_box.findData(settings.engine))
+        self.label_engine_boxes()
+        if self.mode == "live":
+            self.pipeline = self._new_live_pipeline()
+            self.mark_live_change(f"setup: {backend.engine_in_use(self.engine_spec(offline=False), offline=False)}")
+        elif self.mode == "replay" and self.loaded is not None:
+            self.engine_params_changed(main_changed=True)
+        self._update_pipeline_label()
         self.save_settings()

@@ -6,7 +6,7 @@ from core.fusion.base import Engine
 from core.fusion.imufusion_engine import ImufusionEngine
 from core.fusion.imuscope_engines import SmoothEngine, TunedEngine
 from core.fusion.parameters import (SPEC_SEPARATOR, parse_settings, settings_of, spec_text, split_spec,
-                                    sweep_combinations)
+                                    sweep_combinations, usable_values)
 from core.fusion.seed import SeedCompassEngine, SeedEngine
 from core.fusion.vqf_engines import OfflineVqfEngine, VqfEngine
 
@@ -76,6 +76,12 @@ def sweep_specs(specs: list[str], sweeps: list[str], offline: bool = False) -> l
             if canonical not in out:
                 out.append(canonical)
     return out
+
+
+def usable_engine_values(name: str, params_by_engine: dict | None) -> dict:
+    """The values ``params_by_engine`` (engine name → {parameter: value}, e.g. from settings or a
+    setup file) holds for engine ``name`` that still fit its parameters ({} for none)."""
+    return usable_values(ENGINES[name].parameters, (params_by_engine or {}).get(name) or {})
 
 
 def get_engine(spec: str | None = "default", profile=None, offline: bool = False, **params) -> Engine:
