@@ -135,8 +135,11 @@ def test_live_the_readouts_show_the_newest_sample(make_window, qtbot):
 
     qtbot.waitUntil(lambda: east_m() == east_m(), timeout=5000)  # a number is shown
     walked = east_m()
-    newest = float(window.plot_buffer.column("pos_m_x")[-1])
-    assert abs(walked - newest) < 1.0  # shown at most a few frames ago: the walk is ~1.4 m/s
+    # shown at most a few frames ago: the newest sample that reads as shown is under 0.6 s old.
+    # (In time, not metres: a foot-mounted walk's swing runs at 4 m/s, its stance at 0.)
+    times, east = window.plot_buffer.time(), window.plot_buffer.column("pos_m_x")
+    shown = np.flatnonzero(np.abs(east - walked) <= 0.01)  # the readout has 0.01 m steps here
+    assert shown.size and times[-1] - times[shown[-1]] < 0.6
     qtbot.waitUntil(lambda: abs(east_m() - walked) > 0.2, timeout=10000)  # and it keeps up
     acc_z = float(_values(window, "acc")["z"])
     assert -6.0 < acc_z < 6.0  # a reading of the accelerometer's ±5 g range, in g
