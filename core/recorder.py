@@ -15,7 +15,9 @@ later file names the one it continues (``continues_from``) and why (``continued_
 Markers: with ``markers=True`` the log gets an extra column ``marker`` (interfaces.md allows new
 columns): empty, except on the sample recorded next after :meth:`Recorder.add_marker`, which holds
 the marker's number (1, 2, …). Readers that do not know the column keep it as an extra, as any
-other; the app shows the markers on replay.
+other; the app shows the markers on replay. A note given to a marker (:meth:`Recorder.set_marker_note`,
+any time during the recording) goes into the markers file beside the part of the recording that
+holds the marker (``core.markers``: ``walk.csv.markers.json``), never into the log itself.
 """
 
 from __future__ import annotations
@@ -91,6 +93,9 @@ class Recorder:
         self.markers_added = 0
         self._pending_markers: list[int] = []
         self._marker_lock = threading.Lock()
+        self._marker_notes: dict[int, str] = {}
+        self._marker_places: dict[int, tuple[Path, float]] = {}  # number → (file, time s) once written
+        self.notes_error: str | None = None  # the last markers file that could not be written
         self._writer = self._new_writer(self.path)
         self._queue: queue.SimpleQueue = queue.SimpleQueue()
         self._idle = threading.Event()
@@ -134,6 +139,50 @@ class Recorder:
             self.markers_added += 1
             self._pending_markers.append(self.markers_added)
             return self.markers_added
+
+    def set_marker_note(self, number: int, note: str) -> None:
+        """Give marker ``number`` a note (any thread; "" takes it away). It is written beside the
+        file that holds the marker as soon as the marker is written; a disk that refuses it
+        sets ``notes_error`` and never stops the recording."""
+        from core.markers import clean_note
+
+        if not 1 <= number <= self.markers_added:
+            raise ValueError(f"this recording has no marker {number}")
+        with self._marker_lock:
+            self._marker_notes[number] = clean_note(note)
+            place = self._marker_places.get(number)
+            if place is not None:
+                self._write_notes(place[0])
+
+    def marker_note(self, number: int) -> str:
+        with self._marker_lock:
+            return self._marker_notes.get(number, "")
+
+    def _place_markers(self, block: SampleBlock) -> None:
+        """Writer thread: note which file and sample time each marker of ``block`` went to."""
+        column = block.extra.get(MARKER_COLUMN)
+        if column is None:
+            return
+        at = np.flatnonzero(np.isfinite(column))
+        if not len(at):
+            return
+        path = self.paths[-1]
+        with self._marker_lock:
+            for i in at:
+                self._marker_places[int(column[i])] = (path, float(block.time_s[i]))
+            if any(int(column[i]) in self._marker_notes for i in at):
+                self._write_notes(path)
+
+    def _write_notes(self, path: Path) -> None:
+        """The markers file of one part of the recording (called holding ``_marker_lock``)."""
+        from core.markers import Marker, save_markers
+
+        markers = [Marker(number, time_s, self._marker_notes.get(number, ""), recorded=True)
+                   for number, (part, time_s) in self._marker_places.items() if part == path]
+        try:
+            save_markers(path, markers, recorded=markers)
+        except OSError as exc:
+            self.notes_error = f"cannot write the markers' notes beside {path}: {exc.strerror or exc}"
 
     def _with_markers(self, block: SampleBlock) -> SampleBlock:
         """``block`` with the marker column: the pending markers on its first samples."""
@@ -201,6 +250,8 @@ class Recorder:
                         self._writer.write(item)
                         self.samples_written += len(item)
                         self._file_samples += len(item)
+                        if self.markers:
+                            self._place_markers(item)
                     self._release(len(item))
                 elif isinstance(item, _NextFile) and self._writer is not None:
                     self.header = item.header

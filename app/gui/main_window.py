@@ -36,6 +36,7 @@ from app.gui.tuning import Tuning
 from app.gui.exports import Exports
 from app.gui.live_compare import LiveCompareMode
 from app.gui.live_source import LiveSource
+from app.gui.marker_notes import MarkerNotes
 from app.gui.range_selection import RangeSelection
 from app.gui.recording_controls import RecordingControls
 from app.gui.replay_mode import DEFAULTS_TRAIL, READOUT_INTERVAL_S, Y_FIT_INTERVAL_S, ReplayMode, offered_by_the_log
@@ -125,7 +126,7 @@ class FrameStats:
         return (len(recent) - 1) / max(now - recent[0], 1e-9)
 
 
-class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Exports, UdpOutput, EngineScores, Tuning, CustomPlots, LiveCompareMode,
+class MainWindow(WindowLayout, RecordingControls, MarkerNotes, ReplayMode, RangeSelection, Exports, UdpOutput, EngineScores, Tuning, CustomPlots, LiveCompareMode,
                  QtWidgets.QMainWindow):
     """imuscope's main window. ``device_url=None`` picks a 1056 or the simulator."""
 
@@ -174,6 +175,10 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
         self._last_y_fit = 0.0
         self.display_paused = False  # live: the plots and the 3D view hold still (Space); the data goes on
         self._live_markers: list[tuple[float, int | str]] = []  # (device time s, label): recording markers, processing changes
+        self._recording_marker_times: dict[int, float] = {}  # the recording's markers: number → time on screen (s)
+        self._recording_marker_lines: dict[int, int] = {}  # number → its index in _live_markers
+        self._replay_markers, self._recorded_markers, self._markers_problem = [], [], None  # the loaded log's
+        self.markers_dialog = None
         self._live_truth_offset: np.ndarray | None = None  # moves the simulator's true position onto the estimate's start
         self._released = ReleasedSamples()  # pairs live samples with their results (look-ahead engines)
         self._dropped_logs: list[str] = []
@@ -363,6 +368,7 @@ class MainWindow(WindowLayout, RecordingControls, ReplayMode, RangeSelection, Ex
         self.enable_replay_bar("live")
         self.pause_live_display(False)
         self._live_markers = []
+        self._recording_marker_times, self._recording_marker_lines = {}, {}
         self._showing_disconnect = False
         self._live_advice_due_s = time.monotonic() + LIVE_ADVICE_EVERY_S  # None once given
         self._compass_advice_due_s: float | None = time.monotonic() + LIVE_ADVICE_EVERY_S  # None once given

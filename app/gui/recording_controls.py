@@ -147,7 +147,11 @@ class RecordingControls:
         self.buffer_saved.emit(job.path)
 
     def add_marker(self) -> int | None:
-        """File → Add marker (M): mark the moment in the recording; its number, or None."""
+        """File → Add marker (M): mark the moment in the recording, or on a replay add a marker at
+        the cursor (``app.gui.marker_notes``); its number, or None."""
+        if self.mode == "replay":
+            marker = self.add_replay_marker()
+            return None if marker is None else marker.number
         number = self.live.add_marker() if self.live is not None else None
         if number is None:
             self.statusBar().showMessage("Markers go into a recording: press Record first", 4000)
@@ -155,10 +159,7 @@ class RecordingControls:
             self.statusBar().showMessage(f"Marker {number} set", 3000)
             self._update_record_label()
             # shown live at the newest sample on screen (the log holds it on the next one recorded)
-            newest = float(self.plot_buffer.time()[-1]) if self.plot_buffer.count else 0.0
-            self._live_markers.append((newest, number))
-            times, numbers = zip(*self._live_markers)
-            self.plots.set_markers(times, numbers, offset_s=newest)
+            self._note_live_marker(number, float(self.plot_buffer.time()[-1]) if self.plot_buffer.count else 0.0)
         return number
 
     def _finish_timed_recording(self) -> None:
@@ -177,7 +178,7 @@ class RecordingControls:
         if self.live is not None and self.live.recording_complete:
             self._finish_timed_recording()
         recorder = self.live.recorder if self.live is not None else None
-        self.marker_action.setEnabled(recorder is not None and recorder.error is None)
+        self._enable_marker_actions()
         if recorder is None:
             self.record_label.setText("")
             self.recording_label.setText("not recording")

@@ -21,7 +21,6 @@ from app.gui.scene3d import COMPARE_TRAIL_COLOUR
 from app.gui.window_layout import line_icon
 from app.gui.workers import LoadedLog, LoadLogJob, ProcessJob
 from core.memory import release_freed_memory
-from core.recorder import MARKER_COLUMN
 from core.truth import has_reference_position
 
 # what each background job's end does: (the window's handler of its result, what a failure
@@ -215,6 +214,9 @@ class ReplayMode:
         self.scene.set_compare_trail(None)
         self._compare_quat = None
         self.scene.set_compare_pose(None)
+        self._replay_markers, self._recorded_markers, self._markers_problem = [], [], None
+        self._refresh_markers_dialog()
+        self._enable_marker_actions()
         self.setWindowTitle("imuscope")
 
     def _forget_job(self, job) -> None:
@@ -268,18 +270,6 @@ class ReplayMode:
         self.plots.show_values(lambda name: float(columns[name][index]),
                                every_s=READOUT_INTERVAL_S if self.clock.playing and not force else 0.0)
         self.transport.show_position(position, self.clock.playing)
-
-    def _show_markers(self) -> None:
-        """The markers set while the log was recorded (its ``marker`` column), in the plots."""
-        block = self.loaded.block
-        marks = block.extra.get(MARKER_COLUMN)
-        if marks is None:
-            self._marker_times = np.zeros(0)
-            self.plots.set_markers([], [])
-            return
-        at = np.flatnonzero(np.isfinite(np.asarray(marks, dtype=float)))
-        self._marker_times = np.asarray(block.time_s[at], dtype=float)
-        self.plots.set_markers(self._marker_times, [f"{marks[i]:g}" for i in at])
 
     def jump_to_marker(self, direction: int) -> None:
         """Seek to the next (+1) or previous (−1) marker of the loaded log."""

@@ -192,8 +192,15 @@ class WindowLayout:
         self.zero_gyro_action = self._action("Zero gyro", self.zero_gyro,
                                              tip="Measure and remove the gyro offsets (keep the board still)")
         self.marker_action = self._action("Add marker", self.add_marker, "M",
-                                          tip="Mark this moment in the recording (replay: N and Shift+N jump between markers)")
+                                          tip="Mark this moment in the recording, or on a replay the cursor's "
+                                              "(N and Shift+N jump between markers)")
         self.marker_action.setEnabled(False)
+        self.marker_note_action = self._action("Add marker with note…", self.add_marker_with_note, "Shift+M",
+                                               tip="A marker, then a note saying what the moment was")
+        self.marker_note_action.setEnabled(False)
+        self.markers_action = self._action("Markers…", self.show_markers, "Ctrl+M",
+                                           tip="Every marker of the recording or the loaded log: go to one, edit its "
+                                               "note, add or remove one")
         self.next_marker_action = self._action("Next marker", lambda: self.jump_to_marker(+1), "N")
         self.previous_marker_action = self._action("Previous marker", lambda: self.jump_to_marker(-1), "Shift+N")
         self.open_action = self._action("Open…", self.open_dialog, "Ctrl+O", icon=sp.SP_DialogOpenButton)
@@ -327,6 +334,7 @@ class WindowLayout:
         file_menu.addAction(self.timed_record_action)
         file_menu.addAction(self.save_buffer_action)
         file_menu.addAction(self.marker_action)
+        file_menu.addAction(self.marker_note_action)
         choose_folder = self._action("Recording folder…", self.choose_record_folder)
         file_menu.addAction(choose_folder)
         self.split_on_replug_action = self._action(
@@ -374,6 +382,7 @@ class WindowLayout:
             replay_menu.addAction(action)
         replay_menu.addAction(self.next_marker_action)
         replay_menu.addAction(self.previous_marker_action)
+        replay_menu.addAction(self.markers_action)
         replay_menu.addSeparator()
         for action in self.range_actions:
             replay_menu.addAction(action)

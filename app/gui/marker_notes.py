@@ -1,0 +1,287 @@
+"""Markers with notes: what a moment was, said while recording or afterwards on replay.
+
+A mixin of :class:`app.gui.main_window.MainWindow` and its Markers dialog (Replay → Markers…).
+Live, M marks the moment in the recording (``app.gui.recording_controls``) and Shift+M marks it
+and asks for a note; the recorder keeps the note beside the part of the recording that holds the
+marker. On replay M adds a marker at the cursor and Shift+M one with a note; the dialog lists
+every marker (go to one, edit its note, remove one), and each change is saved at once in the
+markers file beside the log (``core.markers``): the log itself is never rewritten.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pyqtgraph.Qt import QtCore, QtWidgets
+
+from core.markers import MAX_NOTE_CHARS, Marker, log_markers, next_number, recorded_markers, save_markers, sidecar_path
+
+_COLUMNS = ("#", "time (s)", "note", "from")
+
+
+class MarkersDialog(QtWidgets.QDialog):
+    """The markers of the recording in progress or of the loaded log, in time order. A note is
+    edited in its cell; a double-click (or Go to) seeks a replay there."""
+
+    go_to = QtCore.Signal(float)
+    note_edited = QtCore.Signal(int, str)
+    add_requested = QtCore.Signal()
+    remove_requested = QtCore.Signal(int)
+
+    def __init__(self, parent=None):
+        super().__init__(parent)
+        self.setWindowTitle("Markers")
+        self.resize(560, 360)
+        self._filling = False
+        self.summary = QtWidgets.QLabel(wordWrap=True)
+        self.table = QtWidgets.QTableWidget(0, len(_COLUMNS))
+        self.table.setHorizontalHeaderLabels(_COLUMNS)
+        self.table.verticalHeader().hide()
+        self.table.horizontalHeader().setSectionResizeMode(2, QtWidgets.QHeaderView.ResizeMode.Stretch)
+        self.table.setSelectionBehavior(QtWidgets.QAbstractItemView.SelectionBehavior.SelectRows)
+        self.table.setSelectionMode(QtWidgets.QAbstractItemView.SelectionMode.SingleSelection)
+        self.table.itemChanged.connect(self._on_item_changed)
+        self.table.cellDoubleClicked.connect(lambda row, column: column != 2 and self._go_to_row(row))
+        self.go_button = QtWidgets.QPushButton("Go to", clicked=lambda: self._go_to_row(self.table.currentRow()))
+        self.add_button = QtWidgets.QPushButton("Add at the cursor", clicked=self.add_requested.emit)
+        self.remove_button = QtWidgets.QPushButton("Remove", clicked=self._remove_current)
+        buttons = QtWidgets.QHBoxLayout()
+        for button in (self.go_button, self.add_button, self.remove_button):
+            buttons.addWidget(button)
+        buttons.addStretch(1)
+        buttons.addWidget(QtWidgets.QPushButton("Close", clicked=self.close))
+        layout = QtWidgets.QVBoxLayout(self)
+        layout.addWidget(self.summary)
+        layout.addWidget(self.table, 1)
+        layout.addLayout(buttons)
+        self.markers: list[Marker] = []
+
+    def show_markers(self, markers: list[Marker], summary: str, replay: bool, editable: bool) -> None:
+        """Fill the table. ``replay``: markers can be gone to, added and removed; ``editable``:
+        notes can be changed (not when the markers file is damaged, nor without a recording)."""
+        current = self.current_number()
+        self._filling = True
+        self.markers = list(markers)
+        self.table.setRowCount(len(markers))
+        for row, marker in enumerate(markers):
+            cells = (str(marker.number), f"{marker.time_s:.3f}", marker.note, "log" if marker.recorded else "added")
+            for column, text in enumerate(cells):
+                item = QtWidgets.QTableWidgetItem(text)
+                flags = QtCore.Qt.ItemFlag.ItemIsEnabled | QtCore.Qt.ItemFlag.ItemIsSelectable
+                if column == 2 and editable:
+                    flags |= QtCore.Qt.ItemFlag.ItemIsEditable
+                item.setFlags(flags)
+                if column == 3:
+                    item.setToolTip("set while recording (the log's marker column)" if marker.recorded
+                                    else "added on replay (kept in the markers file)")
+                self.table.setItem(row, column, item)
+            if marker.number == current:
+                self.table.selectRow(row)
+        self.table.resizeColumnToContents(0)
+        self.table.resizeColumnToContents(1)
+        self._filling = False
+        self.summary.setText(summary)
+        self.go_button.setEnabled(replay and bool(markers))
+        self.add_button.setEnabled(replay and editable)
+        self.remove_button.setEnabled(replay and editable and bool(markers))
+
+    def current_number(self) -> int | None:
+        row = self.table.currentRow()
+        return self.markers[row].number if 0 <= row < len(self.markers) else None
+
+    def _go_to_row(self, row: int) -> None:
+        if 0 <= row < len(self.markers) and self.go_button.isEnabled():
+            self.go_to.emit(self.markers[row].time_s)
+
+    def _remove_current(self) -> None:
+        number = self.current_number()
+        if number is not None:
+            self.remove_requested.emit(number)
+
+    def _on_item_changed(self, item) -> None:
+        if not self._filling and item.column() == 2 and 0 <= item.row() < len(self.markers):
+            self.note_edited.emit(self.markers[item.row()].number, item.text())
+
+
+class MarkerNotes:
+    """Markers on replay and the notes of markers, live and on replay (mixin)."""
+
+    # --- replay ----------------------------------------------------------------------------
+    def _show_markers(self) -> None:
+        """The loaded log's markers: those of its marker column, with the notes and the added ones
+        of its markers file; a damaged markers file is named in a banner and left untouched."""
+        block = self.loaded.block
+        self._recorded_markers = recorded_markers(block)
+        self._replay_markers, self._markers_problem = log_markers(block, self.loaded.path)
+        if self._markers_problem:
+            self.banner.show_message(self._markers_problem, "warning", topic="markers-file")
+        self._draw_replay_markers()
+        self._enable_marker_actions()
+
+    def _draw_replay_markers(self) -> None:
+        markers = self._replay_markers
+        self._marker_times = np.array([m.time_s for m in markers], dtype=float)
+        self.plots.set_markers(self._marker_times, [m.label for m in markers])
+        self._refresh_markers_dialog()
+
+    def _replay_markers_editable(self) -> bool:
+        if self.mode != "replay" or self.loaded is None:
+            return False
+        if self._markers_problem:
+            self.banner.show_message(f"{sidecar_path(self.loaded.path).name} is damaged, so markers are not changed: "
+                                     f"mend or remove it first", "warning", topic="markers-file")
+            return False
+        return True
+
+    def add_replay_marker(self, note: str = "") -> Marker | None:
+        """A marker at the replay's cursor (M on replay), saved beside the log; None if it cannot be."""
+        if not self._replay_markers_editable():
+            return None
+        marker = Marker(next_number(self._replay_markers, self._recorded_markers), float(self.clock.position_s), note)
+        if not self._change_replay_markers(sorted([*self._replay_markers, marker], key=lambda m: (m.time_s, m.number))):
+            return None
+        self.statusBar().showMessage(f"Marker {marker.number} added at {marker.time_s:.3f} s", 4000)
+        return marker
+
+    def set_replay_marker_note(self, number: int, note: str) -> bool:
+        if not self._replay_markers_editable():
+            return False
+        from core.markers import clean_note
+
+        markers = [m if m.number != number else Marker(m.number, m.time_s, clean_note(note), m.recorded)
+                   for m in self._replay_markers]
+        return self._change_replay_markers(markers)
+
+    def remove_replay_marker(self, number: int) -> bool:
+        """Take a marker away: an added one is forgotten; a recorded one is hidden (the log keeps it)."""
+        if not self._replay_markers_editable():
+            return False
+        done = self._change_replay_markers([m for m in self._replay_markers if m.number != number])
+        if done:
+            self.statusBar().showMessage(f"Marker {number} removed", 4000)
+        return done
+
+    def _change_replay_markers(self, markers: list[Marker]) -> bool:
+        """Save ``markers`` beside the log, then show them; a refused write changes nothing."""
+        try:
+            save_markers(self.loaded.path, markers, self._recorded_markers)
+        except OSError as exc:
+            self.banner.show_message(f"Cannot save the markers beside the log: {sidecar_path(self.loaded.path)}: "
+                                     f"{exc.strerror or exc}", "error", topic="markers-file")
+            self._refresh_markers_dialog()  # the table goes back to what is saved
+            return False
+        self._replay_markers = markers
+        self._draw_replay_markers()
+        return True
+
+    # --- live ------------------------------------------------------------------------------
+    def set_live_marker_note(self, number: int, note: str) -> bool:
+        """The note of a marker of the recording in progress (kept beside its file by the recorder)."""
+        recorder = self.live.recorder if self.live is not None else None
+        if recorder is None:
+            return False
+        try:
+            recorder.set_marker_note(number, note)
+        except ValueError as exc:
+            self.statusBar().showMessage(str(exc), 4000)
+            return False
+        index = self._recording_marker_lines.get(number)
+        if index is not None and index < len(self._live_markers):  # the marker's line in the plots gets the note too
+            time_s, _ = self._live_markers[index]
+            self._live_markers[index] = (time_s, Marker(number, time_s, recorder.marker_note(number)).label)
+        self._redraw_live_markers()
+        self._refresh_markers_dialog()
+        return True
+
+    def _redraw_live_markers(self) -> None:
+        if self._live_markers and self.plot_buffer.count:
+            times, labels = zip(*self._live_markers)
+            self.plots.set_markers(times, labels, offset_s=float(self.plot_buffer.time()[-1]))
+
+    def _note_live_marker(self, number: int, time_s: float) -> None:
+        """Live: marker ``number`` of the recording was set with the newest sample at ``time_s``."""
+        if number == 1:  # a new recording numbers from 1 again
+            self._recording_marker_times, self._recording_marker_lines = {}, {}
+        self._recording_marker_times[number] = time_s
+        self._recording_marker_lines[number] = len(self._live_markers)
+        self._live_markers.append((time_s, str(number)))
+        self._redraw_live_markers()
+        self._refresh_markers_dialog()
+
+    def _recording_markers(self) -> list[Marker]:
+        recorder = self.live.recorder if self.live is not None else None
+        if recorder is None:
+            return []
+        return [Marker(number, time_s, recorder.marker_note(number), recorded=True)
+                for number, time_s in self._recording_marker_times.items()]
+
+    # --- both ------------------------------------------------------------------------------
+    def _enable_marker_actions(self) -> None:
+        """M and Shift+M: while recording, and on a replay."""
+        recorder = self.live.recorder if self.live is not None else None
+        enabled = (self.mode == "replay" and self.loaded is not None) or (recorder is not None and recorder.error is None)
+        self.marker_action.setEnabled(enabled)
+        self.marker_note_action.setEnabled(enabled)
+
+    def add_marker_with_note(self) -> int | None:
+        """Shift+M: a marker now (recording) or at the cursor (replay), then its note is asked for."""
+        if self.mode == "replay":
+            marker = self.add_replay_marker()
+            number = None if marker is None else marker.number
+        else:
+            number = self.add_marker()
+        if number is not None:
+            self._ask_note(number)
+        return number
+
+    def _ask_note(self, number: int) -> QtWidgets.QInputDialog:
+        """A non-modal question for marker ``number``'s note (the device and the replay go on)."""
+        dialog = QtWidgets.QInputDialog(self)
+        dialog.setWindowTitle(f"Marker {number}")
+        dialog.setLabelText(f"Note for marker {number} (up to {MAX_NOTE_CHARS} characters):")
+        dialog.setTextValue("")
+        dialog.textValueSelected.connect(lambda text: self._note_given(number, text))
+        dialog.finished.connect(dialog.deleteLater)
+        self.note_dialog = dialog
+        dialog.open()
+        return dialog
+
+    def _note_given(self, number: int, note: str) -> None:
+        if self.mode == "replay":
+            self.set_replay_marker_note(number, note)
+        else:
+            self.set_live_marker_note(number, note)
+
+    def show_markers(self) -> MarkersDialog:
+        """Replay → Markers… (Ctrl+M): the markers of the loaded log or of the recording in progress."""
+        dialog = getattr(self, "markers_dialog", None)
+        if dialog is None:
+            dialog = self.markers_dialog = MarkersDialog(self)
+            dialog.go_to.connect(self.seek)
+            dialog.note_edited.connect(self._note_given)
+            dialog.add_requested.connect(self.add_replay_marker)
+            dialog.remove_requested.connect(self.remove_replay_marker)
+        self._refresh_markers_dialog()
+        dialog.show()
+        dialog.raise_()
+        return dialog
+
+    def _refresh_markers_dialog(self) -> None:
+        dialog = getattr(self, "markers_dialog", None)
+        if dialog is None:
+            return
+        if self.mode == "replay" and self.loaded is not None:
+            name = self.loaded.path.name
+            problem = self._markers_problem
+            summary = (f"{name}: {len(self._replay_markers)} marker(s). M adds one at the cursor, Shift+M one with "
+                       f"a note; notes and added markers are kept in {sidecar_path(name).name}, the log is not "
+                       "changed." if not problem else problem)
+            dialog.show_markers(self._replay_markers, summary, replay=True, editable=not problem)
+            return
+        recorder = self.live.recorder if self.live is not None else None
+        if recorder is None:
+            dialog.show_markers([], "Markers go into a recording: press Record, then M marks the moment "
+                                    "(Shift+M with a note). A replay lists its log's markers here.", False, False)
+            return
+        summary = (f"Recording {recorder.paths[-1].name}: M marks the moment, Shift+M with a note. Times are the "
+                   "newest sample on screen when it was set; the log marks the next sample recorded.")
+        dialog.show_markers(self._recording_markers(), summary, replay=False, editable=True)

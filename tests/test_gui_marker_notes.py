@@ -1,0 +1,144 @@
+"""Markers with notes in the window: Shift+M while recording asks for a note, the plots and the
+Markers dialog show it, a replay adds, notes and removes markers (saved beside the log, which is
+never rewritten), and a damaged markers file is named and left alone."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+pytestmark = pytest.mark.gui
+
+pytest.importorskip("pyqtgraph.opengl")
+
+
+def _labels(window, key="acc"):
+    return [line.label.textItem.toPlainText() for plot_key, line, _ in window.plots._marker_lines if plot_key == key]
+
+
+def _marked_log(path, presses=(30, 200, 400)):
+    """A 2 s simulated recording with a marker before each sample index in ``presses``."""
+    from core.recorder import Recorder
+    from core.simulator import simulate
+
+    whole = simulate("walk", duration_s=2.0, seed=3)
+    recorder = Recorder(path, {"device": "PhidgetSpatial 3/3/3 1056", "data_interval_ms": 4}, fsync=False,
+                        markers=True, truth=True)
+    edges = [0, *presses, len(whole)]
+    for start, stop in zip(edges[:-1], edges[1:]):
+        if start:
+            recorder.add_marker()
+        recorder.on_block(whole.take(slice(start, stop)))
+    recorder.close()
+    return path
+
+
+def _open(window, qtbot, path):
+    with qtbot.waitSignal(window.log_loaded, timeout=60000):
+        window.open_files([str(path)])
+
+
+def test_a_note_given_while_recording_shows_live_in_the_dialog_and_on_replay(make_window, qtbot, tmp_path):
+    from core.markers import sidecar_path
+
+    window = make_window(device_url="sim://?scenario=walk&realtime=1&seed=4")
+    assert not window.marker_note_action.isEnabled()
+    path = window.record_to(tmp_path / "noted.csv")
+    qtbot.waitUntil(lambda: window.live.recorder.samples_written > 100, timeout=20000)
+    window.marker_note_action.trigger()  # Shift+M: the marker is set at once, the note asked for
+    assert "Marker 1 set" in window.statusBar().currentMessage()
+    dialog = window.note_dialog
+    assert dialog.isVisible() and "marker 1" in dialog.labelText()
+    qtbot.wait(300)  # the device goes on while the question is open
+    dialog.setTextValue("left foot down")
+    dialog.accept()
+    assert "1 left foot down" in _labels(window)
+    window.marker_action.trigger()  # M: a marker without a note
+    markers = window.show_markers()
+    assert [markers.table.item(row, 2).text() for row in range(markers.table.rowCount())] == ["left foot down", ""]
+    assert not markers.go_button.isEnabled() and not markers.add_button.isEnabled()
+    markers.table.item(1, 2).setText("turn")  # a note typed into the dialog's cell
+    assert window.live.recorder.marker_note(2) == "turn" and "2 turn" in _labels(window)
+    qtbot.waitUntil(lambda: sidecar_path(path).exists(), timeout=5000)
+    window.stop_recording()
+    assert json.loads(sidecar_path(path).read_text())["markers"][0]["note"] == "left foot down"
+
+    _open(window, qtbot, path)
+    assert _labels(window) == ["1 left foot down", "2 turn"]
+    assert [markers.table.item(row, 2).text() for row in range(2)] == ["left foot down", "turn"]
+    assert markers.go_button.isEnabled() and markers.add_button.isEnabled()
+
+
+def test_on_replay_markers_are_added_noted_and_removed_beside_the_log(make_window, qtbot, tmp_path):
+    from core.markers import sidecar_path
+
+    path = _marked_log(tmp_path / "walk.csv")
+    log_bytes = path.read_bytes()
+    window = make_window(start_live=False)
+    _open(window, qtbot, path)
+    times = list(window._marker_times)
+    assert _labels(window) == ["1", "2", "3"]
+    window.seek(1.0)
+    window.marker_action.trigger()  # M on replay: at the cursor
+    assert "Marker 4 added at 1.000 s" in window.statusBar().currentMessage()
+    window.seek(0.1)
+    window.marker_note_action.trigger()  # Shift+M: at the cursor, with a note
+    window.note_dialog.setTextValue("heel strike")
+    window.note_dialog.accept()
+    dialog = window.show_markers()
+    rows = [[dialog.table.item(r, c).text() for c in range(4)] for r in range(dialog.table.rowCount())]
+    assert [row[0] for row in rows] == ["5", "1", "2", "4", "3"]  # in time order
+    assert rows[0][2:] == ["heel strike", "added"] and rows[1][3] == "log"
+    dialog.table.item(2, 2).setText("second marker")  # marker 2's note
+    dialog.table.selectRow(1)
+    dialog.remove_button.click()  # marker 1, recorded: hidden, the log keeps it
+    assert _labels(window) == ["5 heel strike", "2 second marker", "4", "3"]
+    assert path.read_bytes() == log_bytes
+    document = json.loads(sidecar_path(path).read_text())
+    assert document["removed"] == [1]
+    assert {entry["number"]: entry["note"] for entry in document["markers"]} == {2: "second marker", 4: "", 5: "heel strike"}
+
+    dialog.table.selectRow(2)  # marker 4 at 1.000 s (rows now: 5, 2, 4, 3)
+    dialog.go_button.click()
+    assert window.clock.position_s == pytest.approx(1.0, abs=0.005)
+    window.seek(window.clock.start_s)
+    window.next_marker_action.trigger()  # N reaches the added markers too
+    assert window.clock.position_s == pytest.approx(0.1, abs=0.005)
+
+    window.close()
+    window = make_window(start_live=False)  # another day: the notes come back from the file
+    _open(window, qtbot, path)
+    assert _labels(window) == ["5 heel strike", "2 second marker", "4", "3"]
+    assert np.isin(np.round(times[1:], 6), np.round(window._marker_times, 6)).all()
+
+
+def test_a_damaged_markers_file_is_named_and_never_overwritten(make_window, qtbot, tmp_path):
+    from core.markers import sidecar_path
+
+    path = _marked_log(tmp_path / "walk.csv")
+    sidecar_path(path).write_text('{"imuscope_markers": 1, "markers": [{"number": "two"}]}', encoding="utf-8")
+    window = make_window(start_live=False)
+    _open(window, qtbot, path)
+    assert window.banner.isVisible() and "walk.csv.markers.json" in window.banner.label.text()
+    assert "'number' must be a whole number" in window.banner.label.text()
+    assert _labels(window) == ["1", "2", "3"]  # the recorded markers still show
+    window.marker_action.trigger()
+    assert "damaged" in window.banner.label.text() and _labels(window) == ["1", "2", "3"]
+    dialog = window.show_markers()
+    assert not dialog.add_button.isEnabled() and not dialog.remove_button.isEnabled()
+    assert not dialog.table.item(0, 2).flags() & dialog.table.item(0, 2).flags().ItemIsEditable
+    assert sidecar_path(path).read_text(encoding="utf-8") == '{"imuscope_markers": 1, "markers": [{"number": "two"}]}'
+
+
+def test_a_markers_file_that_cannot_be_written_leaves_the_markers_as_they_were(make_window, qtbot, tmp_path):
+    from core.markers import sidecar_path
+
+    path = _marked_log(tmp_path / "walk.csv")
+    window = make_window(start_live=False)
+    _open(window, qtbot, path)
+    sidecar_path(path).mkdir()  # a folder where the file would go: the write fails
+    assert window.add_replay_marker("x") is None
+    assert window.banner.kind == "error" and "Cannot save the markers" in window.banner.label.text()
+    assert _labels(window) == ["1", "2", "3"]
