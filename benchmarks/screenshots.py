@@ -6,6 +6,7 @@ Writes assets/screenshots/main-window-live.png (simulator, walk scenario) and
 main-window-replay.png (a simulated figure-8 log, paused mid-way) and main-window-range.png (the
 same with a time range selected and its statistics), score-dialog.png (every engine scored on that
 log), main-window-compare.png (the seed engine beside it: its trajectory, its attitude dashed),
+main-window-markers.png and markers-dialog.png (markers added on replay, with notes),
 noise-dialog.png (the Allan deviation of a simulated 15-minute still recording) and the
 spectrum dialog's two pages. Uses a temporary config folder.
 """
@@ -99,6 +100,18 @@ def main() -> int:
     pump(0.5)
     tuning.grab().save(str(out / "engine-parameters.png"))
     tuning.reject()
+    window.compare_choice.setCurrentIndex(0)
+    window._on_compare_engine(0)
+    for at_s, note in ((6.2, "first loop starts"), (10.5, "crossing"), (15.0, "")):  # markers added on replay
+        window.seek(window.clock.start_s + at_s)
+        window.add_replay_marker(note)
+    window.seek(window.clock.start_s + 12.0)
+    markers = window.show_markers()
+    markers.move(window.geometry().center() - markers.rect().center())
+    pump(1.0)
+    window.grab_image().save(str(out / "main-window-markers.png"))
+    markers.grab().save(str(out / "markers-dialog.png"))
+    markers.close()
     window.close()
 
     logs = Path(os.environ["IMUSCOPE_CONFIG_DIR"])
@@ -113,7 +126,7 @@ def main() -> int:
     analysis_picture(walk, "spectrum", out / "spectrum-dialog.png", pump, margin_s=5.0,
                      other_pages={1: out / "spectrogram-dialog.png"})
     names = ("main-window-live", "main-window-replay", "main-window-range", "main-window-own-plot", "score-dialog", "tune-result", "main-window-compare",
-             "engine-parameters", "noise-dialog",
+             "engine-parameters", "main-window-markers", "markers-dialog", "noise-dialog",
              "spectrum-dialog", "spectrogram-dialog")
     print("saved " + ", ".join(str(out / f"{name}.png") for name in names))
     return 0

@@ -36,6 +36,7 @@ MARKERS_MARK = "imuscope_markers"
 MARKERS_VERSION = 1
 SIDECAR_SUFFIX = ".markers.json"
 MAX_NOTE_CHARS = 200  # a note names a moment; a paragraph belongs elsewhere
+LABEL_NOTE_CHARS = 18  # of it beside a marker's line: neighbouring labels in a narrow plot must not run together
 
 
 @dataclass(frozen=True)
@@ -53,7 +54,7 @@ class Marker:
         """What a plot writes beside its line: the number, then the note's start."""
         if not self.note:
             return str(self.number)
-        note = self.note if len(self.note) <= 24 else self.note[:23] + "…"
+        note = self.note if len(self.note) <= LABEL_NOTE_CHARS else self.note[:LABEL_NOTE_CHARS - 1] + "…"
         return f"{self.number} {note}"
 
 

@@ -55,7 +55,19 @@ def _facts_table(facts: dict) -> str:
         ("samples", f"{facts['samples']:,} over {facts['duration_s']:.3f} s"),
         ("sample interval", f"{interval['median']} ms median, longest step {interval['longest step']} ms"),
         ("valid readings", ", ".join(f"{k} {v}" for k, v in facts["valid readings"].items())),
-        ("reference", facts["reference"]), ("markers", facts["markers"])]) + "</table>"
+        ("reference", facts["reference"]), ("markers", facts["markers"])]) + "</table>" + _markers_table(facts)
+
+
+def _markers_table(facts: dict) -> str:
+    """The markers with their notes (a note is the user's text: escaped)."""
+    markers = facts.get("marker list", [])
+    problem = facts.get("markers file problem")
+    note = f'<p class="note">{escape(problem)}</p>' if problem else ""
+    if not markers:
+        return note
+    rows = "".join(f"<tr><th>{m['number']}{' (added)' if m['from'] == 'added' else ''}</th>"
+                   f"<td>{m['time_s']:.3f}</td><td>{escape(m['note']) or '–'}</td></tr>" for m in markers)
+    return note + "<table><tr><th>marker</th><th>time (s)</th><th>note</th></tr>" + rows + "</table>"
 
 
 def _header_table(header: dict) -> str:

@@ -142,3 +142,23 @@ def test_a_markers_file_that_cannot_be_written_leaves_the_markers_as_they_were(m
     assert window.add_replay_marker("x") is None
     assert window.banner.kind == "error" and "Cannot save the markers" in window.banner.label.text()
     assert _labels(window) == ["1", "2", "3"]
+
+
+def test_a_range_cut_out_as_a_log_takes_its_markers_and_their_notes(make_window, qtbot, tmp_path):
+    from core.markers import Marker, log_markers, recorded_markers, save_markers
+    from core.logs import open_log
+
+    path = _marked_log(tmp_path / "walk.csv")  # markers 1–3 at samples 30, 200, 400
+    block = open_log(path).read_all()
+    recorded = recorded_markers(block)
+    save_markers(path, [Marker(1, recorded[0].time_s, "before the range", True), Marker(2, recorded[1].time_s, "inside", True),
+                        recorded[2], Marker(4, 1.0, "added inside")], recorded)
+    window = make_window(start_live=False)
+    _open(window, qtbot, path)
+    window.select_range(0.5, 1.4)
+    out = tmp_path / "cut.csv"
+    with qtbot.waitSignal(window.range_exported, timeout=30000):
+        window.export_range_log(str(out))
+    markers, problem = log_markers(open_log(out).read_all(), out)
+    assert problem is None
+    assert [(m.number, m.note, m.recorded) for m in markers] == [(2, "inside", True), (4, "added inside", False)]

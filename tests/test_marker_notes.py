@@ -149,5 +149,36 @@ def test_a_long_note_is_cut_and_a_plot_label_shortened():
     from core.markers import MAX_NOTE_CHARS, clean_note
 
     assert len(clean_note("x" * 500)) == MAX_NOTE_CHARS
-    assert Marker(3, 0.0, "a note far too long for a plot's label").label == "3 a note far too long for…"
+    assert Marker(3, 0.0, "a note far too long for a plot's label").label == "3 a note far too lo…"
+    assert Marker(3, 0.0, "first loop starts").label == "3 first loop starts"
     assert Marker(3, 0.0).label == "3"
+
+
+def test_imuscope_info_and_the_report_list_the_markers_with_their_notes(tmp_path, capsys):
+    from app.cli import main
+
+    path = tmp_path / "walk.csv"
+    _record(path, {3: 1, 10: 1}, notes=[(5, 1, "<b>start</b> & go")]).close()
+    block = open_log(path).read_all()
+    recorded = recorded_markers(block)
+    save_markers(path, [*log_markers(block, path)[0], Marker(3, 1.5, "added later")], recorded)
+    assert main(["info", str(path)]) == 0
+    text = capsys.readouterr().out
+    assert "markers          3" in text
+    assert f"  1 at {recorded[0].time_s:.3f} s  <b>start</b> & go" in text and "  3 at 1.500 s  added later  (added)" in text
+    assert main(["info", str(path), "--json"]) == 0
+    facts = json.loads(capsys.readouterr().out)["logs"][0]
+    assert facts["markers"] == 3
+    assert [(m["number"], m["note"], m["from"]) for m in facts["marker list"]] == [
+        (1, "<b>start</b> & go", "log"), (2, "", "log"), (3, "added later", "added")]
+
+    out = tmp_path / "walk.html"
+    assert main(["report", str(path), "--out", str(out), "--no-scores"]) == 0
+    page = out.read_text(encoding="utf-8")
+    assert "<td>&lt;b&gt;start&lt;/b&gt; &amp; go</td>" in page and "<b>start</b>" not in page
+    assert "<th>3 (added)</th><td>1.500</td><td>added later</td>" in page
+
+    sidecar_path(path).write_text("[]", encoding="utf-8")  # damaged: named, the log still reads
+    assert main(["info", str(path)]) == 0
+    text = capsys.readouterr().out
+    assert "markers          2" in text and "markers file" in text and "not an imuscope markers file" in text

@@ -28,6 +28,10 @@ def text_lines(facts: dict) -> list[str]:
              "  valid readings   " + ", ".join(f"{name} {share}" for name, share in facts["valid readings"].items()),
              f"  reference        {facts['reference']}",
              f"  markers          {facts['markers']}"]
+    lines += [f"    {m['number']:>3} at {m['time_s']:.3f} s" + (f"  {m['note']}" if m["note"] else "") +
+              ("  (added)" if m["from"] == "added" else "") for m in facts.get("marker list", [])]
+    if facts.get("markers file problem"):
+        lines.append(f"  markers file     {facts['markers file problem']}")
     for key, value in facts["header"].items():
         lines.append(f"  header {key}: {_short(value)}")
     return lines

@@ -13,6 +13,7 @@ from pyqtgraph.Qt import QtCore
 
 CURSOR_COLOUR = "#ffd166"
 MARKER_COLOUR = "#f4a261"  # markers set while recording
+LABEL_HEIGHTS = (0.1, 0.24, 0.38)  # of a marker's label, from the bottom of the plot, in turn
 MAX_MARKERS_SHOWN = 200  # more lines than this would cost more to draw than they tell
 RANGE_COLOUR = "#8ecae6"  # the selected time range (the cursor is amber)
 
@@ -105,10 +106,12 @@ class PlotOverlays:
         self._marker_lines = []
         pen = pg.mkPen(MARKER_COLOUR, width=1, style=QtCore.Qt.PenStyle.DashLine)
         for key, plot in self.plots.items():
-            for time_s, label in list(zip(times_s, labels))[-MAX_MARKERS_SHOWN:]:
-                # the number near the bottom: the value readout holds the top-left corner
+            for k, (time_s, label) in enumerate(list(zip(times_s, labels))[-MAX_MARKERS_SHOWN:]):
+                # the label in the lower half (the value readout holds the top-left corner), at one
+                # of three heights in turn, so that the notes of neighbouring markers do not run together
                 line = pg.InfiniteLine(pos=float(time_s) - offset_s, angle=90, movable=False, pen=pen, label=str(label),
-                                       labelOpts={"position": 0.1, "color": MARKER_COLOUR, "anchors": [(0, 0.5), (0, 0.5)]})
+                                       labelOpts={"position": LABEL_HEIGHTS[k % len(LABEL_HEIGHTS)], "color": MARKER_COLOUR,
+                                                  "anchors": [(0, 0.5), (0, 0.5)]})
                 plot.addItem(line, ignoreBounds=True)
                 self._marker_lines.append((key, line, float(time_s)))
 

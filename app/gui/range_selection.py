@@ -267,7 +267,11 @@ class RangeSelection:
             return None
         header = {key: value for key, value in self.loaded.header.items() if key not in ("cut_from", "cut_range_s")}
         header.update({"cut_from": source.name, "cut_range_s": f"{start_s:.6f} to {stop_s:.6f}"})
-        self._start_job(ExportLogJob(self.loaded.block.take(index), header, path), "export-log")
+        def inside(markers):  # the range's markers: their notes go with the cut
+            return [m for m in markers if start_s <= m.time_s <= stop_s]
+
+        markers = (inside(self._replay_markers), inside(self._recorded_markers))
+        self._start_job(ExportLogJob(self.loaded.block.take(index), header, path, markers), "export-log")
         self.statusBar().showMessage(f"Writing {Path(path).name}…")
         return Path(path)
 

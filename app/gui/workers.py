@@ -191,13 +191,16 @@ class ExportLogJob(Job):
     """Write ``block`` as a CSV v1 log with ``header`` to ``path`` (a time range cut out of a
     loaded log, or the live buffer: it replays and calibrates like any recording); the result is
     the number of rows.
-    Like :class:`ExportResultsJob`, the file appears only when complete."""
+    Like :class:`ExportResultsJob`, the file appears only when complete. ``markers``: (shown,
+    recorded) markers of the range (``core.markers``), whose notes and added markers go into the
+    new log's markers file."""
 
-    def __init__(self, block: SampleBlock, header: dict, path):
+    def __init__(self, block: SampleBlock, header: dict, path, markers=None):
         super().__init__("export-log")
         self.block = block
         self.header = header
         self.path = Path(path)
+        self.markers = markers
 
     def work(self) -> int:
         from core.logs import CsvV1Writer
@@ -208,7 +211,12 @@ class ExportLogJob(Job):
             return len(self.block)
 
         self.signals.progress.emit(self, -1.0, f"writing {self.path.name}")
-        return _write_whole(self, self.path, write)
+        rows = _write_whole(self, self.path, write)
+        if self.markers is not None:
+            from core.markers import save_markers
+
+            save_markers(self.path, *self.markers)
+        return rows
 
 
 class ReportJob(Job):

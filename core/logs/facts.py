@@ -1,12 +1,13 @@
 """What a log holds, in a few facts: its format, length, sample interval, each sensor's share of
-valid readings, whether it carries a reference, its markers and its header as written. What
-``imuscope info`` prints and the window's Information dialog shows for a replay."""
+valid readings, whether it carries a reference, its markers (with the notes kept beside the log,
+``core.markers``) and its header as written. What ``imuscope info`` prints and the window's
+Information dialog shows for a replay."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from core.log_columns import MARKER_COLUMN
+from core.markers import log_markers
 from core.samples import SampleBlock
 from core.truth import reference_names
 
@@ -22,7 +23,7 @@ def log_facts(path, header: dict, block: SampleBlock, log_format: str | None = N
     """The facts of the log at ``path`` with ``header`` and samples ``block`` (JSON types)."""
     steps = np.diff(block.time_s)
     reference = reference_names(block)
-    markers = block.extra.get(MARKER_COLUMN)
+    markers, markers_problem = log_markers(block, path)
     facts = {
         "file": str(path),
         "format": log_format,
@@ -32,9 +33,14 @@ def log_facts(path, header: dict, block: SampleBlock, log_format: str | None = N
                                "longest step": round(1e3 * float(steps.max()), 4) if len(steps) else None},
         "valid readings": valid_readings(block),
         "reference": " and ".join(reference) or "none",
-        "markers": int(np.count_nonzero(np.isfinite(markers) & (markers > 0))) if markers is not None else 0,
+        "markers": len(markers),
         "header": dict(header),
     }
+    if markers:
+        facts["marker list"] = [{"number": m.number, "time_s": round(m.time_s, 6), "note": m.note,
+                                 "from": "log" if m.recorded else "added"} for m in markers]
+    if markers_problem:
+        facts["markers file problem"] = markers_problem
     if log_format is None:
         del facts["format"]
     return facts
