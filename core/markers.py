@@ -134,6 +134,13 @@ def log_markers(block, log_path=None) -> tuple[list[Marker], str | None]:
     return merge_markers(recorded, notes, removed), None
 
 
+def marker_spans(markers, start_s: float = -math.inf, stop_s: float = math.inf) -> list[tuple[Marker, Marker]]:
+    """The stretches the markers mark out: each marker with the next one in time, of the markers
+    from ``start_s`` to ``stop_s`` (s); markers at the same time make no stretch."""
+    inside = sorted((m for m in markers if start_s <= m.time_s <= stop_s), key=lambda m: (m.time_s, m.number))
+    return [(a, b) for a, b in zip(inside, inside[1:]) if b.time_s > a.time_s]
+
+
 def next_number(markers, recorded=()) -> int:
     """The number a new marker gets: one above every number in use (shown or hidden)."""
     used = [m.number for m in markers] + [m.number for m in recorded]

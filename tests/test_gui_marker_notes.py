@@ -162,3 +162,22 @@ def test_a_range_cut_out_as_a_log_takes_its_markers_and_their_notes(make_window,
     markers, problem = log_markers(open_log(out).read_all(), out)
     assert problem is None
     assert [(m.number, m.note, m.recorded) for m in markers] == [(2, "inside", True), (4, "added inside", False)]
+
+
+def test_b_selects_the_stretch_between_the_markers_around_the_cursor(make_window, qtbot, tmp_path):
+    path = _marked_log(tmp_path / "walk.csv")  # markers 1–3 at samples 30, 200, 400
+    window = make_window(start_live=False)
+    _open(window, qtbot, path)
+    first, second, third = window._marker_times
+    window.seek(0.5 * (second + third))
+    window.between_markers_action.trigger()  # B
+    assert window.plots.selected_range == pytest.approx((second, third))
+    assert "Selected from marker 2 to marker 3" in window.statusBar().currentMessage()
+    assert window.range_panel.summary.text().startswith(f"{second:.3f} s → {third:.3f} s")  # its statistics shown
+    window.seek(second)  # on a marker: the stretch that starts there
+    window.between_markers_action.trigger()
+    assert window.plots.selected_range == pytest.approx((second, third))
+    window.seek(third + 0.1)
+    window.between_markers_action.trigger()
+    assert window.plots.selected_range == pytest.approx((second, third))  # unchanged
+    assert "not between two markers" in window.statusBar().currentMessage()

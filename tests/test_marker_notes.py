@@ -182,3 +182,41 @@ def test_imuscope_info_and_the_report_list_the_markers_with_their_notes(tmp_path
     assert main(["info", str(path)]) == 0
     text = capsys.readouterr().out
     assert "markers          2" in text and "markers file" in text and "not an imuscope markers file" in text
+
+
+def test_process_measures_the_trajectory_between_each_marker_and_the_next(tmp_path, capsys):
+    import csv
+
+    from app.cli import main
+    from core.trajectory import summarise_trajectory
+
+    path = tmp_path / "walk.csv"
+    recorder = Recorder(path, HEADER, fsync=False, markers=True)
+    whole = simulate("walk", duration_s=6.0, seed=2)
+    for start, stop in ((0, 250), (250, 900), (900, 1500)):
+        if start:
+            recorder.add_marker()
+        recorder.on_block(whole.take(slice(start, stop)))
+    recorder.close()
+    block = open_log(path).read_all()
+    recorded = recorded_markers(block)
+    save_markers(path, [Marker(1, recorded[0].time_s, "start", True), recorded[1], Marker(3, 5.0, "added")], recorded)
+    out = tmp_path / "walk-results.csv"
+    assert main(["process", str(path), "--out", str(out), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    segments = summary["marker_segments"]
+    assert [(s["from"], s["to"], s["from_note"], s["to_note"]) for s in segments] == [(1, 2, "start", ""), (2, 3, "", "added")]
+    with open(out, newline="") as handle:
+        rows = list(csv.DictReader(handle))
+    time_s = np.array([float(r["time_s"]) for r in rows])
+    pos = np.array([[float(r[f"pos_{a}_m"]) for a in "xyz"] for r in rows])
+    vel = np.array([[float(r[f"vel_{a}_mps"]) for a in "xyz"] for r in rows])
+    for segment in segments:  # the figures of the results file's own rows between the two markers
+        inside = (time_s >= segment["start_s"] - 1e-9) & (time_s <= segment["stop_s"] + 1e-9)
+        expected = summarise_trajectory(time_s[inside], pos[inside], vel[inside])
+        assert segment["trajectory"]["path_m"] == pytest.approx(expected.path_m, rel=1e-4)
+        assert segment["trajectory"]["end_to_start_m"] == pytest.approx(expected.end_to_start_m, rel=1e-4, abs=1e-5)
+    assert segments[0]["trajectory"]["path_m"] > 1.0  # the walk moved between them
+    assert main(["process", str(path), "--out", str(out), "--start-s", "2.0"]) == 0  # marker 1 is cut away
+    text = capsys.readouterr().err
+    assert "markers 1→2" not in text and "  markers 2→3 (– → added), " in text and " s: path " in text

@@ -29,6 +29,7 @@ from core.errors import LogFormatError
 from core.fusion.profile import profile_from_header
 from core.results_csv import write_results_csv
 from core.gait import advise_foot_preset
+from core.jsonio import json_safe
 from core.trajectory import describe_trajectory, summarise_trajectory
 from core.zupt import ZuptParams, with_zupt_preset, zupt_preset
 
@@ -86,6 +87,32 @@ def _run_folder(args) -> int:
     return max(statuses)
 
 
+def marker_segments(block, log_path, results):
+    """[(marker, next marker, TrajectorySummary between them)] of the log's markers (with the
+    notes beside it, ``core.markers``), and the problem with its markers file or None."""
+    from core.markers import log_markers, marker_spans
+
+    markers, problem = log_markers(block, log_path)
+    time_s = results.time_s
+    segments = []
+    for first, second in marker_spans(markers, float(time_s[0]), float(time_s[-1])):
+        rows = slice(int(np.searchsorted(time_s, first.time_s, "left")), int(np.searchsorted(time_s, second.time_s, "right")))
+        segments.append((first, second, summarise_trajectory(time_s[rows], results.pos_m[rows], results.vel_mps[rows])))
+    return segments, problem
+
+
+def segment_record(first, second, summary) -> dict:
+    """A stretch between two markers, for ``--json``."""
+    return {"from": first.number, "to": second.number, "from_note": first.note, "to_note": second.note,
+            "start_s": first.time_s, "stop_s": second.time_s, "trajectory": summary.as_dict()}
+
+
+def segment_line(first, second, summary) -> str:
+    notes = f" ({first.note or '–'} → {second.note or '–'})" if first.note or second.note else ""
+    return (f"  markers {first.number}→{second.number}{notes}, {first.time_s:.3f}–{second.time_s:.3f} s: "
+            f"{describe_trajectory(summary)}")
+
+
 def _run_one(args) -> int:
     from core.fusion import get_engine
     from core.logs import open_log
@@ -139,18 +166,24 @@ def _run_one(args) -> int:
     hint = f"{reason}; try --zupt-preset foot" if reason else None
     elapsed = time.perf_counter() - started
     trajectory = summarise_trajectory(results.time_s, results.pos_m, results.vel_mps)
+    segments, markers_problem = marker_segments(block, args.input, results)
     summary = {"input": os.fspath(args.input), "format": getattr(reader, "format", None), "output": os.fspath(args.out),
                "engine": engine.spec, "engine_parameters": engine.parameter_values(), "offline": bool(args.offline), "zupt": not args.no_zupt,
                "zupt_preset": zupt_preset(profile), "zupt_thresholds": ZuptParams.from_profile(profile).to_dict(),
                "hint": hint, "rows": rows,
                "profile_applied": bool(profile) and any(k in profile for k in ("profile", "calibration")), "final_position_m": results.pos_m[-1].tolist(),
                "stationary_fraction": float(np.mean(results.stationary)), "seconds": elapsed,
-               "trajectory": trajectory.as_dict()}
+               "trajectory": trajectory.as_dict(),
+               "marker_segments": [segment_record(*segment) for segment in segments]}
+    if markers_problem:
+        print(f"imuscope process: warning: {markers_problem}", file=sys.stderr)
     if args.json:
-        print(json.dumps(summary))
+        print(json.dumps(json_safe(summary), allow_nan=False))
     else:
         print(f"{args.out}: {rows} rows, engine {engine.spec}{' (offline)' if args.offline else ''}, "
               f"{'no ' if args.no_zupt else ''}ZUPT, {elapsed:.2f} s; {describe_trajectory(trajectory)}", file=sys.stderr)
+        for segment in segments:
+            print(segment_line(*segment), file=sys.stderr)
     if hint:
         print(f"imuscope process: hint: {args.input}: {hint}", file=sys.stderr)
     return 0

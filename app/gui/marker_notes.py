@@ -13,7 +13,8 @@ from __future__ import annotations
 import numpy as np
 from pyqtgraph.Qt import QtCore, QtWidgets
 
-from core.markers import MAX_NOTE_CHARS, Marker, log_markers, next_number, recorded_markers, save_markers, sidecar_path
+from core.markers import (MAX_NOTE_CHARS, Marker, log_markers, marker_spans, next_number, recorded_markers, save_markers,
+                          sidecar_path)
 
 _COLUMNS = ("#", "time (s)", "note", "from")
 
@@ -131,6 +132,21 @@ class MarkerNotes:
                                      f"mend or remove it first", "warning", topic="markers-file")
             return False
         return True
+
+    def select_between_markers(self) -> tuple[float, float] | None:
+        """Replay → Select between markers (B): the stretch from the marker at or before the cursor
+        to the next one becomes the selected range (its path and statistics in the range panel)."""
+        if self.mode != "replay":
+            return None
+        now = self.clock.position_s
+        spans = [(a, b) for a, b in marker_spans(self._replay_markers) if a.time_s <= now + 1e-6 < b.time_s]
+        if not spans:
+            self.statusBar().showMessage("The cursor is not between two markers", 4000)
+            return None
+        first, second = spans[-1]
+        self.select_range(first.time_s, second.time_s)
+        self.statusBar().showMessage(f"Selected from marker {first.number} to marker {second.number}", 4000)
+        return first.time_s, second.time_s
 
     def add_replay_marker(self, note: str = "") -> Marker | None:
         """A marker at the replay's cursor (M on replay), saved beside the log; None if it cannot be."""

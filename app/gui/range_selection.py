@@ -127,8 +127,11 @@ class RangeSelection:
                                               tip="Show the selected range across the plots' width")
         self.clear_range_action = self._action("Clear range", self.clear_range, "Escape")
         self.export_range_action = self._action("Export range as log…", lambda: self.export_range_log())
-        return [self.mark_start_action, self.mark_end_action, self.visible_range_action, self.zoom_range_action,
-                self.clear_range_action]
+        self.between_markers_action = self._action(
+            "Select between markers", self.select_between_markers, "B",
+            tip="Select from the marker before the cursor to the next one: its path, loop closure, statistics")
+        return [self.mark_start_action, self.mark_end_action, self.visible_range_action, self.between_markers_action,
+                self.zoom_range_action, self.clear_range_action]
 
     def zoom_to_range(self) -> None:
         """The plots show the selected range, with a twentieth of it either side."""
