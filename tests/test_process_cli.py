@@ -297,3 +297,13 @@ def test_a_folder_run_names_a_bad_log_and_refuses_a_file_as_its_output(tmp_path,
     (tmp_path / "empty").mkdir()
     assert main(["process", str(tmp_path / "empty"), "--out", str(tmp_path / "o")]) == 2
     assert "no log in this folder" in capsys.readouterr().err
+
+
+def test_the_json_summary_of_a_log_that_did_not_move_is_strict_json(tmp_path, capsys):
+    from core.jsonio import loads_strict
+
+    log = tmp_path / "one-sample.csv"  # a path of 0 m: no share of it to give
+    write_log(log, simulate("rest", duration_s=1.0, seed=1).take(slice(0, 1)), {"data_interval_ms": 4})
+    assert main(["process", str(log), "--out", str(tmp_path / "r.csv"), "--json"]) == 0
+    summary = loads_strict(capsys.readouterr().out)  # NaN would be refused here
+    assert summary["trajectory"]["path_m"] == 0.0 and summary["trajectory"]["closure_share"] is None
