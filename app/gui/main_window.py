@@ -44,6 +44,7 @@ from app.gui.shortcuts import show_shortcuts
 from app.gui.transport import PlaybackClock
 from app.gui.udp_output import UdpOutput
 from app.gui.window_layout import ZUPT_PRESET_LABELS, WindowLayout, app_icon
+from app.gui.xy_plot import XYPlots
 from app.gui.workers import LoadedLog, LoadLogJob
 from app.settings import Settings, load_settings, save_settings
 from core import __version__
@@ -126,7 +127,7 @@ class FrameStats:
         return (len(recent) - 1) / max(now - recent[0], 1e-9)
 
 
-class MainWindow(WindowLayout, RecordingControls, MarkerNotes, ReplayMode, RangeSelection, Exports, UdpOutput, EngineScores, Tuning, CustomPlots, LiveCompareMode,
+class MainWindow(WindowLayout, RecordingControls, MarkerNotes, ReplayMode, RangeSelection, Exports, UdpOutput, EngineScores, Tuning, CustomPlots, XYPlots, LiveCompareMode,
                  QtWidgets.QMainWindow):
     """imuscope's main window. ``device_url=None`` picks a 1056 or the simulator."""
 
@@ -179,6 +180,7 @@ class MainWindow(WindowLayout, RecordingControls, MarkerNotes, ReplayMode, Range
         self._recording_marker_lines: dict[int, int] = {}  # number → its index in _live_markers
         self._replay_markers, self._recorded_markers, self._markers_problem = [], [], None  # the loaded log's
         self.markers_dialog = None
+        self.xy_plots, self._xy_timer = [], None  # XY plot windows (app.gui.xy_plot), their refresh timer
         self._live_truth_offset: np.ndarray | None = None  # moves the simulator's true position onto the estimate's start
         self._released = ReleasedSamples()  # pairs live samples with their results (look-ahead engines)
         self._dropped_logs: list[str] = []

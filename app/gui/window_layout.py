@@ -425,6 +425,7 @@ class WindowLayout:
             self.plot_actions[spec.key] = action
         menu.addSeparator()
         menu.addAction("New plot…", lambda: self.new_plot())
+        menu.addAction("New XY plot…", lambda: self.new_xy_plot())
         customs = [spec for spec in self.plots.specs if spec.key.startswith(CUSTOM_KEY_PREFIX)]
         if customs:
             remove = menu.addMenu("Remove plot")

@@ -1,0 +1,195 @@
+"""View → Plots → New XY plot…: one channel against another, in a window of its own (mixin).
+
+What a time axis hides: the map of a trajectory (pos N against pos E, on equal scales, the
+reference dashed beside it when the log has one), the compass's x against its y (the raw
+readings dashed: the hard-iron circle off the origin, the corrected ones centred on it), a
+velocity against an acceleration. It draws what the time plots show: on a replay their time
+window, with a dot at the cursor; live, the plot window's newest seconds, with a dot at the
+newest sample. Any number can be open; they close with the window.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pyqtgraph as pg
+from pyqtgraph.Qt import QtCore, QtWidgets
+
+from app.gui.plot_table import CHANNEL_PREFIXES, channel_choices
+
+XY_REFRESH_MS = 100  # an XY window is redrawn at most this often (it draws at most MAX_XY_POINTS)
+MAX_XY_POINTS = 4000
+XY_COLOUR = "#4a90e2"
+COMPANION_COLOUR = "#c0c0c0"
+DOT_COLOUR = "#f4d35e"
+# a channel drawn dashed beside the chosen one when both axes have it: the reference beside the
+# estimate, the raw compass beside the corrected one
+XY_COMPANIONS = {"pos_m_": ("true_pos_m_", "reference"), "mag_gauss_": ("mag_raw_gauss_", "raw")}
+
+
+def xy_channels() -> dict[str, tuple[str, str]]:
+    """Display-frame column → (name, unit) of every channel an XY plot may take ("pos E", "m")."""
+    return {channel.column: (f"{CHANNEL_PREFIXES.get(spec.key, spec.key)} {channel.label}".strip(), spec.unit)
+            for spec, channel in channel_choices()}
+
+
+def companion_columns(x_column: str, y_column: str) -> tuple[str, str, str] | None:
+    """(x, y, what) of the channel pair drawn dashed beside ``x_column`` / ``y_column``, or None."""
+    for prefix, (other, what) in XY_COMPANIONS.items():
+        if x_column.startswith(prefix) and y_column.startswith(prefix):
+            return other + x_column[len(prefix):], other + y_column[len(prefix):], what
+    return None
+
+
+def thinned(count: int) -> slice:
+    """Every k-th of ``count`` samples, at most MAX_XY_POINTS of them (the newest kept)."""
+    step = max(1, -(-count // MAX_XY_POINTS))
+    return slice((count - 1) % step, count, step)
+
+
+class NewXYPlotDialog(QtWidgets.QDialog):
+    """The channel across (X) and the channel up (Y), and whether their scales are equal."""
+
+    def __init__(self, parent=None):
+        super().__init__(parent)
+        self.setWindowTitle("New XY plot")
+        self.channels = xy_channels()
+        form = QtWidgets.QFormLayout(self)
+        self.x_box, self.y_box = QtWidgets.QComboBox(), QtWidgets.QComboBox()
+        for box in (self.x_box, self.y_box):
+            for column, (name, unit) in self.channels.items():
+                box.addItem(name + (f" ({unit})" if unit else ""), column)
+            box.currentIndexChanged.connect(self._suggest_scales)
+        self.equal_box = QtWidgets.QCheckBox("Equal scales (a metre across is a metre up)")
+        form.addRow("Across (X)", self.x_box)
+        form.addRow("Up (Y)", self.y_box)
+        form.addRow("", self.equal_box)
+        buttons = QtWidgets.QDialogButtonBox(QtWidgets.QDialogButtonBox.StandardButton.Ok
+                                             | QtWidgets.QDialogButtonBox.StandardButton.Cancel)
+        buttons.accepted.connect(self.accept)
+        buttons.rejected.connect(self.reject)
+        form.addRow(buttons)
+        self.choose("pos_m_x", "pos_m_y")  # the map: north against east
+
+    def choose(self, x_column: str, y_column: str, equal: bool | None = None) -> None:
+        """Pick the two channels (and the scales), as a user would."""
+        self.x_box.setCurrentIndex(self.x_box.findData(x_column))
+        self.y_box.setCurrentIndex(self.y_box.findData(y_column))
+        if equal is not None:
+            self.equal_box.setChecked(equal)
+
+    def chosen(self) -> tuple[str, str, bool]:
+        return self.x_box.currentData(), self.y_box.currentData(), self.equal_box.isChecked()
+
+    def _suggest_scales(self) -> None:
+        """Equal scales when both channels have one unit (a map, a compass circle)."""
+        x, y = self.x_box.currentData(), self.y_box.currentData()
+        if x in self.channels and y in self.channels:
+            self.equal_box.setChecked(bool(self.channels[x][1]) and self.channels[x][1] == self.channels[y][1])
+
+
+class XYPlotWindow(QtWidgets.QDialog):
+    """One channel against another: the stretch on show, a dot at the current sample."""
+
+    def __init__(self, x_column: str, y_column: str, equal: bool, parent=None):
+        super().__init__(parent)
+        channels = xy_channels()
+        self.x_column, self.y_column, self.equal = x_column, y_column, equal
+        (x_name, x_unit), (y_name, y_unit) = channels[x_column], channels[y_column]
+        self.setWindowTitle(f"{y_name} against {x_name}")
+        self.resize(520, 520)
+        self.companion = companion_columns(x_column, y_column)
+        self.plot = pg.PlotWidget()
+        self.plot.showGrid(x=True, y=True, alpha=0.25)
+        self.plot.setLabel("bottom", x_name, units=None if not x_unit else x_unit)
+        self.plot.setLabel("left", y_name, units=None if not y_unit else y_unit)
+        self.plot.setAspectLocked(equal)
+        self.plot.addLegend(offset=(10, 10))
+        if self.companion is not None:
+            self.companion_curve = self.plot.plot([], [], name=self.companion[2],
+                                                  pen=pg.mkPen(COMPANION_COLOUR, width=1, style=QtCore.Qt.PenStyle.DashLine))
+        self.curve = self.plot.plot([], [], name="shown", pen=pg.mkPen(XY_COLOUR, width=2))
+        self.dot = pg.ScatterPlotItem(size=11, brush=pg.mkBrush(DOT_COLOUR), pen=pg.mkPen("k"))
+        self.plot.addItem(self.dot)
+        self.span_label = QtWidgets.QLabel("")
+        layout = QtWidgets.QVBoxLayout(self)
+        layout.setContentsMargins(4, 4, 4, 4)
+        layout.addWidget(self.plot, 1)
+        layout.addWidget(self.span_label)
+        self._shown_key = None
+
+    def columns(self) -> list[str]:
+        extra = list(self.companion[:2]) if self.companion is not None else []
+        return [self.x_column, self.y_column, *extra]
+
+    def show_samples(self, key, column, rows: slice, current: int | None, span_text: str) -> None:
+        """Draw ``column(name)[rows]`` of the X and Y channels (and the companion pair), the dot at
+        sample ``current``; ``key`` says what is shown, so the same stretch is not drawn twice."""
+        if key == self._shown_key:
+            return
+        self._shown_key = key
+        x, y = column(self.x_column)[rows], column(self.y_column)[rows]
+        keep = thinned(len(x))
+        self.curve.setData(x[keep], y[keep], connect="finite")
+        if self.companion is not None:
+            cx, cy = column(self.companion[0])[rows], column(self.companion[1])[rows]
+            self.companion_curve.setData(cx[keep], cy[keep], connect="finite")
+        at = None if current is None else (float(column(self.x_column)[current]), float(column(self.y_column)[current]))
+        self.dot.setData([] if at is None or not np.isfinite(at).all() else [{"pos": at}])
+        self.current_point = at
+        self.span_label.setText(span_text)
+
+
+class XYPlots:
+    """XY plot windows (mixin of the main window)."""
+
+    def new_xy_plot(self) -> NewXYPlotDialog:
+        """View → Plots → New XY plot…: ask for the two channels; OK opens the window."""
+        dialog = NewXYPlotDialog(self)
+        dialog.accepted.connect(lambda: self.open_xy_plot(*dialog.chosen()))
+        self.new_xy_dialog = dialog
+        dialog.open()
+        return dialog
+
+    def open_xy_plot(self, x_column: str, y_column: str, equal: bool = True) -> XYPlotWindow:
+        window = XYPlotWindow(x_column, y_column, equal, self)
+        window.setAttribute(QtCore.Qt.WidgetAttribute.WA_DeleteOnClose)
+        window.destroyed.connect(lambda *_: self._forget_xy_plot(window))
+        self.xy_plots.append(window)
+        if self._xy_timer is None:
+            self._xy_timer = QtCore.QTimer(self, interval=XY_REFRESH_MS, timeout=self._refresh_xy_plots)
+        self._xy_timer.start()
+        window.show()
+        self._refresh_xy_plots()
+        return window
+
+    def _forget_xy_plot(self, window) -> None:
+        self.xy_plots = [w for w in self.xy_plots if w is not window]
+        if not self.xy_plots and self._xy_timer is not None:
+            self._xy_timer.stop()  # nothing to draw: no timer
+
+    def _refresh_xy_plots(self) -> None:
+        """Each XY window draws the stretch the time plots show (see the module docstring)."""
+        if not self.xy_plots:
+            return
+        if self.mode == "replay" and self.loaded is not None:
+            time_s = self.loaded.block.time_s
+            start_s, stop_s = self.plots.x_window()
+            rows = slice(int(np.searchsorted(time_s, start_s, "left")), int(np.searchsorted(time_s, stop_s, "right")))
+            current = self.clock.index()
+            key = ("replay", id(self._replay_columns), rows.start, rows.stop, current)
+            text = f"{max(start_s, time_s[0]):.1f}–{min(stop_s, time_s[-1]):.1f} s as the plots show it; the dot: the cursor"
+            column = self._replay_columns.__getitem__
+        elif self.mode == "live" and self.plot_buffer.count:
+            time_s = self.plot_buffer.time()
+            newest = float(time_s[-1])
+            rows = slice(int(np.searchsorted(time_s, newest - self.settings.plot_window_s, "left")), len(time_s))
+            current = len(time_s) - 1
+            key = ("live", newest, rows.start, self.plot_buffer.count)
+            text = f"the newest {self.settings.plot_window_s:g} s; the dot: the newest sample"
+            column = self.plot_buffer.column
+        else:
+            return
+        if rows.stop <= rows.start:
+            return
+        for window in self.xy_plots:
+            window.show_samples(key, column, rows, current, text)

@@ -1,0 +1,72 @@
+"""XY plots (View → Plots → New XY plot…): one channel against another, over what the time plots
+show, with a dot at the cursor (replay) or the newest sample (live); a map of the trajectory has
+the reference dashed beside it and equal scales."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tests.conftest import simulated_log
+
+pytestmark = pytest.mark.gui
+
+pytest.importorskip("pyqtgraph.opengl")
+
+
+def _curve(item):
+    x, y = item.getData()
+    return np.asarray(x), np.asarray(y)
+
+
+def test_the_map_of_a_replay_draws_the_plots_window_with_the_reference_and_a_dot_at_the_cursor(make_window, qtbot, tmp_path):
+    log = simulated_log(tmp_path / "figure8.csv", "figure8", 20.0, seed=4)
+    window = make_window(start_live=False)
+    with qtbot.waitSignal(window.log_loaded, timeout=60000):
+        window.open_files([str(log)])
+    dialog = window.new_xy_plot()  # View → Plots → New XY plot…: the map is what it offers first
+    assert dialog.chosen() == ("pos_m_x", "pos_m_y", True)
+    dialog.accept()
+    xy = window.xy_plots[-1]
+    assert xy.windowTitle() == "pos N against pos E" and xy.plot.getViewBox().state["aspectLocked"]
+    window.plots.set_x_window(window.clock.start_s + 4.0, window.clock.start_s + 12.0)
+    window.seek(window.clock.start_s + 9.0)
+    qtbot.waitUntil(lambda: xy.current_point is not None and "the cursor" in xy.span_label.text(), timeout=3000)
+    qtbot.wait(250)
+    time_s, columns = window.loaded.block.time_s, window._replay_columns
+    start, stop = window.plots.x_window()
+    inside = (time_s >= start) & (time_s <= stop)
+    x, y = _curve(xy.curve)
+    np.testing.assert_allclose(x, columns["pos_m_x"][inside])  # ≤ 4000 samples: every one drawn
+    np.testing.assert_allclose(y, columns["pos_m_y"][inside])
+    rx, ry = _curve(xy.companion_curve)  # the reference, dashed
+    np.testing.assert_allclose(rx, columns["true_pos_m_x"][inside])
+    np.testing.assert_allclose(ry, columns["true_pos_m_y"][inside])
+    index = window.clock.index()
+    assert xy.current_point == pytest.approx((columns["pos_m_x"][index], columns["pos_m_y"][index]))
+    window.seek(window.clock.start_s + 10.0)  # the dot follows the cursor
+    qtbot.waitUntil(lambda: xy.current_point == pytest.approx(
+        (columns["pos_m_x"][window.clock.index()], columns["pos_m_y"][window.clock.index()])), timeout=3000)
+    xy.close()
+    qtbot.waitUntil(lambda: not window.xy_plots, timeout=3000)
+    assert not window._xy_timer.isActive()  # nothing left to draw: no timer
+
+
+def test_live_an_xy_plot_follows_the_newest_samples(make_window, qtbot):
+    window = make_window(device_url="sim://?scenario=mixed&realtime=1&seed=2")
+    qtbot.waitUntil(lambda: window.plot_buffer.count > 50, timeout=20000)
+    dialog = window.new_xy_plot()
+    dialog.choose("pos_m_x", "vel_mps_x")
+    assert not dialog.equal_box.isChecked()  # metres against metres per second: no equal scales
+    dialog.choose("mag_gauss_x", "mag_gauss_y")
+    assert dialog.equal_box.isChecked()
+    dialog.accept()
+    xy = window.xy_plots[-1]
+    assert xy.companion[2] == "raw"  # the raw compass, dashed beside the corrected one
+    qtbot.waitUntil(lambda: len(_curve(xy.curve)[0]) > 50, timeout=5000)
+    first = len(_curve(xy.curve)[0])
+    qtbot.waitUntil(lambda: len(_curve(xy.curve)[0]) > first, timeout=5000)  # it grows with the stream
+    x, _ = _curve(xy.curve)
+    buffered = window.plot_buffer.column("mag_gauss_x")
+    assert np.isin(x[np.isfinite(x)][-10:], buffered).all()  # the buffer's own samples
+    assert "newest" in xy.span_label.text() and xy.current_point is not None
