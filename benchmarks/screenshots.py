@@ -7,7 +7,7 @@ main-window-replay.png (a simulated figure-8 log, paused mid-way) and main-windo
 same with a time range selected and its statistics), score-dialog.png (every engine scored on that
 log), main-window-compare.png (the seed engine beside it: its trajectory, its attitude dashed),
 main-window-markers.png and markers-dialog.png (markers added on replay, with notes), xy-map.png
-and xy-compass.png (XY plots: the trajectory's map, the compass's x against y),
+(an XY plot: the trajectory's map, the reference dashed),
 noise-dialog.png (the Allan deviation of a simulated 15-minute still recording) and the
 spectrum dialog's two pages. Uses a temporary config folder.
 """
@@ -116,10 +116,8 @@ def main() -> int:
     window.plots.set_x_window(window.clock.start_s, window.clock.start_s + 30.0)
     window.seek(window.clock.start_s + 21.0)
     xy = window.open_xy_plot("pos_m_x", "pos_m_y", True)  # the map, the reference dashed
-    compass = window.open_xy_plot("mag_gauss_x", "mag_gauss_y", True)  # raw dashed: the hard iron off centre
     pump(1.0)
     xy.grab().save(str(out / "xy-map.png"))
-    compass.grab().save(str(out / "xy-compass.png"))
     window.close()
 
     logs = Path(os.environ["IMUSCOPE_CONFIG_DIR"])
@@ -134,7 +132,7 @@ def main() -> int:
     analysis_picture(walk, "spectrum", out / "spectrum-dialog.png", pump, margin_s=5.0,
                      other_pages={1: out / "spectrogram-dialog.png"})
     names = ("main-window-live", "main-window-replay", "main-window-range", "main-window-own-plot", "score-dialog", "tune-result", "main-window-compare",
-             "engine-parameters", "main-window-markers", "markers-dialog", "xy-map", "xy-compass", "noise-dialog",
+             "engine-parameters", "main-window-markers", "markers-dialog", "xy-map", "noise-dialog",
              "spectrum-dialog", "spectrogram-dialog")
     print("saved " + ", ".join(str(out / f"{name}.png") for name in names))
     return 0

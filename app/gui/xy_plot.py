@@ -23,7 +23,7 @@ COMPANION_COLOUR = "#c0c0c0"
 DOT_COLOUR = "#f4d35e"
 # a channel drawn dashed beside the chosen one when both axes have it: the reference beside the
 # estimate, the raw compass beside the corrected one
-XY_COMPANIONS = {"pos_m_": ("true_pos_m_", "reference"), "mag_gauss_": ("mag_raw_gauss_", "raw")}
+XY_COMPANIONS = {"pos_m_": ("true_pos_m_", "reference", "estimate"), "mag_gauss_": ("mag_raw_gauss_", "raw", "corrected")}
 
 
 def xy_channels() -> dict[str, tuple[str, str]]:
@@ -33,10 +33,11 @@ def xy_channels() -> dict[str, tuple[str, str]]:
 
 
 def companion_columns(x_column: str, y_column: str) -> tuple[str, str, str] | None:
-    """(x, y, what) of the channel pair drawn dashed beside ``x_column`` / ``y_column``, or None."""
-    for prefix, (other, what) in XY_COMPANIONS.items():
+    """(x, y, what it is, what the chosen pair is) of the channel pair drawn dashed beside
+    ``x_column`` / ``y_column``, or None."""
+    for prefix, (other, what, chosen) in XY_COMPANIONS.items():
         if x_column.startswith(prefix) and y_column.startswith(prefix):
-            return other + x_column[len(prefix):], other + y_column[len(prefix):], what
+            return other + x_column[len(prefix):], other + y_column[len(prefix):], what, chosen
     return None
 
 
@@ -103,11 +104,12 @@ class XYPlotWindow(QtWidgets.QDialog):
         self.plot.setLabel("bottom", x_name, units=None if not x_unit else x_unit)
         self.plot.setLabel("left", y_name, units=None if not y_unit else y_unit)
         self.plot.setAspectLocked(equal)
-        self.plot.addLegend(offset=(10, 10))
-        if self.companion is not None:
+        if self.companion is not None:  # a legend only where two curves need telling apart
+            self.plot.addLegend(offset=(10, 10))
             self.companion_curve = self.plot.plot([], [], name=self.companion[2],
                                                   pen=pg.mkPen(COMPANION_COLOUR, width=1, style=QtCore.Qt.PenStyle.DashLine))
-        self.curve = self.plot.plot([], [], name="shown", pen=pg.mkPen(XY_COLOUR, width=2))
+        self.curve = self.plot.plot([], [], name=None if self.companion is None else self.companion[3],
+                                    pen=pg.mkPen(XY_COLOUR, width=2))
         self.dot = pg.ScatterPlotItem(size=11, brush=pg.mkBrush(DOT_COLOUR), pen=pg.mkPen("k"))
         self.plot.addItem(self.dot)
         self.span_label = QtWidgets.QLabel("")
@@ -153,7 +155,8 @@ class XYPlots:
     def open_xy_plot(self, x_column: str, y_column: str, equal: bool = True) -> XYPlotWindow:
         window = XYPlotWindow(x_column, y_column, equal, self)
         window.setAttribute(QtCore.Qt.WidgetAttribute.WA_DeleteOnClose)
-        window.destroyed.connect(lambda *_: self._forget_xy_plot(window))
+        # closed by the user (not destroyed with the main window, whose timer goes first)
+        window.finished.connect(lambda *_: self._forget_xy_plot(window))
         self.xy_plots.append(window)
         if self._xy_timer is None:
             self._xy_timer = QtCore.QTimer(self, interval=XY_REFRESH_MS, timeout=self._refresh_xy_plots)
