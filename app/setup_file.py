@@ -18,7 +18,7 @@ from core.jsonio import load_json_file
 
 SETUP_MARK = "imuscope_setup"
 SETUP_VERSION = 1
-SETUP_KEYS = ("engine", "engine_params", "zupt", "zupt_preset", "zupt_params", "custom_plots", "hidden_plots")
+SETUP_KEYS = ("engine", "engine_params", "zupt", "zupt_preset", "zupt_params", "custom_plots", "hidden_plots", "xy_plots")
 
 
 def setup_of(settings: Settings) -> dict:

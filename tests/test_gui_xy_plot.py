@@ -70,3 +70,25 @@ def test_live_an_xy_plot_follows_the_newest_samples(make_window, qtbot):
     buffered = window.plot_buffer.column("mag_gauss_x")
     assert np.isin(x[np.isfinite(x)][-10:], buffered).all()  # the buffer's own samples
     assert "newest" in xy.span_label.text() and xy.current_point is not None
+
+
+def test_open_xy_plots_are_remembered_travel_in_a_setup_and_a_closed_one_is_forgotten(make_window, qtbot, tmp_path):
+    window = make_window(start_live=False)
+    window.open_xy_plot("pos_m_x", "pos_m_y", True)
+    window.open_xy_plot("acc_g_x", "gyro_dps_z", False)
+    assert window.open_xy_plot("pos_m_x", "pos_m_y") is window.xy_plots[0]  # one per pair: brought to the front
+    with pytest.raises(ValueError, match="no channel"):
+        window.open_xy_plot("pos_m_x", "no_such_column")
+    setup = tmp_path / "study.json"
+    window.export_setup(str(setup))
+    window.close()  # closing the main window keeps them
+
+    again = make_window(start_live=False)
+    assert [(w.x_column, w.y_column, w.equal) for w in again.xy_plots] == [
+        ("pos_m_x", "pos_m_y", True), ("acc_g_x", "gyro_dps_z", False)]
+    assert all(w.isVisible() for w in again.xy_plots)
+    again.xy_plots[0].close()  # closing one by hand forgets it
+    qtbot.waitUntil(lambda: len(again.xy_plots) == 1, timeout=3000)
+    assert again.settings.xy_plots == [{"x": "acc_g_x", "y": "gyro_dps_z", "equal": False}]
+    assert again.import_setup(str(setup))  # the setup's XY plots in place of the open ones
+    assert [(w.x_column, w.y_column) for w in again.xy_plots] == [("pos_m_x", "pos_m_y"), ("acc_g_x", "gyro_dps_z")]

@@ -218,6 +218,7 @@ class MainWindow(WindowLayout, RecordingControls, MarkerNotes, ReplayMode, Range
         files, start_live, device_url = self._start_request
         self._fill_engine_boxes()
         self._fill_device_box()
+        self.open_remembered_xy_plots(self.settings.xy_plots)
         if files:
             self.open_paths(files)  # `imuscope FILE|FOLDER…`, as if dropped
         elif start_live:
@@ -1048,5 +1049,7 @@ class MainWindow(WindowLayout, RecordingControls, MarkerNotes, ReplayMode, Range
             self.save_settings()
         except OSError as exc:
             print(f"imuscope: could not save settings: {exc}")
+        for window in self.xy_plots:
+            window.hide()  # with the window, and still remembered (closing one by hand forgets it)
         self.shutdown()
         super().closeEvent(event)

@@ -162,6 +162,9 @@ class Tuning:
         if "hidden_plots" in setup:
             hidden = set(setup["hidden_plots"])
             self.show_plots([spec.key for spec in self.plots.specs if spec.key not in hidden])
+        if "xy_plots" in setup:  # the file's XY plots in place of the open ones
+            self.close_xy_plots()
+            self.open_remembered_xy_plots(setup["xy_plots"])
         # the processing choices all at once, then one restart or one reprocess, not one per choice
         settings = self.settings
         for key in ("engine_params", "zupt_params"):

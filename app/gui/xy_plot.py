@@ -5,7 +5,8 @@ reference dashed beside it when the log has one), the compass's x against its y 
 readings dashed: the hard-iron circle off the origin, the corrected ones centred on it), a
 velocity against an acceleration. It draws what the time plots show: on a replay their time
 window, with a dot at the cursor; live, the plot window's newest seconds, with a dot at the
-newest sample. Any number can be open; they close with the window.
+newest sample. Any number can be open. The open ones are remembered (``settings.xy_plots``, and
+in a setup file) and open again with the window; closing one forgets it.
 """
 
 from __future__ import annotations
@@ -153,11 +154,22 @@ class XYPlots:
         return dialog
 
     def open_xy_plot(self, x_column: str, y_column: str, equal: bool = True) -> XYPlotWindow:
+        """The XY plot of ``y_column`` against ``x_column`` (display-frame columns), opened and
+        remembered; one already open for the pair comes to the front instead."""
+        known = xy_channels()
+        for column in (x_column, y_column):
+            if column not in known:
+                raise ValueError(f"no channel {column!r} for an XY plot")
+        for window in self.xy_plots:
+            if (window.x_column, window.y_column) == (x_column, y_column):
+                window.raise_()
+                return window
         window = XYPlotWindow(x_column, y_column, equal, self)
         window.setAttribute(QtCore.Qt.WidgetAttribute.WA_DeleteOnClose)
         # closed by the user (not destroyed with the main window, whose timer goes first)
         window.finished.connect(lambda *_: self._forget_xy_plot(window))
         self.xy_plots.append(window)
+        self._remember_xy_plots()
         if self._xy_timer is None:
             self._xy_timer = QtCore.QTimer(self, interval=XY_REFRESH_MS, timeout=self._refresh_xy_plots)
         self._xy_timer.start()
@@ -167,8 +179,25 @@ class XYPlots:
 
     def _forget_xy_plot(self, window) -> None:
         self.xy_plots = [w for w in self.xy_plots if w is not window]
+        self._remember_xy_plots()
         if not self.xy_plots and self._xy_timer is not None:
             self._xy_timer.stop()  # nothing to draw: no timer
+
+    def _remember_xy_plots(self) -> None:
+        self.settings.xy_plots = [{"x": w.x_column, "y": w.y_column, "equal": w.equal} for w in self.xy_plots]
+
+    def open_remembered_xy_plots(self, entries) -> None:
+        """The XY plots of the settings or a setup (those of channels unknown here are left out)."""
+        for entry in list(entries):
+            try:
+                self.open_xy_plot(entry["x"], entry["y"], entry["equal"])
+            except ValueError:
+                continue
+        self._remember_xy_plots()
+
+    def close_xy_plots(self) -> None:
+        for window in list(self.xy_plots):
+            window.close()
 
     def _refresh_xy_plots(self) -> None:
         """Each XY window draws the stretch the time plots show (see the module docstring)."""
