@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, fields, replace
 from typing import Callable
 
 import numpy as np
@@ -173,8 +173,34 @@ def mean_scores(per_log: list[list[EngineScore]]) -> dict[str, dict[str, float]]
     for engine, scores in by_engine.items():
         means[engine] = {"logs": len(scores)}
         for figure in figures:
-            values = np.array([getattr(s, figure) for s in scores])
-            known = values[np.isfinite(values)]
-            means[engine][figure] = float(known.mean()) if len(known) else NAN
-            means[engine][f"{figure}_logs"] = int(len(known))
+            values = [getattr(s, figure) for s in scores]
+            means[engine][figure] = _finite_mean(values)
+            means[engine][f"{figure}_logs"] = int(np.isfinite(values).sum())
     return means
+
+
+def mean_engine_scores(per_log: list[list[EngineScore]]) -> list[EngineScore]:
+    """One row per engine (its label) over the logs of ``per_log``, in the order the rows first
+    appear: each attitude and position error the mean over the logs that have it
+    (:func:`mean_scores`), where each trajectory ended and the speed the mean over every log."""
+    means = mean_scores(per_log)
+    by_label: dict[str, list[EngineScore]] = {}
+    for scores in per_log:
+        for score in scores:
+            by_label.setdefault(score.label, []).append(score)
+    rows = []
+    for label, scores in by_label.items():
+        m = means[label]
+        trajectory = TrajectorySummary(*(_finite_mean([getattr(s.trajectory, f.name) for s in scores])
+                                         for f in fields(TrajectorySummary)))
+        rows.append(replace(scores[0], total_rmse_deg=m["total_rmse_deg"], heading_rmse_deg=m["heading_rmse_deg"],
+                            inclination_rmse_deg=m["inclination_rmse_deg"], position_rmse_m=m["position_rmse_m"],
+                            position_final_m=m["position_final_m"], trajectory=trajectory,
+                            samples_per_cpu_s=_finite_mean([s.samples_per_cpu_s for s in scores])))
+    return rows
+
+
+def _finite_mean(values) -> float:
+    values = np.asarray(values, dtype=float)
+    known = values[np.isfinite(values)]
+    return float(known.mean()) if len(known) else NAN

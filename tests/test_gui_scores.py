@@ -80,3 +80,42 @@ def test_a_log_without_a_reference_gets_its_trajectories_and_no_best(replay, qtb
 def test_scoring_belongs_to_replays(make_window):
     window = make_window(start_live=False)
     assert not window.score_action.isEnabled()
+
+
+def test_every_listed_log_is_scored_with_each_engines_mean_and_each_logs_own_table(make_window, qtbot, tmp_path):
+    from core.logs import open_log
+    from core.scoring import score_engines
+    from tests.conftest import simulated_log
+
+    logs = [simulated_log(tmp_path / f"trial{k}.csv", "figure8", 8.0, seed=k) for k in (1, 2)]
+    bad = tmp_path / "trial3.csv"
+    bad.write_text("# imuscope log v1\ntime_s,acc_x_g,acc_y_g,acc_z_g\n0.004,0,0,1\n")  # no gyroscope
+    window = make_window(start_live=False)
+    with qtbot.waitSignal(window.log_loaded, timeout=60000):
+        window.open_files([str(p) for p in (*logs, bad)])
+    assert window.log_choice.count() == 3
+    with qtbot.waitSignal(window.scores_shown, timeout=240000) as shown:
+        window.score_logs_action.trigger()
+    dialog = shown.args[0]
+    assert "the mean of 2 logs" in dialog.windowTitle() and "Not scored: " in dialog.note.text()
+    assert "trial3.csv" in dialog.note.text() and "needs gyroscope and accelerometer" in dialog.note.text()
+    assert [dialog.page_box.itemText(i) for i in range(dialog.page_box.count())] == [
+        "the mean of 2 logs", "trial1.csv", "trial2.csv"]
+    loaded = window.loaded
+    per_log = []
+    for path in logs:
+        block = open_log(path).read_all()
+        per_log.append({s.engine: s for s in score_engines(block, ["tuned", "smooth"], loaded.profile, offline=True,
+                                                            zupt=loaded.zupt)})
+    for name in ("tuned", "smooth"):  # the mean row: the mean of each log's own figure
+        for heading, value in (("total°", lambda s: s.total_rmse_deg), ("pos end m", lambda s: s.position_final_m),
+                               ("end→start m", lambda s: s.trajectory.end_to_start_m)):
+            digits = next(c.digits for c in SCORE_COLUMNS if c.title == heading)
+            expected = np.mean([value(scores[name]) for scores in per_log])
+            assert dialog.value(name, heading) == figure_text(expected, digits)
+    dialog.show_page(2)  # trial2.csv's own table
+    assert dialog.value("tuned", "total°") == figure_text(per_log[1]["tuned"].total_rmse_deg, 2)
+    assert dialog.text.splitlines()[0] == "# trial2.csv"
+    dialog.table.selectRow([s.engine for s in dialog.scores].index("vqf"))
+    dialog.use_button.click()  # a log's row is put in force like a mean row
+    qtbot.waitUntil(lambda: window.loaded.engine == "vqf", timeout=60000)

@@ -8,6 +8,7 @@ A mixin of :class:`app.gui.main_window.MainWindow`; the scoring is ``core.scorin
 from __future__ import annotations
 
 from functools import partial
+from pathlib import Path
 
 from app.gui import backend
 from app.gui.workers import AnalysisJob
@@ -19,6 +20,43 @@ class EngineScores:
     def score_engines(self) -> None:
         """Score every engine on the loaded log, or on the selected range; ``scores_shown`` says when."""
         self._score_specs(self.every_engine_spec(), "every engine")
+
+    def score_every_log(self) -> None:
+        """Replay → Score the engines on every listed log…: each engine on each log of the Replay
+        bar's list, in the background; the table shows each engine's mean, and each log's own
+        table is a choice above it. ``scores_shown`` says when."""
+        from app.gui.workers import ScoreLogsJob
+
+        paths = [self.log_choice.itemData(i) for i in range(self.log_choice.count())]
+        if not paths:
+            self.banner.show_message("Drop logs or a folder on the window to score the engines on them.", "warning")
+            return
+        job = ScoreLogsJob(paths, self.every_engine_spec(), self.settings.zupt, self.zupt_spec())
+        self._start_job(job, "score-logs")
+        self.statusBar().showMessage(f"Scoring every engine on {len(paths)} logs…")
+
+    def _on_log_scores_done(self, job, result) -> None:
+        from app.gui.score_dialog import ScoreDialog
+        from core.scoring import mean_engine_scores
+
+        per_log, problems = result
+        self.statusBar().clearMessage()
+        if not per_log:
+            self.banner.show_message("No listed log could be scored: " + "; ".join(problems), "error")
+            return
+        means = mean_engine_scores([scores for _, scores in per_log])
+        note = (f"Each engine offline on each of the {len(per_log)} logs, with its calibration, the ZUPT settings and "
+                "the engine parameters in use. The mean of each error is over the logs that have its reference; "
+                "where each trajectory ended and the speed over every log. Bold: the best of a column. Pick a log "
+                "above the table for its own figures; double-click an engine to use it.")
+        if problems:
+            note += "\nNot scored: " + "; ".join(problems)
+        title = f"the mean of {len(per_log)} logs"
+        self.score_dialog = ScoreDialog(means, title, note, self,
+                                        pages=[(Path(path).name, scores) for path, scores in per_log])
+        self.score_dialog.score_chosen.connect(self.use_score)
+        self.score_dialog.show()
+        self.scores_shown.emit(self.score_dialog)
 
     def tune_engine(self):
         """Replay → Tune an engine…: ask for an engine (or the stationary detector), a parameter

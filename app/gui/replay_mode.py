@@ -36,6 +36,7 @@ JOB_ROLES = {
     "noise": ("_on_noise_done", "Cannot compute the noise of the range", True),
     "spectrum": ("_on_spectrum_done", "Cannot compute the spectrum of the range", True),
     "score": ("_on_scores_done", "Cannot score the engines", True),
+    "score-logs": ("_on_log_scores_done", "Cannot score the listed logs", True),
     "report": ("_on_report_saved", "Cannot save the report", True),
 }
 REFERENCE_TRAIL = "@reference"  # the compare box's entry for the log's reference trajectory (no engine name)

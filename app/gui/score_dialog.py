@@ -24,16 +24,16 @@ class ScoreDialog(QtWidgets.QDialog):
     score_chosen = QtCore.Signal(object)  # the chosen row's EngineScore (its engine and its detector)
 
     def __init__(self, scores: list[EngineScore], title: str, note: str, parent=None,
-                 swept: tuple[str, list[float]] | None = None):
+                 swept: tuple[str, list[float]] | None = None, pages: list[tuple[str, list[EngineScore]]] | None = None):
         """``swept``: (parameter, its value on each row) for a tuning: a chart of the error
-        against the value is drawn under the table."""
+        against the value is drawn under the table. ``pages``: (name, scores) of further tables
+        to show in place of ``scores`` (each log of a scoring over several), chosen above it."""
         super().__init__(parent)
         self.setWindowTitle(f"Engines on {title}")
-        self.scores = scores
-        self.text = scores_text(scores, title)
+        self.title = title
         self.note = QtWidgets.QLabel(note)
         self.note.setWordWrap(True)
-        self.table = QtWidgets.QTableWidget(len(scores), len(HEADINGS))
+        self.table = QtWidgets.QTableWidget(0, len(HEADINGS))
         self.table.setHorizontalHeaderLabels(HEADINGS)
         for c, column in enumerate(SCORE_COLUMNS):
             self.table.horizontalHeaderItem(c + 1).setToolTip(column.description)
@@ -41,6 +41,47 @@ class ScoreDialog(QtWidgets.QDialog):
         self.table.setEditTriggers(QtWidgets.QAbstractItemView.EditTrigger.NoEditTriggers)
         self.table.setSelectionBehavior(QtWidgets.QAbstractItemView.SelectionBehavior.SelectRows)
         self.table.setSelectionMode(QtWidgets.QAbstractItemView.SelectionMode.SingleSelection)
+        self.pages = [(title, scores), *(pages or [])]
+        self.page_box = QtWidgets.QComboBox(toolTip="The table to show")
+        for name, _ in self.pages:
+            self.page_box.addItem(name)
+        self.page_box.currentIndexChanged.connect(lambda i: self.show_page(i))
+        self.show_page(0)
+        self.table.itemSelectionChanged.connect(self._on_selection)
+        self.table.itemDoubleClicked.connect(lambda item: self._use(item.row()))
+        self.use_button = QtWidgets.QPushButton("Use this engine")
+        self.use_button.setEnabled(False)
+        self.use_button.clicked.connect(lambda: self._use(self.table.currentRow()))
+        copy_button = QtWidgets.QPushButton("Copy")
+        copy_button.clicked.connect(lambda: QtWidgets.QApplication.clipboard().setText(self.text))  # the table shown
+        close_button = QtWidgets.QPushButton("Close")
+        close_button.clicked.connect(self.close)
+        buttons = QtWidgets.QHBoxLayout()
+        buttons.addWidget(self.use_button)
+        buttons.addStretch(1)
+        buttons.addWidget(copy_button)
+        buttons.addWidget(close_button)
+        layout = QtWidgets.QVBoxLayout(self)
+        layout.addWidget(self.note)
+        if len(self.pages) > 1:
+            layout.addWidget(self.page_box)
+        layout.addWidget(self.table, 1)
+        self.chart = None if swept is None else self._sweep_chart(*swept)
+        if self.chart is not None:
+            layout.addWidget(self.chart, 1)
+        layout.addLayout(buttons)
+        header = self.table.horizontalHeader()
+        width = sum(header.sectionSize(i) for i in range(self.table.columnCount())) + 40
+        self.resize(max(width, 640), 120 + self.table.verticalHeader().defaultSectionSize() * (len(scores) + 3)
+                    + (260 if self.chart is not None else 0) + (30 if len(self.pages) > 1 else 0))
+
+    def show_page(self, index: int) -> None:
+        """Fill the table with the scores of page ``index`` (0: the ones given first)."""
+        name, scores = self.pages[index]
+        self.scores = scores
+        self.text = scores_text(scores, name)
+        self.table.clearSelection()
+        self.table.setRowCount(len(scores))
         best = best_rows(scores)
         bold = QtGui.QFont(self.font())
         bold.setBold(True)
@@ -53,31 +94,8 @@ class ScoreDialog(QtWidgets.QDialog):
                     item.setFont(bold)
                 self.table.setItem(r, c + 1, item)
         self.table.resizeColumnsToContents()
-        self.table.itemSelectionChanged.connect(self._on_selection)
-        self.table.itemDoubleClicked.connect(lambda item: self._use(item.row()))
-        self.use_button = QtWidgets.QPushButton("Use this engine")
-        self.use_button.setEnabled(False)
-        self.use_button.clicked.connect(lambda: self._use(self.table.currentRow()))
-        copy_button = QtWidgets.QPushButton("Copy")
-        copy_button.clicked.connect(lambda: QtWidgets.QApplication.clipboard().setText(self.text))
-        close_button = QtWidgets.QPushButton("Close")
-        close_button.clicked.connect(self.close)
-        buttons = QtWidgets.QHBoxLayout()
-        buttons.addWidget(self.use_button)
-        buttons.addStretch(1)
-        buttons.addWidget(copy_button)
-        buttons.addWidget(close_button)
-        layout = QtWidgets.QVBoxLayout(self)
-        layout.addWidget(self.note)
-        layout.addWidget(self.table, 1)
-        self.chart = None if swept is None else self._sweep_chart(*swept)
-        if self.chart is not None:
-            layout.addWidget(self.chart, 1)
-        layout.addLayout(buttons)
-        header = self.table.horizontalHeader()
-        width = sum(header.sectionSize(i) for i in range(self.table.columnCount())) + 40
-        self.resize(max(width, 640), 120 + self.table.verticalHeader().defaultSectionSize() * (len(scores) + 3)
-                    + (260 if self.chart is not None else 0))
+        if self.page_box.currentIndex() != index:
+            self.page_box.setCurrentIndex(index)
 
     def _sweep_chart(self, parameter: str, values: list[float]):
         """The error column that tells the rows apart against the swept value (None: none does)."""

@@ -229,6 +229,9 @@ class WindowLayout:
             "Score the engines…", self.score_engines,
             tip="Every engine on the loaded log (or the selected range): attitude error against its reference, "
                 "position error, where the trajectory ended, speed")
+        self.score_logs_action = self._action(
+            "Score the engines on every listed log…", self.score_every_log,
+            tip="Every engine on each log of the Replay bar's list: each engine's mean, and each log's own table")
         self.report_action = self._action(
             "Save report…", lambda: self.save_report(),
             tip="The loaded log as one HTML page: what it holds, its trajectory and charts, every engine's scores")
@@ -237,7 +240,8 @@ class WindowLayout:
             "Tune an engine…", lambda: self.tune_engine(), "Ctrl+Shift+T",
             tip="Score the loaded log (or the selected range) with several values of one engine parameter; "
                 "the row chosen puts that value in force")
-        self.replay_actions = (self.export_csv_action, self.score_action, self.tune_action, self.report_action)
+        self.replay_actions = (self.export_csv_action, self.score_action, self.score_logs_action, self.tune_action,
+                               self.report_action)
         for action in (*self.replay_actions, self.export_range_action):
             action.setEnabled(False)
         self.wizard_actions = self._wizard_actions()
@@ -388,6 +392,7 @@ class WindowLayout:
             replay_menu.addAction(action)
         replay_menu.addSeparator()
         replay_menu.addAction(self.score_action)
+        replay_menu.addAction(self.score_logs_action)
         replay_menu.addAction(self.tune_action)
         device_menu = self.menuBar().addMenu("&Device")
         for action in (self.connect_action, self.zupt_action, self.reset_position_action, self.zero_gyro_action):

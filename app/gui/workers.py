@@ -148,6 +148,40 @@ class LoadLogJob(Job):
         return LoadedLog(self.path, header, block, results, self.engine, self.zupt, profile, self.zupt_preset, advice)
 
 
+class ScoreLogsJob(Job):
+    """Score the engines ``specs`` on each log of ``paths`` in turn, as Score the engines… does on
+    one: read whole, its header's calibration applied, offline, with the window's ZUPT settings.
+    The result: ([(path, scores)], [what went wrong with each log that could not be scored])."""
+
+    def __init__(self, paths, specs: list[str], zupt: bool, zupt_preset: str):
+        super().__init__("score-logs")
+        self.paths = [Path(p) for p in paths]
+        self.specs = list(specs)
+        self.zupt = zupt
+        self.zupt_preset = zupt_preset
+
+    def work(self):
+        from core.scoring import score_engines
+
+        per_log, problems = [], []
+        for index, path in enumerate(self.paths):
+            self.check()
+            self.signals.progress.emit(self, index / len(self.paths), f"scoring {path.name} ({index + 1} of {len(self.paths)})")
+            try:
+                reader = backend.open_log(path)
+                block = reader.read_all()
+                if len(block) < 2 or not (block.has_sensor("acc") and block.has_sensor("gyro")):
+                    raise LogFormatError(path, "needs gyroscope and accelerometer samples")
+                profile = backend.zupt_profile(backend.profile_from_header(dict(getattr(reader, "header", {}) or {})),
+                                               self.zupt_preset)
+                per_log.append((path, score_engines(block, self.specs, profile=profile, offline=True, zupt=self.zupt)))
+            except LogFormatError as exc:
+                problems.append(str(exc))
+            except OSError as exc:
+                problems.append(f"{path}: {exc.strerror or exc}")
+        return per_log, problems
+
+
 class ProcessJob(Job):
     """Reprocess an already loaded block (engine or ZUPT changed, or a comparison engine)."""
 
