@@ -181,3 +181,19 @@ def test_b_selects_the_stretch_between_the_markers_around_the_cursor(make_window
     window.between_markers_action.trigger()
     assert window.plots.selected_range == pytest.approx((second, third))  # unchanged
     assert "not between two markers" in window.statusBar().currentMessage()
+
+
+def test_a_note_the_disk_refuses_while_recording_is_said_and_the_recording_goes_on(make_window, qtbot, tmp_path):
+    from core.markers import sidecar_path
+
+    window = make_window(device_url="sim://?scenario=rest&realtime=1&seed=4")
+    path = window.record_to(tmp_path / "refused.csv")
+    sidecar_path(path).mkdir()  # a folder where the notes file would go
+    qtbot.waitUntil(lambda: window.live.recorder.samples_written > 50, timeout=20000)
+    number = window.add_marker()
+    assert window.set_live_marker_note(number, "cannot be kept")  # written as the marker's sample is
+    qtbot.waitUntil(lambda: window.banner.kind == "error", timeout=5000)
+    assert "cannot write the markers' notes" in window.banner.label.text() and str(path) in window.banner.label.text()
+    written = window.live.recorder.samples_written
+    qtbot.waitUntil(lambda: window.live.recorder.samples_written > written + 50, timeout=10000)
+    assert window.live.recorder.error is None

@@ -180,6 +180,7 @@ class MainWindow(WindowLayout, RecordingControls, MarkerNotes, ReplayMode, Range
         self._recording_marker_lines: dict[int, int] = {}  # number → its index in _live_markers
         self._replay_markers, self._recorded_markers, self._markers_problem = [], [], None  # the loaded log's
         self.markers_dialog = None
+        self._notes_error_shown: str | None = None  # the recorder's notes error the banner has said
         self.xy_plots, self._xy_timer = [], None  # XY plot windows (app.gui.xy_plot), their refresh timer
         self._live_truth_offset: np.ndarray | None = None  # moves the simulator's true position onto the estimate's start
         self._released = ReleasedSamples()  # pairs live samples with their results (look-ahead engines)

@@ -13,8 +13,8 @@ from __future__ import annotations
 import numpy as np
 from pyqtgraph.Qt import QtCore, QtWidgets
 
-from core.markers import (MAX_NOTE_CHARS, Marker, log_markers, marker_spans, next_number, recorded_markers, save_markers,
-                          sidecar_path)
+from core.markers import (MAX_NOTE_CHARS, Marker, clean_note, log_markers, marker_spans, next_number, recorded_markers,
+                          save_markers, sidecar_path)
 
 _COLUMNS = ("#", "time (s)", "note", "from")
 
@@ -161,8 +161,6 @@ class MarkerNotes:
     def set_replay_marker_note(self, number: int, note: str) -> bool:
         if not self._replay_markers_editable():
             return False
-        from core.markers import clean_note
-
         markers = [m if m.number != number else Marker(m.number, m.time_s, clean_note(note), m.recorded)
                    for m in self._replay_markers]
         return self._change_replay_markers(markers)
@@ -200,6 +198,7 @@ class MarkerNotes:
         except ValueError as exc:
             self.statusBar().showMessage(str(exc), 4000)
             return False
+        self._show_notes_error(recorder)
         index = self._recording_marker_lines.get(number)
         if index is not None and index < len(self._live_markers):  # the marker's line in the plots gets the note too
             time_s, _ = self._live_markers[index]
@@ -209,9 +208,17 @@ class MarkerNotes:
         return True
 
     def _redraw_live_markers(self) -> None:
-        if self._live_markers and self.plot_buffer.count:
+        """Live: every marker line (the recording's, the processing changes) at its time before the newest sample."""
+        if self._live_markers:
             times, labels = zip(*self._live_markers)
-            self.plots.set_markers(times, labels, offset_s=float(self.plot_buffer.time()[-1]))
+            newest = float(self.plot_buffer.time()[-1]) if self.plot_buffer.count else 0.0
+            self.plots.set_markers(times, labels, offset_s=newest)
+
+    def _show_notes_error(self, recorder) -> None:
+        """A markers file the disk refused while recording (the recording goes on): said once."""
+        if recorder is not None and recorder.notes_error and recorder.notes_error != self._notes_error_shown:
+            self._notes_error_shown = recorder.notes_error
+            self.banner.show_message(recorder.notes_error, "error", topic="markers-file")
 
     def _note_live_marker(self, number: int, time_s: float) -> None:
         """Live: marker ``number`` of the recording was set with the newest sample at ``time_s``."""

@@ -179,6 +179,7 @@ class RecordingControls:
             self._finish_timed_recording()
         recorder = self.live.recorder if self.live is not None else None
         self._enable_marker_actions()
+        self._show_notes_error(recorder)
         if recorder is None:
             self.record_label.setText("")
             self.recording_label.setText("not recording")

@@ -73,10 +73,8 @@ class Tuning:
         changed (engine, parameters, detector), so what came before and after is told apart."""
         if self.mode != "live" or not self.plot_buffer.count:
             return
-        newest = float(self.plot_buffer.time()[-1])
-        self._live_markers.append((newest, text))
-        times, labels = zip(*self._live_markers)
-        self.plots.set_markers(times, labels, offset_s=newest)
+        self._live_markers.append((float(self.plot_buffer.time()[-1]), text))
+        self._redraw_live_markers()
 
     def zupt_spec(self) -> str:
         """The detector to run: the ZUPT menu's preset with the thresholds set for it
