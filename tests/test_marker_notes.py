@@ -57,31 +57,6 @@ def test_notes_given_while_recording_are_kept_beside_the_log_and_read_back_with_
     assert path.read_bytes() == log_bytes  # the log is never touched by a note
 
 
-def test_a_note_goes_beside_the_part_of_the_recording_that_holds_its_marker(tmp_path):
-    from core.devices.base import DeviceEvent
-
-    path = tmp_path / "replug.csv"
-    recorder = Recorder(path, HEADER, fsync=False, markers=True, new_file_on_reconnect=True)
-    blocks = _blocks()
-    recorder.add_marker()
-    for block in blocks[:20]:
-        recorder.on_block(block)
-    recorder.on_event(DeviceEvent("reconnected"))
-    recorder.drain()
-    recorder.add_marker()
-    for block in blocks[20:]:
-        recorder.on_block(block)
-    recorder.drain()
-    recorder.set_marker_note(2, "after the replug")
-    recorder.set_marker_note(1, "before it")
-    recorder.close()
-    first, second = recorder.paths
-    assert [(m.number, m.note) for m in log_markers(open_log(first).read_all(), first)[0]] == [(1, "before it")]
-    assert [(m.number, m.note) for m in log_markers(open_log(second).read_all(), second)[0]] == [(2, "after the replug")]
-    with pytest.raises(ValueError, match="no marker 3"):
-        recorder.set_marker_note(3, "a marker never set")
-
-
 def test_a_disk_that_refuses_the_notes_file_does_not_stop_the_recording(tmp_path):
     path = tmp_path / "walk.csv"
     sidecar_path(path).mkdir()  # the notes file cannot be written where a folder stands

@@ -1,6 +1,6 @@
 """Markers set while recording: a ``marker`` column holding each marker's number on the sample
-recorded next, empty elsewhere; it reads back, survives a new file after a replug, and is absent
-unless asked for."""
+recorded next, empty elsewhere; it reads back, survives a new file after a replug (each part
+with the notes of its own markers beside it), and is absent unless asked for."""
 
 from __future__ import annotations
 
@@ -9,6 +9,7 @@ import pytest
 
 from core.devices.base import DeviceEvent
 from core.logs import open_log
+from core.markers import log_markers
 from core.recorder import MARKER_COLUMN, Recorder
 from core.simulator import simulate
 
@@ -55,10 +56,17 @@ def test_a_new_file_after_a_replug_keeps_the_marker_column_and_the_numbering(tmp
     recorder.add_marker()
     for block in blocks[5:]:
         recorder.on_block(block)
+    recorder.set_marker_note(2, "after the replug")
+    recorder.set_marker_note(1, "before it")
     recorder.close()
     first, second = (open_log(p).read_all() for p in recorder.paths)
     assert len(recorder.paths) == 2
     assert np.nanmax(first.extra[MARKER_COLUMN]) == 1 and second.extra[MARKER_COLUMN][0] == 2
+    # each note beside the part of the recording that holds its marker (core.markers)
+    assert [(m.number, m.note) for m in log_markers(first, recorder.paths[0])[0]] == [(1, "before it")]
+    assert [(m.number, m.note) for m in log_markers(second, recorder.paths[1])[0]] == [(2, "after the replug")]
+    with pytest.raises(ValueError, match="no marker 3"):
+        recorder.set_marker_note(3, "a marker never set")
 
 
 def test_without_markers_the_log_has_no_marker_column(tmp_path):
