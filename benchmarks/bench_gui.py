@@ -7,6 +7,7 @@ simulator at 250 Hz with every plot and the 3D view visible:
     ... benchmarks/bench_gui.py --seconds 30 --json
     ... benchmarks/bench_gui.py --soak 60        # frame rate and RSS every 30 s for an hour
     ... benchmarks/bench_gui.py --components     # each part's cost per frame, measured alone
+    ... benchmarks/bench_gui.py --xy 2           # with two XY plot windows open (the map, the compass)
 
 Delay = host time from a block's arrival in the reader thread to the first swapped GL frame
 after the window pulled it (what the user sees lagging behind the device, minus USB transfer).
@@ -34,6 +35,7 @@ from pathlib import Path  # noqa: E402
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 SIM_URL = "sim://?scenario=mixed&realtime=1&interval_ms=4"
+XY_PAIRS = (("pos_m_x", "pos_m_y"), ("mag_gauss_x", "mag_gauss_y"), ("acc_g_x", "acc_g_y"), ("vel_mps_x", "vel_mps_y"))
 
 
 def main(argv=None) -> int:
@@ -45,6 +47,8 @@ def main(argv=None) -> int:
     parser.add_argument("--components", action="store_true", help="time each part of a frame alone")
     parser.add_argument("--compare", default=None, metavar="ENGINE",
                         help="run this engine live beside the default one (the compare box), to see its cost")
+    parser.add_argument("--xy", type=int, default=0, metavar="N",
+                        help="open N XY plot windows (the map, the compass x–y, …), to see their cost")
     args = parser.parse_args(argv)
     os.environ.setdefault("IMUSCOPE_CONFIG_DIR", tempfile.mkdtemp(prefix="imuscope-bench-"))
     if args.components:
@@ -79,6 +83,10 @@ def main(argv=None) -> int:
         if window.live_compare is None:
             print(f"bench_gui: cannot compare {args.compare!r} live", file=sys.stderr)
             return 2
+    for x_column, y_column in XY_PAIRS[:args.xy]:
+        while not window.started_up:
+            pump(0.05)
+        window.open_xy_plot(x_column, y_column)
     pump(args.warmup)
 
     def measure(seconds: float) -> dict:
@@ -101,7 +109,7 @@ def main(argv=None) -> int:
         }
 
     result = {"start_to_first_frame_s": start_to_first_frame_s, "seconds": args.seconds, "compare": args.compare,
-              "cpus": os.cpu_count(), "load_average_1min": os.getloadavg()[0]}
+              "xy_plots": args.xy, "cpus": os.cpu_count(), "load_average_1min": os.getloadavg()[0]}
     if args.soak:
         end = time.monotonic() + args.soak * 60.0
         print(f"soak: {args.soak:g} min; start to first frame {start_to_first_frame_s:.2f} s", flush=True)
