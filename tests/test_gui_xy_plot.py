@@ -13,6 +13,8 @@ pytestmark = pytest.mark.gui
 
 pytest.importorskip("pyqtgraph.opengl")
 
+from app.gui.xy_plot import MAX_XY_POINTS  # noqa: E402
+
 
 def _curve(item):
     x, y = item.getData()
@@ -29,22 +31,30 @@ def test_the_map_of_a_replay_draws_the_plots_window_with_the_reference_and_a_dot
     dialog.accept()
     xy = window.xy_plots[-1]
     assert xy.windowTitle() == "pos N against pos E" and xy.plot.getViewBox().state["aspectLocked"]
-    window.plots.set_x_window(window.clock.start_s + 4.0, window.clock.start_s + 12.0)
-    window.seek(window.clock.start_s + 9.0)
+    window.plots.set_x_window(window.clock.start_s + 4.0, window.clock.start_s + 10.0)  # 1500 samples
+    window.seek(window.clock.start_s + 8.0)
     qtbot.waitUntil(lambda: xy.current_point is not None and "the cursor" in xy.span_label.text(), timeout=3000)
     qtbot.wait(250)
     time_s, columns = window.loaded.block.time_s, window._replay_columns
     start, stop = window.plots.x_window()
     inside = (time_s >= start) & (time_s <= stop)
     x, y = _curve(xy.curve)
-    np.testing.assert_allclose(x, columns["pos_m_x"][inside])  # ≤ 4000 samples: every one drawn
+    np.testing.assert_allclose(x, columns["pos_m_x"][inside])  # ≤ MAX_XY_POINTS samples: every one drawn
     np.testing.assert_allclose(y, columns["pos_m_y"][inside])
     rx, ry = _curve(xy.companion_curve)  # the reference, dashed
     np.testing.assert_allclose(rx, columns["true_pos_m_x"][inside])
     np.testing.assert_allclose(ry, columns["true_pos_m_y"][inside])
     index = window.clock.index()
     assert xy.current_point == pytest.approx((columns["pos_m_x"][index], columns["pos_m_y"][index]))
-    window.seek(window.clock.start_s + 10.0)  # the dot follows the cursor
+    (x0, x1), (y0, y1) = xy.plot.viewRange()  # the whole stretch in view
+    assert x0 <= x.min() and x.max() <= x1 and y0 <= y.min() and y.max() <= y1
+    window.plots.set_x_window(window.clock.start_s, window.clock.stop_s)  # 5000 samples: thinned, the newest kept
+    qtbot.waitUntil(lambda: len(_curve(xy.curve)[0]) <= MAX_XY_POINTS and _curve(xy.curve)[0][-1] == columns["pos_m_x"][-1],
+                    timeout=3000)
+    (x0, x1), (y0, y1) = xy.plot.viewRange()
+    assert x0 <= np.nanmin(columns["pos_m_x"]) and np.nanmax(columns["pos_m_x"]) <= x1  # re-ranged to hold it all
+    assert y0 <= np.nanmin(columns["true_pos_m_y"]) and np.nanmax(columns["true_pos_m_y"]) <= y1
+    window.seek(window.clock.start_s + 9.0)  # the dot follows the cursor
     qtbot.waitUntil(lambda: xy.current_point == pytest.approx(
         (columns["pos_m_x"][window.clock.index()], columns["pos_m_y"][window.clock.index()])), timeout=3000)
     xy.close()

@@ -18,7 +18,7 @@ from pyqtgraph.Qt import QtCore, QtWidgets
 from app.gui.plot_table import CHANNEL_PREFIXES, channel_choices
 
 XY_REFRESH_MS = 100  # an XY window is redrawn at most this often (it draws at most MAX_XY_POINTS)
-MAX_XY_POINTS = 4000
+MAX_XY_POINTS = 2000
 XY_COLOUR = "#4a90e2"
 COMPANION_COLOUR = "#c0c0c0"
 DOT_COLOUR = "#f4d35e"
@@ -105,12 +105,13 @@ class XYPlotWindow(QtWidgets.QDialog):
         self.plot.setLabel("bottom", x_name, units=None if not x_unit else x_unit)
         self.plot.setLabel("left", y_name, units=None if not y_unit else y_unit)
         self.plot.setAspectLocked(equal)
+        self.plot.disableAutoRange()  # ranged by _keep_in_view: auto-ranging every redraw doubled its cost
         if self.companion is not None:  # a legend only where two curves need telling apart
             self.plot.addLegend(offset=(10, 10))
             self.companion_curve = self.plot.plot([], [], name=self.companion[2],
                                                   pen=pg.mkPen(COMPANION_COLOUR, width=1, style=QtCore.Qt.PenStyle.DashLine))
         self.curve = self.plot.plot([], [], name=None if self.companion is None else self.companion[3],
-                                    pen=pg.mkPen(XY_COLOUR, width=2))
+                                    pen=pg.mkPen(XY_COLOUR, width=1))  # a wide pen costs Qt's raster painter several times more
         self.dot = pg.ScatterPlotItem(size=11, brush=pg.mkBrush(DOT_COLOUR), pen=pg.mkPen("k"))
         self.plot.addItem(self.dot)
         self.span_label = QtWidgets.QLabel("")
@@ -136,10 +137,32 @@ class XYPlotWindow(QtWidgets.QDialog):
         if self.companion is not None:
             cx, cy = column(self.companion[0])[rows], column(self.companion[1])[rows]
             self.companion_curve.setData(cx[keep], cy[keep], connect="finite")
+        drawn = [(x, y)] + ([(cx, cy)] if self.companion is not None else [])
+        self._keep_in_view(np.concatenate([a for a, _ in drawn]), np.concatenate([b for _, b in drawn]))
         at = None if current is None else (float(column(self.x_column)[current]), float(column(self.y_column)[current]))
         self.dot.setData([] if at is None or not np.isfinite(at).all() else [{"pos": at}])
         self.current_point = at
         self.span_label.setText(span_text)
+
+
+    def _keep_in_view(self, x: np.ndarray, y: np.ndarray) -> None:
+        """Range the view anew only when the data leaves it, or fills less than a third of it
+        both ways (with equal scales one way is always wider than the data), with a tenth of
+        margin: a range change re-lays both axes."""
+        known = np.isfinite(x) & np.isfinite(y)
+        if not known.any():
+            return
+        x, y = x[known], y[known]
+        low, high = np.array([x.min(), y.min()]), np.array([x.max(), y.max()])
+        (x0, x1), (y0, y1) = self.plot.viewRange()
+        view_low, view_high = np.array([x0, y0]), np.array([x1, y1])
+        extent = np.maximum(high - low, 1e-9)
+        inside = (low >= view_low).all() and (high <= view_high).all()
+        if inside and not ((view_high - view_low) > 3 * extent).all():
+            return
+        margin = 0.1 * extent
+        self.plot.setRange(xRange=(low[0] - margin[0], high[0] + margin[0]),
+                           yRange=(low[1] - margin[1], high[1] + margin[1]), padding=0)
 
 
 class XYPlots:
