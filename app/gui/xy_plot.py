@@ -120,30 +120,27 @@ class XYPlotWindow(QtWidgets.QDialog):
         layout.addWidget(self.plot, 1)
         layout.addWidget(self.span_label)
         self._shown_key = None
-
-    def columns(self) -> list[str]:
-        extra = list(self.companion[:2]) if self.companion is not None else []
-        return [self.x_column, self.y_column, *extra]
+        self.current_point: tuple[float, float] | None = None
 
     def show_samples(self, key, column, rows: slice, current: int | None, span_text: str) -> None:
         """Draw ``column(name)[rows]`` of the X and Y channels (and the companion pair), the dot at
-        sample ``current``; ``key`` says what is shown, so the same stretch is not drawn twice."""
-        if key == self._shown_key:
-            return
-        self._shown_key = key
-        x, y = column(self.x_column)[rows], column(self.y_column)[rows]
-        keep = thinned(len(x))
-        self.curve.setData(x[keep], y[keep], connect="finite")
-        if self.companion is not None:
-            cx, cy = column(self.companion[0])[rows], column(self.companion[1])[rows]
-            self.companion_curve.setData(cx[keep], cy[keep], connect="finite")
-        drawn = [(x, y)] + ([(cx, cy)] if self.companion is not None else [])
-        self._keep_in_view(np.concatenate([a for a, _ in drawn]), np.concatenate([b for _, b in drawn]))
+        sample ``current``. ``key`` names the stretch: the same one is not drawn again, only the
+        dot moves (a replay playing within the plots' window)."""
+        if key != self._shown_key:
+            self._shown_key = key
+            x, y = column(self.x_column)[rows], column(self.y_column)[rows]
+            keep = thinned(len(x))
+            self.curve.setData(x[keep], y[keep], connect="finite")
+            if self.companion is not None:
+                cx, cy = column(self.companion[0])[rows], column(self.companion[1])[rows]
+                self.companion_curve.setData(cx[keep], cy[keep], connect="finite")
+                x, y = np.concatenate([x, cx]), np.concatenate([y, cy])
+            self._keep_in_view(x, y)
+            self.span_label.setText(span_text)
         at = None if current is None else (float(column(self.x_column)[current]), float(column(self.y_column)[current]))
-        self.dot.setData([] if at is None or not np.isfinite(at).all() else [{"pos": at}])
-        self.current_point = at
-        self.span_label.setText(span_text)
-
+        if at != self.current_point:
+            self.dot.setData([] if at is None or not np.isfinite(at).all() else [{"pos": at}])
+            self.current_point = at
 
     def _keep_in_view(self, x: np.ndarray, y: np.ndarray) -> None:
         """Range the view anew only when the data leaves it, or fills less than a third of it
@@ -231,7 +228,7 @@ class XYPlots:
             start_s, stop_s = self.plots.x_window()
             rows = slice(int(np.searchsorted(time_s, start_s, "left")), int(np.searchsorted(time_s, stop_s, "right")))
             current = self.clock.index()
-            key = ("replay", id(self._replay_columns), rows.start, rows.stop, current)
+            key = ("replay", id(self._replay_columns), rows.start, rows.stop)
             text = f"{max(start_s, time_s[0]):.1f}–{min(stop_s, time_s[-1]):.1f} s as the plots show it; the dot: the cursor"
             column = self._replay_columns.__getitem__
         elif self.mode == "live" and self.plot_buffer.count:
