@@ -141,6 +141,19 @@ def marker_spans(markers, start_s: float = -math.inf, stop_s: float = math.inf) 
     return [(a, b) for a, b in zip(inside, inside[1:]) if b.time_s > a.time_s]
 
 
+def marker_segments(markers, results) -> list[tuple[Marker, Marker, "TrajectorySummary"]]:
+    """[(marker, the next one, the trajectory between them)] of ``results`` (core.results.Results),
+    for the markers within its time span."""
+    from core.trajectory import summaries_between
+
+    time_s = results.time_s
+    if len(time_s) == 0:
+        return []
+    spans = marker_spans(markers, float(time_s[0]), float(time_s[-1]))
+    summaries = summaries_between(time_s, results.pos_m, results.vel_mps, [(a.time_s, b.time_s) for a, b in spans])
+    return [(a, b, summary) for (a, b), summary in zip(spans, summaries)]
+
+
 def next_number(markers, recorded=()) -> int:
     """The number a new marker gets: one above every number in use (shown or hidden)."""
     used = [m.number for m in markers] + [m.number for m in recorded]

@@ -18,6 +18,7 @@ from html import escape
 from core import __version__
 from core.frames import quat_to_euler_deg
 from core.logs.facts import log_facts
+from core.markers import log_markers, marker_segments
 from core.scoring import SCORE_COLUMNS, best_rows, figure_text
 from core.svg_chart import Series, line_chart, xy_chart
 from core.trajectory import describe_trajectory, summarise_trajectory
@@ -100,6 +101,17 @@ def _parameters_table(engine) -> str:
             + "".join(rows) + "</table>")
 
 
+def _segments_table(segments) -> str:
+    """The trajectory between each marker and the next (a note is the user's text: escaped)."""
+    rows = "".join(
+        f"<tr><th>{a.number} → {b.number}</th><td>{escape(a.note or '–')} → {escape(b.note or '–')}</td>"
+        f"<td class=\"n\">{a.time_s:.3f}–{b.time_s:.3f}</td><td class=\"n\">{s.path_m:.3g}</td>"
+        f"<td class=\"n\">{s.end_to_start_m:.3g}</td><td class=\"n\">{s.top_speed_mps:.3g}</td></tr>"
+        for a, b, s in segments)
+    return ("<table><tr><th>markers</th><th>notes</th><th>time (s)</th><th>path (m)</th><th>end→start (m)</th>"
+            "<th>top speed (m/s)</th></tr>" + rows + "</table>")
+
+
 def log_report(path, block, header: dict, results, log_format: str | None, processing: str,
                scores=None, engine=None) -> str:
     """The HTML page. ``results``: the pipeline's on ``block``; ``processing``: how, in words;
@@ -144,6 +156,9 @@ def log_report(path, block, header: dict, results, log_format: str | None, proce
                                f"it rose {trajectory.rise_m:.3g} m.</p>",
         *charts,
     ]
+    segments = marker_segments(log_markers(block, path)[0], results)
+    if segments:
+        parts += ["<h2>Between the markers</h2>", _segments_table(segments)]
     if engine is not None and engine.parameters:
         parts += [f"<h2>Parameters of {escape(engine.name)}</h2>",
                   '<p class="note">Bold: set away from its default.</p>', _parameters_table(engine)]

@@ -58,6 +58,17 @@ def summarise_trajectory(time_s: np.ndarray, pos_m: np.ndarray, vel_mps: np.ndar
     )
 
 
+def summaries_between(time_s: np.ndarray, pos_m: np.ndarray, vel_mps: np.ndarray, spans) -> list[TrajectorySummary]:
+    """The summary of each stretch ``(start_s, stop_s)`` of ``spans`` (both ends included): the
+    path between two markers, a lap, a trial within a recording."""
+    time_s = np.asarray(time_s, dtype=float)
+    summaries = []
+    for start_s, stop_s in spans:
+        rows = slice(int(np.searchsorted(time_s, start_s, "left")), int(np.searchsorted(time_s, stop_s, "right")))
+        summaries.append(summarise_trajectory(time_s[rows], np.asarray(pos_m)[rows], np.asarray(vel_mps)[rows]))
+    return summaries
+
+
 def _figure(value: float) -> str:
     """Three significant digits, without an exponent for anything a trajectory gives."""
     return f"{value:.0f}" if abs(value) >= 100 else f"{value:.3g}"

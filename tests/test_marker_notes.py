@@ -152,6 +152,8 @@ def test_imuscope_info_and_the_report_list_the_markers_with_their_notes(tmp_path
     page = out.read_text(encoding="utf-8")
     assert "<td>&lt;b&gt;start&lt;/b&gt; &amp; go</td>" in page and "<b>start</b>" not in page
     assert "<th>3 (added)</th><td>1.500</td><td>added later</td>" in page
+    assert "<h2>Between the markers</h2>" in page  # 1 → 2 → 3, notes escaped
+    assert "<tr><th>1 → 2</th><td>&lt;b&gt;start&lt;/b&gt; &amp; go → –</td>" in page and "<th>2 → 3</th>" in page
 
     sidecar_path(path).write_text("[]", encoding="utf-8")  # damaged: named, the log still reads
     assert main(["info", str(path)]) == 0

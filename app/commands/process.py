@@ -30,6 +30,7 @@ from core.fusion.profile import profile_from_header
 from core.results_csv import write_results_csv
 from core.gait import advise_foot_preset
 from core.jsonio import json_safe
+from core.markers import log_markers, marker_segments
 from core.trajectory import describe_trajectory, summarise_trajectory
 from core.zupt import ZuptParams, with_zupt_preset, zupt_preset
 
@@ -85,20 +86,6 @@ def _run_folder(args) -> int:
     more = " (the folder holds more: only the first ones were looked at)" if stopped_early else ""
     print(f"imuscope process: {len(logs) - failed} of {len(logs)} logs processed into {out_dir}{more}", file=sys.stderr)
     return max(statuses)
-
-
-def marker_segments(block, log_path, results):
-    """[(marker, next marker, TrajectorySummary between them)] of the log's markers (with the
-    notes beside it, ``core.markers``), and the problem with its markers file or None."""
-    from core.markers import log_markers, marker_spans
-
-    markers, problem = log_markers(block, log_path)
-    time_s = results.time_s
-    segments = []
-    for first, second in marker_spans(markers, float(time_s[0]), float(time_s[-1])):
-        rows = slice(int(np.searchsorted(time_s, first.time_s, "left")), int(np.searchsorted(time_s, second.time_s, "right")))
-        segments.append((first, second, summarise_trajectory(time_s[rows], results.pos_m[rows], results.vel_mps[rows])))
-    return segments, problem
 
 
 def segment_record(first, second, summary) -> dict:
@@ -166,7 +153,8 @@ def _run_one(args) -> int:
     hint = f"{reason}; try --zupt-preset foot" if reason else None
     elapsed = time.perf_counter() - started
     trajectory = summarise_trajectory(results.time_s, results.pos_m, results.vel_mps)
-    segments, markers_problem = marker_segments(block, args.input, results)
+    markers, markers_problem = log_markers(block, args.input)
+    segments = marker_segments(markers, results)
     summary = {"input": os.fspath(args.input), "format": getattr(reader, "format", None), "output": os.fspath(args.out),
                "engine": engine.spec, "engine_parameters": engine.parameter_values(), "offline": bool(args.offline), "zupt": not args.no_zupt,
                "zupt_preset": zupt_preset(profile), "zupt_thresholds": ZuptParams.from_profile(profile).to_dict(),
