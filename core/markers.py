@@ -141,9 +141,9 @@ def marker_spans(markers, start_s: float = -math.inf, stop_s: float = math.inf) 
     return [(a, b) for a, b in zip(inside, inside[1:]) if b.time_s > a.time_s]
 
 
-def marker_segments(markers, results) -> list[tuple[Marker, Marker, "TrajectorySummary"]]:
-    """[(marker, the next one, the trajectory between them)] of ``results`` (core.results.Results),
-    for the markers within its time span."""
+def marker_segments(markers, results) -> list[tuple]:
+    """[(marker, the next one, the core.trajectory.TrajectorySummary between them)] of ``results``
+    (core.results.Results), for the markers within its time span."""
     from core.trajectory import summaries_between
 
     time_s = results.time_s
