@@ -67,6 +67,9 @@ def log_information(loaded) -> dict:
 
     facts = log_facts(loaded.path, loaded.header, loaded.block)
     header = facts.pop("header")
+    if "marker list" in facts:  # a row each in the tree: "marker 3" → "12.500 s · turn left (added)"
+        facts["marker list"] = {f"marker {m['number']}": f"{m['time_s']:.3f} s" + (f" · {m['note']}" if m["note"] else "")
+                                + (" (added)" if m["from"] == "added" else "") for m in facts["marker list"]}
     return {**facts, "processed with": _log_processing(loaded), "header": header}
 
 
