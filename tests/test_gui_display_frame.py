@@ -63,3 +63,18 @@ def test_without_results_the_engine_curves_are_empty_but_the_detector_is_drawn(m
     columns = display_columns(block, None)
     assert np.isnan(columns["gyro_bias_dps_x"]).all() and np.isnan(columns["flag_acc_rejected"]).all()
     assert np.isfinite(columns["zupt_gyro_ratio"]).any()
+
+
+def test_the_magnitudes_beside_each_sensor_and_the_ground_speed(mixed):
+    block, results = mixed
+    columns = display_columns(block, results)
+    at_rest = results.stationary
+    assert at_rest.any()
+    # at rest |a| reads 1 g within the accelerometer's noise and bias, and |ω| is what the detector tests
+    assert np.nanmedian(np.abs(columns["acc_norm_g"][at_rest] - 1.0)) < 0.01
+    np.testing.assert_allclose(columns["gyro_norm_dps"], np.sqrt((block.gyro_dps ** 2).sum(axis=1)))
+    speed = columns["speed_mps"]
+    np.testing.assert_allclose(speed, np.hypot(results.vel_mps[:, 0], results.vel_mps[:, 1]))
+    assert (speed[at_rest] == 0).all() and speed.max() > 0.3  # ZUPT holds it at 0; the walk moves
+    empty = display_columns(block, None)
+    assert np.isnan(empty["speed_mps"]).all()  # no results yet: no speed

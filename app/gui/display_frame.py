@@ -96,7 +96,9 @@ def display_columns(block: SampleBlock, results: Results | None,
 
     acc = np.where(np.isfinite(block.acc_g), block.acc_g, np.nan)
     put_xyz("acc_g", acc)
+    columns["acc_norm_g"] = np.linalg.norm(acc, axis=1)
     put_xyz("gyro_dps", block.gyro_dps)
+    columns["gyro_norm_dps"] = np.linalg.norm(block.gyro_dps, axis=1)
     mag_raw = np.where(block.mag_valid[:, None], block.mag_gauss, np.nan)
     put_xyz("mag_raw_gauss", mag_raw)
     diagnostics = results.diagnostics if results is not None and len(results) == n else {}
@@ -111,7 +113,9 @@ def display_columns(block: SampleBlock, results: Results | None,
         columns["roll_deg"], columns["pitch_deg"], columns["yaw_deg"] = euler.T
         columns["qw"], columns["qx"], columns["qy"], columns["qz"] = quat.T
         put_xyz("lin_acc_mps2", np.asarray(results.lin_acc_mps2, dtype=float))
-        put_xyz("vel_mps", np.asarray(results.vel_mps, dtype=float))
+        velocity = np.asarray(results.vel_mps, dtype=float)
+        put_xyz("vel_mps", velocity)
+        columns["speed_mps"] = np.hypot(velocity[:, 0], velocity[:, 1])  # on the ground (E, N)
         put_xyz("pos_m", np.asarray(results.pos_m, dtype=float))
         columns["flag_stationary"] = np.asarray(results.stationary, dtype=float)
         disturbed = _first(diagnostics, _DISTURBANCE_KEYS, n, None)
@@ -122,7 +126,7 @@ def display_columns(block: SampleBlock, results: Results | None,
         put_xyz("gyro_bias_dps", np.full((n, 3), np.nan) if bias is None else bias)
     else:
         nan = np.full(n, np.nan)
-        for name in ("roll_deg", "pitch_deg", "yaw_deg", "qw", "qx", "qy", "qz", "flag_stationary",
+        for name in ("roll_deg", "pitch_deg", "yaw_deg", "qw", "qx", "qy", "qz", "speed_mps", "flag_stationary",
                      "flag_mag_disturbed", "flag_acc_rejected"):
             columns[name] = nan
         for prefix in ("lin_acc_mps2", "vel_mps", "pos_m", "gyro_bias_dps"):

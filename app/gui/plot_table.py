@@ -51,8 +51,9 @@ def _xyz(prefix: str, dashed: bool = False, labels=("x", "y", "z")) -> tuple[Cha
 
 
 PLOTS: tuple[PlotSpec, ...] = (
-    PlotSpec("acc", "Accelerometer", "g", _xyz("acc_g")),
-    PlotSpec("gyro", "Gyroscope", "°/s", _xyz("gyro_dps")),
+    # each sensor with its magnitude: |a| is 1 g at rest, |ω| what the stationary detector reads
+    PlotSpec("acc", "Accelerometer", "g", _xyz("acc_g") + (Channel("|a|", "acc_norm_g", NORM_COLOUR),)),
+    PlotSpec("gyro", "Gyroscope", "°/s", _xyz("gyro_dps") + (Channel("|ω|", "gyro_norm_dps", NORM_COLOUR),)),
     PlotSpec("mag", "Compass (raw dashed, corrected solid)", "G",
              _xyz("mag_raw_gauss", dashed=True, labels=("x raw", "y raw", "z raw"))
              + _xyz("mag_gauss") + (Channel("|B|", "mag_norm_gauss", NORM_COLOUR),), short="Compass"),
@@ -68,7 +69,8 @@ PLOTS: tuple[PlotSpec, ...] = (
               Channel("z", "qz", Z_COLOUR)), short="Quaternion"),
     PlotSpec("lin_acc", "Linear acceleration (ENU)", "m/s²", _xyz("lin_acc_mps2", labels=("E", "N", "U")),
              short="Linear acc."),
-    PlotSpec("vel", "Velocity (ENU)", "m/s", _xyz("vel_mps", labels=("E", "N", "U"))),
+    PlotSpec("vel", "Velocity (ENU)", "m/s", _xyz("vel_mps", labels=("E", "N", "U"))
+             + (Channel("speed", "speed_mps", NORM_COLOUR),)),  # on the ground: a range's mean is the walking speed
     PlotSpec("pos", "Position (ENU)", "m", _xyz("pos_m", labels=("E", "N", "U"))
              + _xyz("true_pos_m", dashed=True, labels=("E ref", "N ref", "U ref"))),  # the truth, when known
     PlotSpec("bias", "Gyro bias estimate", "°/s", _xyz("gyro_bias_dps"), short="Gyro bias"),
