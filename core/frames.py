@@ -156,6 +156,18 @@ def quat_to_euler_deg(q: np.ndarray) -> np.ndarray:
     return np.rad2deg(np.stack([roll, pitch, yaw], axis=-1))
 
 
+def compass_yaw_deg(q: np.ndarray, mag_sensor: np.ndarray) -> np.ndarray:
+    """The yaw (°, counter-clockwise from East, as :func:`quat_to_euler_deg`) that the compass
+    alone gives with the tilt of the attitudes ``q`` (..., 4): the estimate's yaw less the angle
+    by which it turns the measured field ``mag_sensor`` (..., 3, any unit) away from north, in
+    (−180°, 180°]. Equal to the estimate's yaw when the estimate agrees with the compass; where a
+    disturbance pulls the field the two part. NaN where the field is missing."""
+    field = quat_rotate(q, mag_sensor)  # the field in ENU as the estimate sees it
+    off_north = np.arctan2(-field[..., 0], field[..., 1])  # counter-clockwise from north
+    yaw = np.deg2rad(quat_to_euler_deg(q)[..., 2]) - off_north
+    return np.rad2deg(np.angle(np.exp(1j * yaw)))
+
+
 def quat_from_euler_deg(roll_pitch_yaw_deg: np.ndarray) -> np.ndarray:
     """Inverse of :func:`quat_to_euler_deg` (ZYX: yaw about z, then pitch about y, then roll)."""
     r, p, y = np.moveaxis(np.deg2rad(np.asarray(roll_pitch_yaw_deg, dtype=float)), -1, 0)

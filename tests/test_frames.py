@@ -73,3 +73,22 @@ def test_slerp_endpoints_and_midpoint():
     np.testing.assert_allclose(frames.quat_angle_deg(frames.quat_slerp(p, q, 1.0), q), 0, atol=1e-5)
     mid = frames.quat_slerp(p, q, 0.5)
     np.testing.assert_allclose(frames.quat_angle_deg(mid, p), frames.quat_angle_deg(mid, q), atol=1e-6)
+
+
+def test_the_compass_yaw_is_the_true_yaw_whatever_the_estimates_heading_error():
+    from core.frames import (compass_yaw_deg, quat_from_axis_angle, quat_from_euler_deg, quat_multiply,
+                             quat_rotate_inverse, quat_to_euler_deg)
+
+    rng = np.random.default_rng(5)
+    truth = quat_from_euler_deg(np.column_stack([rng.uniform(-40, 40, 50), rng.uniform(-40, 40, 50),
+                                                 rng.uniform(-180, 180, 50)]))
+    field_enu = np.array([0.0, 0.2, -0.45])  # north and down, gauss
+    measured = quat_rotate_inverse(truth, np.tile(field_enu, (50, 1)))
+    true_yaw = quat_to_euler_deg(truth)[:, 2]
+    np.testing.assert_allclose(compass_yaw_deg(truth, measured), true_yaw, atol=1e-9)
+    heading_error = quat_from_axis_angle(np.array([0.0, 0.0, 1.0]), np.deg2rad(25.0))
+    estimate = quat_multiply(np.tile(heading_error, (50, 1)), truth)  # 25° too far counter-clockwise
+    off = (quat_to_euler_deg(estimate)[:, 2] - true_yaw + 180) % 360 - 180
+    np.testing.assert_allclose(off, 25.0, atol=1e-9)
+    np.testing.assert_allclose(compass_yaw_deg(estimate, measured), true_yaw, atol=1e-9)  # the compass says where it is
+    assert np.isnan(compass_yaw_deg(truth[:1], np.full((1, 3), np.nan))).all()

@@ -78,3 +78,27 @@ def test_the_magnitudes_beside_each_sensor_and_the_ground_speed(mixed):
     assert (speed[at_rest] == 0).all() and speed.max() > 0.3  # ZUPT holds it at 0; the walk moves
     empty = display_columns(block, None)
     assert np.isnan(empty["speed_mps"]).all()  # no results yet: no speed
+
+
+def test_the_compass_yaw_follows_the_yaw_until_a_magnet_pulls_the_field():
+    import dataclasses
+
+    from core.frames import quat_rotate, quat_rotate_inverse
+
+    block = simulate("rest", duration_s=20.0, seed=4)
+    results = process_block(block, engine="tuned")
+    before = display_columns(block, results)
+    gap = (before["compass_yaw_deg"] - before["yaw_deg"] + 180) % 360 - 180
+    # the unit's hard iron is not corrected here, so the compass and the fusion differ by a fixed
+    # amount; both read the same field, so at rest the gap holds still
+    assert np.nanstd(gap[-2500:]) < 0.5
+    # a magnet near the board for the last 8 s turns the measured field 40° about the vertical
+    late = block.time_s > block.time_s[-1] - 8.0
+    turn = np.tile([np.cos(np.deg2rad(20)), 0.0, 0.0, np.sin(np.deg2rad(20))], (late.sum(), 1))
+    mag = block.mag_gauss.copy()
+    mag[late] = quat_rotate_inverse(results.quat[late], quat_rotate(turn, quat_rotate(results.quat[late], mag[late])))
+    after = display_columns(dataclasses.replace(block, mag_gauss=mag), results)
+    moved = (after["compass_yaw_deg"] - before["compass_yaw_deg"] + 180) % 360 - 180
+    np.testing.assert_allclose(np.nanmedian(moved[late]), -40.0, atol=0.5)  # the compass follows the magnet
+    assert np.nanmax(np.abs(moved[~late])) < 1e-9
+    assert np.isnan(after["compass_yaw_deg"][~block.mag_valid]).all()  # a dropout: no compass yaw

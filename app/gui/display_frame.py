@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from core.frames import quat_to_euler_deg
+from core.frames import compass_yaw_deg, quat_to_euler_deg
 from core.results import Results
 from core.samples import SampleBlock
 from core.truth import aligned_reference_position, attitude_errors_deg
@@ -111,6 +111,7 @@ def display_columns(block: SampleBlock, results: Results | None,
         quat = np.asarray(results.quat, dtype=float)
         euler = quat_to_euler_deg(quat)
         columns["roll_deg"], columns["pitch_deg"], columns["yaw_deg"] = euler.T
+        columns["compass_yaw_deg"] = compass_yaw_deg(quat, mag)  # NaN on a dropout, or without a compass
         columns["qw"], columns["qx"], columns["qy"], columns["qz"] = quat.T
         put_xyz("lin_acc_mps2", np.asarray(results.lin_acc_mps2, dtype=float))
         velocity = np.asarray(results.vel_mps, dtype=float)
@@ -126,7 +127,7 @@ def display_columns(block: SampleBlock, results: Results | None,
         put_xyz("gyro_bias_dps", np.full((n, 3), np.nan) if bias is None else bias)
     else:
         nan = np.full(n, np.nan)
-        for name in ("roll_deg", "pitch_deg", "yaw_deg", "qw", "qx", "qy", "qz", "speed_mps", "flag_stationary",
+        for name in ("roll_deg", "pitch_deg", "yaw_deg", "compass_yaw_deg", "qw", "qx", "qy", "qz", "speed_mps", "flag_stationary",
                      "flag_mag_disturbed", "flag_acc_rejected"):
             columns[name] = nan
         for prefix in ("lin_acc_mps2", "vel_mps", "pos_m", "gyro_bias_dps"):

@@ -59,7 +59,10 @@ PLOTS: tuple[PlotSpec, ...] = (
              + _xyz("mag_gauss") + (Channel("|B|", "mag_norm_gauss", NORM_COLOUR),), short="Compass"),
     PlotSpec("euler", "Attitude (Euler ZYX)", "°",  # dashed: the compare choice (see below)
              (Channel("roll", "roll_deg", X_COLOUR), Channel("pitch", "pitch_deg", Y_COLOUR),
-              Channel("yaw", "yaw_deg", Z_COLOUR))
+              Channel("yaw", "yaw_deg", Z_COLOUR),
+              # the yaw the compass alone gives with the estimate's tilt: it parts from the yaw where
+              # a disturbance pulls the field (and the engine rightly ignores it)
+              Channel("compass yaw", "compass_yaw_deg", NORM_COLOUR))
              # another engine's attitude on the same samples, or the reference (the Replay bar's compare box)
              + tuple(Channel(f"{name} compared", f"cmp_{name}_deg", colour, dashed=True, statistics=False)
                      for name, colour in (("roll", X_COLOUR), ("pitch", Y_COLOUR), ("yaw", Z_COLOUR))),
