@@ -72,6 +72,8 @@ def test_a_note_given_while_recording_shows_live_in_the_dialog_and_on_replay(mak
 
 
 def test_on_replay_markers_are_added_noted_and_removed_beside_the_log(make_window, qtbot, tmp_path):
+    from pyqtgraph.Qt import QtCore
+
     from core.markers import sidecar_path
 
     path = _marked_log(tmp_path / "walk.csv")
@@ -93,7 +95,8 @@ def test_on_replay_markers_are_added_noted_and_removed_beside_the_log(make_windo
     assert rows[0][2:] == ["heel strike", "added"] and rows[1][3] == "log"
     dialog.table.item(2, 2).setText("second marker")  # marker 2's note
     dialog.table.selectRow(1)
-    dialog.remove_button.click()  # marker 1, recorded: hidden, the log keeps it
+    dialog.table.setFocus()
+    qtbot.keyClick(dialog.table, QtCore.Qt.Key.Key_Delete)  # marker 1, recorded: hidden, the log keeps it
     assert _labels(window) == ["5 heel strike", "2 second marker", "4", "3"]
     assert path.read_bytes() == log_bytes
     document = json.loads(sidecar_path(path).read_text())

@@ -45,6 +45,7 @@ class MarkersDialog(QtWidgets.QDialog):
         self.go_button = QtWidgets.QPushButton("Go to", clicked=lambda: self._go_to_row(self.table.currentRow()))
         self.add_button = QtWidgets.QPushButton("Add at the cursor", clicked=self.add_requested.emit)
         self.remove_button = QtWidgets.QPushButton("Remove", clicked=self._remove_current)
+        self.table.installEventFilter(self)  # Delete removes the selected marker (see eventFilter)
         buttons = QtWidgets.QHBoxLayout()
         for button in (self.go_button, self.add_button, self.remove_button):
             buttons.addWidget(button)
@@ -84,6 +85,15 @@ class MarkersDialog(QtWidgets.QDialog):
         self.go_button.setEnabled(replay and bool(markers))
         self.add_button.setEnabled(replay and editable)
         self.remove_button.setEnabled(replay and editable and bool(markers))
+
+    def eventFilter(self, watched, event) -> bool:
+        """Delete on the table removes the selected marker, as in a file list (a note being typed
+        has its own editor, which takes the key first)."""
+        if (watched is self.table and event.type() == QtCore.QEvent.Type.KeyPress
+                and event.key() == QtCore.Qt.Key.Key_Delete and self.remove_button.isEnabled()):
+            self._remove_current()
+            return True
+        return super().eventFilter(watched, event)
 
     def current_number(self) -> int | None:
         row = self.table.currentRow()
