@@ -42,7 +42,7 @@ class Settings:
     follow_device: bool = True  # the 3D camera follows the board
     hidden_plots: list = field(default_factory=list)  # keys of the plots the user hid (app.gui.plot_table)
     custom_plots: list = field(default_factory=list)  # plots of one's own: [{"title": str, "columns": [str, …]}]
-    xy_plots: list = field(default_factory=list)  # XY plot windows open: [{"x": column, "y": column, "equal": bool}]
+    xy_plots: list = field(default_factory=list)  # XY plot windows open: [{"x": column, "y": column, "equal": bool, "whole": bool}]
     show_values: bool = True  # each plot reads out its values at the cursor (live: the newest sample)
     data_interval_ms: float = 4.0  # requested device data interval
     last_device: str = ""  # device URL used last time
@@ -89,8 +89,8 @@ def coerce_setting(name: str, value, default):
             return [{"title": str(p["title"]), "columns": [str(c) for c in p["columns"]]} for p in value
                     if isinstance(p, dict) and isinstance(p.get("columns"), list) and "title" in p]
         if name == "xy_plots":
-            return [{"x": str(p["x"]), "y": str(p["y"]), "equal": bool(p.get("equal", True))} for p in value
-                    if isinstance(p, dict) and "x" in p and "y" in p]
+            return [{"x": str(p["x"]), "y": str(p["y"]), "equal": bool(p.get("equal", True)),
+                     "whole": bool(p.get("whole", False))} for p in value if isinstance(p, dict) and "x" in p and "y" in p]
         if isinstance(default, list):
             return [str(v) for v in value] if isinstance(value, list) else list(default)
         if isinstance(default, dict):  # engine_params, zupt_params: {name: {parameter: number or bool}}; checked when used

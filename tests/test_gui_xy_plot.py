@@ -54,6 +54,14 @@ def test_the_map_of_a_replay_draws_the_plots_window_with_the_reference_and_a_dot
     (x0, x1), (y0, y1) = xy.plot.viewRange()
     assert x0 <= np.nanmin(columns["pos_m_x"]) and np.nanmax(columns["pos_m_x"]) <= x1  # re-ranged to hold it all
     assert y0 <= np.nanmin(columns["true_pos_m_y"]) and np.nanmax(columns["true_pos_m_y"]) <= y1
+    window.plots.set_x_window(window.clock.start_s + 4.0, window.clock.start_s + 10.0)
+    xy.whole_box.setChecked(True)  # the whole log, whatever the plots show
+    qtbot.waitUntil(lambda: "whole log" in xy.span_label.text(), timeout=3000)
+    assert _curve(xy.curve)[0][-1] == columns["pos_m_x"][-1] and len(_curve(xy.curve)[0]) > 1500
+    xy.equal_box.setChecked(False)
+    assert not xy.plot.getViewBox().state["aspectLocked"]
+    assert window.settings.xy_plots == [{"x": "pos_m_x", "y": "pos_m_y", "equal": False, "whole": True}]
+    xy.whole_box.setChecked(False)
     window.seek(window.clock.start_s + 9.0)  # the dot follows the cursor
     qtbot.waitUntil(lambda: xy.current_point == pytest.approx(
         (columns["pos_m_x"][window.clock.index()], columns["pos_m_y"][window.clock.index()])), timeout=3000)
@@ -99,6 +107,6 @@ def test_open_xy_plots_are_remembered_travel_in_a_setup_and_a_closed_one_is_forg
     assert all(w.isVisible() for w in again.xy_plots)
     again.xy_plots[0].close()  # closing one by hand forgets it
     qtbot.waitUntil(lambda: len(again.xy_plots) == 1, timeout=3000)
-    assert again.settings.xy_plots == [{"x": "acc_g_x", "y": "gyro_dps_z", "equal": False}]
+    assert again.settings.xy_plots == [{"x": "acc_g_x", "y": "gyro_dps_z", "equal": False, "whole": False}]
     assert again.import_setup(str(setup))  # the setup's XY plots in place of the open ones
     assert [(w.x_column, w.y_column) for w in again.xy_plots] == [("pos_m_x", "pos_m_y"), ("acc_g_x", "gyro_dps_z")]

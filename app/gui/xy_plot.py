@@ -4,8 +4,8 @@ What a time axis hides: the map of a trajectory (pos N against pos E, on equal s
 reference dashed beside it when the log has one), the compass's x against its y (the raw
 readings dashed: the hard-iron circle off the origin, the corrected ones centred on it), a
 velocity against an acceleration. It draws what the time plots show: on a replay their time
-window, with a dot at the cursor; live, the plot window's newest seconds, with a dot at the
-newest sample. Any number can be open. The open ones are remembered (``settings.xy_plots``, and
+window (or, ticked, the whole log), with a dot at the cursor; live, the plot window's newest
+seconds, with a dot at the newest sample. Any number can be open. The open ones are remembered (``settings.xy_plots``, and
 in a setup file) and open again with the window; closing one forgets it.
 """
 
@@ -90,12 +90,16 @@ class NewXYPlotDialog(QtWidgets.QDialog):
 
 
 class XYPlotWindow(QtWidgets.QDialog):
-    """One channel against another: the stretch on show, a dot at the current sample."""
+    """One channel against another: the stretch on show, a dot at the current sample. Its two
+    options (equal scales; on a replay, the whole log rather than the plots' window) are ticked
+    in the window and say so with ``options_changed``."""
 
-    def __init__(self, x_column: str, y_column: str, equal: bool, parent=None):
+    options_changed = QtCore.Signal()
+
+    def __init__(self, x_column: str, y_column: str, equal: bool, parent=None, whole: bool = False):
         super().__init__(parent)
         channels = xy_channels()
-        self.x_column, self.y_column, self.equal = x_column, y_column, equal
+        self.x_column, self.y_column, self.equal, self.whole = x_column, y_column, equal, whole
         (x_name, x_unit), (y_name, y_unit) = channels[x_column], channels[y_column]
         self.setWindowTitle(f"{y_name} against {x_name}")
         self.resize(520, 520)
@@ -115,12 +119,30 @@ class XYPlotWindow(QtWidgets.QDialog):
         self.dot = pg.ScatterPlotItem(size=11, brush=pg.mkBrush(DOT_COLOUR), pen=pg.mkPen("k"))
         self.plot.addItem(self.dot)
         self.span_label = QtWidgets.QLabel("")
+        self.equal_box = QtWidgets.QCheckBox("Equal scales", checked=equal, toggled=self._on_equal)
+        self.whole_box = QtWidgets.QCheckBox("Whole log", checked=whole, toggled=self._on_whole,
+                                             toolTip="On a replay, the whole log rather than what the time plots show")
+        options = QtWidgets.QHBoxLayout()
+        options.addWidget(self.span_label, 1)
+        options.addWidget(self.equal_box)
+        options.addWidget(self.whole_box)
         layout = QtWidgets.QVBoxLayout(self)
         layout.setContentsMargins(4, 4, 4, 4)
         layout.addWidget(self.plot, 1)
-        layout.addWidget(self.span_label)
+        layout.addLayout(options)
         self._shown_key = None
         self.current_point: tuple[float, float] | None = None
+
+    def _on_equal(self, checked: bool) -> None:
+        self.equal = bool(checked)
+        self.plot.setAspectLocked(self.equal)
+        self._shown_key = None  # ranged again on the next refresh
+        self.options_changed.emit()
+
+    def _on_whole(self, checked: bool) -> None:
+        self.whole = bool(checked)
+        self._shown_key = None
+        self.options_changed.emit()
 
     def show_samples(self, key, column, rows: slice, current: int | None, span_text: str) -> None:
         """Draw ``column(name)[rows]`` of the X and Y channels (and the companion pair), the dot at
@@ -173,7 +195,7 @@ class XYPlots:
         dialog.open()
         return dialog
 
-    def open_xy_plot(self, x_column: str, y_column: str, equal: bool = True) -> XYPlotWindow:
+    def open_xy_plot(self, x_column: str, y_column: str, equal: bool = True, whole: bool = False) -> XYPlotWindow:
         """The XY plot of ``y_column`` against ``x_column`` (display-frame columns), opened and
         remembered; one already open for the pair comes to the front instead."""
         known = xy_channels()
@@ -184,8 +206,10 @@ class XYPlots:
             if (window.x_column, window.y_column) == (x_column, y_column):
                 window.raise_()
                 return window
-        window = XYPlotWindow(x_column, y_column, equal, self)
+        window = XYPlotWindow(x_column, y_column, equal, self, whole=whole)
         window.setAttribute(QtCore.Qt.WidgetAttribute.WA_DeleteOnClose)
+        window.options_changed.connect(self._remember_xy_plots)
+        window.options_changed.connect(self._refresh_xy_plots)
         # closed by the user (not destroyed with the main window, whose timer goes first)
         window.finished.connect(lambda *_: self._forget_xy_plot(window))
         self.xy_plots.append(window)
@@ -204,13 +228,14 @@ class XYPlots:
             self._xy_timer.stop()  # nothing to draw: no timer
 
     def _remember_xy_plots(self) -> None:
-        self.settings.xy_plots = [{"x": w.x_column, "y": w.y_column, "equal": w.equal} for w in self.xy_plots]
+        self.settings.xy_plots = [{"x": w.x_column, "y": w.y_column, "equal": w.equal, "whole": w.whole}
+                                  for w in self.xy_plots]
 
     def open_remembered_xy_plots(self, entries) -> None:
         """The XY plots of the settings or a setup (those of channels unknown here are left out)."""
         for entry in list(entries):
             try:
-                self.open_xy_plot(entry["x"], entry["y"], entry["equal"])
+                self.open_xy_plot(entry["x"], entry["y"], entry["equal"], entry.get("whole", False))
             except ValueError:
                 continue
         self._remember_xy_plots()
@@ -226,22 +251,23 @@ class XYPlots:
         if self.mode == "replay" and self.loaded is not None:
             time_s = self.loaded.block.time_s
             start_s, stop_s = self.plots.x_window()
-            rows = slice(int(np.searchsorted(time_s, start_s, "left")), int(np.searchsorted(time_s, stop_s, "right")))
+            shown = slice(int(np.searchsorted(time_s, start_s, "left")), int(np.searchsorted(time_s, stop_s, "right")))
             current = self.clock.index()
-            key = ("replay", id(self._replay_columns), rows.start, rows.stop)
-            text = f"{max(start_s, time_s[0]):.1f}–{min(stop_s, time_s[-1]):.1f} s as the plots show it; the dot: the cursor"
             column = self._replay_columns.__getitem__
+            shown_text = f"{max(start_s, time_s[0]):.1f}–{min(stop_s, time_s[-1]):.1f} s as the plots show it; the dot: the cursor"
+            for window in self.xy_plots:
+                rows = slice(0, len(time_s)) if window.whole else shown
+                text = "the whole log; the dot: the cursor" if window.whole else shown_text
+                if rows.stop > rows.start:
+                    window.show_samples(("replay", id(self._replay_columns), rows.start, rows.stop), column, rows,
+                                        current, text)
         elif self.mode == "live" and self.plot_buffer.count:
             time_s = self.plot_buffer.time()
             newest = float(time_s[-1])
             rows = slice(int(np.searchsorted(time_s, newest - self.settings.plot_window_s, "left")), len(time_s))
-            current = len(time_s) - 1
-            key = ("live", newest, rows.start, self.plot_buffer.count)
             text = f"the newest {self.settings.plot_window_s:g} s; the dot: the newest sample"
-            column = self.plot_buffer.column
-        else:
-            return
-        if rows.stop <= rows.start:
-            return
-        for window in self.xy_plots:
-            window.show_samples(key, column, rows, current, text)
+            if rows.stop <= rows.start:
+                return
+            for window in self.xy_plots:  # live, "whole log" has no meaning: the plot window's seconds
+                window.show_samples(("live", newest, rows.start, self.plot_buffer.count), self.plot_buffer.column,
+                                    rows, len(time_s) - 1, text)
