@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 import pytest
 
@@ -19,8 +21,10 @@ def test_markers_set_while_recording_show_on_replay_and_n_jumps_between_them(mak
     path = window.record_to(tmp_path / "marked.csv")
     assert window.marker_action.isEnabled()
     qtbot.waitUntil(lambda: window.live.recorder.samples_written > 100, timeout=20000)
+    pressed = time.monotonic()
     window.marker_action.trigger()  # M
     qtbot.wait(700)
+    apart_s = time.monotonic() - pressed  # 0.7 s, or more on a busy machine
     window.marker_action.trigger()
     assert "Marker 2 set" in window.statusBar().currentMessage()
     assert "2 markers" in window.record_label.text()
@@ -30,9 +34,10 @@ def test_markers_set_while_recording_show_on_replay_and_n_jumps_between_them(mak
     qtbot.wait(300)
     newest = float(window.plot_buffer.time()[-1])
     acc_lines = [(line, time_s) for key, line, time_s in live_lines if key == "acc"]
-    assert acc_lines[1][1] - acc_lines[0][1] == pytest.approx(0.7, abs=0.3)
+    # each at the newest sample on screen then (the real-time simulator's clock runs with the wall's)
+    assert acc_lines[1][1] - acc_lines[0][1] == pytest.approx(apart_s, abs=0.3)
     for line, time_s in acc_lines:
-        assert -1.5 < line.value() < 0.0 and line.value() == pytest.approx(time_s - newest, abs=0.2)
+        assert line.value() < 0.0 and line.value() == pytest.approx(time_s - newest, abs=0.2)
     window.stop_recording()
     assert not window.marker_action.isEnabled()
 
@@ -43,7 +48,7 @@ def test_markers_set_while_recording_show_on_replay_and_n_jumps_between_them(mak
     at = np.flatnonzero(np.isfinite(marks))
     np.testing.assert_array_equal(marks[at], [1, 2])
     times = block.time_s[at]
-    assert 0.6 < times[1] - times[0] < 1.5  # the presses were 0.7 s apart (+ a frame or two)
+    assert times[1] - times[0] == pytest.approx(apart_s, abs=0.3)  # as far apart as the presses
     lines = [line for _, line, _ in window.plots._marker_lines]
     assert len(lines) == 2 * len(window.plots.plots)
     assert sorted({round(line.value(), 6) for line in lines}) == pytest.approx(times)
