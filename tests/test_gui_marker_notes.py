@@ -204,3 +204,30 @@ def test_a_note_the_disk_refuses_while_recording_is_said_and_the_recording_goes_
     written = window.live.recorder.samples_written
     qtbot.waitUntil(lambda: window.live.recorder.samples_written > written + 50, timeout=10000)
     assert window.live.recorder.error is None
+
+
+def test_undo_takes_back_each_marker_change_in_turn(make_window, qtbot, tmp_path):
+    from pyqtgraph.Qt import QtCore
+
+    from core.markers import log_markers, sidecar_path
+    from core.logs import open_log
+
+    path = _marked_log(tmp_path / "walk.csv")
+    window = make_window(start_live=False)
+    _open(window, qtbot, path)
+    dialog = window.show_markers()
+    assert not dialog.undo_button.isEnabled()  # nothing changed yet
+    dialog.table.item(0, 2).setText("start")  # marker 1's note
+    dialog.table.selectRow(0)
+    dialog.table.setFocus()
+    qtbot.keyClick(dialog.table, QtCore.Qt.Key.Key_Delete)  # then it is removed, by accident
+    assert _labels(window) == ["2", "3"]
+    qtbot.keyClick(dialog.table, QtCore.Qt.Key.Key_Z, QtCore.Qt.KeyboardModifier.ControlModifier)
+    assert _labels(window) == ["1 start", "2", "3"]  # back, with its note
+    assert [(m.number, m.note) for m in log_markers(open_log(path).read_all(), path)[0]][0] == (1, "start")
+    dialog.undo_button.click()  # and the note taken back too: nothing left to keep, no file
+    assert _labels(window) == ["1", "2", "3"] and not sidecar_path(path).exists()
+    assert not dialog.undo_button.isEnabled()
+    window.seek(1.2)
+    dialog.add_button.click()  # Add at the cursor
+    assert _labels(window) == ["1", "2", "4", "3"] and dialog.undo_button.isEnabled()

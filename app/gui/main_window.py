@@ -179,6 +179,7 @@ class MainWindow(WindowLayout, RecordingControls, MarkerNotes, ReplayMode, Range
         self._recording_marker_times: dict[int, float] = {}  # the recording's markers: number → time on screen (s)
         self._recording_marker_lines: dict[int, int] = {}  # number → its index in _live_markers
         self._replay_markers, self._recorded_markers, self._markers_problem = [], [], None  # the loaded log's
+        self._markers_undo: list = []  # the loaded log's markers before each change (the Markers dialog's Undo)
         self.markers_dialog = None
         self._notes_error_shown: str | None = None  # the recorder's notes error the banner has said
         self.xy_plots, self._xy_timer = [], None  # XY plot windows (app.gui.xy_plot), their refresh timer

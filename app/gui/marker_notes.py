@@ -11,7 +11,7 @@ markers file beside the log (``core.markers``): the log itself is never rewritte
 from __future__ import annotations
 
 import numpy as np
-from pyqtgraph.Qt import QtCore, QtWidgets
+from pyqtgraph.Qt import QtCore, QtGui, QtWidgets
 
 from core.markers import (MAX_NOTE_CHARS, Marker, clean_note, log_markers, marker_spans, next_number, recorded_markers,
                           save_markers, sidecar_path)
@@ -27,6 +27,7 @@ class MarkersDialog(QtWidgets.QDialog):
     note_edited = QtCore.Signal(int, str)
     add_requested = QtCore.Signal()
     remove_requested = QtCore.Signal(int)
+    undo_requested = QtCore.Signal()
 
     def __init__(self, parent=None):
         super().__init__(parent)
@@ -43,11 +44,13 @@ class MarkersDialog(QtWidgets.QDialog):
         self.table.itemChanged.connect(self._on_item_changed)
         self.table.cellDoubleClicked.connect(lambda row, column: column != 2 and self._go_to_row(row))
         self.go_button = QtWidgets.QPushButton("Go to", clicked=lambda: self._go_to_row(self.table.currentRow()))
-        self.add_button = QtWidgets.QPushButton("Add at the cursor", clicked=self.add_requested.emit)
+        self.add_button = QtWidgets.QPushButton("Add at the cursor", clicked=lambda: self.add_requested.emit())
         self.remove_button = QtWidgets.QPushButton("Remove", clicked=self._remove_current)
+        self.undo_button = QtWidgets.QPushButton("Undo", clicked=lambda: self.undo_requested.emit(),
+                                                 toolTip="The markers as they were before the last change (Ctrl+Z)")
         self.table.installEventFilter(self)  # Delete removes the selected marker (see eventFilter)
         buttons = QtWidgets.QHBoxLayout()
-        for button in (self.go_button, self.add_button, self.remove_button):
+        for button in (self.go_button, self.add_button, self.remove_button, self.undo_button):
             buttons.addWidget(button)
         buttons.addStretch(1)
         buttons.addWidget(QtWidgets.QPushButton("Close", clicked=self.close))
@@ -57,9 +60,11 @@ class MarkersDialog(QtWidgets.QDialog):
         layout.addLayout(buttons)
         self.markers: list[Marker] = []
 
-    def show_markers(self, markers: list[Marker], summary: str, replay: bool, editable: bool) -> None:
+    def show_markers(self, markers: list[Marker], summary: str, replay: bool, editable: bool,
+                     can_undo: bool = False) -> None:
         """Fill the table. ``replay``: markers can be gone to, added and removed; ``editable``:
-        notes can be changed (not when the markers file is damaged, nor without a recording)."""
+        notes can be changed (not when the markers file is damaged, nor without a recording);
+        ``can_undo``: a change of them can be taken back."""
         current = self.current_number()
         self._filling = True
         self.markers = list(markers)
@@ -85,14 +90,18 @@ class MarkersDialog(QtWidgets.QDialog):
         self.go_button.setEnabled(replay and bool(markers))
         self.add_button.setEnabled(replay and editable)
         self.remove_button.setEnabled(replay and editable and bool(markers))
+        self.undo_button.setEnabled(replay and editable and can_undo)
 
     def eventFilter(self, watched, event) -> bool:
-        """Delete on the table removes the selected marker, as in a file list (a note being typed
-        has its own editor, which takes the key first)."""
-        if (watched is self.table and event.type() == QtCore.QEvent.Type.KeyPress
-                and event.key() == QtCore.Qt.Key.Key_Delete and self.remove_button.isEnabled()):
-            self._remove_current()
-            return True
+        """Delete on the table removes the selected marker, as in a file list, and Ctrl+Z undoes
+        the last change (a note being typed has its own editor, which takes the keys first)."""
+        if watched is self.table and event.type() == QtCore.QEvent.Type.KeyPress:
+            if event.key() == QtCore.Qt.Key.Key_Delete and self.remove_button.isEnabled():
+                self._remove_current()
+                return True
+            if event.matches(QtGui.QKeySequence.StandardKey.Undo) and self.undo_button.isEnabled():
+                self.undo_requested.emit()
+                return True
         return super().eventFilter(watched, event)
 
     def current_number(self) -> int | None:
@@ -123,6 +132,7 @@ class MarkerNotes:
         block = self.loaded.block
         self._recorded_markers = recorded_markers(block)
         self._replay_markers, self._markers_problem = log_markers(block, self.loaded.path)
+        self._markers_undo: list[list[Marker]] = []  # the markers before each change of this log's
         if self._markers_problem:
             self.banner.show_message(self._markers_problem, "warning", topic="markers-file")
         self._draw_replay_markers()
@@ -184,8 +194,21 @@ class MarkerNotes:
             self.statusBar().showMessage(f"Marker {number} removed", 4000)
         return done
 
-    def _change_replay_markers(self, markers: list[Marker]) -> bool:
+    def undo_marker_change(self) -> bool:
+        """The Markers dialog's Undo (Ctrl+Z there): the markers as they were before the last change
+        (an added, removed or noted marker), saved again."""
+        if not self._markers_undo or not self._replay_markers_editable():
+            return False
+        previous = self._markers_undo.pop()
+        if not self._change_replay_markers(previous, undoable=False):
+            self._markers_undo.append(previous)
+            return False
+        self.statusBar().showMessage("Marker change undone", 3000)
+        return True
+
+    def _change_replay_markers(self, markers: list[Marker], undoable: bool = True) -> bool:
         """Save ``markers`` beside the log, then show them; a refused write changes nothing."""
+        before = list(self._replay_markers)
         try:
             save_markers(self.loaded.path, markers, self._recorded_markers)
         except OSError as exc:
@@ -193,6 +216,8 @@ class MarkerNotes:
                                      f"{exc.strerror or exc}", "error", topic="markers-file")
             self._refresh_markers_dialog()  # the table goes back to what is saved
             return False
+        if undoable and markers != before:
+            self._markers_undo.append(before)
         self._replay_markers = markers
         self._draw_replay_markers()
         return True
@@ -293,6 +318,7 @@ class MarkerNotes:
             dialog.note_edited.connect(self._note_given)
             dialog.add_requested.connect(self.add_replay_marker)
             dialog.remove_requested.connect(self.remove_replay_marker)
+            dialog.undo_requested.connect(self.undo_marker_change)
         self._refresh_markers_dialog()
         dialog.show()
         dialog.raise_()
@@ -308,7 +334,8 @@ class MarkerNotes:
             summary = (f"{name}: {len(self._replay_markers)} marker(s). M adds one at the cursor, Shift+M one with "
                        f"a note; notes and added markers are kept in {sidecar_path(name).name}, the log is not "
                        "changed." if not problem else problem)
-            dialog.show_markers(self._replay_markers, summary, replay=True, editable=not problem)
+            dialog.show_markers(self._replay_markers, summary, replay=True, editable=not problem,
+                                can_undo=bool(self._markers_undo))
             return
         recorder = self.live.recorder if self.live is not None else None
         if recorder is None:

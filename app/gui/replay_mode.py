@@ -216,6 +216,7 @@ class ReplayMode:
         self._compare_quat = None
         self.scene.set_compare_pose(None)
         self._replay_markers, self._recorded_markers, self._markers_problem = [], [], None
+        self._markers_undo = []
         self._refresh_markers_dialog()
         self._enable_marker_actions()
         self.setWindowTitle("imuscope")
