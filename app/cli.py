@@ -19,7 +19,7 @@ EXIT_OK = 0
 EXIT_BAD_INPUT = 2
 EXIT_NOT_GOOD_ENOUGH = 3
 
-SUBCOMMANDS = ("devices", "record", "stream", "process", "score", "report", "info", "convert", "profile", "engines",
+SUBCOMMANDS = ("devices", "record", "stream", "process", "score", "report", "info", "markers", "convert", "profile", "engines",
                "calibrate", "noise", "spectrum", "bench", "gui")
 
 
@@ -95,6 +95,18 @@ def _build_parser() -> argparse.ArgumentParser:
                                             "readings, reference, markers, header")
     info.add_argument("inputs", nargs="+", metavar="IN", help="logs in any supported format")
     info.add_argument("--json", action="store_true", help="print one JSON object, headers whole")
+
+    markers = commands.add_parser("markers", help="a log's markers with their notes, listed, added, noted and "
+                                                  "removed (kept beside the log)")
+    markers.add_argument("input", metavar="LOG", help="a log in any supported format")
+    markers.add_argument("--add", action="append", metavar="TIME[=NOTE]",
+                         help="a marker at TIME s on the log's clock, with a note (repeat it)")
+    markers.add_argument("--note", action="append", metavar="N=TEXT", help="marker N's note (empty: none)")
+    markers.add_argument("--remove", action="append", metavar="N",
+                         help="take marker N away (a recorded one is hidden; the log keeps it)")
+    markers.add_argument("--import", dest="import_csv", metavar="CSV",
+                         help="add a marker for each row of time_s,note (a video's annotation, a stopwatch's laps)")
+    markers.add_argument("--json", action="store_true", help="print one JSON object")
 
     convert = commands.add_parser("convert", help="any supported log as a CSV v1 log (a stretch of it with "
                                                   "--start-s/--stop-s)")

@@ -58,6 +58,17 @@ class Marker:
         return f"{self.number} {note}"
 
 
+def marker_record(marker: Marker) -> dict:
+    """A marker as JSON (``imuscope info`` and ``imuscope markers``): number, time, note, from."""
+    return {"number": marker.number, "time_s": round(marker.time_s, 6), "note": marker.note,
+            "from": "log" if marker.recorded else "added"}
+
+
+def marker_text(number: int, time_s: float, note: str, added: bool) -> str:
+    """One line for people: "  3 at 12.500 s  turn left  (added)"."""
+    return f"{number:>3} at {time_s:.3f} s" + (f"  {note}" if note else "") + ("  (added)" if added else "")
+
+
 def sidecar_path(log_path) -> Path:
     """Where the markers of ``log_path`` are kept: ``walk.csv`` → ``walk.csv.markers.json``."""
     log_path = Path(log_path)

@@ -9,6 +9,7 @@ import sys
 from core.errors import LogFormatError
 from core.logs import open_log
 from core.logs.facts import log_facts
+from core.markers import marker_text
 
 LONGEST_VALUE = 100  # characters of a header value in the text view (--json has them whole)
 
@@ -28,8 +29,8 @@ def text_lines(facts: dict) -> list[str]:
              "  valid readings   " + ", ".join(f"{name} {share}" for name, share in facts["valid readings"].items()),
              f"  reference        {facts['reference']}",
              f"  markers          {facts['markers']}"]
-    lines += [f"    {m['number']:>3} at {m['time_s']:.3f} s" + (f"  {m['note']}" if m["note"] else "") +
-              ("  (added)" if m["from"] == "added" else "") for m in facts.get("marker list", [])]
+    lines += ["    " + marker_text(m["number"], m["time_s"], m["note"], m["from"] == "added")
+              for m in facts.get("marker list", [])]
     if facts.get("markers file problem"):
         lines.append(f"  markers file     {facts['markers file problem']}")
     for key, value in facts["header"].items():

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from core.markers import log_markers
+from core.markers import log_markers, marker_record
 from core.samples import SampleBlock
 from core.truth import reference_names
 
@@ -37,8 +37,7 @@ def log_facts(path, header: dict, block: SampleBlock, log_format: str | None = N
         "header": dict(header),
     }
     if markers:
-        facts["marker list"] = [{"number": m.number, "time_s": round(m.time_s, 6), "note": m.note,
-                                 "from": "log" if m.recorded else "added"} for m in markers]
+        facts["marker list"] = [marker_record(m) for m in markers]
     if markers_problem:
         facts["markers file problem"] = markers_problem
     if log_format is None:
