@@ -31,6 +31,11 @@ MAX_CADENCE_CV = 0.25
 """Largest spread (standard deviation / mean) of the stride periods that still counts as walking."""
 MAX_STRIDE_PERIOD_S = 3.0
 """Stride periods longer than this are pauses, not part of the cadence."""
+GAIT_PERIOD_SPREAD = 0.2
+GAIT_STEADY_SHARE = 0.7
+"""For the gait figures, a walk has this share of its stride periods within GAIT_PERIOD_SPREAD of
+their median (x-io's walk: all of them; the simulated walk with a turn and a pause: 15 of 17; a
+random rhythm of 0.4–2.5 s, as tapping: about a quarter)."""
 
 
 @dataclass(frozen=True)
@@ -53,6 +58,23 @@ class Strides:
     @property
     def is_walk(self) -> bool:
         return len(self) >= MIN_STRIDES and self.cadence_cv <= MAX_CADENCE_CV
+
+    @property
+    def typical_period_s(self) -> float:
+        """The median time from one lift-off to the next (NaN with fewer than two strides): a
+        pause or a turn between two strides does not move it, as it moves the mean."""
+        periods = np.diff(self.start_s)
+        return float(np.median(periods)) if periods.size else float("nan")
+
+    @property
+    def is_gait(self) -> bool:
+        """Walking, for the gait figures: MIN_STRIDES strides or more, GAIT_STEADY_SHARE of them
+        within GAIT_PERIOD_SPREAD of the typical period; a pause or a turn in between allowed."""
+        periods = np.diff(self.start_s)
+        if len(self) < MIN_STRIDES:
+            return False
+        steady = np.abs(periods - self.typical_period_s) <= GAIT_PERIOD_SPREAD * self.typical_period_s
+        return bool(steady.mean() >= GAIT_STEADY_SHARE)
 
 
 def find_strides(time_s, acc_g, gyro_dps, sample_interval_s: float) -> Strides:
@@ -122,3 +144,58 @@ def advise_foot_preset(block, profile=None) -> str | None:
         return None
     return suggest_foot_preset(block.time_s, block.acc_g, block.gyro_dps, nominal_interval_s(block.time_s),
                                ZuptParams.from_profile(profile))
+
+
+@dataclass(frozen=True)
+class GaitSummary:
+    """A foot-mounted walk in figures: its strides (of the foot that carries the sensor), their
+    rate and their length on the ground, from the dead-reckoned positions."""
+
+    strides: int
+    stride_length_m: float  # mean ground distance the foot moved from one stance to the next
+    stride_length_sd_m: float
+    stride_time_s: float  # typical time from one lift-off to the next (the median: pauses and turns left out)
+    swing_time_s: float  # mean motion phase, lift-off to landing
+    cadence_strides_per_min: float  # 60 / stride_time_s: a walker's steps a minute are twice this
+
+    def as_dict(self) -> dict:
+        return dict(self.__dict__)
+
+
+def stride_lengths_m(strides: Strides, time_s, pos_m) -> np.ndarray:
+    """Ground distance (E, N) the foot moved in each stride: its position at landing less its
+    position at lift-off (the stances between hold it still)."""
+    time_s, pos_m = np.asarray(time_s, float), np.asarray(pos_m, float)
+    start = np.searchsorted(time_s, strides.start_s, side="left")
+    end = np.minimum(np.searchsorted(time_s, strides.end_s, side="left"), len(time_s) - 1)
+    moved = pos_m[end, :2] - pos_m[start, :2]
+    return np.hypot(moved[:, 0], moved[:, 1])
+
+
+def summarise_gait(strides: Strides, time_s, pos_m) -> GaitSummary | None:
+    """The figures of ``strides`` with the positions ``pos_m`` (N, 3) at ``time_s``; None for
+    fewer than two strides."""
+    if len(strides) < 2:
+        return None
+    lengths = stride_lengths_m(strides, time_s, pos_m)
+    period = strides.typical_period_s
+    return GaitSummary(strides=len(strides), stride_length_m=float(lengths.mean()), stride_length_sd_m=float(lengths.std()),
+                       stride_time_s=period, swing_time_s=float(np.mean(strides.end_s - strides.start_s)),
+                       cadence_strides_per_min=60.0 / period if period > 0 else float("nan"))
+
+
+def walk_gait(block, results, whole_walk: bool = True) -> GaitSummary | None:
+    """The gait of a log with the positions of ``results``; ``whole_walk``: only when its strides
+    make a walk (:attr:`Strides.is_gait`), else from two strides on (a stretch of one)."""
+    if len(block) < 2 or not (block.has_sensor("acc") and block.has_sensor("gyro")):
+        return None
+    strides = find_strides(block.time_s, block.acc_g, block.gyro_dps, nominal_interval_s(block.time_s))
+    if whole_walk and not strides.is_gait:
+        return None
+    return summarise_gait(strides, results.time_s, results.pos_m)
+
+
+def describe_gait(gait: GaitSummary) -> str:
+    """One line for people: "16 strides, 1.42 m a stride (sd 0.05 m), 52 strides/min"."""
+    return (f"{gait.strides} strides, {gait.stride_length_m:.2f} m a stride (sd {gait.stride_length_sd_m:.2f} m), "
+            f"{gait.cadence_strides_per_min:.0f} strides/min, swing {gait.swing_time_s:.2f} s")

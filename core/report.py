@@ -17,6 +17,7 @@ from html import escape
 
 from core import __version__
 from core.frames import quat_to_euler_deg
+from core.gait import describe_gait, walk_gait
 from core.logs.facts import log_facts
 from core.markers import log_markers, marker_segments
 from core.scoring import SCORE_COLUMNS, best_rows, figure_text
@@ -156,6 +157,9 @@ def log_report(path, block, header: dict, results, log_format: str | None, proce
                                f"it rose {trajectory.rise_m:.3g} m.</p>",
         *charts,
     ]
+    gait = walk_gait(block, results)
+    if gait is not None:  # a foot-mounted walk: its strides from the dead-reckoned positions
+        parts += ["<h2>Gait</h2>", f"<p>{escape(describe_gait(gait))}.</p>"]
     segments = marker_segments(log_markers(block, path)[0], results)
     if segments:
         parts += ["<h2>Between the markers</h2>", _segments_table(segments)]

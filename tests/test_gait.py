@@ -94,3 +94,55 @@ def test_process_prints_the_hint_and_not_with_the_foot_preset(walk, tmp_path, ca
     assert main(["process", str(path), "--out", str(out), "--zupt-preset", "foot", "--json"]) == 0
     summary = json.loads(capsys.readouterr().out)
     assert summary["zupt_preset"] == "foot" and summary["hint"] is None
+
+
+def test_the_gait_of_a_simulated_walk_is_its_truths():
+    from core.gait import stride_lengths_m, walk_gait
+    from core.pipeline import process_block
+    from core.zupt import with_zupt_preset
+
+    block = simulate("walk", duration_s=30.0, seed=2)  # 1.4 m strides every 1.1 s, with a pause and a turn
+    results = process_block(block, engine="smooth", offline=True, profile=with_zupt_preset(None, "foot"))
+    gait = walk_gait(block, results)
+    strides = strides_of(block)
+    truth = stride_lengths_m(strides, block.time_s, block.true_pos_m)
+    assert gait.strides == len(strides) >= MIN_STRIDES
+    assert gait.stride_length_m == pytest.approx(truth.mean(), abs=0.02) and truth.mean() == pytest.approx(1.4, abs=0.02)
+    assert gait.cadence_strides_per_min == pytest.approx(60 / 1.1, abs=0.5)  # the pause does not move it
+    assert 0.3 < gait.swing_time_s < gait.stride_time_s
+
+
+@pytest.mark.parametrize("relative", HAND_HELD)
+def test_hand_held_recordings_have_no_gait(relative):
+    assert not strides_of(read_log(need(relative))).is_gait
+
+
+def test_a_gait_allows_pauses_but_not_an_irregular_rhythm():
+    steady = np.arange(12) * 1.1
+    paused = np.concatenate([steady[:6], steady[6:] + 1.8])  # a turn mid-walk: one stride of 2.9 s
+    assert Strides(paused, paused + 0.5).is_gait and not Strides(paused, paused + 0.5).is_walk
+    rng = np.random.default_rng(1)
+    irregular = np.cumsum(rng.uniform(0.4, 2.5, 20))
+    assert not Strides(irregular, irregular + 0.3).is_gait
+
+
+def test_process_reports_the_gait_of_the_x_io_walk(walk, tmp_path, capsys):
+    path, out = need("xio-gait/short_walk.csv"), tmp_path / "walk.csv"
+    assert main(["process", str(path), "--out", str(out), "--zupt-preset", "foot", "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    gait = summary["gait"]
+    assert 14 <= gait["strides"] <= 18 and 50 <= gait["cadence_strides_per_min"] <= 54  # 1.10–1.31 s a stride
+    # the strides cover the walk: their lengths add up to nearly its path on the ground
+    assert 0.9 < gait["strides"] * gait["stride_length_m"] / summary["trajectory"]["path_horizontal_m"] <= 1.0
+    assert main(["process", str(path), "--out", str(out), "--zupt-preset", "foot"]) == 0
+    assert "  gait: " in capsys.readouterr().err
+    hand_held = need("broad/21_undisturbed_fast_combined.mat")
+    assert main(["process", str(hand_held), "--out", str(out), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["gait"] is None
+
+
+def test_the_report_of_a_walk_has_its_gait(tmp_path):
+    path, out = need("xio-gait/short_walk.csv"), tmp_path / "walk.html"
+    assert main(["report", str(path), "--out", str(out), "--zupt-preset", "foot", "--no-scores"]) == 0
+    page = out.read_text(encoding="utf-8")
+    assert "<h2>Gait</h2>" in page and " strides/min" in page

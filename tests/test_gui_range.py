@@ -234,3 +234,22 @@ def test_the_spread_of_a_large_steady_value_is_exact():
     [row] = channel_statistics({"z": values}.__getitem__, slice(None), (spec,))
     assert row.sd == pytest.approx(np.std(values, ddof=1), rel=1e-9)
     assert row.mean == pytest.approx(np.mean(values), rel=1e-12)
+
+
+def test_a_range_of_a_foot_mounted_walk_gives_its_gait(make_window, qtbot, tmp_path):
+    from tests.conftest import simulated_log
+
+    log = simulated_log(tmp_path / "walk.csv", "walk", 12.0, seed=2)  # 1.4 m strides every 1.1 s
+    window = make_window(start_live=False)
+    window.set_zupt_preset("foot")
+    with qtbot.waitSignal(window.log_loaded, timeout=60000):
+        window.open_files([str(log)])
+    window.select_range(window.clock.start_s + 2.0, window.clock.start_s + 9.0)
+    summary = window.range_panel.summary.text()
+    assert "\nGait: " in summary and " m a stride" in summary
+    strides = int(summary.split("Gait: ")[1].split(" strides")[0])
+    assert 4 <= strides <= 7  # 7 s of a stride every 1.1 s
+    length = float(summary.split(" m a stride")[0].rsplit(" ", 1)[1])
+    assert length == pytest.approx(1.4, abs=0.02)  # the simulated stride
+    window.select_range(window.clock.start_s, window.clock.start_s + 1.5)  # standing still first
+    assert "Gait" not in window.range_panel.summary.text()

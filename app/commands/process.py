@@ -28,7 +28,7 @@ import numpy as np
 from core.errors import LogFormatError
 from core.fusion.profile import profile_from_header
 from core.results_csv import write_results_csv
-from core.gait import advise_foot_preset
+from core.gait import advise_foot_preset, describe_gait, walk_gait
 from core.jsonio import json_safe
 from core.markers import log_markers, marker_segments
 from core.trajectory import describe_trajectory, summarise_trajectory
@@ -155,6 +155,7 @@ def _run_one(args) -> int:
     trajectory = summarise_trajectory(results.time_s, results.pos_m, results.vel_mps)
     markers, markers_problem = log_markers(block, args.input)
     segments = marker_segments(markers, results)
+    gait = walk_gait(block, results)
     summary = {"input": os.fspath(args.input), "format": getattr(reader, "format", None), "output": os.fspath(args.out),
                "engine": engine.spec, "engine_parameters": engine.parameter_values(), "offline": bool(args.offline), "zupt": not args.no_zupt,
                "zupt_preset": zupt_preset(profile), "zupt_thresholds": ZuptParams.from_profile(profile).to_dict(),
@@ -162,7 +163,8 @@ def _run_one(args) -> int:
                "profile_applied": bool(profile) and any(k in profile for k in ("profile", "calibration")), "final_position_m": results.pos_m[-1].tolist(),
                "stationary_fraction": float(np.mean(results.stationary)), "seconds": elapsed,
                "trajectory": trajectory.as_dict(),
-               "marker_segments": [segment_record(*segment) for segment in segments]}
+               "marker_segments": [segment_record(*segment) for segment in segments],
+               "gait": None if gait is None else gait.as_dict()}
     if markers_problem:
         print(f"imuscope process: warning: {markers_problem}", file=sys.stderr)
     if args.json:
@@ -170,6 +172,8 @@ def _run_one(args) -> int:
     else:
         print(f"{args.out}: {rows} rows, engine {engine.spec}{' (offline)' if args.offline else ''}, "
               f"{'no ' if args.no_zupt else ''}ZUPT, {elapsed:.2f} s; {describe_trajectory(trajectory)}", file=sys.stderr)
+        if gait is not None:
+            print(f"  gait: {describe_gait(gait)}", file=sys.stderr)
         for segment in segments:
             print(segment_line(*segment), file=sys.stderr)
     if hint:

@@ -14,6 +14,7 @@ from pyqtgraph.Qt import QtCore, QtWidgets
 
 from app.gui.range_stats import channel_statistics, range_slice, significant, stats_table_text
 from app.gui.workers import AnalysisJob, ExportLogJob
+from core.gait import describe_gait, walk_gait
 from core.trajectory import describe_trajectory, summarise_trajectory
 
 RANGE_PANEL_HEIGHT_PX = 330  # about a dozen table rows
@@ -199,8 +200,11 @@ class RangeSelection:
         rows = channel_statistics(self._replay_columns.__getitem__, index, tuple(self.plots.shown_specs()))
         results = self.loaded.results
         trajectory = summarise_trajectory(results.time_s[index], self._replay_pos[index], results.vel_mps[index])
-        self.range_panel.show_stats(rows, *self.plots.selected_range, index.stop - index.start,
-                                    describe_trajectory(trajectory))
+        text = describe_trajectory(trajectory)
+        gait = walk_gait(self.loaded.block.take(index), results.take(index), whole_walk=False)
+        if gait is not None:  # two strides or more of a foot-mounted walk in the range
+            text += f"\nGait: {describe_gait(gait)}"
+        self.range_panel.show_stats(rows, *self.plots.selected_range, index.stop - index.start, text)
         self.export_range_action.setEnabled(index.stop > index.start)
 
     def copy_range_stats(self) -> None:
