@@ -63,6 +63,9 @@ def _build_parser() -> argparse.ArgumentParser:
     process.add_argument("--profile", metavar="FILE", default=None,
                          help="device profile or calibration JSON to apply (over what the log header says)")
     process.add_argument("--json", action="store_true", help="print a JSON summary")
+    process.add_argument("--strides", action="store_true",
+                         help="for a foot-mounted walk, also write its strides, one a row, beside the results "
+                              "(OUT-strides.csv: lift-off, landing, swing, period, length)")
     _add_stretch_arguments(process)  # processing starts afresh at --start-s: attitude initialised there
 
     score = commands.add_parser("score", help="every engine on logs, scored against their reference: attitude "

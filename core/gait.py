@@ -48,6 +48,10 @@ class Strides:
     def __len__(self) -> int:
         return int(self.start_s.shape[0])
 
+    @classmethod
+    def none(cls) -> "Strides":
+        return cls(np.zeros(0), np.zeros(0))
+
     @property
     def cadence_cv(self) -> float:
         """Spread of the stride periods (NaN with fewer than three strides in a row)."""
@@ -162,13 +166,18 @@ class GaitSummary:
         return dict(self.__dict__)
 
 
-def stride_lengths_m(strides: Strides, time_s, pos_m) -> np.ndarray:
-    """Ground distance (E, N) the foot moved in each stride: its position at landing less its
-    position at lift-off (the stances between hold it still)."""
+def stride_displacements_m(strides: Strides, time_s, pos_m) -> np.ndarray:
+    """(N, 3) ENU: where the foot moved in each stride, its position at landing less its position
+    at lift-off (the stances between hold it still)."""
     time_s, pos_m = np.asarray(time_s, float), np.asarray(pos_m, float)
     start = np.searchsorted(time_s, strides.start_s, side="left")
     end = np.minimum(np.searchsorted(time_s, strides.end_s, side="left"), len(time_s) - 1)
-    moved = pos_m[end, :2] - pos_m[start, :2]
+    return pos_m[end] - pos_m[start]
+
+
+def stride_lengths_m(strides: Strides, time_s, pos_m) -> np.ndarray:
+    """Ground distance (E, N) the foot moved in each stride."""
+    moved = stride_displacements_m(strides, time_s, pos_m)
     return np.hypot(moved[:, 0], moved[:, 1])
 
 
@@ -187,15 +196,41 @@ def summarise_gait(strides: Strides, time_s, pos_m) -> GaitSummary | None:
 def walk_gait(block, results, whole_walk: bool = True) -> GaitSummary | None:
     """The gait of a log with the positions of ``results``; ``whole_walk``: only when its strides
     make a walk (:attr:`Strides.is_gait`), else from two strides on (a stretch of one)."""
-    if len(block) < 2 or not (block.has_sensor("acc") and block.has_sensor("gyro")):
-        return None
-    strides = find_strides(block.time_s, block.acc_g, block.gyro_dps, nominal_interval_s(block.time_s))
+    strides = log_strides(block)
     if whole_walk and not strides.is_gait:
         return None
     return summarise_gait(strides, results.time_s, results.pos_m)
+
+
+def log_strides(block) -> Strides:
+    """The strides of a SampleBlock (none without both the accelerometer and the gyroscope)."""
+    if len(block) < 2 or not (block.has_sensor("acc") and block.has_sensor("gyro")):
+        return Strides.none()
+    return find_strides(block.time_s, block.acc_g, block.gyro_dps, nominal_interval_s(block.time_s))
 
 
 def describe_gait(gait: GaitSummary) -> str:
     """One line for people: "16 strides, 1.42 m a stride (sd 0.05 m), 52 strides/min"."""
     return (f"{gait.strides} strides, {gait.stride_length_m:.2f} m a stride (sd {gait.stride_length_sd_m:.2f} m), "
             f"{gait.cadence_strides_per_min:.0f} strides/min, swing {gait.swing_time_s:.2f} s")
+
+
+STRIDE_COLUMNS = ("stride", "lift_off_s", "landing_s", "swing_s", "period_s", "length_m", "east_m", "north_m", "up_m")
+"""The strides file's columns: the stride's number, its lift-off and landing (s, the log's clock),
+its motion phase and the time to the next lift-off (s; empty for the last), its length on the
+ground (m) and the foot's displacement over it in ENU (m)."""
+
+
+def write_strides_csv(path, strides: Strides, time_s, pos_m) -> int:
+    """One row a stride (STRIDE_COLUMNS) into ``path``; returns the number of strides."""
+    moved = stride_displacements_m(strides, time_s, pos_m)
+    lengths = np.hypot(moved[:, 0], moved[:, 1])
+    periods = np.append(np.diff(strides.start_s), np.nan)
+    lines = [",".join(STRIDE_COLUMNS)]
+    for k in range(len(strides)):
+        period = "" if not np.isfinite(periods[k]) else f"{periods[k]:.6f}"
+        lines.append(f"{k + 1},{strides.start_s[k]:.6f},{strides.end_s[k]:.6f},{strides.end_s[k] - strides.start_s[k]:.6f},"
+                     f"{period},{lengths[k]:.6f},{moved[k, 0]:.6f},{moved[k, 1]:.6f},{moved[k, 2]:.6f}")
+    with open(path, "w", encoding="utf-8", newline="") as out:
+        out.write("\n".join(lines) + "\n")
+    return len(strides)

@@ -146,3 +146,27 @@ def test_the_report_of_a_walk_has_its_gait(tmp_path):
     assert main(["report", str(path), "--out", str(out), "--zupt-preset", "foot", "--no-scores"]) == 0
     page = out.read_text(encoding="utf-8")
     assert "<h2>Gait</h2>" in page and " strides/min" in page
+
+
+def test_process_writes_the_walks_strides_one_a_row(tmp_path, capsys):
+    import csv
+
+    path, out = need("xio-gait/short_walk.csv"), tmp_path / "walk-results.csv"
+    assert main(["process", str(path), "--out", str(out), "--zupt-preset", "foot", "--strides", "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    strides_file = tmp_path / "walk-results-strides.csv"
+    assert summary["strides_file"] == str(strides_file)
+    with open(strides_file, newline="") as handle:
+        rows = list(csv.DictReader(handle))
+    assert len(rows) == summary["gait"]["strides"]
+    lengths = np.array([float(r["length_m"]) for r in rows])
+    assert lengths.mean() == pytest.approx(summary["gait"]["stride_length_m"], rel=1e-6)
+    east, north = (np.array([float(r[k]) for r in rows]) for k in ("east_m", "north_m"))
+    np.testing.assert_allclose(np.hypot(east, north), lengths, atol=2e-6)
+    assert all(float(r["landing_s"]) - float(r["lift_off_s"]) == pytest.approx(float(r["swing_s"]), abs=2e-6) for r in rows)
+    assert rows[-1]["period_s"] == "" and float(rows[0]["period_s"]) == pytest.approx(
+        float(rows[1]["lift_off_s"]) - float(rows[0]["lift_off_s"]), abs=2e-6)
+    hand_held = need("broad/21_undisturbed_fast_combined.mat")  # not a walk: the header alone
+    assert main(["process", str(hand_held), "--out", str(tmp_path / "b.csv.gz"), "--strides"]) == 0
+    assert (tmp_path / "b-strides.csv").read_text().splitlines() == [
+        "stride,lift_off_s,landing_s,swing_s,period_s,length_m,east_m,north_m,up_m"]

@@ -28,7 +28,7 @@ import numpy as np
 from core.errors import LogFormatError
 from core.fusion.profile import profile_from_header
 from core.results_csv import write_results_csv
-from core.gait import advise_foot_preset, describe_gait, walk_gait
+from core.gait import Strides, advise_foot_preset, describe_gait, log_strides, summarise_gait, write_strides_csv
 from core.jsonio import json_safe
 from core.markers import log_markers, marker_segments
 from core.trajectory import describe_trajectory, summarise_trajectory
@@ -86,6 +86,13 @@ def _run_folder(args) -> int:
     more = " (the folder holds more: only the first ones were looked at)" if stopped_early else ""
     print(f"imuscope process: {len(logs) - failed} of {len(logs)} logs processed into {out_dir}{more}", file=sys.stderr)
     return max(statuses)
+
+
+def strides_name(out) -> Path:
+    """``walk-results.csv`` (or ``.csv.gz``) → ``walk-results-strides.csv`` beside it."""
+    out = Path(out)
+    stem = out.name[:-len(".csv.gz")] if out.name.endswith(".csv.gz") else out.name.removesuffix(".csv")
+    return out.with_name(f"{stem}-strides.csv")
 
 
 def segment_record(first, second, summary) -> dict:
@@ -155,7 +162,16 @@ def _run_one(args) -> int:
     trajectory = summarise_trajectory(results.time_s, results.pos_m, results.vel_mps)
     markers, markers_problem = log_markers(block, args.input)
     segments = marker_segments(markers, results)
-    gait = walk_gait(block, results)
+    strides = log_strides(block)
+    gait = summarise_gait(strides, results.time_s, results.pos_m) if strides.is_gait else None
+    strides_file = None
+    if getattr(args, "strides", False):  # a log that is not a walk gets the header alone
+        strides_file = strides_name(args.out)
+        try:
+            write_strides_csv(strides_file, strides if gait else Strides.none(), results.time_s, results.pos_m)
+        except OSError as exc:
+            print(f"imuscope process: {strides_file}: cannot write: {exc.strerror or exc}", file=sys.stderr)
+            return 2
     summary = {"input": os.fspath(args.input), "format": getattr(reader, "format", None), "output": os.fspath(args.out),
                "engine": engine.spec, "engine_parameters": engine.parameter_values(), "offline": bool(args.offline), "zupt": not args.no_zupt,
                "zupt_preset": zupt_preset(profile), "zupt_thresholds": ZuptParams.from_profile(profile).to_dict(),
@@ -164,7 +180,8 @@ def _run_one(args) -> int:
                "stationary_fraction": float(np.mean(results.stationary)), "seconds": elapsed,
                "trajectory": trajectory.as_dict(),
                "marker_segments": [segment_record(*segment) for segment in segments],
-               "gait": None if gait is None else gait.as_dict()}
+               "gait": None if gait is None else gait.as_dict(),
+               "strides_file": None if strides_file is None else os.fspath(strides_file)}
     if markers_problem:
         print(f"imuscope process: warning: {markers_problem}", file=sys.stderr)
     if args.json:
