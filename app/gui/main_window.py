@@ -35,6 +35,7 @@ from app.gui.engine_scores import EngineScores
 from app.gui.tuning import Tuning
 from app.gui.exports import Exports
 from app.gui.live_compare import LiveCompareMode
+from app.gui.live_gait import LiveGait
 from app.gui.live_source import LiveSource
 from app.gui.marker_notes import MarkerNotes
 from app.gui.range_selection import RangeSelection
@@ -127,7 +128,7 @@ class FrameStats:
         return (len(recent) - 1) / max(now - recent[0], 1e-9)
 
 
-class MainWindow(WindowLayout, RecordingControls, MarkerNotes, ReplayMode, RangeSelection, Exports, UdpOutput, EngineScores, Tuning, CustomPlots, XYPlots, LiveCompareMode,
+class MainWindow(WindowLayout, RecordingControls, MarkerNotes, ReplayMode, RangeSelection, Exports, UdpOutput, EngineScores, Tuning, CustomPlots, XYPlots, LiveCompareMode, LiveGait,
                  QtWidgets.QMainWindow):
     """imuscope's main window. ``device_url=None`` picks a 1056 or the simulator."""
 
@@ -183,6 +184,7 @@ class MainWindow(WindowLayout, RecordingControls, MarkerNotes, ReplayMode, Range
         self.markers_dialog = None
         self._notes_error_shown: str | None = None  # the recorder's notes error the banner has said
         self.xy_plots, self._xy_timer = [], None  # XY plot windows (app.gui.xy_plot), their refresh timer
+        self.live_gait = None  # the newest live gait (app.gui.live_gait), or None while not walking
         self._live_truth_offset: np.ndarray | None = None  # moves the simulator's true position onto the estimate's start
         self._released = ReleasedSamples()  # pairs live samples with their results (look-ahead engines)
         self._dropped_logs: list[str] = []
@@ -888,6 +890,8 @@ class MainWindow(WindowLayout, RecordingControls, MarkerNotes, ReplayMode, Range
         self.fps_label.setText(f"{fps:.0f} fps" if fps > 0 else "3D idle")
         self._update_pipeline_label()
         self._update_udp_label()
+        if self.mode != "live":
+            self.gait_label.hide()  # a live figure
         if self.mode == "live" and self.live is not None:
             info = self.live.device.info
             counters = self.live.device.counters
@@ -900,6 +904,7 @@ class MainWindow(WindowLayout, RecordingControls, MarkerNotes, ReplayMode, Range
             self._follow_attach(self.live)
             self._check_live_zupt_advice()
             self._check_live_compass_advice()
+            self._update_live_gait()
             if self._awaiting_gyro_zero:
                 self._show_gyro_zero_outcome()
             reader = self.live.reader

@@ -448,6 +448,8 @@ class WindowLayout:
         self.fps_label = QtWidgets.QLabel("")
         self.udp_label = QtWidgets.QLabel("")
         self.udp_label.hide()
+        self.gait_label = QtWidgets.QLabel("", toolTip="A foot-mounted walk seen live: its strides over the last 20 s")
+        self.gait_label.hide()
         self.progress = QtWidgets.QProgressBar()
         self.progress.setMaximumWidth(220)
         self.progress.setTextVisible(True)
@@ -456,7 +458,7 @@ class WindowLayout:
         self.cancel_button.clicked.connect(self.cancel_loading)
         self.cancel_button.hide()
         for widget in (self.device_label, self.rate_label, self.counters_label, self.recording_label,
-                       self.pipeline_label, self.udp_label):
+                       self.pipeline_label, self.gait_label, self.udp_label):
             bar.addWidget(widget)
         bar.addPermanentWidget(self.progress)
         bar.addPermanentWidget(self.cancel_button)
