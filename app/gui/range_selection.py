@@ -274,6 +274,7 @@ class RangeSelection:
             return None
         header = {key: value for key, value in self.loaded.header.items() if key not in ("cut_from", "cut_range_s")}
         header.update({"cut_from": source.name, "cut_range_s": f"{start_s:.6f} to {stop_s:.6f}"})
+
         def inside(markers):  # the range's markers: their notes go with the cut
             return [m for m in markers if start_s <= m.time_s <= stop_s]
 

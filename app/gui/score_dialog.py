@@ -30,7 +30,6 @@ class ScoreDialog(QtWidgets.QDialog):
         to show in place of ``scores`` (each log of a scoring over several), chosen above it."""
         super().__init__(parent)
         self.setWindowTitle(f"Engines on {title}")
-        self.title = title
         self.note = QtWidgets.QLabel(note)
         self.note.setWordWrap(True)
         self.table = QtWidgets.QTableWidget(0, len(HEADINGS))
