@@ -282,3 +282,28 @@ def test_the_pickers_say_which_engines_have_parameters_set(replay, sim_log):
     assert compare["vqf"] == "compare: vqf (tauMag=15)"
     window.set_engine_params({})
     assert window.engine_box.itemText(window.engine_box.findData("vqf")) == "vqf"
+
+
+def test_tuning_on_every_listed_log_charts_each_values_mean(make_window, qtbot, tmp_path):
+    from core.logs import open_log
+    from core.scoring import score_engine
+    from tests.conftest import simulated_log
+
+    logs = [simulated_log(tmp_path / f"trial{k}.csv", "figure8", 8.0, seed=k) for k in (1, 2)]
+    window = make_window(start_live=False)
+    with qtbot.waitSignal(window.log_loaded, timeout=60000):
+        window.open_files([str(p) for p in logs])
+    dialog = window.tune_engine()
+    assert dialog.can_score_every_log and "(2)" in dialog.every_log_box.text()
+    dialog.choose("smooth", "tauAcc", "1,6")  # (8 s is too short for tauMag to tell)
+    dialog.every_log_box.setChecked(True)
+    with qtbot.waitSignal(window.scores_shown, timeout=240000) as shown:
+        dialog.accept()
+    scores_dialog = shown.args[0]
+    assert "the mean of 2 logs" in scores_dialog.windowTitle() and scores_dialog.page_box.count() == 3
+    profile, zupt = window.loaded.profile, window.loaded.zupt
+    expected = [np.mean([score_engine(open_log(p).read_all(), spec, profile, offline=True, zupt=zupt).total_rmse_deg
+                         for p in logs]) for spec in ("smooth:tauAcc=1", "smooth:tauAcc=6")]
+    title, xs, ys = scores_dialog.chart_figures  # the mean error against the value
+    assert title == "total°" and xs == [1.0, 6.0]
+    assert ys == pytest.approx(expected, rel=1e-9)

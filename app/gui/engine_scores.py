@@ -21,18 +21,20 @@ class EngineScores:
         """Score every engine on the loaded log, or on the selected range; ``scores_shown`` says when."""
         self._score_specs(self.every_engine_spec(), "every engine")
 
-    def score_every_log(self) -> None:
-        """Replay → Score the engines on every listed log…: each engine on each log of the Replay
-        bar's list, in the background; the table shows each engine's mean, and each log's own
-        table is a choice above it. ``scores_shown`` says when."""
+    def score_every_log(self, specs: list[str] | None = None, detectors=(None,), swept=None) -> None:
+        """Replay → Score the engines on every listed log…: each engine (``specs``; default every
+        one, with its parameters) on each log of the Replay bar's list, in the background; the
+        table shows each engine's mean, and each log's own table is a choice above it. A tuning
+        (``swept``) charts the mean error against the value. ``scores_shown`` says when."""
         from app.gui.workers import ScoreLogsJob
 
         paths = [self.log_choice.itemData(i) for i in range(self.log_choice.count())]
         if not paths:
             self.banner.show_message("Drop logs or a folder on the window to score the engines on them.", "warning")
             return
-        job = ScoreLogsJob(paths, self.every_engine_spec(), self.settings.zupt, self.zupt_spec())
-        self._start_job(job, "score-logs")
+        job = ScoreLogsJob(paths, specs or self.every_engine_spec(), self.settings.zupt, self.zupt_spec(),
+                           detectors=tuple(detectors))
+        self._start_job(job, "score-logs", swept=swept)
         self.statusBar().showMessage(f"Scoring every engine on {len(paths)} logs…")
 
     def _on_log_scores_done(self, job, result) -> None:
@@ -52,7 +54,7 @@ class EngineScores:
         if problems:
             note += "\nNot scored: " + "; ".join(problems)
         title = f"the mean of {len(per_log)} logs"
-        self.score_dialog = ScoreDialog(means, title, note, self,
+        self.score_dialog = ScoreDialog(means, title, note, self, swept=getattr(job, "swept", None),
                                         pages=[(Path(path).name, scores) for path, scores in per_log])
         self.score_dialog.score_chosen.connect(self.use_score)
         self.score_dialog.show()
@@ -74,13 +76,21 @@ class EngineScores:
             parameters[DETECTOR_PREFIX + preset] = detector_parameters(preset)
             values[DETECTOR_PREFIX + preset] = parse_detector_spec(
                 backend.detector_spec_for(preset, self.settings.zupt_params))[1]
-        dialog = TuneDialog(parameters, values, backend.engine_to_tune(self.settings.engine, offline=True), self)
-        dialog.accepted.connect(lambda: self._score_specs(
-            dialog.specs or [self.engine_spec(offline=True)], f"{dialog.parameter_box.currentData()} of {dialog.engine}",
-            dialog.detectors, swept=(dialog.parameter_box.currentData(), dialog.swept_values())))
+        dialog = TuneDialog(parameters, values, backend.engine_to_tune(self.settings.engine, offline=True), self,
+                            listed_logs=self.log_choice.count())
+        dialog.accepted.connect(lambda: self._tune(dialog))
         self.tune_dialog = dialog
         dialog.open()
         return dialog
+
+    def _tune(self, dialog) -> None:
+        """The tuning the dialog asks for: on the loaded log (or the range), or on every listed log."""
+        specs = dialog.specs or [self.engine_spec(offline=True)]
+        swept = (dialog.parameter_box.currentData(), dialog.swept_values())
+        if dialog.on_every_log:
+            self.score_every_log(specs, dialog.detectors, swept=swept)
+        else:
+            self._score_specs(specs, f"{swept[0]} of {dialog.engine}", dialog.detectors, swept=swept)
 
     def _score_specs(self, specs: list[str], what: str, detectors=(None,), swept=None) -> None:
         """Score ``specs`` (each once per detector of ``detectors``, None: the one in use) on the

@@ -31,9 +31,11 @@ def suggested_values(parameter: Parameter, value) -> str:
 
 
 class TuneDialog(QtWidgets.QDialog):
-    def __init__(self, parameters_by_engine: dict, values_by_engine: dict, current: str, parent=None):
+    def __init__(self, parameters_by_engine: dict, values_by_engine: dict, current: str, parent=None,
+                 listed_logs: int = 1):
         """``values_by_engine``: the values in force (engine → {parameter: value}), the
-        suggestion's centre and what the other parameters keep while one is swept."""
+        suggestion's centre and what the other parameters keep while one is swept;
+        ``listed_logs``: how many logs the Replay bar lists (more than one: they can all be scored)."""
         super().__init__(parent)
         self.setWindowTitle("Tune an engine")
         self._parameters = {name: params for name, params in parameters_by_engine.items() if params}
@@ -51,6 +53,11 @@ class TuneDialog(QtWidgets.QDialog):
         layout.addRow("Engine", self.engine_box)
         layout.addRow("Parameter", self.parameter_box)
         layout.addRow("Values", self.values_edit)
+        self.every_log_box = QtWidgets.QCheckBox(f"on every listed log ({listed_logs}), each value's mean")
+        self.every_log_box.setToolTip("A value chosen on one trial may not hold on the next: score each on them all")
+        self.every_log_box.setVisible(listed_logs > 1)
+        self.can_score_every_log = listed_logs > 1
+        layout.addRow("", self.every_log_box)
         layout.addRow(self.message)
         buttons = QtWidgets.QDialogButtonBox(QtWidgets.QDialogButtonBox.StandardButton.Ok
                                              | QtWidgets.QDialogButtonBox.StandardButton.Cancel)
@@ -63,6 +70,11 @@ class TuneDialog(QtWidgets.QDialog):
         self.engine_box.setCurrentIndex(max(0, self.engine_box.findData(current)))
         self._fill_parameters()
         self.resize(480, 0)
+
+    @property
+    def on_every_log(self) -> bool:
+        """Score the values on every listed log (asked for, and more than one is listed)."""
+        return self.can_score_every_log and self.every_log_box.isChecked()
 
     @property
     def engine(self) -> str:

@@ -230,7 +230,7 @@ class WindowLayout:
             tip="Every engine on the loaded log (or the selected range): attitude error against its reference, "
                 "position error, where the trajectory ended, speed")
         self.score_logs_action = self._action(
-            "Score the engines on every listed log…", self.score_every_log,
+            "Score the engines on every listed log…", lambda: self.score_every_log(),
             tip="Every engine on each log of the Replay bar's list: each engine's mean, and each log's own table")
         self.report_action = self._action(
             "Save report…", lambda: self.save_report(),

@@ -153,12 +153,14 @@ class ScoreLogsJob(Job):
     one: read whole, its header's calibration applied, offline, with the window's ZUPT settings.
     The result: ([(path, scores)], [what went wrong with each log that could not be scored])."""
 
-    def __init__(self, paths, specs: list[str], zupt: bool, zupt_preset: str):
+    def __init__(self, paths, specs: list[str], zupt: bool, zupt_preset: str, detectors=(None,)):
+        """``detectors``: stationary-detector specs to score each engine with (None: the one in use)."""
         super().__init__("score-logs")
         self.paths = [Path(p) for p in paths]
         self.specs = list(specs)
         self.zupt = zupt
         self.zupt_preset = zupt_preset
+        self.detectors = tuple(detectors)
 
     def work(self):
         from core.scoring import score_engines
@@ -174,7 +176,8 @@ class ScoreLogsJob(Job):
                     raise LogFormatError(path, "needs gyroscope and accelerometer samples")
                 profile = backend.zupt_profile(backend.profile_from_header(dict(getattr(reader, "header", {}) or {})),
                                                self.zupt_preset)
-                per_log.append((path, score_engines(block, self.specs, profile=profile, offline=True, zupt=self.zupt)))
+                per_log.append((path, score_engines(block, self.specs, profile=profile, offline=True, zupt=self.zupt,
+                                                    detectors=self.detectors)))
             except LogFormatError as exc:
                 problems.append(str(exc))
             except OSError as exc:
