@@ -137,6 +137,24 @@ def simulated_log(path, scenario: str, seconds: float, seed: int, **header):
     return path
 
 
+def marked_recording(path, scenario: str, seconds: float, seed: int, presses, truth: bool | None = None):
+    """A recording of a simulator scenario made by the app's recorder with M pressed before each
+    sample index in ``presses`` (markers 1, 2, … on those samples); returns ``path``."""
+    from core.recorder import Recorder
+    from core.simulator import simulate
+
+    whole = simulate(scenario, duration_s=seconds, seed=seed)
+    recorder = Recorder(path, {"device": "PhidgetSpatial 3/3/3 1056", "data_interval_ms": 4}, fsync=False,
+                        markers=True, truth=truth)
+    edges = [0, *presses, len(whole)]
+    for start, stop in zip(edges[:-1], edges[1:]):
+        if start:
+            recorder.add_marker()
+        recorder.on_block(whole.take(slice(start, stop)))
+    recorder.close()
+    return path
+
+
 @pytest.fixture
 def write_sim_log():
     """``write_sim_log(path, scenario, seconds, seed, **header)``: see :func:`simulated_log`."""

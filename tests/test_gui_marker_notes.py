@@ -13,26 +13,16 @@ pytestmark = pytest.mark.gui
 
 pytest.importorskip("pyqtgraph.opengl")
 
+from tests.conftest import marked_recording  # noqa: E402
+
 
 def _labels(window, key="acc"):
     return [line.label.textItem.toPlainText() for plot_key, line, _ in window.plots._marker_lines if plot_key == key]
 
 
 def _marked_log(path, presses=(30, 200, 400)):
-    """A 2 s simulated recording with a marker before each sample index in ``presses``."""
-    from core.recorder import Recorder
-    from core.simulator import simulate
-
-    whole = simulate("walk", duration_s=2.0, seed=3)
-    recorder = Recorder(path, {"device": "PhidgetSpatial 3/3/3 1056", "data_interval_ms": 4}, fsync=False,
-                        markers=True, truth=True)
-    edges = [0, *presses, len(whole)]
-    for start, stop in zip(edges[:-1], edges[1:]):
-        if start:
-            recorder.add_marker()
-        recorder.on_block(whole.take(slice(start, stop)))
-    recorder.close()
-    return path
+    """A 2 s simulated recording (with its truth) with a marker before each sample index in ``presses``."""
+    return marked_recording(path, "walk", 2.0, seed=3, presses=presses, truth=True)
 
 
 def _open(window, qtbot, path):

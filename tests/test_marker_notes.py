@@ -16,6 +16,7 @@ from core.markers import (Marker, log_markers, merge_markers, next_number, read_
                           save_markers, sidecar_path)
 from core.recorder import MARKER_COLUMN, Recorder
 from core.simulator import simulate
+from tests.conftest import marked_recording
 
 HEADER = {"device": "PhidgetSpatial 3/3/3 1056", "data_interval_ms": 4}
 
@@ -167,14 +168,7 @@ def test_process_measures_the_trajectory_between_each_marker_and_the_next(tmp_pa
     from app.cli import main
     from core.trajectory import summarise_trajectory
 
-    path = tmp_path / "walk.csv"
-    recorder = Recorder(path, HEADER, fsync=False, markers=True)
-    whole = simulate("walk", duration_s=6.0, seed=2)
-    for start, stop in ((0, 250), (250, 900), (900, 1500)):
-        if start:
-            recorder.add_marker()
-        recorder.on_block(whole.take(slice(start, stop)))
-    recorder.close()
+    path = marked_recording(tmp_path / "walk.csv", "walk", 6.0, seed=2, presses=(250, 900))
     block = open_log(path).read_all()
     recorded = recorded_markers(block)
     save_markers(path, [Marker(1, recorded[0].time_s, "start", True), recorded[1], Marker(3, 5.0, "added")], recorded)

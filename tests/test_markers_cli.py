@@ -10,22 +10,13 @@ import pytest
 from app.cli import main
 from core.logs import open_log
 from core.markers import log_markers, sidecar_path
-from core.recorder import Recorder
-from core.simulator import simulate
+from tests.conftest import marked_recording
 
 
 @pytest.fixture
 def marked_log(tmp_path):
     """4 s of the simulator with markers 1 and 2 set while recording (at samples 250 and 750)."""
-    path = tmp_path / "walk.csv"
-    whole = simulate("walk", duration_s=4.0, seed=1)
-    recorder = Recorder(path, {"device": "PhidgetSpatial 3/3/3 1056", "data_interval_ms": 4}, fsync=False, markers=True)
-    for start, stop in ((0, 250), (250, 750), (750, len(whole))):
-        if start:
-            recorder.add_marker()
-        recorder.on_block(whole.take(slice(start, stop)))
-    recorder.close()
-    return path
+    return marked_recording(tmp_path / "walk.csv", "walk", 4.0, seed=1, presses=(250, 750))
 
 
 def _json(capsys, *argv):

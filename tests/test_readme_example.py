@@ -8,8 +8,7 @@ from pathlib import Path
 
 from core.markers import Marker, recorded_markers, save_markers
 from core.logs import open_log
-from core.recorder import Recorder
-from core.simulator import simulate
+from tests.conftest import marked_recording
 
 README = Path(__file__).resolve().parents[1] / "README.md"
 
@@ -22,14 +21,7 @@ def readme_example() -> str:
 
 
 def test_the_readme_python_example_runs_and_prints_what_it_says(tmp_path, monkeypatch, capsys):
-    whole = simulate("walk", duration_s=20.0, seed=2)
-    path = tmp_path / "walk.csv"
-    recorder = Recorder(path, {"device": "PhidgetSpatial 3/3/3 1056", "data_interval_ms": 4}, fsync=False, markers=True)
-    for start, stop in ((0, 1000), (1000, 4000), (4000, len(whole))):
-        if start:
-            recorder.add_marker()
-        recorder.on_block(whole.take(slice(start, stop)))
-    recorder.close()
+    path = marked_recording(tmp_path / "walk.csv", "walk", 20.0, seed=2, presses=(1000, 4000))
     recorded = recorded_markers(open_log(path).read_all())
     save_markers(path, [Marker(1, recorded[0].time_s, "start", True), recorded[1]], recorded)
     monkeypatch.chdir(tmp_path)
