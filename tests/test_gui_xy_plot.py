@@ -110,3 +110,25 @@ def test_open_xy_plots_are_remembered_travel_in_a_setup_and_a_closed_one_is_forg
     assert again.settings.xy_plots == [{"x": "acc_g_x", "y": "gyro_dps_z", "equal": False, "whole": False}]
     assert again.import_setup(str(setup))  # the setup's XY plots in place of the open ones
     assert [(w.x_column, w.y_column) for w in again.xy_plots] == [("pos_m_x", "pos_m_y"), ("acc_g_x", "gyro_dps_z")]
+
+
+def test_the_markers_are_drawn_where_they_were_set(make_window, qtbot, tmp_path):
+    from tests.conftest import marked_recording
+
+    log = marked_recording(tmp_path / "walk.csv", "walk", 8.0, seed=2, presses=(500, 1500))
+    window = make_window(start_live=False)
+    with qtbot.waitSignal(window.log_loaded, timeout=60000):
+        window.open_files([str(log)])
+    window.seek(7.0)
+    window.add_replay_marker("here")  # a third, added on the replay (markers 1 and 2: 2.0 and 6.0 s)
+    xy = window.open_xy_plot("pos_m_x", "pos_m_y", True, whole=True)
+    qtbot.waitUntil(lambda: len(xy.marker_points) == 3, timeout=3000)
+    time_s, columns = window.loaded.block.time_s, window._replay_columns
+    expected = []
+    for marker in window._replay_markers:
+        i = int(np.searchsorted(time_s, marker.time_s))
+        expected.append((columns["pos_m_x"][i], columns["pos_m_y"][i], marker.label))
+    assert xy.marker_points == expected and expected[-1][2] == "3 here"
+    xy.whole_box.setChecked(False)
+    window.plots.set_x_window(time_s[0], time_s[0] + 3.0)  # only marker 1 (sample 500, 2 s in) is in view
+    qtbot.waitUntil(lambda: [p[2] for p in xy.marker_points] == ["1"], timeout=3000)

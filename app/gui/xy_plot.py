@@ -15,6 +15,7 @@ import numpy as np
 import pyqtgraph as pg
 from pyqtgraph.Qt import QtCore, QtWidgets
 
+from app.gui.plot_overlays import MARKER_COLOUR
 from app.gui.plot_table import CHANNEL_PREFIXES, channel_choices
 
 XY_REFRESH_MS = 100  # an XY window is redrawn at most this often (it draws at most MAX_XY_POINTS)
@@ -118,6 +119,11 @@ class XYPlotWindow(QtWidgets.QDialog):
                                     pen=pg.mkPen(XY_COLOUR, width=1))  # a wide pen costs Qt's raster painter several times more
         self.dot = pg.ScatterPlotItem(size=11, brush=pg.mkBrush(DOT_COLOUR), pen=pg.mkPen("k"))
         self.plot.addItem(self.dot)
+        # the markers where they were set: on a map, the spot of "turn left"
+        self.marker_dots = pg.ScatterPlotItem(size=7, symbol="d", brush=pg.mkBrush(MARKER_COLOUR), pen=None)
+        self.plot.addItem(self.marker_dots)
+        self.marker_points: list[tuple[float, float, str]] = []
+        self._marker_labels: list = []
         self.span_label = QtWidgets.QLabel("")
         self.equal_box = QtWidgets.QCheckBox("Equal scales", checked=equal, toggled=self._on_equal)
         self.whole_box = QtWidgets.QCheckBox("Whole log", checked=whole, toggled=self._on_whole,
@@ -163,6 +169,22 @@ class XYPlotWindow(QtWidgets.QDialog):
         if at != self.current_point:
             self.dot.setData([] if at is None or not np.isfinite(at).all() else [{"pos": at}])
             self.current_point = at
+
+    def show_markers(self, points: list[tuple[float, float, str]]) -> None:
+        """A diamond and a label at each marker's (x, y); the same points are not drawn twice."""
+        points = [(x, y, label) for x, y, label in points if np.isfinite(x) and np.isfinite(y)]
+        if points == self.marker_points:
+            return
+        self.marker_points = points
+        for item in self._marker_labels:
+            self.plot.removeItem(item)
+        self._marker_labels = []
+        self.marker_dots.setData([x for x, _, _ in points], [y for _, y, _ in points])
+        for x, y, label in points:
+            text = pg.TextItem(label, color=MARKER_COLOUR, anchor=(0, 1))
+            text.setPos(x, y)
+            self.plot.addItem(text)
+            self._marker_labels.append(text)
 
     def _keep_in_view(self, x: np.ndarray, y: np.ndarray) -> None:
         """Range the view anew only when the data leaves it, or fills less than a third of it
@@ -240,6 +262,12 @@ class XYPlots:
                 continue
         self._remember_xy_plots()
 
+    def _xy_marker_points(self, window, column, at, rows: slice) -> list[tuple[float, float, str]]:
+        """(x, y, label) of the loaded log's markers within ``rows``, ``at`` their sample indices."""
+        x, y = column(window.x_column), column(window.y_column)
+        return [(float(x[i]), float(y[i]), marker.label) for marker, i in zip(self._replay_markers, at)
+                if rows.start <= i < rows.stop]
+
     def close_xy_plots(self) -> None:
         for window in list(self.xy_plots):
             window.close()
@@ -255,12 +283,14 @@ class XYPlots:
             current = self.clock.index()
             column = self._replay_columns.__getitem__
             shown_text = f"{max(start_s, time_s[0]):.1f}–{min(stop_s, time_s[-1]):.1f} s as the plots show it; the dot: the cursor"
+            at = np.searchsorted(time_s, [m.time_s for m in self._replay_markers])
             for window in self.xy_plots:
                 rows = slice(0, len(time_s)) if window.whole else shown
                 text = "the whole log; the dot: the cursor" if window.whole else shown_text
                 if rows.stop > rows.start:
                     window.show_samples(("replay", id(self._replay_columns), rows.start, rows.stop), column, rows,
                                         current, text)
+                    window.show_markers(self._xy_marker_points(window, column, at, rows))
         elif self.mode == "live" and self.plot_buffer.count:
             time_s = self.plot_buffer.time()
             newest = float(time_s[-1])
@@ -271,3 +301,4 @@ class XYPlots:
             for window in self.xy_plots:  # live, "whole log" has no meaning: the plot window's seconds
                 window.show_samples(("live", newest, rows.start, self.plot_buffer.count), self.plot_buffer.column,
                                     rows, len(time_s) - 1, text)
+                window.show_markers([])  # a recording's markers show on its replay
