@@ -132,3 +132,17 @@ def test_the_markers_are_drawn_where_they_were_set(make_window, qtbot, tmp_path)
     xy.whole_box.setChecked(False)
     window.plots.set_x_window(time_s[0], time_s[0] + 3.0)  # only marker 1 (sample 500, 2 s in) is in view
     qtbot.waitUntil(lambda: [p[2] for p in xy.marker_points] == ["1"], timeout=3000)
+
+
+def test_live_the_recordings_markers_are_drawn_where_they_were_set(make_window, qtbot, tmp_path):
+    window = make_window(device_url="sim://?scenario=walk&realtime=1&seed=2")
+    window.record_to(tmp_path / "live.csv")
+    qtbot.waitUntil(lambda: window.live.recorder.samples_written > 500, timeout=20000)
+    number = window.add_marker()
+    window.set_live_marker_note(number, "step")
+    xy = window.open_xy_plot("pos_m_x", "pos_m_y")
+    qtbot.waitUntil(lambda: [p[2] for p in xy.marker_points] == ["1 step"], timeout=5000)
+    time_s = window.plot_buffer.time()
+    i = int(np.searchsorted(time_s, window._recording_marker_times[number]))
+    assert xy.marker_points[0][:2] == (window.plot_buffer.column("pos_m_x")[i], window.plot_buffer.column("pos_m_y")[i])
+    window.stop_recording()

@@ -5,7 +5,8 @@ reference dashed beside it when the log has one), the compass's x against its y 
 readings dashed: the hard-iron circle off the origin, the corrected ones centred on it), a
 velocity against an acceleration. It draws what the time plots show: on a replay their time
 window (or, ticked, the whole log), with a dot at the cursor; live, the plot window's newest
-seconds, with a dot at the newest sample. Any number can be open. The open ones are remembered (``settings.xy_plots``, and
+seconds, with a dot at the newest sample. The markers (of the log, or of the recording in
+progress) are drawn where they were set. Any number can be open. The open ones are remembered (``settings.xy_plots``, and
 in a setup file) and open again with the window; closing one forgets it.
 """
 
@@ -16,6 +17,7 @@ import pyqtgraph as pg
 from pyqtgraph.Qt import QtCore, QtWidgets
 
 from app.gui.plot_overlays import MARKER_COLOUR
+from core.markers import Marker
 from app.gui.plot_table import CHANNEL_PREFIXES, channel_choices
 
 XY_REFRESH_MS = 100  # an XY window is redrawn at most this often (it draws at most MAX_XY_POINTS)
@@ -268,6 +270,20 @@ class XYPlots:
         return [(float(x[i]), float(y[i]), marker.label) for marker, i in zip(self._replay_markers, at)
                 if rows.start <= i < rows.stop]
 
+    def _live_xy_marker_points(self, window, time_s, rows: slice) -> list[tuple[float, float, str]]:
+        """(x, y, label) of the recording's markers still in the plot window (at the sample on screen
+        when each was set)."""
+        recorder = self.live.recorder if self.live is not None else None
+        if recorder is None or not self._recording_marker_times:
+            return []
+        x, y = self.plot_buffer.column(window.x_column), self.plot_buffer.column(window.y_column)
+        points = []
+        for number, marker_s in self._recording_marker_times.items():
+            i = int(np.searchsorted(time_s, marker_s))
+            if rows.start <= i < rows.stop:
+                points.append((float(x[i]), float(y[i]), Marker(number, marker_s, recorder.marker_note(number)).label))
+        return points
+
     def close_xy_plots(self) -> None:
         for window in list(self.xy_plots):
             window.close()
@@ -301,4 +317,4 @@ class XYPlots:
             for window in self.xy_plots:  # live, "whole log" has no meaning: the plot window's seconds
                 window.show_samples(("live", newest, rows.start, self.plot_buffer.count), self.plot_buffer.column,
                                     rows, len(time_s) - 1, text)
-                window.show_markers([])  # a recording's markers show on its replay
+                window.show_markers(self._live_xy_marker_points(window, time_s, rows))
