@@ -225,7 +225,7 @@ class MarkerNotes:
     # --- live ------------------------------------------------------------------------------
     def set_live_marker_note(self, number: int, note: str) -> bool:
         """The note of a marker of the recording in progress (kept beside its file by the recorder)."""
-        recorder = self.live.recorder if self.live is not None else None
+        recorder = self.current_recorder()
         if recorder is None:
             return False
         try:
@@ -266,7 +266,7 @@ class MarkerNotes:
         self._refresh_markers_dialog()
 
     def _recording_markers(self) -> list[Marker]:
-        recorder = self.live.recorder if self.live is not None else None
+        recorder = self.current_recorder()
         if recorder is None:
             return []
         return [Marker(number, time_s, recorder.marker_note(number), recorded=True)
@@ -275,7 +275,7 @@ class MarkerNotes:
     # --- both ------------------------------------------------------------------------------
     def _enable_marker_actions(self) -> None:
         """M and Shift+M: while recording, and on a replay."""
-        recorder = self.live.recorder if self.live is not None else None
+        recorder = self.current_recorder()
         enabled = (self.mode == "replay" and self.loaded is not None) or (recorder is not None and recorder.error is None)
         self.marker_action.setEnabled(enabled)
         self.marker_note_action.setEnabled(enabled)
@@ -311,7 +311,7 @@ class MarkerNotes:
 
     def show_markers(self) -> MarkersDialog:
         """Replay → Markers… (Ctrl+M): the markers of the loaded log or of the recording in progress."""
-        dialog = getattr(self, "markers_dialog", None)
+        dialog = self.markers_dialog
         if dialog is None:
             dialog = self.markers_dialog = MarkersDialog(self)
             dialog.go_to.connect(self.seek)
@@ -325,7 +325,7 @@ class MarkerNotes:
         return dialog
 
     def _refresh_markers_dialog(self) -> None:
-        dialog = getattr(self, "markers_dialog", None)
+        dialog = self.markers_dialog
         if dialog is None:
             return
         if self.mode == "replay" and self.loaded is not None:
@@ -337,7 +337,7 @@ class MarkerNotes:
             dialog.show_markers(self._replay_markers, summary, replay=True, editable=not problem,
                                 can_undo=bool(self._markers_undo))
             return
-        recorder = self.live.recorder if self.live is not None else None
+        recorder = self.current_recorder()
         if recorder is None:
             dialog.show_markers([], "Markers go into a recording: press Record, then M marks the moment "
                                     "(Shift+M with a note). A replay lists its log's markers here.", False, False)

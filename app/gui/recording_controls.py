@@ -19,6 +19,10 @@ from core.errors import ImuscopeError
 class RecordingControls:
     """Record / stop, the recording folder and the toolbar's recording label (mixin)."""
 
+    def current_recorder(self):
+        """The recorder of the recording in progress (``core.recorder.Recorder``), or None."""
+        return self.live.recorder if self.live is not None else None
+
     def record_folder(self) -> Path:
         return Path(self.settings.record_dir).expanduser() if self.settings.record_dir else Path.home() / "imuscope-logs"
 
@@ -177,7 +181,7 @@ class RecordingControls:
     def _update_record_label(self) -> None:
         if self.live is not None and self.live.recording_complete:
             self._finish_timed_recording()
-        recorder = self.live.recorder if self.live is not None else None
+        recorder = self.current_recorder()
         self._enable_marker_actions()
         self._show_notes_error(recorder)
         if recorder is None:

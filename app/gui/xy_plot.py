@@ -17,7 +17,6 @@ import pyqtgraph as pg
 from pyqtgraph.Qt import QtCore, QtWidgets
 
 from app.gui.plot_overlays import MARKER_COLOUR
-from core.markers import Marker
 from app.gui.plot_table import CHANNEL_PREFIXES, channel_choices
 
 XY_REFRESH_MS = 100  # an XY window is redrawn at most this often (it draws at most MAX_XY_POINTS)
@@ -264,25 +263,13 @@ class XYPlots:
                 continue
         self._remember_xy_plots()
 
-    def _xy_marker_points(self, window, column, at, rows: slice) -> list[tuple[float, float, str]]:
-        """(x, y, label) of the loaded log's markers within ``rows``, ``at`` their sample indices."""
+    @staticmethod
+    def _xy_marker_points(window, column, time_s, rows: slice, markers) -> list[tuple[float, float, str]]:
+        """(x, y, label) of ``markers`` whose sample (the first at or after each one's time, of
+        ``time_s``) is among ``rows``."""
         x, y = column(window.x_column), column(window.y_column)
-        return [(float(x[i]), float(y[i]), marker.label) for marker, i in zip(self._replay_markers, at)
-                if rows.start <= i < rows.stop]
-
-    def _live_xy_marker_points(self, window, time_s, rows: slice) -> list[tuple[float, float, str]]:
-        """(x, y, label) of the recording's markers still in the plot window (at the sample on screen
-        when each was set)."""
-        recorder = self.live.recorder if self.live is not None else None
-        if recorder is None or not self._recording_marker_times:
-            return []
-        x, y = self.plot_buffer.column(window.x_column), self.plot_buffer.column(window.y_column)
-        points = []
-        for number, marker_s in self._recording_marker_times.items():
-            i = int(np.searchsorted(time_s, marker_s))
-            if rows.start <= i < rows.stop:
-                points.append((float(x[i]), float(y[i]), Marker(number, marker_s, recorder.marker_note(number)).label))
-        return points
+        at = np.searchsorted(time_s, [m.time_s for m in markers])
+        return [(float(x[i]), float(y[i]), marker.label) for marker, i in zip(markers, at) if rows.start <= i < rows.stop]
 
     def close_xy_plots(self) -> None:
         for window in list(self.xy_plots):
@@ -299,14 +286,13 @@ class XYPlots:
             current = self.clock.index()
             column = self._replay_columns.__getitem__
             shown_text = f"{max(start_s, time_s[0]):.1f}–{min(stop_s, time_s[-1]):.1f} s as the plots show it; the dot: the cursor"
-            at = np.searchsorted(time_s, [m.time_s for m in self._replay_markers])
             for window in self.xy_plots:
                 rows = slice(0, len(time_s)) if window.whole else shown
                 text = "the whole log; the dot: the cursor" if window.whole else shown_text
                 if rows.stop > rows.start:
                     window.show_samples(("replay", id(self._replay_columns), rows.start, rows.stop), column, rows,
                                         current, text)
-                    window.show_markers(self._xy_marker_points(window, column, at, rows))
+                    window.show_markers(self._xy_marker_points(window, column, time_s, rows, self._replay_markers))
         elif self.mode == "live" and self.plot_buffer.count:
             time_s = self.plot_buffer.time()
             newest = float(time_s[-1])
@@ -317,4 +303,5 @@ class XYPlots:
             for window in self.xy_plots:  # live, "whole log" has no meaning: the plot window's seconds
                 window.show_samples(("live", newest, rows.start, self.plot_buffer.count), self.plot_buffer.column,
                                     rows, len(time_s) - 1, text)
-                window.show_markers(self._live_xy_marker_points(window, time_s, rows))
+                window.show_markers(self._xy_marker_points(window, self.plot_buffer.column, time_s, rows,
+                                                           self._recording_markers()))
