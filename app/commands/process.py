@@ -45,13 +45,18 @@ def header_profile(reader, zupt_preset: str | None = None) -> dict:
 LOG_SUFFIXES = (".csv.gz", ".csv", ".mat", ".hdf5", ".h5", ".npz")
 
 
+def tagged_name(name: str, tag: str) -> str:
+    """``walk.csv`` (or any log suffix) → ``walk-TAG.csv``."""
+    for suffix in LOG_SUFFIXES:
+        if name.lower().endswith(suffix):
+            name = name[: -len(suffix)]
+            break
+    return f"{name}-{tag}.csv"
+
+
 def results_name(log_name: str) -> str:
     """``walk.csv`` → ``walk-results.csv``: a log's results file in a folder's run."""
-    for suffix in LOG_SUFFIXES:
-        if log_name.lower().endswith(suffix):
-            log_name = log_name[: -len(suffix)]
-            break
-    return f"{log_name}-results.csv"
+    return tagged_name(log_name, "results")
 
 
 def run(args) -> int:
@@ -91,8 +96,7 @@ def _run_folder(args) -> int:
 def strides_name(out) -> Path:
     """``walk-results.csv`` (or ``.csv.gz``) → ``walk-results-strides.csv`` beside it."""
     out = Path(out)
-    stem = out.name[:-len(".csv.gz")] if out.name.endswith(".csv.gz") else out.name.removesuffix(".csv")
-    return out.with_name(f"{stem}-strides.csv")
+    return out.with_name(tagged_name(out.name, "strides"))
 
 
 def segment_record(first, second, summary) -> dict:
