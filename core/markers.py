@@ -129,7 +129,7 @@ def merge_markers(recorded: list[Marker], notes: dict[int, tuple[float, str]], r
     numbers = {m.number for m in recorded}
     shown = [replace(m, note=notes.get(m.number, (0.0, ""))[1]) for m in recorded if m.number not in removed]
     shown += [Marker(number, time_s, note) for number, (time_s, note) in notes.items() if number not in numbers]
-    return sorted(shown, key=lambda m: (m.time_s, m.number))
+    return in_time_order(shown)
 
 
 def log_markers(block, log_path=None) -> tuple[list[Marker], str | None]:
@@ -148,7 +148,7 @@ def log_markers(block, log_path=None) -> tuple[list[Marker], str | None]:
 def marker_spans(markers, start_s: float = -math.inf, stop_s: float = math.inf) -> list[tuple[Marker, Marker]]:
     """The stretches the markers mark out: each marker with the next one in time, of the markers
     from ``start_s`` to ``stop_s`` (s); markers at the same time make no stretch."""
-    inside = sorted((m for m in markers if start_s <= m.time_s <= stop_s), key=lambda m: (m.time_s, m.number))
+    inside = in_time_order(m for m in markers if start_s <= m.time_s <= stop_s)
     return [(a, b) for a, b in zip(inside, inside[1:]) if b.time_s > a.time_s]
 
 
@@ -169,6 +169,28 @@ def next_number(markers, recorded=()) -> int:
     """The number a new marker gets: one above every number in use (shown or hidden)."""
     used = [m.number for m in markers] + [m.number for m in recorded]
     return max(used, default=0) + 1
+
+
+# --- changing the markers shown (the window's Markers dialog and ``imuscope markers`` alike) ----
+def in_time_order(markers) -> list[Marker]:
+    return sorted(markers, key=lambda m: (m.time_s, m.number))
+
+
+def with_added(markers, recorded, time_s: float, note: str = "") -> tuple[list[Marker], Marker]:
+    """``markers`` and a new one at ``time_s`` (numbered past every number in use), in time order;
+    and the new marker."""
+    marker = Marker(next_number(markers, recorded), float(time_s), clean_note(note))
+    return in_time_order([*markers, marker]), marker
+
+
+def with_note(markers, number: int, note: str) -> list[Marker]:
+    """``markers`` with marker ``number``'s note replaced ("" takes it away)."""
+    return [replace(m, note=clean_note(note)) if m.number == number else m for m in markers]
+
+
+def without(markers, number: int) -> list[Marker]:
+    """``markers`` less marker ``number`` (a recorded one is then listed as removed when saved)."""
+    return [m for m in markers if m.number != number]
 
 
 def markers_document(log_name: str, markers, recorded=()) -> dict:

@@ -18,8 +18,8 @@ from pathlib import Path
 
 from core.errors import LogFormatError
 from core.logs import open_log
-from core.markers import (Marker, clean_note, log_markers, marker_record, marker_text, next_number, recorded_markers,
-                          save_markers, sidecar_path)
+from core.markers import (Marker, clean_note, log_markers, marker_record, marker_text, recorded_markers, save_markers,
+                          sidecar_path, with_added, with_note, without)
 
 
 def _number(text: str, what: str) -> int:
@@ -69,7 +69,7 @@ def changed_markers(markers, recorded, args, span) -> list[Marker]:
         number = _number(text, "--remove")
         if number not in known:
             raise ValueError(f"--remove: the log shows no marker {number}")
-        markers = [m for m in markers if m.number != number]
+        markers = without(markers, number)
         known.discard(number)
     for text in args.note or ():
         number_text, separator, note = text.partition("=")
@@ -78,7 +78,7 @@ def changed_markers(markers, recorded, args, span) -> list[Marker]:
         number = _number(number_text, "--note")
         if number not in known:
             raise ValueError(f"--note: the log shows no marker {number}")
-        markers = [Marker(m.number, m.time_s, clean_note(note), m.recorded) if m.number == number else m for m in markers]
+        markers = with_note(markers, number, note)
     added = []
     for text in args.add or ():
         time_text, _, note = text.partition("=")
@@ -86,8 +86,8 @@ def changed_markers(markers, recorded, args, span) -> list[Marker]:
     if args.import_csv:
         added += imported_events(args.import_csv, span)
     for time_s, note in added:
-        markers.append(Marker(next_number(markers, recorded), time_s, note))
-    return sorted(markers, key=lambda m: (m.time_s, m.number))
+        markers, _ = with_added(markers, recorded, time_s, note)
+    return markers
 
 
 def run(args) -> int:

@@ -13,8 +13,8 @@ from __future__ import annotations
 import numpy as np
 from pyqtgraph.Qt import QtCore, QtGui, QtWidgets
 
-from core.markers import (MAX_NOTE_CHARS, Marker, clean_note, log_markers, marker_spans, next_number, recorded_markers,
-                          save_markers, sidecar_path)
+from core.markers import (MAX_NOTE_CHARS, Marker, log_markers, marker_spans, recorded_markers, save_markers, sidecar_path,
+                          with_added, with_note, without)
 
 _COLUMNS = ("#", "time (s)", "note", "from")
 
@@ -172,8 +172,8 @@ class MarkerNotes:
         """A marker at the replay's cursor (M on replay), saved beside the log; None if it cannot be."""
         if not self._replay_markers_editable():
             return None
-        marker = Marker(next_number(self._replay_markers, self._recorded_markers), float(self.clock.position_s), note)
-        if not self._change_replay_markers(sorted([*self._replay_markers, marker], key=lambda m: (m.time_s, m.number))):
+        markers, marker = with_added(self._replay_markers, self._recorded_markers, self.clock.position_s, note)
+        if not self._change_replay_markers(markers):
             return None
         self.statusBar().showMessage(f"Marker {marker.number} added at {marker.time_s:.3f} s", 4000)
         return marker
@@ -181,15 +181,13 @@ class MarkerNotes:
     def set_replay_marker_note(self, number: int, note: str) -> bool:
         if not self._replay_markers_editable():
             return False
-        markers = [m if m.number != number else Marker(m.number, m.time_s, clean_note(note), m.recorded)
-                   for m in self._replay_markers]
-        return self._change_replay_markers(markers)
+        return self._change_replay_markers(with_note(self._replay_markers, number, note))
 
     def remove_replay_marker(self, number: int) -> bool:
         """Take a marker away: an added one is forgotten; a recorded one is hidden (the log keeps it)."""
         if not self._replay_markers_editable():
             return False
-        done = self._change_replay_markers([m for m in self._replay_markers if m.number != number])
+        done = self._change_replay_markers(without(self._replay_markers, number))
         if done:
             self.statusBar().showMessage(f"Marker {number} removed", 4000)
         return done
