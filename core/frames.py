@@ -156,15 +156,16 @@ def quat_to_euler_deg(q: np.ndarray) -> np.ndarray:
     return np.rad2deg(np.stack([roll, pitch, yaw], axis=-1))
 
 
-def compass_yaw_deg(q: np.ndarray, mag_sensor: np.ndarray) -> np.ndarray:
+def compass_yaw_deg(q: np.ndarray, mag_sensor: np.ndarray, yaw_deg: np.ndarray | None = None) -> np.ndarray:
     """The yaw (°, counter-clockwise from East, as :func:`quat_to_euler_deg`) that the compass
     alone gives with the tilt of the attitudes ``q`` (..., 4): the estimate's yaw less the angle
     by which it turns the measured field ``mag_sensor`` (..., 3, any unit) away from north, in
     (−180°, 180°]. Equal to the estimate's yaw when the estimate agrees with the compass; where a
-    disturbance pulls the field the two part. NaN where the field is missing."""
+    disturbance pulls the field the two part. NaN where the field is missing. ``yaw_deg``: the
+    estimate's yaw when the caller has it already (the plots do)."""
     field = quat_rotate(q, mag_sensor)  # the field in ENU as the estimate sees it
     off_north = np.arctan2(-field[..., 0], field[..., 1])  # counter-clockwise from north
-    yaw = np.deg2rad(quat_to_euler_deg(q)[..., 2]) - off_north
+    yaw = np.deg2rad(quat_to_euler_deg(q)[..., 2] if yaw_deg is None else yaw_deg) - off_north
     return np.rad2deg(np.angle(np.exp(1j * yaw)))
 
 

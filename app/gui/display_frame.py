@@ -111,7 +111,7 @@ def display_columns(block: SampleBlock, results: Results | None,
         quat = np.asarray(results.quat, dtype=float)
         euler = quat_to_euler_deg(quat)
         columns["roll_deg"], columns["pitch_deg"], columns["yaw_deg"] = euler.T
-        columns["compass_yaw_deg"] = compass_yaw_deg(quat, mag)  # NaN on a dropout, or without a compass
+        columns["compass_yaw_deg"] = compass_yaw_deg(quat, mag, euler[:, 2])  # NaN on a dropout, or without a compass
         columns["qw"], columns["qx"], columns["qy"], columns["qz"] = quat.T
         put_xyz("lin_acc_mps2", np.asarray(results.lin_acc_mps2, dtype=float))
         velocity = np.asarray(results.vel_mps, dtype=float)
