@@ -46,7 +46,12 @@ from functools import lru_cache
 
 import numpy as np
 
-__all__ = ["format_rows", "iter_rows", "python_cell"]
+try:  # compiled at install (setup.py; optional): the same text, ~4× faster and without the GIL
+    from core import _csvkernel
+except ImportError:  # pragma: no cover - only where no C compiler was at hand
+    _csvkernel = None
+
+__all__ = ["format_rows", "iter_rows", "write_rows", "python_cell", "kernel_available"]
 
 _TIE_MARGIN = 2.0**-51  # relative: 4× the rounding error of one float multiplication
 _EXACT_LIMIT = 2.0**52  # above this |v|·10^d the float product has no fractional bits left
@@ -482,8 +487,59 @@ def iter_rows(columns, decimals, negative_zero: bool = False, chunk_rows: int = 
     return _chunks(columns, list(decimals), negative_zero, chunk_rows)
 
 
+def write_rows(file, columns, decimals, negative_zero: bool = False, threads: int = 1) -> int:
+    """The text of :func:`format_rows` written to ``file`` (an unbuffered binary file, e.g.
+    ``open(path, "wb", buffering=0)``); returns the bytes written. With the compiled formatter
+    the rows are formatted and written block by block without the GIL, so another thread's
+    work goes on meanwhile; ``threads`` > 1 formats that many blocks at once (for a core that
+    would be idle otherwise), written in order."""
+    columns = _checked(columns, decimals)
+    compiled = _kernel_columns(columns, decimals)
+    if compiled is not None and len(columns[0]):
+        return _csvkernel.write_rows(file.fileno(), compiled, list(decimals), negative_zero, threads)
+    return sum(_write_all(file, text) for text in _chunks(columns, list(decimals), negative_zero, 32768))
+
+
+def _write_all(file, text) -> int:
+    view = memoryview(text)
+    written = 0
+    while view:  # an unbuffered write may take part of it
+        step = file.write(view)
+        written += step
+        view = view[step:]
+    return written
+
+
+def kernel_available() -> bool:
+    """Whether the compiled formatter (``core._csvkernel``) was built; without it the numpy
+    path formats everything (the same text, ~4× slower, holding the GIL)."""
+    return _csvkernel is not None
+
+
+def _kernel_columns(columns, decimals):
+    """The columns as the compiled formatter takes them (float64 or bool), or None when one
+    of them is another kind (integers and text take the numpy path)."""
+    if _csvkernel is None:
+        return None
+    ready = []
+    for column, places in zip(columns, decimals):
+        kind = column.dtype.kind
+        if kind == "f":
+            ready.append(column.astype(np.float64, copy=False))
+        elif kind == "b":
+            ready.append(column)
+        else:
+            return None
+    return ready
+
+
 def _chunks(columns, decimals, negative_zero: bool, chunk_rows: int):
     n = len(columns[0])
+    compiled = _kernel_columns(columns, decimals)
+    if compiled is not None:
+        for start in range(0, n, chunk_rows):  # releases the GIL while it formats
+            yield _csvkernel.format_rows([c[start:start + chunk_rows] for c in compiled], decimals, negative_zero)
+        return
     if n < _SMALL_ROWS:  # a few rows (a live recorder's block): per-call numpy overhead dominates
         if n:
             yield _small_rows(columns, decimals, negative_zero)

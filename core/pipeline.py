@@ -57,24 +57,64 @@ def _diagnostics(out: EngineOutput, n: int) -> dict:
     return diag
 
 
+CHUNK_SAMPLES = 65536  # stream_block hands a causal run's rows over in chunks of this many samples (4.4 min at 250 Hz)
+
+
 def process_block(block: SampleBlock, engine="default", offline: bool = False, zupt: bool = True,
                   profile=None) -> Results:
     """Whole recording → Results (one row per input row). ``engine``: a name or an Engine."""
+    parts = []
+    stream_block(block, parts.append, engine, offline, zupt, profile, chunk_samples=None)
+    return Results.concat(parts)
+
+
+def stream_block(block: SampleBlock, on_rows, engine="default", offline: bool = False, zupt: bool = True,
+                 profile=None, chunk_samples: int | None = CHUNK_SAMPLES) -> None:
+    """The rows of :func:`process_block`, handed to ``on_rows(results)`` in order as they are
+    computed instead of returned, so that a writer can store them on another core meanwhile
+    (``core.results_csv.ResultsCsvWriter``).
+
+    A causal engine's rows come in chunks of ``chunk_samples``, through the streaming pipeline
+    (``LivePipeline``: the same results as the batch one, to the last bits of float rounding).
+    Offline (the smoother and the offline zero-velocity correction need the whole recording), or
+    with ``chunk_samples=None``, each run between two silences comes whole.
+    """
     profile_n = normalize_profile(profile)
-    block = apply_profile(block, profile_n)
     if len(block) == 0:
-        return Results.empty()
+        return
     eng = _engine(engine, profile_n, offline)
+    chunked = chunk_samples is not None and not offline and eng.causal
+    profiled = block if chunked else apply_profile(block, profile_n)  # the streaming pipeline applies it by chunk
     fresh = eng.get_state()
-    parts, position_m = [], np.zeros(3)
+    position_m = np.zeros(3)
     for index, segment in enumerate(stream_segments(block.time_s)):
         if index:
             eng.set_state(fresh)  # after a silence: start over, as on a new attach
-        part = _process_segment(block.take(segment), eng, offline, zupt, profile_n)
-        part.pos_m += position_m
-        position_m = part.pos_m[-1].copy()
-        parts.append(part)
-    return parts[0] if len(parts) == 1 else Results.concat(parts)
+        if chunked:
+            position_m = _stream_segment(block.take(segment), eng, zupt, profile_n, position_m, on_rows, chunk_samples)
+        else:
+            part = _process_segment(profiled.take(segment), eng, offline, zupt, profile_n)
+            part.pos_m += position_m
+            position_m = part.pos_m[-1].copy()
+            on_rows(part)
+
+
+def _stream_segment(raw: SampleBlock, eng: Engine, zupt: bool, profile_n: dict, position_m: np.ndarray,
+                    on_rows, chunk_samples: int) -> np.ndarray:
+    """One run without a silence through the streaming pipeline, chunk by chunk (``raw``: before
+    the profile, which the pipeline applies to each chunk); returns the position it ends at."""
+    live = LivePipeline(eng, zupt=zupt, profile=profile_n, interval_s=nominal_interval_s(raw.time_s))
+    live.reset_position(position_m)
+    for start in range(0, len(raw), chunk_samples):
+        position_m = _hand_over(live.process(raw[start:start + chunk_samples]), on_rows, position_m)
+    return _hand_over(live.flush(), on_rows, position_m)  # what the engine still holds
+
+
+def _hand_over(part: Results, on_rows, position_m: np.ndarray) -> np.ndarray:
+    if len(part):
+        on_rows(part)
+        return part.pos_m[-1].copy()
+    return position_m
 
 
 def _process_segment(block: SampleBlock, eng: Engine, offline: bool, zupt: bool, profile_n: dict) -> Results:
@@ -162,8 +202,13 @@ class LivePipeline:
             self.engine.set_state(self._fresh_engine_state)
             self._start_over()
         block = apply_profile(block, self.profile)
-        self._append_pending(self._inputs.prepare(block, need_mag=False))
-        released.append(self._finish_rows(self.engine.update(block)))
+        out = self.engine.update(block)
+        if out.inputs is not None and len(out.inputs) == len(block):
+            self._inputs.follow(out.inputs)  # the engine's own: the same Δt, gyro and accelerometer
+            self._append_pending(out.inputs)
+        else:
+            self._append_pending(self._inputs.prepare(block, need_mag=False))
+        released.append(self._finish_rows(out))
         return Results.concat(released)
 
     def flush(self) -> Results:

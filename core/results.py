@@ -57,6 +57,8 @@ class Results:
         parts = [p for p in parts if len(p)]
         if not parts:
             return cls.empty()
+        if len(parts) == 1:  # nothing to join: no copy of a long recording's rows
+            return parts[0]
         joined = {f.name: np.concatenate([getattr(p, f.name) for p in parts]) for f in fields(cls) if f.name != "diagnostics"}
         common = set.intersection(*(set(p.diagnostics) for p in parts))
         joined["diagnostics"] = {k: np.concatenate([p.diagnostics[k] for p in parts]) for k in sorted(common)}

@@ -13,10 +13,12 @@ from __future__ import annotations
 
 import gzip
 import os
+import queue
+import threading
 
 import numpy as np
 
-from core.csvformat import iter_rows
+from core.csvformat import iter_rows, write_rows
 from core.results import RESULT_COLUMNS, Results
 
 # decimals per fixed column: time µs, quaternion 1e-9, acceleration / velocity / position 1e-6
@@ -57,15 +59,190 @@ def result_columns(results: Results) -> tuple[list[str], list[np.ndarray], list[
 GZIP_LEVEL = 1  # results can be recomputed: speed first (10 min of results: 3.5× faster than level 6, 12 % larger)
 
 
+def _open_for_writing(path, named=None):
+    """gzip when the file's name (``named``, else ``path``) ends in ``.gz``, else an unbuffered
+    file (the formatter writes whole blocks)."""
+    if os.fspath(named or path).endswith(".gz"):
+        return gzip.open(path, "wb", compresslevel=GZIP_LEVEL)
+    return open(path, "wb", buffering=0)
+
+
+PARALLEL_ROWS = 262144  # rows handed over at once beyond which both cores format (an offline run's)
+
+
+def _write_columns(out, columns, decimals, chunk_rows: int) -> None:
+    if isinstance(out, gzip.GzipFile):
+        for text in iter_rows(columns, decimals, chunk_rows=chunk_rows):
+            out.write(text)
+    elif len(columns[0]) > PARALLEL_ROWS:  # the pipeline is done with these rows: its core is free
+        write_rows(out, columns, decimals, threads=2)
+    else:
+        write_rows(out, columns, decimals)
+
+
+def _header(names) -> bytes:
+    return (",".join(names) + "\n").encode()
+
+
 def write_results_csv(results: Results, path, chunk_rows: int = 32768) -> int:
     """Write the results CSV to ``path`` (gzip-compressed when it ends in ``.gz``, as logs may
     be); returns the number of rows."""
     names, columns, decimals = result_columns(results)
-    opener = (lambda: gzip.open(path, "wb", compresslevel=GZIP_LEVEL)) if os.fspath(path).endswith(".gz") \
-        else (lambda: open(path, "wb"))
-    with opener() as out:
-        out.write((",".join(names) + "\n").encode())
+    with _open_for_writing(path) as out:
+        out.write(_header(names))
         if len(results):
-            for text in iter_rows(columns, decimals, chunk_rows=chunk_rows):
-                out.write(text)
+            _write_columns(out, columns, decimals, chunk_rows)
     return len(results)
+
+
+class _Joined:
+    """Results added chunk by chunk, copied into arrays sized for ``expected`` rows (more rows
+    than that are joined at the end)."""
+
+    def __init__(self, expected: int):
+        self.expected = expected
+        self.arrays = None  # field name → array; "diagnostics" → dict
+        self.filled = 0
+        self.extra: list[Results] = []
+
+    def add(self, part: Results) -> None:
+        n = len(part)
+        if self.arrays is None and (self.extra or n == self.expected):
+            self.extra.append(part)  # all the rows at once (an offline run): kept as they are
+            return
+        if self.arrays is None and n <= self.expected:
+            self.arrays = {name: np.empty((self.expected, *np.shape(value)[1:]), np.asarray(value).dtype)
+                           for name, value in _fields(part).items()}
+        if self.arrays is None or self.extra or self.filled + n > self.expected or _fields(part).keys() != self.arrays.keys():
+            self.extra.append(part)
+            return
+        for name, value in _fields(part).items():
+            self.arrays[name][self.filled:self.filled + n] = value
+        self.filled += n
+
+    def joined(self) -> Results:
+        head = []
+        if self.arrays is not None:
+            values = {name: array[:self.filled] for name, array in self.arrays.items()}
+            diagnostics = {name[len("diagnostics."):]: values.pop(name) for name in list(values) if name.startswith("diagnostics.")}
+            head = [Results(**values, diagnostics=diagnostics)]
+        return Results.concat(head + self.extra)
+
+
+def _fields(results: Results) -> dict:
+    values = {name: getattr(results, name) for name in
+              ("time_s", "quat", "lin_acc_mps2", "vel_mps", "pos_m", "stationary")}
+    values.update({f"diagnostics.{name}": value for name, value in results.diagnostics.items()})
+    return values
+
+
+class ResultsCsvWriter:
+    """The results CSV written on a thread of its own while the pipeline computes the next rows
+    (``core.pipeline.stream_block``). The compiled formatter and the file's writes release the
+    GIL, so on a second core the file costs the pipeline little time.
+
+        with ResultsCsvWriter(path, keep_rows=len(block)) as writer:
+            stream_block(block, writer.put, engine)
+        writer.rows, writer.results  # rows written; all of them as one Results
+
+    ``keep_rows``: the rows expected; the writer then also joins them into ``results``, on its
+    own thread (an hour's rows are ~160 MB to copy).
+
+    The rows go to ``<path>.part``, which becomes ``path`` only when every row is written: a run
+    that fails leaves an older file of that name as it was. An error of the writer (a full disk)
+    is raised by the next ``put`` or by the end of the ``with``.
+    """
+
+    _DONE = None
+
+    def __init__(self, path, keep_rows: int | None = None, chunk_rows: int = 32768, pending_chunks: int = 4):
+        self.path = os.fspath(path)
+        self._kept = _Joined(keep_rows) if keep_rows is not None else None
+        self.partial_path = self.path + ".part"
+        self.chunk_rows = chunk_rows
+        self.rows = 0
+        self._names = None
+        self._error: BaseException | None = None
+        self._queue: queue.Queue = queue.Queue(maxsize=pending_chunks)  # bounds the memory held
+        self._out = _open_for_writing(self.partial_path, named=self.path)
+        self._thread = threading.Thread(target=self._run, name="results-csv", daemon=True)
+        self._thread.start()
+
+    def put(self, results: Results) -> None:
+        """Queue ``results`` (the next rows, in order) to be written."""
+        self._raise_error()
+        self._queue.put(results)
+
+    def _raise_error(self):
+        if self._error is not None:
+            raise self._error
+
+    def _run(self):
+        try:
+            while (results := self._queue.get()) is not self._DONE:
+                self._write(results)
+        except BaseException as error:  # handed to the pipeline's thread (put / close)
+            self._error = error
+            while self._queue.get() is not self._DONE:  # let a blocked put() go on to see it
+                pass
+
+    def _write(self, results: Results):
+        names, columns, decimals = result_columns(results)
+        if self._names is None:
+            self._names = names
+            self._out.write(_header(names))
+        elif names != self._names:
+            raise ValueError(f"{self.path}: the rows' columns changed mid-file: {names} after {self._names}")
+        _write_columns(self._out, columns, decimals, self.chunk_rows)
+        self.rows += len(results)
+        if self._kept is not None:
+            self._kept.add(results)
+
+    @property
+    def results(self) -> Results:
+        """Every row written, as one Results (needs ``keep_rows``; after the end)."""
+        if self._kept is None:
+            raise ValueError("the writer keeps no rows: give keep_rows")
+        return self._kept.joined()
+
+    def close(self) -> int:
+        """Wait for every queued row to be written, then give the file its name; returns the rows."""
+        self._queue.put(self._DONE)
+        self._thread.join()
+        try:
+            if self._error is None and self._names is None:
+                self._out.write(_header(result_columns(Results.empty())[0]))
+            self._out.close()
+        except BaseException as error:
+            self._error = self._error or error
+        if self._error is not None:
+            self._discard()
+            raise self._error
+        os.replace(self.partial_path, self.path)
+        return self.rows
+
+    def abandon(self) -> None:
+        """Stop without giving the file its name (the pipeline failed): the partial file goes."""
+        self._queue.put(self._DONE)
+        self._thread.join()
+        try:
+            self._out.close()
+        except OSError:
+            pass  # the pipeline's own error is the one to report
+        self._discard()
+
+    def _discard(self):
+        try:
+            os.remove(self.partial_path)
+        except OSError:
+            pass
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, kind, error, traceback):
+        if kind is None:
+            self.close()
+        else:
+            self.abandon()
+        return False

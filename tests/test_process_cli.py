@@ -183,7 +183,7 @@ def test_bench_json_has_every_engine_and_the_peers(capsys):
 
 
 def test_results_csv_numbers_round_trip(tmp_path):
-    from app.commands.process import write_results_csv
+    from core.results_csv import write_results_csv
     from core.results import Results
 
     rng = np.random.default_rng(0)

@@ -6,6 +6,12 @@ For each engine, in samples per CPU second: the engine alone (``engine.process``
 around it (gravity removal, integration, zero-velocity updates), and writing the results CSV; next to
 bare ``vqf.offlineVQF`` and ``imufusion.Ahrs`` (a plain per-sample loop) on the same arrays.
 The pipeline overhead is reported as a share of the engine's own time.
+
+Then what ``imuscope process`` does, in wall-clock seconds as a user waits for it: the whole
+pipeline with the results CSV written on a second core meanwhile (``stream_block`` into a
+``ResultsCsvWriter``), against the engine alone timed the same way, in turns. Its overhead is the
+pipeline's and the file's together. CPU time cannot show that figure: the writer's thread spends
+CPU seconds of its own, on the other core.
 """
 
 from __future__ import annotations
@@ -52,9 +58,47 @@ def _timed(fn, repeats: int = 2):
     return value, max(best, 1e-9)
 
 
+def _wall(fn):
+    start = time.perf_counter()
+    value = fn()
+    return value, time.perf_counter() - start
+
+
+def _streamed_to_csv(block, name: str, folder: str, turn: int):
+    """``imuscope process``'s own way: the pipeline streamed into a writer on another thread,
+    which also keeps the rows. A new file each turn: replacing the last one would add the
+    file system's work of freeing it (~0.1 s for 180 MB here), which is not the pipeline's."""
+    from core.fusion import ENGINES
+    from core.pipeline import stream_block
+    from core.results_csv import ResultsCsvWriter
+
+    with ResultsCsvWriter(os.path.join(folder, f"out{turn}.csv"), keep_rows=len(block)) as writer:
+        stream_block(block, writer.put, engine=name, offline=not ENGINES[name].causal)
+    return writer.results
+
+
+WALL_TURNS = 9  # wall-clock time on a shared machine: one turn in three or four ran 30–100 % slow here
+
+
+def measure_process_wall(block, name: str, turns: int = WALL_TURNS) -> dict:
+    """Wall-clock seconds, best of ``turns`` each, in turns: the engine alone, and the whole of
+    ``imuscope process`` (pipeline and results CSV) as it runs it."""
+    from core.fusion import get_engine
+
+    engine_s = process_s = float("inf")
+    with tempfile.TemporaryDirectory() as folder:
+        for turn in range(turns):
+            engine_s = min(engine_s, _wall(lambda: get_engine(name).process(block))[1])
+            process_s = min(process_s, _wall(lambda: _streamed_to_csv(block, name, folder, turn))[1])
+            os.remove(os.path.join(folder, f"out{turn}.csv"))
+    n = len(block)
+    return {"engine_wall_samples_per_s": n / engine_s, "process_wall_samples_per_s": n / process_s,
+            "process_wall_overhead_pct": 100.0 * (process_s - engine_s) / engine_s}
+
+
 def measure(block, engines=None, csv: bool = True, peers: bool = True, imufusion_seconds: float | None = None) -> dict:
     """Samples/s per engine (alone, with pipeline, with CSV) and of the bare peers."""
-    from app.commands.process import write_results_csv
+    from core.results_csv import write_results_csv
     from core.fusion import ENGINES, get_engine
     from core.pipeline import process_block
 
@@ -81,6 +125,7 @@ def measure(block, engines=None, csv: bool = True, peers: bool = True, imufusion
                 _, csv_s = _timed(lambda: write_results_csv(results, os.path.join(tmp, "out.csv")), repeats=1)
             row["csv_samples_per_s"] = m / csv_s
             row["process_samples_per_s"] = m / (pipeline_s + csv_s)
+            row.update(measure_process_wall(sub, name))
         rows.append(row)
     out = {"log": {"samples": n, "seconds": float(block.duration_s), "interval_ms": 1000 * float(np.median(np.diff(block.time_s)))},
            "engines": rows, "peers": []}
@@ -110,12 +155,16 @@ def measure(block, engines=None, csv: bool = True, peers: bool = True, imufusion
 
 
 def format_table(result: dict) -> str:
+    nan = float("nan")
     lines = [f"log: {result['log']['samples']} samples, {result['log']['seconds']:.0f} s at {result['log']['interval_ms']:.1f} ms",
-             f"{'engine':<14}{'samples':>10}{'engine/s':>12}{'pipeline/s':>12}{'overhead':>10}{'+CSV/s':>12}{'CSV/s':>12}"]
+             "samples per CPU second (engine, pipeline, CSV one after the other), then wall-clock (process: CSV on a second core)",
+             f"{'engine':<14}{'samples':>10}{'engine/s':>12}{'pipeline/s':>12}{'overhead':>10}{'+CSV/s':>12}{'CSV/s':>12}"
+             f"{'wall engine/s':>15}{'wall process/s':>16}{'overhead':>10}"]
     for r in result["engines"]:
         lines.append(f"{r['engine']:<14}{r['samples']:>10}{r['engine_samples_per_s']:>12,.0f}{r['pipeline_samples_per_s']:>12,.0f}"
-                     f"{r['pipeline_overhead_pct']:>9.0f}%{r.get('process_samples_per_s', float('nan')):>12,.0f}"
-                     f"{r.get('csv_samples_per_s', float('nan')):>12,.0f}")
+                     f"{r['pipeline_overhead_pct']:>9.0f}%{r.get('process_samples_per_s', nan):>12,.0f}"
+                     f"{r.get('csv_samples_per_s', nan):>12,.0f}{r.get('engine_wall_samples_per_s', nan):>15,.0f}"
+                     f"{r.get('process_wall_samples_per_s', nan):>16,.0f}{r.get('process_wall_overhead_pct', nan):>9.0f}%")
     for p in result["peers"]:
         lines.append(f"{p['peer']:<30}{p['samples']:>10}{p['samples_per_s']:>14,.0f} samples/s")
     return "\n".join(lines)

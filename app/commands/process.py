@@ -27,7 +27,7 @@ import numpy as np
 
 from core.errors import LogFormatError
 from core.fusion.profile import profile_from_header
-from core.results_csv import write_results_csv
+from core.results_csv import ResultsCsvWriter
 from core.gait import Strides, advise_foot_preset, describe_gait, log_strides, summarise_gait, write_strides_csv
 from core.jsonio import json_safe
 from core.markers import log_markers, marker_segments
@@ -114,7 +114,7 @@ def segment_line(first, second, summary) -> str:
 def _run_one(args) -> int:
     from core.fusion import get_engine
     from core.logs import open_log
-    from core.pipeline import process_block
+    from core.pipeline import stream_block
 
     started = time.perf_counter()
     try:
@@ -153,13 +153,15 @@ def _run_one(args) -> int:
         profile = with_zupt_preset(profile, args.zupt_preset)
     profile = profile or None
     engine = get_engine(engine.spec if engine else None, profile=profile, offline=args.offline)
-    results = process_block(block, engine=engine, offline=args.offline, zupt=not args.no_zupt, profile=profile)
     try:
         Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-        rows = write_results_csv(results, args.out)
+        # the file is written on another core while the pipeline computes the next rows
+        with ResultsCsvWriter(args.out, keep_rows=len(block)) as writer:
+            stream_block(block, writer.put, engine=engine, offline=args.offline, zupt=not args.no_zupt, profile=profile)
     except OSError as exc:
         print(f"imuscope process: {args.out}: cannot write: {exc.strerror or exc}", file=sys.stderr)
         return 2
+    results, rows = writer.results, writer.rows
     reason = None if args.no_zupt else advise_foot_preset(block, profile)
     hint = f"{reason}; try --zupt-preset foot" if reason else None
     elapsed = time.perf_counter() - started

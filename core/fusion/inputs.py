@@ -127,6 +127,17 @@ class InputState:
         seen_before, self.mag_seen = self.mag_seen, self.mag_seen or bool(mag_ok.any())
         return EngineInputs(t, dt, gyro, acc, mag, mag_ok, ~gyro_valid, ~acc_valid, seen_before)
 
+    def follow(self, inputs: EngineInputs) -> None:
+        """Step on past ``inputs`` that another InputState prepared (an engine's own) as if this
+        one had prepared them: the next block continues from their last time and readings."""
+        if len(inputs) == 0:
+            return
+        if self.nominal_dt_s is None:
+            self.nominal_dt_s = nominal_interval_s(inputs.time_s)
+        self.last_time_s = float(inputs.time_s[-1])
+        self.last_gyro_dps = np.array(inputs.gyro_dps[-1], dtype=float)
+        self.last_acc_g = np.array(inputs.acc_g[-1], dtype=float)
+
     def to_dict(self) -> dict:
         as_list = lambda v: None if v is None else [float(x) for x in v]
         return {"nominal_dt_s": self.nominal_dt_s, "last_time_s": self.last_time_s,
