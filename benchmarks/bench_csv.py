@@ -38,6 +38,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+import core.csvformat  # noqa: E402
 from core.csvformat import iter_rows  # noqa: E402
 from core.logs.csv_v1 import CsvV1Writer, FLAG_LETTERS, SENSOR_FIELDS, TRUTH_COLUMNS  # noqa: E402
 from core.results import RESULT_COLUMNS  # noqa: E402
@@ -228,10 +229,27 @@ def bench_formatters(rows: int, repeats: int, tmp: str) -> list[dict]:
         for text in iter_rows(columns, decimals):
             out.write(text)
 
+    def numpy_path(out):  # core.csvformat without its compiled formatter (where none was built)
+        kernel, core.csvformat._csvkernel = core.csvformat._csvkernel, None
+        try:
+            new(out)
+        finally:
+            core.csvformat._csvkernel = kernel
+
+    def compiled(threads):
+        def run():
+            with open(path, "wb", buffering=0) as out:
+                core.csvformat.write_rows(out, columns, decimals, threads=threads)
+        return run
+
     cases = [("Python %-format rows (former CSV v1 method)", write(lambda out: percent_rows(columns, decimals, out)), 1),
              ("numpy.savetxt (peer)", write(lambda out: np.savetxt(out, data, fmt=fmt, delimiter=",")), 1),
              ("previous numpy results writer", write(lambda out: previous_numpy_rows(columns, decimals, out)), repeats),
-             ("core.csvformat.iter_rows", write(new), repeats)]
+             ("core.csvformat, numpy path", write(numpy_path), repeats)]
+    if core.csvformat.kernel_available():
+        cases += [("core.csvformat.iter_rows (compiled)", write(new), repeats),
+                  ("core.csvformat.write_rows (compiled, 1 thread)", compiled(1), repeats),
+                  ("core.csvformat.write_rows (compiled, 2 threads)", compiled(2), repeats)]
     cases += [(name, fn, repeats) for name, fn in columnar_peers(columns, decimals, path)]
     table = []
     for name, fn, reps in cases:
@@ -329,7 +347,7 @@ def main(argv=None) -> int:
           f"pipeline {p['pipeline_samples_per_s']:,.0f}/s, CSV {p['csv_samples_per_s']:,.0f}/s, "
           f"pipeline+CSV {p['process_samples_per_s']:,.0f}/s")
     print(f"  overhead over the engine: {p['pipeline_overhead_pct']:.0f} % without CSV, "
-          f"{p['overhead_with_csv_pct']:.0f} % with CSV (issue 4: <= 30 %)")
+          f"{p['overhead_with_csv_pct']:.0f} % with CSV (one after the other on one core; `imuscope bench` times process with the CSV on a second core)")
     print(f"  writing the finished text alone ({p['csv_bytes'] / 1e6:.0f} MB, no formatting): "
           f"{p['write_only_pct_of_engine']:.0f} % of the engine's time")
     return 0
