@@ -169,8 +169,8 @@ class LivePipeline:
 
     def _append_pending(self, inputs):
         new = {"time_s": inputs.time_s, "dt_s": inputs.dt_s, "acc_g": inputs.acc_g, "gyro_dps": inputs.gyro_dps}
-        if self._pending is None:
-            self._pending = new
+        if self._pending is None or len(self._pending["time_s"]) == 0:
+            self._pending = new  # nothing held back: no copy of the block
         else:
             self._pending = {k: np.concatenate([self._pending[k], new[k]]) for k in new}
 

@@ -96,27 +96,26 @@ def write_results_csv(results: Results, path, chunk_rows: int = 32768) -> int:
 
 
 class _Joined:
-    """Results added chunk by chunk, copied into arrays sized for ``expected`` rows (more rows
-    than that are joined at the end)."""
+    """Results added chunk by chunk, copied into arrays sized for ``expected`` rows as they come.
+    A part holding all the rows at once (an offline run's) is kept as it is, without a copy;
+    rows beyond ``expected``, or with other columns, are joined at the end."""
 
     def __init__(self, expected: int):
         self.expected = expected
-        self.arrays = None  # field name → array; "diagnostics" → dict
+        self.arrays: dict | None = None  # _fields' name → (expected, …) array
         self.filled = 0
-        self.extra: list[Results] = []
+        self.extra: list[Results] = []  # after the arrays' rows, in order
 
     def add(self, part: Results) -> None:
-        n = len(part)
-        if self.arrays is None and (self.extra or n == self.expected):
-            self.extra.append(part)  # all the rows at once (an offline run): kept as they are
-            return
-        if self.arrays is None and n <= self.expected:
+        n, fields = len(part), _fields(part)
+        if self.arrays is None and not self.extra and n < self.expected:
             self.arrays = {name: np.empty((self.expected, *np.shape(value)[1:]), np.asarray(value).dtype)
-                           for name, value in _fields(part).items()}
-        if self.arrays is None or self.extra or self.filled + n > self.expected or _fields(part).keys() != self.arrays.keys():
+                           for name, value in fields.items()}
+        fits = self.arrays is not None and self.filled + n <= self.expected and fields.keys() == self.arrays.keys()
+        if self.extra or not fits:
             self.extra.append(part)
             return
-        for name, value in _fields(part).items():
+        for name, value in fields.items():
             self.arrays[name][self.filled:self.filled + n] = value
         self.filled += n
 
@@ -130,6 +129,7 @@ class _Joined:
 
 
 def _fields(results: Results) -> dict:
+    """Every array of ``results`` by name, its diagnostics as ``diagnostics.<name>``."""
     values = {name: getattr(results, name) for name in
               ("time_s", "quat", "lin_acc_mps2", "vel_mps", "pos_m", "stationary")}
     values.update({f"diagnostics.{name}": value for name, value in results.diagnostics.items()})
@@ -153,7 +153,7 @@ class ResultsCsvWriter:
     is raised by the next ``put`` or by the end of the ``with``.
     """
 
-    _DONE = None
+    _DONE = object()  # the end of the rows, in the queue
 
     def __init__(self, path, keep_rows: int | None = None, chunk_rows: int = 32768, pending_chunks: int = 4):
         self.path = os.fspath(path)
@@ -164,6 +164,7 @@ class ResultsCsvWriter:
         self._names = None
         self._error: BaseException | None = None
         self._queue: queue.Queue = queue.Queue(maxsize=pending_chunks)  # bounds the memory held
+        self._closed = False
         self._out = _open_for_writing(self.partial_path, named=self.path)
         self._thread = threading.Thread(target=self._run, name="results-csv", daemon=True)
         self._thread.start()
@@ -207,6 +208,9 @@ class ResultsCsvWriter:
 
     def close(self) -> int:
         """Wait for every queued row to be written, then give the file its name; returns the rows."""
+        if self._closed:
+            return self.rows
+        self._closed = True
         self._queue.put(self._DONE)
         self._thread.join()
         try:
@@ -223,6 +227,9 @@ class ResultsCsvWriter:
 
     def abandon(self) -> None:
         """Stop without giving the file its name (the pipeline failed): the partial file goes."""
+        if self._closed:
+            return
+        self._closed = True
         self._queue.put(self._DONE)
         self._thread.join()
         try:
