@@ -105,9 +105,25 @@ def _stream_segment(raw: SampleBlock, eng: Engine, zupt: bool, profile_n: dict, 
     the profile, which the pipeline applies to each chunk); returns the position it ends at."""
     live = LivePipeline(eng, zupt=zupt, profile=profile_n, interval_s=nominal_interval_s(raw.time_s))
     live.reset_position(position_m)
-    for start in range(0, len(raw), chunk_samples):
-        position_m = _hand_over(live.process(raw[start:start + chunk_samples]), on_rows, position_m)
+    for start, stop in chunk_bounds(len(raw), chunk_samples):
+        position_m = _hand_over(live.process(raw[start:stop]), on_rows, position_m)
     return _hand_over(live.flush(), on_rows, position_m)  # what the engine still holds
+
+
+SMALLEST_CHUNK = 4096
+
+
+def chunk_bounds(n: int, chunk: int) -> list[tuple[int, int]]:
+    """(start, stop) of ``n`` samples in chunks of ``chunk``, the last of them halved in turn down
+    to ``SMALLEST_CHUNK``: whoever takes the rows on (a writer on another core) is then left with
+    only a small chunk to finish once the last one is computed."""
+    bounds, start, smallest = [], 0, min(chunk, SMALLEST_CHUNK)
+    while start < n:
+        left = n - start
+        size = chunk if left > 2 * chunk else max(min(left, smallest), min(chunk, -(-left // 2)))
+        bounds.append((start, min(n, start + size)))
+        start += size
+    return bounds
 
 
 def _hand_over(part: Results, on_rows, position_m: np.ndarray) -> np.ndarray:

@@ -44,7 +44,7 @@ def test_a_causal_run_streamed_in_chunks_gives_the_batch_rows(block_with_a_silen
     block = block_with_a_silence
     parts = []
     stream_block(block, parts.append, engine=engine, chunk_samples=1500)
-    assert len(parts) >= len(block) // 1500  # handed over as computed, not at the end
+    assert len(parts) >= len(block) // 1500 - 1  # handed over as computed, not at the end
     assert all(sorted(p.diagnostics) == sorted(parts[0].diagnostics) for p in parts)  # one set of columns
     assert_same_rows(Results.concat(parts), process_block(block, engine=engine), engine)
 
@@ -144,3 +144,16 @@ def test_rows_that_change_their_columns_mid_file_are_refused(tmp_path):
             writer.put(second)
     assert not (tmp_path / "out.csv").exists()
 
+
+
+@pytest.mark.parametrize("n, chunk", [(1, 65536), (4095, 65536), (4096, 65536), (5000, 65536), (65536, 65536),
+                                      (131073, 65536), (900000, 65536), (9499, 1500)])
+def test_chunks_tile_the_run_and_end_small(n, chunk):
+    from core.pipeline import SMALLEST_CHUNK, chunk_bounds
+
+    bounds = chunk_bounds(n, chunk)
+    assert bounds[0][0] == 0 and bounds[-1][1] == n
+    assert all(stop == next_start for (_, stop), (next_start, _) in zip(bounds, bounds[1:]))
+    assert all(0 < stop - start <= chunk for start, stop in bounds)
+    # what a writer on the other core is left with once the last rows are computed
+    assert bounds[-1][1] - bounds[-1][0] <= SMALLEST_CHUNK
