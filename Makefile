@@ -7,7 +7,7 @@ STAMP := $(VENV)/.installed
 
 .PHONY: run test venv bench install-desktop clean
 
-$(STAMP): pyproject.toml setup.py core/_csvkernel.c
+$(STAMP): pyproject.toml setup.py core/_csvkernel.c core/_motionkernel.c
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -e ".[test]"

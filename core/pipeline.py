@@ -25,6 +25,7 @@ from core.fusion import Engine, EngineOutput, get_engine
 from core.fusion.inputs import InputState, nominal_interval_s
 from core.fusion.profile import apply_profile, normalize_profile
 from core.integration import TrapezoidIntegrator, linear_acceleration_enu
+from core.motion_kernel import compiled_motion
 from core.results import Results
 from core.samples import SampleBlock
 from core.timebase import silence_s
@@ -140,8 +141,14 @@ def _process_segment(block: SampleBlock, eng: Engine, offline: bool, zupt: bool,
     inputs = out.inputs  # the engine's own, when it kept them: the same Δt, gyro and accelerometer
     if inputs is None or len(inputs) != n:
         inputs = InputState(interval).prepare(block, need_mag=False)
-    lin = out.lin_acc_mps2 if out.lin_acc_mps2 is not None else linear_acceleration_enu(out.quat, inputs.acc_g)
     params = ZuptParams.from_profile(profile_n)
+    compiled = None if offline else compiled_motion(
+        out.quat, out.lin_acc_mps2, inputs.acc_g, inputs.gyro_dps, inputs.dt_s, zupt,
+        StationaryDetector(params, interval), CausalZupt(), TrapezoidIntegrator(), interval)
+    if compiled is not None:  # the same numbers as below, in one pass
+        lin, stationary, velocity, position = compiled
+        return Results(block.time_s.copy(), out.quat, lin, velocity, position, stationary, _diagnostics(out, n))
+    lin = out.lin_acc_mps2 if out.lin_acc_mps2 is not None else linear_acceleration_enu(out.quat, inputs.acc_g)
     if zupt:
         stationary = StationaryDetector(params, interval).detect(inputs.acc_g, inputs.gyro_dps, interval)
         if offline:
@@ -236,8 +243,13 @@ class LivePipeline:
             return Results.empty()
         rows = {name: v[:k] for name, v in self._pending.items()}
         self._pending = {name: v[k:] for name, v in self._pending.items()}
-        lin = out.lin_acc_mps2 if out.lin_acc_mps2 is not None else linear_acceleration_enu(out.quat, rows["acc_g"])
         interval = self._inputs.nominal_dt_s
+        compiled = compiled_motion(out.quat, out.lin_acc_mps2, rows["acc_g"], rows["gyro_dps"], rows["dt_s"], self.zupt,
+                                   self._detector, self._velocity, self._position, interval)
+        if compiled is not None:  # the same numbers as below, in one pass
+            lin, stationary, velocity, position = compiled
+            return Results(rows["time_s"].copy(), out.quat, lin, velocity, position, stationary, _diagnostics(out, k))
+        lin = out.lin_acc_mps2 if out.lin_acc_mps2 is not None else linear_acceleration_enu(out.quat, rows["acc_g"])
         if self.zupt:
             stationary = self._detector.detect(rows["acc_g"], rows["gyro_dps"], interval)
         else:
