@@ -142,11 +142,13 @@ def _process_segment(block: SampleBlock, eng: Engine, offline: bool, zupt: bool,
     if inputs is None or len(inputs) != n:
         inputs = InputState(interval).prepare(block, need_mag=False)
     params = ZuptParams.from_profile(profile_n)
-    compiled = None if offline else compiled_motion(
-        out.quat, out.lin_acc_mps2, inputs.acc_g, inputs.gyro_dps, inputs.dt_s, zupt,
-        StationaryDetector(params, interval), CausalZupt(), TrapezoidIntegrator(), interval)
-    if compiled is not None:  # the same numbers as below, in one pass
+    compiled = compiled_motion(out.quat, out.lin_acc_mps2, inputs.acc_g, inputs.gyro_dps, inputs.dt_s, zupt,
+                               StationaryDetector(params, interval), CausalZupt(), TrapezoidIntegrator(), interval)
+    if compiled is not None:  # the same numbers as below, the causal motion in one pass
         lin, stationary, velocity, position = compiled
+        if offline and zupt:  # each motion segment's drift removed from the causal velocity
+            velocity = offline_zupt_velocity(lin, inputs.time_s, inputs.dt_s, stationary, causal_velocity=velocity)
+            position = TrapezoidIntegrator().integrate(velocity, inputs.dt_s)
         return Results(block.time_s.copy(), out.quat, lin, velocity, position, stationary, _diagnostics(out, n))
     lin = out.lin_acc_mps2 if out.lin_acc_mps2 is not None else linear_acceleration_enu(out.quat, inputs.acc_g)
     if zupt:

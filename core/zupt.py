@@ -229,13 +229,14 @@ class CausalZupt:
         self.last_acc = None if state["last_acc"] is None else np.asarray(state["last_acc"], dtype=float)
 
 
-def offline_zupt_velocity(lin_acc_mps2, time_s, dt_s, stationary) -> np.ndarray:
+def offline_zupt_velocity(lin_acc_mps2, time_s, dt_s, stationary, causal_velocity=None) -> np.ndarray:
     """Velocity (N, 3) with resets at rest and each motion segment's drift removed linearly.
 
     A segment that runs to the end of the recording (no stance after it) keeps its plain
-    integral: there is no zero-velocity instant to anchor it.
+    integral: there is no zero-velocity instant to anchor it. ``causal_velocity``: the causal
+    velocity with those resets when already computed (it is then corrected in place).
     """
-    velocity = CausalZupt().velocity_from(lin_acc_mps2, dt_s, stationary)
+    velocity = CausalZupt().velocity_from(lin_acc_mps2, dt_s, stationary) if causal_velocity is None else causal_velocity
     n = len(velocity)
     moving = ~np.asarray(stationary, bool)
     if n == 0 or not moving.any() or not (~moving).any():

@@ -54,11 +54,15 @@ def test_streamed_motion_is_the_numpy_motion_bit_for_bit(monkeypatch, walk_with_
     assert_identical(*both_ways(monkeypatch, run), f"{engine} zupt={zupt}")
 
 
-@pytest.mark.parametrize("engine", ["seed", "vqf", "fusion"])
-def test_batch_motion_is_the_numpy_motion_bit_for_bit(monkeypatch, walk_with_a_silence, engine):
-    compiled, reference = both_ways(monkeypatch, lambda: process_block(walk_with_a_silence, engine=engine))
+@pytest.mark.parametrize("engine, offline", [("seed", False), ("vqf", False), ("fusion", False), ("smooth", True),
+                                             ("vqf-offline", True), ("vqf", True)])
+def test_batch_motion_is_the_numpy_motion_bit_for_bit(monkeypatch, walk_with_a_silence, engine, offline):
+    compiled, reference = both_ways(monkeypatch, lambda: process_block(walk_with_a_silence, engine=engine, offline=offline))
     assert_identical(compiled, reference, engine)
     assert reference.stationary.any() and (~reference.stationary).any()  # the detector had work to do
+    compiled, reference = both_ways(monkeypatch, lambda: process_block(walk_with_a_silence, engine=engine,
+                                                                       offline=offline, zupt=False))
+    assert_identical(compiled, reference, f"{engine} without ZUPT")
 
 
 def test_a_walk_with_repeated_timestamps_too(monkeypatch):
@@ -66,8 +70,9 @@ def test_a_walk_with_repeated_timestamps_too(monkeypatch):
 
     block = open_log(need("xio-gait/short_walk.csv")).read_all()
     assert (np.diff(block.time_s) == 0).any()  # x-io's log repeats timestamps: Δt = 0 rows
-    compiled, reference = both_ways(monkeypatch, lambda: process_block(block, engine="vqf"))
-    assert_identical(compiled, reference, "x-io walk")
+    for offline in (False, True):
+        compiled, reference = both_ways(monkeypatch, lambda: process_block(block, engine="vqf", offline=offline))
+        assert_identical(compiled, reference, f"x-io walk, offline={offline}")
 
 
 def test_the_state_carries_across_a_resume(walk_with_a_silence):
