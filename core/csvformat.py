@@ -38,6 +38,11 @@ blocks) are formatted by Python's printf directly: the same text, without numpy'
 Speed (``benchmarks/bench_csv.py``, 900k rows × 15 columns, one core): ~1.6 M rows/s, against
 ~0.13 M for Python %-formatting and ~0.11 M for ``numpy.savetxt``. About a third of the time is
 the final ``translate`` (the NUL padding, ~250 ns a row); the rest is ~10–20 numpy passes a cell.
+
+Where ``core._csvkernel`` was built (``setup.py``; it needs a C compiler), columns of floats and
+bools go through it instead: the same text, 4–5 M rows/s, and without the GIL, so that
+:func:`write_rows` can format and write on one thread while another computes. Integer and text
+columns, and machines without it, take the numpy path above.
 """
 
 from __future__ import annotations
