@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 from pyqtgraph.Qt import QtCore, QtGui, QtWidgets
 
-from app.gui import backend
+from app.gui import backend, gui_thread_gc
 from app.gui.custom_plots import CustomPlots
 from app.gui.display_frame import display_columns, reference_columns
 from app.gui.engine_scores import EngineScores
@@ -147,6 +147,7 @@ class MainWindow(WindowLayout, RecordingControls, MarkerNotes, ReplayMode, Range
     def __init__(self, settings: Settings | None = None, device_url: str | None = None, files=(),
                  start_live: bool = True):
         super().__init__()
+        gui_thread_gc.hold(self)  # Qt objects must not be freed in the reader thread (see the module)
         self.settings = settings if settings is not None else load_settings()
         if self.settings.zupt_preset not in ZUPT_PRESET_LABELS:
             self.settings.zupt_preset = "hand"
@@ -1050,6 +1051,7 @@ class MainWindow(WindowLayout, RecordingControls, MarkerNotes, ReplayMode, Range
         self._jobs.clear()
         self.disconnect_device()
         self.stop_udp_stream()
+        gui_thread_gc.release(self)  # the threads are stopped: collection may run anywhere again
 
     def closeEvent(self, event: QtGui.QCloseEvent) -> None:
         try:
