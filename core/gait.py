@@ -122,13 +122,15 @@ def stances_seen(strides: Strides, time_s, stationary) -> int:
 
 
 def suggest_foot_preset(time_s, acc_g, gyro_dps, sample_interval_s: float,
-                        params: ZuptParams) -> str | None:
+                        params: ZuptParams, strides: Strides | None = None) -> str | None:
     """A one-line reason to switch to the ``foot`` preset, or None.
 
     Suggests it when the recording is a foot-mounted walk and the detector with ``params`` finds a
     stance between fewer than half of its strides (so its velocity is never reset while walking).
+    ``strides``: the recording's, when the caller has found them already.
     """
-    strides = find_strides(time_s, acc_g, gyro_dps, sample_interval_s)
+    if strides is None:
+        strides = find_strides(time_s, acc_g, gyro_dps, sample_interval_s)
     if not strides.is_walk:
         return None
     stationary = StationaryDetector(params).detect(np.nan_to_num(np.asarray(acc_g, float)),
@@ -141,13 +143,14 @@ def suggest_foot_preset(time_s, acc_g, gyro_dps, sample_interval_s: float,
             f"stationary detector finds a stance between only {seen} of {gaps} of them")
 
 
-def advise_foot_preset(block, profile=None) -> str | None:
+def advise_foot_preset(block, profile=None, strides: Strides | None = None) -> str | None:
     """:func:`suggest_foot_preset` for a SampleBlock processed with ``profile``'s detector (None
-    when the profile already asks for the foot preset)."""
+    when the profile already asks for the foot preset); ``strides``: the block's, if found already
+    (:func:`log_strides`)."""
     if zupt_preset(profile) == "foot" or not (block.has_sensor("acc") and block.has_sensor("gyro")):
         return None
     return suggest_foot_preset(block.time_s, block.acc_g, block.gyro_dps, nominal_interval_s(block.time_s),
-                               ZuptParams.from_profile(profile))
+                               ZuptParams.from_profile(profile), strides)
 
 
 @dataclass(frozen=True)

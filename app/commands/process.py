@@ -162,13 +162,13 @@ def _run_one(args) -> int:
         print(f"imuscope process: {args.out}: cannot write: {exc.strerror or exc}", file=sys.stderr)
         return 2
     results, rows = writer.results, writer.rows
-    reason = None if args.no_zupt else advise_foot_preset(block, profile)
+    strides = log_strides(block)  # for the foot-preset hint and the gait alike
+    reason = None if args.no_zupt else advise_foot_preset(block, profile, strides)
     hint = f"{reason}; try --zupt-preset foot" if reason else None
     elapsed = time.perf_counter() - started
     trajectory = summarise_trajectory(results.time_s, results.pos_m, results.vel_mps)
     markers, markers_problem = log_markers(block, args.input)
     segments = marker_segments(markers, results)
-    strides = log_strides(block)
     gait = summarise_gait(strides, results.time_s, results.pos_m) if strides.is_gait else None
     strides_file = None
     if getattr(args, "strides", False):  # a log that is not a walk gets the header alone
