@@ -151,13 +151,15 @@ def forward_loop(acc, gyro, dt, zero_velocity, zero_rate, mag, heading_ok, level
     for k in range(n):
         step = dt[k]
         if k > 0 and step > 0.0:
+            # the attitude first: the specific force read at sample k is turned by the attitude
+            # at k, not the one a step before (a swing turns ~3° a step at 200 Hz)
+            rot = rot @ _exp((gyro[k] - bg) * step)
             f_enu = rot @ (acc[k] - ba)
             a = f_enu.copy()
             a[2] += GRAVITY_Z
             p = p + v * step + 0.5 * step * step * a
             v = v + a * step
             cov = _predict_cov(cov, rot, f_enu, step, q_density2)[1]
-            rot = rot @ _exp((gyro[k] - bg) * step)
         kind = 0
         if zero_velocity[k]:
             kind |= 1
@@ -233,8 +235,9 @@ def smooth_loop(acc, gyro, dt, q_density2, meas_var, every, kinds, level_f, chec
         for k in range(start + 1, stop):  # the forward covariances again, from the checkpoint
             step = dt[k]
             if step > 0.0:
-                f_enu = f_rot[k - 1] @ (acc[k] - f_ba[k - 1])
-                fp, cov = _predict_cov(cov, f_rot[k - 1], f_enu, step, q_density2)
+                rot_k = f_rot[k - 1] @ _exp((gyro[k] - f_bg[k - 1]) * step)
+                f_enu = rot_k @ (acc[k] - f_ba[k - 1])
+                fp, cov = _predict_cov(cov, rot_k, f_enu, step, q_density2)
             if kinds[k] & 7:
                 gain, cov = _update(cov, kinds[k] & 7, meas_var)
             if kinds[k] & 8:
@@ -249,14 +252,14 @@ def smooth_loop(acc, gyro, dt, q_density2, meas_var, every, kinds, level_f, chec
             step = dt[k + 1]
             rot_k = f_rot[k]
             if step > 0.0:
-                f_enu = rot_k @ (acc[k + 1] - f_ba[k])
+                pred_rot = rot_k @ _exp((gyro[k + 1] - f_bg[k]) * step)
+                f_enu = pred_rot @ (acc[k + 1] - f_ba[k])
                 a = f_enu.copy()
                 a[2] += GRAVITY_Z
-                fp, predicted = _predict_cov(cov_k, rot_k, f_enu, step, q_density2)
+                fp, predicted = _predict_cov(cov_k, pred_rot, f_enu, step, q_density2)
                 gain = np.linalg.solve(predicted, fp).T  # P Fᵀ (P⁻)⁻¹, P⁻ symmetric
                 pred_p = f_pos[k] + f_vel[k] * step + 0.5 * step * step * a
                 pred_v = f_vel[k] + a * step
-                pred_rot = rot_k @ _exp((gyro[k + 1] - f_bg[k]) * step)
             else:
                 predicted = cov_k.copy()
                 gain = np.eye(N)
