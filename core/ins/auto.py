@@ -153,10 +153,11 @@ def choose_detector(block, profile, inputs) -> dict:
     found = classify(block, inputs)
     choice = {"preset": "auto", **found, "fallback": None, "warnings": []}
     if found["kind"] == "foot-mounted walk":
-        threshold = adaptive_shoe_threshold(inputs.acc_g, inputs.gyro_dps, interval)
-        spec = detector_spec("shoe", {"window_s": FOOT_WINDOW_S, "shoe_threshold": float(f"{threshold:.3g}")})
-        choice["reason"] += (f"; SHOE threshold {threshold:.3g} from the impacts (99th percentile of |f|: "
-                             f"{np.percentile(np.linalg.norm(inputs.acc_g, axis=1), 99):.2f} g)")
+        from core.ins.stance_threshold import choose_foot_threshold
+
+        found_threshold = choose_foot_threshold(inputs, profile, "shoe", FOOT_WINDOW_S)
+        spec = detector_spec("shoe", {"window_s": FOOT_WINDOW_S, "shoe_threshold": float(f"{found_threshold.threshold:.3g}")})
+        choice["reason"] += f"; {found_threshold.summary()}"
     elif found["kind"] == "still":
         spec = "hand"
     elif found["kind"] == "hand-held with rests":

@@ -39,9 +39,18 @@ INS_PARAMETERS = (
     Parameter("initial_heading_sd_deg", 30.0, "°", "heading uncertainty at the start when the compass is used",
               0.01, 180.0),
     Parameter("smoother", True, "", "Rauch–Tung–Striebel smoother over the whole log (off: the filter alone)"),
+    Parameter("stance_height_sd_m", 0.01, "m", "foot-mounted logs: at the end of each stance the foot is at the height "
+              "of the stance before, to this sd (a change beyond stance_height_gate_m is a new floor); 0: never",
+              0.0, 10.0),
+    Parameter("stance_height_gate_m", 0.08, "m", "a stance this far above or below the last is a stair or a kerb, "
+              "not a drift: no height update there", 0.0, 10.0),
     Parameter("level_sd_mps2", 0.3, "m/s²", "hand-held logs: in slow motion the horizontal specific force is taken "
               "as zero, to this sd (the tilt observed as an AHRS does); 0: never", 0.0, 100.0),
 )
+
+FOOT_DETECTORS = ("foot", "shoe", "ared", "amvd", "mbgtd")
+"""Detectors that mean a foot: the stance height update applies (not for ``hand``, whose rests
+are a board put down anywhere)."""
 
 INITIAL_REST_S = 0.2
 """The initial attitude comes from the mean specific force over the first this many seconds of
@@ -182,8 +191,11 @@ class InsEngine(Engine):
         if values["level_sd_mps2"] > 0 and str(choice.get("detector", "")).split(":")[0] == "hand":
             level = level_samples(inputs, still)
         choice["level"] = level is not None
+        detector_name = str(choice.get("detector", "")).split(":")[0]
+        on_foot = choice.get("kind") == "foot-mounted walk" or detector_name in FOOT_DETECTORS
+        choice["stance_height"] = bool(on_foot and values["stance_height_sd_m"] > 0)
         noise = filter_noise(values, profile, gyro_calibrated=profile.get("gyro_offsets_dps") is not None,
-                             heading=use_compass, level=level is not None)
+                             heading=use_compass, level=level is not None, stance_height=choice["stance_height"])
         pos, vel, rot, pos_var = np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 3, 3)), np.zeros((n, 3))
         acc_bias, gyro_bias = np.zeros((n, 3)), np.zeros((n, 3))
         flagged = np.zeros(n, bool)
@@ -247,7 +259,8 @@ class InsEngine(Engine):
         """What the engine chose for the log and why, JSON-able (for ``process --json`` and the
         report): per run between silences, the detector's preset, the log's kind, the detector,
         the reason, the fallback (None: the INS ran), compass/level use, restarts, warnings."""
-        keys = ("preset", "kind", "detector", "reason", "fallback", "compass", "level", "restarts_s", "warnings")
+        keys = ("preset", "kind", "detector", "reason", "fallback", "compass", "level", "stance_height", "restarts_s",
+                "warnings")
         runs = [{key: choice.get(key) for key in keys} for choice in self.choices]
         warnings = [w for choice in self.choices for w in choice.get("warnings", [])]
         if len(self.choices) > 1:

@@ -21,7 +21,11 @@ process noise.
 
 *Pseudo-measurements* at detected rest: zero velocity (``v = 0``, sd ``zero_velocity_sd``),
 optionally zero angular rate (``ω − b_g = 0``, sd ``zero_rate_sd``); while the compass is
-undisturbed, the heading of the horizontal magnetic field (sd ``heading_sd``); optionally, in
+undisturbed, the heading of the horizontal magnetic field (sd ``heading_sd``); on a foot, at
+the end of each stance, its *height*: the same as at the end of the stance before (sd
+``stance_height_sd``; a change beyond ``stance_height_gate_m`` is a stair or a kerb, a new floor,
+and not updated) — heights are unobservable from zero velocity alone, and a foot INS climbs or
+sinks a few centimetres a stride without it; optionally, in
 low-dynamics motion (a hand-held board carried slowly), *level*: the horizontal specific force
 is zero (sd ``level_sd``, the accelerations allowed), which observes the tilt as an AHRS's
 accelerometer correction does — without it, 20–30 s of hand-held motion leave the tilt to the
@@ -72,6 +76,10 @@ class FilterNoise:
     level_sd          sd of the level pseudo-measurement in low-dynamics motion (the horizontal
                       specific force is zero), m/s² (inf: none)
     initial_sd     (15,) sd of the initial error state (position, velocity, attitude, biases)
+    stance_height_sd  sd of the stance height pseudo-measurement: at the end of each stance the
+                      foot is at the height of the previous stance's end, m (inf: none)
+    stance_height_gate_m  a stance more than this above or below the last is a new floor (a
+                      stair, a kerb): no update there, m
     """
 
     acc_noise: float
@@ -83,6 +91,8 @@ class FilterNoise:
     heading_sd: float
     initial_sd: tuple
     level_sd: float = float("inf")
+    stance_height_sd: float = float("inf")
+    stance_height_gate_m: float = 0.08
 
 
 def rotation_exp(phi) -> np.ndarray:
@@ -105,7 +115,8 @@ class FilterRun:
 
     pos (n, 3) m, vel (n, 3) m/s, rot (n, 3, 3) sensor→ENU, acc_bias (n, 3) m/s², gyro_bias
     (n, 3) rad/s: the filtered state after each sample's updates; pos_var (n, 3) m²: the
-    position's variances; update_kind (n,) bit mask (1 zero velocity, 2 zero rate, 4 heading);
+    position's variances; update_kind (n,) bit mask (1 zero velocity, 2 zero rate, 4 heading,
+    8 level, 16 stance height);
     checkpoints (n // checkpoint_samples + 1, 15, 15): the filtered covariance at every
     checkpoint_samples-th sample. diverged_at: the sample at which the filter failed (None).
     """
@@ -137,7 +148,8 @@ def _density2(noise: FilterNoise) -> np.ndarray:
 
 
 def _measurement_var(noise: FilterNoise) -> np.ndarray:
-    return np.array([noise.zero_velocity_sd**2, noise.zero_rate_sd**2, noise.heading_sd**2, noise.level_sd**2])
+    return np.array([noise.zero_velocity_sd**2, noise.zero_rate_sd**2, noise.heading_sd**2, noise.level_sd**2,
+                     noise.stance_height_sd**2, noise.stance_height_gate_m])
 
 
 def forward(acc_mps2, gyro_radps, dt_s, zero_velocity, zero_rate, noise: FilterNoise, rot0, gyro_bias0=None,

@@ -6,7 +6,8 @@ it as it is. Compiled, a sample of the forward pass costs ~2 µs and of the smoo
 Python ~150 and ~250 µs (``benchmarks/bench_dead_reckoning.py`` prints the figures of the run).
 The maths are described in ``core.ins.filter``.
 
-Update kinds are a bit mask per sample: 1 zero velocity, 2 zero angular rate, 4 heading, 8 level.
+Update kinds are a bit mask per sample: 1 zero velocity, 2 zero angular rate, 4 heading, 8 level,
+16 stance height (the height at the end of a stance is the previous stance's).
 """
 
 from __future__ import annotations
@@ -71,8 +72,11 @@ def _predict_cov(cov, rot, f_enu, dt, q_density2):
 
 def _observed(kind):
     """The error-state indices an update of ``kind`` observes (−1 padding), and their count."""
-    rows = np.full(7, -1)
+    rows = np.full(8, -1)
     m = 0
+    if kind & 16:
+        rows[m] = 2
+        m += 1
     if kind & 1:
         for i in range(3):
             rows[m] = 3 + i
@@ -94,12 +98,20 @@ def _update(cov, kind, meas_var):
     r = np.zeros(m)
     for i in range(m):
         h[i, rows[i]] = 1.0
-        r[i] = meas_var[0] if rows[i] < 6 else (meas_var[1] if rows[i] >= 12 else meas_var[2])
+        j = rows[i]
+        r[i] = meas_var[4] if j < 3 else (meas_var[0] if j < 6 else (meas_var[1] if j >= 12 else meas_var[2]))
     s = h @ cov @ h.T
     for i in range(m):
         s[i, i] += r[i]
     pht = cov @ h.T
     gain = np.linalg.solve(s, pht.T).T
+    if kind & 16:
+        # the stance height corrects the vertical only (height, vertical velocity, vertical
+        # accelerometer bias): through the tilt it would turn the horizontal track, and what
+        # makes a foot INS climb (lever arm, scale factor) is no tilt. Joseph form holds for any gain.
+        for i in range(N):
+            if i != 2 and i != 5 and i != 11:
+                gain[i, 0] = 0.0
     ikh = np.eye(N) - gain @ h
     cov = ikh @ cov @ ikh.T + (gain * r) @ gain.T
     cov = 0.5 * (cov + cov.T)
@@ -137,8 +149,8 @@ def forward_loop(acc, gyro, dt, zero_velocity, zero_rate, mag, heading_ok, level
     acc (n, 3) m/s², gyro (n, 3) rad/s, dt (n,) s, zero_velocity / zero_rate / heading_ok (n,)
     bool, mag (n, 3) sensor frame; level_ok (n,) bool where the horizontal specific force is
     taken as zero (low dynamics in motion); q_density2 (15,) process noise densities², meas_var
-    (4,) variances of zero velocity (m²/s²), zero rate (rad²/s²), heading (rad²) and the level
-    measurement (m²/s⁴); level_f (n, 3) receives the ENU specific force that update used; checkpoints
+    (6,) variances of zero velocity (m²/s²), zero rate (rad²/s²), heading (rad²), the level
+    measurement (m²/s⁴) and the stance height (m², inf: none), then the stance height's gate (m); level_f (n, 3) receives the ENU specific force that update used; checkpoints
     (n // every + 1, 15, 15) receives the filtered covariance at every ``every``-th sample.
     """
     n = dt.shape[0]
@@ -148,6 +160,7 @@ def forward_loop(acc, gyro, dt, zero_velocity, zero_rate, mag, heading_ok, level
     ba = np.zeros(3)
     bg = gyro_bias0.copy()
     cov = cov0.copy()
+    stance_height = np.nan  # m, the height at the end of the last stance (nan: none yet)
     for k in range(n):
         step = dt[k]
         if k > 0 and step > 0.0:
@@ -165,6 +178,12 @@ def forward_loop(acc, gyro, dt, zero_velocity, zero_rate, mag, heading_ok, level
             kind |= 1
             if zero_rate[k] and np.isfinite(meas_var[1]):
                 kind |= 2
+        # the end of a stance: the foot is back on the floor it left, unless it moved by more
+        # than the gate (a stair, a kerb): then that is the new floor
+        stance_end = zero_velocity[k] and (k + 1 == n or not zero_velocity[k + 1])
+        if stance_end and np.isfinite(meas_var[4]) and np.isfinite(stance_height):
+            if abs(p[2] - stance_height) < meas_var[5]:
+                kind |= 16
         heading = 0.0
         if heading_ok[k] and np.isfinite(meas_var[2]):
             field = rot @ mag[k]
@@ -175,7 +194,9 @@ def forward_loop(acc, gyro, dt, zero_velocity, zero_rate, mag, heading_ok, level
             innovation = np.zeros(m)
             for i in range(m):
                 j = rows[i]
-                if j < 6:
+                if j < 3:
+                    innovation[i] = stance_height - p[2]  # the last stance's height: δp_z
+                elif j < 6:
                     innovation[i] = -v[j - 3]  # v = 0: −v̂ = δv
                 elif j >= 12:
                     innovation[i] = gyro[k, j - 12] - bg[j - 12]  # ω − b̂_g = δb_g at rest
@@ -200,6 +221,8 @@ def forward_loop(acc, gyro, dt, zero_velocity, zero_rate, mag, heading_ok, level
             bg = bg + dx[12:15]
             level_f[k] = f_enu
             kind |= 8
+        if stance_end:
+            stance_height = p[2]
         kinds[k] = kind
         healthy = np.all(np.isfinite(p)) and np.all(np.isfinite(v)) and np.all(np.isfinite(rot))
         for i in range(N):
@@ -238,8 +261,8 @@ def smooth_loop(acc, gyro, dt, q_density2, meas_var, every, kinds, level_f, chec
                 rot_k = f_rot[k - 1] @ _exp((gyro[k] - f_bg[k - 1]) * step)
                 f_enu = rot_k @ (acc[k] - f_ba[k - 1])
                 fp, cov = _predict_cov(cov, rot_k, f_enu, step, q_density2)
-            if kinds[k] & 7:
-                gain, cov = _update(cov, kinds[k] & 7, meas_var)
+            if kinds[k] & 23:
+                gain, cov = _update(cov, kinds[k] & 23, meas_var)
             if kinds[k] & 8:
                 gain, cov = _general_update(cov, _gravity_rows(level_f[k]), meas_var[3])
             block[k - start] = cov

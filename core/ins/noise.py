@@ -57,10 +57,11 @@ def sensor_white_noise(profile) -> tuple[float, float]:
 
 
 def filter_noise(values: dict, profile=None, gyro_calibrated: bool = False, heading: bool = False,
-                 level: bool = False) -> FilterNoise:
+                 level: bool = False, stance_height: bool = False) -> FilterNoise:
     """The filter's :class:`FilterNoise` (SI) from the engine's parameter ``values`` and the
     profile's sensor noise; ``gyro_calibrated``: the profile subtracts gyro offsets (a tighter
-    initial bias); ``heading``: the compass is used."""
+    initial bias); ``heading``: the compass is used; ``stance_height``: the stance height update
+    (a foot) is used."""
     gyro_white, acc_white = sensor_white_noise(profile)
     acc_noise = np.hypot(acc_white * GRAVITY_MPS2, values["acc_motion_noise_mps2_rthz"])
     gyro_noise = np.radians(np.hypot(gyro_white, values["gyro_motion_noise_dps_rthz"]))
@@ -78,4 +79,7 @@ def filter_noise(values: dict, profile=None, gyro_calibrated: bool = False, head
         zero_rate_sd=float(np.radians(zero_rate)) if zero_rate > 0 else float("inf"),
         heading_sd=float(np.radians(values["heading_sd_deg"])) if heading else float("inf"),
         initial_sd=tuple(float(x) for x in initial),
-        level_sd=float(values.get("level_sd_mps2", 0.0)) if level and values.get("level_sd_mps2", 0.0) > 0 else float("inf"))
+        level_sd=float(values.get("level_sd_mps2", 0.0)) if level and values.get("level_sd_mps2", 0.0) > 0 else float("inf"),
+        stance_height_sd=(float(values["stance_height_sd_m"]) if stance_height and values.get("stance_height_sd_m", 0.0) > 0
+                          else float("inf")),
+        stance_height_gate_m=float(values.get("stance_height_gate_m", 0.08)))
