@@ -80,6 +80,10 @@ class FilterNoise:
                       foot is at the height of the previous stance's end, m (inf: none)
     stance_height_gate_m  a stance more than this above or below the last is a new floor (a
                       stair, a kerb): no update there, m
+    dynamic_acc_noise   velocity noise density per m/s² of |‖f‖ − g| (impacts, hard swings:
+                        scale-factor and misalignment errors, unmodelled lever-arm motion), √s
+    dynamic_gyro_noise  attitude noise density per rad/s of ‖ω‖ (gyro scale factor and
+                        misalignment, coning), √s
     """
 
     acc_noise: float
@@ -93,6 +97,8 @@ class FilterNoise:
     level_sd: float = float("inf")
     stance_height_sd: float = float("inf")
     stance_height_gate_m: float = 0.08
+    dynamic_acc_noise: float = 0.0
+    dynamic_gyro_noise: float = 0.0
 
 
 def rotation_exp(phi) -> np.ndarray:
@@ -147,6 +153,19 @@ def _density2(noise: FilterNoise) -> np.ndarray:
     return q
 
 
+def dynamic_process_noise(acc_mps2, gyro_radps, noise: FilterNoise) -> np.ndarray:
+    """(n, 2) the velocity (m²/s³) and attitude (rad²/s) densities² added at each sample, grown
+    with the sample's dynamics: running makes errors a constant density cannot hold (module
+    docstring of core.ins.filter; the coefficients in FilterNoise)."""
+    acc, gyro = np.asarray(acc_mps2, float), np.asarray(gyro_radps, float)
+    out = np.zeros((len(acc), 2))
+    if noise.dynamic_acc_noise > 0:
+        out[:, 0] = (noise.dynamic_acc_noise * np.abs(np.linalg.norm(acc, axis=1) - GRAVITY_MPS2)) ** 2
+    if noise.dynamic_gyro_noise > 0:
+        out[:, 1] = (noise.dynamic_gyro_noise * np.linalg.norm(gyro, axis=1)) ** 2
+    return np.ascontiguousarray(np.nan_to_num(out))
+
+
 def _measurement_var(noise: FilterNoise) -> np.ndarray:
     return np.array([noise.zero_velocity_sd**2, noise.zero_rate_sd**2, noise.heading_sd**2, noise.level_sd**2,
                      noise.stance_height_sd**2, noise.stance_height_gate_m])
@@ -180,7 +199,8 @@ def forward(acc_mps2, gyro_radps, dt_s, zero_velocity, zero_rate, noise: FilterN
     bias0 = np.zeros(3) if gyro_bias0 is None else np.asarray(gyro_bias0, dtype=float)
     diverged = kernels()["forward"](
         acc, gyro, dt, np.ascontiguousarray(zero_velocity, dtype=bool), np.ascontiguousarray(zero_rate, dtype=bool),
-        mag, np.ascontiguousarray(heading_ok, dtype=bool), level_ok, _density2(noise), _measurement_var(noise),
+        mag, np.ascontiguousarray(heading_ok, dtype=bool), level_ok, _density2(noise),
+        dynamic_process_noise(acc, gyro, noise), _measurement_var(noise),
         np.ascontiguousarray(rot0, dtype=float), bias0.copy(), np.diag(np.asarray(noise.initial_sd, float) ** 2),
         int(checkpoint_samples), LARGEST_SD**2, out["pos"], out["vel"], out["rot"], out["acc_bias"], out["gyro_bias"],
         out["pos_var"], kinds, level_f, checkpoints)
@@ -213,7 +233,9 @@ def smooth(run: FilterRun, acc_mps2, gyro_radps, dt_s, noise: FilterNoise) -> Sm
     if n < 2:
         return result
     f64 = lambda a: np.ascontiguousarray(np.asarray(a, dtype=float)[:n])
-    kernels()["smooth"](f64(acc_mps2), f64(gyro_radps), f64(dt_s), _density2(noise), _measurement_var(noise),
+    acc, gyro = f64(acc_mps2), f64(gyro_radps)
+    kernels()["smooth"](acc, gyro, f64(dt_s), _density2(noise), dynamic_process_noise(acc, gyro, noise),
+                        _measurement_var(noise),
                         int(run.checkpoint_samples), run.update_kind, run.level_force, run.checkpoints, run.pos,
                         run.vel, run.rot,
                         run.acc_bias, run.gyro_bias, result.pos, result.vel, result.rot, result.acc_bias,

@@ -60,6 +60,16 @@ def _transition_times(cov, rot, f_enu, dt):
     return out
 
 
+def _step_q(q_density2, dynamic_q, k):
+    """The process noise densities² of the step ending at sample k: the constant ones plus the
+    sample's dynamic velocity (m²/s³) and attitude (rad²/s) terms (core.ins.filter)."""
+    q = q_density2.copy()
+    for i in range(3):
+        q[3 + i] += dynamic_q[k, 0]
+        q[6 + i] += dynamic_q[k, 1]
+    return q
+
+
 def _predict_cov(cov, rot, f_enu, dt, q_density2):
     """(F·cov, F·cov·Fᵀ + Q·Δt): the covariance predicted over one step, and the product the
     smoother's gain needs."""
@@ -141,14 +151,15 @@ def _general_update(cov, h, var):
     return gain, 0.5 * (cov + cov.T)
 
 
-def forward_loop(acc, gyro, dt, zero_velocity, zero_rate, mag, heading_ok, level_ok, q_density2, meas_var, rot0,
+def forward_loop(acc, gyro, dt, zero_velocity, zero_rate, mag, heading_ok, level_ok, q_density2, dynamic_q, meas_var, rot0,
                  gyro_bias0, cov0, every, largest_var, pos, vel, rots, acc_bias, gyro_bias, pos_var, kinds, level_f,
                  checkpoints):
     """The filter over n samples, into the output arrays; returns the sample it diverged at (−1: none).
 
     acc (n, 3) m/s², gyro (n, 3) rad/s, dt (n,) s, zero_velocity / zero_rate / heading_ok (n,)
     bool, mag (n, 3) sensor frame; level_ok (n,) bool where the horizontal specific force is
-    taken as zero (low dynamics in motion); q_density2 (15,) process noise densities², meas_var
+    taken as zero (low dynamics in motion); q_density2 (15,) process noise densities², dynamic_q
+    (n, 2) the densities² added to the velocity's and the attitude's at each sample; meas_var
     (6,) variances of zero velocity (m²/s²), zero rate (rad²/s²), heading (rad²), the level
     measurement (m²/s⁴) and the stance height (m², inf: none), then the stance height's gate (m); level_f (n, 3) receives the ENU specific force that update used; checkpoints
     (n // every + 1, 15, 15) receives the filtered covariance at every ``every``-th sample.
@@ -172,7 +183,7 @@ def forward_loop(acc, gyro, dt, zero_velocity, zero_rate, mag, heading_ok, level
             a[2] += GRAVITY_Z
             p = p + v * step + 0.5 * step * step * a
             v = v + a * step
-            cov = _predict_cov(cov, rot, f_enu, step, q_density2)[1]
+            cov = _predict_cov(cov, rot, f_enu, step, _step_q(q_density2, dynamic_q, k))[1]
         kind = 0
         if zero_velocity[k]:
             kind |= 1
@@ -241,7 +252,7 @@ def forward_loop(acc, gyro, dt, zero_velocity, zero_rate, mag, heading_ok, level
     return -1
 
 
-def smooth_loop(acc, gyro, dt, q_density2, meas_var, every, kinds, level_f, checkpoints, f_pos, f_vel, f_rot, f_ba,
+def smooth_loop(acc, gyro, dt, q_density2, dynamic_q, meas_var, every, kinds, level_f, checkpoints, f_pos, f_vel, f_rot, f_ba,
                 f_bg, pos, vel, rots, acc_bias, gyro_bias, pos_var):
     """The Rauch–Tung–Striebel pass over a forward run of n samples (``f_*``: its filtered
     states), into the output arrays (which start as copies of the filtered ones). The filtered
@@ -260,7 +271,7 @@ def smooth_loop(acc, gyro, dt, q_density2, meas_var, every, kinds, level_f, chec
             if step > 0.0:
                 rot_k = f_rot[k - 1] @ _exp((gyro[k] - f_bg[k - 1]) * step)
                 f_enu = rot_k @ (acc[k] - f_ba[k - 1])
-                fp, cov = _predict_cov(cov, rot_k, f_enu, step, q_density2)
+                fp, cov = _predict_cov(cov, rot_k, f_enu, step, _step_q(q_density2, dynamic_q, k))
             if kinds[k] & 23:
                 gain, cov = _update(cov, kinds[k] & 23, meas_var)
             if kinds[k] & 8:
@@ -279,7 +290,7 @@ def smooth_loop(acc, gyro, dt, q_density2, meas_var, every, kinds, level_f, chec
                 f_enu = pred_rot @ (acc[k + 1] - f_ba[k])
                 a = f_enu.copy()
                 a[2] += GRAVITY_Z
-                fp, predicted = _predict_cov(cov_k, pred_rot, f_enu, step, q_density2)
+                fp, predicted = _predict_cov(cov_k, pred_rot, f_enu, step, _step_q(q_density2, dynamic_q, k + 1))
                 gain = np.linalg.solve(predicted, fp).T  # P Fᵀ (P⁻)⁻¹, P⁻ symmetric
                 pred_p = f_pos[k] + f_vel[k] * step + 0.5 * step * step * a
                 pred_v = f_vel[k] + a * step
@@ -320,7 +331,7 @@ def _compiled():
     jit = numba.njit(cache=True, nogil=True)
     # a namespace of their own for the compiled copies: the Python functions stay as they are
     space = dict(globals())
-    for name in ("_skew", "_exp", "_log", "_transition_times", "_predict_cov", "_observed", "_update",
+    for name in ("_skew", "_exp", "_log", "_transition_times", "_step_q", "_predict_cov", "_observed", "_update",
                  "_gravity_rows", "_general_update",
                  "forward_loop", "smooth_loop"):
         func = globals()[name]

@@ -82,4 +82,6 @@ def filter_noise(values: dict, profile=None, gyro_calibrated: bool = False, head
         level_sd=float(values.get("level_sd_mps2", 0.0)) if level and values.get("level_sd_mps2", 0.0) > 0 else float("inf"),
         stance_height_sd=(float(values["stance_height_sd_m"]) if stance_height and values.get("stance_height_sd_m", 0.0) > 0
                           else float("inf")),
-        stance_height_gate_m=float(values.get("stance_height_gate_m", 0.08)))
+        stance_height_gate_m=float(values.get("stance_height_gate_m", 0.08)),
+        dynamic_acc_noise=float(values.get("acc_dynamic_noise_rts", 0.0)),
+        dynamic_gyro_noise=float(values.get("gyro_dynamic_noise_rts", 0.0)))

@@ -34,9 +34,10 @@ THRESHOLD_GRIDS = {
 }
 """Thresholds tried per detector: three or two decades on a ratio of ~1.2–1.33, wide enough for a
 slow walk (SHOE ~10⁴) and a sprint (~10⁶)."""
-ONSET_TOLERANCE = 1.5
+ONSET_TOLERANCE = 1.0
 """The largest threshold whose onset innovation is within this factor of the smallest is chosen
-(leave-one-out on the PyShoe trials: docs/dead-reckoning.md)."""
+(1: the smallest itself; leave-one-out over 1–4 on the PyShoe trials picked 1 or 2, no better:
+benchmarks/bench_ins_cv.py, docs/dead-reckoning.md)."""
 SELECTION_SPAN_S = 300.0
 """Longer logs are judged on their first this many seconds (the grid's cost grows with the log)."""
 MIN_ONSETS = 4
