@@ -262,3 +262,121 @@ def test_python_and_compiled_loops_agree():
         kernel._KERNELS = saved
     compiled_smooth = smooth(compiled, force, gyro, args[2], _noise(zero_rate_sd=0.01))
     assert np.allclose(compiled.pos, plain.pos, atol=1e-9) and np.allclose(compiled_smooth.pos, plain_smooth.pos, atol=1e-9)
+
+
+def _synthetic_walk(strides=16, rate_hz=200.0, stride_m=1.2, turn_every=4, rise_m=0.0, seed=None,
+                    acc_noise_mps2=0.0, gyro_noise_radps=0.0):
+    """A foot walking a closed square (``turn_every`` strides a side, a 90° left turn in each
+    swing of a corner stride): each stride 0.45 s of stance (still) and 0.55 s of swing, in which
+    the foot moves ``stride_m`` forward on a smooth profile, lifts 0.1 m and pitches ±30°;
+    ``rise_m`` more height at each stance (a stair). → (specific force (n, 3) m/s², gyro (n, 3)
+    rad/s, stance (n,) bool, position (n, 3) m ENU, Δt (n,) s), the readings from the pose by
+    finite differences on a 10× finer grid."""
+    fine = 10
+    dt = 1.0 / (rate_hz * fine)
+    stance_s, swing_s = 0.45, 0.55
+    t = np.arange(0.0, strides * (stance_s + swing_s) + stance_s, dt)
+    stride = np.minimum((t // (stance_s + swing_s)).astype(int), strides)
+    tau = np.clip((t - stride * (stance_s + swing_s) - stance_s) / swing_s, 0.0, 1.0)  # 0…1 in the swing
+    done = stride >= strides
+    tau[done] = 0.0
+    smooth_step = tau - np.sin(2 * np.pi * tau) / (2 * np.pi)  # 0 → 1, zero velocity and acceleration at both ends
+    corners = (np.arange(strides + 1) % turn_every) == turn_every - 1
+    yaw_before = np.concatenate([[0.0], np.cumsum(np.where(corners, np.pi / 2, 0.0))])[:-1]
+    yaw = yaw_before[np.minimum(stride, strides - 1)] + np.where(corners[np.minimum(stride, strides - 1)] & ~done,
+                                                                np.pi / 2 * smooth_step, 0.0)
+    yaw[done] = yaw_before[-1] + (np.pi / 2 if corners[strides - 1] else 0.0)
+    # the ground track: each stride moves stride_m along the heading at the swing's start
+    starts = np.zeros((strides + 1, 2))
+    for k in range(strides):
+        starts[k + 1] = starts[k] + stride_m * np.array([np.cos(yaw_before[k]), np.sin(yaw_before[k])])
+    k = np.minimum(stride, strides)
+    heading_of_step = yaw_before[np.minimum(k, strides - 1)]
+    step = np.where(done, 0.0, stride_m * smooth_step)
+    pos = np.zeros((len(t), 3))
+    pos[:, 0] = starts[k, 0] + step * np.cos(heading_of_step)
+    pos[:, 1] = starts[k, 1] + step * np.sin(heading_of_step)
+    pos[:, 2] = 0.1 * np.sin(np.pi * tau) ** 2 + rise_m * (k + smooth_step * ~done)
+    pitch = np.radians(30.0) * np.sin(2 * np.pi * tau)
+    rot = Rotation.from_euler("ZY", np.column_stack([yaw, pitch]))
+    # readings at the coarse samples: central differences on the fine grid
+    vel = np.gradient(pos, dt, axis=0)
+    acc_enu = np.gradient(vel, dt, axis=0)
+    rel = (rot[:-1].inv() * rot[1:]).as_rotvec() / dt  # body rate between fine samples
+    gyro_fine = np.vstack([rel[:1], 0.5 * (rel[1:] + rel[:-1]), rel[-1:]])
+    rows = np.arange(0, len(t), fine)
+    force = _specific_force(rot[rows], acc_enu[rows])
+    gyro = gyro_fine[rows]
+    rng = np.random.default_rng(seed)
+    if acc_noise_mps2:
+        force = force + rng.normal(0.0, acc_noise_mps2, force.shape)
+    if gyro_noise_radps:
+        gyro = gyro + rng.normal(0.0, gyro_noise_radps, gyro.shape)
+    stance = (tau[rows] <= 0.0) | (tau[rows] >= 1.0)
+    return force, gyro, stance, pos[rows], np.r_[0.0, np.full(len(rows) - 1, 1.0 / rate_hz)]
+
+
+def _foot_noise(**changes):
+    return _noise(**{"acc_noise": 0.05, "gyro_noise": np.radians(0.05), **changes})
+
+
+def test_a_simulated_foot_walk_closes_its_loop():
+    # 16 strides round a 4.8 m square, 19 m, the foot pitching ±30° in each swing: exact readings,
+    # the true stances. On the ground it closes; in height the mechanisation's own error at 200 Hz
+    # sinks it a few cm, which the stance height update removes
+    force, gyro, stance, truth, dt = _synthetic_walk()
+    assert np.linalg.norm(truth[-1] - truth[0]) < 1e-6  # the square closes
+    plain = smooth(forward(force, gyro, dt, stance, stance, _foot_noise(), np.eye(3)), force, gyro, dt, _foot_noise())
+    assert np.linalg.norm(plain.pos[-1, :2] - plain.pos[0, :2]) < 0.02  # m, after 19 m
+    assert np.abs(plain.pos[:, :2] - truth[:, :2]).max() < 0.05
+    held_noise = _foot_noise(stance_height_sd=0.003)
+    held = smooth(forward(force, gyro, dt, stance, stance, held_noise, np.eye(3)), force, gyro, dt, held_noise)
+    assert np.linalg.norm(held.pos[-1] - held.pos[0]) < 0.02  # in 3D
+
+
+def test_the_stance_height_update_stops_the_climb_and_keeps_a_stair():
+    # a 1 % scale error on the sensor's z axis: each swing's vertical acceleration integrates to a
+    # height error the zero-velocity updates cannot see
+    force, gyro, stance, truth, dt = _synthetic_walk()
+    skewed = force * [1.0, 1.0, 1.01]
+    rot0 = np.eye(3)
+    free = smooth(forward(skewed, gyro, dt, stance, stance, _foot_noise(), rot0), skewed, gyro, dt, _foot_noise())
+    held_noise = _foot_noise(stance_height_sd=0.003)
+    held = smooth(forward(skewed, gyro, dt, stance, stance, held_noise, rot0), skewed, gyro, dt, held_noise)
+    assert abs(free.pos[-1, 2]) > 0.025  # m: it climbs or sinks without the update
+    assert abs(held.pos[-1, 2]) < 0.01
+    assert np.abs(held.pos[stance, 2]).max() < 0.01  # every stance on the floor
+    # a stair of 0.17 m a stride is beyond the gate: a new floor each time, not a drift to undo
+    force, gyro, stance, truth, dt = _synthetic_walk(strides=6, turn_every=100, rise_m=0.17)
+    stair = smooth(forward(force, gyro, dt, stance, stance, held_noise, rot0), force, gyro, dt, held_noise)
+    assert stair.pos[-1, 2] == pytest.approx(6 * 0.17, abs=0.02)
+
+
+def test_the_uncertainty_covers_a_noisy_simulated_walk():
+    # white noise at the filter's own densities: the true horizontal position inside the 2σ
+    # ellipse about 95 % of the time (seven walks, their pooled share)
+    rate = 200.0
+    acc_density, gyro_density = 0.05, np.radians(0.05)  # per √Hz, as _foot_noise says
+    inside = []
+    for seed in range(7):
+        force, gyro, stance, truth, dt = _synthetic_walk(seed=seed, acc_noise_mps2=acc_density * np.sqrt(rate),
+                                                         gyro_noise_radps=gyro_density * np.sqrt(rate))
+        noise = _foot_noise(initial_sd=(1e-4,) * 3 + (1e-2,) * 3 + (np.radians(1.0),) * 2 + (1e-4,) + (1e-3,) * 3
+                            + (1e-4,) * 3)
+        result = smooth(forward(force, gyro, dt, stance, stance, noise, np.eye(3)), force, gyro, dt, noise)
+        error = result.pos[:, :2] - truth[:, :2]
+        inside.append(np.mean(np.all(np.abs(error) <= 2 * np.sqrt(result.pos_var[:, :2]), axis=1)))
+    share = float(np.mean(inside))
+    assert 0.80 < share < 0.99  # each axis within 2σ: 0.954² ≈ 0.91 if the covariance is right
+
+
+def test_the_onset_rule_finds_the_stances_of_a_noisy_walk():
+    from core.ins.detectors import statistic
+    from core.ins.stance_threshold import choose_threshold
+
+    force, gyro, stance, truth, dt = _synthetic_walk(seed=3, acc_noise_mps2=0.05, gyro_noise_radps=np.radians(0.5))
+    choice = choose_threshold("shoe", force, gyro, dt, _foot_noise(), 5, lambda still: np.eye(3))
+    found = statistic("shoe", force, gyro, 5) < choice.threshold
+    assert np.mean(found == stance) > 0.9
+    assert choice.threshold not in (choice.grid[0], choice.grid[-1])  # a minimum inside the grid, not an edge
+    assert "stance-onset" in choice.summary()
