@@ -36,7 +36,7 @@ from pyshoe_trials import armse_2d, pyshoe_trials
 TOLERANCES = (1.0, 1.5, 2.0, 3.0)
 AMPLITUDES = np.geomspace(1e4, 1e6, 21)
 EXPONENTS = np.linspace(0.0, 6.0, 25)
-DYNAMIC_GRID = [(a, g) for a in (0.0, 0.01, 0.02) for g in (0.0, 0.005, 0.01)]
+DYNAMIC_GRID = [(a, g) for a in (0.0, 0.01, 0.02) for g in (0.0, 0.005, 0.01, 0.02)]
 COVERAGE_AIM = 0.95
 
 
@@ -124,7 +124,10 @@ def main() -> int:
     from core.ins.stance_threshold import THRESHOLD_GRIDS
 
     print("1. SHOE threshold per trial; ARMSE-2D (m) on the grid", " ".join(f"{g:.2g}" for g in THRESHOLD_GRIDS["shoe"]))
-    grid, innovation, error, coverage = threshold_tables(runners, values)
+    from core.ins.stance_threshold import search_values
+
+    print("   (the search's filter: the engine's defaults without the dynamic process noise, as the auto preset runs it)")
+    grid, innovation, error, coverage = threshold_tables(runners, search_values(values))
     picks = np.array([[_pick(innovation[i], tol) for i in range(len(trials))] for tol in TOLERANCES])
     onset_scores = np.take_along_axis(error, picks.T, axis=1).T  # (tolerances, trials)
     onset_loo, tol_chosen = leave_one_out(onset_scores, better=lambda s: np.argmin(s.mean(axis=1)))
@@ -181,15 +184,32 @@ def main() -> int:
         print(f"{str(pair):<16}{dyn_error[k].mean():>11.3f}{dyn_error[k].max():>8.3f}{100 * dyn_coverage[k].mean():>17.0f}%"
               f"{100 * dyn_coverage[k].min():>5.0f}%  " + " ".join(f"{100 * c:.0f}" for c in dyn_coverage[k]))
     miss = np.abs(dyn_coverage - COVERAGE_AIM)
-    cov_loo, dyn_chosen = leave_one_out(dyn_coverage, better=lambda s: np.argmin(np.abs(s.mean(axis=1) - COVERAGE_AIM)))
+    held_miss, dyn_chosen = leave_one_out(miss, better=lambda s: np.argmin(s.mean(axis=1)))
+    cov_loo = dyn_coverage[dyn_chosen, np.arange(len(trials))]
     err_loo = dyn_error[dyn_chosen, np.arange(len(trials))]
     default_pair = (values["acc_dynamic_noise_rts"], values["gyro_dynamic_noise_rts"])
     k = DYNAMIC_GRID.index(default_pair) if default_pair in DYNAMIC_GRID else int(np.argmin(np.abs(miss.mean(axis=1))))
     print(f"default {default_pair}: in-sample coverage {100 * dyn_coverage[k].mean():.0f}% (trials "
           f"{100 * dyn_coverage[k].min():.0f}–{100 * dyn_coverage[k].max():.0f}%), ARMSE {dyn_error[k].mean():.3f} m")
-    print(f"leave-one-out (the pair whose coverage on the other eleven is nearest {100 * COVERAGE_AIM:.0f}%): coverage "
+    print(f"leave-one-out (the pair whose coverage per trial on the other eleven is nearest {100 * COVERAGE_AIM:.0f}%): coverage "
           f"{100 * cov_loo.mean():.0f}% (trials {100 * cov_loo.min():.0f}–{100 * cov_loo.max():.0f}%), ARMSE "
           f"{err_loo.mean():.3f} m; pairs chosen {sorted(set(DYNAMIC_GRID[c] for c in dyn_chosen))}")
+    print()
+    print("3. The auto preset as it runs (onset-rule threshold, default dynamic noise), per trial")
+    print(f"{'trial':<21}{'threshold':>10}{'ARMSE':>8}{'2σ cov':>8}{'LOO ARMSE':>10}{'LOO cov':>8}{'PyShoe SHOE':>12}"
+          f"{'PyShoe best':>12}{'ratio':>7}")
+    final_error, final_coverage = dyn_error[k], dyn_coverage[k]
+    loo_final = np.where(np.array(tol_chosen) == default_tol, final_error, onset_loo)  # another tolerance: its own run
+    for i, name in enumerate(names):
+        print(f"{name:<21}{grid[picks[default_tol, i]]:>10.3g}{final_error[i]:>8.3f}{100 * final_coverage[i]:>7.0f}%"
+              f"{loo_final[i]:>10.3f}{100 * cov_loo[i]:>7.0f}%{pyshoe_shoe[i]:>12.3f}{pyshoe_best[i]:>12.3f}"
+              f"{final_error[i] / pyshoe_best[i]:>6.2f}×")
+    print(f"{'mean':<21}{'':>10}{final_error.mean():>8.3f}{100 * final_coverage.mean():>7.0f}%{loo_final.mean():>10.3f}"
+          f"{100 * cov_loo.mean():>7.0f}%{pyshoe_shoe.mean():>12.3f}{pyshoe_best.mean():>12.3f}"
+          f"{final_error.mean() / pyshoe_best.mean():>6.2f}×")
+    print(f"{'worst':<21}{'':>10}{final_error.max():>8.3f}{100 * final_coverage.min():>7.0f}%{loo_final.max():>10.3f}"
+          f"{100 * cov_loo.min():>7.0f}%{pyshoe_shoe.max():>12.3f}{pyshoe_best.max():>12.3f}")
+    print("   (LOO ARMSE: where the held-out fold picked another tolerance, that fold's run without the dynamic noise)")
     print(f"({time.perf_counter() - started:.0f} s)")
     return 0
 

@@ -6,12 +6,12 @@ No truth is used: the log is classified from its own strides, rests and dynamics
   cadence), or at least ``MIN_FOOT_SWINGS`` motion phases of 0.2–2.5 s between stances, each
   with a swing above ``FOOT_SWING_DPS`` and an impact above ``FOOT_IMPACT_G`` (a hand-carried
   board never reaches both in one motion phase). Detector: SHOE over a 25 ms centred window,
-  its threshold *adapted to the log's impacts*: ``SHOE_THRESHOLD_AT_3G`` × (the 99th
-  percentile of |specific force| / 3 g) ^ ``SHOE_IMPACT_EXPONENT``. A running foot's stance
-  is never as quiet as a walking one's, and the best threshold rises with the impacts: on the
-  shared PyShoe trials the best fixed threshold per trial spans 10⁴ … 2·10⁶ (walking ~3·10⁴,
-  running ~2·10⁵ … 2·10⁶); the impact rule follows it (its two constants chosen by
-  leave-one-out cross-validation: docs/dead-reckoning.md).
+  its threshold *chosen per log* from the stance-onset velocities of the filter
+  (core.ins.stance_threshold: the threshold at which the velocity the filter predicts when it
+  first calls the foot still is smallest; a running foot's stance is never as quiet as a walking
+  one's, and the best threshold per PyShoe trial spans 10⁴ … 2·10⁶). The impact rule
+  (``adaptive_shoe_threshold``: ``SHOE_THRESHOLD_AT_3G`` × (p99 |f| / 3 g) ^
+  ``SHOE_IMPACT_EXPONENT``) still finds the stances the classification counts.
 - **still**: rest (the hand-held threshold detector) in ≥ 95 % of the log. Detector: hand.
 - **hand-held with rests**: rests of ≥ ``MIN_REST_S`` between motions. Not the INS
   (``fallback``, no warning): over 20–30 s of hand-held motion the INS leaves the tilt to the

@@ -17,7 +17,14 @@ transition over one step::
     δp' = δv        δv' = −[f]× δθ − R δb_a        δθ' = −R δb_g        δb_a' = δb_g' = 0 (random walks)
 
 with white accelerometer and gyro noise (densities in the params) and bias random walks as
-process noise.
+process noise; the velocity's and the attitude's densities grow with each sample's dynamics
+(``dynamic_acc_noise`` × | ‖f‖ − g |, ``dynamic_gyro_noise`` × ‖ω‖: scale-factor, misalignment
+and lever-arm errors are proportional to the motion, and a constant density that suits a walk
+is far too sure of itself on a running foot).
+
+The strapdown step turns the specific force read at sample k by the attitude at k (after that
+step's rotation), not by the one a step before: in a foot's swing the attitude turns ~3° a step
+at 200 Hz, and the one-step lag stretched or shrank every stride.
 
 *Pseudo-measurements* at detected rest: zero velocity (``v = 0``, sd ``zero_velocity_sd``),
 optionally zero angular rate (``ω − b_g = 0``, sd ``zero_rate_sd``); while the compass is

@@ -123,6 +123,14 @@ def _pick(innovation: np.ndarray, tolerance: float) -> int:
 
 
 
+def search_values(values: dict) -> dict:
+    """The engine's parameter values for the threshold search: without the dynamic process noise.
+    That noise lets every update pull harder in motion, which blurs the onset velocities the
+    search compares (measured: the onset rule's ARMSE on the PyShoe trials 0.094 → 0.115 m with
+    it); it is for the covariance of the final run."""
+    return {**values, "acc_dynamic_noise_rts": 0.0, "gyro_dynamic_noise_rts": 0.0}
+
+
 def choose_foot_threshold(inputs, profile=None, kind: str = "shoe", window_s: float = 0.025) -> ThresholdChoice:
     """:func:`choose_threshold` for a foot-mounted log's cleaned EngineInputs, with the INS
     engine's default noise (the device profile's sensor noise) and its start attitude."""
@@ -134,7 +142,7 @@ def choose_foot_threshold(inputs, profile=None, kind: str = "shoe", window_s: fl
     interval = float(np.median(steps[steps > 0])) if np.any(steps > 0) else 0.005
     dt = np.asarray(inputs.dt_s, dtype=float).copy()
     dt[0] = 0.0
-    noise = filter_noise({p.name: p.default for p in INS_PARAMETERS}, profile)
+    noise = filter_noise(search_values({p.name: p.default for p in INS_PARAMETERS}), profile)
     acc = np.asarray(inputs.acc_mps2, float)
     window = max(1, int(round(window_s / interval)))
     return choose_threshold(kind, acc, np.asarray(inputs.gyro_radps, float), dt, noise, window,
