@@ -156,14 +156,17 @@ def test_auto_finds_the_stances_of_a_foot_mounted_walk():
     assert engine.choice["kind"] == "foot-mounted walk" and engine.choice["detector"].startswith("shoe")
     # the Vicon's own stance labels are study material: here only to check what auto found
     vicon = mat["zv_vicon_opt"].ravel()[: len(block)].astype(bool)
-    agree = np.mean(results.stationary == vicon)
-    assert agree > 0.75  # chance: ~0.5 (the foot stands ~35 % of the time)
+    still = results.stationary
+    assert np.mean(vicon[still]) > 0.95  # what it calls still is a stance (chance: the Vicon's ~65 %)
+    assert np.mean(still[vicon]) > 0.45  # and it holds much of each (the Vicon's labels are generous)
+    runs = np.flatnonzero(np.diff(np.r_[0, vicon.astype(int), 0]))
+    found = [still[a:b].any() for a, b in zip(runs[0::2], runs[1::2]) if b - a > 20]
+    assert np.mean(found) > 0.9  # nearly every stance of the walk has its zero-velocity update
     # the trajectory: the ground distance from the start, sample by sample, within 0.2 m of the truth's
     from_start = lambda p: np.linalg.norm(p[:, :2] - p[0, :2], axis=1)
     assert np.abs(from_start(results.pos_m) - from_start(truth)).mean() < 0.2
     assert from_start(truth).max() > 1.5  # (it does go somewhere)
     sd = results.diagnostics["pos_sd_m"]
-    still = results.stationary
     within_rest = still[1:] & still[:-1]
     assert np.abs(np.diff(sd[:, 0]))[within_rest].max() < 0.002  # at rest the uncertainty holds
     assert sd[-1, 0] > sd[10, 0]  # it grows as the walk goes on (the heading is not observed)
