@@ -51,6 +51,15 @@ MIN_FOOT_SWINGS = 6
 FOOT_SWING_DPS = 150.0
 FOOT_IMPACT_G = 1.5
 FOOT_SWING_S = (0.2, 2.5)
+FOOT_STANCE_S = 0.02
+FOOT_STANCE_SHARE = 0.8
+"""A foot's swing ends in a stance that lasts (a walk's 0.2–0.4 s, a run's 0.06–0.15 s); a board
+shaken by hand only reverses, and many of the detector's "stances" there are a few samples long:
+a log is foot-mounted by its swings only if at least FOOT_STANCE_SHARE of them are followed by a
+stance of at least FOOT_STANCE_S. Chosen on every shared recording by the procedure that
+``benchmarks/bench_ins_classifier.py`` cross-validates (leave-one-out: 31 of 33 right; on all
+33: none wrong). BROAD 16, a fast hand-held translation with 5.7 g shakes: 69 swings, 75 % of
+them so followed; the irregular foot trials 86–100 %. The margin is thin on both sides."""
 
 
 def _rest_runs_s(stationary: np.ndarray, time_s: np.ndarray) -> np.ndarray:
@@ -84,10 +93,11 @@ def adaptive_shoe_threshold(acc_g, gyro_dps=None, interval_s: float | None = Non
     return float(np.clip(SHOE_THRESHOLD_AT_3G * (impacts_g / 3.0) ** SHOE_IMPACT_EXPONENT, low, high))
 
 
-def foot_swings(time_s, acc_g, gyro_dps, interval_s: float) -> int:
-    """Motion phases between stances that look like a foot's swing (module docstring); the
-    stances are SHOE's with the impact-adapted threshold (a running foot's stance is too short
-    and too shaken for the foot preset's thresholds)."""
+def foot_swings(time_s, acc_g, gyro_dps, interval_s: float, min_stance_s: float = 0.0) -> int:
+    """Motion phases between stances that look like a foot's swing (module docstring), counted
+    when the stance after them lasts at least ``min_stance_s`` (s); the stances are SHOE's with
+    the impact-adapted threshold (a running foot's stance is too short and too shaken for the
+    foot preset's thresholds)."""
     spec = detector_spec("shoe", {"window_s": FOOT_WINDOW_S, "shoe_threshold": adaptive_shoe_threshold(acc_g)})
     stance = detector_mask(spec, acc_g, gyro_dps, time_s, interval_s)
     padded = np.concatenate([[True], stance, [True]])
@@ -103,6 +113,10 @@ def foot_swings(time_s, acc_g, gyro_dps, interval_s: float) -> int:
     duration = time_s[np.minimum(stops, len(time_s) - 1)] - time_s[starts]
     low, high = FOOT_SWING_S
     swing = (duration > low) & (duration < high) & (peak_gyro2 > FOOT_SWING_DPS**2) & (peak_acc2 > FOOT_IMPACT_G**2)
+    if min_stance_s > 0:
+        stance_after_s = np.r_[time_s[np.minimum(starts[1:], len(time_s) - 1)] - time_s[np.minimum(stops[:-1], len(time_s) - 1)],
+                               np.inf]
+        swing &= stance_after_s >= min_stance_s
     return int(np.count_nonzero(swing))
 
 
@@ -120,10 +134,16 @@ def classify(block, inputs) -> dict:
         return {"kind": "foot-mounted walk", "strides": len(strides),
                 "reason": f"{len(strides)} strides at a steady cadence (swing > 200 °/s, heel strike > 2 g)"}
     swings = foot_swings(time_s, inputs.acc_g, inputs.gyro_dps, interval)
-    if swings >= MIN_FOOT_SWINGS:
+    planted = foot_swings(time_s, inputs.acc_g, inputs.gyro_dps, interval, FOOT_STANCE_S) if swings else 0
+    if swings >= MIN_FOOT_SWINGS and planted >= FOOT_STANCE_SHARE * swings:
         return {"kind": "foot-mounted walk", "strides": swings,
                 "reason": f"{swings} foot swings between stances (> {FOOT_SWING_DPS:g} °/s with an impact > "
-                          f"{FOOT_IMPACT_G:g} g), an irregular gait (running, stairs, turns)"}
+                          f"{FOOT_IMPACT_G:g} g), {100 * planted / swings:.0f} % of them ending in a stance of "
+                          f"≥ {FOOT_STANCE_S:g} s: an irregular gait (running, stairs, turns)"}
+    not_foot = ""
+    if swings >= MIN_FOOT_SWINGS:
+        not_foot = (f"; {swings} swings, but only {100 * planted / swings:.0f} % end in a stance of ≥ {FOOT_STANCE_S:g} s "
+                    f"(a foot: ≥ {100 * FOOT_STANCE_SHARE:.0f} %)")
     rest = StationaryDetector(ZUPT_PRESETS["hand"]).detect(inputs.acc_g, inputs.gyro_dps, interval)
     runs = _rest_runs_s(rest, time_s)
     share = float(rest.mean())
@@ -133,9 +153,9 @@ def classify(block, inputs) -> dict:
     if long_rests:
         return {"kind": "hand-held with rests", "rest_share": share, "rests": long_rests,
                 "reason": f"{long_rests} rests of ≥ {MIN_REST_S:g} s ({100 * share:.0f} % of the log at rest), "
-                          f"not a walk ({len(strides)} strides)"}
+                          f"not a walk ({len(strides)} strides{not_foot})"}
     return {"kind": "rigid/vehicle, no rests", "rest_share": share,
-            "reason": f"no rest of {MIN_REST_S:g} s anywhere: nothing bounds the velocity"}
+            "reason": f"no rest of {MIN_REST_S:g} s anywhere: nothing bounds the velocity{not_foot}"}
 
 
 def choose_detector(block, profile, inputs) -> dict:
