@@ -144,18 +144,46 @@ def classify(block, inputs) -> dict:
     if swings >= MIN_FOOT_SWINGS:
         not_foot = (f"; {swings} swings, but only {100 * planted / swings:.0f} % end in a stance of ≥ {FOOT_STANCE_S:g} s "
                     f"(a foot: ≥ {100 * FOOT_STANCE_SHARE:.0f} %)")
+    evidence = max(len(strides), swings)  # strides or swings seen, too few or too irregular for a foot
     rest = StationaryDetector(ZUPT_PRESETS["hand"]).detect(inputs.acc_g, inputs.gyro_dps, interval)
     runs = _rest_runs_s(rest, time_s)
     share = float(rest.mean())
     long_rests = int(np.sum(runs >= MIN_REST_S))
     if share >= STILL_SHARE:
-        return {"kind": "still", "rest_share": share, "reason": f"at rest in {100 * share:.0f} % of the log"}
+        return {"kind": "still", "rest_share": share, "gait_evidence": evidence, "reason": f"at rest in {100 * share:.0f} % of the log"}
     if long_rests:
-        return {"kind": "hand-held with rests", "rest_share": share, "rests": long_rests,
+        return {"kind": "hand-held with rests", "rest_share": share, "rests": long_rests, "gait_evidence": evidence,
                 "reason": f"{long_rests} rests of ≥ {MIN_REST_S:g} s ({100 * share:.0f} % of the log at rest), "
                           f"not a walk ({len(strides)} strides{not_foot})"}
-    return {"kind": "rigid/vehicle, no rests", "rest_share": share,
+    return {"kind": "rigid/vehicle, no rests", "rest_share": share, "gait_evidence": evidence,
             "reason": f"no rest of {MIN_REST_S:g} s anywhere: nothing bounds the velocity{not_foot}"}
+
+
+MAX_BRIDGED_SHARE = 0.01
+MAX_BRIDGED_RUN_S = 0.1
+"""A run with more than MAX_BRIDGED_SHARE of its samples bridged (a missing or saturated gyro or
+accelerometer reading held from the sample before, core.fusion.inputs), or one stretch of them
+longer than MAX_BRIDGED_RUN_S, is not given to the INS: over a held reading the strapdown
+integrates a motion that did not happen, and nothing in the filter knows it."""
+
+
+def bridged_gaps(inputs) -> tuple[str | None, str | None]:
+    """(fallback reason or None, warning or None) for the bridged samples of ``inputs``."""
+    bridged = np.asarray(inputs.gyro_bridged, bool) | np.asarray(inputs.acc_bridged, bool)
+    if not bridged.any():
+        return None, None
+    time_s = inputs.time_s
+    padded = np.concatenate([[False], bridged, [False]])
+    edges = np.flatnonzero(np.diff(padded.astype(np.int8)))
+    starts, stops = edges[0::2], edges[1::2] - 1
+    interval = float(np.median(np.diff(time_s))) if len(time_s) > 2 else 0.0
+    longest = int(np.argmax(time_s[stops] - time_s[starts]))
+    longest_s = float(time_s[stops[longest]] - time_s[starts[longest]] + interval)
+    what = (f"{int(bridged.sum())} samples ({100 * bridged.mean():.1f} %) with a missing or saturated gyro/accelerometer "
+            f"reading, the longest stretch {longest_s:.3f} s at {time_s[starts[longest]]:.3f} s")
+    if bridged.mean() > MAX_BRIDGED_SHARE or longest_s > MAX_BRIDGED_RUN_S:
+        return f"gaps in the readings: {what}", None
+    return None, f"{what}: held from the sample before; the position there is less certain"
 
 
 def choose_detector(block, profile, inputs) -> dict:
@@ -165,13 +193,20 @@ def choose_detector(block, profile, inputs) -> dict:
     asked = requested_detector(profile)
     if asked is not None and asked != "auto":
         still = detector_mask(asked, inputs.acc_g, inputs.gyro_dps, inputs.time_s, interval)
+        gap_warning = next((w for w in bridged_gaps(inputs) if w), None)
         choice = {"preset": asked, "detector": asked, "kind": "as asked", "reason": "--zupt-preset (or the profile) names it",
-                  "stationary": still, "fallback": None, "warnings": []}
+                  "stationary": still, "fallback": None, "warnings": [gap_warning] if gap_warning else []}
         if not still.any():
             choice["warnings"].append(f"the {asked} detector finds no rest in this log: the INS velocity is unbounded")
         return choice
+    gaps, gap_warning = bridged_gaps(inputs)
+    if gaps is not None:
+        return {"preset": "auto", "kind": "gaps", "reason": gaps, "detector": None,
+                "stationary": np.zeros(len(inputs), bool), "fallback": gaps,
+                "warnings": [f"no INS for this log ({gaps}); attitude from the smooth engine and the plain "
+                             "integration instead, whose position drifts"]}
     found = classify(block, inputs)
-    choice = {"preset": "auto", **found, "fallback": None, "warnings": []}
+    choice = {"preset": "auto", **found, "fallback": None, "warnings": [gap_warning] if gap_warning else []}
     if found["kind"] == "foot-mounted walk":
         threshold = adaptive_shoe_threshold(inputs.acc_g, inputs.gyro_dps, interval)
         spec = detector_spec("shoe", {"window_s": FOOT_WINDOW_S, "shoe_threshold": float(f"{threshold:.3g}")})

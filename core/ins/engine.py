@@ -166,6 +166,7 @@ class InsEngine(Engine):
         dt = np.asarray(inputs.dt_s, dtype=float).copy()
         dt[0] = 0.0
         choice = choose_detector(block, profile, inputs)
+        choice["start_s"] = float(block.time_s[0]) if len(block) else 0.0
         self.choice = choice
         self.choices.append(choice)
         if choice.get("fallback"):
@@ -251,7 +252,9 @@ class InsEngine(Engine):
         runs = [{key: choice.get(key) for key in keys} for choice in self.choices]
         warnings = [w for choice in self.choices for w in choice.get("warnings", [])]
         if len(self.choices) > 1:
-            warnings.insert(0, f"{len(self.choices) - 1} silence(s) in the log: the INS starts over after each")
+            starts = ", ".join(f"{choice.get('start_s', float('nan')):.3f}" for choice in self.choices[1:])
+            warnings.insert(0, f"{len(self.choices) - 1} silence(s) in the log (samples resume at {starts} s): the INS "
+                               "starts over after each, from an unknown velocity and heading")
         first = runs[0] if runs else {}
         mounting = {"kind": first.get("kind"), "reason": first.get("reason"), "detector": first.get("detector"),
                     "fallback": first.get("fallback")}

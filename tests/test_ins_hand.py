@@ -1,0 +1,126 @@
+"""The ``auto`` preset's classifier (batch and streaming), the INS on logs it must not trust (too
+short, gaps, silences), and the hand-held-with-rests navigation's uncertainty, phase by phase.
+
+The simulator stands in for a device; shared recordings are used where they are found.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from core.samples import SampleBlock
+from core.simulator import Simulator
+from tests.test_fusion_engines import shared_data
+
+
+def _rest_then_walk(rest_s=20.0, walk_s=40.0) -> SampleBlock:
+    rest = Simulator("rest", seed=2).generate(0.0, rest_s)
+    walk = Simulator("walk", seed=2).generate(0.0, walk_s)
+    walk = dataclasses.replace(walk, time_s=walk.time_s + rest.time_s[-1] + (walk.time_s[1] - walk.time_s[0]))
+    return SampleBlock.concat([rest, walk])
+
+
+def _blocks(block: SampleBlock, seconds: float):
+    edges = np.searchsorted(block.time_s, np.arange(block.time_s[0], block.time_s[-1] + seconds, seconds))
+    for a, b in zip(edges[:-1], edges[1:]):
+        if b > a:
+            yield block.take(np.arange(a, b))
+
+
+def test_streaming_classifier_waits_decides_and_changes_its_mind_once():
+    from core.ins.live_mounting import UNDECIDED, MountingClassifier
+
+    classifier = MountingClassifier()
+    decisions = [classifier.feed(part) for part in _blocks(_rest_then_walk(), 0.25)]
+    early = [d for d in decisions if d.seen_s < 1.5]
+    assert early and all(d.kind == UNDECIDED and not d.changed for d in early)  # not enough seen
+    changes = [d for d in decisions if d.changed]
+    assert [d.kind for d in changes] == ["still", "foot-mounted walk"]  # decided, then one change
+    still, walk = changes
+    assert still.seen_s < 5.0 and "rest" in still.reason
+    assert 20.0 < walk.seen_s < 35.0  # after the walk began, once it had seen enough strides
+    assert "changed its mind" in walk.reason and "was still" in walk.reason and ("strides" in walk.reason or "swings" in walk.reason)
+    assert decisions[-1].kind == "foot-mounted walk" and not decisions[-1].changed
+
+
+def test_streaming_classifier_agrees_with_the_whole_log():
+    from core.fusion.inputs import InputState, nominal_interval_s
+    from core.ins.auto import classify
+    from core.ins.live_mounting import MountingClassifier
+
+    for scenario in ("figure8", "walk", "rest"):
+        block = Simulator(scenario, seed=5).generate(0.0, 30.0)
+        inputs = InputState(nominal_interval_s(block.time_s)).prepare(block, gyro_offsets_dps=None, need_mag=False)
+        whole = classify(block, inputs)["kind"]
+        classifier = MountingClassifier()
+        for part in _blocks(block, 0.5):
+            last = classifier.feed(part)
+        assert last.kind == whole, scenario
+
+
+def test_broad_16_fast_hand_held_shaking_is_not_a_foot():
+    from core.fusion.inputs import InputState, nominal_interval_s
+    from core.ins.auto import classify
+
+    path = shared_data() / "broad" / "16_undisturbed_fast_translation_B.mat"
+    if not path.exists():
+        pytest.skip(f"shared data file {path} not found (set IMUSCOPE_SHARED_DATA)")
+    import scipy.io
+
+    mat = scipy.io.loadmat(path)
+    rate = float(np.asarray(mat["sampling_rate"]).squeeze())
+    n = len(mat["imu_gyr"])
+    block = SampleBlock.from_si(np.arange(n) / rate, mat["imu_acc"], mat["imu_gyr"], mat["imu_mag"])
+    inputs = InputState(nominal_interval_s(block.time_s)).prepare(block, gyro_offsets_dps=None, need_mag=False)
+    found = classify(block, inputs)
+    assert found["kind"] == "hand-held with rests"
+    assert "swings, but only" in found["reason"]  # it says why the swings did not make it a foot
+
+
+def _with_missing_gyro(block: SampleBlock, rows) -> SampleBlock:
+    valid = block.gyro_valid.copy() if block.gyro_valid is not None else np.ones(len(block), bool)
+    gyro = block.gyro_dps.copy()
+    valid[rows] = False
+    gyro[rows] = np.nan
+    return dataclasses.replace(block, gyro_dps=gyro, gyro_valid=valid)
+
+
+def test_a_stretch_of_missing_readings_gets_the_fallback_and_says_where():
+    from core.fusion import get_engine
+    from core.pipeline import process_block
+
+    block = Simulator("walk", seed=4).generate(0.0, 20.0)
+    gap = np.flatnonzero((block.time_s >= 10.0) & (block.time_s < 10.3))  # 0.3 s of lost gyro readings
+    engine = get_engine("ins", offline=True)
+    results = process_block(_with_missing_gyro(block, gap), engine=engine, offline=True)
+    assert engine.choice["fallback"] and engine.choice["kind"] == "gaps"
+    warning = engine.choice_summary()["warnings"][0]
+    assert "gaps in the readings" in warning and "10.0" in warning and f"{len(gap)} samples" in warning
+    assert "pos_sd_m" not in results.diagnostics and len(results) == len(block)
+
+
+def test_a_few_missing_readings_keep_the_ins_with_a_warning():
+    from core.fusion import get_engine
+    from core.pipeline import process_block
+
+    block = Simulator("walk", seed=4).generate(0.0, 20.0)
+    engine = get_engine("ins", offline=True)
+    results = process_block(_with_missing_gyro(block, [1200, 3400]), engine=engine, offline=True)
+    assert engine.choice["fallback"] is None and engine.choice["kind"] == "foot-mounted walk"
+    assert any("2 samples" in w for w in engine.choice_summary()["warnings"])
+    assert "pos_sd_m" in results.diagnostics
+
+
+def test_a_silence_restarts_the_ins_and_names_the_time():
+    from core.fusion import get_engine
+    from core.pipeline import process_block
+
+    block = Simulator("walk", seed=4).generate(0.0, 30.0)
+    kept = np.flatnonzero((block.time_s < 12.0) | (block.time_s >= 14.0))  # 2 s with no samples at all
+    engine = get_engine("ins", offline=True)
+    process_block(block.take(kept), engine=engine, offline=True)
+    warnings = engine.choice_summary()["warnings"]
+    assert "1 silence(s)" in warnings[0] and "14.0" in warnings[0]
