@@ -124,3 +124,47 @@ def test_a_silence_restarts_the_ins_and_names_the_time():
     process_block(block.take(kept), engine=engine, offline=True)
     warnings = engine.choice_summary()["warnings"]
     assert "1 silence(s)" in warnings[0] and "14.0" in warnings[0]
+
+
+def _two_motion_phases() -> tuple[SampleBlock, list[tuple[float, float]], list[tuple[float, float]]]:
+    """Two simulated hand-held figure-eights of 20 s, each between rests of 2 s: the block, the
+    motion phases and the rests (s, from the simulator's truth)."""
+    first = Simulator("figure8", seed=7).generate(0.0, 24.0)
+    second = Simulator("figure8", seed=8).generate(0.0, 24.0)
+    second = dataclasses.replace(second, time_s=second.time_s + 24.0)
+    block = SampleBlock.concat([first, second])
+    moving = np.r_[first.moving, second.moving]
+    edges = np.flatnonzero(np.diff(np.r_[0, moving.astype(int), 0]))
+    phases = [(block.time_s[a], block.time_s[b - 1]) for a, b in zip(edges[0::2], edges[1::2])]
+    rests = [(0.0, phases[0][0]), (phases[0][1], phases[1][0]), (phases[1][1], block.time_s[-1])]
+    return block, phases, rests
+
+
+def test_hand_held_uncertainty_grows_in_motion_and_the_rests_bound_it():
+    from core.fusion import get_engine
+    from core.pipeline import process_block
+
+    block, phases, rests = _two_motion_phases()
+    engine = get_engine("ins", offline=True)
+    results = process_block(block, engine=engine, offline=True)
+    assert engine.choice["kind"] == "hand-held with rests" and engine.choice["navigation"] == "rest-bounded"
+    pos_sd = results.diagnostics["pos_sd_m"][:, 0]
+    vel_sd = engine.rest_bounded_run.vel_sd
+    t = block.time_s
+    inside = lambda lo, hi, margin=0.4: (t >= lo + margin) & (t <= hi - margin)
+    for lo, hi in phases:  # the position's uncertainty grows through each motion phase, by 10 cm or more
+        start, end = pos_sd[np.searchsorted(t, lo)], pos_sd[np.searchsorted(t, hi)]
+        assert end - start > 0.1
+        assert np.all(np.diff(pos_sd[inside(lo, hi, 0.0)]) > -1e-6)  # and never shrinks there
+    assert pos_sd[np.searchsorted(t, phases[0][1])] > 10 * pos_sd[np.searchsorted(t, phases[0][0])]
+    for lo, hi in rests:  # and holds at each rest: a rest observes the velocity, not the position
+        held = pos_sd[inside(lo, hi)]
+        assert np.ptp(held) < max(0.02 * held.max(), 0.002)  # m
+    for (lo, hi), (rest_lo, rest_hi) in zip(phases, rests[1:]):  # the velocity's collapses at the rest after
+        peak = vel_sd[inside(lo, hi)].max()
+        at_rest = np.median(vel_sd[inside(rest_lo, rest_hi)])
+        assert peak > 0.03 and at_rest < peak / 5
+    # the first phase's end: the truth within 3σ of the estimate (the sd is not a decoration)
+    end = np.searchsorted(t, rests[1][0] + 0.5)
+    truth = block.true_pos_m[end] - block.true_pos_m[0]
+    assert np.linalg.norm(results.pos_m[end] - results.pos_m[0] - truth) < 3 * np.sqrt(3) * pos_sd[end]

@@ -13,11 +13,11 @@ No truth is used: the log is classified from its own strides, rests and dynamics
   running ~2·10⁵ … 2·10⁶); the impact rule follows it (its two constants chosen by
   leave-one-out cross-validation: docs/dead-reckoning.md).
 - **still**: rest (the hand-held threshold detector) in ≥ 95 % of the log. Detector: hand.
-- **hand-held with rests**: rests of ≥ ``MIN_REST_S`` between motions. Not the INS
-  (``fallback``, no warning): over 20–30 s of hand-held motion the INS leaves the tilt to the
-  gyro, and the attitude engine's accelerometer-corrected tilt with the offline de-drift of
-  each motion segment measured better (BROAD 14: 1.08 m against 9 m; docs/dead-reckoning.md).
-  ``--engine ins --zupt-preset hand`` still runs the INS on such a log.
+- **hand-held with rests**: rests of ≥ ``MIN_REST_S`` between motions. Detector: hand; the
+  navigation: ``core.ins.rest_bounded`` (the translation's Kalman filter and RTS smoother
+  bounded by the rests, the tilt from the smooth engine), not the 15-state INS, which leaves the
+  tilt in motion to the gyro (BROAD 14: 3.5 m; docs/dead-reckoning.md).
+  ``--engine ins --zupt-preset hand`` still runs the 15-state INS on such a log.
 - **rigid / vehicle, no rests**: no rest of ``MIN_REST_S`` anywhere: nothing bounds an INS's
   velocity, so it is not used (``fallback``): the attitude-only pipeline, with a warning.
 - **too short** (< ``MIN_LOG_S``): not classified; the fallback, with a warning.
@@ -215,10 +215,10 @@ def choose_detector(block, profile, inputs) -> dict:
     elif found["kind"] == "still":
         spec = "hand"
     elif found["kind"] == "hand-held with rests":
-        choice.update(detector=None, stationary=np.zeros(len(inputs), bool),
-                      fallback=f"{found['kind']}: the attitude engine with the offline de-drift measured better than "
-                               "the INS on hand-held motion")
-        return choice
+        spec = "hand"
+        choice["navigation"] = "rest-bounded"
+        choice["reason"] += ("; hand detector; the translation filtered and smoothed between the rests, the tilt from the "
+                             "smooth engine (core.ins.rest_bounded)")
     else:
         choice.update(detector=None, stationary=np.zeros(len(inputs), bool),
                       fallback=f"{found['kind']}: {found['reason']}")

@@ -39,6 +39,13 @@ INS_PARAMETERS = (
     Parameter("initial_heading_sd_deg", 30.0, "°", "heading uncertainty at the start when the compass is used",
               0.01, 180.0),
     Parameter("smoother", True, "", "Rauch–Tung–Striebel smoother over the whole log (off: the filter alone)"),
+    Parameter("hand_tau_acc_s", 1.0, "s", "hand-held logs with rests: the smooth engine's accelerometer time "
+              "constant for the tilt (core.ins.rest_bounded; chosen by leave-one-out on BROAD's trials with rests)",
+              0.05, 100.0),
+    Parameter("hand_acc_noise_mps2_rthz", 0.03, "m/s²/√Hz", "hand-held logs with rests: white acceleration error of "
+              "the gravity-free acceleration (sets how fast the position's uncertainty grows in motion)", 1e-5, 100.0),
+    Parameter("hand_acc_error_walk_mps2_rts", 1e-3, "m/s²/√s", "hand-held logs with rests: random walk of the slowly "
+              "varying acceleration error (tilt × g, accelerometer bias) between rests", 0.0, 10.0),
     Parameter("level_sd_mps2", 0.3, "m/s²", "hand-held logs: in slow motion the horizontal specific force is taken "
               "as zero, to this sd (the tilt observed as an AHRS does); 0: never", 0.0, 100.0),
 )
@@ -139,6 +146,7 @@ class InsEngine(Engine):
         self._pending: list[SampleBlock] = []
         self.choice: dict = {}
         self.choices: list[dict] = []  # one per run between silences, as processed (for reports)
+        self.rest_bounded_run = None  # the last hand-held run's core.ins.rest_bounded result (its vel_sd)
 
     def _update(self, block: SampleBlock) -> EngineOutput:
         self._pending.append(block)
@@ -171,6 +179,8 @@ class InsEngine(Engine):
         self.choices.append(choice)
         if choice.get("fallback"):
             return self._fallback(block, choice)
+        if choice.get("navigation") == "rest-bounded":
+            return self._rest_bounded(block, choice, inputs, values)
         still = choice["stationary"]
         use_compass = bool(values["compass"]) and block.has_sensor("mag")
         mag_b, usable = None, None
@@ -238,6 +248,39 @@ class InsEngine(Engine):
         rows = rest[:count] if len(rest) >= max(2, count // 2) else np.arange(min(count, len(acc)))
         return initial_attitude(acc[rows], None if mag is None else mag[rows])
 
+    def _rest_bounded(self, block: SampleBlock, choice: dict, inputs, values: dict) -> EngineOutput:
+        """Hand-held with rests (core.ins.rest_bounded): the smooth engine's attitude, the
+        translation filtered and smoothed between the rests."""
+        from core.fusion.imuscope_engines import SmoothEngine
+        from core.ins.rest_bounded import RestBoundedNoise, navigate
+
+        out = SmoothEngine(profile=self.profile, tauAcc=values["hand_tau_acc_s"]).process(block)
+        lin = out.lin_acc_mps2
+        if lin is None:
+            from core.integration import linear_acceleration_enu
+
+            lin = linear_acceleration_enu(out.quat, inputs.acc_g)
+        dt = np.asarray(inputs.dt_s, dtype=float).copy()
+        dt[0] = 0.0
+        still = np.asarray(choice["stationary"], bool)
+        noise = RestBoundedNoise(acc_noise=values["hand_acc_noise_mps2_rthz"],
+                                 bias_walk=values["hand_acc_error_walk_mps2_rts"],
+                                 zero_velocity_sd=values["zero_velocity_sd_mps"])
+        run = navigate(lin, dt, still, noise)
+        self.rest_bounded_run = run
+        choice["restarts_s"] = []
+        if run.diverged_at is not None:
+            at = float(block.time_s[run.diverged_at])
+            choice["fallback"] = f"the rest-bounded filter failed at {at:.3f} s"
+            choice["warnings"].append(f"no INS for this log (the rest-bounded filter failed at {at:.3f} s); attitude "
+                                      "from the smooth engine and the plain integration instead, whose position drifts")
+            return out
+        navigation = {"vel_mps": run.vel, "pos_m": run.pos, "stationary": still.copy(),
+                      "pos_sd_m": np.repeat(run.pos_sd[:, None], 3, axis=1)}
+        diagnostics = dict(out.diagnostics)
+        diagnostics["ins_flagged"] = np.zeros(len(block), bool)
+        return EngineOutput(out.quat, diagnostics, lin_acc_mps2=lin, inputs=inputs, navigation=navigation)
+
     def _fallback(self, block: SampleBlock, choice: dict) -> EngineOutput:
         from core.fusion.imuscope_engines import SmoothEngine
 
@@ -248,7 +291,8 @@ class InsEngine(Engine):
         """What the engine chose for the log and why, JSON-able (for ``process --json`` and the
         report): per run between silences, the detector's preset, the log's kind, the detector,
         the reason, the fallback (None: the INS ran), compass/level use, restarts, warnings."""
-        keys = ("preset", "kind", "detector", "reason", "fallback", "compass", "level", "restarts_s", "warnings")
+        keys = ("preset", "kind", "detector", "reason", "fallback", "navigation", "compass", "level", "restarts_s",
+                "warnings")
         runs = [{key: choice.get(key) for key in keys} for choice in self.choices]
         warnings = [w for choice in self.choices for w in choice.get("warnings", [])]
         if len(self.choices) > 1:

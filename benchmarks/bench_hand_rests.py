@@ -1,0 +1,220 @@
+"""Hand-held logs with rests: the ``auto`` INS path (core.ins.rest_bounded) on BROAD's trials with
+breaks, its settings by leave-one-out, its uncertainty phase by phase, and the peers.
+
+    .venv/bin/python benchmarks/bench_hand_rests.py
+
+Trials: the shared BROAD trials of the group ``with_breaks`` (trials.json), each with four motion
+phases of 20–33 s between rests. Score: position RMSE (m, 3D) over the samples with an optical
+reference, after the yaw that best fits the estimate to the truth (the log has no north), both
+from their first sample. Peers in the same run: "the board never moved" (the estimate stays at
+the start), today's ``smooth`` offline pipeline (the attitude engine, each motion segment's
+velocity de-drifted), a plain threshold-ZUPT integrator (``tuned``, causal, hand thresholds) and
+the 15-state INS forced onto the hand detector (``--engine ins --zupt-preset hand``).
+
+1. The grid: the smooth engine's ``tauAcc`` for the tilt (``hand_tau_acc_s``) × the acceleration
+   error's random walk (``hand_acc_error_walk_mps2_rts``) × the white acceleration error
+   (``hand_acc_noise_mps2_rthz``), every trial.
+2. Leave-one-out: tauAcc and the walk chosen by the mean RMSE on the other trials; the white
+   noise, which sets the uncertainty, chosen so that the horizontal error lies inside the 2σ
+   circle as often as a calibrated σ would have it (86 %) on the other trials.
+3. The defaults (core.ins.engine): RMSE, the peers as ratios, the 2σ share, and per motion phase
+   the position's sd at its start, its end, the velocity's sd at its peak and at the rest after.
+   The chart of trial 14 goes to docs/benchmarks/hand_rests_uncertainty.svg.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from bench_dead_reckoning import _rmse_fitted_yaw
+from bench_orientation_broad import broad_dir, load_trial
+
+TAUS_S = (0.5, 1.0, 2.0, 3.0)
+WALKS = (1e-5, 1e-4, 1e-3)
+NOISES = (0.003, 0.01, 0.03)
+COVERAGE_2SIGMA_2D = 1.0 - np.exp(-2.0)  # share inside the 2σ circle of a calibrated 2-D Gaussian: 86 %
+CHART = ROOT / "docs" / "benchmarks" / "hand_rests_uncertainty.svg"
+
+
+def trials_with_breaks() -> list[dict]:
+    listing = broad_dir() / "trials.json"
+    if not listing.exists():
+        return []
+    groups = json.loads(listing.read_text())["trials"]
+    names = [name for name, t in groups.items() if "with_breaks" in t["groups"]]
+    return [load_trial(broad_dir() / f"{name}.mat") for name in names if (broad_dir() / f"{name}.mat").exists()]
+
+
+def truth_of(trial) -> tuple[np.ndarray, np.ndarray]:
+    ref = trial["opt_pos"]
+    ok = np.all(np.isfinite(ref), axis=1)
+    return ref - ref[ok][0], ok
+
+
+def fitted_yaw(est, truth) -> np.ndarray:
+    """est (n, 3) turned about up by the least-squares yaw onto truth."""
+    h = est[:, :2].T @ truth[:, :2]
+    turn = np.arctan2(h[0, 1] - h[1, 0], h[0, 0] + h[1, 1])
+    c, s = np.cos(turn), np.sin(turn)
+    turned = est.copy()
+    turned[:, :2] = est[:, :2] @ np.array([[c, s], [-s, c]])
+    return turned
+
+
+def scores(trial, pos_m, pos_sd_m=None) -> tuple[float, float]:
+    """(RMSE after the fitted yaw, share of samples inside the horizontal 2σ circle)."""
+    truth, ok = truth_of(trial)
+    est = (pos_m - pos_m[0])[ok]
+    rmse = _rmse_fitted_yaw(est, truth[ok])
+    if pos_sd_m is None:
+        return rmse, float("nan")
+    horizontal = np.linalg.norm((fitted_yaw(est, truth[ok]) - truth[ok])[:, :2], axis=1)
+    return rmse, float(np.mean(horizontal <= 2.0 * np.asarray(pos_sd_m)[ok]))
+
+
+def grid(trials) -> np.ndarray:
+    """(trials, taus, walks, noises, 2): RMSE and 2σ share."""
+    from core.fusion import get_engine
+    from core.ins.rest_bounded import RestBoundedNoise, navigate
+    from core.pipeline import process_block
+
+    table = np.zeros((len(trials), len(TAUS_S), len(WALKS), len(NOISES), 2))
+    for i, trial in enumerate(trials):
+        for a, tau in enumerate(TAUS_S):
+            r = process_block(trial["block"], engine=get_engine(f"smooth:tauAcc={tau}", offline=True), offline=True)
+            dt = np.r_[0.0, np.diff(r.time_s)]
+            for b, walk in enumerate(WALKS):
+                for c, noise in enumerate(NOISES):
+                    run = navigate(r.lin_acc_mps2, dt, r.stationary, RestBoundedNoise(acc_noise=noise, bias_walk=walk))
+                    table[i, a, b, c] = scores(trial, run.pos, run.pos_sd)
+            print(f"  {trial['name'][:2]} tauAcc {tau:g} s: RMSE (m) over walk × noise "
+                  + "  ".join(f"{table[i, a, b, c, 0]:.3f}" for b in range(len(WALKS)) for c in range(len(NOISES))),
+                  flush=True)
+    return table
+
+
+def choose(table, rows) -> tuple[int, int, int]:
+    """(tau, walk, noise) indices chosen on the trials ``rows`` (module docstring, 2)."""
+    rmse = table[rows, :, :, :, 0].mean(axis=0)  # (taus, walks, noises)
+    a, b = np.unravel_index(np.argmin(rmse.min(axis=2)), rmse.shape[:2])
+    coverage = table[rows, a, b, :, 1].mean(axis=0)
+    c = int(np.argmin(np.abs(coverage - COVERAGE_2SIGMA_2D)))
+    return int(a), int(b), c
+
+
+def phases(moving) -> list[tuple[int, int]]:
+    edges = np.flatnonzero(np.diff(np.r_[0, moving.astype(int), 0]))
+    return list(zip(edges[0::2], edges[1::2]))
+
+
+def with_defaults(trials) -> list[str]:
+    from core.fusion import get_engine
+    from core.pipeline import process_block
+    from core.zupt import with_zupt_preset
+
+    hand = with_zupt_preset(None, "hand")
+    lines = [f"{'trial':<8}{'auto INS':>10}{'never':>9}{'smooth':>9}{'ZUPT int.':>11}{'INS 15 st.':>12}"
+             f"{'2σ share':>10}   (RMSE m after a fitted yaw; peers as × auto)"]
+    charted = None
+    totals = []
+    for trial in trials:
+        t0 = time.perf_counter()
+        engine = get_engine("ins", offline=True)
+        auto = process_block(trial["block"], engine=engine, offline=True)
+        seconds = time.perf_counter() - t0
+        rmse, share = scores(trial, auto.pos_m, auto.diagnostics["pos_sd_m"][:, 0])
+        truth, ok = truth_of(trial)
+        never = float(np.sqrt(np.mean(np.sum(truth[ok] ** 2, axis=1))))
+        t0 = time.perf_counter()
+        smooth = scores(trial, process_block(trial["block"], engine="smooth", offline=True).pos_m)[0]
+        smooth_s = time.perf_counter() - t0
+        plain = scores(trial, process_block(trial["block"], engine="tuned").pos_m)[0]
+        forced = scores(trial, process_block(trial["block"], engine=get_engine("ins", profile=hand, offline=True),
+                                             offline=True, profile=hand).pos_m)[0]
+        totals.append([rmse, never, smooth, plain, forced])
+        lines.append(f"{trial['name'][:2]:<8}{rmse:>10.3f}{never / rmse:>8.2f}×{smooth / rmse:>8.2f}×"
+                     f"{plain / rmse:>10.1f}×{forced / rmse:>11.1f}×{100 * share:>9.0f}%   "
+                     f"(never {never:.3f}, smooth {smooth:.3f}, ZUPT int. {plain:.2f}, INS 15 st. {forced:.2f} m; "
+                     f"auto {len(trial['block']) / seconds:,.0f} samples/s, smooth {len(trial['block']) / smooth_s:,.0f})")
+        lines.append(f"        {engine.choice_summary()['mounting']['kind']}: {engine.choice_summary()['mounting']['reason']}")
+        run = engine.rest_bounded_run
+        t = trial["block"].time_s
+        for number, (a, b) in enumerate(phases(trial["movement"]), 1):
+            rest_after = slice(b + int(2 * trial["rate_hz"]), min(len(t), b + int(6 * trial["rate_hz"])))
+            lines.append(f"        phase {number} ({t[a]:.0f}–{t[b - 1]:.0f} s): pos sd {run.pos_sd[a]:.3f} → "
+                         f"{run.pos_sd[b - 1]:.3f} m (held at the rest after: {run.pos_sd[rest_after].mean():.3f}); "
+                         f"vel sd peak {run.vel_sd[a:b].max():.3f} m/s, at the rest after {run.vel_sd[rest_after].mean():.4f}")
+        if trial["name"].startswith("14"):
+            charted = (trial, auto, run)
+    mean = np.mean(totals, axis=0)
+    lines.append(f"{'mean':<8}{mean[0]:>10.3f}{mean[1] / mean[0]:>8.2f}×{mean[2] / mean[0]:>8.2f}×"
+                 f"{mean[3] / mean[0]:>10.1f}×{mean[4] / mean[0]:>11.1f}×")
+    if charted is not None:
+        lines.append(write_chart(*charted))
+    return lines
+
+
+def write_chart(trial, auto, run) -> str:
+    from core.svg_chart import Series, line_chart
+
+    truth, ok = truth_of(trial)
+    est = auto.pos_m - auto.pos_m[0]
+    error = np.full(len(est), np.nan)
+    error[ok] = np.linalg.norm((fitted_yaw(est[ok], truth[ok]) - truth[ok])[:, :2], axis=1)
+    t = auto.time_s
+    moving = trial["movement"].astype(float)
+    top = float(np.nanmax(2 * run.pos_sd))
+    position = line_chart(t, [Series("2σ position (filter)", 2 * run.pos_sd, "#2a6fdb"),
+                              Series("horizontal error (truth)", error, "#e8514a"),
+                              Series("in motion (truth)", moving * top, "#999", dashed=True)],
+                          title=f"BROAD {trial['name'][:2]}: position uncertainty and error", unit="m")
+    velocity = line_chart(t, [Series("1σ velocity (filter)", run.vel_sd, "#2a6fdb"),
+                              Series("in motion (truth)", moving * float(run.vel_sd.max()), "#999", dashed=True)],
+                          title=f"BROAD {trial['name'][:2]}: velocity uncertainty", unit="m/s")
+    CHART.parent.mkdir(parents=True, exist_ok=True)
+    CHART.write_text('<svg xmlns="http://www.w3.org/2000/svg" width="760" height="460">'
+                     f'<g>{position}</g><g transform="translate(0,230)">{velocity}</g></svg>\n', encoding="utf-8")
+    return f"chart: {CHART.relative_to(ROOT)}"
+
+
+def main() -> int:
+    started = time.perf_counter()
+    trials = trials_with_breaks()
+    if not trials:
+        print("(skipped: no BROAD trials with breaks found)")
+        return 0
+    print(f"BROAD trials with breaks: {', '.join(t['name'] for t in trials)}")
+    print("1. grid: tauAcc " + ", ".join(f"{v:g}" for v in TAUS_S) + " s; walk " + ", ".join(f"{v:g}" for v in WALKS)
+          + " m/s²/√s; white " + ", ".join(f"{v:g}" for v in NOISES) + " m/s²/√Hz (walk-major)")
+    table = grid(trials)
+    a, b, c = choose(table, list(range(len(trials))))
+    print(f"in-sample choice: tauAcc {TAUS_S[a]:g} s, walk {WALKS[b]:g}, white {NOISES[c]:g}: RMSE "
+          + ", ".join(f"{table[i, a, b, c, 0]:.3f}" for i in range(len(trials)))
+          + f" m, mean {table[:, a, b, c, 0].mean():.3f}; 2σ share {100 * table[:, a, b, c, 1].mean():.0f} %")
+    print("2. leave-one-out")
+    held_out = []
+    for i, trial in enumerate(trials):
+        a, b, c = choose(table, [j for j in range(len(trials)) if j != i])
+        held_out.append(table[i, a, b, c])
+        print(f"  held out {trial['name'][:2]}: tauAcc {TAUS_S[a]:g} s, walk {WALKS[b]:g}, white {NOISES[c]:g} → "
+              f"RMSE {table[i, a, b, c, 0]:.3f} m, 2σ share {100 * table[i, a, b, c, 1]:.0f} %")
+    held_out = np.array(held_out)
+    print(f"  leave-one-out mean RMSE {held_out[:, 0].mean():.3f} m, worst {held_out[:, 0].max():.3f} m; "
+          f"2σ share {100 * held_out[:, 1].mean():.0f} % (calibrated: {100 * COVERAGE_2SIGMA_2D:.0f} %)")
+    print("3. the defaults (imuscope process LOG, no flags)")
+    print("\n".join(with_defaults(trials)))
+    print(f"({time.perf_counter() - started:.0f} s)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
