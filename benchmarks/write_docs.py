@@ -33,6 +33,10 @@ BENCHMARKS = {
     "bench_tuning_cv": ([], False, "leave-one-out cross-validation of the engines' tuned value on BROAD"),
     "bench_dead_reckoning": ([], False, "loop closure, BROAD trial 14, PyShoe trials, drift at rest"),
     "bench_ins_cv": ([], False, "leave-one-out cross-validation of the INS auto preset's SHOE threshold rule on PyShoe"),
+    "bench_hand_rests": ([], False, "hand-held logs with rests: the INS auto path on BROAD's trials with breaks, "
+                         "leave-one-out, uncertainty per phase, peers"),
+    "bench_ins_classifier": ([], False, "the auto preset's mounting classifier on every shared recording: confusion "
+                             "table, leave-one-out"),
     "bench_batch": ([], False, "score of 16 logs on one core, two cores and a two-worker Dask cluster"),
     "bench_csv": ([], False, "the results CSV's formatters against numpy.savetxt and others"),
     "bench_logs": ([], False, "log reading and writing speed, streamed memory"),

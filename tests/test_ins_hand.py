@@ -163,7 +163,7 @@ def test_hand_held_uncertainty_grows_in_motion_and_the_rests_bound_it():
     for (lo, hi), (rest_lo, rest_hi) in zip(phases, rests[1:]):  # the velocity's collapses at the rest after
         peak = vel_sd[inside(lo, hi)].max()
         at_rest = np.median(vel_sd[inside(rest_lo, rest_hi)])
-        assert peak > 0.03 and at_rest < peak / 5
+        assert peak > 0.01 and at_rest < peak / 5  # m/s
     # the first phase's end: the truth within 3σ of the estimate (the sd is not a decoration)
     end = np.searchsorted(t, rests[1][0] + 0.5)
     truth = block.true_pos_m[end] - block.true_pos_m[0]

@@ -36,7 +36,7 @@ class RestBoundedNoise:
     """acc_noise m/s²/√Hz; bias_walk m/s³/√Hz; zero_velocity_sd m/s; rest_acc_sd m/s² (one
     sample); initial_bias_sd m/s²."""
 
-    acc_noise: float = 0.03
+    acc_noise: float = 0.01
     bias_walk: float = 1e-4
     zero_velocity_sd: float = 0.01
     rest_acc_sd: float = 0.05
