@@ -19,7 +19,15 @@ the 15-state INS forced onto the hand detector (``--engine ins --zupt-preset han
    circle as often as a calibrated σ would have it (86 %) on the other trials.
 3. The defaults (core.ins.engine): RMSE, the peers as ratios, the 2σ share, and per motion phase
    the position's sd at its start, its end, the velocity's sd at its peak and at the rest after.
-   The chart of trial 14 goes to docs/benchmarks/hand_rests_uncertainty.svg.
+   The charts of trial 14 go to docs/benchmarks/hand_rests_position_sd.svg and hand_rests_velocity_sd.svg.
+4. The physics bound (docs/dead-reckoning.md): the 1σ error of one motion phase's displacement
+   from the 1056's noise figures (core.ins.noise), by Monte Carlo of the error model (tilt random
+   walk from the gyro's white noise and bias walk, the accelerometer's white noise, the velocity
+   integrating g × tilt), free (one end) and bounded at both ends (tilt, velocity and bias known
+   at the rests: the regression residual of the displacement on them), for 20, 25, 30 s; and what
+   the trials' own gyro does: the tilt of the bias-corrected gyro (the mean of the rest before)
+   integrated through each phase, against the accelerometer's at the rest after, beside what the
+   1056's white noise alone would give (N·√T).
 """
 
 from __future__ import annotations
@@ -42,7 +50,8 @@ TAUS_S = (0.5, 1.0, 2.0, 3.0)
 WALKS = (1e-5, 1e-4, 1e-3)
 NOISES = (0.003, 0.01, 0.03)
 COVERAGE_2SIGMA_2D = 1.0 - np.exp(-2.0)  # share inside the 2σ circle of a calibrated 2-D Gaussian: 86 %
-CHART = ROOT / "docs" / "benchmarks" / "hand_rests_uncertainty.svg"
+CHARTS = (ROOT / "docs" / "benchmarks" / "hand_rests_position_sd.svg",
+          ROOT / "docs" / "benchmarks" / "hand_rests_velocity_sd.svg")
 
 
 def trials_with_breaks() -> list[dict]:
@@ -173,17 +182,56 @@ def write_chart(trial, auto, run) -> str:
     t = auto.time_s
     moving = trial["movement"].astype(float)
     top = float(np.nanmax(2 * run.pos_sd))
-    position = line_chart(t, [Series("2σ position (filter)", 2 * run.pos_sd, "#2a6fdb"),
-                              Series("horizontal error (truth)", error, "#e8514a"),
-                              Series("in motion (truth)", moving * top, "#999", dashed=True)],
-                          title=f"BROAD {trial['name'][:2]}: position uncertainty and error", unit="m")
-    velocity = line_chart(t, [Series("1σ velocity (filter)", run.vel_sd, "#2a6fdb"),
-                              Series("in motion (truth)", moving * float(run.vel_sd.max()), "#999", dashed=True)],
-                          title=f"BROAD {trial['name'][:2]}: velocity uncertainty", unit="m/s")
-    CHART.parent.mkdir(parents=True, exist_ok=True)
-    CHART.write_text('<svg xmlns="http://www.w3.org/2000/svg" width="760" height="460">'
-                     f'<g>{position}</g><g transform="translate(0,230)">{velocity}</g></svg>\n', encoding="utf-8")
-    return f"chart: {CHART.relative_to(ROOT)}"
+    position = line_chart(t, [Series("2σ", 2 * run.pos_sd, "#2a6fdb"), Series("error", error, "#e8514a"),
+                              Series("moving", moving * top, "#999", dashed=True)],
+                          title=f"BROAD {trial['name'][:2]}: position 2σ, horizontal error", unit="m")
+    velocity = line_chart(t, [Series("1σ", run.vel_sd, "#2a6fdb"),
+                              Series("moving", moving * float(run.vel_sd.max()), "#999", dashed=True)],
+                          title=f"BROAD {trial['name'][:2]}: velocity 1σ", unit="m/s")
+    for path, svg in zip(CHARTS, (position, velocity)):
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(svg + "\n", encoding="utf-8")
+    return "charts: " + ", ".join(str(path.relative_to(ROOT)) for path in CHARTS)
+
+
+def physics_bound(seconds, samples=600, runs=4000, seed=0) -> dict:
+    """1σ displacement error of one phase (m): {"free", "bounded"} (module docstring, 4)."""
+    from core.ins.noise import ACC_WHITE_G_RTHZ_1056, GYRO_BIAS_WALK_DPS_PER_S_RTHZ, GYRO_WHITE_DPS_RTHZ_1056
+    from core.samples import GRAVITY_MPS2
+
+    rng = np.random.default_rng(seed)
+    dt = seconds / samples
+    step = lambda density: rng.standard_normal((runs, samples)) * density * np.sqrt(dt)
+    bias = np.cumsum(step(np.radians(GYRO_BIAS_WALK_DPS_PER_S_RTHZ)), axis=1)
+    tilt = np.cumsum(bias * dt + step(np.radians(GYRO_WHITE_DPS_RTHZ_1056)), axis=1)
+    vel = np.cumsum(GRAVITY_MPS2 * tilt * dt + step(ACC_WHITE_G_RTHZ_1056 * GRAVITY_MPS2), axis=1)
+    pos = np.cumsum(vel * dt, axis=1)
+    known = np.column_stack([tilt[:, -1], vel[:, -1], bias[:, -1]])  # what the rest after observes
+    coef, *_ = np.linalg.lstsq(known, pos[:, -1], rcond=None)
+    return {"free": float(np.std(pos[:, -1])), "bounded": float(np.std(pos[:, -1] - known @ coef))}
+
+
+def gyro_tilt_drift(trial) -> list[float]:
+    """Per motion phase: the angle (°) between the up of the bias-corrected gyro integrated from
+    the rest before and the accelerometer's up at the rest after (module docstring, 4)."""
+    from scipy.spatial.transform import Rotation
+
+    gyr, acc, rate = trial["gyr"], trial["acc"], trial["rate_hz"]
+    drifts = []
+    for a, b in phases(trial["movement"]):
+        before = slice(max(0, a - int(3 * rate)), a)
+        after = slice(b + int(1 * rate), min(len(gyr), b + int(4 * rate)))
+        bias = gyr[before].mean(axis=0)
+        turn = Rotation.identity()
+        for chunk in np.array_split(np.arange(a - 1, b + int(1 * rate)), 64):  # sensor(then) → sensor(now)
+            for k in chunk:
+                turn = turn * Rotation.from_rotvec((gyr[k] - bias) / rate)
+        up_before = acc[before].mean(axis=0)
+        predicted = turn.inv().apply(up_before)  # the same world up, seen by the sensor after the phase
+        measured = acc[after].mean(axis=0)
+        cos = np.dot(predicted, measured) / (np.linalg.norm(predicted) * np.linalg.norm(measured))
+        drifts.append(float(np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))))
+    return drifts
 
 
 def main() -> int:
@@ -212,6 +260,18 @@ def main() -> int:
           f"2σ share {100 * held_out[:, 1].mean():.0f} % (calibrated: {100 * COVERAGE_2SIGMA_2D:.0f} %)")
     print("3. the defaults (imuscope process LOG, no flags)")
     print("\n".join(with_defaults(trials)))
+    print("4. the physics bound: 1σ of one phase's displacement from the 1056's figures (m)")
+    for seconds in (20.0, 25.0, 30.0):
+        bound = physics_bound(seconds)
+        print(f"  {seconds:.0f} s of motion: free {bound['free']:.3f}, bounded at both ends {bound['bounded']:.3f}")
+    from core.ins.noise import GYRO_WHITE_DPS_RTHZ_1056
+
+    for trial in trials:
+        drifts = gyro_tilt_drift(trial)
+        durations = [(b - a) / trial["rate_hz"] for a, b in phases(trial["movement"])]
+        print(f"  {trial['name'][:2]}: the gyro's tilt at the rest after each phase, off by "
+              + ", ".join(f"{d:.2f}°" for d in drifts) + " (the 1056's white noise alone: "
+              + ", ".join(f"{GYRO_WHITE_DPS_RTHZ_1056 * np.sqrt(t):.3f}°" for t in durations) + ")")
     print(f"({time.perf_counter() - started:.0f} s)")
     return 0
 
