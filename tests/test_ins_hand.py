@@ -168,3 +168,25 @@ def test_hand_held_uncertainty_grows_in_motion_and_the_rests_bound_it():
     end = np.searchsorted(t, rests[1][0] + 0.5)
     truth = block.true_pos_m[end] - block.true_pos_m[0]
     assert np.linalg.norm(results.pos_m[end] - results.pos_m[0] - truth) < 3 * np.sqrt(3) * pos_sd[end]
+
+
+def test_process_json_says_what_it_took_a_hand_held_log_for_and_writes_the_uncertainty(tmp_path, capsys):
+    import csv
+    import json
+
+    from app.cli import main
+    from core.logs import write_log
+
+    block, _, _ = _two_motion_phases()
+    log = tmp_path / "hand.csv"
+    write_log(log, block, {"data_interval_ms": 4})
+    out = tmp_path / "r.csv"
+    assert main(["process", str(log), "--out", str(out), "--engine", "ins", "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    mounting = summary["mounting"]
+    assert mounting["kind"] == "hand-held with rests" and mounting["navigation"] == "rest-bounded"
+    assert "rests of ≥ 0.3 s" in mounting["reason"] and summary["zupt_preset"] == "hand"
+    with open(out, newline="") as handle:
+        rows = list(csv.DictReader(row for row in handle if not row.startswith("#")))
+    sd = np.array([float(row["pos_sd_e_m"]) for row in rows])
+    assert sd[-1] > 10 * sd[0] and len(rows) == len(block)

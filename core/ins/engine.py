@@ -302,7 +302,7 @@ class InsEngine(Engine):
                                "starts over after each, from an unknown velocity and heading")
         first = runs[0] if runs else {}
         mounting = {"kind": first.get("kind"), "reason": first.get("reason"), "detector": first.get("detector"),
-                    "fallback": first.get("fallback")}
+                    "fallback": first.get("fallback"), "navigation": first.get("navigation")}
         return {"mounting": mounting, "runs": runs, "warnings": warnings}
 
     def get_state(self) -> dict:
