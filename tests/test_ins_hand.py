@@ -190,3 +190,25 @@ def test_process_json_says_what_it_took_a_hand_held_log_for_and_writes_the_uncer
         rows = list(csv.DictReader(row for row in handle if not row.startswith("#")))
     sd = np.array([float(row["pos_sd_e_m"]) for row in rows])
     assert sd[-1] > 10 * sd[0] and len(rows) == len(block)
+
+
+def test_rest_drift_with_the_ins_stays_below_a_millimetre_a_second():
+    from core.fusion import get_engine
+    from core.pipeline import process_block
+
+    sim = Simulator("rest", seed=0, sample_interval_ms=4)
+    block = sim.generate(0.0, 30.0)
+    profile = {"gyro_offsets_dps": sim.errors.gyro_bias_dps.tolist()}
+    engine = get_engine("ins", profile=profile, offline=True)
+    results = process_block(block, engine=engine, offline=True, profile=profile)
+    assert engine.choice["kind"] == "still"
+    per_second = results.pos_m[::250]
+    assert np.linalg.norm(np.diff(per_second, axis=0), axis=1).max() <= 0.001  # m per s: 0.1 cm/s
+    # and the hand-held path holds still at its rests too
+    block, _, rests = _two_motion_phases()
+    engine = get_engine("ins", offline=True)
+    results = process_block(block, engine=engine, offline=True)
+    for lo, hi in rests:
+        inside = np.flatnonzero((block.time_s >= lo + 0.4) & (block.time_s <= hi - 0.4))
+        moved = np.linalg.norm(results.pos_m[inside[-1]] - results.pos_m[inside[0]])
+        assert moved <= 0.001 * (block.time_s[inside[-1]] - block.time_s[inside[0]])
