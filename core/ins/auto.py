@@ -4,8 +4,9 @@ No truth is used: the log is classified from its own strides, rests and dynamics
 
 - **foot-mounted** (walking, running, stairs): the strides of ``core.gait`` (a steady
   cadence), or at least ``MIN_FOOT_SWINGS`` motion phases of 0.2–2.5 s between stances, each
-  with a swing above ``FOOT_SWING_DPS`` and an impact above ``FOOT_IMPACT_G`` (a hand-carried
-  board never reaches both in one motion phase). Detector: SHOE over a 25 ms centred window,
+  with a swing above ``FOOT_SWING_DPS`` and an impact above ``FOOT_IMPACT_G``, most of them
+  (``FOOT_STANCE_SHARE``) ending in a stance of ``FOOT_STANCE_S`` or more (a board shaken hard
+  by hand reaches both, but only reverses between its "swings"). Detector: SHOE over a 25 ms centred window,
   its threshold *adapted to the log's impacts*: ``SHOE_THRESHOLD_AT_3G`` × (the 99th
   percentile of |specific force| / 3 g) ^ ``SHOE_IMPACT_EXPONENT``. A running foot's stance
   is never as quiet as a walking one's, and the best threshold rises with the impacts: on the
@@ -21,6 +22,10 @@ No truth is used: the log is classified from its own strides, rests and dynamics
 - **rigid / vehicle, no rests**: no rest of ``MIN_REST_S`` anywhere: nothing bounds an INS's
   velocity, so it is not used (``fallback``): the attitude-only pipeline, with a warning.
 - **too short** (< ``MIN_LOG_S``): not classified; the fallback, with a warning.
+- **gaps**: too many bridged readings (``MAX_BRIDGED_SHARE``, ``MAX_BRIDGED_RUN_S``): not
+  classified; the fallback, with a warning naming how many and where.
+
+Live, ``core.ins.live_mounting`` runs ``classify`` over the stream's latest window.
 
 An explicit ``--zupt-preset`` (in the profile's ``zupt``) is used as it is, whatever the log.
 """
