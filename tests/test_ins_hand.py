@@ -212,3 +212,31 @@ def test_rest_drift_with_the_ins_stays_below_a_millimetre_a_second():
         inside = np.flatnonzero((block.time_s >= lo + 0.4) & (block.time_s <= hi - 0.4))
         moved = np.linalg.norm(results.pos_m[inside[-1]] - results.pos_m[inside[0]])
         assert moved <= 0.001 * (block.time_s[inside[-1]] - block.time_s[inside[0]])
+
+
+def test_broad_14_phase_by_phase_the_uncertainty_grows_in_motion_and_the_velocity_collapses_at_rest():
+    from core.fusion import get_engine
+    from core.pipeline import process_block
+
+    path = shared_data() / "broad" / "14_undisturbed_slow_translation_with_breaks_B.mat"
+    if not path.exists():
+        pytest.skip(f"shared data file {path} not found (set IMUSCOPE_SHARED_DATA)")
+    import scipy.io
+
+    mat = scipy.io.loadmat(path)
+    rate = float(np.asarray(mat["sampling_rate"]).squeeze())
+    n = len(mat["imu_gyr"])
+    block = SampleBlock.from_si(np.arange(n) / rate, mat["imu_acc"], mat["imu_gyr"], mat["imu_mag"])
+    moving = np.asarray(mat["movement"]).ravel().astype(bool)  # the dataset's own phases
+    engine = get_engine("ins", offline=True)
+    results = process_block(block, engine=engine, offline=True)
+    assert engine.choice["kind"] == "hand-held with rests"
+    pos_sd = results.diagnostics["pos_sd_m"][:, 0]
+    vel_sd = engine.rest_bounded_run.vel_sd
+    edges = np.flatnonzero(np.diff(np.r_[0, moving.astype(int), 0]))
+    margin = int(2 * rate)
+    for a, b in zip(edges[0::2], edges[1::2]):
+        assert pos_sd[b - 1] - pos_sd[a] > 0.03  # m: grows through the phase
+        after = slice(b + margin, b + 3 * margin)  # the rest after it
+        assert np.ptp(pos_sd[after]) < 0.002 and vel_sd[after].max() < vel_sd[a:b].max() / 5
+    assert np.mean(results.stationary[~moving]) > 0.9 and np.mean(results.stationary[moving]) < 0.05
