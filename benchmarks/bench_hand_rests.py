@@ -16,7 +16,9 @@ the 15-state INS forced onto the hand detector (``--engine ins --zupt-preset han
    (``hand_acc_noise_mps2_rthz``), every trial.
 2. Leave-one-out: tauAcc and the walk chosen by the mean RMSE on the other trials; the white
    noise, which sets the uncertainty, chosen so that the horizontal error lies inside the 2σ
-   circle as often as a calibrated σ would have it (86 %) on the other trials.
+   circle as often as a calibrated σ would have it (86 %) on the other trials. Then the same with
+   tauAcc left at the smooth engine's own default (its attitude setting, not chosen on position):
+   two settings chosen instead of three.
 3. The defaults (core.ins.engine): RMSE, the peers as ratios, the 2σ share, and per motion phase
    the position's sd at its start, its end, the velocity's sd at its peak and at the rest after.
    The charts of trial 14 go to docs/benchmarks/hand_rests_position_sd.svg and hand_rests_velocity_sd.svg.
@@ -111,10 +113,14 @@ def grid(trials) -> np.ndarray:
     return table
 
 
-def choose(table, rows) -> tuple[int, int, int]:
-    """(tau, walk, noise) indices chosen on the trials ``rows`` (module docstring, 2)."""
+def choose(table, rows, tau_index: int | None = None) -> tuple[int, int, int]:
+    """(tau, walk, noise) indices chosen on the trials ``rows`` (module docstring, 2); with
+    ``tau_index``, tauAcc is that one and only the walk and the noise are chosen."""
     rmse = table[rows, :, :, :, 0].mean(axis=0)  # (taus, walks, noises)
-    a, b = np.unravel_index(np.argmin(rmse.min(axis=2)), rmse.shape[:2])
+    if tau_index is None:
+        a, b = np.unravel_index(np.argmin(rmse.min(axis=2)), rmse.shape[:2])
+    else:
+        a, b = tau_index, int(np.argmin(rmse[tau_index].min(axis=1)))
     coverage = table[rows, a, b, :, 1].mean(axis=0)
     c = int(np.argmin(np.abs(coverage - COVERAGE_2SIGMA_2D)))
     return int(a), int(b), c
@@ -258,6 +264,21 @@ def main() -> int:
     held_out = np.array(held_out)
     print(f"  leave-one-out mean RMSE {held_out[:, 0].mean():.3f} m, worst {held_out[:, 0].max():.3f} m; "
           f"2σ share {100 * held_out[:, 1].mean():.0f} % (calibrated: {100 * COVERAGE_2SIGMA_2D:.0f} %)")
+    from core.fusion.imuscope_engines import SmoothEngine
+
+    default_tau = next(p.default for p in SmoothEngine.parameters if p.name == "tauAcc")
+    if default_tau in TAUS_S:
+        fixed = TAUS_S.index(default_tau)
+        held_out = []
+        for i, trial in enumerate(trials):
+            a, b, c = choose(table, [j for j in range(len(trials)) if j != i], fixed)
+            held_out.append(table[i, a, b, c])
+            print(f"  tauAcc the smooth default {default_tau:g} s, held out {trial['name'][:2]}: walk {WALKS[b]:g}, "
+                  f"white {NOISES[c]:g} → RMSE {table[i, a, b, c, 0]:.3f} m, 2σ share {100 * table[i, a, b, c, 1]:.0f} %")
+        held_out = np.array(held_out)
+        a, b, c = choose(table, list(range(len(trials))), fixed)
+        print(f"  tauAcc fixed, leave-one-out mean RMSE {held_out[:, 0].mean():.3f} m, worst {held_out[:, 0].max():.3f} m;"
+              f" 2σ share {100 * held_out[:, 1].mean():.0f} %; on all: walk {WALKS[b]:g}, white {NOISES[c]:g}")
     print("3. the defaults (imuscope process LOG, no flags)")
     print("\n".join(with_defaults(trials)))
     print("4. the physics bound: 1σ of one phase's displacement from the 1056's figures (m)")

@@ -40,13 +40,15 @@ INS_PARAMETERS = (
               0.01, 180.0),
     Parameter("smoother", True, "", "Rauch–Tung–Striebel smoother over the whole log (off: the filter alone)"),
     Parameter("hand_tau_acc_s", 3.0, "s", "hand-held logs with rests: the smooth engine's accelerometer time "
-              "constant for the tilt (core.ins.rest_bounded; chosen on BROAD's trials with breaks, the choice "
-              "cross-validated by benchmarks/bench_hand_rests.py)",
+              "constant for the tilt (core.ins.rest_bounded); its own default: chosen on BROAD's positions it "
+              "generalised worse (benchmarks/bench_hand_rests.py)",
               0.05, 100.0),
     Parameter("hand_acc_noise_mps2_rthz", 0.01, "m/s²/√Hz", "hand-held logs with rests: white acceleration error of "
-              "the gravity-free acceleration (sets how fast the position's uncertainty grows in motion)", 1e-5, 100.0),
+              "the gravity-free acceleration (sets how fast the position's uncertainty grows in motion; chosen so the "
+              "truth lies in 2σ as often as it should, leave-one-out on BROAD's trials with breaks)", 1e-5, 100.0),
     Parameter("hand_acc_error_walk_mps2_rts", 1e-4, "m/s²/√s", "hand-held logs with rests: random walk of the slowly "
-              "varying acceleration error (tilt × g, accelerometer bias) between rests", 0.0, 10.0),
+              "varying acceleration error (tilt × g, accelerometer bias) between rests (leave-one-out on BROAD's "
+              "trials with breaks)", 0.0, 10.0),
     Parameter("level_sd_mps2", 0.3, "m/s²", "hand-held logs: in slow motion the horizontal specific force is taken "
               "as zero, to this sd (the tilt observed as an AHRS does); 0: never", 0.0, 100.0),
 )
