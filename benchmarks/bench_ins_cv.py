@@ -131,7 +131,9 @@ def main() -> int:
     picks = np.array([[_pick(innovation[i], tol) for i in range(len(trials))] for tol in TOLERANCES])
     onset_scores = np.take_along_axis(error, picks.T, axis=1).T  # (tolerances, trials)
     onset_loo, tol_chosen = leave_one_out(onset_scores, better=lambda s: np.argmin(s.mean(axis=1)))
-    default_tol = TOLERANCES.index(1.0)
+    from core.ins.stance_threshold import ONSET_TOLERANCE
+
+    default_tol = TOLERANCES.index(ONSET_TOLERANCE)
     print("onset rule, in-sample mean / worst per tolerance: "
           + ", ".join(f"{tol:g}: {s.mean():.3f} / {s.max():.3f}" for tol, s in zip(TOLERANCES, onset_scores)))
     print(f"onset rule, leave-one-out (tolerance chosen on the other eleven): mean {onset_loo.mean():.3f} m, "
@@ -199,17 +201,21 @@ def main() -> int:
     print(f"{'trial':<21}{'threshold':>10}{'ARMSE':>8}{'2σ cov':>8}{'LOO ARMSE':>10}{'LOO cov':>8}{'PyShoe SHOE':>12}"
           f"{'PyShoe best':>12}{'ratio':>7}")
     final_error, final_coverage = dyn_error[k], dyn_coverage[k]
-    loo_final = np.where(np.array(tol_chosen) == default_tol, final_error, onset_loo)  # another tolerance: its own run
+    loo_final, loo_final_coverage = np.zeros(len(trials)), np.zeros(len(trials))
+    for i, runner in enumerate(runners):  # the held-out trial at its fold's tolerance, with the default noise
+        still = statistic("shoe", runner.acc, runner.gyro, 5) < grid[picks[tol_chosen[i], i]]
+        _, loo_final[i], loo_final_coverage[i] = runner.run(still, values)
     for i, name in enumerate(names):
         print(f"{name:<21}{grid[picks[default_tol, i]]:>10.3g}{final_error[i]:>8.3f}{100 * final_coverage[i]:>7.0f}%"
-              f"{loo_final[i]:>10.3f}{100 * cov_loo[i]:>7.0f}%{pyshoe_shoe[i]:>12.3f}{pyshoe_best[i]:>12.3f}"
+              f"{loo_final[i]:>10.3f}{100 * loo_final_coverage[i]:>7.0f}%{pyshoe_shoe[i]:>12.3f}{pyshoe_best[i]:>12.3f}"
               f"{final_error[i] / pyshoe_best[i]:>6.2f}×")
     print(f"{'mean':<21}{'':>10}{final_error.mean():>8.3f}{100 * final_coverage.mean():>7.0f}%{loo_final.mean():>10.3f}"
-          f"{100 * cov_loo.mean():>7.0f}%{pyshoe_shoe.mean():>12.3f}{pyshoe_best.mean():>12.3f}"
+          f"{100 * loo_final_coverage.mean():>7.0f}%{pyshoe_shoe.mean():>12.3f}{pyshoe_best.mean():>12.3f}"
           f"{final_error.mean() / pyshoe_best.mean():>6.2f}×")
     print(f"{'worst':<21}{'':>10}{final_error.max():>8.3f}{100 * final_coverage.min():>7.0f}%{loo_final.max():>10.3f}"
-          f"{100 * cov_loo.min():>7.0f}%{pyshoe_shoe.max():>12.3f}{pyshoe_best.max():>12.3f}")
-    print("   (LOO ARMSE: where the held-out fold picked another tolerance, that fold's run without the dynamic noise)")
+          f"{100 * loo_final_coverage.min():>7.0f}%{pyshoe_shoe.max():>12.3f}{pyshoe_best.max():>12.3f}")
+    print("   (LOO: each trial at the tolerance chosen on the other eleven, with the default dynamic noise; "
+          f"trials worse than 0.2 m: {int(np.sum(final_error > 0.2))} in-sample, {int(np.sum(loo_final > 0.2))} LOO)")
     print(f"({time.perf_counter() - started:.0f} s)")
     return 0
 

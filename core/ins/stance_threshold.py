@@ -34,10 +34,11 @@ THRESHOLD_GRIDS = {
 }
 """Thresholds tried per detector: three or two decades on a ratio of ~1.2–1.33, wide enough for a
 slow walk (SHOE ~10⁴) and a sprint (~10⁶)."""
-ONSET_TOLERANCE = 1.0
+ONSET_TOLERANCE = 2.0
 """The largest threshold whose onset innovation is within this factor of the smallest is chosen
-(1: the smallest itself; leave-one-out over 1–4 on the PyShoe trials picked 1 or 2, no better:
-benchmarks/bench_ins_cv.py, docs/dead-reckoning.md)."""
+(more stance samples where the criterion cannot tell them apart). Chosen on all twelve PyShoe
+trials among 1, 1.5, 2, 3; leave-one-out picks 1.5 or 2 in every fold (benchmarks/bench_ins_cv.py,
+docs/dead-reckoning.md)."""
 SELECTION_SPAN_S = 300.0
 """Longer logs are judged on their first this many seconds (the grid's cost grows with the log)."""
 MIN_ONSETS = 4
