@@ -31,9 +31,11 @@ INS_PARAMETERS = (
               "mechanisation error) added to the accelerometer's own noise", 1e-5, 100.0),
     Parameter("gyro_motion_noise_dps_rthz", 0.14, "°/s/√Hz", "unmodelled angular rate added to the gyro's own "
               "noise", 1e-5, 100.0),
-    Parameter("acc_dynamic_noise_rts", 0.02, "√s", "velocity noise density added per m/s² of | |f| − g | (impacts, "
-              "a running foot: scale-factor, misalignment and lever-arm errors grow with the dynamics)", 0.0, 10.0),
-    Parameter("gyro_dynamic_noise_rts", 0.01, "√s", "attitude noise density added per rad/s of |ω| (gyro scale "
+    Parameter("acc_dynamic_noise_rts", 0.0, "√s", "velocity noise density added per m/s² of | |f| − g | (impacts, "
+              "a running foot: scale-factor, misalignment and lever-arm errors grow with the dynamics); 0.02 with "
+              "gyro_dynamic_noise_rts 0.01 calibrates the 2σ band on running trials, at a cost in accuracy "
+              "(docs/dead-reckoning.md)", 0.0, 10.0),
+    Parameter("gyro_dynamic_noise_rts", 0.0, "√s", "attitude noise density added per rad/s of |ω| (gyro scale "
               "factor, misalignment, coning)", 0.0, 10.0),
     Parameter("zero_velocity_sd_mps", 0.01, "m/s", "how still a detected rest is held", 1e-5, 10.0),
     Parameter("zero_rate_sd_dps", 0.0, "°/s", "how still a detected rest holds the angular rate (gyro bias "
