@@ -35,6 +35,7 @@ table { border-collapse: collapse; font-size: 13px; margin: 6px 0; }
 td, th { border: 1px solid #ccc; padding: 3px 8px; text-align: left; vertical-align: top; }
 td.n { text-align: right; font-variant-numeric: tabular-nums; } .best { font-weight: bold; }
 .note { color: #555; font-size: 12px; } svg { display: block; margin: 8px 0; }
+ul.warn { background: #fbf3e0; border-left: 4px solid #c98a12; padding: 8px 8px 8px 28px; font-size: 13px; }
 """
 
 
@@ -113,14 +114,34 @@ def _segments_table(segments) -> str:
             "<th>top speed (m/s)</th></tr>" + rows + "</table>")
 
 
+def _warnings_list(warnings) -> str:
+    """The warnings as a list the eye finds first (each is text from the reader: escaped)."""
+    if not warnings:
+        return ""
+    items = "".join(f"<li>{escape(w)}</li>" for w in warnings)
+    return f'<h2>Warnings</h2><ul class="warn">{items}</ul>'
+
+
+def report_warnings(path, read_warnings, trajectory) -> list[str]:
+    """What the page warns of: the reader's and the unit checks' findings (``reader.warnings``,
+    the file's path taken off the front) and a trajectory no motion can make (core.logs.checks)."""
+    from core.logs.checks import trajectory_warnings
+
+    prefix = f"{path}: "
+    found = [w[len(prefix):] if w.startswith(prefix) else w for w in (read_warnings or [])]
+    return found + trajectory_warnings(trajectory.as_dict())
+
+
 def log_report(path, block, header: dict, results, log_format: str | None, processing: str,
-               scores=None, engine=None) -> str:
+               scores=None, engine=None, read_warnings=()) -> str:
     """The HTML page. ``results``: the pipeline's on ``block``; ``processing``: how, in words;
     ``scores``: ``core.scoring`` EngineScores to tabulate (None: no table); ``engine``: the
-    engine that ran, for a table of its parameters (None: none)."""
+    engine that ran, for a table of its parameters (None: none); ``read_warnings``: what reading
+    the log found (``reader.warnings``), listed first with the trajectory's own warnings."""
     facts = log_facts(path, header, block, log_format)
     t = results.time_s
     trajectory = summarise_trajectory(t, results.pos_m, results.vel_mps)
+    warnings = report_warnings(path, read_warnings, trajectory)
     euler = quat_to_euler_deg(results.quat)
     charts = [
         line_chart(block.time_s, [Series(f"acc {a}", block.acc_g[:, i], c) for i, (a, c) in enumerate(zip("xyz", (X, Y, Z)))],
@@ -152,6 +173,7 @@ def log_report(path, block, header: dict, results, log_format: str | None, proce
         f"<title>imuscope report: {name}</title><style>{STYLE}</style></head><body>",
         f"<h1>{name}</h1>",
         f'<p class="note">imuscope {escape(__version__)} · {escape(made)} · {escape(processing)}</p>',
+        _warnings_list(warnings),
         "<h2>What the log holds</h2>", _facts_table(facts),
         "<h2>Trajectory</h2>", f"<p>{escape(describe_trajectory(trajectory))}; "
                                f"it rose {trajectory.rise_m:.3g} m.</p>",

@@ -76,7 +76,8 @@ def _run_one(args) -> int:
         processing += f", from {start} to {stop}"
     scores = None if args.no_scores else score_engines(block, list(ENGINES), profile, offline=True, zupt=not args.no_zupt)
     page = log_report(Path(args.input), block, getattr(reader, "header", {}) or {}, results,
-                      getattr(reader, "format", None), processing, scores, engine=engine)
+                      getattr(reader, "format", None), processing, scores, engine=engine,
+                      read_warnings=getattr(reader, "warnings", ()))
     out = Path(args.out)
     try:
         out.parent.mkdir(parents=True, exist_ok=True)

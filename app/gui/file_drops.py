@@ -3,21 +3,38 @@ setup file, a calibration file; a folder lists the logs in it (subfolders too).
 
 A part of the window (``app.gui.session``): logs go to ``Session.open_requested``; a setup and
 a calibration file to the functions it is given (the tuning part's, the device tools').
+
+A CSV no reader recognises opens the import dialog (``app.gui.import_dialog``); the column map
+made there goes with the path into ``Session.column_maps`` (the replay reads the file with it)
+and is remembered for files with the same header line (``app.column_maps``): a later one loads
+directly, the banner naming the mapping used. Cancel leaves the window as it was.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 from pyqtgraph.Qt import QtCore, QtWidgets
 
 
+@dataclass
+class MappingUsed:
+    """A column map a CSV is read with (``record``: the column-map JSON) and where it came from, in words."""
+
+    record: dict
+    how: str
+
+
 class FileDropsPart(QtCore.QObject):
     """What a drop (or the command line) asks for, sorted and sent where it belongs."""
+
+    dialog_opened = QtCore.Signal(object)  # the ImportDialog about to run (tests drive it)
 
     def __init__(self, session, parent, import_setup, import_calibration):
         super().__init__(parent)
         self.session, self.import_setup, self.import_calibration = session, import_setup, import_calibration
+        session.mapping_change_requested.connect(self.change_mapping)
 
     @staticmethod
     def local_paths(mime) -> list[str]:
@@ -77,6 +94,9 @@ class FileDropsPart(QtCore.QObject):
                     self.import_setup(path)
                 else:
                     self.import_calibration(path)
+            elif self._needs_mapping(path):
+                if self._choose_mapping(path):
+                    files.append(path)
             else:
                 files.append(path)
         if files:
@@ -91,6 +111,80 @@ class FileDropsPart(QtCore.QObject):
         if notes:
             before = self.session.status.currentMessage()
             self.session.status.showMessage(" · ".join(([before] if before else []) + notes), 10000)
+
+    # --- CSVs in no known format: a column map -----------------------------------------------
+    @staticmethod
+    def _needs_mapping(path) -> bool:
+        """A text file no reader recognises (a binary one, a missing one: its reader says why)."""
+        from core.errors import LogFormatError
+        from core.logs import detect_format
+
+        if not Path(path).is_file():
+            return False
+        try:
+            detect_format(path)
+        except LogFormatError as exc:
+            return exc.problem.startswith("unknown log format")
+        return False
+
+    def _choose_mapping(self, path) -> bool:
+        """The remembered mapping for the file's header, or one made in the import dialog, into
+        ``Session.column_maps``; False when the dialog was cancelled."""
+        from app.column_maps import saved_map_for, store_path
+
+        key = str(Path(path).expanduser())
+        saved = saved_map_for(path)
+        if saved is not None:
+            self.session.column_maps[key] = MappingUsed(saved.record, f"the mapping saved for its header in {store_path()}")
+            return True
+        return self.ask_mapping(path)
+
+    def ask_mapping(self, path, initial: dict | None = None) -> bool:
+        """The import dialog for ``path``; on OK its mapping is used and remembered (False: cancelled)."""
+        from app.column_maps import header_of, remember_map
+        from app.gui.import_dialog import ImportDialog
+        from core.errors import LogFormatError
+
+        try:
+            dialog = ImportDialog(path, self.session.dialog_parent, initial=initial)
+        except LogFormatError as exc:  # unreadable after all: the replay names the problem
+            self.session.banner.show_message(f"Cannot import {Path(path).name}: {exc}", "error")
+            return False
+        self.dialog_opened.emit(dialog)
+        if dialog.exec() != QtWidgets.QDialog.DialogCode.Accepted or dialog.mapping is None:
+            return False
+        record = dialog.mapping
+        how = "the mapping made in the import dialog"
+        try:
+            store = remember_map(header_of(dialog._text, record), record)
+        except OSError as exc:
+            store = None
+            how += f" (not remembered: {exc.strerror or exc})"
+        if store is not None:
+            how += f", remembered for its header in {store}"
+        self.session.column_maps[str(Path(path).expanduser())] = MappingUsed(record, how)
+        return True
+
+    def change_mapping(self, path) -> None:
+        """The banner's "Change the mapping…": the dialog on the mapping in use, then the log read again."""
+        used = self.session.column_maps.get(str(path))
+        if self.ask_mapping(path, initial=used.record if used else None):
+            self.session.open_requested.emit([str(path)])
+
+    def open_recent(self, path) -> None:
+        """File → Recent files: a CSV in no known format with its remembered mapping (or the dialog)."""
+        if self._needs_mapping(path) and not self._choose_mapping(path):
+            return
+        self.session.open_requested.emit([str(path)])
+
+    def open_dialog(self) -> None:
+        """File → Open…: the files chosen, opened as if dropped (an unknown CSV: the import dialog)."""
+        from app.gui.replay_mode import LOG_PATTERNS
+
+        paths, _ = QtWidgets.QFileDialog.getOpenFileNames(self.session.dialog_parent, "Open logs", str(Path.home()),
+                                                          LOG_PATTERNS)
+        if paths:
+            self.open_paths(paths)
 
     def open_folder_dialog(self) -> None:
         folder = QtWidgets.QFileDialog.getExistingDirectory(self.session.dialog_parent, "Open the logs in a folder",

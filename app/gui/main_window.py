@@ -371,7 +371,7 @@ class MainWindow(QtWidgets.QMainWindow):
         self.recent_menu.clear()
         for path in self.settings.recent_files:
             action = self.recent_menu.addAction(path)
-            action.triggered.connect(lambda checked=False, p=path: self.replay.open_files([p]))
+            action.triggered.connect(lambda checked=False, p=path: self.drops.open_recent(p))
         self.recent_menu.setEnabled(bool(self.settings.recent_files))
 
     def _about(self) -> None:

@@ -95,12 +95,6 @@ class ReplayPart(QtCore.QObject):
         return self.session.settings
 
     # --- opening ----------------------------------------------------------------------------
-    def open_dialog(self) -> None:
-        paths, _ = QtWidgets.QFileDialog.getOpenFileNames(self.session.dialog_parent, "Open logs", str(Path.home()),
-                                                          LOG_PATTERNS)
-        if paths:
-            self.open_files(paths)
-
     def open_files(self, paths) -> None:
         """Load logs (drop, File → Open, recent, command line): the first is shown; all are listed."""
         session = self.session
@@ -127,7 +121,9 @@ class ReplayPart(QtCore.QObject):
     def load_log(self, path: str) -> None:
         session = self.session
         self.cancel_loading()
-        job = LoadLogJob(path, session.engine_spec(offline=True), self.settings.zupt, zupt_preset=session.zupt_spec())
+        used = session.column_maps.get(path)  # a CSV in no known format: the mapping it was given (app.gui.file_drops)
+        job = LoadLogJob(path, session.engine_spec(offline=True), self.settings.zupt, zupt_preset=session.zupt_spec(),
+                         column_map=used.record if used else None)
         self._load_job = job
         self._show_progress(0.0, f"reading {Path(path).name}")
         session.jobs.start(job, self._on_log_loaded, partial(self._on_load_failed, path=path))
@@ -192,6 +188,7 @@ class ReplayPart(QtCore.QObject):
             session.banner.hide()
         self.show_zupt_advice()
         self.say_carried_settings(loaded)
+        self.say_warnings(loaded)
         clock.load(loaded.results.time_s if len(loaded.results) else loaded.block.time_s)
         clock.speed = self.settings.playback_speed
         clock.loop = self.settings.loop_playback
@@ -237,6 +234,23 @@ class ReplayPart(QtCore.QObject):
             return
         banner.show_message(f"{loaded.path.name} is processed with what was chosen before: {', '.join(carried)}.",
                             "info", topic="carried-settings", action=("Use the defaults", self._use_defaults))
+
+    def say_warnings(self, loaded: LoadedLog) -> None:
+        """What reading the log found (units that look wrong, gravity removed: core.logs.checks)
+        and a trajectory no motion makes, in the banner as a warning, before any advice; for a
+        CSV read with a column map, which mapping, with a button to change it."""
+        from app.gui.read_notes import read_notes
+
+        banner = self.session.banner
+        used = self.session.column_maps.get(str(loaded.path)) if loaded.column_map is not None else None
+        text, kind = read_notes(loaded.path, loaded.warnings(), used.how if used else None)
+        if text is None:
+            banner.retract("read-warnings")
+            return
+        action = None
+        if used is not None:
+            action = ("Change the mapping…", lambda: self.session.mapping_change_requested.emit(str(loaded.path)))
+        banner.show_message(text, kind, topic="read-warnings", action=action)
 
     def _use_defaults(self) -> None:
         self.preset_wanted.emit("hand")
@@ -384,6 +398,7 @@ class ReplayPart(QtCore.QObject):
         self.compare.results_replaced(detector_changed, engine_changed)
         if detector_changed:
             self.show_zupt_advice()
+        self.say_warnings(loaded)  # the trajectory's own warnings change with the processing
         self.show_full_log()
         self.show_position(force=True)
         self.reprocessed.emit()

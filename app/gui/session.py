@@ -30,6 +30,7 @@ class Session(QtCore.QObject):
     mode_changed = QtCore.Signal(str)  # idle | live | replay
     log_opened = QtCore.Signal(object)  # the LoadedLog now on screen, new (not one processed again)
     results_shown = QtCore.Signal()  # the loaded log's results on screen changed (processed again, a new origin)
+    mapping_change_requested = QtCore.Signal(str)  # path of a CSV read with a column map: the import dialog again
 
     def __init__(self, settings, banner, status_bar, dialog_parent, clock):
         super().__init__(dialog_parent)
@@ -47,6 +48,7 @@ class Session(QtCore.QObject):
         self.replay_columns: dict = {}  # display-frame column → (N,) values of the loaded log, as shown
         self.listed_logs: list[str] = []  # the logs in the Replay bar's list (paths), the shown one first listed
         self.plot_buffer = None  # core.session.buffers.RollingColumns: live, the newest plot window's columns
+        self.column_maps: dict = {}  # path of a CSV in no known format → app.gui.file_drops.MappingUsed it is read with
 
     @property
     def mode(self) -> str:

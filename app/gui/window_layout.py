@@ -139,7 +139,7 @@ def build_actions(window) -> None:
                                               tip="Put the board back at the origin")
     window.zero_gyro_action = make_action(window, "Zero gyro", lambda: window.live_view.zero_gyro(),
                                          tip="Measure and remove the gyro offsets (keep the board still)")
-    window.open_action = make_action(window, "Open…", lambda: window.replay.open_dialog(), "Ctrl+O", icon=sp.SP_DialogOpenButton)
+    window.open_action = make_action(window, "Open…", lambda: window.drops.open_dialog(), "Ctrl+O", icon=sp.SP_DialogOpenButton)
     window.open_folder_action = make_action(window, "Open folder…", lambda: window.drops.open_folder_dialog(), "Ctrl+Shift+O",
                                            tip="List every log in a folder (subfolders too) and show the first")
     window.quit_action = make_action(window, "Quit", window.close, "Ctrl+Q")

@@ -35,6 +35,21 @@ class LoadedLog:
     zupt_preset: str = "hand"  # the stationary detector's preset (core.zupt.ZUPT_PRESETS)
     zupt_advice: str | None = None  # why the foot preset would suit this log better than the hand one (core.gait)
     compare_results: dict = field(default_factory=dict)  # engine name (or @log:path, another log) → Results
+    read_warnings: list = field(default_factory=list)  # what the reader and the unit checks found (core.logs.checks)
+    log_format: str | None = None  # the reader's format name ("csv-v1", "mapped-csv", …)
+    column_map: dict | None = None  # the column map a CSV in no known format was read with
+
+    def warnings(self) -> list[str]:
+        """Everything the user should be told about this log as processed now: what reading it
+        found (units, gravity removed, …) and a trajectory no hand-held or worn motion makes."""
+        from core.logs.checks import trajectory_warnings
+        from core.trajectory import summarise_trajectory
+
+        found = list(self.read_warnings)
+        if len(self.results):
+            trajectory = summarise_trajectory(self.results.time_s, self.results.pos_m, self.results.vel_mps)
+            found += trajectory_warnings(trajectory.as_dict())
+        return found
 
 
 class _Signals(QtCore.QObject):
@@ -109,17 +124,20 @@ class LoadLogJob(Job):
     ``profile=None`` takes the calibration from the log's header
     (:func:`core.session.backend.profile_from_header`)."""
 
-    def __init__(self, path, engine: str, zupt: bool, profile=None, zupt_preset: str = "hand"):
+    def __init__(self, path, engine: str, zupt: bool, profile=None, zupt_preset: str = "hand",
+                 column_map: dict | None = None):
+        """``column_map``: the column map (JSON object) to read a CSV in no known format with."""
         super().__init__("load-log")
         self.path = Path(path)
         self.engine = engine
         self.zupt = zupt
         self.profile = profile
         self.zupt_preset = zupt_preset
+        self.column_map = column_map
 
     def work(self) -> LoadedLog:
         self.signals.progress.emit(self, 0.0, f"reading {self.path.name}")
-        reader = backend.open_log(self.path)
+        reader = backend.open_log(self.path, self.column_map)
         header = dict(getattr(reader, "header", {}) or {})
         blocks, samples = [], 0
         total = _total_samples_hint(reader)
@@ -145,7 +163,9 @@ class LoadLogJob(Job):
                                               zupt_preset=self.zupt_preset)
         self.check()
         advice = backend.foot_preset_advice(block, profile)  # shown while ZUPT is on and not "foot"
-        return LoadedLog(self.path, header, block, results, self.engine, self.zupt, profile, self.zupt_preset, advice)
+        return LoadedLog(self.path, header, block, results, self.engine, self.zupt, profile, self.zupt_preset, advice,
+                         read_warnings=list(getattr(reader, "warnings", []) or []),
+                         log_format=getattr(reader, "format", None), column_map=self.column_map)
 
 
 class ScoreLogsJob(Job):
@@ -283,14 +303,16 @@ class ReportJob(Job):
         scores = score_engines(loaded.block, self.engines or list(ENGINES), zupt_profile(loaded.profile, loaded.zupt_preset),
                                offline=True, zupt=loaded.zupt)
         self.check()
-        try:
-            log_format = detect_format(loaded.path)
-        except (LogFormatError, OSError):  # the file went away since it was loaded: the page says so
-            log_format = "unknown (the file is gone)"
+        log_format = loaded.log_format
+        if log_format is None:
+            try:
+                log_format = detect_format(loaded.path)
+            except (LogFormatError, OSError):  # the file went away since it was loaded: the page says so
+                log_format = "unknown (the file is gone)"
         from core.fusion import get_engine
 
         page = log_report(loaded.path, loaded.block, loaded.header, loaded.results, log_format, self.processing, scores,
-                          engine=get_engine(loaded.engine, offline=True))
+                          engine=get_engine(loaded.engine, offline=True), read_warnings=loaded.read_warnings)
 
         def write(partial: Path) -> int:
             partial.write_text(page, encoding="utf-8")

@@ -205,12 +205,26 @@ def _only_head(text: str, cmap: ColumnMap) -> str:
     return "\n".join(lines[: 50 + cmap.header_rows])
 
 
-def read_mapped(path, cmap: ColumnMap) -> ArrayLogReader:
-    """The CSV at ``path`` read as ``cmap`` says. Raises LogFormatError naming the file or the map."""
+def header_line(text: str, cmap: ColumnMap) -> str | None:
+    """The line of ``text`` that names the columns as ``cmap`` reads it (comment lines before it
+    skipped), stripped; None for a map of a file without a header. What the window remembers a
+    mapping by (files with the same header line get the same mapping)."""
+    if cmap.header_rows == 0:
+        return None
+    for line in text.lstrip("\ufeff").splitlines():
+        if not line.strip() or (cmap.comment and line.startswith(cmap.comment)):
+            continue
+        return line.strip()
+    return None
+
+
+def read_mapped(path, cmap: ColumnMap, text: str | None = None) -> ArrayLogReader:
+    """The CSV at ``path`` read as ``cmap`` says (``text``: its content when already read, e.g.
+    the first lines only, for a trial). Raises LogFormatError naming the file or the map."""
     from core.logs.tables import read_text
 
     path = os.fspath(path)
-    text = read_text(path)
+    text = read_text(path) if text is None else text
     if cmap.header_rows == 0:  # no header: number the columns
         first = next((line for line in text.splitlines() if line.strip() and not (cmap.comment and line.startswith(cmap.comment))), "")
         from core.logs.tables import sniff_delimiter

@@ -8,6 +8,8 @@ at rest, wrong in motion, no velocity or position. The status bar says which one
 
 from __future__ import annotations
 
+import os
+
 import inspect
 from typing import Callable
 
@@ -293,11 +295,16 @@ def describe_host_calibration(header: dict) -> str:
     return ", ".join(names)
 
 
-def open_log(path):
-    """``core.logs.open_log(path)``: a reader with ``.header`` and ``.iter_blocks()``."""
+def open_log(path, column_map: dict | None = None):
+    """``core.logs.open_log(path)``: a reader with ``.header``, ``.iter_blocks()`` and ``.warnings``;
+    ``column_map``: a column map's JSON object (``core.logs.column_map``) to read a CSV with."""
     from core.logs import open_log as core_open_log
 
-    return core_open_log(path)
+    if column_map is None:
+        return core_open_log(path)
+    from core.logs.column_map import parse_column_map
+
+    return core_open_log(path, column_map=parse_column_map(column_map, f"the column mapping of {os.path.basename(path)}"))
 
 
 def foot_preset_advice(block: SampleBlock, profile=None) -> str | None:
