@@ -149,14 +149,15 @@ def _gyro_units(block: SampleBlock, header: dict) -> str | None:
         turned = np.degrees(np.arccos(np.clip(np.sum(a0 * a1, axis=1), -1, 1)))
         pick = good & calm & (turned > 4.0) & (turned < 60.0)
         if found is None or np.count_nonzero(pick) > np.count_nonzero(found[4]):
-            found = (window_s, k, starts, (a0, a1), pick)
+            found = (window_s, k, starts, (a0, a1), pick, turned)
         if np.count_nonzero(pick) >= 20:
             break
-    window_s, k, starts, (a0, a1), pick = found
+    window_s, k, starts, (a0, a1), pick, turned = found
     if np.count_nonzero(pick) < 5:
         return None
     from scipy.spatial.transform import Rotation  # only for a log that turns: a still one needs no scipy
 
+    turned_deg = float(np.median(turned[pick][:400]))
     starts, a0, a1 = starts[pick][:400], a0[pick][:400], a1[pick][:400]
     rates = np.deg2rad(block.gyro_dps)
     step_dt = np.diff(block.time_s, prepend=block.time_s[0])
@@ -170,6 +171,10 @@ def _gyro_units(block: SampleBlock, header: dict) -> str | None:
         errors[scale] = float(np.median(np.degrees(np.arccos(np.clip(np.sum(predicted * a1, axis=1), -1, 1)))))
     best = min(errors, key=errors.get)
     if best == 1.0 or errors[best] > 0.75 * errors[1.0]:  # clearly better, not a toss-up
+        return None
+    if errors[best] > 0.5 * turned_deg:
+        # the other scale does not explain the turn either: the accelerometer's direction moved
+        # with the motion's own acceleration (a figure-8, a swing), not with a rotation to follow
         return None
     if best > 1.0:
         return (f"the gyroscope turns too little to follow gravity as the accelerometer sees it (median error "
