@@ -9,7 +9,10 @@ log), main-window-compare.png (the seed engine beside it: its trajectory, its at
 main-window-markers.png and markers-dialog.png (markers added on replay, with notes), xy-map.png
 (an XY plot: the trajectory's map, the reference dashed),
 noise-dialog.png (the Allan deviation of a simulated 15-minute still recording) and the
-spectrum dialog's two pages. Uses a temporary config folder.
+spectrum dialog's two pages, and the import dialog of a CSV in no known format:
+import-dialog.png (as guessed, then mapped), import-dialog-error.png (a mapping that fails on
+the file: its line and problem) and main-window-imported.png (the CSV loaded, the banner naming
+the mapping). ``--only import`` takes the last three alone. Uses a temporary config folder.
 """
 
 from __future__ import annotations
@@ -42,6 +45,10 @@ def main() -> int:
         while time.monotonic() < end:
             app.processEvents()
             time.sleep(0.002)
+
+    if sys.argv[1:] == ["--only", "import"]:
+        import_pictures(out, pump)
+        return 0
 
     window = MainWindow(device_url="sim://?scenario=walk&realtime=1&seed=2")
     window.resize(1600, 960)
@@ -131,9 +138,10 @@ def main() -> int:
         writer.write(simulate("walk", duration_s=40.0, seed=3))
     analysis_picture(walk, "spectrum", out / "spectrum-dialog.png", pump, margin_s=5.0,
                      other_pages={1: out / "spectrogram-dialog.png"})
+    import_pictures(out, pump)
     names = ("main-window-live", "main-window-replay", "main-window-range", "main-window-own-plot", "score-dialog", "tune-result", "main-window-compare",
              "engine-parameters", "main-window-markers", "markers-dialog", "xy-map", "noise-dialog",
-             "spectrum-dialog", "spectrogram-dialog")
+             "spectrum-dialog", "spectrogram-dialog", "import-dialog", "import-dialog-error", "main-window-imported")
     print("saved " + ", ".join(str(out / f"{name}.png") for name in names))
     return 0
 
@@ -162,6 +170,56 @@ def analysis_picture(log: Path, analysis: str, picture: Path, pump, margin_s: fl
         dialogs[0].tabs.setCurrentIndex(index)
         pump(0.5)
         dialogs[0].grab().save(str(page_picture))
+    window.close()
+
+
+def logger_csv(path: Path) -> Path:
+    """A CSV as some logger writes it (no format imuscope knows): two comment lines, ';', a
+    units row, time in ms, m/s², rad/s, µT, the columns in the logger's own order."""
+    import numpy as np
+
+    from core.samples import GRAVITY_MPS2
+    from core.simulator import simulate
+
+    block = simulate("figure8", duration_s=40.0, seed=4)
+    lines = ["# my-logger 2.1", "# board: rev C", "time;acc_x;acc_y;acc_z;gyr_x;gyr_y;gyr_z;mag_x;mag_y;mag_z;temp",
+             "ms;m/s2;m/s2;m/s2;rad/s;rad/s;rad/s;uT;uT;uT;C"]
+    rows = np.column_stack([block.time_s * 1e3, block.acc_g * GRAVITY_MPS2, np.radians(block.gyro_dps),
+                            block.mag_gauss * 100.0, np.full(len(block), 24.5)])
+    lines += [";".join(f"{v:.6g}" for v in row) for row in rows]
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def import_pictures(out: Path, pump) -> None:
+    """The import dialog on a logger's CSV: as it opens (guessed), with a mapping that fails, and
+    the window once it is loaded."""
+    from pyqtgraph.Qt import QtCore
+
+    from app.gui.main_window import MainWindow
+
+    log = logger_csv(Path(os.environ["IMUSCOPE_CONFIG_DIR"]) / "my-logger.csv")
+    window = MainWindow(start_live=False)
+    window.resize(1600, 960)
+    window.show()
+    pump(2.0)
+
+    def shoot(dialog):
+        dialog.header_rows_box.setValue(1)  # the units row read as data: the error OK shows
+        dialog.accept()
+        dialog.grab().save(str(out / "import-dialog-error.png"))
+        dialog.header_rows_box.setValue(2)
+        dialog.grab().save(str(out / "import-dialog.png"))
+        dialog.accept()
+
+    window.drops.dialog_opened.connect(lambda dialog: QtCore.QTimer.singleShot(800, lambda: shoot(dialog)))
+    window.open_paths([str(log)])
+    end = time.monotonic() + 60
+    while window.loaded is None and time.monotonic() < end:
+        pump(0.1)
+    window.replay.seek(window.clock.start_s + 14.0)
+    pump(1.5)
+    window.grab_image().save(str(out / "main-window-imported.png"))
     window.close()
 
 

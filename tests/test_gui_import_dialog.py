@@ -142,7 +142,7 @@ def test_a_bad_mapping_shows_the_files_line_and_problem_in_the_dialog_and_cancel
     qtbot.waitUntil(lambda: hasattr(seen[0], "seen_error") if seen else False, timeout=10000)
     error = seen[0].seen_error
     assert f"{path}:4" in error and "'ms' is not a number" in error and "stamp" in error
-    assert "Traceback" not in error
+    assert "Traceback" not in error and "count it in Header rows" in error
     qtbot.wait(200)
     assert window.loaded is None and window.mode == mode_before and window.banner.text() == banner_before
     assert window.replay.log_choice.count() == 0

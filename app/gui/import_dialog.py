@@ -366,9 +366,19 @@ class ImportDialog(QtWidgets.QDialog):
             self.mapping = self.checked_mapping()
         except LogFormatError as exc:
             self.mapping = None
-            self.show_error(str(exc))
+            self.show_error(self._explained(exc))
             return
         super().accept()
+
+    def _explained(self, error: LogFormatError) -> str:
+        """The error, with what to change when the cause is plain: text in the first data rows is
+        a header row not counted."""
+        text = str(error)
+        lines = split_lines(self._text, self.layout_now(), 3)
+        first_data = [number for number, _ in lines.data]
+        if "is not a number" in error.problem and error.line in first_data:
+            text += " — if that line is part of the header (units, notes), count it in Header rows"
+        return text
 
     def save_mapping(self) -> None:
         """Save mapping…: the mapping as MAP.json (checked first; never over the CSV itself)."""
@@ -377,7 +387,7 @@ class ImportDialog(QtWidgets.QDialog):
         try:
             record = self.checked_mapping()
         except LogFormatError as exc:
-            self.show_error(str(exc))
+            self.show_error(self._explained(exc))
             return
         target = ask_save_path(self, "Save the column mapping", self.path.stem + "-map.json", "Column maps (*.json)")
         if target:
