@@ -93,10 +93,10 @@ def header_of(text: str, record: dict) -> str | None:
     return header_line(text, parse_column_map(record, "the mapping"))
 
 
-def saved_map_for(log_path, store: Path | None = None) -> SavedMap | None:
+def saved_map_for(log_path, store: Path | None = None, saved: list | None = None) -> SavedMap | None:
     """The remembered mapping whose header line is the file's (None when there is none, or the
-    file cannot be read: its reader reports that)."""
-    saved = load_saved_maps(store)
+    file cannot be read: its reader reports that). ``saved``: the store already loaded."""
+    saved = load_saved_maps(store) if saved is None else saved
     if not saved:
         return None
     try:

@@ -219,3 +219,33 @@ def test_a_file_without_header_is_mapped_by_column_numbers_and_a_fixed_rate(qtbo
     block = open_log(path, column_map=parse_column_map(record)).read_all()
     np.testing.assert_allclose(block.gyro_dps, np.degrees(motion.gyro_radps(t)), atol=1e-5)
     np.testing.assert_allclose(block.time_s, t - t[0], atol=1e-9)
+
+
+def test_a_folder_of_csvs_with_a_remembered_header_opens_them_with_it(make_window, qtbot, tmp_path):
+    from app.column_maps import header_of, remember_map
+
+    motion = Motion()
+    folder = tmp_path / "trials"
+    folder.mkdir()
+    for name in ("a.csv", "b.csv"):
+        odd_csv(folder / name, motion)
+    (folder / "notes.txt").write_text("x,y\n1,2\n")
+    window = make_window(start_live=False)
+    window.open_paths([str(folder)])  # nothing remembered yet: no log, and the banner says how to map one
+    assert "drop that file: the import dialog maps its columns" in window.banner.text()
+    assert window.loaded is None
+
+    from app.gui.import_dialog import ImportDialog
+
+    dialog = ImportDialog(folder / "a.csv")
+    qtbot.addWidget(dialog)
+    map_as_the_logger_wrote_it(dialog)
+    record = dialog.checked_mapping()
+    remember_map(header_of(dialog._text, record), record)
+    seen = []
+    window.drops.dialog_opened.connect(lambda d: (seen.append(d), QtCore.QTimer.singleShot(0, d.reject)))
+    window.open_paths([str(folder)])
+    qtbot.waitUntil(lambda: window.loaded is not None, timeout=60000)
+    assert seen == [] and window.replay.log_choice.count() == 2
+    assert window.loaded.column_map == record
+    np.testing.assert_allclose(window.loaded.block.acc_g, motion.acc_mps2(window.loaded.block.time_s) / G, atol=1e-6)

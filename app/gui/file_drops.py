@@ -78,29 +78,45 @@ class FileDropsPart(QtCore.QObject):
         recognises are listed, so a dataset folder with its README and licences opens cleanly."""
         from core.logs.folders import logs_in_folder  # the log readers load when first needed, not at start-up
 
-        files, skipped, stopped = [], [], []
+        from app.column_maps import load_saved_maps
+
+        files, skipped, stopped, to_map = [], [], [], []
+        saved = load_saved_maps()
         for path in paths:
             if Path(path).is_dir():
                 logs, others, stopped_early = logs_in_folder(path)
                 files += logs
+                # a CSV of a folder whose header has a remembered mapping is a log too
+                mapped = [str(Path(path) / name) for name in others if self._use_saved_mapping(Path(path) / name, saved)]
+                files += mapped
+                others = [name for name in others if str(Path(path) / name) not in mapped]
+                logs += mapped
                 skipped += others
                 if stopped_early:
                     stopped.append(str(path))
                 if not logs:
+                    unknown_csvs = [name for name in others[:50] if self._needs_mapping(Path(path) / name)]
+                    hint = (f"; to read {unknown_csvs[0]} and its like, drop that file: the import dialog maps its "
+                            "columns, and the folder's files with its header are then read with that mapping"
+                            if unknown_csvs else "")
                     self.session.banner.show_message(f"No logs in {path}: none of the {len(others)} files looked at is "
-                                             "in a supported format", "error")
+                                                     f"in a supported format{hint}", "error")
             elif str(path).lower().endswith(".json"):  # a setup or a calibration file, not a log
                 if self._is_setup_file(path):
                     self.import_setup(path)
                 else:
                     self.import_calibration(path)
             elif self._needs_mapping(path):
-                if self._choose_mapping(path):
+                if self._use_saved_mapping(path, saved):
                     files.append(path)
+                else:
+                    to_map.append(path)
             else:
                 files.append(path)
         if files:
             self.session.open_requested.emit(files)
+        if to_map:  # after the drop event has returned: a modal dialog inside it holds the drag source
+            QtCore.QTimer.singleShot(0, lambda: self._map_then_open(to_map))
         notes = []
         if skipped and files:
             shown = ", ".join(skipped[:3]) + (f" and {len(skipped) - 3} more" if len(skipped) > 3 else "")
@@ -127,17 +143,31 @@ class FileDropsPart(QtCore.QObject):
             return exc.problem.startswith("unknown log format")
         return False
 
-    def _choose_mapping(self, path) -> bool:
-        """The remembered mapping for the file's header, or one made in the import dialog, into
-        ``Session.column_maps``; False when the dialog was cancelled."""
+    def _use_saved_mapping(self, path, saved) -> bool:
+        """Whether a remembered mapping (of ``saved``) is for the header of ``path``, a CSV in no
+        known format; if so it goes into ``Session.column_maps``."""
         from app.column_maps import saved_map_for, store_path
 
-        key = str(Path(path).expanduser())
-        saved = saved_map_for(path)
-        if saved is not None:
-            self.session.column_maps[key] = MappingUsed(saved.record, f"the mapping saved for its header in {store_path()}")
-            return True
-        return self.ask_mapping(path)
+        if not saved or not self._needs_mapping(path):
+            return False
+        entry = saved_map_for(path, saved=saved)
+        if entry is None:
+            return False
+        self.session.column_maps[str(Path(path).expanduser())] = MappingUsed(
+            entry.record, f"the mapping saved for its header in {store_path()}")
+        return True
+
+    def _map_then_open(self, paths) -> None:
+        """The import dialog for each CSV (one made for the first serves a second of the same
+        header); those given a mapping are opened."""
+        from app.column_maps import load_saved_maps
+
+        accepted = []
+        for path in paths:
+            if self._use_saved_mapping(path, load_saved_maps()) or self.ask_mapping(path):
+                accepted.append(path)
+        if accepted:
+            self.session.open_requested.emit(accepted)
 
     def ask_mapping(self, path, initial: dict | None = None) -> bool:
         """The import dialog for ``path``; on OK its mapping is used and remembered (False: cancelled)."""
@@ -173,7 +203,10 @@ class FileDropsPart(QtCore.QObject):
 
     def open_recent(self, path) -> None:
         """File → Recent files: a CSV in no known format with its remembered mapping (or the dialog)."""
-        if self._needs_mapping(path) and not self._choose_mapping(path):
+        from app.column_maps import load_saved_maps
+
+        if self._needs_mapping(path) and not self._use_saved_mapping(path, load_saved_maps()):
+            self._map_then_open([str(path)])
             return
         self.session.open_requested.emit([str(path)])
 

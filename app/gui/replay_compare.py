@@ -123,8 +123,9 @@ class ReplayComparePart(QtCore.QObject):
             return
         if choice.startswith(LOG_TRAIL):  # the other log, read and processed as this one is
             path = choice[len(LOG_TRAIL):]
+            used = session.column_maps.get(path)  # a CSV in no known format: read as it was mapped
             session.jobs.start(LoadLogJob(path, session.engine_spec(offline=True), settings.zupt,
-                                          zupt_preset=session.zupt_spec()),
+                                          zupt_preset=session.zupt_spec(), column_map=used.record if used else None),
                                partial(self._on_compare_log_done, loaded=loaded, choice=choice),
                                "Cannot compare with that log")
             session.status.showMessage(f"Processing {Path(path).name} to compare…", 5000)
