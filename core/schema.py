@@ -1,7 +1,7 @@
 """The declared shape of every file imuscope reads: types and ranges, checked on read.
 
 One table per file kind — a device profile, a calibration file, a setup, a log header's
-profile, a markers file — built from a few field specs (:class:`Number`, :class:`Vector`,
+profile, a markers file, a column map — built from a few field specs (:class:`Number`, :class:`Vector`,
 :class:`Matrix`, :class:`Text`, :class:`Record`, …). :func:`check` walks a parsed JSON value
 against one and raises :class:`SchemaError` naming the key (``accelerometer.gain[1]``), the
 value and what is allowed; :func:`check_file` turns that into a LogFormatError naming the file.
@@ -12,8 +12,9 @@ thresholds are ``core.zupt.DETECTOR_PARAMETERS``, the engines' parameters their 
 readers import) can physically give: a gyro offset beyond the gyroscope's range, an
 accelerometer gain of 0, a latency of a minute are damage, not calibration.
 
-Unknown keys are allowed (a newer version's, a tool's notes); wrongly typed or out-of-range
-known keys are not. ``None`` stands for "not calibrated" where a field is ``optional``.
+Unknown keys are allowed (a newer version's, a tool's notes) except in a ``strict`` record (the
+column map: a misspelt key there would silently read the wrong column); wrongly typed or
+out-of-range known keys are not. ``None`` stands for "not calibrated" where a field is ``optional``.
 """
 
 from __future__ import annotations
@@ -184,20 +185,68 @@ class ListOf:
 @dataclass(frozen=True)
 class Record:
     """A JSON object with these ``fields`` (name → spec); ``required`` must be present. Unknown
-    keys are let through (another version's, a tool's notes)."""
+    keys are let through (another version's, a tool's notes) unless ``strict``."""
 
     fields: dict = field(default_factory=dict)
     required: tuple = ()
     optional: bool = False
+    strict: bool = False
 
     def check(self, value, key: str):
         if not isinstance(value, dict):
             raise SchemaError(key, f"{_shown(value)} is not an object")
+        unknown = sorted(set(value) - set(self.fields)) if self.strict else []
+        if unknown:
+            raise SchemaError(key, f"unknown key {unknown[0]!r} (allowed: {', '.join(sorted(self.fields))})")
         for name in self.required:
             if name not in value:
                 raise SchemaError(_join(key, name), "missing")
         return {name: _check_field(self.fields[name], inner, _join(key, name)) if name in self.fields else inner
                 for name, inner in value.items()}
+
+
+@dataclass(frozen=True)
+class OneOf:
+    """One of ``choices`` exactly (numbers or texts; true/false is never 1/0)."""
+
+    choices: tuple
+    optional: bool = False
+
+    def check(self, value, key: str):
+        if isinstance(value, bool) or value not in self.choices or type(value) not in {type(c) for c in self.choices}:
+            raise SchemaError(key, f"{_shown(value)} is not one of {', '.join(map(repr, self.choices))}")
+        return value
+
+
+def _is_column(value) -> bool:
+    if isinstance(value, str):
+        return 0 < len(value) <= 200
+    return isinstance(value, int) and not isinstance(value, bool) and value >= 1
+
+
+@dataclass(frozen=True)
+class Column:
+    """A column of a table: its name, or its number from 1 (a file without a header)."""
+
+    optional: bool = False
+
+    def check(self, value, key: str):
+        if not _is_column(value):
+            raise SchemaError(key, f"{_shown(value)} is not a column name or a number from 1")
+        return value
+
+
+@dataclass(frozen=True)
+class Columns:
+    """``count`` columns of a table, each a :class:`Column`."""
+
+    count: int
+    optional: bool = False
+
+    def check(self, value, key: str):
+        if not isinstance(value, list) or len(value) != self.count or not all(_is_column(v) for v in value):
+            raise SchemaError(key, f"{_shown(value)} is not a list of {self.count} column names or numbers from 1")
+        return value
 
 
 @dataclass(frozen=True)
@@ -379,3 +428,24 @@ MARKERS = Record({"imuscope_markers": Number(1, 1, integer=True), "log": Text(40
                   "removed": ListOf(Number(1, 10 ** 9, integer=True), 100000, optional=True)},
                  required=("imuscope_markers",))
 """A markers file beside a log (``core.markers``)."""
+
+
+def column_map_schema() -> Record:
+    """A column map (``core.logs.column_map``, ``--map MAP.json``, the window's import dialog):
+    strict, every key known. What one key implies for another (``rate_hz`` instead of a time
+    column) is the reader's to check."""
+    from core.logs.column_map import FORMAT_NAME, POS_UNITS, SENSOR_UNITS, TIME_UNITS
+
+    def sensor(name: str) -> Record:
+        return Record({"columns": Columns(3), "unit": Text(20, tuple(SENSOR_UNITS[name])),
+                       "signs": Vector(OneOf((1, -1)), 3)}, required=("columns", "unit"), strict=True)
+
+    return Record({"format": Text(100, (FORMAT_NAME,)), "version": OneOf((1,)),
+                   "delimiter": Text(1, (",", ";", "\t", " "), optional=True),
+                   "header_rows": Number(0, 20, integer=True), "comment": Text(20),
+                   "time": Record({"column": Column(), "unit": Text(20, tuple(TIME_UNITS)),
+                                   "rate_hz": Number(0.01, 1e5, "Hz")}, strict=True),
+                   "gyro": sensor("gyro"), "acc": sensor("acc"), "mag": sensor("mag"),
+                   "reference": Record({"quat": Columns(4), "pos": Columns(3), "pos_unit": Text(20, tuple(POS_UNITS)),
+                                        "frame": Text(20, ("other", "enu"))}, required=("quat",), strict=True)},
+                  required=("format", "version", "time", "gyro"), strict=True)

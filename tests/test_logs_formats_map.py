@@ -77,12 +77,15 @@ def test_a_folder_run_takes_the_csvs_the_map_fits(tmp_path):
 
 @pytest.mark.parametrize("change,message", [
     ({"colour": "red"}, "unknown key 'colour'"),
-    ({"gyro": {"columns": ["a", "b"], "unit": "deg/s"}}, "'gyro' columns must be a list of 3"),
-    ({"gyro": {"columns": ["a", "b", "c"], "unit": "rpm"}}, "'gyro' unit 'rpm'"),
-    ({"time": {"column": "t", "unit": "days"}}, "'time' unit 'days'"),
-    ({"acc": {"columns": ["a", "b", "c"], "unit": "g", "signs": [1, 2, 1]}}, "signs must be three of 1 or -1"),
-    ({"version": 2}, "'version' 1"),
-    ({"time": None}, "needs 'time'"), ({"time": "t"}, "'time' must be an object")])
+    ({"gyro": {"columns": ["a", "b", "c"], "unit": "deg/s", "sign": [1, 1, 1]}}, r"gyro: unknown key 'sign' \(allowed: columns, signs, unit\)"),
+    ({"gyro": {"columns": ["a", "b"], "unit": "deg/s"}}, r"gyro.columns: \['a', 'b'\] is not a list of 3 column"),
+    ({"gyro": {"columns": ["a", "b", "c"], "unit": "rpm"}}, "gyro.unit: 'rpm' is not one of rad/s, deg/s"),
+    ({"time": {"column": "t", "unit": "days"}}, "time.unit: 'days' is not one of s, ms"),
+    ({"time": {"column": "t", "unit": "s", "rate_hz": 100}}, "takes no 'column' or 'unit'"),
+    ({"time": {"column": "t"}}, "time: needs 'unit'"),
+    ({"acc": {"columns": ["a", "b", "c"], "unit": "g", "signs": [1, 2, 1]}}, r"acc.signs\[1\]: 2 is not one of 1, -1"),
+    ({"version": 2}, "version: 2 is not one of 1"),
+    ({"time": None}, "time: null where a value is needed"), ({"time": "t"}, "time: 't' is not an object")])
 def test_a_wrong_map_is_refused_with_its_problem(change, message):
     record = {**MAP, **change}
     if change.get("time", 0) is None:

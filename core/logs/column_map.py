@@ -46,7 +46,6 @@ SENSOR_UNITS = {"gyro": {"rad/s": ("rad/s", 1.0), "deg/s": ("deg/s", 1.0)},
                 "mag": {"uT": ("uT", 1.0), "µT": ("uT", 1.0), "nT": ("uT", 1e-3), "gauss": ("gauss", 1.0),
                         "G": ("gauss", 1.0), "mG": ("gauss", 1e-3)}}
 POS_UNITS = {"m": 1.0, "mm": 1e-3}
-TOP_KEYS = {"format", "version", "delimiter", "header_rows", "comment", "time", "gyro", "acc", "mag", "reference"}
 
 
 @dataclass
@@ -93,84 +92,46 @@ def _bad(path, problem: str):
     return LogFormatError(path, f"column map: {problem}")
 
 
-def _column_list(path, where: str, value, count: int) -> list:
-    if not isinstance(value, list) or len(value) != count or not all(
-            (isinstance(v, str) and v) or (isinstance(v, int) and not isinstance(v, bool) and v >= 1) for v in value):
-        raise _bad(path, f"{where} must be a list of {count} column names or numbers from 1")
-    return value
-
-
-def _keys(path, where: str, record, allowed: set, required: set = frozenset()):
-    if not isinstance(record, dict):
-        raise _bad(path, f"{where} must be an object")
-    unknown = sorted(set(record) - allowed)
-    if unknown:
-        raise _bad(path, f"unknown key {unknown[0]!r} in {where} (allowed: {', '.join(sorted(allowed))})")
-    missing = sorted(required - set(record))
-    if missing:
-        raise _bad(path, f"{where} needs {missing[0]!r}")
-
-
 def parse_column_map(record, path="MAP.json") -> ColumnMap:
-    """A validated ColumnMap from the JSON object ``record``. Raises LogFormatError naming ``path``."""
+    """A validated ColumnMap from the JSON object ``record``: its shape by
+    ``core.schema.column_map_schema`` (strict: an unknown key is an error), then what one key
+    implies for another. Raises LogFormatError naming ``path``."""
+    from core.schema import SchemaError, check, column_map_schema
+
     path = os.fspath(path)
-    _keys(path, "the map", record, TOP_KEYS, {"format", "version", "gyro"})
-    if record["format"] != FORMAT_NAME or record["version"] != 1:
-        raise _bad(path, f"'format' must be {FORMAT_NAME!r} and 'version' 1")
+    try:
+        check(column_map_schema(), record)
+    except SchemaError as exc:
+        raise _bad(path, str(exc)) from None
     cmap = ColumnMap(path)
-    delimiter = record.get("delimiter")
-    if delimiter is not None and delimiter not in (",", ";", "\t", " "):
-        raise _bad(path, "'delimiter' must be ',', ';', a tab or a space")
-    cmap.delimiter = delimiter
-    header_rows = record.get("header_rows", 1)
-    if not isinstance(header_rows, int) or isinstance(header_rows, bool) or not 0 <= header_rows <= 20:
-        raise _bad(path, "'header_rows' must be a whole number from 0 to 20")
-    cmap.header_rows = header_rows
+    cmap.delimiter = record.get("delimiter")
+    cmap.header_rows = record.get("header_rows", 1)
     comment = record.get("comment")
-    if comment is not None and (not isinstance(comment, str) or not comment):
-        raise _bad(path, "'comment' must be a non-empty text")
+    if comment is not None and not comment:
+        raise _bad(path, "comment: must be a non-empty text")
     cmap.comment = comment
-    time = record.get("time")
-    if time is None:
-        raise _bad(path, "needs 'time' (a column and its unit, or rate_hz)")
-    _keys(path, "'time'", time, {"column", "unit", "rate_hz"})
+    time = record["time"]
     if "rate_hz" in time:
-        rate = time["rate_hz"]
-        if set(time) != {"rate_hz"} or not isinstance(rate, (int, float)) or isinstance(rate, bool) or not 0.01 <= rate <= 1e5:
-            raise _bad(path, "'time' with 'rate_hz' takes only a rate from 0.01 to 100000 Hz")
-        cmap.rate_hz = float(rate)
+        if set(time) != {"rate_hz"}:
+            raise _bad(path, "time: 'rate_hz' (a file without a time column) takes no 'column' or 'unit'")
+        cmap.rate_hz = float(time["rate_hz"])
     else:
-        _keys(path, "'time'", time, {"column", "unit"}, {"column", "unit"})
-        cmap.time_column = _column_list(path, "'time' column", [time["column"]], 1)[0]
-        if time["unit"] not in TIME_UNITS:
-            raise _bad(path, f"'time' unit {time['unit']!r} is none of {', '.join(TIME_UNITS)}")
+        missing = sorted({"column", "unit"} - set(time))
+        if missing:
+            raise _bad(path, f"time: needs {missing[0]!r} (a column and its unit, or rate_hz)")
+        cmap.time_column = time["column"]
         cmap.time_factor = TIME_UNITS[time["unit"]]
     for sensor in ("gyro", "acc", "mag"):
-        if sensor not in record:
-            continue
-        spec = record[sensor]
-        _keys(path, f"'{sensor}'", spec, {"columns", "unit", "signs"}, {"columns", "unit"})
-        columns = _column_list(path, f"'{sensor}' columns", spec["columns"], 3)
-        if spec["unit"] not in SENSOR_UNITS[sensor]:
-            raise _bad(path, f"'{sensor}' unit {spec['unit']!r} is none of {', '.join(SENSOR_UNITS[sensor])}")
-        signs = spec.get("signs", [1, 1, 1])
-        if not (isinstance(signs, list) and len(signs) == 3 and all(s in (1, -1) and not isinstance(s, bool) for s in signs)):
-            raise _bad(path, f"'{sensor}' signs must be three of 1 or -1")
-        unit, factor = SENSOR_UNITS[sensor][spec["unit"]]
-        cmap.sensors[sensor] = SensorColumns(columns, unit, factor, np.array(signs, float))
+        if sensor in record:
+            spec = record[sensor]
+            unit, factor = SENSOR_UNITS[sensor][spec["unit"]]
+            cmap.sensors[sensor] = SensorColumns(spec["columns"], unit, factor, np.array(spec.get("signs", [1, 1, 1]), float))
     if "reference" in record:
         ref = record["reference"]
-        _keys(path, "'reference'", ref, {"quat", "pos", "pos_unit", "frame"}, {"quat"})
-        if ref.get("frame", "other") not in ("other", "enu"):
-            raise _bad(path, "'reference' frame must be 'enu' (already sensor→ENU) or 'other' (motion capture: aligned when scored)")
         cmap.reference_frame = ref.get("frame", "other")
-        cmap.quat = _column_list(path, "'reference' quat", ref["quat"], 4)
-        if "pos" in ref:
-            cmap.pos = _column_list(path, "'reference' pos", ref["pos"], 3)
-        unit = ref.get("pos_unit", "m")
-        if unit not in POS_UNITS:
-            raise _bad(path, f"'reference' pos_unit {unit!r} is none of {', '.join(POS_UNITS)}")
-        cmap.pos_factor = POS_UNITS[unit]
+        cmap.quat = ref["quat"]
+        cmap.pos = ref.get("pos")
+        cmap.pos_factor = POS_UNITS[ref.get("pos_unit", "m")]
     return cmap
 
 
