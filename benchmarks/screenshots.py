@@ -12,7 +12,8 @@ noise-dialog.png (the Allan deviation of a simulated 15-minute still recording) 
 spectrum dialog's two pages, and the import dialog of a CSV in no known format:
 import-dialog.png (as guessed, then mapped), import-dialog-error.png (a mapping that fails on
 the file: its line and problem) and main-window-imported.png (the CSV loaded, the banner naming
-the mapping). ``--only import`` takes the last three alone. Uses a temporary config folder.
+the mapping), and main-window-warnings.png (a log whose accelerometer holds m/s²: what reading
+and processing it found, in the banner). ``--only import`` takes the last four alone. Uses a temporary config folder.
 """
 
 from __future__ import annotations
@@ -141,7 +142,8 @@ def main() -> int:
     import_pictures(out, pump)
     names = ("main-window-live", "main-window-replay", "main-window-range", "main-window-own-plot", "score-dialog", "tune-result", "main-window-compare",
              "engine-parameters", "main-window-markers", "markers-dialog", "xy-map", "noise-dialog",
-             "spectrum-dialog", "spectrogram-dialog", "import-dialog", "import-dialog-error", "main-window-imported")
+             "spectrum-dialog", "spectrogram-dialog", "import-dialog", "import-dialog-error", "main-window-imported",
+             "main-window-warnings")
     print("saved " + ", ".join(str(out / f"{name}.png") for name in names))
     return 0
 
@@ -220,6 +222,26 @@ def import_pictures(out: Path, pump) -> None:
     window.replay.seek(window.clock.start_s + 14.0)
     pump(1.5)
     window.grab_image().save(str(out / "main-window-imported.png"))
+    window.close()
+    # the same motion as a CSV v1 log whose accelerometer column holds m/s²: the banner's warnings
+    from dataclasses import replace
+
+    from core.logs import CsvV1Writer
+    from core.samples import GRAVITY_MPS2
+    from core.simulator import simulate
+
+    wrong = Path(os.environ["IMUSCOPE_CONFIG_DIR"]) / "acc-in-mps2.csv"
+    block = simulate("figure8", duration_s=20.0, seed=3)
+    with CsvV1Writer(wrong, {"device": "someone's IMU", "data_interval_ms": 4}) as writer:
+        writer.write(replace(block, acc_g=block.acc_g * GRAVITY_MPS2))
+    window = MainWindow(files=[str(wrong)], start_live=False)
+    window.resize(1600, 960)
+    window.show()
+    end = time.monotonic() + 60
+    while window.loaded is None and time.monotonic() < end:
+        pump(0.1)
+    pump(1.5)
+    window.grab_image().save(str(out / "main-window-warnings.png"))
     window.close()
 
 

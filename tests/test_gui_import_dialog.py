@@ -222,7 +222,7 @@ def test_a_file_without_header_is_mapped_by_column_numbers_and_a_fixed_rate(qtbo
 
 
 def test_a_folder_of_csvs_with_a_remembered_header_opens_them_with_it(make_window, qtbot, tmp_path):
-    from app.column_maps import header_of, remember_map
+    from app.column_maps import remember_map
 
     motion = Motion()
     folder = tmp_path / "trials"
@@ -241,7 +241,7 @@ def test_a_folder_of_csvs_with_a_remembered_header_opens_them_with_it(make_windo
     qtbot.addWidget(dialog)
     map_as_the_logger_wrote_it(dialog)
     record = dialog.checked_mapping()
-    remember_map(header_of(dialog._text, record), record)
+    remember_map(dialog.header_line(record), record)
     seen = []
     window.drops.dialog_opened.connect(lambda d: (seen.append(d), QtCore.QTimer.singleShot(0, d.reject)))
     window.open_paths([str(folder)])

@@ -171,7 +171,7 @@ class FileDropsPart(QtCore.QObject):
 
     def ask_mapping(self, path, initial: dict | None = None) -> bool:
         """The import dialog for ``path``; on OK its mapping is used and remembered (False: cancelled)."""
-        from app.column_maps import header_of, remember_map
+        from app.column_maps import remember_map
         from app.gui.import_dialog import ImportDialog
         from core.errors import LogFormatError
 
@@ -186,7 +186,7 @@ class FileDropsPart(QtCore.QObject):
         record = dialog.mapping
         how = "the mapping made in the import dialog"
         try:
-            store = remember_map(header_of(dialog._text, record), record)
+            store = remember_map(dialog.header_line(record), record)
         except OSError as exc:
             store = None
             how += f" (not remembered: {exc.strerror or exc})"

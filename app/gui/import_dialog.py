@@ -355,6 +355,12 @@ class ImportDialog(QtWidgets.QDialog):
             raise LogFormatError(self.path, "the mapping reads fewer than two samples from the file")
         return record
 
+    def header_line(self, record: dict) -> str | None:
+        """The file's header line as the mapping ``record`` reads it: what it is remembered by."""
+        from app.column_maps import header_of
+
+        return header_of(self._text, record)
+
     def show_error(self, message: str, good: bool = False) -> None:
         """A problem (red) or, ``good``, a confirmation (green) under the columns."""
         self.error_label.setStyleSheet("color:#2e6b30;" if good else "color:#b42318;")

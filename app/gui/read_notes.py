@@ -21,10 +21,10 @@ def read_notes(path, warnings, mapping_how: str | None = None) -> tuple[str | No
     if mapping_how:
         parts.append(f"{name} was read with {mapping_how}. A column or a unit wrong? Change the mapping.")
     if shown:
-        listed = "; ".join(shown[:MAX_SHOWN_WARNINGS])
+        listed = "".join(f"\n• {warning}" for warning in shown[:MAX_SHOWN_WARNINGS])
         more = len(shown) - MAX_SHOWN_WARNINGS
-        parts.append(f"{'Warning' if len(shown) == 1 else 'Warnings'} on {name}: {listed}"
-                     + (f" (and {more} more: File → Save report… lists them all)" if more > 0 else ""))
+        parts.append(f"{'Warning' if len(shown) == 1 else 'Warnings'} on {name}:{listed}"
+                     + (f"\n… and {more} more (File → Save report… lists them all)" if more > 0 else ""))
     if not parts:
         return None, None
-    return " ".join(parts), "warning" if shown else "info"
+    return "\n".join(parts), "warning" if shown else "info"
