@@ -249,3 +249,20 @@ def test_a_folder_of_csvs_with_a_remembered_header_opens_them_with_it(make_windo
     assert seen == [] and window.replay.log_choice.count() == 2
     assert window.loaded.column_map == record
     np.testing.assert_allclose(window.loaded.block.acc_g, motion.acc_mps2(window.loaded.block.time_s) / G, atol=1e-6)
+
+
+def test_file_open_of_two_unknown_csvs_with_one_header_asks_once(make_window, qtbot, tmp_path, monkeypatch):
+    motion = Motion()
+    first, second = odd_csv(tmp_path / "one.csv", motion), odd_csv(tmp_path / "two.csv", motion)
+    window = make_window(start_live=False)
+    monkeypatch.setattr(QtWidgets.QFileDialog, "getOpenFileNames", lambda *a, **k: ([str(first), str(second)], ""))
+    seen = drive(window, qtbot, map_as_the_logger_wrote_it)
+    window.open_action.trigger()  # File → Open…
+    qtbot.waitUntil(lambda: window.loaded is not None, timeout=60000)
+    qtbot.wait(300)
+    assert len(seen) == 1 and window.replay.log_choice.count() == 2
+    assert {str(first), str(second)} <= set(window.session.column_maps)
+    window.replay.open_files([str(second)])  # chosen in the Replay bar's list: read with its mapping
+    qtbot.waitUntil(lambda: window.loaded.path.name == "two.csv", timeout=60000)
+    np.testing.assert_allclose(window.loaded.block.gyro_dps, np.degrees(motion.gyro_radps(window.loaded.block.time_s)),
+                               atol=1e-5)
