@@ -1,7 +1,9 @@
 """A column mapping: how to read a CSV no reader recognises, as a small strict JSON file.
 
 ``imuscope info|process|convert|score FILE --map MAP.json`` (and for a folder: each CSV the map
-fits). The keys, all checked (an unknown key, a wrong type or unit is an error naming the map):
+fits); the window's import dialog (``app.gui.import_dialog``) writes the same JSON. The keys,
+all checked against ``core.schema.column_map_schema`` (an unknown key, a wrong type or unit is an
+error naming the map and the key):
 
 .. code-block:: json
 
