@@ -1,9 +1,9 @@
-"""A second engine on the live samples (the compare box, live): its estimates, matched by time
-to the samples the first engine has released.
+"""A second engine on the live samples (the compare box, live): the choice, and its trajectory
+and attitude in the 3D view.
 
-Both engines get every block the device delivers; an engine with look-ahead (the report's
-method holds 5 samples back) releases later than one without, so the two are matched by sample
-time, not by position in a block. (LiveComparison is Qt-free.)
+The engine itself (:class:`core.session.live_comparison.LiveComparison`, Qt-free) runs in the
+live session's worker thread beside the first (``core.session.live_session``), which puts its
+attitude and positions into the result rows; this part chooses it, builds it and draws it.
 """
 
 from __future__ import annotations
@@ -12,52 +12,15 @@ import numpy as np
 from pyqtgraph.Qt import QtCore
 
 from app.gui.compare_choices import DEFAULTS_TRAIL
-from core.samples import SampleBlock
+from core.session.live_comparison import LiveComparison
 
-HELD_S = 5.0  # estimates older than this behind the newest one asked for are dropped unmatched
-
-
-class LiveComparison:
-    """``process(block)`` feeds the second engine; ``take(time_s)`` returns its attitude and
-    position at those sample times (NaN where it has none yet) and forgets what is older."""
-
-    def __init__(self, pipeline, name: str):
-        self.pipeline = pipeline
-        self.name = name  # the compare box's choice (an engine name)
-        self._time_s = np.zeros(0)
-        self._quat = np.zeros((0, 4))
-        self._pos_m = np.zeros((0, 3))
-
-    def process(self, block: SampleBlock) -> None:
-        results = self.pipeline.process(block)
-        if len(results):
-            self._time_s = np.concatenate([self._time_s, results.time_s])
-            self._quat = np.concatenate([self._quat, results.quat])
-            self._pos_m = np.concatenate([self._pos_m, results.pos_m])
-
-    def take(self, time_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(quat (n, 4), pos_m (n, 3)) at the sample times ``time_s`` (ascending)."""
-        time_s = np.asarray(time_s, dtype=float)
-        quat = np.full((len(time_s), 4), np.nan)
-        pos = np.full((len(time_s), 3), np.nan)
-        if len(self._time_s) and len(time_s):
-            index = np.clip(np.searchsorted(self._time_s, time_s), 0, len(self._time_s) - 1)
-            found = self._time_s[index] == time_s
-            quat[found], pos[found] = self._quat[index[found]], self._pos_m[index[found]]
-            keep = self._time_s > min(float(time_s[-1]), float(self._time_s[-1]) - HELD_S)
-            self._time_s, self._quat, self._pos_m = self._time_s[keep], self._quat[keep], self._pos_m[keep]
-        return quat, pos
-
-    def reset_position(self) -> None:
-        reset = getattr(self.pipeline, "reset_position", None)
-        if callable(reset):
-            reset()
+__all__ = ["LiveComparePart", "LiveComparison"]
 
 
 class LiveComparePart(QtCore.QObject):
     """The compare box while live: a second engine on the same samples, its trajectory beside the
-    first in the 3D view and its attitude dashed in the attitude plot. The live view feeds it
-    (``feed``, ``add_columns``, ``show``) and restarts it with its own pipeline."""
+    first in the 3D view and its attitude dashed in the attitude plot. The live session runs it;
+    the live view asks this part to draw it (``show``) and to restart it with its own pipeline."""
 
     chosen = QtCore.Signal()  # another engine is compared live (or none)
 
@@ -72,7 +35,7 @@ class LiveComparePart(QtCore.QObject):
     def forget(self) -> None:
         """A new connection (or none): compare nothing until asked."""
         self.choice = ""
-        self.comparison = None
+        self._hand_over(None)
         self.scene.set_compare_trail(None)
         self.scene.set_compare_pose(None)
 
@@ -105,7 +68,7 @@ class LiveComparePart(QtCore.QObject):
         from core.session import backend
 
         session = self.session
-        self.comparison = None
+        self._hand_over(None)
         self.newest_quat = None
         if session.mode != "live" or session.live is None or not self.choice:
             self.scene.set_compare_trail(None)
@@ -114,34 +77,19 @@ class LiveComparePart(QtCore.QObject):
         live = session.live
         pipeline = backend.make_live_pipeline(self.spec(), session.settings.zupt, live.attach.profile_header,
                                               session.zupt_spec(), live.event_interval_s)
-        self.comparison = LiveComparison(pipeline, self.choice)
+        self._hand_over(LiveComparison(pipeline, self.choice))
 
-    def feed(self, pulled: SampleBlock) -> None:
-        """Give the second engine what the device delivered (a failing engine is dropped, the first goes on)."""
-        if self.comparison is None:
-            return
-        try:
-            self.comparison.process(pulled)
-        except Exception as exc:  # an engine failing on the device's data must not stop the first
-            self.session.banner.show_message(
-                f"compare: {self.comparison.name} failed ({type(exc).__name__}: {exc})", "warning")
-            self.set_choice("")
-            self.compare_choice.setCurrentIndex(0)
+    def _hand_over(self, comparison) -> None:
+        """Run ``comparison`` (or none) in the live session from its next step."""
+        self.comparison = comparison
+        if self.session.live_session is not None:
+            self.session.live_session.set_comparison(comparison)
 
-    def add_columns(self, released: SampleBlock, columns: dict) -> None:
-        """The second engine's estimates for the samples the first released, into ``columns``
-        (dashed attitude, ``cmp_pos_m_*`` for the 3D view)."""
-        from core.session.display_frame import compare_attitude_columns
-
-        if self.comparison is None:
-            return
-        quat, pos = self.comparison.take(released.time_s)
-        known = np.flatnonzero(np.isfinite(quat[:, 0]))
-        if len(known):
-            self.newest_quat = quat[known[-1]]  # for the 3D view's outline of the board
-        columns.update(compare_attitude_columns(len(released), quat))
-        for i, axis in enumerate("xyz"):  # Reset position resets its pipeline too: no origin of its own
-            columns[f"cmp_pos_m_{axis}"] = pos[:, i]
+    def failed(self, text: str) -> None:
+        """The live session dropped the compared engine (it raised): say so, compare nothing."""
+        self.session.banner.show_message(text, "warning")
+        self.set_choice("")
+        self.compare_choice.setCurrentIndex(0)
 
     def show(self, trail_buffer) -> None:
         """Its trajectory and its attitude (an outline around the board) in the 3D view."""
@@ -150,7 +98,3 @@ class LiveComparePart(QtCore.QObject):
             return
         self.scene.set_compare_pose(self.newest_quat)
         self.scene.set_compare_trail(np.column_stack([trail_buffer.column(f"cmp_pos_m_{a}") for a in "xyz"]))
-
-    def reset_position(self) -> None:
-        if self.comparison is not None:  # the compared engine starts again at the origin too
-            self.comparison.reset_position()

@@ -1,11 +1,14 @@
 """The live view: a device opened, its samples through the live pipeline, drawn each frame.
 
-A part of the window (``app.gui.session``). It owns the live source's connection, the live
-pipeline (and its fall-back to tilt and heading), the trail buffer, the live position origin,
-Zero gyro, the advice it gives from the newest data (the foot-mounted detector, an uncalibrated
-compass) and what an unplugged device shows. Each display frame the window calls :meth:`frame`:
-it pulls what is new from the reader's ring buffer, processes it, appends to the plot and trail
-buffers and moves the plots and the 3D scene (never one Qt signal per sample).
+A part of the window (``app.gui.session``). It owns the live source's connection and its live
+session (``core.session.live_session``: the pipeline, the compared engine, the ground truth and
+the UDP output run there, in a worker thread of its own), the plot and trail buffers, Zero gyro,
+the advice it gives from the newest data (the foot-mounted detector, an uncalibrated compass)
+and what an unplugged device shows. Each display frame the window calls :meth:`frame`: it pulls
+the result rows new since the last frame, appends them to the plot and trail buffers and moves
+the plots and the 3D scene; it processes nothing (never one Qt signal per sample).
+A log played as a live stream is the ``replay://`` device (``core.devices.replay``), through the
+same session.
 """
 
 from __future__ import annotations
@@ -17,13 +20,12 @@ from pyqtgraph.Qt import QtCore
 
 from core.session import backend
 from core.session.buffers import RollingColumns
-from core.session.display_frame import display_columns, reference_columns
+from core.session.live_session import TRAIL_COLUMNS, LiveSession
 from core.session.live_source import LiveSource
 from core.session.plot_table import all_columns
 from app.gui.plot_timing import PLOTS_PER_FRAME, READOUT_INTERVAL_S, Y_FIT_INTERVAL_S
 from core.devices.usb.choice import is_1056_url
 from core.errors import ImuscopeError
-from core.pipeline import ReleasedSamples
 from core.timebase import silence_s
 from core.zupt import ZuptParams
 
@@ -59,15 +61,12 @@ class LivePart(QtCore.QObject):
         self.session, self.scene, self.plots, self.compare = session, scene, plots, compare
         self._is_minimised = is_minimised
         self.compass_wizard = None  # a callable opening the compass wizard (the advice's button)
-        self.pipeline = None
         self.zupt_params = ZuptParams()  # the detector thresholds the live plots compare with
         self.display_paused = False  # the plots and the 3D view hold still (Space); the data goes on
         self.trail_buffer: RollingColumns | None = None
         self.last = {"quat": np.array([1.0, 0, 0, 0]), "pos": np.zeros(3), "acc": None, "mag": None, "vel": None}
-        self._released = ReleasedSamples()  # pairs live samples with their results (look-ahead engines)
-        self._position_origin_enu = np.zeros(3)
-        self._truth_offset: np.ndarray | None = None  # moves the simulator's true position onto the estimate's start
-        self._pipeline_warned = False
+        self._next_seq = 0  # the live session's first result row not pulled yet
+        self._trail_from_seq = 0  # rows before this were measured from the origin before Reset position
         self._last_y_fit = 0.0
         self._pending_arrival: float | None = None  # host s the newest drawn block arrived in the reader
         self._profile_generation = 0  # which of the live source's attach profiles the pipeline uses
@@ -81,14 +80,19 @@ class LivePart(QtCore.QObject):
     def settings(self):
         return self.session.settings
 
+    @property
+    def pipeline(self):
+        """The live pipeline the live session runs (None while not live)."""
+        live_session = self.session.live_session
+        return None if live_session is None else live_session.pipeline
+
     def make_buffers(self, rate_hz: float = 250.0) -> None:
         """The plots' and the 3D trail's fixed-size buffers, for the plot window and the tail."""
         settings = self.settings
         capacity = int(settings.plot_window_s * rate_hz * 1.1) + 16
         self.session.plot_buffer = RollingColumns(capacity, all_columns())
         trail_capacity = int(max(settings.trail_s, 1.0) * rate_hz * 1.1) + 16
-        self.trail_buffer = RollingColumns(trail_capacity, ("pos_m_x", "pos_m_y", "pos_m_z",  # and the compared engine's
-                                                            "cmp_pos_m_x", "cmp_pos_m_y", "cmp_pos_m_z"))
+        self.trail_buffer = RollingColumns(trail_capacity, TRAIL_COLUMNS)  # and the compared engine's
 
     # --- connecting -------------------------------------------------------------------------
     def connect_device(self, url: str, interval_ms: float) -> bool:
@@ -112,12 +116,13 @@ class LivePart(QtCore.QObject):
         self._compass_advice_due_s = time.monotonic() + LIVE_ADVICE_EVERY_S
         self._awaiting_gyro_zero = False
         self._profile_generation = 0
-        self.pipeline = self.new_pipeline()
         self.make_buffers(source.sample_rate_hz)
-        self._position_origin_enu = np.zeros(3)
+        self._next_seq = self._trail_from_seq = 0
+        live_session = LiveSession(source, self.new_pipeline(), self.zupt_params)
+        live_session.set_streamer(session.udp_streamer)
+        session.live_session = live_session.start()
         self.plots.begin_live(self.settings.plot_window_s)
         self.plots.set_truth_available(source.has_truth)  # the simulator: errors against its truth, live
-        self._truth_offset = None
         self.settings.last_device = url
         if is_1056_url(url) and session.banner.kind == "info":
             session.banner.hide()
@@ -130,6 +135,9 @@ class LivePart(QtCore.QObject):
             return
         self.about_to_disconnect.emit()
         live, session.live = session.live, None
+        live_session, session.live_session = session.live_session, None
+        if live_session is not None:
+            live_session.close()  # the worker first: it reads the source
         live.close()
         if self._awaiting_gyro_zero:  # its outcome will not come
             self._awaiting_gyro_zero = False
@@ -144,9 +152,9 @@ class LivePart(QtCore.QObject):
 
     # --- the pipeline -----------------------------------------------------------------------
     def new_pipeline(self):
-        """The live pipeline on the settings in use (and the compared engine with it)."""
+        """The live pipeline on the settings in use (and the compared engine restarted with it);
+        ``zupt_params`` follows. Hand it to the live session (:meth:`_use_new_pipeline`)."""
         session, live = self.session, self.session.live
-        self._released.forget()
         profile = live.attach.profile_header if live is not None else None
         self.zupt_params = ZuptParams()
         try:
@@ -160,58 +168,47 @@ class LivePart(QtCore.QObject):
                                         "showing tilt and heading only", "warning")
             return backend.TiltHeadingPipeline()
 
+    def _use_new_pipeline(self) -> None:
+        """A new pipeline (and compared engine) in the live session, from one step to the next."""
+        live_session = self.session.live_session
+        if live_session is None:
+            return
+        with live_session.lock:
+            live_session.set_pipeline(self.new_pipeline(), self.zupt_params)
+
     def restart_pipeline(self) -> None:
         if self.session.mode == "live":
-            self.pipeline = self.new_pipeline()
+            self._use_new_pipeline()
 
-    def _process(self, block):
-        try:
-            return self.pipeline.process(block)
-        except Exception as exc:
-            if not self._pipeline_warned:
-                self._pipeline_warned = True
-                self.session.banner.show_message(f"Fusion pipeline failed ({type(exc).__name__}: {exc}); "
-                                                 "showing tilt and heading only", "warning")
-            self.pipeline = backend.TiltHeadingPipeline()
-            return self.pipeline.process(block)
+    def _show_notices(self, live_session) -> None:
+        """What the worker said: an engine that failed (replaced), a compared one (dropped)."""
+        for notice in live_session.take_notices():
+            if notice.kind == "compare":
+                self.compare.failed(notice.text)
+            else:
+                self.session.banner.show_message(notice.text, "error" if notice.kind == "error" else "warning")
 
     # --- each frame -------------------------------------------------------------------------
     def frame(self) -> None:
         session = self.session
-        live = session.live
-        if live is None:
+        live, live_session = session.live, session.live_session
+        if live is None or live_session is None:
             return
-        block = live.pull()
-        if not len(block):
-            return
-        results = self._process(block)
-        self.compare.feed(block)  # the compared engine sees every sample, as the first one does
-        block = self._released.pair(block, results)
-        if not len(block):
-            return
-        columns = display_columns(block, results, self.zupt_params)
-        self.compare.add_columns(block, columns)
-        pos = np.asarray(results.pos_m, dtype=float) - self._position_origin_enu
-        for i, axis in enumerate("xyz"):
-            columns[f"pos_m_{axis}"] = pos[:, i]
-        session.live_shown.emit(block, results, pos)
-        truth = live.truth_at(block.time_s) if self._truth_shown() else None
-        if truth is not None:  # the simulator: its ground truth, aligned where the estimate starts
-            quat_ref, pos_ref = truth
-            if self._truth_offset is None:
-                self._truth_offset = pos[0] - pos_ref[0]
-            columns.update(reference_columns(len(block), results.quat, quat_ref, pos_ref + self._truth_offset))
-        # a replug shows as a gap, not a line (at a 1 s data interval, the next second is no gap)
+        live_session.truth_wanted = self._truth_shown()
+        self._show_notices(live_session)
         plot_buffer = session.plot_buffer
-        plot_buffer.append(columns, break_gaps_s=silence_s(live.event_interval_s))
-        self.trail_buffer.append(columns)
+        rows = live_session.read_since(self._next_seq, limit=plot_buffer.capacity)
+        self._next_seq = rows.next_seq
+        if not len(rows):
+            return
+        # a replug shows as a gap, not a line (at a 1 s data interval, the next second is no gap)
+        plot_buffer.append_rows(rows, break_gaps_s=silence_s(live.event_interval_s))
+        self.trail_buffer.append_rows(rows.since(self._trail_from_seq))
+        newest = live_session.newest
         last = self.last
-        last["quat"], last["pos"] = results.quat[-1], pos[-1]
-        last["vel"] = results.vel_mps[-1]
-        if block.acc_valid.any():
-            last["acc"] = block.acc_g[np.flatnonzero(block.acc_valid)[-1]]
-        if block.mag_valid.any():
-            last["mag"] = block.mag_gauss[np.flatnonzero(block.mag_valid)[-1]]
+        last["quat"], last["pos"], last["vel"] = newest.quat, newest.pos_m, newest.vel_mps
+        last["acc"], last["mag"] = newest.acc_g, newest.mag_gauss
+        self.compare.newest_quat = newest.compared_quat
         if self.display_paused:
             return  # the buffers, the pipeline and any recording stay current; the screen holds
 
@@ -234,7 +231,7 @@ class LivePart(QtCore.QObject):
         trail = self.trail_positions()
         self.scene.set_trail(self.trail_buffer.time(), trail, self.settings.trail_s, end)
         self.compare.show(self.trail_buffer)
-        arrival = live.arrivals.arrival_of(float(block.time_s[-1]))
+        arrival = live.arrivals.arrival_of(float(rows.time_s[-1]))
         if arrival is not None and self._pending_arrival is None:
             self._pending_arrival = arrival
 
@@ -262,27 +259,28 @@ class LivePart(QtCore.QObject):
             self.session.banner.retract("display-paused")
 
     def reset_position(self) -> None:
-        self._truth_offset = None  # the reference starts again where the estimate does
-        reset = getattr(self.pipeline, "reset_position", None)
-        if callable(reset):
-            reset()
-            self._position_origin_enu = np.zeros(3)
-        else:
-            self._position_origin_enu = self._position_origin_enu + np.asarray(self.last["pos"])
+        """Positions (and the compared engine's, and the truth's alignment) from the origin again;
+        the tail starts afresh with the first row measured from it."""
+        live_session = self.session.live_session
+        if live_session is None:
+            return
+        self._trail_from_seq = live_session.reset_position()
+        self.last["pos"] = np.zeros(3)
         self.trail_buffer.clear()
-        self.compare.reset_position()
 
     def set_data_interval_ms(self, interval_ms: float) -> None:
         live = self.session.live
         if live is None:
             return
-        try:
-            live.set_data_interval_ms(interval_ms)
-        except (ImuscopeError, ValueError) as exc:
-            self.session.banner.show_message(f"Cannot set the data interval: {exc}", "error")
-            return
-        # the engines and the stationary detector size their windows from the first interval
-        self.pipeline = self.new_pipeline()
+        live_session = self.session.live_session
+        with live_session.lock:  # no step runs the new interval through the old pipeline
+            try:
+                live_session.set_data_interval_ms(interval_ms)
+            except (ImuscopeError, ValueError) as exc:
+                self.session.banner.show_message(f"Cannot set the data interval: {exc}", "error")
+                return
+            # the engines and the stationary detector size their windows from the first interval
+            self._use_new_pipeline()
 
     # --- Zero gyro --------------------------------------------------------------------------
     def zero_gyro(self) -> None:
@@ -334,7 +332,11 @@ class LivePart(QtCore.QObject):
         if self._awaiting_gyro_zero:
             self._show_gyro_zero_outcome()
         reader = live.reader
-        if reader.error is not None:
+        worker_error = self.session.live_session.error if self.session.live_session is not None else None
+        if worker_error is not None:
+            self.session.banner.show_message(f"Live processing stopped: {worker_error}", "error")
+            self.disconnect_device()
+        elif reader.error is not None:
             self.session.banner.show_message(f"Device stopped: {reader.error}", "error")
             self.disconnect_device()
         elif reader.finished.is_set():
@@ -359,7 +361,7 @@ class LivePart(QtCore.QObject):
             self._profile_generation = live.attach.generation
             for problem in live.attach.profile_problems:
                 banner.show_message(problem, "warning")
-            self.pipeline = self.new_pipeline()
+            self._use_new_pipeline()
 
     def _check_zupt_advice(self) -> None:
         """Offer the foot preset (once per device) when the newest data is a foot-mounted walk

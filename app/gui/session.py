@@ -25,7 +25,6 @@ class Session(QtCore.QObject):
     live_marker_added = QtCore.Signal(int, float)  # the recording's marker number, its time on screen (s)
     seek_requested = QtCore.Signal(float)  # move the replay's cursor to this time (s, the log's clock)
     replay_moved = QtCore.Signal(int, bool)  # the replay's cursor is at this row; True: it jumped there
-    live_shown = QtCore.Signal(object, object, object)  # block, results, positions on screen (m, ENU): a live frame
     settings_saved = QtCore.Signal()  # something asked for the settings to be written now
     mode_changed = QtCore.Signal(str)  # idle | live | replay
     log_opened = QtCore.Signal(object)  # the LoadedLog now on screen, new (not one processed again)
@@ -40,6 +39,8 @@ class Session(QtCore.QObject):
         self.clock = clock  # app.gui.transport.PlaybackClock: the replay's one time cursor
         self._mode = "idle"
         self.live = None  # core.session.live_source.LiveSource while live
+        self.live_session = None  # core.session.live_session.LiveSession: the live pipeline's worker, while live
+        self.udp_streamer = None  # core.udp_stream.UdpStreamer while Stream over UDP is on (live: the worker sends)
         self.loaded = None  # app.gui.workers.LoadedLog while a log is replayed
         self.jobs = None  # app.gui.jobs.JobRunner, set by the window once its status bar exists
         self.replay_pos = None  # (N, 3) m ENU: the loaded log's positions as shown (from the origin chosen)

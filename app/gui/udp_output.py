@@ -2,7 +2,8 @@
 
 A part of the window (``app.gui.session``): it owns the toggle, the status-bar count and the
 streamer. The messages are ``core.udp_stream``'s, as ``imuscope stream`` sends them. Live, every
-sample the live pipeline releases goes out with its result (``Session.live_shown``). On a
+sample the live pipeline releases goes out with its result, sent by the live session's worker
+thread (``core.session.live_session``: this part hands it the streamer). On a
 replay, the samples the cursor passes while it plays go out, with the log's own times (a paused
 cursor sends nothing, a seek while playing only the sample it lands on: ``Session.replay_moved``).
 Positions are the ones on screen, so Reset position resets them for the listener too.
@@ -32,8 +33,8 @@ class UdpOutputPart(QtCore.QObject):
                 "(e.g. PlotJuggler's UDP server); live, and a replay as it plays")
         self.label = QtWidgets.QLabel("")
         self.label.hide()
-        session.live_shown.connect(self.send_live)
         session.replay_moved.connect(self.send_replay)
+        session.mode_changed.connect(lambda mode: self._hand_over())
 
     def _on_toggled(self, checked: bool) -> None:
         if not checked:
@@ -58,20 +59,24 @@ class UdpOutputPart(QtCore.QObject):
             self.session.banner.show_message(f"Streaming over UDP, but {warning}", "warning")
         self.session.settings.udp_target = text.strip() if self.streamer.key is not None else self.streamer.target
         self._replay_index = None
+        self._hand_over()
         self.action.setChecked(True)
         self.update_label()
         return True
 
+    def _hand_over(self) -> None:
+        """The live session sends with ``streamer`` (or stops sending) from its next step."""
+        self.session.udp_streamer = self.streamer
+        if self.session.live_session is not None:
+            self.session.live_session.set_streamer(self.streamer)
+
     def stop(self) -> None:
         streamer, self.streamer = self.streamer, None
+        self._hand_over()  # returns once the worker is done with it
         if streamer is not None:
             streamer.close()
         self.action.setChecked(False)
         self.update_label()
-
-    def send_live(self, block, results, shown_pos_m) -> None:
-        if self.streamer is not None:
-            self.streamer.send(block, replace(results, pos_m=shown_pos_m))
 
     def send_replay(self, index: int, jumped: bool = False) -> None:
         """The rows the playing cursor passed since the last frame, up to ``index``; after a

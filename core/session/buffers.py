@@ -62,6 +62,15 @@ class RollingColumns:
         self._head = int((self._head + n) % cap)
         self.count = min(self.count + n, cap)
 
+    def append_rows(self, rows, break_gaps_s: float | None = None) -> None:
+        """Add the rows of a ``core.session.result_ring.ResultRows`` (the columns this buffer
+        keeps, by name; one it has not: NaN), as :meth:`append` does."""
+        values = {"time_s": rows.time_s}
+        for name in self.columns:
+            if name in rows.index:
+                values[name] = rows.column(name)
+        self.append(values, break_gaps_s)
+
     def _window(self) -> slice:
         end = self._head + self.capacity
         return slice(end - self.count, end)
