@@ -10,8 +10,9 @@ simulator at 250 Hz with every plot and the 3D view visible:
     ... benchmarks/bench_gui.py --xy 2           # with two XY plot windows open (the map, the compass)
 
 Delay = host time from a block's arrival in the reader thread to the first swapped GL frame
-after the window pulled it (what the user sees lagging behind the device, minus USB transfer).
-Targets (issue 6): ≥ 30 frames/s, < 60 % of one core, < 50 ms delay, < 3 s to the first frame.
+after the window pulled its results (what the user sees lagging behind the device, minus USB
+transfer); the live pipeline runs in the live session's worker thread, its CPU counted here too.
+Targets (issue 21): 60 frames/s, ≤ 50 % of one core, ≤ 30 ms p95 delay, < 3 s to the first frame.
 
 The machine may be shared: ``--components`` times each part of a frame on its own, many times
 over, as CPU time of this process (``time.process_time``: all threads, llvmpipe's included) and
@@ -125,14 +126,15 @@ def main(argv=None) -> int:
         print(json.dumps(result))
     else:
         print(f"start to first frame   {result['start_to_first_frame_s']:.2f} s   (target < 3 s)")
-        print(f"frame rate             {result['frames_per_s']:.1f} frames/s   (target >= 30)")
-        print(f"CPU                    {result['cpu_percent_of_one_core']:.0f} % of one core   (target < 60 %)")
+        print(f"frame rate             {result['frames_per_s']:.1f} frames/s   (target 60)")
+        print(f"CPU                    {result['cpu_percent_of_one_core']:.0f} % of one core   (target <= 50 %)")
         if result["delay_ms_median"] is not None:
             print(f"sample-to-screen delay {result['delay_ms_median']:.0f} ms median, "
-                  f"{result['delay_ms_p95']:.0f} ms p95   (target < 50 ms)")
+                  f"{result['delay_ms_p95']:.0f} ms p95   (target p95 <= 30 ms)")
         print(f"samples received       {result['samples_per_s']:.0f} /s (nominal 250)")
         print(f"memory                 {result['rss_mb']:.0f} MB RSS")
-        print(f"machine                {result['cpus']} CPUs, load average {result['load_average_1min']:.1f} at the start")
+        print(f"machine                {result['cpus']} CPUs, load average {result['load_average_1min']:.1f} at the start, "
+              f"{os.getloadavg()[0]:.1f} at the end")
     return 0
 
 
@@ -164,7 +166,7 @@ def components(as_json: bool) -> int:
     from core.frames import quat_from_axis_angle
     from core.simulator import simulate
 
-    samples_per_frame = 7  # 250 Hz shown at ~38 frames/s
+    samples_per_frame = 4  # 250 Hz shown at ~60 frames/s
     block = simulate("mixed", duration_s=60.0, seed=0)
     costs = {}
 
@@ -177,7 +179,7 @@ def components(as_json: bool) -> int:
         results = pipeline.process(new)
         buffer.append(display_columns(new.take(slice(0, len(results))), results))
 
-    costs["data: pipeline + display columns + buffers"] = _timed(data_frame, 400)
+    costs["data (the live session's worker): pipeline + display columns + buffers"] = _timed(data_frame, 400)
 
     # Plots: the panel at its size in the window, redrawing PLOTS_PER_FRAME plots per frame.
     panel = PlotPanel()

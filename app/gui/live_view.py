@@ -23,7 +23,7 @@ from core.session.buffers import RollingColumns
 from core.session.live_session import TRAIL_COLUMNS, LiveSession
 from core.session.live_source import LiveSource
 from core.session.plot_table import all_columns
-from app.gui.plot_timing import PLOTS_PER_FRAME, READOUT_INTERVAL_S, Y_FIT_INTERVAL_S
+from app.gui.plot_timing import PLOT_REDRAWS_PER_S, PLOTS_PER_FRAME, READOUT_INTERVAL_S, Y_FIT_INTERVAL_S
 from core.devices.usb.choice import is_1056_url
 from core.errors import ImuscopeError
 from core.timebase import silence_s
@@ -68,6 +68,8 @@ class LivePart(QtCore.QObject):
         self._next_seq = 0  # the live session's first result row not pulled yet
         self._trail_from_seq = 0  # rows before this were measured from the origin before Reset position
         self._last_y_fit = 0.0
+        self._plot_credit = 0.0  # plot redraws due (PLOT_REDRAWS_PER_S × the time since the last frame)
+        self._last_frame_s: float | None = None
         self._pending_arrival: float | None = None  # host s the newest drawn block arrived in the reader
         self._profile_generation = 0  # which of the live source's attach profiles the pipeline uses
         self._showing_disconnect = False
@@ -216,11 +218,11 @@ class LivePart(QtCore.QObject):
         end = float(time_s[-1])
         now = time.monotonic()
         # A few plots per frame, in turn: each frame repaints part of the panel, each plot still
-        # scrolls at DISPLAY_RATE / (plots / PLOTS_PER_FRAME) ≈ 13 Hz. A closed or minimised plot
-        # dock costs nothing.
+        # scrolls at PLOT_REDRAWS_PER_S / plots ≈ 11 Hz (PLOTS_PER_FRAME at 60 frames/s; more
+        # per frame when frames come slower). A closed or minimised plot dock costs nothing.
         plots_shown = self.plots.isVisible() and not self._is_minimised()
         if plots_shown:
-            redrawn = self.plots.update_live(plot_buffer, PLOTS_PER_FRAME)
+            redrawn = self.plots.update_live(plot_buffer, self._plots_due(now))
             self.plots.shift_markers(end, redrawn)
             self.plots.show_values(lambda name: float(plot_buffer.column(name)[-1]), redrawn, READOUT_INTERVAL_S)
         if plots_shown and now - self._last_y_fit >= Y_FIT_INTERVAL_S:
@@ -234,6 +236,15 @@ class LivePart(QtCore.QObject):
         arrival = live.arrivals.arrival_of(float(rows.time_s[-1]))
         if arrival is not None and self._pending_arrival is None:
             self._pending_arrival = arrival
+
+    def _plots_due(self, now: float) -> int:
+        """How many plots to redraw this frame: PLOT_REDRAWS_PER_S over the time since the last."""
+        elapsed = PLOTS_PER_FRAME / PLOT_REDRAWS_PER_S if self._last_frame_s is None else now - self._last_frame_s
+        self._last_frame_s = now
+        self._plot_credit = min(self._plot_credit + elapsed * PLOT_REDRAWS_PER_S, float(len(self.plots.shown_keys)))
+        due = int(self._plot_credit)
+        self._plot_credit -= due
+        return due
 
     def take_arrival(self) -> float | None:
         """Host monotonic s of the newest block drawn since the last call (for the delay figure)."""

@@ -1,9 +1,10 @@
 """The main window: toolbar, 3D view, plots, replay transport, status bar, settings.
 
-Data flow (never one Qt signal per sample): the device's reader thread fills a ring buffer; a
-display timer (~40 Hz) pulls what is new, runs the live pipeline on that block (under a
-millisecond for a frame's samples, so it stays on this thread), appends to the plots' fixed-size
-buffers, redraws a few plots in turn and moves the 3D scene. A loaded log is read and processed
+Data flow (never one Qt signal per sample): the device's reader thread fills a ring buffer and
+wakes the live session's worker (``core.session.live_session``), which runs the live pipeline,
+the compared engine, the ground truth and the UDP output and appends the results to a ring of
+its own; one display timer (~60 Hz) pulls the result rows new since the last frame, appends them
+to the plots' fixed-size buffers, redraws a few plots in turn and moves the 3D scene. A loaded log is read and processed
 in a worker thread (progress bar, cancellable); the transport then moves one time cursor shared
 by the plots and the 3D view.
 
@@ -50,7 +51,7 @@ from core.frames import gl_to_enu
 
 __all__ = ["MainWindow", "app_icon", "FIRST_RUN_HINT", "PLOTS_PER_FRAME"]
 
-DISPLAY_INTERVAL_MS = 25  # ~40 frames/s requested; the achieved rate is measured, not assumed
+DISPLAY_INTERVAL_MS = 16  # ~60 frames/s requested; the achieved rate is measured, not assumed
 from app.gui.plot_timing import PLOTS_PER_FRAME  # noqa: E402  (live plots redrawn per display frame, in turn)
 STATUS_INTERVAL_MS = 500
 STARTUP_FALLBACK_MS = 1000  # open the device even if the 3D view has not drawn by then
@@ -69,6 +70,7 @@ class MainWindow(QtWidgets.QMainWindow):
 
     mode = _on_session("mode")
     live = _on_session("live")
+    live_session = _on_session("live_session")
     loaded = _on_session("loaded")
     clock = _on_session("clock")
     jobs = _on_session("jobs")

@@ -1,5 +1,6 @@
 """How often the plots change while data moves (live and on a replay): one place for both."""
 
-PLOTS_PER_FRAME = 3  # live plots redrawn per display frame, in turn
+PLOTS_PER_FRAME = 2  # live plots redrawn per display frame, in turn, at ~60 frames/s …
+PLOT_REDRAWS_PER_S = 120.0  # … for this many plots a second, whatever the frame rate (a slower frame redraws more)
 Y_FIT_INTERVAL_S = 0.5  # how often the plots' y ranges follow the data (a range change redraws axes)
 READOUT_INTERVAL_S = 0.2  # how often the plots' value readouts change while data moves (rich text re-layout)

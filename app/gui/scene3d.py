@@ -24,7 +24,7 @@ from pyqtgraph.Qt import QtCore, QtGui, QtWidgets
 from PySide6 import QtOpenGL  # QOpenGLWindow (pyqtgraph.Qt does not re-export it)
 
 from app.gui.gl_labels import GLLabels
-from core.frames import ENU_TO_GL, enu_to_gl, quat_rotate, quat_to_matrix
+from core.frames import ENU_TO_GL, enu_to_gl, quat_to_matrix
 from core.session.plot_table import X_COLOUR, Y_COLOUR, Z_COLOUR
 
 BOARD_SIZE_M = np.array([0.40, 0.32, 0.05])  # drawn size (exaggerated so it reads at room scale)
@@ -242,6 +242,7 @@ class Scene3D(GLSceneWindow):
         self.setBackgroundColor((24, 26, 30))
         self.follow_device = True
         self._board_position_enu = np.zeros(3)
+        self._grid_origin = np.eye(4)  # the grid's placement under the board (whole metres)
         self._build_world()
         self._build_board()
         self._build_vectors()
@@ -336,8 +337,11 @@ class Scene3D(GLSceneWindow):
         if not np.all(np.isfinite(position)):
             position = np.zeros(3)
         self._quat = quat
+        self._rotation = quat_to_matrix(quat)  # sensor → ENU, for the arrows (set_vectors) too
         self._board_position_enu = position
-        self.board.setTransform(_qmatrix(board_gl_matrix(quat, position)))
+        pose = np.eye(4)
+        pose[:3, :3], pose[:3, 3] = self._rotation, position
+        self.board.setTransform(_qmatrix(enu_to_gl_matrix4() @ pose))  # board_gl_matrix(quat, position)
         # The ground grid follows the board in whole metres, so a long walk never leaves it; and
         # it steps down (half metres) under a board that sank below it (a live drift in height),
         # so the board is never seen from under the floor.
@@ -345,7 +349,9 @@ class Scene3D(GLSceneWindow):
         grid_origin[:2, 3] = np.round(position[:2])
         if position[2] < -GRID_CLEARANCE_M:
             grid_origin[2, 3] = GRID_STEP_DOWN_M * np.floor(position[2] / GRID_STEP_DOWN_M)
-        self.grid.setTransform(_qmatrix(enu_to_gl_matrix4() @ grid_origin))
+        if not np.array_equal(grid_origin, self._grid_origin):  # it moves in whole steps: seldom
+            self._grid_origin = grid_origin
+            self.grid.setTransform(_qmatrix(enu_to_gl_matrix4() @ grid_origin))
         if self.follow_device:
             self.opts["center"] = QtGui.QVector3D(*enu_to_gl(position).tolist())
         self.update()
@@ -372,7 +378,7 @@ class Scene3D(GLSceneWindow):
             if direction_sensor is None or not np.all(np.isfinite(direction_sensor)) \
                     or np.linalg.norm(direction_sensor) < 1e-9:
                 return None
-            world = quat_rotate(self._quat, np.asarray(direction_sensor, dtype=float))
+            world = self._rotation @ np.asarray(direction_sensor, dtype=float)  # quat_rotate(self._quat, …)
             return world / np.linalg.norm(world) * VECTOR_LENGTH_M
 
         for name, first, direction in (("gravity", 0, None if acc_g is None else -np.asarray(acc_g, dtype=float)),
