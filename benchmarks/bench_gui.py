@@ -8,6 +8,7 @@ simulator at 250 Hz with every plot and the 3D view visible:
     ... benchmarks/bench_gui.py --soak 60        # frame rate and RSS every 30 s for an hour
     ... benchmarks/bench_gui.py --components     # each part's cost per frame, measured alone
     ... benchmarks/bench_gui.py --xy 2           # with two XY plot windows open (the map, the compass)
+    ... benchmarks/bench_gui.py --peer ../main --rounds 2   # this tree and another, in turns (a ratio)
 
 Delay = host time from a block's arrival in the reader thread to the first swapped GL frame
 after the window pulled its results (what the user sees lagging behind the device, minus USB
@@ -50,8 +51,14 @@ def main(argv=None) -> int:
                         help="run this engine live beside the default one (the compare box), to see its cost")
     parser.add_argument("--xy", type=int, default=0, metavar="N",
                         help="open N XY plot windows (the map, the compass x–y, …), to see their cost")
+    parser.add_argument("--url", default=SIM_URL, help=f"the device shown (default {SIM_URL})")
+    parser.add_argument("--peer", default=None, metavar="TREE",
+                        help="also run this benchmark from another checkout (e.g. main), in turns with this one")
+    parser.add_argument("--rounds", type=int, default=2, help="with --peer: how many turns each")
     args = parser.parse_args(argv)
     os.environ.setdefault("IMUSCOPE_CONFIG_DIR", tempfile.mkdtemp(prefix="imuscope-bench-"))
+    if args.peer:
+        return peer_rounds(args)
     if args.components:
         return components(args.json)
 
@@ -63,7 +70,7 @@ def main(argv=None) -> int:
     app = QtWidgets.QApplication(sys.argv[:1])
     from app.gui.main_window import MainWindow
 
-    window = MainWindow(device_url=SIM_URL)
+    window = MainWindow(device_url=args.url)
     window.resize(1600, 960)
     window.show()
     process = psutil.Process()
@@ -135,6 +142,47 @@ def main(argv=None) -> int:
         print(f"memory                 {result['rss_mb']:.0f} MB RSS")
         print(f"machine                {result['cpus']} CPUs, load average {result['load_average_1min']:.1f} at the start, "
               f"{os.getloadavg()[0]:.1f} at the end")
+    return 0
+
+
+def peer_rounds(args) -> int:
+    """This tree and ``args.peer`` in turns (peer first), each a fresh process measuring the same
+    way; prints each run, the machine's load then, and the median of each with their ratio."""
+    import statistics
+    import subprocess
+
+    here = Path(__file__).resolve().parents[1]
+    trees = {"peer": Path(args.peer).resolve(), "this": here}
+    runs: dict[str, list[dict]] = {name: [] for name in trees}
+    options = ["--seconds", str(args.seconds), "--warmup", str(args.warmup), "--json"]
+    if args.url != SIM_URL:
+        options += ["--url", args.url]
+    for round_number in range(args.rounds):
+        for name, tree in trees.items():
+            env = {**os.environ, "PYTHONPATH": str(tree)}
+            done = subprocess.run([sys.executable, str(tree / "benchmarks" / "bench_gui.py"), *options], cwd=tree,
+                                  env=env, capture_output=True, text=True, timeout=600)
+            lines = [line for line in done.stdout.splitlines() if line.startswith("{")]
+            if done.returncode or not lines:
+                print(f"bench_gui: {tree} failed:\n{done.stderr[-2000:]}", file=sys.stderr)
+                return 1
+            result = json.loads(lines[-1])
+            result["load_after"] = os.getloadavg()[0]
+            runs[name].append(result)
+            print(f"round {round_number + 1} {name:4s} {result['frames_per_s']:5.1f} frames/s  "
+                  f"{result['cpu_percent_of_one_core']:4.0f} % of a core  delay {result['delay_ms_median'] or 0:4.0f} ms "
+                  f"median {result['delay_ms_p95'] or 0:4.0f} ms p95  load {result['load_average_1min']:.1f}→"
+                  f"{result['load_after']:.1f}  ({tree})", flush=True)
+    print("medians:")
+    keys = ("frames_per_s", "cpu_percent_of_one_core", "delay_ms_median", "delay_ms_p95")
+    medians = {name: {key: statistics.median(r[key] or 0.0 for r in results) for key in keys}
+               for name, results in runs.items()}
+    for key in keys:
+        peer, this = medians["peer"][key], medians["this"][key]
+        ratio = f"{this / peer:.2f}×" if peer else "—"
+        print(f"  {key:26s} peer {peer:6.1f}   this {this:6.1f}   this/peer {ratio}")
+    if args.json:
+        print(json.dumps({"runs": runs, "medians": medians, "cpus": os.cpu_count()}))
     return 0
 
 

@@ -243,10 +243,12 @@ class Scene3D(GLSceneWindow):
         self.follow_device = True
         self._board_position_enu = np.zeros(3)
         self._grid_origin = np.eye(4)  # the grid's placement under the board (whole metres)
+        self.labels = GLLabels()  # every text label, drawn in one pass after the rest (added last)
         self._build_world()
         self._build_board()
         self._build_vectors()
         self._build_trails()
+        self.addItem(self.labels)
 
     # --- construction (once) ---------------------------------------------------------------
     def _build_world(self) -> None:
@@ -275,8 +277,7 @@ class Scene3D(GLSceneWindow):
         for label, direction in (("N", (0, 1, 0)), ("E", (1, 0, 0)), ("S", (0, -1, 0)), ("W", (-1, 0, 0))):
             position = enu_to_gl(np.array(direction, dtype=float) * radius * 1.1)
             labels.append((position, label, "#e8514a" if label == "N" else "#d2d2d2"))
-        self.compass_labels = GLLabels(labels, font)
-        self.addItem(self.compass_labels)
+        self.compass_labels = self.labels.add_group(labels, font)
 
     def _build_board(self) -> None:
         self.board = gl.GLMeshItem(meshdata=_box_mesh(BOARD_SIZE_M), smooth=False, shader=None,
@@ -296,8 +297,7 @@ class Scene3D(GLSceneWindow):
             tip = np.zeros(3)
             tip[i] = AXIS_LENGTH_M * 1.12
             tips.append((tip, label, colour))
-        self.axis_labels = GLLabels(tips, font)
-        self.axis_labels.setParentItem(self.board)
+        self.axis_labels = self.labels.add_group(tips, font, anchor=self.board)  # they turn with the board
         # The compared attitude (another engine's, the reference): the board's outline in the
         # compare colour, around the board, so the two attitudes differ where they are drawn.
         self.board_compare = gl.GLLinePlotItem(pos=_box_edges(BOARD_SIZE_M * 1.08), mode="lines", width=1.5,
