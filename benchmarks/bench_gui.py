@@ -102,6 +102,8 @@ def main(argv=None) -> int:
         window.stats.delays_s.clear()
         cpu0, wall0 = process.cpu_times(), time.monotonic()
         samples0 = window.live.ring.total_samples if window.live else 0
+        live_session = getattr(window, "live_session", None)  # None on a tree without one (a peer)
+        worker0 = live_session.worker_cpu_s if live_session is not None else None
         pump(seconds)
         cpu1, wall1 = process.cpu_times(), time.monotonic()
         wall = wall1 - wall0
@@ -113,6 +115,8 @@ def main(argv=None) -> int:
             "delay_ms_median": float(np.median(delays)) if delays.size else None,
             "delay_ms_p95": float(np.percentile(delays, 95)) if delays.size else None,
             "samples_per_s": samples / wall,
+            "worker_cpu_percent_of_one_core": None if worker0 is None else
+            100.0 * (live_session.worker_cpu_s - worker0) / wall,
             "rss_mb": process.memory_info().rss / 1e6,
         }
 
@@ -138,6 +142,8 @@ def main(argv=None) -> int:
         if result["delay_ms_median"] is not None:
             print(f"sample-to-screen delay {result['delay_ms_median']:.0f} ms median, "
                   f"{result['delay_ms_p95']:.0f} ms p95   (target p95 <= 30 ms)")
+        if result["worker_cpu_percent_of_one_core"] is not None:
+            print(f"  of which the live session's worker {result['worker_cpu_percent_of_one_core']:.1f} % of one core")
         print(f"samples received       {result['samples_per_s']:.0f} /s (nominal 250)")
         print(f"memory                 {result['rss_mb']:.0f} MB RSS")
         print(f"machine                {result['cpus']} CPUs, load average {result['load_average_1min']:.1f} at the start, "

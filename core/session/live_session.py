@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import collections
 import threading
+import time
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -112,6 +113,7 @@ class LiveSession:
         self.position_reset_seq = 0  # rows from here on are measured from the origin Reset position set
         self.error: BaseException | None = None  # what stopped the worker, if anything did
         self.steps = 0  # processing steps that released samples
+        self.worker_cpu_s = 0.0  # CPU time the worker thread has spent in steps (for the benchmark)
         self._released = ReleasedSamples()
         self._origin_enu = np.zeros(3)
         self._truth_offset: np.ndarray | None = None  # moves the true position onto the estimate's start
@@ -161,8 +163,10 @@ class LiveSession:
                 self._wake.clear()  # a block arriving after this wakes the next wait at once
                 if self._stop.is_set():
                     break
+                started = time.thread_time()
                 with self.lock:
                     self.step()
+                self.worker_cpu_s += time.thread_time() - started
         except Exception as exc:  # stored and said, never swallowed: the window shows it
             self.error = exc
             self._notices.append(Notice("error", f"Live processing stopped ({type(exc).__name__}: {exc})"))
