@@ -319,8 +319,9 @@ def test_at_a_slow_data_interval_the_live_plots_still_draw_lines(make_window, qt
     qtbot.waitUntil(lambda: window.plot_buffer.count > 20, timeout=20000)
     window.interval_box.activated.emit(window.interval_box.findData(256.0))
     assert window.live_view.pipeline.interval_s == pytest.approx(0.256)  # the live pipeline knows the new spacing
-    count = window.plot_buffer.count
-    qtbot.waitUntil(lambda: window.plot_buffer.count >= count + 6, timeout=20000)
+    # the rows the live session had processed before the switch are at 4 ms; the next ones at 256 ms
+    switched_at = window.live_session.ring.total_rows
+    qtbot.waitUntil(lambda: window.live_view._next_seq >= switched_at + 6, timeout=20000)
     times = window.plot_buffer.time()[-5:]
     assert np.diff(times) == pytest.approx([0.256] * 4, abs=1e-6)
     # one event every 256 ms is the stream, not a silence: no gap rows between them
