@@ -298,3 +298,19 @@ def test_a_live_session_runs_with_qt_blocked():
                             capture_output=True, text=True, timeout=120)
     assert result.returncode == 0, result.stderr
     assert result.stdout.strip() == "1000"
+
+
+def test_result_rows_fill_a_plot_buffer_as_their_columns_would():
+    from core.session.buffers import RollingColumns
+
+    ring = ResultRing(50, ("a", "b", "c"))
+    t = np.r_[np.arange(10.0), np.arange(12.0, 20.0)]  # a silence between 9 and 12 s
+    ring.append({"time_s": t, "a": t * 2, "c": t * 3})
+    by_rows, by_columns = RollingColumns(40, ("c", "z", "a")), RollingColumns(40, ("c", "z", "a"))
+    rows = ring.read_since(0)
+    by_rows.append_rows(rows, break_gaps_s=1.5)
+    by_columns.append(rows.as_columns(), break_gaps_s=1.5)
+    np.testing.assert_array_equal(by_rows.time(), by_columns.time())
+    for name in ("c", "z", "a"):
+        np.testing.assert_array_equal(by_rows.column(name), by_columns.column(name))
+    assert np.isnan(by_rows.column("a")[10]) and np.isnan(by_rows.column("z")).all()  # the gap row; no "z"

@@ -20,6 +20,8 @@ class RollingColumns:
         self._data = np.full((2 * self.capacity, len(self.columns)), np.nan)
         self._head = 0  # next write position in [0, capacity)
         self.count = 0  # valid samples, ≤ capacity
+        self._rows_index = None  # the result rows' column index last seen (append_rows) …
+        self._rows_map = (np.zeros(0, int), np.zeros(0, int))  # … and where its columns go here
 
     def clear(self) -> None:
         self._time[:] = np.nan
@@ -42,6 +44,25 @@ class RollingColumns:
             column = values.get(name)
             if column is not None:
                 block[:, i] = column
+        self._append_block(time_s, block, break_gaps_s)
+
+    def append_rows(self, rows, break_gaps_s: float | None = None) -> None:
+        """Add the rows of a ``core.session.result_ring.ResultRows`` (the columns this buffer
+        keeps, by name; one the rows lack: NaN), as :meth:`append` does."""
+        n = len(rows)
+        if n == 0:
+            return
+        if self._rows_index is not rows.index:  # the same ring gives the same index each time
+            mine = [i for i, name in enumerate(self.columns) if name in rows.index]
+            self._rows_map = (np.array(mine, dtype=int), np.array([rows.index[self.columns[i]] for i in mine], dtype=int))
+            self._rows_index = rows.index
+        mine, theirs = self._rows_map
+        block = np.full((n, len(self.columns)), np.nan)
+        block[:, mine] = rows.values[:, theirs]
+        self._append_block(np.asarray(rows.time_s, dtype=float), block, break_gaps_s)
+
+    def _append_block(self, time_s: np.ndarray, block: np.ndarray, break_gaps_s: float | None) -> None:
+        n = time_s.shape[0]
         if break_gaps_s is not None:
             previous = self._time[(self._head - 1) % self.capacity] if self.count else time_s[0]
             before = np.concatenate([[previous], time_s[:-1]])
@@ -61,15 +82,6 @@ class RollingColumns:
         self._data[positions + cap] = block
         self._head = int((self._head + n) % cap)
         self.count = min(self.count + n, cap)
-
-    def append_rows(self, rows, break_gaps_s: float | None = None) -> None:
-        """Add the rows of a ``core.session.result_ring.ResultRows`` (the columns this buffer
-        keeps, by name; one it has not: NaN), as :meth:`append` does."""
-        values = {"time_s": rows.time_s}
-        for name in self.columns:
-            if name in rows.index:
-                values[name] = rows.column(name)
-        self.append(values, break_gaps_s)
 
     def _window(self) -> slice:
         end = self._head + self.capacity
