@@ -23,7 +23,8 @@ from core.session.buffers import RollingColumns
 from core.session.live_session import TRAIL_COLUMNS, LiveSession
 from core.session.live_source import LiveSource
 from core.session.plot_table import all_columns
-from app.gui.plot_timing import PLOT_REDRAWS_PER_S, PLOTS_PER_FRAME, READOUT_INTERVAL_S, Y_FIT_INTERVAL_S
+from app.gui.plot_timing import (MAX_PLOTS_PER_FRAME, PLOT_REDRAWS_PER_S, PLOTS_PER_FRAME, READOUT_INTERVAL_S,
+                                 Y_FIT_INTERVAL_S)
 from core.devices.usb.choice import is_1056_url
 from core.errors import ImuscopeError
 from core.timebase import silence_s
@@ -218,8 +219,8 @@ class LivePart(QtCore.QObject):
         end = float(time_s[-1])
         now = time.monotonic()
         # A few plots per frame, in turn: each frame repaints part of the panel, each plot still
-        # scrolls at PLOT_REDRAWS_PER_S / plots ≈ 11 Hz (PLOTS_PER_FRAME at 60 frames/s; more
-        # per frame when frames come slower). A closed or minimised plot dock costs nothing.
+        # scrolls at PLOT_REDRAWS_PER_S / plots ≈ 11 Hz (PLOTS_PER_FRAME at 60 frames/s, up to
+        # MAX_PLOTS_PER_FRAME when frames come slower). A closed or minimised plot dock costs nothing.
         plots_shown = self.plots.isVisible() and not self._is_minimised()
         if plots_shown:
             redrawn = self.plots.update_live(plot_buffer, self._plots_due(now))
@@ -241,7 +242,9 @@ class LivePart(QtCore.QObject):
         """How many plots to redraw this frame: PLOT_REDRAWS_PER_S over the time since the last."""
         elapsed = PLOTS_PER_FRAME / PLOT_REDRAWS_PER_S if self._last_frame_s is None else now - self._last_frame_s
         self._last_frame_s = now
-        self._plot_credit = min(self._plot_credit + elapsed * PLOT_REDRAWS_PER_S, float(len(self.plots.shown_keys)))
+        # capped: a frame that came late redraws a few more plots, never all of them (each costs
+        # ~1 ms; redrawing all on a starved CPU would make the next frame later still)
+        self._plot_credit = min(self._plot_credit + elapsed * PLOT_REDRAWS_PER_S, float(MAX_PLOTS_PER_FRAME))
         due = int(self._plot_credit)
         self._plot_credit -= due
         return due
