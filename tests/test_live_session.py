@@ -43,9 +43,10 @@ def _run_to_the_end(source: LiveSource, session: LiveSession):
     return session.read_since(0)
 
 
-def test_the_worker_processes_every_sample_as_one_batch_run_of_the_same_pipeline_does():
+@pytest.mark.parametrize("in_reader", [False, True], ids=["worker thread", "reader thread"])
+def test_the_worker_processes_every_sample_as_one_batch_run_of_the_same_pipeline_does(in_reader):
     source = LiveSource(FINITE_SIM)
-    session = LiveSession(source, backend.make_live_pipeline("default", True))
+    session = LiveSession(source, backend.make_live_pipeline("default", True), in_reader=in_reader)
     try:
         rows = _run_to_the_end(source, session)
         samples, _ = source.ring.read_new(0)
@@ -314,3 +315,23 @@ def test_result_rows_fill_a_plot_buffer_as_their_columns_would():
     for name in ("c", "z", "a"):
         np.testing.assert_array_equal(by_rows.column(name), by_columns.column(name))
     assert np.isnan(by_rows.column("a")[10]) and np.isnan(by_rows.column("z")).all()  # the gap row; no "z"
+
+
+def test_in_the_readers_thread_each_block_is_processed_before_the_next_read():
+    source = LiveSource("sim://?scenario=walk&seed=1&duration_s=3")
+    names = []
+    pipeline = backend.TiltHeadingPipeline()
+    original = pipeline.process
+
+    def process(block):
+        names.append(threading.current_thread().name)
+        return original(block)
+
+    pipeline.process = process
+    session = LiveSession(source, pipeline, in_reader=True).start()
+    source.start()
+    _wait(source.reader.finished.is_set)
+    session.close()
+    source.close()
+    assert set(names) == {"imuscope-reader"} and session.ring.total_rows == 750
+    assert not session.running and not _session_threads()

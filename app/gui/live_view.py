@@ -30,6 +30,7 @@ from core.errors import ImuscopeError
 from core.timebase import silence_s
 from core.zupt import ZuptParams
 
+LIVE_IN_READER_THREAD = True  # the live pipeline in the reader's thread, not a worker of its own (see below)
 LIVE_ADVICE_WINDOW_S = 30.0  # live, the foot-preset advice looks at this much of the newest data
 COMPASS_ADVICE_WINDOW_S = 10.0  # live, the compass advice looks at this much of the newest data …
 COMPASS_ADVICE_SPREAD = 0.015  # … and speaks when |B| varies more than this (sd / mean) …
@@ -121,7 +122,7 @@ class LivePart(QtCore.QObject):
         self._profile_generation = 0
         self.make_buffers(source.sample_rate_hz)
         self._next_seq = self._trail_from_seq = 0
-        live_session = LiveSession(source, self.new_pipeline(), self.zupt_params)
+        live_session = LiveSession(source, self.new_pipeline(), self.zupt_params, in_reader=LIVE_IN_READER_THREAD)
         live_session.set_streamer(session.udp_streamer)
         session.live_session = live_session.start()
         self.plots.begin_live(self.settings.plot_window_s)

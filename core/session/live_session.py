@@ -88,6 +88,16 @@ class _Wake:
         self.event.set()
 
 
+class _InReader:
+    """Reader listener: each block is processed at once, in the reader's thread (``in_reader``)."""
+
+    def __init__(self, session: "LiveSession"):
+        self.session = session
+
+    def on_block(self, block) -> None:
+        self.session._timed_step()
+
+
 class LiveSession:
     """Runs ``pipeline`` (``process(block) -> Results``) on ``source``'s samples in a worker thread.
 
@@ -97,7 +107,10 @@ class LiveSession:
     """
 
     def __init__(self, source, pipeline, zupt_params: ZuptParams | None = None, fallback=None,
-                 ring_s: float = RESULT_RING_S):
+                 ring_s: float = RESULT_RING_S, in_reader: bool = False):
+        """``in_reader``: process in the reader's thread, after the ring buffer has the block
+        (one thread fewer to wake, so results come sooner on a busy machine; but a slow engine
+        then delays the device's next read) instead of in a worker thread of its own."""
         if fallback is None:
             from core.session.backend import TiltHeadingPipeline as fallback
         self.source = source
@@ -121,7 +134,8 @@ class LiveSession:
         self._notices: collections.deque = collections.deque(maxlen=32)
         self._wake = threading.Event()
         self._stop = threading.Event()
-        self._listener = _Wake(self._wake)
+        self.in_reader = bool(in_reader)
+        self._listener = _InReader(self) if self.in_reader else _Wake(self._wake)
         # Not a daemon: a worker left running is a bug the test suite must see (conftest fails it).
         self._thread = threading.Thread(target=self._run, name="imuscope-live-session", daemon=False)
         self._started = False
@@ -134,11 +148,15 @@ class LiveSession:
         if not self._started:
             self._started = True
             self.source.reader.add_listener(self._listener)
-            self._thread.start()
+            if not self.in_reader:
+                self._thread.start()
         return self
 
     @property
     def running(self) -> bool:
+        """The worker runs (in_reader: the session listens to the reader)."""
+        if self.in_reader:
+            return self._started and not self._stop.is_set()
         return self._thread.is_alive()
 
     def close(self) -> None:
@@ -157,19 +175,24 @@ class LiveSession:
         self.close()
 
     def _run(self) -> None:
+        while not self._stop.is_set() and self.error is None:
+            self._wake.wait(WAKE_POLL_S)
+            self._wake.clear()  # a block arriving after this wakes the next wait at once
+            if self._stop.is_set():
+                break
+            self._timed_step()
+
+    def _timed_step(self) -> None:
+        if self._stop.is_set() or self.error is not None:
+            return
+        started = time.thread_time()
         try:
-            while not self._stop.is_set():
-                self._wake.wait(WAKE_POLL_S)
-                self._wake.clear()  # a block arriving after this wakes the next wait at once
-                if self._stop.is_set():
-                    break
-                started = time.thread_time()
-                with self.lock:
-                    self.step()
-                self.worker_cpu_s += time.thread_time() - started
+            self.step()
         except Exception as exc:  # stored and said, never swallowed: the window shows it
             self.error = exc
             self._notices.append(Notice("error", f"Live processing stopped ({type(exc).__name__}: {exc})"))
+        finally:
+            self.worker_cpu_s += time.thread_time() - started
 
     # --- changes from the window -------------------------------------------------------------
     @property
