@@ -30,7 +30,8 @@ from core.errors import ImuscopeError
 from core.timebase import silence_s
 from core.zupt import ZuptParams
 
-LIVE_IN_READER_THREAD = True  # the live pipeline in the reader's thread, not a worker of its own (see below)
+LIVE_IN_READER_THREAD = False  # the live pipeline in a worker of its own: a slow engine never delays a read
+PRESENT_WAIT_S = 0.1  # a frame not presented by then (a hidden 3D view) no longer holds the drawing back
 LIVE_ADVICE_WINDOW_S = 30.0  # live, the foot-preset advice looks at this much of the newest data
 COMPASS_ADVICE_WINDOW_S = 10.0  # live, the compass advice looks at this much of the newest data …
 COMPASS_ADVICE_SPREAD = 0.015  # … and speaks when |B| varies more than this (sd / mean) …
@@ -72,6 +73,7 @@ class LivePart(QtCore.QObject):
         self._last_y_fit = 0.0
         self._plot_credit = 0.0  # plot redraws due (PLOT_REDRAWS_PER_S × the time since the last frame)
         self._last_frame_s: float | None = None
+        self._drawn_at_s: float | None = None  # monotonic s of a drawing the 3D view has not presented yet
         self._pending_arrival: float | None = None  # host s the newest drawn block arrived in the reader
         self._profile_generation = 0  # which of the live source's attach profiles the pipeline uses
         self._showing_disconnect = False
@@ -215,10 +217,13 @@ class LivePart(QtCore.QObject):
         self.compare.newest_quat = newest.compared_quat
         if self.display_paused:
             return  # the buffers, the pipeline and any recording stay current; the screen holds
+        now = time.monotonic()
+        if self._drawn_at_s is not None and now - self._drawn_at_s < PRESENT_WAIT_S and self.scene.isExposed():
+            return  # the last drawing is not on screen yet (a busy CPU): draw once it is, not twice
+        self._drawn_at_s = now
 
         time_s = plot_buffer.time()
         end = float(time_s[-1])
-        now = time.monotonic()
         # A few plots per frame, in turn: each frame repaints part of the panel, each plot still
         # scrolls at PLOT_REDRAWS_PER_S / plots ≈ 11 Hz (PLOTS_PER_FRAME at 60 frames/s, up to
         # MAX_PLOTS_PER_FRAME when frames come slower). A closed or minimised plot dock costs nothing.
@@ -250,8 +255,10 @@ class LivePart(QtCore.QObject):
         self._plot_credit -= due
         return due
 
-    def take_arrival(self) -> float | None:
-        """Host monotonic s of the newest block drawn since the last call (for the delay figure)."""
+    def frame_presented(self) -> float | None:
+        """The 3D view presented a frame: host monotonic s of the newest block drawn since the
+        last call (for the delay figure); the next frame may draw again."""
+        self._drawn_at_s = None
         arrival, self._pending_arrival = self._pending_arrival, None
         return arrival
 

@@ -396,7 +396,7 @@ class MainWindow(QtWidgets.QMainWindow):
             QtCore.QTimer.singleShot(0, self, self._finish_start)
         now = time.monotonic()
         self.stats.frame(now)
-        arrival = self.live_view.take_arrival()
+        arrival = self.live_view.frame_presented()
         if arrival is not None:
             self.stats.delays_s.append(now - arrival)
 
