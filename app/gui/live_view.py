@@ -124,6 +124,7 @@ class LivePart(QtCore.QObject):
         self._profile_generation = 0
         self.make_buffers(source.sample_rate_hz)
         self._next_seq = self._trail_from_seq = 0
+        self._drawn_at_s = self._last_frame_s = None
         live_session = LiveSession(source, self.new_pipeline(), self.zupt_params, in_reader=LIVE_IN_READER_THREAD)
         live_session.set_streamer(session.udp_streamer)
         session.live_session = live_session.start()

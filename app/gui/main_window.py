@@ -4,9 +4,9 @@ Data flow (never one Qt signal per sample): the device's reader thread fills a r
 wakes the live session's worker (``core.session.live_session``), which runs the live pipeline,
 the compared engine, the ground truth and the UDP output and appends the results to a ring of
 its own; one display timer (~60 Hz) pulls the result rows new since the last frame, appends them
-to the plots' fixed-size buffers, redraws a few plots in turn and moves the 3D scene. A loaded log is read and processed
-in a worker thread (progress bar, cancellable); the transport then moves one time cursor shared
-by the plots and the 3D view.
+to the plots' fixed-size buffers, redraws a few plots in turn and moves the 3D scene. A loaded
+log is read and processed in a worker thread (progress bar, cancellable); the transport then
+moves one time cursor shared by the plots and the 3D view.
 
 Start-up: the window draws its first frame before the device is opened and before the fusion
 libraries are imported (:meth:`MainWindow._finish_start`); ``start_finished`` says when that
