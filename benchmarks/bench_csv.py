@@ -40,7 +40,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import core.csvformat  # noqa: E402
 from core.csvformat import iter_rows  # noqa: E402
-from core.logs.csv_v1 import CsvV1Writer, FLAG_LETTERS, SENSOR_FIELDS, TRUTH_COLUMNS  # noqa: E402
+from core.logs.csv_v1 import FLAG_LETTERS, SENSOR_FIELDS, TRUTH_COLUMNS  # noqa: E402
+from core.logs.csv_v1_writer import CsvV1Writer  # noqa: E402
 from core.results import RESULT_COLUMNS  # noqa: E402
 from core.results_csv import FIXED_DECIMALS, diagnostic_columns, write_results_csv  # noqa: E402
 

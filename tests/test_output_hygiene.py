@@ -133,12 +133,12 @@ def test_a_stopping_signal_during_convert_leaves_no_partial_file(tmp_path, signu
         writer.write(simulate("rotate", duration_s=2.0, seed=1))
     script = (
         "import os, signal, sys\n"
-        "from core.logs import csv_v1\n"
-        "real = csv_v1.CsvV1Writer.write\n"
+        "from core.logs import csv_v1_writer\n"
+        "real = csv_v1_writer.CsvV1Writer.write\n"
         "def write(self, block):\n"
         "    real(self, block)\n"
         f"    os.kill(os.getpid(), {int(signum)})\n"
-        "csv_v1.CsvV1Writer.write = write\n"
+        "csv_v1_writer.CsvV1Writer.write = write\n"
         "from app.cli import main\n"
         f"sys.exit(main(['convert', {str(source)!r}, {str(tmp_path / 'out.csv.gz')!r}]))\n")
     result = subprocess.run([sys.executable, "-c", script], cwd=REPO, capture_output=True, text=True, timeout=60,

@@ -41,7 +41,8 @@ import os
 
 from core.errors import LogFormatError
 from core.logs.base import DEFAULT_CHUNK_SAMPLES, ArrayLogReader, BaseLogReader, LogReader
-from core.logs.csv_v1 import CsvV1Reader, CsvV1Writer, looks_like_csv_v1, write_log
+from core.logs.csv_v1_reader import CsvV1Reader, looks_like_csv_v1
+from core.logs.csv_v1_writer import CsvV1Writer, write_log
 from core.logs.textio import GZIP_MAGIC, read_head
 
 FORMATS = ("csv-v1", "xio-csv", "broad-mat", "broad-hdf5", "vqf-npz", "asl-csv", "sensor-logger", "phyphox",

@@ -2,7 +2,7 @@
 
 Rows carry 1056-like noise around rest (acc ≈ +1 g on z, gyro bias, Earth's field, a compass
 dropout of 7 samples each second). The sensor cells of one template chunk are formatted once by
-:class:`~core.logs.csv_v1.CsvV1Writer`; later chunks only re-format the time column, so hundreds
+:class:`~core.logs.csv_v1_writer.CsvV1Writer`; later chunks only re-format the time column, so hundreds
 of MB are written in seconds.
 """
 
@@ -13,7 +13,7 @@ import io
 
 import numpy as np
 
-from core.logs.csv_v1 import CsvV1Writer
+from core.logs.csv_v1_writer import CsvV1Writer
 from core.samples import SampleBlock
 
 TEMPLATE_ROWS = 10_000
