@@ -1,5 +1,5 @@
-"""Calibration wizards driven on the simulator (a live ring and a loaded log), to a saved profile,
-including the refusal paths. Real OpenGL under Xvfb."""
+"""Calibration wizards driven on the simulator (a live ring and a log played through replay://),
+to a saved profile, including the refusal paths. Real OpenGL under Xvfb."""
 
 from __future__ import annotations
 
@@ -35,6 +35,24 @@ class FakeDevice:
 
     def set_compass_correction(self, params):
         self.params = params
+
+
+def log_file(tmp_path, block: SampleBlock, name: str = "log.csv"):
+    """The block as a CSV v1 log, written by the project's own writer: what a wizard replays."""
+    from core.logs import CsvV1Writer
+
+    path = tmp_path / name
+    with CsvV1Writer(path, {"device": "PhidgetSpatial 3/3/3 1056", "data_interval_ms": 4}) as writer:
+        writer.write(block)
+    return path
+
+
+def played(tmp_path, block: SampleBlock, **options):
+    """A wizard's feed of the block's log, played through replay:// (``options``: LogPlayback's)."""
+    from app.wizards.feed import WizardFeed
+    from core.session.log_playback import LogPlayback
+
+    return WizardFeed(LogPlayback(log_file(tmp_path, block), **options))
 
 
 def feed_ring(ring: SampleRing, block: SampleBlock, seconds: float = 1.0):
@@ -90,7 +108,7 @@ def test_compass_wizard_on_a_loaded_log_refuses_a_partial_capture(qtbot, qt_warn
     from app.wizards import open_compass_wizard
 
     block = simulate("calibration-tumble", None, seed=3, errors=ERRORS).slice_time(0, 8)
-    wizard = open_compass_wizard(None, block, serial="partial")
+    wizard = open_compass_wizard(None, log_file(tmp_path, block), serial="partial")
     qtbot.addWidget(wizard)
     qtbot.waitUntil(lambda: wizard.feed.exhausted and not wizard.timer.isActive(), timeout=20000)
     assert not wizard.capture.accepted and not wizard.save_button.isEnabled()
@@ -101,12 +119,12 @@ def test_compass_wizard_on_a_loaded_log_refuses_a_partial_capture(qtbot, qt_warn
     wizard.close()
 
 
-def test_compass_wizard_on_a_log_without_a_compass_says_so_once(qtbot, qt_warnings):
+def test_compass_wizard_on_a_log_without_a_compass_says_so_once(qtbot, qt_warnings, tmp_path):
     from app.wizards import open_compass_wizard
 
     block = simulate("rotate", 6.0, seed=3)
     six_axis = SampleBlock(time_s=block.time_s, acc_g=block.acc_g, gyro_dps=block.gyro_dps)  # like x-io's walk
-    wizard = open_compass_wizard(None, six_axis, serial="no-compass")
+    wizard = open_compass_wizard(None, log_file(tmp_path, six_axis), serial="no-compass")
     qtbot.addWidget(wizard)
     qtbot.waitUntil(lambda: wizard.feed.exhausted and not wizard.timer.isActive(), timeout=20000)
     text = wizard.status.text()
@@ -116,15 +134,14 @@ def test_compass_wizard_on_a_log_without_a_compass_says_so_once(qtbot, qt_warnin
     wizard.close()
 
 
-def test_compass_wizard_refuses_mixed_magnetic_states(qtbot, qt_warnings):
+def test_compass_wizard_refuses_mixed_magnetic_states(qtbot, qt_warnings, tmp_path):
     from app.wizards.compass_wizard import CompassWizard
-    from app.wizards.feed import WizardFeed
 
     first = tumble_then_rotate(3)
     magnet = tumble_then_rotate(3)  # the same motion again with a magnet stuck on the board
     magnet.mag_gauss = magnet.mag_gauss + [0.0, 0.05, 0.2]
     magnet.time_s = magnet.time_s + first.time_s[-1] + 0.004
-    wizard = CompassWizard(None, WizardFeed(SampleBlock.concat([first, magnet])), serial="mixed")
+    wizard = CompassWizard(None, played(tmp_path, SampleBlock.concat([first, magnet])), serial="mixed")
     qtbot.addWidget(wizard)
     wizard.timer.stop()
     wizard.process_all()
@@ -137,10 +154,9 @@ def test_compass_wizard_refuses_mixed_magnetic_states(qtbot, qt_warnings):
 def test_compass_wizard_screenshot_mid_capture(qtbot, qt_warnings, tmp_path):
     """Renders with real OpenGL and checks the picture is not blank (the README's screenshot)."""
     from app.wizards.compass_wizard import CompassWizard
-    from app.wizards.feed import WizardFeed
 
     block = simulate("calibration-tumble", None, seed=3, errors=ERRORS).slice_time(0, 75)
-    wizard = CompassWizard(None, WizardFeed(block))
+    wizard = CompassWizard(None, played(tmp_path, block))
     qtbot.addWidget(wizard)
     wizard.timer.stop()
     wizard.show()
@@ -177,15 +193,16 @@ def test_gyro_wizard_still_capture_saved(qtbot, qt_warnings):
     assert np.all(np.abs(np.array(profile["gyro_offsets_dps"])) < 0.1)
 
 
-def test_gyro_wizard_refuses_when_moved_and_says_why(qtbot, qt_warnings):
+def test_gyro_wizard_refuses_when_moved_and_says_why(qtbot, qt_warnings, tmp_path):
     from app.wizards import open_gyro_wizard
+    from core.session.log_playback import LogPlayback
 
     moving = simulate("rest", 3.0, seed=5)
     turn = simulate("rotate", 10.0, seed=5)
     turn.time_s = turn.time_s + moving.time_s[-1] + 0.004
-    wizard = open_gyro_wizard(None, SampleBlock.concat([moving, turn]), serial="moved", duration_s=10.0)
+    wizard = open_gyro_wizard(None, LogPlayback(log_file(tmp_path, SampleBlock.concat([moving, turn])), block_s=0.5),
+                              serial="moved", duration_s=10.0)
     qtbot.addWidget(wizard)
-    wizard.feed.seconds_per_pull = 0.5
     wizard.start()
     wizard.timer.stop()
     wizard.run_to_end()
@@ -195,11 +212,11 @@ def test_gyro_wizard_refuses_when_moved_and_says_why(qtbot, qt_warnings):
     assert load_profile("moved")["gyro_offsets_dps"] is None
 
 
-def test_latency_wizard_to_saved_profile(qtbot, qt_warnings):
+def test_latency_wizard_to_saved_profile(qtbot, qt_warnings, tmp_path):
     from app.wizards import open_latency_wizard
 
     block = simulate("rotate", None, seed=8, errors=ErrorModel(compass_delay_ms=16.0))  # 33 s: x, y, z
-    wizard = open_latency_wizard(None, block, serial="301234", duration_s=20.0)
+    wizard = open_latency_wizard(None, log_file(tmp_path, block), serial="301234", duration_s=20.0)
     qtbot.addWidget(wizard)
     wizard.start()
     wizard.timer.stop()
@@ -213,10 +230,10 @@ def test_latency_wizard_to_saved_profile(qtbot, qt_warnings):
     assert load_profile("301234")["compass_latency_ms"] == pytest.approx(wizard.result.latency_ms)
 
 
-def test_latency_wizard_refuses_a_still_capture(qtbot, qt_warnings):
+def test_latency_wizard_refuses_a_still_capture(qtbot, qt_warnings, tmp_path):
     from app.wizards import open_latency_wizard
 
-    wizard = open_latency_wizard(None, simulate("rest", 6.0, seed=1), serial="still", duration_s=5.0)
+    wizard = open_latency_wizard(None, log_file(tmp_path, simulate("rest", 6.0, seed=1)), serial="still", duration_s=5.0)
     qtbot.addWidget(wizard)
     wizard.start()
     wizard.timer.stop()
@@ -233,12 +250,11 @@ def test_no_source_is_a_clear_error(qtbot):
         open_gyro_wizard(None, None)
 
 
-def test_compass_wizard_takes_the_expected_field_from_a_location(qtbot, qt_warnings):
+def test_compass_wizard_takes_the_expected_field_from_a_location(qtbot, qt_warnings, tmp_path):
     from app.wizards.compass_wizard import CompassWizard
-    from app.wizards.feed import WizardFeed
     from core.calibration.world_field import total_field_gauss
 
-    wizard = CompassWizard(None, WizardFeed(simulate("rest", 2.0, seed=1)), serial="krakow")
+    wizard = CompassWizard(None, played(tmp_path, simulate("rest", 2.0, seed=1)), serial="krakow")
     qtbot.addWidget(wizard)
     wizard.timer.stop()
     wizard.latitude_box.setValue(50.06)
@@ -278,12 +294,13 @@ def test_accelerometer_wizard_lights_each_face_and_saves_the_offsets_and_gains(q
     np.testing.assert_allclose(stored["gain"], errors.accel_gain, atol=3e-4)
 
 
-def test_accelerometer_wizard_on_a_log_held_on_one_face_says_what_is_missing(qtbot, qt_warnings):
+def test_accelerometer_wizard_on_a_log_held_on_one_face_says_what_is_missing(qtbot, qt_warnings, tmp_path):
     from app.wizards import open_accelerometer_wizard
+    from core.session.log_playback import LogPlayback
 
-    wizard = open_accelerometer_wizard(None, simulate("rest", 10.0, seed=2), serial="flat")
+    wizard = open_accelerometer_wizard(None, LogPlayback(log_file(tmp_path, simulate("rest", 10.0, seed=2)), block_s=1.0),
+                                       serial="flat")
     qtbot.addWidget(wizard)
-    wizard.feed.seconds_per_pull = 1.0
     wizard.start()
     wizard.timer.stop()
     wizard.run_to_end()
@@ -308,9 +325,8 @@ def _shot(qtbot, wizard, path):
 
 def test_compass_wizard_on_a_still_board_lights_one_dot_and_uses_no_fit(qtbot, qt_warnings, tmp_path):
     from app.wizards.compass_wizard import CompassWizard
-    from app.wizards.feed import WizardFeed
 
-    wizard = CompassWizard(None, WizardFeed(simulate("rest", 20.0, seed=1)), serial="still-compass")
+    wizard = CompassWizard(None, played(tmp_path, simulate("rest", 20.0, seed=1)), serial="still-compass")
     qtbot.addWidget(wizard)
     wizard.timer.stop()
     wizard.process_all()
@@ -331,12 +347,11 @@ def test_compass_wizard_on_a_still_board_lights_one_dot_and_uses_no_fit(qtbot, q
 
 def test_compass_wizard_partial_turns_offer_a_hard_iron_result_applied_without_saving(qtbot, qt_warnings, tmp_path):
     from app.wizards.compass_wizard import CompassWizard
-    from app.wizards.feed import WizardFeed
 
     device = FakeDevice()
     no_soft_iron = ERRORS.with_(soft_iron=((1, 0, 0), (0, 1, 0), (0, 0, 1)))  # what an offset alone can get right
     block = simulate("calibration-tumble", None, seed=3, errors=no_soft_iron).slice_time(0, 30)
-    wizard = CompassWizard(None, WizardFeed(block), device=device, serial="half")
+    wizard = CompassWizard(None, played(tmp_path, block), device=device, serial="half")
     qtbot.addWidget(wizard)
     wizard.timer.stop()
     wizard.process_all()
@@ -358,10 +373,9 @@ def test_compass_wizard_partial_turns_offer_a_hard_iron_result_applied_without_s
 def test_compass_wizard_full_verdict_names_the_red_dots(qtbot, qt_warnings, tmp_path):
     """The verdict never says "save it" over red dots without saying how many stay red."""
     from app.wizards.compass_wizard import CompassWizard, red_dots
-    from app.wizards.feed import WizardFeed
 
     block = simulate("calibration-tumble", None, seed=3, errors=ERRORS).slice_time(0, 62)
-    wizard = CompassWizard(None, WizardFeed(block), serial="tumble")
+    wizard = CompassWizard(None, played(tmp_path, block), serial="tumble")
     qtbot.addWidget(wizard)
     wizard.timer.stop()
     wizard.process_all()
@@ -416,11 +430,12 @@ def test_gyro_wizard_on_the_moving_simulator_offers_to_put_it_at_rest(qtbot, qt_
 
 def test_gyro_wizard_on_a_replay_says_where_it_is_still_and_uses_that_stretch(qtbot, qt_warnings, tmp_path):
     from app.wizards import open_gyro_wizard
+    from core.session.log_playback import LogPlayback
 
     log = simulate("mixed", None, seed=2)  # still for its first 3.5 s and its last 2.5 s
-    wizard = open_gyro_wizard(None, log, serial="replay-gyro", duration_s=10.0)
+    wizard = open_gyro_wizard(None, LogPlayback(log_file(tmp_path, log), block_s=0.5), serial="replay-gyro",
+                              duration_s=10.0)
     qtbot.addWidget(wizard)
-    wizard.feed.seconds_per_pull = 0.5
     text = wizard.help_label.text()
     assert "holds still at 0.0–3.5 s" in text and "58.5–61.0 s" in text
     wizard.start()

@@ -128,8 +128,8 @@ class DeviceToolsPart(QtCore.QObject):
         live, loaded = self.session.live, self.session.loaded
         if live is not None:  # saved where the device's profile is loaded from, so it can be put in force
             source, device, header, serial = live.ring, live.device, None, live.attach.profile_serial
-        elif loaded is not None:  # into the profile of the device that recorded the log
-            source, device, header = loaded.block, None, loaded.header
+        elif loaded is not None:  # played through replay:// as a device; into the profile of the device that recorded it
+            source, device, header = loaded.path, None, loaded.header
             serial = str(loaded.header.get("serial") or "") or None
         else:
             source = device = header = serial = None

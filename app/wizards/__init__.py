@@ -8,8 +8,9 @@ Each opener shows a non-modal dialog and returns it:
     open_latency_wizard(parent, source, device=None, serial=None, duration_s=20.0, header=None)
 
 ``source``: a :class:`core.ringbuffer.SampleRing` (live device or simulator; anything with
-``read_new(cursor)`` or ``latest(seconds)``) or a :class:`core.samples.SampleBlock` (a loaded
-log). ``device``: the open device the samples come from (its host-side corrections in force are
+``read_new(cursor)`` or ``latest(seconds)``), or a log: its path (played through ``replay://``
+into a ring of its own, as a device would fill one; ``core.session.log_playback``) or a
+:class:`~core.session.log_playback.LogPlayback`. ``device``: the open device the samples come from (its host-side corrections in force are
 undone before measuring; a compass correction can be applied to it); ``header``: a loaded log's
 header (its recorded ``calibration.host`` is undone the same way). Results are saved into the
 profile of ``serial`` (default: the device's serial, else "simulator"); each wizard's
@@ -20,9 +21,20 @@ from __future__ import annotations
 
 
 def _feed(source, device=None, header=None):
+    import os
+
     from app.wizards.feed import WizardFeed
     from core.calibration.raw_readings import host_corrections, undo_host_corrections
+    from core.samples import SampleBlock
+    from core.session.log_playback import LogPlayback
 
+    if isinstance(source, SampleBlock):
+        raise TypeError("a wizard plays a log from its file (its path), through replay:// as a device, "
+                        "not from samples in memory")
+    if isinstance(source, (str, os.PathLike)):
+        source = LogPlayback(source)
+    if isinstance(source, LogPlayback) and header is None:
+        header = source.header  # what the log says was applied on the host
     if device is not None:  # what is in force now (a wizard may change it while capturing)
         def raw_of(block):
             return undo_host_corrections(block, host_corrections(getattr(device.info, "calibration", None)))

@@ -66,11 +66,13 @@ class WizardBase(QtWidgets.QDialog):
         raise NotImplementedError
 
     def run_to_end(self, max_pulls: int = 100000) -> None:
-        """Drive the capture without the timer (tests, scripts) until it finishes or is refused."""
+        """Drive the capture without the timer (tests, scripts) until it finishes or is refused;
+        between pulls it waits for a log's next block, as the timer would."""
         for _ in range(max_pulls):
             if self.state != "capturing":
                 return
             self.tick()
+            self.feed.wait(PULL_INTERVAL_MS / 1000.0)
 
     def add_buttons(self, layout, labels_and_slots) -> list:
         """A row of push buttons from (label, slot) pairs; returns the buttons in order."""
@@ -150,8 +152,10 @@ class WizardBase(QtWidgets.QDialog):
 
     def closeEvent(self, event) -> None:
         self.timer.stop()
+        self.feed.close()  # a log's playback stops with the wizard
         super().closeEvent(event)
 
     def done(self, result: int) -> None:
         self.timer.stop()
+        self.feed.close()
         super().done(result)

@@ -17,6 +17,7 @@ from PySide6 import QtCore, QtWidgets
 from app.wizards.common import (
     BAD,
     GOOD,
+    PULL_INTERVAL_MS,
     WizardBase,
     big_label,
     set_coloured,
@@ -176,7 +177,7 @@ class CompassWizard(WizardBase):
         buttons = QtWidgets.QGridLayout()
         self.pause_button = QtWidgets.QPushButton("Pause")
         self.pause_button.setCheckable(True)
-        self.pause_button.toggled.connect(lambda paused: self.timer.stop() if paused else self.timer.start())
+        self.pause_button.toggled.connect(self._pause)
         self.reset_button = QtWidgets.QPushButton("Start again")
         self.reset_button.clicked.connect(self.reset)
         self.save_button = QtWidgets.QPushButton("Save to profile")
@@ -216,15 +217,25 @@ class CompassWizard(WizardBase):
                 return
             self.status.setText("End of the log reached." + (" " + self.status.text() if self.status.text() else ""))
 
+    def _pause(self, paused: bool) -> None:
+        """Pause: no more pulls, and a log's playback holds where it is (a device goes on)."""
+        if paused:
+            self.timer.stop()
+            self.feed.pause()
+        else:
+            self.feed.resume()
+            self.timer.start()
+
     def process_all(self) -> None:
-        """Pull until the feed has nothing more (a loaded log), refitting after each pull as the
+        """Pull until a loaded log has been played to its end, refitting after each pull as the
         live timer would — for tests and scripts."""
-        while True:
+        while not self.feed.exhausted:
             block = self.feed.pull()
-            if not len(block):
-                break
-            self.capture.add(block)
-            self.capture.update()
+            if len(block):
+                self.capture.add(block)
+                self.capture.update()
+            else:
+                self.feed.wait(PULL_INTERVAL_MS / 1000.0)
         self._show_metrics()
         self._redraw()
 
@@ -262,7 +273,9 @@ class CompassWizard(WizardBase):
         self.status.setText("")
         self._show_metrics()
         self._redraw()
-        if not self.pause_button.isChecked():
+        if self.pause_button.isChecked():
+            self.feed.pause()  # the log played again holds until Pause is released
+        else:
             self.timer.start()
 
     def _show_metrics(self) -> None:

@@ -20,6 +20,7 @@ from core.calibration.gyro import (MIN_DRIFT_DURATION_S, MIN_STILL_DURATION_S, S
 from core.samples import SampleBlock
 
 GAUGE_WINDOW_S = 1.0
+JUDGE_STEP_S = 0.25  # stillness judged over the last GAUGE_WINDOW_S at every step of this much device time
 SETTLE_S = 0.3  # after switching the simulator to rest: samples of the switch itself are left out
 MAX_STRETCHES_SHOWN = 4
 
@@ -41,6 +42,7 @@ class GyroWizard(WizardBase):
         self.window_s: tuple[float, float] | None = None  # a log: the stretch the capture is taken from
         self._settle = False  # the simulator was just switched: drop its first SETTLE_S
         self._keep_from_s: float | None = None
+        self._judged_to_s: float | None = None  # device time up to which stillness was judged
         self._scenario_to_restore: str | None = None
         self._build()
         self._offer_a_way_to_hold_still()
@@ -98,7 +100,7 @@ class GyroWizard(WizardBase):
                                     f"It can be switched to “rest” for the capture (and back afterwards).")
             self.help_button.setText("Put the simulator at rest and start")
         elif self.feed.is_log:
-            self.stretches = still_stretches(self.feed.source, self.limits)
+            self.stretches = still_stretches(self.feed.whole_log(), self.limits)
             if not self.stretches:
                 self.help_label.setText(f"This log holds still nowhere for {MIN_STILL_DURATION_S:g} s or more: "
                                         f"it cannot give gyro offsets.")
@@ -141,9 +143,9 @@ class GyroWizard(WizardBase):
     def start(self) -> None:
         self.duration_s = float(self.duration_box.value())
         self.blocks, self.collected_s, self.result = [], 0.0, None
-        self._keep_from_s = None
+        self._keep_from_s = self._judged_to_s = None
         self.state = "capturing"
-        self.feed.restart()
+        self.feed.restart(None if self.window_s is None else self.window_s[0])
         self.save_button.setEnabled(False)
         self.start_button.setText("Start again")
         set_coloured(self.status, "Hold still…", None)
@@ -184,20 +186,35 @@ class GyroWizard(WizardBase):
         first = self.blocks[0].time_s[0]
         last = self.blocks[-1].time_s[-1]
         self.collected_s = float(last - first)
-        recent = SampleBlock.concat(self.blocks).slice_time(last - GAUGE_WINDOW_S, None) if self.collected_s > 0.3 else None
-        if recent is not None and len(recent) > 10:
+        if self.collected_s > 0.3 and not self._judge(first, last):
+            return
+        left = max(self.duration_s - self.collected_s, 0.0)
+        self.countdown.setText(f"Hold still: {left:.1f} s")
+        self.progress.setValue(int(min(1.0, self.collected_s / self.duration_s) * 1000))
+        if self.collected_s >= self.duration_s or self.feed.exhausted or self._stretch_over():
+            self._finish()
+
+    def _judge(self, first_s: float, last_s: float) -> bool:
+        """Stillness over the last GAUGE_WINDOW_S at every JUDGE_STEP_S of the samples' clock
+        since the last judged, the gauges set from the newest: whatever a pull holds (40 ms of a
+        device, a second of a replayed log), motion is found where it began. False: refused."""
+        collected = SampleBlock.concat(self.blocks)
+        judged_s = first_s if self._judged_to_s is None else self._judged_to_s
+        step = np.floor((judged_s - first_s) / JUDGE_STEP_S) + 1
+        steps = first_s + JUDGE_STEP_S * np.arange(step, np.ceil((last_s - first_s) / JUDGE_STEP_S))
+        self._judged_to_s = float(last_s)
+        for end_s in [*steps.tolist(), float(last_s)]:
+            recent = collected.slice_time(end_s - GAUGE_WINDOW_S, end_s + 1e-9)
+            if len(recent) <= 10:
+                continue
             report = check_stillness(recent, self.limits)
             self.rate_gauge.setValue(int(min(100, report.max_rate_dev_dps / self.limits.max_rate_dev_dps * 100)))
             if report.max_acc_norm_dev_g is not None:
                 self.acc_gauge.setValue(int(min(100, report.max_acc_norm_dev_g / self.limits.max_acc_norm_dev_g * 100)))
             if not report.still:
                 self._refuse(report.reason)
-                return
-        left = max(self.duration_s - self.collected_s, 0.0)
-        self.countdown.setText(f"Hold still: {left:.1f} s")
-        self.progress.setValue(int(min(1.0, self.collected_s / self.duration_s) * 1000))
-        if self.collected_s >= self.duration_s or self.feed.exhausted or self._stretch_over():
-            self._finish()
+                return False
+        return True
 
     def _refuse(self, reason: str) -> None:
         self.timer.stop()
