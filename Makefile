@@ -12,7 +12,7 @@ SYSTEM_PACKAGES := sh packaging/install-system-packages.sh
 
 # A failed `python3 -m venv` (Debian/Ubuntu without python3-venv) leaves a venv without pip:
 # remove it, so the next run starts again, and say what to install.
-$(STAMP): pyproject.toml setup.py core/_csvkernel.c core/_motionkernel.c core/ins/kernel.py
+$(STAMP): pyproject.toml core/ins/kernel.py
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV) || { rm -rf $(VENV); \
 		echo "imuscope: '$(PYTHON) -m venv $(VENV)' failed; on Debian/Ubuntu install the venv module with: sudo apt-get install python3-venv" >&2; \
 		exit 1; }
@@ -30,12 +30,9 @@ run:
 	$(VENV)/bin/imuscope
 
 # xvfb-run gives the suite a real X server with GLX (llvmpipe); without it the GUI tests skip.
-# The suite checks the compiled kernels: a venv made before the compiler was installed (by
-# `make run`) gets them built now.
 test:
 	@$(SYSTEM_PACKAGES) test
 	@$(MAKE) --no-print-directory venv
-	@$(PY) -c "import core._csvkernel, core._motionkernel" 2>/dev/null || $(PY) -m pip install --quiet --no-deps -e .
 	@status=0; if command -v xvfb-run >/dev/null 2>&1 && [ -z "$$IMUSCOPE_NO_XVFB" ]; then \
 		xvfb-run -a -s "-screen 0 1600x1000x24 +extension GLX +render -noreset" \
 			$(PY) -m pytest -q -p no:cacheprovider $(PYTEST_ARGS) || status=$$?; \

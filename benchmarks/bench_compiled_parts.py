@@ -11,8 +11,10 @@ variant, the variants interleaved so that the shared machine's load falls on all
   blocked in turn, and with none (a blocked extension is set to ``None`` in ``sys.modules``
   before the command runs, so its import fails as on a machine without a C compiler).
 
-Prints each variant's median wall and CPU seconds, the seconds each compiled part saves per hour
-of log against the same checkout without it, and whether every variant wrote the same bytes.
+Prints each variant's median and best wall seconds and median CPU seconds (the process and its
+threads), the seconds each compiled part saves per hour of log against the same checkout without
+it, and whether every variant wrote the same bytes. On a shared machine the wall times spread
+widely: quote the median and the best of several rounds, and the CPU seconds beside them.
 
     benchmarks/bench_compiled_parts.py --tree before=/tmp/before --tree after=. --rounds 3
     benchmarks/bench_compiled_parts.py --minutes 10 --modes causal --json
@@ -112,6 +114,7 @@ def savings(rows: dict[str, dict], hours: float) -> list[dict]:
                                and r["blocked"] == [part])
                 saved.append({"mode": row["mode"], "tree": row["label"], "part": part,
                               "saved_wall_s_per_hour": (without["wall_s"] - row["wall_s"]) / hours,
+                              "saved_best_wall_s_per_hour": (without["best_wall_s"] - row["best_wall_s"]) / hours,
                               "saved_cpu_s_per_hour": (without["cpu_s"] - row["cpu_s"]) / hours,
                               "wall_ratio": without["wall_s"] / row["wall_s"]})
     return saved
@@ -153,6 +156,7 @@ def main(argv=None) -> int:
             runs = times[(mode, name)]
             rows[f"{mode} | {name}"] = {"mode": mode, "tree": str(tree), "label": name.split(":")[0], "built": built_extensions(tree),
                                        "blocked": list(blocked), "wall_s": statistics.median(w for w, _ in runs),
+                                       "best_wall_s": min(w for w, _ in runs),
                                        "cpu_s": statistics.median(c for _, c in runs),
                                        "wall_runs_s": [round(w, 3) for w, _ in runs]}
     same = {mode: len(set().union(*(digests[(mode, name)] for name, _, _ in found))) == 1 for mode in modes}
@@ -163,10 +167,12 @@ def main(argv=None) -> int:
         return 0
     print(f"{log} ({figures['log_mb']:.0f} MB, ~{hours * 60:.0f} min at 250 Hz); median of {args.rounds} rounds")
     for key, row in rows.items():
-        print(f"  {key:60s} wall {row['wall_s']:6.2f} s  CPU {row['cpu_s']:6.2f} s  (runs {row['wall_runs_s']})")
+        print(f"  {key:48s} wall {row['wall_s']:6.2f} s (best {row['best_wall_s']:6.2f})  CPU {row['cpu_s']:5.2f} s  "
+              f"(runs {row['wall_runs_s']})")
     for entry in figures["saved"]:
         print(f"  {entry['mode']}, {entry['tree']}: {entry['part']} saves {entry['saved_wall_s_per_hour']:+.2f} s of wall time "
-              f"({entry['saved_cpu_s_per_hour']:+.2f} CPU s) per hour of log (×{entry['wall_ratio']:.3f})")
+              f"(best runs {entry['saved_best_wall_s_per_hour']:+.2f} s; {entry['saved_cpu_s_per_hour']:+.2f} CPU s) "
+              f"per hour of log (×{entry['wall_ratio']:.3f})")
     for mode, equal in same.items():
         print(f"  {mode}: every variant's results file {'the same bytes' if equal else 'DIFFERS'}")
     return 0 if all(same.values()) else 1

@@ -38,7 +38,6 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-import core.csvformat  # noqa: E402
 from core.csvformat import iter_rows  # noqa: E402
 from core.logs.csv_v1 import CsvV1Writer, FLAG_LETTERS, SENSOR_FIELDS, TRUTH_COLUMNS  # noqa: E402
 from core.results import RESULT_COLUMNS  # noqa: E402
@@ -229,27 +228,10 @@ def bench_formatters(rows: int, repeats: int, tmp: str) -> list[dict]:
         for text in iter_rows(columns, decimals):
             out.write(text)
 
-    def numpy_path(out):  # core.csvformat without its compiled formatter (where none was built)
-        kernel, core.csvformat._csvkernel = core.csvformat._csvkernel, None
-        try:
-            new(out)
-        finally:
-            core.csvformat._csvkernel = kernel
-
-    def compiled(threads):
-        def run():
-            with open(path, "wb", buffering=0) as out:
-                core.csvformat.write_rows(out, columns, decimals, threads=threads)
-        return run
-
     cases = [("Python %-format rows (former CSV v1 method)", write(lambda out: percent_rows(columns, decimals, out)), 1),
              ("numpy.savetxt (peer)", write(lambda out: np.savetxt(out, data, fmt=fmt, delimiter=",")), 1),
              ("previous numpy results writer", write(lambda out: previous_numpy_rows(columns, decimals, out)), repeats),
-             ("core.csvformat, numpy path", write(numpy_path), repeats)]
-    if core.csvformat.kernel_available():
-        cases += [("core.csvformat.iter_rows (compiled)", write(new), repeats),
-                  ("core.csvformat.write_rows (compiled, 1 thread)", compiled(1), repeats),
-                  ("core.csvformat.write_rows (compiled, 2 threads)", compiled(2), repeats)]
+             ("core.csvformat", write(new), repeats)]
     cases += [(name, fn, repeats) for name, fn in columnar_peers(columns, decimals, path)]
     table = []
     for name, fn, reps in cases:

@@ -35,14 +35,12 @@ large for int64 after scaling (|v|·10^d ≥ 2^63) make that column fall back to
 formatting for the chunk (correct, slow). Fewer than ``_SMALL_ROWS`` rows (a live recorder's
 blocks) are formatted by Python's printf directly: the same text, without numpy's per-call cost.
 
-Speed (``benchmarks/bench_csv.py``, 900k rows × 15 columns, one core): ~1.6 M rows/s, against
+Speed (``benchmarks/bench_csv.py``, 900k rows × 15 columns, one core): ~1.6–1.9 M rows/s, against
 ~0.13 M for Python %-formatting and ~0.11 M for ``numpy.savetxt``. About a third of the time is
 the final ``translate`` (the NUL padding, ~250 ns a row); the rest is ~10–20 numpy passes a cell.
-
-Where ``core._csvkernel`` was built (``setup.py``; it needs a C compiler), columns of floats and
-bools go through it instead: the same text, 4–5 M rows/s, and without the GIL, so that
-:func:`write_rows` can format and write on one thread while another computes. Integer and text
-columns, and machines without it, take the numpy path above.
+A compiled formatter (C, 4–5 M rows/s) was measured and dropped: on the whole ``imuscope
+process`` of an hour-long log it saved well under the second a compiled part must save a user
+to be kept (``benchmarks/bench_compiled_parts.py``; docs/engines.md, Speed).
 """
 
 from __future__ import annotations
@@ -51,12 +49,7 @@ import numpy as np
 
 from core.csvfields import _assemble, _field, _Pool, python_cell
 
-try:  # compiled at install (setup.py; optional): the same text, ~4× faster and without the GIL
-    from core import _csvkernel
-except ImportError:  # pragma: no cover - only where no C compiler was at hand
-    _csvkernel = None
-
-__all__ = ["format_rows", "iter_rows", "write_rows", "python_cell", "kernel_available"]
+__all__ = ["format_rows", "iter_rows", "write_rows", "python_cell"]
 
 _MAX_DECIMALS = 18
 _SMALL_ROWS = 200  # fewer rows are formatted by Python (same text; measured crossover ~250 rows)
@@ -81,16 +74,10 @@ def iter_rows(columns, decimals, negative_zero: bool = False, chunk_rows: int = 
     return _chunks(columns, list(decimals), negative_zero, chunk_rows)
 
 
-def write_rows(file, columns, decimals, negative_zero: bool = False, threads: int = 1) -> int:
-    """The text of :func:`format_rows` written to ``file`` (an unbuffered binary file, e.g.
-    ``open(path, "wb", buffering=0)``); returns the bytes written. With the compiled formatter
-    the rows are formatted and written block by block without the GIL, so another thread's
-    work goes on meanwhile; ``threads`` > 1 formats that many blocks at once (for a core that
-    would be idle otherwise), written in order."""
+def write_rows(file, columns, decimals, negative_zero: bool = False) -> int:
+    """The text of :func:`format_rows` written to ``file`` (a binary file, e.g. ``open(path,
+    "wb", buffering=0)``) chunk by chunk, without joining it first; returns the bytes written."""
     columns = _checked(columns, decimals)
-    compiled = _kernel_columns(columns, decimals)
-    if compiled is not None and len(columns[0]):
-        return _csvkernel.write_rows(file.fileno(), compiled, list(decimals), negative_zero, threads)
     return sum(_write_all(file, text) for text in _chunks(columns, list(decimals), negative_zero, 32768))
 
 
@@ -104,36 +91,8 @@ def _write_all(file, text) -> int:
     return written
 
 
-def kernel_available() -> bool:
-    """Whether the compiled formatter (``core._csvkernel``) was built; without it the numpy
-    path formats everything (the same text, ~4× slower, holding the GIL)."""
-    return _csvkernel is not None
-
-
-def _kernel_columns(columns, decimals):
-    """The columns as the compiled formatter takes them (float64 or bool), or None when one
-    of them is another kind (integers and text take the numpy path)."""
-    if _csvkernel is None:
-        return None
-    ready = []
-    for column, places in zip(columns, decimals):
-        kind = column.dtype.kind
-        if kind == "f":
-            ready.append(column.astype(np.float64, copy=False))
-        elif kind == "b":
-            ready.append(column)
-        else:
-            return None
-    return ready
-
-
 def _chunks(columns, decimals, negative_zero: bool, chunk_rows: int):
     n = len(columns[0])
-    compiled = _kernel_columns(columns, decimals)
-    if compiled is not None:
-        for start in range(0, n, chunk_rows):  # releases the GIL while it formats
-            yield _csvkernel.format_rows([c[start:start + chunk_rows] for c in compiled], decimals, negative_zero)
-        return
     if n < _SMALL_ROWS:  # a few rows (a live recorder's block): per-call numpy overhead dominates
         if n:
             yield _small_rows(columns, decimals, negative_zero)

@@ -30,7 +30,6 @@ from core.fusion import Engine, EngineOutput, get_engine
 from core.fusion.inputs import InputState, nominal_interval_s
 from core.fusion.profile import apply_profile, normalize_profile
 from core.integration import TrapezoidIntegrator, linear_acceleration_enu
-from core.motion_kernel import compiled_motion
 from core.results import Results
 from core.samples import SampleBlock
 from core.timebase import silence_s
@@ -181,6 +180,23 @@ def _navigated(block: SampleBlock, out: EngineOutput) -> Results:
                    np.asarray(nav["stationary"], bool), diagnostics)
 
 
+def motion_step(quat, lin_acc_mps2, acc_g, gyro_dps, dt_s, zupt: bool, detector: StationaryDetector,
+                velocity: CausalZupt, position: TrapezoidIntegrator, interval_s: float):
+    """The motion of a run of samples, after the engine: gravity removal, the stationary detector,
+    the velocity reset at rest, the position — on the pipeline's state objects, which carry on
+    from one call to the next (a stream's blocks, or a whole recording at once).
+
+    quat (n, 4) w, x, y, z sensor → ENU; lin_acc_mps2 (n, 3) the engine's own gravity-free
+    acceleration in ENU, or None to remove gravity here from ``quat`` and ``acc_g`` (n, 3, g);
+    gyro_dps (n, 3); dt_s (n,) the step to each sample; interval_s the nominal one.
+    Returns (lin_acc_mps2 (n, 3) m/s², stationary (n,) bool, velocity (n, 3) m/s, position (n, 3) m).
+    """
+    lin = lin_acc_mps2 if lin_acc_mps2 is not None else linear_acceleration_enu(quat, acc_g)
+    stationary = detector.detect(acc_g, gyro_dps, interval_s) if zupt else np.zeros(len(dt_s), bool)
+    vel = velocity.velocity_from(lin, dt_s, stationary)  # no rest without ZUPT: the plain integral
+    return lin, stationary, vel, position.integrate(vel, dt_s)
+
+
 def _process_segment(block: SampleBlock, eng: Engine, offline: bool, zupt: bool, profile_n: dict) -> Results:
     n = len(block)
     out = eng.process(block)
@@ -190,26 +206,13 @@ def _process_segment(block: SampleBlock, eng: Engine, offline: bool, zupt: bool,
     inputs = out.inputs  # the engine's own, when it kept them: the same Δt, gyro and accelerometer
     if inputs is None or len(inputs) != n:
         inputs = InputState(interval).prepare(block, need_mag=False)
-    params = ZuptParams.from_profile(profile_n)
-    compiled = compiled_motion(out.quat, out.lin_acc_mps2, inputs.acc_g, inputs.gyro_dps, inputs.dt_s, zupt,
-                               StationaryDetector(params, interval), CausalZupt(), TrapezoidIntegrator(), interval)
-    if compiled is not None:  # the same numbers as below, the causal motion in one pass
-        lin, stationary, velocity, position = compiled
-        if offline and zupt:  # each motion segment's drift removed from the causal velocity
-            velocity = offline_zupt_velocity(lin, inputs.time_s, inputs.dt_s, stationary, causal_velocity=velocity)
-            position = TrapezoidIntegrator().integrate(velocity, inputs.dt_s)
-        return Results(block.time_s.copy(), out.quat, lin, velocity, position, stationary, _diagnostics(out, n))
-    lin = out.lin_acc_mps2 if out.lin_acc_mps2 is not None else linear_acceleration_enu(out.quat, inputs.acc_g)
-    if zupt:
-        stationary = StationaryDetector(params, interval).detect(inputs.acc_g, inputs.gyro_dps, interval)
-        if offline:
-            velocity = offline_zupt_velocity(lin, inputs.time_s, inputs.dt_s, stationary)
-        else:
-            velocity = CausalZupt().velocity_from(lin, inputs.dt_s, stationary)
-    else:
-        stationary = np.zeros(n, bool)
-        velocity = TrapezoidIntegrator().integrate(lin, inputs.dt_s)
-    position = TrapezoidIntegrator().integrate(velocity, inputs.dt_s)
+    detector = StationaryDetector(ZuptParams.from_profile(profile_n), interval)
+    lin, stationary, velocity, position = motion_step(out.quat, out.lin_acc_mps2, inputs.acc_g, inputs.gyro_dps,
+                                                      inputs.dt_s, zupt, detector, CausalZupt(), TrapezoidIntegrator(),
+                                                      interval)
+    if offline and zupt:  # each motion segment's drift removed from the causal velocity
+        velocity = offline_zupt_velocity(lin, inputs.time_s, inputs.dt_s, stationary, causal_velocity=velocity)
+        position = TrapezoidIntegrator().integrate(velocity, inputs.dt_s)
     return Results(block.time_s.copy(), out.quat, lin, velocity, position, stationary, _diagnostics(out, n))
 
 
@@ -294,19 +297,9 @@ class LivePipeline:
             return Results.empty()
         rows = {name: v[:k] for name, v in self._pending.items()}
         self._pending = {name: v[k:] for name, v in self._pending.items()}
-        interval = self._inputs.nominal_dt_s
-        compiled = compiled_motion(out.quat, out.lin_acc_mps2, rows["acc_g"], rows["gyro_dps"], rows["dt_s"], self.zupt,
-                                   self._detector, self._velocity, self._position, interval)
-        if compiled is not None:  # the same numbers as below, in one pass
-            lin, stationary, velocity, position = compiled
-            return Results(rows["time_s"].copy(), out.quat, lin, velocity, position, stationary, _diagnostics(out, k))
-        lin = out.lin_acc_mps2 if out.lin_acc_mps2 is not None else linear_acceleration_enu(out.quat, rows["acc_g"])
-        if self.zupt:
-            stationary = self._detector.detect(rows["acc_g"], rows["gyro_dps"], interval)
-        else:
-            stationary = np.zeros(k, bool)
-        velocity = self._velocity.velocity_from(lin, rows["dt_s"], stationary)
-        position = self._position.integrate(velocity, rows["dt_s"])
+        lin, stationary, velocity, position = motion_step(
+            out.quat, out.lin_acc_mps2, rows["acc_g"], rows["gyro_dps"], rows["dt_s"], self.zupt, self._detector,
+            self._velocity, self._position, self._inputs.nominal_dt_s)
         return Results(rows["time_s"].copy(), out.quat, lin, velocity, position, stationary, _diagnostics(out, k))
 
     def reset_position(self, position_m=None) -> None:

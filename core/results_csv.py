@@ -73,15 +73,10 @@ def _open_for_writing(path, named=None):
     return open(path, "wb", buffering=0)
 
 
-PARALLEL_ROWS = 262144  # rows handed over at once beyond which both cores format (an offline run's)
-
-
 def _write_columns(out, columns, decimals, chunk_rows: int) -> None:
     if isinstance(out, gzip.GzipFile):
         for text in iter_rows(columns, decimals, chunk_rows=chunk_rows):
             out.write(text)
-    elif len(columns[0]) > PARALLEL_ROWS:  # the pipeline is done with these rows: its core is free
-        write_rows(out, columns, decimals, threads=2)
     else:
         write_rows(out, columns, decimals)
 
@@ -144,8 +139,8 @@ def _fields(results: Results) -> dict:
 
 class ResultsCsvWriter:
     """The results CSV written on a thread of its own while the pipeline computes the next rows
-    (``core.pipeline.stream_block``). The compiled formatter and the file's writes release the
-    GIL, so on a second core the file costs the pipeline little time.
+    (``core.pipeline.stream_block``). The file's writes and the formatter's numpy passes over whole
+    columns release the GIL, so a second core takes on part of the file's cost.
 
         with ResultsCsvWriter(path, keep_rows=len(block)) as writer:
             stream_block(block, writer.put, engine)

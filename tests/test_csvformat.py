@@ -11,16 +11,10 @@ import core.csvformat
 from core.csvformat import format_rows, iter_rows
 
 
-@pytest.fixture(autouse=True, params=["compiled", "vectorised", "few-rows"])
+@pytest.fixture(autouse=True, params=["vectorised", "few-rows"])
 def path(request, monkeypatch):
-    """Every test runs through the three code paths, whatever the number of rows in the test:
-    the compiled formatter (float and bool columns, where it is built), numpy for many rows,
-    and Python's formatting for a few (a live recorder's small blocks)."""
-    if request.param == "compiled":
-        if not core.csvformat.kernel_available():
-            pytest.fail("core._csvkernel is not built: `pip install -e .` builds it (it needs a C compiler)")
-    else:
-        monkeypatch.setattr(core.csvformat, "_csvkernel", None)
+    """Every test runs through both code paths, whatever the number of rows in the test: numpy
+    for many rows, and Python's formatting for a few (a live recorder's small blocks)."""
     monkeypatch.setattr(core.csvformat, "_SMALL_ROWS", 0 if request.param != "few-rows" else 10**9)
     return request.param
 
@@ -219,12 +213,11 @@ def test_results_csv_columns_and_cells(tmp_path):
     assert [r[19] for r in table] == [f"{i}.000000" for i in range(n)]
 
 
-@pytest.mark.parametrize("threads", [1, 2, 3])  # 210 000 rows: 52 blocks of 4096 shared out
-def test_rows_written_to_a_file_are_the_formatted_rows(tmp_path, values, threads):
+def test_rows_written_to_a_file_are_the_formatted_rows(tmp_path, values):
     columns = [values, np.roll(values, 1), values > 0]
     decimals = [6, 9, 0]
     with open(tmp_path / "rows.csv", "wb", buffering=0) as out:
-        written = core.csvformat.write_rows(out, columns, decimals, threads=threads)
+        written = core.csvformat.write_rows(out, columns, decimals)
     text = (tmp_path / "rows.csv").read_bytes()
     assert text == format_rows(columns, decimals)
     assert written == len(text)

@@ -324,8 +324,8 @@ def test_as_root_it_updates_once_then_installs_only_what_is_missing(fake_system)
     assert result.returncode == 0, result.stderr
     assert calls == ["apt-get update -qq",
                      "apt-get install -y -qq --no-install-recommends libglib2.0-0 libxcb-icccm4"]  # no xvfb for run
-    result, calls = fake_system("test", uid=0, missing=["xvfb", "gcc"])
-    assert calls[-1] == "apt-get install -y -qq --no-install-recommends xvfb gcc"
+    result, calls = fake_system("test", uid=0, missing=["xvfb", "xauth"])
+    assert calls[-1] == "apt-get install -y -qq --no-install-recommends xvfb xauth"
 
 
 def test_as_a_user_it_says_why_then_uses_sudo(fake_system):

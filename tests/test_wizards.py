@@ -453,3 +453,73 @@ def test_gyro_wizard_on_a_replay_says_where_it_is_still_and_uses_that_stretch(qt
     assert "from 0.0 to 3.5 s" in wizard.status.text() and wizard.result.duration_s >= 2.9
     assert wizard.save() and load_profile("replay-gyro")["gyro_offsets_dps"] is not None
     wizard.close()
+
+
+def test_a_wizard_fed_by_replay_gives_the_calibration_of_the_log_itself(qtbot, qt_warnings, tmp_path):
+    """A log played through replay:// as a device: the gyro wizard's offsets are those of the log's
+    own samples over the capture (what the wizards' former in-memory player gave, and what
+    ``imuscope calibrate`` computes from them), bit for bit — and the same samples fed through a
+    live ring, 40 ms at a time, give them too."""
+    from app.wizards import open_gyro_wizard
+    from core.calibration.gyro import calibrate_gyro
+    from core.logs import open_log
+
+    bias_dps = (0.4, -0.25, 0.1)
+    path = log_file(tmp_path, simulate("rest", 14.0, seed=6, errors=ErrorModel(gyro_bias_dps=bias_dps)))
+    samples = open_log(path).read_all()
+    expected = calibrate_gyro(samples.slice_time(samples.time_s[0], samples.time_s[0] + 10.0 + 1e-9))
+    np.testing.assert_allclose(expected.offsets_dps, bias_dps, atol=0.02)
+
+    replayed = open_gyro_wizard(None, path, serial="replayed", duration_s=10.0)
+    qtbot.addWidget(replayed)
+    assert replayed.feed.is_log and replayed.feed.playback.url.startswith("replay://")
+    replayed.start()
+    replayed.timer.stop()
+    replayed.run_to_end()
+    assert replayed.state == "done", replayed.status.text()
+    np.testing.assert_array_equal(replayed.result.offsets_dps, expected.offsets_dps)
+
+    ring = SampleRing(250 * 30)
+    live = open_gyro_wizard(None, ring, serial="live", duration_s=10.0)
+    qtbot.addWidget(live)
+    live.start()
+    live.timer.stop()
+    for _ in feed_ring(ring, samples, 0.04):
+        live.tick()
+        if live.state != "capturing":
+            break
+    assert live.state == "done", live.status.text()
+    np.testing.assert_array_equal(live.result.offsets_dps, expected.offsets_dps)
+    replayed.close()
+    live.close()
+
+
+def test_the_compass_wizard_fed_by_replay_fits_what_the_live_ring_fits(qtbot, qt_warnings, tmp_path):
+    """The same tumble as a log played through replay:// and as a device's ring fed 2 s at a time
+    (the pace of the wizards' former player): the same model and, within 1 mG, the same offset."""
+    from app.wizards.compass_wizard import CompassWizard
+    from app.wizards.feed import WizardFeed
+    from core.logs import open_log
+    from core.session.log_playback import LogPlayback
+
+    path = log_file(tmp_path, tumble_then_rotate())
+    replayed = CompassWizard(None, WizardFeed(LogPlayback(path)), serial="replayed")
+    qtbot.addWidget(replayed)
+    replayed.timer.stop()
+    replayed.process_all()
+    assert replayed.feed.exhausted and replayed.capture.readings_seen > 20000
+
+    ring = SampleRing(250 * 60)
+    live = CompassWizard(None, WizardFeed(ring), serial="live")
+    qtbot.addWidget(live)
+    live.timer.stop()
+    for _ in feed_ring(ring, open_log(path).read_all(), 2.0):
+        live.capture.add(live.feed.pull())
+        live.capture.update()
+    assert live.capture.readings_seen == replayed.capture.readings_seen
+    assert replayed.capture.model == live.capture.model == "full"
+    offsets = [np.asarray(w.capture.result().as_json()["offset_gauss"]) for w in (replayed, live)]
+    assert np.abs(offsets[0] - offsets[1]).max() < 1e-3
+    assert np.abs(offsets[0] - HARD_IRON).max() < 0.005
+    replayed.close()
+    live.close()
