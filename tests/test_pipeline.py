@@ -206,3 +206,35 @@ def test_profile_from_log_header_is_applied():
 
     assert quat_angle_deg(plain.quat[-10], plain.quat[10]) > 3.0
     assert quat_angle_deg(corrected.quat[-10], corrected.quat[10]) < 1e-9
+
+
+@pytest.mark.parametrize("zupt", [True, False])
+def test_the_motion_step_in_blocks_is_the_motion_step_at_once(zupt):
+    """The one motion step serves the batch pipeline (a whole run at once) and the streaming one
+    (block after block on the same state objects): the same rest flags and accelerations bit for
+    bit, the same velocity and position to the last bits of a running sum's rounding."""
+    from core.fusion.inputs import InputState, nominal_interval_s
+    from core.integration import TrapezoidIntegrator
+    from core.pipeline import motion_step
+    from core.zupt import CausalZupt, StationaryDetector, ZuptParams
+
+    block = simulate("walk", duration_s=30, seed=4, sample_interval_ms=4)
+    quat = process_block(block, engine="tuned").quat
+    interval = nominal_interval_s(block.time_s)
+    inputs = InputState(interval).prepare(block, need_mag=False)
+
+    def run(bounds):
+        state = StationaryDetector(ZuptParams(), interval), CausalZupt(), TrapezoidIntegrator()
+        parts = [motion_step(quat[a:b], None, inputs.acc_g[a:b], inputs.gyro_dps[a:b], inputs.dt_s[a:b], zupt, *state,
+                             interval) for a, b in bounds]
+        return [np.concatenate(column) for column in zip(*parts)]
+
+    whole = run([(0, len(block))])
+    blocks = run([(a, min(a + 611, len(block))) for a in range(0, len(block), 611)])
+    for name, at_once, in_blocks in zip(("lin", "stationary"), whole, blocks):
+        np.testing.assert_array_equal(in_blocks, at_once, err_msg=name)
+    for name, at_once, in_blocks in zip(("velocity", "position"), whole[2:], blocks[2:]):
+        np.testing.assert_allclose(in_blocks, at_once, rtol=0, atol=1e-9, err_msg=name)  # m/s, m
+    lin, stationary, velocity, position = whole
+    assert stationary.any() == zupt and (~stationary).any()  # at rest and walking, with ZUPT
+    assert np.abs(position).max() > 0.5  # it moved: not a comparison of zeros
