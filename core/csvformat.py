@@ -39,8 +39,8 @@ Speed (``benchmarks/bench_csv.py``, 900k rows × 15 columns, one core): ~1.6–1
 ~0.13 M for Python %-formatting and ~0.11 M for ``numpy.savetxt``. About a third of the time is
 the final ``translate`` (the NUL padding, ~250 ns a row); the rest is ~10–20 numpy passes a cell.
 A compiled formatter (C, 4–5 M rows/s) was measured and dropped: on the whole ``imuscope
-process`` of an hour-long log it saved well under the second a compiled part must save a user
-to be kept (``benchmarks/bench_compiled_parts.py``; docs/engines.md, Speed).
+process`` of an hour-long log it saved 0.7 CPU seconds (``benchmarks/bench_compiled_parts.py``;
+docs/compiled-parts.md).
 """
 
 from __future__ import annotations
