@@ -74,8 +74,7 @@ def test_the_written_file_holds_the_rows_the_writer_keeps(tmp_path, block_with_a
     assert header[:15] == list(RESULT_COLUMNS) and "gyro_bias_x_dps" in header
 
 
-def test_an_offline_runs_rows_are_kept_without_a_copy_and_formatted_on_both_cores(tmp_path, block_with_a_silence, monkeypatch):
-    monkeypatch.setattr(core.results_csv, "PARALLEL_ROWS", 1000)  # this log's runs count as big
+def test_an_offline_runs_rows_are_kept_without_a_copy_and_written_as_the_batch_writes_them(tmp_path, block_with_a_silence):
     block = block_with_a_silence
     with ResultsCsvWriter(tmp_path / "out.csv", keep_rows=len(block)) as writer:
         stream_block(block, writer.put, engine="smooth", offline=True)
