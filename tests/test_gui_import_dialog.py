@@ -29,10 +29,10 @@ def pick(box: QtWidgets.QComboBox, text: str) -> None:
 def map_as_the_logger_wrote_it(dialog) -> None:
     """x is the file's Y column, y its X column with the sign turned (what odd_csv wrote)."""
     for sensor, prefix in (("gyro", "G"), ("acc", "A"), ("mag", "M")):
-        x, y, z = dialog.axes[sensor]
+        x, y, z = dialog.columns.axes[sensor]
         pick(x, f"{dialog._names.index(prefix + 'Y') + 1}: {prefix}Y")
         pick(y, f"{dialog._names.index(prefix + 'X') + 1}: {prefix}X")
-        pick(dialog.signs[sensor][1], "−")
+        pick(dialog.columns.signs[sensor][1], "−")
 
 
 def drive(window, qtbot, act, then: str = "ok"):
@@ -67,9 +67,9 @@ def test_a_dropped_unknown_csv_is_mapped_in_the_dialog_loaded_right_and_remember
 
     def check_guesses_then_map(dialog):
         # what was detected: the layout, the units from the units row, the time unit
-        guessed.update(layout=dialog.layout_now(), gyro_unit=dialog.units["gyro"].currentData(),
-                       acc_unit=dialog.units["acc"].currentData(), mag_unit=dialog.units["mag"].currentData(),
-                       time_unit=dialog.time_unit.currentData(), pos_unit=dialog.pos_unit.currentData(),
+        guessed.update(layout=dialog.layout_now(), gyro_unit=dialog.columns.units["gyro"].currentData(),
+                       acc_unit=dialog.columns.units["acc"].currentData(), mag_unit=dialog.columns.units["mag"].currentData(),
+                       time_unit=dialog.columns.time_unit.currentData(), pos_unit=dialog.columns.pos_unit.currentData(),
                        rows=dialog.preview.rowCount(), first_row=dialog.preview.item(2, 0).text())
         map_as_the_logger_wrote_it(dialog)
 
@@ -115,10 +115,10 @@ def test_a_dropped_unknown_csv_is_mapped_in_the_dialog_loaded_right_and_remember
     # Change the mapping…: the dialog opens on the mapping in use; the gyroscope in rad/s instead (a
     # mistake: the file's are °/s) is used and remembered, and the unit check says what it sees
     window.drops.dialog_opened.disconnect(unexpected)
-    changed = drive(window, qtbot, lambda dialog: pick(dialog.units["gyro"], "rad/s"))
+    changed = drive(window, qtbot, lambda dialog: pick(dialog.columns.units["gyro"], "rad/s"))
     qtbot.mouseClick(window.banner.action_button, QtCore.Qt.MouseButton.LeftButton)
     qtbot.waitUntil(lambda: len(changed) == 1, timeout=10000)
-    assert changed[0].axes["gyro"][0].currentText() == "3: GY"  # started from the saved mapping, not the guess
+    assert changed[0].columns.axes["gyro"][0].currentText() == "3: GY"  # started from the saved mapping, not the guess
     qtbot.waitUntil(lambda: window.loaded is not None and window.loaded.column_map["gyro"]["unit"] == "rad/s",
                     timeout=60000)
     assert load_saved_maps()[0].record["gyro"]["unit"] == "rad/s"
@@ -149,7 +149,7 @@ def test_a_bad_mapping_shows_the_files_line_and_problem_in_the_dialog_and_cancel
 
     # the gyroscope left out: the dialog says what is missing, nothing is read
     def no_gyro(dialog):
-        for box in dialog.axes["gyro"]:
+        for box in dialog.columns.axes["gyro"]:
             pick(box, "—")
 
     seen = drive(window, qtbot, no_gyro)
@@ -206,14 +206,14 @@ def test_a_file_without_header_is_mapped_by_column_numbers_and_a_fixed_rate(qtbo
     qtbot.addWidget(dialog)
     layout = dialog.layout_now()
     assert (layout.delimiter, layout.header_rows) == (" ", 0)
-    pick(dialog.time_column, "none: a fixed rate")
-    dialog.rate_box.setValue(50.0)
-    for i, box in enumerate(dialog.axes["acc"]):
+    pick(dialog.columns.time_column, "none: a fixed rate")
+    dialog.columns.rate_box.setValue(50.0)
+    for i, box in enumerate(dialog.columns.axes["acc"]):
         pick(box, str(i + 1))
-    for i, box in enumerate(dialog.axes["gyro"]):
+    for i, box in enumerate(dialog.columns.axes["gyro"]):
         pick(box, str(i + 4))
-    pick(dialog.units["acc"], "m/s²")
-    pick(dialog.units["gyro"], "rad/s")
+    pick(dialog.columns.units["acc"], "m/s²")
+    pick(dialog.columns.units["gyro"], "rad/s")
     record = dialog.checked_mapping()
     assert record["time"] == {"rate_hz": 50.0} and record["gyro"]["columns"] == [4, 5, 6]
     block = open_log(path, column_map=parse_column_map(record)).read_all()

@@ -4,7 +4,8 @@ It shows the file's first rows as a table and the layout it detected (delimiter,
 prefix, header rows: all editable), and asks which column is the time (and its unit, or a
 fixed rate), which column is each axis of the gyroscope, the accelerometer and the compass (the
 order chosen is the sensor's x, y, z; a sign per axis) with their units, and, optionally, a
-reference (quaternion w, x, y, z; position and its unit). OK makes exactly the column map
+reference (quaternion w, x, y, z; position and its unit): those widgets are
+``app.gui.import_columns``. OK makes exactly the column map
 ``core.logs.column_map`` validates (the JSON ``imuscope process FILE --map MAP.json`` takes),
 reads the file with it as a trial, and closes only when that works; a problem (the map's or
 the file's: which line, which column) is shown in the dialog. "Save mapping…" writes it as
@@ -17,17 +18,13 @@ from pathlib import Path
 
 from pyqtgraph.Qt import QtCore, QtGui, QtWidgets
 
+from app.gui.import_columns import NOT_IN_FILE, ColumnsBox
 from core.errors import ImuscopeError, LogFormatError
-from core.logs.column_guess import SENSORS, TIME_UNITS, UNITS, Layout, guess_layout, guess_mapping, split_lines
+from core.logs.column_guess import Layout, guess_layout, guess_mapping, split_lines
 
 PREVIEW_ROWS = 60  # rows shown in the table
 TRIAL_BYTES = 32 << 20  # the trial read on OK reads the whole file up to this, else its first part
 DELIMITER_CHOICES = (("comma  ,", ","), ("semicolon  ;", ";"), ("tab", "\t"), ("space", " "))
-SENSOR_TITLES = {"gyro": "Gyroscope", "acc": "Accelerometer", "mag": "Compass"}
-UNIT_TITLES = {"rad/s": "rad/s", "deg/s": "°/s", "m/s2": "m/s²", "g": "g", "uT": "µT", "gauss": "gauss (G)",
-               "mG": "mG", "nT": "nT", "s": "s", "ms": "ms", "us": "µs", "ns": "ns", "m": "m", "mm": "mm"}
-NOT_IN_FILE = -1
-NO_TIME_COLUMN = -2  # the time is the row number over a fixed rate
 
 
 class ImportDialog(QtWidgets.QDialog):
@@ -54,7 +51,8 @@ class ImportDialog(QtWidgets.QDialog):
         self.preview.setEditTriggers(QtWidgets.QAbstractItemView.EditTrigger.NoEditTriggers)
         self.preview.setMinimumHeight(180)
         layout.addWidget(self.preview, 1)
-        layout.addWidget(self._build_columns_box())
+        self.columns = ColumnsBox()
+        layout.addWidget(self.columns)
         self.error_label = QtWidgets.QLabel(objectName="import-error")
         self.error_label.setWordWrap(True)
         self.error_label.setTextInteractionFlags(QtCore.Qt.TextInteractionFlag.TextSelectableByMouse)
@@ -99,83 +97,6 @@ class ImportDialog(QtWidgets.QDialog):
         self.comment_edit.editingFinished.connect(self._refresh)
         return row
 
-    def _column_box(self, name: str, optional: bool = True) -> QtWidgets.QComboBox:
-        box = QtWidgets.QComboBox(objectName=name)
-        box.setMinimumContentsLength(10)
-        box.setSizeAdjustPolicy(QtWidgets.QComboBox.SizeAdjustPolicy.AdjustToMinimumContentsLengthWithIcon)
-        box.setProperty("optional", optional)
-        return box
-
-    def _unit_box(self, name: str, units) -> QtWidgets.QComboBox:
-        box = QtWidgets.QComboBox(objectName=name)
-        for unit in units:
-            box.addItem(UNIT_TITLES.get(unit, unit), unit)
-        return box
-
-    def _build_columns_box(self) -> QtWidgets.QGroupBox:
-        """One row a sensor: for each axis its letter, a sign and a column; the unit last."""
-        group = QtWidgets.QGroupBox("Columns")
-        grid = QtWidgets.QGridLayout(group)
-        unit_column = 13
-
-        def axis_label(text: str, row: int, axis: int) -> None:
-            grid.addWidget(QtWidgets.QLabel(f"<b>{text}</b>"), row, 1 + 3 * axis, QtCore.Qt.AlignmentFlag.AlignRight)
-
-        self.time_column = self._column_box("time-column", optional=False)
-        self.time_unit = self._unit_box("time-unit", TIME_UNITS)
-        self.rate_box = QtWidgets.QDoubleSpinBox(objectName="rate-hz", minimum=0.01, maximum=100000.0, decimals=2,
-                                                 value=100.0, suffix=" Hz")
-        self.rate_box.setToolTip("The sampling rate, for a file without a time column")
-        grid.addWidget(QtWidgets.QLabel("Time"), 0, 0)
-        grid.addWidget(self.time_column, 0, 3)
-        grid.addWidget(QtWidgets.QLabel("without a time column, a fixed rate"), 0, 4, 1, 5, QtCore.Qt.AlignmentFlag.AlignRight)
-        grid.addWidget(self.rate_box, 0, 9)
-        grid.addWidget(self.time_unit, 0, unit_column)
-        self.time_column.currentIndexChanged.connect(self._on_time_column)
-        self.axes, self.signs, self.units = {}, {}, {}
-        for row, sensor in enumerate(SENSORS, start=1):
-            grid.addWidget(QtWidgets.QLabel(SENSOR_TITLES[sensor] + (" (needed)" if sensor == "gyro" else "")), row, 0)
-            self.axes[sensor] = [self._column_box(f"{sensor}-{a}") for a in "xyz"]
-            self.signs[sensor] = []
-            for i, column_box in enumerate(self.axes[sensor]):
-                sign = QtWidgets.QComboBox(objectName=f"{sensor}-{'xyz'[i]}-sign")
-                sign.addItem("+", 1)
-                sign.addItem("−", -1)
-                sign.setToolTip("− : the column counts the other way (a flipped axis)")
-                sign.setFixedWidth(48)
-                self.signs[sensor].append(sign)
-                axis_label("xyz"[i], row, i)
-                grid.addWidget(sign, row, 2 + 3 * i)
-                grid.addWidget(column_box, row, 3 + 3 * i)
-            self.units[sensor] = self._unit_box(f"{sensor}-unit", UNITS[sensor])
-            grid.addWidget(self.units[sensor], row, unit_column)
-        grid.addWidget(QtWidgets.QLabel("Reference attitude"), 4, 0)
-        self.quat = [self._column_box(f"quat-{a}") for a in "wxyz"]
-        for i, column_box in enumerate(self.quat):
-            axis_label("wxyz"[i], 4, i)
-            grid.addWidget(column_box, 4, 2 + 3 * i, 1, 2)
-        self.frame_box = QtWidgets.QComboBox(objectName="reference-frame")
-        self.frame_box.addItem("motion capture (aligned when scored)", "other")
-        self.frame_box.addItem("already sensor→ENU", "enu")
-        grid.addWidget(self.frame_box, 4, unit_column)
-        grid.addWidget(QtWidgets.QLabel("Reference position"), 5, 0)
-        self.pos = [self._column_box(f"pos-{a}") for a in "xyz"]
-        for i, column_box in enumerate(self.pos):
-            axis_label("xyz"[i], 5, i)
-            grid.addWidget(column_box, 5, 2 + 3 * i, 1, 2)
-        self.pos_unit = self._unit_box("pos-unit", ("m", "mm"))
-        grid.addWidget(self.pos_unit, 5, unit_column)
-        for column in (3, 6, 9, 12):
-            grid.setColumnStretch(column, 1)
-        grid.setColumnMinimumWidth(unit_column - 1, 16)
-        note = QtWidgets.QLabel("The columns chosen for x, y, z are the sensor's own axes in that order (a sign "
-                                "flips one); the reference quaternion turns sensor into world, w first. A reference "
-                                "position needs the attitude too. Units are picked on the right.")
-        note.setWordWrap(True)
-        note.setStyleSheet("color:#666;")
-        grid.addWidget(note, 6, 0, 1, unit_column + 1)
-        return group
-
     # --- layout and preview -----------------------------------------------------------------
     def layout_now(self) -> Layout:
         return Layout(self.delimiter_box.currentData(), self.header_rows_box.value(),
@@ -197,9 +118,9 @@ class ImportDialog(QtWidgets.QDialog):
         changed = lines.names != self._names
         self._names = lines.names
         if changed:
-            self._fill_column_boxes()
+            self.columns.set_names(self._names)
             if guess:
-                self._apply_guess(lines)
+                self.columns.apply_guess(guess_mapping(lines))
         self.error_label.hide()
 
     def _fill_preview(self, lines) -> None:
@@ -222,43 +143,6 @@ class ImportDialog(QtWidgets.QDialog):
                 table.setItem(r, c, item)
         table.resizeColumnsToContents()
 
-    def _fill_column_boxes(self) -> None:
-        boxes = [self.time_column, *(b for axes in self.axes.values() for b in axes), *self.quat, *self.pos]
-        for box in boxes:
-            box.blockSignals(True)
-            box.clear()
-            if box is self.time_column:
-                box.addItem("none: a fixed rate", NO_TIME_COLUMN)
-            else:
-                box.addItem("—", NOT_IN_FILE)
-            for j, name in enumerate(self._names):
-                box.addItem(name if name == str(j + 1) else f"{j + 1}: {name}", j)
-            box.blockSignals(False)
-        self._on_time_column()
-
-    def _apply_guess(self, lines) -> None:
-        guess = guess_mapping(lines)
-        self._choose(self.time_column, NO_TIME_COLUMN if guess.time is None else guess.time)
-        self.time_unit.setCurrentIndex(max(0, self.time_unit.findData(guess.time_unit)))
-        for sensor in SENSORS:
-            columns, unit = guess.sensors.get(sensor, ([NOT_IN_FILE] * 3, UNITS[sensor][0]))
-            for box, column in zip(self.axes[sensor], columns):
-                self._choose(box, column)
-            self.units[sensor].setCurrentIndex(max(0, self.units[sensor].findData(unit)))
-        for boxes, columns in ((self.quat, guess.quat or [NOT_IN_FILE] * 4), (self.pos, guess.pos or [NOT_IN_FILE] * 3)):
-            for box, column in zip(boxes, columns):
-                self._choose(box, column)
-        self.pos_unit.setCurrentIndex(max(0, self.pos_unit.findData(guess.pos_unit)))
-
-    @staticmethod
-    def _choose(box: QtWidgets.QComboBox, column: int) -> None:
-        box.setCurrentIndex(max(0, box.findData(column)))
-
-    def _on_time_column(self) -> None:
-        fixed = self.time_column.currentData() == NO_TIME_COLUMN
-        self.rate_box.setEnabled(fixed)
-        self.time_unit.setEnabled(not fixed)
-
     # --- the mapping ------------------------------------------------------------------------
     def _reference(self, index: int):
         """How the map names column ``index`` (from 0): its header name when it has one that no
@@ -269,14 +153,6 @@ class ImportDialog(QtWidgets.QDialog):
             return name
         return index + 1
 
-    def _columns(self, boxes, what: str) -> list | None:
-        chosen = [box.currentData() for box in boxes]
-        if all(c == NOT_IN_FILE for c in chosen):
-            return None
-        if NOT_IN_FILE in chosen:
-            raise LogFormatError(self.path, f"choose a column for every axis of the {what}, or none")
-        return [self._reference(c) for c in chosen]
-
     def build_mapping(self) -> dict:
         """The column map the widgets describe (not yet validated). Raises LogFormatError."""
         from core.logs.column_map import FORMAT_NAME
@@ -285,26 +161,7 @@ class ImportDialog(QtWidgets.QDialog):
         record = {"format": FORMAT_NAME, "version": 1, "delimiter": layout.delimiter, "header_rows": layout.header_rows}
         if layout.comment:
             record["comment"] = layout.comment
-        if self.time_column.currentData() == NO_TIME_COLUMN:
-            record["time"] = {"rate_hz": round(self.rate_box.value(), 6)}
-        else:
-            record["time"] = {"column": self._reference(self.time_column.currentData()), "unit": self.time_unit.currentData()}
-        for sensor in SENSORS:
-            columns = self._columns(self.axes[sensor], SENSOR_TITLES[sensor].lower())
-            if columns is None:
-                if sensor == "gyro":
-                    raise LogFormatError(self.path, "choose the gyroscope's three columns (every log needs them)")
-                continue
-            record[sensor] = {"columns": columns, "unit": self.units[sensor].currentData(),
-                              "signs": [box.currentData() for box in self.signs[sensor]]}
-        quat = self._columns(self.quat, "reference attitude")
-        pos = self._columns(self.pos, "reference position")
-        if pos is not None and quat is None:
-            raise LogFormatError(self.path, "a reference position needs the reference attitude's columns too")
-        if quat is not None:
-            record["reference"] = {"quat": quat, "frame": self.frame_box.currentData()}
-            if pos is not None:
-                record["reference"].update(pos=pos, pos_unit=self.pos_unit.currentData())
+        record.update(self.columns.map_fields(self._reference, self.path))
         return record
 
     def set_mapping(self, record: dict) -> None:
@@ -318,24 +175,7 @@ class ImportDialog(QtWidgets.QDialog):
                 return reference - 1
             return self._names.index(reference) if reference in self._names else NOT_IN_FILE
 
-        time = record.get("time", {})
-        self._choose(self.time_column, NO_TIME_COLUMN if "rate_hz" in time else index(time.get("column")))
-        if "rate_hz" in time:
-            self.rate_box.setValue(float(time["rate_hz"]))
-        self.time_unit.setCurrentIndex(max(0, self.time_unit.findData(time.get("unit", "s"))))
-        for sensor in SENSORS:
-            spec = record.get(sensor)
-            for i, box in enumerate(self.axes[sensor]):
-                self._choose(box, index(spec["columns"][i]) if spec else NOT_IN_FILE)
-                self.signs[sensor][i].setCurrentIndex(self.signs[sensor][i].findData((spec or {}).get("signs", [1, 1, 1])[i]))
-            if spec:
-                self.units[sensor].setCurrentIndex(max(0, self.units[sensor].findData(spec["unit"])))
-        ref = record.get("reference") or {}
-        for boxes, key in ((self.quat, "quat"), (self.pos, "pos")):
-            for i, box in enumerate(boxes):
-                self._choose(box, index(ref[key][i]) if key in ref else NOT_IN_FILE)
-        self.frame_box.setCurrentIndex(max(0, self.frame_box.findData(ref.get("frame", "other"))))
-        self.pos_unit.setCurrentIndex(max(0, self.pos_unit.findData(ref.get("pos_unit", "m"))))
+        self.columns.show_fields(record, index)
 
     def checked_mapping(self) -> dict:
         """The mapping, validated by ``core.logs.column_map`` and tried on the file (all of it up
