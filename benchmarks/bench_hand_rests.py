@@ -30,6 +30,11 @@ the 15-state INS forced onto the hand detector (``--engine ins --zupt-preset han
    the trials' own gyro does: the tilt of the bias-corrected gyro (the mean of the rest before)
    integrated through each phase, against the accelerometer's at the rest after, beside what the
    1056's white noise alone would give (N·√T).
+5. The hand-held workspace prior (``hand_reach_m``) and the tilt re-levelled at each rest
+   (core.ins.rest_tilt), beside the old variant (no prior, the smooth engine's tilt) in the same
+   run: RMSE per trial for each reach, the reach chosen in-sample and leave-one-out (by the mean
+   RMSE on the other trials), the 2σ share, the position sd at the end against the displacement
+   estimated there.
 """
 
 from __future__ import annotations
@@ -51,6 +56,12 @@ from bench_orientation_broad import broad_dir, load_trial
 TAUS_S = (0.5, 1.0, 2.0, 3.0)
 WALKS = (1e-5, 1e-4, 1e-3)
 NOISES = (0.003, 0.01, 0.03)
+REACHES_M = (0.1, 0.2, 0.3, 0.5, 0.7, 1.0, 1.5)
+SMALLEST_REACH_M = 0.3
+"""The reach is chosen among REACHES_M ≥ this only: on BROAD the board rests on the same spot
+(within 1 mm of the start) every time, so the smaller the reach the better it scores there; a
+workspace sd below a third of an arm's reach would be the claim that the board comes back, which
+the prior is not. 0.1 and 0.2 m are printed to show that."""
 COVERAGE_2SIGMA_2D = 1.0 - np.exp(-2.0)  # share inside the 2σ circle of a calibrated 2-D Gaussian: 86 %
 CHARTS = (ROOT / "docs" / "benchmarks" / "hand_rests_position_sd.svg",
           ROOT / "docs" / "benchmarks" / "hand_rests_velocity_sd.svg")
@@ -240,6 +251,71 @@ def gyro_tilt_drift(trial) -> list[float]:
     return drifts
 
 
+def workspace_prior(trials) -> list[str]:
+    """Part 5 (module docstring)."""
+    from core.fusion import get_engine
+    from core.ins.rest_bounded import RestBoundedNoise, navigate
+    from core.ins.rest_tilt import rest_levelled_lin_acc
+    from core.pipeline import process_block
+    from core.samples import GRAVITY_MPS2
+
+    reaches = (0.0,) + REACHES_M
+    table = np.zeros((len(trials), len(reaches), 2))
+    levelled = np.zeros((len(trials), 2))
+    ends, nevers, lines = [], [], []
+    for i, trial in enumerate(trials):
+        engine = get_engine("ins:hand_reach_m=0", offline=True)
+        r = process_block(trial["block"], engine=engine, offline=True)
+        dt = np.r_[0.0, np.diff(r.time_s)]
+        noise = RestBoundedNoise()
+        runs = [navigate(r.lin_acc_mps2, dt, r.stationary, noise, reach_m=reach) for reach in reaches]
+        table[i] = [scores(trial, run.pos, run.pos_sd) for run in runs]
+        ends.append([(float(run.pos_sd[-1]), float(np.linalg.norm(run.pos[-1] - run.pos[0]))) for run in runs])
+        block = trial["block"]
+        lin, _ = rest_levelled_lin_acc(r.quat[0], np.deg2rad(block.gyro_dps), block.acc_g * GRAVITY_MPS2, dt,
+                                       r.stationary)
+        levelled[i] = [scores(trial, navigate(lin, dt, r.stationary, noise, reach_m=reach).pos)[0]
+                       for reach in (0.0, 0.3)]
+        truth, ok = truth_of(trial)
+        nevers.append(float(np.sqrt(np.mean(np.sum(truth[ok] ** 2, axis=1)))))
+    lines.append(f"{'trial':<7}{'never':>8}{'old':>8}" + "".join(f"{f'reach {v:g}':>11}" for v in REACHES_M)
+                 + "   (RMSE m; old: no prior)")
+    for i, trial in enumerate(trials):
+        lines.append(f"{trial['name'][:2]:<7}{nevers[i]:>8.3f}" + "".join(f"{v:>8.3f}" if j == 0 else f"{v:>11.3f}"
+                                                                        for j, v in enumerate(table[i, :, 0])))
+        lines.append(f"{'':<7}{'2σ share':>8}" + "".join(f"{100 * v:>7.0f}%" if j == 0 else f"{100 * v:>10.0f}%"
+                                                         for j, v in enumerate(table[i, :, 1])))
+        lines.append(f"{'':<7}{'end sd/disp.':>8} " + "  ".join(f"{sd:.2f}/{d:.2f}" for sd, d in ends[i]))
+    allowed = np.array([j for j, v in enumerate(reaches) if v >= SMALLEST_REACH_M])
+    best = int(allowed[np.argmin(table[:, allowed, 0].mean(axis=0))])
+    rest_spots = []
+    for trial in trials:
+        truth, ok = truth_of(trial)
+        edges = np.flatnonzero(np.diff(np.r_[0, (~trial["movement"]).astype(int), 0]))
+        rest_spots += [float(np.linalg.norm(truth[a:b][ok[a:b]].mean(axis=0))) for a, b in zip(edges[0::2], edges[1::2])
+                       if ok[a:b].any()]
+    lines.append(f"the truth's rests lie at most {1000 * max(rest_spots):.1f} mm from the start (the protocol's rest spot):"
+                 f" choices among reach ≥ {SMALLEST_REACH_M:g} m only")
+    lines.append(f"in-sample reach {reaches[best]:g} m: RMSE " + ", ".join(f"{v:.3f}" for v in table[:, best, 0])
+                 + f" m, mean {table[:, best, 0].mean():.3f} (never moved: mean {np.mean(nevers):.3f}; old: "
+                 f"{table[:, 0, 0].mean():.3f})")
+    held_out = []
+    for i, trial in enumerate(trials):
+        others = [j for j in range(len(trials)) if j != i]
+        pick = int(allowed[np.argmin(table[np.ix_(others, allowed, [0])].mean(axis=0)[:, 0])])
+        held_out.append(table[i, pick])
+        lines.append(f"  held out {trial['name'][:2]}: reach {reaches[pick]:g} m → RMSE {table[i, pick, 0]:.3f} m "
+                     f"({table[i, pick, 0] / nevers[i]:.2f} × never moved, {table[i, pick, 0] / table[i, 0, 0]:.2f} × "
+                     f"old), 2σ share {100 * table[i, pick, 1]:.0f} %")
+    held_out = np.array(held_out)
+    lines.append(f"  leave-one-out mean RMSE {held_out[:, 0].mean():.3f} m, worst {held_out[:, 0].max():.3f} m; "
+                 f"2σ share {100 * held_out[:, 1].mean():.0f} %")
+    lines.append("tilt re-levelled at each rest, linear across each phase (core.ins.rest_tilt): RMSE "
+                 + ", ".join(f"{a:.3f}" for a in levelled[:, 0]) + " m without the prior, "
+                 + ", ".join(f"{b:.3f}" for b in levelled[:, 1]) + " m with reach 0.3 m")
+    return lines
+
+
 def main() -> int:
     started = time.perf_counter()
     trials = trials_with_breaks()
@@ -293,6 +369,8 @@ def main() -> int:
         print(f"  {trial['name'][:2]}: the gyro's tilt at the rest after each phase, off by "
               + ", ".join(f"{d:.2f}°" for d in drifts) + " (the 1056's white noise alone: "
               + ", ".join(f"{GYRO_WHITE_DPS_RTHZ_1056 * np.sqrt(t):.3f}°" for t in durations) + ")")
+    print("5. the hand-held workspace prior and the tilt re-levelled at each rest, beside the old variant")
+    print("\n".join(workspace_prior(trials)))
     print(f"({time.perf_counter() - started:.0f} s)")
     return 0
 

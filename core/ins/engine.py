@@ -49,6 +49,10 @@ INS_PARAMETERS = (
     Parameter("hand_acc_error_walk_mps2_rts", 1e-4, "m/s²/√s", "hand-held logs with rests: random walk of the slowly "
               "varying acceleration error (tilt × g, accelerometer bias) between rests (leave-one-out on BROAD's "
               "trials with breaks)", 0.0, 10.0),
+    Parameter("hand_reach_m", 0.3, "m", "hand-held logs with rests: the workspace prior, a Bayesian prior that a "
+              "hand-held board stays within arm's reach of where it started: at the start of each rest the position "
+              "~ N(start, reach²) per axis (core.ins.rest_bounded); leave-one-out on BROAD's trials with breaks "
+              "(benchmarks/bench_hand_rests.py); 0: none", 0.0, 1000.0),
     Parameter("level_sd_mps2", 0.3, "m/s²", "hand-held logs: in slow motion the horizontal specific force is taken "
               "as zero, to this sd (the tilt observed as an AHRS does); 0: never", 0.0, 100.0),
 )
@@ -269,7 +273,7 @@ class InsEngine(Engine):
         noise = RestBoundedNoise(acc_noise=values["hand_acc_noise_mps2_rthz"],
                                  bias_walk=values["hand_acc_error_walk_mps2_rts"],
                                  zero_velocity_sd=values["zero_velocity_sd_mps"])
-        run = navigate(lin, dt, still, noise)
+        run = navigate(lin, dt, still, noise, reach_m=values["hand_reach_m"])
         self.rest_bounded_run = run
         choice["restarts_s"] = []
         if run.diverged_at is not None:

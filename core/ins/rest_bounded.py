@@ -22,6 +22,13 @@ spreads each phase's velocity mismatch over the phase, so the phase is bounded a
 The position's standard deviation grows through each motion phase and holds at each rest: a rest
 observes the velocity and the acceleration error, never the position, so the uncertainty of a
 phase's displacement stays. The velocity's collapses at each rest.
+
+The hand-held workspace prior (``reach_m``): a board held in the hand stays within arm's reach of
+where it started. At the first sample of each rest the position gets a weak pseudo-measurement
+p = start with sd ``reach_m`` per axis — a Bayesian prior on where a hand-held board can be, not
+a claim that it comes back to the same spot. While the inertial displacement is well inside the
+reach it changes little; when the drift exceeds the reach the estimate shrinks toward the
+workspace, and the position's sd stays bounded by about the reach instead of growing without end.
 """
 
 from __future__ import annotations
@@ -56,10 +63,11 @@ class RestBoundedRun:
     diverged_at: int | None = None
 
 
-def _loops(acc, dt, rest, q_acc, q_bias, zv_var, ra_var, b0_var, xs, ps, xp, pp, out_x, out_p):
+def _loops(acc, dt, rest, prior, reach_var, q_acc, q_bias, zv_var, ra_var, b0_var, xs, ps, xp, pp, out_x, out_p):
     """Forward filter into xs/ps (filtered) and xp/pp (predicted), then the RTS pass into
-    out_x/out_p. Shapes: acc (n, 3); x (n, 3 states, 3 axes); P (n, 3, 3). Returns the sample
-    a covariance went wrong at (−1: none)."""
+    out_x/out_p. Shapes: acc (n, 3); x (n, 3 states, 3 axes); P (n, 3, 3). ``prior`` (n,) marks
+    the samples where the workspace prior p = start (variance ``reach_var``) is applied.
+    Returns the sample a covariance went wrong at (−1: none)."""
     n = acc.shape[0]
     x = np.zeros((3, 3))
     cov = np.zeros((3, 3))
@@ -91,6 +99,14 @@ def _loops(acc, dt, rest, q_acc, q_bias, zv_var, ra_var, b0_var, xs, ps, xp, pp,
                 x[:, j] = x[:, j] + gain @ innovation
             ikh = np.eye(3) - gain @ hm
             cov = ikh @ cov @ ikh.T + gain @ r @ gain.T
+            cov = 0.5 * (cov + cov.T)
+        if prior[k]:
+            # the workspace prior, z = p = 0 (the start) with variance reach_var: H = (1 0 0)
+            s_p = cov[0, 0] + reach_var
+            gain_p = cov[:, 0] / s_p
+            for j in range(3):
+                x[:, j] = x[:, j] - gain_p * x[0, j]
+            cov = cov - np.outer(gain_p, cov[0, :])
             cov = 0.5 * (cov + cov.T)
         if not (np.all(np.isfinite(x)) and cov[0, 0] >= 0.0 and cov[1, 1] >= 0.0 and cov[2, 2] >= 0.0
                 and np.isfinite(cov[0, 0])):
@@ -128,10 +144,20 @@ def _kernel():
     return _COMPILED
 
 
-def navigate(lin_acc_enu_mps2, dt_s, rest, noise: RestBoundedNoise = RestBoundedNoise()) -> RestBoundedRun:
+def rest_starts(rest) -> np.ndarray:
+    """(n,) bool: the first sample of each rest that follows motion (where the workspace prior
+    is applied: once per rest, since its error is one and the same for the whole rest)."""
+    rest = np.asarray(rest, bool)
+    return rest & ~np.r_[True, rest[:-1]]
+
+
+def navigate(lin_acc_enu_mps2, dt_s, rest, noise: RestBoundedNoise = RestBoundedNoise(),
+             reach_m: float = 0.0) -> RestBoundedRun:
     """The smoothed translation of n samples: lin_acc_enu_mps2 (n, 3) the gravity-free
     acceleration, ENU, m/s²; dt_s (n,) the step ending at each sample (the first: 0), s; rest
-    (n,) bool detected rest. Starts at the origin, at rest."""
+    (n,) bool detected rest. Starts at the origin, at rest. ``reach_m`` > 0: the hand-held
+    workspace prior (module docstring), the position ~ N(start, reach_m²) per axis at the start
+    of each rest; 0: none."""
     acc = np.ascontiguousarray(np.nan_to_num(np.asarray(lin_acc_enu_mps2, float)))
     dt = np.ascontiguousarray(np.asarray(dt_s, float))
     rest = np.ascontiguousarray(np.asarray(rest, bool))
@@ -140,7 +166,8 @@ def navigate(lin_acc_enu_mps2, dt_s, rest, noise: RestBoundedNoise = RestBounded
     ps, pp, out_p = np.zeros((n, 3, 3)), np.zeros((n, 3, 3)), np.zeros((n, 3, 3))
     if n == 0:
         return RestBoundedRun(np.zeros((0, 3)), np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0), np.zeros(0))
-    failed = _kernel()(acc, dt, rest, noise.acc_noise**2, noise.bias_walk**2, noise.zero_velocity_sd**2,
+    prior = np.ascontiguousarray(rest_starts(rest) if reach_m > 0 else np.zeros(n, bool))
+    failed = _kernel()(acc, dt, rest, prior, float(reach_m) ** 2, noise.acc_noise**2, noise.bias_walk**2, noise.zero_velocity_sd**2,
                        noise.rest_acc_sd**2, noise.initial_bias_sd**2, xs, ps, xp, pp, out_x, out_p)
     if failed >= 0:  # the filter alone up to there, nothing after: the caller falls back
         return RestBoundedRun(xs[:failed, 0], xs[:failed, 1], xs[:failed, 2], np.sqrt(ps[:failed, 0, 0]),
