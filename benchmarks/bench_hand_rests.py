@@ -31,7 +31,7 @@ the 15-state INS forced onto the hand detector (``--engine ins --zupt-preset han
    integrated through each phase, against the accelerometer's at the rest after, beside what the
    1056's white noise alone would give (N·√T).
 5. The hand-held workspace prior (``hand_reach_m``) and the tilt re-levelled at each rest
-   (core.ins.rest_tilt), beside the old variant (no prior, the smooth engine's tilt) in the same
+   (rest_levelled_lin_acc, below: measured, not kept), beside the old variant (no prior, the smooth engine's tilt) in the same
    run: RMSE per trial for each reach, the reach chosen in-sample and leave-one-out (by the mean
    RMSE on the other trials), the 2σ share, the position sd at the end against the displacement
    estimated there.
@@ -251,11 +251,78 @@ def gyro_tilt_drift(trial) -> list[float]:
     return drifts
 
 
+# The tilt re-levelled at each rest (issue 24's second idea), measured in part 5 and not kept: it
+# scores far worse than the smooth engine's tilt.
+# Gravity removal with the tilt re-levelled at every rest and interpolated across each motion
+# phase (hand-held logs with rests).
+#
+# The gyro's tilt error grows through a motion phase (about 1° a phase on BROAD); at the rests on
+# both sides of it the accelerometer gives the true tilt. So: propagate the attitude with the gyro
+# (its bias the mean rate of the rest before), measure at every rest sample the small world-frame
+# rotation φ that makes the measured specific force point up, and across each motion phase take φ
+# linear in time between its value at the last rest sample before and the first after. A tilt
+# error that grows linearly (a constant gyro bias error) is removed exactly; what is left is its
+# departure from a straight line.
+
+
+def _levelling_rotvec(up_seen: np.ndarray) -> np.ndarray:
+    """(n, 3) world-frame rotation vectors taking each unit ``up_seen`` (n, 3) onto +z."""
+    axis = np.cross(up_seen, np.array([0.0, 0.0, 1.0]))
+    sin = np.linalg.norm(axis, axis=1)
+    angle = np.arctan2(sin, up_seen[:, 2])
+    with np.errstate(invalid="ignore", divide="ignore"):
+        unit = np.where(sin[:, None] > 1e-12, axis / sin[:, None], 0.0)
+    return unit * angle[:, None]
+
+
+def rest_levelled_lin_acc(quat0_wxyz, gyr_rps, acc_mps2, dt_s, rest) -> tuple[np.ndarray, np.ndarray]:
+    """(gravity-free acceleration ENU (n, 3) m/s², tilt correction φ (n, 3) rad) from the sensor's
+    gyro (n, 3) rad/s and specific force (n, 3) m/s², the step ending at each sample dt_s (n,) s,
+    the detected rest (n,) bool and the attitude sensor→ENU at the first sample (w, x, y, z).
+    Without any rest, φ is zero (the gyro alone)."""
+    from scipy.spatial.transform import Rotation
+
+    from core.samples import GRAVITY_MPS2
+
+    gyr = np.nan_to_num(np.asarray(gyr_rps, float))
+    acc = np.nan_to_num(np.asarray(acc_mps2, float))
+    rest = np.asarray(rest, bool)
+    n = len(gyr)
+    bias = np.zeros(3)
+    rotvecs = gyr.copy()
+    edges = np.flatnonzero(np.diff(np.r_[0, rest.astype(int), 0]))
+    for a, b in zip(edges[0::2], edges[1::2]):  # the bias of each rest holds until the next one
+        bias = gyr[a:b].mean(axis=0)
+        rotvecs[a:] = (gyr[a:] - bias)
+    steps = Rotation.from_rotvec(rotvecs * np.asarray(dt_s, float)[:, None])
+    w, x, y, z = np.asarray(quat0_wxyz, float)
+    attitude = [Rotation.from_quat([x, y, z, w])]
+    for k in range(1, n):  # sensor→world; a body-frame turn composes on the right
+        attitude.append(attitude[-1] * steps[k])
+    attitude = Rotation.concatenate(attitude)
+    phi = np.zeros((n, 3))
+    if rest.any():
+        # at rest, the mean specific force of that rest seen through the gyro's attitude
+        mean_force = np.zeros((n, 3))
+        for a, b in zip(edges[0::2], edges[1::2]):
+            mean_force[a:b] = acc[a:b].mean(axis=0)
+        up = attitude[rest].apply(mean_force[rest])
+        up /= np.linalg.norm(up, axis=1)[:, None]
+        t = np.cumsum(np.asarray(dt_s, float))
+        at_rest = np.flatnonzero(rest)
+        levelling = _levelling_rotvec(up)
+        for j in range(3):  # linear across each phase, held beyond the first and last rests
+            phi[:, j] = np.interp(t, t[at_rest], levelling[:, j])
+    corrected = Rotation.from_rotvec(phi) * attitude
+    lin = corrected.apply(acc)
+    lin[:, 2] -= GRAVITY_MPS2
+    return lin, phi
+
+
 def workspace_prior(trials) -> list[str]:
     """Part 5 (module docstring)."""
     from core.fusion import get_engine
     from core.ins.rest_bounded import RestBoundedNoise, navigate
-    from core.ins.rest_tilt import rest_levelled_lin_acc
     from core.pipeline import process_block
     from core.samples import GRAVITY_MPS2
 
@@ -310,7 +377,7 @@ def workspace_prior(trials) -> list[str]:
     held_out = np.array(held_out)
     lines.append(f"  leave-one-out mean RMSE {held_out[:, 0].mean():.3f} m, worst {held_out[:, 0].max():.3f} m; "
                  f"2σ share {100 * held_out[:, 1].mean():.0f} %")
-    lines.append("tilt re-levelled at each rest, linear across each phase (core.ins.rest_tilt): RMSE "
+    lines.append("tilt re-levelled at each rest, linear across each phase (rest_levelled_lin_acc, below: measured, not kept): RMSE "
                  + ", ".join(f"{a:.3f}" for a in levelled[:, 0]) + " m without the prior, "
                  + ", ".join(f"{b:.3f}" for b in levelled[:, 1]) + " m with reach 0.3 m")
     return lines

@@ -145,7 +145,7 @@ def test_hand_held_uncertainty_grows_in_motion_and_the_rests_bound_it():
     from core.pipeline import process_block
 
     block, phases, rests = _two_motion_phases()
-    engine = get_engine("ins", offline=True)
+    engine = get_engine("ins:hand_reach_m=0", offline=True)  # the inertial part alone (the prior: below)
     results = process_block(block, engine=engine, offline=True)
     assert engine.choice["kind"] == "hand-held with rests" and engine.choice["navigation"] == "rest-bounded"
     pos_sd = results.diagnostics["pos_sd_m"][:, 0]
@@ -236,7 +236,89 @@ def test_broad_14_phase_by_phase_the_uncertainty_grows_in_motion_and_the_velocit
     edges = np.flatnonzero(np.diff(np.r_[0, moving.astype(int), 0]))
     margin = int(2 * rate)
     for a, b in zip(edges[0::2], edges[1::2]):
-        assert pos_sd[b - 1] - pos_sd[a] > 0.03  # m: grows through the phase
+        assert pos_sd[b - 1] - pos_sd[a] > 0.01  # m: grows through the phase (the workspace prior bounds it)
         after = slice(b + margin, b + 3 * margin)  # the rest after it
         assert np.ptp(pos_sd[after]) < 0.002 and vel_sd[after].max() < vel_sd[a:b].max() / 5
+    assert pos_sd.max() < 0.3  # m: never beyond the workspace prior's reach
     assert np.mean(results.stationary[~moving]) > 0.9 and np.mean(results.stationary[moving]) < 0.05
+
+
+def _phases_and_rests(motion_s=25.0, rest_s=5.0, count=4, rate_hz=100.0):
+    """(dt (n,) s, rest (n,) bool, the motion phases as (a, b) index pairs): a rest, then
+    ``count`` motion phases each followed by a rest."""
+    pieces = [np.ones(int(rest_s * rate_hz), bool)]
+    for _ in range(count):
+        pieces += [np.zeros(int(motion_s * rate_hz), bool), np.ones(int(rest_s * rate_hz), bool)]
+    rest = np.concatenate(pieces)
+    dt = np.full(len(rest), 1.0 / rate_hz)
+    dt[0] = 0.0
+    edges = np.flatnonzero(np.diff(np.r_[0, (~rest).astype(int), 0]))
+    return dt, rest, list(zip(edges[0::2], edges[1::2]))
+
+
+def test_workspace_prior_holds_a_drifting_hand_held_board_within_reach_and_its_sd_bounded():
+    from core.ins.rest_bounded import navigate
+
+    # the board never moves, but each phase's tilt error grows linearly (the gyro's drift), a
+    # false acceleration the rests cannot see once the tilt is re-levelled there
+    dt, rest, phases = _phases_and_rests()
+    t = np.cumsum(dt)
+    rng = np.random.default_rng(4)
+    acc = rng.normal(0.0, 0.01, (len(dt), 3))
+    for a, b in phases:
+        acc[a:b] += np.outer(t[a:b] - t[a], rng.choice([-1.0, 1.0], 3) * 0.0005)  # m/s³: 0.07° in 25 s
+    at_rest = np.flatnonzero(rest)
+    free = navigate(acc, dt, rest)
+    held = navigate(acc, dt, rest, reach_m=0.3)
+    assert np.linalg.norm(free.pos[at_rest], axis=1).max() > 1.5  # m: the inertial drift alone
+    assert free.pos_sd[-1] > 0.5
+    assert np.abs(held.pos[at_rest]).max() < 2 * 0.3  # m, every axis: within 2σ of the prior
+    assert np.linalg.norm(held.pos[at_rest], axis=1).max() < np.linalg.norm(free.pos[at_rest], axis=1).max() / 3
+    assert held.pos_sd.max() < 0.3  # the prior bounds the uncertainty: never more than the reach
+    assert np.all(np.isfinite(held.pos)) and held.diverged_at is None
+
+
+def test_workspace_prior_keeps_a_well_measured_move_to_a_new_spot():
+    from core.ins.rest_bounded import navigate
+
+    # a 5 s move of 0.5 m east (a smooth minimum-jerk profile), then a rest there: the prior is
+    # where the board can be, not a claim that it comes back
+    dt, rest, phases = _phases_and_rests(motion_s=5.0, rest_s=5.0, count=1)
+    t = np.cumsum(dt)
+    (a, b), = phases
+    s = (t[a:b] - t[a]) / (t[b] - t[a])
+    acc = np.zeros((len(dt), 3))
+    acc[a:b, 0] = 0.5 * (60 * s - 180 * s**2 + 120 * s**3) / (t[b] - t[a]) ** 2
+    acc += np.random.default_rng(5).normal(0.0, 0.01, acc.shape)
+    run = navigate(acc, dt, rest, reach_m=0.3)
+    assert abs(run.pos[-1, 0] - 0.5) < 0.05 and np.abs(run.pos[-1, 1:]).max() < 0.05  # m
+    assert abs(run.pos[-1, 0] - 0.5) < 3 * run.pos_sd[-1]
+
+
+def test_broad_trials_with_breaks_the_default_beats_the_board_never_moved():
+    from core.fusion import get_engine
+    from core.pipeline import process_block
+
+    broad = shared_data() / "broad"
+    names = ("05_undisturbed_slow_rotation_with_breaks_B", "14_undisturbed_slow_translation_with_breaks_B")
+    if not all((broad / f"{name}.mat").exists() for name in names):
+        pytest.skip(f"shared BROAD trials with breaks not found in {broad} (set IMUSCOPE_SHARED_DATA)")
+    import scipy.io
+
+    for name in names:
+        mat = scipy.io.loadmat(broad / f"{name}.mat")
+        rate = float(np.asarray(mat["sampling_rate"]).squeeze())
+        n = len(mat["imu_gyr"])
+        block = SampleBlock.from_si(np.arange(n) / rate, mat["imu_acc"], mat["imu_gyr"], mat["imu_mag"])
+        truth = np.asarray(mat["opt_pos"], float)
+        ok = np.all(np.isfinite(truth), axis=1)
+        truth = truth[ok] - truth[ok][0]
+        est = process_block(block, engine=get_engine("ins", offline=True), offline=True).pos_m
+        est = (est - est[0])[ok]
+        h = est[:, :2].T @ truth[:, :2]  # the yaw that best fits (the log has no north)
+        turn = np.arctan2(h[0, 1] - h[1, 0], h[0, 0] + h[1, 1])
+        c, s = np.cos(turn), np.sin(turn)
+        est[:, :2] = est[:, :2] @ np.array([[c, s], [-s, c]])
+        rmse = np.sqrt(np.mean(np.sum((est - truth) ** 2, axis=1)))
+        never_moved = np.sqrt(np.mean(np.sum(truth**2, axis=1)))
+        assert rmse < 0.8 * never_moved, name
