@@ -313,7 +313,10 @@ def test_broad_trials_with_breaks_the_default_beats_the_board_never_moved():
         truth = np.asarray(mat["opt_pos"], float)
         ok = np.all(np.isfinite(truth), axis=1)
         truth = truth[ok] - truth[ok][0]
-        est = process_block(block, engine=get_engine("ins", offline=True), offline=True).pos_m
+        engine = get_engine("ins", offline=True)
+        est = process_block(block, engine=engine, offline=True).pos_m
+        # the inertial drift exceeds the reach on BROAD: the product says the prior holds the position
+        assert any("workspace prior" in w for w in engine.choice_summary()["warnings"]), name
         est = (est - est[0])[ok]
         h = est[:, :2].T @ truth[:, :2]  # the yaw that best fits (the log has no north)
         turn = np.arctan2(h[0, 1] - h[1, 0], h[0, 0] + h[1, 1])
@@ -322,3 +325,18 @@ def test_broad_trials_with_breaks_the_default_beats_the_board_never_moved():
         rmse = np.sqrt(np.mean(np.sum((est - truth) ** 2, axis=1)))
         never_moved = np.sqrt(np.mean(np.sum(truth**2, axis=1)))
         assert rmse < 0.8 * never_moved, name
+
+
+def test_the_prior_warning_names_the_drift_and_comes_only_when_the_drift_exceeds_the_reach():
+    from core.fusion import get_engine
+    from core.pipeline import process_block
+
+    block, _, _ = _two_motion_phases()  # simulated: the inertial data alone drift 1.35 m
+    warned = {}
+    for reach in (0.3, 1.0):
+        engine = get_engine(f"ins:hand_reach_m={reach}", offline=True)
+        process_block(block, engine=engine, offline=True)
+        assert engine.choice["navigation"] == "rest-bounded"
+        warned[reach] = [w for w in engine.choice_summary()["warnings"] if "workspace prior" in w]
+    assert len(warned[0.3]) == 1 and "m from its start" in warned[0.3][0] and "0.3 m" in warned[0.3][0]
+    assert warned[1.0] == []  # within 2 reaches: nothing to say

@@ -57,6 +57,9 @@ INS_PARAMETERS = (
               "as zero, to this sd (the tilt observed as an AHRS does); 0: never", 0.0, 100.0),
 )
 
+PRIOR_WARNING_REACHES = 2.0
+"""Hand-held with rests: a warning when the inertial data alone (no workspace prior) put the board
+farther than this many reaches from its start at some rest."""
 INITIAL_REST_S = 0.2
 """The initial attitude comes from the mean specific force over the first this many seconds of
 rest (or of the log)."""
@@ -273,9 +276,20 @@ class InsEngine(Engine):
         noise = RestBoundedNoise(acc_noise=values["hand_acc_noise_mps2_rthz"],
                                  bias_walk=values["hand_acc_error_walk_mps2_rts"],
                                  zero_velocity_sd=values["zero_velocity_sd_mps"])
-        run = navigate(lin, dt, still, noise, reach_m=values["hand_reach_m"])
+        reach = values["hand_reach_m"]
+        run = navigate(lin, dt, still, noise, reach_m=reach)
         self.rest_bounded_run = run
         choice["restarts_s"] = []
+        if reach > 0 and run.diverged_at is None and still.any():
+            # where the inertial data alone would put the board at its rests: beyond the reach,
+            # the position shown is the prior's doing, and the user is told so
+            free = navigate(lin, dt, still, noise)
+            drift = float(np.linalg.norm(free.pos[still], axis=1).max()) if free.diverged_at is None else np.inf
+            if drift > PRIOR_WARNING_REACHES * reach:
+                choice["warnings"].append(
+                    f"the inertial data alone put the board {drift:.2f} m from its start at a rest, beyond the "
+                    f"hand-held reach ({reach:g} m, hand_reach_m): the position is held near the start by the "
+                    "workspace prior (a hand-held board stays within arm's reach), not resolved by the IMU")
         if run.diverged_at is not None:
             at = float(block.time_s[run.diverged_at])
             choice["fallback"] = f"the rest-bounded filter failed at {at:.3f} s"
