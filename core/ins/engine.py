@@ -280,6 +280,9 @@ class InsEngine(Engine):
         run = navigate(lin, dt, still, noise, reach_m=reach)
         self.rest_bounded_run = run
         choice["restarts_s"] = []
+        if reach > 0:
+            choice["reason"] = choice.get("reason", "") + (f"; the hand-held workspace prior: the board within "
+                                                           f"{reach:g} m (1σ) of its start (hand_reach_m)")
         if reach > 0 and run.diverged_at is None and still.any():
             # where the inertial data alone would put the board at its rests: beyond the reach,
             # the position shown is the prior's doing, and the user is told so
