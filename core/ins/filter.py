@@ -17,11 +17,22 @@ transition over one step::
     δp' = δv        δv' = −[f]× δθ − R δb_a        δθ' = −R δb_g        δb_a' = δb_g' = 0 (random walks)
 
 with white accelerometer and gyro noise (densities in the params) and bias random walks as
-process noise.
+process noise; the velocity's and the attitude's densities grow with each sample's dynamics
+(``dynamic_acc_noise`` × | ‖f‖ − g |, ``dynamic_gyro_noise`` × ‖ω‖: scale-factor, misalignment
+and lever-arm errors are proportional to the motion, and a constant density that suits a walk
+is far too sure of itself on a running foot).
+
+The strapdown step turns the specific force read at sample k by the attitude at k (after that
+step's rotation), not by the one a step before: in a foot's swing the attitude turns ~3° a step
+at 200 Hz, and the one-step lag stretched or shrank every stride.
 
 *Pseudo-measurements* at detected rest: zero velocity (``v = 0``, sd ``zero_velocity_sd``),
 optionally zero angular rate (``ω − b_g = 0``, sd ``zero_rate_sd``); while the compass is
-undisturbed, the heading of the horizontal magnetic field (sd ``heading_sd``); optionally, in
+undisturbed, the heading of the horizontal magnetic field (sd ``heading_sd``); on a foot, at
+the end of each stance, its *height*: the same as at the end of the stance before (sd
+``stance_height_sd``; a change beyond ``stance_height_gate_m`` is a stair or a kerb, a new floor,
+and not updated) — heights are unobservable from zero velocity alone, and a foot INS climbs or
+sinks a few centimetres a stride without it; optionally, in
 low-dynamics motion (a hand-held board carried slowly), *level*: the horizontal specific force
 is zero (sd ``level_sd``, the accelerations allowed), which observes the tilt as an AHRS's
 accelerometer correction does — without it, 20–30 s of hand-held motion leave the tilt to the
@@ -72,6 +83,14 @@ class FilterNoise:
     level_sd          sd of the level pseudo-measurement in low-dynamics motion (the horizontal
                       specific force is zero), m/s² (inf: none)
     initial_sd     (15,) sd of the initial error state (position, velocity, attitude, biases)
+    stance_height_sd  sd of the stance height pseudo-measurement: at the end of each stance the
+                      foot is at the height of the previous stance's end, m (inf: none)
+    stance_height_gate_m  a stance more than this above or below the last is a new floor (a
+                      stair, a kerb): no update there, m
+    dynamic_acc_noise   velocity noise density per m/s² of |‖f‖ − g| (impacts, hard swings:
+                        scale-factor and misalignment errors, unmodelled lever-arm motion), √s
+    dynamic_gyro_noise  attitude noise density per rad/s of ‖ω‖ (gyro scale factor and
+                        misalignment, coning), √s
     """
 
     acc_noise: float
@@ -83,6 +102,10 @@ class FilterNoise:
     heading_sd: float
     initial_sd: tuple
     level_sd: float = float("inf")
+    stance_height_sd: float = float("inf")
+    stance_height_gate_m: float = 0.08
+    dynamic_acc_noise: float = 0.0
+    dynamic_gyro_noise: float = 0.0
 
 
 def rotation_exp(phi) -> np.ndarray:
@@ -105,7 +128,8 @@ class FilterRun:
 
     pos (n, 3) m, vel (n, 3) m/s, rot (n, 3, 3) sensor→ENU, acc_bias (n, 3) m/s², gyro_bias
     (n, 3) rad/s: the filtered state after each sample's updates; pos_var (n, 3) m²: the
-    position's variances; update_kind (n,) bit mask (1 zero velocity, 2 zero rate, 4 heading);
+    position's variances; update_kind (n,) bit mask (1 zero velocity, 2 zero rate, 4 heading,
+    8 level, 16 stance height);
     checkpoints (n // checkpoint_samples + 1, 15, 15): the filtered covariance at every
     checkpoint_samples-th sample. diverged_at: the sample at which the filter failed (None).
     """
@@ -136,8 +160,22 @@ def _density2(noise: FilterNoise) -> np.ndarray:
     return q
 
 
+def dynamic_process_noise(acc_mps2, gyro_radps, noise: FilterNoise) -> np.ndarray:
+    """(n, 2) the velocity (m²/s³) and attitude (rad²/s) densities² added at each sample, grown
+    with the sample's dynamics: running makes errors a constant density cannot hold (module
+    docstring of core.ins.filter; the coefficients in FilterNoise)."""
+    acc, gyro = np.asarray(acc_mps2, float), np.asarray(gyro_radps, float)
+    out = np.zeros((len(acc), 2))
+    if noise.dynamic_acc_noise > 0:
+        out[:, 0] = (noise.dynamic_acc_noise * np.abs(np.linalg.norm(acc, axis=1) - GRAVITY_MPS2)) ** 2
+    if noise.dynamic_gyro_noise > 0:
+        out[:, 1] = (noise.dynamic_gyro_noise * np.linalg.norm(gyro, axis=1)) ** 2
+    return np.ascontiguousarray(np.nan_to_num(out))
+
+
 def _measurement_var(noise: FilterNoise) -> np.ndarray:
-    return np.array([noise.zero_velocity_sd**2, noise.zero_rate_sd**2, noise.heading_sd**2, noise.level_sd**2])
+    return np.array([noise.zero_velocity_sd**2, noise.zero_rate_sd**2, noise.heading_sd**2, noise.level_sd**2,
+                     noise.stance_height_sd**2, noise.stance_height_gate_m])
 
 
 def forward(acc_mps2, gyro_radps, dt_s, zero_velocity, zero_rate, noise: FilterNoise, rot0, gyro_bias0=None,
@@ -168,7 +206,8 @@ def forward(acc_mps2, gyro_radps, dt_s, zero_velocity, zero_rate, noise: FilterN
     bias0 = np.zeros(3) if gyro_bias0 is None else np.asarray(gyro_bias0, dtype=float)
     diverged = kernels()["forward"](
         acc, gyro, dt, np.ascontiguousarray(zero_velocity, dtype=bool), np.ascontiguousarray(zero_rate, dtype=bool),
-        mag, np.ascontiguousarray(heading_ok, dtype=bool), level_ok, _density2(noise), _measurement_var(noise),
+        mag, np.ascontiguousarray(heading_ok, dtype=bool), level_ok, _density2(noise),
+        dynamic_process_noise(acc, gyro, noise), _measurement_var(noise),
         np.ascontiguousarray(rot0, dtype=float), bias0.copy(), np.diag(np.asarray(noise.initial_sd, float) ** 2),
         int(checkpoint_samples), LARGEST_SD**2, out["pos"], out["vel"], out["rot"], out["acc_bias"], out["gyro_bias"],
         out["pos_var"], kinds, level_f, checkpoints)
@@ -201,7 +240,9 @@ def smooth(run: FilterRun, acc_mps2, gyro_radps, dt_s, noise: FilterNoise) -> Sm
     if n < 2:
         return result
     f64 = lambda a: np.ascontiguousarray(np.asarray(a, dtype=float)[:n])
-    kernels()["smooth"](f64(acc_mps2), f64(gyro_radps), f64(dt_s), _density2(noise), _measurement_var(noise),
+    acc, gyro = f64(acc_mps2), f64(gyro_radps)
+    kernels()["smooth"](acc, gyro, f64(dt_s), _density2(noise), dynamic_process_noise(acc, gyro, noise),
+                        _measurement_var(noise),
                         int(run.checkpoint_samples), run.update_kind, run.level_force, run.checkpoints, run.pos,
                         run.vel, run.rot,
                         run.acc_bias, run.gyro_bias, result.pos, result.vel, result.rot, result.acc_bias,
