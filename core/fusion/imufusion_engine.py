@@ -70,28 +70,7 @@ class ImufusionEngine(Engine):
         self._held: SampleBlock | None = None  # a lone first sample, until the interval is known
 
     def _build(self, restore: dict | None = None):
-        rate_hz = 1.0 / self._inputs.nominal_dt_s
-        p = self.params
-        # Set every field by attribute: imufusion 1.3.3's constructor ignores some keywords
-        # (convention=ENU passed to AhrsSettings(...) stays NWU — found on BROAD, a 90° heading error).
-        settings = imufusion.AhrsSettings()
-        settings.sample_rate = rate_hz
-        settings.convention = imufusion.CONVENTION_ENU
-        settings.gain = p["gain"]
-        settings.gyroscope_range = p["gyroscope_range_dps"]
-        settings.acceleration_rejection = p["acceleration_rejection_deg"]
-        settings.magnetic_rejection = p["magnetic_rejection_deg"]
-        # imufusion 1.3 counts the rejection timeout in samples (as 1.2's recovery_trigger_period):
-        # passing seconds (5) gave 20 ms of rejection and 66° on BROAD's attached-magnet trial
-        settings.rejection_timeout = p["rejection_timeout_s"] * rate_hz
-        self._ahrs = imufusion.Ahrs()
-        self._ahrs.set_settings(settings)
-        self._bias = imufusion.Bias()
-        bias_settings = imufusion.BiasSettings()
-        bias_settings.sample_rate = rate_hz
-        bias_settings.stationary_threshold = p["bias_threshold_dps"]
-        bias_settings.stationary_period = p["bias_period_s"]
-        self._bias.set_settings(bias_settings)
+        self._ahrs, self._bias = make_ahrs_and_bias(self.params, 1.0 / self._inputs.nominal_dt_s)
         if restore:
             if not restore["startup"]:
                 self._ahrs.skip_startup()
@@ -112,44 +91,76 @@ class ImufusionEngine(Engine):
                 self._inputs.nominal_dt_s = nominal_interval_s(block.time_s)
             self._build()
         inputs = self._inputs.prepare(block)
-        n = len(inputs)
-        quat = np.empty((n, 4))
-        bias = np.empty((n, 3))
-        acc_rejected = np.zeros(n, bool)
-        mag_disturbed = np.zeros(n, bool)
-        ahrs, offset = self._ahrs, self._bias
-        gyro, acc, mag, dt, mag_ok = inputs.gyro_dps, inputs.acc_g, inputs.mag_gauss, inputs.dt_s, inputs.mag_ok
-        last_period = None
-        last, disturbed = self._last_quat, self._mag_disturbed
-        for i in range(n):
-            if dt[i] <= 0.0:
-                quat[i] = last
-                bias[i] = offset.get_offset()
-                mag_disturbed[i] = disturbed
-                continue
-            if dt[i] != last_period:
-                ahrs.set_sample_period(dt[i])
-                last_period = dt[i]
-            g = offset.update(gyro[i])
-            if mag_ok[i]:
-                ahrs.update(g, acc[i], mag[i])
-            else:
-                ahrs.update_no_magnetometer(g, acc[i])
-            last = ahrs.get_quaternion()
-            quat[i] = last
-            bias[i] = offset.get_offset()
-            states = ahrs.get_internal_states()
-            acc_rejected[i] = states.accelerometer_ignored
-            # Fusion "ignores" the compass on a 6D update too, but a missing reading is no
-            # disturbance: the flag holds its last verdict through a compass gap (as VQF's does)
-            if mag_ok[i]:
-                disturbed = states.magnetometer_ignored
-            mag_disturbed[i] = disturbed
-        self._last_quat = np.array(last, dtype=float)
-        self._mag_disturbed = disturbed
+        quat, bias, acc_rejected, mag_disturbed = self._run(inputs)
         diag = {"gyro_bias_dps": bias, "acc_rejected": acc_rejected, "mag_disturbed": mag_disturbed,
                 "gyro_bridged": inputs.gyro_bridged, "acc_bridged": inputs.acc_bridged}
         return EngineOutput(quat, diag, inputs=inputs)
+
+    def _run(self, inputs):
+        """The per-sample loop: ``imufusion.Bias`` → ``Ahrs.update`` → the attitude, the offset and
+        the rejection flags, for every sample of ``inputs``.
+
+        Written for speed: the per-call cost is the library's, so the loop adds as little as it
+        can around it. imufusion works in float32 and an f32 row costs it a quarter of the time
+        an f64 row does (it casts every argument: 0.21 against 0.76 µs an ``update``), so the
+        readings are cast once per block, the same rounding the library would apply; rows come
+        from iterating the arrays (indexing costs ~70 ns a row); the library's methods are looked
+        up once. The numbers are a plain per-sample loop's bit for bit
+        (``tests/test_fusion_speed_path.py``)."""
+        n = len(inputs)
+        gyro32 = inputs.gyro_dps.astype(np.float32)
+        acc32 = inputs.acc_g.astype(np.float32)
+        mag_ok = inputs.mag_ok.tolist()
+        # NaN where the compass reading is missing: those rows take the 6D update
+        mag32 = inputs.mag_gauss.astype(np.float32)
+        dts = inputs.dt_s.tolist()
+        ahrs, offset = self._ahrs, self._bias
+        update, update_6d = ahrs.update, ahrs.update_no_magnetometer
+        set_period, get_quat = ahrs.set_sample_period, ahrs.get_quaternion
+        get_states, correct, get_offset = ahrs.get_internal_states, offset.update, offset.get_offset
+        if self.params["bias_threshold_dps"] == 0.0:
+            # run-time offset off: no rate is below a zero threshold, so imufusion.Bias would only
+            # subtract its (frozen) offset; done here once for the block, in f32 as Fusion does it
+            gyro32 = gyro32 - np.asarray(get_offset(), dtype=np.float32)
+            correct = None
+        # each output grows as raw bytes, copied while the library's fresh array is in the cache:
+        # appending the arrays and joining them at the end cost twice as much (cache misses)
+        quats, offsets, acc_rejected, mag_disturbed = bytearray(), bytearray(), bytearray(), bytearray()
+        add_quat, add_offset = quats.__iadd__, offsets.__iadd__  # not `+=`: numpy would broadcast
+        add_acc_rejected, add_mag_disturbed = acc_rejected.append, mag_disturbed.append
+        last_period = None
+        last, disturbed = np.asarray(self._last_quat, dtype=np.float32), self._mag_disturbed
+        for gyro, acc, mag, dt, has_mag in zip(gyro32, acc32, mag32, dts, mag_ok):
+            if dt <= 0.0:  # a repeated timestamp: no update, the last attitude again
+                add_quat(last)
+                add_offset(get_offset())
+                add_acc_rejected(False)
+                add_mag_disturbed(disturbed)
+                continue
+            if dt != last_period:
+                set_period(dt)
+                last_period = dt
+            if correct is not None:
+                gyro = correct(gyro)
+            if has_mag:
+                update(gyro, acc, mag)
+                states = get_states()
+                # Fusion "ignores" the compass on a 6D update too, but a missing reading is no
+                # disturbance: the flag holds its last verdict through a compass gap (as VQF's does)
+                disturbed = states.magnetometer_ignored
+            else:
+                update_6d(gyro, acc)
+                states = get_states()
+            last = get_quat()
+            add_quat(last)
+            add_offset(get_offset())
+            add_acc_rejected(states.accelerometer_ignored)
+            add_mag_disturbed(disturbed)
+        self._last_quat = np.array(last, dtype=float)
+        self._mag_disturbed = disturbed
+        quat = np.frombuffer(quats, np.float32).reshape(n, 4).astype(float)
+        bias = np.frombuffer(offsets, np.float32).reshape(n, 3).astype(float)
+        return quat, bias, np.frombuffer(acc_rejected, bool).copy(), np.frombuffer(mag_disturbed, bool).copy()
 
     def finish(self):
         if self._held is not None and self._ahrs is None:
@@ -174,3 +185,31 @@ class ImufusionEngine(Engine):
         self._mag_disturbed = False
         if state.get("ahrs") is not None:
             self._build(state["ahrs"])
+
+
+def make_ahrs_and_bias(params: dict, rate_hz: float):
+    """(``imufusion.Ahrs``, ``imufusion.Bias``) set up as the ``fusion`` engine runs them, from the
+    engine's ``params`` (gain, angles in °, timeout in s, offset threshold °/s and period s) and the
+    nominal sample rate, Hz. Also the bench's bare loop's, so that both run the same filter."""
+    p = params
+    # Set every field by attribute: imufusion 1.3.3's constructor ignores some keywords
+    # (convention=ENU passed to AhrsSettings(...) stays NWU — found on BROAD, a 90° heading error).
+    settings = imufusion.AhrsSettings()
+    settings.sample_rate = rate_hz
+    settings.convention = imufusion.CONVENTION_ENU
+    settings.gain = p["gain"]
+    settings.gyroscope_range = p["gyroscope_range_dps"]
+    settings.acceleration_rejection = p["acceleration_rejection_deg"]
+    settings.magnetic_rejection = p["magnetic_rejection_deg"]
+    # imufusion 1.3 counts the rejection timeout in samples (as 1.2's recovery_trigger_period):
+    # passing seconds (5) gave 20 ms of rejection and 66° on BROAD's attached-magnet trial
+    settings.rejection_timeout = p["rejection_timeout_s"] * rate_hz
+    ahrs = imufusion.Ahrs()
+    ahrs.set_settings(settings)
+    bias = imufusion.Bias()
+    bias_settings = imufusion.BiasSettings()
+    bias_settings.sample_rate = rate_hz
+    bias_settings.stationary_threshold = p["bias_threshold_dps"]
+    bias_settings.stationary_period = p["bias_period_s"]
+    bias.set_settings(bias_settings)
+    return ahrs, bias
