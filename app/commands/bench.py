@@ -7,6 +7,11 @@ around it (gravity removal, integration, zero-velocity updates), and writing the
 bare ``vqf.offlineVQF`` and ``imufusion.Ahrs`` (a plain per-sample loop) on the same arrays.
 The pipeline overhead is reported as a share of the engine's own time.
 
+Then each engine that wraps a library against that library called bare on the same samples, in
+turns (best of five each), as the ratio engine time / library time (``measure_wrappers``):
+``fusion`` against a loop making exactly the imufusion calls the engine needs for its outputs,
+``vqf`` against ``vqf.VQF.updateBatch``, ``vqf-offline`` against ``vqf.offlineVQF``.
+
 Then what ``imuscope process`` does, in wall-clock seconds as a user waits for it: the whole
 pipeline with the results CSV written on a second core meanwhile (``stream_block`` into a
 ``ResultsCsvWriter``), against the engine alone timed the same way, in turns. Its overhead is the
@@ -162,6 +167,84 @@ def measure(block, engines=None, csv: bool = True, peers: bool = True, imufusion
     return out
 
 
+def _imufusion_engine_calls(gyro32, acc32, mag32, dt_s: list, ahrs, bias) -> None:
+    """The bare loop the ``fusion`` engine is measured against: exactly the imufusion calls the
+    engine makes for its outputs and nothing else. Per sample: ``Bias.update`` (the run-time gyro
+    offset), ``Ahrs.update`` with its result, ``get_quaternion`` (the attitude), ``get_offset``
+    (the offset diagnostic), ``get_internal_states`` and its two flags (acceleration and compass
+    rejected); ``set_sample_period`` when Δt changes. The rows are float32 (the library's own
+    type, its fastest input; given float64 it casts every argument) and iterated, the methods
+    looked up once, what they return kept in lists."""
+    update, correct, get_quat = ahrs.update, bias.update, ahrs.get_quaternion
+    get_offset, get_states, set_period = bias.get_offset, ahrs.get_internal_states, ahrs.set_sample_period
+    quats, offsets, acc_ignored, mag_ignored = [], [], [], []
+    last_dt = None
+    for gyro, acc, mag, dt in zip(gyro32, acc32, mag32, dt_s):
+        if dt != last_dt:
+            set_period(dt)
+            last_dt = dt
+        update(correct(gyro), acc, mag)
+        quats.append(get_quat())
+        offsets.append(get_offset())
+        states = get_states()
+        acc_ignored.append(states.accelerometer_ignored)
+        mag_ignored.append(states.magnetometer_ignored)
+
+
+def _imufusion_plain(gyro_dps, acc_g, mag_gauss, ts: float) -> None:
+    """x-io's example's way, the minimum: ``Ahrs.update`` with float64 rows indexed one by one and
+    ``get_quaternion``; no gyro offset, no diagnostics, one sample period."""
+    import imufusion
+
+    ahrs = imufusion.Ahrs()
+    ahrs.set_sample_period(ts)
+    for i in range(len(gyro_dps)):
+        ahrs.update(gyro_dps[i], acc_g[i], mag_gauss[i])
+        ahrs.get_quaternion()
+
+
+def measure_wrappers(block, imufusion_seconds: float | None = None, turns: int = TURNS) -> list[dict]:
+    """Each library-wrapping engine against its library called bare on the same samples (the
+    engine's own cleaned inputs, in the units the library takes), in turns, best of ``turns``
+    CPU times each: rows of engine, library, samples, and ratio engine time / library time."""
+    from vqf import VQF, offlineVQF
+
+    from core.fusion import get_engine
+    from core.fusion.imufusion_engine import make_ahrs_and_bias
+    from core.fusion.inputs import InputState, nominal_interval_s
+    from core.fusion.vqf_engines import _vqf_arrays
+
+    ts = nominal_interval_s(block.time_s)
+    inputs = InputState(ts).prepare(block)
+    gyr, acc, mag = _vqf_arrays(inputs, ts)
+    sub = block
+    if imufusion_seconds is not None:
+        sub = block.slice_time(block.time_s[0], block.time_s[0] + imufusion_seconds)
+    m = len(sub)
+    fusion_params = get_engine("fusion").params
+    mag_g = np.nan_to_num(inputs.mag_gauss[:m])
+    f32 = [np.ascontiguousarray(a, dtype=np.float32) for a in (inputs.gyro_dps[:m], inputs.acc_g[:m], mag_g)]
+    dt_list = inputs.dt_s[:m].tolist()
+    cases = [
+        ("fusion", sub, "imufusion, the engine's calls (bare loop)",
+         lambda: _imufusion_engine_calls(*f32, dt_list, *make_ahrs_and_bias(fusion_params, 1.0 / ts))),
+        ("fusion", sub, "imufusion.Ahrs update + get_quaternion (bare loop)",
+         lambda: _imufusion_plain(inputs.gyro_dps[:m], inputs.acc_g[:m], mag_g, ts)),
+        ("vqf", block, "vqf.VQF.updateBatch (bare)", lambda: VQF(ts).updateBatch(gyr, acc, mag)),
+        ("vqf-offline", block, "vqf.offlineVQF (bare)", lambda: offlineVQF(gyr, acc, mag, ts, {})),
+    ]
+    rows = []
+    for engine, data, library, call in cases:
+        engine_s = library_s = float("inf")
+        for _ in range(turns):
+            engine_s = min(engine_s, _timed(lambda: get_engine(engine).process(data), repeats=1)[1])
+            library_s = min(library_s, _timed(call, repeats=1)[1])
+        rows.append({"engine": engine, "library": library, "samples": len(data),
+                     "engine_samples_per_s": len(data) / engine_s,
+                     "library_samples_per_s": len(data) / library_s, "ratio": engine_s / library_s})
+    return rows
+
+
 def format_table(result: dict) -> str:
     nan = float("nan")
     lines = [f"log: {result['log']['samples']} samples, {result['log']['seconds']:.0f} s at {result['log']['interval_ms']:.1f} ms",
@@ -175,6 +258,12 @@ def format_table(result: dict) -> str:
                      f"{r.get('process_wall_samples_per_s', nan):>16,.0f}{r.get('process_wall_overhead_pct', nan):>9.0f}%")
     for p in result["peers"]:
         lines.append(f"{p['peer']:<30}{p['samples']:>10}{p['samples_per_s']:>14,.0f} samples/s")
+    if result.get("wrappers"):
+        lines.append("engines against their library called bare on the same samples, in turns (CPU, best of each):")
+        lines.append(f"{'engine':<14}{'library':<54}{'samples':>10}{'engine/s':>12}{'library/s':>12}{'engine/library':>16}")
+        for w in result["wrappers"]:
+            lines.append(f"{w['engine']:<14}{w['library']:<54}{w['samples']:>10}{w['engine_samples_per_s']:>12,.0f}"
+                         f"{w['library_samples_per_s']:>12,.0f}{w['ratio']:>15.2f}×")
     return "\n".join(lines)
 
 
@@ -201,6 +290,8 @@ def run(args) -> int:
     block = make_log(seconds)
     # imufusion runs sample by sample in Python; cap it to 10 minutes of data so the bench stays short
     result = measure(block, imufusion_seconds=min(seconds, 600.0), progress=progress)
+    progress("engines against their libraries called bare, in turns")
+    result["wrappers"] = measure_wrappers(block, imufusion_seconds=min(seconds, 600.0))
     progress("done")
     if getattr(args, "json", False):
         print(json.dumps(result))

@@ -78,11 +78,16 @@ def vqf_parameters(tau_mag_s: float | None = None) -> tuple[Parameter, ...]:
 
 
 def _vqf_arrays(inputs, ts_s: float):
-    scale = (inputs.dt_s / ts_s)[:, None]
-    gyr = np.ascontiguousarray(inputs.gyro_radps * scale)
-    acc = np.ascontiguousarray(inputs.acc_mps2)
-    mag = np.where(inputs.mag_ok[:, None], inputs.mag_microtesla, 0.0)
-    return gyr, acc, np.ascontiguousarray(mag)
+    """(gyro rad/s scaled by Δt/Ts, acc m/s², mag µT with 0 where missing), each (n, 3) C-contiguous,
+    as VQF takes them. Converted in place, one new array each: every fresh array costs page faults
+    on first touch, which were a third of the wrapper's time around ``updateBatch``."""
+    gyr = np.deg2rad(inputs.gyro_dps)
+    gyr *= (inputs.dt_s / ts_s)[:, None]
+    acc = inputs.acc_mps2
+    mag = inputs.mag_microtesla
+    if not inputs.mag_ok.all():
+        mag[~inputs.mag_ok] = 0.0
+    return np.ascontiguousarray(gyr), np.ascontiguousarray(acc), np.ascontiguousarray(mag)
 
 
 def _diagnostics(inputs, out: dict, use_mag: bool) -> dict:
