@@ -27,10 +27,13 @@ def test_the_declared_defaults_are_what_each_engine_runs_with_unset():
     for name in ("vqf", "vqf-offline"):
         declared = {p.name: p.default for p in ENGINES[name].parameters}
         assert declared == vqf_defaults  # every VQF parameter, with VQF's own default
-    for name, tau_mag in (("tuned", 20.0), ("smooth", 40.0)):
+    compass_lag = {"compass_lag_auto": True, "compass_lag_samples": 0.0}  # smooth's own, beside VQF's
+    for name, tau_mag, own in (("tuned", 20.0, {}), ("smooth", 20.0, compass_lag)):
         declared = {p.name: p.default for p in ENGINES[name].parameters}
-        assert declared == {**vqf_defaults, "tauMag": tau_mag}
+        assert declared == {**vqf_defaults, "tauMag": tau_mag, **own}
         assert get_engine(name).parameter_values()["tauMag"] == tau_mag
+    smooth = inspect.signature(ENGINES["smooth"].__init__).parameters
+    assert {name: smooth[name].default for name in compass_lag} == compass_lag
     for cls in (ImufusionEngine, SeedEngine):
         signature = inspect.signature(cls.__init__).parameters
         for p in cls.parameters:

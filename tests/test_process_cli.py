@@ -188,6 +188,11 @@ def test_bench_json_has_every_engine_and_the_peers(capsys):
     assert {r["engine"] for r in data["engines"]} == set(ENGINES)
     assert all(r["engine_samples_per_s"] > 0 for r in data["engines"])
     assert {p["peer"] for p in data["peers"]} >= {"vqf.offlineVQF (bare)", "imufusion.Ahrs loop (bare)"}
+    # each library-wrapping engine beside its library called bare on the same samples
+    wrappers = {(w["engine"], w["library"]): w for w in data["wrappers"]}
+    assert {engine for engine, _ in wrappers} == {"fusion", "vqf", "vqf-offline"}
+    for w in wrappers.values():
+        assert w["ratio"] == pytest.approx(w["library_samples_per_s"] / w["engine_samples_per_s"])
 
 
 def test_results_csv_numbers_round_trip(tmp_path):
