@@ -8,14 +8,22 @@ chosen on the 14 BROAD trials in ``../shared/data/broad`` (``benchmarks/bench_or
   disturbances that pass the rejection tests); VQF's gyro bias estimation keeps heading stable
   enough between corrections to afford twice the time constant. Mean total RMSE 2.19° vs 2.54°.
 - ``smooth`` (default offline, ``--offline``): offline VQF (non-causal bias estimation and
-  forward-backward filtering of the inclination and heading corrections) with ``tauMag`` = 40 s:
-  being non-causal, it can average the compass over a much longer window without lag. 1.67° vs
-  offline VQF's 2.02° (0.83×). We also tried combining a time-reversed pass with the forward pass
-  (the classic forward–backward smoother): it scored worse (1.83–1.96°), because a pass started at
-  a trial's end begins without the rest phase VQF uses to settle its bias. A zero-phase
-  re-smoothing of the heading offset on top of offline VQF's 6D attitude, with our own norm/dip
-  gating, won on a few trials but lost badly on the attached-magnet trial (VQF's disturbance
-  rejection is the better gate), so it is not used.
+  forward-backward filtering of the inclination and heading corrections) on the compass readings
+  put back in step with the gyro (``core.fusion.compass_lag``): the compass's delay behind the
+  gyro, from the profile's calibration or measured on the recording itself (BROAD's IMU: 3.0–3.3
+  samples in every trial, 11 ms; the 1056: 12 ms), is taken out, and dropouts of up to 0.1 s are
+  bridged. ``tauMag`` = 20 s, chosen by leave-one-out over the BROAD trials together with the
+  delay correction on or off (``benchmarks/bench_tuning_cv.py``: every fold picks 20 s with the
+  correction on; held out 1.52° against offline VQF's 2.02°, 0.75×). The former ``tauMag`` 40 s
+  was partly making up for the delay: a 11 ms late compass at 300 °/s is 3° off in every
+  reading, which only a long average hides. Tried and not used: a time-reversed pass combined
+  with the forward one (1.83–1.96°: a pass started at a trial's end begins without the rest
+  phase VQF settles its bias in); a zero-phase re-smoothing of the heading offset with our own
+  norm/dip gating (lost badly on the attached-magnet trial); a hard-iron offset fitted on the
+  recording through the attitude (worse on 13 of 14 trials: the trials' compasses are
+  calibrated, the heading errors left are not a hard iron); VQF's other parameters (each halved
+  and doubled: none moves the mean by more than 0.05°, except the disturbance thresholds, which
+  only lose).
 """
 
 from __future__ import annotations
@@ -61,7 +69,8 @@ def calibrated_compass_lag(profile, nominal_dt_s: float) -> CompassLag | None:
 
 
 class SmoothEngine(OfflineVqfEngine):
-    """``smooth``: offline VQF on the compass readings put back in step with the gyro, tauMag 20 s.
+    """``smooth``: offline VQF on the compass readings put back in step with the gyro (dropouts up to
+    0.1 s bridged), tauMag 20 s.
 
     ``compass_lag`` (a :class:`CompassLag`) tells, after a run, which delay was taken out and why."""
 
