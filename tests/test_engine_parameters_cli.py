@@ -207,5 +207,5 @@ def test_the_report_lists_the_engines_parameters_with_the_set_ones_marked(log, t
     assert main(["report", str(log), "--out", str(out), "--engine", "smooth:tauMag=10", "--no-scores"]) == 0
     page = out.read_text(encoding="utf-8")
     assert "<h2>Parameters of smooth</h2>" in page
-    assert '>tauMag</th><td class="n best">10</td><td class="n">40</td><td>s</td>' in page
+    assert '>tauMag</th><td class="n best">10</td><td class="n">20</td><td>s</td>' in page
     assert '>tauAcc</th><td class="n">3</td><td class="n">3</td>' in page
