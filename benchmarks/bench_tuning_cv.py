@@ -112,6 +112,7 @@ def main() -> int:
                    "cross_validated_over_peer": float(held_out.mean() / peer_rmse.mean()),
                    "oracle": float(table.min(axis=1).mean()),
                    "picks": [setting_text(settings[p]) for p in picks],
+                   "mean_by_setting": {setting_text(st): float(m) for st, m in zip(settings, table[:, :len(settings)].mean(axis=0))},
                    "held_out_by_trial": {t["name"]: float(h) for t, h in zip(trials, held_out)},
                    "peer_by_trial": {t["name"]: float(h) for t, h in zip(trials, peer_rmse)}}
         report["engines"][engine] = figures
@@ -119,7 +120,9 @@ def main() -> int:
         print(f"{engine:<8}{peer:<13}{figures['peer_mean']:>6.2f}{figures['vqf_setting']:>13.2f}"
               f"{figures['shipped']:>9.2f}{figures['cross_validated']:>17.2f}{figures['cross_validated_over_peer']:>8.2f}"
               f"{figures['oracle']:>8.2f}  {chosen}")
-        print(f"{'':<8}shipped: {setting_text(shipped)}")
+        print(f"{'':<8}shipped: {setting_text(shipped)}; mean over all trials by setting:")
+        for text, mean in figures["mean_by_setting"].items():
+            print(f"{'':<10}{text:<40}{mean:6.2f}")
     print("held out, per trial (engine / its peer):")
     for t in trials:
         print(f"  {t['name']:<44}" + "".join(
