@@ -42,6 +42,17 @@ def test_the_delay_is_measured_on_the_recording(delay_ms):
     assert lag.samples == pytest.approx(delay_ms / 4.0, abs=0.35)
 
 
+def test_a_long_compass_gap_does_not_change_the_measured_delay():
+    # an interpolated 4 s gap is a field that does not turn: counted, it read 7.9 samples, not 3
+    block = simulated(12.0)
+    inputs = InputState().prepare(block)
+    whole = measure_compass_lag(inputs, 0.004).samples
+    inputs.mag_ok[2000:3000] = False
+    inputs.mag_gauss[2000:3000] = np.nan
+    assert measure_compass_lag(inputs, 0.004).samples == pytest.approx(whole, abs=0.1)
+    assert whole == pytest.approx(3.0, abs=0.35)
+
+
 def test_taking_the_delay_out_makes_the_attitude_better():
     block = simulated(12.0, "rotate")  # fast turns, where a delay costs most (measured 0.25° / 0.48°)
     with_lag, without = get_engine("smooth"), get_engine("smooth:compass_lag_auto=off")

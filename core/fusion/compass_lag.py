@@ -9,9 +9,10 @@ with the sample it belongs to.
 
 The delay comes from the recording itself: a world-fixed field seen in the sensor frame changes as
 ḃ = −ω × b, so the lag that best correlates the compass's ḃ with −ω × b is the delay
-(``core.calibration.latency.crosscheck_correlation``, refined between samples by a parabola). It
-is measured on the ≤ 65 536 samples with the most rotation, so an hour-long log costs what a
-four-minute one does. Without enough rotation there is nothing to measure, and nothing much to
+(the cross-check of ``core.calibration.latency``, here leaving out every sample near a missing
+compass reading, which an interpolated gap would otherwise fill with a field that does not turn;
+refined between samples by a parabola). It is measured on the ≤ 65 536 samples with the most
+rotation, so an hour-long log costs what a four-minute one does. Without enough rotation there is nothing to measure, and nothing much to
 correct either: the error a delay causes grows with the rate of turn.
 """
 
@@ -21,7 +22,9 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from core.calibration.latency import MIN_ROTATION_DPS, _parabolic, crosscheck_correlation
+from scipy.ndimage import minimum_filter1d, uniform_filter1d
+
+from core.calibration.latency import MIN_ROTATION_DPS, _parabolic
 from core.fusion.inputs import EngineInputs
 
 MAX_LAG_S = 0.1  # longest delay looked for; 1056: 12 ms, BROAD: 11 ms
@@ -56,8 +59,8 @@ def measure_compass_lag(inputs: EngineInputs, nominal_dt_s: float) -> CompassLag
     if rms_rate < MIN_ROTATION_DPS:
         return CompassLag(0.0, "none", f"the board hardly turned (RMS rate {rms_rate:.0f} °/s): no compass "
                           "delay to measure, and little for one to spoil")
-    mag = np.where(inputs.mag_ok[window, None], inputs.mag_gauss[window], np.nan)
-    correlation = crosscheck_correlation(inputs.time_s[window], inputs.gyro_dps[window], mag, max_lag)
+    correlation = lag_correlation(inputs.time_s[window], inputs.gyro_dps[window], inputs.mag_gauss[window],
+                                  inputs.mag_ok[window], max_lag)
     if not np.isfinite(correlation).any():
         return CompassLag(0.0, "none", "the compass delay could not be measured")
     peak = int(np.nanargmax(correlation))
@@ -67,6 +70,34 @@ def measure_compass_lag(inputs: EngineInputs, nominal_dt_s: float) -> CompassLag
     if peak == max_lag:
         return CompassLag(0.0, "none", f"no compass delay up to {MAX_LAG_S * 1000:g} ms fits")
     return CompassLag(max(0.0, _parabolic(-correlation, peak)), "measured")
+
+
+def lag_correlation(time_s, gyro_dps, mag, mag_ok, max_lag: int) -> np.ndarray:
+    """(max_lag + 1,) correlation of the compass's ḃ(t) with −ω(t − k) × b(t) for k = 0…max_lag,
+    over the samples whose smoothed derivative saw no missing reading (NaN: too few of them).
+    Both signals are smoothed over 20 ms first: the derivative of a noisy compass is mostly noise."""
+    t = np.asarray(time_s, dtype=float)
+    n = len(t)
+    out = np.full(max_lag + 1, np.nan)
+    if mag_ok.sum() < 2:
+        return out
+    m = np.empty((n, 3))
+    for axis in range(3):  # something finite under the gaps, for the filters; never used below
+        m[:, axis] = np.interp(t, t[mag_ok], mag[mag_ok, axis])
+    w = np.radians(gyro_dps)
+    width = max(1, int(round(0.02 / float(np.median(np.diff(t))))))
+    m = uniform_filter1d(m, width, axis=0)
+    w = uniform_filter1d(w, width, axis=0)
+    mdot = np.gradient(m, t, axis=0)
+    usable = minimum_filter1d(mag_ok.astype(np.uint8), 2 * (width + 1) + 1) > 0
+    for lag in range(max_lag + 1):
+        keep = usable[lag:]
+        if keep.sum() < 4 * max_lag:
+            continue
+        a = mdot[lag:][keep]
+        b = -np.cross(w[: n - lag][keep], m[lag:][keep])
+        out[lag] = np.sum(a * b) / np.sqrt(np.sum(a * a) * np.sum(b * b))
+    return out
 
 
 def undelay_compass(inputs: EngineInputs, lag_samples: float) -> EngineInputs:
