@@ -44,11 +44,11 @@ def test_the_delay_is_measured_on_the_recording(delay_ms):
 
 def test_a_long_compass_gap_does_not_change_the_measured_delay():
     # an interpolated 4 s gap is a field that does not turn: counted, it read 7.9 samples, not 3
-    block = simulated(12.0)
+    block = simulated(12.0, seconds=16.0)
     inputs = InputState().prepare(block)
     whole = measure_compass_lag(inputs, 0.004).samples
-    inputs.mag_ok[2000:3000] = False
-    inputs.mag_gauss[2000:3000] = np.nan
+    inputs.mag_ok[1500:2500] = False
+    inputs.mag_gauss[1500:2500] = np.nan
     assert measure_compass_lag(inputs, 0.004).samples == pytest.approx(whole, abs=0.1)
     assert whole == pytest.approx(3.0, abs=0.35)
 
