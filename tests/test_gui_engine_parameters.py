@@ -180,12 +180,12 @@ def test_tuning_scores_each_value_and_the_row_chosen_is_put_in_force(replay, sim
     assert dialog.engine == "smooth" and dialog.parameter_box.currentData() == "tauAcc"
     assert dialog.values_edit.text() == "0.75,1.5,3,6,12"  # around its 3 s
     dialog.choose("smooth", "tauMag")
-    assert dialog.values_edit.text() == "10,20,40,80,160"
+    assert dialog.values_edit.text() == "5,10,20,40,80"  # around its 20 s
     dialog.choose("smooth", "tauMag", "10,20,40")
     with qtbot.waitSignal(window.scores.scores_shown, timeout=120000) as shown:
         dialog.accept()
     scores = shown.args[0].scores
-    assert [s.engine for s in scores] == ["smooth:tauMag=10", "smooth:tauMag=20", "smooth"]
+    assert [s.engine for s in scores] == ["smooth:tauMag=10", "smooth", "smooth:tauMag=40"]
     loaded = window.loaded
     for score in scores:
         expected = score_engine(loaded.block, score.engine, loaded.profile, offline=True, zupt=loaded.zupt)
@@ -194,10 +194,10 @@ def test_tuning_scores_each_value_and_the_row_chosen_is_put_in_force(replay, sim
     title, xs, ys = scores_dialog.chart_figures  # the chart under the table: the error against the value
     assert title == "total°" and xs == [10.0, 20.0, 40.0]
     assert ys == [s.total_rmse_deg for s in scores]
-    scores_dialog.table.selectRow(1)
+    scores_dialog.table.selectRow(2)
     scores_dialog.use_button.click()
-    qtbot.waitUntil(lambda: window.loaded.engine == "smooth:tauMag=20", timeout=60000)
-    assert window.settings.engine_params == {"smooth": {"tauMag": 20.0}}
+    qtbot.waitUntil(lambda: window.loaded.engine == "smooth:tauMag=40", timeout=60000)
+    assert window.settings.engine_params == {"smooth": {"tauMag": 40.0}}
     assert window.engine_box.currentData() == "smooth"
 
 
