@@ -14,7 +14,8 @@ def analyse_stretch(args, analyse):
         raise ImuscopeError(f"{args.input}: {exc}") from exc
 
 
-EXIT_OK, EXIT_NOT_GOOD_ENOUGH = 0, 3  # interfaces.md: 3 = valid input, but the job cannot be done well
+# interfaces.md: 2 = bad usage or unreadable input, 3 = valid input, but the job cannot be done well
+EXIT_OK, EXIT_BAD_INPUT, EXIT_NOT_GOOD_ENOUGH = 0, 2, 3
 
 
 def print_json_verdict(out: dict, reason: str | None, args) -> int:
