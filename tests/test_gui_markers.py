@@ -36,8 +36,13 @@ def test_markers_set_while_recording_show_on_replay_and_n_jumps_between_them(mak
     acc_lines = [(line, time_s) for key, line, time_s in live_lines if key == "acc"]
     # each at the newest sample on screen then (the real-time simulator's clock runs with the wall's)
     assert acc_lines[1][1] - acc_lines[0][1] == pytest.approx(apart_s, abs=0.3)
+    # drawn at time − the newest sample of the plot's last redraw (which may trail the buffer by a
+    # redraw or two on a busy machine): one offset for both lines, a recent sample's time
+    offsets = [time_s - line.value() for line, time_s in acc_lines]
+    assert offsets[0] == pytest.approx(offsets[1], abs=1e-9)
+    assert newest - 1.0 <= offsets[0] <= newest + 1e-9
     for line, time_s in acc_lines:
-        assert line.value() < 0.0 and line.value() == pytest.approx(time_s - newest, abs=0.2)
+        assert line.value() < 0.0
     window.recording.stop_recording()
     assert not window.markers.marker_action.isEnabled()
 
