@@ -25,7 +25,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import numpy as np
 
 from core.devices.usb import open_sim_via_usb
-from core.devices.usb.fake_backend import SimulatedClock
+from core.devices.usb.fake_device import SimulatedClock
 from core.logs import open_log
 from core.reader import ReaderThread
 from core.recorder import Recorder

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from core.calibration.compass import CompassCapture, evaluate
+from core.calibration.compass import evaluate
+from core.calibration.compass_capture import CompassCapture
 from core.calibration.compass_correction import CompassCorrection
 from core.calibration.compass_fit import fit_ellipsoid
 from core.calibration.compass_formats import (correction_from_any, from_fusion, from_magneto, from_phidget13,

@@ -16,8 +16,8 @@ import numpy as np
 import pytest
 
 from core.devices.usb.driver import Phidget1056Device
-from core.devices.usb.fake_backend import (
-    Fake1056Backend,
+from core.devices.usb.fake_backend import Fake1056Backend
+from core.devices.usb.fake_device import (
     FakeFaults,
     FakeUsbDevice,
     SimulatedClock,

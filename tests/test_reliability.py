@@ -60,7 +60,8 @@ def test_flags_reach_the_results_csv(tmp_path):
 @pytest.mark.parametrize("new_file", [False, True])
 def test_replug_mid_recording_continues_or_starts_a_new_file(tmp_path, new_file):
     from core.devices.usb.driver import Phidget1056Device
-    from core.devices.usb.fake_backend import Fake1056Backend, FakeUsbDevice, block_source
+    from core.devices.usb.fake_backend import Fake1056Backend
+    from core.devices.usb.fake_device import FakeUsbDevice, block_source
     from core.reader import ReaderThread
     from core.recorder import Recorder
 

@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 
 from core.devices.usb.driver import Phidget1056Device, device_version
-from core.devices.usb.fake_backend import Fake1056Backend, FakeFaults, FakeUsbDevice, block_source, version_to_bcd
+from core.devices.usb.fake_backend import Fake1056Backend
+from core.devices.usb.fake_device import FakeFaults, FakeUsbDevice, block_source, version_to_bcd
 from core.devices.usb.raw_capture import open_capture, read_capture, replay_capture
 from core.errors import DeviceError, DeviceNotFound, DevicePermissionDenied, UnsupportedDevice
 from core.samples import SampleBlock

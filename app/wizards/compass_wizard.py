@@ -22,11 +22,8 @@ from app.wizards.common import (
     set_coloured,
     status_label,
 )
-from core.calibration.compass import (
-    FULL_MAX_GAPS_PCT,
-    HARD_IRON_MAX_GAPS_PCT,
-    CompassCapture,
-)
+from core.calibration.compass import FULL_MAX_GAPS_PCT, HARD_IRON_MAX_GAPS_PCT
+from core.calibration.compass_capture import CompassCapture
 from core.calibration.compass_quality import ACCEPT_LIMITS, REGION_CENTRES
 from core.frames import enu_to_gl
 

@@ -1,7 +1,8 @@
 """Calibration engines: compass (hard/soft iron with quality and refusal), gyro offsets and drift,
 compass latency. Maths only, no I/O beyond reading/writing calibration JSON, no Qt.
 
-- :mod:`core.calibration.compass` — ``calibrate_compass(block)``, live ``CompassCapture``
+- :mod:`core.calibration.compass` — ``calibrate_compass(block)``, the grade and the verdict
+- :mod:`core.calibration.compass_capture` — live ``CompassCapture`` (the wizard's bounded buffer)
 - :mod:`core.calibration.compass_fit` — robust staged ellipsoid fit
 - :mod:`core.calibration.compass_quality` — MotionCal's regions, metrics and gate
 - :mod:`core.calibration.compass_states` — mixed magnetic states (attached magnet) detection

@@ -171,14 +171,15 @@ def open_sim_via_usb(url: str, simulator=None, *, realtime: bool = False, durati
     event) after that much simulated time. interval_ms: the data interval for read_averaged.
     version: the fake's device version (200–299: NEG_GAIN firmware). transport: "pyusb" (the fake
     pyusb backend) or "hidapi" (the fake hid module). clock: the fake's and the driver's clock (a
-    fake_backend.SimulatedClock runs a realtime stream in simulated time). Returns a (not yet
+    fake_device.SimulatedClock runs a realtime stream in simulated time). Returns a (not yet
     open) Phidget1056Device whose ``fake`` attribute is the FakeUsbDevice (for fault injection).
     """
     import time
     from dataclasses import replace
 
     from core.devices.usb.driver import Phidget1056Device
-    from core.devices.usb.fake_backend import Fake1056Backend, FakeUsbDevice
+    from core.devices.usb.fake_backend import Fake1056Backend
+    from core.devices.usb.fake_device import FakeUsbDevice
     from core.devices.usb.sources import SimulatorSource
 
     if simulator is None:

@@ -9,7 +9,7 @@ of ints without a report-ID byte; ``[]`` on a time-out; ``IOError("read error")`
 ``write(data)`` (first byte the report ID, which must be 0; -1 on failure, as hid_write returns),
 ``get_serial_number_string``, ``close``. ``ValueError("not open")`` before ``open``.
 
-The devices behind it are :class:`~core.devices.usb.fake_backend.FakeUsbDevice` s: the same
+The devices behind it are :class:`~core.devices.usb.fake_device.FakeUsbDevice` s: the same
 reports in the real byte format, the same faults (time-outs, short and garbage reports, drops,
 stalls, unplug and replug, a calibration packet that never comes), paced at 8 ms in
 ``realtime`` mode on any clock. Refused opens: ``faults.permission_denied`` (Linux: no udev rule
@@ -23,11 +23,11 @@ from __future__ import annotations
 
 import usb.core
 
-from core.devices.usb.fake_backend import (
+from core.devices.usb.fake_device import (
     PRODUCT_ID,
     VENDOR_ID,
+    DroppedPacket,
     FakeUsbDevice,
-    _Dropped,
     version_to_bcd,
 )
 
@@ -116,7 +116,7 @@ class FakeHidHandle:
                 return []
             except usb.core.USBError as exc:
                 raise OSError("read error") from exc
-            except _Dropped:
+            except DroppedPacket:
                 continue
         return list(data[:max_length])
 
