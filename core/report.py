@@ -14,6 +14,8 @@ import json
 from datetime import datetime, timezone
 from html import escape
 
+import numpy as np
+
 
 from core import __version__
 from core.frames import quat_to_euler_deg
@@ -113,11 +115,21 @@ def _segments_table(segments) -> str:
             "<th>top speed (m/s)</th></tr>" + rows + "</table>")
 
 
+def _mounting_section(mounting: dict) -> list[str]:
+    """What the ``auto`` detector took the log for, why, and what ran; its warnings."""
+    from core.auto_choice import describe_mounting
+
+    warnings = "".join(f"<li>{escape(w)}</li>" for w in mounting.get("warnings") or [])
+    return ["<h2>Detector chosen for this log</h2>", f"<p>{escape(describe_mounting(mounting))}</p>",
+            *([f'<p class="note">Warnings:</p><ul class="note">{warnings}</ul>'] if warnings else [])]
+
+
 def log_report(path, block, header: dict, results, log_format: str | None, processing: str,
-               scores=None, engine=None) -> str:
+               scores=None, engine=None, mounting=None) -> str:
     """The HTML page. ``results``: the pipeline's on ``block``; ``processing``: how, in words;
     ``scores``: ``core.scoring`` EngineScores to tabulate (None: no table); ``engine``: the
-    engine that ran, for a table of its parameters (None: none)."""
+    engine that ran, for a table of its parameters (None: none); ``mounting``: what the
+    ``auto`` detector chose and why (``core.auto_choice.mounting_of``; None: nothing chosen)."""
     facts = log_facts(path, header, block, log_format)
     t = results.time_s
     trajectory = summarise_trajectory(t, results.pos_m, results.vel_mps)
@@ -157,6 +169,13 @@ def log_report(path, block, header: dict, results, log_format: str | None, proce
                                f"it rose {trajectory.rise_m:.3g} m.</p>",
         *charts,
     ]
+    sd = results.diagnostics.get("pos_sd_m") if results.diagnostics else None
+    if sd is not None and len(sd) == len(t):  # the INS's own figure of how far to trust the position
+        sd = 2.0 * np.asarray(sd, dtype=float)
+        parts.append(line_chart(t, [Series(f"2σ {n}", sd[:, i], c) for i, (n, c) in enumerate(zip("ENU", (X, Y, Z)))],
+                                "Position uncertainty (2σ, the filter's own)", "m"))
+    if mounting:
+        parts[parts.index("<h2>Trajectory</h2>"):parts.index("<h2>Trajectory</h2>")] = _mounting_section(mounting)
     gait = walk_gait(block, results)
     if gait is not None:  # a foot-mounted walk: its strides from the dead-reckoned positions
         parts += ["<h2>Gait</h2>", f"<p>{escape(describe_gait(gait))}.</p>"]

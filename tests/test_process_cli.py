@@ -60,7 +60,7 @@ def test_process_csv_v1(csv_v1_log, tmp_path, capsys):
     out = tmp_path / "res.csv"
     assert main(["process", str(path), "--out", str(out), "--json"]) == 0
     summary = json.loads(capsys.readouterr().out)
-    assert summary["rows"] == n and summary["engine"] == "smooth" and summary["offline"]  # as the app replays a log
+    assert summary["rows"] == n and summary["engine"] == "ins" and summary["offline"]  # the auto default, as the app replays a log
     header, _ = check_results(out, n)
     for extra in ("gyro_bias_x_dps", "mag_disturbed", "acc_rejected"):
         assert extra in header
@@ -324,7 +324,8 @@ def test_a_log_is_processed_offline_by_default_as_the_app_does_and_causal_on_req
         out = tmp_path / f"{name}.csv"
         assert main(["process", str(path), "--out", str(out), "--json", *options]) == 0
         runs[name] = (json.loads(capsys.readouterr().out), read_results(out)[1][:, :15].astype(float))
-    assert runs["default"][0]["offline"] is True and runs["default"][0]["engine"] == "smooth"
+    assert runs["default"][0]["offline"] is True and runs["default"][0]["engine"] == "ins"  # the auto default
+    assert runs["default"][0]["mounting"]["kind"] and runs["default"][0]["mounting"]["description"]
     assert runs["causal"][0]["offline"] is False and runs["causal"][0]["engine"] == "tuned"
     np.testing.assert_array_equal(runs["default"][1], runs["offline"][1])  # --offline: the same run
     assert np.abs(runs["default"][1] - runs["causal"][1]).max() > 1e-6
@@ -362,7 +363,23 @@ def test_process_with_the_ins_says_what_it_took_the_walk_for_and_gives_no_foot_h
     assert summary["trajectory"]["end_to_start_horizontal_m"] < 0.1  # the walk returns to its start
 
 
-def test_a_walk_on_the_default_engine_is_pointed_to_the_ins(tmp_path, capsys):
+def test_a_walk_with_no_flags_runs_the_ins_the_auto_default_as_with_engine_ins(tmp_path, capsys):
     walk = need("xio-gait/short_walk.csv")
-    assert main(["process", str(walk), "--out", str(tmp_path / "r.csv")]) == 0
-    assert "try --engine ins" in capsys.readouterr().err
+    assert main(["process", str(walk), "--out", str(tmp_path / "default.csv"), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["engine"] == "ins" and summary["mounting"]["kind"] == "foot-mounted walk" and summary["hint"] is None
+    assert "SHOE threshold" in summary["mounting"]["description"]
+    assert main(["process", str(walk), "--out", str(tmp_path / "ins.csv"), "--engine", "ins"]) == 0
+    assert "detector: a foot-mounted walk" in capsys.readouterr().err  # said in the text output too
+    assert (tmp_path / "default.csv").read_bytes() == (tmp_path / "ins.csv").read_bytes()
+
+
+def test_an_explicit_threshold_preset_wins_over_auto_and_a_walk_is_then_pointed_to_the_default(tmp_path, capsys):
+    walk = need("xio-gait/short_walk.csv")
+    assert main(["process", str(walk), "--out", str(tmp_path / "hand.csv"), "--zupt-preset", "hand", "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["engine"] == "smooth" and "mounting" not in summary  # as before auto was the default
+    assert "try the default" in summary["hint"]
+    assert main(["process", str(walk), "--out", str(tmp_path / "shoe.csv"), "--zupt-preset", "shoe", "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)  # a literature detector lives in the INS only
+    assert summary["engine"] == "ins" and summary["mounting"]["kind"] == "as asked" and summary["zupt_preset"] == "shoe"

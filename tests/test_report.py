@@ -94,7 +94,8 @@ def test_the_report_of_a_log_with_a_reference(tmp_path, capsys):
     expected = describe_trajectory(summarise_trajectory(results.time_s, results.pos_m, results.vel_mps))
     text = " ".join(parsed.text)
     assert expected in text  # the trajectory line, from the same processing
-    assert "engine smooth, offline" in text and "5,000 over 19.996 s" in text
+    assert "engine ins, offline" in text and "5,000 over 19.996 s" in text  # the auto default…
+    assert "Detector chosen for this log" in text and "the INS does not apply" in text  # … on a log it does not suit
     assert all(f"<tr><th>{name}</th>" in page for name in ENGINES)  # a row for every engine
     assert page.count('class="n best"') >= 5  # the best of each error column
     assert "reference" in page and "stroke-dasharray" in page  # the reference path, dashed

@@ -29,8 +29,8 @@ from pathlib import Path
 
 import numpy as np
 
+from core.auto_choice import describe_mounting
 from core.errors import LogFormatError
-from core.fusion.registry import DEFAULT_DEAD_RECKONING
 from core.fusion.profile import profile_from_header
 from core.results_csv import ResultsCsvWriter
 from core.gait import Strides, advise_foot_preset, describe_gait, log_strides, summarise_gait, write_strides_csv
@@ -177,9 +177,12 @@ def _run_one(args) -> int:
     if getattr(args, "zupt_preset", None):
         profile = with_zupt_preset(profile, args.zupt_preset)
     profile = profile or None
-    # the default stays the app's (smooth offline), so that a log gives the same trajectory in
-    # both; the INS (DEFAULT_DEAD_RECKONING) is asked for by name until the window defaults to it too
-    engine = get_engine(engine.spec if engine else None, profile=profile, offline=args.offline)
+    # no engine named: the auto default (core.auto_choice), the same as the window's on this log
+    from core.auto_choice import log_engine_spec
+    from core.zupt import requested_detector
+
+    spec = engine.spec if engine else log_engine_spec(None, requested_detector(profile), not args.no_zupt, args.offline)
+    engine = get_engine(spec, profile=profile, offline=args.offline)
     try:
         Path(args.out).parent.mkdir(parents=True, exist_ok=True)
         # the file is written on another core while the pipeline computes the next rows
@@ -192,7 +195,8 @@ def _run_one(args) -> int:
     strides = log_strides(block)  # for the foot-preset hint and the gait alike
     # the INS chooses its detector itself: no advice to give
     reason = None if args.no_zupt or engine.name == "ins" else advise_foot_preset(block, profile, strides)
-    hint = f"{reason}; try --engine {DEFAULT_DEAD_RECKONING} (its own detector) or --zupt-preset foot" if reason else None
+    hint = (f"{reason}; try the default (no --engine, no --zupt-preset: the INS with a detector chosen for the "
+            "log) or --zupt-preset foot" if reason else None)
     elapsed = time.perf_counter() - started
     trajectory = summarise_trajectory(results.time_s, results.pos_m, results.vel_mps)
     markers, markers_problem = log_markers(block, args.input)
@@ -221,7 +225,7 @@ def _run_one(args) -> int:
     # likely unit mistakes seen on reading, a trajectory no motion can make, a markers file's problem
     choice = engine.choice_summary() if callable(getattr(engine, "choice_summary", None)) else None
     if choice is not None:  # what the INS took the log for, and the detector it chose
-        summary["mounting"] = choice["mounting"]
+        summary["mounting"] = {**choice["mounting"], "description": describe_mounting(choice)}
         if choice["mounting"].get("detector") and not choice["mounting"].get("fallback"):
             summary["zupt_preset"] = choice["mounting"]["detector"]
     warnings = [*getattr(reader, "warnings", []), *(choice["warnings"] if choice else []),
@@ -233,8 +237,11 @@ def _run_one(args) -> int:
     if args.json:
         print(json.dumps(json_safe(summary), allow_nan=False))
     else:
-        print(f"{args.out}: {rows} rows, engine {engine.spec} ({'offline' if args.offline else 'causal'}), "
+        ran = f"{engine.spec} → smooth" if choice is not None and choice["mounting"].get("fallback") else engine.spec
+        print(f"{args.out}: {rows} rows, engine {ran} ({'offline' if args.offline else 'causal'}), "
               f"{'no ' if args.no_zupt else ''}ZUPT, {elapsed:.2f} s; {describe_trajectory(trajectory)}", file=sys.stderr)
+        if choice is not None:
+            print(f"  detector: {describe_mounting(choice)}", file=sys.stderr)
         if gait is not None:
             print(f"  gait: {describe_gait(gait)}", file=sys.stderr)
         for segment in segments:

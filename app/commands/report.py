@@ -66,9 +66,16 @@ def _run_one(args) -> int:
         print(f"imuscope report: warning: {warning}", file=sys.stderr)
     profile = header_profile(reader, args.zupt_preset)
     profile = profile or None
-    engine = get_engine(engine.spec, profile=profile, offline=True)
+    from core.auto_choice import log_engine_spec, mounting_of
+    from core.zupt import requested_detector
+
+    spec = args.engine or log_engine_spec(None, requested_detector(profile), not args.no_zupt, True) or engine.spec
+    engine = get_engine(spec, profile=profile, offline=True)
     results = process_block(block, engine=engine, offline=True, zupt=not args.no_zupt, profile=profile)
+    mounting = mounting_of(engine)
     zupt = "no ZUPT" if args.no_zupt else f"ZUPT ({args.zupt_preset or 'the profile'}'s detector)"
+    if mounting is not None and not args.zupt_preset:
+        zupt = "ZUPT (the detector chosen for the log)" if requested_detector(profile) is None else zupt
     processing = f"engine {engine.spec}, offline, {zupt}"
     if args.start_s is not None or args.stop_s is not None:
         start = "the start" if args.start_s is None else f"{args.start_s:g} s"
@@ -76,7 +83,7 @@ def _run_one(args) -> int:
         processing += f", from {start} to {stop}"
     scores = None if args.no_scores else score_engines(block, list(ENGINES), profile, offline=True, zupt=not args.no_zupt)
     page = log_report(Path(args.input), block, getattr(reader, "header", {}) or {}, results,
-                      getattr(reader, "format", None), processing, scores, engine=engine)
+                      getattr(reader, "format", None), processing, scores, engine=engine, mounting=mounting)
     out = Path(args.out)
     try:
         out.parent.mkdir(parents=True, exist_ok=True)
