@@ -20,7 +20,7 @@ from core.config import config_dir
 from core.errors import LogFormatError
 from core.jsonio import loads_strict
 
-SETTINGS_VERSION = 1
+SETTINGS_VERSION = 2  # 2: the ZUPT detector "auto" (the log classified) became the default
 SETTINGS_FILE = "settings.json"
 MAX_RECENT_FILES = 10
 
@@ -38,7 +38,7 @@ class Settings:
     engine: str = "default"  # orientation engine name (core.fusion.ENGINES)
     engine_params: dict = field(default_factory=dict)  # engine name → {parameter: value} set in Engine parameters…
     zupt: bool = True  # zero-velocity updates on
-    zupt_preset: str = "hand"  # stationary-detector thresholds: "hand" (held, carried) or "foot" (mounted on a shoe)
+    zupt_preset: str = "auto"  # stationary detector: "auto" (chosen for each log: core.auto_choice), "hand" (held, carried) or "foot" (mounted on a shoe)
     zupt_params: dict = field(default_factory=dict)  # preset → {threshold: value} set in Detector thresholds…
     follow_device: bool = True  # the 3D camera follows the board
     hidden_plots: list = field(default_factory=list)  # keys of the plots the user hid (core.session.plot_table)
@@ -130,6 +130,10 @@ def load_settings(path: Path | None = None) -> Settings:
         default = getattr(defaults, f.name)
         if f.name in stored:
             values[f.name] = coerce_setting(f.name, stored[f.name], default)
+    if stored.get("version") == 1 and values.get("zupt_preset") == "hand":
+        # version 1 had no "auto" and wrote its default "hand" for everyone: the new default,
+        # which is what a user who never chose gets (a chosen "foot" stays)
+        values["zupt_preset"] = "auto"
     values["version"] = SETTINGS_VERSION  # migrated on load; older versions had a subset of keys
     return Settings(**values)
 

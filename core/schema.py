@@ -343,7 +343,7 @@ def setup_schema() -> Record:
     # no null: what the app writes always has a value, and a null would read as "off" or a default
     return Record({"imuscope_setup": Number(1, 1000, integer=True), "engine": Text(200),
                    "engine_params": MapOf(engine_parameters, "engine"),
-                   "zupt": Flag(), "zupt_preset": Text(20, tuple(ZUPT_PRESETS)),
+                   "zupt": Flag(), "zupt_preset": Text(20, ("auto", *ZUPT_PRESETS)),
                    "zupt_params": MapOf(preset_thresholds, "detector preset"),
                    "custom_plots": ListOf(Record({"title": Text(200), "columns": ListOf(Text(200), 100)},
                                                  required=("title", "columns")), 100),

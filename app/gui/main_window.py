@@ -84,7 +84,7 @@ class MainWindow(QtWidgets.QMainWindow):
         self.session.recent_files_changed.connect(self._fill_recent_menu)
         self.session.settings_saved.connect(self.save_settings)
         if self.settings.zupt_preset not in ZUPT_PRESET_LABELS:
-            self.settings.zupt_preset = "hand"
+            self.settings.zupt_preset = "auto"
         self.setWindowTitle("imuscope")
         self.setWindowIcon(app_icon())
         self.setObjectName("imuscope-main")
@@ -265,14 +265,15 @@ class MainWindow(QtWidgets.QMainWindow):
             self.replay.reprocess()
 
     def set_zupt_preset(self, preset: str) -> None:
-        """Use the "hand" or "foot" stationary-detector thresholds, live and on the loaded log."""
+        """Use the "auto" detector (core.auto_choice) or the "hand" or "foot" stationary-detector
+        thresholds, live and on the loaded log."""
         if preset not in ZUPT_PRESET_LABELS:
             raise ValueError(f"unknown ZUPT preset {preset!r}")
         self.zupt_preset_actions[preset].setChecked(True)
         if preset == self.settings.zupt_preset:
             return
         self.settings.zupt_preset = preset
-        if preset == "foot":
+        if preset in ("foot", "auto"):
             self.banner.retract("zupt-advice")
         if self.mode == "live":
             self.live_view.restart_pipeline()

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 from pyqtgraph.Qt import QtCore
 
+from core.fusion.parameters import spec_name
 from core.session import backend
 from app.gui.compare_choices import DEFAULTS_TRAIL, LOG_TRAIL, REFERENCE_TRAIL
 from core.session.display_frame import COMPARE_ATTITUDE_COLUMNS, compare_attitude_columns
@@ -118,7 +119,8 @@ class ReplayComparePart(QtCore.QObject):
             return
         done = partial(self._on_compare_done, loaded=loaded, choice=choice)
         if choice == DEFAULTS_TRAIL:  # the engine on screen without the parameters set: what the tuning changed
-            session.jobs.start(ProcessJob(loaded.block, backend.engine_to_tune(settings.engine, offline=True),
+            session.jobs.start(ProcessJob(loaded.block, backend.engine_to_tune(spec_name(session.engine_spec(offline=True)),
+                                                                               offline=True),
                                           settings.zupt, loaded.profile, session.zupt_spec()), done, "Processing failed")
             return
         if choice.startswith(LOG_TRAIL):  # the other log, read and processed as this one is

@@ -23,6 +23,8 @@ from app.gui.plot_timing import READOUT_INTERVAL_S, Y_FIT_INTERVAL_S
 from app.gui.transport import TransportBar
 from app.gui.workers import LoadedLog, LoadLogJob, ProcessJob
 from core.fusion.parameters import spec_name
+from core.fusion.registry import DEFAULT_DEAD_RECKONING
+from app.gui.auto_detector import say_mounting
 
 LOG_PATTERNS = "Logs (*.csv *.csv.gz *.txt *.mat *.hdf5 *.h5 *.npz *.zip *.bag *.db3 *.mcap);;All files (*)"
 
@@ -33,13 +35,16 @@ def carried_settings(loaded: LoadedLog) -> list[str]:
 
     carried = []
     engine = spec_name(loaded.engine)
-    if engine != "default":
-        carried.append(f"engine {loaded.engine}")
+    if engine != "default" and not (loaded.mounting is not None and spec_name(loaded.zupt_preset) == "auto"
+                                    and engine == DEFAULT_DEAD_RECKONING and loaded.engine == engine):
+        carried.append(f"engine {loaded.engine}")  # (the INS the auto default runs is no choice carried over)
     if not loaded.zupt:
         carried.append("no ZUPT")
-    elif spec_name(loaded.zupt_preset) != "hand":
+    elif spec_name(loaded.zupt_preset) not in ("auto", "hand"):
         carried.append(ZUPT_PRESET_LABELS.get(spec_name(loaded.zupt_preset), loaded.zupt_preset).lower())
-    elif loaded.zupt_preset != "hand":
+    elif loaded.zupt_preset == "hand":
+        carried.append(ZUPT_PRESET_LABELS["hand"].lower())
+    elif loaded.zupt_preset != "auto":
         carried.append(f"detector thresholds {loaded.zupt_preset}")
     return carried
 
@@ -217,7 +222,8 @@ class ReplayPart(QtCore.QObject):
     def show_zupt_advice(self) -> None:
         """Offer the foot preset when the loaded log is a walk whose stances the detector misses."""
         loaded, banner = self.session.loaded, self.session.banner
-        wanted = loaded is not None and loaded.zupt and spec_name(loaded.zupt_preset) != "foot"
+        # the automatic detector chooses for a walk itself: the advice is for the hand-held one
+        wanted = loaded is not None and loaded.zupt and spec_name(loaded.zupt_preset) == "hand"
         advice = loaded.zupt_advice if wanted else None
         if advice:
             offer_foot_preset(banner, f"{loaded.path.name}: {advice}", lambda: self.preset_wanted.emit("foot"))
@@ -234,12 +240,13 @@ class ReplayPart(QtCore.QObject):
         carried = carried_settings(loaded)
         if not carried:
             banner.retract("carried-settings")
+            say_mounting(banner, loaded.path.name, loaded.mounting)  # what the automatic detector chose
             return
         banner.show_message(f"{loaded.path.name} is processed with what was chosen before: {', '.join(carried)}.",
                             "info", topic="carried-settings", action=("Use the defaults", self._use_defaults))
 
     def _use_defaults(self) -> None:
-        self.preset_wanted.emit("hand")
+        self.preset_wanted.emit("auto")
         self.engine_wanted.emit("default")
         if not self.settings.zupt:
             self.zupt_wanted.emit(True)
@@ -381,9 +388,12 @@ class ReplayPart(QtCore.QObject):
         detector_changed = (job.zupt, job.zupt_preset) != (loaded.zupt, loaded.zupt_preset)
         engine_changed = job.engine != loaded.engine
         loaded.results, loaded.engine, loaded.zupt, loaded.zupt_preset = results, job.engine, job.zupt, job.zupt_preset
+        loaded.mounting = job.mounting
         self.compare.results_replaced(detector_changed, engine_changed)
         if detector_changed:
             self.show_zupt_advice()
+        if not (self.session.banner.isVisible() and self.session.banner.topic == "zupt-advice"):
+            say_mounting(self.session.banner, loaded.path.name, loaded.mounting)
         self.show_full_log()
         self.show_position(force=True)
         self.reprocessed.emit()

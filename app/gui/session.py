@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 from pyqtgraph.Qt import QtCore
 
+from core.auto_choice import log_engine_spec
 from core.session import backend
 
 
@@ -62,8 +63,13 @@ class Session(QtCore.QObject):
     # --- the processing the settings ask for (every job, the live pipeline, the scores) --------
     def engine_spec(self, choice: str | None = None, offline: bool = False) -> str:
         """The spec to run for ``choice`` (default: the engine box's), live (``offline`` False) or
-        on a loaded log, with the parameters set for it (backend.engine_spec_for)."""
-        return backend.engine_spec_for(choice or self.settings.engine, self.settings.engine_params, offline)
+        on a loaded log, with the parameters set for it (backend.engine_spec_for). On a log, the
+        engine box's "default" with the Automatic detector is the INS, as ``imuscope process``
+        runs a log with no flags."""
+        choice = choice or self.settings.engine
+        if offline and backend.pipeline_available():  # the auto default on a log, as `imuscope process`
+            choice = log_engine_spec(choice, self.settings.zupt_preset, self.settings.zupt) or choice
+        return backend.engine_spec_for(choice, self.settings.engine_params, offline)
 
     def every_engine_spec(self) -> list[str]:
         """Every engine, each with the parameters set for it, as a loaded log runs them (the

@@ -13,10 +13,10 @@ from core.session import backend
 
 
 def zupt_text(zupt: bool, preset: str) -> str:
-    """Status-bar suffix: nothing for the default (ZUPT on, hand-held)."""
+    """Status-bar suffix: nothing for the default (ZUPT on, the automatic detector)."""
     if not zupt:
         return ", no ZUPT"
-    return "" if preset == "hand" else f", ZUPT {preset}"
+    return "" if preset == "auto" else f", ZUPT {preset}"
 
 
 def calibration_text(loaded) -> str:
@@ -64,6 +64,10 @@ def source_texts(session) -> tuple[str, str, str]:
     if session.mode == "replay" and loaded is not None:
         header = loaded.header
         engine = backend.engine_in_use(loaded.engine, offline=True)
+        mounting = (getattr(loaded, "mounting", None) or {}).get("mounting") or {}
+        if mounting:  # what the automatic detector made of the log
+            ran = "smooth, " if mounting.get("fallback") else ""
+            engine = f"{engine} ({ran}auto: {mounting.get('kind')})"
         return (f"replay: {loaded.path.name} · {header.get('device', 'unknown device')} · serial {header.get('serial', '?')}",
                 f"{len(loaded.block):,} samples",
                 f"engine {engine}{zupt_text(loaded.zupt, loaded.zupt_preset)} · calibration: {calibration_text(loaded)}")

@@ -104,7 +104,9 @@ class TuningPart(QtCore.QObject):
                  "foot": "Foot-mounted: a stance still shows up to tens of degrees a second and a tenth of a g."}
         dialog = ParametersDialog("Detector thresholds", "Preset",
                                   {name: detector_parameters(name) for name in ZUPT_PRESETS},
-                                  self.settings.zupt_params, self.settings.zupt_preset, about, self.session.dialog_parent)
+                                  self.settings.zupt_params,
+                                  self.settings.zupt_preset if self.settings.zupt_preset in ZUPT_PRESETS else "hand",
+                                  about, self.session.dialog_parent)
         dialog.applied.connect(self.set_zupt_params)
         self.detector_dialog = dialog
         dialog.open()
@@ -171,9 +173,9 @@ class TuningPart(QtCore.QObject):
         for key in ("engine_params", "zupt_params"):
             if key in setup:
                 setattr(settings, key, {name: dict(values) for name, values in setup[key].items() if values})
-        if setup.get("zupt_preset") in ZUPT_PRESETS:
+        if setup.get("zupt_preset") in ZUPT_PRESETS or setup.get("zupt_preset") == "auto":
             settings.zupt_preset = setup["zupt_preset"]
-            if settings.zupt_preset == "foot":
+            if settings.zupt_preset in ("foot", "auto"):
                 self.session.banner.retract("zupt-advice")  # as choosing it in the menu does
         if "zupt" in setup:
             settings.zupt = bool(setup["zupt"])

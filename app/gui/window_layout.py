@@ -35,7 +35,8 @@ WINDOW_LENGTHS_S = (5.0, 10.0, 30.0, 60.0, 120.0)
 TRAIL_LENGTHS_S = (5.0, 10.0, 30.0, 60.0, 300.0)
 ASSETS_DIR = Path(__file__).resolve().parents[2] / "assets"
 
-ZUPT_PRESET_LABELS = {"hand": "Hand-held detector", "foot": "Foot-mounted detector (walking)"}
+ZUPT_PRESET_LABELS = {"auto": "Automatic detector (chosen for each log)", "hand": "Hand-held detector",
+                      "foot": "Foot-mounted detector (walking)"}
 """The stationary-detector presets of core.zupt.ZUPT_PRESETS, as the ZUPT menu names them."""
 
 
@@ -121,7 +122,7 @@ def build_actions(window) -> None:
     sp = QtWidgets.QStyle.StandardPixmap
     window.connect_action = window.picker.connect_action
     window.zupt_action = make_action(window, "ZUPT", window._on_zupt_toggled, checkable=True,
-                                    tip="Zero-velocity updates on/off (the arrow: hand-held or foot-mounted detector)")
+                                    tip="Zero-velocity updates on/off (the arrow: automatic, hand-held or foot-mounted detector)")
     window.zupt_action.setChecked(window.settings.zupt)
     window.zupt_menu = QtWidgets.QMenu("ZUPT detector", window)
     window.zupt_preset_actions = {}

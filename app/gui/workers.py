@@ -34,6 +34,7 @@ class LoadedLog:
     profile: dict | None = None  # the calibration processing applied (from the log header)
     zupt_preset: str = "hand"  # the stationary detector's preset (core.zupt.ZUPT_PRESETS)
     zupt_advice: str | None = None  # why the foot preset would suit this log better than the hand one (core.gait)
+    mounting: dict | None = None  # what the auto detector took the log for and chose (core.auto_choice), or None
     compare_results: dict = field(default_factory=dict)  # engine name (or @log:path, another log) → Results
 
 
@@ -140,12 +141,14 @@ class LoadLogJob(Job):
         self.check()
         profile = self.profile if self.profile is not None else backend.profile_from_header(header)
         self.signals.progress.emit(self, 0.5, f"processing {len(block):,} samples ({self.engine})")
-        results = backend.process_whole_block(block, self.engine, self.zupt, profile,
+        engine = backend.log_engine(self.engine, profile, self.zupt_preset)
+        results = backend.process_whole_block(block, engine, self.zupt, profile,
                                               progress=lambda f: self.signals.progress.emit(self, 0.5 + 0.5 * f, "processing"),
                                               zupt_preset=self.zupt_preset)
         self.check()
-        advice = backend.foot_preset_advice(block, profile)  # shown while ZUPT is on and not "foot"
-        return LoadedLog(self.path, header, block, results, self.engine, self.zupt, profile, self.zupt_preset, advice)
+        advice = backend.foot_preset_advice(block, profile)  # shown while ZUPT is on and the detector "hand"
+        return LoadedLog(self.path, header, block, results, self.engine, self.zupt, profile, self.zupt_preset, advice,
+                         mounting=backend.mounting(engine))
 
 
 class ScoreLogsJob(Job):
@@ -196,13 +199,16 @@ class ProcessJob(Job):
         self.zupt = zupt
         self.profile = profile
         self.zupt_preset = zupt_preset
+        self.mounting: dict | None = None  # what the auto detector chose, once done (LoadedLog.mounting)
 
     def work(self) -> Results:
         self.signals.progress.emit(self, -1.0, f"processing {len(self.block):,} samples ({self.engine})")
-        results = backend.process_whole_block(self.block, self.engine, self.zupt, self.profile,
+        engine = backend.log_engine(self.engine, self.profile, self.zupt_preset)
+        results = backend.process_whole_block(self.block, engine, self.zupt, self.profile,
                                               progress=lambda f: self.signals.progress.emit(self, f, "processing"),
                                               zupt_preset=self.zupt_preset)
         self.check()
+        self.mounting = backend.mounting(engine)
         return results
 
 
@@ -290,7 +296,7 @@ class ReportJob(Job):
         from core.fusion import get_engine
 
         page = log_report(loaded.path, loaded.block, loaded.header, loaded.results, log_format, self.processing, scores,
-                          engine=get_engine(loaded.engine, offline=True))
+                          engine=get_engine(loaded.engine, offline=True), mounting=loaded.mounting)
 
         def write(partial: Path) -> int:
             partial.write_text(page, encoding="utf-8")

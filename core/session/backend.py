@@ -199,10 +199,12 @@ def make_live_pipeline(engine: str, zupt: bool, profile=None, zupt_preset: str |
 
 
 def zupt_profile(profile, zupt_preset: str | None):
-    """``profile`` with the detector the app's ZUPT menu chose: "hand" (or None) keeps the
-    profile's own thresholds (the hand-held preset unless tuned in the profile), "foot" puts the
-    foot-mounted preset in their place; a spec's thresholds ("hand:window_s=0.2") go over either."""
-    if zupt_preset in (None, "hand"):
+    """``profile`` with the detector the app's ZUPT menu chose: "auto" (or None) leaves the
+    profile as it is (its detector, if it names one, else the ``auto`` choice: core.ins.auto);
+    "hand" names the hand-held detector with the profile's own thresholds (the preset's unless
+    tuned in the profile), "foot" puts the foot-mounted preset in their place; a spec's
+    thresholds ("hand:window_s=0.2") go over either."""
+    if zupt_preset in (None, "auto"):
         return profile
     from core.fusion.profile import normalize_profile
     from core.zupt import parse_detector_spec, with_zupt_preset
@@ -211,7 +213,7 @@ def zupt_profile(profile, zupt_preset: str | None):
     if name != "hand":
         return with_zupt_preset(profile, zupt_preset)
     changed = dict(profile or {})
-    changed["zupt"] = {**normalize_profile(profile).get("zupt", {}), **values}
+    changed["zupt"] = {**normalize_profile(profile).get("zupt", {}), **values, "preset": "hand"}
     return changed
 
 
@@ -225,10 +227,30 @@ def detector_spec_for(preset: str, params_by_preset: dict) -> str:
     return spec_for(preset, params_by_preset) if preset in ZUPT_PRESETS else preset
 
 
-def process_whole_block(block: SampleBlock, engine: str, zupt: bool, profile=None,
+def log_engine(engine: str, profile=None, zupt_preset: str | None = None):
+    """The engine ``engine`` (a spec) made for a loaded log with the detector ``zupt_preset``, to
+    hand to :func:`process_whole_block` and ask afterwards what it chose (``mounting``); the spec
+    itself without the fusion package."""
+    try:
+        from core.fusion import get_engine
+    except ImportError:
+        return engine
+    return get_engine(engine, profile=zupt_profile(profile, zupt_preset), offline=True)
+
+
+def mounting(engine) -> dict | None:
+    """What an engine that picks its detector (the INS's ``auto``) chose for the log it ran, or
+    None (core.auto_choice.mounting_of)."""
+    from core.auto_choice import mounting_of
+
+    return None if isinstance(engine, str) else mounting_of(engine)
+
+
+def process_whole_block(block: SampleBlock, engine, zupt: bool, profile=None,
                         progress: Callable[[float], None] | None = None, zupt_preset: str | None = None) -> Results:
     """The offline (non-causal) pipeline on a whole log; ``progress(fraction)`` when supported;
-    ``zupt_preset`` as in :func:`make_live_pipeline`."""
+    ``zupt_preset`` as in :func:`make_live_pipeline`; ``engine``: a spec or an engine made by
+    :func:`log_engine`."""
     try:
         from core.pipeline import process_block
     except ImportError:
