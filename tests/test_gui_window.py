@@ -428,6 +428,7 @@ def test_a_foot_mounted_walk_offers_the_foot_detector_and_it_closes_the_loop(mak
     if not walk.exists():
         pytest.skip(f"shared data file {walk} not found (set IMUSCOPE_SHARED_DATA)")
     window = make_window(start_live=False)
+    window.set_zupt_preset("hand")  # the advice is the hand-held detector's (the automatic one chooses itself)
     with qtbot.waitSignal(window.replay.log_loaded, timeout=60000):
         window.replay.open_files([walk])
     hand = window.loaded.results
