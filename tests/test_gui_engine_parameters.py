@@ -276,7 +276,7 @@ def test_the_pickers_say_which_engines_have_parameters_set(replay, sim_log):
     texts = {window.engine_box.itemData(i): window.engine_box.itemText(i) for i in range(window.engine_box.count())}
     assert texts["vqf"] == "vqf (tauMag=15)" and texts["fusion"] == "fusion"
     assert texts["smooth"] == "smooth (3 parameters set)"  # too long to spell out
-    assert texts["default"] == "default (tuned live, smooth (3 parameters set) on logs)"
+    assert texts["default"] == "default (tuned live, ins/smooth (3 parameters set) on logs)"
     compare = {window.compare_choice.itemData(i): window.compare_choice.itemText(i)
                for i in range(window.compare_choice.count())}
     assert compare["vqf"] == "compare: vqf (tauMag=15)"

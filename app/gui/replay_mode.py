@@ -25,6 +25,7 @@ from app.gui.workers import LoadedLog, LoadLogJob, ProcessJob
 from core.fusion.parameters import spec_name
 from core.fusion.registry import DEFAULT_DEAD_RECKONING
 from app.gui.auto_detector import say_mounting
+from app.gui.uncertainty_view import PositionBands, position_sd
 
 LOG_PATTERNS = "Logs (*.csv *.csv.gz *.txt *.mat *.hdf5 *.h5 *.npz *.zip *.bag *.db3 *.mcap);;All files (*)"
 
@@ -68,6 +69,7 @@ class ReplayPart(QtCore.QObject):
         self.session, self.scene, self.plots, self.compare = session, scene, plots, compare
         self._load_job: LoadLogJob | ProcessJob | None = None
         self._last_shown_position: float | None = None
+        self.replay_sd = None  # the loaded log's position σ (n, 3, m ENU), when its engine gives one
         self._last_y_fit = 0.0
         self._last_frame_wall = time.monotonic()
         self.transport = TransportBar()
@@ -91,6 +93,7 @@ class ReplayPart(QtCore.QObject):
         self.cancel_button = QtWidgets.QPushButton("Cancel")
         self.cancel_button.clicked.connect(self.cancel_loading)
         self.cancel_button.hide()
+        self.bands = PositionBands(plots.plots["pos"]) if "pos" in plots.plots else None  # the INS's ±2σ
         plots.cursor_dragged.connect(self._on_cursor_dragged)
         session.seek_requested.connect(self.seek)
         session.open_requested.connect(self.open_files)
@@ -216,6 +219,10 @@ class ReplayPart(QtCore.QObject):
         session.clock.playing = False
         session.loaded = None
         session.mode = "idle"
+        self.replay_sd = None
+        self.scene.uncertainty.hide()
+        if self.bands is not None:
+            self.bands.hide()
         self.compare.forget()
         self.left.emit()
 
@@ -262,6 +269,9 @@ class ReplayPart(QtCore.QObject):
             columns[f"pos_m_{axis}"] = pos[:, i]
             columns[f"true_pos_m_{axis}"] = columns[f"true_pos_m_{axis}"] - origin[i]
         session.replay_columns, session.replay_pos = columns, pos
+        self.replay_sd = position_sd(loaded.results)  # (n, 3) σ ENU (m), or None: nothing drawn
+        if self.bands is not None:
+            self.bands.show(loaded.block.time_s, pos, self.replay_sd)
         self.plots.set_truth_available(loaded.block.has_truth)
         self.plots.set_data(loaded.block.time_s, columns.__getitem__)
         self.compare.refresh()
@@ -282,6 +292,7 @@ class ReplayPart(QtCore.QObject):
         session.replay_moved.emit(index, force)
         results, block, shown_pos = loaded.results, loaded.block, session.replay_pos
         self.scene.set_pose(results.quat[index], shown_pos[index])
+        self.scene.uncertainty.show(shown_pos[index], None if self.replay_sd is None else self.replay_sd[index])
         self.compare.show_pose(index)  # another engine's or the reference's, on the same samples
         acc = block.acc_g[index] if block.acc_valid[index] else None
         valid_mag = np.flatnonzero(block.mag_valid[: index + 1])

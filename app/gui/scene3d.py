@@ -24,6 +24,7 @@ from pyqtgraph.Qt import QtCore, QtGui, QtWidgets
 from PySide6 import QtOpenGL  # QOpenGLWindow (pyqtgraph.Qt does not re-export it)
 
 from app.gui.gl_labels import GLLabels
+from app.gui.uncertainty_view import SceneUncertainty
 from core.frames import ENU_TO_GL, enu_to_gl, quat_rotate, quat_to_matrix
 from core.session.plot_table import X_COLOUR, Y_COLOUR, Z_COLOUR
 
@@ -246,6 +247,7 @@ class Scene3D(GLSceneWindow):
         self._build_board()
         self._build_vectors()
         self._build_trails()
+        self.uncertainty = SceneUncertainty(self)  # the 2σ ellipse at the board (an INS's results)
 
     # --- construction (once) ---------------------------------------------------------------
     def _build_world(self) -> None:

@@ -17,6 +17,7 @@ import pyqtgraph as pg
 from pyqtgraph.Qt import QtCore, QtWidgets
 
 from app.gui.plot_overlays import MARKER_COLOUR
+from app.gui.uncertainty_view import XYUncertainty
 from core.session.plot_table import CHANNEL_PREFIXES, channel_choices
 
 XY_REFRESH_MS = 100  # an XY window is redrawn at most this often (it draws at most MAX_XY_POINTS)
@@ -125,6 +126,7 @@ class XYPlotWindow(QtWidgets.QDialog):
         self.plot.addItem(self.marker_dots)
         self.marker_points: list[tuple[float, float, str]] = []
         self._marker_labels: list = []
+        self.uncertainty = XYUncertainty(self.plot, x_column, y_column)  # a map: the INS's 2σ band
         self.span_label = QtWidgets.QLabel("")
         self.equal_box = QtWidgets.QCheckBox("Equal scales", checked=equal, toggled=self._on_equal)
         self.whole_box = QtWidgets.QCheckBox("Whole log", checked=whole, toggled=self._on_whole,
@@ -155,7 +157,8 @@ class XYPlotWindow(QtWidgets.QDialog):
         """Draw ``column(name)[rows]`` of the X and Y channels (and the companion pair), the dot at
         sample ``current``. ``key`` names the stretch: the same one is not drawn again, only the
         dot moves (a replay playing within the plots' window)."""
-        if key != self._shown_key:
+        redrawn = key != self._shown_key
+        if redrawn:
             self._shown_key = key
             x, y = column(self.x_column)[rows], column(self.y_column)[rows]
             keep = thinned(len(x))
@@ -167,6 +170,8 @@ class XYPlotWindow(QtWidgets.QDialog):
             self._keep_in_view(x, y)
             self.span_label.setText(span_text)
         at = None if current is None else (float(column(self.x_column)[current]), float(column(self.y_column)[current]))
+        if at != self.current_point or redrawn:
+            self.uncertainty.show(column, rows, current)
         if at != self.current_point:
             self.dot.setData([] if at is None or not np.isfinite(at).all() else [{"pos": at}])
             self.current_point = at

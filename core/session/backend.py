@@ -45,7 +45,10 @@ def engine_label(engine: str, params_by_engine: dict | None = None) -> str:
     defaults = _default_engines() if engine == "default" else None
     if defaults:
         live, logs = (_tuned_label(name, params_by_engine) for name in defaults)
-        return f"default ({live} live, {logs} on logs)"
+        from core.fusion.registry import DEFAULT_DEAD_RECKONING
+
+        # on a log, the auto default runs the INS where it applies (core.auto_choice)
+        return f"default ({live} live, {_tuned_label(DEFAULT_DEAD_RECKONING, params_by_engine)}/{logs} on logs)"
     return _tuned_label(engine, params_by_engine)
 
 

@@ -118,6 +118,8 @@ def display_columns(block: SampleBlock, results: Results | None,
         put_xyz("vel_mps", velocity)
         columns["speed_mps"] = np.hypot(velocity[:, 0], velocity[:, 1])  # on the ground (E, N)
         put_xyz("pos_m", np.asarray(results.pos_m, dtype=float))
+        sd = _first(diagnostics, ("pos_sd_m",), n, 3)  # the INS's σ east, north, up; NaN for other engines
+        put_xyz("pos_sd_m", np.full((n, 3), np.nan) if sd is None else np.asarray(sd, dtype=float))
         columns["flag_stationary"] = np.asarray(results.stationary, dtype=float)
         disturbed = _first(diagnostics, _DISTURBANCE_KEYS, n, None)
         columns["flag_mag_disturbed"] = np.zeros(n) if disturbed is None else (disturbed.reshape(n, -1)[:, 0] > 0).astype(float)
@@ -130,7 +132,7 @@ def display_columns(block: SampleBlock, results: Results | None,
         for name in ("roll_deg", "pitch_deg", "yaw_deg", "compass_yaw_deg", "qw", "qx", "qy", "qz", "speed_mps", "flag_stationary",
                      "flag_mag_disturbed", "flag_acc_rejected"):
             columns[name] = nan
-        for prefix in ("lin_acc_mps2", "vel_mps", "pos_m", "gyro_bias_dps"):
+        for prefix in ("lin_acc_mps2", "vel_mps", "pos_m", "pos_sd_m", "gyro_bias_dps"):
             put_xyz(prefix, np.full((n, 3), np.nan))
     columns.update(detector_columns(block, zupt_params or ZuptParams()))
     columns.update(truth_columns(block, results if results is not None and len(results) == n else None))
