@@ -57,7 +57,9 @@ def apply_setup_to_arguments(args, setup: dict, offline: bool) -> None:
     engine (``--engine``, or each of ``--engines``) gets the setup's parameters for it, under
     the ones the command line sets; the setup's engine when none is named; its detector preset and
     thresholds when ``--zupt-preset`` is not given; no ZUPT when the setup switched it off."""
+    from core.auto_choice import runs_dead_reckoning
     from core.fusion import ENGINES, engine_spec, parse_engine_spec
+    from core.fusion.registry import DEFAULT_DEAD_RECKONING
     from core.fusion.registry import split_spec_list, usable_engine_values
     from core.zupt import ZUPT_PRESETS, detector_spec_for
 
@@ -71,7 +73,10 @@ def apply_setup_to_arguments(args, setup: dict, offline: bool) -> None:
         names = list(ENGINES) if args.engines in (None, "all") else split_spec_list(args.engines)
         args.engines = ",".join(with_parameters(spec) for spec in names)
     elif getattr(args, "engine", None) or setup.get("engine"):
-        args.engine = with_parameters(args.engine or setup["engine"])  # "default" resolves online or offline
+        engine = args.engine or setup["engine"]
+        if not args.engine and runs_dead_reckoning(engine, setup.get("zupt_preset"), setup.get("zupt", True), offline):
+            engine = DEFAULT_DEAD_RECKONING  # the window's auto default on a log (core.auto_choice)
+        args.engine = with_parameters(engine)  # "default" resolves online or offline
     preset = setup.get("zupt_preset")
     if getattr(args, "zupt_preset", None) is None and preset in ZUPT_PRESETS:
         args.zupt_preset = detector_spec_for(preset, setup.get("zupt_params"))

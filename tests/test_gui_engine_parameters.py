@@ -21,8 +21,16 @@ def _dialog(window):
     return window.tuning.engine_params_dialog
 
 
+def _hand_detector(window, qtbot):
+    """The hand-held detector chosen: a loaded log runs the engine box's engine (not the INS the
+    automatic detector may pick), whose parameters these tests set."""
+    window.set_zupt_preset("hand")
+    qtbot.waitUntil(lambda: window.loaded.zupt_preset == "hand" and window.loaded.engine == "default", timeout=60000)
+
+
 def test_a_value_set_on_a_replay_reprocesses_the_log_with_it(replay, sim_log, qtbot):
     window = replay(sim_log)
+    _hand_detector(window, qtbot)
     dialog = _dialog(window)
     assert dialog.owner == "smooth"  # "default" on a loaded log is the offline smoother
     assert dialog.values_by_owner() == {}
@@ -81,8 +89,9 @@ def test_the_compared_engine_and_the_scores_run_with_their_parameters(replay, si
     window._on_compare_engine(window.compare_choice.currentIndex())
     qtbot.waitUntil(lambda: "vqf" in window.loaded.compare_results, timeout=60000)
     before = window.loaded.compare_results["vqf"].quat.copy()
+    engine = window.loaded.engine
     window.tuning.set_engine_params({"vqf": {"tauMag": 2.0}})
-    assert window.loaded.engine == "default"  # the loaded log's engine is not vqf: not processed again
+    assert window.loaded.engine == engine  # the loaded log's engine is not vqf: not processed again
     qtbot.waitUntil(lambda: "vqf" in window.loaded.compare_results, timeout=60000)
     after = window.loaded.compare_results["vqf"]
     expected = backend.process_whole_block(window.loaded.block, "vqf:tauMag=2", window.loaded.zupt,
@@ -131,6 +140,7 @@ def test_remembered_values_apply_at_the_next_start_and_bad_ones_are_left_out(mak
 # --- ZUPT → Detector thresholds… ---------------------------------------------------------------
 def test_detector_thresholds_reprocess_the_log_and_rescale_the_detector_plot(replay, sim_log, qtbot):
     window = replay(sim_log)
+    _hand_detector(window, qtbot)
     before = window.loaded.results.stationary.copy()
     gyro_ratio = window.session.replay_columns["zupt_gyro_ratio"].copy()
     window.tuning.detector_action.trigger()
@@ -260,6 +270,7 @@ def test_live_a_change_of_processing_is_marked_in_the_plots(make_window, qtbot):
     window = make_window()
     qtbot.waitUntil(lambda: window.mode == "live" and window.plot_buffer.count > 50, timeout=20000)
     window.scores.use_engine("default")
+    window.set_zupt_preset("hand")  # the hand detector's thresholds are set below
     window.tuning.set_engine_params({"tuned": {"tauMag": 12.0}})
     times, labels, _ = window.plots._marker_args
     assert labels[-1] == "tuned:tauMag=12" and times[-1] == pytest.approx(float(window.plot_buffer.time()[-1]), abs=0.2)

@@ -140,5 +140,5 @@ def test_a_detector_chosen_for_one_log_is_said_to_carry_over_to_the_next(replay,
     _shot(window, "replay-carried-settings.png")
     assert window.banner.action_button.text() == "Use the defaults"
     window.banner.action_button.click()
-    qtbot.waitUntil(lambda: window.loaded.zupt_preset == "hand", timeout=60000)
-    assert window.settings.zupt_preset == "hand" and window.settings.engine == "default"
+    qtbot.waitUntil(lambda: window.loaded.zupt_preset == "auto", timeout=60000)
+    assert window.settings.zupt_preset == "auto" and window.settings.engine == "default"

@@ -119,7 +119,9 @@ class ScoresPart(QtCore.QObject):
 
     def _tune(self, dialog) -> None:
         """The tuning the dialog asks for: on the loaded log (or the range), or on every listed log."""
-        specs = dialog.specs or [self.session.engine_spec(offline=True)]
+        # a detector tuned: under the engine the window runs with that detector (core.auto_choice)
+        detector = next((d for d in dialog.detectors if d), None)
+        specs = dialog.specs or [self.session.engine_spec(offline=True, detector=detector)]
         swept = (dialog.parameter_box.currentData(), dialog.swept_values())
         if dialog.on_every_log:
             self.score_every_log(specs, dialog.detectors, swept=swept)

@@ -83,7 +83,8 @@ class ExportsPart(QtCore.QObject):
         path = path or self._ask("Save report", f"{loaded.path.stem}-report.html", "HTML page (*.html)")
         if not path:
             return None
-        zupt = "no ZUPT" if not loaded.zupt else f"ZUPT ({loaded.zupt_preset} detector)"
+        detector = "automatic" if loaded.zupt_preset == "auto" else loaded.zupt_preset
+        zupt = "no ZUPT" if not loaded.zupt else f"ZUPT ({detector} detector)"
         processing = f"engine {backend.engine_in_use(loaded.engine, offline=True)}, offline, {zupt}"
         job = ReportJob(loaded, processing, path, self.session.every_engine_spec())
         job.inputs = (loaded.path,)

@@ -61,14 +61,14 @@ class Session(QtCore.QObject):
             self.mode_changed.emit(mode)
 
     # --- the processing the settings ask for (every job, the live pipeline, the scores) --------
-    def engine_spec(self, choice: str | None = None, offline: bool = False) -> str:
+    def engine_spec(self, choice: str | None = None, offline: bool = False, detector: str | None = None) -> str:
         """The spec to run for ``choice`` (default: the engine box's), live (``offline`` False) or
         on a loaded log, with the parameters set for it (backend.engine_spec_for). On a log, the
         engine box's "default" with the Automatic detector is the INS, as ``imuscope process``
-        runs a log with no flags."""
+        runs a log with no flags; ``detector``: as if the ZUPT menu said that one (a tuning of it)."""
         choice = choice or self.settings.engine
         if offline and backend.pipeline_available():  # the auto default on a log, as `imuscope process`
-            choice = log_engine_spec(choice, self.settings.zupt_preset, self.settings.zupt) or choice
+            choice = log_engine_spec(choice, detector or self.settings.zupt_preset, self.settings.zupt) or choice
         return backend.engine_spec_for(choice, self.settings.engine_params, offline)
 
     def every_engine_spec(self) -> list[str]:
