@@ -173,7 +173,8 @@ def stride_displacements_m(strides: Strides, time_s, pos_m) -> np.ndarray:
     """(N, 3) ENU: where the foot moved in each stride, its position at landing less its position
     at lift-off (the stances between hold it still)."""
     time_s, pos_m = np.asarray(time_s, float), np.asarray(pos_m, float)
-    start = np.searchsorted(time_s, strides.start_s, side="left")
+    # clipped: live, the strides come from the newest samples and the positions may lag them
+    start = np.minimum(np.searchsorted(time_s, strides.start_s, side="left"), len(time_s) - 1)
     end = np.minimum(np.searchsorted(time_s, strides.end_s, side="left"), len(time_s) - 1)
     return pos_m[end] - pos_m[start]
 

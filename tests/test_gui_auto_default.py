@@ -63,3 +63,19 @@ def test_a_log_the_ins_does_not_suit_runs_the_attitude_pipeline_in_both_and_the_
     assert cli(["process", str(sim_log), "--out", str(smooth), "--engine", "smooth"]) == 0
     app = _exported(window, qtbot, tmp_path / "app.csv")
     assert app == by_cli.read_bytes() == smooth.read_bytes()  # the smooth pipeline, as before auto
+
+
+def test_live_the_classifier_takes_a_walk_for_one_and_the_causal_ins_runs_and_says_so(make_window, qtbot):
+    from core.live_ins import LiveInsPipeline
+
+    window = make_window(device_url="sim://?scenario=walk&seed=2&realtime=1")
+    qtbot.waitUntil(lambda: window.mode == "live" and window.plot_buffer.count > 50, timeout=20000)
+    assert not isinstance(window.live_view.pipeline, LiveInsPipeline)  # not before it has seen enough
+    qtbot.waitUntil(lambda: window.session.live_kind is not None, timeout=60000)
+    assert window.session.live_kind == "foot-mounted walk"
+    text = window.banner_text()
+    assert "Automatic detector, after" in text and "foot-mounted walk" in text and "the INS runs from now on" in text
+    qtbot.waitUntil(lambda: isinstance(window.live_view.pipeline, LiveInsPipeline), timeout=5000)
+    assert window.live_view.pipeline.detector_spec == "foot"  # causal: the threshold preset for a foot
+    qtbot.waitUntil(lambda: window.scene.uncertainty.item.visible(), timeout=10000)  # the live σ drawn
+    assert "ins (causal, automatic: foot-mounted walk)" in window.pipeline_label.text()

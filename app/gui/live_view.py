@@ -152,7 +152,8 @@ class LivePart(QtCore.QObject):
         try:
             self.zupt_params = zupt_params(profile, session.zupt_spec())
             pipeline = backend.make_live_pipeline(session.engine_spec(offline=False), self.settings.zupt, profile,
-                                                  session.zupt_spec(), live.event_interval_s if live is not None else None)
+                                                  session.zupt_spec(), live.event_interval_s if live is not None else None,
+                                                  live_kind=session.live_kind)
             self.compare.restart()  # the compared engine starts with it, on the same settings
             return pipeline
         except Exception as exc:

@@ -48,6 +48,7 @@ class Session(QtCore.QObject):
         self.replay_columns: dict = {}  # display-frame column → (N,) values of the loaded log, as shown
         self.listed_logs: list[str] = []  # the logs in the Replay bar's list (paths), the shown one first listed
         self.plot_buffer = None  # core.session.buffers.RollingColumns: live, the newest plot window's columns
+        self.live_kind: str | None = None  # what the live classifier takes the stream for (app.gui.live_auto)
 
     @property
     def mode(self) -> str:
@@ -69,7 +70,15 @@ class Session(QtCore.QObject):
         choice = choice or self.settings.engine
         if offline and backend.pipeline_available():  # the auto default on a log, as `imuscope process`
             choice = log_engine_spec(choice, detector or self.settings.zupt_preset, self.settings.zupt) or choice
+        elif not offline and choice == "default" and self.live_ins_chosen():
+            choice = "ins"  # live, the stream taken for a walk: the causal INS (app.gui.live_auto)
         return backend.engine_spec_for(choice, self.settings.engine_params, offline)
+
+    def live_ins_chosen(self) -> bool:
+        """Live, the automatic detector took the stream for a kind the INS suits."""
+        from core.live_ins import INS_KINDS
+
+        return self.settings.zupt and self.settings.zupt_preset == "auto" and self.live_kind in INS_KINDS
 
     def every_engine_spec(self) -> list[str]:
         """Every engine, each with the parameters set for it, as a loaded log runs them (the

@@ -80,12 +80,15 @@ def pipeline_text(session, compared_spec: str | None) -> str:
     settings = session.settings
     if not backend.pipeline_available():
         return "fusion: stand-in (tilt+heading, no position)"
-    if session.mode == "live" and not backend.engine_is_causal(settings.engine):
+    runs_live = settings.engine.partition(":")[0] == "ins" and settings.zupt  # causally: core.live_ins
+    if session.mode == "live" and not backend.engine_is_causal(settings.engine) and not runs_live:
         live = session.engine_spec(offline=False)
         return (f"fusion: {settings.engine} needs the whole log; live uses "
                 f"{backend.engine_in_use('default' if not backend.engine_is_causal(live) else live, offline=False)}")
     if session.mode == "replay":
         return ""
     engine = backend.engine_in_use(session.engine_spec(offline=False), offline=False)
+    if engine.partition(":")[0] == "ins":
+        engine += " (causal" + (f", automatic: {session.live_kind})" if session.live_kind else ")")
     text = f"fusion: {engine}{zupt_text(settings.zupt, session.zupt_spec())}"
     return text + (f" · compare: {compared_spec}" if compared_spec else "")

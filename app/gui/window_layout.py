@@ -12,6 +12,7 @@ from pathlib import Path
 
 from pyqtgraph.Qt import QtCore, QtGui, QtWidgets
 
+from app.gui.live_auto import LiveAutoPart
 from app.gui.actions import make_action
 from app.gui.icons import app_icon, line_icon  # noqa: F401  (the window's icon, the trail legend)
 from app.gui.banner import Banner
@@ -111,6 +112,8 @@ def build_docks(window) -> None:
     window.live_view.about_to_disconnect.connect(
         lambda: window.recording.stop_recording() if window.recording.record_action.isChecked() else None)
     window.live_view.preset_wanted.connect(window.set_zupt_preset)
+    window.live_auto = LiveAutoPart(window.session, window.scene,
+                                    lambda: (window.live_view.restart_pipeline(), window._update_pipeline_label()))
     window.transport_dock = QtWidgets.QDockWidget("Replay", window)
     window.transport_dock.setObjectName("transport-dock")
     window.transport_dock.setWidget(window.transport)

@@ -185,18 +185,26 @@ class TiltHeadingPipeline:
 
 
 def make_live_pipeline(engine: str, zupt: bool, profile=None, zupt_preset: str | None = None,
-                       interval_s: float | None = None):
+                       interval_s: float | None = None, live_kind: str | None = None):
     """``core.pipeline.LivePipeline(engine, zupt, profile, interval_s)`` or the stand-in;
     ``zupt_preset`` ("hand"/"foot", core.zupt.ZUPT_PRESETS) overrides the profile's detector
     preset; ``interval_s`` is the interval between the samples it will get (the data interval).
 
     An engine that needs the whole recording (an offline smoother) runs live as "default";
-    the window says so in its status bar.
+    the window says so in its status bar. The INS runs live causally (core.live_ins), with the
+    threshold detector named, else the one that suits ``live_kind`` (what the live classifier
+    took the stream for).
     """
     try:
         from core.pipeline import LivePipeline
     except ImportError:
         return TiltHeadingPipeline()
+    if zupt and engine.partition(":")[0] == "ins":  # the INS, causal (core.live_ins)
+        from core.live_ins import LiveInsPipeline, live_detector
+        from core.zupt import ZUPT_PRESETS
+
+        detector = zupt_preset if zupt_preset and zupt_preset.partition(":")[0] in ZUPT_PRESETS else live_detector(live_kind)
+        return LiveInsPipeline(profile, detector=detector, interval_s=interval_s)
     return LivePipeline(engine if engine_is_causal(engine) else "default", zupt,
                         zupt_profile(profile, zupt_preset), interval_s=interval_s)
 

@@ -1,0 +1,72 @@
+"""The automatic detector live: the stream classified as it goes, the INS run when it suits.
+
+A part of the window (``app.gui.session``). While a device is live, every frame's samples go to
+``core.live_ins.LiveMountingWatcher`` (the batch classifier over the newest minute, every few
+seconds, once it has seen enough). When it takes the stream for something new, the banner says
+so; with the engine box on "default" and the ZUPT menu on "Automatic", a stream taken for a
+foot-mounted walk then runs the causal INS (``core.live_ins.LiveInsPipeline``), and one taken
+for something else goes back to the attitude engine. The live view also draws the INS's 2σ
+ellipse at the board (app.gui.uncertainty_view) while its results carry a σ.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pyqtgraph.Qt import QtCore
+
+from app.gui.uncertainty_view import position_sd
+
+TOPIC = "live-mounting"
+
+
+class LiveAutoPart(QtCore.QObject):
+    """The live classifier and what it changes (module docstring)."""
+
+    def __init__(self, session, scene, restart_pipeline):
+        """``restart_pipeline()``: builds the live pipeline again on the session's choices."""
+        super().__init__(session)
+        self.session, self.scene, self._restart = session, scene, restart_pipeline
+        self.watcher = None
+        session.live_shown.connect(self._on_live_shown)
+        session.mode_changed.connect(self._on_mode)
+
+    def _on_mode(self, mode: str) -> None:
+        """A new live stream is classified afresh; a replay draws its own ellipse."""
+        from core.live_ins import LiveMountingWatcher
+
+        self.watcher = LiveMountingWatcher() if mode == "live" else None
+        if self.session.live_kind is not None:
+            self.session.live_kind = None
+        self.session.banner.retract(TOPIC)
+        if mode != "replay":
+            self.scene.uncertainty.hide()
+
+    def _on_live_shown(self, block, results, positions) -> None:
+        if self.watcher is None:
+            self._on_mode("live")
+        sd = position_sd(results)
+        if sd is not None and len(positions):
+            self.scene.uncertainty.show(positions[-1], sd[-1])
+        else:
+            self.scene.uncertainty.hide()
+        change = self.watcher.feed(block)
+        if change is not None:
+            self._changed_mind(change)
+
+    def _changed_mind(self, change: dict) -> None:
+        from core.live_ins import INS_KINDS
+
+        session = self.session
+        automatic = session.settings.zupt and session.settings.zupt_preset == "auto"
+        was_ins = session.live_kind in INS_KINDS and automatic and session.settings.engine == "default"
+        session.live_kind = change["kind"]
+        now_ins = change["kind"] in INS_KINDS and automatic and session.settings.engine == "default"
+        first = change["was"] is None
+        said = (f"Automatic detector, after {change['seen_s']:.0f} s live: "
+                + ("" if first else f"it changed its mind (it took the stream for {change['was']}): ")
+                + f"{change['kind']} ({change['reason']})")
+        if now_ins != was_ins:
+            said += (": the INS runs from now on (causal, no smoother; its position starts again here)" if now_ins
+                     else ": back to the attitude engine")
+            self._restart()
+        session.banner.show_message(said + ".", "info", topic=TOPIC)
