@@ -11,7 +11,6 @@ ellipse at the board (app.gui.uncertainty_view) while its results carry a σ.
 
 from __future__ import annotations
 
-import numpy as np
 from pyqtgraph.Qt import QtCore
 
 from app.gui.uncertainty_view import position_sd
