@@ -6,7 +6,9 @@ A simulated 40 s foot-mounted walk, dropped on the window with no settings: the 
 takes it for a walk and runs the INS, the banner says so. Writes, in assets/screenshots/,
 uncertainty-replay.png (the window paused mid-walk: the 2σ ellipse and vertical bar at the board,
 the ±2σ bands around the position curves), uncertainty-3d.png (the 3D view alone, from
-another side) and uncertainty-xy.png (the map: the 2σ band along the path, the ellipse at the dot).
+another side) uncertainty-xy.png (the map: the 2σ band along the path, the ellipse at the dot), and
+uncertainty-live.png (the simulated walk live: the classifier took it for a walk after 10 s, the
+causal INS runs, its ellipse at the board).
 Prints the σ drawn at the cursor. Uses a temporary config folder.
 """
 
@@ -68,6 +70,17 @@ def main() -> int:
     xy = window.xy.open_xy_plot("pos_m_x", "pos_m_y", True, whole=True)
     pump(1.0)
     xy.grab().save(str(out / "uncertainty-xy.png"))
+    window.close()
+
+    window = MainWindow(device_url="sim://?scenario=walk&realtime=1&seed=2")  # live: the classifier changes the engine
+    window.resize(1600, 960)
+    window.show()
+    end = time.monotonic() + 60
+    while window.session.live_kind is None and time.monotonic() < end:
+        pump(0.2)
+    pump(8.0)
+    window.grab_image().save(str(out / "uncertainty-live.png"))
+    print(f"live: {window.session.live_kind}; banner: {window.banner_text()}; {window.pipeline_label.text()}")
     window.close()
     return 0
 
