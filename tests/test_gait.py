@@ -85,11 +85,12 @@ def test_a_steady_cadence_is_needed():
 
 def test_process_prints_the_hint_and_not_with_the_foot_preset(walk, tmp_path, capsys):
     path, out = need("xio-gait/short_walk.csv"), tmp_path / "walk.csv"
-    assert main(["process", str(path), "--out", str(out), "--json"]) == 0
+    # the hand detector asked for (the automatic one runs the INS on a walk: nothing to advise)
+    assert main(["process", str(path), "--out", str(out), "--json", "--zupt-preset", "hand"]) == 0
     captured = capsys.readouterr()
     summary = json.loads(captured.out)
     assert summary["zupt_preset"] == "hand" and "--zupt-preset foot" in summary["hint"]
-    assert main(["process", str(path), "--out", str(out)]) == 0
+    assert main(["process", str(path), "--out", str(out), "--zupt-preset", "hand"]) == 0
     assert "hint: " in capsys.readouterr().err
     assert main(["process", str(path), "--out", str(out), "--zupt-preset", "foot", "--json"]) == 0
     summary = json.loads(capsys.readouterr().out)

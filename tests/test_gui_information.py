@@ -44,8 +44,10 @@ def test_a_loaded_log_shows_its_header_as_written(replay, write_sim_log, tmp_pat
     assert dialog.windowTitle() == "Log described.csv"
     assert dialog.value("header", "serial") == "301234" and dialog.value("header", "site") == "bench 4"
     assert dialog.value("samples") == "750" and dialog.value("processed with", "engine") == window.loaded.engine
-    assert dialog.value("processed with", "engine in use") == "smooth"  # what "default" ran on a log
-    assert dialog.value("processed with", "engine_parameters", "tauMag") == "40"
+    # a still log: the automatic detector runs the INS, and the dialog says why
+    assert dialog.value("processed with", "engine in use") == "ins" and window.loaded.mounting["mounting"]["kind"] == "still"
+    assert "still (at rest in" in dialog.value("processed with", "automatic detector")
+    assert dialog.value("processed with", "engine_parameters", "smoother") == "true"
     assert dialog.value("processed with", "zupt_thresholds", "gyro_threshold_dps") == "8"
     assert dialog.value("sample interval_ms", "median") == "4"
     mag_valid = window.loaded.block.mag_valid  # the simulator drops compass readings now and then

@@ -82,7 +82,15 @@ def _log_processing(loaded) -> dict:
         from core.zupt import ZuptParams
     except ImportError:  # no fusion package: the stand-in ran
         return processed
-    engine = get_engine(loaded.engine, offline=True)
+    ran = loaded.engine
+    mounting = (getattr(loaded, "mounting", None) or {}).get("mounting") or {}
+    if mounting:  # what the automatic detector made of the log
+        from core.auto_choice import describe_mounting
+
+        processed["automatic detector"] = describe_mounting(loaded.mounting)
+        if mounting.get("fallback") and ran.partition(":")[0] == "ins":
+            ran = "default"  # the INS did not apply: the attitude engine on its defaults ran
+    engine = get_engine(ran, offline=True)
     processed.update({"engine in use": engine.spec, "engine_parameters": engine.parameter_values()},
                      zupt_thresholds=ZuptParams.from_profile(zupt_profile(loaded.profile, loaded.zupt_preset)).to_dict())
     return processed

@@ -16,6 +16,7 @@ from pyqtgraph.Qt import QtCore
 from app.gui.uncertainty_view import position_sd
 
 TOPIC = "live-mounting"
+SHOWN_S = 10.0  # the banner's news is taken back after this long: the live advice (compass, foot) waits for a free banner
 
 
 class LiveAutoPart(QtCore.QObject):
@@ -26,6 +27,8 @@ class LiveAutoPart(QtCore.QObject):
         super().__init__(session)
         self.session, self.scene, self._restart = session, scene, restart_pipeline
         self.watcher = None
+        self._retract = QtCore.QTimer(self, singleShot=True, interval=int(SHOWN_S * 1000),
+                                      timeout=lambda: session.banner.retract(TOPIC))
         session.live_shown.connect(self._on_live_shown)
         session.mode_changed.connect(self._on_mode)
 
@@ -68,4 +71,9 @@ class LiveAutoPart(QtCore.QObject):
             said += (": the INS runs from now on (causal, no smoother; its position starts again here)" if now_ins
                      else ": back to the attitude engine")
             self._restart()
-        session.banner.show_message(said + ".", "info", topic=TOPIC)
+        banner = session.banner
+        if banner.isVisible() and banner.topic not in ("", TOPIC) and (banner.action_button.isVisible() or banner.kind != "info"):
+            session.status.showMessage(said + ".", 15000)  # an offer or a warning on show keeps the banner
+        else:
+            banner.show_message(said + ".", "info", topic=TOPIC)
+            self._retract.start()

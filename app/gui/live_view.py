@@ -394,7 +394,8 @@ class LivePart(QtCore.QObject):
         buffer = session.plot_buffer
         time_s = buffer.time()
         window_s = min(COMPASS_ADVICE_WINDOW_S, 0.9 * self.settings.plot_window_s)  # what the plot buffer holds
-        if session.banner.isVisible() or not len(time_s) or time_s[-1] - time_s[0] < window_s:
+        busy = session.banner.isVisible() and session.banner.topic != "live-mounting"  # news (app.gui.live_auto) gives way
+        if busy or not len(time_s) or time_s[-1] - time_s[0] < window_s:
             return  # another message stays in view; or too little data yet
         recent = time_s >= time_s[-1] - window_s
         strength = buffer.column("mag_norm_gauss")[recent]

@@ -135,7 +135,8 @@ class ReplayPart(QtCore.QObject):
     def load_log(self, path: str) -> None:
         session = self.session
         self.cancel_loading()
-        job = LoadLogJob(path, session.engine_spec(offline=True), self.settings.zupt, zupt_preset=session.zupt_spec())
+        job = LoadLogJob(path, session.engine_spec(offline=True), self.settings.zupt, zupt_preset=session.zupt_spec(),
+                         fallback=session.log_fallback_spec())
         self._load_job = job
         self._show_progress(0.0, f"reading {Path(path).name}")
         session.jobs.start(job, self._on_log_loaded, partial(self._on_load_failed, path=path))
@@ -378,7 +379,8 @@ class ReplayPart(QtCore.QObject):
         if self._load_job is not None:
             self._load_job.cancel()
         engine = session.engine_spec(offline=True)
-        job = ProcessJob(session.loaded.block, engine, self.settings.zupt, session.loaded.profile, session.zupt_spec())
+        job = ProcessJob(session.loaded.block, engine, self.settings.zupt, session.loaded.profile, session.zupt_spec(),
+                         fallback=session.log_fallback_spec())
         self._load_job = job
         self._show_progress(-1.0, f"processing with {engine}")
         session.jobs.start(job, partial(self._on_reprocessed, loaded=session.loaded), self._on_reprocess_failed)

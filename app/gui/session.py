@@ -74,6 +74,11 @@ class Session(QtCore.QObject):
             choice = "ins"  # live, the stream taken for a walk: the causal INS (app.gui.live_auto)
         return backend.engine_spec_for(choice, self.settings.engine_params, offline)
 
+    def log_fallback_spec(self) -> str:
+        """On a log, the attitude engine the auto default runs where the INS does not apply, with
+        the parameters set for it ("smooth:tauMag=5"; "smooth" when none)."""
+        return backend.engine_spec_for("default", self.settings.engine_params, True)
+
     def live_ins_chosen(self) -> bool:
         """Live, the automatic detector took the stream for a kind the INS suits."""
         from core.live_ins import INS_KINDS

@@ -82,7 +82,8 @@ class TuningPart(QtCore.QObject):
         pipeline starts again and the loaded log is processed again when their engine's
         parameters changed; compared engines are computed again when shown."""
         session = self.session
-        live_before, replay_before = session.engine_spec(offline=False), session.engine_spec(offline=True)
+        live_before = session.engine_spec(offline=False)
+        replay_before = (session.engine_spec(offline=True), session.log_fallback_spec())  # the auto default's fallback too
         compared_before = self.live_compare_spec()
         self.settings.engine_params = {name: dict(values) for name, values in params_by_engine.items() if values}
         session.settings_saved.emit()
@@ -90,7 +91,8 @@ class TuningPart(QtCore.QObject):
         self.processing_changed.emit(ProcessingChange(
             live_changed=live_changed, live_mark=session.engine_spec(offline=False),
             compared_changed=not live_changed and self.live_compare_spec() != compared_before,
-            replay_main_changed=session.engine_spec(offline=True) != replay_before, replay_compared_changed=True))
+            replay_main_changed=(session.engine_spec(offline=True), session.log_fallback_spec()) != replay_before,
+            replay_compared_changed=True))
         changed = ", ".join(backend.engine_spec_for(name, self.settings.engine_params, True)
                             for name in self.settings.engine_params) or "every engine on its defaults"
         session.status.showMessage(f"Engine parameters: {changed}", 5000)

@@ -110,13 +110,16 @@ class LoadLogJob(Job):
     ``profile=None`` takes the calibration from the log's header
     (:func:`core.session.backend.profile_from_header`)."""
 
-    def __init__(self, path, engine: str, zupt: bool, profile=None, zupt_preset: str = "hand"):
+    def __init__(self, path, engine: str, zupt: bool, profile=None, zupt_preset: str = "hand", fallback: str | None = None):
+        """``fallback``: the attitude engine's spec to run where the auto default finds the INS
+        does not apply (the parameters set for it; None: its defaults)."""
         super().__init__("load-log")
         self.path = Path(path)
         self.engine = engine
         self.zupt = zupt
         self.profile = profile
         self.zupt_preset = zupt_preset
+        self.fallback = fallback
 
     def work(self) -> LoadedLog:
         self.signals.progress.emit(self, 0.0, f"reading {self.path.name}")
@@ -145,9 +148,10 @@ class LoadLogJob(Job):
         results = backend.process_whole_block(block, engine, self.zupt, profile,
                                               progress=lambda f: self.signals.progress.emit(self, 0.5 + 0.5 * f, "processing"),
                                               zupt_preset=self.zupt_preset)
+        results, ran = _with_fallback(self, block, engine, results, profile)
         self.check()
         advice = backend.foot_preset_advice(block, profile)  # shown while ZUPT is on and the detector "hand"
-        return LoadedLog(self.path, header, block, results, self.engine, self.zupt, profile, self.zupt_preset, advice,
+        return LoadedLog(self.path, header, block, results, ran, self.zupt, profile, self.zupt_preset, advice,
                          mounting=backend.mounting(engine))
 
 
@@ -192,13 +196,16 @@ class ScoreLogsJob(Job):
 class ProcessJob(Job):
     """Reprocess an already loaded block (engine or ZUPT changed, or a comparison engine)."""
 
-    def __init__(self, block: SampleBlock, engine: str, zupt: bool, profile=None, zupt_preset: str = "hand"):
+    def __init__(self, block: SampleBlock, engine: str, zupt: bool, profile=None, zupt_preset: str = "hand",
+                 fallback: str | None = None):
+        """``fallback``: as :class:`LoadLogJob`'s."""
         super().__init__("process")
         self.block = block
         self.engine = engine
         self.zupt = zupt
         self.profile = profile
         self.zupt_preset = zupt_preset
+        self.fallback = fallback
         self.mounting: dict | None = None  # what the auto detector chose, once done (LoadedLog.mounting)
 
     def work(self) -> Results:
@@ -207,6 +214,7 @@ class ProcessJob(Job):
         results = backend.process_whole_block(self.block, engine, self.zupt, self.profile,
                                               progress=lambda f: self.signals.progress.emit(self, f, "processing"),
                                               zupt_preset=self.zupt_preset)
+        results, self.engine = _with_fallback(self, self.block, engine, results, self.profile)
         self.check()
         self.mounting = backend.mounting(engine)
         return results
@@ -322,6 +330,19 @@ class AnalysisJob(Job):
             return self.analyse(self.block)
         except ValueError as exc:
             raise ImuscopeError(str(exc)) from exc
+
+
+def _with_fallback(job, block: SampleBlock, engine, results: Results, profile) -> tuple[Results, str]:
+    """(results, the spec that gave them). Where the auto default found the INS does not apply,
+    its results are the attitude engine's on its defaults: with parameters set for that engine
+    (``job.fallback``), the log is processed with them instead, as the engine box's "default"
+    would have run it, and that spec is the one said."""
+    choice = backend.mounting(engine)
+    fallback = getattr(job, "fallback", None)
+    if not (choice and choice["mounting"].get("fallback") and fallback) or fallback.partition(":")[2] == "":
+        return results, job.engine
+    job.check()
+    return backend.process_whole_block(block, fallback, job.zupt, profile, zupt_preset=job.zupt_preset), fallback
 
 
 def _write_whole(job: Job, path: Path, write):
