@@ -102,7 +102,12 @@ def stream_block(block: SampleBlock, on_rows, engine="default", offline: bool = 
     profiled = block if chunked else apply_profile(block, profile_n)  # the streaming pipeline applies it by chunk
     fresh = eng.get_state()
     position_m = np.zeros(3)
-    for index, segment in enumerate(stream_segments(block.time_s)):
+    segments = stream_segments(block.time_s)
+    # runs of whole segments: with several, handed over together, each with every diagnostic any
+    # of them has (an engine may treat runs differently: the INS hands a run it does not suit to
+    # an attitude engine), so that a results file keeps its columns from row to row
+    held = [] if not chunked and len(segments) > 1 else None
+    for index, segment in enumerate(segments):
         if index:
             eng.set_state(fresh)  # after a silence: start over, as on a new attach
         if chunked:
@@ -111,7 +116,26 @@ def stream_block(block: SampleBlock, on_rows, engine="default", offline: bool = 
             part = _process_segment(profiled.take(segment), eng, offline, zupt, profile_n)
             part.pos_m += position_m
             position_m = part.pos_m[-1].copy()
-            on_rows(part)
+            on_rows(part) if held is None else held.append(part)
+    for part in _same_diagnostics(held or []):
+        on_rows(part)
+
+
+def _same_diagnostics(parts: list[Results]) -> list[Results]:
+    """``parts`` each given the diagnostics another has and it lacks: NaN for numbers (an empty
+    cell in the results file: unknown), False for flags, in the other's shape per row."""
+    shapes = {}
+    for part in parts:
+        for key, value in part.diagnostics.items():
+            value = np.asarray(value)
+            shapes.setdefault(key, (value.shape[1:], value.dtype))
+    for part in parts:
+        n = len(part)
+        for key, (shape, dtype) in shapes.items():
+            if key not in part.diagnostics:
+                fill = False if dtype == bool else np.nan
+                part.diagnostics[key] = np.full((n, *shape), fill, dtype=bool if dtype == bool else float)
+    return parts
 
 
 class _RowsRestored:

@@ -480,6 +480,7 @@ def test_live_a_foot_mounted_walk_gets_the_same_offer(make_window, qtbot):
     # the walk streamed as a live device, in a loop, 4x faster than it was recorded
     window = make_window(device_url=replay_url_for(walk, speed=4.0, loop=True))
     assert window.mode == "live"
+    window.set_zupt_preset("hand")  # the advice is the hand detector's (the automatic one finds a walk itself)
     qtbot.waitUntil(lambda: "foot-mounted walk" in window.banner_text(), timeout=60000)
     assert "over the last 30 s" in window.banner_text()
     assert window.live_view.zupt_params.gyro_threshold_dps == 8.0

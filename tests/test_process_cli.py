@@ -383,3 +383,25 @@ def test_an_explicit_threshold_preset_wins_over_auto_and_a_walk_is_then_pointed_
     assert main(["process", str(walk), "--out", str(tmp_path / "shoe.csv"), "--zupt-preset", "shoe", "--json"]) == 0
     summary = json.loads(capsys.readouterr().out)  # a literature detector lives in the INS only
     assert summary["engine"] == "ins" and summary["mounting"]["kind"] == "as asked" and summary["zupt_preset"] == "shoe"
+
+
+def test_a_log_whose_runs_the_auto_default_treats_differently_keeps_its_columns(tmp_path, capsys):
+    """A walk, a silence of 5 s, then a figure-8 held in the hand: the INS runs on the first run
+    and hands the second to the attitude engine; the results file has one header, and the
+    position's σ is empty (unknown) on the second run's rows."""
+    from dataclasses import replace
+
+    from core.samples import SampleBlock
+
+    walk = simulate("walk", duration_s=12.0, seed=2)
+    figure8 = simulate("figure8", duration_s=8.0, seed=3)
+    later = replace(figure8, time_s=figure8.time_s + walk.time_s[-1] + 5.0)
+    log, out = tmp_path / "two-runs.csv", tmp_path / "r.csv"
+    write_log(log, SampleBlock.concat([walk, later]), {"data_interval_ms": 4})
+    assert main(["process", str(log), "--out", str(out), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    header, body = read_results(out)
+    assert len(body) == len(walk) + len(figure8) and header.count("time_s") == 1
+    sd = body[:, header.index("pos_sd_e_m")]
+    assert all(sd[: len(walk)] != "") and all(sd[len(walk):] == "")  # the INS's σ, then unknown
+    assert any("silence" in w for w in summary["warnings"])

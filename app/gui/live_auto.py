@@ -51,6 +51,9 @@ class LiveAutoPart(QtCore.QObject):
             self.scene.uncertainty.show(positions[-1], sd[-1])
         else:
             self.scene.uncertainty.hide()
+        settings = self.session.settings
+        if not (settings.zupt and settings.zupt_preset == "auto"):
+            return  # a detector chosen: nothing automatic to say or do
         change = self.watcher.feed(block)
         if change is not None:
             self._changed_mind(change)

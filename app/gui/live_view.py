@@ -367,7 +367,8 @@ class LivePart(QtCore.QObject):
         whose stances the detector in use misses."""
         settings, banner, live = self.settings, self.session.banner, self.session.live
         due = self._zupt_advice_due_s
-        if due is None or time.monotonic() < due or not settings.zupt or settings.zupt_preset == "foot":
+        # the automatic detector finds a walk itself (app.gui.live_auto): the advice is the hand detector's
+        if due is None or time.monotonic() < due or not settings.zupt or settings.zupt_preset in ("foot", "auto"):
             return
         self._zupt_advice_due_s = time.monotonic() + LIVE_ADVICE_EVERY_S
         if banner.isVisible() and banner.kind != "info":
