@@ -4,8 +4,9 @@ No truth is used: the log is classified from its own strides, rests and dynamics
 
 - **foot-mounted** (walking, running, stairs): the strides of ``core.gait`` (a steady
   cadence), or at least ``MIN_FOOT_SWINGS`` motion phases of 0.2–2.5 s between stances, each
-  with a swing above ``FOOT_SWING_DPS`` and an impact above ``FOOT_IMPACT_G`` (a hand-carried
-  board never reaches both in one motion phase). Detector: SHOE over a 25 ms centred window,
+  with a swing above ``FOOT_SWING_DPS`` and an impact above ``FOOT_IMPACT_G``, most of them
+  (``FOOT_STANCE_SHARE``) ending in a stance of ``FOOT_STANCE_S`` or more (a board shaken hard
+  by hand reaches both, but only reverses between its "swings"). Detector: SHOE over a 25 ms centred window,
   its threshold *adapted to the log's impacts*: ``SHOE_THRESHOLD_AT_3G`` × (the 99th
   percentile of |specific force| / 3 g) ^ ``SHOE_IMPACT_EXPONENT``. A running foot's stance
   is never as quiet as a walking one's, and the best threshold rises with the impacts: on the
@@ -13,14 +14,18 @@ No truth is used: the log is classified from its own strides, rests and dynamics
   running ~2·10⁵ … 2·10⁶); the impact rule follows it (its two constants chosen by
   leave-one-out cross-validation: docs/dead-reckoning.md).
 - **still**: rest (the hand-held threshold detector) in ≥ 95 % of the log. Detector: hand.
-- **hand-held with rests**: rests of ≥ ``MIN_REST_S`` between motions. Not the INS
-  (``fallback``, no warning): over 20–30 s of hand-held motion the INS leaves the tilt to the
-  gyro, and the attitude engine's accelerometer-corrected tilt with the offline de-drift of
-  each motion segment measured better (BROAD 14: 1.08 m against 9 m; docs/dead-reckoning.md).
-  ``--engine ins --zupt-preset hand`` still runs the INS on such a log.
+- **hand-held with rests**: rests of ≥ ``MIN_REST_S`` between motions. Detector: hand; the
+  navigation: ``core.ins.rest_bounded`` (the translation's Kalman filter and RTS smoother
+  bounded by the rests, the tilt from the smooth engine), not the 15-state INS, which leaves the
+  tilt in motion to the gyro (BROAD 14: 3.5 m; docs/dead-reckoning.md).
+  ``--engine ins --zupt-preset hand`` still runs the 15-state INS on such a log.
 - **rigid / vehicle, no rests**: no rest of ``MIN_REST_S`` anywhere: nothing bounds an INS's
   velocity, so it is not used (``fallback``): the attitude-only pipeline, with a warning.
 - **too short** (< ``MIN_LOG_S``): not classified; the fallback, with a warning.
+- **gaps**: too many bridged readings (``MAX_BRIDGED_SHARE``, ``MAX_BRIDGED_RUN_S``): not
+  classified; the fallback, with a warning naming how many and where.
+
+Live, ``core.ins.live_mounting`` runs ``classify`` over the stream's latest window.
 
 An explicit ``--zupt-preset`` (in the profile's ``zupt``) is used as it is, whatever the log.
 """
@@ -51,6 +56,15 @@ MIN_FOOT_SWINGS = 6
 FOOT_SWING_DPS = 150.0
 FOOT_IMPACT_G = 1.5
 FOOT_SWING_S = (0.2, 2.5)
+FOOT_STANCE_S = 0.02
+FOOT_STANCE_SHARE = 0.8
+"""A foot's swing ends in a stance that lasts (a walk's 0.2–0.4 s, a run's 0.06–0.15 s); a board
+shaken by hand only reverses, and many of the detector's "stances" there are a few samples long:
+a log is foot-mounted by its swings only if at least FOOT_STANCE_SHARE of them are followed by a
+stance of at least FOOT_STANCE_S. Chosen on every shared recording by the procedure that
+``benchmarks/bench_ins_classifier.py`` cross-validates (leave-one-out: 31 of 33 right; on all
+33: none wrong). BROAD 16, a fast hand-held translation with 5.7 g shakes: 69 swings, 75 % of
+them so followed; the irregular foot trials 86–100 %. The margin is thin on both sides."""
 
 
 def _rest_runs_s(stationary: np.ndarray, time_s: np.ndarray) -> np.ndarray:
@@ -84,10 +98,11 @@ def adaptive_shoe_threshold(acc_g, gyro_dps=None, interval_s: float | None = Non
     return float(np.clip(SHOE_THRESHOLD_AT_3G * (impacts_g / 3.0) ** SHOE_IMPACT_EXPONENT, low, high))
 
 
-def foot_swings(time_s, acc_g, gyro_dps, interval_s: float) -> int:
-    """Motion phases between stances that look like a foot's swing (module docstring); the
-    stances are SHOE's with the impact-adapted threshold (a running foot's stance is too short
-    and too shaken for the foot preset's thresholds)."""
+def foot_swings(time_s, acc_g, gyro_dps, interval_s: float, min_stance_s: float = 0.0) -> int:
+    """Motion phases between stances that look like a foot's swing (module docstring), counted
+    when the stance after them lasts at least ``min_stance_s`` (s); the stances are SHOE's with
+    the impact-adapted threshold (a running foot's stance is too short and too shaken for the
+    foot preset's thresholds)."""
     spec = detector_spec("shoe", {"window_s": FOOT_WINDOW_S, "shoe_threshold": adaptive_shoe_threshold(acc_g)})
     stance = detector_mask(spec, acc_g, gyro_dps, time_s, interval_s)
     padded = np.concatenate([[True], stance, [True]])
@@ -103,6 +118,10 @@ def foot_swings(time_s, acc_g, gyro_dps, interval_s: float) -> int:
     duration = time_s[np.minimum(stops, len(time_s) - 1)] - time_s[starts]
     low, high = FOOT_SWING_S
     swing = (duration > low) & (duration < high) & (peak_gyro2 > FOOT_SWING_DPS**2) & (peak_acc2 > FOOT_IMPACT_G**2)
+    if min_stance_s > 0:
+        stance_after_s = np.r_[time_s[np.minimum(starts[1:], len(time_s) - 1)] - time_s[np.minimum(stops[:-1], len(time_s) - 1)],
+                               np.inf]
+        swing &= stance_after_s >= min_stance_s
     return int(np.count_nonzero(swing))
 
 
@@ -120,22 +139,56 @@ def classify(block, inputs) -> dict:
         return {"kind": "foot-mounted walk", "strides": len(strides),
                 "reason": f"{len(strides)} strides at a steady cadence (swing > 200 °/s, heel strike > 2 g)"}
     swings = foot_swings(time_s, inputs.acc_g, inputs.gyro_dps, interval)
-    if swings >= MIN_FOOT_SWINGS:
+    planted = foot_swings(time_s, inputs.acc_g, inputs.gyro_dps, interval, FOOT_STANCE_S) if swings else 0
+    if swings >= MIN_FOOT_SWINGS and planted >= FOOT_STANCE_SHARE * swings:
         return {"kind": "foot-mounted walk", "strides": swings,
                 "reason": f"{swings} foot swings between stances (> {FOOT_SWING_DPS:g} °/s with an impact > "
-                          f"{FOOT_IMPACT_G:g} g), an irregular gait (running, stairs, turns)"}
+                          f"{FOOT_IMPACT_G:g} g), {100 * planted / swings:.0f} % of them ending in a stance of "
+                          f"≥ {FOOT_STANCE_S:g} s: an irregular gait (running, stairs, turns)"}
+    not_foot = ""
+    if swings >= MIN_FOOT_SWINGS:
+        not_foot = (f"; {swings} swings, but only {100 * planted / swings:.0f} % end in a stance of ≥ {FOOT_STANCE_S:g} s "
+                    f"(a foot: ≥ {100 * FOOT_STANCE_SHARE:.0f} %)")
+    evidence = max(len(strides), swings)  # strides or swings seen, too few or too irregular for a foot
     rest = StationaryDetector(ZUPT_PRESETS["hand"]).detect(inputs.acc_g, inputs.gyro_dps, interval)
     runs = _rest_runs_s(rest, time_s)
     share = float(rest.mean())
     long_rests = int(np.sum(runs >= MIN_REST_S))
     if share >= STILL_SHARE:
-        return {"kind": "still", "rest_share": share, "reason": f"at rest in {100 * share:.0f} % of the log"}
+        return {"kind": "still", "rest_share": share, "gait_evidence": evidence, "reason": f"at rest in {100 * share:.0f} % of the log"}
     if long_rests:
-        return {"kind": "hand-held with rests", "rest_share": share, "rests": long_rests,
+        return {"kind": "hand-held with rests", "rest_share": share, "rests": long_rests, "gait_evidence": evidence,
                 "reason": f"{long_rests} rests of ≥ {MIN_REST_S:g} s ({100 * share:.0f} % of the log at rest), "
-                          f"not a walk ({len(strides)} strides)"}
-    return {"kind": "rigid/vehicle, no rests", "rest_share": share,
-            "reason": f"no rest of {MIN_REST_S:g} s anywhere: nothing bounds the velocity"}
+                          f"not a walk ({len(strides)} strides{not_foot})"}
+    return {"kind": "rigid/vehicle, no rests", "rest_share": share, "gait_evidence": evidence,
+            "reason": f"no rest of {MIN_REST_S:g} s anywhere: nothing bounds the velocity{not_foot}"}
+
+
+MAX_BRIDGED_SHARE = 0.01
+MAX_BRIDGED_RUN_S = 0.1
+"""A run with more than MAX_BRIDGED_SHARE of its samples bridged (a missing or saturated gyro or
+accelerometer reading held from the sample before, core.fusion.inputs), or one stretch of them
+longer than MAX_BRIDGED_RUN_S, is not given to the INS: over a held reading the strapdown
+integrates a motion that did not happen, and nothing in the filter knows it."""
+
+
+def bridged_gaps(inputs) -> tuple[str | None, str | None]:
+    """(fallback reason or None, warning or None) for the bridged samples of ``inputs``."""
+    bridged = np.asarray(inputs.gyro_bridged, bool) | np.asarray(inputs.acc_bridged, bool)
+    if not bridged.any():
+        return None, None
+    time_s = inputs.time_s
+    padded = np.concatenate([[False], bridged, [False]])
+    edges = np.flatnonzero(np.diff(padded.astype(np.int8)))
+    starts, stops = edges[0::2], edges[1::2] - 1
+    interval = float(np.median(np.diff(time_s))) if len(time_s) > 2 else 0.0
+    longest = int(np.argmax(time_s[stops] - time_s[starts]))
+    longest_s = float(time_s[stops[longest]] - time_s[starts[longest]] + interval)
+    what = (f"{int(bridged.sum())} samples ({100 * bridged.mean():.1f} %) with a missing or saturated gyro/accelerometer "
+            f"reading, the longest stretch {longest_s:.3f} s at {time_s[starts[longest]]:.3f} s")
+    if bridged.mean() > MAX_BRIDGED_SHARE or longest_s > MAX_BRIDGED_RUN_S:
+        return f"gaps in the readings: {what}", None
+    return None, f"{what}: held from the sample before; the position there is less certain"
 
 
 def choose_detector(block, profile, inputs) -> dict:
@@ -145,13 +198,20 @@ def choose_detector(block, profile, inputs) -> dict:
     asked = requested_detector(profile)
     if asked is not None and asked != "auto":
         still = detector_mask(asked, inputs.acc_g, inputs.gyro_dps, inputs.time_s, interval)
+        gap_warning = next((w for w in bridged_gaps(inputs) if w), None)
         choice = {"preset": asked, "detector": asked, "kind": "as asked", "reason": "--zupt-preset (or the profile) names it",
-                  "stationary": still, "fallback": None, "warnings": []}
+                  "stationary": still, "fallback": None, "warnings": [gap_warning] if gap_warning else []}
         if not still.any():
             choice["warnings"].append(f"the {asked} detector finds no rest in this log: the INS velocity is unbounded")
         return choice
+    gaps, gap_warning = bridged_gaps(inputs)
+    if gaps is not None:
+        return {"preset": "auto", "kind": "gaps", "reason": gaps, "detector": None,
+                "stationary": np.zeros(len(inputs), bool), "fallback": gaps,
+                "warnings": [f"no INS for this log ({gaps}); attitude from the smooth engine and the plain "
+                             "integration instead, whose position drifts"]}
     found = classify(block, inputs)
-    choice = {"preset": "auto", **found, "fallback": None, "warnings": []}
+    choice = {"preset": "auto", **found, "fallback": None, "warnings": [gap_warning] if gap_warning else []}
     if found["kind"] == "foot-mounted walk":
         threshold = adaptive_shoe_threshold(inputs.acc_g, inputs.gyro_dps, interval)
         spec = detector_spec("shoe", {"window_s": FOOT_WINDOW_S, "shoe_threshold": float(f"{threshold:.3g}")})
@@ -160,10 +220,10 @@ def choose_detector(block, profile, inputs) -> dict:
     elif found["kind"] == "still":
         spec = "hand"
     elif found["kind"] == "hand-held with rests":
-        choice.update(detector=None, stationary=np.zeros(len(inputs), bool),
-                      fallback=f"{found['kind']}: the attitude engine with the offline de-drift measured better than "
-                               "the INS on hand-held motion")
-        return choice
+        spec = "hand"
+        choice["navigation"] = "rest-bounded"
+        choice["reason"] += ("; hand detector; the translation filtered and smoothed between the rests, the tilt from the "
+                             "smooth engine (core.ins.rest_bounded)")
     else:
         choice.update(detector=None, stationary=np.zeros(len(inputs), bool),
                       fallback=f"{found['kind']}: {found['reason']}")
