@@ -18,10 +18,9 @@ choice's SHOE detector needs a centred window. No compass update (a live heading
 compass alone is the next step). The seam: :meth:`LiveInsPipeline._filter_run` is the one place
 to call a streaming filter when ``core.ins.filter`` gets one.
 
-**LiveMountingWatcher** keeps the newest ``WINDOW_S`` of samples and, every ``EVERY_S`` of
-stream time once it has seen ``MIN_SEEN_S``, classifies them with the batch classifier
-(``core.ins.auto.classify``). It reports a change of mind — the first classification, and any
-later one of another kind — and nothing otherwise. The seam: :func:`classify_recent`.
+**LiveMountingWatcher** feeds the streaming classifier (``core.ins.live_mounting``: the newest
+window classified every few seconds, a change of mind confirmed) and reports its news: the first
+decision, and any change of mind; nothing otherwise.
 """
 
 from __future__ import annotations
@@ -36,9 +35,6 @@ from core.zupt import ZUPT_PRESETS, StationaryDetector, ZuptParams, parse_detect
 
 MAX_RUN_S = 30.0
 MIN_CUT_SAMPLES = 25  # a cut needs this many samples since the last one (a rest is many samples long)
-WINDOW_S = 60.0
-EVERY_S = 5.0
-MIN_SEEN_S = 10.0
 INS_KINDS = ("foot-mounted walk",)
 """Kinds of log the live INS suits (``core.ins.auto`` sends the others to the attitude engines)."""
 
@@ -186,8 +182,7 @@ class LiveInsPipeline:
 
 
 def classify_recent(block: SampleBlock) -> dict:
-    """What the batch classifier (core.ins.auto.classify) takes ``block`` for: {"kind", "reason", …}.
-    The seam for a streaming classifier."""
+    """What the batch classifier (core.ins.auto.classify) takes ``block`` for: {"kind", "reason", …}."""
     from core.fusion.inputs import nominal_interval_s
     from core.ins.auto import classify
 
@@ -196,35 +191,25 @@ def classify_recent(block: SampleBlock) -> dict:
 
 
 class LiveMountingWatcher:
-    """The classifier on the newest samples of a stream, at a low rate (module docstring)."""
+    """The streaming classifier (core.ins.live_mounting.MountingClassifier: the newest window
+    classified every few seconds, a change of mind confirmed) reduced to its news: ``feed``
+    returns {"kind", "reason", "was": the kind before (None the first time), "seen_s"} when the
+    kind changed, else None."""
 
-    def __init__(self, window_s: float = WINDOW_S, every_s: float = EVERY_S, min_seen_s: float = MIN_SEEN_S):
-        self.window_s, self.every_s, self.min_seen_s = window_s, every_s, min_seen_s
-        self._blocks: list[SampleBlock] = []
-        self._first_s: float | None = None
-        self._next_s: float | None = None
-        self.kind: str | None = None  # the kind said last (None: not classified yet)
-        self.found: dict | None = None
+    def __init__(self, params=None):
+        from core.ins.live_mounting import MountingClassifier
+
+        self._classifier = MountingClassifier(params)
+        self.kind: str | None = None  # the kind said last (None: not decided yet)
 
     def feed(self, block: SampleBlock) -> dict | None:
-        """Take ``block``; when the classifier has run and changed its mind, {"kind", "reason",
-        "was": the kind before (None the first time), "seen_s"}; else None."""
+        from core.ins.live_mounting import UNDECIDED
+
         if not len(block):
             return None
-        self._blocks.append(block)
-        newest = float(block.time_s[-1])
-        if self._first_s is None:
-            self._first_s = float(block.time_s[0])
-            self._next_s = self._first_s + self.min_seen_s
-        if newest < self._next_s:
+        decision = self._classifier.feed(block)
+        if not decision.changed or decision.kind == UNDECIDED:
             return None
-        self._next_s = newest + self.every_s
-        recent = SampleBlock.concat(self._blocks)
-        recent = recent.slice_time(newest - self.window_s, None) if newest - self._first_s > self.window_s else recent
-        self._blocks = [recent]
-        found = classify_recent(recent)
-        if found["kind"] == self.kind:
-            return None
-        change = {**found, "was": self.kind, "seen_s": newest - self._first_s}
-        self.kind, self.found = found["kind"], found
+        change = {"kind": decision.kind, "reason": decision.reason, "was": self.kind, "seen_s": decision.seen_s}
+        self.kind = decision.kind
         return change

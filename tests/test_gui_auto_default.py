@@ -51,12 +51,16 @@ def test_a_dropped_walk_runs_the_ins_the_cli_runs_with_no_flags_and_says_why(mak
 
 
 def test_a_log_the_ins_does_not_suit_runs_the_attitude_pipeline_in_both_and_the_banner_says_so(
-        make_window, qtbot, sim_log, tmp_path):
+        make_window, qtbot, tmp_path):
+    from tests.conftest import simulated_log
+
+    sim_log = simulated_log(tmp_path / "short.csv", "figure8", 1.5, seed=1)  # too short to classify
     window = make_window(start_live=False)
     with qtbot.waitSignal(window.replay.log_loaded, timeout=120000):
         window.replay.open_files([sim_log])
     mounting = window.loaded.mounting["mounting"]
     assert mounting["fallback"] and "the INS does not apply" in window.banner_text()
+    assert window.banner.kind == "warning" and "too short" in window.banner_text()  # the classifier's warning
     assert "pos_sd_e_m" not in window.loaded.results.diagnostics  # no uncertainty to draw
     by_cli, smooth = tmp_path / "cli.csv", tmp_path / "smooth.csv"
     assert cli(["process", str(sim_log), "--out", str(by_cli)]) == 0
@@ -70,11 +74,10 @@ def test_live_the_classifier_takes_a_walk_for_one_and_the_causal_ins_runs_and_sa
 
     window = make_window(device_url="sim://?scenario=walk&seed=2&realtime=1")
     qtbot.waitUntil(lambda: window.mode == "live" and window.plot_buffer.count > 50, timeout=20000)
-    assert not isinstance(window.live_view.pipeline, LiveInsPipeline)  # not before it has seen enough
-    qtbot.waitUntil(lambda: window.session.live_kind is not None, timeout=60000)
-    assert window.session.live_kind == "foot-mounted walk"
+    assert not isinstance(window.live_view.pipeline, LiveInsPipeline) or window.session.live_kind  # not before it decided
+    qtbot.waitUntil(lambda: window.session.live_kind == "foot-mounted walk", timeout=60000)
     text = window.banner_text()
-    assert "Automatic detector, after" in text and "foot-mounted walk" in text and "the INS runs from now on" in text
+    assert "Automatic detector" in text and "foot-mounted walk" in text and "the INS runs from now on" in text
     qtbot.waitUntil(lambda: isinstance(window.live_view.pipeline, LiveInsPipeline), timeout=5000)
     assert window.live_view.pipeline.detector_spec == "foot"  # causal: the threshold preset for a foot
     qtbot.waitUntil(lambda: window.scene.uncertainty.item.visible(), timeout=10000)  # the live σ drawn

@@ -146,11 +146,11 @@ def test_changing_the_engine_reprocesses_the_loaded_log(make_window, qtbot, sim_
     # "default" says what it stands for, in the picker and, resolved, in the status bar
     from core.fusion import DEFAULT_OFFLINE, DEFAULT_ONLINE
 
-    assert first_engine == "ins" and window.loaded.mounting["mounting"]["fallback"]  # the auto default; not for this log
+    assert first_engine == "ins" and window.loaded.mounting["mounting"]["kind"]  # the auto default, and why
     default_text = window.engine_box.itemText(window.engine_box.findData("default"))
     assert DEFAULT_ONLINE in default_text and DEFAULT_OFFLINE in default_text
     window._update_status()
-    assert f"engine ins ({DEFAULT_OFFLINE}, auto: " in window.counters_label.text()  # what ran, and why
+    assert "engine ins (auto: " in window.counters_label.text()  # what ran, and why
     other = next(window.engine_box.itemData(i) for i in range(window.engine_box.count())
                  if window.engine_box.itemData(i) not in (first_engine, "fusion", "default"))
     window.engine_box.activated.emit(window.engine_box.findData(other))

@@ -22,8 +22,8 @@ def test_the_report_of_the_loaded_log_shows_what_the_window_shows(replay, sim_lo
     results = window.loaded.results
     assert describe_trajectory(summarise_trajectory(results.time_s, results.pos_m, results.vel_mps)) in page
     assert "engine ins, offline, ZUPT (automatic detector)" in page  # the auto default…
-    assert "Detector chosen for this log" in page and "the INS does not apply" in page  # … said, on a log it does not suit
-    assert "csv-v1" in page and page.count("<svg") == 7 and "<tr><th>seed</th>" in page
+    assert "Detector chosen for this log" in page and "hand-held with rests" in page  # … said, and why
+    assert "csv-v1" in page and page.count("<svg") == 8 and "<tr><th>seed</th>" in page
 
 
 def test_reports_belong_to_replays(make_window):

@@ -75,10 +75,11 @@ def test_the_position_plot_and_the_map_draw_the_two_sigma_band(replay, walk_log,
     assert not band.contains(QtCore.QPointF(*far))  # and no more than the ellipses swept
 
 
-def test_nothing_is_drawn_for_results_without_a_standard_deviation(replay, sim_log, walk_log, qtbot):
-    window = replay(sim_log)  # a figure-8 the INS does not suit: the smooth pipeline, no σ
+def test_nothing_is_drawn_for_results_without_a_standard_deviation(replay, walk_log, qtbot, tmp_path):
+    short = simulated_log(tmp_path / "short.csv", "figure8", 1.5, seed=1)  # too short for the INS: smooth, no σ
+    window = replay(short)
     assert "pos_sd_m" not in window.loaded.results.diagnostics
-    window.replay.seek(window.clock.start_s + 5.0)
+    window.replay.seek(window.clock.start_s + 1.0)
     xy = window.xy.open_xy_plot("pos_m_x", "pos_m_y", True)
     assert not window.scene.uncertainty.item.visible() and not window.replay.bands.visible
     assert not xy.uncertainty.band_item.isVisible() and len(xy.uncertainty.ellipse.getData()[0] or []) == 0

@@ -386,15 +386,15 @@ def test_an_explicit_threshold_preset_wins_over_auto_and_a_walk_is_then_pointed_
 
 
 def test_a_log_whose_runs_the_auto_default_treats_differently_keeps_its_columns(tmp_path, capsys):
-    """A walk, a silence of 5 s, then a figure-8 held in the hand: the INS runs on the first run
-    and hands the second to the attitude engine; the results file has one header, and the
+    """A walk, a silence of 5 s, then 1.5 s of a figure-8: the INS runs on the first run and
+    hands the second (too short to classify) to the attitude engine; the results file has one header, and the
     position's σ is empty (unknown) on the second run's rows."""
     from dataclasses import replace
 
     from core.samples import SampleBlock
 
     walk = simulate("walk", duration_s=12.0, seed=2)
-    figure8 = simulate("figure8", duration_s=8.0, seed=3)
+    figure8 = simulate("figure8", duration_s=1.5, seed=3)  # too short for the INS
     later = replace(figure8, time_s=figure8.time_s + walk.time_s[-1] + 5.0)
     log, out = tmp_path / "two-runs.csv", tmp_path / "r.csv"
     write_log(log, SampleBlock.concat([walk, later]), {"data_interval_ms": 4})

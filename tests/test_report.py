@@ -88,14 +88,15 @@ def test_the_report_of_a_log_with_a_reference(tmp_path, capsys):
     page = out.read_text()
     parsed = Elements(page)
     svgs = [attrs for tag, attrs in parsed.tags if tag == "svg"]
-    assert len(svgs) == 7  # map, accelerometer, gyroscope, attitude, velocity, position, attitude error
+    assert len(svgs) == 8  # map, accelerometer, gyroscope, attitude, velocity, position, its 2σ, attitude error
     block = simulate("figure8", duration_s=20.0, seed=5)
-    results = process_block(block, engine="smooth", offline=True)
+    results = process_block(block, engine="ins", offline=True)  # the auto default runs the INS on it
     expected = describe_trajectory(summarise_trajectory(results.time_s, results.pos_m, results.vel_mps))
     text = " ".join(parsed.text)
     assert expected in text  # the trajectory line, from the same processing
     assert "engine ins, offline" in text and "5,000 over 19.996 s" in text  # the auto default…
-    assert "Detector chosen for this log" in text and "the INS does not apply" in text  # … on a log it does not suit
+    assert "Detector chosen for this log" in text and "hand-held with rests" in text  # … and why
+    assert "Position uncertainty (2σ" in text
     assert all(f"<tr><th>{name}</th>" in page for name in ENGINES)  # a row for every engine
     assert page.count('class="n best"') >= 5  # the best of each error column
     assert "reference" in page and "stroke-dasharray" in page  # the reference path, dashed

@@ -1,8 +1,7 @@
 """The automatic detector live: the stream classified as it goes, the INS run when it suits.
 
 A part of the window (``app.gui.session``). While a device is live, every frame's samples go to
-``core.live_ins.LiveMountingWatcher`` (the batch classifier over the newest minute, every few
-seconds, once it has seen enough). When it takes the stream for something new, the banner says
+``core.live_ins.LiveMountingWatcher`` (the streaming classifier of ``core.ins.live_mounting``). When it takes the stream for something new, the banner says
 so; with the engine box on "default" and the ZUPT menu on "Automatic", a stream taken for a
 foot-mounted walk then runs the causal INS (``core.live_ins.LiveInsPipeline``), and one taken
 for something else goes back to the attitude engine. The live view also draws the INS's 2σ
@@ -67,9 +66,9 @@ class LiveAutoPart(QtCore.QObject):
         session.live_kind = change["kind"]
         now_ins = change["kind"] in INS_KINDS and automatic and session.settings.engine == "default"
         first = change["was"] is None
-        said = (f"Automatic detector, after {change['seen_s']:.0f} s live: "
-                + ("" if first else f"it changed its mind (it took the stream for {change['was']}): ")
-                + f"{change['kind']} ({change['reason']})")
+        # the classifier's reason says, on a change of mind, what it took the stream for before
+        said = (f"Automatic detector, after {change['seen_s']:.0f} s live: {change['kind']} ({change['reason']})" if first
+                else f"Automatic detector, live: {change['reason']}")
         if now_ins != was_ins:
             said += (": the INS runs from now on (causal, no smoother; its position starts again here)" if now_ins
                      else ": back to the attitude engine")
