@@ -82,3 +82,19 @@ def test_live_the_classifier_takes_a_walk_for_one_and_the_causal_ins_runs_and_sa
     assert window.live_view.pipeline.detector_spec == "foot"  # causal: the threshold preset for a foot
     qtbot.waitUntil(lambda: window.scene.uncertainty.item.visible(), timeout=10000)  # the live σ drawn
     assert "ins (causal, automatic: foot-mounted walk)" in window.pipeline_label.text()
+
+
+def test_where_the_ins_does_not_apply_the_attitude_engine_runs_with_the_parameters_set_for_it(
+        make_window, qtbot, tmp_path):
+    from core.session import backend
+    from tests.conftest import simulated_log
+
+    short = simulated_log(tmp_path / "short.csv", "figure8", 1.5, seed=2)  # too short: the smooth pipeline
+    window = make_window(start_live=False)
+    with qtbot.waitSignal(window.replay.log_loaded, timeout=120000):
+        window.replay.open_files([short])
+    before = window.loaded.results.quat.copy()
+    window.tuning.set_engine_params({"smooth": {"tauAcc": 0.05}})
+    qtbot.waitUntil(lambda: window.loaded.engine == "smooth:tauAcc=0.05", timeout=60000)  # processed again, said
+    expected = backend.process_whole_block(window.loaded.block, "smooth:tauAcc=0.05", True, window.loaded.profile)
+    assert (window.loaded.results.quat == expected.quat).all() and not (window.loaded.results.quat == before).all()

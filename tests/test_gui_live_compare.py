@@ -120,6 +120,8 @@ def test_the_engine_on_its_defaults_shows_what_the_parameters_changed(replay, ma
     from app.gui.replay_mode import DEFAULTS_TRAIL
 
     window = replay(sim_log)
+    window.set_zupt_preset("hand")  # the engine box's engine runs (the automatic detector would pick the INS)
+    qtbot.waitUntil(lambda: window.loaded.zupt_preset == "hand" and window.loaded.engine == "default", timeout=60000)
     window.tuning.set_engine_params({"smooth": {"tauMag": 5.0}})
     qtbot.waitUntil(lambda: window.loaded.engine == "smooth:tauMag=5", timeout=60000)
     index = window.compare_choice.findData(DEFAULTS_TRAIL)
