@@ -65,6 +65,7 @@ class LiveInsPipeline:
         self.spec = f"ins (live, causal; {detector} detector)"
         self.name = "ins"
         self._origin = np.zeros(3)
+        self.last_sd_m: np.ndarray | None = None
         self._start_over()
 
     def _start_over(self) -> None:
@@ -152,6 +153,7 @@ class LiveInsPipeline:
         diagnostics = {"pos_sd_m": np.sqrt(np.maximum(var, 0.0)), "gyro_bias_dps": np.degrees(gyro_bias),
                        "mag_disturbed": np.zeros(fresh, bool), "acc_rejected": np.zeros(fresh, bool)}
         self._last = run
+        self.last_sd_m = diagnostics["pos_sd_m"][-1].copy()  # the newest σ (m ENU), for the live view
         time_s, still = self._run["time_s"][rows].copy(), np.asarray(self._run["still"][rows], bool)
         if good < n:
             self._restart_at_divergence(run, good)

@@ -1,6 +1,6 @@
 """The automatic detector live: the stream classified as it goes, the INS run when it suits.
 
-A part of the window (``app.gui.session``). While a device is live, every frame's samples go to
+A part of the window (``app.gui.session``). While a device is live, the newest raw samples go to
 ``core.live_ins.LiveMountingWatcher`` (the streaming classifier of ``core.ins.live_mounting``). When it takes the stream for something new, the banner says
 so; with the engine box on "default" and the ZUPT menu on "Automatic", a stream taken for a
 foot-mounted walk then runs the causal INS (``core.live_ins.LiveInsPipeline``), and one taken
@@ -10,25 +10,31 @@ ellipse at the board (app.gui.uncertainty_view) while its results carry a σ.
 
 from __future__ import annotations
 
+import numpy as np
 from pyqtgraph.Qt import QtCore
-
-from app.gui.uncertainty_view import position_sd
 
 TOPIC = "live-mounting"
 SHOWN_S = 10.0  # the banner's news is taken back after this long: the live advice (compass, foot) waits for a free banner
 
 
+TICK_MS = 50  # the ellipse follows the board at this rate; the classifier is fed every CLASSIFY_TICKS ticks
+CLASSIFY_TICKS = 10
+
+
 class LiveAutoPart(QtCore.QObject):
     """The live classifier and what it changes (module docstring)."""
 
-    def __init__(self, session, scene, restart_pipeline):
-        """``restart_pipeline()``: builds the live pipeline again on the session's choices."""
+    def __init__(self, session, scene, restart_pipeline, newest):
+        """``restart_pipeline()``: builds the live pipeline again on the session's choices;
+        ``newest()``: the live view's newest state ({"pos": m ENU as drawn, …})."""
         super().__init__(session)
-        self.session, self.scene, self._restart = session, scene, restart_pipeline
+        self.session, self.scene, self._restart, self._newest = session, scene, restart_pipeline, newest
         self.watcher = None
+        self._fed_to_s: float | None = None
+        self._ticks = 0
         self._retract = QtCore.QTimer(self, singleShot=True, interval=int(SHOWN_S * 1000),
                                       timeout=lambda: session.banner.retract(TOPIC))
-        session.live_shown.connect(self._on_live_shown)
+        self._timer = QtCore.QTimer(self, interval=TICK_MS, timeout=self._tick)
         session.mode_changed.connect(self._on_mode)
 
     def _on_mode(self, mode: str) -> None:
@@ -36,23 +42,36 @@ class LiveAutoPart(QtCore.QObject):
         from core.live_ins import LiveMountingWatcher
 
         self.watcher = LiveMountingWatcher() if mode == "live" else None
-        if self.session.live_kind is not None:
-            self.session.live_kind = None
+        self._fed_to_s = None
+        self.session.live_kind = None
         self.session.banner.retract(TOPIC)
+        if mode == "live":
+            self._timer.start()
+        else:
+            self._timer.stop()
         if mode != "replay":
             self.scene.uncertainty.hide()
 
-    def _on_live_shown(self, block, results, positions) -> None:
-        if self.watcher is None:
-            self._on_mode("live")
-        sd = position_sd(results)
-        if sd is not None and len(positions):
-            self.scene.uncertainty.show(positions[-1], sd[-1])
+    def _tick(self) -> None:
+        session = self.session
+        if session.mode != "live" or session.live is None:
+            return
+        pipeline = getattr(getattr(session, "live_session", None), "pipeline", None)
+        sd, pos = getattr(pipeline, "last_sd_m", None), (self._newest() or {}).get("pos")
+        if sd is not None and pos is not None:  # the causal INS's σ at the board (core.live_ins)
+            self.scene.uncertainty.show(pos, sd)
         else:
             self.scene.uncertainty.hide()
-        settings = self.session.settings
-        if not (settings.zupt and settings.zupt_preset == "auto"):
+        self._ticks += 1
+        settings = session.settings
+        if self._ticks % CLASSIFY_TICKS or not (settings.zupt and settings.zupt_preset == "auto"):
             return  # a detector chosen: nothing automatic to say or do
+        block = session.live.ring.latest(30.0)
+        if self._fed_to_s is not None:
+            block = block.take(np.flatnonzero(block.time_s > self._fed_to_s))
+        if not len(block):
+            return
+        self._fed_to_s = float(block.time_s[-1])
         change = self.watcher.feed(block)
         if change is not None:
             self._changed_mind(change)

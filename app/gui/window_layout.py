@@ -113,7 +113,8 @@ def build_docks(window) -> None:
         lambda: window.recording.stop_recording() if window.recording.record_action.isChecked() else None)
     window.live_view.preset_wanted.connect(window.set_zupt_preset)
     window.live_auto = LiveAutoPart(window.session, window.scene,
-                                    lambda: (window.live_view.restart_pipeline(), window._update_pipeline_label()))
+                                    lambda: (window.live_view.restart_pipeline(), window._update_pipeline_label()),
+                                    lambda: window.live_view.last)
     window.transport_dock = QtWidgets.QDockWidget("Replay", window)
     window.transport_dock.setObjectName("transport-dock")
     window.transport_dock.setWidget(window.transport)
