@@ -6,13 +6,13 @@ No truth is used: the log is classified from its own strides, rests and dynamics
   cadence), or at least ``MIN_FOOT_SWINGS`` motion phases of 0.2–2.5 s between stances, each
   with a swing above ``FOOT_SWING_DPS`` and an impact above ``FOOT_IMPACT_G``, most of them
   (``FOOT_STANCE_SHARE``) ending in a stance of ``FOOT_STANCE_S`` or more (a board shaken hard
-  by hand reaches both, but only reverses between its "swings"). Detector: SHOE over a 25 ms centred window,
-  its threshold *adapted to the log's impacts*: ``SHOE_THRESHOLD_AT_3G`` × (the 99th
-  percentile of |specific force| / 3 g) ^ ``SHOE_IMPACT_EXPONENT``. A running foot's stance
-  is never as quiet as a walking one's, and the best threshold rises with the impacts: on the
-  shared PyShoe trials the best fixed threshold per trial spans 10⁴ … 2·10⁶ (walking ~3·10⁴,
-  running ~2·10⁵ … 2·10⁶); the impact rule follows it (its two constants chosen by
-  leave-one-out cross-validation: docs/dead-reckoning.md).
+  by hand reaches both, but only reverses between its "swings"). Detector: SHOE over a 25 ms
+  centred window, its threshold *chosen per log* from the stance-onset velocities of the filter
+  (core.ins.stance_threshold: the threshold at which the velocity the filter predicts when it
+  first calls the foot still is smallest; a running foot's stance is never as quiet as a walking
+  one's, and the best threshold per PyShoe trial spans 10⁴ … 2·10⁶). The impact rule
+  (``adaptive_shoe_threshold``: ``SHOE_THRESHOLD_AT_3G`` × (p99 |f| / 3 g) ^
+  ``SHOE_IMPACT_EXPONENT``) still finds the stances the classification counts.
 - **still**: rest (the hand-held threshold detector) in ≥ 95 % of the log. Detector: hand.
 - **hand-held with rests**: rests of ≥ ``MIN_REST_S`` between motions. Detector: hand; the
   navigation: ``core.ins.rest_bounded`` (the translation's Kalman filter and RTS smoother
@@ -213,10 +213,11 @@ def choose_detector(block, profile, inputs) -> dict:
     found = classify(block, inputs)
     choice = {"preset": "auto", **found, "fallback": None, "warnings": [gap_warning] if gap_warning else []}
     if found["kind"] == "foot-mounted walk":
-        threshold = adaptive_shoe_threshold(inputs.acc_g, inputs.gyro_dps, interval)
-        spec = detector_spec("shoe", {"window_s": FOOT_WINDOW_S, "shoe_threshold": float(f"{threshold:.3g}")})
-        choice["reason"] += (f"; SHOE threshold {threshold:.3g} from the impacts (99th percentile of |f|: "
-                             f"{np.percentile(np.linalg.norm(inputs.acc_g, axis=1), 99):.2f} g)")
+        from core.ins.stance_threshold import choose_foot_threshold
+
+        found_threshold = choose_foot_threshold(inputs, profile, "shoe", FOOT_WINDOW_S)
+        spec = detector_spec("shoe", {"window_s": FOOT_WINDOW_S, "shoe_threshold": float(f"{found_threshold.threshold:.3g}")})
+        choice["reason"] += f"; {found_threshold.summary()}"
     elif found["kind"] == "still":
         spec = "hand"
     elif found["kind"] == "hand-held with rests":

@@ -31,6 +31,12 @@ INS_PARAMETERS = (
               "mechanisation error) added to the accelerometer's own noise", 1e-5, 100.0),
     Parameter("gyro_motion_noise_dps_rthz", 0.14, "°/s/√Hz", "unmodelled angular rate added to the gyro's own "
               "noise", 1e-5, 100.0),
+    Parameter("acc_dynamic_noise_rts", 0.0, "√s", "velocity noise density added per m/s² of | |f| − g | (impacts, "
+              "a running foot: scale-factor, misalignment and lever-arm errors grow with the dynamics); 0.02 with "
+              "gyro_dynamic_noise_rts 0.01 calibrates the 2σ band on running trials, at a cost in accuracy "
+              "(docs/dead-reckoning.md)", 0.0, 10.0),
+    Parameter("gyro_dynamic_noise_rts", 0.0, "√s", "attitude noise density added per rad/s of |ω| (gyro scale "
+              "factor, misalignment, coning)", 0.0, 10.0),
     Parameter("zero_velocity_sd_mps", 0.01, "m/s", "how still a detected rest is held", 1e-5, 10.0),
     Parameter("zero_rate_sd_dps", 0.0, "°/s", "how still a detected rest holds the angular rate (gyro bias "
               "observed); 0: not used", 0.0, 100.0),
@@ -39,6 +45,11 @@ INS_PARAMETERS = (
     Parameter("initial_heading_sd_deg", 30.0, "°", "heading uncertainty at the start when the compass is used",
               0.01, 180.0),
     Parameter("smoother", True, "", "Rauch–Tung–Striebel smoother over the whole log (off: the filter alone)"),
+    Parameter("stance_height_sd_m", 0.01, "m", "foot-mounted logs: at the end of each stance the foot is at the height "
+              "of the stance before, to this sd (a change beyond stance_height_gate_m is a new floor); 0: never",
+              0.0, 10.0),
+    Parameter("stance_height_gate_m", 0.08, "m", "a stance this far above or below the last is a stair or a kerb, "
+              "not a drift: no height update there", 0.0, 10.0),
     Parameter("hand_tau_acc_s", 3.0, "s", "hand-held logs with rests: the smooth engine's accelerometer time "
               "constant for the tilt (core.ins.rest_bounded); its own default: chosen on BROAD's positions it "
               "generalised worse (benchmarks/bench_hand_rests.py)",
@@ -52,6 +63,10 @@ INS_PARAMETERS = (
     Parameter("level_sd_mps2", 0.3, "m/s²", "hand-held logs: in slow motion the horizontal specific force is taken "
               "as zero, to this sd (the tilt observed as an AHRS does); 0: never", 0.0, 100.0),
 )
+
+FOOT_DETECTORS = ("foot", "shoe", "ared", "amvd", "mbgtd")
+"""Detectors that mean a foot: the stance height update applies (not for ``hand``, whose rests
+are a board put down anywhere)."""
 
 INITIAL_REST_S = 0.2
 """The initial attitude comes from the mean specific force over the first this many seconds of
@@ -196,8 +211,11 @@ class InsEngine(Engine):
         if values["level_sd_mps2"] > 0 and str(choice.get("detector", "")).split(":")[0] == "hand":
             level = level_samples(inputs, still)
         choice["level"] = level is not None
+        detector_name = str(choice.get("detector", "")).split(":")[0]
+        on_foot = choice.get("kind") == "foot-mounted walk" or detector_name in FOOT_DETECTORS
+        choice["stance_height"] = bool(on_foot and values["stance_height_sd_m"] > 0)
         noise = filter_noise(values, profile, gyro_calibrated=profile.get("gyro_offsets_dps") is not None,
-                             heading=use_compass, level=level is not None)
+                             heading=use_compass, level=level is not None, stance_height=choice["stance_height"])
         pos, vel, rot, pos_var = np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 3, 3)), np.zeros((n, 3))
         acc_bias, gyro_bias = np.zeros((n, 3)), np.zeros((n, 3))
         flagged = np.zeros(n, bool)
@@ -294,8 +312,8 @@ class InsEngine(Engine):
         """What the engine chose for the log and why, JSON-able (for ``process --json`` and the
         report): per run between silences, the detector's preset, the log's kind, the detector,
         the reason, the fallback (None: the INS ran), compass/level use, restarts, warnings."""
-        keys = ("preset", "kind", "detector", "reason", "fallback", "navigation", "compass", "level", "restarts_s",
-                "warnings")
+        keys = ("preset", "kind", "detector", "reason", "fallback", "navigation", "compass", "level", "stance_height",
+                "restarts_s", "warnings")
         runs = [{key: choice.get(key) for key in keys} for choice in self.choices]
         warnings = [w for choice in self.choices for w in choice.get("warnings", [])]
         if len(self.choices) > 1:
