@@ -76,7 +76,7 @@ def main() -> int:
     window.resize(1600, 960)
     window.show()
     end = time.monotonic() + 60
-    while window.session.live_kind is None and time.monotonic() < end:
+    while window.session.live_kind != "foot-mounted walk" and time.monotonic() < end:
         pump(0.2)
     pump(8.0)
     window.grab_image().save(str(out / "uncertainty-live.png"))
