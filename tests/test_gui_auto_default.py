@@ -34,7 +34,7 @@ def test_a_dropped_walk_runs_the_ins_the_cli_runs_with_no_flags_and_says_why(mak
         window.replay.open_files([walk])
     assert window.loaded.engine == "ins" and window.loaded.mounting["mounting"]["kind"] == "foot-mounted walk"
     text = window.banner_text()
-    assert "automatic detector — a foot-mounted walk" in text and "strides" in text and "SHOE threshold" in text
+    assert "automatic detector — a foot-mounted walk" in text and "strides" in text and "shoe threshold" in text.lower()
     assert not window.banner.action_button.isVisible()  # no foot-preset advice: the walk got its detector
     assert "auto: foot-mounted walk" in window.counters_label.text()
     by_cli = tmp_path / "cli.csv"

@@ -368,7 +368,7 @@ def test_a_walk_with_no_flags_runs_the_ins_the_auto_default_as_with_engine_ins(t
     assert main(["process", str(walk), "--out", str(tmp_path / "default.csv"), "--json"]) == 0
     summary = json.loads(capsys.readouterr().out)
     assert summary["engine"] == "ins" and summary["mounting"]["kind"] == "foot-mounted walk" and summary["hint"] is None
-    assert "SHOE threshold" in summary["mounting"]["description"]
+    assert "shoe threshold" in summary["mounting"]["description"].lower()
     assert main(["process", str(walk), "--out", str(tmp_path / "ins.csv"), "--engine", "ins"]) == 0
     assert "detector: a foot-mounted walk" in capsys.readouterr().err  # said in the text output too
     assert (tmp_path / "default.csv").read_bytes() == (tmp_path / "ins.csv").read_bytes()
