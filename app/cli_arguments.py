@@ -22,9 +22,13 @@ def add_device_arguments(parser: argparse.ArgumentParser, usb_interval: str) -> 
     parser.add_argument("--seed", type=int, default=None, help="simulator seed (sim only)")
 
 
-DETECTOR_HELP = ("stationary-detector thresholds: hand (hand-held, the default) or foot (foot-mounted), "
-                 "with thresholds of its own if wanted: foot:gyro_threshold_dps=40,window_s=0.08 "
-                 "(window_s, acc_tolerance_g, gyro_threshold_dps)")
+DETECTOR_HELP = ("zero-velocity detector: auto (the default: the log is classified; where the INS applies (a "
+                 "foot-mounted walk, a hand-held log with rests, a still one) it runs with a detector chosen for "
+                 "the log, elsewhere the attitude pipeline with the hand thresholds; the choice is in --json's "
+                 "\"mounting\"), the threshold presets hand (hand-held) or foot (foot-mounted), which keep the "
+                 "attitude pipeline unless --engine ins, or the INS's detectors shoe, ared, amvd, mbgtd; with "
+                 "thresholds of its own if wanted: foot:gyro_threshold_dps=40,window_s=0.08 (window_s, "
+                 "acc_tolerance_g, gyro_threshold_dps), shoe:shoe_threshold=3e5")
 
 
 def detector_spec_argument(text: str) -> str:

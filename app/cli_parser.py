@@ -63,7 +63,13 @@ def build_parser() -> argparse.ArgumentParser:
                              "given the same --key-file; a udp:// --device takes its own key as ?key_file=KEY")
     add_pipeline_arguments(stream)
 
-    process = commands.add_parser("process", help="run the pipeline on a log and write the results CSV")
+    process = commands.add_parser(
+        "process", help="run the pipeline on a log and write the results CSV",
+        description="Run the pipeline on a log and write the results CSV. With no --engine and no --zupt-preset "
+                    "the log is classified (auto): where the INS applies (a foot-mounted walk, a hand-held log with "
+                    "rests, a still one) it runs, giving the position and its standard deviation (pos_sd_*_m); "
+                    "elsewhere the smooth engine's attitude with the zero-velocity pipeline; what it chose and why "
+                    "is printed, and in --json's \"mounting\". The window replays a log the same way.")
     process.add_argument("input", metavar="IN", help="log in any supported format")
     process.add_argument("--out", metavar="OUT.csv", required=True, help="results CSV to write")
     add_pipeline_arguments(process)

@@ -167,7 +167,8 @@ class LivePart(QtCore.QObject):
         try:
             self.zupt_params = zupt_params(profile, session.zupt_spec())
             pipeline = backend.make_live_pipeline(session.engine_spec(offline=False), self.settings.zupt, profile,
-                                                  session.zupt_spec(), live.event_interval_s if live is not None else None)
+                                                  session.zupt_spec(), live.event_interval_s if live is not None else None,
+                                                  live_kind=session.live_kind)
             self.compare.restart()  # the compared engine starts with it, on the same settings
             return pipeline
         except Exception as exc:
@@ -391,7 +392,8 @@ class LivePart(QtCore.QObject):
         whose stances the detector in use misses."""
         settings, banner, live = self.settings, self.session.banner, self.session.live
         due = self._zupt_advice_due_s
-        if due is None or time.monotonic() < due or not settings.zupt or settings.zupt_preset == "foot":
+        # the automatic detector finds a walk itself (app.gui.live_auto): the advice is the hand detector's
+        if due is None or time.monotonic() < due or not settings.zupt or settings.zupt_preset in ("foot", "auto"):
             return
         self._zupt_advice_due_s = time.monotonic() + LIVE_ADVICE_EVERY_S
         if banner.isVisible() and banner.kind != "info":
@@ -418,7 +420,8 @@ class LivePart(QtCore.QObject):
         buffer = session.plot_buffer
         time_s = buffer.time()
         window_s = min(COMPASS_ADVICE_WINDOW_S, 0.9 * self.settings.plot_window_s)  # what the plot buffer holds
-        if session.banner.isVisible() or not len(time_s) or time_s[-1] - time_s[0] < window_s:
+        busy = session.banner.isVisible() and session.banner.topic != "live-mounting"  # news (app.gui.live_auto) gives way
+        if busy or not len(time_s) or time_s[-1] - time_s[0] < window_s:
             return  # another message stays in view; or too little data yet
         recent = time_s >= time_s[-1] - window_s
         strength = buffer.column("mag_norm_gauss")[recent]

@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 from pyqtgraph.Qt import QtCore
 
+from core.auto_choice import log_engine_spec
 from core.session import backend
 
 
@@ -49,6 +50,7 @@ class Session(QtCore.QObject):
         self.replay_columns: dict = {}  # display-frame column → (N,) values of the loaded log, as shown
         self.listed_logs: list[str] = []  # the logs in the Replay bar's list (paths), the shown one first listed
         self.plot_buffer = None  # core.session.buffers.RollingColumns: live, the newest plot window's columns
+        self.live_kind: str | None = None  # what the live classifier takes the stream for (app.gui.live_auto)
         self.column_maps: dict = {}  # path of a CSV in no known format → app.gui.file_drops.MappingUsed it is read with
 
     @property
@@ -63,10 +65,28 @@ class Session(QtCore.QObject):
             self.mode_changed.emit(mode)
 
     # --- the processing the settings ask for (every job, the live pipeline, the scores) --------
-    def engine_spec(self, choice: str | None = None, offline: bool = False) -> str:
+    def engine_spec(self, choice: str | None = None, offline: bool = False, detector: str | None = None) -> str:
         """The spec to run for ``choice`` (default: the engine box's), live (``offline`` False) or
-        on a loaded log, with the parameters set for it (backend.engine_spec_for)."""
-        return backend.engine_spec_for(choice or self.settings.engine, self.settings.engine_params, offline)
+        on a loaded log, with the parameters set for it (backend.engine_spec_for). On a log, the
+        engine box's "default" with the Automatic detector is the INS, as ``imuscope process``
+        runs a log with no flags; ``detector``: as if the ZUPT menu said that one (a tuning of it)."""
+        choice = choice or self.settings.engine
+        if offline and backend.pipeline_available():  # the auto default on a log, as `imuscope process`
+            choice = log_engine_spec(choice, detector or self.settings.zupt_preset, self.settings.zupt) or choice
+        elif not offline and choice == "default" and self.live_ins_chosen():
+            choice = "ins"  # live, the stream taken for a walk: the causal INS (app.gui.live_auto)
+        return backend.engine_spec_for(choice, self.settings.engine_params, offline)
+
+    def log_fallback_spec(self) -> str:
+        """On a log, the attitude engine the auto default runs where the INS does not apply, with
+        the parameters set for it ("smooth:tauMag=5"; "smooth" when none)."""
+        return backend.engine_spec_for("default", self.settings.engine_params, True)
+
+    def live_ins_chosen(self) -> bool:
+        """Live, the automatic detector took the stream for a kind the INS suits."""
+        from core.live_ins import INS_KINDS
+
+        return self.settings.zupt and self.settings.zupt_preset == "auto" and self.live_kind in INS_KINDS
 
     def every_engine_spec(self) -> list[str]:
         """Every engine, each with the parameters set for it, as a loaded log runs them (the

@@ -12,6 +12,7 @@ from pathlib import Path
 
 from pyqtgraph.Qt import QtCore, QtGui, QtWidgets
 
+from app.gui.live_auto import LiveAutoPart
 from app.gui.actions import make_action
 from app.gui.icons import app_icon, line_icon  # noqa: F401  (the window's icon, the trail legend)
 from app.gui.banner import Banner
@@ -35,7 +36,8 @@ WINDOW_LENGTHS_S = (5.0, 10.0, 30.0, 60.0, 120.0)
 TRAIL_LENGTHS_S = (5.0, 10.0, 30.0, 60.0, 300.0)
 ASSETS_DIR = Path(__file__).resolve().parents[2] / "assets"
 
-ZUPT_PRESET_LABELS = {"hand": "Hand-held detector", "foot": "Foot-mounted detector (walking)"}
+ZUPT_PRESET_LABELS = {"auto": "Automatic detector (chosen for each log)", "hand": "Hand-held detector",
+                      "foot": "Foot-mounted detector (walking)"}
 """The stationary-detector presets of core.zupt.ZUPT_PRESETS, as the ZUPT menu names them."""
 
 
@@ -110,6 +112,9 @@ def build_docks(window) -> None:
     window.live_view.about_to_disconnect.connect(
         lambda: window.recording.stop_recording() if window.recording.record_action.isChecked() else None)
     window.live_view.preset_wanted.connect(window.set_zupt_preset)
+    window.live_auto = LiveAutoPart(window.session, window.scene,
+                                    lambda: (window.live_view.restart_pipeline(), window._update_pipeline_label()),
+                                    lambda: window.live_view.last)
     window.transport_dock = QtWidgets.QDockWidget("Replay", window)
     window.transport_dock.setObjectName("transport-dock")
     window.transport_dock.setWidget(window.transport)
@@ -121,7 +126,7 @@ def build_actions(window) -> None:
     sp = QtWidgets.QStyle.StandardPixmap
     window.connect_action = window.picker.connect_action
     window.zupt_action = make_action(window, "ZUPT", window._on_zupt_toggled, checkable=True,
-                                    tip="Zero-velocity updates on/off (the arrow: hand-held or foot-mounted detector)")
+                                    tip="Zero-velocity updates on/off (the arrow: automatic, hand-held or foot-mounted detector)")
     window.zupt_action.setChecked(window.settings.zupt)
     window.zupt_menu = QtWidgets.QMenu("ZUPT detector", window)
     window.zupt_preset_actions = {}

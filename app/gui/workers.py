@@ -34,6 +34,7 @@ class LoadedLog:
     profile: dict | None = None  # the calibration processing applied (from the log header)
     zupt_preset: str = "hand"  # the stationary detector's preset (core.zupt.ZUPT_PRESETS)
     zupt_advice: str | None = None  # why the foot preset would suit this log better than the hand one (core.gait)
+    mounting: dict | None = None  # what the auto detector took the log for and chose (core.auto_choice), or None
     compare_results: dict = field(default_factory=dict)  # engine name (or @log:path, another log) → Results
     read_warnings: list = field(default_factory=list)  # what the reader and the unit checks found (core.logs.checks)
     log_format: str | None = None  # the reader's format name ("csv-v1", "mapped-csv", …)
@@ -125,8 +126,10 @@ class LoadLogJob(Job):
     (:func:`core.session.backend.profile_from_header`)."""
 
     def __init__(self, path, engine: str, zupt: bool, profile=None, zupt_preset: str = "hand",
-                 column_map: dict | None = None):
-        """``column_map``: the column map (JSON object) to read a CSV in no known format with."""
+                 column_map: dict | None = None, fallback: str | None = None):
+        """``column_map``: the column map (JSON object) to read a CSV in no known format with;
+        ``fallback``: the attitude engine's spec to run where the auto default finds the INS
+        does not apply (the parameters set for it; None: its defaults)."""
         super().__init__("load-log")
         self.path = Path(path)
         self.engine = engine
@@ -134,6 +137,7 @@ class LoadLogJob(Job):
         self.profile = profile
         self.zupt_preset = zupt_preset
         self.column_map = column_map
+        self.fallback = fallback
 
     def work(self) -> LoadedLog:
         self.signals.progress.emit(self, 0.0, f"reading {self.path.name}")
@@ -158,14 +162,17 @@ class LoadLogJob(Job):
         self.check()
         profile = self.profile if self.profile is not None else backend.profile_from_header(header)
         self.signals.progress.emit(self, 0.5, f"processing {len(block):,} samples ({self.engine})")
-        results = backend.process_whole_block(block, self.engine, self.zupt, profile,
+        engine = backend.log_engine(self.engine, profile, self.zupt_preset)
+        results = backend.process_whole_block(block, engine, self.zupt, profile,
                                               progress=lambda f: self.signals.progress.emit(self, 0.5 + 0.5 * f, "processing"),
                                               zupt_preset=self.zupt_preset)
+        results, ran = _with_fallback(self, block, engine, results, profile)
         self.check()
-        advice = backend.foot_preset_advice(block, profile)  # shown while ZUPT is on and not "foot"
-        return LoadedLog(self.path, header, block, results, self.engine, self.zupt, profile, self.zupt_preset, advice,
+        advice = backend.foot_preset_advice(block, profile)  # shown while ZUPT is on and the detector "hand"
+        return LoadedLog(self.path, header, block, results, ran, self.zupt, profile, self.zupt_preset, advice,
                          read_warnings=list(getattr(reader, "warnings", []) or []),
-                         log_format=getattr(reader, "format", None), column_map=self.column_map)
+                         log_format=getattr(reader, "format", None), column_map=self.column_map,
+                         mounting=backend.mounting(engine))
 
 
 class ScoreLogsJob(Job):
@@ -209,20 +216,27 @@ class ScoreLogsJob(Job):
 class ProcessJob(Job):
     """Reprocess an already loaded block (engine or ZUPT changed, or a comparison engine)."""
 
-    def __init__(self, block: SampleBlock, engine: str, zupt: bool, profile=None, zupt_preset: str = "hand"):
+    def __init__(self, block: SampleBlock, engine: str, zupt: bool, profile=None, zupt_preset: str = "hand",
+                 fallback: str | None = None):
+        """``fallback``: as :class:`LoadLogJob`'s."""
         super().__init__("process")
         self.block = block
         self.engine = engine
         self.zupt = zupt
         self.profile = profile
         self.zupt_preset = zupt_preset
+        self.fallback = fallback
+        self.mounting: dict | None = None  # what the auto detector chose, once done (LoadedLog.mounting)
 
     def work(self) -> Results:
         self.signals.progress.emit(self, -1.0, f"processing {len(self.block):,} samples ({self.engine})")
-        results = backend.process_whole_block(self.block, self.engine, self.zupt, self.profile,
+        engine = backend.log_engine(self.engine, self.profile, self.zupt_preset)
+        results = backend.process_whole_block(self.block, engine, self.zupt, self.profile,
                                               progress=lambda f: self.signals.progress.emit(self, f, "processing"),
                                               zupt_preset=self.zupt_preset)
+        results, self.engine = _with_fallback(self, self.block, engine, results, self.profile)
         self.check()
+        self.mounting = backend.mounting(engine)
         return results
 
 
@@ -312,7 +326,8 @@ class ReportJob(Job):
         from core.fusion import get_engine
 
         page = log_report(loaded.path, loaded.block, loaded.header, loaded.results, log_format, self.processing, scores,
-                          engine=get_engine(loaded.engine, offline=True), read_warnings=loaded.read_warnings)
+                          engine=get_engine(loaded.engine, offline=True), read_warnings=loaded.read_warnings,
+                          mounting=loaded.mounting)
 
         def write(partial: Path) -> int:
             partial.write_text(page, encoding="utf-8")
@@ -338,6 +353,19 @@ class AnalysisJob(Job):
             return self.analyse(self.block)
         except ValueError as exc:
             raise ImuscopeError(str(exc)) from exc
+
+
+def _with_fallback(job, block: SampleBlock, engine, results: Results, profile) -> tuple[Results, str]:
+    """(results, the spec that gave them). Where the auto default found the INS does not apply,
+    its results are the attitude engine's on its defaults: with parameters set for that engine
+    (``job.fallback``), the log is processed with them instead, as the engine box's "default"
+    would have run it, and that spec is the one said."""
+    choice = backend.mounting(engine)
+    fallback = getattr(job, "fallback", None)
+    if not (choice and choice["mounting"].get("fallback") and fallback) or fallback.partition(":")[2] == "":
+        return results, job.engine
+    job.check()
+    return backend.process_whole_block(block, fallback, job.zupt, profile, zupt_preset=job.zupt_preset), fallback
 
 
 def _write_whole(job: Job, path: Path, write):
