@@ -90,6 +90,9 @@ sample, so using all 250 a second would make the filter far too sure of its head
 FIELD_NORM_TOLERANCE = 0.06
 FIELD_DIP_TOLERANCE_DEG = 4.0
 """The compass is undisturbed while |B| is within 6 % of the log's median and its dip within 4°."""
+UNCALIBRATED_FIELD_SPREAD = 0.08
+"""A field strength at rest spread wider than this (5–95 %, relative) gets a warning: a calibrated
+compass reads the same |B| at every heading; hard iron of 0.05 G in a 0.5 G field, ±10 %."""
 
 
 def initial_attitude(acc_mps2: np.ndarray, mag=None) -> np.ndarray:
@@ -106,7 +109,9 @@ def initial_attitude(acc_mps2: np.ndarray, mag=None) -> np.ndarray:
     if mag is not None:
         mag = np.asarray(mag, dtype=float)[plausible] if plausible.any() else None
     north_hint = None
-    if mag is not None and len(mag) and np.all(np.isfinite(mag)):
+    if mag is not None:  # compass dropouts (NaN rows) leave the others to average
+        mag = mag[np.isfinite(mag).all(axis=1)]
+    if mag is not None and len(mag):
         field = np.mean(mag, axis=0)
         horizontal = field - up * np.dot(field, up)
         if np.linalg.norm(horizontal) > 1e-6 * max(np.linalg.norm(field), 1e-12):
@@ -140,12 +145,34 @@ def undisturbed_field(mag_b: np.ndarray, acc_mps2: np.ndarray, time_s: np.ndarra
     acc_norm = np.linalg.norm(acc_mps2, axis=1)
     with np.errstate(invalid="ignore", divide="ignore"):
         dip = np.degrees(np.arcsin(np.clip(np.einsum("ij,ij->i", mag_b, acc_mps2) / (norm * acc_norm), -1, 1)))
-    ok = finite & (np.abs(norm / np.nanmedian(norm[finite]) - 1.0) < FIELD_NORM_TOLERANCE)
-    ok &= np.abs(dip - np.nanmedian(dip[finite])) < FIELD_DIP_TOLERANCE_DEG
-    ok &= np.abs(acc_norm / GRAVITY_MPS2 - 1.0) < 0.05  # the dip needs the accelerometer to show up
+    # the dip needs the accelerometer to show up: in a foot's swing it does not, and the swings'
+    # dips must not set the reference either (they pulled the median off every stance's dip)
+    level = finite & (np.abs(acc_norm / GRAVITY_MPS2 - 1.0) < 0.05)
+    if level.sum() < 10:
+        return np.zeros(n, bool)
+    ok = level & (np.abs(norm / np.nanmedian(norm[level]) - 1.0) < FIELD_NORM_TOLERANCE)
+    ok &= np.abs(dip - np.nanmedian(dip[level])) < FIELD_DIP_TOLERANCE_DEG
     slot = np.floor((time_s - time_s[0]) / COMPASS_EVERY_S)
     first_in_slot = np.r_[True, np.diff(slot) > 0]
     return ok & first_in_slot
+
+
+def compass_warnings(mag_b: np.ndarray, acc_mps2: np.ndarray, used: bool) -> list[str]:
+    """Warnings on the compass heading: none usable, or a field strength that changes with the
+    attitude while the sensor is level and still enough (|f| within 5 % of g) — an uncalibrated
+    compass (hard iron), whose heading is off by an error that turns with the heading."""
+    if not used:
+        return ["no undisturbed compass readings: the heading is the start's field's, then the gyro's alone"]
+    norm = np.linalg.norm(mag_b, axis=1)
+    level = np.isfinite(norm) & (np.abs(np.linalg.norm(acc_mps2, axis=1) / GRAVITY_MPS2 - 1.0) < 0.05)
+    if level.sum() < 10:
+        return []
+    low, high = np.percentile(norm[level], [5, 95])
+    spread = (high - low) / np.median(norm[level])
+    if spread <= UNCALIBRATED_FIELD_SPREAD:
+        return []
+    return [f"the field strength at rest varies by {100 * spread:.0f} % (5–95 %): the compass looks uncalibrated "
+            "or disturbed, and its heading may be off by tens of degrees (imuscope calibrate compass)"]
 
 
 def level_samples(inputs, still) -> np.ndarray:
@@ -213,7 +240,10 @@ class InsEngine(Engine):
             mag_b = np.where(block.mag_valid[:, None], block.mag_gauss, np.nan)
             usable = undisturbed_field(mag_b, acc, inputs.time_s)
             use_compass = usable.sum() >= 10
+            choice.setdefault("warnings", []).extend(compass_warnings(mag_b, acc, use_compass))
         choice["compass"] = bool(use_compass)
+        # without heading updates the start's field still gives the heading (else a sensor axis)
+        start_mag = mag_b
         level = None
         if values["level_sd_mps2"] > 0 and str(choice.get("detector", "")).split(":")[0] == "hand":
             level = level_samples(inputs, still)
@@ -230,7 +260,7 @@ class InsEngine(Engine):
         start, origin = 0, np.zeros(3)
         while start < n:
             part = slice(start, n)
-            rot0 = self._start_attitude(acc[part], still[part], interval, mag_b[part] if use_compass else None)
+            rot0 = self._start_attitude(acc[part], still[part], interval, None if start_mag is None else start_mag[part])
             run = forward(acc[part], gyro[part], np.r_[0.0, dt[start + 1:]], still[part], still[part], noise, rot0,
                           mag=mag_b[part] if use_compass else None, heading_ok=usable[part] if use_compass else None,
                           level_ok=None if level is None else level[part])
