@@ -383,3 +383,54 @@ def test_the_onset_rule_finds_the_stances_of_a_noisy_walk():
     assert np.mean(found == stance) > 0.9
     assert choice.threshold not in (choice.grid[0], choice.grid[-1])  # a minimum inside the grid, not an edge
     assert "stance-onset" in choice.summary()
+
+
+def _simulated_walk(seed, calibrated_compass):
+    from core.simulator import ErrorModel, simulate
+
+    iron = {"hard_iron_gauss": (0, 0, 0), "soft_iron": ((1, 0, 0), (0, 1, 0), (0, 0, 1))} if calibrated_compass else {}
+    return simulate("walk", seed=seed, errors=ErrorModel(**iron))
+
+
+def test_with_a_calibrated_compass_the_ins_heading_beats_smooth_on_the_simulated_walk():
+    # the app's own simulated foot walk (gyro bias 0.04–0.06 °/s, compass delay, dropouts), its
+    # compass calibrated: the default's heading is no worse than smooth's (0.3° against 0.65°)
+    from core.scoring import score_engine
+
+    block = _simulated_walk(3, calibrated_compass=True)
+    ins = score_engine(block, "ins", offline=True)
+    assert ins.heading_rmse_deg <= score_engine(block, "smooth", offline=True).heading_rmse_deg
+    assert ins.heading_rmse_deg < 1.0
+
+
+def test_an_uncalibrated_compass_still_gives_the_ins_its_heading_and_a_warning():
+    # seed 3's hard iron changes |B| by 13 % and the field's dip by ~10° between the walk out and
+    # back; the gate took its reference dip from every sample, swings included (where the
+    # accelerometer is no gravity), and so rejected every stance: no compass, the start heading a
+    # sensor axis, 70° off. The stances' own dip passes them (out leg: the compass 36° off)
+    from core.fusion.registry import get_engine
+    from core.ins.engine import undisturbed_field
+    from core.pipeline import process_block
+    from core.truth import attitude_errors_deg
+
+    block = _simulated_walk(3, calibrated_compass=False)
+    acc = block.acc_g * GRAVITY_MPS2
+    assert undisturbed_field(np.where(block.mag_valid[:, None], block.mag_gauss, np.nan), acc, block.time_s).sum() > 50
+    engine = get_engine("ins", offline=True)
+    results = process_block(block, engine=engine, offline=True)
+    assert engine.choice["compass"]
+    assert any("uncalibrated" in w for w in engine.choice_summary()["warnings"])
+    heading = attitude_errors_deg(results.quat, block.true_quat)["heading"]
+    assert np.sqrt(np.mean(heading[block.moving] ** 2)) < 40.0
+
+
+def test_the_start_heading_comes_from_the_field_despite_compass_dropouts():
+    from core.ins.engine import initial_attitude
+
+    acc = np.tile([0.0, 0.0, GRAVITY_MPS2], (10, 1))
+    heading = np.radians(30.0)  # the sensor's y axis 30° east of north: the field seen turned back
+    mag = np.tile([0.2 * np.sin(heading), 0.2 * np.cos(heading), -0.45], (10, 1))
+    mag[3] = np.nan  # a dropout
+    rot = initial_attitude(acc, mag)  # rows: E, N, U in the sensor frame
+    north_in_world = rot @ (mag[0] / np.linalg.norm(mag[0]))
+    assert abs(np.degrees(np.arctan2(north_in_world[0], north_in_world[1]))) < 1e-6
