@@ -107,7 +107,7 @@ def leave_one_out(scores: np.ndarray, better=np.argmin) -> tuple[np.ndarray, lis
 
 def main() -> int:
     import core.fusion  # noqa: F401  (the registry first: it imports core.ins.engine, which imports it)
-    from core.ins.engine import INS_PARAMETERS
+    from core.ins.parameters import INS_PARAMETERS
     from core.ins.stance_threshold import _pick
 
     started = time.perf_counter()

@@ -5,6 +5,7 @@
 - ``core.ins.auto``: the ``auto`` preset: the log classified, its detector chosen
 - ``core.ins.noise``: the noise model from the device profile
 - ``core.ins.engine``: the ``ins`` engine of the registry (``--engine ins``)
+- ``core.ins.parameters``: its parameters (defaults, units, bounds)
 
 See docs/dead-reckoning.md.
 """

@@ -135,8 +135,9 @@ def search_values(values: dict) -> dict:
 def choose_foot_threshold(inputs, profile=None, kind: str = "shoe", window_s: float = 0.025) -> ThresholdChoice:
     """:func:`choose_threshold` for a foot-mounted log's cleaned EngineInputs, with the INS
     engine's default noise (the device profile's sensor noise) and its start attitude."""
-    from core.ins.engine import INS_PARAMETERS, InsEngine
+    from core.ins.engine import InsEngine
     from core.ins.noise import filter_noise
+    from core.ins.parameters import INS_PARAMETERS
 
     time_s = np.asarray(inputs.time_s, float)
     steps = np.diff(time_s)
