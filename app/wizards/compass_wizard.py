@@ -1,9 +1,9 @@
 """Compass calibration wizard: live 3D point cloud on a sphere, MotionCal's metrics and gate,
 raw-versus-corrected views, then save to the profile and apply to the device.
 
-The scene is built once (wireframe sphere, reading cloud, the 100 region centres); each update
-only replaces point positions and colours. Readings are pulled at 25 Hz from the feed; the fit
-runs at most ``REFIT_HZ`` times a second on the bounded 650-reading buffer (≈ 30 ms each).
+The 3D scene is app.wizards.compass_scene (built once; an update only moves and colours points).
+Readings are pulled at 25 Hz from the feed; the fit runs at most ``REFIT_HZ`` times a second on
+the bounded 650-reading buffer (≈ 30 ms each).
 """
 
 from __future__ import annotations
@@ -11,9 +11,9 @@ from __future__ import annotations
 import time
 
 import numpy as np
-import pyqtgraph.opengl as gl
 from PySide6 import QtCore, QtWidgets
 
+from app.wizards.compass_scene import CompassScene
 from app.wizards.common import (
     BAD,
     GOOD,
@@ -28,8 +28,7 @@ from core.calibration.compass import (
     HARD_IRON_MAX_GAPS_PCT,
     CompassCapture,
 )
-from core.calibration.compass_quality import ACCEPT_LIMITS, REGION_CENTRES
-from core.frames import enu_to_gl
+from core.calibration.compass_quality import ACCEPT_LIMITS
 
 REFIT_HZ = 4.0
 METRIC_LABELS = (("gaps_pct", "Gaps"), ("variance_pct", "Variance"), ("wobble_pct", "Wobble"),
@@ -62,30 +61,6 @@ def gate_text(model: str | None, empty_regions: int, reasons: list) -> tuple[str
     return "Keep turning", BAD
 
 
-def region_colours(counts: np.ndarray) -> np.ndarray:
-    """RGBA per region: red empty, orange one reading, yellow two, green three or more."""
-    colours = np.empty((len(counts), 4))
-    colours[:] = (0.2, 0.75, 0.3, 0.9)
-    colours[counts == 0] = (0.85, 0.2, 0.2, 0.9)
-    colours[counts == 1] = (0.95, 0.55, 0.1, 0.9)
-    colours[counts == 2] = (0.95, 0.85, 0.2, 0.9)
-    return colours
-
-
-def sphere_grid(parallels_deg=(-60, -30, 0, 30, 60), meridians=12, steps: int = 72) -> np.ndarray:
-    """Line segments (2K, 3) of a unit-sphere grid: parallels and meridians (for mode='lines')."""
-    segments = []
-    angles = np.linspace(0, 2 * np.pi, steps + 1)
-    for lat in np.radians(parallels_deg):
-        ring = np.column_stack([np.cos(lat) * np.cos(angles), np.cos(lat) * np.sin(angles), np.full_like(angles, np.sin(lat))])
-        segments.append(np.repeat(ring, 2, axis=0)[1:-1])
-    half = np.linspace(-np.pi / 2, np.pi / 2, steps // 2 + 1)
-    for lon in np.linspace(0, 2 * np.pi, meridians, endpoint=False):
-        arc = np.column_stack([np.cos(half) * np.cos(lon), np.cos(half) * np.sin(lon), np.sin(half)])
-        segments.append(np.repeat(arc, 2, axis=0)[1:-1])
-    return np.vstack(segments)
-
-
 class CompassWizard(WizardBase):
     def __init__(self, parent, feed, device=None, serial=None, expected_field_gauss=None):
         super().__init__(parent, "Compass calibration", feed, device, serial)
@@ -101,23 +76,7 @@ class CompassWizard(WizardBase):
     # --- layout ----------------------------------------------------------------------------
     def _build(self) -> None:
         layout = QtWidgets.QHBoxLayout(self)
-        self.view = gl.GLViewWidget()
-        self.view.setBackgroundColor((20, 22, 28))
-        self.view.setCameraPosition(distance=3.2, elevation=20, azimuth=35)
-        self.view.setMinimumSize(560, 520)
-        self.sphere_item = gl.GLLinePlotItem(pos=enu_to_gl(sphere_grid()), mode="lines",
-                                             color=(0.55, 0.62, 0.75, 0.45), width=1.0, antialias=True,
-                                             glOptions="translucent")
-        self.view.addItem(self.sphere_item)
-        axes = gl.GLAxisItem()
-        axes.setSize(1.3, 1.3, 1.3)
-        self.view.addItem(axes)
-        self.regions_item = gl.GLScatterPlotItem(pos=enu_to_gl(REGION_CENTRES), color=region_colours(np.zeros(100)),
-                                                 size=10.0, pxMode=True, glOptions="translucent")
-        self.view.addItem(self.regions_item)
-        self.points_item = gl.GLScatterPlotItem(pos=np.zeros((1, 3)), color=(0.55, 0.8, 1.0, 0.0), size=4.0,
-                                                pxMode=True, glOptions="translucent")
-        self.view.addItem(self.points_item)
+        self.view = CompassScene()
         layout.addWidget(self.view, 3)
 
         side = QtWidgets.QVBoxLayout()
@@ -330,22 +289,7 @@ class CompassWizard(WizardBase):
                                                               "local field")
 
     def _redraw(self, *_args) -> None:
-        capture = self.capture
-        if not len(capture.mag):
-            self.points_item.setData(pos=np.zeros((1, 3)), color=(0, 0, 0, 0))
-            self.regions_item.setData(color=region_colours(np.zeros(100)))
-            return
-        if self.corrected_button.isChecked() and capture.fit is not None and capture.plausible:
-            points = capture.corrected() / capture.fit.correction.field_gauss
-        else:  # raw; an implausible fit's radius would blow the noise up to the sphere
-            scale = capture.fit.fitted_field_gauss if capture.fit is not None and capture.plausible else max(
-                float(np.median(np.linalg.norm(capture.mag, axis=1))), 1e-6)
-            points = capture.mag / scale
-        colours = np.tile((0.55, 0.8, 1.0, 0.95), (len(points), 1))
-        if capture.fit is not None:
-            colours[~capture.fit.inliers[: len(points)]] = (1.0, 0.3, 0.9, 0.95)  # trimmed outliers
-        self.points_item.setData(pos=enu_to_gl(points), color=colours)
-        self.regions_item.setData(color=region_colours(capture.region_counts()))
+        self.view.draw(self.capture, corrected=self.corrected_button.isChecked())
 
     # --- results -------------------------------------------------------------------------
     def final_result(self):
