@@ -23,6 +23,9 @@ from app.gui.plot_timing import READOUT_INTERVAL_S, Y_FIT_INTERVAL_S
 from app.gui.transport import TransportBar
 from app.gui.workers import LoadedLog, LoadLogJob, ProcessJob
 from core.fusion.parameters import spec_name
+from core.fusion.registry import DEFAULT_DEAD_RECKONING
+from app.gui.auto_detector import say_mounting
+from app.gui.uncertainty_view import PositionBands, position_sd
 
 LOG_PATTERNS = "Logs (*.csv *.csv.gz *.txt *.mat *.hdf5 *.h5 *.npz *.zip *.bag *.db3 *.mcap);;All files (*)"
 
@@ -33,13 +36,16 @@ def carried_settings(loaded: LoadedLog) -> list[str]:
 
     carried = []
     engine = spec_name(loaded.engine)
-    if engine != "default":
-        carried.append(f"engine {loaded.engine}")
+    if engine != "default" and not (loaded.mounting is not None and spec_name(loaded.zupt_preset) == "auto"
+                                    and engine == DEFAULT_DEAD_RECKONING and loaded.engine == engine):
+        carried.append(f"engine {loaded.engine}")  # (the INS the auto default runs is no choice carried over)
     if not loaded.zupt:
         carried.append("no ZUPT")
-    elif spec_name(loaded.zupt_preset) != "hand":
+    elif spec_name(loaded.zupt_preset) not in ("auto", "hand"):
         carried.append(ZUPT_PRESET_LABELS.get(spec_name(loaded.zupt_preset), loaded.zupt_preset).lower())
-    elif loaded.zupt_preset != "hand":
+    elif loaded.zupt_preset == "hand":
+        carried.append(ZUPT_PRESET_LABELS["hand"].lower())
+    elif loaded.zupt_preset != "auto":
         carried.append(f"detector thresholds {loaded.zupt_preset}")
     return carried
 
@@ -63,6 +69,7 @@ class ReplayPart(QtCore.QObject):
         self.session, self.scene, self.plots, self.compare = session, scene, plots, compare
         self._load_job: LoadLogJob | ProcessJob | None = None
         self._last_shown_position: float | None = None
+        self.replay_sd = None  # the loaded log's position σ (n, 3, m ENU), when its engine gives one
         self._last_y_fit = 0.0
         self._last_frame_wall = time.monotonic()
         self.transport = TransportBar()
@@ -86,6 +93,7 @@ class ReplayPart(QtCore.QObject):
         self.cancel_button = QtWidgets.QPushButton("Cancel")
         self.cancel_button.clicked.connect(self.cancel_loading)
         self.cancel_button.hide()
+        self.bands = PositionBands(plots.plots["pos"]) if "pos" in plots.plots else None  # the INS's ±2σ
         plots.cursor_dragged.connect(self._on_cursor_dragged)
         session.seek_requested.connect(self.seek)
         session.open_requested.connect(self.open_files)
@@ -123,7 +131,7 @@ class ReplayPart(QtCore.QObject):
         self.cancel_loading()
         used = session.column_maps.get(path)  # a CSV in no known format: the mapping it was given (app.gui.file_drops)
         job = LoadLogJob(path, session.engine_spec(offline=True), self.settings.zupt, zupt_preset=session.zupt_spec(),
-                         column_map=used.record if used else None)
+                         column_map=used.record if used else None, fallback=session.log_fallback_spec())
         self._load_job = job
         self._show_progress(0.0, f"reading {Path(path).name}")
         session.jobs.start(job, self._on_log_loaded, partial(self._on_load_failed, path=path))
@@ -208,13 +216,18 @@ class ReplayPart(QtCore.QObject):
         session.clock.playing = False
         session.loaded = None
         session.mode = "idle"
+        self.replay_sd = None
+        self.scene.uncertainty.hide()
+        if self.bands is not None:
+            self.bands.hide()
         self.compare.forget()
         self.left.emit()
 
     def show_zupt_advice(self) -> None:
         """Offer the foot preset when the loaded log is a walk whose stances the detector misses."""
         loaded, banner = self.session.loaded, self.session.banner
-        wanted = loaded is not None and loaded.zupt and spec_name(loaded.zupt_preset) != "foot"
+        # the automatic detector chooses for a walk itself: the advice is for the hand-held one
+        wanted = loaded is not None and loaded.zupt and spec_name(loaded.zupt_preset) == "hand"
         advice = loaded.zupt_advice if wanted else None
         if advice:
             offer_foot_preset(banner, f"{loaded.path.name}: {advice}", lambda: self.preset_wanted.emit("foot"))
@@ -231,6 +244,7 @@ class ReplayPart(QtCore.QObject):
         carried = carried_settings(loaded)
         if not carried:
             banner.retract("carried-settings")
+            say_mounting(banner, loaded.path.name, loaded.mounting)  # what the automatic detector chose
             return
         banner.show_message(f"{loaded.path.name} is processed with what was chosen before: {', '.join(carried)}.",
                             "info", topic="carried-settings", action=("Use the defaults", self._use_defaults))
@@ -253,7 +267,7 @@ class ReplayPart(QtCore.QObject):
         banner.show_message(text, kind, topic="read-warnings", action=action)
 
     def _use_defaults(self) -> None:
-        self.preset_wanted.emit("hand")
+        self.preset_wanted.emit("auto")
         self.engine_wanted.emit("default")
         if not self.settings.zupt:
             self.zupt_wanted.emit(True)
@@ -269,6 +283,9 @@ class ReplayPart(QtCore.QObject):
             columns[f"pos_m_{axis}"] = pos[:, i]
             columns[f"true_pos_m_{axis}"] = columns[f"true_pos_m_{axis}"] - origin[i]
         session.replay_columns, session.replay_pos = columns, pos
+        self.replay_sd = position_sd(loaded.results)  # (n, 3) σ ENU (m), or None: nothing drawn
+        if self.bands is not None:
+            self.bands.show(loaded.block.time_s, pos, self.replay_sd)
         self.plots.set_truth_available(loaded.block.has_truth)
         self.plots.set_data(loaded.block.time_s, columns.__getitem__)
         self.compare.refresh()
@@ -289,6 +306,7 @@ class ReplayPart(QtCore.QObject):
         session.replay_moved.emit(index, force)
         results, block, shown_pos = loaded.results, loaded.block, session.replay_pos
         self.scene.set_pose(results.quat[index], shown_pos[index])
+        self.scene.uncertainty.show(shown_pos[index], None if self.replay_sd is None else self.replay_sd[index])
         self.compare.show_pose(index)  # another engine's or the reference's, on the same samples
         acc = block.acc_g[index] if block.acc_valid[index] else None
         valid_mag = np.flatnonzero(block.mag_valid[: index + 1])
@@ -374,7 +392,8 @@ class ReplayPart(QtCore.QObject):
         if self._load_job is not None:
             self._load_job.cancel()
         engine = session.engine_spec(offline=True)
-        job = ProcessJob(session.loaded.block, engine, self.settings.zupt, session.loaded.profile, session.zupt_spec())
+        job = ProcessJob(session.loaded.block, engine, self.settings.zupt, session.loaded.profile, session.zupt_spec(),
+                         fallback=session.log_fallback_spec())
         self._load_job = job
         self._show_progress(-1.0, f"processing with {engine}")
         session.jobs.start(job, partial(self._on_reprocessed, loaded=session.loaded), self._on_reprocess_failed)
@@ -395,10 +414,13 @@ class ReplayPart(QtCore.QObject):
         detector_changed = (job.zupt, job.zupt_preset) != (loaded.zupt, loaded.zupt_preset)
         engine_changed = job.engine != loaded.engine
         loaded.results, loaded.engine, loaded.zupt, loaded.zupt_preset = results, job.engine, job.zupt, job.zupt_preset
+        loaded.mounting = job.mounting
         self.compare.results_replaced(detector_changed, engine_changed)
         if detector_changed:
             self.show_zupt_advice()
         self.say_warnings(loaded)  # the trajectory's own warnings change with the processing
+        if not (self.session.banner.isVisible() and self.session.banner.topic == "zupt-advice"):
+            say_mounting(self.session.banner, loaded.path.name, loaded.mounting)
         self.show_full_log()
         self.show_position(force=True)
         self.reprocessed.emit()

@@ -13,10 +13,10 @@ from core.session import backend
 
 
 def zupt_text(zupt: bool, preset: str) -> str:
-    """Status-bar suffix: nothing for the default (ZUPT on, hand-held)."""
+    """Status-bar suffix: nothing for the default (ZUPT on, the automatic detector)."""
     if not zupt:
         return ", no ZUPT"
-    return "" if preset == "hand" else f", ZUPT {preset}"
+    return "" if preset == "auto" else f", ZUPT {preset}"
 
 
 def calibration_text(loaded) -> str:
@@ -64,6 +64,10 @@ def source_texts(session) -> tuple[str, str, str]:
     if session.mode == "replay" and loaded is not None:
         header = loaded.header
         engine = backend.engine_in_use(loaded.engine, offline=True)
+        mounting = (getattr(loaded, "mounting", None) or {}).get("mounting") or {}
+        if mounting:  # what the automatic detector made of the log
+            ran = "smooth, " if mounting.get("fallback") else ""
+            engine = f"{engine} ({ran}auto: {mounting.get('kind')})"
         return (f"replay: {loaded.path.name} · {header.get('device', 'unknown device')} · serial {header.get('serial', '?')}",
                 f"{len(loaded.block):,} samples",
                 f"engine {engine}{zupt_text(loaded.zupt, loaded.zupt_preset)} · calibration: {calibration_text(loaded)}")
@@ -76,12 +80,15 @@ def pipeline_text(session, compared_spec: str | None) -> str:
     settings = session.settings
     if not backend.pipeline_available():
         return "fusion: stand-in (tilt+heading, no position)"
-    if session.mode == "live" and not backend.engine_is_causal(settings.engine):
+    runs_live = settings.engine.partition(":")[0] == "ins" and settings.zupt  # causally: core.live_ins
+    if session.mode == "live" and not backend.engine_is_causal(settings.engine) and not runs_live:
         live = session.engine_spec(offline=False)
         return (f"fusion: {settings.engine} needs the whole log; live uses "
                 f"{backend.engine_in_use('default' if not backend.engine_is_causal(live) else live, offline=False)}")
     if session.mode == "replay":
         return ""
     engine = backend.engine_in_use(session.engine_spec(offline=False), offline=False)
+    if engine.partition(":")[0] == "ins":
+        engine += " (causal" + (f", automatic: {session.live_kind})" if session.live_kind else ")")
     text = f"fusion: {engine}{zupt_text(settings.zupt, session.zupt_spec())}"
     return text + (f" · compare: {compared_spec}" if compared_spec else "")
