@@ -6,8 +6,18 @@
 """
 
 from core.fusion.base import Engine, EngineOutput
-from core.fusion.registry import (DEFAULT_OFFLINE, DEFAULT_ONLINE, ENGINES, engine_descriptions, engine_spec,
-                                  get_engine, parse_engine_spec, resolve_engine_name)
 
-__all__ = ["DEFAULT_OFFLINE", "DEFAULT_ONLINE", "ENGINES", "Engine", "EngineOutput", "engine_descriptions",
-           "engine_spec", "get_engine", "parse_engine_spec", "resolve_engine_name"]
+# The registry's names load on first use (PEP 562): the registry imports the INS engine, which
+# imports core.fusion.base, so importing core.ins.engine first must not pull in the registry.
+_REGISTRY_NAMES = ("DEFAULT_OFFLINE", "DEFAULT_ONLINE", "ENGINES", "engine_descriptions", "engine_spec",
+                   "get_engine", "parse_engine_spec", "resolve_engine_name")
+
+__all__ = ["Engine", "EngineOutput", *_REGISTRY_NAMES]
+
+
+def __getattr__(name: str):
+    if name in _REGISTRY_NAMES:
+        from core.fusion import registry
+
+        return getattr(registry, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
