@@ -50,7 +50,7 @@ class LiveInsPipeline:
     causal = True
 
     def __init__(self, profile=None, detector: str = "foot", interval_s: float | None = None, **ins_params):
-        from core.ins.engine import INS_PARAMETERS
+        from core.ins.parameters import INS_PARAMETERS
 
         name, values = parse_detector_spec(detector)
         if name not in ZUPT_PRESETS:
