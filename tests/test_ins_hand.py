@@ -30,6 +30,20 @@ def _blocks(block: SampleBlock, seconds: float):
             yield block.take(np.arange(a, b))
 
 
+
+def broad_trial(name: str):
+    """A shared BROAD trial: its MATLAB variables and its samples as a block (skips without it)."""
+    path = shared_data() / "broad" / name
+    if not path.exists():
+        pytest.skip(f"shared data file {path} not found (set IMUSCOPE_SHARED_DATA)")
+    import scipy.io
+
+    mat = scipy.io.loadmat(path)
+    rate = float(np.asarray(mat["sampling_rate"]).squeeze())
+    n = len(mat["imu_gyr"])
+    block = SampleBlock.from_si(np.arange(n) / rate, mat["imu_acc"], mat["imu_gyr"], mat["imu_mag"])
+    return mat, block
+
 def test_streaming_classifier_waits_decides_and_changes_its_mind_once():
     from core.ins.live_mounting import UNDECIDED, MountingClassifier
 
@@ -65,15 +79,7 @@ def test_broad_16_fast_hand_held_shaking_is_not_a_foot():
     from core.fusion.inputs import InputState, nominal_interval_s
     from core.ins.auto import classify
 
-    path = shared_data() / "broad" / "16_undisturbed_fast_translation_B.mat"
-    if not path.exists():
-        pytest.skip(f"shared data file {path} not found (set IMUSCOPE_SHARED_DATA)")
-    import scipy.io
-
-    mat = scipy.io.loadmat(path)
-    rate = float(np.asarray(mat["sampling_rate"]).squeeze())
-    n = len(mat["imu_gyr"])
-    block = SampleBlock.from_si(np.arange(n) / rate, mat["imu_acc"], mat["imu_gyr"], mat["imu_mag"])
+    mat, block = broad_trial("16_undisturbed_fast_translation_B.mat")
     inputs = InputState(nominal_interval_s(block.time_s)).prepare(block, gyro_offsets_dps=None, need_mag=False)
     found = classify(block, inputs)
     assert found["kind"] == "hand-held with rests"
@@ -218,15 +224,7 @@ def test_broad_14_phase_by_phase_the_uncertainty_grows_in_motion_and_the_velocit
     from core.fusion import get_engine
     from core.pipeline import process_block
 
-    path = shared_data() / "broad" / "14_undisturbed_slow_translation_with_breaks_B.mat"
-    if not path.exists():
-        pytest.skip(f"shared data file {path} not found (set IMUSCOPE_SHARED_DATA)")
-    import scipy.io
-
-    mat = scipy.io.loadmat(path)
-    rate = float(np.asarray(mat["sampling_rate"]).squeeze())
-    n = len(mat["imu_gyr"])
-    block = SampleBlock.from_si(np.arange(n) / rate, mat["imu_acc"], mat["imu_gyr"], mat["imu_mag"])
+    mat, block = broad_trial("14_undisturbed_slow_translation_with_breaks_B.mat")
     moving = np.asarray(mat["movement"]).ravel().astype(bool)  # the dataset's own phases
     engine = get_engine("ins", offline=True)
     results = process_block(block, engine=engine, offline=True)
@@ -234,7 +232,7 @@ def test_broad_14_phase_by_phase_the_uncertainty_grows_in_motion_and_the_velocit
     pos_sd = results.diagnostics["pos_sd_m"][:, 0]
     vel_sd = engine.rest_bounded_run.vel_sd
     edges = np.flatnonzero(np.diff(np.r_[0, moving.astype(int), 0]))
-    margin = int(2 * rate)
+    margin = int(2 * float(np.asarray(mat["sampling_rate"]).squeeze()))  # 2 s
     for a, b in zip(edges[0::2], edges[1::2]):
         assert pos_sd[b - 1] - pos_sd[a] > 0.01  # m: grows through the phase (the workspace prior bounds it)
         after = slice(b + margin, b + 3 * margin)  # the rest after it
