@@ -216,7 +216,8 @@ def components(as_json: bool) -> int:
     from app.gui.main_window import PLOTS_PER_FRAME
     from core.session.plot_table import all_columns
     from app.gui.plots import PlotPanel
-    from app.gui.scene3d import Scene3D, embed_scene
+    from app.gui.gl_window import embed_scene
+    from app.gui.scene3d import Scene3D
     from core.frames import quat_from_axis_angle
     from core.simulator import simulate
 

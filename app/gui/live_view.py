@@ -3,8 +3,8 @@
 A part of the window (``app.gui.session``). It owns the live source's connection and its live
 session (``core.session.live_session``: the pipeline, the compared engine, the ground truth and
 the UDP output run there, in a worker thread of its own), the plot and trail buffers, Zero gyro,
-the advice it gives from the newest data (the foot-mounted detector, an uncalibrated compass)
-and what an unplugged device shows. Each display frame the window calls :meth:`frame`: it pulls
+the advice it gives from the newest data (``live_advice``: the foot-mounted detector, an
+uncalibrated compass) and what an unplugged device shows. Each display frame the window calls :meth:`frame`: it pulls
 the result rows new since the last frame, appends them to the plot and trail buffers and moves
 the plots and the 3D scene; it processes nothing (never one Qt signal per sample).
 A log played as a live stream is the ``replay://`` device (``core.devices.replay``), through the
@@ -23,6 +23,7 @@ from core.session.buffers import RollingColumns
 from core.session.live_session import TRAIL_COLUMNS, LiveSession
 from core.session.live_source import LiveSource
 from core.session.plot_table import all_columns
+from app.gui.live_advice import LiveAdvice
 from app.gui.plot_timing import (MAX_PLOTS_PER_FRAME, PLOT_REDRAWS_PER_S, PLOTS_PER_FRAME, READOUT_INTERVAL_S,
                                  Y_FIT_INTERVAL_S)
 from core.devices.usb.choice import is_1056_url
@@ -32,22 +33,11 @@ from core.zupt import ZuptParams
 
 LIVE_IN_READER_THREAD = False  # the live pipeline in a worker of its own: a slow engine never delays a read
 PRESENT_WAIT_S = 0.1  # a frame not presented by then (a hidden 3D view) no longer holds the drawing back
-LIVE_ADVICE_WINDOW_S = 30.0  # live, the foot-preset advice looks at this much of the newest data
-COMPASS_ADVICE_WINDOW_S = 10.0  # live, the compass advice looks at this much of the newest data …
-COMPASS_ADVICE_SPREAD = 0.015  # … and speaks when |B| varies more than this (sd / mean) …
-COMPASS_ADVICE_TURN_DEG = 180.0  # … while the board turned at least this much (simulated: 0.2 % calibrated, 1.8–4.8 % not)
-LIVE_ADVICE_EVERY_S = 5.0  # … this often, until it has been given once for the device
 
 
 def zupt_params(profile, preset: str) -> ZuptParams:
     """The stationary detector's thresholds for ``profile`` with the ZUPT menu's ``preset``."""
     return ZuptParams.from_profile(backend.zupt_profile(profile, preset))
-
-
-def offer_foot_preset(banner, why: str, use) -> None:
-    """The banner that offers the foot-mounted detector, with a button (``use()``) that switches to it."""
-    banner.show_message(f"{why}. Zero-velocity updates need the foot-mounted detector for it.", "info",
-                        topic="zupt-advice", action=("Use foot-mounted ZUPT", use))
 
 
 class LivePart(QtCore.QObject):
@@ -63,7 +53,6 @@ class LivePart(QtCore.QObject):
         super().__init__(parent_widget)
         self.session, self.scene, self.plots, self.compare = session, scene, plots, compare
         self._is_minimised = is_minimised
-        self.compass_wizard = None  # a callable opening the compass wizard (the advice's button)
         self.zupt_params = ZuptParams()  # the detector thresholds the live plots compare with
         self.display_paused = False  # the plots and the 3D view hold still (Space); the data goes on
         self.trail_buffer: RollingColumns | None = None
@@ -78,8 +67,8 @@ class LivePart(QtCore.QObject):
         self._profile_generation = 0  # which of the live source's attach profiles the pipeline uses
         self._showing_disconnect = False
         self._awaiting_gyro_zero = False  # Zero gyro was pressed; its outcome is not shown yet
-        self._zupt_advice_due_s: float | None = None  # monotonic s of the next foot-preset check (None: given)
-        self._compass_advice_due_s: float | None = None
+        # the foot-preset and compass advice; its compass_wizard: a callable opening the wizard
+        self.advice = LiveAdvice(session, lambda: self.preset_wanted.emit("foot"))
         self.make_buffers()
 
     @property
@@ -118,8 +107,7 @@ class LivePart(QtCore.QObject):
         self.compare.forget()  # a new connection compares nothing until asked
         self.pause_display(False)
         self._showing_disconnect = False
-        self._zupt_advice_due_s = time.monotonic() + LIVE_ADVICE_EVERY_S
-        self._compass_advice_due_s = time.monotonic() + LIVE_ADVICE_EVERY_S
+        self.advice.restart()
         self._awaiting_gyro_zero = False
         self._profile_generation = 0
         self.make_buffers(source.sample_rate_hz)
@@ -351,8 +339,7 @@ class LivePart(QtCore.QObject):
         if live is None:
             return
         self._follow_attach(live, device_label)
-        self._check_zupt_advice()
-        self._check_compass_advice()
+        self.advice.check()
         if self._awaiting_gyro_zero:
             self._show_gyro_zero_outcome()
         reader = live.reader
@@ -386,55 +373,3 @@ class LivePart(QtCore.QObject):
             for problem in live.attach.profile_problems:
                 banner.show_message(problem, "warning")
             self._use_new_pipeline()
-
-    def _check_zupt_advice(self) -> None:
-        """Offer the foot preset (once per device) when the newest data is a foot-mounted walk
-        whose stances the detector in use misses."""
-        settings, banner, live = self.settings, self.session.banner, self.session.live
-        due = self._zupt_advice_due_s
-        # the automatic detector finds a walk itself (app.gui.live_auto): the advice is the hand detector's
-        if due is None or time.monotonic() < due or not settings.zupt or settings.zupt_preset in ("foot", "auto"):
-            return
-        self._zupt_advice_due_s = time.monotonic() + LIVE_ADVICE_EVERY_S
-        if banner.isVisible() and banner.kind != "info":
-            return  # a warning or an error stays in view
-        advice = backend.foot_preset_advice(live.ring.latest(LIVE_ADVICE_WINDOW_S), live.attach.profile_header)
-        if advice:
-            self._zupt_advice_due_s = None
-            offer_foot_preset(banner, f"{live.device.info.name}: {advice} over the last {LIVE_ADVICE_WINDOW_S:g} s",
-                              lambda: self.preset_wanted.emit("foot"))
-
-    def _check_compass_advice(self) -> None:
-        """When the device has no compass calibration and the field strength changes as the
-        board turns (hard and soft iron do that; a calibrated compass reads the same |B| in every
-        orientation), say so once per connection, with a button to the compass wizard."""
-        session, live = self.session, self.session.live
-        due = self._compass_advice_due_s
-        header = live.attach.profile_header or {}
-        if header.get("compass") or "compass correction" in header.get("applied_on_device", ()):
-            session.banner.retract("compass-advice")  # calibrated meanwhile
-            return
-        if due is None or time.monotonic() < due:
-            return
-        self._compass_advice_due_s = time.monotonic() + LIVE_ADVICE_EVERY_S
-        buffer = session.plot_buffer
-        time_s = buffer.time()
-        window_s = min(COMPASS_ADVICE_WINDOW_S, 0.9 * self.settings.plot_window_s)  # what the plot buffer holds
-        busy = session.banner.isVisible() and session.banner.topic != "live-mounting"  # news (app.gui.live_auto) gives way
-        if busy or not len(time_s) or time_s[-1] - time_s[0] < window_s:
-            return  # another message stays in view; or too little data yet
-        recent = time_s >= time_s[-1] - window_s
-        strength = buffer.column("mag_norm_gauss")[recent]
-        strength = strength[np.isfinite(strength)]
-        rates = np.column_stack([buffer.column(f"gyro_dps_{axis}")[recent] for axis in "xyz"])
-        turned_deg = float(np.nansum(np.linalg.norm(rates, axis=1) * np.gradient(time_s[recent])))
-        if len(strength) < 10 or turned_deg < COMPASS_ADVICE_TURN_DEG:
-            return  # no compass, or the board has not turned enough to tell
-        spread = float(np.std(strength) / np.mean(strength))
-        if spread > COMPASS_ADVICE_SPREAD:
-            self._compass_advice_due_s = None
-            session.banner.show_message(
-                f"{live.device.info.name}: the field strength changes by ±{100 * spread:.1f} % as the board "
-                "turns, and the compass has no calibration (hard and soft iron do this), so heading will be off. "
-                "Calibrate it once for this device.", "info", topic="compass-advice",
-                action=("Calibrate the compass", lambda: self.compass_wizard and self.compass_wizard()))

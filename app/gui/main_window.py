@@ -28,7 +28,7 @@ import time
 import numpy as np
 from pyqtgraph.Qt import QtCore, QtGui, QtWidgets
 
-from app.gui import gui_thread_gc
+from app.gui import engine_boxes, gui_thread_gc
 from core.session import backend
 from app.gui.tuning import ProcessingChange
 from app.gui.jobs import JobRunner
@@ -38,7 +38,6 @@ from app.gui.recording_controls import RecordingPart
 from app.gui.file_drops import FileDropsPart
 from app.gui.status_line import FrameStats, pipeline_text, source_texts
 from app.gui.device_picker import DevicePickerPart, default_device_url, device_label  # noqa: F401
-from app.gui.compare_choices import DEFAULTS_TRAIL, offered_by_the_log
 from app.gui.shortcuts import show_shortcuts
 from app.gui.transport import PlaybackClock
 from app.gui.session import Session
@@ -156,37 +155,11 @@ class MainWindow(QtWidgets.QMainWindow):
         self.start_finished.emit()
 
     def _fill_engine_boxes(self) -> None:
-        names = backend.engine_names()
-        self.engine_box.clear()
-        for name in names:
-            self.engine_box.addItem(backend.engine_label(name, self.settings.engine_params), name)
-        index = self.engine_box.findData(self.settings.engine)
-        if index < 0:
-            index = 0
-            self.settings.engine = self.engine_box.itemData(0)
-        self.engine_box.setCurrentIndex(index)
-        # the engines are listed anew; what a loaded log offered (its reference, other logs) stays
-        offered = [(self.compare_choice.itemText(i), self.compare_choice.itemData(i))
-                   for i in range(self.compare_choice.count()) if offered_by_the_log(self.compare_choice.itemData(i))]
-        self.compare_choice.clear()
-        self.compare_choice.addItem("compare: none", "")
-        for text, data in offered:
-            self.replay_compare.add_compare_item(text, data)
-        for name in names:
-            self.replay_compare.add_compare_item(f"compare: {backend.engine_label(name, self.settings.engine_params)}", name)
-        if len(names) > 1:  # the fusion package is there: engines have parameters
-            self.replay_compare.add_compare_item("compare: the engine on its defaults", DEFAULTS_TRAIL)
+        engine_boxes.fill(self.engine_box, self.compare_choice, self.replay_compare.add_compare_item, self.settings)
 
     def label_engine_boxes(self) -> None:
         """The engine box's and the compare box's texts again, after parameters were set."""
-        params = self.settings.engine_params
-        for index in range(self.engine_box.count()):
-            self.engine_box.setItemText(index, backend.engine_label(self.engine_box.itemData(index), params))
-        engines = set(backend.engine_names())
-        for index in range(self.compare_choice.count()):
-            name = self.compare_choice.itemData(index)
-            if name in engines:
-                self.compare_choice.setItemText(index, f"compare: {backend.engine_label(name, params)}")
+        engine_boxes.relabel(self.engine_box, self.compare_choice, self.settings.engine_params)
 
     def _update_pipeline_label(self) -> None:
         if not getattr(self, "started_up", False):

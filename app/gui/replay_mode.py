@@ -18,7 +18,8 @@ from pyqtgraph.Qt import QtCore, QtWidgets
 
 from app.gui.compare_choices import DEFAULTS_TRAIL, LOG_TRAIL, REFERENCE_TRAIL, offered_by_the_log  # noqa: F401
 from core.session.display_frame import display_columns
-from app.gui.live_view import offer_foot_preset, zupt_params
+from app.gui.live_advice import offer_foot_preset
+from app.gui.live_view import zupt_params
 from app.gui.plot_timing import READOUT_INTERVAL_S, Y_FIT_INTERVAL_S
 from app.gui.transport import TransportBar
 from app.gui.workers import LoadedLog, LoadLogJob, ProcessJob

@@ -26,7 +26,8 @@ from app.gui.live_view import LivePart
 from app.gui.marker_notes import MarkersPart
 from app.gui.range_selection import RangePart
 from app.gui.plots import PlotPanel
-from app.gui.scene3d import Scene3D, embed_scene
+from app.gui.gl_window import embed_scene
+from app.gui.scene3d import Scene3D
 from app.gui.replay_compare import ReplayComparePart
 from app.gui.replay_mode import ReplayPart
 from app.gui.xy_plot import XYPlotsPart
@@ -52,7 +53,7 @@ def build_central(window) -> None:
     window.scene.follow_device = window.settings.follow_device
     window.scene.frameSwapped.connect(window._on_frame_swapped)
     window.scene.drop_paths.connect(window.open_paths)
-    # The GL scene is a native window inside this container (see scene3d.GLSceneWindow).
+    # The GL scene is a native window inside this container (see gl_window.GLSceneWindow).
     window.scene_view = embed_scene(window.scene, container)
     window.scene_view.setMinimumSize(320, 240)
     window.scene_view.setFocusPolicy(QtCore.Qt.FocusPolicy.ClickFocus)
@@ -88,7 +89,7 @@ def build_docks(window) -> None:
 
     window.compare_choice = QtWidgets.QComboBox(
         toolTip="Show a second trajectory beside the first: another engine's, the reference, another log's")
-    window.compare_choice.addItem("compare: none", "")  # engines are listed by _fill_engine_boxes
+    window.compare_choice.addItem("compare: none", "")  # engines are listed by engine_boxes.fill
     # wide enough for "compare: log <a file name>" (longer names are elided in the middle)
     window.compare_choice.setSizeAdjustPolicy(QtWidgets.QComboBox.SizeAdjustPolicy.AdjustToMinimumContentsLengthWithIcon)
     window.compare_choice.setMinimumContentsLength(26)
@@ -164,7 +165,7 @@ def build_actions(window) -> None:
     window.step_forward_action = make_action(window, "Step forward", lambda: window.replay.step(1), "Right")
     window.device_tools = DeviceToolsPart(window.session, window, window.live_view, window.live_compare)
     window.wizard_actions = window.device_tools.wizard_actions
-    window.live_view.compass_wizard = next(a for a in window.wizard_actions if a.text().startswith("Compass")).trigger
+    window.live_view.advice.compass_wizard = next(a for a in window.wizard_actions if a.text().startswith("Compass")).trigger
 
 def build_toolbar(window) -> None:
     bar = QtWidgets.QToolBar("Main", window)
