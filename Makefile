@@ -19,7 +19,7 @@ $(STAMP): pyproject.toml core/ins/kernel.py
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -e ".[test]"
 	# the INS loops compiled by numba once, here, rather than inside the first test or run
-	$(PY) -c "from core.ins.kernel import warm_up; warm_up()"
+	$(PY) -c "from imuscope.core.ins.kernel import warm_up; warm_up()"
 	touch $(STAMP)
 
 venv: $(STAMP)
@@ -42,9 +42,10 @@ test:
 	if [ $$status -eq 5 ]; then echo "make test: pytest ran no test (exit 5: nothing collected for PYTEST_ARGS='$(PYTEST_ARGS)')" >&2; fi; \
 	exit $$status
 
-# pyflakes' errors, syntax errors ([tool.ruff] in pyproject.toml)
+# pyflakes' errors, syntax errors, and the formatter's layout ([tool.ruff] in pyproject.toml)
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .
+	$(VENV)/bin/ruff format --check .
 
 bench: $(STAMP)
 	$(VENV)/bin/imuscope bench

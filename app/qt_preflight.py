@@ -29,7 +29,7 @@ from pathlib import Path
 WINDOW_MODULES = ("QtCore", "QtGui", "QtWidgets", "QtOpenGL", "QtOpenGLWidgets")
 
 # Library file → the Debian/Ubuntu package that installs it, for every library PySide6 and the xcb
-# plugin load beyond the C library (checked with `dpkg -S` on Debian 12; tests/test_fresh_machine.py
+# plugin load beyond the C library (checked with `dpkg -S` on Debian 12; tests/packaging/test_fresh_machine.py
 # checks them again wherever dpkg knows them). libxcb-NAME.so.N follows the rule in
 # debian_package_of().
 DEBIAN_PACKAGE_OF_LIBRARY = {
@@ -99,8 +99,10 @@ def import_problem() -> str | None:
             # command installs them all.
             missing = list(dict.fromkeys([*missing, *_not_found_by_ldd(_pyside_module_files())]))
             return missing_libraries_message("Qt (PySide6)", missing)
-        return (f"imuscope: the window cannot start: Qt (PySide6) does not import ({exc}); "
-                "reinstall it with: python3 -m pip install --force-reinstall PySide6-Essentials")
+        return (
+            f"imuscope: the window cannot start: Qt (PySide6) does not import ({exc}); "
+            "reinstall it with: python3 -m pip install --force-reinstall PySide6-Essentials"
+        )
     return None
 
 
@@ -121,17 +123,23 @@ def display_problem() -> str | None:
     and no platform that needs none chosen); None otherwise."""
     if os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"):
         return None
-    if os.environ.get("QT_QPA_PLATFORM", "").startswith(("offscreen", "minimal", "vnc", "eglfs", "linuxfb")):
+    if os.environ.get("QT_QPA_PLATFORM", "").startswith(
+        ("offscreen", "minimal", "vnc", "eglfs", "linuxfb")
+    ):
         return None
-    return ("imuscope: the window cannot start: no display (DISPLAY is unset); run it on a desktop, "
-            "or under an X server: xvfb-run -a -s '-screen 0 1600x1000x24 +extension GLX' imuscope")
+    return (
+        "imuscope: the window cannot start: no display (DISPLAY is unset); run it on a desktop, "
+        "or under an X server: xvfb-run -a -s '-screen 0 1600x1000x24 +extension GLX' imuscope"
+    )
 
 
 def xcb_plugin_path() -> Path | None:
     """Qt's xcb platform plugin file (libqxcb.so), where this PySide6 keeps its plugins."""
     from PySide6.QtCore import QLibraryInfo  # imports: import_problem() said so
 
-    plugin = Path(QLibraryInfo.path(QLibraryInfo.LibraryPath.PluginsPath)) / "platforms" / "libqxcb.so"
+    plugin = (
+        Path(QLibraryInfo.path(QLibraryInfo.LibraryPath.PluginsPath)) / "platforms" / "libqxcb.so"
+    )
     return plugin if plugin.is_file() else None
 
 
@@ -153,7 +161,9 @@ def _not_found_by_ldd(binaries: list[Path]) -> list[str]:
     if ldd is None or not binaries:
         return []
     try:
-        listing = subprocess.run([ldd, *map(str, binaries)], check=False, capture_output=True, text=True, timeout=30).stdout
+        listing = subprocess.run(
+            [ldd, *map(str, binaries)], check=False, capture_output=True, text=True, timeout=30
+        ).stdout
     except (OSError, subprocess.SubprocessError):
         return []
     return libraries_not_found(listing)

@@ -1,6 +1,6 @@
 """The desktop app's settings: typed, described, versioned, stored as JSON in the config folder.
 
-The file is ``settings.json`` in :func:`core.config.config_dir` (``IMUSCOPE_CONFIG_DIR`` moves it;
+The file is ``settings.json`` in :func:`imuscope.core.config.config_dir` (``IMUSCOPE_CONFIG_DIR`` moves it;
 the tests always do). Unknown keys are ignored and missing ones take their defaults, so an older
 or newer file never stops the app from starting; a file that is not JSON at all is set aside as
 ``settings.json.bad`` and the defaults are used.
@@ -16,9 +16,9 @@ import os
 from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 
-from core.config import config_dir
-from core.errors import LogFormatError
-from core.jsonio import loads_strict
+from imuscope.core.config import config_dir
+from imuscope.core.errors import LogFormatError
+from imuscope.core.files.jsonio import loads_strict
 
 SETTINGS_VERSION = 2  # 2: the ZUPT detector "auto" (the log classified) became the default
 SETTINGS_FILE = "settings.json"
@@ -35,25 +35,41 @@ class Settings:
     plot_window_s: float = 10.0  # live plots show the last this-many seconds
     trail_s: float = 10.0  # the 3D trajectory's fading tail, seconds
     replay_tail: bool = False  # a replay draws the fading tail only, not its whole path
-    engine: str = "default"  # orientation engine name (core.fusion.ENGINES)
-    engine_params: dict = field(default_factory=dict)  # engine name → {parameter: value} set in Engine parameters…
+    engine: str = "default"  # orientation engine name (imuscope.core.fusion.ENGINES)
+    engine_params: dict = field(
+        default_factory=dict
+    )  # engine name → {parameter: value} set in Engine parameters…
     zupt: bool = True  # zero-velocity updates on
-    zupt_preset: str = "auto"  # stationary detector: "auto" (chosen for each log: core.auto_choice), "hand" (held, carried) or "foot" (mounted on a shoe)
-    zupt_params: dict = field(default_factory=dict)  # preset → {threshold: value} set in Detector thresholds…
+    zupt_preset: str = "auto"  # stationary detector: "auto" (chosen for each log: imuscope.core.motion.auto_choice), "hand" (held, carried) or "foot" (mounted on a shoe)
+    zupt_params: dict = field(
+        default_factory=dict
+    )  # preset → {threshold: value} set in Detector thresholds…
     follow_device: bool = True  # the 3D camera follows the board
-    hidden_plots: list = field(default_factory=list)  # keys of the plots the user hid (core.session.plot_table)
-    custom_plots: list = field(default_factory=list)  # plots of one's own: [{"title": str, "columns": [str, …]}]
-    xy_plots: list = field(default_factory=list)  # XY plot windows open: [{"x": column, "y": column, "equal": bool, "whole": bool}]
-    show_values: bool = True  # each plot reads out its values at the cursor (live: the newest sample)
+    hidden_plots: list = field(
+        default_factory=list
+    )  # keys of the plots the user hid (imuscope.core.session.plot_table)
+    custom_plots: list = field(
+        default_factory=list
+    )  # plots of one's own: [{"title": str, "columns": [str, …]}]
+    xy_plots: list = field(
+        default_factory=list
+    )  # XY plot windows open: [{"x": column, "y": column, "equal": bool, "whole": bool}]
+    show_values: bool = (
+        True  # each plot reads out its values at the cursor (live: the newest sample)
+    )
     data_interval_ms: float = 4.0  # requested device data interval
     last_device: str = ""  # device URL used last time
     recent_files: list = field(default_factory=list)  # most recent first, absolute paths
     record_dir: str = ""  # folder new recordings go to (empty: the home folder)
-    new_file_after_replug: bool = False  # a replugged device continues the recording (False) or starts name-2.csv
+    new_file_after_replug: bool = (
+        False  # a replugged device continues the recording (False) or starts name-2.csv
+    )
     playback_speed: float = 1.0  # replay speed factor; 0 means as fast as possible
     loop_playback: bool = False
     timed_record_min: float = 10.0  # File → Record for a set time…: the last length chosen, minutes
-    udp_target: str = "127.0.0.1:9870"  # Device → Stream over UDP: where the JSON datagrams go (HOST:PORT)
+    udp_target: str = (
+        "127.0.0.1:9870"  # Device → Stream over UDP: where the JSON datagrams go (HOST:PORT)
+    )
     shown_first_run_hint: bool = False
 
     def add_recent_file(self, path) -> None:
@@ -87,18 +103,34 @@ def coerce_setting(name: str, value, default):
         if isinstance(default, str):
             return str(value)
         if name == "custom_plots":
-            return [{"title": str(p["title"]), "columns": [str(c) for c in p["columns"]]} for p in value
-                    if isinstance(p, dict) and isinstance(p.get("columns"), list) and "title" in p]
+            return [
+                {"title": str(p["title"]), "columns": [str(c) for c in p["columns"]]}
+                for p in value
+                if isinstance(p, dict) and isinstance(p.get("columns"), list) and "title" in p
+            ]
         if name == "xy_plots":
-            return [{"x": str(p["x"]), "y": str(p["y"]), "equal": bool(p.get("equal", True)),
-                     "whole": bool(p.get("whole", False))} for p in value if isinstance(p, dict) and "x" in p and "y" in p]
+            return [
+                {
+                    "x": str(p["x"]),
+                    "y": str(p["y"]),
+                    "equal": bool(p.get("equal", True)),
+                    "whole": bool(p.get("whole", False)),
+                }
+                for p in value
+                if isinstance(p, dict) and "x" in p and "y" in p
+            ]
         if isinstance(default, list):
             return [str(v) for v in value] if isinstance(value, list) else list(default)
-        if isinstance(default, dict):  # engine_params, zupt_params: {name: {parameter: number or bool}}; checked when used
+        if isinstance(
+            default, dict
+        ):  # engine_params, zupt_params: {name: {parameter: number or bool}}; checked when used
             if not isinstance(value, dict):
                 return dict(default)
-            return {str(k): {str(p): v for p, v in inner.items() if isinstance(v, (bool, int, float))}
-                    for k, inner in value.items() if isinstance(inner, dict)}
+            return {
+                str(k): {str(p): v for p, v in inner.items() if isinstance(v, (bool, int, float))}
+                for k, inner in value.items()
+                if isinstance(inner, dict)
+            }
     except (TypeError, ValueError):
         pass
     return default

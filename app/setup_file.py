@@ -12,13 +12,22 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from app.settings import Settings, coerce_setting
-from core.errors import LogFormatError
-from core.jsonio import load_json_file
+from imuscope.app.settings import Settings, coerce_setting
+from imuscope.core.errors import LogFormatError
+from imuscope.core.files.jsonio import load_json_file
 
 SETUP_MARK = "imuscope_setup"
 SETUP_VERSION = 1
-SETUP_KEYS = ("engine", "engine_params", "zupt", "zupt_preset", "zupt_params", "custom_plots", "hidden_plots", "xy_plots")
+SETUP_KEYS = (
+    "engine",
+    "engine_params",
+    "zupt",
+    "zupt_preset",
+    "zupt_params",
+    "custom_plots",
+    "hidden_plots",
+    "xy_plots",
+)
 
 
 def setup_of(settings: Settings) -> dict:
@@ -27,7 +36,7 @@ def setup_of(settings: Settings) -> dict:
 
 
 def write_setup(settings: Settings, path) -> Path:
-    from core.complete_files import replace_when_complete
+    from imuscope.core.files.outputs import replace_when_complete
 
     path = Path(path)
     text = json.dumps(setup_of(settings), indent=2, sort_keys=True) + "\n"
@@ -42,14 +51,20 @@ def is_setup(data) -> bool:
 def read_setup(path) -> dict:
     """The setup's values (only the keys it holds, each of its setting's type); LogFormatError
     naming the file when it is not JSON or not a setup."""
-    from core.schema import check_file, setup_schema
+    from imuscope.core.files.schema import check_file, setup_schema
 
     data = load_json_file(path)
     if not is_setup(data):
         raise LogFormatError(path, f"not an imuscope setup (no {SETUP_MARK!r} key)")
-    check_file(setup_schema(), data, path)  # a value out of range is refused, never dropped for a default
+    check_file(
+        setup_schema(), data, path
+    )  # a value out of range is refused, never dropped for a default
     defaults = Settings()
-    return {key: coerce_setting(key, data[key], getattr(defaults, key)) for key in SETUP_KEYS if key in data}
+    return {
+        key: coerce_setting(key, data[key], getattr(defaults, key))
+        for key in SETUP_KEYS
+        if key in data
+    }
 
 
 def apply_setup_to_arguments(args, setup: dict, offline: bool) -> None:
@@ -57,11 +72,11 @@ def apply_setup_to_arguments(args, setup: dict, offline: bool) -> None:
     engine (``--engine``, or each of ``--engines``) gets the setup's parameters for it, under
     the ones the command line sets; the setup's engine when none is named; its detector preset and
     thresholds when ``--zupt-preset`` is not given; no ZUPT when the setup switched it off."""
-    from core.auto_choice import runs_dead_reckoning
-    from core.fusion import ENGINES, engine_spec, parse_engine_spec
-    from core.fusion.registry import DEFAULT_DEAD_RECKONING
-    from core.fusion.registry import split_spec_list, usable_engine_values
-    from core.zupt import ZUPT_PRESETS, detector_spec_for
+    from imuscope.core.motion.auto_choice import runs_dead_reckoning
+    from imuscope.core.fusion import ENGINES, engine_spec, parse_engine_spec
+    from imuscope.core.fusion.registry import DEFAULT_DEAD_RECKONING
+    from imuscope.core.fusion.registry import split_spec_list, usable_engine_values
+    from imuscope.core.motion.zupt import ZUPT_PRESETS, detector_spec_for
 
     params = setup.get("engine_params", {})
 
@@ -74,8 +89,10 @@ def apply_setup_to_arguments(args, setup: dict, offline: bool) -> None:
         args.engines = ",".join(with_parameters(spec) for spec in names)
     elif getattr(args, "engine", None) or setup.get("engine"):
         engine = args.engine or setup["engine"]
-        if not args.engine and runs_dead_reckoning(engine, setup.get("zupt_preset"), setup.get("zupt", True), offline):
-            engine = DEFAULT_DEAD_RECKONING  # the window's auto default on a log (core.auto_choice)
+        if not args.engine and runs_dead_reckoning(
+            engine, setup.get("zupt_preset"), setup.get("zupt", True), offline
+        ):
+            engine = DEFAULT_DEAD_RECKONING  # the window's auto default on a log (imuscope.core.motion.auto_choice)
         args.engine = with_parameters(engine)  # "default" resolves online or offline
     preset = setup.get("zupt_preset")
     if getattr(args, "zupt_preset", None) is None and preset in ZUPT_PRESETS:

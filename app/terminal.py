@@ -2,7 +2,7 @@
 
 - :class:`PrintableStream` wraps stdout and stderr so that everything a command prints — a log
   header, a marker's note, a file name in an error message — reaches the terminal without its
-  control characters or escape sequences (``core.safe_text.printable``). JSON output is untouched
+  control characters or escape sequences (``imuscope.core.files.safe_text.printable``). JSON output is untouched
   in substance: its encoder already writes control characters as ``\\u`` escapes.
 - :func:`interrupt_on_sigterm`: SIGTERM (``kill``, a service manager, a CI timeout) and SIGHUP (the
   terminal closed) end a command as Ctrl+C does, by KeyboardInterrupt, so files are flushed and closed and partial outputs
@@ -16,7 +16,7 @@ import contextlib
 import signal
 import sys
 
-from core.safe_text import printable
+from imuscope.core.files.safe_text import printable
 
 
 class PrintableStream:
@@ -48,7 +48,9 @@ def printable_output():
         sys.stdout, sys.stderr = saved
 
 
-STOPPING_SIGNALS = tuple(getattr(signal, name) for name in ("SIGTERM", "SIGHUP") if hasattr(signal, name))
+STOPPING_SIGNALS = tuple(
+    getattr(signal, name) for name in ("SIGTERM", "SIGHUP") if hasattr(signal, name)
+)
 """Signals that end a command as Ctrl+C does: ``kill``/a service manager, and a closed terminal."""
 
 

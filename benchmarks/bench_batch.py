@@ -18,9 +18,9 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from app.cli import main  # noqa: E402
-from core.logs import CsvV1Writer  # noqa: E402
-from core.simulator import simulate  # noqa: E402
+from imuscope.app.cli import main  # noqa: E402
+from imuscope.core.logs import CsvV1Writer  # noqa: E402
+from imuscope.core.simulator import simulate  # noqa: E402
 
 ENGINES = "tuned,smooth,fusion"
 BURN_STEPS = 15_000_000
@@ -51,6 +51,8 @@ def parallel_ceiling() -> float:
         list(pool.map(burn, [BURN_STEPS] * 4))
         two = time.perf_counter() - started
     return one / two
+
+
 SCENARIOS = ("figure8", "walk", "rotate", "mixed")
 
 
@@ -73,37 +75,62 @@ def main_bench() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--logs", type=int, default=16)
     parser.add_argument("--seconds", type=float, default=300.0)
-    parser.add_argument("--turns", type=int, default=3, help="runs of each, in turns; the best of each is quoted")
+    parser.add_argument(
+        "--turns", type=int, default=3, help="runs of each, in turns; the best of each is quoted"
+    )
     options = parser.parse_args()
     with tempfile.TemporaryDirectory() as folder:
         for number in range(options.logs):
-            with CsvV1Writer(Path(folder) / f"log{number:02d}.csv", {"device": "PhidgetSpatial 3/3/3 1056"}) as writer:
-                writer.write(simulate(SCENARIOS[number % 4], duration_s=options.seconds, seed=number + 1))
+            with CsvV1Writer(
+                Path(folder) / f"log{number:02d}.csv", {"device": "PhidgetSpatial 3/3/3 1056"}
+            ) as writer:
+                writer.write(
+                    simulate(SCENARIOS[number % 4], duration_s=options.seconds, seed=number + 1)
+                )
         from distributed import LocalCluster
 
         # in turns, best of each: a shared machine's slow moments fall on any of them
         ceilings, times, reports = [], {"one": [], "two": [], "cluster": []}, {}
-        with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-                          dashboard_address=None, silence_logs=50) as cluster:
+        with LocalCluster(
+            n_workers=2,
+            threads_per_worker=1,
+            processes=True,
+            host="127.0.0.1",
+            dashboard_address=None,
+            silence_logs=50,
+        ) as cluster:
             for _ in range(options.turns):
                 ceilings.append(parallel_ceiling())
-                for key, args in (("one", [folder, "--jobs", "1"]), ("two", [folder, "--jobs", "2"]),
-                                  ("cluster", [folder, "--cluster", cluster.scheduler_address])):
+                for key, args in (
+                    ("one", [folder, "--jobs", "1"]),
+                    ("two", [folder, "--jobs", "2"]),
+                    ("cluster", [folder, "--cluster", cluster.scheduler_address]),
+                ):
                     elapsed, reports[key] = _score(args)
                     times[key].append(elapsed)
     one_s, two_s, cluster_s = min(times["one"]), min(times["two"]), min(times["cluster"])
     one, two, clustered = reports["one"], reports["two"], reports["cluster"]
     ceiling = max(ceilings)
-    print(f"score, {options.logs} logs of {options.seconds:g} s, engines {ENGINES}, wall clock, "
-          f"best of {options.turns} turns:")
+    print(
+        f"score, {options.logs} logs of {options.seconds:g} s, engines {ENGINES}, wall clock, "
+        f"best of {options.turns} turns:"
+    )
     print(f"  --jobs 1                    {one_s:7.2f} s")
-    print(f"  --jobs 2                    {two_s:7.2f} s   {one_s / two_s:.2f}x faster than --jobs 1")
-    print(f"  this machine's ceiling: 2 processes of pure arithmetic ran at best {ceiling:.2f}x faster than 1;")
+    print(
+        f"  --jobs 2                    {two_s:7.2f} s   {one_s / two_s:.2f}x faster than --jobs 1"
+    )
+    print(
+        f"  this machine's ceiling: 2 processes of pure arithmetic ran at best {ceiling:.2f}x faster than 1;"
+    )
     if ceiling > 1.05:
         print(f"  --jobs 2 reaches {(one_s / two_s - 1) / (ceiling - 1):.0%} of that gain")
     else:
-        print("  the two vCPUs gave no second core's worth during this run: no parallel gain to reach")
-    print(f"  Dask LocalCluster, 2 workers{cluster_s:7.2f} s   {cluster_s / two_s:.2f}x the local pool's time")
+        print(
+            "  the two vCPUs gave no second core's worth during this run: no parallel gain to reach"
+        )
+    print(
+        f"  Dask LocalCluster, 2 workers{cluster_s:7.2f} s   {cluster_s / two_s:.2f}x the local pool's time"
+    )
     print(f"  scores identical: --jobs 2 {two == one}, cluster {clustered == one}")
 
 

@@ -19,30 +19,46 @@ from pathlib import Path
 
 import numpy as np
 
-from core.calibration.compass_coverage import (
+from imuscope.core.calibration.compass_coverage import (
     counts_of,
     coverage_directions,
     implausible_field_reason,
     jackknife_offset_sigma,
 )
-from core.calibration.compass_fit import fit_ellipsoid
-from core.calibration.compass_quality import compute_metrics, gaps_pct
-from core.errors import CalibrationError
-from core.simulator import ErrorModel, simulate
-from core.simulator.errors import resolve_errors
+from imuscope.core.calibration.compass_fit import fit_ellipsoid
+from imuscope.core.calibration.compass_quality import compute_metrics, gaps_pct
+from imuscope.core.errors import CalibrationError
+from imuscope.core.simulator import ErrorModel, simulate
+from imuscope.core.simulator.errors import resolve_errors
 
-DATA = Path(os.environ.get("IMUSCOPE_SHARED_DATA", Path(__file__).resolve().parents[1].parent / "shared" / "data"))
-BROAD_TRIALS = {1: "01_undisturbed_slow_rotation_A", 2: "02_undisturbed_slow_rotation_B",
-                6: "06_undisturbed_fast_rotation_A", 10: "10_undisturbed_slow_translation_A",
-                21: "21_undisturbed_fast_combined", 32: "32_disturbed_attached_magnet_1cm",
-                34: "34_disturbed_attached_magnet_3cm"}
+DATA = Path(
+    os.environ.get(
+        "IMUSCOPE_SHARED_DATA", Path(__file__).resolve().parents[1].parent / "shared" / "data"
+    )
+)
+BROAD_TRIALS = {
+    1: "01_undisturbed_slow_rotation_A",
+    2: "02_undisturbed_slow_rotation_B",
+    6: "06_undisturbed_fast_rotation_A",
+    10: "10_undisturbed_slow_translation_A",
+    21: "21_undisturbed_fast_combined",
+    32: "32_disturbed_attached_magnet_1cm",
+    34: "34_disturbed_attached_magnet_3cm",
+}
 MAGNET_OFFSET_UT = {32: [-6.5, -1.2, 57.8], 34: [-1.5, 0.4, 13.4]}  # data/README.md, window 50–90 s
 
 
 def sim_captures(seeds):
     """(name, raw gauss (N, 3), true offset G, true soft iron S (m = S·b + h) or None)."""
-    cuts = {"calibration-tumble": (None, 60, 45, 30, 20, 12, 8), "rotate": (None, 16, 8), "figure8": (None,),
-            "walk": (None,), "mixed": (None,), "six-faces": (None,), "rest": (20,)}
+    cuts = {
+        "calibration-tumble": (None, 60, 45, 30, 20, 12, 8),
+        "rotate": (None, 16, 8),
+        "figure8": (None,),
+        "walk": (None,),
+        "mixed": (None,),
+        "six-faces": (None,),
+        "rest": (20,),
+    }
     for seed in seeds:
         units = resolve_errors(ErrorModel(), seed)
         for scenario, lengths in cuts.items():
@@ -67,10 +83,20 @@ def broad_captures():
         t = np.arange(len(mag)) / rate
         if trial in MAGNET_OFFSET_UT:
             window = (t >= 50) & (t <= 90)
-            yield f"BROAD {trial} 50–90s (magnet)", mag[window], np.array(MAGNET_OFFSET_UT[trial]) / 100, None
+            yield (
+                f"BROAD {trial} 50–90s (magnet)",
+                mag[window],
+                np.array(MAGNET_OFFSET_UT[trial]) / 100,
+                None,
+            )
             for start in (50, 70):
                 window = (t >= start) & (t <= start + 20)
-                yield f"BROAD {trial} {start}–{start + 20}s (magnet)", mag[window], np.array(MAGNET_OFFSET_UT[trial]) / 100, None
+                yield (
+                    f"BROAD {trial} {start}–{start + 20}s (magnet)",
+                    mag[window],
+                    np.array(MAGNET_OFFSET_UT[trial]) / 100,
+                    None,
+                )
             continue
         yield f"BROAD {trial} whole", mag, np.zeros(3), None
         for start, length in ((10, 10), (10, 20), (30, 40)):
@@ -99,13 +125,19 @@ def measure(name, raw, hard, soft):
     plausible = implausible_field_reason(fit.fitted_field_gauss) is None
     row["field_G"] = fit.fitted_field_gauss
     row["plausible"] = plausible
-    row["gaps_old"] = compute_metrics(fit.correction.apply(raw), fit.correction.field_gauss).gaps_pct
-    row["gaps_new"] = gaps_pct(counts_of(coverage_directions(raw, fit.correction if plausible else None)))
+    row["gaps_old"] = compute_metrics(
+        fit.correction.apply(raw), fit.correction.field_gauss
+    ).gaps_pct
+    row["gaps_new"] = gaps_pct(
+        counts_of(coverage_directions(raw, fit.correction if plausible else None))
+    )
     row["stage"] = fit.stage
     row["hard_err_uT"] = float(np.linalg.norm(offset_fit.correction.offset_gauss - hard) * 100)
     row["full_err_uT"] = float(np.linalg.norm(fit.correction.offset_gauss - hard) * 100)
     row["sigma_uT"] = float(np.linalg.norm(jackknife_offset_sigma(raw)) * 100)
-    offset_metrics = compute_metrics(offset_fit.correction.apply(raw), offset_fit.correction.field_gauss)
+    offset_metrics = compute_metrics(
+        offset_fit.correction.apply(raw), offset_fit.correction.field_gauss
+    )
     row["hard_var_pct"] = offset_metrics.variance_pct
     row["hard_fiterr_pct"] = offset_metrics.fit_error_pct
     if soft is not None:
@@ -117,11 +149,26 @@ def measure(name, raw, hard, soft):
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=3)
-    parser.add_argument("--target-ut", default="1,2.5,3.5,5",
-                        help="offset errors a hard-iron result may have, µT (comma-separated: one line each)")
+    parser.add_argument(
+        "--target-ut",
+        default="1,2.5,3.5,5",
+        help="offset errors a hard-iron result may have, µT (comma-separated: one line each)",
+    )
     args = parser.parse_args()
-    columns = ("n", "field_G", "gaps_old", "gaps_new", "stage", "hard_err_uT", "sigma_uT", "full_err_uT",
-               "hard_var_pct", "hard_fiterr_pct", "hard_dir_err_deg", "full_dir_err_deg")
+    columns = (
+        "n",
+        "field_G",
+        "gaps_old",
+        "gaps_new",
+        "stage",
+        "hard_err_uT",
+        "sigma_uT",
+        "full_err_uT",
+        "hard_var_pct",
+        "hard_fiterr_pct",
+        "hard_dir_err_deg",
+        "full_dir_err_deg",
+    )
     print(f"{'capture':<34}" + "".join(f"{c:>17}" for c in columns))
     captures = list(sim_captures(range(args.seeds))) + list(broad_captures())
     rows = []
@@ -132,10 +179,17 @@ def main() -> None:
         for c in columns:
             v = row.get(c, "")
             cells.append(f"{v:>17.3f}" if isinstance(v, float) else f"{v!s:>17}")
-        print(f"{row['capture']:<34}" + "".join(cells) + (f"  {row['error']}" if "error" in row else ""), flush=True)
+        print(
+            f"{row['capture']:<34}"
+            + "".join(cells)
+            + (f"  {row['error']}" if "error" in row else ""),
+            flush=True,
+        )
     for target in args.target_ut.split(","):
         leave_one_out(rows, float(target))
-        leave_one_out([r for r in rows if r["capture"].startswith("BROAD")], float(target), "BROAD only")
+        leave_one_out(
+            [r for r in rows if r["capture"].startswith("BROAD")], float(target), "BROAD only"
+        )
 
 
 def largest_safe_gaps(rows, target_ut: float) -> float:
@@ -156,14 +210,16 @@ def leave_one_out(rows, target_ut: float, label: str = "all") -> None:
     usable = [r for r in rows if "gaps_new" in r]
     limits, held_ok, held_in = [], 0, 0
     for i, held in enumerate(usable):
-        limit = largest_safe_gaps(usable[:i] + usable[i + 1:], target_ut)
+        limit = largest_safe_gaps(usable[:i] + usable[i + 1 :], target_ut)
         limits.append(limit)
         if held["gaps_new"] < limit:
             held_in += 1
             held_ok += held["hard_err_uT"] <= target_ut
-    print(f"[{label}] hard-iron gaps limit for offsets within {target_ut:g} µT: {largest_safe_gaps(usable, target_ut):g} % on "
-          f"{len(usable)} captures; leave-one-out limits {min(limits):g}–{max(limits):g} %, held-out captures accepted "
-          f"{held_in}, of them within {target_ut:g} µT: {held_ok}")
+    print(
+        f"[{label}] hard-iron gaps limit for offsets within {target_ut:g} µT: {largest_safe_gaps(usable, target_ut):g} % on "
+        f"{len(usable)} captures; leave-one-out limits {min(limits):g}–{max(limits):g} %, held-out captures accepted "
+        f"{held_in}, of them within {target_ut:g} µT: {held_ok}"
+    )
 
 
 if __name__ == "__main__":

@@ -1,4 +1,4 @@
-"""CSV writing speed: core.csvformat against the previous writers and numpy.savetxt, same run.
+"""CSV writing speed: imuscope.core.logs.csvformat against the previous writers and numpy.savetxt, same run.
 
     .venv/bin/python benchmarks/bench_csv.py [--rows 900000] [--seconds 3600] [--json]
 
@@ -6,7 +6,7 @@
    acceleration, velocity, position, stationary; their decimals), written to a temporary file:
    Python ``%``-formatting (one row-format string per row, what the CSV v1 writer did),
    ``numpy.savetxt`` (the peer: printf per value), the previous vectorised results writer
-   (3-digit tables, byte-column buffer, transposed), and ``core.csvformat.iter_rows``; and,
+   (3-digit tables, byte-column buffer, transposed), and ``imuscope.core.logs.csvformat.iter_rows``; and,
    when they are installed (they are not the project's dependencies), the well-kept columnar
    writers as peers: ``polars.DataFrame.write_csv(float_precision=6)`` (multi-threaded Rust; one
    precision for every column, so its quaternions get 6 decimals instead of 9) and
@@ -38,11 +38,11 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from core.csvformat import iter_rows  # noqa: E402
-from core.logs.csv_v1 import FLAG_LETTERS, SENSOR_FIELDS, TRUTH_COLUMNS  # noqa: E402
-from core.logs.csv_v1_writer import CsvV1Writer  # noqa: E402
-from core.results import RESULT_COLUMNS  # noqa: E402
-from core.results_csv import FIXED_DECIMALS, diagnostic_columns, write_results_csv  # noqa: E402
+from imuscope.core.logs.csvformat import iter_rows  # noqa: E402
+from imuscope.core.logs.csv_v1 import FLAG_LETTERS, SENSOR_FIELDS, TRUTH_COLUMNS  # noqa: E402
+from imuscope.core.logs.csv_v1_writer import CsvV1Writer  # noqa: E402
+from imuscope.core.logs.results import RESULT_COLUMNS  # noqa: E402
+from imuscope.core.logs.results_csv import FIXED_DECIMALS, diagnostic_columns, write_results_csv  # noqa: E402
 
 
 def cpu_seconds(fn, repeats: int) -> float:
@@ -69,9 +69,11 @@ def columnar_peers(columns, decimals, path) -> list[tuple[str, object]]:
     except ImportError:
         pass
     else:
+
         def polars_csv():
             frame = polars.DataFrame({n: c for n, c in zip(names, columns)})
             frame.write_csv(path, include_header=False, float_precision=6)
+
         peers.append((f"polars {polars.__version__} write_csv (peer)", polars_csv))
     try:
         import pyarrow
@@ -79,11 +81,15 @@ def columnar_peers(columns, decimals, path) -> list[tuple[str, object]]:
     except ImportError:
         pass
     else:
+
         def arrow_csv():
-            rounded = {n: (np.round(c, d) if d else np.asarray(c, np.int8))
-                       for n, c, d in zip(names, columns, decimals)}
+            rounded = {
+                n: (np.round(c, d) if d else np.asarray(c, np.int8))
+                for n, c, d in zip(names, columns, decimals)
+            }
             options = pyarrow.csv.WriteOptions(include_header=False)
             pyarrow.csv.write_csv(pyarrow.table(rounded), path, write_options=options)
+
         peers.append((f"pyarrow {pyarrow.__version__} csv.write_csv (peer)", arrow_csv))
     return peers
 
@@ -110,8 +116,16 @@ def percent_rows(columns, decimals, out) -> None:
 
 
 _DIGITS3 = np.array([list(f"{i:03d}".encode()) for i in range(1000)], np.uint8)
-_LEAD3 = np.array([[0 if c == ord("0") and f"{i:03d}"[:k + 1] == "0" * (k + 1) else c
-                    for k, c in enumerate(f"{i:03d}".encode())] for i in range(1000)], np.uint8)
+_LEAD3 = np.array(
+    [
+        [
+            0 if c == ord("0") and f"{i:03d}"[: k + 1] == "0" * (k + 1) else c
+            for k, c in enumerate(f"{i:03d}".encode())
+        ]
+        for i in range(1000)
+    ],
+    np.uint8,
+)
 _LEAD3_UNITS = _LEAD3.copy()
 _LEAD3_UNITS[0, 2] = ord("0")
 
@@ -130,12 +144,21 @@ def previous_numpy_rows(columns, decimals, out, chunk_rows: int = 100_000) -> No
             scaled = np.rint(np.abs(v) * 10**d).astype(np.int64)
             integer, fraction = np.divmod(scaled, 10**d)
             groups = max(1, -(-len(str(int(integer.max()))) // 3))
-            plans.append((finite, (v < 0) & (scaled > 0), integer, fraction, groups, d,
-                          1 + 3 * groups + (1 + d if d else 0)))
+            plans.append(
+                (
+                    finite,
+                    (v < 0) & (scaled > 0),
+                    integer,
+                    fraction,
+                    groups,
+                    d,
+                    1 + 3 * groups + (1 + d if d else 0),
+                )
+            )
         buf = np.empty((sum(p[-1] + 1 for p in plans), stop - start), np.uint8)
         r = 0
         for finite, negative, integer, fraction, groups, d, width in plans:
-            rows = buf[r:r + width]
+            rows = buf[r : r + width]
             rows[0] = np.where(negative, ord("-"), 0)
             leading = np.ones(len(integer), bool)
             i = 1
@@ -176,8 +199,15 @@ def previous_write_results_csv(results, path) -> None:
 class PreviousCsvV1Writer(CsvV1Writer):
     """CsvV1Writer with its former %-formatting ``_format_rows`` (no extra columns here)."""
 
-    _FORMATS = {"time_s": "%.6f", "acc": "%.6f", "gyro": "%.4f", "mag": "%.6f",
-                "true_quat": "%.8f", "true_pos_m": "%.6f", "moving": "%.0f"}
+    _FORMATS = {
+        "time_s": "%.6f",
+        "acc": "%.6f",
+        "gyro": "%.4f",
+        "mag": "%.6f",
+        "true_quat": "%.8f",
+        "true_pos_m": "%.6f",
+        "moving": "%.0f",
+    }
 
     def _format_rows(self, block) -> str:
         n = len(block)
@@ -195,7 +225,9 @@ class PreviousCsvV1Writer(CsvV1Writer):
         values[~np.isfinite(values)] = np.nan
         letters = []
         for sensor, name in SENSOR_FIELDS.items():
-            flagged = np.all(np.isfinite(getattr(block, name)), axis=1) & ~getattr(block, f"{sensor}_valid")
+            flagged = np.all(np.isfinite(getattr(block, name)), axis=1) & ~getattr(
+                block, f"{sensor}_valid"
+            )
             if flagged.any():
                 letters.append(np.where(flagged, FLAG_LETTERS[sensor], ""))
         flags = [""] * n
@@ -205,9 +237,17 @@ class PreviousCsvV1Writer(CsvV1Writer):
                 joined = np.char.add(joined, more)
             flags = joined.tolist()
         row_format = ",".join(formats) + ",%s"
-        text = "\n" + "\n".join([row_format % (*row, flag) for row, flag in zip(values.tolist(), flags)]) + "\n"
-        text = (text.replace(",nan,", ",,").replace(",nan,", ",,").replace("\nnan,", "\n,")
-                .replace(",nan\n", ",\n"))
+        text = (
+            "\n"
+            + "\n".join([row_format % (*row, flag) for row, flag in zip(values.tolist(), flags)])
+            + "\n"
+        )
+        text = (
+            text.replace(",nan,", ",,")
+            .replace(",nan,", ",,")
+            .replace("\nnan,", "\n,")
+            .replace(",nan\n", ",\n")
+        )
         return text[1:]
 
 
@@ -223,36 +263,64 @@ def bench_formatters(rows: int, repeats: int, tmp: str) -> list[dict]:
         def run():
             with open(path, "wb") as out:
                 fn(out)
+
         return run
 
     def new(out):
         for text in iter_rows(columns, decimals):
             out.write(text)
 
-    cases = [("Python %-format rows (former CSV v1 method)", write(lambda out: percent_rows(columns, decimals, out)), 1),
-             ("numpy.savetxt (peer)", write(lambda out: np.savetxt(out, data, fmt=fmt, delimiter=",")), 1),
-             ("previous numpy results writer", write(lambda out: previous_numpy_rows(columns, decimals, out)), repeats),
-             ("core.csvformat", write(new), repeats)]
+    cases = [
+        (
+            "Python %-format rows (former CSV v1 method)",
+            write(lambda out: percent_rows(columns, decimals, out)),
+            1,
+        ),
+        (
+            "numpy.savetxt (peer)",
+            write(lambda out: np.savetxt(out, data, fmt=fmt, delimiter=",")),
+            1,
+        ),
+        (
+            "previous numpy results writer",
+            write(lambda out: previous_numpy_rows(columns, decimals, out)),
+            repeats,
+        ),
+        ("imuscope.core.logs.csvformat", write(new), repeats),
+    ]
     cases += [(name, fn, repeats) for name, fn in columnar_peers(columns, decimals, path)]
     table = []
     for name, fn, reps in cases:
         cpu, wall = cpu_and_wall_seconds(fn, reps)
-        table.append({"method": name, "rows": rows, "columns": len(columns), "rows_per_s": rows / cpu,
-                      "wall_rows_per_s": rows / wall, "bytes": os.path.getsize(path)})
+        table.append(
+            {
+                "method": name,
+                "rows": rows,
+                "columns": len(columns),
+                "rows_per_s": rows / cpu,
+                "wall_rows_per_s": rows / wall,
+                "bytes": os.path.getsize(path),
+            }
+        )
     return table
 
 
 def bench_writers(seconds: float, repeats: int, tmp: str) -> tuple[list[dict], object]:
-    from app.commands.bench import make_log
-    from core.pipeline import process_block
+    from imuscope.app.commands.bench import make_log
+    from imuscope.core.motion.pipeline import process_block
 
     block = make_log(seconds)
     results = process_block(block, engine="seed", offline=False)
     n = len(results)
     out = os.path.join(tmp, "results.csv")
     table = []
-    for name, fn in (("write_results_csv, previous", lambda: previous_write_results_csv(results, out)),
-                     ("write_results_csv, core.results_csv", lambda: write_results_csv(results, out))):
+    for name, fn in (
+        ("write_results_csv, previous", lambda: previous_write_results_csv(results, out)),
+        (
+            "write_results_csv, imuscope.core.logs.results_csv",
+            lambda: write_results_csv(results, out),
+        ),
+    ):
         table.append({"writer": name, "rows": n, "rows_per_s": n / cpu_seconds(fn, repeats)})
     minute = 250 * 60
 
@@ -261,16 +329,26 @@ def bench_writers(seconds: float, repeats: int, tmp: str) -> tuple[list[dict], o
             with cls(os.path.join(tmp, "log.csv"), {"device": "bench"}) as writer:
                 for start in range(0, len(block), minute):
                     writer.write(block.take(slice(start, start + minute)))
+
         return run
 
-    for name, cls in (("CsvV1Writer, previous (%-format)", PreviousCsvV1Writer), ("CsvV1Writer, core.csvformat", CsvV1Writer)):
-        table.append({"writer": name, "rows": len(block), "rows_per_s": len(block) / cpu_seconds(log_writer(cls), repeats)})
+    for name, cls in (
+        ("CsvV1Writer, previous (%-format)", PreviousCsvV1Writer),
+        ("CsvV1Writer, imuscope.core.logs.csvformat", CsvV1Writer),
+    ):
+        table.append(
+            {
+                "writer": name,
+                "rows": len(block),
+                "rows_per_s": len(block) / cpu_seconds(log_writer(cls), repeats),
+            }
+        )
     return table, block
 
 
 def bench_pipeline(block, tmp: str) -> dict:
-    from app.commands.bench import measure
-    from core.pipeline import process_block
+    from imuscope.app.commands.bench import measure
+    from imuscope.core.motion.pipeline import process_block
 
     row = measure(block, engines=["seed"], peers=False)["engines"][0]
     engine_s = row["samples"] / row["engine_samples_per_s"]
@@ -284,7 +362,7 @@ def bench_pipeline(block, tmp: str) -> dict:
     def write_text():
         with open(path, "wb") as out:
             for start in range(0, len(text), 1 << 21):
-                out.write(text[start:start + (1 << 21)])
+                out.write(text[start : start + (1 << 21)])
 
     row["csv_bytes"] = len(text)
     row["write_only_pct_of_engine"] = 100.0 * cpu_seconds(write_text, 2) / engine_s
@@ -304,7 +382,9 @@ def lines_differing_from_previous(rows: int = 100_000) -> int:
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--rows", type=int, default=900_000)
-    parser.add_argument("--seconds", type=float, default=3600.0, help="length of the simulated 250 Hz log")
+    parser.add_argument(
+        "--seconds", type=float, default=3600.0, help="length of the simulated 250 Hz log"
+    )
     parser.add_argument("--repeats", type=int, default=2)
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
@@ -313,26 +393,41 @@ def main(argv=None) -> int:
         formatters = bench_formatters(args.rows, args.repeats, tmp)
         writers, block = bench_writers(args.seconds, args.repeats, tmp)
         pipeline = bench_pipeline(block, tmp)
-    result = {"lines_differing_from_previous_of_100k": differing, "formatters": formatters, "writers": writers, "seed_pipeline": pipeline}
+    result = {
+        "lines_differing_from_previous_of_100k": differing,
+        "formatters": formatters,
+        "writers": writers,
+        "seed_pipeline": pipeline,
+    }
     if args.json:
         print(json.dumps(result))
         return 0
-    print(f"formatters, {args.rows} rows x 15 columns (results CSV's fixed columns), CPU and wall time:")
+    print(
+        f"formatters, {args.rows} rows x 15 columns (results CSV's fixed columns), CPU and wall time:"
+    )
     for r in formatters:
-        print(f"  {r['method']:<46}{r['rows_per_s']:>12,.0f} rows/s CPU{r['wall_rows_per_s']:>12,.0f} rows/s wall"
-              f"  ({r['bytes'] / r['rows']:.0f} B/row)")
+        print(
+            f"  {r['method']:<46}{r['rows_per_s']:>12,.0f} rows/s CPU{r['wall_rows_per_s']:>12,.0f} rows/s wall"
+            f"  ({r['bytes'] / r['rows']:.0f} B/row)"
+        )
     print(f"  lines of 100k where the new text differs from the previous writer's: {differing}")
     print(f"writers end to end ({args.seconds:.0f} s at 250 Hz, simulator 'mixed'):")
     for r in writers:
         print(f"  {r['writer']:<46}{r['rows_per_s']:>14,.0f} rows/s")
     p = pipeline
-    print(f"seed engine, {p['samples']} samples: engine {p['engine_samples_per_s']:,.0f}/s, "
-          f"pipeline {p['pipeline_samples_per_s']:,.0f}/s, CSV {p['csv_samples_per_s']:,.0f}/s, "
-          f"pipeline+CSV {p['process_samples_per_s']:,.0f}/s")
-    print(f"  overhead over the engine: {p['pipeline_overhead_pct']:.0f} % without CSV, "
-          f"{p['overhead_with_csv_pct']:.0f} % with CSV (one after the other on one core; `imuscope bench` times process with the CSV on a second core)")
-    print(f"  writing the finished text alone ({p['csv_bytes'] / 1e6:.0f} MB, no formatting): "
-          f"{p['write_only_pct_of_engine']:.0f} % of the engine's time")
+    print(
+        f"seed engine, {p['samples']} samples: engine {p['engine_samples_per_s']:,.0f}/s, "
+        f"pipeline {p['pipeline_samples_per_s']:,.0f}/s, CSV {p['csv_samples_per_s']:,.0f}/s, "
+        f"pipeline+CSV {p['process_samples_per_s']:,.0f}/s"
+    )
+    print(
+        f"  overhead over the engine: {p['pipeline_overhead_pct']:.0f} % without CSV, "
+        f"{p['overhead_with_csv_pct']:.0f} % with CSV (one after the other on one core; `imuscope bench` times process with the CSV on a second core)"
+    )
+    print(
+        f"  writing the finished text alone ({p['csv_bytes'] / 1e6:.0f} MB, no formatting): "
+        f"{p['write_only_pct_of_engine']:.0f} % of the engine's time"
+    )
     return 0
 
 

@@ -28,8 +28,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from core.logs import CsvV1Writer, open_log  # noqa: E402
-from core.logs.synthetic import template_block, write_synthetic_log  # noqa: E402
+from imuscope.core.logs import CsvV1Writer, open_log  # noqa: E402
+from imuscope.core.logs.synthetic import template_block, write_synthetic_log  # noqa: E402
 
 
 def peak_rss_mb() -> float:
@@ -58,8 +58,14 @@ def stream(path, chunk_samples=4096) -> dict:
         if number % 50 == 0:
             rss_max = max(rss_max, current_rss_mb())
     elapsed = time.perf_counter() - start
-    return {"rows": rows, "seconds": elapsed, "rows_per_s": rows / elapsed, "first_block_s": first_block_s,
-            "warnings": len(reader.warnings), "rss_growth_while_streaming_mb": rss_max - rss_before}
+    return {
+        "rows": rows,
+        "seconds": elapsed,
+        "rows_per_s": rows / elapsed,
+        "first_block_s": first_block_s,
+        "warnings": len(reader.warnings),
+        "rss_growth_while_streaming_mb": rss_max - rss_before,
+    }
 
 
 def traced_peak_mb(function) -> float:
@@ -87,7 +93,9 @@ def bench_writer(rows: int, folder: Path) -> dict:
 def bench_file(path: Path, peers: bool) -> dict:
     result = {"file_mb": path.stat().st_size / 1e6}
     result.update(stream(path))
-    result["traced_peak_mb"] = traced_peak_mb(lambda: sum(len(b) for b in open_log(path).iter_blocks(4096)))
+    result["traced_peak_mb"] = traced_peak_mb(
+        lambda: sum(len(b) for b in open_log(path).iter_blocks(4096))
+    )
     result["peak_rss_mb_so_far"] = peak_rss_mb()  # before the peers load the whole file
     if peers and not str(path).endswith(".gz"):
         start = time.perf_counter()
@@ -105,11 +113,17 @@ def bench_file(path: Path, peers: bool) -> dict:
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--minutes", type=float, default=60.0, help="log length (default 60)")
-    parser.add_argument("--rate-hz", type=float, default=250.0, help="sample rate (default 250, the 1056's)")
-    parser.add_argument("--big-gb", type=float, default=0.0, help="also stream a file of this many GB")
+    parser.add_argument(
+        "--rate-hz", type=float, default=250.0, help="sample rate (default 250, the 1056's)"
+    )
+    parser.add_argument(
+        "--big-gb", type=float, default=0.0, help="also stream a file of this many GB"
+    )
     parser.add_argument("--no-peers", action="store_true", help="skip the numpy peers")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
-    parser.add_argument("--folder", type=Path, default=None, help="where to write the files (default: a temp dir)")
+    parser.add_argument(
+        "--folder", type=Path, default=None, help="where to write the files (default: a temp dir)"
+    )
     args = parser.parse_args(argv)
 
     folder = Path(tempfile.mkdtemp(prefix="imuscope-bench-", dir=args.folder))
@@ -129,7 +143,9 @@ def main(argv=None) -> int:
             free = shutil.disk_usage(folder).free
             need = args.big_gb * 1e9 * 1.05
             if free < need:
-                report["big"] = {"skipped": f"needs {need / 1e9:.1f} GB free in {folder}, has {free / 1e9:.1f}"}
+                report["big"] = {
+                    "skipped": f"needs {need / 1e9:.1f} GB free in {folder}, has {free / 1e9:.1f}"
+                }
             else:
                 path = folder / "big.csv"
                 big_rows = int(args.big_gb * 1e9 / 90)  # ~90 bytes a row
@@ -154,13 +170,17 @@ def main(argv=None) -> int:
         if "skipped" in r:
             print(f"  {name:<10} skipped: {r['skipped']}")
             continue
-        print(f"  {name:<10} {r['file_mb']:>8.0f} MB  read {r['rows_per_s']:>12,.0f} rows/s  "
-              f"({r['seconds']:.1f} s, first block after {r['first_block_s'] * 1000:.1f} ms, "
-              f"peak traced memory {r['traced_peak_mb']:.1f} MB, RSS growth while streaming "
-              f"{r['rss_growth_while_streaming_mb']:.1f} MB)")
+        print(
+            f"  {name:<10} {r['file_mb']:>8.0f} MB  read {r['rows_per_s']:>12,.0f} rows/s  "
+            f"({r['seconds']:.1f} s, first block after {r['first_block_s'] * 1000:.1f} ms, "
+            f"peak traced memory {r['traced_peak_mb']:.1f} MB, RSS growth while streaming "
+            f"{r['rss_growth_while_streaming_mb']:.1f} MB)"
+        )
         if "peer_genfromtxt_rows_per_s" in r:
-            print(f"  {'':<10} peers: numpy.genfromtxt {r['peer_genfromtxt_rows_per_s']:,.0f} rows/s (whole file "
-                  f"in memory), numpy.loadtxt 7 full columns {r['peer_loadtxt_7cols_rows_per_s']:,.0f} rows/s")
+            print(
+                f"  {'':<10} peers: numpy.genfromtxt {r['peer_genfromtxt_rows_per_s']:,.0f} rows/s (whole file "
+                f"in memory), numpy.loadtxt 7 full columns {r['peer_loadtxt_7cols_rows_per_s']:,.0f} rows/s"
+            )
     print(f"  process peak RSS at the end (after the peers) {report['peak_rss_mb']:.0f} MB")
     return 0
 

@@ -39,14 +39,28 @@ def main(argv=None) -> int:
     import psutil
     from pyqtgraph.Qt import QtWidgets
 
-    from app.gui.main_window import MainWindow
-    from app.settings import load_settings
-    from core.logs import open_log
+    from imuscope.app.gui.main_window import MainWindow
+    from imuscope.app.settings import load_settings
+    from imuscope.core.logs import open_log
 
     log = Path(os.environ["IMUSCOPE_CONFIG_DIR"]) / "long.csv"
     # recorded as a user would, from the simulated 1056 (which runs faster than real time)
-    subprocess.run([sys.executable, "-m", "app", "record", str(log), "--seconds", str(args.minutes * 60),
-                    "--device", "sim://?scenario=mixed&seed=3"], cwd=ROOT, check=True, capture_output=True)
+    subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "app",
+            "record",
+            str(log),
+            "--seconds",
+            str(args.minutes * 60),
+            "--device",
+            "sim://?scenario=mixed&seed=3",
+        ],
+        cwd=ROOT,
+        check=True,
+        capture_output=True,
+    )
 
     app = QtWidgets.QApplication.instance() or QtWidgets.QApplication([])
     process = psutil.Process()
@@ -78,8 +92,13 @@ def main(argv=None) -> int:
     pump(0.5)
     loaded_mb = process.memory_info().rss / 1e6
     span = window.clock.stop_s - window.clock.start_s
-    seeks = [timed_ms(lambda f=f: window.replay.seek(window.clock.start_s + f * span)) for f in (0.1, 0.5, 0.9)]
-    whole_ms = timed_ms(lambda: window.plots.set_x_window(window.clock.start_s, window.clock.stop_s))
+    seeks = [
+        timed_ms(lambda f=f: window.replay.seek(window.clock.start_s + f * span))
+        for f in (0.1, 0.5, 0.9)
+    ]
+    whole_ms = timed_ms(
+        lambda: window.plots.set_x_window(window.clock.start_s, window.clock.stop_s)
+    )
     window.range.select_range(window.clock.start_s, window.clock.stop_s)
     range_ms = timed_ms(window.range.show_stats)  # what each move of a dragged range recomputes
     peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e3
@@ -87,21 +106,35 @@ def main(argv=None) -> int:
     started = time.perf_counter()
     samples = len(open_log(log).read_all())
     reader_s = time.perf_counter() - started
-    figures = {"samples": samples, "file_mb": log.stat().st_size / 1e6, "reader_s": reader_s, "load_s": load_s,
-               "empty_window_rss_mb": empty_mb, "loaded_rss_mb": loaded_mb,
-               "peak_rss_mb": peak_mb,
-               "seek_ms": sorted(seeks)[1], "whole_log_in_plots_ms": whole_ms, "range_stats_all_ms": range_ms}
+    figures = {
+        "samples": samples,
+        "file_mb": log.stat().st_size / 1e6,
+        "reader_s": reader_s,
+        "load_s": load_s,
+        "empty_window_rss_mb": empty_mb,
+        "loaded_rss_mb": loaded_mb,
+        "peak_rss_mb": peak_mb,
+        "seek_ms": sorted(seeks)[1],
+        "whole_log_in_plots_ms": whole_ms,
+        "range_stats_all_ms": range_ms,
+    }
     if args.json:
         print(json.dumps(figures))
     else:
         print(f"{samples:,} samples, {figures['file_mb']:.0f} MB of CSV v1")
-        print(f"load: {load_s:.2f} s to replay (read, processed, shown); the CSV reader alone {reader_s:.2f} s "
-              f"({load_s / reader_s:.1f}×)")
-        print(f"memory: empty window {empty_mb:.0f} MB, loaded {loaded_mb:.0f} MB "
-              f"(+{loaded_mb - empty_mb:.0f} MB, {(loaded_mb - empty_mb) / figures['file_mb']:.1f}× the file), "
-              f"peak {figures['peak_rss_mb']:.0f} MB")
-        print(f"seek {figures['seek_ms']:.0f} ms (median of 3), whole log in the plots {whole_ms:.0f} ms, "
-              f"statistics of a range over all of it {range_ms:.0f} ms")
+        print(
+            f"load: {load_s:.2f} s to replay (read, processed, shown); the CSV reader alone {reader_s:.2f} s "
+            f"({load_s / reader_s:.1f}×)"
+        )
+        print(
+            f"memory: empty window {empty_mb:.0f} MB, loaded {loaded_mb:.0f} MB "
+            f"(+{loaded_mb - empty_mb:.0f} MB, {(loaded_mb - empty_mb) / figures['file_mb']:.1f}× the file), "
+            f"peak {figures['peak_rss_mb']:.0f} MB"
+        )
+        print(
+            f"seek {figures['seek_ms']:.0f} ms (median of 3), whole log in the plots {whole_ms:.0f} ms, "
+            f"statistics of a range over all of it {range_ms:.0f} ms"
+        )
     return 0
 
 

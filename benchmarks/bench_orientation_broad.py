@@ -30,9 +30,9 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from core.frames import quat_from_axis_angle, quat_multiply  # noqa: E402
-from core.samples import SampleBlock  # noqa: E402
-from core.truth import attitude_errors_deg, rmse  # noqa: E402
+from imuscope.core.frames import quat_from_axis_angle, quat_multiply  # noqa: E402
+from imuscope.core.samples import SampleBlock  # noqa: E402
+from imuscope.core.analysis.truth import attitude_errors_deg, rmse  # noqa: E402
 
 
 def shared_data() -> Path:
@@ -53,10 +53,17 @@ def load_trial(path: Path) -> dict:
     acc = np.ascontiguousarray(d["imu_acc"], dtype=float)
     mag = np.ascontiguousarray(d["imu_mag"], dtype=float)
     n = len(gyr)
-    return {"name": path.stem, "rate_hz": rate, "gyr": gyr, "acc": acc, "mag": mag,
-            "opt_quat": np.asarray(d["opt_quat"], dtype=float), "opt_pos": np.asarray(d["opt_pos"], dtype=float),
-            "movement": np.asarray(d["movement"]).reshape(-1).astype(bool),
-            "block": SampleBlock.from_si(np.arange(n) / rate, acc, gyr, mag)}
+    return {
+        "name": path.stem,
+        "rate_hz": rate,
+        "gyr": gyr,
+        "acc": acc,
+        "mag": mag,
+        "opt_quat": np.asarray(d["opt_quat"], dtype=float),
+        "opt_pos": np.asarray(d["opt_pos"], dtype=float),
+        "movement": np.asarray(d["movement"]).reshape(-1).astype(bool),
+        "block": SampleBlock.from_si(np.arange(n) / rate, acc, gyr, mag),
+    }
 
 
 def score(q_est: np.ndarray, q_ref: np.ndarray, movement: np.ndarray) -> dict:
@@ -85,10 +92,18 @@ def run_method(method: str, trial: dict) -> np.ndarray:
     if method == "ahrs.madgwick":
         from ahrs.filters import Madgwick
 
-        q = Madgwick(gyr=trial["gyr"], acc=trial["acc"], mag=trial["mag"], frequency=trial["rate_hz"], beta=0.12).Q
-        return quat_multiply(quat_from_axis_angle(np.array([0.0, 0.0, 1.0]), np.pi / 2), q)  # NWU → ENU
-    from core.pipeline import process_block
-    from core.fusion import ENGINES
+        q = Madgwick(
+            gyr=trial["gyr"],
+            acc=trial["acc"],
+            mag=trial["mag"],
+            frequency=trial["rate_hz"],
+            beta=0.12,
+        ).Q
+        return quat_multiply(
+            quat_from_axis_angle(np.array([0.0, 0.0, 1.0]), np.pi / 2), q
+        )  # NWU → ENU
+    from imuscope.core.motion.pipeline import process_block
+    from imuscope.core.fusion import ENGINES
 
     profile = None
     engine = method
@@ -96,8 +111,13 @@ def run_method(method: str, trial: dict) -> np.ndarray:
         engine, profile = "seed", rest_gyro_calibration(trial)
     if method == "imufusion":
         engine = "fusion"
-    return process_block(trial["block"], engine=engine, profile=profile, zupt=False,
-                         offline=not ENGINES[engine].causal).quat
+    return process_block(
+        trial["block"],
+        engine=engine,
+        profile=profile,
+        zupt=False,
+        offline=not ENGINES[engine].causal,
+    ).quat
 
 
 OURS = ["tuned", "smooth", "seed", "seed+cal", "seed-compass"]
@@ -111,7 +131,10 @@ def _score_trial(args):
     for method in methods:
         start = time.process_time()
         q = run_method(method, trial)
-        out[method] = {**score(q, trial["opt_quat"], trial["movement"]), "cpu_s": time.process_time() - start}
+        out[method] = {
+            **score(q, trial["opt_quat"], trial["movement"]),
+            "cpu_s": time.process_time() - start,
+        }
     return trial["name"], out
 
 
@@ -138,9 +161,15 @@ def groups_of(trial: str, groups) -> list:
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--skip-ahrs", action="store_true", help="leave out ahrs Madgwick (pure Python, ~20 s per trial)")
+    parser.add_argument(
+        "--skip-ahrs",
+        action="store_true",
+        help="leave out ahrs Madgwick (pure Python, ~20 s per trial)",
+    )
     parser.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
-    parser.add_argument("--trials", default=None, help="comma-separated trial number prefixes, e.g. 02,14")
+    parser.add_argument(
+        "--trials", default=None, help="comma-separated trial number prefixes, e.g. 02,14"
+    )
     parser.add_argument("--json", default=None, help="also write all figures to this JSON file")
     args = parser.parse_args(argv)
     folder = broad_dir()
@@ -172,12 +201,21 @@ def main(argv=None) -> int:
         print(f"\nMean {metric} RMSE per group (°):")
         print("\n".join(group_table(results, group_names, methods, metric)))
     means = {m: np.mean([results[t][m]["total"] for t in results]) for m in methods}
-    print("\nTargets: default online (tuned) %.2f° vs VQF online %.2f° (%s); offline (smooth) %.2f° vs 0.9 × offline VQF %.2f° (%s)"
-          % (means["tuned"], means["vqf.online"], "met" if means["tuned"] <= means["vqf.online"] else "NOT met",
-             means["smooth"], 0.9 * means["vqf.offline"],
-             "met" if means["smooth"] <= 0.9 * means["vqf.offline"] else "NOT met"))
+    print(
+        "\nTargets: default online (tuned) %.2f° vs VQF online %.2f° (%s); offline (smooth) %.2f° vs 0.9 × offline VQF %.2f° (%s)"
+        % (
+            means["tuned"],
+            means["vqf.online"],
+            "met" if means["tuned"] <= means["vqf.online"] else "NOT met",
+            means["smooth"],
+            0.9 * means["vqf.offline"],
+            "met" if means["smooth"] <= 0.9 * means["vqf.offline"] else "NOT met",
+        )
+    )
     if args.json:
-        Path(args.json).write_text(json.dumps({"per_trial": results, "means_total": means}, indent=1))
+        Path(args.json).write_text(
+            json.dumps({"per_trial": results, "means_total": means}, indent=1)
+        )
     return 0
 
 

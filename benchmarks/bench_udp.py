@@ -1,4 +1,4 @@
-"""Cost of the live UDP output (``core.udp_stream``): messages per second formatted and sent, and
+"""Cost of the live UDP output (``imuscope.core.udp.stream``): messages per second formatted and sent, and
 the share of one core the live 250 samples/s needs, next to ``json.dumps`` of the same content.
 
 Each frame's samples (6 at 40 frames/s, as the window sends them) are formatted and handed to a
@@ -19,10 +19,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import numpy as np  # noqa: E402
 
-from core.frames import quat_to_euler_deg  # noqa: E402
-from core.pipeline import process_block  # noqa: E402
-from core.simulator import simulate  # noqa: E402
-from core.udp_stream import UdpStreamer, sample_messages  # noqa: E402
+from imuscope.core.frames import quat_to_euler_deg  # noqa: E402
+from imuscope.core.motion.pipeline import process_block  # noqa: E402
+from imuscope.core.simulator import simulate  # noqa: E402
+from imuscope.core.udp.stream import UdpStreamer, sample_messages  # noqa: E402
 
 LIVE_SAMPLES_PER_S = 250.0
 SAMPLES_PER_FRAME = 6
@@ -35,10 +35,15 @@ def json_dumps_messages(block, results) -> list[bytes]:
     for i in range(len(block)):
         message = {"seq": i, "timestamp": float(block.time_s[i])}
         for key, names, values, valid in (
-                ("acc_g", "xyz", block.acc_g, block.acc_valid), ("gyro_dps", "xyz", block.gyro_dps, block.gyro_valid),
-                ("mag_gauss", "xyz", block.mag_gauss, block.mag_valid), ("quat", "wxyz", results.quat, None),
-                ("euler_deg", ("roll", "pitch", "yaw"), euler, None), ("lin_acc_mps2", "xyz", results.lin_acc_mps2, None),
-                ("vel_mps", "xyz", results.vel_mps, None), ("pos_m", "xyz", results.pos_m, None)):
+            ("acc_g", "xyz", block.acc_g, block.acc_valid),
+            ("gyro_dps", "xyz", block.gyro_dps, block.gyro_valid),
+            ("mag_gauss", "xyz", block.mag_gauss, block.mag_valid),
+            ("quat", "wxyz", results.quat, None),
+            ("euler_deg", ("roll", "pitch", "yaw"), euler, None),
+            ("lin_acc_mps2", "xyz", results.lin_acc_mps2, None),
+            ("vel_mps", "xyz", results.vel_mps, None),
+            ("pos_m", "xyz", results.pos_m, None),
+        ):
             if valid is None or valid[i]:
                 message[key] = {name: round(float(v), 7) for name, v in zip(names, values[i])}
         message["stationary"] = int(results.stationary[i])
@@ -72,6 +77,7 @@ def main() -> None:
             pass
 
     with UdpStreamer(receiver.getsockname()) as streamer:
+
         def send_all():
             for piece in pieces:
                 streamer.send(*piece)
@@ -85,19 +91,29 @@ def main() -> None:
             for piece in pieces:
                 json_dumps_messages(*piece)
 
-        timings = {name: min(cpu_seconds(work) for _ in range(3))
-                   for name, work in (("sent", send_all), ("ours", format_ours), ("peer", format_peer))}
+        timings = {
+            name: min(cpu_seconds(work) for _ in range(3))
+            for name, work in (("sent", send_all), ("ours", format_ours), ("peer", format_peer))
+        }
     receiver.close()
     n = len(block)
     sizes = [len(m) for m in sample_messages(block, results)]
-    print(f"{n} samples of a simulated walk, {SAMPLES_PER_FRAME} a frame; {np.mean(sizes):.0f} bytes a message "
-          f"on average, {max(sizes)} at most")
-    print(f"formatted (core.udp_stream): {n / timings['ours'] / 1e3:.1f} k messages per CPU second")
-    print(f"formatted (json.dumps, same content): {n / timings['peer'] / 1e3:.1f} k/s "
-          f"→ ours {timings['peer'] / timings['ours']:.2f}× as fast")
-    print(f"formatted and sent to a local socket: {n / timings['sent'] / 1e3:.1f} k/s; "
-          f"the live {LIVE_SAMPLES_PER_S:.0f} samples/s take {100 * LIVE_SAMPLES_PER_S * timings['sent'] / n:.2f} % "
-          "of one core")
+    print(
+        f"{n} samples of a simulated walk, {SAMPLES_PER_FRAME} a frame; {np.mean(sizes):.0f} bytes a message "
+        f"on average, {max(sizes)} at most"
+    )
+    print(
+        f"formatted (imuscope.core.udp.stream): {n / timings['ours'] / 1e3:.1f} k messages per CPU second"
+    )
+    print(
+        f"formatted (json.dumps, same content): {n / timings['peer'] / 1e3:.1f} k/s "
+        f"→ ours {timings['peer'] / timings['ours']:.2f}× as fast"
+    )
+    print(
+        f"formatted and sent to a local socket: {n / timings['sent'] / 1e3:.1f} k/s; "
+        f"the live {LIVE_SAMPLES_PER_S:.0f} samples/s take {100 * LIVE_SAMPLES_PER_S * timings['sent'] / n:.2f} % "
+        "of one core"
+    )
 
 
 if __name__ == "__main__":

@@ -1,4 +1,4 @@
-"""Cost of receiving the UDP stream (``core.devices.udp``): datagrams per CPU second checked
+"""Cost of receiving the UDP stream (``imuscope.core.devices.udp``): datagrams per CPU second checked
 (``parse_datagram``) and placed in time (``DatagramTimeline``), unsigned and signed with a shared
 key, next to plain ``json.loads`` of the same bytes (the peer: what taking a datagram costs with
 no check at all), and the share of one core the live 250 datagrams/s take.
@@ -16,12 +16,12 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from core.devices.udp_datagrams import parse_datagram
-from core.devices.udp_timeline import DatagramTimeline
-from core.pipeline import process_block
-from core.simulator import simulate
-from core.udp_auth import sign
-from core.udp_stream import sample_messages
+from imuscope.core.devices.udp_datagrams import parse_datagram
+from imuscope.core.devices.udp_timeline import DatagramTimeline
+from imuscope.core.motion.pipeline import process_block
+from imuscope.core.simulator import simulate
+from imuscope.core.udp.auth import sign
+from imuscope.core.udp.stream import sample_messages
 
 LIVE_DATAGRAMS_PER_S = 250.0
 KEY = b"0123456789abcdef0123456789abcdef"
@@ -54,15 +54,21 @@ def main() -> None:
             timeline = DatagramTimeline(0.004)
             for i, data in enumerate(datagrams):
                 timeline.place(parse_datagram(data, key), i * 0.004)
+
         return run
 
     peer_s = cpu_seconds(peer)
-    rows = [("json.loads (peer)", peer_s), ("checked + placed", cpu_seconds(checked(messages, None))),
-            ("signed: HMAC + checked + placed", cpu_seconds(checked(signed, KEY)))]
+    rows = [
+        ("json.loads (peer)", peer_s),
+        ("checked + placed", cpu_seconds(checked(messages, None))),
+        ("signed: HMAC + checked + placed", cpu_seconds(checked(signed, KEY))),
+    ]
     print(f"{n} datagrams of a simulated walk ({args.seconds:g} s at 4 ms)")
     for name, seconds in rows:
-        print(f"  {name:34s} {n / seconds / 1000:7.1f} k/CPU s  {seconds / peer_s:5.2f}x the peer's time  "
-              f"live 250/s: {100 * LIVE_DATAGRAMS_PER_S * seconds / n:.3f} % of a core")
+        print(
+            f"  {name:34s} {n / seconds / 1000:7.1f} k/CPU s  {seconds / peer_s:5.2f}x the peer's time  "
+            f"live 250/s: {100 * LIVE_DATAGRAMS_PER_S * seconds / n:.3f} % of a core"
+        )
 
 
 if __name__ == "__main__":

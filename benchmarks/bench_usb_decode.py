@@ -26,8 +26,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import numpy as np  # noqa: E402
 
-from core.devices.usb.calibration_packet import typical_calibration  # noqa: E402
-from core.devices.usb.packets import Converter, StreamDecoder, build_data_packet  # noqa: E402
+from imuscope.core.devices.usb.calibration_packet import typical_calibration  # noqa: E402
+from imuscope.core.devices.usb.packets import Converter, StreamDecoder, build_data_packet  # noqa: E402
 
 LIVE_SAMPLES_PER_S = 250.0
 TARGET_CPU_PCT = 2.0
@@ -45,7 +45,7 @@ def make_packets(seconds: float, seed: int = 0):
     mag[rng.random(n) < 0.028] = np.nan  # ~7 dropouts per second
     raw = converter.to_counts(acc, gyro, mag)
     valid = np.all(np.isfinite(mag), axis=1)
-    packets = [build_data_packet(4 * k, raw[k:k + 2], valid[k:k + 2]) for k in range(0, n, 2)]
+    packets = [build_data_packet(4 * k, raw[k : k + 2], valid[k : k + 2]) for k in range(0, n, 2)]
     return calibration, packets, n
 
 
@@ -55,7 +55,7 @@ def measure(calibration, packets, n_samples, batch: int, repeats: int = 3) -> fl
         decoder = StreamDecoder(calibration)
         start = time.process_time()
         for at in range(0, len(packets), batch):
-            chunk = packets[at:at + batch]
+            chunk = packets[at : at + batch]
             decoder.feed_many(chunk, [0.0] * len(chunk))
         best = min(best, time.process_time() - start)
     return n_samples / best
@@ -73,13 +73,20 @@ class _LibraryReads:
 
 def transport_connections(packets):
     """(name, Connection) for pyusb and hidapi, reading ``packets`` as their libraries return them."""
-    from core.devices.usb.hid import ReportLengths
-    from core.devices.usb.hidapi_transport import HidapiConnection
-    from core.devices.usb.pyusb_transport import PyUsbConnection
+    from imuscope.core.devices.usb.hid import ReportLengths
+    from imuscope.core.devices.usb.hidapi_transport import HidapiConnection
+    from imuscope.core.devices.usb.pyusb_transport import PyUsbConnection
 
-    pyusb = PyUsbConnection(_LibraryReads([array.array("B", p) for p in packets]), ReportLengths(61, 8), "1", "bench")
-    hidapi = HidapiConnection(None, _LibraryReads([list(p) for p in packets]), b"bench", "1", "bench")
-    return [("pyusb  (array('B') -> bytes -> decode)", pyusb), ("hidapi (list[int] -> bytes -> decode)", hidapi)]
+    pyusb = PyUsbConnection(
+        _LibraryReads([array.array("B", p) for p in packets]), ReportLengths(61, 8), "1", "bench"
+    )
+    hidapi = HidapiConnection(
+        None, _LibraryReads([list(p) for p in packets]), b"bench", "1", "bench"
+    )
+    return [
+        ("pyusb  (array('B') -> bytes -> decode)", pyusb),
+        ("hidapi (list[int] -> bytes -> decode)", hidapi),
+    ]
 
 
 def measure_path(calibration, connection, n_packets: int, per_call: int = 2) -> float:
@@ -102,28 +109,42 @@ def compare_transports(calibration, packets, n_samples: int, rounds: int = 7) ->
     print(f"transport paths, 2 reports per decode, best of {rounds} alternating rounds (CPU time):")
     for name, _ in paths:
         rate = n_samples / best[name]
-        print(f"  {name:40s} {rate:12,.0f} samples/s   {1e6 * best[name] / len(packets):6.2f} µs per report")
+        print(
+            f"  {name:40s} {rate:12,.0f} samples/s   {1e6 * best[name] / len(packets):6.2f} µs per report"
+        )
     (_, pyusb_s), (_, hidapi_s) = best.items()
     ratio = hidapi_s / pyusb_s
     verdict = "OK" if ratio <= TARGET_HID_OVER_USB else "TOO SLOW"
-    print(f"hidapi path / pyusb path decode cost: {ratio:.3f} (target <= {TARGET_HID_OVER_USB:.2f}): {verdict}")
+    print(
+        f"hidapi path / pyusb path decode cost: {ratio:.3f} (target <= {TARGET_HID_OVER_USB:.2f}): {verdict}"
+    )
     return ratio
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seconds", type=float, default=60.0, help="device seconds of packets to decode")
+    parser.add_argument(
+        "--seconds", type=float, default=60.0, help="device seconds of packets to decode"
+    )
     args = parser.parse_args(argv)
     calibration, packets, n = make_packets(args.seconds)
     print(f"decoding {len(packets)} packets ({n} samples, {args.seconds:g} s of 1056 data)")
     worst_share = 0.0
-    for label, batch in (("1 packet per call", 1), ("2 packets per call (driver, live)", 2), ("64 packets per call", 64)):
+    for label, batch in (
+        ("1 packet per call", 1),
+        ("2 packets per call (driver, live)", 2),
+        ("64 packets per call", 64),
+    ):
         rate = measure(calibration, packets, n, batch)
         share = 100.0 * LIVE_SAMPLES_PER_S / rate
         worst_share = max(worst_share, share) if batch <= 2 else worst_share
-        print(f"  {label:36s} {rate:12,.0f} samples/s   CPU for 250 samples/s: {share:.3f} % of one core")
+        print(
+            f"  {label:36s} {rate:12,.0f} samples/s   CPU for 250 samples/s: {share:.3f} % of one core"
+        )
     verdict = "OK" if worst_share < TARGET_CPU_PCT else "TOO SLOW"
-    print(f"live decode needs at most {worst_share:.3f} % of one core (target < {TARGET_CPU_PCT:g} %): {verdict}")
+    print(
+        f"live decode needs at most {worst_share:.3f} % of one core (target < {TARGET_CPU_PCT:g} %): {verdict}"
+    )
     ratio = compare_transports(calibration, packets, n)
     return 0 if worst_share < TARGET_CPU_PCT and ratio <= TARGET_HID_OVER_USB else 1
 

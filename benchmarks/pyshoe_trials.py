@@ -36,13 +36,19 @@ def pyshoe_dir() -> Path:
 def load_trial(path) -> PyshoeTrial:
     import scipy.io
 
-    from core.samples import SampleBlock
+    from imuscope.core.samples import SampleBlock
 
     mat = scipy.io.loadmat(path)
     imu = np.asarray(mat["imu"], float)
-    block = SampleBlock.from_si(np.asarray(mat["ts"], float).ravel(), acc_mps2=imu[:, :3], gyro_radps=imu[:, 3:])
-    return PyshoeTrial(Path(path).stem, block, np.asarray(mat["gt"], float) * [1.0, -1.0, 1.0],
-                       np.asarray(mat["trial_error"], float).ravel())
+    block = SampleBlock.from_si(
+        np.asarray(mat["ts"], float).ravel(), acc_mps2=imu[:, :3], gyro_radps=imu[:, 3:]
+    )
+    return PyshoeTrial(
+        Path(path).stem,
+        block,
+        np.asarray(mat["gt"], float) * [1.0, -1.0, 1.0],
+        np.asarray(mat["trial_error"], float).ravel(),
+    )
 
 
 def pyshoe_trials() -> list[PyshoeTrial]:

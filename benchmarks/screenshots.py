@@ -34,9 +34,9 @@ def main() -> int:
 
     QtCore.QCoreApplication.setAttribute(QtCore.Qt.ApplicationAttribute.AA_ShareOpenGLContexts)
     app = QtWidgets.QApplication(sys.argv[:1])
-    from app.gui.main_window import MainWindow
-    from core.logs import CsvV1Writer
-    from core.simulator import simulate
+    from imuscope.app.gui.main_window import MainWindow
+    from imuscope.core.logs import CsvV1Writer
+    from imuscope.core.simulator import simulate
 
     out = ROOT / "assets" / "screenshots"
     out.mkdir(parents=True, exist_ok=True)
@@ -59,7 +59,9 @@ def main() -> int:
     window.close()
 
     log = Path(os.environ["IMUSCOPE_CONFIG_DIR"]) / "figure8-demo.csv"
-    writer = CsvV1Writer(log, {"device": "PhidgetSpatial 3/3/3 1056", "serial": "SIM-1056", "data_interval_ms": 4})
+    writer = CsvV1Writer(
+        log, {"device": "PhidgetSpatial 3/3/3 1056", "serial": "SIM-1056", "data_interval_ms": 4}
+    )
     writer.write(simulate("figure8", duration_s=40.0, seed=4))
     writer.close()
     window = MainWindow(files=[str(log)])
@@ -76,7 +78,9 @@ def main() -> int:
     window.range.select_range(window.clock.start_s + 8.0, window.clock.start_s + 12.5)
     pump(1.0)
     window.grab_image().save(str(out / "main-window-range.png"))
-    key = window.plot_choice.add_custom_plot("Yaw and its rate", ["yaw_deg", "gyro_dps_z"])  # a plot of one's own
+    key = window.plot_choice.add_custom_plot(
+        "Yaw and its rate", ["yaw_deg", "gyro_dps_z"]
+    )  # a plot of one's own
     pump(1.0)
     window.grab_image().save(str(out / "main-window-own-plot.png"))
     window.plot_choice.remove_custom_plot(key)
@@ -89,7 +93,9 @@ def main() -> int:
     pump(0.5)
     dialogs[0].grab().save(str(out / "score-dialog.png"))
     dialogs[0].close()
-    tune = window.scores.tune_engine()  # Replay → Tune an engine…: tauMag of the loaded log's smoother
+    tune = (
+        window.scores.tune_engine()
+    )  # Replay → Tune an engine…: tauMag of the loaded log's smoother
     tune.choose("smooth", "tauMag")
     tune.accept()
     while len(dialogs) < 2:
@@ -97,21 +103,29 @@ def main() -> int:
     pump(0.5)
     dialogs[1].grab().save(str(out / "tune-result.png"))
     dialogs[1].close()
-    index = window.compare_choice.findData("seed")  # the report's method beside the default: dashed attitude
+    index = window.compare_choice.findData(
+        "seed"
+    )  # the report's method beside the default: dashed attitude
     window.compare_choice.setCurrentIndex(index)
     window._on_compare_engine(index)
     while "seed" not in window.loaded.compare_results:
         pump(0.1)
     pump(1.0)
     window.grab_image().save(str(out / "main-window-compare.png"))
-    tuning = window.tuning.edit_engine_parameters()  # the smoother of the loaded log, one value changed
+    tuning = (
+        window.tuning.edit_engine_parameters()
+    )  # the smoother of the loaded log, one value changed
     tuning.set_text("tauMag", "30")
     pump(0.5)
     tuning.grab().save(str(out / "engine-parameters.png"))
     tuning.reject()
     window.compare_choice.setCurrentIndex(0)
     window._on_compare_engine(0)
-    for at_s, note in ((6.2, "first loop starts"), (10.5, "crossing"), (15.0, "")):  # markers added on replay
+    for at_s, note in (
+        (6.2, "first loop starts"),
+        (10.5, "crossing"),
+        (15.0, ""),
+    ):  # markers added on replay
         window.replay.seek(window.clock.start_s + at_s)
         window.markers.add_replay_marker(note)
     window.replay.seek(window.clock.start_s + 12.0)
@@ -137,23 +151,51 @@ def main() -> int:
     walk = logs / "walk-40s.csv"
     with CsvV1Writer(walk, header) as writer:
         writer.write(simulate("walk", duration_s=40.0, seed=3))
-    analysis_picture(walk, "spectrum", out / "spectrum-dialog.png", pump, margin_s=5.0,
-                     other_pages={1: out / "spectrogram-dialog.png"})
+    analysis_picture(
+        walk,
+        "spectrum",
+        out / "spectrum-dialog.png",
+        pump,
+        margin_s=5.0,
+        other_pages={1: out / "spectrogram-dialog.png"},
+    )
     import_pictures(out, pump)
-    names = ("main-window-live", "main-window-replay", "main-window-range", "main-window-own-plot", "score-dialog", "tune-result", "main-window-compare",
-             "engine-parameters", "main-window-markers", "markers-dialog", "xy-map", "noise-dialog",
-             "spectrum-dialog", "spectrogram-dialog", "import-dialog", "import-dialog-error", "main-window-imported",
-             "main-window-warnings")
+    names = (
+        "main-window-live",
+        "main-window-replay",
+        "main-window-range",
+        "main-window-own-plot",
+        "score-dialog",
+        "tune-result",
+        "main-window-compare",
+        "engine-parameters",
+        "main-window-markers",
+        "markers-dialog",
+        "xy-map",
+        "noise-dialog",
+        "spectrum-dialog",
+        "spectrogram-dialog",
+        "import-dialog",
+        "import-dialog-error",
+        "main-window-imported",
+        "main-window-warnings",
+    )
     print("saved " + ", ".join(str(out / f"{name}.png") for name in names))
     return 0
 
 
-def analysis_picture(log: Path, analysis: str, picture: Path, pump, margin_s: float = 0.0,
-                     other_pages: dict | None = None) -> None:
+def analysis_picture(
+    log: Path,
+    analysis: str,
+    picture: Path,
+    pump,
+    margin_s: float = 0.0,
+    other_pages: dict | None = None,
+) -> None:
     """Open ``log``, select all of it but ``margin_s`` at each end, run the range panel's
     ``analysis`` ("noise" or "spectrum") and save its dialog as ``picture`` (and its tab page
     ``i`` as ``other_pages[i]``)."""
-    from app.gui.main_window import MainWindow
+    from imuscope.app.gui.main_window import MainWindow
 
     window = MainWindow(files=[str(log)])
     window.resize(1600, 960)
@@ -180,14 +222,25 @@ def logger_csv(path: Path) -> Path:
     units row, time in ms, m/s², rad/s, µT, the columns in the logger's own order."""
     import numpy as np
 
-    from core.samples import GRAVITY_MPS2
-    from core.simulator import simulate
+    from imuscope.core.samples import GRAVITY_MPS2
+    from imuscope.core.simulator import simulate
 
     block = simulate("figure8", duration_s=40.0, seed=4)
-    lines = ["# my-logger 2.1", "# board: rev C", "time;acc_x;acc_y;acc_z;gyr_x;gyr_y;gyr_z;mag_x;mag_y;mag_z;temp",
-             "ms;m/s2;m/s2;m/s2;rad/s;rad/s;rad/s;uT;uT;uT;C"]
-    rows = np.column_stack([block.time_s * 1e3, block.acc_g * GRAVITY_MPS2, np.radians(block.gyro_dps),
-                            block.mag_gauss * 100.0, np.full(len(block), 24.5)])
+    lines = [
+        "# my-logger 2.1",
+        "# board: rev C",
+        "time;acc_x;acc_y;acc_z;gyr_x;gyr_y;gyr_z;mag_x;mag_y;mag_z;temp",
+        "ms;m/s2;m/s2;m/s2;rad/s;rad/s;rad/s;uT;uT;uT;C",
+    ]
+    rows = np.column_stack(
+        [
+            block.time_s * 1e3,
+            block.acc_g * GRAVITY_MPS2,
+            np.radians(block.gyro_dps),
+            block.mag_gauss * 100.0,
+            np.full(len(block), 24.5),
+        ]
+    )
     lines += [";".join(f"{v:.6g}" for v in row) for row in rows]
     path.write_text("\n".join(lines) + "\n")
     return path
@@ -198,7 +251,7 @@ def import_pictures(out: Path, pump) -> None:
     the window once it is loaded."""
     from pyqtgraph.Qt import QtCore
 
-    from app.gui.main_window import MainWindow
+    from imuscope.app.gui.main_window import MainWindow
 
     log = logger_csv(Path(os.environ["IMUSCOPE_CONFIG_DIR"]) / "my-logger.csv")
     window = MainWindow(start_live=False)
@@ -214,7 +267,9 @@ def import_pictures(out: Path, pump) -> None:
         dialog.grab().save(str(out / "import-dialog.png"))
         dialog.accept()
 
-    window.drops.dialog_opened.connect(lambda dialog: QtCore.QTimer.singleShot(800, lambda: shoot(dialog)))
+    window.drops.dialog_opened.connect(
+        lambda dialog: QtCore.QTimer.singleShot(800, lambda: shoot(dialog))
+    )
     window.open_paths([str(log)])
     end = time.monotonic() + 60
     while window.loaded is None and time.monotonic() < end:
@@ -226,9 +281,9 @@ def import_pictures(out: Path, pump) -> None:
     # the same motion as a CSV v1 log whose accelerometer column holds m/s²: the banner's warnings
     from dataclasses import replace
 
-    from core.logs import CsvV1Writer
-    from core.samples import GRAVITY_MPS2
-    from core.simulator import simulate
+    from imuscope.core.logs import CsvV1Writer
+    from imuscope.core.samples import GRAVITY_MPS2
+    from imuscope.core.simulator import simulate
 
     wrong = Path(os.environ["IMUSCOPE_CONFIG_DIR"]) / "acc-in-mps2.csv"
     block = simulate("figure8", duration_s=20.0, seed=3)

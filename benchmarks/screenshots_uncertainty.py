@@ -30,9 +30,9 @@ def main() -> int:
 
     QtCore.QCoreApplication.setAttribute(QtCore.Qt.ApplicationAttribute.AA_ShareOpenGLContexts)
     app = QtWidgets.QApplication(sys.argv[:1])
-    from app.gui.main_window import MainWindow
-    from core.logs import CsvV1Writer
-    from core.simulator import simulate
+    from imuscope.app.gui.main_window import MainWindow
+    from imuscope.core.logs import CsvV1Writer
+    from imuscope.core.simulator import simulate
 
     out = ROOT / "assets" / "screenshots"
     out.mkdir(parents=True, exist_ok=True)
@@ -44,7 +44,9 @@ def main() -> int:
             time.sleep(0.002)
 
     log = Path(os.environ["IMUSCOPE_CONFIG_DIR"]) / "walk-demo.csv"
-    writer = CsvV1Writer(log, {"device": "PhidgetSpatial 3/3/3 1056", "serial": "SIM-1056", "data_interval_ms": 4})
+    writer = CsvV1Writer(
+        log, {"device": "PhidgetSpatial 3/3/3 1056", "serial": "SIM-1056", "data_interval_ms": 4}
+    )
     writer.write(simulate("walk", duration_s=40.0, seed=3))
     writer.close()
     window = MainWindow(files=[str(log)])
@@ -63,7 +65,11 @@ def main() -> int:
     window.grab_image().save(str(out / "uncertainty-replay.png"))
     sd = window.scene.uncertainty.sd_enu_m
     print(f"engine {window.loaded.engine}; banner: {window.banner_text()}")
-    print(f"σ at the cursor (m): E {sd[0]:.3f}, N {sd[1]:.3f}, U {sd[2]:.3f}" if sd is not None else "no σ drawn")
+    print(
+        f"σ at the cursor (m): E {sd[0]:.3f}, N {sd[1]:.3f}, U {sd[2]:.3f}"
+        if sd is not None
+        else "no σ drawn"
+    )
     window.scene.opts.update(distance=4.5, elevation=22.0, azimuth=-60.0)
     pump(1.0)
     window.scene.render_image().save(str(out / "uncertainty-3d.png"))
@@ -72,7 +78,9 @@ def main() -> int:
     xy.grab().save(str(out / "uncertainty-xy.png"))
     window.close()
 
-    window = MainWindow(device_url="sim://?scenario=walk&realtime=1&seed=2")  # live: the classifier changes the engine
+    window = MainWindow(
+        device_url="sim://?scenario=walk&realtime=1&seed=2"
+    )  # live: the classifier changes the engine
     window.resize(1600, 960)
     window.show()
     end = time.monotonic() + 60
@@ -80,7 +88,9 @@ def main() -> int:
         pump(0.2)
     pump(8.0)
     window.grab_image().save(str(out / "uncertainty-live.png"))
-    print(f"live: {window.session.live_kind}; banner: {window.banner_text()}; {window.pipeline_label.text()}")
+    print(
+        f"live: {window.session.live_kind}; banner: {window.banner_text()}; {window.pipeline_label.text()}"
+    )
     window.close()
     return 0
 

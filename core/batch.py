@@ -52,7 +52,9 @@ def parse_jobs(text: str) -> int:
     try:
         jobs = int(text)
     except ValueError:
-        raise ValueError(f"--jobs {text!r}: a whole number of processes, 1 or more (0: every core)") from None
+        raise ValueError(
+            f"--jobs {text!r}: a whole number of processes, 1 or more (0: every core)"
+        ) from None
     if not 1 <= jobs <= 256:
         raise ValueError(f"--jobs {jobs}: from 1 to 256 processes (0: every core)")
     return jobs
@@ -70,9 +72,15 @@ def _guarded(function: Callable, item):
         return None, _error_text(exc)
 
 
-def run_batch(function: Callable, items: Iterable, *, jobs: int = 1, cluster: str | None = None,
-              on_done: Callable[[int, int], None] | None = None,
-              cancel: threading.Event | None = None) -> Iterator[TaskResult]:
+def run_batch(
+    function: Callable,
+    items: Iterable,
+    *,
+    jobs: int = 1,
+    cluster: str | None = None,
+    on_done: Callable[[int, int], None] | None = None,
+    cancel: threading.Event | None = None,
+) -> Iterator[TaskResult]:
     """``function(item)`` for every item, yielded as :class:`TaskResult` in the items' order.
 
     ``jobs`` processes on this machine (1: in this process, as a plain loop), or the Dask
@@ -147,11 +155,15 @@ def _run_on_cluster(function, items, address, on_done, cancel):
     try:
         from distributed import Client, as_completed
     except ImportError:
-        raise RuntimeError(f"--cluster needs Dask's distributed scheduler client: {CLUSTER_EXTRA}") from None
+        raise RuntimeError(
+            f"--cluster needs Dask's distributed scheduler client: {CLUSTER_EXTRA}"
+        ) from None
     try:
         client = Client(address, timeout="10s", set_as_default=False)
     except (OSError, TimeoutError) as exc:
-        raise RuntimeError(f"--cluster {address}: cannot reach the scheduler ({_error_text(exc)})") from exc
+        raise RuntimeError(
+            f"--cluster {address}: cannot reach the scheduler ({_error_text(exc)})"
+        ) from exc
     order = _InOrder(items)
     try:
         futures = client.map(_guarded, [function] * len(items), items, pure=False)
@@ -171,8 +183,16 @@ class BatchProgress:
     done of total, elapsed and remaining. A bar redrawn in place on a terminal, plain lines at
     most every ``every_s`` otherwise; nothing for a batch that ends within ``quiet_s``."""
 
-    def __init__(self, what: str, stream, quiet_s: float = 2.0, every_s: float = 5.0, clock=time.monotonic):
-        self.what, self.stream, self.quiet_s, self.every_s, self.clock = what, stream, quiet_s, every_s, clock
+    def __init__(
+        self, what: str, stream, quiet_s: float = 2.0, every_s: float = 5.0, clock=time.monotonic
+    ):
+        self.what, self.stream, self.quiet_s, self.every_s, self.clock = (
+            what,
+            stream,
+            quiet_s,
+            every_s,
+            clock,
+        )
         self.started = clock()
         self.last_shown = None
         self.terminal = bool(getattr(stream, "isatty", lambda: False)())
@@ -182,7 +202,12 @@ class BatchProgress:
         elapsed = now - self.started
         if elapsed < self.quiet_s and done < total:
             return
-        if not self.terminal and done < total and self.last_shown is not None and now - self.last_shown < self.every_s:
+        if (
+            not self.terminal
+            and done < total
+            and self.last_shown is not None
+            and now - self.last_shown < self.every_s
+        ):
             return
         if self.last_shown is None and done == total and elapsed < self.quiet_s:
             return  # a quick batch says nothing

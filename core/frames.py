@@ -93,10 +93,42 @@ def quat_from_matrix(matrix: np.ndarray) -> np.ndarray:
     # Four candidate formulas; each is stable where its pivot is largest.
     candidates = np.stack(
         [
-            np.stack([1 + trace, m[..., 2, 1] - m[..., 1, 2], m[..., 0, 2] - m[..., 2, 0], m[..., 1, 0] - m[..., 0, 1]], -1),
-            np.stack([m[..., 2, 1] - m[..., 1, 2], 1 + 2 * m[..., 0, 0] - trace, m[..., 0, 1] + m[..., 1, 0], m[..., 0, 2] + m[..., 2, 0]], -1),
-            np.stack([m[..., 0, 2] - m[..., 2, 0], m[..., 0, 1] + m[..., 1, 0], 1 + 2 * m[..., 1, 1] - trace, m[..., 1, 2] + m[..., 2, 1]], -1),
-            np.stack([m[..., 1, 0] - m[..., 0, 1], m[..., 0, 2] + m[..., 2, 0], m[..., 1, 2] + m[..., 2, 1], 1 + 2 * m[..., 2, 2] - trace], -1),
+            np.stack(
+                [
+                    1 + trace,
+                    m[..., 2, 1] - m[..., 1, 2],
+                    m[..., 0, 2] - m[..., 2, 0],
+                    m[..., 1, 0] - m[..., 0, 1],
+                ],
+                -1,
+            ),
+            np.stack(
+                [
+                    m[..., 2, 1] - m[..., 1, 2],
+                    1 + 2 * m[..., 0, 0] - trace,
+                    m[..., 0, 1] + m[..., 1, 0],
+                    m[..., 0, 2] + m[..., 2, 0],
+                ],
+                -1,
+            ),
+            np.stack(
+                [
+                    m[..., 0, 2] - m[..., 2, 0],
+                    m[..., 0, 1] + m[..., 1, 0],
+                    1 + 2 * m[..., 1, 1] - trace,
+                    m[..., 1, 2] + m[..., 2, 1],
+                ],
+                -1,
+            ),
+            np.stack(
+                [
+                    m[..., 1, 0] - m[..., 0, 1],
+                    m[..., 0, 2] + m[..., 2, 0],
+                    m[..., 1, 2] + m[..., 2, 1],
+                    1 + 2 * m[..., 2, 2] - trace,
+                ],
+                -1,
+            ),
         ],
         axis=-2,
     )
@@ -140,7 +172,9 @@ def quat_angle_deg(p: np.ndarray, q: np.ndarray) -> np.ndarray:
     """Angle in degrees of the rotation between p and q (..., 4)."""
     # atan2 of the error quaternion's parts stays accurate for tiny angles (arccos does not)
     error = quat_multiply(quat_conjugate(quat_normalize(p)), quat_normalize(q))
-    return np.rad2deg(2.0 * np.arctan2(np.linalg.norm(error[..., 1:], axis=-1), np.abs(error[..., 0])))
+    return np.rad2deg(
+        2.0 * np.arctan2(np.linalg.norm(error[..., 1:], axis=-1), np.abs(error[..., 0]))
+    )
 
 
 def quat_to_euler_deg(q: np.ndarray) -> np.ndarray:
@@ -156,7 +190,9 @@ def quat_to_euler_deg(q: np.ndarray) -> np.ndarray:
     return np.rad2deg(np.stack([roll, pitch, yaw], axis=-1))
 
 
-def compass_yaw_deg(q: np.ndarray, mag_sensor: np.ndarray, yaw_deg: np.ndarray | None = None) -> np.ndarray:
+def compass_yaw_deg(
+    q: np.ndarray, mag_sensor: np.ndarray, yaw_deg: np.ndarray | None = None
+) -> np.ndarray:
     """The yaw (°, counter-clockwise from East, as :func:`quat_to_euler_deg`) that the compass
     alone gives with the tilt of the attitudes ``q`` (..., 4): the estimate's yaw less the angle
     by which it turns the measured field ``mag_sensor`` (..., 3, any unit) away from north, in

@@ -72,7 +72,11 @@ class SampleBlock:
             values_name = {"acc": "acc_g", "gyro": "gyro_dps", "mag": "mag_gauss"}[sensor]
             values = _as_vectors(getattr(self, values_name), n, values_name)
             setattr(self, values_name, values)
-            setattr(self, f"{sensor}_valid", _as_mask(getattr(self, f"{sensor}_valid"), values, f"{sensor}_valid"))
+            setattr(
+                self,
+                f"{sensor}_valid",
+                _as_mask(getattr(self, f"{sensor}_valid"), values, f"{sensor}_valid"),
+            )
         if self.true_quat is not None:
             self.true_quat = np.asarray(self.true_quat, dtype=float).reshape(n, 4)
         if self.true_pos_m is not None:
@@ -113,7 +117,9 @@ class SampleBlock:
                 changes[f.name] = value[index]
         return replace(self, **changes)
 
-    def slice_time(self, start_s: float | None = None, stop_s: float | None = None) -> "SampleBlock":
+    def slice_time(
+        self, start_s: float | None = None, stop_s: float | None = None
+    ) -> "SampleBlock":
         """Samples with start_s ≤ time_s < stop_s (either bound may be None)."""
         lo = 0 if start_s is None else int(np.searchsorted(self.time_s, start_s, side="left"))
         hi = len(self) if stop_s is None else int(np.searchsorted(self.time_s, stop_s, side="left"))
@@ -136,7 +142,9 @@ class SampleBlock:
             values = [getattr(b, f.name) for b in blocks]
             if f.name == "extra":
                 common = set.intersection(*(set(v) for v in values))
-                joined["extra"] = {k: np.concatenate([v[k] for v in values]) for k in sorted(common)}
+                joined["extra"] = {
+                    k: np.concatenate([v[k] for v in values]) for k in sorted(common)
+                }
             elif any(v is None for v in values):
                 joined[f.name] = None
             else:
@@ -157,14 +165,22 @@ class SampleBlock:
         return self.mag_gauss * MICROTESLA_PER_GAUSS
 
     @classmethod
-    def from_si(cls, time_s, acc_mps2=None, gyro_radps=None, mag_microtesla=None, **kwargs) -> "SampleBlock":
+    def from_si(
+        cls, time_s, acc_mps2=None, gyro_radps=None, mag_microtesla=None, **kwargs
+    ) -> "SampleBlock":
         """Build a block from SI readings (m/s², rad/s, µT), the units of most public datasets."""
         n = len(np.asarray(time_s).reshape(-1))
         return cls(
             time_s=time_s,
-            acc_g=None if acc_mps2 is None else np.asarray(acc_mps2, dtype=float).reshape(n, 3) / GRAVITY_MPS2,
-            gyro_dps=None if gyro_radps is None else np.rad2deg(np.asarray(gyro_radps, dtype=float).reshape(n, 3)),
-            mag_gauss=None if mag_microtesla is None else np.asarray(mag_microtesla, dtype=float).reshape(n, 3) / MICROTESLA_PER_GAUSS,
+            acc_g=None
+            if acc_mps2 is None
+            else np.asarray(acc_mps2, dtype=float).reshape(n, 3) / GRAVITY_MPS2,
+            gyro_dps=None
+            if gyro_radps is None
+            else np.rad2deg(np.asarray(gyro_radps, dtype=float).reshape(n, 3)),
+            mag_gauss=None
+            if mag_microtesla is None
+            else np.asarray(mag_microtesla, dtype=float).reshape(n, 3) / MICROTESLA_PER_GAUSS,
             **kwargs,
         )
 

@@ -27,14 +27,17 @@ def steady_interval_s(time_s, source) -> float:
     every analysis that needs one (a calibration, a detector window) would divide by zero."""
     import numpy as np
 
-    from core.errors import LogFormatError
+    from imuscope.core.errors import LogFormatError
 
     steps = np.diff(np.asarray(time_s, dtype=float))
     interval = float(np.median(steps)) if len(steps) else 0.0
     if not (np.isfinite(interval) and interval > 0):
         frozen = int(np.count_nonzero(steps == 0))
-        raise LogFormatError(source, f"the time stamps do not advance ({frozen:,} of {len(steps):,} steps are 0 s): "
-                                     "no sample interval to work with")
+        raise LogFormatError(
+            source,
+            f"the time stamps do not advance ({frozen:,} of {len(steps):,} steps are 0 s): "
+            "no sample interval to work with",
+        )
     return interval
 
 

@@ -5,7 +5,7 @@
 - A test that leaves a non-daemon thread running fails: threads must end cleanly (stop/close).
 - Tests marked ``gui`` (and any using pytest-qt's fixtures) skip with the reason when Qt cannot
   open a window here: no display, PySide6 unable to load its libraries, or Qt's xcb plugin
-  missing one (app.qt_preflight names it and its package). The run never aborts: when PySide6
+  missing one (imuscope.app.qt_preflight names it and its package). The run never aborts: when PySide6
   does not even import, pytest-qt is left out and test modules that import Qt skip. We never
   force the offscreen platform: under ``make test`` they render for real on Xvfb's OpenGL.
 - GUI tests fail on Qt warnings (``qt_warnings`` fixture), except a short list of harmless
@@ -19,7 +19,9 @@ import time
 
 import pytest
 
-from app.qt_preflight import import_problem, window_problem
+from imuscope.app.qt_preflight import import_problem, window_problem
+from tests.support.recordings import simulated_log
+from tests.support.data import need
 
 # Messages Qt prints because of the headless X server, not because of our code.
 HARMLESS_QT_MESSAGES = (
@@ -73,10 +75,18 @@ def pytest_make_collect_report(collector):
     """A test module that cannot import because Qt does not (its import names PySide6 or
     pyqtgraph) is skipped with the reason, not counted as a collection error."""
     report = yield
-    if (QT_IMPORT_PROBLEM and report.failed and isinstance(collector, pytest.Module)
-            and any(name in str(report.longrepr) for name in ("PySide6", "pyqtgraph", "shiboken6"))):
+    if (
+        QT_IMPORT_PROBLEM
+        and report.failed
+        and isinstance(collector, pytest.Module)
+        and any(name in str(report.longrepr) for name in ("PySide6", "pyqtgraph", "shiboken6"))
+    ):
         report.outcome = "skipped"
-        report.longrepr = (str(collector.path), 0, "Skipped: imports Qt: " + QT_IMPORT_PROBLEM.removeprefix("imuscope: "))
+        report.longrepr = (
+            str(collector.path),
+            0,
+            "Skipped: imports Qt: " + QT_IMPORT_PROBLEM.removeprefix("imuscope: "),
+        )
     return report
 
 
@@ -89,8 +99,14 @@ def config_dir(tmp_path_factory, monkeypatch):
 
 
 def _live_non_daemon_threads(before: set[int]) -> list[threading.Thread]:
-    return [t for t in threading.enumerate()
-            if t.ident not in before and not t.daemon and t is not threading.current_thread() and t.is_alive()]
+    return [
+        t
+        for t in threading.enumerate()
+        if t.ident not in before
+        and not t.daemon
+        and t is not threading.current_thread()
+        and t.is_alive()
+    ]
 
 
 @pytest.fixture(autouse=True)
@@ -116,10 +132,16 @@ def qt_warnings(qtlog):
     yield qtlog
     from pytestqt.qt_compat import qt_api
 
-    bad_types = {qt_api.QtCore.QtMsgType.QtWarningMsg, qt_api.QtCore.QtMsgType.QtCriticalMsg,
-                 qt_api.QtCore.QtMsgType.QtFatalMsg}
-    bad = [r.message for r in qtlog.records
-           if r.type in bad_types and not any(h in r.message for h in HARMLESS_QT_MESSAGES)]
+    bad_types = {
+        qt_api.QtCore.QtMsgType.QtWarningMsg,
+        qt_api.QtCore.QtMsgType.QtCriticalMsg,
+        qt_api.QtCore.QtMsgType.QtFatalMsg,
+    }
+    bad = [
+        r.message
+        for r in qtlog.records
+        if r.type in bad_types and not any(h in r.message for h in HARMLESS_QT_MESSAGES)
+    ]
     if bad:
         pytest.fail("Qt warnings during the test:\n  " + "\n  ".join(bad))
 
@@ -128,8 +150,8 @@ def qt_warnings(qtlog):
 def make_window(qtbot, qt_warnings):
     """``make(size=(w, h), **MainWindow kwargs)``: a shown main window whose start-up (device,
     logs) is done; every window is closed after the test (settings saved, threads stopped)."""
-    from app.gui.main_window import MainWindow
-    from app.settings import load_settings
+    from imuscope.app.gui.main_window import MainWindow
+    from imuscope.app.settings import load_settings
 
     windows = []
 
@@ -150,35 +172,6 @@ def make_window(qtbot, qt_warnings):
         window.close()  # saves settings, stops the reader thread and every worker
 
 
-def simulated_log(path, scenario: str, seconds: float, seed: int, **header):
-    """A CSV v1 log of a simulator scenario (ground truth included), written by the project's
-    own writer; ``header`` adds to / replaces the device and data interval keys."""
-    from core.logs import CsvV1Writer
-    from core.simulator import simulate
-
-    with CsvV1Writer(path, {"device": "PhidgetSpatial 3/3/3 1056", "data_interval_ms": 4, **header}) as writer:
-        writer.write(simulate(scenario, duration_s=seconds, seed=seed))
-    return path
-
-
-def marked_recording(path, scenario: str, seconds: float, seed: int, presses, truth: bool | None = None):
-    """A recording of a simulator scenario made by the app's recorder with M pressed before each
-    sample index in ``presses`` (markers 1, 2, … on those samples); returns ``path``."""
-    from core.recorder import Recorder
-    from core.simulator import simulate
-
-    whole = simulate(scenario, duration_s=seconds, seed=seed)
-    recorder = Recorder(path, {"device": "PhidgetSpatial 3/3/3 1056", "data_interval_ms": 4}, fsync=False,
-                        markers=True, truth=truth)
-    edges = [0, *presses, len(whole)]
-    for start, stop in zip(edges[:-1], edges[1:]):
-        if start:
-            recorder.add_marker()
-        recorder.on_block(whole.take(slice(start, stop)))
-    recorder.close()
-    return path
-
-
 @pytest.fixture
 def write_sim_log():
     """``write_sim_log(path, scenario, seconds, seed, **header)``: see :func:`simulated_log`."""
@@ -188,13 +181,16 @@ def write_sim_log():
 @pytest.fixture(scope="module")
 def sim_log(tmp_path_factory):
     """A 12 s figure-8 log in CSV v1, written by the project's own log writer."""
-    return simulated_log(tmp_path_factory.mktemp("logs") / "figure8.csv", "figure8", 12.0, seed=1, serial="SIM-1056")
+    return simulated_log(
+        tmp_path_factory.mktemp("logs") / "figure8.csv", "figure8", 12.0, seed=1, serial="SIM-1056"
+    )
 
 
 @pytest.fixture
 def replay(make_window, qtbot):
     """``replay(path, **MainWindow kwargs)``: a shown window, no live device, with the log at
     ``path`` loaded and processed."""
+
     def open_replay(path, **kwargs):
         window = make_window(start_live=False, **kwargs)
         with qtbot.waitSignal(window.replay.log_loaded, timeout=60000):
@@ -222,8 +218,8 @@ class CollectingListener:
 
 @pytest.fixture
 def udp_listener():
-    """A :class:`tests.udp_listener.UdpListener` on a free local port, closed after the test."""
-    from tests.udp_listener import UdpListener
+    """A :class:`tests.support.udp_listener.UdpListener` on a free local port, closed after the test."""
+    from tests.support.udp_listener import UdpListener
 
     listener = UdpListener()
     yield listener
@@ -234,3 +230,10 @@ def udp_listener():
 def collector():
     """A fresh CollectingListener (call the fixture's value again for more)."""
     return CollectingListener
+
+
+@pytest.fixture(scope="session")
+def shared_data():
+    """``shared_data(*parts)``: the shared data file (tests/support/data.py), the test skipping
+    with where it looked when it is not there."""
+    return need

@@ -11,7 +11,9 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def load_writer():
-    spec = importlib.util.spec_from_file_location("write_docs", ROOT / "benchmarks" / "write_docs.py")
+    spec = importlib.util.spec_from_file_location(
+        "write_docs", ROOT / "benchmarks" / "write_docs.py"
+    )
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
@@ -20,10 +22,18 @@ def load_writer():
 def test_a_page_holds_the_scripts_output_and_a_failure_says_so(tmp_path, monkeypatch):
     writer = load_writer()
     monkeypatch.setattr(writer, "DOCS", tmp_path)
-    monkeypatch.setattr(writer, "BENCHMARKS", {"fine": ([], False, "a figure"), "broken": ([], False, "fails")})
-    scripts = {"fine": "print('tuned 1.23 x faster than vqf')",
-               "broken": "import sys; print('half way', file=sys.stderr); sys.exit(3)"}
-    monkeypatch.setattr(writer, "command_for", lambda name, arguments, display: [sys.executable, "-c", scripts[name]])
+    monkeypatch.setattr(
+        writer, "BENCHMARKS", {"fine": ([], False, "a figure"), "broken": ([], False, "fails")}
+    )
+    scripts = {
+        "fine": "print('tuned 1.23 x faster than vqf')",
+        "broken": "import sys; print('half way', file=sys.stderr); sys.exit(3)",
+    }
+    monkeypatch.setattr(
+        writer,
+        "command_for",
+        lambda name, arguments, display: [sys.executable, "-c", scripts[name]],
+    )
     page = writer.run_one("fine").read_text(encoding="utf-8")
     assert "tuned 1.23 x faster than vqf" in page and "python benchmarks/fine.py" in page
     assert "cores" in page and "commit" in page and "do not edit by hand" in page

@@ -18,9 +18,9 @@ from pathlib import Path
 
 import pytest
 
-from app.cli import main
-from core.logs import open_log, write_log
-from core.simulator import simulate
+from imuscope.app.cli import main
+from imuscope.core.logs import open_log, write_log
+from imuscope.core.simulator import simulate
 
 
 def run(*argv) -> tuple[int, str]:
@@ -50,7 +50,12 @@ def spellings(log: Path) -> dict[str, Path]:
         os.link(log, hard)
     if not soft.exists():
         soft.symlink_to(log.name)
-    return {"same": log, "dotted": log.parent / "sub" / ".." / log.name, "hard link": hard, "symlink": soft}
+    return {
+        "same": log,
+        "dotted": log.parent / "sub" / ".." / log.name,
+        "hard link": hard,
+        "symlink": soft,
+    }
 
 
 COMMANDS = {
@@ -79,7 +84,9 @@ def test_an_output_that_is_an_input_is_refused_and_the_input_kept(log, command, 
 
 def test_derived_outputs_are_checked_too(tmp_path, log):
     before = log.read_bytes()
-    strides = tmp_path / "walk-results-strides.csv"  # what --strides writes beside --out walk-results.csv
+    strides = (
+        tmp_path / "walk-results-strides.csv"
+    )  # what --strides writes beside --out walk-results.csv
     os.link(log, strides)
     status, stderr = run("process", strides, "--out", tmp_path / "walk-results.csv", "--strides")
     assert status == 2 and "--strides" in stderr
@@ -116,7 +123,9 @@ def test_a_fifo_output_is_written_into_and_stays_a_fifo(tmp_path, log):
 
 
 @pytest.mark.skipif(os.geteuid() != 0, reason="making a device node needs root")
-@pytest.mark.parametrize("command", ["process --out", "report --out", "score --csv", "convert", "calibrate --out"])
+@pytest.mark.parametrize(
+    "command", ["process --out", "report --out", "score --csv", "convert", "calibrate --out"]
+)
 def test_a_device_output_stays_a_device_even_for_root(tmp_path, log, command):
     """A node of the null device (major 1, minor 3: what /dev/null is) made here, so a failure
     could never take this machine's /dev/null."""
@@ -125,11 +134,17 @@ def test_a_device_output_stays_a_device_even_for_root(tmp_path, log, command):
     status, stderr = run(*COMMANDS[command](log, node))
     assert status in (0, 3), stderr
     info = os.stat(node)
-    assert stat.S_ISCHR(info.st_mode) and info.st_rdev == os.makedev(1, 3), "the device node was replaced"
-    assert {p.name for p in tmp_path.iterdir()} == {"in.csv", "null.csv"}, "a partial file stayed behind"
+    assert stat.S_ISCHR(info.st_mode) and info.st_rdev == os.makedev(1, 3), (
+        "the device node was replaced"
+    )
+    assert {p.name for p in tmp_path.iterdir()} == {"in.csv", "null.csv"}, (
+        "a partial file stayed behind"
+    )
 
 
-@pytest.mark.parametrize("command", ["process --out", "report --out", "score --csv", "spectrum --csv", "convert"])
+@pytest.mark.parametrize(
+    "command", ["process --out", "report --out", "score --csv", "spectrum --csv", "convert"]
+)
 def test_a_folder_where_a_file_goes_is_refused_by_name(tmp_path, log, command):
     folder = tmp_path / "results.csv"
     folder.mkdir()
@@ -147,11 +162,13 @@ def test_record_keeps_an_existing_log_unless_told_to_overwrite(tmp_path, log):
 
 
 def test_a_replug_never_continues_into_an_existing_file(tmp_path, walk_block):
-    from core.recorder import Recorder
+    from imuscope.core.session.recorder import Recorder
 
     kept = tmp_path / "session-2.csv"
     kept.write_text("someone's recording\n")
-    recorder = Recorder(tmp_path / "session.csv", {"device": "sim"}, new_file_on_reconnect=True, fsync=False)
+    recorder = Recorder(
+        tmp_path / "session.csv", {"device": "sim"}, new_file_on_reconnect=True, fsync=False
+    )
     recorder.on_block(walk_block.take(slice(0, 500)))
     recorder.drain()
     recorder.continue_in_new_file({"device": "sim"}, "replugged")
@@ -163,12 +180,20 @@ def test_a_replug_never_continues_into_an_existing_file(tmp_path, walk_block):
 
 
 def test_an_export_names_the_log_it_comes_from_and_is_refused_onto_it(tmp_path, log):
-    """What the window's exports use (core.complete_files.replace_when_complete with inputs)."""
-    from core.complete_files import OutputIsInput, replace_when_complete
+    """What the window's exports use (imuscope.core.files.outputs.replace_when_complete with inputs)."""
+    from imuscope.core.files.outputs import OutputIsInput, replace_when_complete
 
     before = log.read_bytes()
     with pytest.raises(OutputIsInput, match="is an input"):
-        replace_when_complete(spellings(log)["symlink"], lambda partial: partial.write_text("results"), inputs=[log])
+        replace_when_complete(
+            spellings(log)["symlink"], lambda partial: partial.write_text("results"), inputs=[log]
+        )
     assert log.read_bytes() == before
-    assert replace_when_complete(tmp_path / "other.csv", lambda partial: partial.write_text("results") and 7,
-                                 inputs=[log]) == 7
+    assert (
+        replace_when_complete(
+            tmp_path / "other.csv",
+            lambda partial: partial.write_text("results") and 7,
+            inputs=[log],
+        )
+        == 7
+    )

@@ -1,7 +1,7 @@
 """Every command answers, never a traceback: each `imuscope` command driven over a corpus of
 bad inputs (damaged cells, impossible readings, hostile header values, damaged setups and
 calibrations, FIFOs, devices, folders) ends with exit 0, 2 or 3, and a refusal (2) names the
-file it is about. The corpus is drawn by hypothesis; the commands run in-process (``app.cli.main``)
+file it is about. The corpus is drawn by hypothesis; the commands run in-process (``imuscope.app.cli.main``)
 so a traceback surfaces as the exception itself."""
 
 from __future__ import annotations
@@ -18,17 +18,55 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from app.cli import main
-from core.logs import write_log
-from core.simulator import simulate
+from imuscope.app.cli import main
+from imuscope.core.logs import write_log
+from imuscope.core.simulator import simulate
 
-pytestmark = [pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="FIFOs need a POSIX system"),
-              pytest.mark.timeout(120)]  # a command waiting on a FIFO fails here, not after 5 min
+pytestmark = [
+    pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="FIFOs need a POSIX system"),
+    pytest.mark.timeout(120),
+]  # a command waiting on a FIFO fails here, not after 5 min
 
-HOSTILE_NUMBERS = ["1e308", "-1e308", "1e999", "-1e999", "9" * 400, "nan", "inf", "-inf", "0", "-0", "1e-400",
-                   "x", "", " ", "0x10", "1_000", "\u00a0", "１", "--1", "1e", "true", "null"]
+HOSTILE_NUMBERS = [
+    "1e308",
+    "-1e308",
+    "1e999",
+    "-1e999",
+    "9" * 400,
+    "nan",
+    "inf",
+    "-inf",
+    "0",
+    "-0",
+    "1e-400",
+    "x",
+    "",
+    " ",
+    "0x10",
+    "1_000",
+    "\u00a0",
+    "１",
+    "--1",
+    "1e",
+    "true",
+    "null",
+]
 """Text where a number belongs: beyond a float, infinite, absurd, not a number at all."""
-HOSTILE_JSON_VALUES = [1e308, -1e308, 0, -5, "x", None, True, [], {}, [1, 2], "1e999", 10 ** 30, 1e-300]
+HOSTILE_JSON_VALUES = [
+    1e308,
+    -1e308,
+    0,
+    -5,
+    "x",
+    None,
+    True,
+    [],
+    {},
+    [1, 2],
+    "1e999",
+    10**30,
+    1e-300,
+]
 
 SHORT_LOG_S = 6.0
 _BASE = {}
@@ -44,9 +82,11 @@ def base_block():
 def log_text() -> str:
     if "text" not in _BASE:
         buffer = io.StringIO()
-        from core.logs import CsvV1Writer
+        from imuscope.core.logs import CsvV1Writer
 
-        with CsvV1Writer(buffer, {"device": "PhidgetSpatial 3/3/3 1056", "serial": "SIM-1056"}) as writer:
+        with CsvV1Writer(
+            buffer, {"device": "PhidgetSpatial 3/3/3 1056", "serial": "SIM-1056"}
+        ) as writer:
             writer.write(base_block())
         _BASE["text"] = buffer.getvalue()
     return _BASE["text"]
@@ -65,11 +105,23 @@ def damaged_logs(draw):
             cells[draw(st.integers(0, len(cells) - 1))] = draw(st.sampled_from(HOSTILE_NUMBERS))
             lines[row] = ",".join(cells)
     elif kind == "header":
-        key = draw(st.sampled_from(["profile", "calibration", "sample_interval_ms", "data_interval_ms"]))
+        key = draw(
+            st.sampled_from(["profile", "calibration", "sample_interval_ms", "data_interval_ms"])
+        )
         value = draw(st.sampled_from(HOSTILE_JSON_VALUES))
-        field = draw(st.sampled_from([
-            None, ("gyro_offsets_dps", 3), ("accelerometer", "gain"), ("accelerometer", "offset_g"),
-            ("compass", "matrix"), ("compass_latency_ms", 1), ("zupt", "window_s")]))
+        field = draw(
+            st.sampled_from(
+                [
+                    None,
+                    ("gyro_offsets_dps", 3),
+                    ("accelerometer", "gain"),
+                    ("accelerometer", "offset_g"),
+                    ("compass", "matrix"),
+                    ("compass_latency_ms", 1),
+                    ("zupt", "window_s"),
+                ]
+            )
+        )
         if field is None:
             text = json.dumps(value)
         elif field[1] == 3:
@@ -77,12 +129,29 @@ def damaged_logs(draw):
         elif field[1] == 1:
             text = json.dumps({field[0]: value})
         elif field == ("compass", "matrix"):
-            text = json.dumps({"compass": {"offset_gauss": [0, 0, 0], "matrix": [[value, 0, 0], [0, 1, 0], [0, 0, 1]]}})
+            text = json.dumps(
+                {
+                    "compass": {
+                        "offset_gauss": [0, 0, 0],
+                        "matrix": [[value, 0, 0], [0, 1, 0], [0, 0, 1]],
+                    }
+                }
+            )
         elif field[0] == "zupt":
             text = json.dumps({"zupt": {field[1]: value}})
         else:
-            text = json.dumps({"accelerometer": {"offset_g": [0, 0, 0], "gain": [1, 1, 1], field[1]: [value, 1, 1]}})
-        text = text.replace("1e999", "1e999").replace('"1e999"', "1e999")  # the bare number, as an attacker types it
+            text = json.dumps(
+                {
+                    "accelerometer": {
+                        "offset_g": [0, 0, 0],
+                        "gain": [1, 1, 1],
+                        field[1]: [value, 1, 1],
+                    }
+                }
+            )
+        text = text.replace("1e999", "1e999").replace(
+            '"1e999"', "1e999"
+        )  # the bare number, as an attacker types it
         lines.insert(2, f"# {key}: {text}")
     elif kind == "times":
         # duplicated, frozen or jumping time stamps
@@ -90,8 +159,11 @@ def damaged_logs(draw):
         for row in range(header_end + 1, len(lines) - 1):
             cells = lines[row].split(",")
             t = float(cells[0])
-            cells[0] = {"frozen": "1.000000", "coarse": f"{np.floor(t / 0.5) * 0.5:.6f}",
-                        "jump": f"{t + (1e12 if row > len(lines) // 2 else 0):.6f}"}[how]
+            cells[0] = {
+                "frozen": "1.000000",
+                "coarse": f"{np.floor(t / 0.5) * 0.5:.6f}",
+                "jump": f"{t + (1e12 if row > len(lines) // 2 else 0):.6f}",
+            }[how]
             lines[row] = ",".join(cells)
     else:
         keep = draw(st.integers(0, len(lines)))
@@ -144,8 +216,13 @@ LOG_COMMANDS = [
     lambda log, out: ["calibrate", "compass", log],
 ]
 
-FUZZ = settings(max_examples=40, deadline=None, database=None, derandomize=True,  # the same corpus every run
-                suppress_health_check=[HealthCheck.too_slow])
+FUZZ = settings(
+    max_examples=40,
+    deadline=None,
+    database=None,
+    derandomize=True,  # the same corpus every run
+    suppress_health_check=[HealthCheck.too_slow],
+)
 
 
 def assert_answered(status: int, stderr: str, about: Path, argv) -> None:
@@ -179,11 +256,16 @@ def test_every_command_refuses_what_is_no_log(tmp_path, kind, command):
 
 
 @pytest.mark.parametrize("kind", ["fifo", "zero", "folder", "binary", "empty"])
-@pytest.mark.parametrize("argv", [["process", "LOG", "--out", "OUT/r.csv", "--setup", "BAD"],
-                                  ["score", "LOG", "--engines", "seed", "--setup", "BAD"],
-                                  ["process", "LOG", "--out", "OUT/r.csv", "--profile", "BAD"],
-                                  ["profile", "SIM-1056", "--import", "BAD"],
-                                  ["markers", "LOG", "--import", "BAD"]])
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["process", "LOG", "--out", "OUT/r.csv", "--setup", "BAD"],
+        ["score", "LOG", "--engines", "seed", "--setup", "BAD"],
+        ["process", "LOG", "--out", "OUT/r.csv", "--profile", "BAD"],
+        ["profile", "SIM-1056", "--import", "BAD"],
+        ["markers", "LOG", "--import", "BAD"],
+    ],
+)
 def test_a_side_file_that_is_no_file_is_refused(tmp_path, kind, argv):
     log = tmp_path / "good.csv"
     write_log(log, base_block(), {"device": "PhidgetSpatial 3/3/3 1056"})
@@ -191,12 +273,27 @@ def test_a_side_file_that_is_no_file_is_refused(tmp_path, kind, argv):
     argv = [{"LOG": log, "BAD": bad}.get(a, a) for a in argv]
     argv = [str(a).replace("OUT", str(tmp_path)) for a in argv]
     status, stderr = run(argv)
-    empty_events = kind == "empty" and argv[0] == "markers"  # no events to import: nothing changes, exit 0
+    empty_events = (
+        kind == "empty" and argv[0] == "markers"
+    )  # no events to import: nothing changes, exit 0
     assert status == (0 if empty_events else 2), f"{argv}: exit {status}\n{stderr}"
     assert_answered(status, stderr, bad, argv)
 
 
-DAMAGE = ["1e999", "-1e999", "9" * 4000, '"a"', "null", "[]", "{}", "true", "1e308", "-1e308", "NaN", "Infinity"]
+DAMAGE = [
+    "1e999",
+    "-1e999",
+    "9" * 4000,
+    '"a"',
+    "null",
+    "[]",
+    "{}",
+    "true",
+    "1e308",
+    "-1e308",
+    "NaN",
+    "Infinity",
+]
 """JSON text no field of a setup or a calibration accepts (beyond a float, wrong type, absurd)."""
 
 
@@ -207,26 +304,37 @@ def damaged_json(draw, layout, more=()):
     return draw(st.sampled_from(layout)).replace("@", value)
 
 
-SETUPS = ['{"imuscope_setup": 1, "engine_params": {"vqf": {"tauMag": @}}}',
-          '{"imuscope_setup": 1, "engine_params": {"fusion": {"gain": @}}}',
-          '{"imuscope_setup": 1, "zupt_params": {"foot": {"window_s": @}}}',
-          '{"imuscope_setup": 1, "zupt": [@]}',  # on/off is true or false, never a list
-          '{"imuscope_setup": @}']
-CALIBRATIONS = ['{"offsets_dps": [@, 0, 0]}', '{"offset_g": [0, 0, 0], "gain": [@, 1, 1]}',
-                '{"latency_samples": @, "latency_ms": 12}',
-                '{"offset_gauss": [0, 0, 0], "matrix": [[@, 0, 0], [0, 1, 0], [0, 0, 1]], "field_gauss": 0.5}']
+SETUPS = [
+    '{"imuscope_setup": 1, "engine_params": {"vqf": {"tauMag": @}}}',
+    '{"imuscope_setup": 1, "engine_params": {"fusion": {"gain": @}}}',
+    '{"imuscope_setup": 1, "zupt_params": {"foot": {"window_s": @}}}',
+    '{"imuscope_setup": 1, "zupt": [@]}',  # on/off is true or false, never a list
+    '{"imuscope_setup": @}',
+]
+CALIBRATIONS = [
+    '{"offsets_dps": [@, 0, 0]}',
+    '{"offset_g": [0, 0, 0], "gain": [@, 1, 1]}',
+    '{"latency_samples": @, "latency_ms": 12}',
+    '{"offset_gauss": [0, 0, 0], "matrix": [[@, 0, 0], [0, 1, 0], [0, 0, 1]], "field_gauss": 0.5}',
+]
 
 
 @FUZZ
-@given(text=damaged_json(SETUPS, more=["-5", "0"]), command=st.sampled_from(["process", "score", "report"]))
+@given(
+    text=damaged_json(SETUPS, more=["-5", "0"]),
+    command=st.sampled_from(["process", "score", "report"]),
+)
 def test_a_damaged_setup_is_refused_naming_the_file_and_key(text, command):
     with tempfile.TemporaryDirectory() as folder:
         folder = Path(folder)
         log, setup = folder / "good.csv", folder / "setup.json"
         write_log(log, base_block(), {"device": "PhidgetSpatial 3/3/3 1056"})
         setup.write_text(text)
-        out = {"process": ["--out", folder / "r.csv"], "report": ["--out", folder / "r.html", "--no-scores"],
-               "score": ["--engines", "seed"]}[command]
+        out = {
+            "process": ["--out", folder / "r.csv"],
+            "report": ["--out", folder / "r.html", "--no-scores"],
+            "score": ["--engines", "seed"],
+        }[command]
         argv = [command, log, *out, "--setup", setup]
         status, stderr = run(argv)
         assert status == 2, f"{text}: exit {status}\n{stderr}"
@@ -237,7 +345,9 @@ def test_a_damaged_setup_is_refused_naming_the_file_and_key(text, command):
 @given(text=damaged_json(CALIBRATIONS))
 def test_a_damaged_calibration_is_never_imported(text):
     with tempfile.TemporaryDirectory() as folder:
-        os.environ["IMUSCOPE_CONFIG_DIR"] = str(Path(folder) / "config")  # a fresh profile each example
+        os.environ["IMUSCOPE_CONFIG_DIR"] = str(
+            Path(folder) / "config"
+        )  # a fresh profile each example
         calibration = Path(folder) / "cal.json"
         calibration.write_text(text)
         status, stderr = run(["profile", "SIM-1056", "--import", calibration])
@@ -250,8 +360,11 @@ def test_the_tracebacks_of_the_issue_are_answers_now(tmp_path):
     """issue 20 §4's instances, each a message naming its file or argument and exit 2."""
     block = base_block()
     frozen = tmp_path / "frozen.csv"
-    write_log(frozen, type(block)(**{**block.__dict__, "time_s": np.floor(block.time_s / 0.5) * 0.5}),
-              {"device": "PhidgetSpatial 3/3/3 1056"})
+    write_log(
+        frozen,
+        type(block)(**{**block.__dict__, "time_s": np.floor(block.time_s / 0.5) * 0.5}),
+        {"device": "PhidgetSpatial 3/3/3 1056"},
+    )
     for kind in ("latency", "gyro", "accelerometer"):
         status, stderr = run(["calibrate", kind, frozen])
         assert status == 2 and f"{frozen}: the time stamps do not advance" in stderr, stderr
@@ -264,7 +377,13 @@ def test_the_tracebacks_of_the_issue_are_answers_now(tmp_path):
     assert status == 2 and "300 characters long" in stderr
     damaged = tmp_path / "damaged.csv"
     write_log(damaged, block, {"device": "sim", "profile": {"gyro_offsets_dps": ["x", 0, 0]}})
-    for argv in (["process", damaged, "--out", tmp_path / "r.csv"], ["score", damaged, "--engines", "seed"],
-                 ["report", damaged, "--out", tmp_path / "r.html"]):
+    for argv in (
+        ["process", damaged, "--out", tmp_path / "r.csv"],
+        ["score", damaged, "--engines", "seed"],
+        ["report", damaged, "--out", tmp_path / "r.html"],
+    ):
         status, stderr = run(argv)
-        assert status == 2 and f"{damaged}: header profile.gyro_offsets_dps[0]: 'x' is not a number" in stderr, stderr
+        assert (
+            status == 2
+            and f"{damaged}: header profile.gyro_offsets_dps[0]: 'x' is not a number" in stderr
+        ), stderr

@@ -1,10 +1,10 @@
 """Every module of the core package imports on its own, first, in a fresh process: no import
-cycle that only works in one order (core.ins.engine once failed unless core.fusion came first)."""
+cycle that only works in one order (imuscope.core.ins.engine once failed unless imuscope.core.fusion came first)."""
 
 import subprocess
 import sys
 
-from core import samples
+from imuscope.core import samples
 
 PACKAGE = samples.__name__.rpartition(".")[0]  # the core package's installed name
 
@@ -26,7 +26,9 @@ print("\n".join(failed))
 
 
 def test_every_core_module_imports_first_in_a_fresh_process():
-    done = subprocess.run([sys.executable, "-c", SCRIPT, PACKAGE], capture_output=True, text=True, timeout=240)
+    done = subprocess.run(
+        [sys.executable, "-c", SCRIPT, PACKAGE], capture_output=True, text=True, timeout=240
+    )
     assert done.returncode == 0, done.stderr
     count, *failed = done.stdout.strip().splitlines()
     assert int(count) > 50  # the walk found the package

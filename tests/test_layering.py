@@ -15,29 +15,41 @@ class Blocker:
         if name.split('.')[0] in ('PySide6', 'PyQt5', 'PyQt6', 'pyqtgraph', 'OpenGL', 'shiboken6'):
             raise ImportError(f'core must not import {name}')
 sys.meta_path.insert(0, Blocker())
-import core
-for info in pkgutil.walk_packages(core.__path__, 'core.'):
+import imuscope.core
+for info in pkgutil.walk_packages(imuscope.core.__path__, 'imuscope.core.'):
     importlib.import_module(info.name)
 print('ok', len(sys.modules))
 """
 
 
 def test_core_imports_without_any_gui_module():
-    result = subprocess.run([sys.executable, "-c", BLOCK_GUI], cwd=ROOT, capture_output=True, text=True, timeout=120)
+    result = subprocess.run(
+        [sys.executable, "-c", BLOCK_GUI], cwd=ROOT, capture_output=True, text=True, timeout=120
+    )
     assert result.returncode == 0, result.stderr
     assert result.stdout.startswith("ok")
 
 
 # Maths and formats: they describe and estimate; devices apply. Only the reader, the recorder and
-# the device backends themselves may import core.devices.
-MODEL_PACKAGES = ("core.calibration", "core.fusion", "core.logs", "core.zupt", "core.integration",
-                  "core.gait", "core.pipeline", "core.results", "core.results_csv", "core.profiles")
+# the device backends themselves may import imuscope.core.devices.
+MODEL_PACKAGES = (
+    "imuscope.core.calibration",
+    "imuscope.core.fusion",
+    "imuscope.core.logs",
+    "imuscope.core.motion.zupt",
+    "imuscope.core.motion.integration",
+    "imuscope.core.motion.gait",
+    "imuscope.core.motion.pipeline",
+    "imuscope.core.logs.results",
+    "imuscope.core.logs.results_csv",
+    "imuscope.core.calibration.profiles",
+)
 
 BLOCK_DEVICES = r"""
 import importlib, pkgutil, sys
 class Blocker:
     def find_spec(self, name, path=None, target=None):
-        if name == 'core.devices' or name.startswith('core.devices.'):
+        if name == 'imuscope.core.devices' or name.startswith('imuscope.core.devices.'):
             raise ImportError(f'{name} imported by a model module')
 sys.meta_path.insert(0, Blocker())
 for package in sys.argv[1:]:
@@ -49,23 +61,40 @@ print('ok')
 
 
 def test_estimators_and_formats_do_not_import_the_device_layer():
-    result = subprocess.run([sys.executable, "-c", BLOCK_DEVICES, *MODEL_PACKAGES], cwd=ROOT,
-                            capture_output=True, text=True, timeout=120)
+    result = subprocess.run(
+        [sys.executable, "-c", BLOCK_DEVICES, *MODEL_PACKAGES],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert result.returncode == 0, result.stderr
     assert result.stdout.strip() == "ok"
 
 
 def test_cli_help_and_version_are_fast_and_do_not_load_qt():
-    code = ("import sys; from app.cli import main\n"
-            "try:\n    main(['--version'])\nexcept SystemExit:\n    pass\n"
-            "assert not any(m.startswith(('PySide6', 'pyqtgraph', 'OpenGL', 'scipy', 'usb')) for m in sys.modules), "
-            "sorted(m for m in sys.modules if m.startswith(('PySide6','pyqtgraph','OpenGL','scipy','usb')))")
+    code = (
+        "import sys; from imuscope.app.cli import main\n"
+        "try:\n    main(['--version'])\nexcept SystemExit:\n    pass\n"
+        "assert not any(m.startswith(('PySide6', 'pyqtgraph', 'OpenGL', 'scipy', 'usb')) for m in sys.modules), "
+        "sorted(m for m in sys.modules if m.startswith(('PySide6','pyqtgraph','OpenGL','scipy','usb')))"
+    )
     started = time.monotonic()
-    result = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=60)
+    result = subprocess.run(
+        [sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=60
+    )
     assert result.returncode == 0, result.stderr
     assert "imuscope 0." in result.stdout
-    help_run = subprocess.run([sys.executable, "-m", "app", "--help"], cwd=ROOT, capture_output=True, text=True, timeout=60)
-    assert help_run.returncode == 0 and "calibrate" in help_run.stdout and "process" in help_run.stdout
+    help_run = subprocess.run(
+        [sys.executable, "-m", "app", "--help"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert (
+        help_run.returncode == 0 and "calibrate" in help_run.stdout and "process" in help_run.stdout
+    )
     assert time.monotonic() - started < 10.0  # two interpreter starts; Qt alone would take longer
 
 
@@ -73,6 +102,8 @@ def test_the_import_linter_contracts_hold():
     """pyproject.toml's [tool.importlinter] contracts, every import statement (inside functions too)."""
     lint_imports = Path(sys.executable).with_name("lint-imports")
     assert lint_imports.exists(), "import-linter is in the test extra: pip install -e '.[test]'"
-    result = subprocess.run([str(lint_imports)], cwd=ROOT, capture_output=True, text=True, timeout=120)
+    result = subprocess.run(
+        [str(lint_imports)], cwd=ROOT, capture_output=True, text=True, timeout=120
+    )
     assert result.returncode == 0, result.stdout + result.stderr
     assert "0 broken" in result.stdout

@@ -6,9 +6,9 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-from core.markers import Marker, recorded_markers, save_markers
-from core.logs import open_log
-from tests.conftest import marked_recording
+from imuscope.core.logs.markers import Marker, recorded_markers, save_markers
+from imuscope.core.logs import open_log
+from tests.support.recordings import marked_recording
 
 README = Path(__file__).resolve().parents[1] / "README.md"
 

@@ -4,8 +4,8 @@
 def analyse_stretch(args, analyse):
     """``analyse(block)`` of the samples of ``args.input`` from ``--start-s`` to ``--stop-s``; a
     stretch it refuses (ValueError: too short, a gap) becomes an ImuscopeError naming the file."""
-    from core.errors import ImuscopeError
-    from core.logs import open_log
+    from imuscope.core.errors import ImuscopeError
+    from imuscope.core.logs import open_log
 
     block = open_log(args.input).read_all().slice_time(args.start_s, args.stop_s)
     try:

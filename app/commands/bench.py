@@ -33,11 +33,11 @@ import numpy as np
 def make_log(seconds: float, interval_ms: float = 4.0):
     """A ``seconds``-long 250 Hz SampleBlock (simulator 'mixed', else synthetic motion)."""
     try:
-        from core.simulator import simulate
+        from imuscope.core.simulator import simulate
 
         return simulate("mixed", duration_s=seconds, seed=0, sample_interval_ms=interval_ms)
     except Exception:  # pragma: no cover - only without the simulator
-        from core.samples import SampleBlock
+        from imuscope.core.samples import SampleBlock
 
         n = int(seconds * 1000 / interval_ms)
         t = np.arange(n) * interval_ms / 1000
@@ -73,42 +73,55 @@ def _streamed_to_csv(block, name: str, folder: str, turn: int):
     """``imuscope process``'s own way: the pipeline streamed into a writer on another thread,
     which also keeps the rows. A new file each turn: replacing the last one would add the
     file system's work of freeing it (~0.1 s for 180 MB here), which is not the pipeline's."""
-    from core.fusion import ENGINES
-    from core.pipeline import stream_block
-    from core.results_csv import ResultsCsvWriter
+    from imuscope.core.fusion import ENGINES
+    from imuscope.core.motion.pipeline import stream_block
+    from imuscope.core.logs.results_csv import ResultsCsvWriter
 
     with ResultsCsvWriter(os.path.join(folder, f"out{turn}.csv"), keep_rows=len(block)) as writer:
         stream_block(block, writer.put, engine=name, offline=not ENGINES[name].causal)
     return writer.results
 
 
-WALL_TURNS = 9  # wall-clock time on a shared machine: one turn in three or four ran 30–100 % slow here
+WALL_TURNS = (
+    9  # wall-clock time on a shared machine: one turn in three or four ran 30–100 % slow here
+)
 
 
 def measure_process_wall(block, name: str, turns: int = WALL_TURNS) -> dict:
     """Wall-clock seconds, best of ``turns`` each, in turns: the engine alone, and the whole of
     ``imuscope process`` (pipeline and results CSV) as it runs it."""
-    from core.fusion import get_engine
+    from imuscope.core.fusion import get_engine
 
     engine_s = process_s = float("inf")
     with tempfile.TemporaryDirectory() as folder:
         for turn in range(turns):
             engine_s = min(engine_s, _wall(lambda: get_engine(name).process(block))[1])
-            process_s = min(process_s, _wall(lambda: _streamed_to_csv(block, name, folder, turn))[1])
+            process_s = min(
+                process_s, _wall(lambda: _streamed_to_csv(block, name, folder, turn))[1]
+            )
             os.remove(os.path.join(folder, f"out{turn}.csv"))
     n = len(block)
-    return {"engine_wall_samples_per_s": n / engine_s, "process_wall_samples_per_s": n / process_s,
-            "process_wall_overhead_pct": 100.0 * (process_s - engine_s) / engine_s}
+    return {
+        "engine_wall_samples_per_s": n / engine_s,
+        "process_wall_samples_per_s": n / process_s,
+        "process_wall_overhead_pct": 100.0 * (process_s - engine_s) / engine_s,
+    }
 
 
-def measure(block, engines=None, csv: bool = True, peers: bool = True, imufusion_seconds: float | None = None,
-            progress=None) -> dict:
+def measure(
+    block,
+    engines=None,
+    csv: bool = True,
+    peers: bool = True,
+    imufusion_seconds: float | None = None,
+    progress=None,
+) -> dict:
     """Samples/s per engine (alone, with pipeline, with CSV) and of the bare peers.
 
     progress(text), when given, hears what is being measured as each part starts."""
-    from core.results_csv import write_results_csv
-    from core.fusion import ENGINES, get_engine
-    from core.pipeline import process_block
+    from imuscope.core.logs.results_csv import write_results_csv
+    from imuscope.core.fusion import ENGINES, get_engine
+    from imuscope.core.motion.pipeline import process_block
 
     say = progress or (lambda text: None)
     n = len(block)
@@ -118,28 +131,47 @@ def measure(block, engines=None, csv: bool = True, peers: bool = True, imufusion
         say(f"engine {number} of {len(names)}: {name}")
         sub = block
         if name == "fusion" and imufusion_seconds is not None:
-            sub = block.slice_time(block.time_s[0], block.time_s[0] + imufusion_seconds)  # per-sample loop: slow
+            sub = block.slice_time(
+                block.time_s[0], block.time_s[0] + imufusion_seconds
+            )  # per-sample loop: slow
         m = len(sub)
         # engine and pipeline measured in turns, best of TURNS each: a slow moment of the shared
         # machine or the first touch of fresh memory then cannot favour either side
         engine_s = pipeline_s = float("inf")
         for _ in range(TURNS):
             engine_s = min(engine_s, _timed(lambda: get_engine(name).process(sub), repeats=1)[1])
-            results, seconds = _timed(lambda: process_block(sub, engine=name, offline=not ENGINES[name].causal), repeats=1)
+            results, seconds = _timed(
+                lambda: process_block(sub, engine=name, offline=not ENGINES[name].causal), repeats=1
+            )
             pipeline_s = min(pipeline_s, seconds)
-        row = {"engine": name, "samples": m, "engine_samples_per_s": m / engine_s,
-               "pipeline_samples_per_s": m / pipeline_s,
-               "pipeline_overhead_pct": 100.0 * (pipeline_s - engine_s) / engine_s}
+        row = {
+            "engine": name,
+            "samples": m,
+            "engine_samples_per_s": m / engine_s,
+            "pipeline_samples_per_s": m / pipeline_s,
+            "pipeline_overhead_pct": 100.0 * (pipeline_s - engine_s) / engine_s,
+        }
         if csv:
-            say(f"engine {number} of {len(names)}: {name}: results CSV, then wall-clock ({WALL_TURNS} turns)")
+            say(
+                f"engine {number} of {len(names)}: {name}: results CSV, then wall-clock ({WALL_TURNS} turns)"
+            )
             with tempfile.TemporaryDirectory() as tmp:
-                _, csv_s = _timed(lambda: write_results_csv(results, os.path.join(tmp, "out.csv")), repeats=1)
+                _, csv_s = _timed(
+                    lambda: write_results_csv(results, os.path.join(tmp, "out.csv")), repeats=1
+                )
             row["csv_samples_per_s"] = m / csv_s
             row["process_samples_per_s"] = m / (pipeline_s + csv_s)
             row.update(measure_process_wall(sub, name))
         rows.append(row)
-    out = {"log": {"samples": n, "seconds": float(block.duration_s), "interval_ms": 1000 * float(np.median(np.diff(block.time_s)))},
-           "engines": rows, "peers": []}
+    out = {
+        "log": {
+            "samples": n,
+            "seconds": float(block.duration_s),
+            "interval_ms": 1000 * float(np.median(np.diff(block.time_s))),
+        },
+        "engines": rows,
+        "peers": [],
+    }
     if peers:
         from vqf import offlineVQF
         import imufusion
@@ -163,7 +195,9 @@ def measure(block, engines=None, csv: bool = True, peers: bool = True, imufusion
                 ahrs.get_quaternion()
 
         _, s = _timed(loop, repeats=1)
-        out["peers"].append({"peer": "imufusion.Ahrs loop (bare)", "samples": m, "samples_per_s": m / s})
+        out["peers"].append(
+            {"peer": "imufusion.Ahrs loop (bare)", "samples": m, "samples_per_s": m / s}
+        )
     return out
 
 
@@ -176,7 +210,11 @@ def _imufusion_engine_calls(gyro32, acc32, mag32, dt_s: list, ahrs, bias) -> Non
     type, its fastest input; given float64 it casts every argument) and iterated, the methods
     looked up once, what they return kept in lists."""
     update, correct, get_quat = ahrs.update, bias.update, ahrs.get_quaternion
-    get_offset, get_states, set_period = bias.get_offset, ahrs.get_internal_states, ahrs.set_sample_period
+    get_offset, get_states, set_period = (
+        bias.get_offset,
+        ahrs.get_internal_states,
+        ahrs.set_sample_period,
+    )
     quats, offsets, acc_ignored, mag_ignored = [], [], [], []
     last_dt = None
     for gyro, acc, mag, dt in zip(gyro32, acc32, mag32, dt_s):
@@ -203,16 +241,18 @@ def _imufusion_plain(gyro_dps, acc_g, mag_gauss, ts: float) -> None:
         ahrs.get_quaternion()
 
 
-def measure_wrappers(block, imufusion_seconds: float | None = None, turns: int = TURNS) -> list[dict]:
+def measure_wrappers(
+    block, imufusion_seconds: float | None = None, turns: int = TURNS
+) -> list[dict]:
     """Each library-wrapping engine against its library called bare on the same samples (the
     engine's own cleaned inputs, in the units the library takes), in turns, best of ``turns``
     CPU times each: rows of engine, library, samples, and ratio engine time / library time."""
     from vqf import VQF, offlineVQF
 
-    from core.fusion import get_engine
-    from core.fusion.imufusion_engine import make_ahrs_and_bias
-    from core.fusion.inputs import InputState, nominal_interval_s
-    from core.fusion.vqf_engines import _vqf_arrays
+    from imuscope.core.fusion import get_engine
+    from imuscope.core.fusion.imufusion_engine import make_ahrs_and_bias
+    from imuscope.core.fusion.inputs import InputState, nominal_interval_s
+    from imuscope.core.fusion.vqf_engines import _vqf_arrays
 
     ts = nominal_interval_s(block.time_s)
     inputs = InputState(ts).prepare(block)
@@ -223,13 +263,26 @@ def measure_wrappers(block, imufusion_seconds: float | None = None, turns: int =
     m = len(sub)
     fusion_params = get_engine("fusion").params
     mag_g = np.nan_to_num(inputs.mag_gauss[:m])
-    f32 = [np.ascontiguousarray(a, dtype=np.float32) for a in (inputs.gyro_dps[:m], inputs.acc_g[:m], mag_g)]
+    f32 = [
+        np.ascontiguousarray(a, dtype=np.float32)
+        for a in (inputs.gyro_dps[:m], inputs.acc_g[:m], mag_g)
+    ]
     dt_list = inputs.dt_s[:m].tolist()
     cases = [
-        ("fusion", sub, "imufusion, the engine's calls (bare loop)",
-         lambda: _imufusion_engine_calls(*f32, dt_list, *make_ahrs_and_bias(fusion_params, 1.0 / ts))),
-        ("fusion", sub, "imufusion.Ahrs update + get_quaternion (bare loop)",
-         lambda: _imufusion_plain(inputs.gyro_dps[:m], inputs.acc_g[:m], mag_g, ts)),
+        (
+            "fusion",
+            sub,
+            "imufusion, the engine's calls (bare loop)",
+            lambda: _imufusion_engine_calls(
+                *f32, dt_list, *make_ahrs_and_bias(fusion_params, 1.0 / ts)
+            ),
+        ),
+        (
+            "fusion",
+            sub,
+            "imufusion.Ahrs update + get_quaternion (bare loop)",
+            lambda: _imufusion_plain(inputs.gyro_dps[:m], inputs.acc_g[:m], mag_g, ts),
+        ),
         ("vqf", block, "vqf.VQF.updateBatch (bare)", lambda: VQF(ts).updateBatch(gyr, acc, mag)),
         ("vqf-offline", block, "vqf.offlineVQF (bare)", lambda: offlineVQF(gyr, acc, mag, ts, {})),
     ]
@@ -239,31 +292,48 @@ def measure_wrappers(block, imufusion_seconds: float | None = None, turns: int =
         for _ in range(turns):
             engine_s = min(engine_s, _timed(lambda: get_engine(engine).process(data), repeats=1)[1])
             library_s = min(library_s, _timed(call, repeats=1)[1])
-        rows.append({"engine": engine, "library": library, "samples": len(data),
-                     "engine_samples_per_s": len(data) / engine_s,
-                     "library_samples_per_s": len(data) / library_s, "ratio": engine_s / library_s})
+        rows.append(
+            {
+                "engine": engine,
+                "library": library,
+                "samples": len(data),
+                "engine_samples_per_s": len(data) / engine_s,
+                "library_samples_per_s": len(data) / library_s,
+                "ratio": engine_s / library_s,
+            }
+        )
     return rows
 
 
 def format_table(result: dict) -> str:
     nan = float("nan")
-    lines = [f"log: {result['log']['samples']} samples, {result['log']['seconds']:.0f} s at {result['log']['interval_ms']:.1f} ms",
-             "samples per CPU second (engine, pipeline, CSV one after the other), then wall-clock (process: CSV on a second core)",
-             f"{'engine':<14}{'samples':>10}{'engine/s':>12}{'pipeline/s':>12}{'overhead':>10}{'+CSV/s':>12}{'CSV/s':>12}"
-             f"{'wall engine/s':>15}{'wall process/s':>16}{'overhead':>10}"]
+    lines = [
+        f"log: {result['log']['samples']} samples, {result['log']['seconds']:.0f} s at {result['log']['interval_ms']:.1f} ms",
+        "samples per CPU second (engine, pipeline, CSV one after the other), then wall-clock (process: CSV on a second core)",
+        f"{'engine':<14}{'samples':>10}{'engine/s':>12}{'pipeline/s':>12}{'overhead':>10}{'+CSV/s':>12}{'CSV/s':>12}"
+        f"{'wall engine/s':>15}{'wall process/s':>16}{'overhead':>10}",
+    ]
     for r in result["engines"]:
-        lines.append(f"{r['engine']:<14}{r['samples']:>10}{r['engine_samples_per_s']:>12,.0f}{r['pipeline_samples_per_s']:>12,.0f}"
-                     f"{r['pipeline_overhead_pct']:>9.0f}%{r.get('process_samples_per_s', nan):>12,.0f}"
-                     f"{r.get('csv_samples_per_s', nan):>12,.0f}{r.get('engine_wall_samples_per_s', nan):>15,.0f}"
-                     f"{r.get('process_wall_samples_per_s', nan):>16,.0f}{r.get('process_wall_overhead_pct', nan):>9.0f}%")
+        lines.append(
+            f"{r['engine']:<14}{r['samples']:>10}{r['engine_samples_per_s']:>12,.0f}{r['pipeline_samples_per_s']:>12,.0f}"
+            f"{r['pipeline_overhead_pct']:>9.0f}%{r.get('process_samples_per_s', nan):>12,.0f}"
+            f"{r.get('csv_samples_per_s', nan):>12,.0f}{r.get('engine_wall_samples_per_s', nan):>15,.0f}"
+            f"{r.get('process_wall_samples_per_s', nan):>16,.0f}{r.get('process_wall_overhead_pct', nan):>9.0f}%"
+        )
     for p in result["peers"]:
         lines.append(f"{p['peer']:<30}{p['samples']:>10}{p['samples_per_s']:>14,.0f} samples/s")
     if result.get("wrappers"):
-        lines.append("engines against their library called bare on the same samples, in turns (CPU, best of each):")
-        lines.append(f"{'engine':<14}{'library':<54}{'samples':>10}{'engine/s':>12}{'library/s':>12}{'engine/library':>16}")
+        lines.append(
+            "engines against their library called bare on the same samples, in turns (CPU, best of each):"
+        )
+        lines.append(
+            f"{'engine':<14}{'library':<54}{'samples':>10}{'engine/s':>12}{'library/s':>12}{'engine/library':>16}"
+        )
         for w in result["wrappers"]:
-            lines.append(f"{w['engine']:<14}{w['library']:<54}{w['samples']:>10}{w['engine_samples_per_s']:>12,.0f}"
-                         f"{w['library_samples_per_s']:>12,.0f}{w['ratio']:>15.2f}×")
+            lines.append(
+                f"{w['engine']:<14}{w['library']:<54}{w['samples']:>10}{w['engine_samples_per_s']:>12,.0f}"
+                f"{w['library_samples_per_s']:>12,.0f}{w['ratio']:>15.2f}×"
+            )
     return "\n".join(lines)
 
 
@@ -277,7 +347,11 @@ class Progress:
 
     def __call__(self, text: str) -> None:
         stream = self.stream or sys.stderr
-        print(f"imuscope bench: {time.perf_counter() - self.started:6.1f} s  {text}", file=stream, flush=True)
+        print(
+            f"imuscope bench: {time.perf_counter() - self.started:6.1f} s  {text}",
+            file=stream,
+            flush=True,
+        )
 
 
 def run(args) -> int:

@@ -15,9 +15,9 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from core.complete_files import replace_when_complete
-from core.errors import LogFormatError
-from core.logs import CsvV1Writer, open_log
+from imuscope.core.files.outputs import replace_when_complete
+from imuscope.core.errors import LogFormatError
+from imuscope.core.logs import CsvV1Writer, open_log
 
 CHUNK_SAMPLES = 65536
 
@@ -25,24 +25,35 @@ CHUNK_SAMPLES = 65536
 def run(args) -> int:
     out = Path(args.out)
     if not out.name.endswith((".csv", ".csv.gz")):
-        print(f"imuscope convert: {out}: the output is a CSV v1 log: name it .csv or .csv.gz", file=sys.stderr)
+        print(
+            f"imuscope convert: {out}: the output is a CSV v1 log: name it .csv or .csv.gz",
+            file=sys.stderr,
+        )
         return 2
     try:
         reader = open_log(args.input, column_map=getattr(args, "map", None))
     except LogFormatError as exc:
         print(f"imuscope convert: {exc}", file=sys.stderr)
         return 2
-    header = {key: value for key, value in (getattr(reader, "header", {}) or {}).items()
-              if key not in ("converted_from", "cut_range_s")}
+    header = {
+        key: value
+        for key, value in (getattr(reader, "header", {}) or {}).items()
+        if key not in ("converted_from", "cut_range_s")
+    }
     header["converted_from"] = Path(args.input).name
     header.setdefault("source_format", getattr(reader, "format", None))
     if args.start_s is not None or args.stop_s is not None:
-        header["cut_range_s"] = f"{args.start_s if args.start_s is not None else '-'} to " \
-                                f"{args.stop_s if args.stop_s is not None else '-'}"
+        header["cut_range_s"] = (
+            f"{args.start_s if args.start_s is not None else '-'} to "
+            f"{args.stop_s if args.stop_s is not None else '-'}"
+        )
     try:
         out.parent.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        print(f"imuscope convert: {out}: cannot create the folder {out.parent}: {exc.strerror or exc}", file=sys.stderr)
+        print(
+            f"imuscope convert: {out}: cannot create the folder {out.parent}: {exc.strerror or exc}",
+            file=sys.stderr,
+        )
         return 2
     try:
         samples = replace_when_complete(out, lambda partial: _write(reader, header, partial, args))
@@ -70,7 +81,13 @@ def _write(reader, header: dict, path: Path, args) -> int:
             elif stop_s is not None and samples:
                 break  # past the stretch
     if samples == 0:
-        stretch = "".join(part for part, given in ((f" from {start_s} s", start_s is not None),
-                                                   (f" before {stop_s} s", stop_s is not None)) if given)
+        stretch = "".join(
+            part
+            for part, given in (
+                (f" from {start_s} s", start_s is not None),
+                (f" before {stop_s} s", stop_s is not None),
+            )
+            if given
+        )
         raise LogFormatError(args.input, f"no samples{stretch}")
     return samples

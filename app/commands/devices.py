@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import json
 
-from core.devices.sim import list_sim_devices
-from core.devices.usb.choice import (
+from imuscope.core.devices.sim import list_sim_devices
+from imuscope.core.devices.usb.choice import (
     TRANSPORT_NAMES,
     choose,
     list_scheme,
@@ -30,18 +30,38 @@ def run(args) -> int:
     problems = {scheme: transport_problem(scheme) for scheme in schemes}
     others = list_sim_devices()
     if args.json:
-        listed = [{"url": url, "description": text, "transport": TRANSPORT_NAMES[scheme]}
-                  for scheme in schemes for url, text in seen[scheme]]
+        listed = [
+            {"url": url, "description": text, "transport": TRANSPORT_NAMES[scheme]}
+            for scheme in schemes
+            for url, text in seen[scheme]
+        ]
         listed += [{"url": url, "description": text} for url, text in others]
-        print(json.dumps({"devices": listed,
-                          "transports": {scheme: {"name": TRANSPORT_NAMES[scheme],
-                                                  "serials": [url.split("://", 1)[1] for url, _ in seen[scheme]],
-                                                  "problem": problems[scheme]}
-                                         for scheme in schemes},
-                          "bare_usb": {"scheme": choice.scheme, "transport": TRANSPORT_NAMES[choice.scheme],
-                                       "reason": choice.reason}}))
+        print(
+            json.dumps(
+                {
+                    "devices": listed,
+                    "transports": {
+                        scheme: {
+                            "name": TRANSPORT_NAMES[scheme],
+                            "serials": [url.split("://", 1)[1] for url, _ in seen[scheme]],
+                            "problem": problems[scheme],
+                        }
+                        for scheme in schemes
+                    },
+                    "bare_usb": {
+                        "scheme": choice.scheme,
+                        "transport": TRANSPORT_NAMES[choice.scheme],
+                        "reason": choice.reason,
+                    },
+                }
+            )
+        )
         return 0
-    rows = [(url, f"{text} ({TRANSPORT_NAMES[scheme]})") for scheme in schemes for url, text in seen[scheme]]
+    rows = [
+        (url, f"{text} ({TRANSPORT_NAMES[scheme]})")
+        for scheme in schemes
+        for url, text in seen[scheme]
+    ]
     rows += others
     width = max((len(url) for url, _ in rows), default=0)
     for url, text in rows:

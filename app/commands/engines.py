@@ -9,7 +9,7 @@ import sys
 
 
 def run(args) -> int:
-    from core.fusion import engine_descriptions, resolve_engine_name
+    from imuscope.core.fusion import engine_descriptions, resolve_engine_name
 
     rows = engine_descriptions()
     if getattr(args, "name", None):
@@ -17,7 +17,9 @@ def run(args) -> int:
             name = resolve_engine_name(args.name)
         except KeyError:
             valid = ", ".join(sorted(r["name"] for r in rows))
-            print(f"imuscope engines: unknown engine {args.name!r}; valid: {valid}", file=sys.stderr)
+            print(
+                f"imuscope engines: unknown engine {args.name!r}; valid: {valid}", file=sys.stderr
+            )
             return 2
         row = next(r for r in rows if r["name"] == name)
         if getattr(args, "json", False):
@@ -41,7 +43,7 @@ def run(args) -> int:
 
 
 def _parameter_table(row: dict) -> str:
-    from core.fusion import ENGINES
+    from imuscope.core.fusion import ENGINES
 
     lines = [f"{row['name']}: {row['description']}"]
     parameters = ENGINES[row["name"]].parameters
@@ -53,9 +55,15 @@ def _parameter_table(row: dict) -> str:
     default_width = max(len("default"), *(len(text) for text in defaults))
     ranges = [p.range_text() for p in parameters]
     range_width = max(len("range"), *(len(text) for text in ranges))
-    lines.append(f"  {'parameter':<{width}}  {'default':<{default_width}}  {'range':<{range_width}}  meaning")
+    lines.append(
+        f"  {'parameter':<{width}}  {'default':<{default_width}}  {'range':<{range_width}}  meaning"
+    )
     for p, default, allowed in zip(parameters, defaults, ranges):
-        lines.append(f"  {p.name:<{width}}  {default:<{default_width}}  {allowed:<{range_width}}  {p.description}")
+        lines.append(
+            f"  {p.name:<{width}}  {default:<{default_width}}  {allowed:<{range_width}}  {p.description}"
+        )
     example = parameters[0]
-    lines.append(f"set them as --engine {row['name']}:{example.name}={example.value_text(example.default)}[,NAME=VALUE…]")
+    lines.append(
+        f"set them as --engine {row['name']}:{example.name}={example.value_text(example.default)}[,NAME=VALUE…]"
+    )
     return "\n".join(lines)

@@ -11,14 +11,14 @@ import sys
 
 def run(args) -> int:
     # Before anything loads Qt: a missing library gets one line and exit 2, never Qt's abort.
-    from app.qt_preflight import refuse_if_window_cannot_start
+    from imuscope.app.qt_preflight import refuse_if_window_cannot_start
 
     if status := refuse_if_window_cannot_start():
         return status
     # Imported here so the rest of the command line never loads Qt.
     from pyqtgraph.Qt import QtCore, QtWidgets
 
-    from app.gui.main_window import MainWindow, app_icon
+    from imuscope.app.gui.main_window import MainWindow, app_icon
 
     # pyqtgraph caches shader programs per class: every GL widget must share one context group.
     QtCore.QCoreApplication.setAttribute(QtCore.Qt.ApplicationAttribute.AA_ShareOpenGLContexts)
@@ -29,12 +29,12 @@ def run(args) -> int:
     app.setWindowIcon(app_icon())
     device = getattr(args, "device", None)
     if device in ("usb", "hid"):  # a bare word, as for record: pyusb or hidapi by platform
-        from core.devices.usb.choice import bare_usb_url
+        from imuscope.core.devices.usb.choice import bare_usb_url
 
         device = bare_usb_url() if device == "usb" else "hid://"
     if getattr(args, "key_file", None):
-        from app.commands.record import with_key_file
-        from core.errors import DeviceError
+        from imuscope.app.commands.record import with_key_file
+        from imuscope.core.errors import DeviceError
 
         try:
             device = with_key_file(device or "", args.key_file)
@@ -57,8 +57,11 @@ def error_banner_hook(window, previous=None):
         if issubclass(kind, KeyboardInterrupt):
             return
         try:
-            window.banner.show_message(f"Unexpected error: {kind.__name__}: {value} (details on the terminal; "
-                                       "please report it)", "error")
+            window.banner.show_message(
+                f"Unexpected error: {kind.__name__}: {value} (details on the terminal; "
+                "please report it)",
+                "error",
+            )
         except RuntimeError:  # the window is already gone
             pass
 

@@ -1,7 +1,7 @@
 """``imuscope markers LOG [--add TIME[=NOTE]]… [--note N=TEXT]… [--remove N]… [--import CSV] [--json]``:
 a log's markers with their notes, listed and changed headless, as the window's Markers dialog does.
 
-Changes go into the markers file beside the log (``core.markers``), never into the log; they are
+Changes go into the markers file beside the log (``imuscope.core.logs.markers``), never into the log; they are
 made in this order: removed, noted, added (``--add`` then ``--import``), and all are checked before
 anything is written, so a wrong one changes nothing. ``--import`` takes a CSV of ``time_s,note``
 rows (a header line and a note are optional): the events of a video's annotation, a stopwatch's
@@ -17,10 +17,21 @@ import math
 import sys
 from pathlib import Path
 
-from core.errors import LogFormatError
-from core.logs import open_log
-from core.markers import (Marker, clean_note, log_markers, marker_record, marker_text, recorded_markers, save_markers,
-                          sidecar_path, with_added, with_note, without)
+from imuscope.core.errors import LogFormatError
+from imuscope.core.logs import open_log
+from imuscope.core.logs.markers import (
+    Marker,
+    clean_note,
+    log_markers,
+    marker_record,
+    marker_text,
+    recorded_markers,
+    save_markers,
+    sidecar_path,
+    with_added,
+    with_note,
+    without,
+)
 
 
 MAX_EVENTS_BYTES = 16 * 1024 * 1024  # a video's annotation is kilobytes
@@ -46,10 +57,12 @@ def _time(text: str, what: str, span: tuple[float, float]) -> float:
 
 def imported_events(path, span: tuple[float, float]) -> list[tuple[float, str]]:
     """(time_s, note) of each row of a CSV of events; LogFormatError naming the file and line."""
-    from core.input_files import read_capped
+    from imuscope.core.files.inputs import read_capped
 
     path = Path(path)
-    data = read_capped(path, MAX_EVENTS_BYTES, "CSV of events")  # a FIFO, /dev/zero: refused, never waited on
+    data = read_capped(
+        path, MAX_EVENTS_BYTES, "CSV of events"
+    )  # a FIFO, /dev/zero: refused, never waited on
     try:
         rows = list(csv.reader(io.StringIO(data.decode("utf-8"), newline="")))
     except (UnicodeDecodeError, csv.Error) as exc:
@@ -109,7 +122,9 @@ def run(args) -> int:
     markers, problem = log_markers(block, args.input)
     editing = bool(args.add or args.note or args.remove or args.import_csv)
     if problem and editing:
-        print(f"imuscope markers: {problem}; mend or remove it to change the markers", file=sys.stderr)
+        print(
+            f"imuscope markers: {problem}; mend or remove it to change the markers", file=sys.stderr
+        )
         return 2
     written = None
     if editing:
@@ -125,17 +140,30 @@ def run(args) -> int:
         try:
             written = save_markers(args.input, markers, recorded)
         except OSError as exc:
-            print(f"imuscope markers: {sidecar_path(args.input)}: cannot write: {exc.strerror or exc}", file=sys.stderr)
+            print(
+                f"imuscope markers: {sidecar_path(args.input)}: cannot write: {exc.strerror or exc}",
+                file=sys.stderr,
+            )
             return 2
     sidecar = sidecar_path(args.input)
     if args.json:
-        print(json.dumps({"log": str(args.input), "markers_file": str(sidecar) if sidecar.is_file() else None,
-                          "problem": problem, "markers": [marker_record(m) for m in markers]}))
+        print(
+            json.dumps(
+                {
+                    "log": str(args.input),
+                    "markers_file": str(sidecar) if sidecar.is_file() else None,
+                    "problem": problem,
+                    "markers": [marker_record(m) for m in markers],
+                }
+            )
+        )
         return 0
     if problem:
         print(f"imuscope markers: warning: {problem}", file=sys.stderr)
-    print(f"{args.input}: {len(markers)} marker{'s' * (len(markers) != 1)}"
-          + (f" (saved in {written.name})" if written else ""))
+    print(
+        f"{args.input}: {len(markers)} marker{'s' * (len(markers) != 1)}"
+        + (f" (saved in {written.name})" if written else "")
+    )
     for m in markers:
         print("  " + marker_text(m.number, m.time_s, m.note, not m.recorded))
     return 0

@@ -1,5 +1,5 @@
 """``imuscope profile SERIAL [--import CAL.json]… [--forget compass|accelerometer|gyro|latency]… [--json]``: what a
-device's profile holds, and changing it by hand (``core.profile_changes``). The profile is what
+device's profile holds, and changing it by hand (``imuscope.core.calibration.profile_changes``). The profile is what
 the app and ``imuscope record`` apply to that 1056 on every attach."""
 
 from __future__ import annotations
@@ -7,10 +7,14 @@ from __future__ import annotations
 import json
 import sys
 
-from app.fact_text import one_line
-from core.errors import LogFormatError
-from core.profile_changes import forget_calibration, import_calibration, profile_facts
-from core.profiles import load_profile, save_profile
+from imuscope.app.fact_text import one_line
+from imuscope.core.errors import LogFormatError
+from imuscope.core.calibration.profile_changes import (
+    forget_calibration,
+    import_calibration,
+    profile_facts,
+)
+from imuscope.core.calibration.profiles import load_profile, save_profile
 
 
 def _lines(facts: dict, indent: str = "  ") -> list[str]:
@@ -36,13 +40,19 @@ def run(args) -> int:
         print(f"imuscope profile: {exc}", file=sys.stderr)
         return 2  # nothing saved: the profile stays as it was
     for kind in args.forget or ():
-        changes.append(f"{kind} calibration forgotten" if forget_calibration(profile, kind)
-                       else f"no {kind} calibration to forget")
+        changes.append(
+            f"{kind} calibration forgotten"
+            if forget_calibration(profile, kind)
+            else f"no {kind} calibration to forget"
+        )
     if changes:
         try:
             save_profile(profile)
         except OSError as exc:
-            print(f"imuscope profile: {profile.path}: cannot write: {exc.strerror or exc}", file=sys.stderr)
+            print(
+                f"imuscope profile: {profile.path}: cannot write: {exc.strerror or exc}",
+                file=sys.stderr,
+            )
             return 2
     facts = profile_facts(profile)
     if args.json:

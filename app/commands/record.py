@@ -6,12 +6,12 @@ import sys
 from pathlib import Path
 from urllib.parse import urlencode
 
-from app.terminal import interrupted_status
-from core.devices import open_device
-from core.errors import DeviceError
-from core.profiles import apply_to_device, load_profile
-from core.reader import DeviceTimeLimit, run_for
-from core.recorder import Recorder, log_header
+from imuscope.app.terminal import interrupted_status
+from imuscope.core.devices import open_device
+from imuscope.core.errors import DeviceError
+from imuscope.core.calibration.profiles import apply_to_device, load_profile
+from imuscope.core.session.reader import DeviceTimeLimit, run_for
+from imuscope.core.session.recorder import Recorder, log_header
 
 WALL_GRACE_S = 5.0
 """Wall time, beyond --seconds, a real device may take to deliver its last samples."""
@@ -28,7 +28,9 @@ def with_key_file(url: str, key_file: str | None) -> str:
     if not key_file:
         return url
     if not url.startswith("udp://"):
-        raise DeviceError(f"--key-file is for a udp:// device (datagrams signed with the key), not {url!r}")
+        raise DeviceError(
+            f"--key-file is for a udp:// device (datagrams signed with the key), not {url!r}"
+        )
     if "key_file=" in url:
         raise DeviceError(f"{url!r} names a key file already: give it once")
     return url + ("&" if "?" in url else "?") + urlencode({"key_file": key_file})
@@ -51,17 +53,20 @@ def _device_url(args) -> str:
     if "://" in args.device:
         return args.device
     if args.device == "sim":
-        query = {"scenario": args.scenario or "mixed", "seed": 0 if args.seed is None else args.seed,
-                 "realtime": int(bool(args.realtime)),
-                 # big blocks when running as fast as possible: generation costs per call
-                 "block_ms": 20 if args.realtime else 1000}
+        query = {
+            "scenario": args.scenario or "mixed",
+            "seed": 0 if args.seed is None else args.seed,
+            "realtime": int(bool(args.realtime)),
+            # big blocks when running as fast as possible: generation costs per call
+            "block_ms": 20 if args.realtime else 1000,
+        }
         if args.seconds is not None:
             query["duration_s"] = args.seconds
         if args.interval_ms is not None:
             query["interval_ms"] = args.interval_ms
         return "sim://?" + urlencode(query)
     if args.device in ("usb", "hid"):
-        from core.devices.usb.choice import bare_usb_url
+        from imuscope.core.devices.usb.choice import bare_usb_url
 
         query = {}
         if args.interval_ms is not None:
@@ -71,7 +76,9 @@ def _device_url(args) -> str:
         if args.device == "hid":
             return "hid://" + ("?" + urlencode(query) if query else "")
         return bare_usb_url(query)  # pyusb or hidapi, by platform and by which one sees a 1056
-    raise SystemExit(f"imuscope {args.command}: unknown --device {args.device!r} (usb, hid, sim or a device URL)")
+    raise SystemExit(
+        f"imuscope {args.command}: unknown --device {args.device!r} (usb, hid, sim or a device URL)"
+    )
 
 
 def run(args) -> int:
@@ -83,7 +90,10 @@ def run(args) -> int:
     try:
         out.parent.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        print(f"imuscope record: {out}: cannot create the folder {out.parent}: {exc.strerror or exc}", file=sys.stderr)
+        print(
+            f"imuscope record: {out}: cannot create the folder {out.parent}: {exc.strerror or exc}",
+            file=sys.stderr,
+        )
         return 2
     device = open_device(device_url(args))
     try:
@@ -101,7 +111,9 @@ def attach_with_profile(device, command: str):
     if device.info.kind == "udp":  # where it listens, and for whom
         print(f"imuscope {command}: {device.info.name}", file=sys.stderr)
     profile = load_profile(device.info.serial)
-    applied = apply_to_device(profile, device)  # re-applied on every attach: the 1056 stores nothing
+    applied = apply_to_device(
+        profile, device
+    )  # re-applied on every attach: the 1056 stores nothing
     for problem in profile.problems:
         print(f"imuscope {command}: {problem}", file=sys.stderr)
     return profile.as_header(applied), device.read(0.5)
@@ -134,7 +146,9 @@ def _record(args, device) -> int:
             limit.on_block(first)
         wall_s = None if device.info.kind == "sim" else args.seconds + WALL_GRACE_S
         reader = run_for(device, wall_s, [limit], until=limit.done)
-    except KeyboardInterrupt as exc:  # Ctrl+C or SIGTERM: run_for has stopped the reader; keep what came
+    except (
+        KeyboardInterrupt
+    ) as exc:  # Ctrl+C or SIGTERM: run_for has stopped the reader; keep what came
         reader, interrupted = None, exc
     finally:
         recorder.close()
@@ -150,6 +164,9 @@ def _record(args, device) -> int:
         if event.kind == "disconnected":
             print(f"imuscope record: {event.message}", file=sys.stderr)
     if not getattr(args, "quiet", False):  # a capture `calibrate --device` names itself, or deletes
-        print(f"{args.out}: {recorder.samples_written} samples, {recorder.bytes_written} bytes"
-              + (" (interrupted)" if interrupted else ""), file=sys.stderr)
+        print(
+            f"{args.out}: {recorder.samples_written} samples, {recorder.bytes_written} bytes"
+            + (" (interrupted)" if interrupted else ""),
+            file=sys.stderr,
+        )
     return interrupted_status(interrupted) if interrupted else 0

@@ -22,20 +22,40 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
-from app.commands.process import header_profile
-from core.batch import BatchProgress, default_jobs, run_batch
-from core.errors import LogFormatError
-from core.jsonio import json_safe
-from core.logs import open_log
-from core.logs.folders import scan_folder
-from core.safe_text import csv_text_cell
-from core.scoring import SCORE_COLUMNS, EngineScore, engine_specs, figure_text, mean_scores, score_engines
-from core.truth import reference_names
-from core.zupt import detector_sweep, is_detector_parameter
+from imuscope.app.commands.process import header_profile
+from imuscope.core.batch import BatchProgress, default_jobs, run_batch
+from imuscope.core.errors import LogFormatError
+from imuscope.core.files.jsonio import json_safe
+from imuscope.core.logs import open_log
+from imuscope.core.logs.folders import scan_folder
+from imuscope.core.files.safe_text import csv_text_cell
+from imuscope.core.analysis.scoring import (
+    SCORE_COLUMNS,
+    EngineScore,
+    engine_specs,
+    figure_text,
+    mean_scores,
+    score_engines,
+)
+from imuscope.core.analysis.truth import reference_names
+from imuscope.core.motion.zupt import detector_sweep, is_detector_parameter
 
-CSV_COLUMNS = ("log", "engine", "offline", "total_rmse_deg", "heading_rmse_deg", "inclination_rmse_deg",
-               "position_rmse_m", "position_final_m", "path_m", "path_horizontal_m", "end_to_start_m",
-               "end_to_start_horizontal_m", "samples_per_cpu_s", "detector")
+CSV_COLUMNS = (
+    "log",
+    "engine",
+    "offline",
+    "total_rmse_deg",
+    "heading_rmse_deg",
+    "inclination_rmse_deg",
+    "position_rmse_m",
+    "position_final_m",
+    "path_m",
+    "path_horizontal_m",
+    "end_to_start_m",
+    "end_to_start_horizontal_m",
+    "samples_per_cpu_s",
+    "detector",
+)
 
 
 def log_paths(inputs, column_map=None) -> tuple[list[str], list[str]]:
@@ -45,8 +65,13 @@ def log_paths(inputs, column_map=None) -> tuple[list[str], list[str]]:
     for given in inputs:
         path = Path(given)
         if path.is_dir():
-            found, skipped, _ = scan_folder(path, column_map=column_map)  # an export folder: itself, one recording
-            for name, reason in skipped:  # named, not a failure: a dataset folder holds READMEs and licences
+            found, skipped, _ = scan_folder(
+                path, column_map=column_map
+            )  # an export folder: itself, one recording
+            for (
+                name,
+                reason,
+            ) in skipped:  # named, not a failure: a dataset folder holds READMEs and licences
                 print(f"imuscope score: {path}: skipped {name}: {reason}", file=sys.stderr)
             if not found:
                 problems.append(f"{path}: no log in this folder ({len(skipped)} files skipped)")
@@ -64,11 +89,15 @@ def alignment_lines(scores) -> list[str]:
     for s in scores:
         a = s.alignment
         if a and "world_angle_deg" in a:
-            lines.append(f"    {s.label}: reference aligned — world rotation {a['world_angle_deg']:.1f}°, "
-                         f"body-to-marker {a['body_angle_deg']:.1f}°{', reference conjugated' if a['reference_conjugated'] else ''}"
-                         f", residual {a['residual_deg']:.2f}°")
+            lines.append(
+                f"    {s.label}: reference aligned — world rotation {a['world_angle_deg']:.1f}°, "
+                f"body-to-marker {a['body_angle_deg']:.1f}°{', reference conjugated' if a['reference_conjugated'] else ''}"
+                f", residual {a['residual_deg']:.2f}°"
+            )
         elif a and "position_yaw_deg" in a:
-            lines.append(f"    {s.label}: reference position turned {a['position_yaw_deg']:.1f}° about the vertical")
+            lines.append(
+                f"    {s.label}: reference position turned {a['position_yaw_deg']:.1f}° about the vertical"
+            )
     return lines
 
 
@@ -80,14 +109,21 @@ def _engine_width(engines) -> int:
 def score_table(scores: list[EngineScore]) -> list[str]:
     widths = [max(len(column.title) + 2, 9) for column in SCORE_COLUMNS]
     name = _engine_width(s.label for s in scores)
-    lines = [f"  {'engine':<{name}}{'mode':<9}" + "".join(f"{c.title:>{w}}" for c, w in zip(SCORE_COLUMNS, widths))]
+    lines = [
+        f"  {'engine':<{name}}{'mode':<9}"
+        + "".join(f"{c.title:>{w}}" for c, w in zip(SCORE_COLUMNS, widths))
+    ]
     for s in scores:
-        cells = "".join(f"{figure_text(c.value(s), c.digits):>{w}}" for c, w in zip(SCORE_COLUMNS, widths))
+        cells = "".join(
+            f"{figure_text(c.value(s), c.digits):>{w}}" for c, w in zip(SCORE_COLUMNS, widths)
+        )
         lines.append(f"  {s.label:<{name}}{'offline' if s.offline else 'online':<9}{cells}")
     levelled = [s.label for s in scores if only_vertical(s.trajectory)]
     if levelled:
-        lines.append(f"  {', '.join(levelled)}: on ground 0 by construction: the attitude is levelled on each "
-                     f"accelerometer sample, so the linear acceleration has no horizontal part")
+        lines.append(
+            f"  {', '.join(levelled)}: on ground 0 by construction: the attitude is levelled on each "
+            f"accelerometer sample, so the linear acceleration has no horizontal part"
+        )
     return lines
 
 
@@ -99,11 +135,15 @@ def only_vertical(trajectory) -> bool:
 
 def mean_table(means: dict) -> list[str]:
     name = _engine_width(means)
-    lines = [f"  {'engine':<{name}}{'logs':>5}{'total°':>8}{'heading°':>10}{'inclin.°':>10}{'pos RMSE m':>12}{'pos end m':>11}"]
+    lines = [
+        f"  {'engine':<{name}}{'logs':>5}{'total°':>8}{'heading°':>10}{'inclin.°':>10}{'pos RMSE m':>12}{'pos end m':>11}"
+    ]
     for engine, m in means.items():
-        lines.append(f"  {engine:<{name}}{m['total_rmse_deg_logs']:>5}{figure_text(m['total_rmse_deg'], 2):>8}"
-                     f"{figure_text(m['heading_rmse_deg'], 2):>10}{figure_text(m['inclination_rmse_deg'], 2):>10}"
-                     f"{figure_text(m['position_rmse_m'], 3):>12}{figure_text(m['position_final_m'], 3):>11}")
+        lines.append(
+            f"  {engine:<{name}}{m['total_rmse_deg_logs']:>5}{figure_text(m['total_rmse_deg'], 2):>8}"
+            f"{figure_text(m['heading_rmse_deg'], 2):>10}{figure_text(m['inclination_rmse_deg'], 2):>10}"
+            f"{figure_text(m['position_rmse_m'], 3):>12}{figure_text(m['position_final_m'], 3):>11}"
+        )
     return lines
 
 
@@ -119,13 +159,23 @@ def _read(path: str, args):  # args: the command line's or a ScoreOptions
     profile = header_profile(reader, args.zupt_preset)
     references = reference_names(block)
     # a reference in another frame (motion capture) is aligned unless --no-align
-    align = bool(references) and (getattr(reader, "header", None) or {}).get("reference_frame") == "other" \
+    align = (
+        bool(references)
+        and (getattr(reader, "header", None) or {}).get("reference_frame") == "other"
         and not getattr(args, "no_align", False)
-    about = f"reference {' and '.join(references)}" if references else "no reference: trajectory only"
+    )
+    about = (
+        f"reference {' and '.join(references)}" if references else "no reference: trajectory only"
+    )
     if align:
         about += ", aligned to each estimate (its frames fitted; --no-align to score it as it is)"
-    return (block, profile or None, f"{block.duration_s:.1f} s, {len(block):,} samples, {about}", align,
-            list(getattr(reader, "warnings", [])))
+    return (
+        block,
+        profile or None,
+        f"{block.duration_s:.1f} s, {len(block):,} samples, {about}",
+        align,
+        list(getattr(reader, "warnings", [])),
+    )
 
 
 @dataclass(frozen=True)
@@ -139,29 +189,46 @@ class ScoreOptions:
     zupt_preset: str | None
     start_s: float | None
     stop_s: float | None
-    map: str | None = None  # a column map's path (core.logs.column_map)
+    map: str | None = None  # a column map's path (imuscope.core.logs.column_map)
     no_align: bool = False  # score a reference in another frame as it is
 
 
 def score_log(task: tuple[str, ScoreOptions]) -> dict:
-    """One log's scores, a task of :func:`core.batch.run_batch`: ``{"problem": text}`` for a log
+    """One log's scores, a task of :func:`imuscope.core.batch.run_batch`: ``{"problem": text}`` for a log
     that cannot be scored, else its ``about`` line, ``scores`` and the ``--json`` record."""
     path, options = task
     try:
         block, profile, about, align, warnings = _read(path, options)
     except (LogFormatError, ValueError) as exc:
         return {"problem": str(exc)}
-    scores = score_engines(block, list(options.engines), profile, offline=options.offline, zupt=not options.no_zupt,
-                           detectors=list(options.detectors), align=align)
-    return {"about": about, "scores": scores, "warnings": warnings,
-            "record": {"log": path, "duration_s": block.duration_s, "samples": len(block),
-                       "scores": [s.as_dict() for s in scores]}}
+    scores = score_engines(
+        block,
+        list(options.engines),
+        profile,
+        offline=options.offline,
+        zupt=not options.no_zupt,
+        detectors=list(options.detectors),
+        align=align,
+    )
+    return {
+        "about": about,
+        "scores": scores,
+        "warnings": warnings,
+        "record": {
+            "log": path,
+            "duration_s": block.duration_s,
+            "samples": len(block),
+            "scores": [s.as_dict() for s in scores],
+        },
+    }
 
 
 def run(args) -> int:
     try:
         sweeps = args.sweep or []
-        detector_sweeps = [sweep for sweep in sweeps if is_detector_parameter(sweep.partition("=")[0].strip())]
+        detector_sweeps = [
+            sweep for sweep in sweeps if is_detector_parameter(sweep.partition("=")[0].strip())
+        ]
         engine_sweeps = [sweep for sweep in sweeps if sweep not in detector_sweeps]
         engines = engine_specs(args.engines, engine_sweeps, offline=args.offline)
         detectors = detector_sweep(args.zupt_preset, detector_sweeps)
@@ -169,31 +236,51 @@ def run(args) -> int:
         print(f"imuscope score: {exc}", file=sys.stderr)
         return 2
     try:
-        from core.logs.column_map import load_column_map
+        from imuscope.core.logs.column_map import load_column_map
 
         column_map = load_column_map(args.map) if getattr(args, "map", None) else None
     except LogFormatError as exc:
         print(f"imuscope score: {exc}", file=sys.stderr)
         return 2
     paths, problems = log_paths(args.inputs, column_map)
-    options = ScoreOptions(tuple(engines), tuple(detectors), bool(args.offline), bool(args.no_zupt), args.zupt_preset,
-                           args.start_s, args.stop_s, getattr(args, "map", None), bool(getattr(args, "no_align", False)))
+    options = ScoreOptions(
+        tuple(engines),
+        tuple(detectors),
+        bool(args.offline),
+        bool(args.no_zupt),
+        args.zupt_preset,
+        args.start_s,
+        args.stop_s,
+        getattr(args, "map", None),
+        bool(getattr(args, "no_align", False)),
+    )
     per_log, records = [], []
     jobs = default_jobs() if getattr(args, "jobs", None) is None else args.jobs
     progress = BatchProgress("imuscope score", sys.stderr)
     try:
-        for task in run_batch(score_log, [(path, options) for path in paths], jobs=jobs,
-                              cluster=getattr(args, "cluster", None), on_done=progress):
+        for task in run_batch(
+            score_log,
+            [(path, options) for path in paths],
+            jobs=jobs,
+            cluster=getattr(args, "cluster", None),
+            on_done=progress,
+        ):
             outcome = task.value or {"problem": f"{task.item[0]}: {task.error}"}
             if "problem" in outcome:
                 problems.append(outcome["problem"])
                 continue
-            for warning in outcome.get("warnings", ()):  # readings treated as missing, a read stopped at the cap…
+            for warning in outcome.get(
+                "warnings", ()
+            ):  # readings treated as missing, a read stopped at the cap…
                 print(f"imuscope score: warning: {warning}", file=sys.stderr)
             per_log.append(outcome["scores"])
             records.append(outcome["record"])
             if not args.json:
-                print(f"{task.item[0]} ({outcome['about']})", *score_table(outcome["scores"]), sep="\n")
+                print(
+                    f"{task.item[0]} ({outcome['about']})",
+                    *score_table(outcome["scores"]),
+                    sep="\n",
+                )
                 for line in alignment_lines(outcome["scores"]):
                     print(line)
     except RuntimeError as exc:  # the cluster cannot be reached, or its client is not installed
@@ -210,8 +297,11 @@ def run(args) -> int:
         print(json.dumps(json_safe(report), allow_nan=False))  # a figure without a reference: null
     else:
         if means:
-            print(f"mean over the {len(per_log)} logs (each figure over the logs that have its reference)",
-                  *mean_table(means), sep="\n")
+            print(
+                f"mean over the {len(per_log)} logs (each figure over the logs that have its reference)",
+                *mean_table(means),
+                sep="\n",
+            )
         for line in lowest_lines(means, per_log[0]):
             print(line)
     if args.csv:
@@ -219,26 +309,34 @@ def run(args) -> int:
     return 2 if problems else 0
 
 
-LOWEST = (("total_rmse_deg", "total RMSE", "°", 2), ("position_final_m", "final position error", " m", 3))
+LOWEST = (
+    ("total_rmse_deg", "total RMSE", "°", 2),
+    ("position_final_m", "final position error", " m", 3),
+)
 
 
 def lowest_lines(means: dict | None, scores: list[EngineScore]) -> list[str]:
-    """"lowest total RMSE: tuned (2.19°)" for each error figure that tells the rows apart (the
+    """ "lowest total RMSE: tuned (2.19°)" for each error figure that tells the rows apart (the
     answer a sweep or a comparison is run for): over the means with several logs."""
     lines = []
     for key, what, unit, digits in LOWEST:
-        values = ({label: m[key] for label, m in means.items()} if means
-                  else {s.label: getattr(s, key) for s in scores})
+        values = (
+            {label: m[key] for label, m in means.items()}
+            if means
+            else {s.label: getattr(s, key) for s in scores}
+        )
         values = {label: value for label, value in values.items() if math.isfinite(value)}
         if len(values) > 1 and len({round(v, digits + 2) for v in values.values()}) > 1:
             best = min(values, key=values.get)
-            lines.append(f"lowest {'mean ' if means else ''}{what}: {best} ({values[best]:.{digits}f}{unit})")
+            lines.append(
+                f"lowest {'mean ' if means else ''}{what}: {best} ({values[best]:.{digits}f}{unit})"
+            )
     return lines
 
 
 def _write_csv(out, records) -> None:
-    """The rows into ``out``, put in place when complete (core.complete_files)."""
-    from core.complete_files import replace_when_complete
+    """The rows into ``out``, put in place when complete (imuscope.core.files.outputs)."""
+    from imuscope.core.files.outputs import replace_when_complete
 
     def write(path):
         with open(path, "w", newline="") as f:
@@ -246,9 +344,24 @@ def _write_csv(out, records) -> None:
             writer.writerow(CSV_COLUMNS)
             for record in records:
                 for s in record["scores"]:
-                    flat = {**s, **{k: s["trajectory"][k] for k in ("path_m", "path_horizontal_m", "end_to_start_m",
-                                                                    "end_to_start_horizontal_m")}}
-                    writer.writerow([_csv_value(str(record["log"])), *(_csv_value(flat[c]) for c in CSV_COLUMNS[1:])])
+                    flat = {
+                        **s,
+                        **{
+                            k: s["trajectory"][k]
+                            for k in (
+                                "path_m",
+                                "path_horizontal_m",
+                                "end_to_start_m",
+                                "end_to_start_horizontal_m",
+                            )
+                        },
+                    }
+                    writer.writerow(
+                        [
+                            _csv_value(str(record["log"])),
+                            *(_csv_value(flat[c]) for c in CSV_COLUMNS[1:]),
+                        ]
+                    )
 
     replace_when_complete(out, write)
 

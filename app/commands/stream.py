@@ -1,7 +1,7 @@
 """``imuscope stream HOST:PORT[?key_file=KEY] [--key-file KEY]``: the live device through the
-pipeline, out over UDP as JSON (signed with the shared key when one is given: core.udp_auth).
+pipeline, out over UDP as JSON (signed with the shared key when one is given: imuscope.core.udp.auth).
 
-One datagram per sample (``core.udp_stream``): raw readings, attitude, linear acceleration,
+One datagram per sample (``imuscope.core.udp.stream``): raw readings, attitude, linear acceleration,
 velocity and position, for PlotJuggler's UDP server (JSON, timestamp field ``timestamp``), a
 game engine or a script; with ``--record OUT.csv`` every raw sample goes into a log too (a headless
 capture watched live elsewhere). Runs until ``--seconds`` of device time have gone out, the
@@ -13,14 +13,20 @@ from __future__ import annotations
 import sys
 from urllib.parse import urlencode
 
-from app.commands.record import WALL_GRACE_S, attach_with_profile, device_url, open_recorder, report_device
-from core.devices import open_device
-from core.devices.interval import FASTEST_INTERVAL_MS, AveragingListener
-from core.pipeline import LivePipeline, ReleasedSamples
-from core.reader import DeviceTimeLimit, Fanout, run_for
-from core.samples import SampleBlock
-from core.udp_stream import UdpStreamer
-from core.zupt import with_zupt_preset
+from imuscope.app.commands.record import (
+    WALL_GRACE_S,
+    attach_with_profile,
+    device_url,
+    open_recorder,
+    report_device,
+)
+from imuscope.core.devices import open_device
+from imuscope.core.devices.interval import FASTEST_INTERVAL_MS, AveragingListener
+from imuscope.core.motion.pipeline import LivePipeline, ReleasedSamples
+from imuscope.core.session.reader import DeviceTimeLimit, Fanout, run_for
+from imuscope.core.samples import SampleBlock
+from imuscope.core.udp.stream import UdpStreamer
+from imuscope.core.motion.zupt import with_zupt_preset
 
 
 class PipelineToUdp:
@@ -45,9 +51,11 @@ class PipelineToUdp:
 def run(args) -> int:
     try:
         if args.engine:
-            from core.fusion import parse_engine_spec
+            from imuscope.core.fusion import parse_engine_spec
 
-            parse_engine_spec(args.engine)  # a wrong engine or parameter is said before the device opens
+            parse_engine_spec(
+                args.engine
+            )  # a wrong engine or parameter is said before the device opens
         target = args.target
         if getattr(args, "send_key_file", None):
             if "key_file=" in target:
@@ -73,10 +81,17 @@ def run(args) -> int:
 
 def _stream(args, device, streamer: UdpStreamer) -> int:
     profile_header, first = attach_with_profile(device, "stream")
-    profile = with_zupt_preset(profile_header, args.zupt_preset) if args.zupt_preset else profile_header
-    averaged = device.info.kind == "usb" and (args.interval_ms or FASTEST_INTERVAL_MS) > FASTEST_INTERVAL_MS
+    profile = (
+        with_zupt_preset(profile_header, args.zupt_preset) if args.zupt_preset else profile_header
+    )
+    averaged = (
+        device.info.kind == "usb"
+        and (args.interval_ms or FASTEST_INTERVAL_MS) > FASTEST_INTERVAL_MS
+    )
     interval_s = args.interval_ms / 1000.0 if averaged else None
-    pipeline = LivePipeline(args.engine or "default", not args.no_zupt, profile, interval_s=interval_s)
+    pipeline = LivePipeline(
+        args.engine or "default", not args.no_zupt, profile, interval_s=interval_s
+    )
     listener = PipelineToUdp(pipeline, streamer)
     if averaged:  # the 1056 samples every 4 ms; its data interval groups them into events host-side
         listener = AveragingListener(listener, args.interval_ms)
@@ -91,8 +106,11 @@ def _stream(args, device, streamer: UdpStreamer) -> int:
     if first is not None:
         head.on_block(first)
     signed = ", signed" if streamer.key is not None else ""
-    print(f"imuscope stream: {device.info.kind} device → udp://{streamer.target} "
-          f"(engine {pipeline.engine.spec}{signed}; Ctrl+C stops)", file=sys.stderr)
+    print(
+        f"imuscope stream: {device.info.kind} device → udp://{streamer.target} "
+        f"(engine {pipeline.engine.spec}{signed}; Ctrl+C stops)",
+        file=sys.stderr,
+    )
     wall_s = None
     if args.seconds is not None and device.info.kind != "sim":
         wall_s = args.seconds + WALL_GRACE_S
@@ -113,6 +131,9 @@ def _stream(args, device, streamer: UdpStreamer) -> int:
         print(f"imuscope stream: {reader.error}", file=sys.stderr)
         return 2
     lost = f", {streamer.dropped} not sent ({streamer.last_error})" if streamer.dropped else ""
-    print(f"udp://{streamer.target}: {streamer.sent} messages{lost}" + (" (interrupted)" if interrupted else ""),
-          file=sys.stderr)
+    print(
+        f"udp://{streamer.target}: {streamer.sent} messages{lost}"
+        + (" (interrupted)" if interrupted else ""),
+        file=sys.stderr,
+    )
     return 0

@@ -5,7 +5,9 @@ from __future__ import annotations
 from pyqtgraph.Qt import QtGui
 
 
-def make_action(owner, text: str, slot=None, shortcut=None, checkable=False, tip=None, icon=None) -> QtGui.QAction:
+def make_action(
+    owner, text: str, slot=None, shortcut=None, checkable=False, tip=None, icon=None
+) -> QtGui.QAction:
     """An action of the widget ``owner`` (its shortcut works wherever the window has focus)."""
     action = QtGui.QAction(text, owner)
     if icon is not None:

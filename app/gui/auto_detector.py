@@ -1,15 +1,15 @@
 """The automatic detector in the window: what it chose for the log on screen, said in the banner.
 
 With the ZUPT menu on "Automatic detector" (the default) a loaded log is classified
-(``core.ins.auto``: foot-mounted walk, hand-held with rests, rigid/vehicle, still) and runs the
-INS or the attitude pipeline accordingly (``core.auto_choice``), as ``imuscope process`` does
+(``imuscope.core.ins.auto``: foot-mounted walk, hand-held with rests, rigid/vehicle, still) and runs the
+INS or the attitude pipeline accordingly (``imuscope.core.motion.auto_choice``), as ``imuscope process`` does
 with no flags. The banner says what the log was taken for, why, and what runs; the classifier's
 warnings (a log too short to classify, no rest anywhere) make it a warning.
 """
 
 from __future__ import annotations
 
-from core.auto_choice import describe_mounting
+from imuscope.core.motion.auto_choice import describe_mounting
 
 TOPIC = "mounting"
 
@@ -27,12 +27,17 @@ def mounting_message(name: str, mounting: dict | None) -> tuple[str, str] | None
 
 
 def say_mounting(banner, name: str, mounting: dict | None) -> None:
-    """Show the choice in ``banner`` (app.gui.banner.Banner), unless another message of
+    """Show the choice in ``banner`` (imuscope.app.gui.banner.Banner), unless another message of
     its own is showing (an error, an advice with a button); take it back when there is none."""
     message = mounting_message(name, mounting)
     if message is None:
         banner.retract(TOPIC)
         return
-    if banner.isVisible() and banner.topic not in ("", TOPIC) or banner.isVisible() and banner.kind == "error":
+    if (
+        banner.isVisible()
+        and banner.topic not in ("", TOPIC)
+        or banner.isVisible()
+        and banner.kind == "error"
+    ):
         return
     banner.show_message(*message, topic=TOPIC)

@@ -1,7 +1,7 @@
-"""Moved to ``core.session.backend`` (Qt-free); this name stays for imports not yet updated."""
+"""Moved to ``imuscope.core.session.backend`` (Qt-free); this name stays for imports not yet updated."""
 
 import sys
 
-from core.session import backend as _moved
+from imuscope.core.session import backend as _moved
 
 sys.modules[__name__] = _moved

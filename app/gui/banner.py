@@ -47,7 +47,9 @@ class Banner(QtWidgets.QFrame):
         self.action_button.setVisible(action is not None)
         if action is not None:
             self.action_button.setText(action[0])
-        self.setStyleSheet(f"QFrame#banner {{{self.STYLES.get(kind, '')}}} QLabel {{{self.STYLES.get(kind, '')}}}")
+        self.setStyleSheet(
+            f"QFrame#banner {{{self.STYLES.get(kind, '')}}} QLabel {{{self.STYLES.get(kind, '')}}}"
+        )
         self.show()
 
     def text(self) -> str:

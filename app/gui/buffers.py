@@ -1,7 +1,7 @@
-"""Moved to ``core.session.buffers`` (Qt-free); this name stays for imports not yet updated."""
+"""Moved to ``imuscope.core.session.buffers`` (Qt-free); this name stays for imports not yet updated."""
 
 import sys
 
-from core.session import buffers as _moved
+from imuscope.core.session import buffers as _moved
 
 sys.modules[__name__] = _moved

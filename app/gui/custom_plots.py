@@ -10,7 +10,13 @@ from __future__ import annotations
 
 from pyqtgraph.Qt import QtCore, QtGui, QtWidgets
 
-from core.session.plot_table import CUSTOM_KEY_PREFIX, TITLE_MAX_CHARS, channel_choices, custom_key, custom_plot_spec
+from imuscope.core.session.plot_table import (
+    CUSTOM_KEY_PREFIX,
+    TITLE_MAX_CHARS,
+    channel_choices,
+    custom_key,
+    custom_plot_spec,
+)
 
 
 class NewPlotDialog(QtWidgets.QDialog):
@@ -22,7 +28,9 @@ class NewPlotDialog(QtWidgets.QDialog):
         self._taken = {t.casefold() for t in taken_titles}
         layout = QtWidgets.QVBoxLayout(self)
         form = QtWidgets.QFormLayout()
-        self.title_edit = QtWidgets.QLineEdit(placeholderText="e.g. Yaw and its rate", maxLength=TITLE_MAX_CHARS)
+        self.title_edit = QtWidgets.QLineEdit(
+            placeholderText="e.g. Yaw and its rate", maxLength=TITLE_MAX_CHARS
+        )
         form.addRow("Title", self.title_edit)
         layout.addLayout(form)
         self.tree = QtWidgets.QTreeWidget(headerHidden=True)
@@ -32,15 +40,19 @@ class NewPlotDialog(QtWidgets.QDialog):
             if spec.key not in groups:
                 groups[spec.key] = QtWidgets.QTreeWidgetItem(self.tree, [spec.title])
                 groups[spec.key].setFlags(QtCore.Qt.ItemFlag.ItemIsEnabled)
-            item = QtWidgets.QTreeWidgetItem(groups[spec.key], [channel.label + (f" ({spec.unit})" if spec.unit else "")])
+            item = QtWidgets.QTreeWidgetItem(
+                groups[spec.key], [channel.label + (f" ({spec.unit})" if spec.unit else "")]
+            )
             item.setCheckState(0, QtCore.Qt.CheckState.Unchecked)
             self.items[channel.column] = item
         layout.addWidget(self.tree, 1)
         self.message = QtWidgets.QLabel("", wordWrap=True)
         self.message.setStyleSheet("color: #b00020")
         layout.addWidget(self.message)
-        buttons = QtWidgets.QDialogButtonBox(QtWidgets.QDialogButtonBox.StandardButton.Ok
-                                             | QtWidgets.QDialogButtonBox.StandardButton.Cancel)
+        buttons = QtWidgets.QDialogButtonBox(
+            QtWidgets.QDialogButtonBox.StandardButton.Ok
+            | QtWidgets.QDialogButtonBox.StandardButton.Cancel
+        )
         buttons.accepted.connect(self.accept)
         buttons.rejected.connect(self.reject)
         layout.addWidget(buttons)
@@ -54,7 +66,11 @@ class NewPlotDialog(QtWidgets.QDialog):
 
     def columns(self) -> list[str]:
         """The ticked channels' columns, in the order the tree lists them."""
-        return [column for column, item in self.items.items() if item.checkState(0) == QtCore.Qt.CheckState.Checked]
+        return [
+            column
+            for column, item in self.items.items()
+            if item.checkState(0) == QtCore.Qt.CheckState.Checked
+        ]
 
     def problem(self) -> str:
         """Why OK cannot take it yet ('' when it can)."""
@@ -88,7 +104,9 @@ class PlotChoicePart(QtCore.QObject):
         self.menu = QtWidgets.QMenu("Plots", parent_widget)
         self._add_remembered_plots()
         settings = session.settings
-        plots.show_plots([spec.key for spec in plots.specs if spec.key not in settings.hidden_plots])
+        plots.show_plots(
+            [spec.key for spec in plots.specs if spec.key not in settings.hidden_plots]
+        )
         self._fill_menu()
 
     def _add_remembered_plots(self) -> None:
@@ -109,8 +127,11 @@ class PlotChoicePart(QtCore.QObject):
             action = menu.addAction(spec.title)
             action.setCheckable(True)
             action.setChecked(spec.key in self.plots.wanted_keys)
-            action.toggled.connect(lambda checked: self.show_plots(
-                [key for key, choice in self.plot_actions.items() if choice.isChecked()]))
+            action.toggled.connect(
+                lambda checked: self.show_plots(
+                    [key for key, choice in self.plot_actions.items() if choice.isChecked()]
+                )
+            )
             self.plot_actions[spec.key] = action
         menu.addSeparator()
         menu.addAction("New plot…", lambda: self.new_plot())
@@ -131,13 +152,19 @@ class PlotChoicePart(QtCore.QObject):
             action.blockSignals(True)
             action.setChecked(key in shown)
             action.blockSignals(False)
-        self.session.settings.hidden_plots = [spec.key for spec in self.plots.specs if spec.key not in shown]
+        self.session.settings.hidden_plots = [
+            spec.key for spec in self.plots.specs if spec.key not in shown
+        ]
         self.shown_changed.emit()
 
     def new_plot(self):
         """View → Plots → New plot…: ask for a title and channels; OK adds the plot."""
-        dialog = NewPlotDialog([spec.title for spec in self.plots.specs], self.session.dialog_parent)
-        dialog.accepted.connect(lambda: self.add_custom_plot(dialog.title_edit.text(), dialog.columns()))
+        dialog = NewPlotDialog(
+            [spec.title for spec in self.plots.specs], self.session.dialog_parent
+        )
+        dialog.accepted.connect(
+            lambda: self.add_custom_plot(dialog.title_edit.text(), dialog.columns())
+        )
         self.new_plot_dialog = dialog
         dialog.open()
         return dialog
@@ -147,8 +174,12 @@ class PlotChoicePart(QtCore.QObject):
         spec = custom_plot_spec(title, columns)
         self.plots.add_plot(spec)
         settings = self.session.settings
-        settings.custom_plots = [entry for entry in settings.custom_plots if custom_key(entry["title"]) != spec.key]
-        settings.custom_plots.append({"title": spec.title, "columns": [c.column for c in spec.channels]})
+        settings.custom_plots = [
+            entry for entry in settings.custom_plots if custom_key(entry["title"]) != spec.key
+        ]
+        settings.custom_plots.append(
+            {"title": spec.title, "columns": [c.column for c in spec.channels]}
+        )
         self._fill_menu()
         self.show_plots(self.plots.wanted_keys)
         return spec.key
@@ -157,14 +188,18 @@ class PlotChoicePart(QtCore.QObject):
         """Take a plot of one's own away for good."""
         self.plots.remove_plot(key)
         settings = self.session.settings
-        settings.custom_plots = [entry for entry in settings.custom_plots if custom_key(entry["title"]) != key]
+        settings.custom_plots = [
+            entry for entry in settings.custom_plots if custom_key(entry["title"]) != key
+        ]
         self._fill_menu()
         self.show_plots(self.plots.wanted_keys)
 
     def apply_setup(self, setup: dict) -> None:
         """A setup file's plots of one's own in place of these, and its hidden plots."""
         if "custom_plots" in setup:
-            for key in [spec.key for spec in self.plots.specs if spec.key.startswith(CUSTOM_KEY_PREFIX)]:
+            for key in [
+                spec.key for spec in self.plots.specs if spec.key.startswith(CUSTOM_KEY_PREFIX)
+            ]:
                 self.remove_custom_plot(key)
             for entry in setup["custom_plots"]:
                 try:

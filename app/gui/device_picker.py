@@ -1,7 +1,7 @@
 """The device picker: attached 1056s, the simulator's scenarios, a UDP stream, recent logs, and
 Connect / Disconnect (an action, not a toggle: it names what it does next).
 
-A part of the window (``app.gui.session``). Choosing a device asks for it (``device_wanted``),
+A part of the window (``imuscope.app.gui.session``). Choosing a device asks for it (``device_wanted``),
 choosing a log asks for its replay (``Session.open_requested``); the picker shows what is on
 screen (:meth:`show_device`, :meth:`show_log`).
 """
@@ -12,9 +12,9 @@ from pathlib import Path
 
 from pyqtgraph.Qt import QtCore, QtWidgets
 
-from app.gui.actions import make_action
-from core.devices.usb.choice import is_1056_url
-from core.udp_stream import DEFAULT_PORT as UDP_PORT
+from imuscope.app.gui.actions import make_action
+from imuscope.core.devices.usb.choice import is_1056_url
+from imuscope.core.udp.stream import DEFAULT_PORT as UDP_PORT
 
 DEFAULT_SIM_URL = "sim://?scenario=mixed&realtime=1"
 
@@ -22,7 +22,7 @@ DEFAULT_SIM_URL = "sim://?scenario=mixed&realtime=1"
 def default_device_url() -> tuple[str, bool]:
     """(url, is_simulator_fallback): the first attached 1056, else the real-time simulator."""
     try:
-        from core.devices import available_devices
+        from imuscope.core.devices import available_devices
 
         for url, _description in available_devices():
             if is_1056_url(url):
@@ -52,11 +52,19 @@ class DevicePickerPart(QtCore.QObject):
     def __init__(self, session, parent_widget):
         super().__init__(parent_widget)
         self.session = session
-        self.device_box = QtWidgets.QComboBox(toolTip="Device: attached 1056s, the simulator, recent logs")
+        self.device_box = QtWidgets.QComboBox(
+            toolTip="Device: attached 1056s, the simulator, recent logs"
+        )
         self.device_box.setMinimumWidth(230)
-        self.device_box.activated.connect(self._on_device_chosen)  # filled once the window has started
-        self.connect_action = make_action(parent_widget, "Connect", self._on_connect_triggered,
-                                          tip="Connect to / disconnect from the chosen device")
+        self.device_box.activated.connect(
+            self._on_device_chosen
+        )  # filled once the window has started
+        self.connect_action = make_action(
+            parent_widget,
+            "Connect",
+            self._on_connect_triggered,
+            tip="Connect to / disconnect from the chosen device",
+        )
         session.mode_changed.connect(self._on_mode)
         session.recent_files_changed.connect(self.fill)
 
@@ -68,7 +76,7 @@ class DevicePickerPart(QtCore.QObject):
         shown = box.currentData()
         box.clear()
         try:
-            from core.devices import available_devices
+            from imuscope.core.devices import available_devices
 
             devices = available_devices()
         except Exception:
@@ -77,17 +85,22 @@ class DevicePickerPart(QtCore.QObject):
             if is_1056_url(url):
                 box.addItem(f"1056 {url.split('://', 1)[1]} — {description}", ("device", url))
         try:
-            from core.simulator import SCENARIOS
+            from imuscope.core.simulator import SCENARIOS
 
             scenarios = list(SCENARIOS)
         except ImportError:
             scenarios = ["mixed"]
         for name in scenarios:
             box.addItem(f"Simulator: {name}", ("device", f"sim://?scenario={name}&realtime=1"))
-        # what another machine's imuscope stream sends (core.devices.udp): the loopback unless
+        # what another machine's imuscope stream sends (imuscope.core.devices.udp): the loopback unless
         # the network is chosen
-        box.addItem(f"UDP stream from this machine (port {UDP_PORT})", ("device", f"udp://:{UDP_PORT}"))
-        box.addItem(f"UDP stream from the network (0.0.0.0:{UDP_PORT})", ("device", f"udp://0.0.0.0:{UDP_PORT}"))
+        box.addItem(
+            f"UDP stream from this machine (port {UDP_PORT})", ("device", f"udp://:{UDP_PORT}")
+        )
+        box.addItem(
+            f"UDP stream from the network (0.0.0.0:{UDP_PORT})",
+            ("device", f"udp://0.0.0.0:{UDP_PORT}"),
+        )
         for path in self.session.settings.recent_files:
             box.addItem(f"Log: {Path(path).name}", ("log", path))
         # keep showing what is on screen (a device given by URL is listed again)
@@ -108,7 +121,9 @@ class DevicePickerPart(QtCore.QObject):
         if index >= 0:
             self.device_box.setCurrentIndex(index)
             return
-        self.device_box.insertItem(0, device_label(url), ("device", url))  # a URL given on the command line
+        self.device_box.insertItem(
+            0, device_label(url), ("device", url)
+        )  # a URL given on the command line
         self.device_box.setCurrentIndex(0)
 
     def show_log(self, path) -> None:

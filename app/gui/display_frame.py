@@ -1,7 +1,7 @@
-"""Moved to ``core.session.display_frame`` (Qt-free); this name stays for imports not yet updated."""
+"""Moved to ``imuscope.core.session.display_frame`` (Qt-free); this name stays for imports not yet updated."""
 
 import sys
 
-from core.session import display_frame as _moved
+from imuscope.core.session import display_frame as _moved
 
 sys.modules[__name__] = _moved

@@ -1,6 +1,6 @@
 """The toolbar's engine box and the Replay bar's compare box: the engines listed, and labelled.
 
-Both list every engine by :func:`core.session.backend.engine_label` (its name with the parameters
+Both list every engine by :func:`imuscope.core.session.backend.engine_label` (its name with the parameters
 set on it); the compare box also keeps what a loaded log offers (its reference, other logs) and,
 with the fusion package, the engine on its defaults. Filled after start-up, once the engine list
 (which imports the fusion libraries) is known.
@@ -8,8 +8,8 @@ with the fusion package, the engine on its defaults. Filled after start-up, once
 
 from __future__ import annotations
 
-from app.gui.compare_choices import DEFAULTS_TRAIL, offered_by_the_log
-from core.session import backend
+from imuscope.app.gui.compare_choices import DEFAULTS_TRAIL, offered_by_the_log
+from imuscope.core.session import backend
 
 
 def fill(engine_box, compare_choice, add_compare_item, settings) -> None:
@@ -26,8 +26,11 @@ def fill(engine_box, compare_choice, add_compare_item, settings) -> None:
         settings.engine = engine_box.itemData(0)
     engine_box.setCurrentIndex(index)
     # the engines are listed anew; what a loaded log offered (its reference, other logs) stays
-    offered = [(compare_choice.itemText(i), compare_choice.itemData(i))
-               for i in range(compare_choice.count()) if offered_by_the_log(compare_choice.itemData(i))]
+    offered = [
+        (compare_choice.itemText(i), compare_choice.itemData(i))
+        for i in range(compare_choice.count())
+        if offered_by_the_log(compare_choice.itemData(i))
+    ]
     compare_choice.clear()
     compare_choice.addItem("compare: none", "")
     for text, data in offered:

@@ -1,12 +1,12 @@
 """Files and folders dropped on the window (or given on the command line): logs to replay, a
 setup file, a calibration file; a folder lists the logs in it (subfolders too).
 
-A part of the window (``app.gui.session``): logs go to ``Session.open_requested``; a setup and
+A part of the window (``imuscope.app.gui.session``): logs go to ``Session.open_requested``; a setup and
 a calibration file to the functions it is given (the tuning part's, the device tools').
 
-A CSV no reader recognises opens the import dialog (``app.gui.import_dialog``); the column map
+A CSV no reader recognises opens the import dialog (``imuscope.app.gui.import_dialog``); the column map
 made there goes with the path into ``Session.column_maps`` (the replay reads the file with it)
-and is remembered for files with the same header line (``app.column_maps``): a later one loads
+and is remembered for files with the same header line (``imuscope.app.column_maps``): a later one loads
 directly, the banner naming the mapping used. Cancel leaves the window as it was.
 """
 
@@ -33,7 +33,11 @@ class FileDropsPart(QtCore.QObject):
 
     def __init__(self, session, parent, import_setup, import_calibration):
         super().__init__(parent)
-        self.session, self.import_setup, self.import_calibration = session, import_setup, import_calibration
+        self.session, self.import_setup, self.import_calibration = (
+            session,
+            import_setup,
+            import_calibration,
+        )
         session.mapping_change_requested.connect(self.change_mapping)
 
     @staticmethod
@@ -63,9 +67,9 @@ class FileDropsPart(QtCore.QObject):
     @staticmethod
     def _is_setup_file(path) -> bool:
         """A JSON file marked as an imuscope setup (anything unreadable is left to the calibration import)."""
-        from app.setup_file import is_setup
-        from core.errors import LogFormatError
-        from core.jsonio import load_json_file
+        from imuscope.app.setup_file import is_setup
+        from imuscope.core.errors import LogFormatError
+        from imuscope.core.files.jsonio import load_json_file
 
         try:
             return is_setup(load_json_file(path))
@@ -76,9 +80,11 @@ class FileDropsPart(QtCore.QObject):
         """Files and folders dropped or given on the command line. A file is opened whatever it
         is (a bad one gets its error); from a folder (subfolders too) only the files a log reader
         recognises are listed, so a dataset folder with its README and licences opens cleanly."""
-        from core.logs.folders import logs_in_folder  # the log readers load when first needed, not at start-up
+        from imuscope.core.logs.folders import (
+            logs_in_folder,
+        )  # the log readers load when first needed, not at start-up
 
-        from app.column_maps import load_saved_maps
+        from imuscope.app.column_maps import load_saved_maps
 
         files, skipped, stopped, to_map = [], [], [], []
         saved = load_saved_maps()
@@ -87,7 +93,11 @@ class FileDropsPart(QtCore.QObject):
                 logs, others, stopped_early = logs_in_folder(path)
                 files += logs
                 # a CSV of a folder whose header has a remembered mapping is a log too
-                mapped = [str(Path(path) / name) for name in others if self._use_saved_mapping(Path(path) / name, saved)]
+                mapped = [
+                    str(Path(path) / name)
+                    for name in others
+                    if self._use_saved_mapping(Path(path) / name, saved)
+                ]
                 files += mapped
                 others = [name for name in others if str(Path(path) / name) not in mapped]
                 logs += mapped
@@ -95,12 +105,20 @@ class FileDropsPart(QtCore.QObject):
                 if stopped_early:
                     stopped.append(str(path))
                 if not logs:
-                    unknown_csvs = [name for name in others[:50] if self._needs_mapping(Path(path) / name)]
-                    hint = (f"; to read {unknown_csvs[0]} and its like, drop that file: the import dialog maps its "
-                            "columns, and the folder's files with its header are then read with that mapping"
-                            if unknown_csvs else "")
-                    self.session.banner.show_message(f"No logs in {path}: none of the {len(others)} files looked at is "
-                                                     f"in a supported format{hint}", "error")
+                    unknown_csvs = [
+                        name for name in others[:50] if self._needs_mapping(Path(path) / name)
+                    ]
+                    hint = (
+                        f"; to read {unknown_csvs[0]} and its like, drop that file: the import dialog maps its "
+                        "columns, and the folder's files with its header are then read with that mapping"
+                        if unknown_csvs
+                        else ""
+                    )
+                    self.session.banner.show_message(
+                        f"No logs in {path}: none of the {len(others)} files looked at is "
+                        f"in a supported format{hint}",
+                        "error",
+                    )
             elif str(path).lower().endswith(".json"):  # a setup or a calibration file, not a log
                 if self._is_setup_file(path):
                     self.import_setup(path)
@@ -115,15 +133,21 @@ class FileDropsPart(QtCore.QObject):
                 files.append(path)
         if files:
             self.session.open_requested.emit(files)
-        if to_map:  # after the drop event has returned: a modal dialog inside it holds the drag source
+        if (
+            to_map
+        ):  # after the drop event has returned: a modal dialog inside it holds the drag source
             QtCore.QTimer.singleShot(0, lambda: self._map_then_open(to_map))
         notes = []
         if skipped and files:
-            shown = ", ".join(skipped[:3]) + (f" and {len(skipped) - 3} more" if len(skipped) > 3 else "")
+            shown = ", ".join(skipped[:3]) + (
+                f" and {len(skipped) - 3} more" if len(skipped) > 3 else ""
+            )
             plural = "s that are" if len(skipped) > 1 else " that is"
             notes.append(f"skipped {len(skipped)} file{plural} not a log: {shown}")
         if stopped:
-            notes.append(f"stopped early in {', '.join(stopped)}: too many files (drop a smaller folder for the rest)")
+            notes.append(
+                f"stopped early in {', '.join(stopped)}: too many files (drop a smaller folder for the rest)"
+            )
         if notes:
             before = self.session.status.currentMessage()
             self.session.status.showMessage(" · ".join(([before] if before else []) + notes), 10000)
@@ -132,8 +156,8 @@ class FileDropsPart(QtCore.QObject):
     @staticmethod
     def _needs_mapping(path) -> bool:
         """A text file no reader recognises (a binary one, a missing one: its reader says why)."""
-        from core.errors import LogFormatError
-        from core.logs import detect_format
+        from imuscope.core.errors import LogFormatError
+        from imuscope.core.logs import detect_format
 
         if not Path(path).is_file():
             return False
@@ -146,7 +170,7 @@ class FileDropsPart(QtCore.QObject):
     def _use_saved_mapping(self, path, saved) -> bool:
         """Whether a remembered mapping (of ``saved``) is for the header of ``path``, a CSV in no
         known format; if so it goes into ``Session.column_maps``."""
-        from app.column_maps import saved_map_for, store_path
+        from imuscope.app.column_maps import saved_map_for, store_path
 
         if not saved or not self._needs_mapping(path):
             return False
@@ -154,13 +178,14 @@ class FileDropsPart(QtCore.QObject):
         if entry is None:
             return False
         self.session.column_maps[str(Path(path).expanduser())] = MappingUsed(
-            entry.record, f"the mapping saved for its header in {store_path()}")
+            entry.record, f"the mapping saved for its header in {store_path()}"
+        )
         return True
 
     def _map_then_open(self, paths) -> None:
         """The import dialog for each CSV (one made for the first serves a second of the same
         header); those given a mapping are opened."""
-        from app.column_maps import load_saved_maps
+        from imuscope.app.column_maps import load_saved_maps
 
         accepted = []
         for path in paths:
@@ -171,9 +196,9 @@ class FileDropsPart(QtCore.QObject):
 
     def ask_mapping(self, path, initial: dict | None = None) -> bool:
         """The import dialog for ``path``; on OK its mapping is used and remembered (False: cancelled)."""
-        from app.column_maps import remember_map
-        from app.gui.import_dialog import ImportDialog
-        from core.errors import LogFormatError
+        from imuscope.app.column_maps import remember_map
+        from imuscope.app.gui.import_dialog import ImportDialog
+        from imuscope.core.errors import LogFormatError
 
         try:
             dialog = ImportDialog(path, self.session.dialog_parent, initial=initial)
@@ -203,7 +228,7 @@ class FileDropsPart(QtCore.QObject):
 
     def open_recent(self, path) -> None:
         """File → Recent files: a CSV in no known format with its remembered mapping (or the dialog)."""
-        from app.column_maps import load_saved_maps
+        from imuscope.app.column_maps import load_saved_maps
 
         if self._needs_mapping(path) and not self._use_saved_mapping(path, load_saved_maps()):
             self._map_then_open([str(path)])
@@ -212,15 +237,17 @@ class FileDropsPart(QtCore.QObject):
 
     def open_dialog(self) -> None:
         """File → Open…: the files chosen, opened as if dropped (an unknown CSV: the import dialog)."""
-        from app.gui.replay_mode import LOG_PATTERNS
+        from imuscope.app.gui.replay_mode import LOG_PATTERNS
 
-        paths, _ = QtWidgets.QFileDialog.getOpenFileNames(self.session.dialog_parent, "Open logs", str(Path.home()),
-                                                          LOG_PATTERNS)
+        paths, _ = QtWidgets.QFileDialog.getOpenFileNames(
+            self.session.dialog_parent, "Open logs", str(Path.home()), LOG_PATTERNS
+        )
         if paths:
             self.open_paths(paths)
 
     def open_folder_dialog(self) -> None:
-        folder = QtWidgets.QFileDialog.getExistingDirectory(self.session.dialog_parent, "Open the logs in a folder",
-                                                            str(Path.home()))
+        folder = QtWidgets.QFileDialog.getExistingDirectory(
+            self.session.dialog_parent, "Open the logs in a folder", str(Path.home())
+        )
         if folder:
             self.open_paths([folder])

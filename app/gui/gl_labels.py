@@ -19,8 +19,14 @@ class LabelGroup:
         self.labels = []
         for position, text, colour in labels:
             rect = metrics.tightBoundingRect(text)  # centre the text on its point
-            self.labels.append((QtGui.QVector4D(*[float(v) for v in position], 1.0), text, QtGui.QColor(colour),
-                                QtCore.QPointF(-rect.width() / 2.0, rect.height() / 2.0)))
+            self.labels.append(
+                (
+                    QtGui.QVector4D(*[float(v) for v in position], 1.0),
+                    text,
+                    QtGui.QColor(colour),
+                    QtCore.QPointF(-rect.width() / 2.0, rect.height() / 2.0),
+                )
+            )
 
     def setVisible(self, visible: bool) -> None:
         self.shown = bool(visible)
@@ -51,8 +57,11 @@ class GLLabels(GLGraphicsItem):
 
     def paint(self):
         view = self.view()
-        groups = [group for group in self.groups if group.shown and group.labels
-                  and (group.anchor is None or group.anchor.visible())]
+        groups = [
+            group
+            for group in self.groups
+            if group.shown and group.labels and (group.anchor is None or group.anchor.visible())
+        ]
         if view is None or not groups:
             return
         self.setupGLState()

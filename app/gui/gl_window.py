@@ -42,9 +42,11 @@ class YUpCamera:
         centre = self.opts["center"]
         distance = self.opts["distance"]
         elevation, azimuth = radians(self.opts["elevation"]), radians(self.opts["azimuth"])
-        return QtGui.QVector3D(centre.x() + distance * cos(elevation) * sin(azimuth),
-                               centre.y() + distance * sin(elevation),
-                               centre.z() + distance * cos(elevation) * cos(azimuth))
+        return QtGui.QVector3D(
+            centre.x() + distance * cos(elevation) * sin(azimuth),
+            centre.y() + distance * sin(elevation),
+            centre.z() + distance * cos(elevation) * cos(azimuth),
+        )
 
     def orbit(self, azim, elev):
         self.opts["azimuth"] += azim
@@ -58,7 +60,12 @@ class YUpCamera:
             # Screen right/up in world GL coordinates: rows of the view rotation.
             view = np.array(self.viewMatrix().data()).reshape(4, 4).T[:3, :3]
             right, up = view[0], view[1]
-            scale = self.opts["distance"] * 2.0 * tan(0.5 * radians(self.opts["fov"])) / max(self.width(), 1)
+            scale = (
+                self.opts["distance"]
+                * 2.0
+                * tan(0.5 * radians(self.opts["fov"]))
+                / max(self.width(), 1)
+            )
             shift = scale * (-dx * right + dy * up) + scale * dz * view[2]
             self.opts["center"] += QtGui.QVector3D(*shift.tolist())
         self.update()
@@ -135,7 +142,9 @@ class GLSceneWindow(YUpCamera, GLViewMixin, QtOpenGL.QOpenGLWindow):
             self.update()
             deadline = time.monotonic() + 5.0
             while not self.isValid() and time.monotonic() < deadline:
-                QtGui.QGuiApplication.processEvents(QtCore.QEventLoop.ProcessEventsFlag.AllEvents, 20)
+                QtGui.QGuiApplication.processEvents(
+                    QtCore.QEventLoop.ProcessEventsFlag.AllEvents, 20
+                )
             if not self.isValid():
                 return QtGui.QImage()
         self.makeCurrent()

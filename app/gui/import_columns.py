@@ -2,20 +2,34 @@
 fixed rate), each axis of the gyroscope, the accelerometer and the compass (a sign per axis, the
 unit last) and, optionally, the reference attitude and position.
 
-The widgets only; the dialog (``app.gui.import_dialog``) gives them the file's column names and
-the first guesses (``core.logs.column_guess``), and turns what they say into a column map.
+The widgets only; the dialog (``imuscope.app.gui.import_dialog``) gives them the file's column names and
+the first guesses (``imuscope.core.logs.column_guess``), and turns what they say into a column map.
 """
 
 from __future__ import annotations
 
 from pyqtgraph.Qt import QtCore, QtWidgets
 
-from core.errors import LogFormatError
-from core.logs.column_guess import SENSORS, TIME_UNITS, UNITS
+from imuscope.core.errors import LogFormatError
+from imuscope.core.logs.column_guess import SENSORS, TIME_UNITS, UNITS
 
 SENSOR_TITLES = {"gyro": "Gyroscope", "acc": "Accelerometer", "mag": "Compass"}
-UNIT_TITLES = {"rad/s": "rad/s", "deg/s": "°/s", "m/s2": "m/s²", "g": "g", "uT": "µT", "gauss": "gauss (G)",
-               "mG": "mG", "nT": "nT", "s": "s", "ms": "ms", "us": "µs", "ns": "ns", "m": "m", "mm": "mm"}
+UNIT_TITLES = {
+    "rad/s": "rad/s",
+    "deg/s": "°/s",
+    "m/s2": "m/s²",
+    "g": "g",
+    "uT": "µT",
+    "gauss": "gauss (G)",
+    "mG": "mG",
+    "nT": "nT",
+    "s": "s",
+    "ms": "ms",
+    "us": "µs",
+    "ns": "ns",
+    "m": "m",
+    "mm": "mm",
+}
 NOT_IN_FILE = -1
 NO_TIME_COLUMN = -2  # the time is the row number over a fixed rate
 
@@ -23,7 +37,9 @@ NO_TIME_COLUMN = -2  # the time is the row number over a fixed rate
 def _column_box(name: str, optional: bool = True) -> QtWidgets.QComboBox:
     box = QtWidgets.QComboBox(objectName=name)
     box.setMinimumContentsLength(10)
-    box.setSizeAdjustPolicy(QtWidgets.QComboBox.SizeAdjustPolicy.AdjustToMinimumContentsLengthWithIcon)
+    box.setSizeAdjustPolicy(
+        QtWidgets.QComboBox.SizeAdjustPolicy.AdjustToMinimumContentsLengthWithIcon
+    )
     box.setProperty("optional", optional)
     return box
 
@@ -50,22 +66,44 @@ class ColumnsBox(QtWidgets.QGroupBox):
         unit_column = 13
 
         def axis_label(text: str, row: int, axis: int) -> None:
-            grid.addWidget(QtWidgets.QLabel(f"<b>{text}</b>"), row, 1 + 3 * axis, QtCore.Qt.AlignmentFlag.AlignRight)
+            grid.addWidget(
+                QtWidgets.QLabel(f"<b>{text}</b>"),
+                row,
+                1 + 3 * axis,
+                QtCore.Qt.AlignmentFlag.AlignRight,
+            )
 
         self.time_column = _column_box("time-column", optional=False)
         self.time_unit = _unit_box("time-unit", TIME_UNITS)
-        self.rate_box = QtWidgets.QDoubleSpinBox(objectName="rate-hz", minimum=0.01, maximum=100000.0, decimals=2,
-                                                 value=100.0, suffix=" Hz")
+        self.rate_box = QtWidgets.QDoubleSpinBox(
+            objectName="rate-hz",
+            minimum=0.01,
+            maximum=100000.0,
+            decimals=2,
+            value=100.0,
+            suffix=" Hz",
+        )
         self.rate_box.setToolTip("The sampling rate, for a file without a time column")
         grid.addWidget(QtWidgets.QLabel("Time"), 0, 0)
         grid.addWidget(self.time_column, 0, 3)
-        grid.addWidget(QtWidgets.QLabel("without a time column, a fixed rate"), 0, 4, 1, 5, QtCore.Qt.AlignmentFlag.AlignRight)
+        grid.addWidget(
+            QtWidgets.QLabel("without a time column, a fixed rate"),
+            0,
+            4,
+            1,
+            5,
+            QtCore.Qt.AlignmentFlag.AlignRight,
+        )
         grid.addWidget(self.rate_box, 0, 9)
         grid.addWidget(self.time_unit, 0, unit_column)
         self.time_column.currentIndexChanged.connect(self._on_time_column)
         self.axes, self.signs, self.units = {}, {}, {}
         for row, sensor in enumerate(SENSORS, start=1):
-            grid.addWidget(QtWidgets.QLabel(SENSOR_TITLES[sensor] + (" (needed)" if sensor == "gyro" else "")), row, 0)
+            grid.addWidget(
+                QtWidgets.QLabel(SENSOR_TITLES[sensor] + (" (needed)" if sensor == "gyro" else "")),
+                row,
+                0,
+            )
             self.axes[sensor] = [_column_box(f"{sensor}-{a}") for a in "xyz"]
             self.signs[sensor] = []
             for i, column_box in enumerate(self.axes[sensor]):
@@ -99,16 +137,23 @@ class ColumnsBox(QtWidgets.QGroupBox):
         for column in (3, 6, 9, 12):
             grid.setColumnStretch(column, 1)
         grid.setColumnMinimumWidth(unit_column - 1, 16)
-        note = QtWidgets.QLabel("The columns chosen for x, y, z are the sensor's own axes in that order (a sign "
-                                "flips one); the reference quaternion turns sensor into world, w first. A reference "
-                                "position needs the attitude too. Units are picked on the right.")
+        note = QtWidgets.QLabel(
+            "The columns chosen for x, y, z are the sensor's own axes in that order (a sign "
+            "flips one); the reference quaternion turns sensor into world, w first. A reference "
+            "position needs the attitude too. Units are picked on the right."
+        )
         note.setWordWrap(True)
         note.setStyleSheet("color:#666;")
         grid.addWidget(note, 6, 0, 1, unit_column + 1)
 
     def set_names(self, names: list[str]) -> None:
         """Offer the file's columns (``names``, in file order) in every column box."""
-        boxes = [self.time_column, *(b for axes in self.axes.values() for b in axes), *self.quat, *self.pos]
+        boxes = [
+            self.time_column,
+            *(b for axes in self.axes.values() for b in axes),
+            *self.quat,
+            *self.pos,
+        ]
         for box in boxes:
             box.blockSignals(True)
             box.clear()
@@ -122,7 +167,7 @@ class ColumnsBox(QtWidgets.QGroupBox):
         self._on_time_column()
 
     def apply_guess(self, guess) -> None:
-        """Show ``guess`` (a ``core.logs.column_guess.guess_mapping`` result)."""
+        """Show ``guess`` (a ``imuscope.core.logs.column_guess.guess_mapping`` result)."""
         choose(self.time_column, NO_TIME_COLUMN if guess.time is None else guess.time)
         self.time_unit.setCurrentIndex(max(0, self.time_unit.findData(guess.time_unit)))
         for sensor in SENSORS:
@@ -130,7 +175,10 @@ class ColumnsBox(QtWidgets.QGroupBox):
             for box, column in zip(self.axes[sensor], columns):
                 choose(box, column)
             self.units[sensor].setCurrentIndex(max(0, self.units[sensor].findData(unit)))
-        for boxes, columns in ((self.quat, guess.quat or [NOT_IN_FILE] * 4), (self.pos, guess.pos or [NOT_IN_FILE] * 3)):
+        for boxes, columns in (
+            (self.quat, guess.quat or [NOT_IN_FILE] * 4),
+            (self.pos, guess.pos or [NOT_IN_FILE] * 3),
+        ):
             for box, column in zip(boxes, columns):
                 choose(box, column)
         self.pos_unit.setCurrentIndex(max(0, self.pos_unit.findData(guess.pos_unit)))
@@ -157,19 +205,29 @@ class ColumnsBox(QtWidgets.QGroupBox):
         if self.time_column.currentData() == NO_TIME_COLUMN:
             record["time"] = {"rate_hz": round(self.rate_box.value(), 6)}
         else:
-            record["time"] = {"column": reference(self.time_column.currentData()), "unit": self.time_unit.currentData()}
+            record["time"] = {
+                "column": reference(self.time_column.currentData()),
+                "unit": self.time_unit.currentData(),
+            }
         for sensor in SENSORS:
             chosen = columns(self.axes[sensor], SENSOR_TITLES[sensor].lower())
             if chosen is None:
                 if sensor == "gyro":
-                    raise LogFormatError(path, "choose the gyroscope's three columns (every log needs them)")
+                    raise LogFormatError(
+                        path, "choose the gyroscope's three columns (every log needs them)"
+                    )
                 continue
-            record[sensor] = {"columns": chosen, "unit": self.units[sensor].currentData(),
-                              "signs": [box.currentData() for box in self.signs[sensor]]}
+            record[sensor] = {
+                "columns": chosen,
+                "unit": self.units[sensor].currentData(),
+                "signs": [box.currentData() for box in self.signs[sensor]],
+            }
         quat = columns(self.quat, "reference attitude")
         pos = columns(self.pos, "reference position")
         if pos is not None and quat is None:
-            raise LogFormatError(path, "a reference position needs the reference attitude's columns too")
+            raise LogFormatError(
+                path, "a reference position needs the reference attitude's columns too"
+            )
         if quat is not None:
             record["reference"] = {"quat": quat, "frame": self.frame_box.currentData()}
             if pos is not None:
@@ -188,9 +246,13 @@ class ColumnsBox(QtWidgets.QGroupBox):
             spec = record.get(sensor)
             for i, box in enumerate(self.axes[sensor]):
                 choose(box, index(spec["columns"][i]) if spec else NOT_IN_FILE)
-                self.signs[sensor][i].setCurrentIndex(self.signs[sensor][i].findData((spec or {}).get("signs", [1, 1, 1])[i]))
+                self.signs[sensor][i].setCurrentIndex(
+                    self.signs[sensor][i].findData((spec or {}).get("signs", [1, 1, 1])[i])
+                )
             if spec:
-                self.units[sensor].setCurrentIndex(max(0, self.units[sensor].findData(spec["unit"])))
+                self.units[sensor].setCurrentIndex(
+                    max(0, self.units[sensor].findData(spec["unit"]))
+                )
         ref = record.get("reference") or {}
         for boxes, key in ((self.quat, "quat"), (self.pos, "pos")):
             for i, box in enumerate(boxes):

@@ -12,7 +12,7 @@ import json
 
 from pyqtgraph.Qt import QtCore, QtWidgets
 
-from app.fact_text import one_line
+from imuscope.app.fact_text import one_line
 
 REFRESH_MS = 500
 
@@ -20,7 +20,7 @@ REFRESH_MS = 500
 def live_information(live, pipeline=None, compared=None) -> dict:
     """The live source's device: its info, corrections, profile and counters (JSON types), and
     how its samples are processed (``pipeline``, and the engine ``compared`` beside it)."""
-    from core.profiles import profile_path
+    from imuscope.core.calibration.profiles import profile_path
 
     info = live.device.info
     header = info.header()
@@ -28,14 +28,23 @@ def live_information(live, pipeline=None, compared=None) -> dict:
     return {
         "device": header,
         "state": live.attach.state,
-        "rate_hz": {"nominal": round(live.nominal_rate_hz, 3), "achieved": round(live.achieved_rate_hz, 1)},
+        "rate_hz": {
+            "nominal": round(live.nominal_rate_hz, 3),
+            "achieved": round(live.achieved_rate_hz, 1),
+        },
         "corrections in force": calibration,
-        "profile": {"file": str(profile_path(live.attach.profile_serial)),
-                    "processing applies": live.attach.current_profile_header(),
-                    "problems": list(live.attach.profile_problems)},
+        "profile": {
+            "file": str(profile_path(live.attach.profile_serial)),
+            "processing applies": live.attach.current_profile_header(),
+            "problems": list(live.attach.profile_problems),
+        },
         "counters": live.device.counters.as_dict(),
         "recording": _recording_information(live.recorder),
-        **({"processing": _pipeline_information(pipeline, compared)} if pipeline is not None else {}),
+        **(
+            {"processing": _pipeline_information(pipeline, compared)}
+            if pipeline is not None
+            else {}
+        ),
     }
 
 
@@ -44,32 +53,50 @@ def _pipeline_information(pipeline, compared=None) -> dict | str:
     engine = getattr(pipeline, "engine", None)
     if engine is None:
         return getattr(pipeline, "name", "stand-in")
-    facts = {"engine": engine.spec, "engine_parameters": engine.parameter_values(), "zupt": pipeline.zupt,
-             "zupt_thresholds": pipeline.params.to_dict()}
+    facts = {
+        "engine": engine.spec,
+        "engine_parameters": engine.parameter_values(),
+        "zupt": pipeline.zupt,
+        "zupt_thresholds": pipeline.params.to_dict(),
+    }
     compared_engine = getattr(getattr(compared, "pipeline", None), "engine", None)
     if compared_engine is not None:
-        facts["compared engine"] = {"engine": compared_engine.spec,
-                                    "engine_parameters": compared_engine.parameter_values()}
+        facts["compared engine"] = {
+            "engine": compared_engine.spec,
+            "engine_parameters": compared_engine.parameter_values(),
+        }
     return facts
 
 
 def _recording_information(recorder) -> dict | str:
     if recorder is None:
         return "not recording"
-    return {"file": str(recorder.paths[-1]), "parts": len(recorder.paths), "samples_written": recorder.samples_written,
-            "on_disk_bytes": recorder.size_on_disk, "markers": recorder.markers_added, "error": recorder.error}
+    return {
+        "file": str(recorder.paths[-1]),
+        "parts": len(recorder.paths),
+        "samples_written": recorder.samples_written,
+        "on_disk_bytes": recorder.size_on_disk,
+        "markers": recorder.markers_added,
+        "error": recorder.error,
+    }
 
 
 def log_information(loaded) -> dict:
     """A loaded log: its file, length, how it was processed, and its header as written
-    (``core.logs.facts``, as ``imuscope info`` prints them)."""
-    from core.logs.facts import log_facts
+    (``imuscope.core.logs.facts``, as ``imuscope info`` prints them)."""
+    from imuscope.core.logs.facts import log_facts
 
     facts = log_facts(loaded.path, loaded.header, loaded.block)
     header = facts.pop("header")
-    if "marker list" in facts:  # a row each in the tree: "marker 3" → "12.500 s · turn left (added)"
-        facts["marker list"] = {f"marker {m['number']}": f"{m['time_s']:.3f} s" + (f" · {m['note']}" if m["note"] else "")
-                                + (" (added)" if m["from"] == "added" else "") for m in facts["marker list"]}
+    if (
+        "marker list" in facts
+    ):  # a row each in the tree: "marker 3" → "12.500 s · turn left (added)"
+        facts["marker list"] = {
+            f"marker {m['number']}": f"{m['time_s']:.3f} s"
+            + (f" · {m['note']}" if m["note"] else "")
+            + (" (added)" if m["from"] == "added" else "")
+            for m in facts["marker list"]
+        }
     return {**facts, "processed with": _log_processing(loaded), "header": header}
 
 
@@ -77,22 +104,26 @@ def _log_processing(loaded) -> dict:
     """The engine a loaded log was processed with, every parameter in force, the detector's thresholds."""
     processed = {"engine": loaded.engine, "zupt": loaded.zupt, "zupt_preset": loaded.zupt_preset}
     try:
-        from core.session.backend import zupt_profile
-        from core.fusion import get_engine
-        from core.zupt import ZuptParams
+        from imuscope.core.session.backend import zupt_profile
+        from imuscope.core.fusion import get_engine
+        from imuscope.core.motion.zupt import ZuptParams
     except ImportError:  # no fusion package: the stand-in ran
         return processed
     ran = loaded.engine
     mounting = (getattr(loaded, "mounting", None) or {}).get("mounting") or {}
     if mounting:  # what the automatic detector made of the log
-        from core.auto_choice import describe_mounting
+        from imuscope.core.motion.auto_choice import describe_mounting
 
         processed["automatic detector"] = describe_mounting(loaded.mounting)
         if mounting.get("fallback") and ran.partition(":")[0] == "ins":
             ran = "default"  # the INS did not apply: the attitude engine on its defaults ran
     engine = get_engine(ran, offline=True)
-    processed.update({"engine in use": engine.spec, "engine_parameters": engine.parameter_values()},
-                     zupt_thresholds=ZuptParams.from_profile(zupt_profile(loaded.profile, loaded.zupt_preset)).to_dict())
+    processed.update(
+        {"engine in use": engine.spec, "engine_parameters": engine.parameter_values()},
+        zupt_thresholds=ZuptParams.from_profile(
+            zupt_profile(loaded.profile, loaded.zupt_preset)
+        ).to_dict(),
+    )
     return processed
 
 
@@ -106,9 +137,13 @@ class InfoDialog(QtWidgets.QDialog):
         self.tree = QtWidgets.QTreeWidget()
         self.tree.setHeaderLabels(["", "value"])
         self.tree.setAlternatingRowColors(True)
-        self.buttons = QtWidgets.QDialogButtonBox(QtWidgets.QDialogButtonBox.StandardButton.Close, parent=self)
+        self.buttons = QtWidgets.QDialogButtonBox(
+            QtWidgets.QDialogButtonBox.StandardButton.Close, parent=self
+        )
         self.buttons.rejected.connect(self.close)
-        copy = self.buttons.addButton("Copy as JSON", QtWidgets.QDialogButtonBox.ButtonRole.ActionRole)
+        copy = self.buttons.addButton(
+            "Copy as JSON", QtWidgets.QDialogButtonBox.ButtonRole.ActionRole
+        )
         copy.clicked.connect(self.copy)
         layout = QtWidgets.QVBoxLayout(self)
         layout.addWidget(self.tree, 1)
@@ -138,7 +173,10 @@ class InfoDialog(QtWidgets.QDialog):
         shown; for tests and scripts."""
         item = self.tree.invisibleRootItem()
         for key in path:
-            item = next((item.child(i) for i in range(item.childCount()) if item.child(i).text(0) == key), None)
+            item = next(
+                (item.child(i) for i in range(item.childCount()) if item.child(i).text(0) == key),
+                None,
+            )
             if item is None:
                 return None
         return item.text(1)

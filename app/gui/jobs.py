@@ -1,6 +1,6 @@
 """Background jobs of the window's parts, with a typed hand-back of each result.
 
-A part starts a job (``app.gui.workers``) with the function that takes its result and what the
+A part starts a job (``imuscope.app.gui.workers``) with the function that takes its result and what the
 banner says when it fails: ``jobs.start(ExportResultsJob(results, path), self._on_exported,
 failure="Cannot export the results", announced=True)``. The result comes back in the GUI thread
 (the runner is a QObject living there, so the job's signals are queued to it), as the job's
@@ -14,8 +14,8 @@ from typing import Any, Callable
 
 from pyqtgraph.Qt import QtCore
 
-from app.gui.workers import Job
-from core.memory import release_freed_memory
+from imuscope.app.gui.workers import Job
+from imuscope.core.memory import release_freed_memory
 
 Done = Callable[[Any, Any], None]  # (the job, what its work() returned)
 Failed = Callable[[Any, str], None]  # (the job, the message)
@@ -40,8 +40,14 @@ class JobRunner(QtCore.QObject):
         self._status_bar = status_bar
         self._started: dict[Job, _Started] = {}
 
-    def start(self, job: Job, done: Done, failure: str | Failed, announced: bool = False,
-              finish_on_close: bool = False) -> Job:
+    def start(
+        self,
+        job: Job,
+        done: Done,
+        failure: str | Failed,
+        announced: bool = False,
+        finish_on_close: bool = False,
+    ) -> Job:
         """Start ``job``; ``done(job, result)`` when it finishes, ``failure`` when it fails (a
         cancelled job calls neither)."""
         self._started[job] = _Started(done, failure, announced, finish_on_close)

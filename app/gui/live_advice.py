@@ -10,7 +10,7 @@ import time
 
 import numpy as np
 
-from core.session import backend
+from imuscope.core.session import backend
 
 LIVE_ADVICE_WINDOW_S = 30.0  # live, the foot-preset advice looks at this much of the newest data
 COMPASS_ADVICE_WINDOW_S = 10.0  # live, the compass advice looks at this much of the newest data …
@@ -21,8 +21,12 @@ LIVE_ADVICE_EVERY_S = 5.0  # … this often, until it has been given once for th
 
 def offer_foot_preset(banner, why: str, use) -> None:
     """The banner that offers the foot-mounted detector, with a button (``use()``) that switches to it."""
-    banner.show_message(f"{why}. Zero-velocity updates need the foot-mounted detector for it.", "info",
-                        topic="zupt-advice", action=("Use foot-mounted ZUPT", use))
+    banner.show_message(
+        f"{why}. Zero-velocity updates need the foot-mounted detector for it.",
+        "info",
+        topic="zupt-advice",
+        action=("Use foot-mounted ZUPT", use),
+    )
 
 
 class LiveAdvice:
@@ -32,8 +36,12 @@ class LiveAdvice:
         """``use_foot_preset()``: the foot advice's button (switch the detector to the foot preset)."""
         self.session = session
         self._use_foot_preset = use_foot_preset
-        self.compass_wizard = None  # a callable opening the compass wizard (the compass advice's button)
-        self._zupt_due_s: float | None = None  # monotonic s of the next foot-preset check (None: given)
+        self.compass_wizard = (
+            None  # a callable opening the compass wizard (the compass advice's button)
+        )
+        self._zupt_due_s: float | None = (
+            None  # monotonic s of the next foot-preset check (None: given)
+        )
         self._compass_due_s: float | None = None
 
     def restart(self) -> None:
@@ -51,17 +59,27 @@ class LiveAdvice:
         whose stances the detector in use misses."""
         settings, banner, live = self.session.settings, self.session.banner, self.session.live
         due = self._zupt_due_s
-        # the automatic detector finds a walk itself (app.gui.live_auto): the advice is the hand detector's
-        if due is None or time.monotonic() < due or not settings.zupt or settings.zupt_preset in ("foot", "auto"):
+        # the automatic detector finds a walk itself (imuscope.app.gui.live_auto): the advice is the hand detector's
+        if (
+            due is None
+            or time.monotonic() < due
+            or not settings.zupt
+            or settings.zupt_preset in ("foot", "auto")
+        ):
             return
         self._zupt_due_s = time.monotonic() + LIVE_ADVICE_EVERY_S
         if banner.isVisible() and banner.kind != "info":
             return  # a warning or an error stays in view
-        advice = backend.foot_preset_advice(live.ring.latest(LIVE_ADVICE_WINDOW_S), live.attach.profile_header)
+        advice = backend.foot_preset_advice(
+            live.ring.latest(LIVE_ADVICE_WINDOW_S), live.attach.profile_header
+        )
         if advice:
             self._zupt_due_s = None
-            offer_foot_preset(banner, f"{live.device.info.name}: {advice} over the last {LIVE_ADVICE_WINDOW_S:g} s",
-                              self._use_foot_preset)
+            offer_foot_preset(
+                banner,
+                f"{live.device.info.name}: {advice} over the last {LIVE_ADVICE_WINDOW_S:g} s",
+                self._use_foot_preset,
+            )
 
     def _check_compass(self) -> None:
         """When the device has no compass calibration and the field strength changes as the
@@ -78,8 +96,12 @@ class LiveAdvice:
         self._compass_due_s = time.monotonic() + LIVE_ADVICE_EVERY_S
         buffer = session.plot_buffer
         time_s = buffer.time()
-        window_s = min(COMPASS_ADVICE_WINDOW_S, 0.9 * session.settings.plot_window_s)  # what the plot buffer holds
-        busy = session.banner.isVisible() and session.banner.topic != "live-mounting"  # news (app.gui.live_auto) gives way
+        window_s = min(
+            COMPASS_ADVICE_WINDOW_S, 0.9 * session.settings.plot_window_s
+        )  # what the plot buffer holds
+        busy = (
+            session.banner.isVisible() and session.banner.topic != "live-mounting"
+        )  # news (imuscope.app.gui.live_auto) gives way
         if busy or not len(time_s) or time_s[-1] - time_s[0] < window_s:
             return  # another message stays in view; or too little data yet
         recent = time_s >= time_s[-1] - window_s
@@ -95,5 +117,11 @@ class LiveAdvice:
             session.banner.show_message(
                 f"{live.device.info.name}: the field strength changes by ±{100 * spread:.1f} % as the board "
                 "turns, and the compass has no calibration (hard and soft iron do this), so heading will be off. "
-                "Calibrate it once for this device.", "info", topic="compass-advice",
-                action=("Calibrate the compass", lambda: self.compass_wizard and self.compass_wizard()))
+                "Calibrate it once for this device.",
+                "info",
+                topic="compass-advice",
+                action=(
+                    "Calibrate the compass",
+                    lambda: self.compass_wizard and self.compass_wizard(),
+                ),
+            )

@@ -1,8 +1,8 @@
 """A second engine on the live samples (the compare box, live): the choice, and its trajectory
 and attitude in the 3D view.
 
-The engine itself (:class:`core.session.live_comparison.LiveComparison`, Qt-free) runs in the
-live session's worker thread beside the first (``core.session.live_session``), which puts its
+The engine itself (:class:`imuscope.core.session.live_comparison.LiveComparison`, Qt-free) runs in the
+live session's worker thread beside the first (``imuscope.core.session.live_session``), which puts its
 attitude and positions into the result rows; this part chooses it, builds it and draws it.
 """
 
@@ -11,8 +11,8 @@ from __future__ import annotations
 import numpy as np
 from pyqtgraph.Qt import QtCore
 
-from app.gui.compare_choices import DEFAULTS_TRAIL
-from core.session.live_comparison import LiveComparison
+from imuscope.app.gui.compare_choices import DEFAULTS_TRAIL
+from imuscope.core.session.live_comparison import LiveComparison
 
 __all__ = ["LiveComparePart", "LiveComparison"]
 
@@ -42,13 +42,17 @@ class LiveComparePart(QtCore.QObject):
     def set_choice(self, choice: str) -> bool:
         """Run engine ``choice`` beside the one in use ("" or an engine that needs the whole
         recording: none); False when it cannot run live."""
-        from core.session import backend
+        from imuscope.core.session import backend
 
-        causal = bool(choice) and (choice == DEFAULTS_TRAIL
-                                   or choice in backend.engine_names() and backend.engine_is_causal(choice))
+        causal = bool(choice) and (
+            choice == DEFAULTS_TRAIL
+            or choice in backend.engine_names()
+            and backend.engine_is_causal(choice)
+        )
         if choice and not causal:
-            self.session.status.showMessage(f"compare: {choice} needs the whole log, so it is offered on replays only",
-                                            5000)
+            self.session.status.showMessage(
+                f"compare: {choice} needs the whole log, so it is offered on replays only", 5000
+            )
         self.choice = choice if causal else ""
         self.restart()
         self.chosen.emit()
@@ -57,7 +61,7 @@ class LiveComparePart(QtCore.QObject):
     def spec(self) -> str:
         """The spec the compared engine runs live ("" when none is compared): the engine chosen
         with its parameters, or the engine in use on its defaults."""
-        from core.session import backend
+        from imuscope.core.session import backend
 
         if self.choice == DEFAULTS_TRAIL:
             return backend.engine_to_tune(self.session.settings.engine, offline=False) or ""
@@ -65,7 +69,7 @@ class LiveComparePart(QtCore.QObject):
 
     def restart(self) -> None:
         """The second engine from the start (a new connection, engine, detector or setting)."""
-        from core.session import backend
+        from imuscope.core.session import backend
 
         session = self.session
         self._hand_over(None)
@@ -75,8 +79,13 @@ class LiveComparePart(QtCore.QObject):
             self.scene.set_compare_pose(None)
             return
         live = session.live
-        pipeline = backend.make_live_pipeline(self.spec(), session.settings.zupt, live.attach.profile_header,
-                                              session.zupt_spec(), live.event_interval_s)
+        pipeline = backend.make_live_pipeline(
+            self.spec(),
+            session.settings.zupt,
+            live.attach.profile_header,
+            session.zupt_spec(),
+            live.event_interval_s,
+        )
         self._hand_over(LiveComparison(pipeline, self.choice))
 
     def _hand_over(self, comparison) -> None:
@@ -97,4 +106,6 @@ class LiveComparePart(QtCore.QObject):
             self.scene.set_compare_pose(None)
             return
         self.scene.set_compare_pose(self.newest_quat)
-        self.scene.set_compare_trail(np.column_stack([trail_buffer.column(f"cmp_pos_m_{a}") for a in "xyz"]))
+        self.scene.set_compare_trail(
+            np.column_stack([trail_buffer.column(f"cmp_pos_m_{a}") for a in "xyz"])
+        )

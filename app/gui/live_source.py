@@ -1,7 +1,7 @@
-"""Moved to ``core.session.live_source`` (Qt-free); this name stays for imports not yet updated."""
+"""Moved to ``imuscope.core.session.live_source`` (Qt-free); this name stays for imports not yet updated."""
 
 import sys
 
-from core.session import live_source as _moved
+from imuscope.core.session import live_source as _moved
 
 sys.modules[__name__] = _moved

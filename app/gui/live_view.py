@@ -1,13 +1,13 @@
 """The live view: a device opened, its samples through the live pipeline, drawn each frame.
 
-A part of the window (``app.gui.session``). It owns the live source's connection and its live
-session (``core.session.live_session``: the pipeline, the compared engine, the ground truth and
+A part of the window (``imuscope.app.gui.session``). It owns the live source's connection and its live
+session (``imuscope.core.session.live_session``: the pipeline, the compared engine, the ground truth and
 the UDP output run there, in a worker thread of its own), the plot and trail buffers, Zero gyro,
 the advice it gives from the newest data (``live_advice``: the foot-mounted detector, an
 uncalibrated compass) and what an unplugged device shows. Each display frame the window calls :meth:`frame`: it pulls
 the result rows new since the last frame, appends them to the plot and trail buffers and moves
 the plots and the 3D scene; it processes nothing (never one Qt signal per sample).
-A log played as a live stream is the ``replay://`` device (``core.devices.replay``), through the
+A log played as a live stream is the ``replay://`` device (``imuscope.core.devices.replay``), through the
 same session.
 """
 
@@ -18,21 +18,30 @@ import time
 import numpy as np
 from pyqtgraph.Qt import QtCore
 
-from core.session import backend
-from core.session.buffers import RollingColumns
-from core.session.live_session import TRAIL_COLUMNS, LiveSession
-from core.session.live_source import LiveSource
-from core.session.plot_table import all_columns
-from app.gui.live_advice import LiveAdvice
-from app.gui.plot_timing import (MAX_PLOTS_PER_FRAME, PLOT_REDRAWS_PER_S, PLOTS_PER_FRAME, READOUT_INTERVAL_S,
-                                 Y_FIT_INTERVAL_S)
-from core.devices.usb.choice import is_1056_url
-from core.errors import ImuscopeError
-from core.timebase import silence_s
-from core.zupt import ZuptParams
+from imuscope.core.session import backend
+from imuscope.core.session.buffers import RollingColumns
+from imuscope.core.session.live_session import TRAIL_COLUMNS, LiveSession
+from imuscope.core.session.live_source import LiveSource
+from imuscope.core.session.plot_table import all_columns
+from imuscope.app.gui.live_advice import LiveAdvice
+from imuscope.app.gui.plot_timing import (
+    MAX_PLOTS_PER_FRAME,
+    PLOT_REDRAWS_PER_S,
+    PLOTS_PER_FRAME,
+    READOUT_INTERVAL_S,
+    Y_FIT_INTERVAL_S,
+)
+from imuscope.core.devices.usb.choice import is_1056_url
+from imuscope.core.errors import ImuscopeError
+from imuscope.core.timebase import silence_s
+from imuscope.core.motion.zupt import ZuptParams
 
-LIVE_IN_READER_THREAD = False  # the live pipeline in a worker of its own: a slow engine never delays a read
-PRESENT_WAIT_S = 0.1  # a frame not presented by then (a hidden 3D view) no longer holds the drawing back
+LIVE_IN_READER_THREAD = (
+    False  # the live pipeline in a worker of its own: a slow engine never delays a read
+)
+PRESENT_WAIT_S = (
+    0.1  # a frame not presented by then (a hidden 3D view) no longer holds the drawing back
+)
 
 
 def zupt_params(profile, preset: str) -> ZuptParams:
@@ -54,16 +63,32 @@ class LivePart(QtCore.QObject):
         self.session, self.scene, self.plots, self.compare = session, scene, plots, compare
         self._is_minimised = is_minimised
         self.zupt_params = ZuptParams()  # the detector thresholds the live plots compare with
-        self.display_paused = False  # the plots and the 3D view hold still (Space); the data goes on
+        self.display_paused = (
+            False  # the plots and the 3D view hold still (Space); the data goes on
+        )
         self.trail_buffer: RollingColumns | None = None
-        self.last = {"quat": np.array([1.0, 0, 0, 0]), "pos": np.zeros(3), "acc": None, "mag": None, "vel": None}
+        self.last = {
+            "quat": np.array([1.0, 0, 0, 0]),
+            "pos": np.zeros(3),
+            "acc": None,
+            "mag": None,
+            "vel": None,
+        }
         self._next_seq = 0  # the live session's first result row not pulled yet
-        self._trail_from_seq = 0  # rows before this were measured from the origin before Reset position
+        self._trail_from_seq = (
+            0  # rows before this were measured from the origin before Reset position
+        )
         self._last_y_fit = 0.0
-        self._plot_credit = 0.0  # plot redraws due (PLOT_REDRAWS_PER_S × the time since the last frame)
+        self._plot_credit = (
+            0.0  # plot redraws due (PLOT_REDRAWS_PER_S × the time since the last frame)
+        )
         self._last_frame_s: float | None = None
-        self._drawn_at_s: float | None = None  # monotonic s of a drawing the 3D view has not presented yet
-        self._pending_arrival: float | None = None  # host s the newest drawn block arrived in the reader
+        self._drawn_at_s: float | None = (
+            None  # monotonic s of a drawing the 3D view has not presented yet
+        )
+        self._pending_arrival: float | None = (
+            None  # host s the newest drawn block arrived in the reader
+        )
         self._profile_generation = 0  # which of the live source's attach profiles the pipeline uses
         self._showing_disconnect = False
         self._awaiting_gyro_zero = False  # Zero gyro was pressed; its outcome is not shown yet
@@ -87,7 +112,9 @@ class LivePart(QtCore.QObject):
         capacity = int(settings.plot_window_s * rate_hz * 1.1) + 16
         self.session.plot_buffer = RollingColumns(capacity, all_columns())
         trail_capacity = int(max(settings.trail_s, 1.0) * rate_hz * 1.1) + 16
-        self.trail_buffer = RollingColumns(trail_capacity, TRAIL_COLUMNS)  # and the compared engine's
+        self.trail_buffer = RollingColumns(
+            trail_capacity, TRAIL_COLUMNS
+        )  # and the compared engine's
 
     # --- connecting -------------------------------------------------------------------------
     def connect_device(self, url: str, interval_ms: float) -> bool:
@@ -113,11 +140,15 @@ class LivePart(QtCore.QObject):
         self.make_buffers(source.sample_rate_hz)
         self._next_seq = self._trail_from_seq = 0
         self._drawn_at_s = self._last_frame_s = None
-        live_session = LiveSession(source, self.new_pipeline(), self.zupt_params, in_reader=LIVE_IN_READER_THREAD)
+        live_session = LiveSession(
+            source, self.new_pipeline(), self.zupt_params, in_reader=LIVE_IN_READER_THREAD
+        )
         live_session.set_streamer(session.udp_streamer)
         session.live_session = live_session.start()
         self.plots.begin_live(self.settings.plot_window_s)
-        self.plots.set_truth_available(source.has_truth)  # the simulator: errors against its truth, live
+        self.plots.set_truth_available(
+            source.has_truth
+        )  # the simulator: errors against its truth, live
         self.settings.last_device = url
         if is_1056_url(url) and session.banner.kind == "info":
             session.banner.hide()
@@ -154,14 +185,22 @@ class LivePart(QtCore.QObject):
         self.zupt_params = ZuptParams()
         try:
             self.zupt_params = zupt_params(profile, session.zupt_spec())
-            pipeline = backend.make_live_pipeline(session.engine_spec(offline=False), self.settings.zupt, profile,
-                                                  session.zupt_spec(), live.event_interval_s if live is not None else None,
-                                                  live_kind=session.live_kind)
+            pipeline = backend.make_live_pipeline(
+                session.engine_spec(offline=False),
+                self.settings.zupt,
+                profile,
+                session.zupt_spec(),
+                live.event_interval_s if live is not None else None,
+                live_kind=session.live_kind,
+            )
             self.compare.restart()  # the compared engine starts with it, on the same settings
             return pipeline
         except Exception as exc:
-            session.banner.show_message(f"Engine {session.engine_spec(offline=False)!r} cannot run live: {exc}; "
-                                        "showing tilt and heading only", "warning")
+            session.banner.show_message(
+                f"Engine {session.engine_spec(offline=False)!r} cannot run live: {exc}; "
+                "showing tilt and heading only",
+                "warning",
+            )
             return backend.TiltHeadingPipeline()
 
     def _use_new_pipeline(self) -> None:
@@ -182,7 +221,9 @@ class LivePart(QtCore.QObject):
             if notice.kind == "compare":
                 self.compare.failed(notice.text)
             else:
-                self.session.banner.show_message(notice.text, "error" if notice.kind == "error" else "warning")
+                self.session.banner.show_message(
+                    notice.text, "error" if notice.kind == "error" else "warning"
+                )
 
     # --- each frame -------------------------------------------------------------------------
     def frame(self) -> None:
@@ -208,7 +249,11 @@ class LivePart(QtCore.QObject):
         if self.display_paused:
             return  # the buffers, the pipeline and any recording stay current; the screen holds
         now = time.monotonic()
-        if self._drawn_at_s is not None and now - self._drawn_at_s < PRESENT_WAIT_S and self.scene.isExposed():
+        if (
+            self._drawn_at_s is not None
+            and now - self._drawn_at_s < PRESENT_WAIT_S
+            and self.scene.isExposed()
+        ):
             return  # the last drawing is not on screen yet (a busy CPU): draw once it is, not twice
         self._drawn_at_s = now
 
@@ -221,10 +266,14 @@ class LivePart(QtCore.QObject):
         if plots_shown:
             redrawn = self.plots.update_live(plot_buffer, self._plots_due(now))
             self.plots.shift_markers(end, redrawn)
-            self.plots.show_values(lambda name: float(plot_buffer.column(name)[-1]), redrawn, READOUT_INTERVAL_S)
+            self.plots.show_values(
+                lambda name: float(plot_buffer.column(name)[-1]), redrawn, READOUT_INTERVAL_S
+            )
         if plots_shown and now - self._last_y_fit >= Y_FIT_INTERVAL_S:
             self._last_y_fit = now
-            self.plots.fit_y_ranges(time_s, plot_buffer.column, end - self.settings.plot_window_s, end)
+            self.plots.fit_y_ranges(
+                time_s, plot_buffer.column, end - self.settings.plot_window_s, end
+            )
         self.scene.set_pose(last["quat"], last["pos"])
         self.scene.set_vectors(last["acc"], last["mag"], last["vel"])
         trail = self.trail_positions()
@@ -236,11 +285,17 @@ class LivePart(QtCore.QObject):
 
     def _plots_due(self, now: float) -> int:
         """How many plots to redraw this frame: PLOT_REDRAWS_PER_S over the time since the last."""
-        elapsed = PLOTS_PER_FRAME / PLOT_REDRAWS_PER_S if self._last_frame_s is None else now - self._last_frame_s
+        elapsed = (
+            PLOTS_PER_FRAME / PLOT_REDRAWS_PER_S
+            if self._last_frame_s is None
+            else now - self._last_frame_s
+        )
         self._last_frame_s = now
         # capped: a frame that came late redraws a few more plots, never all of them (each costs
         # ~1 ms; redrawing all on a starved CPU would make the next frame later still)
-        self._plot_credit = min(self._plot_credit + elapsed * PLOT_REDRAWS_PER_S, float(MAX_PLOTS_PER_FRAME))
+        self._plot_credit = min(
+            self._plot_credit + elapsed * PLOT_REDRAWS_PER_S, float(MAX_PLOTS_PER_FRAME)
+        )
         due = int(self._plot_credit)
         self._plot_credit -= due
         return due
@@ -265,8 +320,11 @@ class LivePart(QtCore.QObject):
         pipeline and any recording go on, and resuming shows the present at once."""
         self.display_paused = bool(paused) and self.session.mode == "live"
         if self.display_paused:
-            self.session.banner.show_message("Display paused: the device, the fusion and any recording go on. "
-                                             "Space resumes.", "info", topic="display-paused")
+            self.session.banner.show_message(
+                "Display paused: the device, the fusion and any recording go on. Space resumes.",
+                "info",
+                topic="display-paused",
+            )
         else:
             self.session.banner.retract("display-paused")
 
@@ -321,14 +379,19 @@ class LivePart(QtCore.QObject):
         self._awaiting_gyro_zero = False
         if status == "refused":
             session.status.clearMessage()
-            session.banner.show_message(f"{reason[:1].upper()}{reason[1:]}. Keep the board still and try again.",
-                                        "warning", topic="gyro-zero")
+            session.banner.show_message(
+                f"{reason[:1].upper()}{reason[1:]}. Keep the board still and try again.",
+                "warning",
+                topic="gyro-zero",
+            )
             return
         session.banner.retract("gyro-zero")
         offsets = live.device.info.calibration.get("host", {}).get("gyro_offsets_dps")
         detail = f": offsets {', '.join(f'{v:+.3f}' for v in offsets)} °/s" if offsets else ""
-        # the recorder starts its next file where the new offsets begin (core.recorder)
-        recording = "; the recording goes on in a new file with them" if live.recorder is not None else ""
+        # the recorder starts its next file where the new offsets begin (imuscope.core.session.recorder)
+        recording = (
+            "; the recording goes on in a new file with them" if live.recorder is not None else ""
+        )
         session.status.showMessage(f"Gyro zeroed{detail}{recording}", 8000)
 
     # --- twice a second ---------------------------------------------------------------------
@@ -343,7 +406,9 @@ class LivePart(QtCore.QObject):
         if self._awaiting_gyro_zero:
             self._show_gyro_zero_outcome()
         reader = live.reader
-        worker_error = self.session.live_session.error if self.session.live_session is not None else None
+        worker_error = (
+            self.session.live_session.error if self.session.live_session is not None else None
+        )
         if worker_error is not None:
             self.session.banner.show_message(f"Live processing stopped: {worker_error}", "error")
             self.disconnect_device()
@@ -360,10 +425,17 @@ class LivePart(QtCore.QObject):
         if live.disconnected:
             if not self._showing_disconnect:
                 self._showing_disconnect = True
-                recording = " Recording continues when it comes back." if live.recorder is not None else ""
-                banner.show_message(f"{live.device.info.name} disconnected — waiting for it to be "
-                                    f"plugged in again.{recording}", "warning")
-            device_label.setText(f"{live.device.info.name} · serial {live.device.info.serial or '?'} · disconnected")
+                recording = (
+                    " Recording continues when it comes back." if live.recorder is not None else ""
+                )
+                banner.show_message(
+                    f"{live.device.info.name} disconnected — waiting for it to be "
+                    f"plugged in again.{recording}",
+                    "warning",
+                )
+            device_label.setText(
+                f"{live.device.info.name} · serial {live.device.info.serial or '?'} · disconnected"
+            )
         elif self._showing_disconnect:
             self._showing_disconnect = False
             banner.hide()

@@ -1,7 +1,7 @@
 """The main window: toolbar, 3D view, plots, replay transport, status bar, settings.
 
 Data flow (never one Qt signal per sample): the device's reader thread fills a ring buffer and
-wakes the live session's worker (``core.session.live_session``), which runs the live pipeline,
+wakes the live session's worker (``imuscope.core.session.live_session``), which runs the live pipeline,
 the compared engine, the ground truth and the UDP output and appends the results to a ring of
 its own; one display timer (~60 Hz) pulls the result rows new since the last frame, appends them
 to the plots' fixed-size buffers, redraws a few plots in turn and moves the 3D scene. A loaded
@@ -13,7 +13,7 @@ libraries are imported (:meth:`MainWindow._finish_start`); ``start_finished`` sa
 is done. Speed figures and the cost of each part: ``benchmarks/bench_gui.py``.
 
 The window builds the parts (``window_layout``) and lays them out; it holds no feature's state.
-Each part owns its widgets and state and shares one ``Session`` (``app.gui.session``): the live
+Each part owns its widgets and state and shares one ``Session`` (``imuscope.app.gui.session``): the live
 view (``live_view``), the replay (``replay_mode``, ``replay_compare``), recording, markers, the
 range, exports, tuning and scores, the plot choice and XY plots, UDP output, the device picker
 and tools, drops. This module keeps start-up, the toolbar's engine / ZUPT / interval choices
@@ -28,30 +28,31 @@ import time
 import numpy as np
 from pyqtgraph.Qt import QtCore, QtGui, QtWidgets
 
-from app.gui import engine_boxes, gui_thread_gc
-from core.session import backend
-from app.gui.tuning import ProcessingChange
-from app.gui.jobs import JobRunner
-from app.gui.exports import ask_save_path
-from app.gui.live_gait import LiveGaitPart
-from app.gui.recording_controls import RecordingPart
-from app.gui.file_drops import FileDropsPart
-from app.gui.status_line import FrameStats, pipeline_text, source_texts
-from app.gui.device_picker import DevicePickerPart, default_device_url, device_label  # noqa: F401
-from app.gui.shortcuts import show_shortcuts
-from app.gui.transport import PlaybackClock
-from app.gui.session import Session
-from app.gui.udp_output import UdpOutputPart
-from app.gui import window_layout
-from app.gui.window_layout import ZUPT_PRESET_LABELS, app_icon
-from app.settings import Settings, load_settings, save_settings
-from core import __version__
-from core.frames import gl_to_enu
+from imuscope.app.gui import engine_boxes, gui_thread_gc
+from imuscope.core.session import backend
+from imuscope.app.gui.tuning import ProcessingChange
+from imuscope.app.gui.jobs import JobRunner
+from imuscope.app.gui.exports import ask_save_path
+from imuscope.app.gui.live_gait import LiveGaitPart
+from imuscope.app.gui.recording_controls import RecordingPart
+from imuscope.app.gui.file_drops import FileDropsPart
+from imuscope.app.gui.status_line import FrameStats, pipeline_text, source_texts
+from imuscope.app.gui.device_picker import DevicePickerPart, default_device_url, device_label  # noqa: F401
+from imuscope.app.gui.shortcuts import show_shortcuts
+from imuscope.app.gui.transport import PlaybackClock
+from imuscope.app.gui.session import Session
+from imuscope.app.gui.udp_output import UdpOutputPart
+from imuscope.app.gui import window_layout
+from imuscope.app.gui.window_layout import ZUPT_PRESET_LABELS, app_icon
+from imuscope.app.settings import Settings, load_settings, save_settings
+from imuscope.core import __version__
+from imuscope.core.frames import gl_to_enu
 
 __all__ = ["MainWindow", "app_icon", "FIRST_RUN_HINT", "PLOTS_PER_FRAME"]
 
 DISPLAY_INTERVAL_MS = 16  # ~60 frames/s requested; the achieved rate is measured, not assumed
-from app.gui.plot_timing import PLOTS_PER_FRAME  # noqa: E402  (live plots redrawn per display frame, in turn)
+from imuscope.app.gui.plot_timing import PLOTS_PER_FRAME  # noqa: E402  (live plots redrawn per display frame, in turn)
+
 STATUS_INTERVAL_MS = 500
 STARTUP_FALLBACK_MS = 1000  # open the device even if the 3D view has not drawn by then
 FIRST_RUN_HINT = "No 1056 attached — showing the simulator. Drop a log here to replay it."
@@ -59,7 +60,10 @@ FIRST_RUN_HINT = "No 1056 attached — showing the simulator. Drop a log here to
 
 def _on_session(name: str) -> property:
     """The window's name for what the session holds (the parts read it there)."""
-    return property(lambda self: getattr(self.session, name), lambda self, value: setattr(self.session, name, value))
+    return property(
+        lambda self: getattr(self.session, name),
+        lambda self, value: setattr(self.session, name, value),
+    )
 
 
 class MainWindow(QtWidgets.QMainWindow):
@@ -76,10 +80,17 @@ class MainWindow(QtWidgets.QMainWindow):
     plot_buffer = _on_session("plot_buffer")
     _dropped_logs = _on_session("listed_logs")
 
-    def __init__(self, settings: Settings | None = None, device_url: str | None = None, files=(),
-                 start_live: bool = True):
+    def __init__(
+        self,
+        settings: Settings | None = None,
+        device_url: str | None = None,
+        files=(),
+        start_live: bool = True,
+    ):
         super().__init__()
-        gui_thread_gc.hold(self)  # Qt objects must not be freed in the reader thread (see the module)
+        gui_thread_gc.hold(
+            self
+        )  # Qt objects must not be freed in the reader thread (see the module)
         self.settings = settings if settings is not None else load_settings()
         self.session = Session(self.settings, None, self.statusBar(), self, PlaybackClock())
         self.session.recent_files_changed.connect(self._fill_recent_menu)
@@ -94,7 +105,9 @@ class MainWindow(QtWidgets.QMainWindow):
 
         self._showing_disconnect = False
         self._profile_generation = 0  # which of the live source's attach profiles the pipeline uses
-        self._live_advice_due_s: float | None = None  # monotonic s of the next live foot-preset check
+        self._live_advice_due_s: float | None = (
+            None  # monotonic s of the next live foot-preset check
+        )
         self.stats = FrameStats()
         self._last_shown_position: float | None = None
         self._pipeline_warned = False
@@ -104,8 +117,12 @@ class MainWindow(QtWidgets.QMainWindow):
         window_layout.build_central(self)
         self.session.banner = self.banner
         self.udp_output = UdpOutputPart(self.session, self)
-        self.drops = FileDropsPart(self.session, self, lambda path: self.tuning.import_setup(path),
-                                   lambda path: self.device_tools.import_calibration_file(path))
+        self.drops = FileDropsPart(
+            self.session,
+            self,
+            lambda path: self.tuning.import_setup(path),
+            lambda path: self.device_tools.import_calibration_file(path),
+        )
         self.picker = DevicePickerPart(self.session, self)
         self.picker.device_wanted.connect(self.connect_device)
         self.picker.disconnect_wanted.connect(self.disconnect_device)
@@ -155,7 +172,12 @@ class MainWindow(QtWidgets.QMainWindow):
         self.start_finished.emit()
 
     def _fill_engine_boxes(self) -> None:
-        engine_boxes.fill(self.engine_box, self.compare_choice, self.replay_compare.add_compare_item, self.settings)
+        engine_boxes.fill(
+            self.engine_box,
+            self.compare_choice,
+            self.replay_compare.add_compare_item,
+            self.settings,
+        )
 
     def label_engine_boxes(self) -> None:
         """The engine box's and the compare box's texts again, after parameters were set."""
@@ -163,7 +185,9 @@ class MainWindow(QtWidgets.QMainWindow):
 
     def _update_pipeline_label(self) -> None:
         if not getattr(self, "started_up", False):
-            self.pipeline_label.setText("fusion: starting…")  # importing it waits for the first frame
+            self.pipeline_label.setText(
+                "fusion: starting…"
+            )  # importing it waits for the first frame
             return
         compared = self.live_compare.spec() if self.live_compare.comparison is not None else None
         self.pipeline_label.setText(pipeline_text(self.session, compared))
@@ -203,9 +227,11 @@ class MainWindow(QtWidgets.QMainWindow):
             self._on_engine_chosen(index)
 
     def _on_processing_changed(self, change: ProcessingChange) -> None:
-        """Engine parameters, detector thresholds or a setup were put in force (app.gui.tuning)."""
+        """Engine parameters, detector thresholds or a setup were put in force (imuscope.app.gui.tuning)."""
         settings = self.settings
-        if change.widgets_from_settings:  # a setup: the toolbar and the ZUPT menu show what it chose
+        if (
+            change.widgets_from_settings
+        ):  # a setup: the toolbar and the ZUPT menu show what it chose
             self.zupt_preset_actions[settings.zupt_preset].setChecked(True)
             self.zupt_action.setChecked(settings.zupt)
             if self.engine_box.findData(settings.engine) >= 0:
@@ -228,7 +254,9 @@ class MainWindow(QtWidgets.QMainWindow):
         self.settings.engine = self.engine_box.itemData(index)
         if self.mode == "live":
             self.live_view.restart_pipeline()
-            self.markers.mark_live_change(backend.engine_in_use(self.session.engine_spec(offline=False), offline=False))
+            self.markers.mark_live_change(
+                backend.engine_in_use(self.session.engine_spec(offline=False), offline=False)
+            )
         elif self.mode == "replay":
             self.replay.reprocess()
 
@@ -240,7 +268,7 @@ class MainWindow(QtWidgets.QMainWindow):
             self.replay.reprocess()
 
     def set_zupt_preset(self, preset: str) -> None:
-        """Use the "auto" detector (core.auto_choice) or the "hand" or "foot" stationary-detector
+        """Use the "auto" detector (imuscope.core.motion.auto_choice) or the "hand" or "foot" stationary-detector
         thresholds, live and on the loaded log."""
         if preset not in ZUPT_PRESET_LABELS:
             raise ValueError(f"unknown ZUPT preset {preset!r}")
@@ -265,7 +293,9 @@ class MainWindow(QtWidgets.QMainWindow):
 
     def _on_compare_engine(self, index: int) -> None:
         choice = self.compare_choice.itemData(index)
-        if self.mode == "live":  # a second engine on the live samples (app.gui.live_compare)
+        if (
+            self.mode == "live"
+        ):  # a second engine on the live samples (imuscope.app.gui.live_compare)
             if not self.live_compare.set_choice(choice):
                 self.compare_choice.setCurrentIndex(0)
         elif self.mode == "replay":
@@ -310,7 +340,9 @@ class MainWindow(QtWidgets.QMainWindow):
         if self.mode == "replay" and self.loaded is not None:
             points = self.session.replay_pos
             if self.scene.trail_compare.visible():
-                points = np.vstack([points, gl_to_enu(np.asarray(self.scene.trail_compare.pos, dtype=float))])
+                points = np.vstack(
+                    [points, gl_to_enu(np.asarray(self.scene.trail_compare.pos, dtype=float))]
+                )
         else:
             points = self.live_view.trail_positions()
         if self.scene.fit_view(points) and self.follow_action.isChecked():
@@ -351,8 +383,11 @@ class MainWindow(QtWidgets.QMainWindow):
         self.recent_menu.setEnabled(bool(self.settings.recent_files))
 
     def _about(self) -> None:
-        QtWidgets.QMessageBox.about(self, "About imuscope",
-                                    f"imuscope {__version__}\nPhidgetSpatial 3/3/3 1056 viewer, recorder and replay.")
+        QtWidgets.QMessageBox.about(
+            self,
+            "About imuscope",
+            f"imuscope {__version__}\nPhidgetSpatial 3/3/3 1056 viewer, recorder and replay.",
+        )
 
     # ==================================================================================
     # frames and status
@@ -379,7 +414,9 @@ class MainWindow(QtWidgets.QMainWindow):
         self.fps_label.setText(f"{fps:.0f} fps" if fps > 0 else "3D idle")
         self._update_pipeline_label()
         self.udp_output.update_label()
-        for label, text in zip((self.device_label, self.rate_label, self.counters_label), source_texts(self.session)):
+        for label, text in zip(
+            (self.device_label, self.rate_label, self.counters_label), source_texts(self.session)
+        ):
             label.setText(text)
         if self.mode == "live" and self.live is not None:
             self.recording.update_label()
@@ -394,7 +431,9 @@ class MainWindow(QtWidgets.QMainWindow):
         native GL window, so the scene is rendered and drawn over its place."""
         image = self.grab().toImage()
         painter = QtGui.QPainter(image)
-        painter.drawImage(self.scene_view.mapTo(self, QtCore.QPoint(0, 0)), self.scene.render_image())
+        painter.drawImage(
+            self.scene_view.mapTo(self, QtCore.QPoint(0, 0)), self.scene.render_image()
+        )
         painter.end()
         return image
 
@@ -415,11 +454,13 @@ class MainWindow(QtWidgets.QMainWindow):
         self.drops.drop(event)
 
     def open_paths(self, paths) -> None:
-        """Files and folders dropped or given on the command line (app.gui.file_drops)."""
+        """Files and folders dropped or given on the command line (imuscope.app.gui.file_drops)."""
         self.drops.open_paths(paths)
 
     def save_settings(self) -> None:
-        self.settings.window_geometry_b64 = base64.b64encode(bytes(self.saveGeometry())).decode("ascii")
+        self.settings.window_geometry_b64 = base64.b64encode(bytes(self.saveGeometry())).decode(
+            "ascii"
+        )
         self.settings.window_state_b64 = base64.b64encode(bytes(self.saveState())).decode("ascii")
         self.settings.shown_first_run_hint = True
         save_settings(self.settings)

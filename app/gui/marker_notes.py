@@ -1,12 +1,12 @@
 """Markers with notes: what a moment was, said while recording or afterwards on replay.
 
-A part of the window (``app.gui.session``) with its Markers dialog (Replay → Markers…, drawn by
-``app.gui.markers_dialog``). Live, M marks the moment in the recording
-(``app.gui.recording_controls``) and Shift+M marks it and asks for a note; the recorder keeps the
+A part of the window (``imuscope.app.gui.session``) with its Markers dialog (Replay → Markers…, drawn by
+``imuscope.app.gui.markers_dialog``). Live, M marks the moment in the recording
+(``imuscope.app.gui.recording_controls``) and Shift+M marks it and asks for a note; the recorder keeps the
 note beside the part of the recording that holds the marker. On replay M adds a marker at the
 cursor and Shift+M one with a note; the dialog lists every marker (go to one, edit its note,
 remove one), and each change is saved at once in the markers file beside the log
-(``core.markers``): the log itself is never rewritten.
+(``imuscope.core.logs.markers``): the log itself is never rewritten.
 """
 
 from __future__ import annotations
@@ -14,10 +14,20 @@ from __future__ import annotations
 import numpy as np
 from pyqtgraph.Qt import QtCore, QtWidgets
 
-from app.gui.actions import make_action
-from app.gui.markers_dialog import MarkersDialog
-from core.markers import (MAX_NOTE_CHARS, Marker, log_markers, marker_spans, recorded_markers, save_markers, sidecar_path,
-                          with_added, with_note, without)
+from imuscope.app.gui.actions import make_action
+from imuscope.app.gui.markers_dialog import MarkersDialog
+from imuscope.core.logs.markers import (
+    MAX_NOTE_CHARS,
+    Marker,
+    log_markers,
+    marker_spans,
+    recorded_markers,
+    save_markers,
+    sidecar_path,
+    with_added,
+    with_note,
+    without,
+)
 
 
 class MarkersPart(QtCore.QObject):
@@ -31,12 +41,18 @@ class MarkersPart(QtCore.QObject):
         self._replay_markers: list[Marker] = []  # the loaded log's markers, as shown
         self._recorded_markers: list[Marker] = []  # the loaded log's marker column
         self._markers_problem: str | None = None  # a damaged markers file: why nothing is changed
-        self._markers_undo: list[list[Marker]] = []  # the loaded log's markers before each change (Undo)
+        self._markers_undo: list[
+            list[Marker]
+        ] = []  # the loaded log's markers before each change (Undo)
         self._marker_times = np.zeros(0)  # s: the loaded log's markers' times
         self.markers_dialog: MarkersDialog | None = None
         self._notes_error_shown: str | None = None  # the recorder's notes error the banner has said
-        self._live_markers: list[tuple[float, int | str]] = []  # (device time s, label): recording markers, processing changes
-        self._recording_marker_times: dict[int, float] = {}  # the recording's markers: number → time on screen (s)
+        self._live_markers: list[
+            tuple[float, int | str]
+        ] = []  # (device time s, label): recording markers, processing changes
+        self._recording_marker_times: dict[
+            int, float
+        ] = {}  # the recording's markers: number → time on screen (s)
         self._recording_marker_lines: dict[int, int] = {}  # number → its index in _live_markers
         self._build_actions(parent_widget)
         session.mode_changed.connect(self._on_mode)
@@ -44,21 +60,44 @@ class MarkersPart(QtCore.QObject):
         session.recording_changed.connect(self._on_recording_changed)
 
     def _build_actions(self, owner) -> None:
-        self.marker_action = make_action(owner, "Add marker", self.add_marker, "M",
-                                         tip="Mark this moment in the recording, or on a replay the cursor's "
-                                             "(N and Shift+N jump between markers)")
+        self.marker_action = make_action(
+            owner,
+            "Add marker",
+            self.add_marker,
+            "M",
+            tip="Mark this moment in the recording, or on a replay the cursor's "
+            "(N and Shift+N jump between markers)",
+        )
         self.marker_action.setEnabled(False)
-        self.marker_note_action = make_action(owner, "Add marker with note…", self.add_marker_with_note, "Shift+M",
-                                              tip="A marker, then a note saying what the moment was")
+        self.marker_note_action = make_action(
+            owner,
+            "Add marker with note…",
+            self.add_marker_with_note,
+            "Shift+M",
+            tip="A marker, then a note saying what the moment was",
+        )
         self.marker_note_action.setEnabled(False)
-        self.markers_action = make_action(owner, "Markers…", self.show_markers, "Ctrl+M",
-                                          tip="Every marker of the recording or the loaded log: go to one, edit its "
-                                              "note, add or remove one")
-        self.next_marker_action = make_action(owner, "Next marker", lambda: self.jump_to_marker(+1), "N")
-        self.previous_marker_action = make_action(owner, "Previous marker", lambda: self.jump_to_marker(-1), "Shift+N")
+        self.markers_action = make_action(
+            owner,
+            "Markers…",
+            self.show_markers,
+            "Ctrl+M",
+            tip="Every marker of the recording or the loaded log: go to one, edit its "
+            "note, add or remove one",
+        )
+        self.next_marker_action = make_action(
+            owner, "Next marker", lambda: self.jump_to_marker(+1), "N"
+        )
+        self.previous_marker_action = make_action(
+            owner, "Previous marker", lambda: self.jump_to_marker(-1), "Shift+N"
+        )
         self.between_markers_action = make_action(
-            owner, "Select between markers", self.select_between_markers, "B",
-            tip="Select from the marker before the cursor to the next one: its path, loop closure, statistics")
+            owner,
+            "Select between markers",
+            self.select_between_markers,
+            "B",
+            tip="Select from the marker before the cursor to the next one: its path, loop closure, statistics",
+        )
 
     def _on_mode(self, mode: str) -> None:
         if mode == "live":  # a new connection: no lines yet
@@ -87,7 +126,9 @@ class MarkersPart(QtCore.QObject):
         now = self.session.clock.position_s
         ahead = times[times > now + 1e-6] if direction > 0 else times[times < now - 1e-6]
         if not len(ahead):
-            self.session.status.showMessage("No further marker" if len(times) else "This log has no markers", 3000)
+            self.session.status.showMessage(
+                "No further marker" if len(times) else "This log has no markers", 3000
+            )
             return
         self.session.seek_requested.emit(float(ahead[0] if direction > 0 else ahead[-1]))
 
@@ -123,8 +164,12 @@ class MarkersPart(QtCore.QObject):
         if self.session.mode != "replay" or self.session.loaded is None:
             return False
         if self._markers_problem:
-            self.session.banner.show_message(f"{sidecar_path(self.session.loaded.path).name} is damaged, so markers are not changed: "
-                                     f"mend or remove it first", "warning", topic="markers-file")
+            self.session.banner.show_message(
+                f"{sidecar_path(self.session.loaded.path).name} is damaged, so markers are not changed: "
+                f"mend or remove it first",
+                "warning",
+                topic="markers-file",
+            )
             return False
         return True
 
@@ -134,23 +179,33 @@ class MarkersPart(QtCore.QObject):
         if self.session.mode != "replay":
             return None
         now = self.session.clock.position_s
-        spans = [(a, b) for a, b in marker_spans(self._replay_markers) if a.time_s <= now + 1e-6 < b.time_s]
+        spans = [
+            (a, b)
+            for a, b in marker_spans(self._replay_markers)
+            if a.time_s <= now + 1e-6 < b.time_s
+        ]
         if not spans:
             self.session.status.showMessage("The cursor is not between two markers", 4000)
             return None
         first, second = spans[-1]
         self.range.select_range(first.time_s, second.time_s)
-        self.session.status.showMessage(f"Selected from marker {first.number} to marker {second.number}", 4000)
+        self.session.status.showMessage(
+            f"Selected from marker {first.number} to marker {second.number}", 4000
+        )
         return first.time_s, second.time_s
 
     def add_replay_marker(self, note: str = "") -> Marker | None:
         """A marker at the replay's cursor (M on replay), saved beside the log; None if it cannot be."""
         if not self._replay_markers_editable():
             return None
-        markers, marker = with_added(self._replay_markers, self._recorded_markers, self.session.clock.position_s, note)
+        markers, marker = with_added(
+            self._replay_markers, self._recorded_markers, self.session.clock.position_s, note
+        )
         if not self._change_replay_markers(markers):
             return None
-        self.session.status.showMessage(f"Marker {marker.number} added at {marker.time_s:.3f} s", 4000)
+        self.session.status.showMessage(
+            f"Marker {marker.number} added at {marker.time_s:.3f} s", 4000
+        )
         return marker
 
     def set_replay_marker_note(self, number: int, note: str) -> bool:
@@ -185,8 +240,12 @@ class MarkersPart(QtCore.QObject):
         try:
             save_markers(self.session.loaded.path, markers, self._recorded_markers)
         except OSError as exc:
-            self.session.banner.show_message(f"Cannot save the markers beside the log: {sidecar_path(self.session.loaded.path)}: "
-                                     f"{exc.strerror or exc}", "error", topic="markers-file")
+            self.session.banner.show_message(
+                f"Cannot save the markers beside the log: {sidecar_path(self.session.loaded.path)}: "
+                f"{exc.strerror or exc}",
+                "error",
+                topic="markers-file",
+            )
             self._refresh_markers_dialog()  # the table goes back to what is saved
             return False
         if undoable and markers != before:
@@ -208,9 +267,14 @@ class MarkersPart(QtCore.QObject):
             return False
         self._show_notes_error(recorder)
         index = self._recording_marker_lines.get(number)
-        if index is not None and index < len(self._live_markers):  # the marker's line in the plots gets the note too
+        if index is not None and index < len(
+            self._live_markers
+        ):  # the marker's line in the plots gets the note too
             time_s, _ = self._live_markers[index]
-            self._live_markers[index] = (time_s, Marker(number, time_s, recorder.marker_note(number)).label)
+            self._live_markers[index] = (
+                time_s,
+                Marker(number, time_s, recorder.marker_note(number)).label,
+            )
         self._redraw_live_markers()
         self._refresh_markers_dialog()
         return True
@@ -219,12 +283,20 @@ class MarkersPart(QtCore.QObject):
         """Live: every marker line (the recording's, the processing changes) at its time before the newest sample."""
         if self._live_markers:
             times, labels = zip(*self._live_markers)
-            newest = float(self.session.plot_buffer.time()[-1]) if self.session.plot_buffer.count else 0.0
+            newest = (
+                float(self.session.plot_buffer.time()[-1])
+                if self.session.plot_buffer.count
+                else 0.0
+            )
             self.plots.set_markers(times, labels, offset_s=newest)
 
     def _show_notes_error(self, recorder) -> None:
         """A markers file the disk refused while recording (the recording goes on): said once."""
-        if recorder is not None and recorder.notes_error and recorder.notes_error != self._notes_error_shown:
+        if (
+            recorder is not None
+            and recorder.notes_error
+            and recorder.notes_error != self._notes_error_shown
+        ):
             self._notes_error_shown = recorder.notes_error
             self.session.banner.show_message(recorder.notes_error, "error", topic="markers-file")
 
@@ -242,8 +314,10 @@ class MarkersPart(QtCore.QObject):
         recorder = self.session.recorder()
         if recorder is None:
             return []
-        return [Marker(number, time_s, recorder.marker_note(number), recorded=True)
-                for number, time_s in self._recording_marker_times.items()]
+        return [
+            Marker(number, time_s, recorder.marker_note(number), recorded=True)
+            for number, time_s in self._recording_marker_times.items()
+        ]
 
     # --- both ------------------------------------------------------------------------------
     def markers_shown(self) -> list[Marker]:
@@ -261,16 +335,27 @@ class MarkersPart(QtCore.QObject):
             self.session.status.showMessage("Markers go into a recording: press Record first", 4000)
         else:
             self.session.status.showMessage(f"Marker {number} set", 3000)
-            self.session.live_marker_added.emit(number, float(self.session.plot_buffer.time()[-1])
-                                                if self.session.plot_buffer.count else 0.0)
+            self.session.live_marker_added.emit(
+                number,
+                float(self.session.plot_buffer.time()[-1])
+                if self.session.plot_buffer.count
+                else 0.0,
+            )
             # shown live at the newest sample on screen (the log holds it on the next one recorded)
-            self._note_live_marker(number, float(self.session.plot_buffer.time()[-1]) if self.session.plot_buffer.count else 0.0)
+            self._note_live_marker(
+                number,
+                float(self.session.plot_buffer.time()[-1])
+                if self.session.plot_buffer.count
+                else 0.0,
+            )
         return number
 
     def _enable_marker_actions(self) -> None:
         """M and Shift+M: while recording, and on a replay."""
         recorder = self.session.recorder()
-        enabled = (self.session.mode == "replay" and self.session.loaded is not None) or (recorder is not None and recorder.error is None)
+        enabled = (self.session.mode == "replay" and self.session.loaded is not None) or (
+            recorder is not None and recorder.error is None
+        )
         self.marker_action.setEnabled(enabled)
         self.marker_note_action.setEnabled(enabled)
 
@@ -325,17 +410,33 @@ class MarkersPart(QtCore.QObject):
         if self.session.mode == "replay" and self.session.loaded is not None:
             name = self.session.loaded.path.name
             problem = self._markers_problem
-            summary = (f"{name}: {len(self._replay_markers)} marker(s). M adds one at the cursor, Shift+M one with "
-                       f"a note; notes and added markers are kept in {sidecar_path(name).name}, the log is not "
-                       "changed." if not problem else problem)
-            dialog.show_markers(self._replay_markers, summary, replay=True, editable=not problem,
-                                can_undo=bool(self._markers_undo))
+            summary = (
+                f"{name}: {len(self._replay_markers)} marker(s). M adds one at the cursor, Shift+M one with "
+                f"a note; notes and added markers are kept in {sidecar_path(name).name}, the log is not "
+                "changed."
+                if not problem
+                else problem
+            )
+            dialog.show_markers(
+                self._replay_markers,
+                summary,
+                replay=True,
+                editable=not problem,
+                can_undo=bool(self._markers_undo),
+            )
             return
         recorder = self.session.recorder()
         if recorder is None:
-            dialog.show_markers([], "Markers go into a recording: press Record, then M marks the moment "
-                                    "(Shift+M with a note). A replay lists its log's markers here.", False, False)
+            dialog.show_markers(
+                [],
+                "Markers go into a recording: press Record, then M marks the moment "
+                "(Shift+M with a note). A replay lists its log's markers here.",
+                False,
+                False,
+            )
             return
-        summary = (f"Recording {recorder.paths[-1].name}: M marks the moment, Shift+M with a note. Times are the "
-                   "newest sample on screen when it was set; the log marks the next sample recorded.")
+        summary = (
+            f"Recording {recorder.paths[-1].name}: M marks the moment, Shift+M with a note. Times are the "
+            "newest sample on screen when it was set; the log marks the next sample recorded."
+        )
         dialog.show_markers(self._recording_markers(), summary, replay=False, editable=True)

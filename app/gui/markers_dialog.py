@@ -1,13 +1,13 @@
 """The Markers dialog (Replay → Markers…): every marker of the recording or of the loaded log in a
 table, to go to one, edit its note, add, remove or undo. It only shows markers and asks for
-changes by signal; ``app.gui.marker_notes`` (``MarkersPart``) makes and saves them.
+changes by signal; ``imuscope.app.gui.marker_notes`` (``MarkersPart``) makes and saves them.
 """
 
 from __future__ import annotations
 
 from pyqtgraph.Qt import QtCore, QtGui, QtWidgets
 
-from core.markers import Marker
+from imuscope.core.logs.markers import Marker
 
 _COLUMNS = ("#", "time (s)", "note", "from")
 
@@ -31,16 +31,27 @@ class MarkersDialog(QtWidgets.QDialog):
         self.table = QtWidgets.QTableWidget(0, len(_COLUMNS))
         self.table.setHorizontalHeaderLabels(_COLUMNS)
         self.table.verticalHeader().hide()
-        self.table.horizontalHeader().setSectionResizeMode(2, QtWidgets.QHeaderView.ResizeMode.Stretch)
+        self.table.horizontalHeader().setSectionResizeMode(
+            2, QtWidgets.QHeaderView.ResizeMode.Stretch
+        )
         self.table.setSelectionBehavior(QtWidgets.QAbstractItemView.SelectionBehavior.SelectRows)
         self.table.setSelectionMode(QtWidgets.QAbstractItemView.SelectionMode.SingleSelection)
         self.table.itemChanged.connect(self._on_item_changed)
-        self.table.cellDoubleClicked.connect(lambda row, column: column != 2 and self._go_to_row(row))
-        self.go_button = QtWidgets.QPushButton("Go to", clicked=lambda: self._go_to_row(self.table.currentRow()))
-        self.add_button = QtWidgets.QPushButton("Add at the cursor", clicked=lambda: self.add_requested.emit())
+        self.table.cellDoubleClicked.connect(
+            lambda row, column: column != 2 and self._go_to_row(row)
+        )
+        self.go_button = QtWidgets.QPushButton(
+            "Go to", clicked=lambda: self._go_to_row(self.table.currentRow())
+        )
+        self.add_button = QtWidgets.QPushButton(
+            "Add at the cursor", clicked=lambda: self.add_requested.emit()
+        )
         self.remove_button = QtWidgets.QPushButton("Remove", clicked=self._remove_current)
-        self.undo_button = QtWidgets.QPushButton("Undo", clicked=lambda: self.undo_requested.emit(),
-                                                 toolTip="The markers as they were before the last change (Ctrl+Z)")
+        self.undo_button = QtWidgets.QPushButton(
+            "Undo",
+            clicked=lambda: self.undo_requested.emit(),
+            toolTip="The markers as they were before the last change (Ctrl+Z)",
+        )
         self.table.installEventFilter(self)  # Delete removes the selected marker (see eventFilter)
         buttons = QtWidgets.QHBoxLayout()
         for button in (self.go_button, self.add_button, self.remove_button, self.undo_button):
@@ -53,8 +64,14 @@ class MarkersDialog(QtWidgets.QDialog):
         layout.addLayout(buttons)
         self.markers: list[Marker] = []
 
-    def show_markers(self, markers: list[Marker], summary: str, replay: bool, editable: bool,
-                     can_undo: bool = False) -> None:
+    def show_markers(
+        self,
+        markers: list[Marker],
+        summary: str,
+        replay: bool,
+        editable: bool,
+        can_undo: bool = False,
+    ) -> None:
         """Fill the table. ``replay``: markers can be gone to, added and removed; ``editable``:
         notes can be changed (not when the markers file is damaged, nor without a recording);
         ``can_undo``: a change of them can be taken back."""
@@ -63,7 +80,12 @@ class MarkersDialog(QtWidgets.QDialog):
         self.markers = list(markers)
         self.table.setRowCount(len(markers))
         for row, marker in enumerate(markers):
-            cells = (str(marker.number), f"{marker.time_s:.3f}", marker.note, "log" if marker.recorded else "added")
+            cells = (
+                str(marker.number),
+                f"{marker.time_s:.3f}",
+                marker.note,
+                "log" if marker.recorded else "added",
+            )
             for column, text in enumerate(cells):
                 item = QtWidgets.QTableWidgetItem(text)
                 flags = QtCore.Qt.ItemFlag.ItemIsEnabled | QtCore.Qt.ItemFlag.ItemIsSelectable
@@ -71,8 +93,11 @@ class MarkersDialog(QtWidgets.QDialog):
                     flags |= QtCore.Qt.ItemFlag.ItemIsEditable
                 item.setFlags(flags)
                 if column == 3:
-                    item.setToolTip("set while recording (the log's marker column)" if marker.recorded
-                                    else "added on replay (kept in the markers file)")
+                    item.setToolTip(
+                        "set while recording (the log's marker column)"
+                        if marker.recorded
+                        else "added on replay (kept in the markers file)"
+                    )
                 self.table.setItem(row, column, item)
             if marker.number == current:
                 self.table.selectRow(row)

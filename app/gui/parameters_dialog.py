@@ -1,4 +1,4 @@
-"""A dialog that sets parameters (``core.fusion.parameters``) of several owners: Device → Engine
+"""A dialog that sets parameters (``imuscope.core.params``) of several owners: Device → Engine
 parameters… (an owner per engine) and ZUPT → Detector thresholds… (one per preset).
 
 One owner at a time (the picker at the top starts on the one in use): a row per parameter with
@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from pyqtgraph.Qt import QtCore, QtWidgets
 
-from core.fusion.parameters import Parameter, changed_values
+from imuscope.core.params import Parameter, changed_values
 
 ERROR_STYLE = "color: #b00020"
 
@@ -20,8 +20,16 @@ ERROR_STYLE = "color: #b00020"
 class ParametersDialog(QtWidgets.QDialog):
     applied = QtCore.Signal(dict)  # Apply or OK: every owner's changed values (values_by_owner)
 
-    def __init__(self, title: str, owner_label: str, parameters_by_owner: dict[str, tuple[Parameter, ...]],
-                 values_by_owner: dict, current: str, descriptions: dict[str, str] | None = None, parent=None):
+    def __init__(
+        self,
+        title: str,
+        owner_label: str,
+        parameters_by_owner: dict[str, tuple[Parameter, ...]],
+        values_by_owner: dict,
+        current: str,
+        descriptions: dict[str, str] | None = None,
+        parent=None,
+    ):
         """``parameters_by_owner``: owner (an engine, a preset) → its parameters;
         ``values_by_owner``: what the user set before (owner → {parameter: value}); ``current``:
         the owner shown first; ``owner_label`` names the picker ("Engine", "Preset")."""
@@ -51,13 +59,18 @@ class ParametersDialog(QtWidgets.QDialog):
         self.message = QtWidgets.QLabel("", wordWrap=True)
         self.message.setStyleSheet(ERROR_STYLE)
         layout.addWidget(self.message)
-        self.buttons = QtWidgets.QDialogButtonBox(QtWidgets.QDialogButtonBox.StandardButton.Ok
-                                                  | QtWidgets.QDialogButtonBox.StandardButton.Apply
-                                                  | QtWidgets.QDialogButtonBox.StandardButton.Cancel)
+        self.buttons = QtWidgets.QDialogButtonBox(
+            QtWidgets.QDialogButtonBox.StandardButton.Ok
+            | QtWidgets.QDialogButtonBox.StandardButton.Apply
+            | QtWidgets.QDialogButtonBox.StandardButton.Cancel
+        )
         # Apply: in force at once, the dialog stays open (tuning live while watching the plots)
-        self.buttons.button(QtWidgets.QDialogButtonBox.StandardButton.Apply).clicked.connect(self.apply)
-        self.defaults_button = self.buttons.addButton("Restore defaults",
-                                                      QtWidgets.QDialogButtonBox.ButtonRole.ResetRole)
+        self.buttons.button(QtWidgets.QDialogButtonBox.StandardButton.Apply).clicked.connect(
+            self.apply
+        )
+        self.defaults_button = self.buttons.addButton(
+            "Restore defaults", QtWidgets.QDialogButtonBox.ButtonRole.ResetRole
+        )
         self.defaults_button.clicked.connect(self.restore_defaults)
         self.buttons.accepted.connect(self.accept)
         self.buttons.rejected.connect(self.reject)
@@ -116,7 +129,10 @@ class ParametersDialog(QtWidgets.QDialog):
     def _show(self, name: str) -> None:
         self._editors, self._labels, self._errors = {}, {}, {}
         self.message.setText("")  # a wrong value left in the owner shown before is dropped with it
-        for button in (QtWidgets.QDialogButtonBox.StandardButton.Ok, QtWidgets.QDialogButtonBox.StandardButton.Apply):
+        for button in (
+            QtWidgets.QDialogButtonBox.StandardButton.Ok,
+            QtWidgets.QDialogButtonBox.StandardButton.Apply,
+        ):
             self.buttons.button(button).setEnabled(True)
         parameters = self._parameters.get(name, ())
         self.about.setText(self._descriptions.get(name, ""))
@@ -132,14 +148,18 @@ class ParametersDialog(QtWidgets.QDialog):
                 editor.setChecked(bool(value))
                 editor.toggled.connect(lambda checked, p=parameter: self._set(p, checked))
             else:
-                editor = QtWidgets.QLineEdit(parameter.value_text(value), toolTip=parameter.description)
+                editor = QtWidgets.QLineEdit(
+                    parameter.value_text(value), toolTip=parameter.description
+                )
                 editor.setPlaceholderText(parameter.value_text(parameter.default))
                 editor.setMaximumWidth(120)
                 editor.editingFinished.connect(lambda p=parameter, e=editor: self._read(p, e))
             unit = QtWidgets.QLabel(parameter.unit)
-            help_text = QtWidgets.QLabel(f"{parameter.description} (default {parameter.value_text(parameter.default)}"
-                                         f"{' ' + parameter.unit if parameter.unit else ''}; {parameter.range_text()})",
-                                         wordWrap=True)
+            help_text = QtWidgets.QLabel(
+                f"{parameter.description} (default {parameter.value_text(parameter.default)}"
+                f"{' ' + parameter.unit if parameter.unit else ''}; {parameter.range_text()})",
+                wordWrap=True,
+            )
             help_text.setStyleSheet("color: palette(dark)")
             grid.addWidget(label, row, 0)
             cell = QtWidgets.QHBoxLayout()
@@ -168,7 +188,10 @@ class ParametersDialog(QtWidgets.QDialog):
             editor.setStyleSheet("")
             self._set(parameter, value)
         self.message.setText("; ".join(self._errors.values()))
-        for button in (QtWidgets.QDialogButtonBox.StandardButton.Ok, QtWidgets.QDialogButtonBox.StandardButton.Apply):
+        for button in (
+            QtWidgets.QDialogButtonBox.StandardButton.Ok,
+            QtWidgets.QDialogButtonBox.StandardButton.Apply,
+        ):
             self.buttons.button(button).setEnabled(not self._errors)
 
     def _set(self, parameter: Parameter, value) -> None:

@@ -1,5 +1,5 @@
 """What the plot panel draws across every plot at once: the time cursor, the selected time range
-and the recording's markers (a mixin of :class:`app.gui.plots.PlotPanel`, which holds the signals
+and the recording's markers (a mixin of :class:`imuscope.app.gui.plots.PlotPanel`, which holds the signals
 ``cursor_dragged`` and ``range_dragged``: Qt signals belong to the QObject class itself).
 
 One item per plot for each, all moved together; ``_syncing`` keeps the items' own change signals
@@ -25,22 +25,36 @@ class PlotOverlays:
         self.cursors: list[pg.InfiniteLine] = []  # one per plot
         self.regions: list[pg.LinearRegionItem] = []  # the selected time range, one per plot
         self._selected_range: tuple[float, float] | None = None
-        self._marker_lines: list[tuple[str, pg.InfiniteLine, float]] = []  # (plot key, line, time s)
+        self._marker_lines: list[
+            tuple[str, pg.InfiniteLine, float]
+        ] = []  # (plot key, line, time s)
         self._cursor_time_s = 0.0
         self._syncing = False
         self._overlay_of: dict = {}  # plot → (its cursor, its range item)
-        self._marker_args: tuple = ((), (), 0.0)  # the last set_markers call, for a plot added later
+        self._marker_args: tuple = (
+            (),
+            (),
+            0.0,
+        )  # the last set_markers call, for a plot added later
 
     def _add_overlays(self, plot: pg.PlotItem) -> None:
         """The cursor and the range items of one plot (hidden until used)."""
-        cursor = pg.InfiniteLine(angle=90, movable=True, pen=pg.mkPen(CURSOR_COLOUR, width=1.5),
-                                 hoverPen=pg.mkPen("#ffffff", width=2))
+        cursor = pg.InfiniteLine(
+            angle=90,
+            movable=True,
+            pen=pg.mkPen(CURSOR_COLOUR, width=1.5),
+            hoverPen=pg.mkPen("#ffffff", width=2),
+        )
         cursor.setVisible(False)
         cursor.sigPositionChanged.connect(self._on_cursor_moved)
         plot.addItem(cursor, ignoreBounds=True)
         self.cursors.append(cursor)
-        region = pg.LinearRegionItem(brush=pg.mkBrush(RANGE_COLOUR + "30"), hoverBrush=pg.mkBrush(RANGE_COLOUR + "50"),
-                                     pen=pg.mkPen(RANGE_COLOUR, width=1), hoverPen=pg.mkPen("#ffffff", width=2))
+        region = pg.LinearRegionItem(
+            brush=pg.mkBrush(RANGE_COLOUR + "30"),
+            hoverBrush=pg.mkBrush(RANGE_COLOUR + "50"),
+            pen=pg.mkPen(RANGE_COLOUR, width=1),
+            hoverPen=pg.mkPen("#ffffff", width=2),
+        )
         region.setZValue(-5)  # under the curves; its edges and body still take the mouse
         region.setVisible(False)
         region.sigRegionChanged.connect(self._on_region_moved)
@@ -109,9 +123,18 @@ class PlotOverlays:
             for k, (time_s, label) in enumerate(list(zip(times_s, labels))[-MAX_MARKERS_SHOWN:]):
                 # the label in the lower half (the value readout holds the top-left corner), at one
                 # of three heights in turn, so that the notes of neighbouring markers do not run together
-                line = pg.InfiniteLine(pos=float(time_s) - offset_s, angle=90, movable=False, pen=pen, label=str(label),
-                                       labelOpts={"position": LABEL_HEIGHTS[k % len(LABEL_HEIGHTS)], "color": MARKER_COLOUR,
-                                                  "anchors": [(0, 0.5), (0, 0.5)]})
+                line = pg.InfiniteLine(
+                    pos=float(time_s) - offset_s,
+                    angle=90,
+                    movable=False,
+                    pen=pen,
+                    label=str(label),
+                    labelOpts={
+                        "position": LABEL_HEIGHTS[k % len(LABEL_HEIGHTS)],
+                        "color": MARKER_COLOUR,
+                        "anchors": [(0, 0.5), (0, 0.5)],
+                    },
+                )
                 plot.addItem(line, ignoreBounds=True)
                 self._marker_lines.append((key, line, float(time_s)))
 

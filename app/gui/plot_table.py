@@ -1,7 +1,7 @@
-"""Moved to ``core.session.plot_table`` (Qt-free); this name stays for imports not yet updated."""
+"""Moved to ``imuscope.core.session.plot_table`` (Qt-free); this name stays for imports not yet updated."""
 
 import sys
 
-from core.session import plot_table as _moved
+from imuscope.core.session import plot_table as _moved
 
 sys.modules[__name__] = _moved

@@ -1,4 +1,4 @@
-"""The plot panel: draws whatever :data:`core.session.plot_table.PLOTS` describes.
+"""The plot panel: draws whatever :data:`imuscope.core.session.plot_table.PLOTS` describes.
 
 Drawing costs, not data, limit a live plot on software rendering, so the panel draws little:
 
@@ -9,10 +9,10 @@ Drawing costs, not data, limit a live plot on software rendering, so the panel d
 - live, a few plots are redrawn per frame in turn (:meth:`PlotPanel.update_live`), so each
   frame repaints only part of the panel; y ranges follow the data a few times a second.
 
-Drawn across every plot at once (:mod:`app.gui.plot_overlays`): one time cursor, shared with the
+Drawn across every plot at once (:mod:`imuscope.app.gui.plot_overlays`): one time cursor, shared with the
 3D view in replay (dragging it emits :attr:`PlotPanel.cursor_dragged`), the selected time range
 and the recording's markers. Each plot's corner reads out its channels' values
-(:meth:`PlotPanel.show_values`, :mod:`app.gui.readout`).
+(:meth:`PlotPanel.show_values`, :mod:`imuscope.app.gui.readout`).
 """
 
 from __future__ import annotations
@@ -23,10 +23,10 @@ import numpy as np
 import pyqtgraph as pg
 from pyqtgraph.Qt import QtCore, QtGui, QtWidgets
 
-from core.session.buffers import RollingColumns, peak_decimate
-from app.gui.plot_overlays import PlotOverlays
-from core.session.plot_table import PLOTS, PlotSpec
-from app.gui.readout import ValueReadout, readout_html
+from imuscope.core.session.buffers import RollingColumns, peak_decimate
+from imuscope.app.gui.plot_overlays import PlotOverlays
+from imuscope.core.session.plot_table import PLOTS, PlotSpec
+from imuscope.app.gui.readout import ValueReadout, readout_html
 
 LANE_HEIGHT = 1.0
 LANE_FILL = 0.7  # a set flag fills this share of its lane
@@ -40,7 +40,9 @@ REPLAY_AXIS_LABEL = "time"
 _CACHED = QtWidgets.QGraphicsItem.CacheMode.DeviceCoordinateCache
 
 
-TITLE_CHARS = 60  # a longer title would widen its plot, and the panel with it: the rest of the legend is "…"
+TITLE_CHARS = (
+    60  # a longer title would widen its plot, and the panel with it: the rest of the legend is "…"
+)
 
 
 def _title_html(spec: PlotSpec) -> str:
@@ -77,22 +79,32 @@ class ChannelCurves(pg.GraphicsObject):
         self.columns: list[np.ndarray] = [np.zeros(0) for _ in self.pens]
         self._bounds = QtCore.QRectF()
 
-    def set_curves(self, x: np.ndarray, columns: list[np.ndarray], pad_x: float, pad_y: float) -> None:
+    def set_curves(
+        self, x: np.ndarray, columns: list[np.ndarray], pad_x: float, pad_y: float
+    ) -> None:
         """Points in data coordinates: x (M,), one (M,) array per channel (NaN: a gap)."""
         self.x, self.columns = x, columns
-        lows = [float(np.fmin.reduce(y)) if len(y) else np.nan for y in columns]  # fmin/fmax: NaN only if all NaN
+        lows = [
+            float(np.fmin.reduce(y)) if len(y) else np.nan for y in columns
+        ]  # fmin/fmax: NaN only if all NaN
         highs = [float(np.fmax.reduce(y)) if len(y) else np.nan for y in columns]
         # a channel with no value in view (the reference, live) costs no path
-        self.paths = [pg.arrayToQPath(x, y, connect="finite") if np.isfinite(low) else QtGui.QPainterPath()
-                      for y, low in zip(columns, lows)]
+        self.paths = [
+            pg.arrayToQPath(x, y, connect="finite") if np.isfinite(low) else QtGui.QPainterPath()
+            for y, low in zip(columns, lows)
+        ]
         bounds = QtCore.QRectF()
         if len(x):
             low = min((v for v in lows if np.isfinite(v)), default=np.nan)
             high = max((v for v in highs if np.isfinite(v)), default=np.nan)
             if np.isfinite(low) and np.isfinite(high):
                 # Padded so a flat line still has an area (and its pen width is inside).
-                bounds = QtCore.QRectF(float(x[0]) - pad_x, low - pad_y,
-                                       float(x[-1] - x[0]) + 2 * pad_x, high - low + 2 * pad_y)
+                bounds = QtCore.QRectF(
+                    float(x[0]) - pad_x,
+                    low - pad_y,
+                    float(x[-1] - x[0]) + 2 * pad_x,
+                    high - low + 2 * pad_y,
+                )
         if bounds != self._bounds:
             self.prepareGeometryChange()
             self._bounds = bounds
@@ -114,14 +126,20 @@ class PlotPanel(PlotOverlays, pg.GraphicsLayoutWidget):
     """Stacked plots with one time range and a shared draggable time cursor."""
 
     cursor_dragged = QtCore.Signal(float)  # seconds, when the user drags the cursor
-    range_dragged = QtCore.Signal(float, float)  # seconds (start, stop), when the user drags the range
+    range_dragged = QtCore.Signal(
+        float, float
+    )  # seconds (start, stop), when the user drags the range
 
     def __init__(self, specs: tuple[PlotSpec, ...] = PLOTS, parent=None):
         super().__init__(parent)
         self.setBackground((24, 26, 30))
         # Items repaint only where they changed; no antialiasing adjustment of dirty rects.
-        self.setOptimizationFlag(QtWidgets.QGraphicsView.OptimizationFlag.DontAdjustForAntialiasing, True)
-        self.setOptimizationFlag(QtWidgets.QGraphicsView.OptimizationFlag.DontSavePainterState, True)
+        self.setOptimizationFlag(
+            QtWidgets.QGraphicsView.OptimizationFlag.DontAdjustForAntialiasing, True
+        )
+        self.setOptimizationFlag(
+            QtWidgets.QGraphicsView.OptimizationFlag.DontSavePainterState, True
+        )
         # Curves change shape every frame: keeping a BSP index of item positions up to date costs
         # more than the linear search over a few dozen items it would save.
         self.scene().setItemIndexMethod(QtWidgets.QGraphicsScene.ItemIndexMethod.NoIndex)
@@ -149,7 +167,9 @@ class PlotPanel(PlotOverlays, pg.GraphicsLayoutWidget):
                 plot.setFixedHeight(LANE_PLOT_HEIGHT_PX)
         self.ci.layout.setSpacing(2)
         self.shown_keys: list[str] = []  # on screen now
-        self.wanted_keys: list[str] = []  # the user's choice (a truth plot waits for a log with truth)
+        self.wanted_keys: list[
+            str
+        ] = []  # the user's choice (a truth plot waits for a log with truth)
         self.truth_available = False
         self.show_plots([spec.key for spec in specs])
 
@@ -179,7 +199,11 @@ class PlotPanel(PlotOverlays, pg.GraphicsLayoutWidget):
         self._match_overlays(plot)
         if self.live:
             plot.setMouseEnabled(x=False)
-        self.wanted_keys = [s.key for s in self.specs if s.key in set(self.wanted_keys) or shown and s.key == spec.key]
+        self.wanted_keys = [
+            s.key
+            for s in self.specs
+            if s.key in set(self.wanted_keys) or shown and s.key == spec.key
+        ]
         self._lay_out()
         self._fit_to_view()
 
@@ -201,7 +225,9 @@ class PlotPanel(PlotOverlays, pg.GraphicsLayoutWidget):
     def _fit_to_view(self) -> None:
         """The layout back to the view's size: a plot added or removed can leave it at its own
         preferred width, wider than the dock (measured: 838 px in an 820 px dock)."""
-        self.setRange(QtCore.QRectF(0, 0, self.width(), self.height()), padding=0, disableAutoPixel=False)
+        self.setRange(
+            QtCore.QRectF(0, 0, self.width(), self.height()), padding=0, disableAutoPixel=False
+        )
 
     def set_truth_available(self, available: bool) -> None:
         if bool(available) != self.truth_available:
@@ -221,9 +247,13 @@ class PlotPanel(PlotOverlays, pg.GraphicsLayoutWidget):
             alone = index == len(normal) - 1 and col == 0  # an odd last plot takes the whole row
             self.ci.addItem(self.plots[spec.key], row=row, col=col, colspan=2 if alone else 1)
             # full width, its time axis lines up with the flag lanes' below it
-            self.plots[spec.key].getAxis("left").setWidth(LANE_AXIS_PX if alone and lanes else LEFT_AXIS_PX)
+            self.plots[spec.key].getAxis("left").setWidth(
+                LANE_AXIS_PX if alone and lanes else LEFT_AXIS_PX
+            )
         for offset, spec in enumerate(lanes):
-            self.ci.addItem(self.plots[spec.key], row=(len(normal) + 1) // 2 + offset, col=0, colspan=2)
+            self.ci.addItem(
+                self.plots[spec.key], row=(len(normal) + 1) // 2 + offset, col=0, colspan=2
+            )
         self.shown_keys = [spec.key for spec in shown]
         # One time axis, at the bottom: fewer axes to draw. Without lanes, the last row's plots.
         last_row = normal[-2:] if len(normal) % 2 == 0 else normal[-1:]
@@ -242,20 +272,36 @@ class PlotPanel(PlotOverlays, pg.GraphicsLayoutWidget):
         plot.setMenuEnabled(True)
         plot.hideButtons()
         for name in ("left", "bottom"):
-            plot.getAxis(name).setCacheMode(_CACHED)  # axes and grid: a pixmap until the range moves
+            plot.getAxis(name).setCacheMode(
+                _CACHED
+            )  # axes and grid: a pixmap until the range moves
         plot.getAxis("left").setWidth(LEFT_AXIS_PX)
         # X ranges are linked by value (see _on_x_range_changed), not with setXLink: pyqtgraph
         # links by screen position, which shifts the full-width flags plot against the others.
         plot.getViewBox().sigXRangeChanged.connect(self._on_x_range_changed)
-        pens = [pg.mkPen(channel.colour, width=1,
-                         style=QtCore.Qt.PenStyle.DashLine if channel.dashed else QtCore.Qt.PenStyle.SolidLine)
-                for channel in spec.channels]
+        pens = [
+            pg.mkPen(
+                channel.colour,
+                width=1,
+                style=QtCore.Qt.PenStyle.DashLine
+                if channel.dashed
+                else QtCore.Qt.PenStyle.SolidLine,
+            )
+            for channel in spec.channels
+        ]
         item = ChannelCurves(pens)
         plot.addItem(item)
         self.items[spec.key] = item
         if spec.lanes:
             axis = plot.getAxis("left")
-            axis.setTicks([[(lane * LANE_HEIGHT + LANE_FILL / 2, ch.label) for lane, ch in enumerate(spec.channels)]])
+            axis.setTicks(
+                [
+                    [
+                        (lane * LANE_HEIGHT + LANE_FILL / 2, ch.label)
+                        for lane, ch in enumerate(spec.channels)
+                    ]
+                ]
+            )
             axis.setStyle(textFillLimits=[(0, 1.0)])  # never drop a lane's label for lack of room
             axis.setWidth(LANE_AXIS_PX)
             plot.setYRange(-0.1, len(spec.channels) * LANE_HEIGHT, padding=0)
@@ -337,9 +383,13 @@ class PlotPanel(PlotOverlays, pg.GraphicsLayoutWidget):
     def _set_curves(self, spec: PlotSpec, x: np.ndarray, columns: list[np.ndarray]) -> None:
         if spec.lanes:
             # a NaN (a silence in the stream) stays NaN: a break in the lane, not a dip to "off"
-            columns = [lane * LANE_HEIGHT + LANE_FILL * values for lane, values in enumerate(columns)]
+            columns = [
+                lane * LANE_HEIGHT + LANE_FILL * values for lane, values in enumerate(columns)
+            ]
         (x0, x1), (y0, y1) = self.plots[spec.key].viewRange()
-        self.items[spec.key].set_curves(np.asarray(x, dtype=float), columns, 0.01 * (x1 - x0), 0.01 * (y1 - y0))
+        self.items[spec.key].set_curves(
+            np.asarray(x, dtype=float), columns, 0.01 * (x1 - x0), 0.01 * (y1 - y0)
+        )
 
     # --- live ------------------------------------------------------------------------------
     def begin_live(self, window_s: float) -> None:
@@ -405,7 +455,9 @@ class PlotPanel(PlotOverlays, pg.GraphicsLayoutWidget):
         lo, hi = max(lo - 1, 0), min(hi + 1, len(time_s))
         for spec in self.shown_specs():
             bin_s = self._bin_s(self.plots[spec.key], width)
-            columns = [np.asarray(self._replay_column(name))[lo:hi] for name in self.columns[spec.key]]
+            columns = [
+                np.asarray(self._replay_column(name))[lo:hi] for name in self.columns[spec.key]
+            ]
             x, columns = peak_decimate(time_s[lo:hi], columns, bin_s)
             self._set_curves(spec, x, columns)
 

@@ -1,16 +1,21 @@
 """Device → Profile…: what the device's profile holds (the calibrations put in force on every
 attach), with a calibration file imported into it or one calibration forgotten. A change is
 saved at once and ``profile_saved`` tells the window, which puts it in force on the live device
-as a wizard's result is (``core.profile_changes`` does the work)."""
+as a wizard's result is (``imuscope.core.calibration.profile_changes`` does the work)."""
 
 from __future__ import annotations
 
 from pyqtgraph.Qt import QtCore, QtWidgets
 
-from app.gui.info_dialog import InfoDialog
-from core.errors import LogFormatError
-from core.profile_changes import KINDS, forget_calibration, import_calibration, profile_facts
-from core.profiles import load_profile, save_profile
+from imuscope.app.gui.info_dialog import InfoDialog
+from imuscope.core.errors import LogFormatError
+from imuscope.core.calibration.profile_changes import (
+    KINDS,
+    forget_calibration,
+    import_calibration,
+    profile_facts,
+)
+from imuscope.core.calibration.profiles import load_profile, save_profile
 
 CALIBRATION_FILES = "Calibration (*.json);;All files (*)"
 
@@ -20,10 +25,16 @@ class ProfileDialog(InfoDialog):
 
     def __init__(self, serial: str, parent=None):
         self.serial = serial
-        super().__init__(f"Profile of {serial}", lambda: profile_facts(load_profile(serial)), live=False,
-                         parent=parent)
+        super().__init__(
+            f"Profile of {serial}",
+            lambda: profile_facts(load_profile(serial)),
+            live=False,
+            parent=parent,
+        )
         role = QtWidgets.QDialogButtonBox.ButtonRole.ActionRole
-        self.buttons.addButton("Import calibration…", role).clicked.connect(lambda: self.import_file())
+        self.buttons.addButton("Import calibration…", role).clicked.connect(
+            lambda: self.import_file()
+        )
         # a row of their own above Import / Copy / Close, so the dialog stays narrow
         forget_row = QtWidgets.QHBoxLayout()
         self.forget_buttons = {}
@@ -42,7 +53,9 @@ class ProfileDialog(InfoDialog):
     def import_file(self, path: str | None = None) -> str | None:
         """Put a calibration file into the profile (asks for it without ``path``); its kind, or None."""
         if path is None:
-            path, _ = QtWidgets.QFileDialog.getOpenFileName(self, "Import a calibration", "", CALIBRATION_FILES)
+            path, _ = QtWidgets.QFileDialog.getOpenFileName(
+                self, "Import a calibration", "", CALIBRATION_FILES
+            )
             if not path:
                 return None
         profile = load_profile(self.serial)
@@ -59,8 +72,10 @@ class ProfileDialog(InfoDialog):
         """Take the ``kind`` calibration out of the profile (after asking); True if it held one."""
         if confirm:
             answer = QtWidgets.QMessageBox.question(
-                self, f"Forget the {kind} calibration",
-                f"Take the {kind} calibration out of the profile of {self.serial}? The device then runs without it.")
+                self,
+                f"Forget the {kind} calibration",
+                f"Take the {kind} calibration out of the profile of {self.serial}? The device then runs without it.",
+            )
             if answer != QtWidgets.QMessageBox.StandardButton.Yes:
                 return False
         profile = load_profile(self.serial)

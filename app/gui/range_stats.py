@@ -1,7 +1,7 @@
-"""Moved to ``core.session.range_stats`` (Qt-free); this name stays for imports not yet updated."""
+"""Moved to ``imuscope.core.session.range_stats`` (Qt-free); this name stays for imports not yet updated."""
 
 import sys
 
-from core.session import range_stats as _moved
+from imuscope.core.session import range_stats as _moved
 
 sys.modules[__name__] = _moved

@@ -13,12 +13,14 @@ import math
 import pyqtgraph as pg
 from pyqtgraph.Qt import QtGui, QtWidgets
 
-from core.session.plot_table import PlotSpec
+from imuscope.core.session.plot_table import PlotSpec
 
 NO_VALUE = "–"
 RANGE_DIGITS = 3  # decimals of a span of 1–10 units; one fewer per decade above, one more below
 MAX_DECIMALS = 6
-READOUT_BACKGROUND = QtGui.QColor(24, 26, 30, 200)  # the panel's colour, so text over curves stays legible
+READOUT_BACKGROUND = QtGui.QColor(
+    24, 26, 30, 200
+)  # the panel's colour, so text over curves stays legible
 FLAGS_NONE = "no flag set"
 
 
@@ -45,8 +47,11 @@ def readout_html(spec: PlotSpec, value_of, span: float) -> str:
         states = [(channel, value_of(channel.column)) for channel in spec.channels]
         if all(not math.isfinite(state) for _, state in states):
             return NO_VALUE
-        shown = [f"<span style='color:{channel.colour}'>{channel.label}</span>"
-                 for channel, state in states if math.isfinite(state) and state > 0.5]
+        shown = [
+            f"<span style='color:{channel.colour}'>{channel.label}</span>"
+            for channel, state in states
+            if math.isfinite(state) and state > 0.5
+        ]
         return " · ".join(shown) or f"<span style='color:#9aa0a6'>{FLAGS_NONE}</span>"
     decimals = decimals_for_span(span)
     cells = []

@@ -1,7 +1,7 @@
 """Recording from the window: the Record button, its file dialog, folder, label and the live buffer.
 
-A part of the window (``app.gui.session``); the writing itself is the live source's recorder
-(``core.session.live_source``, ``core.recorder``), in its own thread. Record and Record for a set time
+A part of the window (``imuscope.app.gui.session``); the writing itself is the live source's recorder
+(``imuscope.core.session.live_source``, ``imuscope.core.session.recorder``), in its own thread. Record and Record for a set time
 are enabled while a device is live. What changes in a recording (started, stopped, a marker
 taken) goes out as ``Session.recording_changed``, for the markers part.
 """
@@ -14,10 +14,10 @@ from pathlib import Path
 
 from pyqtgraph.Qt import QtCore, QtWidgets
 
-from app.gui.actions import make_action
-from core.session.live_source import BUFFER_NAME, automatic_recording_path
-from app.gui.workers import ExportLogJob
-from core.errors import ImuscopeError
+from imuscope.app.gui.actions import make_action
+from imuscope.core.session.live_source import BUFFER_NAME, automatic_recording_path
+from imuscope.app.gui.workers import ExportLogJob
+from imuscope.core.errors import ImuscopeError
 
 
 def record_icon(size: int = 16):
@@ -39,35 +39,61 @@ class RecordingPart(QtCore.QObject):
     """Record / stop, a recording of a set time, the recording folder, the toolbar's label
     (``record_label``) and the status bar's (``recording_label``), saving the live buffer."""
 
-    buffer_saved = QtCore.Signal(object)  # Path of the live buffer saved as a log, written completely
-    recording_finished = QtCore.Signal(object)  # Path of a recording of a set time, stopped by itself when complete
+    buffer_saved = QtCore.Signal(
+        object
+    )  # Path of the live buffer saved as a log, written completely
+    recording_finished = QtCore.Signal(
+        object
+    )  # Path of a recording of a set time, stopped by itself when complete
 
     def __init__(self, session, parent_widget):
         super().__init__(parent_widget)
         self.session = session
         settings = session.settings
-        self.record_action = make_action(parent_widget, "Record", self._on_record_toggled, "Ctrl+R", checkable=True,
-                                         tip="Record the live stream to a CSV v1 log (asks for the file name)")
+        self.record_action = make_action(
+            parent_widget,
+            "Record",
+            self._on_record_toggled,
+            "Ctrl+R",
+            checkable=True,
+            tip="Record the live stream to a CSV v1 log (asks for the file name)",
+        )
         self.record_action.setIcon(record_icon())
         self.timed_record_action = make_action(
-            parent_widget, "Record for a set time…", lambda: self.start_timed_recording(), "Ctrl+Alt+R",
+            parent_widget,
+            "Record for a set time…",
+            lambda: self.start_timed_recording(),
+            "Ctrl+Alt+R",
             tip="Record exactly so many minutes of samples (a still capture for the noise figures, a trial), "
-                "then stop by itself")
+            "then stop by itself",
+        )
         self.save_buffer_action = make_action(
-            parent_widget, f"Save {BUFFER_NAME}", lambda: self.save_live_buffer(), "Ctrl+Shift+R",
+            parent_widget,
+            f"Save {BUFFER_NAME}",
+            lambda: self.save_live_buffer(),
+            "Ctrl+Shift+R",
             tip=f"Forgot to press Record? Write the samples of {BUFFER_NAME}, already received, as a "
-                "log into the recording folder; the device stays live")
-        self.choose_folder_action = make_action(parent_widget, "Recording folder…", self.choose_record_folder)
+            "log into the recording folder; the device stays live",
+        )
+        self.choose_folder_action = make_action(
+            parent_widget, "Recording folder…", self.choose_record_folder
+        )
         self.split_on_replug_action = make_action(
-            parent_widget, "New file after a replug", self._set_split_on_replug, checkable=True,
+            parent_widget,
+            "New file after a replug",
+            self._set_split_on_replug,
+            checkable=True,
             tip="When the 1056 is unplugged and plugged in again while recording, continue in a new "
-                "numbered file instead of the same one (the timeline stays monotonic either way)")
+            "numbered file instead of the same one (the timeline stays monotonic either way)",
+        )
         self.split_on_replug_action.setChecked(settings.new_file_after_replug)
         self.record_label = QtWidgets.QLabel("")
         self.record_label.setMinimumWidth(10)
         self.recording_label = QtWidgets.QLabel("not recording")
         session.mode_changed.connect(self._on_mode)
-        session.live_marker_added.connect(lambda number, time_s: self.update_label())  # its count of markers
+        session.live_marker_added.connect(
+            lambda number, time_s: self.update_label()
+        )  # its count of markers
         self._on_mode(session.mode)
 
     def _on_mode(self, mode: str) -> None:
@@ -82,14 +108,19 @@ class RecordingPart(QtCore.QObject):
 
     def record_folder(self) -> Path:
         settings = self.session.settings
-        return Path(settings.record_dir).expanduser() if settings.record_dir else Path.home() / "imuscope-logs"
+        return (
+            Path(settings.record_dir).expanduser()
+            if settings.record_dir
+            else Path.home() / "imuscope-logs"
+        )
 
     def _set_split_on_replug(self, checked: bool) -> None:
         self.session.settings.new_file_after_replug = bool(checked)
 
     def choose_record_folder(self) -> None:
-        folder = QtWidgets.QFileDialog.getExistingDirectory(self.session.dialog_parent, "Folder for recordings",
-                                                            str(self.record_folder()))
+        folder = QtWidgets.QFileDialog.getExistingDirectory(
+            self.session.dialog_parent, "Folder for recordings", str(self.record_folder())
+        )
         if folder:
             self.session.settings.record_dir = folder
 
@@ -110,7 +141,11 @@ class RecordingPart(QtCore.QObject):
         """The file dialog of a recording, prefilled with an automatic name; "" when cancelled."""
         suggestion = automatic_recording_path(self.record_folder())
         path, _ = QtWidgets.QFileDialog.getSaveFileName(
-            self.session.dialog_parent, title, str(suggestion), "CSV v1 log (*.csv);;Compressed CSV v1 log (*.csv.gz)")
+            self.session.dialog_parent,
+            title,
+            str(suggestion),
+            "CSV v1 log (*.csv);;Compressed CSV v1 log (*.csv.gz)",
+        )
         if not path:
             self.record_action.setChecked(False)
         return path
@@ -122,8 +157,14 @@ class RecordingPart(QtCore.QObject):
             return None
         settings = self.session.settings
         minutes, accepted = QtWidgets.QInputDialog.getDouble(
-            self.session.dialog_parent, "Record for a set time", "Minutes of samples to record:",
-            settings.timed_record_min, 0.05, 24 * 60.0, 2)
+            self.session.dialog_parent,
+            "Record for a set time",
+            "Minutes of samples to record:",
+            settings.timed_record_min,
+            0.05,
+            24 * 60.0,
+            2,
+        )
         if not accepted:
             return None
         path = self._ask_record_path(f"Record {minutes:g} min to")
@@ -143,9 +184,12 @@ class RecordingPart(QtCore.QObject):
         if not path.name.endswith((".csv", ".csv.gz")):
             path = path.with_name(path.name + ".csv")
         try:
-            path = self._live.record_to(path, self.session.recording_header(),
-                                        new_file_on_reconnect=self.session.settings.new_file_after_replug,
-                                        seconds=seconds)
+            path = self._live.record_to(
+                path,
+                self.session.recording_header(),
+                new_file_on_reconnect=self.session.settings.new_file_after_replug,
+                seconds=seconds,
+            )
         except (OSError, ImuscopeError) as exc:
             self.record_action.setChecked(False)
             self.session.banner.show_message(f"Cannot start recording: {exc}", "error")
@@ -172,7 +216,11 @@ class RecordingPart(QtCore.QObject):
             if recorder.error:
                 self.session.banner.show_message(recorder.error, "error")
             else:
-                parts = f" and {len(recorder.paths) - 1} more part(s), to {recorder.paths[-1].name}" if len(recorder.paths) > 1 else ""
+                parts = (
+                    f" and {len(recorder.paths) - 1} more part(s), to {recorder.paths[-1].name}"
+                    if len(recorder.paths) > 1
+                    else ""
+                )
                 self.session.status.showMessage(f"Saved {recorder.path}{parts}", 5000)
                 self.session.add_recent_file(recorder.path)
         self.update_label()
@@ -189,23 +237,37 @@ class RecordingPart(QtCore.QObject):
             self.session.banner.show_message("Nothing received yet to save.", "warning")
             return None
         began = datetime.fromisoformat(header["recorded_at"]).astimezone()
-        path = Path(path) if path is not None else automatic_recording_path(self.record_folder(), began, "-buffer")
+        path = (
+            Path(path)
+            if path is not None
+            else automatic_recording_path(self.record_folder(), began, "-buffer")
+        )
         try:
             path.parent.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
-            self.session.banner.show_message(f"Cannot save {BUFFER_NAME}: {path.parent}: {exc.strerror or exc}", "error")
+            self.session.banner.show_message(
+                f"Cannot save {BUFFER_NAME}: {path.parent}: {exc.strerror or exc}", "error"
+            )
             return None
-        self.session.jobs.start(ExportLogJob(block, header, path), partial(self._on_buffer_saved, seconds=block.duration_s),
-                                "Cannot save the live buffer", announced=True, finish_on_close=True)
+        self.session.jobs.start(
+            ExportLogJob(block, header, path),
+            partial(self._on_buffer_saved, seconds=block.duration_s),
+            "Cannot save the live buffer",
+            announced=True,
+            finish_on_close=True,
+        )
         self.session.status.showMessage(f"Writing {path.name}…")
         return path
 
     def _on_buffer_saved(self, job, rows: int, seconds: float) -> None:
         path = job.path
         # a banner, not just the status line: its button replays the clip (ranges, noise, spectrum)
-        self.session.banner.show_message(f"Saved the last {seconds:.0f} s ({rows:,} samples) to {path}", "info",
-                                         topic="buffer-saved",
-                                         action=("Replay it", lambda: self.session.open_requested.emit([str(path)])))
+        self.session.banner.show_message(
+            f"Saved the last {seconds:.0f} s ({rows:,} samples) to {path}",
+            "info",
+            topic="buffer-saved",
+            action=("Replay it", lambda: self.session.open_requested.emit([str(path)])),
+        )
         self.session.add_recent_file(path)
         self.buffer_saved.emit(job.path)
 
@@ -218,8 +280,10 @@ class RecordingPart(QtCore.QObject):
         minutes, seconds = divmod(int(round(planned_s)), 60)
         self.session.banner.show_message(
             f"Recorded {minutes:02d}:{seconds:02d} ({recorder.samples_written:,} samples) to {recorder.paths[-1]}",
-            "info", topic="timed-recording",
-            action=("Replay it", lambda: self.session.open_requested.emit([str(recorder.path)])))
+            "info",
+            topic="timed-recording",
+            action=("Replay it", lambda: self.session.open_requested.emit([str(recorder.path)])),
+        )
         self.recording_finished.emit(recorder.path)
 
     def update_label(self) -> None:
@@ -236,9 +300,15 @@ class RecordingPart(QtCore.QObject):
         elapsed = int(recorder.elapsed_s)
         size = recorder.size_on_disk  # what the files take, compressed or not
         size_text = f"{size / 1e6:.1f} MB" if size >= 1e6 else f"{size / 1e3:.0f} kB"
-        markers = f"  {recorder.markers_added} marker{'s' * (recorder.markers_added != 1)}" if recorder.markers_added else ""
+        markers = (
+            f"  {recorder.markers_added} marker{'s' * (recorder.markers_added != 1)}"
+            if recorder.markers_added
+            else ""
+        )
         planned = live.planned_recording_s
         of = "" if planned is None else f" / {int(planned) // 60:02d}:{int(planned) % 60:02d}"
         text = f"● {recorder.paths[-1].name}  {elapsed // 60:02d}:{elapsed % 60:02d}{of}  {size_text}{markers}"
         self.record_label.setText(f"<span style='color:#e8514a'>{text}</span>")
-        self.recording_label.setText("recording" if recorder.error is None else "recording stopped (error)")
+        self.recording_label.setText(
+            "recording" if recorder.error is None else "recording stopped (error)"
+        )

@@ -2,9 +2,9 @@
 engine on its defaults, the log's reference, another listed log's), and its attitude dashed in
 the attitude plot and outlined around the board in the 3D view.
 
-A part of the window (``app.gui.session``). What it needs computing is computed in the
-background (``app.gui.jobs``) and kept per log (``LoadedLog.compare_results``), so choosing it
-again is at once. Live, the same box drives :class:`app.gui.live_compare.LiveComparePart`.
+A part of the window (``imuscope.app.gui.session``). What it needs computing is computed in the
+background (``imuscope.app.gui.jobs``) and kept per log (``LoadedLog.compare_results``), so choosing it
+again is at once. Live, the same box drives :class:`imuscope.app.gui.live_compare.LiveComparePart`.
 """
 
 from __future__ import annotations
@@ -15,14 +15,14 @@ from pathlib import Path
 import numpy as np
 from pyqtgraph.Qt import QtCore
 
-from core.fusion.parameters import spec_name
-from core.session import backend
-from app.gui.compare_choices import DEFAULTS_TRAIL, LOG_TRAIL, REFERENCE_TRAIL
-from core.session.display_frame import COMPARE_ATTITUDE_COLUMNS, compare_attitude_columns
-from app.gui.icons import line_icon
-from app.gui.scene3d import COMPARE_TRAIL_COLOUR
-from app.gui.workers import LoadedLog, LoadLogJob, ProcessJob
-from core.truth import has_reference_position
+from imuscope.core.params import spec_name
+from imuscope.core.session import backend
+from imuscope.app.gui.compare_choices import DEFAULTS_TRAIL, LOG_TRAIL, REFERENCE_TRAIL
+from imuscope.core.session.display_frame import COMPARE_ATTITUDE_COLUMNS, compare_attitude_columns
+from imuscope.app.gui.icons import line_icon
+from imuscope.app.gui.scene3d import COMPARE_TRAIL_COLOUR
+from imuscope.app.gui.workers import LoadedLog, LoadLogJob, ProcessJob
+from imuscope.core.analysis.truth import has_reference_position
 
 
 class ReplayComparePart(QtCore.QObject):
@@ -30,8 +30,15 @@ class ReplayComparePart(QtCore.QObject):
 
     def __init__(self, session, scene, plots, compare_choice):
         super().__init__(compare_choice)
-        self.session, self.scene, self.plots, self.compare_choice = session, scene, plots, compare_choice
-        self.compare_quat: np.ndarray | None = None  # the compared attitude per sample of the log (engine, reference)
+        self.session, self.scene, self.plots, self.compare_choice = (
+            session,
+            scene,
+            plots,
+            compare_choice,
+        )
+        self.compare_quat: np.ndarray | None = (
+            None  # the compared attitude per sample of the log (engine, reference)
+        )
 
     def add_compare_item(self, text: str, data: str, index: int | None = None) -> None:
         """An entry of the compare box, with the second trajectory's colour as its legend."""
@@ -86,13 +93,17 @@ class ReplayComparePart(QtCore.QObject):
             return True
         columns = self.session.replay_columns
         if choice == REFERENCE_TRAIL:
-            self.scene.set_compare_trail(np.column_stack([columns[f"true_pos_m_{a}"] for a in "xyz"]))
+            self.scene.set_compare_trail(
+                np.column_stack([columns[f"true_pos_m_{a}"] for a in "xyz"])
+            )
             self._show_compare_attitude(loaded.block.true_quat)
             return True
         cached = loaded.compare_results.get(choice)
         origin = self.session.replay_origin_enu
         self.scene.set_compare_trail(None if cached is None else np.asarray(cached.pos_m) - origin)
-        self._show_compare_attitude(None if cached is None or str(choice).startswith(LOG_TRAIL) else cached.quat)
+        self._show_compare_attitude(
+            None if cached is None or str(choice).startswith(LOG_TRAIL) else cached.quat
+        )
         return cached is not None
 
     def show_pose(self, index: int) -> None:
@@ -118,22 +129,50 @@ class ReplayComparePart(QtCore.QObject):
         if self.refresh():
             return
         done = partial(self._on_compare_done, loaded=loaded, choice=choice)
-        if choice == DEFAULTS_TRAIL:  # the engine on screen without the parameters set: what the tuning changed
-            session.jobs.start(ProcessJob(loaded.block, backend.engine_to_tune(spec_name(session.engine_spec(offline=True)),
-                                                                               offline=True),
-                                          settings.zupt, loaded.profile, session.zupt_spec()), done, "Processing failed")
+        if (
+            choice == DEFAULTS_TRAIL
+        ):  # the engine on screen without the parameters set: what the tuning changed
+            session.jobs.start(
+                ProcessJob(
+                    loaded.block,
+                    backend.engine_to_tune(
+                        spec_name(session.engine_spec(offline=True)), offline=True
+                    ),
+                    settings.zupt,
+                    loaded.profile,
+                    session.zupt_spec(),
+                ),
+                done,
+                "Processing failed",
+            )
             return
         if choice.startswith(LOG_TRAIL):  # the other log, read and processed as this one is
-            path = choice[len(LOG_TRAIL):]
+            path = choice[len(LOG_TRAIL) :]
             used = session.column_maps.get(path)  # a CSV in no known format: read as it was mapped
-            session.jobs.start(LoadLogJob(path, session.engine_spec(offline=True), settings.zupt,
-                                          zupt_preset=session.zupt_spec(), column_map=used.record if used else None),
-                               partial(self._on_compare_log_done, loaded=loaded, choice=choice),
-                               "Cannot compare with that log")
+            session.jobs.start(
+                LoadLogJob(
+                    path,
+                    session.engine_spec(offline=True),
+                    settings.zupt,
+                    zupt_preset=session.zupt_spec(),
+                    column_map=used.record if used else None,
+                ),
+                partial(self._on_compare_log_done, loaded=loaded, choice=choice),
+                "Cannot compare with that log",
+            )
             session.status.showMessage(f"Processing {Path(path).name} to compare…", 5000)
             return
-        session.jobs.start(ProcessJob(loaded.block, session.engine_spec(choice, offline=True), settings.zupt,
-                                      loaded.profile, session.zupt_spec()), done, "Processing failed")
+        session.jobs.start(
+            ProcessJob(
+                loaded.block,
+                session.engine_spec(choice, offline=True),
+                settings.zupt,
+                loaded.profile,
+                session.zupt_spec(),
+            ),
+            done,
+            "Processing failed",
+        )
 
     def _on_compare_log_done(self, job, other: LoadedLog, loaded: LoadedLog, choice: str) -> None:
         self.session.status.clearMessage()  # "Processing … to compare…" is done
@@ -158,8 +197,11 @@ class ReplayComparePart(QtCore.QObject):
         loaded = self.session.loaded
         if not (detector_changed or engine_changed):
             return
-        stale = [key for key in loaded.compare_results  # another log is processed as this one is
-                 if detector_changed or str(key).startswith(LOG_TRAIL) or key == DEFAULTS_TRAIL]
+        stale = [
+            key
+            for key in loaded.compare_results  # another log is processed as this one is
+            if detector_changed or str(key).startswith(LOG_TRAIL) or key == DEFAULTS_TRAIL
+        ]
         for key in stale:
             del loaded.compare_results[key]
         if stale:

@@ -1,10 +1,10 @@
 """Replaying logs: opening, background processing, the transport and its one time cursor.
 
-A part of the window (``app.gui.session``). A log is read and processed by a worker
-(``app.gui.workers``, cancellable progress in the status bar); the transport then moves one
-time cursor (:class:`app.gui.transport.PlaybackClock`, ``Session.clock``) shared by the plots
+A part of the window (``imuscope.app.gui.session``). A log is read and processed by a worker
+(``imuscope.app.gui.workers``, cancellable progress in the status bar); the transport then moves one
+time cursor (:class:`imuscope.app.gui.transport.PlaybackClock`, ``Session.clock``) shared by the plots
 and the 3D view. Changing the engine or the ZUPT detector reprocesses in the background; the
-compare box's second trajectory is :class:`app.gui.replay_compare.ReplayComparePart`'s.
+compare box's second trajectory is :class:`imuscope.app.gui.replay_compare.ReplayComparePart`'s.
 """
 
 from __future__ import annotations
@@ -16,34 +16,49 @@ from pathlib import Path
 import numpy as np
 from pyqtgraph.Qt import QtCore, QtWidgets
 
-from app.gui.compare_choices import DEFAULTS_TRAIL, LOG_TRAIL, REFERENCE_TRAIL, offered_by_the_log  # noqa: F401
-from core.session.display_frame import display_columns
-from app.gui.live_advice import offer_foot_preset
-from app.gui.live_view import zupt_params
-from app.gui.plot_timing import READOUT_INTERVAL_S, Y_FIT_INTERVAL_S
-from app.gui.transport import TransportBar
-from app.gui.workers import LoadedLog, LoadLogJob, ProcessJob
-from core.fusion.parameters import spec_name
-from core.fusion.registry import DEFAULT_DEAD_RECKONING
-from app.gui.auto_detector import say_mounting
-from app.gui.uncertainty_view import PositionBands, position_sd
+from imuscope.app.gui.compare_choices import (
+    DEFAULTS_TRAIL,  # noqa: F401
+    LOG_TRAIL,  # noqa: F401
+    REFERENCE_TRAIL,  # noqa: F401
+    offered_by_the_log,  # noqa: F401
+)
+from imuscope.core.session.display_frame import display_columns
+from imuscope.app.gui.live_advice import offer_foot_preset
+from imuscope.app.gui.live_view import zupt_params
+from imuscope.app.gui.plot_timing import READOUT_INTERVAL_S, Y_FIT_INTERVAL_S
+from imuscope.app.gui.transport import TransportBar
+from imuscope.app.gui.workers import LoadedLog, LoadLogJob, ProcessJob
+from imuscope.core.params import spec_name
+from imuscope.core.fusion.registry import DEFAULT_DEAD_RECKONING
+from imuscope.app.gui.auto_detector import say_mounting
+from imuscope.app.gui.uncertainty_view import PositionBands, position_sd
 
-LOG_PATTERNS = "Logs (*.csv *.csv.gz *.txt *.mat *.hdf5 *.h5 *.npz *.zip *.bag *.db3 *.mcap);;All files (*)"
+LOG_PATTERNS = (
+    "Logs (*.csv *.csv.gz *.txt *.mat *.hdf5 *.h5 *.npz *.zip *.bag *.db3 *.mcap);;All files (*)"
+)
 
 
 def carried_settings(loaded: LoadedLog) -> list[str]:
     """What the log was processed with that is not the default (engine, ZUPT, detector), in words."""
-    from app.gui.window_layout import ZUPT_PRESET_LABELS
+    from imuscope.app.gui.window_layout import ZUPT_PRESET_LABELS
 
     carried = []
     engine = spec_name(loaded.engine)
-    if engine != "default" and not (loaded.mounting is not None and spec_name(loaded.zupt_preset) == "auto"
-                                    and engine == DEFAULT_DEAD_RECKONING and loaded.engine == engine):
-        carried.append(f"engine {loaded.engine}")  # (the INS the auto default runs is no choice carried over)
+    if engine != "default" and not (
+        loaded.mounting is not None
+        and spec_name(loaded.zupt_preset) == "auto"
+        and engine == DEFAULT_DEAD_RECKONING
+        and loaded.engine == engine
+    ):
+        carried.append(
+            f"engine {loaded.engine}"
+        )  # (the INS the auto default runs is no choice carried over)
     if not loaded.zupt:
         carried.append("no ZUPT")
     elif spec_name(loaded.zupt_preset) not in ("auto", "hand"):
-        carried.append(ZUPT_PRESET_LABELS.get(spec_name(loaded.zupt_preset), loaded.zupt_preset).lower())
+        carried.append(
+            ZUPT_PRESET_LABELS.get(spec_name(loaded.zupt_preset), loaded.zupt_preset).lower()
+        )
     elif loaded.zupt_preset == "hand":
         carried.append(ZUPT_PRESET_LABELS["hand"].lower())
     elif loaded.zupt_preset != "auto":
@@ -57,7 +72,9 @@ class ReplayPart(QtCore.QObject):
 
     log_loaded = QtCore.Signal(object)  # LoadedLog, after processing finished
     load_failed = QtCore.Signal(str)
-    about_to_show = QtCore.Signal(object)  # LoadedLog: a processed log is about to replace what is on screen
+    about_to_show = QtCore.Signal(
+        object
+    )  # LoadedLog: a processed log is about to replace what is on screen
     left = QtCore.Signal()  # no log on screen any more
     reprocessed = QtCore.Signal()  # the loaded log was processed again (engine, detector)
     preset_wanted = QtCore.Signal(str)  # the advice's button: use this stationary-detector preset
@@ -70,11 +87,17 @@ class ReplayPart(QtCore.QObject):
         self.session, self.scene, self.plots, self.compare = session, scene, plots, compare
         self._load_job: LoadLogJob | ProcessJob | None = None
         self._last_shown_position: float | None = None
-        self.replay_sd = None  # the loaded log's position σ (n, 3, m ENU), when its engine gives one
+        self.replay_sd = (
+            None  # the loaded log's position σ (n, 3, m ENU), when its engine gives one
+        )
         self._last_y_fit = 0.0
         self._last_frame_wall = time.monotonic()
         self.transport = TransportBar()
-        for button in (self.transport.back_button, self.transport.play_button, self.transport.forward_button):
+        for button in (
+            self.transport.back_button,
+            self.transport.play_button,
+            self.transport.forward_button,
+        ):
             button.setFocusPolicy(QtCore.Qt.FocusPolicy.NoFocus)
         self.log_choice = QtWidgets.QComboBox(toolTip="Loaded logs (drop more files to add)")
         self.log_choice.setMinimumWidth(160)
@@ -94,7 +117,9 @@ class ReplayPart(QtCore.QObject):
         self.cancel_button = QtWidgets.QPushButton("Cancel")
         self.cancel_button.clicked.connect(self.cancel_loading)
         self.cancel_button.hide()
-        self.bands = PositionBands(plots.plots["pos"]) if "pos" in plots.plots else None  # the INS's ±2σ
+        self.bands = (
+            PositionBands(plots.plots["pos"]) if "pos" in plots.plots else None
+        )  # the INS's ±2σ
         plots.cursor_dragged.connect(self._on_cursor_dragged)
         session.seek_requested.connect(self.seek)
         session.open_requested.connect(self.open_files)
@@ -108,7 +133,9 @@ class ReplayPart(QtCore.QObject):
         """Load logs (drop, File → Open, recent, command line): the first is shown; all are listed."""
         session = self.session
         paths = [str(Path(p).expanduser()) for p in paths if str(p)]
-        missing = [p for p in paths if not Path(p).exists()]  # a folder here is an export: one recording
+        missing = [
+            p for p in paths if not Path(p).exists()
+        ]  # a folder here is an export: one recording
         for path in missing:
             session.banner.show_message(f"Cannot open {path}: no such file", "error")
             if self.settings.forget_recent_file(path):  # moved or deleted: not offered again
@@ -123,16 +150,27 @@ class ReplayPart(QtCore.QObject):
         self.log_choice.setCurrentIndex(self.log_choice.findData(paths[0]))
         if len(paths) > 1:
             # Each log is processed when it is chosen (processing all at once could take minutes).
-            session.status.showMessage(f"{len(paths)} logs listed in the Replay bar; showing "
-                                       f"{Path(paths[0]).name} — pick another there to process and show it.", 10000)
+            session.status.showMessage(
+                f"{len(paths)} logs listed in the Replay bar; showing "
+                f"{Path(paths[0]).name} — pick another there to process and show it.",
+                10000,
+            )
         self.load_log(paths[0])
 
     def load_log(self, path: str) -> None:
         session = self.session
         self.cancel_loading()
-        used = session.column_maps.get(path)  # a CSV in no known format: the mapping it was given (app.gui.file_drops)
-        job = LoadLogJob(path, session.engine_spec(offline=True), self.settings.zupt, zupt_preset=session.zupt_spec(),
-                         column_map=used.record if used else None, fallback=session.log_fallback_spec())
+        used = session.column_maps.get(
+            path
+        )  # a CSV in no known format: the mapping it was given (imuscope.app.gui.file_drops)
+        job = LoadLogJob(
+            path,
+            session.engine_spec(offline=True),
+            self.settings.zupt,
+            zupt_preset=session.zupt_spec(),
+            column_map=used.record if used else None,
+            fallback=session.log_fallback_spec(),
+        )
         self._load_job = job
         self._show_progress(0.0, f"reading {Path(path).name}")
         session.jobs.start(job, self._on_log_loaded, partial(self._on_load_failed, path=path))
@@ -190,7 +228,9 @@ class ReplayPart(QtCore.QObject):
         self.about_to_show.emit(loaded)  # the live device goes
         session.loaded = loaded
         session.mode = "replay"
-        session.log_opened.emit(loaded)  # its markers; a range of the previous log means nothing here
+        session.log_opened.emit(
+            loaded
+        )  # its markers; a range of the previous log means nothing here
         session.replay_origin_enu = np.zeros(3)
         session.add_recent_file(loaded.path)
         if session.banner.kind == "info":
@@ -205,7 +245,9 @@ class ReplayPart(QtCore.QObject):
         self.compare.open_log(loaded)
         self.show_full_log()
         self.plots.show_cursor(True)
-        self.plots.set_x_window(clock.start_s, min(clock.stop_s, clock.start_s + self.settings.plot_window_s))
+        self.plots.set_x_window(
+            clock.start_s, min(clock.stop_s, clock.start_s + self.settings.plot_window_s)
+        )
         self.show_position(force=True)
         self.log_loaded.emit(loaded)
 
@@ -231,7 +273,9 @@ class ReplayPart(QtCore.QObject):
         wanted = loaded is not None and loaded.zupt and spec_name(loaded.zupt_preset) == "hand"
         advice = loaded.zupt_advice if wanted else None
         if advice:
-            offer_foot_preset(banner, f"{loaded.path.name}: {advice}", lambda: self.preset_wanted.emit("foot"))
+            offer_foot_preset(
+                banner, f"{loaded.path.name}: {advice}", lambda: self.preset_wanted.emit("foot")
+            )
         else:
             banner.retract("zupt-advice")
 
@@ -245,26 +289,39 @@ class ReplayPart(QtCore.QObject):
         carried = carried_settings(loaded)
         if not carried:
             banner.retract("carried-settings")
-            say_mounting(banner, loaded.path.name, loaded.mounting)  # what the automatic detector chose
+            say_mounting(
+                banner, loaded.path.name, loaded.mounting
+            )  # what the automatic detector chose
             return
-        banner.show_message(f"{loaded.path.name} is processed with what was chosen before: {', '.join(carried)}.",
-                            "info", topic="carried-settings", action=("Use the defaults", self._use_defaults))
+        banner.show_message(
+            f"{loaded.path.name} is processed with what was chosen before: {', '.join(carried)}.",
+            "info",
+            topic="carried-settings",
+            action=("Use the defaults", self._use_defaults),
+        )
 
     def say_warnings(self, loaded: LoadedLog) -> None:
-        """What reading the log found (units that look wrong, gravity removed: core.logs.checks)
+        """What reading the log found (units that look wrong, gravity removed: imuscope.core.logs.checks)
         and a trajectory no motion makes, in the banner as a warning, before any advice; for a
         CSV read with a column map, which mapping, with a button to change it."""
-        from app.gui.read_notes import read_notes
+        from imuscope.app.gui.read_notes import read_notes
 
         banner = self.session.banner
-        used = self.session.column_maps.get(str(loaded.path)) if loaded.column_map is not None else None
+        used = (
+            self.session.column_maps.get(str(loaded.path))
+            if loaded.column_map is not None
+            else None
+        )
         text, kind = read_notes(loaded.path, loaded.warnings(), used.how if used else None)
         if text is None:
             banner.retract("read-warnings")
             return
         action = None
         if used is not None:
-            action = ("Change the mapping…", lambda: self.session.mapping_change_requested.emit(str(loaded.path)))
+            action = (
+                "Change the mapping…",
+                lambda: self.session.mapping_change_requested.emit(str(loaded.path)),
+            )
         banner.show_message(text, kind, topic="read-warnings", action=action)
 
     def _use_defaults(self) -> None:
@@ -278,7 +335,9 @@ class ReplayPart(QtCore.QObject):
         """The whole log's columns into the plots, from the position origin chosen."""
         session = self.session
         loaded, origin = session.loaded, session.replay_origin_enu
-        columns = display_columns(loaded.block, loaded.results, zupt_params(loaded.profile, loaded.zupt_preset))
+        columns = display_columns(
+            loaded.block, loaded.results, zupt_params(loaded.profile, loaded.zupt_preset)
+        )
         pos = np.asarray(loaded.results.pos_m, dtype=float) - origin
         for i, axis in enumerate("xyz"):
             columns[f"pos_m_{axis}"] = pos[:, i]
@@ -307,7 +366,9 @@ class ReplayPart(QtCore.QObject):
         session.replay_moved.emit(index, force)
         results, block, shown_pos = loaded.results, loaded.block, session.replay_pos
         self.scene.set_pose(results.quat[index], shown_pos[index])
-        self.scene.uncertainty.show(shown_pos[index], None if self.replay_sd is None else self.replay_sd[index])
+        self.scene.uncertainty.show(
+            shown_pos[index], None if self.replay_sd is None else self.replay_sd[index]
+        )
         self.compare.show_pose(index)  # another engine's or the reference's, on the same samples
         acc = block.acc_g[index] if block.acc_valid[index] else None
         valid_mag = np.flatnonzero(block.mag_valid[: index + 1])
@@ -327,8 +388,10 @@ class ReplayPart(QtCore.QObject):
                 start, stop = self.plots.x_window()
                 self.plots.fit_y_ranges(block.time_s, columns.__getitem__, start, stop)
         # paused or seeking: at once; playing: a few times a second
-        self.plots.show_values(lambda name: float(columns[name][index]),
-                               every_s=READOUT_INTERVAL_S if clock.playing and not force else 0.0)
+        self.plots.show_values(
+            lambda name: float(columns[name][index]),
+            every_s=READOUT_INTERVAL_S if clock.playing and not force else 0.0,
+        )
         self.transport.show_position(position, clock.playing)
 
     def frame(self) -> None:
@@ -342,7 +405,9 @@ class ReplayPart(QtCore.QObject):
     def reset_position(self) -> None:
         """The cursor's position becomes the origin of the positions shown."""
         session = self.session
-        session.replay_origin_enu = np.asarray(session.loaded.results.pos_m[session.clock.index()], dtype=float)
+        session.replay_origin_enu = np.asarray(
+            session.loaded.results.pos_m[session.clock.index()], dtype=float
+        )
         self.show_full_log()
         self.show_position(force=True)
 
@@ -393,11 +458,19 @@ class ReplayPart(QtCore.QObject):
         if self._load_job is not None:
             self._load_job.cancel()
         engine = session.engine_spec(offline=True)
-        job = ProcessJob(session.loaded.block, engine, self.settings.zupt, session.loaded.profile, session.zupt_spec(),
-                         fallback=session.log_fallback_spec())
+        job = ProcessJob(
+            session.loaded.block,
+            engine,
+            self.settings.zupt,
+            session.loaded.profile,
+            session.zupt_spec(),
+            fallback=session.log_fallback_spec(),
+        )
         self._load_job = job
         self._show_progress(-1.0, f"processing with {engine}")
-        session.jobs.start(job, partial(self._on_reprocessed, loaded=session.loaded), self._on_reprocess_failed)
+        session.jobs.start(
+            job, partial(self._on_reprocessed, loaded=session.loaded), self._on_reprocess_failed
+        )
 
     def engine_params_changed(self, main_changed: bool) -> None:
         """Engine parameters were set: process the log again if its engine's changed, and the
@@ -414,7 +487,12 @@ class ReplayPart(QtCore.QObject):
         self._hide_progress()
         detector_changed = (job.zupt, job.zupt_preset) != (loaded.zupt, loaded.zupt_preset)
         engine_changed = job.engine != loaded.engine
-        loaded.results, loaded.engine, loaded.zupt, loaded.zupt_preset = results, job.engine, job.zupt, job.zupt_preset
+        loaded.results, loaded.engine, loaded.zupt, loaded.zupt_preset = (
+            results,
+            job.engine,
+            job.zupt,
+            job.zupt_preset,
+        )
         loaded.mounting = job.mounting
         self.compare.results_replaced(detector_changed, engine_changed)
         if detector_changed:

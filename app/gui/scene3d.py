@@ -1,7 +1,7 @@
 """The 3D view: the board, its sensor axes, the ground, a compass rose, field vectors and the path.
 
 Drawn in OpenGL's native frame (x right, y up, z towards the viewer, depth along −z). Every world
-(ENU) position or direction goes through :func:`core.frames.enu_to_gl` / ``ENU_TO_GL`` — the one
+(ENU) position or direction goes through :func:`imuscope.core.frames.enu_to_gl` / ``ENU_TO_GL`` — the one
 mapping of interfaces.md; nothing here converts frames by hand. The scene is built once in
 ``__init__``; a frame only changes item transforms and line data. The native GL window it is
 drawn in and its y-up camera: ``gl_window``.
@@ -15,11 +15,11 @@ import numpy as np
 import pyqtgraph.opengl as gl
 from pyqtgraph.Qt import QtGui
 
-from app.gui.gl_labels import GLLabels
-from app.gui.gl_window import DEFAULT_CAMERA, GLSceneWindow
-from app.gui.uncertainty_view import SceneUncertainty
-from core.frames import ENU_TO_GL, enu_to_gl, quat_to_matrix
-from core.session.plot_table import X_COLOUR, Y_COLOUR, Z_COLOUR
+from imuscope.app.gui.gl_labels import GLLabels
+from imuscope.app.gui.gl_window import DEFAULT_CAMERA, GLSceneWindow
+from imuscope.app.gui.uncertainty_view import SceneUncertainty
+from imuscope.core.frames import ENU_TO_GL, enu_to_gl, quat_to_matrix
+from imuscope.core.session.plot_table import X_COLOUR, Y_COLOUR, Z_COLOUR
 
 BOARD_SIZE_M = np.array([0.40, 0.32, 0.05])  # drawn size (exaggerated so it reads at room scale)
 AXIS_LENGTH_M = 0.38
@@ -33,7 +33,9 @@ MAX_TRAIL_POINTS = 800  # a fading tail needs no more; each point is uploaded ev
 PATH_AHEAD_ALPHA = 0.3  # a replay's path still to come, drawn faint
 MAX_PATH_POINTS = 4000  # a replay's whole path: enough for an hour's walk to keep its corners
 
-COMPARE_TRAIL_COLOUR = "#ff79c6"  # the second trajectory; the compare box shows it beside its entries
+COMPARE_TRAIL_COLOUR = (
+    "#ff79c6"  # the second trajectory; the compare box shows it beside its entries
+)
 
 
 def _rgba(hex_colour: str, alpha: float = 1.0) -> tuple[float, float, float, float]:
@@ -63,15 +65,26 @@ def board_gl_matrix(quat_sensor_to_enu, position_enu_m=(0.0, 0.0, 0.0)) -> np.nd
 def _box_mesh(size: np.ndarray) -> gl.MeshData:
     """A box centred on the origin with one colour per face (top +z is the PCB's component side)."""
     hx, hy, hz = size / 2.0
-    corners = np.array([[sx * hx, sy * hy, sz * hz] for sz in (-1, 1) for sy in (-1, 1) for sx in (-1, 1)])
+    corners = np.array(
+        [[sx * hx, sy * hy, sz * hz] for sz in (-1, 1) for sy in (-1, 1) for sx in (-1, 1)]
+    )
     # corner index = (sz>0)*4 + (sy>0)*2 + (sx>0)
     quads = {
-        "top": (4, 5, 7, 6), "bottom": (0, 2, 3, 1),
-        "+x": (1, 3, 7, 5), "-x": (0, 4, 6, 2), "+y": (2, 6, 7, 3), "-y": (0, 1, 5, 4),
+        "top": (4, 5, 7, 6),
+        "bottom": (0, 2, 3, 1),
+        "+x": (1, 3, 7, 5),
+        "-x": (0, 4, 6, 2),
+        "+y": (2, 6, 7, 3),
+        "-y": (0, 1, 5, 4),
     }
-    colours = {"top": (0.10, 0.55, 0.25, 1.0), "bottom": (0.12, 0.20, 0.15, 1.0),
-               "+x": (0.75, 0.30, 0.28, 1.0), "-x": (0.45, 0.45, 0.45, 1.0),
-               "+y": (0.35, 0.65, 0.35, 1.0), "-y": (0.45, 0.45, 0.45, 1.0)}
+    colours = {
+        "top": (0.10, 0.55, 0.25, 1.0),
+        "bottom": (0.12, 0.20, 0.15, 1.0),
+        "+x": (0.75, 0.30, 0.28, 1.0),
+        "-x": (0.45, 0.45, 0.45, 1.0),
+        "+y": (0.35, 0.65, 0.35, 1.0),
+        "-y": (0.45, 0.45, 0.45, 1.0),
+    }
     faces, face_colours = [], []
     for name, (a, b, c, d) in quads.items():
         faces += [(a, b, c), (a, c, d)]
@@ -82,7 +95,9 @@ def _box_mesh(size: np.ndarray) -> gl.MeshData:
 def _box_edges(size: np.ndarray) -> np.ndarray:
     """The 12 edges of a box centred on the origin, as vertex pairs (for mode="lines")."""
     hx, hy, hz = size / 2.0
-    corners = np.array([[sx * hx, sy * hy, sz * hz] for sz in (-1, 1) for sy in (-1, 1) for sx in (-1, 1)])
+    corners = np.array(
+        [[sx * hx, sy * hy, sz * hz] for sz in (-1, 1) for sy in (-1, 1) for sx in (-1, 1)]
+    )
     edges = [(a, b) for a in range(8) for b in range(a + 1, 8) if bin(a ^ b).count("1") == 1]
     return corners[np.array(edges).ravel()]
 
@@ -110,39 +125,70 @@ class Scene3D(GLSceneWindow):
         self.grid = gl.GLGridItem(color=(255, 255, 255, 40), antialias=False)
         self.grid.setSize(GRID_SIZE_M, GRID_SIZE_M)
         self.grid.setSpacing(0.5, 0.5)
-        self.grid.setTransform(_qmatrix(enu_to_gl_matrix4()))  # its local xy plane is the ENU ground
+        self.grid.setTransform(
+            _qmatrix(enu_to_gl_matrix4())
+        )  # its local xy plane is the ENU ground
         self.addItem(self.grid)
 
         radius = COMPASS_RADIUS_M
         angles = np.linspace(0, 2 * np.pi, 73)
-        circle_enu = np.column_stack([radius * np.cos(angles), radius * np.sin(angles), np.zeros_like(angles)])
-        circle_segments = np.repeat(circle_enu, 2, axis=0)[1:-1]  # consecutive pairs, for mode="lines"
-        cross_enu = np.array([[0, -radius, 0], [0, radius, 0], [-radius, 0, 0], [radius, 0, 0]], dtype=float)
+        circle_enu = np.column_stack(
+            [radius * np.cos(angles), radius * np.sin(angles), np.zeros_like(angles)]
+        )
+        circle_segments = np.repeat(circle_enu, 2, axis=0)[
+            1:-1
+        ]  # consecutive pairs, for mode="lines"
+        cross_enu = np.array(
+            [[0, -radius, 0], [0, radius, 0], [-radius, 0, 0], [radius, 0, 0]], dtype=float
+        )
         # Circle and cross in one item: every item costs a shader bind and a draw call per frame.
-        self.compass_rose = gl.GLLinePlotItem(pos=enu_to_gl(np.vstack([circle_segments, cross_enu])), mode="lines",
-                                              width=1.0, color=(0.8, 0.8, 0.8, 0.35), glOptions="translucent")
+        self.compass_rose = gl.GLLinePlotItem(
+            pos=enu_to_gl(np.vstack([circle_segments, cross_enu])),
+            mode="lines",
+            width=1.0,
+            color=(0.8, 0.8, 0.8, 0.35),
+            glOptions="translucent",
+        )
         self.addItem(self.compass_rose)
         north_enu = np.array([[0, radius * 0.75, 0], [0, radius, 0]], dtype=float)
-        self.compass_north = gl.GLLinePlotItem(pos=enu_to_gl(north_enu), width=3.0, color=_rgba("#e8514a"))
+        self.compass_north = gl.GLLinePlotItem(
+            pos=enu_to_gl(north_enu), width=3.0, color=_rgba("#e8514a")
+        )
         self.addItem(self.compass_north)
         font = QtGui.QFont("Sans Serif", 12)
         font.setBold(True)
         labels = []
-        for label, direction in (("N", (0, 1, 0)), ("E", (1, 0, 0)), ("S", (0, -1, 0)), ("W", (-1, 0, 0))):
+        for label, direction in (
+            ("N", (0, 1, 0)),
+            ("E", (1, 0, 0)),
+            ("S", (0, -1, 0)),
+            ("W", (-1, 0, 0)),
+        ):
             position = enu_to_gl(np.array(direction, dtype=float) * radius * 1.1)
             labels.append((position, label, "#e8514a" if label == "N" else "#d2d2d2"))
         self.compass_labels = self.labels.add_group(labels, font)
 
     def _build_board(self) -> None:
-        self.board = gl.GLMeshItem(meshdata=_box_mesh(BOARD_SIZE_M), smooth=False, shader=None,
-                                   glOptions="opaque")
+        self.board = gl.GLMeshItem(
+            meshdata=_box_mesh(BOARD_SIZE_M), smooth=False, shader=None, glOptions="opaque"
+        )
         self.addItem(self.board)
         # Axes and labels are children: they inherit the board transform (sensor frame).
-        axes = np.array([[0, 0, 0], [AXIS_LENGTH_M, 0, 0], [0, 0, 0], [0, AXIS_LENGTH_M, 0],
-                         [0, 0, 0], [0, 0, AXIS_LENGTH_M]], dtype=float)
+        axes = np.array(
+            [
+                [0, 0, 0],
+                [AXIS_LENGTH_M, 0, 0],
+                [0, 0, 0],
+                [0, AXIS_LENGTH_M, 0],
+                [0, 0, 0],
+                [0, 0, AXIS_LENGTH_M],
+            ],
+            dtype=float,
+        )
         colours = np.array([_rgba(X_COLOUR)] * 2 + [_rgba(Y_COLOUR)] * 2 + [_rgba(Z_COLOUR)] * 2)
-        self.board_axes = gl.GLLinePlotItem(pos=axes, color=colours, mode="lines", width=4.0,
-                                            glOptions="opaque")
+        self.board_axes = gl.GLLinePlotItem(
+            pos=axes, color=colours, mode="lines", width=4.0, glOptions="opaque"
+        )
         self.board_axes.setParentItem(self.board)
         font = QtGui.QFont("Sans Serif", 11)
         font.setBold(True)
@@ -151,11 +197,18 @@ class Scene3D(GLSceneWindow):
             tip = np.zeros(3)
             tip[i] = AXIS_LENGTH_M * 1.12
             tips.append((tip, label, colour))
-        self.axis_labels = self.labels.add_group(tips, font, anchor=self.board)  # they turn with the board
+        self.axis_labels = self.labels.add_group(
+            tips, font, anchor=self.board
+        )  # they turn with the board
         # The compared attitude (another engine's, the reference): the board's outline in the
         # compare colour, around the board, so the two attitudes differ where they are drawn.
-        self.board_compare = gl.GLLinePlotItem(pos=_box_edges(BOARD_SIZE_M * 1.08), mode="lines", width=1.5,
-                                               color=_rgba(COMPARE_TRAIL_COLOUR, 0.95), glOptions="translucent")
+        self.board_compare = gl.GLLinePlotItem(
+            pos=_box_edges(BOARD_SIZE_M * 1.08),
+            mode="lines",
+            width=1.5,
+            color=_rgba(COMPARE_TRAIL_COLOUR, 0.95),
+            glOptions="translucent",
+        )
         self.board_compare.setVisible(False)
         self.addItem(self.board_compare)
         self.set_pose(np.array([1.0, 0.0, 0.0, 0.0]), np.zeros(3))
@@ -167,17 +220,27 @@ class Scene3D(GLSceneWindow):
         colours = [_rgba("#f5f5f5", 0.9)] * 2 + [_rgba("#c678dd", 0.9)] * 2 + [_rgba("#f0ad4e")] * 6
         self.vector_colours = np.array(colours, dtype=np.float32)
         self._vector_points_enu = np.zeros((10, 3))
-        self.vectors = gl.GLLinePlotItem(pos=np.zeros((10, 3)), color=self.vector_colours, mode="lines", width=2.5,
-                                         glOptions="translucent")
+        self.vectors = gl.GLLinePlotItem(
+            pos=np.zeros((10, 3)),
+            color=self.vector_colours,
+            mode="lines",
+            width=2.5,
+            glOptions="translucent",
+        )
         self.addItem(self.vectors)
 
     def _build_trails(self) -> None:
-        self.trail = gl.GLLinePlotItem(pos=np.zeros((2, 3)), color=(0.3, 0.8, 1.0, 0.0), width=2.0,
-                                       glOptions="translucent")
+        self.trail = gl.GLLinePlotItem(
+            pos=np.zeros((2, 3)), color=(0.3, 0.8, 1.0, 0.0), width=2.0, glOptions="translucent"
+        )
         self.addItem(self.trail)
         # A second engine's trajectory, side by side (replay comparison).
-        self.trail_compare = gl.GLLinePlotItem(pos=np.zeros((2, 3)), color=_rgba(COMPARE_TRAIL_COLOUR, 0.8), width=1.5,
-                                               glOptions="translucent")
+        self.trail_compare = gl.GLLinePlotItem(
+            pos=np.zeros((2, 3)),
+            color=_rgba(COMPARE_TRAIL_COLOUR, 0.8),
+            width=1.5,
+            glOptions="translucent",
+        )
         self.trail_compare.setVisible(False)
         self.addItem(self.trail_compare)
 
@@ -195,7 +258,9 @@ class Scene3D(GLSceneWindow):
         self._board_position_enu = position
         pose = np.eye(4)
         pose[:3, :3], pose[:3, 3] = self._rotation, position
-        self.board.setTransform(_qmatrix(enu_to_gl_matrix4() @ pose))  # board_gl_matrix(quat, position)
+        self.board.setTransform(
+            _qmatrix(enu_to_gl_matrix4() @ pose)
+        )  # board_gl_matrix(quat, position)
         # The ground grid follows the board in whole metres, so a long walk never leaves it; and
         # it steps down (half metres) under a board that sank below it (a live drift in height),
         # so the board is never seen from under the floor.
@@ -220,8 +285,9 @@ class Scene3D(GLSceneWindow):
         self.board_compare.setTransform(_qmatrix(board_gl_matrix(quat, self._board_position_enu)))
         self.board_compare.setVisible(True)
 
-    def set_vectors(self, acc_g: np.ndarray | None, mag_gauss: np.ndarray | None,
-                    vel_enu_mps: np.ndarray | None) -> None:
+    def set_vectors(
+        self, acc_g: np.ndarray | None, mag_gauss: np.ndarray | None, vel_enu_mps: np.ndarray | None
+    ) -> None:
         """Measured gravity (−specific force) and magnetic field, rotated into the world by the
         current attitude, and the velocity arrow; each drawn from the board's centre."""
         origin = self._board_position_enu
@@ -229,19 +295,30 @@ class Scene3D(GLSceneWindow):
         shown = {}
 
         def unit_world(direction_sensor):
-            if direction_sensor is None or not np.all(np.isfinite(direction_sensor)) \
-                    or np.linalg.norm(direction_sensor) < 1e-9:
+            if (
+                direction_sensor is None
+                or not np.all(np.isfinite(direction_sensor))
+                or np.linalg.norm(direction_sensor) < 1e-9
+            ):
                 return None
-            world = self._rotation @ np.asarray(direction_sensor, dtype=float)  # quat_rotate(self._quat, …)
+            world = self._rotation @ np.asarray(
+                direction_sensor, dtype=float
+            )  # quat_rotate(self._quat, …)
             return world / np.linalg.norm(world) * VECTOR_LENGTH_M
 
-        for name, first, direction in (("gravity", 0, None if acc_g is None else -np.asarray(acc_g, dtype=float)),
-                                       ("field", 2, mag_gauss)):
+        for name, first, direction in (
+            ("gravity", 0, None if acc_g is None else -np.asarray(acc_g, dtype=float)),
+            ("field", 2, mag_gauss),
+        ):
             world = unit_world(direction)
             shown[name] = world is not None
             if world is not None:
                 points[first + 1] = origin + world
-        speed_ok = vel_enu_mps is not None and np.all(np.isfinite(vel_enu_mps)) and np.linalg.norm(vel_enu_mps) >= 1e-3
+        speed_ok = (
+            vel_enu_mps is not None
+            and np.all(np.isfinite(vel_enu_mps))
+            and np.linalg.norm(vel_enu_mps) >= 1e-3
+        )
         shown["velocity"] = bool(speed_ok)
         if speed_ok:
             tip = origin + np.asarray(vel_enu_mps, dtype=float) * VELOCITY_SCALE_S
@@ -257,7 +334,9 @@ class Scene3D(GLSceneWindow):
         self._vector_points_enu = points
         self.vectors.setData(pos=enu_to_gl(points).astype(np.float32))
 
-    def set_trail(self, time_s: np.ndarray, pos_enu_m: np.ndarray, tail_s: float, now_s: float | None = None) -> None:
+    def set_trail(
+        self, time_s: np.ndarray, pos_enu_m: np.ndarray, tail_s: float, now_s: float | None = None
+    ) -> None:
         """The trajectory up to ``now_s``, fading out over the last ``tail_s`` seconds."""
         time_s = np.asarray(time_s, dtype=float)
         pos = np.asarray(pos_enu_m, dtype=float)
@@ -333,7 +412,9 @@ class Scene3D(GLSceneWindow):
             return False
         low, high = points.min(axis=0), points.max(axis=0)
         radius = max(0.5 * float(np.linalg.norm(high - low)), float(BOARD_SIZE_M.max()))
-        half_fov = 0.5 * radians(self.opts["fov"])  # vertical; the narrower side when wider than tall
+        half_fov = 0.5 * radians(
+            self.opts["fov"]
+        )  # vertical; the narrower side when wider than tall
         aspect = max(self.width(), 1) / max(self.height(), 1)
         half_fov = min(half_fov, np.arctan(np.tan(half_fov) * aspect))
         self.opts["center"] = QtGui.QVector3D(*enu_to_gl(0.5 * (low + high)).tolist())

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from pyqtgraph.Qt import QtCore, QtGui, QtWidgets
 
-from core.scoring import SCORE_COLUMNS, EngineScore, best_rows, figure_text
+from imuscope.core.analysis.scoring import SCORE_COLUMNS, EngineScore, best_rows, figure_text
 
 HEADINGS = ("engine", *(column.title for column in SCORE_COLUMNS))
 
@@ -15,16 +15,27 @@ def scores_text(scores: list[EngineScore], title: str) -> str:
     """Tab-separated, with a comment line saying what was scored (what Copy takes)."""
     lines = [f"# {title}", "\t".join(HEADINGS)]
     for s in scores:
-        lines.append("\t".join([s.label, *(figure_text(c.value(s), c.digits) for c in SCORE_COLUMNS)]))
+        lines.append(
+            "\t".join([s.label, *(figure_text(c.value(s), c.digits) for c in SCORE_COLUMNS)])
+        )
     return "\n".join(lines) + "\n"
 
 
 class ScoreDialog(QtWidgets.QDialog):
     engine_chosen = QtCore.Signal(str)  # the chosen row's engine spec
-    score_chosen = QtCore.Signal(object)  # the chosen row's EngineScore (its engine and its detector)
+    score_chosen = QtCore.Signal(
+        object
+    )  # the chosen row's EngineScore (its engine and its detector)
 
-    def __init__(self, scores: list[EngineScore], title: str, note: str, parent=None,
-                 swept: tuple[str, list[float]] | None = None, pages: list[tuple[str, list[EngineScore]]] | None = None):
+    def __init__(
+        self,
+        scores: list[EngineScore],
+        title: str,
+        note: str,
+        parent=None,
+        swept: tuple[str, list[float]] | None = None,
+        pages: list[tuple[str, list[EngineScore]]] | None = None,
+    ):
         """``swept``: (parameter, its value on each row) for a tuning: a chart of the error
         against the value is drawn under the table. ``pages``: (name, scores) of further tables
         to show in place of ``scores`` (each log of a scoring over several), chosen above it."""
@@ -52,7 +63,9 @@ class ScoreDialog(QtWidgets.QDialog):
         self.use_button.setEnabled(False)
         self.use_button.clicked.connect(lambda: self._use(self.table.currentRow()))
         copy_button = QtWidgets.QPushButton("Copy")
-        copy_button.clicked.connect(lambda: QtWidgets.QApplication.clipboard().setText(self.text))  # the table shown
+        copy_button.clicked.connect(
+            lambda: QtWidgets.QApplication.clipboard().setText(self.text)
+        )  # the table shown
         close_button = QtWidgets.QPushButton("Close")
         close_button.clicked.connect(self.close)
         buttons = QtWidgets.QHBoxLayout()
@@ -71,8 +84,13 @@ class ScoreDialog(QtWidgets.QDialog):
         layout.addLayout(buttons)
         header = self.table.horizontalHeader()
         width = sum(header.sectionSize(i) for i in range(self.table.columnCount())) + 40
-        self.resize(max(width, 640), 120 + self.table.verticalHeader().defaultSectionSize() * (len(scores) + 3)
-                    + (260 if self.chart is not None else 0) + (30 if len(self.pages) > 1 else 0))
+        self.resize(
+            max(width, 640),
+            120
+            + self.table.verticalHeader().defaultSectionSize() * (len(scores) + 3)
+            + (260 if self.chart is not None else 0)
+            + (30 if len(self.pages) > 1 else 0),
+        )
 
     def show_page(self, index: int) -> None:
         """Fill the table with the scores of page ``index`` (0: the ones given first)."""
@@ -88,7 +106,9 @@ class ScoreDialog(QtWidgets.QDialog):
             self.table.setItem(r, 0, QtWidgets.QTableWidgetItem(score.label))
             for c, column in enumerate(SCORE_COLUMNS):
                 item = QtWidgets.QTableWidgetItem(figure_text(column.value(score), column.digits))
-                item.setTextAlignment(QtCore.Qt.AlignmentFlag.AlignRight | QtCore.Qt.AlignmentFlag.AlignVCenter)
+                item.setTextAlignment(
+                    QtCore.Qt.AlignmentFlag.AlignRight | QtCore.Qt.AlignmentFlag.AlignVCenter
+                )
                 if best.get(c) == r:
                     item.setFont(bold)
                 self.table.setItem(r, c + 1, item)
@@ -104,18 +124,35 @@ class ScoreDialog(QtWidgets.QDialog):
 
         for column in SCORE_COLUMNS:
             figures = [column.value(s) for s in self.scores]
-            if column.error and all(math.isfinite(f) for f in figures) and len({round(f, 9) for f in figures}) > 1:
+            if (
+                column.error
+                and all(math.isfinite(f) for f in figures)
+                and len({round(f, 9) for f in figures}) > 1
+            ):
                 break
         else:
             return None
         order = sorted(range(len(values)), key=values.__getitem__)
         chart = pg.PlotWidget(background="w")
         chart.setMinimumHeight(220)
-        chart.plot([values[i] for i in order], [figures[i] for i in order], pen=pg.mkPen("#4a90e2", width=2),
-                   symbol="o", symbolBrush="#4a90e2", symbolPen=None)
+        chart.plot(
+            [values[i] for i in order],
+            [figures[i] for i in order],
+            pen=pg.mkPen("#4a90e2", width=2),
+            symbol="o",
+            symbolBrush="#4a90e2",
+            symbolPen=None,
+        )
         best = min(range(len(figures)), key=figures.__getitem__)
-        chart.plot([values[best]], [figures[best]], pen=None, symbol="o", symbolSize=12, symbolBrush="#e8514a",
-                   symbolPen=None)
+        chart.plot(
+            [values[best]],
+            [figures[best]],
+            pen=None,
+            symbol="o",
+            symbolSize=12,
+            symbolBrush="#e8514a",
+            symbolPen=None,
+        )
         chart.setLabel("bottom", parameter)
         chart.setLabel("left", column.title)
         chart.showGrid(x=True, y=True, alpha=0.3)
@@ -123,7 +160,9 @@ class ScoreDialog(QtWidgets.QDialog):
         positive = [v for v in values if v > 0]
         if len(positive) == len(values) and max(values) >= 8 * min(values):
             chart.setLogMode(x=True)  # values spread by factors (¼×…4×): evenly along the axis
-            chart.getAxis("bottom").setTicks([[(math.log10(v), f"{v:g}") for v in sorted(set(values))]])
+            chart.getAxis("bottom").setTicks(
+                [[(math.log10(v), f"{v:g}") for v in sorted(set(values))]]
+            )
         self.chart_figures = (column.title, [values[i] for i in order], [figures[i] for i in order])
         return chart
 

@@ -31,7 +31,9 @@ def show_shortcuts(window: QtWidgets.QWidget) -> QtWidgets.QDialog:
         table.setItem(row, 1, QtWidgets.QTableWidgetItem(text))
     table.resizeColumnsToContents()
     table.horizontalHeader().setStretchLastSection(True)
-    buttons = QtWidgets.QDialogButtonBox(QtWidgets.QDialogButtonBox.StandardButton.Close, parent=dialog)
+    buttons = QtWidgets.QDialogButtonBox(
+        QtWidgets.QDialogButtonBox.StandardButton.Close, parent=dialog
+    )
     buttons.rejected.connect(dialog.close)
     layout = QtWidgets.QVBoxLayout(dialog)
     layout.addWidget(table)

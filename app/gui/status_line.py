@@ -9,7 +9,7 @@ from __future__ import annotations
 import collections
 import time
 
-from core.session import backend
+from imuscope.core.session import backend
 
 
 def zupt_text(zupt: bool, preset: str) -> str:
@@ -24,7 +24,9 @@ def calibration_text(loaded) -> str:
     profile, and what the device had already corrected on the host while recording."""
     applied = backend.describe_profile(loaded.profile)
     recorded = backend.describe_host_calibration(loaded.header)
-    parts = ([f"{applied} applied"] if applied else []) + ([f"{recorded} corrected while recording"] if recorded else [])
+    parts = ([f"{applied} applied"] if applied else []) + (
+        [f"{recorded} corrected while recording"] if recorded else []
+    )
     return "; ".join(parts) or "none in the log"
 
 
@@ -58,9 +60,11 @@ def source_texts(session) -> tuple[str, str, str]:
     live, loaded = session.live, session.loaded
     if session.mode == "live" and live is not None:
         info, counters = live.device.info, live.device.counters
-        return (f"{info.name} · serial {info.serial or '?'}",
-                f"{live.update_rate():.0f} / {live.nominal_rate_hz:.0f} Hz",
-                f"lost {counters.lost_samples} · late {counters.late_packets} · bad {counters.bad_packets}")
+        return (
+            f"{info.name} · serial {info.serial or '?'}",
+            f"{live.update_rate():.0f} / {live.nominal_rate_hz:.0f} Hz",
+            f"lost {counters.lost_samples} · late {counters.late_packets} · bad {counters.bad_packets}",
+        )
     if session.mode == "replay" and loaded is not None:
         header = loaded.header
         engine = backend.engine_in_use(loaded.engine, offline=True)
@@ -68,9 +72,11 @@ def source_texts(session) -> tuple[str, str, str]:
         if mounting:  # what the automatic detector made of the log
             ran = "smooth, " if mounting.get("fallback") else ""
             engine = f"{engine} ({ran}auto: {mounting.get('kind')})"
-        return (f"replay: {loaded.path.name} · {header.get('device', 'unknown device')} · serial {header.get('serial', '?')}",
-                f"{len(loaded.block):,} samples",
-                f"engine {engine}{zupt_text(loaded.zupt, loaded.zupt_preset)} · calibration: {calibration_text(loaded)}")
+        return (
+            f"replay: {loaded.path.name} · {header.get('device', 'unknown device')} · serial {header.get('serial', '?')}",
+            f"{len(loaded.block):,} samples",
+            f"engine {engine}{zupt_text(loaded.zupt, loaded.zupt_preset)} · calibration: {calibration_text(loaded)}",
+        )
     return "no device", "", ""
 
 
@@ -80,11 +86,15 @@ def pipeline_text(session, compared_spec: str | None) -> str:
     settings = session.settings
     if not backend.pipeline_available():
         return "fusion: stand-in (tilt+heading, no position)"
-    runs_live = settings.engine.partition(":")[0] == "ins" and settings.zupt  # causally: core.live_ins
+    runs_live = (
+        settings.engine.partition(":")[0] == "ins" and settings.zupt
+    )  # causally: imuscope.core.ins.live
     if session.mode == "live" and not backend.engine_is_causal(settings.engine) and not runs_live:
         live = session.engine_spec(offline=False)
-        return (f"fusion: {settings.engine} needs the whole log; live uses "
-                f"{backend.engine_in_use('default' if not backend.engine_is_causal(live) else live, offline=False)}")
+        return (
+            f"fusion: {settings.engine} needs the whole log; live uses "
+            f"{backend.engine_in_use('default' if not backend.engine_is_causal(live) else live, offline=False)}"
+        )
     if session.mode == "replay":
         return ""
     engine = backend.engine_in_use(session.engine_spec(offline=False), offline=False)

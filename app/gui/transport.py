@@ -44,8 +44,13 @@ class PlaybackClock:
 
     def index(self) -> int:
         """Index of the last sample at or before the position."""
-        return int(np.clip(np.searchsorted(self.time_s, self.position_s + 1e-9, side="right") - 1,
-                           0, max(len(self.time_s) - 1, 0)))
+        return int(
+            np.clip(
+                np.searchsorted(self.time_s, self.position_s + 1e-9, side="right") - 1,
+                0,
+                max(len(self.time_s) - 1, 0),
+            )
+        )
 
     def seek(self, time_s: float) -> None:
         self.position_s = float(np.clip(time_s, self.start_s, self.stop_s))
@@ -79,12 +84,20 @@ class JumpSlider(QtWidgets.QSlider):
         if event.button() == QtCore.Qt.MouseButton.LeftButton:
             option = QtWidgets.QStyleOptionSlider()
             self.initStyleOption(option)
-            handle = self.style().subControlRect(QtWidgets.QStyle.ComplexControl.CC_Slider, option,
-                                                 QtWidgets.QStyle.SubControl.SC_SliderHandle, self)
+            handle = self.style().subControlRect(
+                QtWidgets.QStyle.ComplexControl.CC_Slider,
+                option,
+                QtWidgets.QStyle.SubControl.SC_SliderHandle,
+                self,
+            )
             if not handle.contains(event.position().toPoint()):
                 span = max(self.width() - handle.width(), 1)
                 x = int(event.position().x()) - handle.width() // 2
-                self.setValue(QtWidgets.QStyle.sliderValueFromPosition(self.minimum(), self.maximum(), x, span))
+                self.setValue(
+                    QtWidgets.QStyle.sliderValueFromPosition(
+                        self.minimum(), self.maximum(), x, span
+                    )
+                )
         super().mousePressEvent(event)
 
 
@@ -104,16 +117,22 @@ class TransportBar(QtWidgets.QWidget):
         layout.setContentsMargins(6, 2, 6, 2)
         style = self.style()
         self.back_button = QtWidgets.QToolButton(toolTip="Step back one sample (Left)")
-        self.back_button.setIcon(style.standardIcon(QtWidgets.QStyle.StandardPixmap.SP_MediaSeekBackward))
+        self.back_button.setIcon(
+            style.standardIcon(QtWidgets.QStyle.StandardPixmap.SP_MediaSeekBackward)
+        )
         self.play_button = QtWidgets.QToolButton(toolTip="Play / pause (Space)")
         self.play_button.setIcon(style.standardIcon(QtWidgets.QStyle.StandardPixmap.SP_MediaPlay))
         self.forward_button = QtWidgets.QToolButton(toolTip="Step forward one sample (Right)")
-        self.forward_button.setIcon(style.standardIcon(QtWidgets.QStyle.StandardPixmap.SP_MediaSeekForward))
+        self.forward_button.setIcon(
+            style.standardIcon(QtWidgets.QStyle.StandardPixmap.SP_MediaSeekForward)
+        )
         self.slider = JumpSlider(QtCore.Qt.Orientation.Horizontal)
         self.slider.setRange(0, SLIDER_STEPS)
         self.slider.setToolTip("Seek: click the track to jump there, or drag")
-        self.time_label = QtWidgets.QLabel("0.000 s / 0.000 s",
-                                           toolTip="The cursor's time and the log's end, on the log's own clock (as the plots)")
+        self.time_label = QtWidgets.QLabel(
+            "0.000 s / 0.000 s",
+            toolTip="The cursor's time and the log's end, on the log's own clock (as the plots)",
+        )
         self.time_label.setMinimumWidth(150)
         self.speed_box = QtWidgets.QComboBox(toolTip="Playback speed")
         for speed in SPEEDS:
@@ -131,7 +150,9 @@ class TransportBar(QtWidgets.QWidget):
         self.play_button.clicked.connect(self.play_toggled)
         self.back_button.clicked.connect(lambda: self.step_requested.emit(-1))
         self.forward_button.clicked.connect(lambda: self.step_requested.emit(1))
-        self.speed_box.currentIndexChanged.connect(lambda i: self.speed_changed.emit(float(self.speed_box.itemData(i))))
+        self.speed_box.currentIndexChanged.connect(
+            lambda i: self.speed_changed.emit(float(self.speed_box.itemData(i)))
+        )
         self.loop_box.toggled.connect(self.loop_changed)
         self.slider.valueChanged.connect(self._on_slider)
         self._range = (0.0, 1.0)
@@ -153,7 +174,11 @@ class TransportBar(QtWidgets.QWidget):
             self._updating = False
         # the log's own clock, as the plots' time axis and the markers read it (one origin)
         self.time_label.setText(f"{time_s:8.3f} s / {stop:.3f} s")
-        icon = QtWidgets.QStyle.StandardPixmap.SP_MediaPause if playing else QtWidgets.QStyle.StandardPixmap.SP_MediaPlay
+        icon = (
+            QtWidgets.QStyle.StandardPixmap.SP_MediaPause
+            if playing
+            else QtWidgets.QStyle.StandardPixmap.SP_MediaPlay
+        )
         self.play_button.setIcon(self.style().standardIcon(icon))
 
     def _on_slider(self, value: int) -> None:

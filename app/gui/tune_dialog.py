@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from pyqtgraph.Qt import QtCore, QtWidgets
 
-from core.fusion.parameters import Parameter
+from imuscope.core.params import Parameter
 
 FACTORS = (0.25, 0.5, 1.0, 2.0, 4.0)
 DETECTOR_PREFIX = "stationary detector: "  # an owner that is a detector preset, not an engine
@@ -31,8 +31,14 @@ def suggested_values(parameter: Parameter, value) -> str:
 
 
 class TuneDialog(QtWidgets.QDialog):
-    def __init__(self, parameters_by_engine: dict, values_by_engine: dict, current: str, parent=None,
-                 listed_logs: int = 1):
+    def __init__(
+        self,
+        parameters_by_engine: dict,
+        values_by_engine: dict,
+        current: str,
+        parent=None,
+        listed_logs: int = 1,
+    ):
         """``values_by_engine``: the values in force (engine → {parameter: value}), the
         suggestion's centre and what the other parameters keep while one is swept;
         ``listed_logs``: how many logs the Replay bar lists (more than one: they can all be scored)."""
@@ -40,8 +46,12 @@ class TuneDialog(QtWidgets.QDialog):
         self.setWindowTitle("Tune an engine")
         self._parameters = {name: params for name, params in parameters_by_engine.items() if params}
         self._values = values_by_engine or {}
-        self.specs: list[str] = []  # the engine specs to score ([] for a detector: the engine in use)
-        self.detectors: list = [None]  # the detector specs to score each with (None: the one in use)
+        self.specs: list[
+            str
+        ] = []  # the engine specs to score ([] for a detector: the engine in use)
+        self.detectors: list = [
+            None
+        ]  # the detector specs to score each with (None: the one in use)
         layout = QtWidgets.QFormLayout(self)
         self.engine_box = QtWidgets.QComboBox()
         for name in self._parameters:
@@ -53,14 +63,20 @@ class TuneDialog(QtWidgets.QDialog):
         layout.addRow("Engine", self.engine_box)
         layout.addRow("Parameter", self.parameter_box)
         layout.addRow("Values", self.values_edit)
-        self.every_log_box = QtWidgets.QCheckBox(f"on every listed log ({listed_logs}), each value's mean")
-        self.every_log_box.setToolTip("A value chosen on one trial may not hold on the next: score each on them all")
+        self.every_log_box = QtWidgets.QCheckBox(
+            f"on every listed log ({listed_logs}), each value's mean"
+        )
+        self.every_log_box.setToolTip(
+            "A value chosen on one trial may not hold on the next: score each on them all"
+        )
         self.every_log_box.setVisible(listed_logs > 1)
         self.can_score_every_log = listed_logs > 1
         layout.addRow("", self.every_log_box)
         layout.addRow(self.message)
-        buttons = QtWidgets.QDialogButtonBox(QtWidgets.QDialogButtonBox.StandardButton.Ok
-                                             | QtWidgets.QDialogButtonBox.StandardButton.Cancel)
+        buttons = QtWidgets.QDialogButtonBox(
+            QtWidgets.QDialogButtonBox.StandardButton.Ok
+            | QtWidgets.QDialogButtonBox.StandardButton.Cancel
+        )
         buttons.button(QtWidgets.QDialogButtonBox.StandardButton.Ok).setText("Score them")
         buttons.accepted.connect(self.accept)
         buttons.rejected.connect(self.reject)
@@ -88,17 +104,19 @@ class TuneDialog(QtWidgets.QDialog):
             self.values_edit.setText(values)
 
     def accept(self) -> None:
-        from core.fusion import engine_spec
-        from core.fusion.registry import sweep_specs
+        from imuscope.core.fusion import engine_spec
+        from imuscope.core.fusion.registry import sweep_specs
 
         sweep = f"{self.parameter_box.currentData()}={self.values_edit.text()}"
         try:
             if self.engine.startswith(DETECTOR_PREFIX):
-                from core.zupt import detector_spec, detector_sweep
+                from imuscope.core.motion.zupt import detector_spec, detector_sweep
 
-                preset = self.engine[len(DETECTOR_PREFIX):]
-                self.specs, self.detectors = [], detector_sweep(detector_spec(preset, self._values.get(self.engine)),
-                                                                [sweep])
+                preset = self.engine[len(DETECTOR_PREFIX) :]
+                self.specs, self.detectors = (
+                    [],
+                    detector_sweep(detector_spec(preset, self._values.get(self.engine)), [sweep]),
+                )
             else:
                 base = engine_spec(self.engine, self._values.get(self.engine, {}))
                 self.specs, self.detectors = sweep_specs([base], [sweep], offline=True), [None]
@@ -109,8 +127,8 @@ class TuneDialog(QtWidgets.QDialog):
 
     def swept_values(self) -> list[float]:
         """The value on each row to be scored (after OK), in the rows' order, as numbers."""
-        from core.fusion import parse_engine_spec
-        from core.zupt import parse_detector_spec
+        from imuscope.core.fusion import parse_engine_spec
+        from imuscope.core.motion.zupt import parse_detector_spec
 
         name = self.parameter_box.currentData()
         parameter = next(p for p in self._parameters[self.engine] if p.name == name)
@@ -125,8 +143,11 @@ class TuneDialog(QtWidgets.QDialog):
         self.parameter_box.clear()
         for parameter in self._parameters.get(self.engine, ()):
             self.parameter_box.addItem(parameter.name, parameter.name)
-            self.parameter_box.setItemData(self.parameter_box.count() - 1, parameter.description,
-                                           QtCore.Qt.ItemDataRole.ToolTipRole)
+            self.parameter_box.setItemData(
+                self.parameter_box.count() - 1,
+                parameter.description,
+                QtCore.Qt.ItemDataRole.ToolTipRole,
+            )
         self.parameter_box.blockSignals(False)
         self._suggest()
 

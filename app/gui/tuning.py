@@ -17,9 +17,9 @@ from dataclasses import dataclass
 
 from pyqtgraph.Qt import QtCore, QtWidgets
 
-from core.session import backend
-from app.gui.actions import make_action
-from app.gui.exports import ask_save_path
+from imuscope.core.session import backend
+from imuscope.app.gui.actions import make_action
+from imuscope.app.gui.exports import ask_save_path
 
 
 @dataclass(frozen=True)
@@ -31,7 +31,9 @@ class ProcessingChange:
     compared_changed: bool = False  # only the live compared engine's spec changed
     replay_main_changed: bool = False  # the loaded log's engine (or detector) must run again
     replay_compared_changed: bool = False  # the compared engines' cached results are stale
-    widgets_from_settings: bool = False  # a setup changed the engine box and the ZUPT menu's choices
+    widgets_from_settings: bool = (
+        False  # a setup changed the engine box and the ZUPT menu's choices
+    )
 
 
 class TuningPart(QtCore.QObject):
@@ -44,19 +46,32 @@ class TuningPart(QtCore.QObject):
         super().__init__(parent_widget)
         self.session, self.plot_choice, self.xy = session, plot_choice, xy
         self.engine_params_action = make_action(
-            parent_widget, "Engine parameters…", lambda: self.edit_engine_parameters(), "Ctrl+E",
+            parent_widget,
+            "Engine parameters…",
+            lambda: self.edit_engine_parameters(),
+            "Ctrl+E",
             tip="Set the orientation engines' parameters (VQF's time constants, Fusion's gain, …); live and the "
-                "loaded log are processed with them")
+            "loaded log are processed with them",
+        )
         self.detector_action = make_action(
-            parent_widget, "Detector thresholds…", lambda: self.edit_detector_thresholds(),
+            parent_widget,
+            "Detector thresholds…",
+            lambda: self.edit_detector_thresholds(),
             tip="Set the stationary detector's thresholds for each preset (quiet time, |a| − 1 g, |ω|); the "
-                "detector plot shows them as its dashed 1")
+            "detector plot shows them as its dashed 1",
+        )
         self.export_setup_action = make_action(
-            parent_widget, "Export setup…", lambda: self.export_setup(),
-            tip="The engine and its parameters, the detector's thresholds and the plots, as a file to share")
+            parent_widget,
+            "Export setup…",
+            lambda: self.export_setup(),
+            tip="The engine and its parameters, the detector's thresholds and the plots, as a file to share",
+        )
         self.import_setup_action = make_action(
-            parent_widget, "Import setup…", lambda: self.import_setup(),
-            tip="Put a setup file in force (dropping it on the window does the same)")
+            parent_widget,
+            "Import setup…",
+            lambda: self.import_setup(),
+            tip="Put a setup file in force (dropping it on the window does the same)",
+        )
         self.live_compare_spec = lambda: ""  # the live compared engine's spec: given by the window
 
     @property
@@ -65,13 +80,21 @@ class TuningPart(QtCore.QObject):
 
     def edit_engine_parameters(self):
         """Open Device → Engine parameters… on the engine in use; OK puts the values in force."""
-        from app.gui.parameters_dialog import ParametersDialog
-        from core.fusion import ENGINES
+        from imuscope.app.gui.parameters_dialog import ParametersDialog
+        from imuscope.core.fusion import ENGINES
 
-        current = backend.engine_to_tune(self.settings.engine, offline=self.session.mode == "replay")
-        dialog = ParametersDialog("Engine parameters", "Engine", {name: cls.parameters for name, cls in ENGINES.items()},
-                                  self.settings.engine_params, current,
-                                  {name: cls.description for name, cls in ENGINES.items()}, self.session.dialog_parent)
+        current = backend.engine_to_tune(
+            self.settings.engine, offline=self.session.mode == "replay"
+        )
+        dialog = ParametersDialog(
+            "Engine parameters",
+            "Engine",
+            {name: cls.parameters for name, cls in ENGINES.items()},
+            self.settings.engine_params,
+            current,
+            {name: cls.description for name, cls in ENGINES.items()},
+            self.session.dialog_parent,
+        )
         dialog.applied.connect(self.set_engine_params)
         self.engine_params_dialog = dialog
         dialog.open()
@@ -83,32 +106,53 @@ class TuningPart(QtCore.QObject):
         parameters changed; compared engines are computed again when shown."""
         session = self.session
         live_before = session.engine_spec(offline=False)
-        replay_before = (session.engine_spec(offline=True), session.log_fallback_spec())  # the auto default's fallback too
+        replay_before = (
+            session.engine_spec(offline=True),
+            session.log_fallback_spec(),
+        )  # the auto default's fallback too
         compared_before = self.live_compare_spec()
-        self.settings.engine_params = {name: dict(values) for name, values in params_by_engine.items() if values}
+        self.settings.engine_params = {
+            name: dict(values) for name, values in params_by_engine.items() if values
+        }
         session.settings_saved.emit()
         live_changed = session.engine_spec(offline=False) != live_before
-        self.processing_changed.emit(ProcessingChange(
-            live_changed=live_changed, live_mark=session.engine_spec(offline=False),
-            compared_changed=not live_changed and self.live_compare_spec() != compared_before,
-            replay_main_changed=(session.engine_spec(offline=True), session.log_fallback_spec()) != replay_before,
-            replay_compared_changed=True))
-        changed = ", ".join(backend.engine_spec_for(name, self.settings.engine_params, True)
-                            for name in self.settings.engine_params) or "every engine on its defaults"
+        self.processing_changed.emit(
+            ProcessingChange(
+                live_changed=live_changed,
+                live_mark=session.engine_spec(offline=False),
+                compared_changed=not live_changed and self.live_compare_spec() != compared_before,
+                replay_main_changed=(session.engine_spec(offline=True), session.log_fallback_spec())
+                != replay_before,
+                replay_compared_changed=True,
+            )
+        )
+        changed = (
+            ", ".join(
+                backend.engine_spec_for(name, self.settings.engine_params, True)
+                for name in self.settings.engine_params
+            )
+            or "every engine on its defaults"
+        )
         session.status.showMessage(f"Engine parameters: {changed}", 5000)
 
     def edit_detector_thresholds(self):
         """Open ZUPT → Detector thresholds… on the preset in use; OK puts the values in force."""
-        from app.gui.parameters_dialog import ParametersDialog
-        from core.zupt import ZUPT_PRESETS, detector_parameters
+        from imuscope.app.gui.parameters_dialog import ParametersDialog
+        from imuscope.core.motion.zupt import ZUPT_PRESETS, detector_parameters
 
-        about = {"hand": "Hand-held or carried: still means no turn above a few degrees a second.",
-                 "foot": "Foot-mounted: a stance still shows up to tens of degrees a second and a tenth of a g."}
-        dialog = ParametersDialog("Detector thresholds", "Preset",
-                                  {name: detector_parameters(name) for name in ZUPT_PRESETS},
-                                  self.settings.zupt_params,
-                                  self.settings.zupt_preset if self.settings.zupt_preset in ZUPT_PRESETS else "hand",
-                                  about, self.session.dialog_parent)
+        about = {
+            "hand": "Hand-held or carried: still means no turn above a few degrees a second.",
+            "foot": "Foot-mounted: a stance still shows up to tens of degrees a second and a tenth of a g.",
+        }
+        dialog = ParametersDialog(
+            "Detector thresholds",
+            "Preset",
+            {name: detector_parameters(name) for name in ZUPT_PRESETS},
+            self.settings.zupt_params,
+            self.settings.zupt_preset if self.settings.zupt_preset in ZUPT_PRESETS else "hand",
+            about,
+            self.session.dialog_parent,
+        )
         dialog.applied.connect(self.set_zupt_params)
         self.detector_dialog = dialog
         dialog.open()
@@ -119,20 +163,31 @@ class TuningPart(QtCore.QObject):
         log are processed again when the detector in use changed (its plot's ratios too)."""
         session = self.session
         before = session.zupt_spec()
-        self.settings.zupt_params = {name: dict(values) for name, values in params_by_preset.items() if values}
+        self.settings.zupt_params = {
+            name: dict(values) for name, values in params_by_preset.items() if values
+        }
         session.settings_saved.emit()
         changed = session.zupt_spec() != before
-        self.processing_changed.emit(ProcessingChange(live_changed=changed, live_mark=f"ZUPT {session.zupt_spec()}",
-                                                      replay_main_changed=changed))
+        self.processing_changed.emit(
+            ProcessingChange(
+                live_changed=changed,
+                live_mark=f"ZUPT {session.zupt_spec()}",
+                replay_main_changed=changed,
+            )
+        )
         session.status.showMessage(f"Stationary detector: {session.zupt_spec()}", 5000)
 
-    # --- the whole setup (app.setup_file) ------------------------------------------------------
+    # --- the whole setup (imuscope.app.setup_file) ------------------------------------------------------
     def export_setup(self, path: str | None = None):
         """File → Export setup…: engine, parameters, detector and plots as one JSON file."""
-        from app.setup_file import write_setup
+        from imuscope.app.setup_file import write_setup
 
-        path = path or ask_save_path(self.session.dialog_parent, "Export setup", "imuscope-setup.json",
-                                     "imuscope setup (*.json)")
+        path = path or ask_save_path(
+            self.session.dialog_parent,
+            "Export setup",
+            "imuscope-setup.json",
+            "imuscope setup (*.json)",
+        )
         if not path:
             return None
         try:
@@ -146,12 +201,13 @@ class TuningPart(QtCore.QObject):
     def import_setup(self, path: str | None = None) -> bool:
         """File → Import setup… (or a setup dropped on the window): put its engine, parameters,
         detector and plots in force; a bad file changes nothing and says why."""
-        from app.setup_file import read_setup
-        from core.errors import LogFormatError
+        from imuscope.app.setup_file import read_setup
+        from imuscope.core.errors import LogFormatError
 
         if path is None:
-            path, _ = QtWidgets.QFileDialog.getOpenFileName(self.session.dialog_parent, "Import setup", "",
-                                                            "imuscope setup (*.json)")
+            path, _ = QtWidgets.QFileDialog.getOpenFileName(
+                self.session.dialog_parent, "Import setup", "", "imuscope setup (*.json)"
+            )
             if not path:
                 return False
         try:
@@ -164,7 +220,7 @@ class TuningPart(QtCore.QObject):
         return True
 
     def _apply_setup(self, setup: dict) -> None:
-        from core.zupt import ZUPT_PRESETS
+        from imuscope.core.motion.zupt import ZUPT_PRESETS
 
         self.plot_choice.apply_setup(setup)
         if "xy_plots" in setup:  # the file's XY plots in place of the open ones
@@ -174,7 +230,11 @@ class TuningPart(QtCore.QObject):
         settings = self.settings
         for key in ("engine_params", "zupt_params"):
             if key in setup:
-                setattr(settings, key, {name: dict(values) for name, values in setup[key].items() if values})
+                setattr(
+                    settings,
+                    key,
+                    {name: dict(values) for name, values in setup[key].items() if values},
+                )
         if setup.get("zupt_preset") in ZUPT_PRESETS or setup.get("zupt_preset") == "auto":
             settings.zupt_preset = setup["zupt_preset"]
             if settings.zupt_preset in ("foot", "auto"):
@@ -184,7 +244,13 @@ class TuningPart(QtCore.QObject):
         if "engine" in setup and setup["engine"] in backend.engine_names():
             settings.engine = setup["engine"]
         live = backend.engine_in_use(self.session.engine_spec(offline=False), offline=False)
-        self.processing_changed.emit(ProcessingChange(
-            live_changed=True, live_mark=f"setup: {live}", replay_main_changed=True, replay_compared_changed=True,
-            widgets_from_settings=True))
+        self.processing_changed.emit(
+            ProcessingChange(
+                live_changed=True,
+                live_mark=f"setup: {live}",
+                replay_main_changed=True,
+                replay_compared_changed=True,
+                widgets_from_settings=True,
+            )
+        )
         self.session.settings_saved.emit()

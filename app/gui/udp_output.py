@@ -1,9 +1,9 @@
 """Device → Stream over UDP: what the window shows goes out as JSON, one datagram per sample.
 
-A part of the window (``app.gui.session``): it owns the toggle, the status-bar count and the
-streamer. The messages are ``core.udp_stream``'s, as ``imuscope stream`` sends them. Live, every
+A part of the window (``imuscope.app.gui.session``): it owns the toggle, the status-bar count and the
+streamer. The messages are ``imuscope.core.udp.stream``'s, as ``imuscope stream`` sends them. Live, every
 sample the live pipeline releases goes out with its result, sent by the live session's worker
-thread (``core.session.live_session``: this part hands it the streamer). On a
+thread (``imuscope.core.session.live_session``: this part hands it the streamer). On a
 replay, the samples the cursor passes while it plays go out, with the log's own times (a paused
 cursor sends nothing, a seek while playing only the sample it lands on: ``Session.replay_moved``).
 Positions are the ones on screen, so Reset position resets them for the listener too.
@@ -15,8 +15,8 @@ from dataclasses import replace
 
 from pyqtgraph.Qt import QtCore, QtWidgets
 
-from app.gui.actions import make_action
-from core.udp_stream import UdpStreamer
+from imuscope.app.gui.actions import make_action
+from imuscope.core.udp.stream import UdpStreamer
 
 
 class UdpOutputPart(QtCore.QObject):
@@ -28,9 +28,13 @@ class UdpOutputPart(QtCore.QObject):
         self.streamer: UdpStreamer | None = None
         self._replay_index: int | None = None  # the last replay row sent
         self.action = make_action(
-            parent_widget, "Stream over UDP…", self._on_toggled, checkable=True,
+            parent_widget,
+            "Stream over UDP…",
+            self._on_toggled,
+            checkable=True,
             tip="Send every sample, with its attitude, velocity and position, as JSON datagrams to HOST:PORT "
-                "(e.g. PlotJuggler's UDP server); live, and a replay as it plays")
+            "(e.g. PlotJuggler's UDP server); live, and a replay as it plays",
+        )
         self.label = QtWidgets.QLabel("")
         self.label.hide()
         session.replay_moved.connect(self.send_replay)
@@ -41,8 +45,12 @@ class UdpOutputPart(QtCore.QObject):
             self.stop()
             return
         text, accepted = QtWidgets.QInputDialog.getText(
-            self.session.dialog_parent, "Stream over UDP", "Send each sample as JSON to HOST:PORT\n"
-            "(PlotJuggler: UDP server, JSON, timestamp field \"timestamp\"):", text=self.session.settings.udp_target)
+            self.session.dialog_parent,
+            "Stream over UDP",
+            "Send each sample as JSON to HOST:PORT\n"
+            '(PlotJuggler: UDP server, JSON, timestamp field "timestamp"):',
+            text=self.session.settings.udp_target,
+        )
         if not accepted or not self.stream_to(text):
             self.action.setChecked(False)
 
@@ -57,7 +65,9 @@ class UdpOutputPart(QtCore.QObject):
             return False
         for warning in self.streamer.key_warnings:
             self.session.banner.show_message(f"Streaming over UDP, but {warning}", "warning")
-        self.session.settings.udp_target = text.strip() if self.streamer.key is not None else self.streamer.target
+        self.session.settings.udp_target = (
+            text.strip() if self.streamer.key is not None else self.streamer.target
+        )
         self._replay_index = None
         self._hand_over()
         self.action.setChecked(True)
@@ -95,7 +105,9 @@ class UdpOutputPart(QtCore.QObject):
             start = last + 1
         rows = slice(start, index + 1)
         results = session.loaded.results.take(rows)
-        self.streamer.send(session.loaded.block.take(rows), replace(results, pos_m=session.replay_pos[rows]))
+        self.streamer.send(
+            session.loaded.block.take(rows), replace(results, pos_m=session.replay_pos[rows])
+        )
 
     def update_label(self) -> None:
         streamer = self.streamer
@@ -103,6 +115,8 @@ class UdpOutputPart(QtCore.QObject):
             self.label.setText("")
             self.label.hide()
             return
-        dropped = f" · {streamer.dropped:,} not sent ({streamer.last_error})" if streamer.dropped else ""
+        dropped = (
+            f" · {streamer.dropped:,} not sent ({streamer.last_error})" if streamer.dropped else ""
+        )
         self.label.setText(f"UDP → {streamer.target} · {streamer.sent:,} sent{dropped}")
         self.label.show()

@@ -12,7 +12,7 @@ diagnostic, the results file's ``pos_sd_e_m``, ``pos_sd_n_m``, ``pos_sd_u_m``) g
 
 The filter gives a standard deviation per axis (its covariance's diagonal), so the ellipse's
 axes are east and north. Nothing is drawn for results without the columns (an attitude engine):
-every item is hidden. Frames: the 3D points go through ``core.frames.enu_to_gl`` only.
+every item is hidden. Frames: the 3D points go through ``imuscope.core.frames.enu_to_gl`` only.
 """
 
 from __future__ import annotations
@@ -22,15 +22,23 @@ import pyqtgraph as pg
 import pyqtgraph.opengl as gl
 from pyqtgraph.Qt import QtCore, QtGui
 
-from core.frames import enu_to_gl
-from core.session.plot_table import X_COLOUR, Y_COLOUR, Z_COLOUR
+from imuscope.core.frames import enu_to_gl
+from imuscope.core.session.plot_table import X_COLOUR, Y_COLOUR, Z_COLOUR
 
 SIGMAS = 2.0  # the ellipse and the bands are ±2σ: the truth should lie inside ~95 % of the time
 ELLIPSE_POINTS = 72
-BAR_CAP_FRACTION = 0.15  # the vertical bar's end ticks, as a share of the ellipse's smaller semi-axis
-MAX_BAND_POINTS = 600  # the XY band's polygon, and each position band, are thinned to this many points
+BAR_CAP_FRACTION = (
+    0.15  # the vertical bar's end ticks, as a share of the ellipse's smaller semi-axis
+)
+MAX_BAND_POINTS = (
+    600  # the XY band's polygon, and each position band, are thinned to this many points
+)
 ELLIPSE_COLOUR = "#f4d35e"
-SD_COLUMNS = ("pos_sd_m_x", "pos_sd_m_y", "pos_sd_m_z")  # display-frame columns: σ east, north, up (m)
+SD_COLUMNS = (
+    "pos_sd_m_x",
+    "pos_sd_m_y",
+    "pos_sd_m_z",
+)  # display-frame columns: σ east, north, up (m)
 
 
 def position_sd(results) -> np.ndarray | None:
@@ -42,14 +50,24 @@ def position_sd(results) -> np.ndarray | None:
     return sd if sd.ndim == 2 and sd.shape[1] == 3 and np.isfinite(sd).any() else None
 
 
-def ellipse_enu(centre_enu, sd_east_m: float, sd_north_m: float, sigmas: float = SIGMAS,
-                points: int = ELLIPSE_POINTS) -> np.ndarray:
+def ellipse_enu(
+    centre_enu,
+    sd_east_m: float,
+    sd_north_m: float,
+    sigmas: float = SIGMAS,
+    points: int = ELLIPSE_POINTS,
+) -> np.ndarray:
     """(points + 1, 3) ENU points of the closed ``sigmas``-σ ellipse around ``centre_enu`` in its
     horizontal plane, semi-axes sigmas·σ_E along east and sigmas·σ_N along north."""
     angle = np.linspace(0.0, 2.0 * np.pi, points + 1)
     centre = np.asarray(centre_enu, dtype=float)
-    return np.column_stack([centre[0] + sigmas * sd_east_m * np.cos(angle),
-                            centre[1] + sigmas * sd_north_m * np.sin(angle), np.full(points + 1, centre[2])])
+    return np.column_stack(
+        [
+            centre[0] + sigmas * sd_east_m * np.cos(angle),
+            centre[1] + sigmas * sd_north_m * np.sin(angle),
+            np.full(points + 1, centre[2]),
+        ]
+    )
 
 
 def ellipse_and_bar_segments_enu(centre_enu, sd_enu_m, sigmas: float = SIGMAS) -> np.ndarray:
@@ -63,8 +81,18 @@ def ellipse_and_bar_segments_enu(centre_enu, sd_enu_m, sigmas: float = SIGMAS) -
     if np.isfinite(half) and half > 0:
         tick = BAR_CAP_FRACTION * sigmas * min(sd_e, sd_n)
         low, high = centre - [0, 0, half], centre + [0, 0, half]
-        segments.append(np.array([low, high, low - [tick, 0, 0], low + [tick, 0, 0],
-                                  high - [tick, 0, 0], high + [tick, 0, 0]]))
+        segments.append(
+            np.array(
+                [
+                    low,
+                    high,
+                    low - [tick, 0, 0],
+                    low + [tick, 0, 0],
+                    high - [tick, 0, 0],
+                    high + [tick, 0, 0],
+                ]
+            )
+        )
     return np.vstack(segments)
 
 
@@ -72,8 +100,14 @@ class SceneUncertainty:
     """The 2σ ellipse and the vertical bar at the board, in a Scene3D (one GL item)."""
 
     def __init__(self, scene):
-        self.item = gl.GLLinePlotItem(pos=np.zeros((2, 3)), mode="lines", width=1.5, antialias=False,
-                                      color=_rgba(ELLIPSE_COLOUR, 0.9), glOptions="translucent")
+        self.item = gl.GLLinePlotItem(
+            pos=np.zeros((2, 3)),
+            mode="lines",
+            width=1.5,
+            antialias=False,
+            color=_rgba(ELLIPSE_COLOUR, 0.9),
+            glOptions="translucent",
+        )
         self.item.setVisible(False)
         scene.addItem(self.item)
         self.sd_enu_m: np.ndarray | None = None  # what is drawn (None: hidden)
@@ -102,7 +136,9 @@ class PositionBands:
     def __init__(self, plot: pg.PlotItem):
         self.plot = plot
         self.items = []
-        self.low_m: list[np.ndarray] = []  # per axis, what is drawn: the band's lower and upper edges (m)
+        self.low_m: list[
+            np.ndarray
+        ] = []  # per axis, what is drawn: the band's lower and upper edges (m)
         self.high_m: list[np.ndarray] = []
         self.time_s = np.zeros(0)
         for colour in (X_COLOUR, Y_COLOUR, Z_COLOUR):
@@ -123,12 +159,19 @@ class PositionBands:
         t = np.asarray(time_s, dtype=float)[keep]
         self.time_s, self.low_m, self.high_m = t, [], []
         for axis, item in enumerate(self.items):
-            centre, half = np.asarray(pos_m, float)[keep, axis], SIGMAS * np.asarray(sd_m, float)[keep, axis]
+            centre, half = (
+                np.asarray(pos_m, float)[keep, axis],
+                SIGMAS * np.asarray(sd_m, float)[keep, axis],
+            )
             known = np.isfinite(centre) & np.isfinite(half)
             self.low_m.append(centre - half)
             self.high_m.append(centre + half)
-            outline = np.concatenate([np.column_stack([t, centre + half])[known],
-                                      np.column_stack([t, centre - half])[known][::-1]])
+            outline = np.concatenate(
+                [
+                    np.column_stack([t, centre + half])[known],
+                    np.column_stack([t, centre - half])[known][::-1],
+                ]
+            )
             item.setPath(_polygon_path(outline))
             item.setVisible(True)
 
@@ -154,7 +197,9 @@ def _polygons_path(polygons) -> QtGui.QPainterPath:
     path.setFillRule(QtCore.Qt.FillRule.WindingFill)
     for points in polygons:
         if len(points):
-            path.addPolygon(QtGui.QPolygonF([QtCore.QPointF(float(a), float(b)) for a, b in points]))
+            path.addPolygon(
+                QtGui.QPolygonF([QtCore.QPointF(float(a), float(b)) for a, b in points])
+            )
             path.closeSubpath()
     return path
 
@@ -175,15 +220,25 @@ def band_pieces(x, y, half_x, half_y, ellipse_every: int = 10) -> list[np.ndarra
         nx = np.where(moving, -dy / np.where(moving, length, 1.0), 0.0)
         ny = np.where(moving, dx / np.where(moving, length, 1.0), 1.0)
         for i in np.flatnonzero(moving):
-            reach = [np.hypot(half_x[j] * nx[i], half_y[j] * ny[i]) for j in (i, i + 1)]  # support distance
-            quad = np.array([[x[i] - reach[0] * nx[i], y[i] - reach[0] * ny[i]],
-                             [x[i + 1] - reach[1] * nx[i], y[i + 1] - reach[1] * ny[i]],
-                             [x[i + 1] + reach[1] * nx[i], y[i + 1] + reach[1] * ny[i]],
-                             [x[i] + reach[0] * nx[i], y[i] + reach[0] * ny[i]]])
+            reach = [
+                np.hypot(half_x[j] * nx[i], half_y[j] * ny[i]) for j in (i, i + 1)
+            ]  # support distance
+            quad = np.array(
+                [
+                    [x[i] - reach[0] * nx[i], y[i] - reach[0] * ny[i]],
+                    [x[i + 1] - reach[1] * nx[i], y[i + 1] - reach[1] * ny[i]],
+                    [x[i + 1] + reach[1] * nx[i], y[i + 1] + reach[1] * ny[i]],
+                    [x[i] + reach[0] * nx[i], y[i] + reach[0] * ny[i]],
+                ]
+            )
             pieces.append(quad)  # right side forward, left side back: counter-clockwise
-    stamps = sorted(set(range(0, len(x), max(1, ellipse_every))) | ({len(x) - 1} if len(x) else set()))
+    stamps = sorted(
+        set(range(0, len(x), max(1, ellipse_every))) | ({len(x) - 1} if len(x) else set())
+    )
     for i in stamps:
-        pieces.append(ellipse_enu((x[i], y[i], 0.0), half_x[i], half_y[i], sigmas=1.0, points=24)[:-1, :2])
+        pieces.append(
+            ellipse_enu((x[i], y[i], 0.0), half_x[i], half_y[i], sigmas=1.0, points=24)[:-1, :2]
+        )
     return pieces
 
 
@@ -222,12 +277,20 @@ class XYUncertainty:
         east, north = (np.asarray(column(name), dtype=float) for name in ("pos_m_x", "pos_m_y"))
         x, y = (east, north) if self.axes == (0, 1) else (north, east)
         keep = np.arange(rows.start, rows.stop)[_thinned(rows.stop - rows.start, MAX_BAND_POINTS)]
-        known = np.isfinite(x[keep]) & np.isfinite(y[keep]) & np.isfinite(sd[0][keep]) & np.isfinite(sd[1][keep])
+        known = (
+            np.isfinite(x[keep])
+            & np.isfinite(y[keep])
+            & np.isfinite(sd[0][keep])
+            & np.isfinite(sd[1][keep])
+        )
         keep = keep[known]
         self.band_pieces = band_pieces(x[keep], y[keep], SIGMAS * sd[0][keep], SIGMAS * sd[1][keep])
         self.band_item.setPath(_polygons_path(self.band_pieces))
         self.band_item.setVisible(True)
-        if current is not None and np.isfinite([x[current], y[current], sd[0][current], sd[1][current]]).all():
+        if (
+            current is not None
+            and np.isfinite([x[current], y[current], sd[0][current], sd[1][current]]).all()
+        ):
             ring = ellipse_enu((x[current], y[current], 0.0), sd[0][current], sd[1][current])
             self.ellipse_xy = ring[:, :2]
             self.ellipse.setData(ring[:, 0], ring[:, 1])

@@ -14,11 +14,11 @@ from pathlib import Path
 
 from pyqtgraph.Qt import QtCore
 
-from core.session import backend
-from core.complete_files import replace_when_complete
-from core.errors import ImuscopeError, LogFormatError
-from core.results import Results
-from core.samples import SampleBlock
+from imuscope.core.session import backend
+from imuscope.core.files.outputs import replace_when_complete
+from imuscope.core.errors import ImuscopeError, LogFormatError
+from imuscope.core.logs.results import Results
+from imuscope.core.samples import SampleBlock
 
 READ_CHUNK_SAMPLES = 50_000
 
@@ -32,23 +32,35 @@ class LoadedLog:
     engine: str
     zupt: bool
     profile: dict | None = None  # the calibration processing applied (from the log header)
-    zupt_preset: str = "hand"  # the stationary detector's preset (core.zupt.ZUPT_PRESETS)
-    zupt_advice: str | None = None  # why the foot preset would suit this log better than the hand one (core.gait)
-    mounting: dict | None = None  # what the auto detector took the log for and chose (core.auto_choice), or None
-    compare_results: dict = field(default_factory=dict)  # engine name (or @log:path, another log) → Results
-    read_warnings: list = field(default_factory=list)  # what the reader and the unit checks found (core.logs.checks)
+    zupt_preset: str = (
+        "hand"  # the stationary detector's preset (imuscope.core.motion.zupt.ZUPT_PRESETS)
+    )
+    zupt_advice: str | None = (
+        None  # why the foot preset would suit this log better than the hand one (imuscope.core.motion.gait)
+    )
+    mounting: dict | None = (
+        None  # what the auto detector took the log for and chose (imuscope.core.motion.auto_choice), or None
+    )
+    compare_results: dict = field(
+        default_factory=dict
+    )  # engine name (or @log:path, another log) → Results
+    read_warnings: list = field(
+        default_factory=list
+    )  # what the reader and the unit checks found (imuscope.core.logs.checks)
     log_format: str | None = None  # the reader's format name ("csv-v1", "mapped-csv", …)
     column_map: dict | None = None  # the column map a CSV in no known format was read with
 
     def warnings(self) -> list[str]:
         """Everything the user should be told about this log as processed now: what reading it
         found (units, gravity removed, …) and a trajectory no hand-held or worn motion makes."""
-        from core.logs.checks import trajectory_warnings
-        from core.trajectory import summarise_trajectory
+        from imuscope.core.logs.checks import trajectory_warnings
+        from imuscope.core.motion.distance import summarise_trajectory
 
         found = list(self.read_warnings)
         if len(self.results):
-            trajectory = summarise_trajectory(self.results.time_s, self.results.pos_m, self.results.vel_mps)
+            trajectory = summarise_trajectory(
+                self.results.time_s, self.results.pos_m, self.results.vel_mps
+            )
             found += trajectory_warnings(trajectory.as_dict())
         return found
 
@@ -107,7 +119,9 @@ class Job:
         except ImuscopeError as exc:
             self.signals.failed.emit(self, str(exc))
         except OSError as exc:
-            self.signals.failed.emit(self, f"{getattr(exc, 'filename', '') or ''}: {exc.strerror or exc}".lstrip(": "))
+            self.signals.failed.emit(
+                self, f"{getattr(exc, 'filename', '') or ''}: {exc.strerror or exc}".lstrip(": ")
+            )
         except Exception as exc:  # a bug: say so plainly, keep the app alive
             traceback.print_exc()
             self.signals.failed.emit(self, f"unexpected error: {type(exc).__name__}: {exc}")
@@ -123,10 +137,18 @@ class LoadLogJob(Job):
     """Read ``path`` (any supported format) and process it with ``engine``.
 
     ``profile=None`` takes the calibration from the log's header
-    (:func:`core.session.backend.profile_from_header`)."""
+    (:func:`imuscope.core.session.backend.profile_from_header`)."""
 
-    def __init__(self, path, engine: str, zupt: bool, profile=None, zupt_preset: str = "hand",
-                 column_map: dict | None = None, fallback: str | None = None):
+    def __init__(
+        self,
+        path,
+        engine: str,
+        zupt: bool,
+        profile=None,
+        zupt_preset: str = "hand",
+        column_map: dict | None = None,
+        fallback: str | None = None,
+    ):
         """``column_map``: the column map (JSON object) to read a CSV in no known format with;
         ``fallback``: the attitude engine's spec to run where the auto default finds the INS
         does not apply (the parameters set for it; None: its defaults)."""
@@ -150,7 +172,9 @@ class LoadLogJob(Job):
             blocks.append(chunk)
             samples += len(chunk)
             fraction = 0.5 * min(samples / total, 1.0) if total else -1.0
-            self.signals.progress.emit(self, fraction, f"reading {self.path.name}: {samples:,} samples")
+            self.signals.progress.emit(
+                self, fraction, f"reading {self.path.name}: {samples:,} samples"
+            )
         close = getattr(reader, "close", None)
         if close:
             close()
@@ -158,31 +182,58 @@ class LoadLogJob(Job):
         if len(block) == 0:
             raise LogFormatError(self.path, "the log holds no samples")
         if not block.has_sensor("acc") and not block.has_sensor("gyro"):
-            raise LogFormatError(self.path, "the log has neither accelerometer nor gyroscope readings")
+            raise LogFormatError(
+                self.path, "the log has neither accelerometer nor gyroscope readings"
+            )
         self.check()
         profile = self.profile if self.profile is not None else backend.profile_from_header(header)
         self.signals.progress.emit(self, 0.5, f"processing {len(block):,} samples ({self.engine})")
         engine = backend.log_engine(self.engine, profile, self.zupt_preset)
-        results = backend.process_whole_block(block, engine, self.zupt, profile,
-                                              progress=lambda f: self.signals.progress.emit(self, 0.5 + 0.5 * f, "processing"),
-                                              zupt_preset=self.zupt_preset)
+        results = backend.process_whole_block(
+            block,
+            engine,
+            self.zupt,
+            profile,
+            progress=lambda f: self.signals.progress.emit(self, 0.5 + 0.5 * f, "processing"),
+            zupt_preset=self.zupt_preset,
+        )
         results, ran = _with_fallback(self, block, engine, results, profile)
         self.check()
-        advice = backend.foot_preset_advice(block, profile)  # shown while ZUPT is on and the detector "hand"
-        return LoadedLog(self.path, header, block, results, ran, self.zupt, profile, self.zupt_preset, advice,
-                         read_warnings=list(getattr(reader, "warnings", []) or []),
-                         log_format=getattr(reader, "format", None), column_map=self.column_map,
-                         mounting=backend.mounting(engine))
+        advice = backend.foot_preset_advice(
+            block, profile
+        )  # shown while ZUPT is on and the detector "hand"
+        return LoadedLog(
+            self.path,
+            header,
+            block,
+            results,
+            ran,
+            self.zupt,
+            profile,
+            self.zupt_preset,
+            advice,
+            read_warnings=list(getattr(reader, "warnings", []) or []),
+            log_format=getattr(reader, "format", None),
+            column_map=self.column_map,
+            mounting=backend.mounting(engine),
+        )
 
 
 class ScoreLogsJob(Job):
     """Score the engines ``specs`` on each log of ``paths``, as Score the engines… does on one:
     read whole, its header's calibration applied, offline, with the window's ZUPT settings; the
-    logs on every core (core.batch, one process a log), cancellable between logs.
+    logs on every core (imuscope.core.batch, one process a log), cancellable between logs.
     The result: ([(path, scores)], [what went wrong with each log that could not be scored])."""
 
-    def __init__(self, paths, specs: list[str], zupt: bool, zupt_preset: str, detectors=(None,),
-                 jobs: int | None = None):
+    def __init__(
+        self,
+        paths,
+        specs: list[str],
+        zupt: bool,
+        zupt_preset: str,
+        detectors=(None,),
+        jobs: int | None = None,
+    ):
         """``detectors``: stationary-detector specs to score each engine with (None: the one in use);
         ``jobs``: processes (None: every core)."""
         super().__init__("score-logs")
@@ -194,16 +245,24 @@ class ScoreLogsJob(Job):
         self.jobs = jobs
 
     def work(self):
-        from core.batch import default_jobs, run_batch
+        from imuscope.core.batch import default_jobs, run_batch
 
         def done(count: int, total: int) -> None:
             self.signals.progress.emit(self, count / total, f"scored {count} of {total} logs")
 
         self.signals.progress.emit(self, 0.0, f"scoring {len(self.paths)} logs")
-        tasks = [(str(path), tuple(self.specs), self.zupt, self.zupt_preset, self.detectors) for path in self.paths]
+        tasks = [
+            (str(path), tuple(self.specs), self.zupt, self.zupt_preset, self.detectors)
+            for path in self.paths
+        ]
         per_log, problems = [], []
-        for task in run_batch(backend.score_log_task, tasks, jobs=self.jobs or default_jobs(), on_done=done,
-                              cancel=self._cancel):
+        for task in run_batch(
+            backend.score_log_task,
+            tasks,
+            jobs=self.jobs or default_jobs(),
+            on_done=done,
+            cancel=self._cancel,
+        ):
             scores, problem = task.value or (None, f"{task.item[0]}: {task.error}")
             if problem:
                 problems.append(problem)
@@ -216,8 +275,15 @@ class ScoreLogsJob(Job):
 class ProcessJob(Job):
     """Reprocess an already loaded block (engine or ZUPT changed, or a comparison engine)."""
 
-    def __init__(self, block: SampleBlock, engine: str, zupt: bool, profile=None, zupt_preset: str = "hand",
-                 fallback: str | None = None):
+    def __init__(
+        self,
+        block: SampleBlock,
+        engine: str,
+        zupt: bool,
+        profile=None,
+        zupt_preset: str = "hand",
+        fallback: str | None = None,
+    ):
         """``fallback``: as :class:`LoadLogJob`'s."""
         super().__init__("process")
         self.block = block
@@ -226,14 +292,23 @@ class ProcessJob(Job):
         self.profile = profile
         self.zupt_preset = zupt_preset
         self.fallback = fallback
-        self.mounting: dict | None = None  # what the auto detector chose, once done (LoadedLog.mounting)
+        self.mounting: dict | None = (
+            None  # what the auto detector chose, once done (LoadedLog.mounting)
+        )
 
     def work(self) -> Results:
-        self.signals.progress.emit(self, -1.0, f"processing {len(self.block):,} samples ({self.engine})")
+        self.signals.progress.emit(
+            self, -1.0, f"processing {len(self.block):,} samples ({self.engine})"
+        )
         engine = backend.log_engine(self.engine, self.profile, self.zupt_preset)
-        results = backend.process_whole_block(self.block, engine, self.zupt, self.profile,
-                                              progress=lambda f: self.signals.progress.emit(self, f, "processing"),
-                                              zupt_preset=self.zupt_preset)
+        results = backend.process_whole_block(
+            self.block,
+            engine,
+            self.zupt,
+            self.profile,
+            progress=lambda f: self.signals.progress.emit(self, f, "processing"),
+            zupt_preset=self.zupt_preset,
+        )
         results, self.engine = _with_fallback(self, self.block, engine, results, self.profile)
         self.check()
         self.mounting = backend.mounting(engine)
@@ -242,7 +317,7 @@ class ProcessJob(Job):
 
 class ExportResultsJob(Job):
     """Write ``results`` as the results CSV that ``imuscope process`` writes (same columns,
-    diagnostics and digits: core.results_csv) to ``path``; the result is the number of rows.
+    diagnostics and digits: imuscope.core.logs.results_csv) to ``path``; the result is the number of rows.
 
     The text goes to a temporary file beside ``path`` that replaces it only when complete, so a
     full disk or a cancel never leaves half a file in place of an earlier export."""
@@ -253,10 +328,12 @@ class ExportResultsJob(Job):
         self.path = Path(path)
 
     def work(self) -> int:
-        from core.results_csv import write_results_csv
+        from imuscope.core.logs.results_csv import write_results_csv
 
         self.signals.progress.emit(self, -1.0, f"writing {self.path.name}")
-        return _write_whole(self, self.path, lambda partial: write_results_csv(self.results, partial))
+        return _write_whole(
+            self, self.path, lambda partial: write_results_csv(self.results, partial)
+        )
 
 
 class ExportLogJob(Job):
@@ -264,7 +341,7 @@ class ExportLogJob(Job):
     loaded log, or the live buffer: it replays and calibrates like any recording); the result is
     the number of rows.
     Like :class:`ExportResultsJob`, the file appears only when complete. ``markers``: (shown,
-    recorded) markers of the range (``core.markers``), whose notes and added markers go into the
+    recorded) markers of the range (``imuscope.core.logs.markers``), whose notes and added markers go into the
     new log's markers file."""
 
     def __init__(self, block: SampleBlock, header: dict, path, markers=None):
@@ -275,7 +352,7 @@ class ExportLogJob(Job):
         self.markers = markers
 
     def work(self) -> int:
-        from core.logs import CsvV1Writer
+        from imuscope.core.logs import CsvV1Writer
 
         def write(partial: Path) -> int:
             with CsvV1Writer(partial, self.header) as writer:
@@ -285,14 +362,14 @@ class ExportLogJob(Job):
         self.signals.progress.emit(self, -1.0, f"writing {self.path.name}")
         rows = _write_whole(self, self.path, write)
         if self.markers is not None:
-            from core.markers import save_markers
+            from imuscope.core.logs.markers import save_markers
 
             save_markers(self.path, *self.markers)
         return rows
 
 
 class ReportJob(Job):
-    """Write a loaded log's report (``core.report``) to ``path``: its results as shown and every
+    """Write a loaded log's report (``imuscope.core.analysis.report``) to ``path``: its results as shown and every
     engine's scores, computed here; the result is the page's size in bytes. Like the other
     exports, the file appears only when complete."""
 
@@ -305,29 +382,46 @@ class ReportJob(Job):
         self.engines = engines
 
     def work(self) -> int:
-        from core.session.backend import zupt_profile
-        from core.errors import LogFormatError
-        from core.fusion import ENGINES
-        from core.logs import detect_format
-        from core.report import log_report
-        from core.scoring import score_engines
+        from imuscope.core.session.backend import zupt_profile
+        from imuscope.core.errors import LogFormatError
+        from imuscope.core.fusion import ENGINES
+        from imuscope.core.logs import detect_format
+        from imuscope.core.analysis.report import log_report
+        from imuscope.core.analysis.scoring import score_engines
 
         loaded = self.loaded
         self.signals.progress.emit(self, -1.0, "scoring every engine for the report")
-        scores = score_engines(loaded.block, self.engines or list(ENGINES), zupt_profile(loaded.profile, loaded.zupt_preset),
-                               offline=True, zupt=loaded.zupt)
+        scores = score_engines(
+            loaded.block,
+            self.engines or list(ENGINES),
+            zupt_profile(loaded.profile, loaded.zupt_preset),
+            offline=True,
+            zupt=loaded.zupt,
+        )
         self.check()
         log_format = loaded.log_format
         if log_format is None:
             try:
                 log_format = detect_format(loaded.path)
-            except (LogFormatError, OSError):  # the file went away since it was loaded: the page says so
+            except (
+                LogFormatError,
+                OSError,
+            ):  # the file went away since it was loaded: the page says so
                 log_format = "unknown (the file is gone)"
-        from core.fusion import get_engine
+        from imuscope.core.fusion import get_engine
 
-        page = log_report(loaded.path, loaded.block, loaded.header, loaded.results, log_format, self.processing, scores,
-                          engine=get_engine(loaded.engine, offline=True), read_warnings=loaded.read_warnings,
-                          mounting=loaded.mounting)
+        page = log_report(
+            loaded.path,
+            loaded.block,
+            loaded.header,
+            loaded.results,
+            log_format,
+            self.processing,
+            scores,
+            engine=get_engine(loaded.engine, offline=True),
+            read_warnings=loaded.read_warnings,
+            mounting=loaded.mounting,
+        )
 
         def write(partial: Path) -> int:
             partial.write_text(page, encoding="utf-8")
@@ -355,22 +449,29 @@ class AnalysisJob(Job):
             raise ImuscopeError(str(exc)) from exc
 
 
-def _with_fallback(job, block: SampleBlock, engine, results: Results, profile) -> tuple[Results, str]:
+def _with_fallback(
+    job, block: SampleBlock, engine, results: Results, profile
+) -> tuple[Results, str]:
     """(results, the spec that gave them). Where the auto default found the INS does not apply,
     its results are the attitude engine's on its defaults: with parameters set for that engine
     (``job.fallback``), the log is processed with them instead, as the engine box's "default"
     would have run it, and that spec is the one said."""
     choice = backend.mounting(engine)
     fallback = getattr(job, "fallback", None)
-    if not (choice and choice["mounting"].get("fallback") and fallback) or fallback.partition(":")[2] == "":
+    if (
+        not (choice and choice["mounting"].get("fallback") and fallback)
+        or fallback.partition(":")[2] == ""
+    ):
         return results, job.engine
     job.check()
-    return backend.process_whole_block(block, fallback, job.zupt, profile, zupt_preset=job.zupt_preset), fallback
+    return backend.process_whole_block(
+        block, fallback, job.zupt, profile, zupt_preset=job.zupt_preset
+    ), fallback
 
 
 def _write_whole(job: Job, path: Path, write):
     """``write(partial_path)`` into a temporary file beside ``path`` that replaces ``path`` only
-    once complete and not cancelled (``core.complete_files``); errors name ``path``."""
+    once complete and not cancelled (``imuscope.core.files.outputs``); errors name ``path``."""
     return replace_when_complete(path, write, before_replace=job.check, inputs=job.inputs)
 
 

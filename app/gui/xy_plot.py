@@ -16,9 +16,9 @@ import numpy as np
 import pyqtgraph as pg
 from pyqtgraph.Qt import QtCore, QtWidgets
 
-from app.gui.plot_overlays import MARKER_COLOUR
-from app.gui.uncertainty_view import XYUncertainty
-from core.session.plot_table import CHANNEL_PREFIXES, channel_choices
+from imuscope.app.gui.plot_overlays import MARKER_COLOUR
+from imuscope.app.gui.uncertainty_view import XYUncertainty
+from imuscope.core.session.plot_table import CHANNEL_PREFIXES, channel_choices
 
 XY_REFRESH_MS = 100  # an XY window is redrawn at most this often (it draws at most MAX_XY_POINTS)
 MAX_XY_POINTS = 2000
@@ -27,13 +27,21 @@ COMPANION_COLOUR = "#c0c0c0"
 DOT_COLOUR = "#f4d35e"
 # a channel drawn dashed beside the chosen one when both axes have it: the reference beside the
 # estimate, the raw compass beside the corrected one
-XY_COMPANIONS = {"pos_m_": ("true_pos_m_", "reference", "estimate"), "mag_gauss_": ("mag_raw_gauss_", "raw", "corrected")}
+XY_COMPANIONS = {
+    "pos_m_": ("true_pos_m_", "reference", "estimate"),
+    "mag_gauss_": ("mag_raw_gauss_", "raw", "corrected"),
+}
 
 
 def xy_channels() -> dict[str, tuple[str, str]]:
     """Display-frame column → (name, unit) of every channel an XY plot may take ("pos E", "m")."""
-    return {channel.column: (f"{CHANNEL_PREFIXES.get(spec.key, spec.key)} {channel.label}".strip(), spec.unit)
-            for spec, channel in channel_choices()}
+    return {
+        channel.column: (
+            f"{CHANNEL_PREFIXES.get(spec.key, spec.key)} {channel.label}".strip(),
+            spec.unit,
+        )
+        for spec, channel in channel_choices()
+    }
 
 
 def companion_columns(x_column: str, y_column: str) -> tuple[str, str, str] | None:
@@ -41,7 +49,7 @@ def companion_columns(x_column: str, y_column: str) -> tuple[str, str, str] | No
     ``x_column`` / ``y_column``, or None."""
     for prefix, (other, what, chosen) in XY_COMPANIONS.items():
         if x_column.startswith(prefix) and y_column.startswith(prefix):
-            return other + x_column[len(prefix):], other + y_column[len(prefix):], what, chosen
+            return other + x_column[len(prefix) :], other + y_column[len(prefix) :], what, chosen
     return None
 
 
@@ -68,8 +76,10 @@ class NewXYPlotDialog(QtWidgets.QDialog):
         form.addRow("Across (X)", self.x_box)
         form.addRow("Up (Y)", self.y_box)
         form.addRow("", self.equal_box)
-        buttons = QtWidgets.QDialogButtonBox(QtWidgets.QDialogButtonBox.StandardButton.Ok
-                                             | QtWidgets.QDialogButtonBox.StandardButton.Cancel)
+        buttons = QtWidgets.QDialogButtonBox(
+            QtWidgets.QDialogButtonBox.StandardButton.Ok
+            | QtWidgets.QDialogButtonBox.StandardButton.Cancel
+        )
         buttons.accepted.connect(self.accept)
         buttons.rejected.connect(self.reject)
         form.addRow(buttons)
@@ -89,7 +99,9 @@ class NewXYPlotDialog(QtWidgets.QDialog):
         """Equal scales when both channels have one unit (a map, a compass circle)."""
         x, y = self.x_box.currentData(), self.y_box.currentData()
         if x in self.channels and y in self.channels:
-            self.equal_box.setChecked(bool(self.channels[x][1]) and self.channels[x][1] == self.channels[y][1])
+            self.equal_box.setChecked(
+                bool(self.channels[x][1]) and self.channels[x][1] == self.channels[y][1]
+            )
 
 
 class XYPlotWindow(QtWidgets.QDialog):
@@ -115,22 +127,36 @@ class XYPlotWindow(QtWidgets.QDialog):
         self.plot.disableAutoRange()  # ranged by _keep_in_view: auto-ranging every redraw doubled its cost
         if self.companion is not None:  # a legend only where two curves need telling apart
             self.plot.addLegend(offset=(10, 10))
-            self.companion_curve = self.plot.plot([], [], name=self.companion[2],
-                                                  pen=pg.mkPen(COMPANION_COLOUR, width=1, style=QtCore.Qt.PenStyle.DashLine))
-        self.curve = self.plot.plot([], [], name=None if self.companion is None else self.companion[3],
-                                    pen=pg.mkPen(XY_COLOUR, width=1))  # a wide pen costs Qt's raster painter several times more
+            self.companion_curve = self.plot.plot(
+                [],
+                [],
+                name=self.companion[2],
+                pen=pg.mkPen(COMPANION_COLOUR, width=1, style=QtCore.Qt.PenStyle.DashLine),
+            )
+        self.curve = self.plot.plot(
+            [],
+            [],
+            name=None if self.companion is None else self.companion[3],
+            pen=pg.mkPen(XY_COLOUR, width=1),
+        )  # a wide pen costs Qt's raster painter several times more
         self.dot = pg.ScatterPlotItem(size=11, brush=pg.mkBrush(DOT_COLOUR), pen=pg.mkPen("k"))
         self.plot.addItem(self.dot)
         # the markers where they were set: on a map, the spot of "turn left"
-        self.marker_dots = pg.ScatterPlotItem(size=7, symbol="d", brush=pg.mkBrush(MARKER_COLOUR), pen=None)
+        self.marker_dots = pg.ScatterPlotItem(
+            size=7, symbol="d", brush=pg.mkBrush(MARKER_COLOUR), pen=None
+        )
         self.plot.addItem(self.marker_dots)
         self.marker_points: list[tuple[float, float, str]] = []
         self._marker_labels: list = []
         self.uncertainty = XYUncertainty(self.plot, x_column, y_column)  # a map: the INS's 2σ band
         self.span_label = QtWidgets.QLabel("")
         self.equal_box = QtWidgets.QCheckBox("Equal scales", checked=equal, toggled=self._on_equal)
-        self.whole_box = QtWidgets.QCheckBox("Whole log", checked=whole, toggled=self._on_whole,
-                                             toolTip="On a replay, the whole log rather than what the time plots show")
+        self.whole_box = QtWidgets.QCheckBox(
+            "Whole log",
+            checked=whole,
+            toggled=self._on_whole,
+            toolTip="On a replay, the whole log rather than what the time plots show",
+        )
         options = QtWidgets.QHBoxLayout()
         options.addWidget(self.span_label, 1)
         options.addWidget(self.equal_box)
@@ -169,7 +195,11 @@ class XYPlotWindow(QtWidgets.QDialog):
                 x, y = np.concatenate([x, cx]), np.concatenate([y, cy])
             self._keep_in_view(x, y)
             self.span_label.setText(span_text)
-        at = None if current is None else (float(column(self.x_column)[current]), float(column(self.y_column)[current]))
+        at = (
+            None
+            if current is None
+            else (float(column(self.x_column)[current]), float(column(self.y_column)[current]))
+        )
         if at != self.current_point or redrawn:
             self.uncertainty.show(column, rows, current)
         if at != self.current_point:
@@ -208,8 +238,11 @@ class XYPlotWindow(QtWidgets.QDialog):
         if inside and not ((view_high - view_low) > 3 * extent).all():
             return
         margin = 0.1 * extent
-        self.plot.setRange(xRange=(low[0] - margin[0], high[0] + margin[0]),
-                           yRange=(low[1] - margin[1], high[1] + margin[1]), padding=0)
+        self.plot.setRange(
+            xRange=(low[0] - margin[0], high[0] + margin[0]),
+            yRange=(low[1] - margin[1], high[1] + margin[1]),
+            padding=0,
+        )
 
 
 class XYPlotsPart(QtCore.QObject):
@@ -217,7 +250,7 @@ class XYPlotsPart(QtCore.QObject):
 
     def __init__(self, session, parent_widget, plots, markers_shown):
         """``plots``: the time plots (their window is drawn); ``markers_shown()``: the markers of
-        the log or of the recording in progress (core.markers.Marker)."""
+        the log or of the recording in progress (imuscope.core.logs.markers.Marker)."""
         super().__init__(parent_widget)
         self.session, self.plots, self._markers_shown = session, plots, markers_shown
         self.xy_plots: list[XYPlotWindow] = []
@@ -231,7 +264,9 @@ class XYPlotsPart(QtCore.QObject):
         dialog.open()
         return dialog
 
-    def open_xy_plot(self, x_column: str, y_column: str, equal: bool = True, whole: bool = False) -> XYPlotWindow:
+    def open_xy_plot(
+        self, x_column: str, y_column: str, equal: bool = True, whole: bool = False
+    ) -> XYPlotWindow:
         """The XY plot of ``y_column`` against ``x_column`` (display-frame columns), opened and
         remembered; one already open for the pair comes to the front instead."""
         known = xy_channels()
@@ -251,7 +286,9 @@ class XYPlotsPart(QtCore.QObject):
         self.xy_plots.append(window)
         self._remember_xy_plots()
         if self._xy_timer is None:
-            self._xy_timer = QtCore.QTimer(self, interval=XY_REFRESH_MS, timeout=self._refresh_xy_plots)
+            self._xy_timer = QtCore.QTimer(
+                self, interval=XY_REFRESH_MS, timeout=self._refresh_xy_plots
+            )
         self._xy_timer.start()
         window.show()
         self._refresh_xy_plots()
@@ -264,8 +301,10 @@ class XYPlotsPart(QtCore.QObject):
             self._xy_timer.stop()  # nothing to draw: no timer
 
     def _remember_xy_plots(self) -> None:
-        self.session.settings.xy_plots = [{"x": w.x_column, "y": w.y_column, "equal": w.equal, "whole": w.whole}
-                                  for w in self.xy_plots]
+        self.session.settings.xy_plots = [
+            {"x": w.x_column, "y": w.y_column, "equal": w.equal, "whole": w.whole}
+            for w in self.xy_plots
+        ]
 
     def open_remembered_xy_plots(self, entries) -> None:
         """The XY plots of the settings or a setup (those of channels unknown here are left out)."""
@@ -277,12 +316,18 @@ class XYPlotsPart(QtCore.QObject):
         self._remember_xy_plots()
 
     @staticmethod
-    def _xy_marker_points(window, column, time_s, rows: slice, markers) -> list[tuple[float, float, str]]:
+    def _xy_marker_points(
+        window, column, time_s, rows: slice, markers
+    ) -> list[tuple[float, float, str]]:
         """(x, y, label) of ``markers`` whose sample (the first at or after each one's time, of
         ``time_s``) is among ``rows``."""
         x, y = column(window.x_column), column(window.y_column)
         at = np.searchsorted(time_s, [m.time_s for m in markers])
-        return [(float(x[i]), float(y[i]), marker.label) for marker, i in zip(markers, at) if rows.start <= i < rows.stop]
+        return [
+            (float(x[i]), float(y[i]), marker.label)
+            for marker, i in zip(markers, at)
+            if rows.start <= i < rows.stop
+        ]
 
     def close_xy_plots(self) -> None:
         for window in list(self.xy_plots):
@@ -296,7 +341,10 @@ class XYPlotsPart(QtCore.QObject):
         if session.mode == "replay" and session.loaded is not None:
             time_s = session.loaded.block.time_s
             start_s, stop_s = self.plots.x_window()
-            shown = slice(int(np.searchsorted(time_s, start_s, "left")), int(np.searchsorted(time_s, stop_s, "right")))
+            shown = slice(
+                int(np.searchsorted(time_s, start_s, "left")),
+                int(np.searchsorted(time_s, stop_s, "right")),
+            )
             current = session.clock.index()
             column = session.replay_columns.__getitem__
             shown_text = f"{max(start_s, time_s[0]):.1f}–{min(stop_s, time_s[-1]):.1f} s as the plots show it; the dot: the cursor"
@@ -304,9 +352,16 @@ class XYPlotsPart(QtCore.QObject):
                 rows = slice(0, len(time_s)) if window.whole else shown
                 text = "the whole log; the dot: the cursor" if window.whole else shown_text
                 if rows.stop > rows.start:
-                    window.show_samples(("replay", id(session.replay_columns), rows.start, rows.stop), column, rows,
-                                        current, text)
-                    window.show_markers(self._xy_marker_points(window, column, time_s, rows, self._markers_shown()))
+                    window.show_samples(
+                        ("replay", id(session.replay_columns), rows.start, rows.stop),
+                        column,
+                        rows,
+                        current,
+                        text,
+                    )
+                    window.show_markers(
+                        self._xy_marker_points(window, column, time_s, rows, self._markers_shown())
+                    )
         elif session.mode == "live" and session.plot_buffer.count:
             buffer, window_s = session.plot_buffer, session.settings.plot_window_s
             time_s = buffer.time()
@@ -315,8 +370,18 @@ class XYPlotsPart(QtCore.QObject):
             text = f"the newest {window_s:g} s; the dot: the newest sample"
             if rows.stop <= rows.start:
                 return
-            for window in self.xy_plots:  # live, "whole log" has no meaning: the plot window's seconds
-                window.show_samples(("live", newest, rows.start, buffer.count), buffer.column,
-                                    rows, len(time_s) - 1, text)
-                window.show_markers(self._xy_marker_points(window, buffer.column, time_s, rows,
-                                                           self._markers_shown()))
+            for (
+                window
+            ) in self.xy_plots:  # live, "whole log" has no meaning: the plot window's seconds
+                window.show_samples(
+                    ("live", newest, rows.start, buffer.count),
+                    buffer.column,
+                    rows,
+                    len(time_s) - 1,
+                    text,
+                )
+                window.show_markers(
+                    self._xy_marker_points(
+                        window, buffer.column, time_s, rows, self._markers_shown()
+                    )
+                )

@@ -94,7 +94,8 @@ class WizardBase(QtWidgets.QDialog):
         result = status_label("")
         layout.addWidget(result)
         self.start_button, self.save_button, self.close_button = self.add_buttons(
-            layout, [("Start", self.start), ("Save to profile", self.save), ("Close", self.reject)])
+            layout, [("Start", self.start), ("Save to profile", self.save), ("Close", self.reject)]
+        )
         self.save_button.setEnabled(False)
         return result
 
@@ -121,7 +122,7 @@ class WizardBase(QtWidgets.QDialog):
         return block
 
     def load_profile(self):
-        from core.profiles import load_profile
+        from imuscope.core.calibration.profiles import load_profile
 
         return load_profile(self.serial)
 
@@ -139,13 +140,16 @@ class WizardBase(QtWidgets.QDialog):
 
     def save_profile(self, profile) -> str | None:
         """Write the profile; None (and the reason in the status line) when it cannot be written."""
-        from core.profiles import save_profile
+        from imuscope.core.calibration.profiles import save_profile
 
         try:
             self.saved_profile_path = save_profile(profile)
         except OSError as exc:
-            set_coloured(self.status, f"Not saved: cannot write {exc.filename or 'the profile'}: "
-                                      f"{exc.strerror or exc}.", False)
+            set_coloured(
+                self.status,
+                f"Not saved: cannot write {exc.filename or 'the profile'}: {exc.strerror or exc}.",
+                False,
+            )
             return None
         self.profile_saved.emit(self.serial)
         return str(self.saved_profile_path)

@@ -1,7 +1,7 @@
 """Compass calibration wizard: live 3D point cloud on a sphere, MotionCal's metrics and gate,
 raw-versus-corrected views, then save to the profile and apply to the device.
 
-The 3D scene is app.wizards.compass_scene (built once; an update only moves and colours points).
+The 3D scene is imuscope.app.wizards.compass_scene (built once; an update only moves and colours points).
 Readings are pulled at 25 Hz from the feed; the fit runs at most ``REFIT_HZ`` times a second on
 the bounded 650-reading buffer (≈ 30 ms each).
 """
@@ -13,8 +13,8 @@ import time
 import numpy as np
 from PySide6 import QtCore, QtWidgets
 
-from app.wizards.compass_scene import CompassScene
-from app.wizards.common import (
+from imuscope.app.wizards.compass_scene import CompassScene
+from imuscope.app.wizards.common import (
     BAD,
     GOOD,
     PULL_INTERVAL_MS,
@@ -23,20 +23,29 @@ from app.wizards.common import (
     set_coloured,
     status_label,
 )
-from core.calibration.compass import FULL_MAX_GAPS_PCT, HARD_IRON_MAX_GAPS_PCT
-from core.calibration.compass_capture import CompassCapture
-from core.calibration.compass_quality import ACCEPT_LIMITS
+from imuscope.core.calibration.compass import FULL_MAX_GAPS_PCT, HARD_IRON_MAX_GAPS_PCT
+from imuscope.core.calibration.compass_capture import CompassCapture
+from imuscope.core.calibration.compass_quality import ACCEPT_LIMITS
 
 REFIT_HZ = 4.0
-METRIC_LABELS = (("gaps_pct", "Gaps"), ("variance_pct", "Variance"), ("wobble_pct", "Wobble"),
-                 ("fit_error_pct", "Fit error"))
+METRIC_LABELS = (
+    ("gaps_pct", "Gaps"),
+    ("variance_pct", "Variance"),
+    ("wobble_pct", "Wobble"),
+    ("fit_error_pct", "Fit error"),
+)
 PARTIAL = "#d68910"  # a hard-iron result: usable, not complete
-MODEL_TEXT = {"full": "full: hard + soft iron", "hard-iron": "hard-iron: offset only (soft iron: {})"}
-INTRO = (f"Turn the device slowly through every orientation — roll it over, stand it on each edge. A full "
-         f"calibration (hard and soft iron) needs the gaps under {FULL_MAX_GAPS_PCT:g} % — about "
-         f"{100 - FULL_MAX_GAPS_PCT:.0f} of the 100 region dots green, a few may stay red — and the other metrics "
-         f"under their limits. With gaps under {HARD_IRON_MAX_GAPS_PCT:g} % an offset alone (hard iron) can be "
-         f"saved. The verdict below says which you have.")
+MODEL_TEXT = {
+    "full": "full: hard + soft iron",
+    "hard-iron": "hard-iron: offset only (soft iron: {})",
+}
+INTRO = (
+    f"Turn the device slowly through every orientation — roll it over, stand it on each edge. A full "
+    f"calibration (hard and soft iron) needs the gaps under {FULL_MAX_GAPS_PCT:g} % — about "
+    f"{100 - FULL_MAX_GAPS_PCT:.0f} of the 100 region dots green, a few may stay red — and the other metrics "
+    f"under their limits. With gaps under {HARD_IRON_MAX_GAPS_PCT:g} % an offset alone (hard iron) can be "
+    f"saved. The verdict below says which you have."
+)
 
 
 def red_dots(counts) -> int:
@@ -48,8 +57,10 @@ def gate_text(model: str | None, empty_regions: int, reasons: list) -> tuple[str
     """The verdict and its colour, agreeing with the dots: (text, colour)."""
     if model == "full":
         if empty_regions:
-            return (f"Full calibration — save it ({empty_regions} dot{'s' * (empty_regions != 1)} still red: "
-                    f"optional)"), GOOD
+            return (
+                f"Full calibration — save it ({empty_regions} dot{'s' * (empty_regions != 1)} still red: "
+                f"optional)"
+            ), GOOD
         return "Full calibration — save it", GOOD
     if model == "hard-iron":
         return "Offset only (hard iron) — save it, or keep turning for the soft iron", PARTIAL
@@ -80,9 +91,11 @@ class CompassWizard(WizardBase):
         layout.addLayout(side, 2)
         intro = status_label(INTRO)
         side.addWidget(intro)
-        legend = status_label("Region dots: <span style='color:#d93333'>●</span> empty, "
-                              "<span style='color:#f28c1a'>●</span> 1 reading, <span style='color:#f2d933'>●</span> 2, "
-                              "<span style='color:#33bf4d'>●</span> 3 or more. Blue: readings; magenta: trimmed outliers.")
+        legend = status_label(
+            "Region dots: <span style='color:#d93333'>●</span> empty, "
+            "<span style='color:#f28c1a'>●</span> 1 reading, <span style='color:#f2d933'>●</span> 2, "
+            "<span style='color:#33bf4d'>●</span> 3 or more. Blue: readings; magenta: trimmed outliers."
+        )
         legend.setTextFormat(QtCore.Qt.TextFormat.RichText)
         side.addWidget(legend)
         view_box = QtWidgets.QHBoxLayout()
@@ -106,18 +119,30 @@ class CompassWizard(WizardBase):
         form.addRow("Model", self.stage_label)
         self.field_label = QtWidgets.QLabel("—")
         form.addRow("Field strength", self.field_label)
-        self.expected_box = QtWidgets.QDoubleSpinBox(decimals=4, minimum=0.0, maximum=1.0, singleStep=0.005,
-                                                     suffix=" G", specialValueText="not set (use fitted)")
+        self.expected_box = QtWidgets.QDoubleSpinBox(
+            decimals=4,
+            minimum=0.0,
+            maximum=1.0,
+            singleStep=0.005,
+            suffix=" G",
+            specialValueText="not set (use fitted)",
+        )
         if self.capture.expected_field_gauss:
             self.expected_box.setValue(self.capture.expected_field_gauss)
         self.expected_box.valueChanged.connect(self._on_expected_changed)
         form.addRow("Local field", self.expected_box)
         # or from where the user is: the world magnetic model gives the expected strength
         place = QtWidgets.QHBoxLayout()
-        self.latitude_box = QtWidgets.QDoubleSpinBox(decimals=2, minimum=-90.0, maximum=90.0, suffix="° N")
-        self.longitude_box = QtWidgets.QDoubleSpinBox(decimals=2, minimum=-180.0, maximum=180.0, suffix="° E")
+        self.latitude_box = QtWidgets.QDoubleSpinBox(
+            decimals=2, minimum=-90.0, maximum=90.0, suffix="° N"
+        )
+        self.longitude_box = QtWidgets.QDoubleSpinBox(
+            decimals=2, minimum=-180.0, maximum=180.0, suffix="° E"
+        )
         self.model_button = QtWidgets.QPushButton("From model")
-        self.model_button.setToolTip("Expected field strength at this latitude/longitude (IGRF-13, degree 3, ±5 %)")
+        self.model_button.setToolTip(
+            "Expected field strength at this latitude/longitude (IGRF-13, degree 3, ±5 %)"
+        )
         self.model_button.clicked.connect(self.field_from_model)
         for widget in (self.latitude_box, self.longitude_box, self.model_button):
             place.addWidget(widget)
@@ -139,15 +164,25 @@ class CompassWizard(WizardBase):
         self.save_button = QtWidgets.QPushButton("Save to profile")
         self.save_button.clicked.connect(self.save)
         self.apply_button = QtWidgets.QPushButton("Apply to device")
-        self.apply_button.setToolTip("Use the calibration on the device now (saving it to the profile is separate)")
+        self.apply_button.setToolTip(
+            "Use the calibration on the device now (saving it to the profile is separate)"
+        )
         self.apply_button.clicked.connect(self.apply_to_device)
         self.apply_button.setEnabled(False)
         self.export_button = QtWidgets.QPushButton("Export JSON…")
         self.export_button.clicked.connect(self._export_dialog)
         self.close_button = QtWidgets.QPushButton("Close")
         self.close_button.clicked.connect(self.reject)
-        for i, button in enumerate((self.pause_button, self.reset_button, self.save_button, self.apply_button,
-                                    self.export_button, self.close_button)):
+        for i, button in enumerate(
+            (
+                self.pause_button,
+                self.reset_button,
+                self.save_button,
+                self.apply_button,
+                self.export_button,
+                self.close_button,
+            )
+        ):
             buttons.addWidget(button, i // 2, i % 2)
         side.addLayout(buttons)
         self.save_button.setEnabled(False)
@@ -169,9 +204,15 @@ class CompassWizard(WizardBase):
         if self.feed.exhausted and not self._dirty and self.timer.isActive():
             self.timer.stop()
             if self.capture.readings_seen == 0:
-                set_coloured(self.status, "This log has no compass readings: there is nothing to calibrate.", False)
+                set_coloured(
+                    self.status,
+                    "This log has no compass readings: there is nothing to calibrate.",
+                    False,
+                )
                 return
-            self.status.setText("End of the log reached." + (" " + self.status.text() if self.status.text() else ""))
+            self.status.setText(
+                "End of the log reached." + (" " + self.status.text() if self.status.text() else "")
+            )
 
     def _pause(self, paused: bool) -> None:
         """Pause: no more pulls, and a log's playback holds where it is (a device goes on)."""
@@ -197,7 +238,7 @@ class CompassWizard(WizardBase):
 
     def field_from_model(self) -> float:
         """Set the expected local field from the latitude/longitude boxes; returns it in gauss."""
-        from core.calibration.world_field import total_field_gauss
+        from imuscope.core.calibration.world_field import total_field_gauss
 
         value = total_field_gauss(self.latitude_box.value(), self.longitude_box.value())
         self.expected_box.setValue(value)  # → _on_expected_changed
@@ -209,18 +250,25 @@ class CompassWizard(WizardBase):
 
     def _profile_correction(self):
         """The device's compass calibration so far (None when it has none or it is unreadable)."""
-        from core.errors import CalibrationError, LogFormatError
+        from imuscope.core.errors import CalibrationError, LogFormatError
 
         try:
             return self.load_profile().compass_correction()
-        except (CalibrationError, LogFormatError, OSError, ValueError):  # a damaged profile must not stop a new one
+        except (
+            CalibrationError,
+            LogFormatError,
+            OSError,
+            ValueError,
+        ):  # a damaged profile must not stop a new one
             return None
 
     def _new_capture(self, expected_field_gauss):
         correction = self.profile_correction
-        return CompassCapture(expected_field_gauss=expected_field_gauss,
-                              soft_iron=None if correction is None else correction.matrix,
-                              fallback_offset_gauss=None if correction is None else correction.offset_gauss)
+        return CompassCapture(
+            expected_field_gauss=expected_field_gauss,
+            soft_iron=None if correction is None else correction.matrix,
+            fallback_offset_gauss=None if correction is None else correction.offset_gauss,
+        )
 
     def reset(self) -> None:
         self.capture = self._new_capture(self.capture.expected_field_gauss)
@@ -258,11 +306,17 @@ class CompassWizard(WizardBase):
         fit = capture.fit
         model = capture.model
         source = "profile" if capture.soft_iron is not None else "identity"
-        self.stage_label.setText(MODEL_TEXT[model].format(source) if model else "— (not enough yet)")
+        self.stage_label.setText(
+            MODEL_TEXT[model].format(source) if model else "— (not enough yet)"
+        )
         if capture.plausible:
             set_coloured(self.field_label, f"{fit.fitted_field_gauss:.3f} G fitted", None)
         else:
-            set_coloured(self.field_label, f"{fit.fitted_field_gauss:.3g} G fitted — not the local field, not used", False)
+            set_coloured(
+                self.field_label,
+                f"{fit.fitted_field_gauss:.3g} G fitted — not the local field, not used",
+                False,
+            )
         self._offer_corrected_view(capture.plausible)
         text, colour = gate_text(model, red_dots(capture.region_counts()), capture.reasons)
         self.gate_label.setText(text)
@@ -278,12 +332,17 @@ class CompassWizard(WizardBase):
         if not plausible and self.corrected_button.isEnabled():
             self._was_corrected = self.corrected_button.isChecked()
             self.raw_button.setChecked(True)
-        elif plausible and not self.corrected_button.isEnabled() and getattr(self, "_was_corrected", False):
+        elif (
+            plausible
+            and not self.corrected_button.isEnabled()
+            and getattr(self, "_was_corrected", False)
+        ):
             self.corrected_button.setEnabled(True)
             self.corrected_button.setChecked(True)
         self.corrected_button.setEnabled(plausible)
-        self.corrected_button.setToolTip("" if plausible else "No plausible fit yet: the fitted field is not the "
-                                                              "local field")
+        self.corrected_button.setToolTip(
+            "" if plausible else "No plausible fit yet: the fitted field is not the local field"
+        )
 
     def _redraw(self, *_args) -> None:
         self.view.draw(self.capture, corrected=self.corrected_button.isChecked())
@@ -314,7 +373,11 @@ class CompassWizard(WizardBase):
         path = self.save_profile(profile)
         if path is None:
             return False
-        set_coloured(self.status, f"Saved, {self._model_words(result)}, to the profile of {self.serial} ({path}).", True)
+        set_coloured(
+            self.status,
+            f"Saved, {self._model_words(result)}, to the profile of {self.serial} ({path}).",
+            True,
+        )
         return True
 
     def apply_to_device(self) -> bool:
@@ -326,7 +389,7 @@ class CompassWizard(WizardBase):
         if not result.accepted:
             self._refused(result)
             return False
-        from core.calibration.compass_formats import to_phidget13
+        from imuscope.core.calibration.compass_formats import to_phidget13
 
         try:
             self.device.set_compass_correction(to_phidget13(result.correction))
@@ -334,29 +397,35 @@ class CompassWizard(WizardBase):
             set_coloured(self.status, f"Not applied: {exc}", False)
             return False
         where = "saved in the profile too" if saved else "not saved in the profile: Save to keep it"
-        set_coloured(self.status, f"Applied to the device, {self._model_words(result)} (host-side correction); "
-                                  f"{where}.", True)
+        set_coloured(
+            self.status,
+            f"Applied to the device, {self._model_words(result)} (host-side correction); {where}.",
+            True,
+        )
         return True
 
     def export(self, path) -> bool:
-        from core.calibration.compass_formats import save_calibration
+        from imuscope.core.calibration.compass_formats import save_calibration
 
         result = self.final_result()
         if not result.accepted:
             self._refused(result)
             return False
         try:
-            save_calibration(path, result.as_json({"serial": self.serial, "source": "compass wizard"}))
+            save_calibration(
+                path, result.as_json({"serial": self.serial, "source": "compass wizard"})
+            )
         except OSError as exc:
-            set_coloured(self.status, f"Not exported: cannot write {path}: {exc.strerror or exc}.", False)
+            set_coloured(
+                self.status, f"Not exported: cannot write {path}: {exc.strerror or exc}.", False
+            )
             return False
         set_coloured(self.status, f"Exported to {path}.", True)
         return True
 
     def _export_dialog(self) -> None:
-        path, _ = QtWidgets.QFileDialog.getSaveFileName(self, "Export compass calibration", "compass-calibration.json",
-                                                        "JSON (*.json)")
+        path, _ = QtWidgets.QFileDialog.getSaveFileName(
+            self, "Export compass calibration", "compass-calibration.json", "JSON (*.json)"
+        )
         if path:
             self.export(path)
-
-

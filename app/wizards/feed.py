@@ -3,21 +3,21 @@
 ``WizardFeed(source).pull()`` returns the samples that are new since the last pull. The wizards
 call it from a QTimer at display rate (≈25 Hz), never per sample.
 
-- a :class:`core.ringbuffer.SampleRing` (anything with ``read_new(cursor)``): what the reader
+- a :class:`imuscope.core.session.ringbuffer.SampleRing` (anything with ``read_new(cursor)``): what the reader
   thread of the live device (or simulator) wrote since the last pull; the wizard starts at "now";
 - anything with only ``latest(seconds)``: the samples newer than the last time seen;
-- a :class:`core.session.log_playback.LogPlayback` (a loaded log, played through ``replay://``
+- a :class:`imuscope.core.session.log_playback.LogPlayback` (a loaded log, played through ``replay://``
   into its own ring, as a device would be): read from its start, :meth:`restart` plays it again.
 
 ``raw_of(block)``, when given, turns each pulled block back into raw readings (the host-side
-corrections undone, ``core.calibration.raw_readings``): a calibration is measured on what the
+corrections undone, ``imuscope.core.calibration.raw_readings``): a calibration is measured on what the
 sensor gave, never on samples corrected by the calibration it replaces.
 """
 
 from __future__ import annotations
 
-from core.samples import SampleBlock
-from core.session.log_playback import LogPlayback
+from imuscope.core.samples import SampleBlock
+from imuscope.core.session.log_playback import LogPlayback
 
 
 class WizardFeed:
@@ -46,7 +46,9 @@ class WizardFeed:
         from log time ``start_s``)."""
         self._last_time = None
         if self.playback is not None:
-            if self._cursor is not None:  # not the first start: the playback began in its constructor
+            if (
+                self._cursor is not None
+            ):  # not the first start: the playback began in its constructor
                 self.playback.restart(start_s)
             self._cursor = 0
         elif hasattr(self.ring, "read_new"):
@@ -69,14 +71,18 @@ class WizardFeed:
 
     def wait(self, timeout_s: float) -> None:
         """Wait (up to ``timeout_s``) for a log's next block; a live source's come at their own pace."""
-        if self.playback is not None and not self.exhausted and self._cursor >= self.ring.total_samples:
+        if (
+            self.playback is not None
+            and not self.exhausted
+            and self._cursor >= self.ring.total_samples
+        ):
             self.playback.wait(timeout_s)
 
     def whole_log(self) -> SampleBlock:
         """Every sample of the log as recorded, read once: what a wizard analyses before it plays
         (where a log holds still)."""
         if self._whole_log is None:
-            from core.logs import open_log
+            from imuscope.core.logs import open_log
 
             self._whole_log = open_log(self.playback.path).read_all()
         return self._whole_log

@@ -14,20 +14,30 @@ from __future__ import annotations
 import numpy as np
 from PySide6 import QtWidgets
 
-from app.wizards.common import WizardBase, big_label, set_coloured, status_label
-from core.calibration.gyro import (MIN_DRIFT_DURATION_S, MIN_STILL_DURATION_S, StillnessLimits, calibrate_gyro,
-                                   check_stillness, still_stretches)
-from core.samples import SampleBlock
+from imuscope.app.wizards.common import WizardBase, big_label, set_coloured, status_label
+from imuscope.core.calibration.gyro import (
+    MIN_DRIFT_DURATION_S,
+    MIN_STILL_DURATION_S,
+    StillnessLimits,
+    calibrate_gyro,
+    check_stillness,
+    still_stretches,
+)
+from imuscope.core.samples import SampleBlock
 
 GAUGE_WINDOW_S = 1.0
-JUDGE_STEP_S = 0.25  # stillness judged over the last GAUGE_WINDOW_S at every step of this much device time
+JUDGE_STEP_S = (
+    0.25  # stillness judged over the last GAUGE_WINDOW_S at every step of this much device time
+)
 SETTLE_S = 0.3  # after switching the simulator to rest: samples of the switch itself are left out
 MAX_STRETCHES_SHOWN = 4
 
 
 def stretch_text(stretches) -> str:
-    """"0.0–3.5 s (3.5 s), 58.5–61.0 s (2.5 s)", in time order."""
-    return ", ".join(f"{a:.1f}–{b:.1f} s ({b - a:.1f} s)" for a, b in sorted(stretches)[:MAX_STRETCHES_SHOWN])
+    """ "0.0–3.5 s (3.5 s), 58.5–61.0 s (2.5 s)", in time order."""
+    return ", ".join(
+        f"{a:.1f}–{b:.1f} s ({b - a:.1f} s)" for a, b in sorted(stretches)[:MAX_STRETCHES_SHOWN]
+    )
 
 
 class GyroWizard(WizardBase):
@@ -39,7 +49,9 @@ class GyroWizard(WizardBase):
         self.collected_s = 0.0
         self.result = None
         self.state = "idle"  # idle | capturing | refused | done
-        self.window_s: tuple[float, float] | None = None  # a log: the stretch the capture is taken from
+        self.window_s: tuple[float, float] | None = (
+            None  # a log: the stretch the capture is taken from
+        )
         self._settle = False  # the simulator was just switched: drop its first SETTLE_S
         self._keep_from_s: float | None = None
         self._judged_to_s: float | None = None  # device time up to which stillness was judged
@@ -49,9 +61,13 @@ class GyroWizard(WizardBase):
 
     def _build(self) -> None:
         layout = QtWidgets.QVBoxLayout(self)
-        layout.addWidget(status_label("Put the device down on a steady surface and do not touch it. "
-                                      "Press Start and hold still until the countdown ends. "
-                                      f"Captures of {MIN_DRIFT_DURATION_S:.0f} s or more also measure the drift."))
+        layout.addWidget(
+            status_label(
+                "Put the device down on a steady surface and do not touch it. "
+                "Press Start and hold still until the countdown ends. "
+                f"Captures of {MIN_DRIFT_DURATION_S:.0f} s or more also measure the drift."
+            )
+        )
         # what to do when the source cannot be put down (a simulator, a log): filled in later
         self.help_label = status_label("")
         self.help_button = QtWidgets.QPushButton("")
@@ -62,7 +78,9 @@ class GyroWizard(WizardBase):
         self.help_button.hide()
         row = QtWidgets.QHBoxLayout()
         row.addWidget(QtWidgets.QLabel("Duration"))
-        self.duration_box = QtWidgets.QDoubleSpinBox(minimum=2.0, maximum=3600.0, decimals=0, suffix=" s")
+        self.duration_box = QtWidgets.QDoubleSpinBox(
+            minimum=2.0, maximum=3600.0, decimals=0, suffix=" s"
+        )
         self.duration_box.setValue(self.duration_s)
         row.addWidget(self.duration_box)
         row.addStretch(1)
@@ -96,18 +114,24 @@ class GyroWizard(WizardBase):
         simulator = self._simulator()
         self.stretches = []
         if simulator is not None and simulator.scenario != "rest":
-            self.help_label.setText(f"This is the simulator, playing “{simulator.scenario}”: it cannot be put down. "
-                                    f"It can be switched to “rest” for the capture (and back afterwards).")
+            self.help_label.setText(
+                f"This is the simulator, playing “{simulator.scenario}”: it cannot be put down. "
+                f"It can be switched to “rest” for the capture (and back afterwards)."
+            )
             self.help_button.setText("Put the simulator at rest and start")
         elif self.feed.is_log:
             self.stretches = still_stretches(self.feed.whole_log(), self.limits)
             if not self.stretches:
-                self.help_label.setText(f"This log holds still nowhere for {MIN_STILL_DURATION_S:g} s or more: "
-                                        f"it cannot give gyro offsets.")
+                self.help_label.setText(
+                    f"This log holds still nowhere for {MIN_STILL_DURATION_S:g} s or more: "
+                    f"it cannot give gyro offsets."
+                )
                 self.help_label.show()
                 return
             start, stop = self.stretches[0]
-            self.help_label.setText(f"A log cannot be put down. It holds still at {stretch_text(self.stretches)}.")
+            self.help_label.setText(
+                f"A log cannot be put down. It holds still at {stretch_text(self.stretches)}."
+            )
             self.help_button.setText(f"Use {start:.1f}–{stop:.1f} s")
         else:
             return
@@ -171,14 +195,19 @@ class GyroWizard(WizardBase):
         self.keep_new(self.blocks, block)
         if not self.blocks:
             if self.feed.exhausted:
-                self._refuse("the log holds no samples" if self.window_s is None else
-                             f"the log holds no samples from {self.window_s[0]:.1f} to {self.window_s[1]:.1f} s")
+                self._refuse(
+                    "the log holds no samples"
+                    if self.window_s is None
+                    else f"the log holds no samples from {self.window_s[0]:.1f} to {self.window_s[1]:.1f} s"
+                )
             return False
         return True
 
     def _stretch_over(self) -> bool:
-        return self.window_s is not None and (self.feed.exhausted or (
-            self.blocks and self.blocks[-1].time_s[-1] >= self.window_s[1] - 0.01))
+        return self.window_s is not None and (
+            self.feed.exhausted
+            or (self.blocks and self.blocks[-1].time_s[-1] >= self.window_s[1] - 0.01)
+        )
 
     def tick(self) -> None:
         if not self._pull():
@@ -208,9 +237,13 @@ class GyroWizard(WizardBase):
             if len(recent) <= 10:
                 continue
             report = check_stillness(recent, self.limits)
-            self.rate_gauge.setValue(int(min(100, report.max_rate_dev_dps / self.limits.max_rate_dev_dps * 100)))
+            self.rate_gauge.setValue(
+                int(min(100, report.max_rate_dev_dps / self.limits.max_rate_dev_dps * 100))
+            )
             if report.max_acc_norm_dev_g is not None:
-                self.acc_gauge.setValue(int(min(100, report.max_acc_norm_dev_g / self.limits.max_acc_norm_dev_g * 100)))
+                self.acc_gauge.setValue(
+                    int(min(100, report.max_acc_norm_dev_g / self.limits.max_acc_norm_dev_g * 100))
+                )
             if not report.still:
                 self._refuse(report.reason)
                 return False
@@ -225,8 +258,11 @@ class GyroWizard(WizardBase):
             self._restore_scenario()
             self._offer_a_way_to_hold_still()
         elif self.feed.is_log:
-            what = (f"This log holds still at {stretch_text(self.stretches)}: use that stretch (button above)." if self.stretches
-                    else f"This log holds still nowhere for {MIN_STILL_DURATION_S:g} s.")
+            what = (
+                f"This log holds still at {stretch_text(self.stretches)}: use that stretch (button above)."
+                if self.stretches
+                else f"This log holds still nowhere for {MIN_STILL_DURATION_S:g} s."
+            )
         else:
             what = "Put the device down and start again."
         set_coloured(self.status, f"Refused — {reason}. {what}", False)
@@ -246,19 +282,29 @@ class GyroWizard(WizardBase):
         self.progress.setValue(1000)
         offsets = np.array(self.result.offsets_dps)
         sigma = np.array(self.result.offsets_sigma_dps)
-        text = "Offsets: " + ", ".join(f"{a} {o:+.4f} ± {s:.4f} °/s" for a, o, s in zip("xyz", offsets, sigma))
+        text = "Offsets: " + ", ".join(
+            f"{a} {o:+.4f} ± {s:.4f} °/s" for a, o, s in zip("xyz", offsets, sigma)
+        )
         if self.result.drift_dps_per_s is not None:
-            text += "<br>Bias drift: " + ", ".join(f"{a} {d:+.2e}" for a, d in zip("xyz", self.result.drift_dps_per_s))
+            text += "<br>Bias drift: " + ", ".join(
+                f"{a} {d:+.2e}" for a, d in zip("xyz", self.result.drift_dps_per_s)
+            )
             text += " °/s per s"
         self.offsets_label.setText(text)
-        where = f" (the log from {self.window_s[0]:.1f} to {self.window_s[1]:.1f} s)" if self.window_s else ""
+        where = (
+            f" (the log from {self.window_s[0]:.1f} to {self.window_s[1]:.1f} s)"
+            if self.window_s
+            else ""
+        )
         set_coloured(self.status, f"Still capture accepted{where}.", True)
         self.save_button.setEnabled(True)
 
     def save(self) -> bool:
         return self.save_result("set_gyro")
 
-    def done(self, result: int) -> None:  # closed mid-capture: the simulator goes back to what it played
+    def done(
+        self, result: int
+    ) -> None:  # closed mid-capture: the simulator goes back to what it played
         self._restore_scenario()
         super().done(result)
 

@@ -7,7 +7,7 @@ mean has a norm of 1 g is the classic multi-position calibration (no turntable n
 axis must have pointed up and down (± ``MIN_AXIS_G``), or its offset and gain cannot be told
 apart; the residual says how well the 6-parameter model fits.
 
-Still orientations come from the stationary detector (``core.zupt``: the hand-held thresholds,
+Still orientations come from the stationary detector (``imuscope.core.motion.zupt``: the hand-held thresholds,
 the accelerometer's norm allowed 0.1 g off)
 in runs of at least ``MIN_HOLD_S``; holds in the same orientation (within ``SAME_ORIENTATION_DEG``)
 are merged into one point, so holding one face longer does not weigh it more.
@@ -20,8 +20,8 @@ from dataclasses import asdict, dataclass
 import numpy as np
 from scipy.optimize import least_squares
 
-from core.samples import SampleBlock
-from core.zupt import StationaryDetector, ZuptParams
+from imuscope.core.samples import SampleBlock
+from imuscope.core.motion.zupt import StationaryDetector, ZuptParams
 
 MIN_HOLD_S = 1.0
 SAME_ORIENTATION_DEG = 15.0
@@ -42,7 +42,9 @@ class AccelerometerCalibration:
     offset_g: list | None = None  # subtract from the readings, g
     gain: list | None = None  # then divide by this, per axis
     residual_mg: float | None = None  # RMS of |corrected mean| − 1 g over the orientations
-    redundancy: int = 0  # orientations beyond the 6 unknowns: with none, the residual checks nothing
+    redundancy: int = (
+        0  # orientations beyond the 6 unknowns: with none, the residual checks nothing
+    )
     orientations: list | None = None  # the still means used, g (one per distinct orientation)
     axis_range_g: list | None = None  # [[min, max] per axis] over those means
     holds: int = 0  # still runs found, before merging the same orientations
@@ -51,13 +53,18 @@ class AccelerometerCalibration:
         return asdict(self)
 
 
-def still_orientations(block: SampleBlock, min_hold_s: float = MIN_HOLD_S) -> tuple[np.ndarray, int]:
+def still_orientations(
+    block: SampleBlock, min_hold_s: float = MIN_HOLD_S
+) -> tuple[np.ndarray, int]:
     """(the mean accelerometer reading of each distinct still orientation (k, 3) g, the number of
     still runs found)."""
     if len(block) < 10:
         return np.zeros((0, 3)), 0
     dt = float(np.median(np.diff(block.time_s)))
-    still = StationaryDetector(HOLD_DETECTOR, dt).detect(block.acc_g, block.gyro_dps, dt) & block.acc_valid
+    still = (
+        StationaryDetector(HOLD_DETECTOR, dt).detect(block.acc_g, block.gyro_dps, dt)
+        & block.acc_valid
+    )
     edges = np.flatnonzero(np.diff(np.r_[0, still.astype(np.int8), 0]))
     edge_n = int(round(EDGE_S / dt))
     means = []
@@ -81,6 +88,7 @@ def still_orientations(block: SampleBlock, min_hold_s: float = MIN_HOLD_S) -> tu
 
 def fit_offset_and_gain(points_g: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
     """(offset g, gain, RMS residual mg) making |(point − offset) / gain| = 1 g for every point."""
+
     def residual(params):
         offset, gain = params[:3], params[3:]
         return np.linalg.norm((points_g - offset) / gain, axis=1) - 1.0
@@ -95,15 +103,23 @@ def calibrate_accelerometer(block: SampleBlock) -> AccelerometerCalibration:
     points, holds = still_orientations(block)
     result = AccelerometerCalibration(False, holds=holds, orientations=points.tolist())
     if len(points):
-        result.axis_range_g = [[float(points[:, i].min()), float(points[:, i].max())] for i in range(3)]
+        result.axis_range_g = [
+            [float(points[:, i].min()), float(points[:, i].max())] for i in range(3)
+        ]
     found = f"{len(points)} still orientation{'s' * (len(points) != 1)} found"
     hold = f"hold the board still for {MIN_HOLD_S:g} s or more on each of its six faces"
     if not len(points):
         result.reason = f"no still orientation found: {hold}"
         return result
-    missing = [f"{axis} {sign}" for i, axis in enumerate("xyz")
-               for sign, reached in (("up", points[:, i].max() >= MIN_AXIS_G), ("down", points[:, i].min() <= -MIN_AXIS_G))
-               if not reached]
+    missing = [
+        f"{axis} {sign}"
+        for i, axis in enumerate("xyz")
+        for sign, reached in (
+            ("up", points[:, i].max() >= MIN_AXIS_G),
+            ("down", points[:, i].min() <= -MIN_AXIS_G),
+        )
+        if not reached
+    ]
     if missing:  # an axis never up and down: its offset and its gain cannot be told apart
         result.reason = f"{found}, the {', '.join(missing)} face{'s' * (len(missing) > 1)} never pointed up: {hold}"
         return result
@@ -116,8 +132,10 @@ def calibrate_accelerometer(block: SampleBlock) -> AccelerometerCalibration:
     if np.any(np.abs(gain - 1.0) > MAX_GAIN_ERROR):
         result.reason = f"gains {np.round(gain, 3).tolist()} are more than {MAX_GAIN_ERROR:.0%} from 1: not a still capture?"
     elif residual_mg > MAX_RESIDUAL_MG:
-        result.reason = (f"the orientations disagree by {residual_mg:.1f} mg RMS after the fit (limit {MAX_RESIDUAL_MG:g}): "
-                         "the board moved during a hold, or was not still long enough")
+        result.reason = (
+            f"the orientations disagree by {residual_mg:.1f} mg RMS after the fit (limit {MAX_RESIDUAL_MG:g}): "
+            "the board moved during a hold, or was not still long enough"
+        )
     else:
         result.accepted = True
     return result
@@ -125,4 +143,6 @@ def calibrate_accelerometer(block: SampleBlock) -> AccelerometerCalibration:
 
 def correct_accelerometer(acc_g: np.ndarray, offset_g, gain) -> np.ndarray:
     """Readings (N, 3) g corrected with an offset and gains."""
-    return (np.asarray(acc_g, dtype=float) - np.asarray(offset_g, dtype=float)) / np.asarray(gain, dtype=float)
+    return (np.asarray(acc_g, dtype=float) - np.asarray(offset_g, dtype=float)) / np.asarray(
+        gain, dtype=float
+    )

@@ -1,7 +1,7 @@
 """Compass calibration end to end: fit, quality, mixed-state and coverage checks, the verdict.
 
 ``calibrate_compass(block)`` is the batch path (CLI, a loaded log); the live one (the wizard) is
-:class:`core.calibration.compass_capture.CompassCapture`, which grades by the same rules
+:class:`imuscope.core.calibration.compass_capture.CompassCapture`, which grades by the same rules
 (:func:`grade`) and gives its verdict through :func:`evaluate`. Both return a
 :class:`CompassResult` whose ``as_json()`` holds the keys of interfaces.md.
 """
@@ -12,24 +12,49 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from core.calibration.compass_correction import CompassCorrection
-from core.calibration.compass_coverage import (counts_of, coverage_directions, implausible_field_reason,
-                                               jackknife_offset_sigma, regions_covered)
-from core.calibration.compass_fit import MIN_POINTS, EllipsoidFit, fit_ellipsoid, fit_hard_iron
-from core.calibration.compass_formats import CALIBRATION_MODELS, all_forms, calibration_json
-from core.calibration.compass_quality import (ACCEPT_LIMITS, CompassMetrics, compute_metrics, dip_spread_deg,
-                                              gaps_pct)
-from core.calibration.compass_states import MixedStateReport, detect_mixed_states
-from core.errors import CalibrationError
-from core.samples import SampleBlock
+from imuscope.core.calibration.compass_correction import CompassCorrection
+from imuscope.core.calibration.compass_coverage import (
+    counts_of,
+    coverage_directions,
+    implausible_field_reason,
+    jackknife_offset_sigma,
+    regions_covered,
+)
+from imuscope.core.calibration.compass_fit import (
+    MIN_POINTS,
+    EllipsoidFit,
+    fit_ellipsoid,
+    fit_hard_iron,
+)
+from imuscope.core.calibration.compass_formats import (
+    CALIBRATION_MODELS,
+    all_forms,
+    calibration_json,
+)
+from imuscope.core.calibration.compass_quality import (
+    ACCEPT_LIMITS,
+    CompassMetrics,
+    compute_metrics,
+    dip_spread_deg,
+    gaps_pct,
+)
+from imuscope.core.calibration.compass_states import MixedStateReport, detect_mixed_states
+from imuscope.core.errors import CalibrationError
+from imuscope.core.samples import SampleBlock
 
-MAX_FIT_POINTS = 6000  # a long log is thinned evenly in time before fitting (plenty for 10 parameters)
+MAX_FIT_POINTS = (
+    6000  # a long log is thinned evenly in time before fitting (plenty for 10 parameters)
+)
 
 # The graded result (thresholds measured in benchmarks/bench_compass_coverage.py; docs/calibration.md):
 FULL_MAX_GAPS_PCT = ACCEPT_LIMITS["gaps_pct"]  # hard + soft iron: MotionCal's gate (gaps < 15 %)
-HARD_IRON_MAX_GAPS_PCT = 60.0  # an offset alone: gaps below this; beyond it the device barely rotated
+HARD_IRON_MAX_GAPS_PCT = (
+    60.0  # an offset alone: gaps below this; beyond it the device barely rotated
+)
 HARD_IRON_MAX_SIGMA_GAUSS = 0.03  # ...and the offset's jackknife 1-σ (norm) under 3 µT
-HARD_IRON_LIMITS = {k: ACCEPT_LIMITS[k] for k in ("variance_pct", "fit_error_pct")}  # wobble: lopsided by nature
+HARD_IRON_LIMITS = {
+    k: ACCEPT_LIMITS[k] for k in ("variance_pct", "fit_error_pct")
+}  # wobble: lopsided by nature
 MODELS = CALIBRATION_MODELS  # the `model` key of the calibration JSON
 
 
@@ -46,7 +71,9 @@ class CompassResult:
     expected_field_source: str | None = None  # "entered" | world model name
     points_used: int = 0
     time_range_s: tuple | None = None
-    model: str | None = None  # "full" (hard + soft iron) | "hard-iron" (offset; soft iron kept) | None (refused)
+    model: str | None = (
+        None  # "full" (hard + soft iron) | "hard-iron" (offset; soft iron kept) | None (refused)
+    )
     soft_iron_source: str | None = None  # hard-iron: "profile" | "identity"
     offset_sigma_gauss: list | None = None  # 1-σ of the offset per axis (block jackknife), G
     notes: list = field(default_factory=list)  # why the result is not a full one, what to do for it
@@ -60,8 +87,12 @@ class CompassResult:
     def as_json(self, provenance: dict | None = None) -> dict:
         """interfaces.md's `calibrate compass` object, plus the other forms and provenance."""
         metrics = self.metrics.as_dict() if self.metrics else {k: None for k in ACCEPT_LIMITS}
-        prov = {"points_used": self.points_used, "time_range_s": list(self.time_range_s) if self.time_range_s else None,
-                "expected_field_gauss": self.expected_field_gauss, "expected_field_source": self.expected_field_source}
+        prov = {
+            "points_used": self.points_used,
+            "time_range_s": list(self.time_range_s) if self.time_range_s else None,
+            "expected_field_gauss": self.expected_field_gauss,
+            "expected_field_source": self.expected_field_source,
+        }
         prov.update(provenance or {})
         extra = {
             "accepted": self.accepted,
@@ -80,8 +111,14 @@ class CompassResult:
             "mixed_states": self.mixed.as_dict() if self.mixed else None,
         }
         if self.correction is None or not self.fit_plausible:  # nothing here is a calibration
-            out = {"offset_gauss": None, "matrix": None, "field_gauss": None, "phidget13": None,
-                   "metrics": metrics, "provenance": prov}
+            out = {
+                "offset_gauss": None,
+                "matrix": None,
+                "field_gauss": None,
+                "phidget13": None,
+                "metrics": metrics,
+                "provenance": prov,
+            }
             out.update(extra)
             return out
         try:
@@ -110,18 +147,27 @@ def thinned_index(n: int, limit: int) -> np.ndarray:
 def coverage_reason(gaps: float) -> str | None:
     """What the coverage allows, as a refusal reason (None when it allows at least an offset)."""
     if gaps >= HARD_IRON_MAX_GAPS_PCT:
-        return (f"coverage: the device barely rotated (gaps {gaps:.0f} % of the sphere, an offset needs "
-                f"< {HARD_IRON_MAX_GAPS_PCT:g} %; turn it through every orientation)")
+        return (
+            f"coverage: the device barely rotated (gaps {gaps:.0f} % of the sphere, an offset needs "
+            f"< {HARD_IRON_MAX_GAPS_PCT:g} %; turn it through every orientation)"
+        )
     return None
 
 
 def soft_iron_note(gaps: float) -> str:
-    return (f"soft iron not fitted: gaps {gaps:.1f} % ≥ {FULL_MAX_GAPS_PCT:g} % (turn the device through the "
-            f"orientations not yet covered for a full calibration)")
+    return (
+        f"soft iron not fitted: gaps {gaps:.1f} % ≥ {FULL_MAX_GAPS_PCT:g} % (turn the device through the "
+        f"orientations not yet covered for a full calibration)"
+    )
 
 
-def grade(gaps: float, metrics: CompassMetrics, hard_metrics: CompassMetrics | None = None,
-          offset_sigma_norm_gauss: float | None = None, stage: str = "full") -> tuple[str | None, list, list]:
+def grade(
+    gaps: float,
+    metrics: CompassMetrics,
+    hard_metrics: CompassMetrics | None = None,
+    offset_sigma_norm_gauss: float | None = None,
+    stage: str = "full",
+) -> tuple[str | None, list, list]:
     """(model or None, refusal reasons, notes) from coverage (gaps %, on plausible directions),
     the full fit's metrics and, when there, the hard-iron fit's metrics and offset σ."""
     others = [f for f in metrics.failures() if not f.startswith("gaps")]
@@ -131,23 +177,39 @@ def grade(gaps: float, metrics: CompassMetrics, hard_metrics: CompassMetrics | N
     refused = coverage_reason(gaps)
     if refused:
         return None, [refused], []
-    notes = [soft_iron_note(gaps) if gaps >= FULL_MAX_GAPS_PCT else "soft iron not fitted: too few readings"]
+    notes = [
+        soft_iron_note(gaps)
+        if gaps >= FULL_MAX_GAPS_PCT
+        else "soft iron not fitted: too few readings"
+    ]
     if hard_metrics is None:
         return None, ["no hard-iron fit"], []
     reasons = hard_metrics.failures(HARD_IRON_LIMITS)
-    if offset_sigma_norm_gauss is not None and not offset_sigma_norm_gauss <= HARD_IRON_MAX_SIGMA_GAUSS:
-        reasons.append(f"offset uncertain: ± {offset_sigma_norm_gauss * 100:.1f} µT ≥ "
-                       f"{HARD_IRON_MAX_SIGMA_GAUSS * 100:g} µT (turn about more axes)")
+    if (
+        offset_sigma_norm_gauss is not None
+        and not offset_sigma_norm_gauss <= HARD_IRON_MAX_SIGMA_GAUSS
+    ):
+        reasons.append(
+            f"offset uncertain: ± {offset_sigma_norm_gauss * 100:.1f} µT ≥ "
+            f"{HARD_IRON_MAX_SIGMA_GAUSS * 100:g} µT (turn about more axes)"
+        )
     if reasons:
         return None, reasons, []
     return "hard-iron", [], notes
 
 
-def evaluate(mag_gauss: np.ndarray, acc_g: np.ndarray | None = None, time_s: np.ndarray | None = None,
-             gyro_dps: np.ndarray | None = None, expected_field_gauss: float | None = None,
-             expected_field_source: str | None = None, stage: str = "auto",
-             check_mixed: bool = True, soft_iron: np.ndarray | None = None,
-             fallback_offset_gauss: np.ndarray | None = None) -> CompassResult:
+def evaluate(
+    mag_gauss: np.ndarray,
+    acc_g: np.ndarray | None = None,
+    time_s: np.ndarray | None = None,
+    gyro_dps: np.ndarray | None = None,
+    expected_field_gauss: float | None = None,
+    expected_field_source: str | None = None,
+    stage: str = "auto",
+    check_mixed: bool = True,
+    soft_iron: np.ndarray | None = None,
+    fallback_offset_gauss: np.ndarray | None = None,
+) -> CompassResult:
     """Fit, measure and grade raw readings mag_gauss (N, 3) (NaN rows = no reading).
 
     acc_g (N, 3) gives the dip spread; time_s (N,) and gyro_dps (N, 3) the mixed-state check.
@@ -157,12 +219,18 @@ def evaluate(mag_gauss: np.ndarray, acc_g: np.ndarray | None = None, time_s: np.
     """
     mag = np.asarray(mag_gauss, dtype=float).reshape(-1, 3)
     valid = np.all(np.isfinite(mag), axis=1)
-    result = CompassResult(False, expected_field_gauss=expected_field_gauss,
-                           expected_field_source=expected_field_source, points_used=int(np.count_nonzero(valid)))
+    result = CompassResult(
+        False,
+        expected_field_gauss=expected_field_gauss,
+        expected_field_source=expected_field_source,
+        points_used=int(np.count_nonzero(valid)),
+    )
     if time_s is not None and len(time_s):
         result.time_range_s = (float(np.nanmin(time_s)), float(np.nanmax(time_s)))
     if result.points_used < MIN_POINTS["offset"]:
-        result.reasons.append(f"only {result.points_used} compass readings; at least {MIN_POINTS['offset']} needed")
+        result.reasons.append(
+            f"only {result.points_used} compass readings; at least {MIN_POINTS['offset']} needed"
+        )
         return result
     index = np.flatnonzero(valid)[thinned_index(result.points_used, MAX_FIT_POINTS)]
     try:
@@ -173,8 +241,11 @@ def evaluate(mag_gauss: np.ndarray, acc_g: np.ndarray | None = None, time_s: np.
     result.fit, result.correction = fit, fit.correction
     implausible = implausible_field_reason(fit.fitted_field_gauss, expected_field_gauss)
     result.fit_plausible = implausible is None
-    counts = counts_of(coverage_directions(mag[index], fit.correction if result.fit_plausible else None,
-                                           fallback_offset_gauss))
+    counts = counts_of(
+        coverage_directions(
+            mag[index], fit.correction if result.fit_plausible else None, fallback_offset_gauss
+        )
+    )
     result.regions_covered = regions_covered(counts)
     gaps = gaps_pct(counts)
     if implausible:  # nothing but the coverage means anything: no metrics, no dip
@@ -188,9 +259,14 @@ def evaluate(mag_gauss: np.ndarray, acc_g: np.ndarray | None = None, time_s: np.
     if check_mixed and time_s is not None:
         # In the corrected space when the fit describes the data, else raw (a compromise fit
         # of two states distorts the space and would blur them).
-        good_fit = metrics.fit_error_pct < ACCEPT_LIMITS["fit_error_pct"] and metrics.variance_pct < ACCEPT_LIMITS["variance_pct"]
+        good_fit = (
+            metrics.fit_error_pct < ACCEPT_LIMITS["fit_error_pct"]
+            and metrics.variance_pct < ACCEPT_LIMITS["variance_pct"]
+        )
         space = fit.correction.apply(mag) if good_fit else mag
-        result.mixed = detect_mixed_states(np.asarray(time_s, dtype=float), space, gyro_dps, fit.correction.field_gauss)
+        result.mixed = detect_mixed_states(
+            np.asarray(time_s, dtype=float), space, gyro_dps, fit.correction.field_gauss
+        )
         if result.mixed.mixed:
             reasons.append(result.mixed.reason())
     hard_fit = hard_metrics = sigma = None
@@ -200,21 +276,33 @@ def evaluate(mag_gauss: np.ndarray, acc_g: np.ndarray | None = None, time_s: np.
         except CalibrationError as exc:
             reasons.append(str(exc))
         else:
-            hard_metrics = compute_metrics(hard_fit.correction.apply(mag[index][hard_fit.inliers]),
-                                           hard_fit.correction.field_gauss)
+            hard_metrics = compute_metrics(
+                hard_fit.correction.apply(mag[index][hard_fit.inliers]),
+                hard_fit.correction.field_gauss,
+            )
             sigma = jackknife_offset_sigma(mag[index][hard_fit.inliers], hard_fit.correction.matrix)
-    model, grade_reasons, notes = grade(gaps, metrics, hard_metrics,
-                                        None if sigma is None else float(np.linalg.norm(sigma)), fit.stage)
+    model, grade_reasons, notes = grade(
+        gaps,
+        metrics,
+        hard_metrics,
+        None if sigma is None else float(np.linalg.norm(sigma)),
+        fit.stage,
+    )
     reasons += grade_reasons
     if model == "hard-iron":
         result.fit, result.correction = hard_fit, hard_fit.correction
         result.soft_iron_source = "identity" if soft_iron is None else "profile"
         result.offset_sigma_gauss = sigma.tolist()
         corrected = hard_fit.correction.apply(mag[index][hard_fit.inliers])
-        metrics.variance_pct, metrics.fit_error_pct = hard_metrics.variance_pct, hard_metrics.fit_error_pct
+        metrics.variance_pct, metrics.fit_error_pct = (
+            hard_metrics.variance_pct,
+            hard_metrics.fit_error_pct,
+        )
         metrics.wobble_pct = hard_metrics.wobble_pct
     elif model == "full":
-        result.offset_sigma_gauss = jackknife_offset_sigma(mag[index][fit.inliers], fit.correction.matrix).tolist()
+        result.offset_sigma_gauss = jackknife_offset_sigma(
+            mag[index][fit.inliers], fit.correction.matrix
+        ).tolist()
     if acc_g is not None:
         used = result.fit.inliers
         acc = np.asarray(acc_g, dtype=float).reshape(-1, 3)[index][used]
@@ -230,9 +318,14 @@ def evaluate(mag_gauss: np.ndarray, acc_g: np.ndarray | None = None, time_s: np.
     return result
 
 
-def calibrate_compass(block: SampleBlock, expected_field_gauss: float | None = None,
-                      latitude_deg: float | None = None, longitude_deg: float | None = None,
-                      stage: str = "auto", profile_correction: CompassCorrection | None = None) -> CompassResult:
+def calibrate_compass(
+    block: SampleBlock,
+    expected_field_gauss: float | None = None,
+    latitude_deg: float | None = None,
+    longitude_deg: float | None = None,
+    stage: str = "auto",
+    profile_correction: CompassCorrection | None = None,
+) -> CompassResult:
     """Batch calibration from a log's block (compass, accelerometer, gyro, time).
 
     profile_correction: the device's calibration so far (its profile's), whose soft iron a
@@ -241,13 +334,29 @@ def calibrate_compass(block: SampleBlock, expected_field_gauss: float | None = N
     if expected_field_gauss is not None:
         source = "entered"
     elif latitude_deg is not None and longitude_deg is not None:
-        from core.calibration.world_field import MODEL_NAME, total_field_gauss
+        from imuscope.core.calibration.world_field import MODEL_NAME, total_field_gauss
 
         expected_field_gauss = total_field_gauss(latitude_deg, longitude_deg)
         source = f"{MODEL_NAME} at {latitude_deg:.3f}°, {longitude_deg:.3f}°"
     mag = np.where(block.mag_valid[:, None], block.mag_gauss, np.nan)
-    acc = np.where(block.acc_valid[:, None], block.acc_g, np.nan) if block.has_sensor("acc") else None
-    gyro = np.where(block.gyro_valid[:, None], block.gyro_dps, np.nan) if block.has_sensor("gyro") else None
-    return evaluate(mag, acc, block.time_s, gyro, expected_field_gauss, source, stage,
-                    soft_iron=None if profile_correction is None else profile_correction.matrix,
-                    fallback_offset_gauss=None if profile_correction is None else profile_correction.offset_gauss)
+    acc = (
+        np.where(block.acc_valid[:, None], block.acc_g, np.nan) if block.has_sensor("acc") else None
+    )
+    gyro = (
+        np.where(block.gyro_valid[:, None], block.gyro_dps, np.nan)
+        if block.has_sensor("gyro")
+        else None
+    )
+    return evaluate(
+        mag,
+        acc,
+        block.time_s,
+        gyro,
+        expected_field_gauss,
+        source,
+        stage,
+        soft_iron=None if profile_correction is None else profile_correction.matrix,
+        fallback_offset_gauss=None
+        if profile_correction is None
+        else profile_correction.offset_gauss,
+    )

@@ -10,9 +10,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from core.errors import CalibrationError
+from imuscope.core.errors import CalibrationError
 
-MAX_CONDITION_NUMBER = 1e3  # a real sensor's soft iron is a few % to tens of %; beyond: not a calibration
+MAX_CONDITION_NUMBER = (
+    1e3  # a real sensor's soft iron is a few % to tens of %; beyond: not a calibration
+)
 
 
 @dataclass
@@ -37,26 +39,38 @@ class CompassCorrection:
 
     def validate(self) -> None:
         """Raise CalibrationError naming the problem if this is not a usable correction."""
-        if not (np.all(np.isfinite(self.offset_gauss)) and np.all(np.isfinite(self.matrix))
-                and np.isfinite(self.field_gauss)):
+        if not (
+            np.all(np.isfinite(self.offset_gauss))
+            and np.all(np.isfinite(self.matrix))
+            and np.isfinite(self.field_gauss)
+        ):
             raise CalibrationError("compass correction holds non-finite numbers")
         if self.field_gauss <= 0:
             raise CalibrationError(f"field strength {self.field_gauss:g} G is not positive")
         det = float(np.linalg.det(self.matrix))
         if not det > 0:
-            raise CalibrationError(f"compass matrix is not invertible or mirrors the axes (det = {det:.3g})")
+            raise CalibrationError(
+                f"compass matrix is not invertible or mirrors the axes (det = {det:.3g})"
+            )
         cond = float(np.linalg.cond(self.matrix))
         if not cond < MAX_CONDITION_NUMBER:
-            raise CalibrationError(f"compass matrix is nearly singular (condition number {cond:.3g} "
-                                   f"≥ {MAX_CONDITION_NUMBER:g})")
+            raise CalibrationError(
+                f"compass matrix is nearly singular (condition number {cond:.3g} "
+                f"≥ {MAX_CONDITION_NUMBER:g})"
+            )
 
     def as_dict(self) -> dict:
-        return {"offset_gauss": self.offset_gauss.tolist(), "matrix": self.matrix.tolist(),
-                "field_gauss": self.field_gauss}
+        return {
+            "offset_gauss": self.offset_gauss.tolist(),
+            "matrix": self.matrix.tolist(),
+            "field_gauss": self.field_gauss,
+        }
 
     @classmethod
     def from_dict(cls, data: dict) -> "CompassCorrection":
         try:
             return cls(data["offset_gauss"], data["matrix"], data["field_gauss"])
         except (KeyError, TypeError, ValueError) as exc:
-            raise CalibrationError(f"compass correction needs offset_gauss (3), matrix (3×3), field_gauss: {exc}") from exc
+            raise CalibrationError(
+                f"compass correction needs offset_gauss (3), matrix (3×3), field_gauss: {exc}"
+            ) from exc

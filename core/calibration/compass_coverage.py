@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from core.calibration.compass_quality import (
+from imuscope.core.calibration.compass_quality import (
     EARTH_FIELD_RANGE_GAUSS,
     N_REGIONS,
     region_index,
@@ -30,25 +30,40 @@ PLAUSIBLE_FIELD_REL = 0.30
 JACKKNIFE_BLOCKS = 10
 
 
-def implausible_field_reason(fitted_field_gauss: float, expected_field_gauss: float | None = None) -> str | None:
+def implausible_field_reason(
+    fitted_field_gauss: float, expected_field_gauss: float | None = None
+) -> str | None:
     """Why a fitted field strength (G) cannot be the local field, or None when it can."""
     lo, hi = EARTH_FIELD_RANGE_GAUSS
     if not lo <= fitted_field_gauss <= hi:
-        return (f"fitted field {fitted_field_gauss:.3g} G is outside the Earth's {lo}–{hi} G (the readings do not "
-                f"trace a turning device's sphere)")
-    if expected_field_gauss and abs(fitted_field_gauss / expected_field_gauss - 1.0) > PLAUSIBLE_FIELD_REL:
-        return (f"fitted field {fitted_field_gauss:.3g} G is more than {PLAUSIBLE_FIELD_REL:.0%} from the expected "
-                f"{expected_field_gauss:.3g} G")
+        return (
+            f"fitted field {fitted_field_gauss:.3g} G is outside the Earth's {lo}–{hi} G (the readings do not "
+            f"trace a turning device's sphere)"
+        )
+    if (
+        expected_field_gauss
+        and abs(fitted_field_gauss / expected_field_gauss - 1.0) > PLAUSIBLE_FIELD_REL
+    ):
+        return (
+            f"fitted field {fitted_field_gauss:.3g} G is more than {PLAUSIBLE_FIELD_REL:.0%} from the expected "
+            f"{expected_field_gauss:.3g} G"
+        )
     return None
 
 
-def coverage_directions(raw_gauss: np.ndarray, correction=None, fallback_offset_gauss=None) -> np.ndarray:
+def coverage_directions(
+    raw_gauss: np.ndarray, correction=None, fallback_offset_gauss=None
+) -> np.ndarray:
     """Field directions (N, 3, not normalised) to count regions on: through ``correction`` (a
     plausible fit's CompassCorrection) if given, else raw readings minus the fallback offset."""
     raw = np.asarray(raw_gauss, dtype=float).reshape(-1, 3)
     if correction is not None:
         return correction.apply(raw)
-    return raw - (np.zeros(3) if fallback_offset_gauss is None else np.asarray(fallback_offset_gauss, dtype=float))
+    return raw - (
+        np.zeros(3)
+        if fallback_offset_gauss is None
+        else np.asarray(fallback_offset_gauss, dtype=float)
+    )
 
 
 def counts_of(directions: np.ndarray) -> np.ndarray:
@@ -72,8 +87,9 @@ def sphere_centre(points: np.ndarray) -> np.ndarray:
     return solution[:3]
 
 
-def jackknife_offset_sigma(raw_gauss: np.ndarray, shape: np.ndarray | None = None,
-                           blocks: int = JACKKNIFE_BLOCKS) -> np.ndarray:
+def jackknife_offset_sigma(
+    raw_gauss: np.ndarray, shape: np.ndarray | None = None, blocks: int = JACKKNIFE_BLOCKS
+) -> np.ndarray:
     """1-σ uncertainty (3,) in G of a hard-iron offset fitted to time-ordered readings (N, 3).
 
     ``shape``: the soft-iron matrix the offset is fitted through (sphere in ``shape·m`` space);
@@ -88,7 +104,7 @@ def jackknife_offset_sigma(raw_gauss: np.ndarray, shape: np.ndarray | None = Non
     centres = []
     for i in range(blocks):
         keep = np.ones(len(space), dtype=bool)
-        keep[edges[i]:edges[i + 1]] = False
+        keep[edges[i] : edges[i + 1]] = False
         if np.count_nonzero(keep) >= 4:
             centres.append(np.linalg.solve(shape, sphere_centre(space[keep])))
     if len(centres) < 2:

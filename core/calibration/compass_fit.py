@@ -21,16 +21,18 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import least_squares
 
-from core.calibration.compass_correction import CompassCorrection
-from core.calibration.compass_quality import gaps_pct, region_counts
-from core.errors import CalibrationError
+from imuscope.core.calibration.compass_correction import CompassCorrection
+from imuscope.core.calibration.compass_quality import gaps_pct, region_counts
+from imuscope.core.errors import CalibrationError
 
 STAGES = ("offset", "diag", "full")
 MIN_POINTS = {"offset": 40, "diag": 100, "full": 150}  # MotionCal's thresholds
 # Coverage (gaps %, on the sphere-fit directions) needed before fitting more parameters: a
 # partly covered sphere pins the centre but not the axis gains.
 MAX_GAPS_FOR = {"diag": 45.0, "full": 25.0}
-ROBUST_SCALE = 0.01  # soft-L1 knee: radial residual (1 % of the radius) above which points count less
+ROBUST_SCALE = (
+    0.01  # soft-L1 knee: radial residual (1 % of the radius) above which points count less
+)
 TRIM_SIGMAS = 5.0  # after the robust fit, drop points beyond this many robust σ (MAD)
 MAX_EVALUATIONS = 100  # a well-posed fit converges in ~10; a patch of readings would wander off
 TRIM_FLOOR = 0.02  # ...but never trim points within 2 % of the radius
@@ -101,9 +103,16 @@ def _residuals(params: np.ndarray, m: np.ndarray, stage: str) -> np.ndarray:
 
 
 def _solve(m: np.ndarray, start: np.ndarray, stage: str, robust: bool, radius: float) -> np.ndarray:
-    result = least_squares(_residuals, start, args=(m, stage), method="trf",
-                           loss="soft_l1" if robust else "linear", f_scale=ROBUST_SCALE * radius, x_scale="jac",
-                           max_nfev=MAX_EVALUATIONS)
+    result = least_squares(
+        _residuals,
+        start,
+        args=(m, stage),
+        method="trf",
+        loss="soft_l1" if robust else "linear",
+        f_scale=ROBUST_SCALE * radius,
+        x_scale="jac",
+        max_nfev=MAX_EVALUATIONS,
+    )
     return result.x
 
 
@@ -116,8 +125,12 @@ def choose_stage(n_points: int, coverage_gaps_pct: float) -> str:
     return "offset"
 
 
-def fit_ellipsoid(mag_gauss: np.ndarray, stage: str = "auto", expected_field_gauss: float | None = None,
-                  robust: bool = True) -> EllipsoidFit:
+def fit_ellipsoid(
+    mag_gauss: np.ndarray,
+    stage: str = "auto",
+    expected_field_gauss: float | None = None,
+    robust: bool = True,
+) -> EllipsoidFit:
     """Fit the correction to raw readings (N, 3) gauss; NaN rows are ignored.
 
     stage: 'auto' (by count and coverage), 'offset', 'diag' or 'full'. Raises CalibrationError
@@ -127,14 +140,18 @@ def fit_ellipsoid(mag_gauss: np.ndarray, stage: str = "auto", expected_field_gau
     finite = np.all(np.isfinite(m_all), axis=1)
     m = m_all[finite]
     if len(m) < MIN_POINTS["offset"]:
-        raise CalibrationError(f"only {len(m)} compass readings; at least {MIN_POINTS['offset']} are needed")
+        raise CalibrationError(
+            f"only {len(m)} compass readings; at least {MIN_POINTS['offset']} are needed"
+        )
     centre, radius = sphere_fit(m)
     if stage == "auto":
         stage = choose_stage(len(m), gaps_pct(region_counts(m - centre)))
     elif stage not in STAGES:
         raise ValueError(f"stage must be 'auto' or one of {STAGES}, not {stage!r}")
     elif len(m) < MIN_POINTS[stage]:
-        raise CalibrationError(f"{stage} fit needs at least {MIN_POINTS[stage]} readings, got {len(m)}")
+        raise CalibrationError(
+            f"{stage} fit needs at least {MIN_POINTS[stage]} readings, got {len(m)}"
+        )
 
     # Robust staged solve: each stage starts from the previous one's answer.
     params = np.concatenate([centre, [1.0 / radius]])
@@ -153,7 +170,9 @@ def fit_ellipsoid(mag_gauss: np.ndarray, stage: str = "auto", expected_field_gau
 
     eigenvalues = np.linalg.eigvalsh(w)
     if not np.all(eigenvalues > 0):
-        raise CalibrationError("the readings do not lie on an ellipsoid (fitted matrix not positive definite)")
+        raise CalibrationError(
+            "the readings do not lie on an ellipsoid (fitted matrix not positive definite)"
+        )
     fitted_field = float(np.linalg.det(w) ** (-1.0 / 3.0))
     field_gauss = fitted_field if expected_field_gauss is None else float(expected_field_gauss)
     residual = _residuals(params, m[inliers], stage) / fitted_field
@@ -169,8 +188,12 @@ def fit_ellipsoid(mag_gauss: np.ndarray, stage: str = "auto", expected_field_gau
     )
 
 
-def fit_hard_iron(mag_gauss: np.ndarray, soft_iron: np.ndarray | None = None,
-                  expected_field_gauss: float | None = None, robust: bool = True) -> EllipsoidFit:
+def fit_hard_iron(
+    mag_gauss: np.ndarray,
+    soft_iron: np.ndarray | None = None,
+    expected_field_gauss: float | None = None,
+    robust: bool = True,
+) -> EllipsoidFit:
     """Hard-iron offset only, through a soft-iron matrix kept as it is (a profile's; None: identity).
 
     The readings (N, 3) gauss are mapped through the matrix's shape (the matrix scaled to unit
@@ -181,13 +204,20 @@ def fit_hard_iron(mag_gauss: np.ndarray, soft_iron: np.ndarray | None = None,
     shape = np.eye(3) if soft_iron is None else np.asarray(soft_iron, dtype=float).reshape(3, 3)
     det = float(np.linalg.det(shape))
     if not det > 0:
-        raise CalibrationError(f"the soft-iron matrix kept for a hard-iron fit is not usable (det = {det:.3g})")
+        raise CalibrationError(
+            f"the soft-iron matrix kept for a hard-iron fit is not usable (det = {det:.3g})"
+        )
     shape = shape / np.cbrt(det)
     mag = np.asarray(mag_gauss, dtype=float).reshape(-1, 3)
     sphere = fit_ellipsoid(mag @ shape.T, stage="offset", robust=robust)
     radius = sphere.fitted_field_gauss
     field_gauss = radius if expected_field_gauss is None else float(expected_field_gauss)
     offset = np.linalg.solve(shape, sphere.correction.offset_gauss)
-    return EllipsoidFit(correction=CompassCorrection(offset, shape * (field_gauss / radius), field_gauss),
-                        fitted_field_gauss=radius, stage="offset", inliers=sphere.inliers,
-                        residual_rms_rel=sphere.residual_rms_rel, n_points=sphere.n_points)
+    return EllipsoidFit(
+        correction=CompassCorrection(offset, shape * (field_gauss / radius), field_gauss),
+        fitted_field_gauss=radius,
+        stage="offset",
+        inliers=sphere.inliers,
+        residual_rms_rel=sphere.residual_rms_rel,
+        n_points=sphere.n_points,
+    )

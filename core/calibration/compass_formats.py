@@ -20,10 +20,10 @@ from pathlib import Path
 
 import numpy as np
 
-from core.calibration.compass_correction import CompassCorrection
-from core.calibration.phidget13 import Phidget13Correction
-from core.errors import CalibrationError, LogFormatError
-from core.jsonio import dumps, load_json_file
+from imuscope.core.calibration.compass_correction import CompassCorrection
+from imuscope.core.calibration.phidget13 import Phidget13Correction
+from imuscope.core.errors import CalibrationError, LogFormatError
+from imuscope.core.files.jsonio import dumps, load_json_file
 
 # The vendor's 13-number form has one implementation, the driver's (it applies it on the host).
 CALIBRATION_FORMAT = "imuscope compass calibration"
@@ -33,14 +33,17 @@ CALIBRATION_FORMAT_VERSION = 1
 def to_phidget13(correction: CompassCorrection) -> dict:
     """The 13 numbers in the vendor's order (an ordered dict), range-checked."""
     correction.validate()
-    return Phidget13Correction.from_matrix(correction.matrix, correction.offset_gauss,
-                                         correction.field_gauss).as_phidget13()
+    return Phidget13Correction.from_matrix(
+        correction.matrix, correction.offset_gauss, correction.field_gauss
+    ).as_phidget13()
 
 
 def from_phidget13(params) -> CompassCorrection:
     """From a dict with the 13 keys or a sequence of 13 numbers in the vendor's order."""
     phidget = Phidget13Correction.from_phidget13(params)
-    correction = CompassCorrection(np.asarray(phidget.offset_gauss), phidget.matrix, phidget.mag_field)
+    correction = CompassCorrection(
+        np.asarray(phidget.offset_gauss), phidget.matrix, phidget.mag_field
+    )
     correction.validate()
     return correction
 
@@ -49,17 +52,23 @@ def phidget13_apply(params: dict, raw_gauss: np.ndarray) -> np.ndarray:
     """The driver's formula written out per axis (phidget1056-usb.md §3.4), for checking exports."""
     p = params
     x, y, z = (np.asarray(raw_gauss, dtype=float)[..., i] - p[f"offset{i}"] for i in range(3))
-    return p["magField"] * np.stack([
-        p["gain0"] * x + p["T0"] * y + p["T1"] * z,
-        p["T2"] * x + p["gain1"] * y + p["T3"] * z,
-        p["T4"] * x + p["T5"] * y + p["gain2"] * z,
-    ], axis=-1)
+    return p["magField"] * np.stack(
+        [
+            p["gain0"] * x + p["T0"] * y + p["T1"] * z,
+            p["T2"] * x + p["gain1"] * y + p["T3"] * z,
+            p["T4"] * x + p["T5"] * y + p["gain2"] * z,
+        ],
+        axis=-1,
+    )
 
 
 def to_fusion(correction: CompassCorrection) -> dict:
     """x-io Fusion: softIronMatrix (3×3 rows) and hardIronOffset (3), same units as the readings."""
     correction.validate()
-    return {"softIronMatrix": correction.matrix.tolist(), "hardIronOffset": correction.offset_gauss.tolist()}
+    return {
+        "softIronMatrix": correction.matrix.tolist(),
+        "hardIronOffset": correction.offset_gauss.tolist(),
+    }
 
 
 def from_fusion(data: dict, field_gauss: float | None = None) -> CompassCorrection:
@@ -75,8 +84,11 @@ def from_fusion(data: dict, field_gauss: float | None = None) -> CompassCorrecti
 def to_magneto(correction: CompassCorrection) -> dict:
     """Magneto: combined bias b (3) and correction A⁻¹ (3×3) for the expected norm."""
     correction.validate()
-    return {"b": correction.offset_gauss.tolist(), "A_inv": correction.matrix.tolist(),
-            "norm": correction.field_gauss}
+    return {
+        "b": correction.offset_gauss.tolist(),
+        "A_inv": correction.matrix.tolist(),
+        "norm": correction.field_gauss,
+    }
 
 
 def from_magneto(data: dict) -> CompassCorrection:
@@ -86,12 +98,19 @@ def from_magneto(data: dict) -> CompassCorrection:
 
 
 def all_forms(correction: CompassCorrection) -> dict:
-    return {"phidget13": to_phidget13(correction), "fusion": to_fusion(correction),
-            "magneto": to_magneto(correction)}
+    return {
+        "phidget13": to_phidget13(correction),
+        "fusion": to_fusion(correction),
+        "magneto": to_magneto(correction),
+    }
 
 
-def calibration_json(correction: CompassCorrection, metrics: dict | None = None, provenance: dict | None = None,
-                     extra: dict | None = None) -> dict:
+def calibration_json(
+    correction: CompassCorrection,
+    metrics: dict | None = None,
+    provenance: dict | None = None,
+    extra: dict | None = None,
+) -> dict:
     """Our calibration JSON: the interfaces.md keys, every export form and the provenance."""
     out = {"format": CALIBRATION_FORMAT, "format_version": CALIBRATION_FORMAT_VERSION}
     out.update(correction.as_dict())
@@ -105,7 +124,7 @@ def calibration_json(correction: CompassCorrection, metrics: dict | None = None,
 
 
 def save_calibration(path, data: dict) -> None:
-    from core.complete_files import replace_when_complete
+    from imuscope.core.files.outputs import replace_when_complete
 
     text = dumps(data, indent=2) + "\n"
     replace_when_complete(Path(path), lambda partial: partial.write_text(text, encoding="utf-8"))
@@ -156,5 +175,7 @@ def correction_from_any(data) -> CompassCorrection:
         return from_fusion(data.get("fusion", data), data.get("field_gauss"))
     if "A_inv" in data or "magneto" in data:
         return from_magneto(data.get("magneto", data))
-    raise CalibrationError("no compass correction found (expected offset_gauss/matrix/field_gauss, "
-                           "phidget13, fusion or magneto keys)")
+    raise CalibrationError(
+        "no compass correction found (expected offset_gauss/matrix/field_gauss, "
+        "phidget13, fusion or magneto keys)"
+    )

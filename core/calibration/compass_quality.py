@@ -40,7 +40,9 @@ def region_index(vectors: np.ndarray) -> np.ndarray:
     """
     lat, lon = _lat_lon_deg(vectors)
     lon = np.mod(lon, 360.0)
-    temperate_cell = np.minimum((lon / (360.0 / TEMPERATE_REGIONS)).astype(int), TEMPERATE_REGIONS - 1)
+    temperate_cell = np.minimum(
+        (lon / (360.0 / TEMPERATE_REGIONS)).astype(int), TEMPERATE_REGIONS - 1
+    )
     tropical_cell = np.minimum((lon / (360.0 / TROPICAL_REGIONS)).astype(int), TROPICAL_REGIONS - 1)
     region = np.empty(lat.shape, dtype=int)
     region[lat > CAP_LAT_DEG] = 0
@@ -63,8 +65,12 @@ def _unit_from_lat_lon(lat_deg: float, lon_deg: float) -> np.ndarray:
 
 def _region_centres() -> np.ndarray:
     centres = [_unit_from_lat_lon(90.0, 180.0)]
-    for n, lat in ((TEMPERATE_REGIONS, CENTRE_LAT_DEG["temperate"]), (TROPICAL_REGIONS, CENTRE_LAT_DEG["tropical"]),
-                   (TROPICAL_REGIONS, -CENTRE_LAT_DEG["tropical"]), (TEMPERATE_REGIONS, -CENTRE_LAT_DEG["temperate"])):
+    for n, lat in (
+        (TEMPERATE_REGIONS, CENTRE_LAT_DEG["temperate"]),
+        (TROPICAL_REGIONS, CENTRE_LAT_DEG["tropical"]),
+        (TROPICAL_REGIONS, -CENTRE_LAT_DEG["tropical"]),
+        (TEMPERATE_REGIONS, -CENTRE_LAT_DEG["temperate"]),
+    ):
         centres += [_unit_from_lat_lon(lat, (i + 0.5) * 360.0 / n) for i in range(n)]
     centres.append(_unit_from_lat_lon(-90.0, 180.0))
     return np.array(centres)
@@ -84,7 +90,11 @@ def region_counts(corrected_gauss: np.ndarray) -> np.ndarray:
 def gaps_pct(counts: np.ndarray) -> float:
     """MotionCal's gaps: 1 per empty region, 0.2 for one reading, 0.01 for two, 0 for ≥ 3."""
     counts = np.asarray(counts)
-    return float(np.sum(np.where(counts == 0, 1.0, np.where(counts == 1, 0.2, np.where(counts == 2, 0.01, 0.0)))))
+    return float(
+        np.sum(
+            np.where(counts == 0, 1.0, np.where(counts == 1, 0.2, np.where(counts == 2, 0.01, 0.0)))
+        )
+    )
 
 
 def variance_pct(corrected_gauss: np.ndarray) -> float:
@@ -132,8 +142,11 @@ class CompassMetrics:
 
     def failures(self, limits: dict = ACCEPT_LIMITS) -> list[str]:
         """Human-readable reasons for each metric at or over its limit."""
-        return [f"{name.replace('_pct', '').replace('_', ' ')} {getattr(self, name):.1f} % ≥ {limit:g} %"
-                for name, limit in limits.items() if not getattr(self, name) < limit]
+        return [
+            f"{name.replace('_pct', '').replace('_', ' ')} {getattr(self, name):.1f} % ≥ {limit:g} %"
+            for name, limit in limits.items()
+            if not getattr(self, name) < limit
+        ]
 
 
 def compute_metrics(corrected_gauss: np.ndarray, field_gauss: float) -> CompassMetrics:
@@ -178,7 +191,9 @@ def dip_angles_deg(corrected_gauss: np.ndarray, acc_g: np.ndarray) -> np.ndarray
     return 90.0 - np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
 
 
-def dip_spread_deg(corrected_gauss: np.ndarray, acc_g: np.ndarray, max_acc_dev_g: float = 0.05) -> dict:
+def dip_spread_deg(
+    corrected_gauss: np.ndarray, acc_g: np.ndarray, max_acc_dev_g: float = 0.05
+) -> dict:
     """Mean and standard deviation of the dip angle (°) over readings taken near rest.
 
     Only readings whose accelerometer norm is within max_acc_dev_g of 1 g are used (otherwise
@@ -186,8 +201,14 @@ def dip_spread_deg(corrected_gauss: np.ndarray, acc_g: np.ndarray, max_acc_dev_g
     """
     acc = np.asarray(acc_g, dtype=float)
     good = np.all(np.isfinite(acc), axis=1) & np.all(np.isfinite(corrected_gauss), axis=1)
-    good &= np.abs(np.linalg.norm(np.where(np.isfinite(acc), acc, 0.0), axis=1) - 1.0) < max_acc_dev_g
+    good &= (
+        np.abs(np.linalg.norm(np.where(np.isfinite(acc), acc, 0.0), axis=1) - 1.0) < max_acc_dev_g
+    )
     if np.count_nonzero(good) < 3:
         return {"dip_mean_deg": None, "dip_std_deg": None, "n": int(np.count_nonzero(good))}
     dips = dip_angles_deg(np.asarray(corrected_gauss)[good], acc[good])
-    return {"dip_mean_deg": float(np.mean(dips)), "dip_std_deg": float(np.std(dips)), "n": int(dips.size)}
+    return {
+        "dip_mean_deg": float(np.mean(dips)),
+        "dip_std_deg": float(np.std(dips)),
+        "n": int(dips.size),
+    }

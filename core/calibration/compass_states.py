@@ -21,7 +21,9 @@ from scipy.ndimage import uniform_filter1d
 
 WINDOW_S = 4.0
 SMOOTH_S = 0.05  # moving average before differentiating the field (noise); same on both signals
-MIN_ROTATION_RADPS2 = 0.05  # smallest eigenvalue of mean [ω]ₓᵀ[ω]ₓ: the window must turn about ≥ 2 axes
+MIN_ROTATION_RADPS2 = (
+    0.05  # smallest eigenvalue of mean [ω]ₓᵀ[ω]ₓ: the window must turn about ≥ 2 axes
+)
 OFFSET_TOLERANCE_REL = 0.10  # windows within 10 % of the field of the main state's offset agree
 MIN_RUN_WINDOWS = 3
 MIN_STATE_FRACTION = 0.10
@@ -33,16 +35,22 @@ class MixedStateReport:
     checked: bool = True  # False when the capture had no gyro (the check needs it)
     start_s: float | None = None  # the second state's time span (when mixed)
     stop_s: float | None = None
-    main_offset_gauss: list | None = None  # offset of the main state, in the space of the readings given
+    main_offset_gauss: list | None = (
+        None  # offset of the main state, in the space of the readings given
+    )
     other_offset_gauss: list | None = None
     offset_change_gauss: float = 0.0
     fraction: float = 0.0  # share of informative windows in the second state
-    windows: list = field(default_factory=list)  # [(start_s, [δx, δy, δz]), ...] informative windows
+    windows: list = field(
+        default_factory=list
+    )  # [(start_s, [δx, δy, δz]), ...] informative windows
 
     def reason(self) -> str:
-        return (f"mixed magnetic states: the hard-iron offset changes by {self.offset_change_gauss * 100:.1f} µT "
-                f"from {self.start_s:.1f} s to {self.stop_s:.1f} s ({self.fraction * 100:.0f} % of the turning; "
-                f"e.g. a magnet attached part of the time) — calibrate each state on its own time range")
+        return (
+            f"mixed magnetic states: the hard-iron offset changes by {self.offset_change_gauss * 100:.1f} µT "
+            f"from {self.start_s:.1f} s to {self.stop_s:.1f} s ({self.fraction * 100:.0f} % of the turning; "
+            f"e.g. a magnet attached part of the time) — calibrate each state on its own time range"
+        )
 
     def as_dict(self) -> dict:
         out = dict(self.__dict__)
@@ -60,8 +68,9 @@ def _fill_gaps(time_s: np.ndarray, values: np.ndarray) -> np.ndarray:
     return out
 
 
-def window_offsets(time_s: np.ndarray, mag: np.ndarray, gyro_dps: np.ndarray,
-                   window_s: float = WINDOW_S) -> list[tuple[float, np.ndarray]]:
+def window_offsets(
+    time_s: np.ndarray, mag: np.ndarray, gyro_dps: np.ndarray, window_s: float = WINDOW_S
+) -> list[tuple[float, np.ndarray]]:
     """Offset δ (units of mag) in each window where the device turns: [(window start s, δ (3,))]."""
     t = np.asarray(time_s, dtype=float)
     if len(t) < 10:
@@ -86,8 +95,14 @@ def window_offsets(time_s: np.ndarray, mag: np.ndarray, gyro_dps: np.ndarray,
             continue
         wx, wy, wz = w_s[sl][keep].T
         zero = np.zeros_like(wx)
-        skew = np.stack([np.stack([zero, -wz, wy], -1), np.stack([wz, zero, -wx], -1),
-                         np.stack([-wy, wx, zero], -1)], 1)  # [ω]ₓ (n, 3, 3)
+        skew = np.stack(
+            [
+                np.stack([zero, -wz, wy], -1),
+                np.stack([wz, zero, -wx], -1),
+                np.stack([-wy, wx, zero], -1),
+            ],
+            1,
+        )  # [ω]ₓ (n, 3, 3)
         a = skew.reshape(-1, 3)
         ata = a.T @ a
         if np.linalg.eigvalsh(ata / len(wx))[0] < MIN_ROTATION_RADPS2:
@@ -96,8 +111,9 @@ def window_offsets(time_s: np.ndarray, mag: np.ndarray, gyro_dps: np.ndarray,
     return out
 
 
-def detect_mixed_states(time_s: np.ndarray, mag: np.ndarray, gyro_dps: np.ndarray | None,
-                        field_gauss: float) -> MixedStateReport:
+def detect_mixed_states(
+    time_s: np.ndarray, mag: np.ndarray, gyro_dps: np.ndarray | None, field_gauss: float
+) -> MixedStateReport:
     """Look for a second magnetic state. mag (N, 3) in any consistent units (gauss), gyro °/s."""
     if gyro_dps is None or not np.any(np.isfinite(np.asarray(gyro_dps, dtype=float))):
         return MixedStateReport(False, checked=False)
@@ -120,7 +136,11 @@ def detect_mixed_states(time_s: np.ndarray, mag: np.ndarray, gyro_dps: np.ndarra
             i += 1
             continue
         j = i + 1
-        while j < len(windows) and off[j] and np.linalg.norm(offsets[j] - np.median(offsets[i:j], axis=0)) <= tolerance:
+        while (
+            j < len(windows)
+            and off[j]
+            and np.linalg.norm(offsets[j] - np.median(offsets[i:j], axis=0)) <= tolerance
+        ):
             j += 1
         if j - i > best[1] - best[0]:
             best = (i, j)
@@ -128,7 +148,7 @@ def detect_mixed_states(time_s: np.ndarray, mag: np.ndarray, gyro_dps: np.ndarra
     run = best[1] - best[0]
     report = MixedStateReport(False, windows=windows, main_offset_gauss=main.tolist())
     if run >= MIN_RUN_WINDOWS and run >= MIN_STATE_FRACTION * len(windows):
-        other = np.median(offsets[best[0]:best[1]], axis=0)
+        other = np.median(offsets[best[0] : best[1]], axis=0)
         report.mixed = True
         report.start_s = windows[best[0]][0]
         report.stop_s = windows[best[1] - 1][0] + WINDOW_S

@@ -25,7 +25,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 from scipy.ndimage import uniform_filter1d
 
-from core.samples import SampleBlock
+from imuscope.core.samples import SampleBlock
 
 MIN_STILL_DURATION_S = 2.0
 MIN_DRIFT_DURATION_S = 60.0
@@ -75,7 +75,9 @@ def _smooth(values: np.ndarray, dt_s: float) -> np.ndarray:
     return uniform_filter1d(values, k, axis=0, mode="nearest")
 
 
-def check_stillness(block: SampleBlock, limits: StillnessLimits = StillnessLimits()) -> StillnessReport:
+def check_stillness(
+    block: SampleBlock, limits: StillnessLimits = StillnessLimits()
+) -> StillnessReport:
     """Did the device stay still? Gyro and (when present) accelerometer checks."""
     t = block.time_s
     if len(t) < 10 or block.duration_s <= 0:
@@ -91,8 +93,10 @@ def check_stillness(block: SampleBlock, limits: StillnessLimits = StillnessLimit
     if report.max_rate_dev_dps > limits.max_rate_dev_dps:
         moving = np.flatnonzero(np.any(rate_dev > limits.max_rate_dev_dps, axis=1))
         report.first_motion_s = float(t[gyro_ok][moving[0]])
-        problems.append(f"turned: gyro {'xyz'[worst[1]]} {report.max_rate_dev_dps:.2f} °/s away from its rest value "
-                        f"at {float(t[gyro_ok][worst[0]]):.2f} s (limit {limits.max_rate_dev_dps:g} °/s)")
+        problems.append(
+            f"turned: gyro {'xyz'[worst[1]]} {report.max_rate_dev_dps:.2f} °/s away from its rest value "
+            f"at {float(t[gyro_ok][worst[0]]):.2f} s (limit {limits.max_rate_dev_dps:g} °/s)"
+        )
     if block.has_sensor("acc"):
         acc = block.acc_g[block.acc_valid]
         acc_s = _smooth(acc, dt)
@@ -107,13 +111,17 @@ def check_stillness(block: SampleBlock, limits: StillnessLimits = StillnessLimit
         if report.max_acc_norm_dev_g > limits.max_acc_norm_dev_g:
             at = float(t_acc[int(np.argmax(norm_dev))])
             report.first_motion_s = min(report.first_motion_s or at, at)
-            problems.append(f"moved: accelerometer norm {report.max_acc_norm_dev_g * 1000:.0f} mg off at {at:.2f} s "
-                            f"(limit {limits.max_acc_norm_dev_g * 1000:.0f} mg)")
+            problems.append(
+                f"moved: accelerometer norm {report.max_acc_norm_dev_g * 1000:.0f} mg off at {at:.2f} s "
+                f"(limit {limits.max_acc_norm_dev_g * 1000:.0f} mg)"
+            )
         if report.max_tilt_deg > limits.max_tilt_deg:
             at = float(t_acc[int(np.argmax(tilt))])
             first = float(t_acc[np.flatnonzero(tilt > limits.max_tilt_deg)[0]])
             report.first_motion_s = min(report.first_motion_s or first, first)
-            problems.append(f"tilted: {report.max_tilt_deg:.1f}° at {at:.2f} s (limit {limits.max_tilt_deg:g}°)")
+            problems.append(
+                f"tilted: {report.max_tilt_deg:.1f}° at {at:.2f} s (limit {limits.max_tilt_deg:g}°)"
+            )
     if problems:
         report.still = False
         report.reason = "not still — " + "; ".join(problems)
@@ -130,7 +138,9 @@ def _block_sigma(residual: np.ndarray, n_blocks: int = 10) -> np.ndarray:
     return np.maximum(white, means.std(axis=0, ddof=1) / np.sqrt(n_blocks))
 
 
-def calibrate_gyro(block: SampleBlock, limits: StillnessLimits = StillnessLimits()) -> GyroCalibration:
+def calibrate_gyro(
+    block: SampleBlock, limits: StillnessLimits = StillnessLimits()
+) -> GyroCalibration:
     """Offsets (and drift when long enough) from a still capture; refused when it moved."""
     if not block.has_sensor("gyro"):
         return GyroCalibration(False, "the capture has no gyro readings")
@@ -140,11 +150,20 @@ def calibrate_gyro(block: SampleBlock, limits: StillnessLimits = StillnessLimits
     # n samples cover n intervals: 500 samples at 4 ms are a 2 s capture, though 1.996 s apart
     covered_s = duration + (float(np.median(np.diff(t))) if len(t) > 1 else 0.0)
     if covered_s < MIN_STILL_DURATION_S - 1e-9:
-        return GyroCalibration(False, f"capture of {duration:.1f} s is too short; hold still ≥ {MIN_STILL_DURATION_S:g} s",
-                               duration_s=duration, samples=len(t))
+        return GyroCalibration(
+            False,
+            f"capture of {duration:.1f} s is too short; hold still ≥ {MIN_STILL_DURATION_S:g} s",
+            duration_s=duration,
+            samples=len(t),
+        )
     stillness = check_stillness(block, limits)
-    out = GyroCalibration(stillness.still, stillness.reason, duration_s=duration, samples=int(len(t)),
-                          stillness=stillness.as_dict())
+    out = GyroCalibration(
+        stillness.still,
+        stillness.reason,
+        duration_s=duration,
+        samples=int(len(t)),
+        stillness=stillness.as_dict(),
+    )
     mean = gyro.mean(axis=0)
     out.offsets_dps = mean.tolist()
     out.angle_drift_dps = mean.tolist()
@@ -158,7 +177,9 @@ def calibrate_gyro(block: SampleBlock, limits: StillnessLimits = StillnessLimits
         nb = len(t) // block_n
         rb = residual[: nb * block_n].reshape(nb, block_n, 3).mean(axis=1)
         tb = tc[: nb * block_n].reshape(nb, block_n).mean(axis=1)
-        sigma_slope = np.sqrt(np.sum(rb**2, axis=0) / max(nb - 2, 1) / np.sum((tb - tb.mean()) ** 2))
+        sigma_slope = np.sqrt(
+            np.sum(rb**2, axis=0) / max(nb - 2, 1) / np.sum((tb - tb.mean()) ** 2)
+        )
         out.drift_dps_per_s = slope.tolist()
         out.drift_sigma_dps_per_s = sigma_slope.tolist()
         out.noise_dps = np.sqrt(np.sum(residual**2, axis=0) / dof).tolist()
@@ -174,8 +195,11 @@ STRETCH_WINDOW_S = 1.0  # still_stretches: judged in windows this long…
 STRETCH_STEP_S = 0.5  # …starting this far apart
 
 
-def still_stretches(block: SampleBlock, limits: StillnessLimits | None = None,
-                    min_duration_s: float = MIN_STILL_DURATION_S) -> list[tuple[float, float]]:
+def still_stretches(
+    block: SampleBlock,
+    limits: StillnessLimits | None = None,
+    min_duration_s: float = MIN_STILL_DURATION_S,
+) -> list[tuple[float, float]]:
     """Where a log holds still: [(start s, stop s)] of every stretch at least ``min_duration_s``
     long that :func:`check_stillness` accepts as a whole, longest first (what a gyro calibration
     of a replay can use).
@@ -196,7 +220,9 @@ def still_stretches(block: SampleBlock, limits: StillnessLimits | None = None,
     if len(t) < window:
         return []
     smooth = _smooth(gyro, dt)
-    views = np.lib.stride_tricks.sliding_window_view(smooth, window, axis=0)[::step]  # (W, 3, window)
+    views = np.lib.stride_tricks.sliding_window_view(smooth, window, axis=0)[
+        ::step
+    ]  # (W, 3, window)
     deviation = np.abs(views - np.median(views, axis=2, keepdims=True)).max(axis=(1, 2))
     still = deviation <= limits.max_rate_dev_dps
     starts = np.arange(len(still)) * step

@@ -26,7 +26,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 from scipy.ndimage import uniform_filter1d
 
-from core.samples import GRAVITY_MPS2, SampleBlock
+from imuscope.core.samples import GRAVITY_MPS2, SampleBlock
 
 MAX_LAG_SAMPLES = 40
 MIN_ROTATION_DPS = 20.0  # RMS rate below which a capture says nothing about the lag
@@ -84,8 +84,9 @@ def residual_for_lag(acc_g: np.ndarray, mag: np.ndarray, lag: int) -> float:
     return float(np.sqrt(np.mean(np.sum((acc - predicted) ** 2, axis=1))) * GRAVITY_MPS2)
 
 
-def crosscheck_correlation(time_s: np.ndarray, gyro_dps: np.ndarray, mag: np.ndarray,
-                           max_lag: int = MAX_LAG_SAMPLES) -> np.ndarray:
+def crosscheck_correlation(
+    time_s: np.ndarray, gyro_dps: np.ndarray, mag: np.ndarray, max_lag: int = MAX_LAG_SAMPLES
+) -> np.ndarray:
     """Correlation of ḃ(t) with −ω(t−k) × b(t) for k = 0..max_lag, (max_lag+1,)."""
     t = np.asarray(time_s, dtype=float)
     m = np.asarray(mag, dtype=float).copy()
@@ -106,7 +107,9 @@ def crosscheck_correlation(time_s: np.ndarray, gyro_dps: np.ndarray, mag: np.nda
     return out
 
 
-def estimate_latency(block: SampleBlock, correction="auto", max_lag: int = MAX_LAG_SAMPLES) -> LatencyResult:
+def estimate_latency(
+    block: SampleBlock, correction="auto", max_lag: int = MAX_LAG_SAMPLES
+) -> LatencyResult:
     """Compass delay from a pure-rotation capture.
 
     correction: a CompassCorrection applied to the compass first; "auto" fits one on the capture
@@ -121,8 +124,8 @@ def estimate_latency(block: SampleBlock, correction="auto", max_lag: int = MAX_L
     acc = np.where(block.acc_valid[:, None], block.acc_g, np.nan)
     mag = np.where(block.mag_valid[:, None], block.mag_gauss, np.nan)
     if isinstance(correction, str) and correction == "auto":
-        from core.calibration.compass_fit import fit_ellipsoid
-        from core.errors import CalibrationError
+        from imuscope.core.calibration.compass_fit import fit_ellipsoid
+        from imuscope.core.errors import CalibrationError
 
         try:
             correction = fit_ellipsoid(mag).correction
@@ -134,7 +137,9 @@ def estimate_latency(block: SampleBlock, correction="auto", max_lag: int = MAX_L
     if block.has_sensor("gyro"):
         rate = np.sqrt(np.nanmean(np.sum(block.gyro_dps[block.gyro_valid] ** 2, axis=1)))
         if rate < MIN_ROTATION_DPS:
-            result.reason = f"the device hardly turned (RMS rate {rate:.1f} °/s < {MIN_ROTATION_DPS:g} °/s)"
+            result.reason = (
+                f"the device hardly turned (RMS rate {rate:.1f} °/s < {MIN_ROTATION_DPS:g} °/s)"
+            )
             return result
     residual = np.array([residual_for_lag(acc, mag, lag) for lag in range(max_lag + 1)])
     result.residual_by_lag = [[lag, float(r)] for lag, r in enumerate(residual)]
@@ -146,20 +151,31 @@ def estimate_latency(block: SampleBlock, correction="auto", max_lag: int = MAX_L
     result.latency_samples = _parabolic(residual, best)
     result.latency_ms = result.latency_samples * dt_ms
     if block.has_sensor("gyro"):
-        corr = crosscheck_correlation(block.time_s, np.where(block.gyro_valid[:, None], block.gyro_dps, np.nan), mag, max_lag)
+        corr = crosscheck_correlation(
+            block.time_s, np.where(block.gyro_valid[:, None], block.gyro_dps, np.nan), mag, max_lag
+        )
         result.correlation_by_lag = [[lag, float(c)] for lag, c in enumerate(corr)]
         peak = int(np.nanargmax(corr))
         result.crosscheck_samples = _parabolic(-corr, peak)
         result.crosscheck_ms = result.crosscheck_samples * dt_ms
     contrast = float(np.nanmax(residual) / max(residual[best], 1e-12))
     if best == max_lag:
-        result.reason = f"the residual still falls at the largest lag tried ({max_lag}); no minimum found"
+        result.reason = (
+            f"the residual still falls at the largest lag tried ({max_lag}); no minimum found"
+        )
     elif contrast < MIN_CURVE_CONTRAST:
-        result.reason = (f"the residual hardly depends on the lag (worst/best {contrast:.2f}); rotate faster, "
-                         f"about horizontal axes")
-    elif result.crosscheck_samples is not None and abs(result.crosscheck_samples - result.latency_samples) > 2.0:
-        result.reason = (f"the two methods disagree: residual minimum at {result.latency_samples:.1f} samples, "
-                         f"rate correlation at {result.crosscheck_samples:.1f} samples (is it a pure rotation?)")
+        result.reason = (
+            f"the residual hardly depends on the lag (worst/best {contrast:.2f}); rotate faster, "
+            f"about horizontal axes"
+        )
+    elif (
+        result.crosscheck_samples is not None
+        and abs(result.crosscheck_samples - result.latency_samples) > 2.0
+    ):
+        result.reason = (
+            f"the two methods disagree: residual minimum at {result.latency_samples:.1f} samples, "
+            f"rate correlation at {result.crosscheck_samples:.1f} samples (is it a pure rotation?)"
+        )
     else:
         result.accepted = True
     return result

@@ -13,10 +13,23 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from core.errors import CalibrationError
+from imuscope.core.errors import CalibrationError
 
-PHIDGET13_NAMES = ("magField", "offset0", "offset1", "offset2", "gain0", "gain1", "gain2",
-                   "T0", "T1", "T2", "T3", "T4", "T5")
+PHIDGET13_NAMES = (
+    "magField",
+    "offset0",
+    "offset1",
+    "offset2",
+    "gain0",
+    "gain1",
+    "gain2",
+    "T0",
+    "T1",
+    "T2",
+    "T3",
+    "T4",
+    "T5",
+)
 # The vendor library's validity ranges (identical in phidget21 2.1.7/2.1.8 and phidget22 1.10)
 RANGES = {"magField": (0.1, 1000.0), "offset": (-5.0, 5.0), "gain": (0.0, 15.0), "T": (-5.0, 5.0)}
 _MIN_ABS_DETERMINANT = 1e-9
@@ -52,7 +65,9 @@ class Phidget13Correction:
         except (TypeError, ValueError) as exc:
             raise CalibrationError(f"compass correction values must be numbers: {exc}") from exc
         if len(numbers) != 13:
-            raise CalibrationError(f"compass correction needs 13 numbers ({', '.join(PHIDGET13_NAMES)}), got {len(numbers)}")
+            raise CalibrationError(
+                f"compass correction needs 13 numbers ({', '.join(PHIDGET13_NAMES)}), got {len(numbers)}"
+            )
         correction = cls(numbers[0], tuple(numbers[1:4]), tuple(numbers[4:7]), tuple(numbers[7:13]))
         correction.validate()
         return correction
@@ -62,8 +77,12 @@ class Phidget13Correction:
         """From the calibration JSON form: corrected = matrix · (B − offset), matrix = magField · M."""
         matrix = np.asarray(matrix, dtype=float).reshape(3, 3)
         m = matrix / float(field_gauss)
-        correction = cls(float(field_gauss), tuple(float(v) for v in np.reshape(offset_gauss, 3)),
-                         (m[0, 0], m[1, 1], m[2, 2]), (m[0, 1], m[0, 2], m[1, 0], m[1, 2], m[2, 0], m[2, 1]))
+        correction = cls(
+            float(field_gauss),
+            tuple(float(v) for v in np.reshape(offset_gauss, 3)),
+            (m[0, 0], m[1, 1], m[2, 2]),
+            (m[0, 1], m[0, 2], m[1, 0], m[1, 2], m[2, 0], m[2, 1]),
+        )
         correction.validate()
         return correction
 
@@ -94,11 +113,15 @@ class Phidget13Correction:
         checks += [(f"T{i}", v, RANGES["T"]) for i, v in enumerate(self.transform)]
         for name, value, (low, high) in checks:
             if not np.isfinite(value) or not low <= value <= high:
-                raise CalibrationError(f"compass correction {name} = {value:g} is outside the allowed range {low:g} … {high:g}")
+                raise CalibrationError(
+                    f"compass correction {name} = {value:g} is outside the allowed range {low:g} … {high:g}"
+                )
         determinant = float(np.linalg.det(self.m))
         if abs(determinant) < _MIN_ABS_DETERMINANT:
-            raise CalibrationError(f"compass correction matrix is not invertible (determinant {determinant:.3g}): "
-                                   "it would collapse the field onto a plane or a line")
+            raise CalibrationError(
+                f"compass correction matrix is not invertible (determinant {determinant:.3g}): "
+                "it would collapse the field onto a plane or a line"
+            )
 
     def apply(self, mag_gauss, valid=None) -> np.ndarray:
         """B' (N, 3) gauss for B (N, 3) gauss; rows not ``valid`` (or NaN) are returned unchanged."""

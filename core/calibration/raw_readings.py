@@ -2,7 +2,7 @@
 
 A 1056 stores nothing, so the driver (and the simulator, which plays one) corrects every sample
 on the host: gyro − offsets, and the vendor's 13-number compass correction on valid compass
-samples (``core.devices.usb.host_corrections``). What was in force is recorded as
+samples (``imuscope.core.devices.host_corrections``). What was in force is recorded as
 ``calibration.host`` — in ``DeviceInfo.calibration`` live and in every log header. Processing
 leaves it alone (it is already in the samples), but a *calibration* must be measured on the raw
 readings: fitting the corrected field, or averaging the corrected rate, would give a correction
@@ -16,9 +16,9 @@ from dataclasses import replace
 
 import numpy as np
 
-from core.calibration.phidget13 import Phidget13Correction
-from core.jsonio import json_object
-from core.samples import SampleBlock
+from imuscope.core.calibration.phidget13 import Phidget13Correction
+from imuscope.core.files.jsonio import json_object
+from imuscope.core.samples import SampleBlock
 
 
 def host_corrections(calibration) -> dict:
@@ -44,6 +44,8 @@ def undo_host_corrections(block: SampleBlock, host: dict | None) -> SampleBlock:
         if not correction.is_identity:
             mag = block.mag_gauss
             corrected = np.all(np.isfinite(mag), axis=1) & np.asarray(block.mag_valid, dtype=bool)
-            measured = mag @ np.linalg.inv(correction.matrix).T + np.asarray(correction.offset_gauss)
+            measured = mag @ np.linalg.inv(correction.matrix).T + np.asarray(
+                correction.offset_gauss
+            )
             changes["mag_gauss"] = np.where(corrected[:, None], measured, mag)
     return replace(block, **changes) if changes else block

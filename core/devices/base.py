@@ -1,6 +1,6 @@
 """The Device interface every backend implements, so nothing downstream can tell them apart.
 
-A device delivers :class:`~core.samples.SampleBlock` s of raw samples (every sample the hardware
+A device delivers :class:`~imuscope.core.samples.SampleBlock` s of raw samples (every sample the hardware
 made, at its native interval) from :meth:`Device.read`, plus status events (connected,
 disconnected, reconnected, end of stream) from :meth:`Device.poll_events`. It is a context
 manager and :meth:`Device.close` is idempotent.
@@ -12,8 +12,8 @@ import threading
 from abc import ABC, abstractmethod
 from dataclasses import asdict, dataclass, field
 
-from core.errors import DeviceError
-from core.samples import SampleBlock
+from imuscope.core.errors import DeviceError
+from imuscope.core.samples import SampleBlock
 
 PHIDGET_1056_NAME = "PhidgetSpatial 3/3/3 1056"
 
@@ -57,7 +57,9 @@ class DeviceCapabilities:
     ground_truth: bool = False  # its blocks carry the true attitude and position (a simulation)
 
 
-HOST_SIDE_1056 = DeviceCapabilities(data_interval=True, zero_gyro=True, gyro_offsets=True, compass_correction=True)
+HOST_SIDE_1056 = DeviceCapabilities(
+    data_interval=True, zero_gyro=True, gyro_offsets=True, compass_correction=True
+)
 """A 1056, and the simulator that behaves as one: its settings are applied host-side by imuscope."""
 
 
@@ -177,7 +179,9 @@ class Device(ABC):
 
     def zero_gyro(self) -> None:
         """Start host-side gyro zeroing (see the USB driver); ``capabilities.zero_gyro``."""
-        raise UnsupportedOperation(f"{self.url}: {self.info.kind} devices cannot zero the gyroscope")
+        raise UnsupportedOperation(
+            f"{self.url}: {self.info.kind} devices cannot zero the gyroscope"
+        )
 
     def set_gyro_offsets(self, offsets_dps) -> None:
         """Replace the gyro offsets (°/s, 3) the device subtracts; ``capabilities.gyro_offsets``."""
@@ -186,7 +190,9 @@ class Device(ABC):
     def set_compass_correction(self, params: dict | None) -> None:
         """Apply a compass correction (the 13 Phidget numbers as a dict) or None to reset;
         ``capabilities.compass_correction``."""
-        raise UnsupportedOperation(f"{self.url}: {self.info.kind} devices cannot take a compass correction")
+        raise UnsupportedOperation(
+            f"{self.url}: {self.info.kind} devices cannot take a compass correction"
+        )
 
     @property
     def gyro_zero_status(self) -> tuple[str, str]:

@@ -21,8 +21,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from core.errors import DeviceError
-from core.samples import SampleBlock
+from imuscope.core.errors import DeviceError
+from imuscope.core.samples import SampleBlock
 
 FASTEST_INTERVAL_MS = 4
 SLOWEST_INTERVAL_MS = 1000
@@ -40,13 +40,20 @@ def validate_interval_ms(interval_ms) -> int:
     try:
         value = float(interval_ms)
     except (TypeError, ValueError):
-        raise DataIntervalError(f"data interval {interval_ms!r} is not a number of ms: use 4, or 8 to 1000 ms in steps of 8") from None
+        raise DataIntervalError(
+            f"data interval {interval_ms!r} is not a number of ms: use 4, or 8 to 1000 ms in steps of 8"
+        ) from None
     if value == FASTEST_INTERVAL_MS:
         return FASTEST_INTERVAL_MS
-    if (value.is_integer() and INTERVAL_STEP_MS <= value <= SLOWEST_INTERVAL_MS
-            and int(value) % INTERVAL_STEP_MS == 0):
+    if (
+        value.is_integer()
+        and INTERVAL_STEP_MS <= value <= SLOWEST_INTERVAL_MS
+        and int(value) % INTERVAL_STEP_MS == 0
+    ):
         return int(value)
-    raise DataIntervalError(f"data interval {interval_ms} ms is not accepted: use 4, or 8 to 1000 ms in steps of 8")
+    raise DataIntervalError(
+        f"data interval {interval_ms} ms is not accepted: use 4, or 8 to 1000 ms in steps of 8"
+    )
 
 
 def coerce_interval_ms(interval_ms: float) -> int:
@@ -107,7 +114,9 @@ class DataIntervalAverager:
         start = 0
         times = pending.time_s
         while start < len(pending):
-            fire = int(np.searchsorted(times, self._last_event_s + interval_s - _EPSILON_S, side="left"))
+            fire = int(
+                np.searchsorted(times, self._last_event_s + interval_s - _EPSILON_S, side="left")
+            )
             fire = max(fire, start)
             if fire >= len(pending):
                 break
@@ -125,8 +134,13 @@ class DataIntervalAverager:
         mag, mag_valid = _mean_ignoring_missing(window.mag_gauss, window.mag_valid)
         last = slice(len(window) - 1, len(window))
         return SampleBlock(
-            time_s=window.time_s[last], acc_g=acc[None], gyro_dps=gyro[None], mag_gauss=mag[None],
-            acc_valid=[acc_valid], gyro_valid=[gyro_valid], mag_valid=[mag_valid],
+            time_s=window.time_s[last],
+            acc_g=acc[None],
+            gyro_dps=gyro[None],
+            mag_gauss=mag[None],
+            acc_valid=[acc_valid],
+            gyro_valid=[gyro_valid],
+            mag_valid=[mag_valid],
             true_quat=None if window.true_quat is None else window.true_quat[last],
             true_pos_m=None if window.true_pos_m is None else window.true_pos_m[last],
             moving=None if window.moving is None else window.moving[last],

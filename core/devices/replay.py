@@ -1,6 +1,6 @@
 """Replay of a log file as a device: ``replay://PATH?speed=1.0&loop=0``.
 
-The log (any format :func:`core.logs.open_log` reads) is streamed in chunks and handed out in
+The log (any format :func:`imuscope.core.logs.open_log` reads) is streamed in chunks and handed out in
 blocks of ~``block_ms`` of data, each delivered when its last sample is due by the log's own
 timestamps divided by ``speed``. Downstream it looks like any other device.
 
@@ -29,10 +29,10 @@ from urllib.parse import quote, unquote
 
 import numpy as np
 
-from core.devices.base import Device
-from core.devices.registry import query_flag
-from core.errors import DeviceError, LogFormatError
-from core.samples import SampleBlock
+from imuscope.core.devices.base import Device
+from imuscope.core.devices.registry import query_flag
+from imuscope.core.errors import DeviceError, LogFormatError
+from imuscope.core.samples import SampleBlock
 
 FAST_BLOCK_MS = 1000.0
 
@@ -49,7 +49,7 @@ def replay_url_for(path, speed: float | None = None, loop: bool = False) -> str:
 
 
 def open_replay_url(url: str, query: dict, target: str) -> "ReplayDevice":
-    """Factory registered for ``replay://`` (see core.devices.registry)."""
+    """Factory registered for ``replay://`` (see imuscope.core.devices.registry)."""
     path = unquote(target)
     if not path:
         raise DeviceError(f"{url!r}: replay needs a file, e.g. replay:///path/to/log.csv")
@@ -61,16 +61,26 @@ def open_replay_url(url: str, query: dict, target: str) -> "ReplayDevice":
         raise DeviceError(f"{url!r}: bad replay option ({exc})") from exc
     if query_flag(query, "fast"):
         speed = 0.0
-    return ReplayDevice(url, path, speed=speed, loop=query_flag(query, "loop"), block_ms=block_ms, start_s=start_s)
+    return ReplayDevice(
+        url, path, speed=speed, loop=query_flag(query, "loop"), block_ms=block_ms, start_s=start_s
+    )
 
 
 class ReplayDevice(Device):
     """A log file served as a device, paced by its timestamps × speed (0 = as fast as possible)."""
 
-    def __init__(self, url: str, path, speed: float = 1.0, loop: bool = False, block_ms: float | None = None,
-                 start_s: float | None = None, chunk_samples: int = 4096):
+    def __init__(
+        self,
+        url: str,
+        path,
+        speed: float = 1.0,
+        loop: bool = False,
+        block_ms: float | None = None,
+        start_s: float | None = None,
+        chunk_samples: int = 4096,
+    ):
         super().__init__(url)
-        from core.logs import open_log
+        from imuscope.core.logs import open_log
 
         if not np.isfinite(speed) or speed < 0:
             raise DeviceError(f"{url!r}: speed must be ≥ 0 (0 = as fast as possible), got {speed}")
@@ -108,7 +118,10 @@ class ReplayDevice(Device):
             value = header.get(key)
             if isinstance(value, (int, float)) and not isinstance(value, bool) and value > 0:
                 setattr(info, key, float(value))
-        if not any(isinstance(header.get(k), (int, float)) for k in ("sample_interval_ms", "data_interval_ms")):
+        if not any(
+            isinstance(header.get(k), (int, float))
+            for k in ("sample_interval_ms", "data_interval_ms")
+        ):
             estimate = self._estimate_interval_ms()  # e.g. x-io files carry no header at all
             if estimate:
                 info.sample_interval_ms = info.data_interval_ms = estimate

@@ -18,19 +18,22 @@ from dataclasses import replace
 
 import numpy as np
 
-from core.devices.base import HOST_SIDE_1056, Device
-from core.devices.interval import validate_interval_ms
-from core.devices.registry import query_flag
-from core.devices.usb.host_corrections import HostCorrections
-from core.samples import SampleBlock
-from core.simulator import SCENARIOS, ErrorModel, Simulator
-from core.timebase import CounterTimeline, wrap_counter_ms
+from imuscope.core.devices.base import HOST_SIDE_1056, Device
+from imuscope.core.devices.interval import validate_interval_ms
+from imuscope.core.devices.registry import query_flag
+from imuscope.core.devices.host_corrections import HostCorrections
+from imuscope.core.samples import SampleBlock
+from imuscope.core.simulator import SCENARIOS, ErrorModel, Simulator
+from imuscope.core.timebase import CounterTimeline, wrap_counter_ms
 
 SIM_SERIAL = "SIM-1056"
 
 
 def list_sim_devices() -> list[tuple[str, str]]:
-    return [(f"sim://?scenario={name}", f"simulated 1056 — {name}: {about}") for name, (_, about) in SCENARIOS.items()]
+    return [
+        (f"sim://?scenario={name}", f"simulated 1056 — {name}: {about}")
+        for name, (_, about) in SCENARIOS.items()
+    ]
 
 
 def open_sim_url(url: str, query: dict, target: str) -> Device:
@@ -45,11 +48,18 @@ def open_sim_url(url: str, query: dict, target: str) -> Device:
     duration = float(query["duration_s"]) if "duration_s" in query else None
     block_ms = float(query.get("block_ms", 20.0))
     if query_flag(query, "usb"):
-        from core.devices.usb import open_sim_via_usb
+        from imuscope.core.devices.usb import open_sim_via_usb
 
-        return open_sim_via_usb(url, Simulator(**options), realtime=realtime, duration_s=duration,
-                                raw_path=query.get("raw"))
-    return SimDevice(url, Simulator(**options), realtime=realtime, duration_s=duration, block_ms=block_ms)
+        return open_sim_via_usb(
+            url,
+            Simulator(**options),
+            realtime=realtime,
+            duration_s=duration,
+            raw_path=query.get("raw"),
+        )
+    return SimDevice(
+        url, Simulator(**options), realtime=realtime, duration_s=duration, block_ms=block_ms
+    )
 
 
 class SimDevice(Device):
@@ -57,8 +67,14 @@ class SimDevice(Device):
 
     capabilities = replace(HOST_SIDE_1056, ground_truth=True)
 
-    def __init__(self, url: str, simulator: Simulator, realtime: bool = False,
-                 duration_s: float | None = None, block_ms: float = 20.0):
+    def __init__(
+        self,
+        url: str,
+        simulator: Simulator,
+        realtime: bool = False,
+        duration_s: float | None = None,
+        block_ms: float = 20.0,
+    ):
         super().__init__(url)
         self.simulator = simulator
         self.realtime = realtime
@@ -75,10 +91,15 @@ class SimDevice(Device):
         self.info.firmware = "sim"
         self.info.sample_interval_ms = simulator.sample_interval_ms
         self.info.data_interval_ms = simulator.sample_interval_ms
-        self._simulation = {"scenario": simulator.scenario, "seed": simulator.seed,
-                            "errors": simulator.errors.as_dict()}
-        self.corrections = HostCorrections(on_zero_finished=self._zero_finished,
-                                           on_setting=lambda kind, value: self._update_calibration_info())
+        self._simulation = {
+            "scenario": simulator.scenario,
+            "seed": simulator.seed,
+            "errors": simulator.errors.as_dict(),
+        }
+        self.corrections = HostCorrections(
+            on_zero_finished=self._zero_finished,
+            on_setting=lambda kind, value: self._update_calibration_info(),
+        )
         self._update_calibration_info()
 
     # --- host-side settings, as on the 1056 ----------------------------------------------------
@@ -108,7 +129,7 @@ class SimDevice(Device):
         return previous
 
     def _switch_scenario(self) -> None:
-        from core.simulator import build_trajectory
+        from imuscope.core.simulator import build_trajectory
 
         scenario, self._pending_scenario = self._pending_scenario, None
         self.simulator.scenario = scenario
@@ -119,7 +140,7 @@ class SimDevice(Device):
 
     def set_data_interval_ms(self, interval_ms: float) -> None:
         """As on the 1056: 4, or 8…1000 ms in steps of 8 (DataIntervalError otherwise); the
-        samples stay raw, consumers group them (core.devices.interval)."""
+        samples stay raw, consumers group them (imuscope.core.devices.interval)."""
         self.info.data_interval_ms = float(validate_interval_ms(interval_ms))
 
     @property
@@ -134,8 +155,10 @@ class SimDevice(Device):
 
     def _update_calibration_info(self) -> None:
         # "host": already in the samples (processing does not apply it again); "simulator": truth
-        self._publish_calibration({"host": self.corrections.as_dict(), "simulator": self._simulation},
-                                  self._timeline.now_s)
+        self._publish_calibration(
+            {"host": self.corrections.as_dict(), "simulator": self._simulation},
+            self._timeline.now_s,
+        )
 
     def _open(self) -> None:
         self._start_wall = time.monotonic()
@@ -184,8 +207,12 @@ class SimDevice(Device):
 
     def _take(self, k0: int, k1: int) -> SampleBlock:
         """Samples k0..k1 from the chunk made ahead (making the next chunk when needed)."""
-        if self._ahead is None or not (self._ahead_start <= k0 and k1 <= self._ahead_start + len(self._ahead)):
-            ahead = max(k1 - k0, int(self.GENERATE_AHEAD_S / (self.simulator.sample_interval_ms / 1000.0)))
+        if self._ahead is None or not (
+            self._ahead_start <= k0 and k1 <= self._ahead_start + len(self._ahead)
+        ):
+            ahead = max(
+                k1 - k0, int(self.GENERATE_AHEAD_S / (self.simulator.sample_interval_ms / 1000.0))
+            )
             stop = k0 + ahead if self.duration_s is None else min(k0 + ahead, self._last_sample)
             self._ahead = self.simulator.generate_samples(k0, max(stop, k1))
             self._ahead_start = k0

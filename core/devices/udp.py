@@ -7,15 +7,15 @@ this machine can send to it; listening to the network is asked for by its addres
 ``udp://0.0.0.0:9870`` (every interface), ``udp://[::]:9870`` (IPv6) or one interface's address.
 The device's name (the status line, the log header) says which.
 
-Every datagram is checked (``core.devices.udp_datagrams``: strict JSON, finite numbers, readings
-a 1056 can make) and placed in time (``core.devices.udp_timeline``: ``seq`` and time moving on by
+Every datagram is checked (``imuscope.core.devices.udp_datagrams``: strict JSON, finite numbers, readings
+a 1056 can make) and placed in time (``imuscope.core.devices.udp_timeline``: ``seq`` and time moving on by
 plausible steps; a jump is taken only once the datagrams after it confirm it). A refused one is
 counted in ``bad_packets``, its reason in ``rejects``, and changes nothing for those after it.
 Repeats and late ones are ``late_packets``; ``seq`` skipped is ``lost_samples``.
 
 Query parameters: ``interval_ms`` (the stream's sample interval, default 4), ``quiet_s`` (no
 datagram for that long, default 2 s, is a "disconnected" event; the next one "reconnected"),
-``key_file`` (a shared key, ``core.udp_auth``: only datagrams signed with it are taken).
+``key_file`` (a shared key, ``imuscope.core.udp.auth``: only datagrams signed with it are taken).
 """
 
 from __future__ import annotations
@@ -28,18 +28,18 @@ from collections import Counter
 
 import numpy as np
 
-from core.devices.base import Device
-from core.devices.udp_datagrams import (
+from imuscope.core.devices.base import Device
+from imuscope.core.devices.udp_datagrams import (
     NOT_AUTHENTICATED,
     SENSORS,
     Rejected,
     parse_datagram,
 )
-from core.devices.udp_timeline import DatagramTimeline
-from core.errors import DeviceError
-from core.samples import SampleBlock
-from core.udp_auth import KeyFileError, read_key_file
-from core.udp_stream import DEFAULT_PORT, format_address, parse_address
+from imuscope.core.devices.udp_timeline import DatagramTimeline
+from imuscope.core.errors import DeviceError
+from imuscope.core.samples import SampleBlock
+from imuscope.core.udp.auth import KeyFileError, read_key_file
+from imuscope.core.udp.stream import DEFAULT_PORT, format_address, parse_address
 
 LOOPBACK = "127.0.0.1"
 MAX_DATAGRAMS_PER_READ = 4096
@@ -70,7 +70,7 @@ def reach(host: str) -> str:
 
 
 def open_udp_url(url: str, query: dict, target: str) -> UdpDevice:
-    """Factory registered for ``udp://`` (see core.devices.registry)."""
+    """Factory registered for ``udp://`` (see imuscope.core.devices.registry)."""
     try:
         address = bind_address(target)
         interval_ms = float(query.get("interval_ms", 4.0))
@@ -84,16 +84,24 @@ def open_udp_url(url: str, query: dict, target: str) -> UdpDevice:
 
 
 class UdpDevice(Device):
-    def __init__(self, url: str, address: tuple[str, int], interval_ms: float = 4.0, quiet_s: float = 2.0,
-                 key=None):
-        """address: (host, port) to bind; key: a core.udp_auth.SharedKey, or None to take unsigned datagrams."""
+    def __init__(
+        self,
+        url: str,
+        address: tuple[str, int],
+        interval_ms: float = 4.0,
+        quiet_s: float = 2.0,
+        key=None,
+    ):
+        """address: (host, port) to bind; key: a imuscope.core.udp.auth.SharedKey, or None to take unsigned datagrams."""
         super().__init__(url)
         self.address = address
         self.quiet_s = float(quiet_s)
         self.key = key
         info = self.info
         info.kind = "udp"
-        signed = "signed" if key is not None else "unsigned"  # the key file's path stays out of log headers
+        signed = (
+            "signed" if key is not None else "unsigned"
+        )  # the key file's path stays out of log headers
         info.name = f"UDP stream on {format_address(address)} (from {reach(address[0])}, {signed})"
         info.serial = f"udp-{address[1]}"
         info.sample_interval_ms = info.data_interval_ms = float(interval_ms)
@@ -113,7 +121,9 @@ class UdpDevice(Device):
             sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, RECEIVE_BUFFER_BYTES)
             sock.bind((host, port))
         except OSError as exc:
-            raise DeviceError(f"{self.url}: cannot listen on {host}:{port}: {exc.strerror or exc}") from None
+            raise DeviceError(
+                f"{self.url}: cannot listen on {host}:{port}: {exc.strerror or exc}"
+            ) from None
         sock.setblocking(False)
         self._socket = sock
         self._last_datagram = time.monotonic()
@@ -129,7 +139,10 @@ class UdpDevice(Device):
         if not ready:
             if not self._silent and time.monotonic() - self._last_datagram > self.quiet_s:
                 self._silent = True
-                self.emit("disconnected", f"no datagram on {format_address(self.address)} for {self.quiet_s:g} s")
+                self.emit(
+                    "disconnected",
+                    f"no datagram on {format_address(self.address)} for {self.quiet_s:g} s",
+                )
             return None
         rows = []
         for _ in range(MAX_DATAGRAMS_PER_READ):
@@ -164,7 +177,11 @@ class UdpDevice(Device):
         self._refused += 1
         if reason == NOT_AUTHENTICATED:
             self.counters.unauthenticated += 1
-        key = reason if reason in self.rejects or len(self.rejects) < MAX_REASONS else "other problems"
+        key = (
+            reason
+            if reason in self.rejects or len(self.rejects) < MAX_REASONS
+            else "other problems"
+        )
         self.rejects[key] += 1
 
     def _update_counters(self) -> None:

@@ -1,6 +1,6 @@
-"""One UDP datagram → one checked sample, or the reason it is refused (``core.devices.udp``).
+"""One UDP datagram → one checked sample, or the reason it is refused (``imuscope.core.devices.udp``).
 
-A datagram is one JSON object in ``core.udp_stream``'s layout, signed (``core.udp_auth``) when
+A datagram is one JSON object in ``imuscope.core.udp.stream``'s layout, signed (``imuscope.core.udp.auth``) when
 the receiver has a key. Only the readings are taken: ``timestamp`` (s), ``seq`` (optional, a
 whole number from 0), ``acc_g``, ``gyro_dps``, ``mag_gauss`` (each ``{"x", "y", "z"}``, optional:
 a missing sensor is a sample without that reading). Everything is checked before anything is
@@ -14,12 +14,14 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from core.devices.usb.packets import ACCEL_CLAMP_G, GYRO_CLAMP_DPS, MAG_CLAMP_GAUSS
-from core.errors import LogFormatError
-from core.jsonio import loads_strict
-from core.udp_auth import verify
+from imuscope.core.devices.usb.packets import ACCEL_CLAMP_G, GYRO_CLAMP_DPS, MAG_CLAMP_GAUSS
+from imuscope.core.errors import LogFormatError
+from imuscope.core.files.jsonio import loads_strict
+from imuscope.core.udp.auth import verify
 
-MAX_DATAGRAM_BYTES = 8192  # imuscope's messages stay under 1300 bytes signed; anything far longer is not one
+MAX_DATAGRAM_BYTES = (
+    8192  # imuscope's messages stay under 1300 bytes signed; anything far longer is not one
+)
 MAX_SEQ = 2**63 - 1
 MAX_TIMESTAMP_S = 1e10  # beyond 300 years of device time (a Unix time stamp still fits)
 CORRECTION_ROOM = 1.5
@@ -101,6 +103,8 @@ def parse_datagram(data: bytes, key: bytes | None = None) -> Datagram:
     if not math.isfinite(stamp) or abs(stamp) > MAX_TIMESTAMP_S:
         raise Rejected("timestamp out of range")
     seq = message.get("seq")
-    if seq is not None and (not isinstance(seq, int) or isinstance(seq, bool) or not 0 <= seq <= MAX_SEQ):
+    if seq is not None and (
+        not isinstance(seq, int) or isinstance(seq, bool) or not 0 <= seq <= MAX_SEQ
+    ):
         raise Rejected("seq is not a whole number from 0")
     return Datagram(seq, stamp, *(_reading(message, sensor) for sensor in SENSORS))

@@ -1,5 +1,5 @@
 """Where each checked datagram goes on the receiver's timeline, so that one wrong ``seq`` or
-``timestamp`` costs that datagram only (``core.devices.udp``).
+``timestamp`` costs that datagram only (``imuscope.core.devices.udp``).
 
 A datagram is taken when it *follows* the last one taken: ``seq`` one to ``max_seq_step`` on
 (the ones between count as lost samples) and time forward by at most ``max_step_s``. One a
@@ -21,10 +21,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 from itertools import pairwise
 
-from core.devices.udp_datagrams import Datagram
+from imuscope.core.devices.udp_datagrams import Datagram
 
 CONFIRM_DATAGRAMS = 3
-MAX_CANDIDATES = 4  # jumps waiting for confirmation at once (a stray among the first datagrams, a second sender)
+MAX_CANDIDATES = (
+    4  # jumps waiting for confirmation at once (a stray among the first datagrams, a second sender)
+)
 MAX_STEP_S = 1.0
 MAX_STEP_INTERVALS = 250  # a slow sender (interval 1 s) may step further than MAX_STEP_S
 LATE_WINDOW_S = 1.0  # how far back a datagram is only late; further back it is a restart
@@ -75,7 +77,9 @@ class DatagramTimeline:
             self.late += 1
             return []
         self._held.append([(datagram, arrival_s)])
-        if len(self._held) > MAX_CANDIDATES:  # give up the oldest of the shortest: the least confirmed
+        if (
+            len(self._held) > MAX_CANDIDATES
+        ):  # give up the oldest of the shortest: the least confirmed
             shortest = min(self._held, key=len)
             self._held.remove(shortest)
             self.unconfirmed += len(shortest)
@@ -114,7 +118,9 @@ class DatagramTimeline:
                 self.gaps += 1
                 if first.seq is not None and last.seq is not None and first.seq > last.seq:
                     # no more samples lost than the gap had room for, whatever seq says
-                    self.lost_samples += min(first.seq - last.seq - 1, max(0, round(step_s / self.interval_s) - 1))
+                    self.lost_samples += min(
+                        first.seq - last.seq - 1, max(0, round(step_s / self.interval_s) - 1)
+                    )
                 self.notes.append(f"a gap of {step_s:.3g} s in the stream")
             else:
                 self._shift_s = last.time_s + self.interval_s - first.timestamp_s

@@ -19,9 +19,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from core.fusion.inputs import EngineInputs
-from core.fusion.parameters import spec_text
-from core.samples import SampleBlock
+from imuscope.core.fusion.inputs import EngineInputs
+from imuscope.core.params import spec_text
+from imuscope.core.samples import SampleBlock
 
 
 @dataclass(eq=False)
@@ -36,7 +36,7 @@ class EngineOutput:
     inputs        the cleaned inputs (:class:`EngineInputs`) these n estimates came
                   from, row for row, when the engine has them; the pipeline then reuses them
                   instead of preparing the block a second time. None (the default) → it prepares.
-    navigation    only from engines that estimate the motion themselves (the INS, core.ins):
+    navigation    only from engines that estimate the motion themselves (the INS, imuscope.core.ins):
                   ``vel_mps`` (n, 3), ``pos_m`` (n, 3) ENU, ``stationary`` (n,) bool (the rest
                   they used), ``pos_sd_m`` (n, 3) the position's standard deviation; the
                   pipeline takes them as they are. None → the pipeline integrates.
@@ -82,7 +82,9 @@ class EngineOutput:
             self.quat[index],
             {k: v[index] for k, v in self.diagnostics.items()},
             None if self.lin_acc_mps2 is None else self.lin_acc_mps2[index],
-            navigation=None if self.navigation is None else {k: v[index] for k, v in self.navigation.items()},
+            navigation=None
+            if self.navigation is None
+            else {k: v[index] for k, v in self.navigation.items()},
         )
 
 
@@ -97,7 +99,7 @@ class Engine(ABC):
     name: str = "engine"
     description: str = ""
     causal: bool = True
-    parameters: tuple = ()  # the ones a user may set (core.fusion.parameters.Parameter), in help order
+    parameters: tuple = ()  # the ones a user may set (imuscope.core.params.Parameter), in help order
 
     def __init__(self, profile=None, **params):
         self.profile = profile
@@ -161,15 +163,27 @@ def block_to_state(block: SampleBlock | None):
     if block is None or len(block) == 0:
         return None
     clean = lambda a: np.where(np.isfinite(a), a, None).tolist()
-    return {"time_s": block.time_s.tolist(), "acc_g": clean(block.acc_g), "gyro_dps": clean(block.gyro_dps),
-            "mag_gauss": clean(block.mag_gauss), "acc_valid": block.acc_valid.tolist(),
-            "gyro_valid": block.gyro_valid.tolist(), "mag_valid": block.mag_valid.tolist()}
+    return {
+        "time_s": block.time_s.tolist(),
+        "acc_g": clean(block.acc_g),
+        "gyro_dps": clean(block.gyro_dps),
+        "mag_gauss": clean(block.mag_gauss),
+        "acc_valid": block.acc_valid.tolist(),
+        "gyro_valid": block.gyro_valid.tolist(),
+        "mag_valid": block.mag_valid.tolist(),
+    }
 
 
 def block_from_state(state) -> SampleBlock | None:
     if not state:
         return None
     arr = lambda v: np.array(v, dtype=float).reshape(-1, 3)
-    return SampleBlock(time_s=state["time_s"], acc_g=arr(state["acc_g"]), gyro_dps=arr(state["gyro_dps"]),
-                       mag_gauss=arr(state["mag_gauss"]), acc_valid=state["acc_valid"], gyro_valid=state["gyro_valid"],
-                       mag_valid=state["mag_valid"])
+    return SampleBlock(
+        time_s=state["time_s"],
+        acc_g=arr(state["acc_g"]),
+        gyro_dps=arr(state["gyro_dps"]),
+        mag_gauss=arr(state["mag_gauss"]),
+        acc_valid=state["acc_valid"],
+        gyro_valid=state["gyro_valid"],
+        mag_valid=state["mag_valid"],
+    )

@@ -9,7 +9,7 @@ with the sample it belongs to.
 
 The delay comes from the recording itself: a world-fixed field seen in the sensor frame changes as
 ḃ = −ω × b, so the lag that best correlates the compass's ḃ with −ω × b is the delay
-(the cross-check of ``core.calibration.latency``, here leaving out every sample near a missing
+(the cross-check of ``imuscope.core.calibration.latency``, here leaving out every sample near a missing
 compass reading, which an interpolated gap would otherwise fill with a field that does not turn;
 refined between samples by a parabola). It is measured on the ≤ 65 536 samples with the most
 rotation, so an hour-long log costs what a four-minute one does. Without enough rotation there is nothing to measure, and nothing much to
@@ -24,8 +24,8 @@ import numpy as np
 
 from scipy.ndimage import minimum_filter1d, uniform_filter1d
 
-from core.calibration.latency import MIN_ROTATION_DPS, _parabolic
-from core.fusion.inputs import EngineInputs
+from imuscope.core.calibration.latency import MIN_ROTATION_DPS, _parabolic
+from imuscope.core.fusion.inputs import EngineInputs
 
 MAX_LAG_S = 0.1  # longest delay looked for; 1056: 12 ms, BROAD: 11 ms
 WINDOW_SAMPLES = 65536  # the most-rotating stretch the delay is measured on
@@ -49,7 +49,7 @@ def measure_compass_lag(inputs: EngineInputs, nominal_dt_s: float) -> CompassLag
     max_lag = max(1, int(round(MAX_LAG_S / nominal_dt_s)))
     if n < 8 * max_lag or inputs.mag_ok.sum() < 4 * max_lag:
         return CompassLag(0.0, "none", "too few compass readings to measure the compass delay")
-    rate2 = np.sum(inputs.gyro_dps ** 2, axis=1)
+    rate2 = np.sum(inputs.gyro_dps**2, axis=1)
     start = 0
     if n > WINDOW_SAMPLES:  # the window with the most rotation (sum of squared rates)
         energy = np.concatenate([[0.0], np.cumsum(rate2)])
@@ -57,16 +57,29 @@ def measure_compass_lag(inputs: EngineInputs, nominal_dt_s: float) -> CompassLag
     window = slice(start, start + WINDOW_SAMPLES)
     rms_rate = float(np.sqrt(np.mean(rate2[window])))
     if rms_rate < MIN_ROTATION_DPS:
-        return CompassLag(0.0, "none", f"the board hardly turned (RMS rate {rms_rate:.0f} °/s): no compass "
-                          "delay to measure, and little for one to spoil")
-    correlation = lag_correlation(inputs.time_s[window], inputs.gyro_dps[window], inputs.mag_gauss[window],
-                                  inputs.mag_ok[window], max_lag)
+        return CompassLag(
+            0.0,
+            "none",
+            f"the board hardly turned (RMS rate {rms_rate:.0f} °/s): no compass "
+            "delay to measure, and little for one to spoil",
+        )
+    correlation = lag_correlation(
+        inputs.time_s[window],
+        inputs.gyro_dps[window],
+        inputs.mag_gauss[window],
+        inputs.mag_ok[window],
+        max_lag,
+    )
     if not np.isfinite(correlation).any():
         return CompassLag(0.0, "none", "the compass delay could not be measured")
     peak = int(np.nanargmax(correlation))
     if correlation[peak] < MIN_PEAK_CORRELATION:
-        return CompassLag(0.0, "none", f"the compass does not follow the turns (correlation "
-                          f"{correlation[peak]:.2f}): disturbed or uncalibrated")
+        return CompassLag(
+            0.0,
+            "none",
+            f"the compass does not follow the turns (correlation "
+            f"{correlation[peak]:.2f}): disturbed or uncalibrated",
+        )
     if peak == max_lag:
         return CompassLag(0.0, "none", f"no compass delay up to {MAX_LAG_S * 1000:g} ms fits")
     return CompassLag(max(0.0, _parabolic(-correlation, peak)), "measured")
@@ -131,7 +144,9 @@ def bridge_compass_gaps(inputs: EngineInputs, max_gap_s: float = 0.1) -> EngineI
         return inputs
     t = inputs.time_s
     index = np.flatnonzero(ok)
-    before = np.searchsorted(index, np.arange(len(t)), side="right") - 1  # last reading at or before
+    before = (
+        np.searchsorted(index, np.arange(len(t)), side="right") - 1
+    )  # last reading at or before
     after = np.minimum(before + 1, len(index) - 1)
     left, right = index[np.maximum(before, 0)], index[after]
     fill = ~ok & (before >= 0) & (right > left) & (t[right] - t[left] <= max_gap_s + 1e-9)
@@ -140,5 +155,7 @@ def bridge_compass_gaps(inputs: EngineInputs, max_gap_s: float = 0.1) -> EngineI
     rows = np.flatnonzero(fill)
     weight = ((t[rows] - t[left[rows]]) / (t[right[rows]] - t[left[rows]]))[:, None]
     mag = inputs.mag_gauss.copy()
-    mag[rows] = (1.0 - weight) * inputs.mag_gauss[left[rows]] + weight * inputs.mag_gauss[right[rows]]
+    mag[rows] = (1.0 - weight) * inputs.mag_gauss[left[rows]] + weight * inputs.mag_gauss[
+        right[rows]
+    ]
     return replace(inputs, mag_gauss=mag, mag_ok=ok | fill)

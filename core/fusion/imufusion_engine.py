@@ -13,7 +13,7 @@ Real Δt: ``set_sample_period`` is called with every sample's own interval; a re
 State: imufusion exposes no internal state, so ``get_state`` records the attitude, the bias
 offset and the startup flag; restoring continues from them exactly in attitude, but the
 library's rejection timers restart — after a restore the output agrees to within a small
-tolerance, not bit for bit (documented in ``tests/test_fusion_engines.py``).
+tolerance, not bit for bit (documented in ``tests/core/fusion/test_fusion_engines.py``).
 """
 
 from __future__ import annotations
@@ -21,10 +21,10 @@ from __future__ import annotations
 import imufusion
 import numpy as np
 
-from core.fusion.base import Engine, EngineOutput, block_from_state, block_to_state
-from core.fusion.inputs import InputState, nominal_interval_s
-from core.fusion.parameters import Parameter
-from core.samples import SampleBlock
+from imuscope.core.fusion.base import Engine, EngineOutput, block_from_state, block_to_state
+from imuscope.core.fusion.inputs import InputState, nominal_interval_s
+from imuscope.core.params import Parameter
+from imuscope.core.samples import SampleBlock
 
 GYRO_RANGE_DPS = 2000.0
 """Gyro full scale given to Fusion (its angular-rate recovery triggers near it). The 1056 saturates
@@ -37,31 +37,85 @@ class ImufusionEngine(Engine):
     rejection_timeout_s, bias_threshold_dps, bias_period_s."""
 
     name = "fusion"
-    description = "x-io Fusion AHRS (imufusion 1.3), ENU, gain 0.5, rejection 10°, run-time gyro offset"
+    description = (
+        "x-io Fusion AHRS (imufusion 1.3), ENU, gain 0.5, rejection 10°, run-time gyro offset"
+    )
     # what x-io's documentation says each does; the gyro range is the device's, not a tuning
     parameters = (
-        Parameter("gain", 0.5, "", "how strongly the accelerometer and compass correct the gyro (0: gyro "
-                  "alone)", 0.0, 10.0),
-        Parameter("acceleration_rejection_deg", 10.0, "°", "an accelerometer reading this far from the "
-                  "expected gravity is ignored (0: never ignored)", 0.0, 180.0),
-        Parameter("magnetic_rejection_deg", 10.0, "°", "a compass reading this far from the expected field "
-                  "is ignored (0: never ignored)", 0.0, 180.0),
-        Parameter("rejection_timeout_s", 5.0, "s", "longest time readings are ignored before the filter "
-                  "starts over from them", 0.0, 600.0),
-        Parameter("bias_threshold_dps", 3.0, "°/s", "run-time gyro offset: below this rate on every axis the "
-                  "board counts as still", 0.0, 100.0),
-        Parameter("bias_period_s", 3.0, "s", "run-time gyro offset: how long it must be still before the "
-                  "offset is learnt", 0.0, 600.0),
+        Parameter(
+            "gain",
+            0.5,
+            "",
+            "how strongly the accelerometer and compass correct the gyro (0: gyro alone)",
+            0.0,
+            10.0,
+        ),
+        Parameter(
+            "acceleration_rejection_deg",
+            10.0,
+            "°",
+            "an accelerometer reading this far from the "
+            "expected gravity is ignored (0: never ignored)",
+            0.0,
+            180.0,
+        ),
+        Parameter(
+            "magnetic_rejection_deg",
+            10.0,
+            "°",
+            "a compass reading this far from the expected field is ignored (0: never ignored)",
+            0.0,
+            180.0,
+        ),
+        Parameter(
+            "rejection_timeout_s",
+            5.0,
+            "s",
+            "longest time readings are ignored before the filter starts over from them",
+            0.0,
+            600.0,
+        ),
+        Parameter(
+            "bias_threshold_dps",
+            3.0,
+            "°/s",
+            "run-time gyro offset: below this rate on every axis the board counts as still",
+            0.0,
+            100.0,
+        ),
+        Parameter(
+            "bias_period_s",
+            3.0,
+            "s",
+            "run-time gyro offset: how long it must be still before the offset is learnt",
+            0.0,
+            600.0,
+        ),
     )
 
-    def __init__(self, profile=None, sample_interval_s: float | None = None, gain: float = 0.5,
-                 acceleration_rejection_deg: float = 10.0, magnetic_rejection_deg: float = 10.0,
-                 rejection_timeout_s: float = 5.0, gyroscope_range_dps: float = GYRO_RANGE_DPS, bias_threshold_dps: float = 3.0, bias_period_s: float = 3.0):
-        super().__init__(profile, sample_interval_s=sample_interval_s, gain=gain,
-                         acceleration_rejection_deg=acceleration_rejection_deg,
-                         magnetic_rejection_deg=magnetic_rejection_deg, rejection_timeout_s=rejection_timeout_s,
-                         gyroscope_range_dps=gyroscope_range_dps,
-                         bias_threshold_dps=bias_threshold_dps, bias_period_s=bias_period_s)
+    def __init__(
+        self,
+        profile=None,
+        sample_interval_s: float | None = None,
+        gain: float = 0.5,
+        acceleration_rejection_deg: float = 10.0,
+        magnetic_rejection_deg: float = 10.0,
+        rejection_timeout_s: float = 5.0,
+        gyroscope_range_dps: float = GYRO_RANGE_DPS,
+        bias_threshold_dps: float = 3.0,
+        bias_period_s: float = 3.0,
+    ):
+        super().__init__(
+            profile,
+            sample_interval_s=sample_interval_s,
+            gain=gain,
+            acceleration_rejection_deg=acceleration_rejection_deg,
+            magnetic_rejection_deg=magnetic_rejection_deg,
+            rejection_timeout_s=rejection_timeout_s,
+            gyroscope_range_dps=gyroscope_range_dps,
+            bias_threshold_dps=bias_threshold_dps,
+            bias_period_s=bias_period_s,
+        )
         self._inputs = InputState(sample_interval_s)
         self._ahrs = None
         self._bias = None
@@ -92,8 +146,13 @@ class ImufusionEngine(Engine):
             self._build()
         inputs = self._inputs.prepare(block)
         quat, bias, acc_rejected, mag_disturbed = self._run(inputs)
-        diag = {"gyro_bias_dps": bias, "acc_rejected": acc_rejected, "mag_disturbed": mag_disturbed,
-                "gyro_bridged": inputs.gyro_bridged, "acc_bridged": inputs.acc_bridged}
+        diag = {
+            "gyro_bias_dps": bias,
+            "acc_rejected": acc_rejected,
+            "mag_disturbed": mag_disturbed,
+            "gyro_bridged": inputs.gyro_bridged,
+            "acc_bridged": inputs.acc_bridged,
+        }
         return EngineOutput(quat, diag, inputs=inputs)
 
     def _run(self, inputs):
@@ -106,7 +165,7 @@ class ImufusionEngine(Engine):
         readings are cast once per block, the same rounding the library would apply; rows come
         from iterating the arrays (indexing costs ~70 ns a row); the library's methods are looked
         up once. The numbers are a plain per-sample loop's bit for bit
-        (``tests/test_fusion_speed_path.py``)."""
+        (``tests/core/fusion/test_fusion_speed_path.py``)."""
         n = len(inputs)
         gyro32 = inputs.gyro_dps.astype(np.float32)
         acc32 = inputs.acc_g.astype(np.float32)
@@ -125,7 +184,12 @@ class ImufusionEngine(Engine):
             correct = None
         # each output grows as raw bytes, copied while the library's fresh array is in the cache:
         # appending the arrays and joining them at the end cost twice as much (cache misses)
-        quats, offsets, acc_rejected, mag_disturbed = bytearray(), bytearray(), bytearray(), bytearray()
+        quats, offsets, acc_rejected, mag_disturbed = (
+            bytearray(),
+            bytearray(),
+            bytearray(),
+            bytearray(),
+        )
         add_quat, add_offset = quats.__iadd__, offsets.__iadd__  # not `+=`: numpy would broadcast
         add_acc_rejected, add_mag_disturbed = acc_rejected.append, mag_disturbed.append
         last_period = None
@@ -160,7 +224,12 @@ class ImufusionEngine(Engine):
         self._mag_disturbed = disturbed
         quat = np.frombuffer(quats, np.float32).reshape(n, 4).astype(float)
         bias = np.frombuffer(offsets, np.float32).reshape(n, 3).astype(float)
-        return quat, bias, np.frombuffer(acc_rejected, bool).copy(), np.frombuffer(mag_disturbed, bool).copy()
+        return (
+            quat,
+            bias,
+            np.frombuffer(acc_rejected, bool).copy(),
+            np.frombuffer(mag_disturbed, bool).copy(),
+        )
 
     def finish(self):
         if self._held is not None and self._ahrs is None:
@@ -172,10 +241,12 @@ class ImufusionEngine(Engine):
     def get_state(self):
         state = {"inputs": self._inputs.to_dict(), "ahrs": None, "held": block_to_state(self._held)}
         if self._ahrs is not None:
-            state["ahrs"] = {"quat": [float(x) for x in self._last_quat],
-                             "bias_dps": [float(x) for x in self._bias.get_offset()],
-                             "startup": bool(self._ahrs.get_flags().startup),
-                             "mag_disturbed": bool(self._mag_disturbed)}
+            state["ahrs"] = {
+                "quat": [float(x) for x in self._last_quat],
+                "bias_dps": [float(x) for x in self._bias.get_offset()],
+                "startup": bool(self._ahrs.get_flags().startup),
+                "mag_disturbed": bool(self._mag_disturbed),
+            }
         return state
 
     def set_state(self, state):

@@ -9,7 +9,7 @@ chosen on the 14 BROAD trials in ``../shared/data/broad`` (``benchmarks/bench_or
   enough between corrections to afford twice the time constant. Mean total RMSE 2.19° vs 2.54°.
 - ``smooth`` (default offline, ``--offline``): offline VQF (non-causal bias estimation and
   forward-backward filtering of the inclination and heading corrections) on the compass readings
-  put back in step with the gyro (``core.fusion.compass_lag``): the compass's delay behind the
+  put back in step with the gyro (``imuscope.core.fusion.compass_lag``): the compass's delay behind the
   gyro, from the profile's calibration or measured on the recording itself (BROAD's IMU: 3.0–3.3
   samples in every trial, 11 ms; the 1056: 12 ms), is taken out, and dropouts of up to 0.1 s are
   bridged. ``tauMag`` = 20 s, chosen by leave-one-out over the BROAD trials together with the
@@ -28,12 +28,23 @@ chosen on the 14 BROAD trials in ``../shared/data/broad`` (``benchmarks/bench_or
 
 from __future__ import annotations
 
-from core.fusion.base import EngineOutput
-from core.fusion.compass_lag import CompassLag, bridge_compass_gaps, measure_compass_lag, undelay_compass
-from core.fusion.inputs import InputState, nominal_interval_s
-from core.fusion.parameters import Parameter
-from core.fusion.profile import normalize_profile
-from core.fusion.vqf_engines import OfflineVqfEngine, VqfEngine, _diagnostics, run_offline_vqf, vqf_parameters
+from imuscope.core.fusion.base import EngineOutput
+from imuscope.core.fusion.compass_lag import (
+    CompassLag,
+    bridge_compass_gaps,
+    measure_compass_lag,
+    undelay_compass,
+)
+from imuscope.core.fusion.inputs import InputState, nominal_interval_s
+from imuscope.core.params import Parameter
+from imuscope.core.calibration.apply import normalize_profile
+from imuscope.core.fusion.vqf_engines import (
+    OfflineVqfEngine,
+    VqfEngine,
+    _diagnostics,
+    run_offline_vqf,
+    vqf_parameters,
+)
 
 TUNED_TAU_MAG_S = 20.0
 SMOOTH_TAU_MAG_S = 20.0
@@ -41,7 +52,9 @@ SMOOTH_TAU_MAG_S = 20.0
 
 class TunedEngine(VqfEngine):
     name = "tuned"
-    description = f"default online: VQF with tauMag {TUNED_TAU_MAG_S:g} s (tuned on BROAD; best online here)"
+    description = (
+        f"default online: VQF with tauMag {TUNED_TAU_MAG_S:g} s (tuned on BROAD; best online here)"
+    )
     parameters = vqf_parameters(TUNED_TAU_MAG_S)
 
     def __init__(self, profile=None, **params):
@@ -50,10 +63,22 @@ class TunedEngine(VqfEngine):
 
 
 COMPASS_LAG_PARAMETERS = (
-    Parameter("compass_lag_auto", True, "", "pair each compass reading with the sample it belongs to: its "
-              "delay behind the gyro from the profile's calibration, else measured on the recording"),
-    Parameter("compass_lag_samples", 0.0, "samples", "the compass's delay when compass_lag_auto is off "
-              "(0: each reading fused with the sample it arrives with)", 0.0, 100.0),
+    Parameter(
+        "compass_lag_auto",
+        True,
+        "",
+        "pair each compass reading with the sample it belongs to: its "
+        "delay behind the gyro from the profile's calibration, else measured on the recording",
+    ),
+    Parameter(
+        "compass_lag_samples",
+        0.0,
+        "samples",
+        "the compass's delay when compass_lag_auto is off "
+        "(0: each reading fused with the sample it arrives with)",
+        0.0,
+        100.0,
+    ),
 )
 
 
@@ -75,21 +100,37 @@ class SmoothEngine(OfflineVqfEngine):
     ``compass_lag`` (a :class:`CompassLag`) tells, after a run, which delay was taken out and why."""
 
     name = "smooth"
-    description = (f"default offline: non-causal VQF smoother, compass delay taken out, tauMag {SMOOTH_TAU_MAG_S:g} s, "
-                   "whole recording")
+    description = (
+        f"default offline: non-causal VQF smoother, compass delay taken out, tauMag {SMOOTH_TAU_MAG_S:g} s, "
+        "whole recording"
+    )
     parameters = vqf_parameters(SMOOTH_TAU_MAG_S) + COMPASS_LAG_PARAMETERS
 
-    def __init__(self, profile=None, compass_lag_auto: bool = True, compass_lag_samples: float = 0.0, **params):
+    def __init__(
+        self,
+        profile=None,
+        compass_lag_auto: bool = True,
+        compass_lag_samples: float = 0.0,
+        **params,
+    ):
         params.setdefault("tauMag", SMOOTH_TAU_MAG_S)
         super().__init__(profile, **params)
-        self.params.update(compass_lag_auto=compass_lag_auto, compass_lag_samples=compass_lag_samples)
+        self.params.update(
+            compass_lag_auto=compass_lag_auto, compass_lag_samples=compass_lag_samples
+        )
         self.compass_lag: CompassLag | None = None
 
     def _compass_lag(self, inputs, nominal_dt_s: float) -> CompassLag:
         if not self.params["compass_lag_auto"]:
             lag = self.params["compass_lag_samples"]
-            return CompassLag(lag, "set") if lag > 0 else CompassLag(0.0, "none", "compass_lag_auto is off")
-        return calibrated_compass_lag(self.profile, nominal_dt_s) or measure_compass_lag(inputs, nominal_dt_s)
+            return (
+                CompassLag(lag, "set")
+                if lag > 0
+                else CompassLag(0.0, "none", "compass_lag_auto is off")
+            )
+        return calibrated_compass_lag(self.profile, nominal_dt_s) or measure_compass_lag(
+            inputs, nominal_dt_s
+        )
 
     def _compute(self, block):
         inputs = InputState().prepare(block)

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from core.samples import GRAVITY_MPS2, SampleBlock
+from imuscope.core.samples import GRAVITY_MPS2, SampleBlock
 
 
 @dataclass(eq=False)
@@ -76,7 +76,9 @@ def nominal_interval_s(time_s: np.ndarray, default_s: float = 0.004) -> float:
     return round(float(np.median(dt)), 6) if dt.size else default_s
 
 
-def _hold_last_valid(values: np.ndarray, valid: np.ndarray, last: np.ndarray | None, fallback: np.ndarray):
+def _hold_last_valid(
+    values: np.ndarray, valid: np.ndarray, last: np.ndarray | None, fallback: np.ndarray
+):
     """Replace invalid rows by the last valid row before them (vectorised forward fill)."""
     n = len(values)
     if valid.all():
@@ -104,7 +106,9 @@ class InputState:
         self.last_acc_g: np.ndarray | None = None
         self.mag_seen = False
 
-    def prepare(self, block: SampleBlock, gyro_offsets_dps=None, need_mag: bool = True) -> EngineInputs:
+    def prepare(
+        self, block: SampleBlock, gyro_offsets_dps=None, need_mag: bool = True
+    ) -> EngineInputs:
         t = block.time_s
         if self.nominal_dt_s is None:
             self.nominal_dt_s = nominal_interval_s(t)
@@ -115,15 +119,30 @@ class InputState:
 
         gyro_valid = block.gyro_valid & rows_finite(block.gyro_dps)
         acc_valid = block.acc_valid & rows_finite(block.acc_g)
-        gyro, self.last_gyro_dps = _hold_last_valid(block.gyro_dps, gyro_valid, self.last_gyro_dps, np.zeros(3))
-        acc, self.last_acc_g = _hold_last_valid(block.acc_g, acc_valid, self.last_acc_g, np.array([0.0, 0.0, 1.0]))
+        gyro, self.last_gyro_dps = _hold_last_valid(
+            block.gyro_dps, gyro_valid, self.last_gyro_dps, np.zeros(3)
+        )
+        acc, self.last_acc_g = _hold_last_valid(
+            block.acc_g, acc_valid, self.last_acc_g, np.array([0.0, 0.0, 1.0])
+        )
         if gyro_offsets_dps is not None:
             gyro = gyro - np.asarray(gyro_offsets_dps, dtype=float)
         if not need_mag:  # the pipeline's own pass needs only Δt, gyro and accelerometer
             n = len(t)
-            return EngineInputs(t, dt, gyro, acc, np.broadcast_to(np.nan, (n, 3)), np.zeros(n, bool), ~gyro_valid, ~acc_valid)
+            return EngineInputs(
+                t,
+                dt,
+                gyro,
+                acc,
+                np.broadcast_to(np.nan, (n, 3)),
+                np.zeros(n, bool),
+                ~gyro_valid,
+                ~acc_valid,
+            )
         mag_ok = block.mag_valid & rows_finite(block.mag_gauss)
-        mag = block.mag_gauss if mag_ok.all() else np.where(mag_ok[:, None], block.mag_gauss, np.nan)
+        mag = (
+            block.mag_gauss if mag_ok.all() else np.where(mag_ok[:, None], block.mag_gauss, np.nan)
+        )
         seen_before, self.mag_seen = self.mag_seen, self.mag_seen or bool(mag_ok.any())
         return EngineInputs(t, dt, gyro, acc, mag, mag_ok, ~gyro_valid, ~acc_valid, seen_before)
 
@@ -140,9 +159,13 @@ class InputState:
 
     def to_dict(self) -> dict:
         as_list = lambda v: None if v is None else [float(x) for x in v]
-        return {"nominal_dt_s": self.nominal_dt_s, "last_time_s": self.last_time_s,
-                "last_gyro_dps": as_list(self.last_gyro_dps), "last_acc_g": as_list(self.last_acc_g),
-                "mag_seen": self.mag_seen}
+        return {
+            "nominal_dt_s": self.nominal_dt_s,
+            "last_time_s": self.last_time_s,
+            "last_gyro_dps": as_list(self.last_gyro_dps),
+            "last_acc_g": as_list(self.last_acc_g),
+            "mag_seen": self.mag_seen,
+        }
 
     @classmethod
     def from_dict(cls, state: dict) -> "InputState":

@@ -18,12 +18,14 @@ def qmul4(p, q):
     """Hamilton product of (4, …) arrays (w-first rows), broadcasting."""
     pw, px, py, pz = p[0], p[1], p[2], p[3]
     qw, qx, qy, qz = q[0], q[1], q[2], q[3]
-    return np.stack([
-        pw * qw - px * qx - py * qy - pz * qz,
-        pw * qx + px * qw + py * qz - pz * qy,
-        pw * qy - px * qz + py * qw + pz * qx,
-        pw * qz + px * qy - py * qx + pz * qw,
-    ])
+    return np.stack(
+        [
+            pw * qw - px * qx - py * qy - pz * qz,
+            pw * qx + px * qw + py * qz - pz * qy,
+            pw * qy - px * qz + py * qw + pz * qx,
+            pw * qz + px * qy - py * qx + pz * qw,
+        ]
+    )
 
 
 def normalize4(q):
@@ -47,13 +49,28 @@ def rotate4(q, v):
         w, x, y, z = q[:, start:stop]
         vx, vy, vz = v[:, start:stop]
         tx, ty, tz, tmp = work[:, : stop - start]
-        np.multiply(y, vz, out=tx); tx -= np.multiply(z, vy, out=tmp); tx += tx
-        np.multiply(z, vx, out=ty); ty -= np.multiply(x, vz, out=tmp); ty += ty
-        np.multiply(x, vy, out=tz); tz -= np.multiply(y, vx, out=tmp); tz += tz
+        np.multiply(y, vz, out=tx)
+        tx -= np.multiply(z, vy, out=tmp)
+        tx += tx
+        np.multiply(z, vx, out=ty)
+        ty -= np.multiply(x, vz, out=tmp)
+        ty += ty
+        np.multiply(x, vy, out=tz)
+        tz -= np.multiply(y, vx, out=tmp)
+        tz += tz
         ox, oy, oz = out[:, start:stop]
-        np.multiply(w, tx, out=ox); ox += vx; ox += np.multiply(y, tz, out=tmp); ox -= np.multiply(z, ty, out=tmp)
-        np.multiply(w, ty, out=oy); oy += vy; oy += np.multiply(z, tx, out=tmp); oy -= np.multiply(x, tz, out=tmp)
-        np.multiply(w, tz, out=oz); oz += vz; oz += np.multiply(x, ty, out=tmp); oz -= np.multiply(y, tx, out=tmp)
+        np.multiply(w, tx, out=ox)
+        ox += vx
+        ox += np.multiply(y, tz, out=tmp)
+        ox -= np.multiply(z, ty, out=tmp)
+        np.multiply(w, ty, out=oy)
+        oy += vy
+        oy += np.multiply(z, tx, out=tmp)
+        oy -= np.multiply(x, tz, out=tmp)
+        np.multiply(w, tz, out=oz)
+        oz += vz
+        oz += np.multiply(x, ty, out=tmp)
+        oz -= np.multiply(y, tx, out=tmp)
     return out
 
 

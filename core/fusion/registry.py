@@ -2,19 +2,34 @@
 
 from __future__ import annotations
 
-from core.fusion.base import Engine
-from core.fusion.imufusion_engine import ImufusionEngine
-from core.fusion.imuscope_engines import SmoothEngine, TunedEngine
-from core.fusion.parameters import (SPEC_SEPARATOR, parse_settings, settings_of, spec_text, split_spec,
-                                    sweep_combinations, usable_values)
-from core.fusion.seed import SeedCompassEngine, SeedEngine
-from core.fusion.vqf_engines import OfflineVqfEngine, VqfEngine
-from core.ins.engine import InsEngine
+from imuscope.core.fusion.base import Engine
+from imuscope.core.fusion.imufusion_engine import ImufusionEngine
+from imuscope.core.fusion.imuscope_engines import SmoothEngine, TunedEngine
+from imuscope.core.params import (
+    SPEC_SEPARATOR,
+    parse_settings,
+    settings_of,
+    spec_text,
+    split_spec,
+    sweep_combinations,
+    usable_values,
+)
+from imuscope.core.fusion.seed import SeedCompassEngine, SeedEngine
+from imuscope.core.fusion.vqf_engines import OfflineVqfEngine, VqfEngine
+from imuscope.core.ins.engine import InsEngine
 
 ENGINES: dict[str, type[Engine]] = {
     cls.name: cls
-    for cls in (TunedEngine, SmoothEngine, VqfEngine, OfflineVqfEngine, ImufusionEngine, SeedEngine, SeedCompassEngine,
-                InsEngine)
+    for cls in (
+        TunedEngine,
+        SmoothEngine,
+        VqfEngine,
+        OfflineVqfEngine,
+        ImufusionEngine,
+        SeedEngine,
+        SeedCompassEngine,
+        InsEngine,
+    )
 }
 """name → engine class. Causal engines run live; the others need the whole recording."""
 
@@ -24,7 +39,12 @@ DEFAULT_DEAD_RECKONING = "ins"
 """The engine for a recorded log's trajectory (``imuscope process LOG`` run offline with no
 ``--engine``): the INS with its ``auto`` detector; DEFAULT_OFFLINE stays the attitude smoother
 (``score --offline``, the window's attitude)."""
-ALIASES = {"default": DEFAULT_ONLINE, "default-offline": DEFAULT_OFFLINE, "imufusion": "fusion", "offline": DEFAULT_OFFLINE}
+ALIASES = {
+    "default": DEFAULT_ONLINE,
+    "default-offline": DEFAULT_OFFLINE,
+    "imufusion": "fusion",
+    "offline": DEFAULT_OFFLINE,
+}
 
 
 def resolve_engine_name(name: str | None, offline: bool = False) -> str:
@@ -39,7 +59,7 @@ def resolve_engine_name(name: str | None, offline: bool = False) -> str:
 
 def parse_engine_spec(spec: str | None, offline: bool = False) -> tuple[str, dict]:
     """(engine name, parameter values) of a spec such as ``"vqf:tauMag=15,tauAcc=2"``
-    (core.fusion.parameters); "default" resolves as in :func:`resolve_engine_name`. An unknown
+    (imuscope.core.params); "default" resolves as in :func:`resolve_engine_name`. An unknown
     engine, an unknown parameter or a value out of range → ValueError saying which."""
     name, settings = split_spec(spec) if spec is not None else (None, "")
     try:
@@ -90,7 +110,9 @@ def usable_engine_values(name: str, params_by_engine: dict | None) -> dict:
     return usable_values(ENGINES[name].parameters, (params_by_engine or {}).get(name) or {})
 
 
-def get_engine(spec: str | None = "default", profile=None, offline: bool = False, **params) -> Engine:
+def get_engine(
+    spec: str | None = "default", profile=None, offline: bool = False, **params
+) -> Engine:
     """A new engine from a name or a spec (see ``ENGINES``, :func:`parse_engine_spec`); ``params``
     (the program's own, e.g. ``sample_interval_s``) come on top. Bad spec → ValueError."""
     name, values = parse_engine_spec(spec, offline)
@@ -101,9 +123,27 @@ def engine_descriptions() -> list[dict]:
     """[{name, description, causal, default, parameters}] for ``imuscope engines``."""
     rows = []
     for name, cls in ENGINES.items():
-        default = "online" if name == DEFAULT_ONLINE else "offline" if name == DEFAULT_OFFLINE else None
-        parameters = [{"name": p.name, "default": p.default, "unit": p.unit, "minimum": p.minimum,
-                       "maximum": p.maximum, "description": p.description} for p in cls.parameters]
-        rows.append({"name": name, "description": cls.description, "causal": cls.causal, "default": default,
-                     "parameters": parameters})
+        default = (
+            "online" if name == DEFAULT_ONLINE else "offline" if name == DEFAULT_OFFLINE else None
+        )
+        parameters = [
+            {
+                "name": p.name,
+                "default": p.default,
+                "unit": p.unit,
+                "minimum": p.minimum,
+                "maximum": p.maximum,
+                "description": p.description,
+            }
+            for p in cls.parameters
+        ]
+        rows.append(
+            {
+                "name": name,
+                "description": cls.description,
+                "causal": cls.causal,
+                "default": default,
+                "parameters": parameters,
+            }
+        )
     return rows

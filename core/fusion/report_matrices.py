@@ -17,7 +17,7 @@ printed label        P (as a column-vector matrix)           V · P (the report'
 ===================  =====================================  ==================================
 
 So ``V · P_Rx(a) · P_Ry(b) · P_Rz(c)`` equals ``(R @ v)`` with ``R = (P_Rx P_Ry P_Rz)ᵀ`` — checked
-against scipy in ``tests/test_fusion_seed.py``. The printed translation puts D in the last column,
+against scipy in ``tests/core/fusion/test_fusion_seed.py``. The printed translation puts D in the last column,
 which only works for column vectors; with the report's row vectors the translation must sit in
 the bottom row (:func:`translation_row_vector`), also tested.
 

@@ -19,7 +19,7 @@ rotated into ENU and scaled to m/s², is the engine's ``lin_acc_mps2``.
 
 Angles: the report's Rx, Ry are our roll (about x) and pitch (about y) of a ZYX attitude; its Rz,
 with the ENU-frame e-compass formula, is the yaw measured from **North** (x towards magnetic
-north ⇒ Rz = 0), so the ENU yaw is Rz + 90°. Proven against scipy in tests/test_fusion_seed.py.
+north ⇒ Rz = 0), so the ENU yaw is Rz + 90°. Proven against scipy in tests/core/fusion/test_fusion_seed.py.
 
 Where its error comes from (BROAD): the gyro variant has no correction after the start, so every
 residual bias integrates into heading and inclination drift; the compass variant trusts the
@@ -30,13 +30,19 @@ from __future__ import annotations
 
 import numpy as np
 
-from core.frames import quat_from_euler_deg, quat_rotate, quat_rotate_inverse
-from core.fusion.base import Engine, EngineOutput
-from core.fusion.inputs import InputState
-from core.fusion.parameters import Parameter
-from core.fusion.profile import compass_latency_samples, normalize_profile
-from core.fusion.quat_scan import cumulative_product, normalize4, qmul4, rotate4, rotvec_to_quat4
-from core.samples import GRAVITY_MPS2, SampleBlock
+from imuscope.core.frames import quat_from_euler_deg, quat_rotate, quat_rotate_inverse
+from imuscope.core.fusion.base import Engine, EngineOutput
+from imuscope.core.fusion.inputs import InputState
+from imuscope.core.params import Parameter
+from imuscope.core.calibration.apply import compass_latency_samples, normalize_profile
+from imuscope.core.fusion.quat_scan import (
+    cumulative_product,
+    normalize4,
+    qmul4,
+    rotate4,
+    rotvec_to_quat4,
+)
+from imuscope.core.samples import GRAVITY_MPS2, SampleBlock
 
 
 # --- the report's formulas -------------------------------------------------------------------
@@ -70,8 +76,10 @@ def printed_attitude_angles(acc, mag):
     with np.errstate(divide="ignore", invalid="ignore"):
         rx = np.arctan(gy / gz)
         ry = np.arctan(-gx / (gy * np.sin(rx) * gz * np.cos(rx)))
-        rz = np.arctan((rz_ * np.sin(rx) - ry_ * np.cos(rx))
-                       / (rx_ * np.cos(ry) + ry_ * np.sin(ry) * np.sin(rx) + rz_ * np.sin(ry) * np.cos(rx)))
+        rz = np.arctan(
+            (rz_ * np.sin(rx) - ry_ * np.cos(rx))
+            / (rx_ * np.cos(ry) + ry_ * np.sin(ry) * np.sin(rx) + rz_ * np.sin(ry) * np.cos(rx))
+        )
     return rx, ry, rz
 
 
@@ -109,17 +117,42 @@ class SeedEngine(Engine):
     name = "seed"
     description = "the report's method: gyro variant (10-sample mean, 5-sample delay, constant drift correction)"
     parameters = (
-        Parameter("window_samples", 10, "samples", "length of the moving average of the gyro attitude "
-                  "(the report: 10); the acceleration is taken from its middle", 1, 1000),
-        Parameter("init_samples", 20, "samples", "still samples averaged for the initial attitude", 1, 100000),
+        Parameter(
+            "window_samples",
+            10,
+            "samples",
+            "length of the moving average of the gyro attitude "
+            "(the report: 10); the acceleration is taken from its middle",
+            1,
+            1000,
+        ),
+        Parameter(
+            "init_samples",
+            20,
+            "samples",
+            "still samples averaged for the initial attitude",
+            1,
+            100000,
+        ),
     )
 
-    def __init__(self, profile=None, variant: str = "gyro", window_samples: int = 10, init_samples: int = 20,
-                 sample_interval_s: float | None = None):
+    def __init__(
+        self,
+        profile=None,
+        variant: str = "gyro",
+        window_samples: int = 10,
+        init_samples: int = 20,
+        sample_interval_s: float | None = None,
+    ):
         if variant not in ("gyro", "compass"):
             raise ValueError(f"seed variant must be 'gyro' or 'compass', not {variant!r}")
-        super().__init__(profile, variant=variant, window_samples=window_samples, init_samples=init_samples,
-                         sample_interval_s=sample_interval_s)
+        super().__init__(
+            profile,
+            variant=variant,
+            window_samples=window_samples,
+            init_samples=init_samples,
+            sample_interval_s=sample_interval_s,
+        )
         p = normalize_profile(profile)
         self.variant = variant
         self.window = int(window_samples)
@@ -139,7 +172,11 @@ class SeedEngine(Engine):
         self._dq_history = np.tile([1.0, 0.0, 0.0, 0.0], (max(self.window - 1, 0), 1))
         self._last_mag = np.full(3, np.nan)
         self._last_source = None
-        self._pending = {"acc_g": np.zeros((0, 3)), "gyro_bridged": np.zeros(0, bool), "acc_bridged": np.zeros(0, bool)}
+        self._pending = {
+            "acc_g": np.zeros((0, 3)),
+            "gyro_bridged": np.zeros(0, bool),
+            "acc_bridged": np.zeros(0, bool),
+        }
         self._run_inputs: list | None = None  # during process(): the inputs of each _run
 
     @property
@@ -179,7 +216,7 @@ class SeedEngine(Engine):
 
     def _update(self, block):
         if self._inputs.nominal_dt_s is None:
-            from core.fusion.inputs import nominal_interval_s
+            from imuscope.core.fusion.inputs import nominal_interval_s
 
             self._inputs.nominal_dt_s = nominal_interval_s(block.time_s)
         if not self._initialised:
@@ -218,9 +255,9 @@ class SeedEngine(Engine):
             history = np.concatenate([self._dq_history.T, dq], axis=1) if self.window > 1 else dq
             total = history[:, 0:n].copy()
             for k in range(1, self.window):
-                total += history[:, k:k + n]
+                total += history[:, k : k + n]
             if self.window > 1:
-                self._dq_history = history[:, -(self.window - 1):].T.copy()
+                self._dq_history = history[:, -(self.window - 1) :].T.copy()
             return normalize4(total)
         mag = inputs.mag_gauss
         ok = inputs.mag_ok
@@ -238,9 +275,13 @@ class SeedEngine(Engine):
             quat4 = angles_to_quat(*attitude_angles(acc, source.T)).T
         lin = remove_gravity_fast(acc.T, quat4, self._q0, self._a0)
         n = len(acc)
-        diag = {"gyro_bias_dps": np.broadcast_to(self.drift_dps, (n, 3)),
-                "mag_disturbed": np.zeros(n, bool), "acc_rejected": np.zeros(n, bool),
-                "gyro_bridged": pending["gyro_bridged"], "acc_bridged": pending["acc_bridged"]}
+        diag = {
+            "gyro_bias_dps": np.broadcast_to(self.drift_dps, (n, 3)),
+            "mag_disturbed": np.zeros(n, bool),
+            "acc_rejected": np.zeros(n, bool),
+            "gyro_bridged": pending["gyro_bridged"],
+            "acc_bridged": pending["acc_bridged"],
+        }
         # transposed views, no copies: (n, 4) / (n, 3) arrays in component-major memory, which the
         # pipeline's (3, n) integration reads without copying
         return EngineOutput(quat4.T, diag, lin.T)
@@ -251,36 +292,56 @@ class SeedEngine(Engine):
             self._run_inputs.append(inputs)
         sources = self._sources(inputs)
         self._last_source = sources[:, -1].copy()
-        pending = {"acc_g": np.concatenate([self._pending["acc_g"], inputs.acc_g]),
-                   "gyro_bridged": np.concatenate([self._pending["gyro_bridged"], inputs.gyro_bridged]),
-                   "acc_bridged": np.concatenate([self._pending["acc_bridged"], inputs.acc_bridged])}
+        pending = {
+            "acc_g": np.concatenate([self._pending["acc_g"], inputs.acc_g]),
+            "gyro_bridged": np.concatenate([self._pending["gyro_bridged"], inputs.gyro_bridged]),
+            "acc_bridged": np.concatenate([self._pending["acc_bridged"], inputs.acc_bridged]),
+        }
         held = len(self._pending["acc_g"])
         n = len(inputs)
         delay = self._delay
         emit = max(0, held + n - delay)
         # output e pairs pending sample e with the source of the sample `delay` later
         first_source = delay - held
-        out = self._emit({k: v[:emit] for k, v in pending.items()}, sources[:, first_source:first_source + emit])
+        out = self._emit(
+            {k: v[:emit] for k, v in pending.items()},
+            sources[:, first_source : first_source + emit],
+        )
         self._pending = {k: v[emit:].copy() for k, v in pending.items()}
         return out
 
     # --- state -----------------------------------------------------------------------------
     def get_state(self):
-        from core.fusion.base import to_jsonable
+        from imuscope.core.fusion.base import to_jsonable
 
         if self._preinit:
             pre = SampleBlock.concat(self._preinit)
-            preinit = {"time_s": pre.time_s, "acc_g": pre.acc_g, "gyro_dps": pre.gyro_dps,
-                       "mag_gauss": np.where(np.isfinite(pre.mag_gauss), pre.mag_gauss, None),
-                       "acc_valid": pre.acc_valid, "gyro_valid": pre.gyro_valid, "mag_valid": pre.mag_valid}
+            preinit = {
+                "time_s": pre.time_s,
+                "acc_g": pre.acc_g,
+                "gyro_dps": pre.gyro_dps,
+                "mag_gauss": np.where(np.isfinite(pre.mag_gauss), pre.mag_gauss, None),
+                "acc_valid": pre.acc_valid,
+                "gyro_valid": pre.gyro_valid,
+                "mag_valid": pre.mag_valid,
+            }
         else:
             preinit = None
-        return to_jsonable({
-            "inputs": self._inputs.to_dict(), "initialised": self._initialised, "preinit": preinit,
-            "a0_g": self._a0, "q0": self._q0, "delay": self._delay, "dq_last": self._dq_last,
-            "dq_history": self._dq_history, "last_mag": np.where(np.isfinite(self._last_mag), self._last_mag, None),
-            "last_source": self._last_source, "pending": self._pending,
-        })
+        return to_jsonable(
+            {
+                "inputs": self._inputs.to_dict(),
+                "initialised": self._initialised,
+                "preinit": preinit,
+                "a0_g": self._a0,
+                "q0": self._q0,
+                "delay": self._delay,
+                "dq_last": self._dq_last,
+                "dq_history": self._dq_history,
+                "last_mag": np.where(np.isfinite(self._last_mag), self._last_mag, None),
+                "last_source": self._last_source,
+                "pending": self._pending,
+            }
+        )
 
     def set_state(self, state):
         self._reset()
@@ -288,10 +349,20 @@ class SeedEngine(Engine):
         self._initialised = bool(state["initialised"])
         pre = state.get("preinit")
         if pre:
-            self._preinit = [SampleBlock(time_s=pre["time_s"], acc_g=pre["acc_g"], gyro_dps=pre["gyro_dps"],
-                                         mag_gauss=np.array(pre["mag_gauss"], dtype=float), acc_valid=pre["acc_valid"],
-                                         gyro_valid=pre["gyro_valid"], mag_valid=pre["mag_valid"])]
-        arr = lambda v, shape=None: np.array(v, dtype=float) if shape is None else np.array(v, dtype=float).reshape(shape)
+            self._preinit = [
+                SampleBlock(
+                    time_s=pre["time_s"],
+                    acc_g=pre["acc_g"],
+                    gyro_dps=pre["gyro_dps"],
+                    mag_gauss=np.array(pre["mag_gauss"], dtype=float),
+                    acc_valid=pre["acc_valid"],
+                    gyro_valid=pre["gyro_valid"],
+                    mag_valid=pre["mag_valid"],
+                )
+            ]
+        arr = lambda v, shape=None: (
+            np.array(v, dtype=float) if shape is None else np.array(v, dtype=float).reshape(shape)
+        )
         self._a0 = arr(state["a0_g"])
         self._q0 = arr(state["q0"])
         self._delay = state["delay"]
@@ -300,8 +371,11 @@ class SeedEngine(Engine):
         self._last_mag = arr(state["last_mag"])
         self._last_source = None if state["last_source"] is None else arr(state["last_source"])
         p = state["pending"]
-        self._pending = {"acc_g": arr(p["acc_g"], (-1, 3)), "gyro_bridged": np.array(p["gyro_bridged"], bool),
-                         "acc_bridged": np.array(p["acc_bridged"], bool)}
+        self._pending = {
+            "acc_g": arr(p["acc_g"], (-1, 3)),
+            "gyro_bridged": np.array(p["gyro_bridged"], bool),
+            "acc_bridged": np.array(p["acc_bridged"], bool),
+        }
 
 
 class SeedCompassEngine(SeedEngine):

@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from core.samples import GRAVITY_MPS2
+from imuscope.core.samples import GRAVITY_MPS2
 
 DETECTOR_KINDS = ("shoe", "ared", "amvd", "mbgtd")
 
@@ -52,8 +52,13 @@ def _clean(values: np.ndarray) -> np.ndarray:
     return np.nan_to_num(np.asarray(values, dtype=float))
 
 
-def shoe_statistic(acc_mps2, gyro_radps, window: int, acc_noise_mps2: float = 0.01,
-                   gyro_noise_radps: float = 0.1 * np.pi / 180) -> np.ndarray:
+def shoe_statistic(
+    acc_mps2,
+    gyro_radps,
+    window: int,
+    acc_noise_mps2: float = 0.01,
+    gyro_noise_radps: float = 0.1 * np.pi / 180,
+) -> np.ndarray:
     """SHOE's GLRT statistic (N,), dimensionless (see the module docstring)."""
     acc, gyro = _clean(acc_mps2), _clean(gyro_radps)
     mean_acc = _centred_mean(acc, window)
@@ -61,7 +66,11 @@ def shoe_statistic(acc_mps2, gyro_radps, window: int, acc_noise_mps2: float = 0.
     # Σ over the window of ‖a_k − g·u‖², u the window's mean direction: expanded so that one
     # sliding mean of a, of ‖a‖² and of ‖ω‖² is all it takes (u is constant inside a window)
     mean_acc2 = _centred_mean(np.einsum("ij,ij->i", acc, acc), window)
-    acc_term = mean_acc2 - 2.0 * GRAVITY_MPS2 * np.einsum("ij,ij->i", mean_acc, direction) + GRAVITY_MPS2**2
+    acc_term = (
+        mean_acc2
+        - 2.0 * GRAVITY_MPS2 * np.einsum("ij,ij->i", mean_acc, direction)
+        + GRAVITY_MPS2**2
+    )
     gyro_term = _centred_mean(np.einsum("ij,ij->i", gyro, gyro), window)
     return np.maximum(acc_term, 0.0) / acc_noise_mps2**2 + gyro_term / gyro_noise_radps**2
 
@@ -93,23 +102,31 @@ def mbgtd_statistic(acc_mps2, window: int) -> np.ndarray:
     diameter = np.zeros(n)
     for lag in range(1, window):
         dist = np.full(n, 0.0)
-        dist[:n - lag] = np.linalg.norm(acc[lag:] - acc[:-lag], axis=1) if n > lag else 0.0
-        span = window - lag  # starts k of such pairs in one window: s − half_left … s − half_left + span − 1
+        dist[: n - lag] = np.linalg.norm(acc[lag:] - acc[:-lag], axis=1) if n > lag else 0.0
+        span = (
+            window - lag
+        )  # starts k of such pairs in one window: s − half_left … s − half_left + span − 1
         best = np.full(n, 0.0)
         for offset in range(span):
             start = -half_left + offset
             shifted = np.zeros(n)
             if start >= 0:
-                shifted[:n - start] = dist[start:] if start < n else 0.0
+                shifted[: n - start] = dist[start:] if start < n else 0.0
             else:
-                shifted[-start:] = dist[:n + start]
+                shifted[-start:] = dist[: n + start]
             np.maximum(best, shifted, out=best)
         np.maximum(diameter, best, out=diameter)
     return diameter / GRAVITY_MPS2
 
 
-def statistic(kind: str, acc_mps2, gyro_radps, window: int, acc_noise_mps2: float = 0.01,
-              gyro_noise_radps: float = 0.1 * np.pi / 180) -> np.ndarray:
+def statistic(
+    kind: str,
+    acc_mps2,
+    gyro_radps,
+    window: int,
+    acc_noise_mps2: float = 0.01,
+    gyro_noise_radps: float = 0.1 * np.pi / 180,
+) -> np.ndarray:
     """The statistic of detector ``kind`` (one of DETECTOR_KINDS) for the whole log (N,)."""
     window = max(1, int(window))
     if kind == "shoe":
@@ -120,4 +137,6 @@ def statistic(kind: str, acc_mps2, gyro_radps, window: int, acc_noise_mps2: floa
         return amvd_statistic(acc_mps2, window)
     if kind == "mbgtd":
         return mbgtd_statistic(acc_mps2, window)
-    raise ValueError(f"unknown zero-velocity detector {kind!r}; expected one of {', '.join(DETECTOR_KINDS)}")
+    raise ValueError(
+        f"unknown zero-velocity detector {kind!r}; expected one of {', '.join(DETECTOR_KINDS)}"
+    )

@@ -49,9 +49,9 @@ does not depend on the measured values, only on the states and the update patter
 recomputed covariances are the forward ones, bit for bit.
 
 A filter that diverges (non-finite state or covariance, a negative variance) stops at that
-sample; the engine (core.ins.engine) restarts it there from rest and flags the samples.
+sample; the engine (imuscope.core.ins.engine) restarts it there from rest and flags the samples.
 
-The loops are in ``core.ins.kernel`` (compiled by numba when it is installed).
+The loops are in ``imuscope.core.ins.kernel`` (compiled by numba when it is installed).
 """
 
 from __future__ import annotations
@@ -60,7 +60,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from core.samples import GRAVITY_MPS2
+from imuscope.core.samples import GRAVITY_MPS2
 
 CHECKPOINT_SAMPLES = 512
 GRAVITY_ENU = np.array([0.0, 0.0, -GRAVITY_MPS2])  # the acceleration of gravity, ENU (down)
@@ -110,14 +110,14 @@ class FilterNoise:
 
 def rotation_exp(phi) -> np.ndarray:
     """Rotation matrix of the rotation vector ``phi`` (rad), by Rodrigues' formula."""
-    from core.ins.kernel import _exp
+    from imuscope.core.ins.kernel import _exp
 
     return _exp(np.asarray(phi, dtype=float))
 
 
 def rotation_log(rot) -> np.ndarray:
     """Rotation vector (rad) of a rotation matrix (angles below π)."""
-    from core.ins.kernel import _log
+    from imuscope.core.ins.kernel import _log
 
     return _log(np.asarray(rot, dtype=float))
 
@@ -163,23 +163,45 @@ def _density2(noise: FilterNoise) -> np.ndarray:
 def dynamic_process_noise(acc_mps2, gyro_radps, noise: FilterNoise) -> np.ndarray:
     """(n, 2) the velocity (m²/s³) and attitude (rad²/s) densities² added at each sample, grown
     with the sample's dynamics: running makes errors a constant density cannot hold (module
-    docstring of core.ins.filter; the coefficients in FilterNoise)."""
+    docstring of imuscope.core.ins.filter; the coefficients in FilterNoise)."""
     acc, gyro = np.asarray(acc_mps2, float), np.asarray(gyro_radps, float)
     out = np.zeros((len(acc), 2))
     if noise.dynamic_acc_noise > 0:
-        out[:, 0] = (noise.dynamic_acc_noise * np.abs(np.linalg.norm(acc, axis=1) - GRAVITY_MPS2)) ** 2
+        out[:, 0] = (
+            noise.dynamic_acc_noise * np.abs(np.linalg.norm(acc, axis=1) - GRAVITY_MPS2)
+        ) ** 2
     if noise.dynamic_gyro_noise > 0:
         out[:, 1] = (noise.dynamic_gyro_noise * np.linalg.norm(gyro, axis=1)) ** 2
     return np.ascontiguousarray(np.nan_to_num(out))
 
 
 def _measurement_var(noise: FilterNoise) -> np.ndarray:
-    return np.array([noise.zero_velocity_sd**2, noise.zero_rate_sd**2, noise.heading_sd**2, noise.level_sd**2,
-                     noise.stance_height_sd**2, noise.stance_height_gate_m])
+    return np.array(
+        [
+            noise.zero_velocity_sd**2,
+            noise.zero_rate_sd**2,
+            noise.heading_sd**2,
+            noise.level_sd**2,
+            noise.stance_height_sd**2,
+            noise.stance_height_gate_m,
+        ]
+    )
 
 
-def forward(acc_mps2, gyro_radps, dt_s, zero_velocity, zero_rate, noise: FilterNoise, rot0, gyro_bias0=None,
-            mag=None, heading_ok=None, level_ok=None, checkpoint_samples: int = CHECKPOINT_SAMPLES) -> FilterRun:
+def forward(
+    acc_mps2,
+    gyro_radps,
+    dt_s,
+    zero_velocity,
+    zero_rate,
+    noise: FilterNoise,
+    rot0,
+    gyro_bias0=None,
+    mag=None,
+    heading_ok=None,
+    level_ok=None,
+    checkpoint_samples: int = CHECKPOINT_SAMPLES,
+) -> FilterRun:
     """The filter over n samples.
 
     acc_mps2 (n, 3) specific force, sensor frame, m/s²; gyro_radps (n, 3) rad/s; dt_s (n,) the
@@ -189,7 +211,7 @@ def forward(acc_mps2, gyro_radps, dt_s, zero_velocity, zero_rate, noise: FilterN
     initial attitude; gyro_bias0 (3,) rad/s the initial gyro bias; level_ok (n,) bool where the
     level pseudo-measurement applies (None: nowhere).
     """
-    from core.ins.kernel import kernels
+    from imuscope.core.ins.kernel import kernels
 
     n = len(dt_s)
     f64 = lambda a, shape: np.ascontiguousarray(np.broadcast_to(np.asarray(a, dtype=float), shape))
@@ -197,24 +219,57 @@ def forward(acc_mps2, gyro_radps, dt_s, zero_velocity, zero_rate, noise: FilterN
     if mag is None or heading_ok is None:
         mag, heading_ok = np.zeros((n, 3)), np.zeros(n, bool)
     mag = np.ascontiguousarray(np.nan_to_num(np.asarray(mag, dtype=float)))
-    out = {"pos": np.zeros((n, 3)), "vel": np.zeros((n, 3)), "rot": np.zeros((n, 3, 3)), "acc_bias": np.zeros((n, 3)),
-           "gyro_bias": np.zeros((n, 3)), "pos_var": np.zeros((n, 3))}
+    out = {
+        "pos": np.zeros((n, 3)),
+        "vel": np.zeros((n, 3)),
+        "rot": np.zeros((n, 3, 3)),
+        "acc_bias": np.zeros((n, 3)),
+        "gyro_bias": np.zeros((n, 3)),
+        "pos_var": np.zeros((n, 3)),
+    }
     kinds = np.zeros(n, np.int64)
     level_f = np.zeros((n, 3))
     level_ok = np.zeros(n, bool) if level_ok is None else np.ascontiguousarray(level_ok, dtype=bool)
     checkpoints = np.zeros((n // checkpoint_samples + 1, N_STATES, N_STATES))
     bias0 = np.zeros(3) if gyro_bias0 is None else np.asarray(gyro_bias0, dtype=float)
     diverged = kernels()["forward"](
-        acc, gyro, dt, np.ascontiguousarray(zero_velocity, dtype=bool), np.ascontiguousarray(zero_rate, dtype=bool),
-        mag, np.ascontiguousarray(heading_ok, dtype=bool), level_ok, _density2(noise),
-        dynamic_process_noise(acc, gyro, noise), _measurement_var(noise),
-        np.ascontiguousarray(rot0, dtype=float), bias0.copy(), np.diag(np.asarray(noise.initial_sd, float) ** 2),
-        int(checkpoint_samples), LARGEST_SD**2, out["pos"], out["vel"], out["rot"], out["acc_bias"], out["gyro_bias"],
-        out["pos_var"], kinds, level_f, checkpoints)
+        acc,
+        gyro,
+        dt,
+        np.ascontiguousarray(zero_velocity, dtype=bool),
+        np.ascontiguousarray(zero_rate, dtype=bool),
+        mag,
+        np.ascontiguousarray(heading_ok, dtype=bool),
+        level_ok,
+        _density2(noise),
+        dynamic_process_noise(acc, gyro, noise),
+        _measurement_var(noise),
+        np.ascontiguousarray(rot0, dtype=float),
+        bias0.copy(),
+        np.diag(np.asarray(noise.initial_sd, float) ** 2),
+        int(checkpoint_samples),
+        LARGEST_SD**2,
+        out["pos"],
+        out["vel"],
+        out["rot"],
+        out["acc_bias"],
+        out["gyro_bias"],
+        out["pos_var"],
+        kinds,
+        level_f,
+        checkpoints,
+    )
     good = n if diverged < 0 else int(diverged)
-    return FilterRun(**{k: v[:good] for k, v in out.items()}, update_kind=kinds[:good], level_force=level_f[:good],
-                     checkpoints=checkpoints[: (good - 1) // checkpoint_samples + 1] if good else checkpoints[:0],
-                     diverged_at=None if diverged < 0 else good, checkpoint_samples=checkpoint_samples)
+    return FilterRun(
+        **{k: v[:good] for k, v in out.items()},
+        update_kind=kinds[:good],
+        level_force=level_f[:good],
+        checkpoints=checkpoints[: (good - 1) // checkpoint_samples + 1]
+        if good
+        else checkpoints[:0],
+        diverged_at=None if diverged < 0 else good,
+        checkpoint_samples=checkpoint_samples,
+    )
 
 
 @dataclass
@@ -232,19 +287,42 @@ class SmoothedRun:
 
 def smooth(run: FilterRun, acc_mps2, gyro_radps, dt_s, noise: FilterNoise) -> SmoothedRun:
     """The Rauch–Tung–Striebel smoother over a forward ``run`` (see the module docstring)."""
-    from core.ins.kernel import kernels
+    from imuscope.core.ins.kernel import kernels
 
     n = len(run)
-    result = SmoothedRun(run.pos.copy(), run.vel.copy(), run.rot.copy(), run.acc_bias.copy(), run.gyro_bias.copy(),
-                         run.pos_var.copy())
+    result = SmoothedRun(
+        run.pos.copy(),
+        run.vel.copy(),
+        run.rot.copy(),
+        run.acc_bias.copy(),
+        run.gyro_bias.copy(),
+        run.pos_var.copy(),
+    )
     if n < 2:
         return result
     f64 = lambda a: np.ascontiguousarray(np.asarray(a, dtype=float)[:n])
     acc, gyro = f64(acc_mps2), f64(gyro_radps)
-    kernels()["smooth"](acc, gyro, f64(dt_s), _density2(noise), dynamic_process_noise(acc, gyro, noise),
-                        _measurement_var(noise),
-                        int(run.checkpoint_samples), run.update_kind, run.level_force, run.checkpoints, run.pos,
-                        run.vel, run.rot,
-                        run.acc_bias, run.gyro_bias, result.pos, result.vel, result.rot, result.acc_bias,
-                        result.gyro_bias, result.pos_var)
+    kernels()["smooth"](
+        acc,
+        gyro,
+        f64(dt_s),
+        _density2(noise),
+        dynamic_process_noise(acc, gyro, noise),
+        _measurement_var(noise),
+        int(run.checkpoint_samples),
+        run.update_kind,
+        run.level_force,
+        run.checkpoints,
+        run.pos,
+        run.vel,
+        run.rot,
+        run.acc_bias,
+        run.gyro_bias,
+        result.pos,
+        result.vel,
+        result.rot,
+        result.acc_bias,
+        result.gyro_bias,
+        result.pos_var,
+    )
     return result

@@ -4,7 +4,7 @@ installed (an optional dependency: ``pip install numba``), run as Python otherwi
 The same source serves both: only array arguments, no Python objects, so ``numba.njit`` takes
 it as it is. Compiled, a sample of the forward pass costs ~2 µs and of the smoother ~4 µs; as
 Python ~150 and ~250 µs (``benchmarks/bench_dead_reckoning.py`` prints the figures of the run).
-The maths are described in ``core.ins.filter``.
+The maths are described in ``imuscope.core.ins.filter``.
 
 Update kinds are a bit mask per sample: 1 zero velocity, 2 zero angular rate, 4 heading, 8 level,
 16 stance height (the height at the end of a stance is the previous stance's).
@@ -17,7 +17,7 @@ import os
 import numpy as np
 
 N = 15
-GRAVITY_Z = -9.80665  # ENU acceleration of gravity, m/s² (core.samples.GRAVITY_MPS2)
+GRAVITY_Z = -9.80665  # ENU acceleration of gravity, m/s² (imuscope.core.samples.GRAVITY_MPS2)
 
 
 def _skew(v):
@@ -51,7 +51,7 @@ def _log(rot):
 
 def _transition_times(cov, rot, f_enu, dt):
     """F · cov for the error state's transition F = I + Δt·A over one step (module
-    core.ins.filter), by blocks: A is sparse (δp' = δv, δv' = −[f]×δθ − R δb_a, δθ' = −R δb_g)."""
+    imuscope.core.ins.filter), by blocks: A is sparse (δp' = δv, δv' = −[f]×δθ − R δb_a, δθ' = −R δb_g)."""
     sk = _skew(f_enu)
     out = cov.copy()
     out[0:3, :] += dt * cov[3:6, :]
@@ -62,7 +62,7 @@ def _transition_times(cov, rot, f_enu, dt):
 
 def _step_q(q_density2, dynamic_q, k):
     """The process noise densities² of the step ending at sample k: the constant ones plus the
-    sample's dynamic velocity (m²/s³) and attitude (rad²/s) terms (core.ins.filter)."""
+    sample's dynamic velocity (m²/s³) and attitude (rad²/s) terms (imuscope.core.ins.filter)."""
     q = q_density2.copy()
     for i in range(3):
         q[3 + i] += dynamic_q[k, 0]
@@ -109,7 +109,11 @@ def _update(cov, kind, meas_var):
     for i in range(m):
         h[i, rows[i]] = 1.0
         j = rows[i]
-        r[i] = meas_var[4] if j < 3 else (meas_var[0] if j < 6 else (meas_var[1] if j >= 12 else meas_var[2]))
+        r[i] = (
+            meas_var[4]
+            if j < 3
+            else (meas_var[0] if j < 6 else (meas_var[1] if j >= 12 else meas_var[2]))
+        )
     s = h @ cov @ h.T
     for i in range(m):
         s[i, i] += r[i]
@@ -151,9 +155,33 @@ def _general_update(cov, h, var):
     return gain, 0.5 * (cov + cov.T)
 
 
-def forward_loop(acc, gyro, dt, zero_velocity, zero_rate, mag, heading_ok, level_ok, q_density2, dynamic_q, meas_var, rot0,
-                 gyro_bias0, cov0, every, largest_var, pos, vel, rots, acc_bias, gyro_bias, pos_var, kinds, level_f,
-                 checkpoints):
+def forward_loop(
+    acc,
+    gyro,
+    dt,
+    zero_velocity,
+    zero_rate,
+    mag,
+    heading_ok,
+    level_ok,
+    q_density2,
+    dynamic_q,
+    meas_var,
+    rot0,
+    gyro_bias0,
+    cov0,
+    every,
+    largest_var,
+    pos,
+    vel,
+    rots,
+    acc_bias,
+    gyro_bias,
+    pos_var,
+    kinds,
+    level_f,
+    checkpoints,
+):
     """The filter over n samples, into the output arrays; returns the sample it diverged at (−1: none).
 
     acc (n, 3) m/s², gyro (n, 3) rad/s, dt (n,) s, zero_velocity / zero_rate / heading_ok (n,)
@@ -252,8 +280,29 @@ def forward_loop(acc, gyro, dt, zero_velocity, zero_rate, mag, heading_ok, level
     return -1
 
 
-def smooth_loop(acc, gyro, dt, q_density2, dynamic_q, meas_var, every, kinds, level_f, checkpoints, f_pos, f_vel, f_rot, f_ba,
-                f_bg, pos, vel, rots, acc_bias, gyro_bias, pos_var):
+def smooth_loop(
+    acc,
+    gyro,
+    dt,
+    q_density2,
+    dynamic_q,
+    meas_var,
+    every,
+    kinds,
+    level_f,
+    checkpoints,
+    f_pos,
+    f_vel,
+    f_rot,
+    f_ba,
+    f_bg,
+    pos,
+    vel,
+    rots,
+    acc_bias,
+    gyro_bias,
+    pos_var,
+):
     """The Rauch–Tung–Striebel pass over a forward run of n samples (``f_*``: its filtered
     states), into the output arrays (which start as copies of the filtered ones). The filtered
     covariances are replayed block by block from the checkpoints."""
@@ -290,7 +339,9 @@ def smooth_loop(acc, gyro, dt, q_density2, dynamic_q, meas_var, every, kinds, le
                 f_enu = pred_rot @ (acc[k + 1] - f_ba[k])
                 a = f_enu.copy()
                 a[2] += GRAVITY_Z
-                fp, predicted = _predict_cov(cov_k, pred_rot, f_enu, step, _step_q(q_density2, dynamic_q, k + 1))
+                fp, predicted = _predict_cov(
+                    cov_k, pred_rot, f_enu, step, _step_q(q_density2, dynamic_q, k + 1)
+                )
                 gain = np.linalg.solve(predicted, fp).T  # P Fᵀ (P⁻)⁻¹, P⁻ symmetric
                 pred_p = f_pos[k] + f_vel[k] * step + 0.5 * step * step * a
                 pred_v = f_vel[k] + a * step
@@ -311,7 +362,11 @@ def smooth_loop(acc, gyro, dt, q_density2, dynamic_q, meas_var, every, kinds, le
             acc_bias[k] = f_ba[k] + dx[9:12]
             gyro_bias[k] = f_bg[k] + dx[12:15]
             smoothed = cov_k + gain @ (smoothed - predicted) @ gain.T
-            pos_var[k, 0], pos_var[k, 1], pos_var[k, 2] = smoothed[0, 0], smoothed[1, 1], smoothed[2, 2]
+            pos_var[k, 0], pos_var[k, 1], pos_var[k, 2] = (
+                smoothed[0, 0],
+                smoothed[1, 1],
+                smoothed[2, 2],
+            )
         start -= every
 
 
@@ -331,9 +386,20 @@ def _compiled():
     jit = numba.njit(cache=True, nogil=True)
     # a namespace of their own for the compiled copies: the Python functions stay as they are
     space = dict(globals())
-    for name in ("_skew", "_exp", "_log", "_transition_times", "_step_q", "_predict_cov", "_observed", "_update",
-                 "_gravity_rows", "_general_update",
-                 "forward_loop", "smooth_loop"):
+    for name in (
+        "_skew",
+        "_exp",
+        "_log",
+        "_transition_times",
+        "_step_q",
+        "_predict_cov",
+        "_observed",
+        "_update",
+        "_gravity_rows",
+        "_general_update",
+        "forward_loop",
+        "smooth_loop",
+    ):
         func = globals()[name]
         space[name] = jit(types.FunctionType(func.__code__, space, name, func.__defaults__))
     return {"forward": space["forward_loop"], "smooth": space["smooth_loop"]}
@@ -362,7 +428,7 @@ def warm_up() -> bool:
     """Compile the loops now (numba caches them in ``core/ins/__pycache__``), so that the first
     log processed does not wait the minute or more numba takes; ``make`` runs it at install.
     True when compiled loops are ready."""
-    from core.ins.filter import FilterNoise, forward, smooth
+    from imuscope.core.ins.filter import FilterNoise, forward, smooth
 
     if not compiled():
         return False
@@ -370,7 +436,18 @@ def warm_up() -> bool:
     acc = np.tile([0.0, 0.0, 9.80665], (n, 1))
     noise = FilterNoise(0.1, 0.01, 1e-4, 1e-6, 0.01, 0.01, 0.1, (0.01,) * N, level_sd=0.3)
     still = np.arange(n) < 4
-    run = forward(acc, np.zeros((n, 3)), np.r_[0.0, np.full(n - 1, 0.005)], still, still, noise, np.eye(3),
-                  mag=np.tile([0.0, 0.2, -0.4], (n, 1)), heading_ok=still, level_ok=~still, checkpoint_samples=4)
+    run = forward(
+        acc,
+        np.zeros((n, 3)),
+        np.r_[0.0, np.full(n - 1, 0.005)],
+        still,
+        still,
+        noise,
+        np.eye(3),
+        mag=np.tile([0.0, 0.2, -0.4], (n, 1)),
+        heading_ok=still,
+        level_ok=~still,
+        checkpoint_samples=4,
+    )
     smooth(run, acc, np.zeros((n, 3)), np.r_[0.0, np.full(n - 1, 0.005)], noise)
     return True

@@ -6,9 +6,9 @@
         if decision.changed:
             banner(decision.kind, decision.reason)       # says that it changed its mind, and why
 
-The offline classifier (core.ins.auto.classify) sees the whole log; live there is only what has
+The offline classifier (imuscope.core.ins.auto.classify) sees the whole log; live there is only what has
 arrived. So this one classifies the last ``window_s`` seconds every ``every_s`` seconds, gives no
-decision before ``MIN_LOG_S`` (core.ins.auto) of samples, and changes its mind only when a new
+decision before ``MIN_LOG_S`` (imuscope.core.ins.auto) of samples, and changes its mind only when a new
 kind has come out of ``confirmations`` classifications in a row (a walk that pauses at a
 crossing should not flip the preset to "still" for a moment), and not to a kind other than a
 foot while the window's strides or swings are still growing in number (a walk that is starting
@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from core.samples import SampleBlock
+from imuscope.core.samples import SampleBlock
 
 UNDECIDED = "undecided"
 
@@ -41,7 +41,7 @@ class MountingParams:
 
 @dataclass(frozen=True)
 class MountingDecision:
-    """kind: one of core.ins.auto's kinds, or "undecided" (not enough seen yet); reason: why,
+    """kind: one of imuscope.core.ins.auto's kinds, or "undecided" (not enough seen yet); reason: why,
     in words; changed: the kind differs from the one the previous ``feed`` returned; seen_s:
     seconds of the stream seen so far; classified_s: the window the decision rests on, s."""
 
@@ -75,7 +75,7 @@ class MountingClassifier:
 
     def feed(self, block: SampleBlock) -> MountingDecision:
         """Take the next block (any length, time stamps increasing); the decision after it."""
-        from core.ins.auto import MIN_LOG_S
+        from imuscope.core.ins.auto import MIN_LOG_S
 
         if len(block) == 0:
             return self.decision
@@ -89,7 +89,9 @@ class MountingClassifier:
         if self._last_s >= self._next_check_s:
             self._next_check_s = self._last_s + self.params.every_s
             self._classify(previous)
-        return MountingDecision(self._kind, self._reason, self._kind != previous, self._seen_s(), self._classified_s)
+        return MountingDecision(
+            self._kind, self._reason, self._kind != previous, self._seen_s(), self._classified_s
+        )
 
     def _trim(self) -> None:
         start = self._last_s - self.params.window_s
@@ -97,12 +99,14 @@ class MountingClassifier:
             self._blocks.pop(0)
 
     def _classify(self, previous: str) -> None:
-        from core.fusion.inputs import InputState, nominal_interval_s
-        from core.ins.auto import classify
+        from imuscope.core.fusion.inputs import InputState, nominal_interval_s
+        from imuscope.core.ins.auto import classify
 
         window = SampleBlock.concat(self._blocks)
         window = window.take(np.flatnonzero(window.time_s >= self._last_s - self.params.window_s))
-        inputs = InputState(nominal_interval_s(window.time_s)).prepare(window, gyro_offsets_dps=None, need_mag=False)
+        inputs = InputState(nominal_interval_s(window.time_s)).prepare(
+            window, gyro_offsets_dps=None, need_mag=False
+        )
         if len(inputs) < 3:
             return
         found = classify(window, inputs)
@@ -127,8 +131,10 @@ class MountingClassifier:
             if previous == UNDECIDED:
                 self._reason = f"{found['reason']} (the first {self._seen_s():.0f} s)"
             else:
-                self._reason = (f"changed its mind after {self._seen_s():.0f} s: was {previous}, now {found['kind']}: "
-                                f"{found['reason']} (the last {self._classified_s:.0f} s, {self._candidate_count} "
-                                "classifications in a row)")
+                self._reason = (
+                    f"changed its mind after {self._seen_s():.0f} s: was {previous}, now {found['kind']}: "
+                    f"{found['reason']} (the last {self._classified_s:.0f} s, {self._candidate_count} "
+                    "classifications in a row)"
+                )
             self._kind = found["kind"]
             self._candidate, self._candidate_count = None, 0

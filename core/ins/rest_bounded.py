@@ -1,7 +1,7 @@
 """Hand-held navigation between rests: a Kalman filter and Rauch–Tung–Striebel smoother of the
 translation, each motion phase bounded by the rests at both of its ends.
 
-The 15-state INS (core.ins.filter) leaves the tilt in motion to the gyro. On a foot that is
+The 15-state INS (imuscope.core.ins.filter) leaves the tilt in motion to the gyro. On a foot that is
 right: a stance every second re-levels it. Between the rests of a hand-held board 20–30 s apart
 it is not: on the shared BROAD trials the gyro-propagated tilt drifts 0.5–1.5° within a phase
 (bench_hand_rests), and each degree is 0.17 m/s² of false acceleration. An attitude filter whose
@@ -63,7 +63,24 @@ class RestBoundedRun:
     diverged_at: int | None = None
 
 
-def _loops(acc, dt, rest, prior, reach_var, q_acc, q_bias, zv_var, ra_var, b0_var, xs, ps, xp, pp, out_x, out_p):
+def _loops(
+    acc,
+    dt,
+    rest,
+    prior,
+    reach_var,
+    q_acc,
+    q_bias,
+    zv_var,
+    ra_var,
+    b0_var,
+    xs,
+    ps,
+    xp,
+    pp,
+    out_x,
+    out_p,
+):
     """Forward filter into xs/ps (filtered) and xp/pp (predicted), then the RTS pass into
     out_x/out_p. Shapes: acc (n, 3); x (n, 3 states, 3 axes); P (n, 3, 3). ``prior`` (n,) marks
     the samples where the workspace prior p = start (variance ``reach_var``) is applied.
@@ -108,8 +125,13 @@ def _loops(acc, dt, rest, prior, reach_var, q_acc, q_bias, zv_var, ra_var, b0_va
                 x[:, j] = x[:, j] - gain_p * x[0, j]
             cov = cov - np.outer(gain_p, cov[0, :])
             cov = 0.5 * (cov + cov.T)
-        if not (np.all(np.isfinite(x)) and cov[0, 0] >= 0.0 and cov[1, 1] >= 0.0 and cov[2, 2] >= 0.0
-                and np.isfinite(cov[0, 0])):
+        if not (
+            np.all(np.isfinite(x))
+            and cov[0, 0] >= 0.0
+            and cov[1, 1] >= 0.0
+            and cov[2, 2] >= 0.0
+            and np.isfinite(cov[0, 0])
+        ):
             return k
         xs[k] = x
         ps[k] = cov
@@ -128,7 +150,7 @@ _COMPILED = None
 
 
 def _kernel():
-    """The loops compiled by numba when it is there (as core.ins.kernel), else as Python."""
+    """The loops compiled by numba when it is there (as imuscope.core.ins.kernel), else as Python."""
     global _COMPILED
     if _COMPILED is None:
         import os
@@ -151,8 +173,9 @@ def rest_starts(rest) -> np.ndarray:
     return rest & ~np.r_[True, rest[:-1]]
 
 
-def navigate(lin_acc_enu_mps2, dt_s, rest, noise: RestBoundedNoise = RestBoundedNoise(),
-             reach_m: float = 0.0) -> RestBoundedRun:
+def navigate(
+    lin_acc_enu_mps2, dt_s, rest, noise: RestBoundedNoise = RestBoundedNoise(), reach_m: float = 0.0
+) -> RestBoundedRun:
     """The smoothed translation of n samples: lin_acc_enu_mps2 (n, 3) the gravity-free
     acceleration, ENU, m/s²; dt_s (n,) the step ending at each sample (the first: 0), s; rest
     (n,) bool detected rest. Starts at the origin, at rest. ``reach_m`` > 0: the hand-held
@@ -165,12 +188,41 @@ def navigate(lin_acc_enu_mps2, dt_s, rest, noise: RestBoundedNoise = RestBounded
     xs, xp, out_x = np.zeros((n, 3, 3)), np.zeros((n, 3, 3)), np.zeros((n, 3, 3))
     ps, pp, out_p = np.zeros((n, 3, 3)), np.zeros((n, 3, 3)), np.zeros((n, 3, 3))
     if n == 0:
-        return RestBoundedRun(np.zeros((0, 3)), np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0), np.zeros(0))
+        return RestBoundedRun(
+            np.zeros((0, 3)), np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0), np.zeros(0)
+        )
     prior = np.ascontiguousarray(rest_starts(rest) if reach_m > 0 else np.zeros(n, bool))
-    failed = _kernel()(acc, dt, rest, prior, float(reach_m) ** 2, noise.acc_noise**2, noise.bias_walk**2, noise.zero_velocity_sd**2,
-                       noise.rest_acc_sd**2, noise.initial_bias_sd**2, xs, ps, xp, pp, out_x, out_p)
+    failed = _kernel()(
+        acc,
+        dt,
+        rest,
+        prior,
+        float(reach_m) ** 2,
+        noise.acc_noise**2,
+        noise.bias_walk**2,
+        noise.zero_velocity_sd**2,
+        noise.rest_acc_sd**2,
+        noise.initial_bias_sd**2,
+        xs,
+        ps,
+        xp,
+        pp,
+        out_x,
+        out_p,
+    )
     if failed >= 0:  # the filter alone up to there, nothing after: the caller falls back
-        return RestBoundedRun(xs[:failed, 0], xs[:failed, 1], xs[:failed, 2], np.sqrt(ps[:failed, 0, 0]),
-                              np.sqrt(ps[:failed, 1, 1]), diverged_at=int(failed))
-    return RestBoundedRun(out_x[:, 0].copy(), out_x[:, 1].copy(), out_x[:, 2].copy(),
-                          np.sqrt(np.maximum(out_p[:, 0, 0], 0.0)), np.sqrt(np.maximum(out_p[:, 1, 1], 0.0)))
+        return RestBoundedRun(
+            xs[:failed, 0],
+            xs[:failed, 1],
+            xs[:failed, 2],
+            np.sqrt(ps[:failed, 0, 0]),
+            np.sqrt(ps[:failed, 1, 1]),
+            diverged_at=int(failed),
+        )
+    return RestBoundedRun(
+        out_x[:, 0].copy(),
+        out_x[:, 1].copy(),
+        out_x[:, 2].copy(),
+        np.sqrt(np.maximum(out_p[:, 0, 0], 0.0)),
+        np.sqrt(np.maximum(out_p[:, 1, 1], 0.0)),
+    )

@@ -23,8 +23,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from core.ins.detectors import statistic
-from core.samples import GRAVITY_MPS2
+from imuscope.core.ins.detectors import statistic
+from imuscope.core.samples import GRAVITY_MPS2
 
 THRESHOLD_GRIDS = {
     "shoe": np.geomspace(1.0e4, 1.0e7, 25),  # dimensionless GLRT (σ_a 0.01 m/s², σ_ω 0.1 °/s)
@@ -63,8 +63,10 @@ class ThresholdChoice:
 
     def summary(self) -> str:
         at = int(np.argmin(np.abs(np.log(self.grid / self.threshold))))
-        return (f"{self.kind} threshold {self.threshold:.3g} from the stance-onset velocities "
-                f"({np.sqrt(self.onset_innovation_m2ps2[at]):.3f} m/s rms, {100 * self.stance_share[at]:.0f} % stance)")
+        return (
+            f"{self.kind} threshold {self.threshold:.3g} from the stance-onset velocities "
+            f"({np.sqrt(self.onset_innovation_m2ps2[at]):.3f} m/s rms, {100 * self.stance_share[at]:.0f} % stance)"
+        )
 
 
 def onset_innovation(run, acc_mps2, dt_s, still) -> float:
@@ -80,18 +82,31 @@ def onset_innovation(run, acc_mps2, dt_s, still) -> float:
     return float(np.mean(np.sum(predicted**2, axis=1)))
 
 
-def choose_threshold(kind: str, acc_mps2, gyro_radps, dt_s, noise, window: int, start_attitude,
-                     grid=None, tolerance: float = ONSET_TOLERANCE) -> ThresholdChoice:
+def choose_threshold(
+    kind: str,
+    acc_mps2,
+    gyro_radps,
+    dt_s,
+    noise,
+    window: int,
+    start_attitude,
+    grid=None,
+    tolerance: float = ONSET_TOLERANCE,
+) -> ThresholdChoice:
     """The threshold of detector ``kind`` for this log (module docstring).
 
     acc_mps2 (n, 3) m/s², gyro_radps (n, 3) rad/s, dt_s (n,) s (the first 0); noise: the
     filter's FilterNoise; window: the detector's window, samples; start_attitude(still) → (3, 3)
     the initial sensor→ENU rotation for a rest mask.
     """
-    from core.ins.filter import forward
+    from imuscope.core.ins.filter import forward
 
     grid = np.asarray(THRESHOLD_GRIDS[kind] if grid is None else grid, dtype=float)
-    acc, gyro, dt = np.asarray(acc_mps2, float), np.asarray(gyro_radps, float), np.asarray(dt_s, float)
+    acc, gyro, dt = (
+        np.asarray(acc_mps2, float),
+        np.asarray(gyro_radps, float),
+        np.asarray(dt_s, float),
+    )
     elapsed = np.cumsum(dt)
     span = int(np.searchsorted(elapsed, SELECTION_SPAN_S)) + 1
     acc, gyro, dt = acc[:span], gyro[:span], dt[:span]
@@ -122,8 +137,6 @@ def _pick(innovation: np.ndarray, tolerance: float) -> int:
     return best
 
 
-
-
 def search_values(values: dict) -> dict:
     """The engine's parameter values for the threshold search: without the dynamic process noise.
     That noise lets every update pull harder in motion, which blurs the onset velocities the
@@ -132,12 +145,14 @@ def search_values(values: dict) -> dict:
     return {**values, "acc_dynamic_noise_rts": 0.0, "gyro_dynamic_noise_rts": 0.0}
 
 
-def choose_foot_threshold(inputs, profile=None, kind: str = "shoe", window_s: float = 0.025) -> ThresholdChoice:
+def choose_foot_threshold(
+    inputs, profile=None, kind: str = "shoe", window_s: float = 0.025
+) -> ThresholdChoice:
     """:func:`choose_threshold` for a foot-mounted log's cleaned EngineInputs, with the INS
     engine's default noise (the device profile's sensor noise) and its start attitude."""
-    from core.ins.engine import InsEngine
-    from core.ins.noise import filter_noise
-    from core.ins.parameters import INS_PARAMETERS
+    from imuscope.core.ins.engine import InsEngine
+    from imuscope.core.ins.noise import filter_noise
+    from imuscope.core.ins.parameters import INS_PARAMETERS
 
     time_s = np.asarray(inputs.time_s, float)
     steps = np.diff(time_s)
@@ -147,5 +162,12 @@ def choose_foot_threshold(inputs, profile=None, kind: str = "shoe", window_s: fl
     noise = filter_noise(search_values({p.name: p.default for p in INS_PARAMETERS}), profile)
     acc = np.asarray(inputs.acc_mps2, float)
     window = max(1, int(round(window_s / interval)))
-    return choose_threshold(kind, acc, np.asarray(inputs.gyro_radps, float), dt, noise, window,
-                            lambda still: InsEngine._start_attitude(acc[: len(still)], still, interval, None))
+    return choose_threshold(
+        kind,
+        acc,
+        np.asarray(inputs.gyro_radps, float),
+        dt,
+        noise,
+        window,
+        lambda still: InsEngine._start_attitude(acc[: len(still)], still, interval, None),
+    )

@@ -1,7 +1,7 @@
 """Log files: the CSV v1 log imuscope writes, and the public formats it imports.
 
 ``open_log(path)`` tells the format from the file's *content* (magic bytes and header text, never
-the extension) and returns a reader (see :class:`~core.logs.base.LogReader`):
+the extension) and returns a reader (see :class:`~imuscope.core.logs.base.LogReader`):
 
 ========== ====================================================================
 format     detected by
@@ -22,9 +22,9 @@ rosbag     ``#ROSBAG V2.0`` (ROS 1), SQLite or MCAP magic (ROS 2), read with ``r
 ========== ====================================================================
 
 A folder or a zip that is a multi-file export (EuRoC/TUM-VI, Sensor Logger, phyphox, x-IMU3 GUI,
-NGIMU, a ROS 2 bag folder: :mod:`core.logs.exports`) is ONE recording: ``open_log`` reads it
-whole, each sensor interpolated onto the gyroscope's time base (:mod:`core.logs.merge`).
-Every read is checked for likely unit mistakes (:mod:`core.logs.checks`): what they find is in
+NGIMU, a ROS 2 bag folder: :mod:`imuscope.core.logs.exports`) is ONE recording: ``open_log`` reads it
+whole, each sensor interpolated onto the gyroscope's time base (:mod:`imuscope.core.logs.merge`).
+Every read is checked for likely unit mistakes (:mod:`imuscope.core.logs.checks`): what they find is in
 ``reader.warnings``.
 
 Text formats may be gzip-compressed (detected from ``\\x1f\\x8b``). ``read_log(path)`` returns the
@@ -32,21 +32,32 @@ whole log as one SampleBlock; large CSV logs should be streamed with
 ``reader.iter_blocks(chunk_samples, start_s=None)`` (memory stays at a few MB whatever the file
 size; ``start_s`` on a plain CSV file bisects the file instead of reading up to it), and
 ``reader.end_time_s()`` gives the last time cheaply when it can (plain CSV, array formats).
-Every problem with a file is a :class:`core.errors.LogFormatError` naming file, line and problem.
+Every problem with a file is a :class:`imuscope.core.errors.LogFormatError` naming file, line and problem.
 """
 
 from __future__ import annotations
 
 import os
 
-from core.errors import LogFormatError
-from core.logs.base import DEFAULT_CHUNK_SAMPLES, ArrayLogReader, BaseLogReader, LogReader
-from core.logs.csv_v1_reader import CsvV1Reader, looks_like_csv_v1
-from core.logs.csv_v1_writer import CsvV1Writer, write_log
-from core.logs.textio import GZIP_MAGIC, read_head
+from imuscope.core.errors import LogFormatError
+from imuscope.core.logs.base import DEFAULT_CHUNK_SAMPLES, ArrayLogReader, BaseLogReader, LogReader
+from imuscope.core.logs.csv_v1_reader import CsvV1Reader, looks_like_csv_v1
+from imuscope.core.logs.csv_v1_writer import CsvV1Writer, write_log
+from imuscope.core.logs.textio import GZIP_MAGIC, read_head
 
-FORMATS = ("csv-v1", "xio-csv", "broad-mat", "broad-hdf5", "vqf-npz", "asl-csv", "sensor-logger", "phyphox",
-           "xsens-txt", "repoimu-csv", "rosbag")
+FORMATS = (
+    "csv-v1",
+    "xio-csv",
+    "broad-mat",
+    "broad-hdf5",
+    "vqf-npz",
+    "asl-csv",
+    "sensor-logger",
+    "phyphox",
+    "xsens-txt",
+    "repoimu-csv",
+    "rosbag",
+)
 FOLDER_FORMATS = ("asl", "rosbag", "sensor-logger", "ximu3-export", "ngimu-export", "phyphox")
 
 HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
@@ -60,16 +71,18 @@ MCAP_MAGIC = b"\x89MCAP0\r\n"
 
 def detect_format(path) -> str:
     """The format name of the file at ``path``, from its content. Raises LogFormatError."""
-    from core.input_files import open_regular
+    from imuscope.core.files.inputs import open_regular
 
     path = os.fspath(path)
     if os.path.isdir(path):
-        from core.logs.exportfiles import ExportFiles
-        from core.logs.exports import export_kind
+        from imuscope.core.logs.exportfiles import ExportFiles
+        from imuscope.core.logs.exports import export_kind
 
         kind = export_kind(ExportFiles(path))
         if kind is None:
-            raise LogFormatError(path, f"a folder that is no known multi-file export ({', '.join(FOLDER_FORMATS)})")
+            raise LogFormatError(
+                path, f"a folder that is no known multi-file export ({', '.join(FOLDER_FORMATS)})"
+            )
         return kind
     try:
         with open_regular(path) as raw:  # a FIFO or a device is named and refused, never waited on
@@ -79,7 +92,7 @@ def detect_format(path) -> str:
     if not head:
         raise LogFormatError(path, "empty file")
     # HDF5 puts its signature at 0 or after a user block of 512, 1024, 2048… bytes (MATLAB v7.3: 512)
-    if any(head[offset:offset + 8] == HDF5_SIGNATURE for offset in (0, 512, 1024, 2048)):
+    if any(head[offset : offset + 8] == HDF5_SIGNATURE for offset in (0, 512, 1024, 2048)):
         return "broad-hdf5"
     if head.startswith(MAT5_TEXT):
         return "broad-mat"
@@ -98,7 +111,7 @@ def detect_format(path) -> str:
     text = head.decode("utf-8", errors="replace")
     if looks_like_csv_v1(text):
         return "csv-v1"
-    from core.logs.xio import looks_like_xio
+    from imuscope.core.logs.xio import looks_like_xio
 
     if looks_like_xio(text):
         return "xio-csv"
@@ -106,12 +119,16 @@ def detect_format(path) -> str:
     if kind:
         return kind
     if b"\x00" in head[:4096]:  # an image or an archive dropped by mistake: no "first line" to show
-        raise LogFormatError(path, f"a binary file that is none of the supported log formats "
-                                   f"({', '.join(FORMATS)})")
+        raise LogFormatError(
+            path, f"a binary file that is none of the supported log formats ({', '.join(FORMATS)})"
+        )
     first = next((line.strip() for line in text.splitlines() if line.strip()), "")
     shown = first[:60] + ("…" if len(first) > 60 else "")
-    raise LogFormatError(path, f"unknown log format (first line {shown!r}); expected one of "
-                               f"{', '.join(FORMATS)}", line=1)
+    raise LogFormatError(
+        path,
+        f"unknown log format (first line {shown!r}); expected one of {', '.join(FORMATS)}",
+        line=1,
+    )
 
 
 def _zip_kind(path) -> str:
@@ -125,8 +142,8 @@ def _zip_kind(path) -> str:
         return "vqf-npz"  # its reader names the problem
     if not names or any(n.endswith(".npy") for n in names):
         return "vqf-npz"
-    from core.logs.exportfiles import ExportFiles
-    from core.logs.exports import export_kind
+    from imuscope.core.logs.exportfiles import ExportFiles
+    from imuscope.core.logs.exports import export_kind
 
     files = ExportFiles(path)
     try:
@@ -135,8 +152,11 @@ def _zip_kind(path) -> str:
         files.close()
     if kind is None:
         shown = ", ".join(names[:8]) + ("…" if len(names) > 8 else "")
-        raise LogFormatError(path, f"a zip that is neither a numpy .npz nor a known export "
-                                   f"({', '.join(FOLDER_FORMATS)}); it holds {shown}")
+        raise LogFormatError(
+            path,
+            f"a zip that is neither a numpy .npz nor a known export "
+            f"({', '.join(FOLDER_FORMATS)}); it holds {shown}",
+        )
     return kind
 
 
@@ -146,15 +166,19 @@ def _starts_with(path, signature: bytes) -> bool:
 
 
 def _text_kind(text: str) -> str | None:
-    from core.logs.asl import looks_like_asl_imu
-    from core.logs.phyphox import looks_like_phyphox
-    from core.logs.repoimu import looks_like_repoimu
-    from core.logs.sensorlogger import looks_like_sensor_logger
-    from core.logs.xsens import looks_like_xsens
+    from imuscope.core.logs.asl import looks_like_asl_imu
+    from imuscope.core.logs.phyphox import looks_like_phyphox
+    from imuscope.core.logs.repoimu import looks_like_repoimu
+    from imuscope.core.logs.sensorlogger import looks_like_sensor_logger
+    from imuscope.core.logs.xsens import looks_like_xsens
 
-    for kind, test in (("asl-csv", looks_like_asl_imu), ("sensor-logger", looks_like_sensor_logger),
-                       ("phyphox", looks_like_phyphox), ("xsens-txt", looks_like_xsens),
-                       ("repoimu-csv", looks_like_repoimu)):
+    for kind, test in (
+        ("asl-csv", looks_like_asl_imu),
+        ("sensor-logger", looks_like_sensor_logger),
+        ("phyphox", looks_like_phyphox),
+        ("xsens-txt", looks_like_xsens),
+        ("repoimu-csv", looks_like_repoimu),
+    ):
         if test(text):
             return kind
     return None
@@ -162,11 +186,18 @@ def _text_kind(text: str) -> str | None:
 
 def open_log(path, column_map=None) -> LogReader:
     """A reader for the log at ``path`` (format detected from content; a folder or zip that is a
-    multi-file export is one recording), its data checked (``core.logs.checks``: warnings).
-    ``column_map``: a map file's path or a ColumnMap (``core.logs.column_map``) to read a CSV with
+    multi-file export is one recording), its data checked (``imuscope.core.logs.checks``: warnings).
+    ``column_map``: a map file's path or a ColumnMap (``imuscope.core.logs.column_map``) to read a CSV with
     instead. Raises LogFormatError."""
-    if column_map is not None:  # used for every file whose header it fits; others are read as they are
-        from core.logs.column_map import ColumnMap, load_column_map, read_header_columns, read_mapped
+    if (
+        column_map is not None
+    ):  # used for every file whose header it fits; others are read as they are
+        from imuscope.core.logs.column_map import (
+            ColumnMap,
+            load_column_map,
+            read_header_columns,
+            read_mapped,
+        )
 
         cmap = column_map if isinstance(column_map, ColumnMap) else load_column_map(column_map)
         columns = read_header_columns(path, cmap) if os.path.isfile(path) else None
@@ -181,7 +212,7 @@ def open_log(path, column_map=None) -> LogReader:
                 reader = read_mapped(path, cmap)  # names the column the file lacks
     else:
         reader = _open_unchecked(path)
-    from core.logs.checks import check_reader
+    from imuscope.core.logs.checks import check_reader
 
     check_reader(reader)
     return reader
@@ -190,9 +221,13 @@ def open_log(path, column_map=None) -> LogReader:
 def _open_unchecked(path) -> LogReader:
     path = os.fspath(path)
     kind = detect_format(path)
-    if kind in FOLDER_FORMATS and (os.path.isdir(path) or _starts_with(path, ZIP_SIGNATURE)) and kind != "rosbag":
-        from core.logs.exportfiles import ExportFiles
-        from core.logs.exports import read_export
+    if (
+        kind in FOLDER_FORMATS
+        and (os.path.isdir(path) or _starts_with(path, ZIP_SIGNATURE))
+        and kind != "rosbag"
+    ):
+        from imuscope.core.logs.exportfiles import ExportFiles
+        from imuscope.core.logs.exports import read_export
 
         files = ExportFiles(path)
         try:
@@ -200,14 +235,18 @@ def _open_unchecked(path) -> LogReader:
         finally:
             files.close()
     if kind == "sensor-logger":  # one file of an export: the export it belongs to
-        from core.logs.exportfiles import ExportFiles
-        from core.logs.sensorlogger import read_sensor_logger
+        from imuscope.core.logs.exportfiles import ExportFiles
+        from imuscope.core.logs.sensorlogger import read_sensor_logger
 
         folder = os.path.dirname(os.path.abspath(path))
         return read_sensor_logger(folder, ExportFiles(folder))
-    simple = {"asl-csv": ("core.logs.asl", "read_asl"), "phyphox": ("core.logs.phyphox", "read_phyphox"),
-              "xsens-txt": ("core.logs.xsens", "read_xsens"), "repoimu-csv": ("core.logs.repoimu", "read_repoimu"),
-              "rosbag": ("core.logs.rosbag", "read_rosbag")}
+    simple = {
+        "asl-csv": ("imuscope.core.logs.asl", "read_asl"),
+        "phyphox": ("imuscope.core.logs.phyphox", "read_phyphox"),
+        "xsens-txt": ("imuscope.core.logs.xsens", "read_xsens"),
+        "repoimu-csv": ("imuscope.core.logs.repoimu", "read_repoimu"),
+        "rosbag": ("imuscope.core.logs.rosbag", "read_rosbag"),
+    }
     if kind in simple:
         import importlib
 
@@ -216,18 +255,18 @@ def _open_unchecked(path) -> LogReader:
     if kind == "csv-v1":
         return CsvV1Reader(path)
     if kind == "xio-csv":
-        from core.logs.xio import XioCsvReader
+        from imuscope.core.logs.xio import XioCsvReader
 
         return XioCsvReader(path)
     if kind == "broad-mat":
-        from core.logs.broad import read_broad_mat
+        from imuscope.core.logs.broad import read_broad_mat
 
         return read_broad_mat(path)
     if kind == "broad-hdf5":
-        from core.logs.broad import read_broad_hdf5
+        from imuscope.core.logs.broad import read_broad_hdf5
 
         return read_broad_hdf5(path)
-    from core.logs.vqf_npz import read_vqf_npz
+    from imuscope.core.logs.vqf_npz import read_vqf_npz
 
     return read_vqf_npz(path)
 

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from core.errors import LogFormatError
+from imuscope.core.errors import LogFormatError
 
 MAX_SAMPLES = 200_000_000  # ~1 week at 285 Hz: larger claims are corrupt headers, not data
 
@@ -37,7 +37,9 @@ def as_rate_hz(path, key: str, value) -> float:
     """A positive, finite sampling rate in Hz from a scalar (any shape holding one number)."""
     array = np.asarray(value)
     if array.dtype.kind not in "biuf" or array.size != 1:
-        raise LogFormatError(path, f"{key!r} must be one number (Hz), got {array.dtype} of shape {array.shape}")
+        raise LogFormatError(
+            path, f"{key!r} must be one number (Hz), got {array.dtype} of shape {array.shape}"
+        )
     rate = float(array.reshape(-1)[0])
     if not np.isfinite(rate) or rate < 1e-3 or rate > 1e6:
         raise LogFormatError(path, f"{key!r} = {rate!r} is not a plausible sampling rate in Hz")
@@ -48,6 +50,10 @@ def check_size(path, key: str, shape, itemsize: int, available_bytes: int | None
     """Refuse arrays whose declared size is absurd or larger than the bytes that hold them."""
     count = int(np.prod(shape, dtype=np.float64)) if len(shape) else 1
     if count > MAX_SAMPLES * 4:
-        raise LogFormatError(path, f"{key!r} claims {count} values (shape {tuple(shape)}): corrupt header")
+        raise LogFormatError(
+            path, f"{key!r} claims {count} values (shape {tuple(shape)}): corrupt header"
+        )
     if available_bytes is not None and count * itemsize > available_bytes:
-        raise LogFormatError(path, f"{key!r} claims {count * itemsize} bytes but only {available_bytes} are stored")
+        raise LogFormatError(
+            path, f"{key!r} claims {count * itemsize} bytes but only {available_bytes} are stored"
+        )

@@ -20,11 +20,11 @@ import os
 
 import numpy as np
 
-from core.errors import LogFormatError
-from core.logs.base import ArrayLogReader
-from core.logs.exportfiles import ExportFiles
-from core.logs.merge import merged_block
-from core.logs.tables import parse_table, read_text
+from imuscope.core.errors import LogFormatError
+from imuscope.core.logs.base import ArrayLogReader
+from imuscope.core.logs.exportfiles import ExportFiles
+from imuscope.core.logs.merge import merged_block
+from imuscope.core.logs.tables import parse_table, read_text
 
 IMU_COLUMNS = ("w_RS_S_x", "w_RS_S_y", "w_RS_S_z", "a_RS_S_x", "a_RS_S_y", "a_RS_S_z")
 REFERENCES = ("state_groundtruth_estimate0/data.csv", "mocap0/data.csv", "vicon0/data.csv")
@@ -53,7 +53,9 @@ def _time_s(table, where) -> np.ndarray:
     time_ns = table.values[:, 0]
     if not len(time_ns):
         raise LogFormatError(where, "no rows", line=table.first_line)
-    return time_ns * 1e-9  # ns → s; float64 keeps ~0.25 µs at today's epoch times, far below a sample
+    return (
+        time_ns * 1e-9
+    )  # ns → s; float64 keeps ~0.25 µs at today's epoch times, far below a sample
 
 
 def read_asl(path, files: ExportFiles | None = None, imu_name: str | None = None) -> ArrayLogReader:
@@ -63,7 +65,10 @@ def read_asl(path, files: ExportFiles | None = None, imu_name: str | None = None
         imu_where = path
         text = read_text(path)
         root = os.path.dirname(os.path.dirname(os.path.abspath(path)))
-        reference = next((os.path.join(root, r) for r in REFERENCES if os.path.isfile(os.path.join(root, r))), None)
+        reference = next(
+            (os.path.join(root, r) for r in REFERENCES if os.path.isfile(os.path.join(root, r))),
+            None,
+        )
         reference_text = read_text(reference) if reference else None
     else:
         imu_name = imu_name or find_asl_imu(files)
@@ -85,7 +90,10 @@ def read_asl(path, files: ExportFiles | None = None, imu_name: str | None = None
     if reference_text:
         ref = parse_table(reference_text, reference)
         ref_stems = _columns_by_stem(ref)
-        quat_names, pos_names = ("q_RS_w", "q_RS_x", "q_RS_y", "q_RS_z"), ("p_RS_R_x", "p_RS_R_y", "p_RS_R_z")
+        quat_names, pos_names = (
+            ("q_RS_w", "q_RS_x", "q_RS_y", "q_RS_z"),
+            ("p_RS_R_x", "p_RS_R_y", "p_RS_R_z"),
+        )
         if all(c in ref_stems for c in quat_names):
             ref_t = _time_s(ref, reference)
             truth["true_quat"] = (ref_t, ref.values[:, [ref_stems[c] for c in quat_names]])
@@ -94,8 +102,18 @@ def read_asl(path, files: ExportFiles | None = None, imu_name: str | None = None
     block = merged_block((t, gyro), acc=(t, acc), **truth)
     steps = np.diff(block.time_s)
     interval_ms = round(1e3 * float(np.median(steps)), 4) if len(steps) else None
-    header = {"source_format": "ASL (EuRoC / TUM-VI)", "imu_file": imu_where,
-              "time_origin_s": float(np.nanmin(t)), "sample_interval_ms": interval_ms, "data_interval_ms": interval_ms,
-              "has_truth": "true_quat" in truth, "reference_frame": "other" if truth else None,
-              "reference": (f"{reference}: q_RS (sensor→motion-capture frame, not ENU), p_RS_R m" if truth else "none")}
+    header = {
+        "source_format": "ASL (EuRoC / TUM-VI)",
+        "imu_file": imu_where,
+        "time_origin_s": float(np.nanmin(t)),
+        "sample_interval_ms": interval_ms,
+        "data_interval_ms": interval_ms,
+        "has_truth": "true_quat" in truth,
+        "reference_frame": "other" if truth else None,
+        "reference": (
+            f"{reference}: q_RS (sensor→motion-capture frame, not ENU), p_RS_R m"
+            if truth
+            else "none"
+        ),
+    }
     return ArrayLogReader(path, block, header, "asl")

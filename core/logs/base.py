@@ -1,7 +1,7 @@
 """What every log reader offers (the LogReader protocol) and a reader over in-memory arrays.
 
-A reader is opened by :func:`core.logs.open_log`, which parses enough of the file to fail early
-on a bad header. ``iter_blocks`` then streams :class:`~core.samples.SampleBlock` s; it can be
+A reader is opened by :func:`imuscope.core.logs.open_log`, which parses enough of the file to fail early
+on a bad header. ``iter_blocks`` then streams :class:`~imuscope.core.samples.SampleBlock` s; it can be
 called again (each call starts from the beginning, or from ``start_s``), which is how replay
 loops and seeks. ``warnings`` collects the problems that did not stop the read (a truncated last
 line, infinite values treated as missing, …) as text for the status bar and the CLI.
@@ -14,9 +14,9 @@ from typing import Iterator, Protocol, runtime_checkable
 
 import numpy as np
 
-from core.errors import LogFormatError
-from core.jsonio import json_safe, loads_strict
-from core.samples import SampleBlock
+from imuscope.core.errors import LogFormatError
+from imuscope.core.files.jsonio import json_safe, loads_strict
+from imuscope.core.samples import SampleBlock
 
 DEFAULT_CHUNK_SAMPLES = 4096
 
@@ -28,23 +28,28 @@ class LogReader(Protocol):
     header: dict
     warnings: list
 
-    def iter_blocks(self, chunk_samples: int = DEFAULT_CHUNK_SAMPLES, start_s: float | None = None) -> Iterator[SampleBlock]: ...
+    def iter_blocks(
+        self, chunk_samples: int = DEFAULT_CHUNK_SAMPLES, start_s: float | None = None
+    ) -> Iterator[SampleBlock]: ...
 
     def read_all(self) -> SampleBlock: ...
 
 
 SENSOR_VALUES = {"acc": "acc_g", "gyro": "gyro_dps", "mag": "mag_gauss"}
-TRUTH_LIMITS = {"true_quat": 1.5, "true_pos_m": 1e7}  # a unit quaternion's parts; metres (beyond: the Moon)
+TRUTH_LIMITS = {
+    "true_quat": 1.5,
+    "true_pos_m": 1e7,
+}  # a unit quaternion's parts; metres (beyond: the Moon)
 
 
 def without_impossible_readings(block: SampleBlock, limits: dict | None = None):
     """(block, how many readings were impossible): a reading beyond what any sensor can give
-    (``limits``, default ``core.schema.PHYSICAL_LIMITS``: 1e308 g, a corrupt cell) becomes missing — NaN and invalid,
+    (``limits``, default ``imuscope.core.files.schema.PHYSICAL_LIMITS``: 1e308 g, a corrupt cell) becomes missing — NaN and invalid,
     like an empty cell, so it is bridged and counted, never integrated — and so does a reference
     value no reference can hold. The block itself when nothing is impossible."""
     from dataclasses import replace
 
-    from core.schema import PHYSICAL_LIMITS
+    from imuscope.core.files.schema import PHYSICAL_LIMITS
 
     limits = limits or PHYSICAL_LIMITS
     changes, impossible = {}, 0
@@ -68,7 +73,7 @@ def without_impossible_readings(block: SampleBlock, limits: dict | None = None):
 
 def parse_header_value(text: str):
     """A ``# key: value`` value: JSON when it parses as *strict* JSON (no NaN/Infinity, no repeated
-    keys: see core.jsonio), else the text itself."""
+    keys: see imuscope.core.files.jsonio), else the text itself."""
     text = text.strip()
     if not text:
         return ""
@@ -86,7 +91,9 @@ def format_header_value(value) -> str:
         if "\n" in value or "\r" in value or value != value.strip():
             return json.dumps(value)  # a JSON string keeps newlines and spaces safe on one line
         return value
-    return json.dumps(json_safe(value), separators=(",", ":"), default=_json_default, allow_nan=False)
+    return json.dumps(
+        json_safe(value), separators=(",", ":"), default=_json_default, allow_nan=False
+    )
 
 
 def _json_default(value):
@@ -118,25 +125,31 @@ class BaseLogReader:
         elif len(self.warnings) == self.MAX_WARNINGS:
             self.warnings.append(f"{self.path}: more warnings not shown")
 
-    def _iter_chunks(self, chunk_samples: int, start_s: float | None = None) -> Iterator[SampleBlock]:
+    def _iter_chunks(
+        self, chunk_samples: int, start_s: float | None = None
+    ) -> Iterator[SampleBlock]:
         """Blocks in order; ``start_s`` is a hint: a reader may begin anywhere at or before it."""
         raise NotImplementedError
 
     def _possible_only(self, block: SampleBlock) -> SampleBlock:
         """``block`` with the readings no sensor can make as missing, and a warning counting them."""
-        from core.schema import physical_limits
+        from imuscope.core.files.schema import physical_limits
 
         block, impossible = without_impossible_readings(block, physical_limits(self.header))
         if impossible:
-            self.warn(f"{self.path}: readings beyond the sensor's range treated as missing ({impossible} between "
-                      f"{block.time_s[0]:.3f} s and {block.time_s[-1]:.3f} s)")
+            self.warn(
+                f"{self.path}: readings beyond the sensor's range treated as missing ({impossible} between "
+                f"{block.time_s[0]:.3f} s and {block.time_s[-1]:.3f} s)"
+            )
         return block
 
     def end_time_s(self) -> float | None:
         """The time of the last sample when it can be known cheaply (for a replay slider), else None."""
         return None
 
-    def iter_blocks(self, chunk_samples: int = DEFAULT_CHUNK_SAMPLES, start_s: float | None = None) -> Iterator[SampleBlock]:
+    def iter_blocks(
+        self, chunk_samples: int = DEFAULT_CHUNK_SAMPLES, start_s: float | None = None
+    ) -> Iterator[SampleBlock]:
         """Blocks of at most ``chunk_samples`` samples, in time order, from ``start_s`` (if given)."""
         chunk_samples = max(1, int(chunk_samples))
         for block in self._iter_chunks(chunk_samples, start_s):
@@ -150,9 +163,9 @@ class BaseLogReader:
                 yield block
 
     def read_all(self) -> SampleBlock:
-        """The whole log, or its first ``core.memory.max_samples_in_memory()`` samples with a
+        """The whole log, or its first ``imuscope.core.memory.max_samples_in_memory()`` samples with a
         warning saying where it stopped (a small .csv.gz can expand to more rows than memory holds)."""
-        from core.memory import MAX_SAMPLES_VARIABLE, max_samples_in_memory
+        from imuscope.core.memory import MAX_SAMPLES_VARIABLE, max_samples_in_memory
 
         cap = max_samples_in_memory()
         blocks, held = [], 0
@@ -160,9 +173,11 @@ class BaseLogReader:
             if held + len(block) > cap:
                 if cap > held:
                     blocks.append(block.take(slice(0, cap - held)))
-                self.warn(f"{self.path}: read stopped after {cap:,} samples ({blocks[-1].time_s[-1]:.3f} s): the log "
-                          f"holds more than this machine can hold at once (${MAX_SAMPLES_VARIABLE}); take a stretch "
-                          f"with --start-s/--stop-s, or split it with imuscope convert")
+                self.warn(
+                    f"{self.path}: read stopped after {cap:,} samples ({blocks[-1].time_s[-1]:.3f} s): the log "
+                    f"holds more than this machine can hold at once (${MAX_SAMPLES_VARIABLE}); take a stretch "
+                    f"with --start-s/--stop-s, or split it with imuscope convert"
+                )
                 break
             blocks.append(block)
             held += len(block)
@@ -190,8 +205,12 @@ class ArrayLogReader(BaseLogReader):
         self.header = header
         self._block = self._possible_only(block) if len(block) else block
 
-    def _iter_chunks(self, chunk_samples: int, start_s: float | None = None) -> Iterator[SampleBlock]:
-        first = 0 if start_s is None else int(np.searchsorted(self._block.time_s, start_s, side="left"))
+    def _iter_chunks(
+        self, chunk_samples: int, start_s: float | None = None
+    ) -> Iterator[SampleBlock]:
+        first = (
+            0 if start_s is None else int(np.searchsorted(self._block.time_s, start_s, side="left"))
+        )
         for start in range(first, len(self._block), chunk_samples):
             yield self._block.take(slice(start, start + chunk_samples))
 

@@ -14,10 +14,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from core.errors import LogFormatError
-from core.logs.arrays import as_columns, as_rate_hz, check_size
-from core.logs.base import ArrayLogReader
-from core.samples import SampleBlock
+from imuscope.core.errors import LogFormatError
+from imuscope.core.logs.arrays import as_columns, as_rate_hz, check_size
+from imuscope.core.logs.base import ArrayLogReader
+from imuscope.core.samples import SampleBlock
 
 REQUIRED_KEYS = ("imu_gyr", "imu_acc", "sampling_rate")
 OPTIONAL_KEYS = ("imu_mag", "opt_quat", "opt_pos", "movement")
@@ -36,11 +36,21 @@ def build_broad(path, arrays: dict, format_name: str, header_extra: dict) -> Arr
     if missing:
         listing = header_extra.get("variables")
         if listing is None:
-            listing = [(k, tuple(np.shape(v)), str(np.asarray(v).dtype)) for k, v in arrays.items() if not k.startswith("__")]
-        found = ", ".join(f"{name} {'×'.join(map(str, shape)) or 'scalar'} {kind}" for name, shape, kind in listing[:20])
+            listing = [
+                (k, tuple(np.shape(v)), str(np.asarray(v).dtype))
+                for k, v in arrays.items()
+                if not k.startswith("__")
+            ]
+        found = ", ".join(
+            f"{name} {'×'.join(map(str, shape)) or 'scalar'} {kind}"
+            for name, shape, kind in listing[:20]
+        )
         more = f" and {len(listing) - 20} more" if len(listing) > 20 else ""
-        raise LogFormatError(path, f"not a BROAD trial: missing {', '.join(missing)} (found: {found or 'nothing'}{more}); "
-                                   f"a recording in another layout can be read with --map (docs/formats.md)")
+        raise LogFormatError(
+            path,
+            f"not a BROAD trial: missing {', '.join(missing)} (found: {found or 'nothing'}{more}); "
+            f"a recording in another layout can be read with --map (docs/formats.md)",
+        )
     rate_hz = as_rate_hz(path, "sampling_rate", arrays["sampling_rate"])
     gyro = as_columns(path, "imu_gyr", arrays["imu_gyr"], 3)
     n = gyro.shape[0]
@@ -59,7 +69,9 @@ def build_broad(path, arrays: dict, format_name: str, header_extra: dict) -> Arr
     if "true_quat" in truth and "moving" not in truth:
         truth["moving"] = np.ones(n, dtype=bool)
     with np.errstate(over="ignore", invalid="ignore"):  # absurd values become inf → invalid
-        block = SampleBlock.from_si(np.arange(n) / rate_hz, acc_mps2=acc, gyro_radps=gyro, mag_microtesla=mag, **truth)
+        block = SampleBlock.from_si(
+            np.arange(n) / rate_hz, acc_mps2=acc, gyro_radps=gyro, mag_microtesla=mag, **truth
+        )
     header = {
         "source_format": format_name,
         "device": "BROAD trial (myon aktos-t)",
@@ -77,16 +89,18 @@ def build_broad(path, arrays: dict, format_name: str, header_extra: dict) -> Arr
 def read_broad_mat(path) -> ArrayLogReader:
     """A BROAD ``.mat`` (MATLAB v5) trial. Raises LogFormatError for anything else.
 
-    Read with :mod:`core.logs.mat5`, not scipy.io.loadmat, which can crash on corrupt files.
+    Read with :mod:`imuscope.core.logs.mat5`, not scipy.io.loadmat, which can crash on corrupt files.
     """
-    from core.logs.mat5 import read_mat5
+    from imuscope.core.logs.mat5 import read_mat5
 
     try:
         arrays = read_mat5(path, wanted=set(REQUIRED_KEYS + OPTIONAL_KEYS + ("info",)))
     except MemoryError as exc:
-        raise LogFormatError(path, "MATLAB file declares more data than fits in memory (corrupt?)") from exc
+        raise LogFormatError(
+            path, "MATLAB file declares more data than fits in memory (corrupt?)"
+        ) from exc
     if any(key not in arrays for key in REQUIRED_KEYS):
-        from core.logs.mat5 import list_mat5
+        from imuscope.core.logs.mat5 import list_mat5
 
         return build_broad(path, arrays, "broad-mat", {"variables": list_mat5(path)})
     return build_broad(path, arrays, "broad-mat", {})
@@ -119,7 +133,9 @@ def read_broad_hdf5(path) -> ArrayLogReader:
                     continue
                 item = handle[key]
                 if not isinstance(item, h5py.Dataset):
-                    raise LogFormatError(path, f"{key!r} is a {type(item).__name__}, expected an array")
+                    raise LogFormatError(
+                        path, f"{key!r} is a {type(item).__name__}, expected an array"
+                    )
                 if item.dtype.kind not in "biuf":
                     raise LogFormatError(path, f"{key!r} holds {item.dtype} data, expected numbers")
                 check_size(path, key, item.shape, item.dtype.itemsize)
@@ -128,7 +144,13 @@ def read_broad_hdf5(path) -> ArrayLogReader:
     except LogFormatError:
         raise
     except MemoryError as exc:
-        raise LogFormatError(path, "HDF5 file declares more data than fits in memory (corrupt?)") from exc
+        raise LogFormatError(
+            path, "HDF5 file declares more data than fits in memory (corrupt?)"
+        ) from exc
     except Exception as exc:  # noqa: BLE001 — h5py raises OSError, KeyError, ValueError… on bad bytes
-        raise LogFormatError(path, f"unreadable HDF5 file ({type(exc).__name__}: {exc})"[:300]) from exc
-    return build_broad(path, arrays, "broad-hdf5", {} if listing is None else {"variables": listing})
+        raise LogFormatError(
+            path, f"unreadable HDF5 file ({type(exc).__name__}: {exc})"[:300]
+        ) from exc
+    return build_broad(
+        path, arrays, "broad-hdf5", {} if listing is None else {"variables": listing}
+    )

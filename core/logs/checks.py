@@ -23,18 +23,22 @@ from __future__ import annotations
 
 import numpy as np
 
-from core.samples import SampleBlock
+from imuscope.core.samples import SampleBlock
 
 CHECK_SAMPLES = 60_000
 REST_GYRO_DPS = 8.0  # below this rate (as read) a sample may be at rest
-WINDOWS_S = (0.4, 0.15, 0.05)  # stretches over which gyro-predicted and measured gravity directions are compared
+WINDOWS_S = (
+    0.4,
+    0.15,
+    0.05,
+)  # stretches over which gyro-predicted and measured gravity directions are compared
 EARTH_FIELD_GAUSS = (0.18, 0.75)
 GRAVITY_REMOVED = "gravity removed:"  # how that finding starts
 
 
 def check_reader(reader) -> list[str]:
     """Run :func:`check_block` on the start of ``reader``'s samples; findings go into its warnings."""
-    from core.errors import LogFormatError
+    from imuscope.core.errors import LogFormatError
 
     block = getattr(reader, "_block", None)
     if block is None:
@@ -49,8 +53,12 @@ def check_reader(reader) -> list[str]:
             pass  # the rows up to the bad line are checked; the read itself reports the line
         block = SampleBlock.concat(blocks)
     found = check_block(block.take(slice(0, CHECK_SAMPLES)), getattr(reader, "header", {}) or {})
-    if any(message.startswith(GRAVITY_REMOVED) for message in found) and isinstance(getattr(reader, "header", None), dict):
-        reader.header["acc_gravity_removed"] = True  # processing refuses it (app/commands/process.py)
+    if any(message.startswith(GRAVITY_REMOVED) for message in found) and isinstance(
+        getattr(reader, "header", None), dict
+    ):
+        reader.header["acc_gravity_removed"] = (
+            True  # processing refuses it (app/commands/process.py)
+        )
     for message in found:
         reader.warn(f"{reader.path}: {message}")
     return found
@@ -75,13 +83,19 @@ def _time_steps(block: SampleBlock, header: dict) -> str | None:
     step = float(np.median(steps))
     if step > 2.0:
         # the unit that makes the step most like an IMU's (closest to 10 ms on a log scale)
-        unit = min(((1e3, "milliseconds"), (1e6, "microseconds"), (1e9, "nanoseconds")),
-                   key=lambda item: abs(np.log10(step / item[0] / 0.01)))[1]
-        return (f"the samples are {step:g} s apart (median): an IMU samples every 0.1–1000 ms, so the time "
-                f"column is likely in {unit}, read as seconds; convert the time column (or use --map with its unit)")
+        unit = min(
+            ((1e3, "milliseconds"), (1e6, "microseconds"), (1e9, "nanoseconds")),
+            key=lambda item: abs(np.log10(step / item[0] / 0.01)),
+        )[1]
+        return (
+            f"the samples are {step:g} s apart (median): an IMU samples every 0.1–1000 ms, so the time "
+            f"column is likely in {unit}, read as seconds; convert the time column (or use --map with its unit)"
+        )
     if step < 5e-5:
-        return (f"the samples are {step * 1e6:.3g} µs apart (median): faster than any IMU here; the time column "
-                f"is likely in larger units than it was read in (seconds read as ms or µs)")
+        return (
+            f"the samples are {step * 1e6:.3g} µs apart (median): faster than any IMU here; the time column "
+            f"is likely in larger units than it was read in (seconds read as ms or µs)"
+        )
     return None
 
 
@@ -101,20 +115,28 @@ def _accelerometer(block: SampleBlock, header: dict) -> str | None:
         return None
     norm_g = float(np.median(np.linalg.norm(block.acc_g[rest], axis=1)))
     if 0.07 < norm_g < 0.14:
-        return (f"the accelerometer reads {norm_g:.3f} g at rest: its values are g read as m/s²; "
-                f"map the column's unit as g")
+        return (
+            f"the accelerometer reads {norm_g:.3f} g at rest: its values are g read as m/s²; "
+            f"map the column's unit as g"
+        )
     if norm_g < 0.35:
         named = " (the file says so)" if header.get("acc_gravity_removed") else ""
-        return (f"{GRAVITY_REMOVED} the accelerometer reads {norm_g:.2f} g at rest, not 1 g{named} — "
-                f"a 'linear' or 'user' acceleration. Attitude and dead reckoning need the reading with gravity: "
-                f"export the total/raw accelerometer (Sensor Logger: TotalAcceleration or Accelerometer + Gravity; "
-                f"phyphox: 'Acceleration with g')")
+        return (
+            f"{GRAVITY_REMOVED} the accelerometer reads {norm_g:.2f} g at rest, not 1 g{named} — "
+            f"a 'linear' or 'user' acceleration. Attitude and dead reckoning need the reading with gravity: "
+            f"export the total/raw accelerometer (Sensor Logger: TotalAcceleration or Accelerometer + Gravity; "
+            f"phyphox: 'Acceleration with g')"
+        )
     if 7.0 < norm_g < 12.5:
-        return (f"the accelerometer reads {norm_g:.2f} g at rest: its values are m/s² read as g; "
-                f"convert them (÷ 9.81) or map the column's unit as m/s²")
+        return (
+            f"the accelerometer reads {norm_g:.2f} g at rest: its values are m/s² read as g; "
+            f"convert them (÷ 9.81) or map the column's unit as m/s²"
+        )
     if abs(norm_g - 1.0) > 0.1:
-        return (f"the accelerometer reads {norm_g:.2f} g at rest, expected 1 g: check its unit and scale "
-                f"(calibrate the accelerometer)")
+        return (
+            f"the accelerometer reads {norm_g:.2f} g at rest, expected 1 g: check its unit and scale "
+            f"(calibrate the accelerometer)"
+        )
     return None
 
 
@@ -142,8 +164,10 @@ def _gyro_units(block: SampleBlock, header: dict) -> str | None:
         k = max(2, int(round(window_s / dt)))
         starts = np.arange(0, len(block) - k, max(1, k // 2))
         ends = starts + k
-        good = np.array([usable[a:b + 1].all() for a, b in zip(starts, ends)], bool)
-        calm = (np.abs(norm[starts] - rest_norm) < 0.15 * rest_norm) & (np.abs(norm[ends] - rest_norm) < 0.15 * rest_norm)
+        good = np.array([usable[a : b + 1].all() for a, b in zip(starts, ends)], bool)
+        calm = (np.abs(norm[starts] - rest_norm) < 0.15 * rest_norm) & (
+            np.abs(norm[ends] - rest_norm) < 0.15 * rest_norm
+        )
         a0 = acc[starts] / norm[starts, None]
         a1 = acc[ends] / norm[ends, None]
         turned = np.degrees(np.arccos(np.clip(np.sum(a0 * a1, axis=1), -1, 1)))
@@ -155,7 +179,9 @@ def _gyro_units(block: SampleBlock, header: dict) -> str | None:
     window_s, k, starts, (a0, a1), pick, turned = found
     if np.count_nonzero(pick) < 5:
         return None
-    from scipy.spatial.transform import Rotation  # only for a log that turns: a still one needs no scipy
+    from scipy.spatial.transform import (
+        Rotation,
+    )  # only for a log that turns: a still one needs no scipy
 
     turned_deg = float(np.median(turned[pick][:400]))
     starts, a0, a1 = starts[pick][:400], a0[pick][:400], a1[pick][:400]
@@ -168,7 +194,9 @@ def _gyro_units(block: SampleBlock, header: dict) -> str | None:
             i = starts + offset
             turn = turn * Rotation.from_rotvec(rates[i] * scale * step_dt[i, None])
         predicted = turn.inv().apply(a0)  # a fixed world vector seen from the turned body
-        errors[scale] = float(np.median(np.degrees(np.arccos(np.clip(np.sum(predicted * a1, axis=1), -1, 1)))))
+        errors[scale] = float(
+            np.median(np.degrees(np.arccos(np.clip(np.sum(predicted * a1, axis=1), -1, 1))))
+        )
     best = min(errors, key=errors.get)
     if best == 1.0 or errors[best] > 0.75 * errors[1.0]:  # clearly better, not a toss-up
         return None
@@ -177,12 +205,16 @@ def _gyro_units(block: SampleBlock, header: dict) -> str | None:
         # with the motion's own acceleration (a figure-8, a swing), not with a rotation to follow
         return None
     if best > 1.0:
-        return (f"the gyroscope turns too little to follow gravity as the accelerometer sees it (median error "
-                f"{errors[1.0]:.1f}° over {window_s} s, {errors[best]:.1f}° if ×57.3): its values are rad/s read "
-                f"as deg/s; map the gyroscope's unit as rad/s")
-    return (f"the gyroscope turns far too much to follow gravity as the accelerometer sees it (median error "
-            f"{errors[1.0]:.1f}° over {window_s} s, {errors[best]:.1f}° if ÷57.3): its values are deg/s read "
-            f"as rad/s; map the gyroscope's unit as deg/s")
+        return (
+            f"the gyroscope turns too little to follow gravity as the accelerometer sees it (median error "
+            f"{errors[1.0]:.1f}° over {window_s} s, {errors[best]:.1f}° if ×57.3): its values are rad/s read "
+            f"as deg/s; map the gyroscope's unit as rad/s"
+        )
+    return (
+        f"the gyroscope turns far too much to follow gravity as the accelerometer sees it (median error "
+        f"{errors[1.0]:.1f}° over {window_s} s, {errors[best]:.1f}° if ÷57.3): its values are deg/s read "
+        f"as rad/s; map the gyroscope's unit as deg/s"
+    )
 
 
 def _compass(block: SampleBlock, header: dict) -> str | None:
@@ -193,13 +225,19 @@ def _compass(block: SampleBlock, header: dict) -> str | None:
     if low <= field <= high:
         return None
     if 100 * low <= field <= 100 * high:
-        return (f"the compass reads {field:.1f} G: the Earth's field is 0.25–0.65 G, so its values are µT read "
-                f"as gauss; map the compass's unit as µT")
+        return (
+            f"the compass reads {field:.1f} G: the Earth's field is 0.25–0.65 G, so its values are µT read "
+            f"as gauss; map the compass's unit as µT"
+        )
     if low / 100 <= field <= high / 100:
-        return (f"the compass reads {field * 1e3:.2f} mG: its values are gauss read as µT (or a 100× scale "
-                f"error); map the compass's unit as gauss")
-    return (f"the compass reads {field:.3g} G, the Earth's field is 0.25–0.65 G: check its unit, or calibrate "
-            f"it (a strong magnet or a normalised unit)")
+        return (
+            f"the compass reads {field * 1e3:.2f} mG: its values are gauss read as µT (or a 100× scale "
+            f"error); map the compass's unit as gauss"
+        )
+    return (
+        f"the compass reads {field:.3g} G, the Earth's field is 0.25–0.65 G: check its unit, or calibrate "
+        f"it (a strong magnet or a normalised unit)"
+    )
 
 
 # --- after processing ---------------------------------------------------------------------------
@@ -215,10 +253,14 @@ def trajectory_warnings(trajectory: dict) -> list[str]:
     path = trajectory.get("path_m") or 0.0
     top = trajectory.get("top_speed_mps") or 0.0
     if top > HAND_HELD_TOP_SPEED_MPS:
-        found.append(f"top speed {top:.1f} m/s: beyond what a hand-held or worn IMU reaches "
-                     f"({HAND_HELD_TOP_SPEED_MPS:g} m/s) unless it rode a vehicle; the position is unreliable — "
-                     f"check the units (imuscope info), the accelerometer's calibration, or use a ZUPT preset for a foot")
+        found.append(
+            f"top speed {top:.1f} m/s: beyond what a hand-held or worn IMU reaches "
+            f"({HAND_HELD_TOP_SPEED_MPS:g} m/s) unless it rode a vehicle; the position is unreliable — "
+            f"check the units (imuscope info), the accelerometer's calibration, or use a ZUPT preset for a foot"
+        )
     if duration > 10 and path / duration > MEAN_SPEED_MPS:
-        found.append(f"{path:,.0f} m in {duration:.0f} s ({path / duration:.1f} m/s on average): more than a "
-                     f"walk or a hand-held motion makes; the dead reckoning drifted — check the units and calibration")
+        found.append(
+            f"{path:,.0f} m in {duration:.0f} s ({path / duration:.1f} m/s on average): more than a "
+            f"walk or a hand-held motion makes; the dead reckoning drifted — check the units and calibration"
+        )
     return found

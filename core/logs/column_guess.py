@@ -1,6 +1,6 @@
 """First guesses for a column map of an unknown CSV: its layout, then which column is what.
 
-The window's import dialog (``app.gui.import_dialog``) starts from these and the user corrects
+The window's import dialog (``imuscope.app.gui.import_dialog``) starts from these and the user corrects
 them; nothing here is used to read a file without the user seeing it. The layout (delimiter,
 comment prefix, header rows) is told from the first lines; the columns from their names
 (``gyro_x``, ``GX``, ``Gyroscope X (deg/s)``, ``qw`` …); the units from a unit in the name or a
@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from core.logs.tables import sniff_delimiter, split_header
+from imuscope.core.logs.tables import sniff_delimiter, split_header
 
 DELIMITERS = (",", ";", "\t", " ")
 COMMENT_PREFIXES = ("//", "#", "%", ";")
@@ -27,13 +27,41 @@ _TIME_FACTORS = {"s": 1.0, "ms": 1e-3, "us": 1e-6, "ns": 1e-9}
 _NUMBER = re.compile(r"^[+-]?(\d+[.,]?\d*|[.,]\d+)([eE][+-]?\d+)?$|^[+-]?(nan|inf)$", re.IGNORECASE)
 
 # a column name's stem (lower case, letters and digits only, the axis letter taken off) → what it is
-_STEMS = (("gyro", ("gyroscope", "gyro", "gyr", "angularvelocity", "angvel", "omega", "rate", "gy", "w", "g")),
-          ("acc", ("accelerometer", "acceleration", "accel", "acc", "a")),
-          ("mag", ("magnetometer", "magneticfield", "magnetic", "compass", "mag", "m", "b")))
-_UNIT_WORDS = {"deg/s": "deg/s", "dps": "deg/s", "°/s": "deg/s", "degs": "deg/s", "rad/s": "rad/s", "rads": "rad/s",
-               "m/s2": "m/s2", "m/s^2": "m/s2", "m/s²": "m/s2", "ms2": "m/s2", "g": "g",
-               "ut": "uT", "µt": "uT", "μt": "uT", "nt": "nT", "gauss": "gauss", "mg": "mG",
-               "s": "s", "sec": "s", "ms": "ms", "us": "us", "µs": "us", "ns": "ns", "m": "m", "mm": "mm"}
+_STEMS = (
+    (
+        "gyro",
+        ("gyroscope", "gyro", "gyr", "angularvelocity", "angvel", "omega", "rate", "gy", "w", "g"),
+    ),
+    ("acc", ("accelerometer", "acceleration", "accel", "acc", "a")),
+    ("mag", ("magnetometer", "magneticfield", "magnetic", "compass", "mag", "m", "b")),
+)
+_UNIT_WORDS = {
+    "deg/s": "deg/s",
+    "dps": "deg/s",
+    "°/s": "deg/s",
+    "degs": "deg/s",
+    "rad/s": "rad/s",
+    "rads": "rad/s",
+    "m/s2": "m/s2",
+    "m/s^2": "m/s2",
+    "m/s²": "m/s2",
+    "ms2": "m/s2",
+    "g": "g",
+    "ut": "uT",
+    "µt": "uT",
+    "μt": "uT",
+    "nt": "nT",
+    "gauss": "gauss",
+    "mg": "mG",
+    "s": "s",
+    "sec": "s",
+    "ms": "ms",
+    "us": "us",
+    "µs": "us",
+    "ns": "ns",
+    "m": "m",
+    "mm": "mm",
+}
 
 
 @dataclass
@@ -85,7 +113,9 @@ def guess_layout(text: str) -> Layout:
         leading = 0
         while leading < len(lines) and lines[leading].startswith(prefix):
             leading += 1
-        if 0 < leading < len(lines) and not any(line.startswith(prefix) for line in lines[leading + 1:leading + 20]):
+        if 0 < leading < len(lines) and not any(
+            line.startswith(prefix) for line in lines[leading + 1 : leading + 20]
+        ):
             comment = prefix
             break
     body = [line for line in lines if not (comment and line.startswith(comment))]
@@ -95,7 +125,9 @@ def guess_layout(text: str) -> Layout:
     if body[0].count(delimiter) == 0 and len(body[0].split()) > 1:
         delimiter = " "
     header_rows = 0
-    while header_rows < min(len(body), 20) and not _is_numeric_row(_cells(body[header_rows], delimiter)):
+    while header_rows < min(len(body), 20) and not _is_numeric_row(
+        _cells(body[header_rows], delimiter)
+    ):
         header_rows += 1
     return Layout(delimiter, header_rows, comment)
 
@@ -105,13 +137,22 @@ def split_lines(text: str, layout: Layout, max_rows: int = 200) -> Lines:
     numbered = list(enumerate(text.lstrip("\ufeff").splitlines(), start=1))
     start = 0
     if layout.comment:
-        while start < len(numbered) and (numbered[start][1].startswith(layout.comment) or not numbered[start][1].strip()):
+        while start < len(numbered) and (
+            numbered[start][1].startswith(layout.comment) or not numbered[start][1].strip()
+        ):
             start += 1
     rest = [(n, line) for n, line in numbered[start:] if line.strip()]
     header = [(n, _cells(line, layout.delimiter)) for n, line in rest[: layout.header_rows]]
-    data = [(n, _cells(line, layout.delimiter)) for n, line in rest[layout.header_rows: layout.header_rows + max_rows]]
+    data = [
+        (n, _cells(line, layout.delimiter))
+        for n, line in rest[layout.header_rows : layout.header_rows + max_rows]
+    ]
     if header:
-        names = split_header(rest[0][1], layout.delimiter) if layout.delimiter != " " else rest[0][1].split()
+        names = (
+            split_header(rest[0][1], layout.delimiter)
+            if layout.delimiter != " "
+            else rest[0][1].split()
+        )
         while names and not names[-1]:
             names.pop()
     else:
@@ -188,7 +229,11 @@ def _unit_from_values(sensor: str, values: np.ndarray) -> str:
         if typical > 5:
             return "uT"
         return "gauss" if typical > 0.05 else "uT"
-    return "deg/s" if float(np.max(np.abs(values[np.isfinite(values)]), initial=0.0)) > 20.0 else "rad/s"
+    return (
+        "deg/s"
+        if float(np.max(np.abs(values[np.isfinite(values)]), initial=0.0)) > 20.0
+        else "rad/s"
+    )
 
 
 def guess_mapping(lines: Lines) -> MappingGuess:
@@ -199,10 +244,25 @@ def guess_mapping(lines: Lines) -> MappingGuess:
     found: dict = {}
     for j, name in enumerate(lines.names):
         stem, axis = _stem_and_axis(name)
-        if guess.time is None and (stem.startswith("time") or "stamp" in stem or stem in ("t", "ts", "sec", "seconds")) and not axis:
+        if (
+            guess.time is None
+            and (
+                stem.startswith("time") or "stamp" in stem or stem in ("t", "ts", "sec", "seconds")
+            )
+            and not axis
+        ):
             guess.time = j
             continue
-        if axis == "w" or stem in ("q", "quat", "quaternion", "orientation", "qw", "qx", "qy", "qz"):
+        if axis == "w" or stem in (
+            "q",
+            "quat",
+            "quaternion",
+            "orientation",
+            "qw",
+            "qx",
+            "qy",
+            "qz",
+        ):
             key = "quat"
         elif stem in ("p", "pos", "position"):
             key = "pos"
@@ -211,13 +271,17 @@ def guess_mapping(lines: Lines) -> MappingGuess:
         if key and axis:
             found.setdefault(key, {}).setdefault(axis, j)
     if guess.time is not None:
-        unit = unit_in(lines.names[guess.time]) or (unit_in(units_row[guess.time]) if guess.time < len(units_row) else None)
+        unit = unit_in(lines.names[guess.time]) or (
+            unit_in(units_row[guess.time]) if guess.time < len(units_row) else None
+        )
         guess.time_unit = unit if unit in TIME_UNITS else guess_time_unit(values[:, guess.time])
     for sensor in SENSORS:
         axes = found.get(sensor, {})
         if all(a in axes for a in "xyz"):
             columns = [axes[a] for a in "xyz"]
-            named = {unit_in(lines.names[j]) for j in columns} | {unit_in(units_row[j]) for j in columns if j < len(units_row)}
+            named = {unit_in(lines.names[j]) for j in columns} | {
+                unit_in(units_row[j]) for j in columns if j < len(units_row)
+            }
             named = [u for u in named if u in UNITS[sensor]]
             if sensor == "mag" and "g" in {unit_in(lines.names[j]) for j in columns}:
                 named = ["gauss"]
@@ -229,6 +293,9 @@ def guess_mapping(lines: Lines) -> MappingGuess:
         pos = found.get("pos", {})
         if all(a in pos for a in "xyz"):
             guess.pos = [pos[a] for a in "xyz"]
-            written = {(unit_in(units_row[j]) if j < len(units_row) else None) or unit_in(lines.names[j]) for j in guess.pos}
+            written = {
+                (unit_in(units_row[j]) if j < len(units_row) else None) or unit_in(lines.names[j])
+                for j in guess.pos
+            }
             guess.pos_unit = "mm" if written == {"mm"} else "m"
     return guess

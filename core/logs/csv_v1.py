@@ -37,7 +37,7 @@ Decisions made here (the spec leaves them open; the writer and the reader keep t
 - ``.csv.gz`` output is chosen by the file name; input compression is detected from content.
 
 This module is the layout both sides share: the magic line, the column names and groups, the
-flag letters. The writer is ``core.logs.csv_v1_writer``, the reader ``core.logs.csv_v1_reader``.
+flag letters. The writer is ``imuscope.core.logs.csv_v1_writer``, the reader ``imuscope.core.logs.csv_v1_reader``.
 """
 
 MAGIC_LINE = "# imuscope log v1"
@@ -56,6 +56,10 @@ TRUTH_COLUMNS = {
     "true_pos_m": ("true_pos_x_m", "true_pos_y_m", "true_pos_z_m"),
     "moving": ("moving",),
 }
-BASE_COLUMNS = (TIME_COLUMN,) + SENSOR_COLUMNS["acc"] + SENSOR_COLUMNS["gyro"] + SENSOR_COLUMNS["mag"]
-TRUTH_COLUMN_LIST = TRUTH_COLUMNS["true_quat"] + TRUTH_COLUMNS["true_pos_m"] + TRUTH_COLUMNS["moving"]
+BASE_COLUMNS = (
+    (TIME_COLUMN,) + SENSOR_COLUMNS["acc"] + SENSOR_COLUMNS["gyro"] + SENSOR_COLUMNS["mag"]
+)
+TRUTH_COLUMN_LIST = (
+    TRUTH_COLUMNS["true_quat"] + TRUTH_COLUMNS["true_pos_m"] + TRUTH_COLUMNS["moving"]
+)
 KNOWN_COLUMNS = frozenset(BASE_COLUMNS + TRUTH_COLUMN_LIST + (FLAGS_COLUMN,))

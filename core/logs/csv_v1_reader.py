@@ -1,5 +1,5 @@
 """Read a CSV v1 log in blocks, plain or gzip, from the start or from a time (the layout and its
-decisions: ``core.logs.csv_v1``)."""
+decisions: ``imuscope.core.logs.csv_v1``)."""
 
 from __future__ import annotations
 
@@ -10,13 +10,21 @@ from typing import Iterator
 
 import numpy as np
 
-from core.errors import LogFormatError
-from core.logs.base import BaseLogReader, parse_header_value
-from core.logs.csv_v1 import (FLAG_LETTERS, FLAGS_COLUMN, KNOWN_COLUMNS, MAGIC_LINE, SENSOR_COLUMNS, SENSOR_FIELDS,
-                              TIME_COLUMN, TRUTH_COLUMNS)
-from core.logs.csvparse import RowParser, check_time, stream_blocks
-from core.logs.textio import LineSource, open_bytes
-from core.samples import SampleBlock
+from imuscope.core.errors import LogFormatError
+from imuscope.core.logs.base import BaseLogReader, parse_header_value
+from imuscope.core.logs.csv_v1 import (
+    FLAG_LETTERS,
+    FLAGS_COLUMN,
+    KNOWN_COLUMNS,
+    MAGIC_LINE,
+    SENSOR_COLUMNS,
+    SENSOR_FIELDS,
+    TIME_COLUMN,
+    TRUTH_COLUMNS,
+)
+from imuscope.core.logs.csvparse import RowParser, check_time, stream_blocks
+from imuscope.core.logs.textio import LineSource, open_bytes
+from imuscope.core.samples import SampleBlock
 
 _MAGIC_RE = re.compile(r"^#\s*imuscope\s+log\s+v(\S+)\s*$", re.IGNORECASE)
 
@@ -26,17 +34,25 @@ def parse_column_header(path, line: str, line_number: int) -> list[str]:
     seen = set()
     for name in columns:
         if name in seen and name:
-            raise LogFormatError(path, f"column {name!r} appears twice in the column header", line=line_number)
+            raise LogFormatError(
+                path, f"column {name!r} appears twice in the column header", line=line_number
+            )
         seen.add(name)
     if TIME_COLUMN not in columns:
-        raise LogFormatError(path, f"no {TIME_COLUMN!r} column in the column header "
-                                   f"(found: {_short_list(columns)})", line=line_number)
+        raise LogFormatError(
+            path,
+            f"no {TIME_COLUMN!r} column in the column header (found: {_short_list(columns)})",
+            line=line_number,
+        )
     for group in list(SENSOR_COLUMNS.values()) + list(TRUTH_COLUMNS.values()):
         present = [name for name in group if name in seen]
         if present and len(present) != len(group):
             missing = [name for name in group if name not in seen]
-            raise LogFormatError(path, f"incomplete column group: has {', '.join(present)} "
-                                       f"but not {', '.join(missing)}", line=line_number)
+            raise LogFormatError(
+                path,
+                f"incomplete column group: has {', '.join(present)} but not {', '.join(missing)}",
+                line=line_number,
+            )
     return columns
 
 
@@ -65,9 +81,12 @@ class CsvV1Reader(BaseLogReader):
                 if item is None:
                     if not any_line:
                         raise LogFormatError(self.path, "empty file")
-                    raise LogFormatError(self.path, "no column header line (the file holds only "
-                                                    "metadata: a recording that never got a sample?)",
-                                         line=source.next_line - 1)
+                    raise LogFormatError(
+                        self.path,
+                        "no column header line (the file holds only "
+                        "metadata: a recording that never got a sample?)",
+                        line=source.next_line - 1,
+                    )
                 line, _ = item
                 number = source.next_line - 1
                 if number == 1:
@@ -80,8 +99,12 @@ class CsvV1Reader(BaseLogReader):
                     match = _MAGIC_RE.match(stripped)
                     if match and not seen_magic:
                         if match.group(1) != "1":
-                            raise LogFormatError(self.path, f"imuscope log version v{match.group(1)} is not "
-                                                            f"supported (this reader knows v1)", line=number)
+                            raise LogFormatError(
+                                self.path,
+                                f"imuscope log version v{match.group(1)} is not "
+                                f"supported (this reader knows v1)",
+                                line=number,
+                            )
                         seen_magic = True
                         continue
                     key, colon, value = stripped[1:].partition(":")
@@ -92,21 +115,31 @@ class CsvV1Reader(BaseLogReader):
                 self._data_first_line = number + 1
                 break
             if not seen_magic:
-                self.warn(f"{self.path}: no '{MAGIC_LINE}' line; read as CSV v1 from its column header")
+                self.warn(
+                    f"{self.path}: no '{MAGIC_LINE}' line; read as CSV v1 from its column header"
+                )
         finally:
             stream.close()
         index = {name: j for j, name in enumerate(self.columns)}
         self._index = index
-        self._sensor_index = {s: [index[c] for c in cols] for s, cols in SENSOR_COLUMNS.items() if cols[0] in index}
-        self._truth_index = {f: [index[c] for c in cols] for f, cols in TRUTH_COLUMNS.items() if cols[0] in index}
+        self._sensor_index = {
+            s: [index[c] for c in cols] for s, cols in SENSOR_COLUMNS.items() if cols[0] in index
+        }
+        self._truth_index = {
+            f: [index[c] for c in cols] for f, cols in TRUTH_COLUMNS.items() if cols[0] in index
+        }
         self._flags_index = index.get(FLAGS_COLUMN)
         self.extra_columns = [c for c in self.columns if c not in KNOWN_COLUMNS and c]
         self._extra_index = {c: index[c] for c in self.extra_columns}
         text_columns = [self._flags_index] if self._flags_index is not None else []
-        text_columns += [j for j, c in enumerate(self.columns) if not c]  # unnamed columns: ignored text
+        text_columns += [
+            j for j, c in enumerate(self.columns) if not c
+        ]  # unnamed columns: ignored text
         self._text_columns = text_columns
 
-    def _iter_chunks(self, chunk_samples: int, start_s: float | None = None) -> Iterator[SampleBlock]:
+    def _iter_chunks(
+        self, chunk_samples: int, start_s: float | None = None
+    ) -> Iterator[SampleBlock]:
         stream = open_bytes(self.path)
         try:
             start = self._seek_point(stream, start_s) if start_s is not None else None
@@ -117,12 +150,19 @@ class CsvV1Reader(BaseLogReader):
                 offset, line_number = start
                 stream.seek(offset)
                 source = LineSource(stream, self.path, first_line=line_number)
-            parser = RowParser(self.path, self.columns, self._text_columns,
-                               lenient_columns=self._extra_index.values(), warn=self.warn)
+            parser = RowParser(
+                self.path,
+                self.columns,
+                self._text_columns,
+                lenient_columns=self._extra_index.values(),
+                warn=self.warn,
+            )
             yield from stream_blocks(source, parser, self._to_block, chunk_samples)
             if getattr(stream, "truncated", False):
-                self.warn(f"{self.path}: gzip stream ends without its end marker (recording cut short); "
-                          f"read up to the last complete line")
+                self.warn(
+                    f"{self.path}: gzip stream ends without its end marker (recording cut short); "
+                    f"read up to the last complete line"
+                )
         finally:
             stream.close()
 
@@ -141,7 +181,7 @@ class CsvV1Reader(BaseLogReader):
             newline = data.find(b"\n")
             if newline < 0:
                 return None
-            line_start, data = offset + newline + 1, data[newline + 1:]
+            line_start, data = offset + newline + 1, data[newline + 1 :]
         else:
             line_start = offset
         end = data.find(b"\n")
@@ -206,7 +246,9 @@ class CsvV1Reader(BaseLogReader):
         values, lines = rows.values, rows.line_numbers
         # Copies, not views: a view of one column would keep the whole parsed chunk (every
         # column) alive as long as the block, doubling a loaded log's memory.
-        time_s = check_time(self.path, values[:, self._index[TIME_COLUMN]].copy(), lines, previous_time, TIME_COLUMN)
+        time_s = check_time(
+            self.path, values[:, self._index[TIME_COLUMN]].copy(), lines, previous_time, TIME_COLUMN
+        )
         flags = rows.texts.get(self._flags_index) if self._flags_index is not None else None
         n = len(time_s)
         fields = {"time_s": time_s}
@@ -233,8 +275,10 @@ class CsvV1Reader(BaseLogReader):
                 truth = np.where(inf, np.nan, truth)
             fields[name] = truth[:, 0] > 0.5 if name == "moving" else truth
         if infinite:
-            self.warn(f"{self.path}: infinite values treated as missing ({infinite} in lines "
-                      f"{int(lines[0])}–{int(lines[-1])})")
+            self.warn(
+                f"{self.path}: infinite values treated as missing ({infinite} in lines "
+                f"{int(lines[0])}–{int(lines[-1])})"
+            )
         fields["extra"] = {c: values[:, j].copy() for c, j in self._extra_index.items()}
         return SampleBlock(**fields) if n else SampleBlock.empty()
 

@@ -1,4 +1,4 @@
-"""Write a CSV v1 log block by block (the layout and its decisions: ``core.logs.csv_v1``)."""
+"""Write a CSV v1 log block by block (the layout and its decisions: ``imuscope.core.logs.csv_v1``)."""
 
 from __future__ import annotations
 
@@ -8,15 +8,32 @@ import zlib
 
 import numpy as np
 
-from core.csvformat import format_rows
-from core.logs.base import format_header_value
-from core.logs.csv_v1 import (BASE_COLUMNS, FLAG_LETTERS, FLAGS_COLUMN, KNOWN_COLUMNS, MAGIC_LINE, SENSOR_FIELDS,
-                              TIME_COLUMN, TRUTH_COLUMN_LIST, TRUTH_COLUMNS)
-from core.safe_text import csv_text_cell
-from core.samples import SampleBlock
+from imuscope.core.logs.csvformat import format_rows
+from imuscope.core.logs.base import format_header_value
+from imuscope.core.logs.csv_v1 import (
+    BASE_COLUMNS,
+    FLAG_LETTERS,
+    FLAGS_COLUMN,
+    KNOWN_COLUMNS,
+    MAGIC_LINE,
+    SENSOR_FIELDS,
+    TIME_COLUMN,
+    TRUTH_COLUMN_LIST,
+    TRUTH_COLUMNS,
+)
+from imuscope.core.files.safe_text import csv_text_cell
+from imuscope.core.samples import SampleBlock
 
-# digits after the point per column group (see core.logs.csv_v1); extra numeric columns: %.9g
-_DECIMALS = {TIME_COLUMN: 6, "acc": 6, "gyro": 4, "mag": 6, "true_quat": 8, "true_pos_m": 6, "moving": 0}
+# digits after the point per column group (see imuscope.core.logs.csv_v1); extra numeric columns: %.9g
+_DECIMALS = {
+    TIME_COLUMN: 6,
+    "acc": 6,
+    "gyro": 4,
+    "mag": 6,
+    "true_quat": 8,
+    "true_pos_m": 6,
+    "moving": 0,
+}
 
 
 def _is_gzip_name(path) -> bool:
@@ -40,8 +57,14 @@ class CsvV1Writer:
     - ``bytes_written`` counts CSV text bytes (before compression); ``samples_written`` rows.
     """
 
-    def __init__(self, path_or_textfile, header: dict | None = None, truth: bool | None = None,
-                 extra_columns=None, fsync: bool = False):
+    def __init__(
+        self,
+        path_or_textfile,
+        header: dict | None = None,
+        truth: bool | None = None,
+        extra_columns=None,
+        fsync: bool = False,
+    ):
         self.fsync = fsync
         self.bytes_written = 0
         self.samples_written = 0
@@ -66,7 +89,9 @@ class CsvV1Writer:
         for key, value in (header or {}).items():
             key = str(key).strip()
             if not key or ":" in key or "\n" in key or "\r" in key:
-                raise ValueError(f"header key {key!r} must be non-empty text without ':' or newlines")
+                raise ValueError(
+                    f"header key {key!r} must be non-empty text without ':' or newlines"
+                )
             lines.append(f"# {key}: {format_header_value(value)}")
         self._write_text("\n".join(lines) + "\n")
         if truth is not None:
@@ -81,10 +106,17 @@ class CsvV1Writer:
     def _set_columns(self, truth: bool, extra: list[str]) -> None:
         for name in extra:
             if name in KNOWN_COLUMNS or "," in name or "\n" in name or not name.strip():
-                raise ValueError(f"extra column name {name!r} is reserved or not a valid column name")
+                raise ValueError(
+                    f"extra column name {name!r} is reserved or not a valid column name"
+                )
         self._truth = truth
         self._extra = list(extra)
-        self._columns = list(BASE_COLUMNS) + (list(TRUTH_COLUMN_LIST) if truth else []) + self._extra + [FLAGS_COLUMN]
+        self._columns = (
+            list(BASE_COLUMNS)
+            + (list(TRUTH_COLUMN_LIST) if truth else [])
+            + self._extra
+            + [FLAGS_COLUMN]
+        )
         self._write_text(",".join(self._columns) + "\n")
 
     # --- writing ---------------------------------------------------------------------------
@@ -112,7 +144,7 @@ class CsvV1Writer:
         self.samples_written += n
 
     def _format_rows(self, block: SampleBlock) -> bytes:
-        """The block's rows as CSV text (UTF-8): numbers by ``core.csvformat`` with printf's
+        """The block's rows as CSV text (UTF-8): numbers by ``imuscope.core.logs.csvformat`` with printf's
         text (``_DECIMALS``; negative zero kept, as ``%.6f`` prints it), extras ``%.9g``."""
         n = len(block)
         columns = [np.asarray(block.time_s, dtype=float)]
@@ -138,15 +170,19 @@ class CsvV1Writer:
     def _extra_cells(column, n: int) -> np.ndarray:
         """An extra column as text cells: numbers ``%.9g`` (NaN/inf empty), text sanitised so it
         cannot break the row (a cell that reads ``nan`` is empty, like a NaN) nor run as a
-        spreadsheet formula (core.safe_text.csv_text_cell)."""
+        spreadsheet formula (imuscope.core.files.safe_text.csv_text_cell)."""
         if column is None:
             return np.zeros(n, "S1")
         column = np.asarray(column)
         if column.dtype.kind in "biuf":
-            cells = [("%.9g" % v if v - v == 0 else "") for v in column.astype(float).reshape(n).tolist()]
+            cells = [
+                ("%.9g" % v if v - v == 0 else "") for v in column.astype(float).reshape(n).tolist()
+            ]
         else:
-            cells = [csv_text_cell(str(v).replace(",", ";").replace("\n", " ").replace("\r", " "))
-                     for v in column.reshape(n)]
+            cells = [
+                csv_text_cell(str(v).replace(",", ";").replace("\n", " ").replace("\r", " "))
+                for v in column.reshape(n)
+            ]
             cells = ["" if c == "nan" else c for c in cells]
         return np.array([c.encode("utf-8") for c in cells], dtype="S")
 

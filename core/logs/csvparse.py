@@ -15,8 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from core.errors import LogFormatError
-from core.logs.textio import LineChunk
+from imuscope.core.errors import LogFormatError
+from imuscope.core.logs.textio import LineChunk
 
 
 @dataclass
@@ -62,7 +62,9 @@ class RowParser:
     def parse(self, chunk: LineChunk) -> ParsedRows:
         text, count, numbers = self._data_text(chunk)
         if count == 0:
-            return ParsedRows(np.zeros((0, self.ncols)), {j: None for j in self.text_columns}, np.zeros(0, int))
+            return ParsedRows(
+                np.zeros((0, self.ncols)), {j: None for j in self.text_columns}, np.zeros(0, int)
+            )
         if numbers is None:
             numbers = np.arange(chunk.first_line, chunk.first_line + count)
         if self._fast:
@@ -76,18 +78,26 @@ class RowParser:
         """Drop blank and comment lines and a truncated last line: (text, line count, numbers|None)."""
         text, count, numbers = chunk.text, chunk.count, None
         if not text or text[0] in "#\n \t" or text.endswith("\n") or _ODD_LINE_START.search(text):
-            kept = [(line, chunk.first_line + i) for i, line in enumerate(chunk.lines)
-                    if line.strip() and not line.lstrip().startswith("#")]
+            kept = [
+                (line, chunk.first_line + i)
+                for i, line in enumerate(chunk.lines)
+                if line.strip() and not line.lstrip().startswith("#")
+            ]
             text = "\n".join(line for line, _ in kept)
             count = len(kept)
             numbers = np.array([number for _, number in kept], dtype=int)
         if not chunk.complete_last and count:
             last_number = int(numbers[-1]) if numbers is not None else chunk.first_line + count - 1
             cut = text.rfind("\n")
-            last = text[cut + 1:]
-            if last_number == chunk.first_line + chunk.count - 1 and last.count(",") < self.ncols - 1:
-                self._warn(f"{self.path}:{last_number}: last line is incomplete "
-                           f"({last.count(',') + 1} of {self.ncols} cells, no newline); dropped")
+            last = text[cut + 1 :]
+            if (
+                last_number == chunk.first_line + chunk.count - 1
+                and last.count(",") < self.ncols - 1
+            ):
+                self._warn(
+                    f"{self.path}:{last_number}: last line is incomplete "
+                    f"({last.count(',') + 1} of {self.ncols} cells, no newline); dropped"
+                )
                 text = text[:cut] if cut >= 0 else ""
                 count -= 1
                 if numbers is not None:
@@ -116,10 +126,14 @@ class RowParser:
                 text = "\n".join(heads)
         if ncols_numeric == 0:
             return None
-        if parsed_columns > 1 and (text.startswith(",") or text.endswith(",") or _EMPTY_CELL.search(text)):
+        if parsed_columns > 1 and (
+            text.startswith(",") or text.endswith(",") or _EMPTY_CELL.search(text)
+        ):
             text = _fill_empty_cells(text)
         try:
-            values = np.loadtxt(io.StringIO(text), delimiter=",", comments=None, ndmin=2, dtype=float)
+            values = np.loadtxt(
+                io.StringIO(text), delimiter=",", comments=None, ndmin=2, dtype=float
+            )
         except Exception:  # noqa: BLE001 — any refusal means "look closer", never a crash
             return None
         if values.shape != (n, parsed_columns):
@@ -140,8 +154,11 @@ class RowParser:
         for row, line in enumerate(lines):
             cells = line.split(",")
             if len(cells) != self.ncols:
-                raise LogFormatError(self.path, f"expected {self.ncols} cells ({','.join(self.columns)}), "
-                                     f"found {len(cells)}", line=int(numbers[row]))
+                raise LogFormatError(
+                    self.path,
+                    f"expected {self.ncols} cells ({','.join(self.columns)}), found {len(cells)}",
+                    line=int(numbers[row]),
+                )
             for j, cell in enumerate(cells):
                 cell = cell.strip()
                 if j in text_set:
@@ -153,11 +170,17 @@ class RowParser:
                     values[row, j] = float(cell)
                 except ValueError:
                     if j in self.lenient_columns:
-                        self._warn(f"{self.path}: column {self.columns[j]!r} holds text "
-                                   f"(e.g. {_short(cell)!r} on line {int(numbers[row])}); kept as NaN")
+                        self._warn(
+                            f"{self.path}: column {self.columns[j]!r} holds text "
+                            f"(e.g. {_short(cell)!r} on line {int(numbers[row])}); kept as NaN"
+                        )
                         continue
-                    raise LogFormatError(self.path, f"{_short(cell)!r} is not a number",
-                                         line=int(numbers[row]), column=self.columns[j]) from None
+                    raise LogFormatError(
+                        self.path,
+                        f"{_short(cell)!r} is not a number",
+                        line=int(numbers[row]),
+                        column=self.columns[j],
+                    ) from None
         texts = {j: (cells if any(cells) else None) for j, cells in texts.items()}
         return ParsedRows(values, texts, numbers)
 
@@ -176,21 +199,30 @@ def _fill_empty_cells(text: str) -> str:
     return filled[1:-1].tobytes().decode()
 
 
-def check_time(path, time_s: np.ndarray, line_numbers: np.ndarray, previous_time: float | None,
-               column: str) -> np.ndarray:
+def check_time(
+    path, time_s: np.ndarray, line_numbers: np.ndarray, previous_time: float | None, column: str
+) -> np.ndarray:
     """Every time finite and non-decreasing (equal times allowed), continuing from previous_time."""
     bad = ~np.isfinite(time_s)
     if bad.any():
         i = int(np.argmax(bad))
         what = "empty" if np.isnan(time_s[i]) else "infinite"
-        raise LogFormatError(path, f"time is {what} (every row needs a time)", line=int(line_numbers[i]),
-                             column=column)
+        raise LogFormatError(
+            path,
+            f"time is {what} (every row needs a time)",
+            line=int(line_numbers[i]),
+            column=column,
+        )
     steps = np.diff(time_s, prepend=time_s[0] if previous_time is None else previous_time)
     if (steps < 0).any():
         i = int(np.argmax(steps < 0))
         before = time_s[i - 1] if i > 0 else previous_time
-        raise LogFormatError(path, f"time goes backwards: {time_s[i]:.6f} s after {before:.6f} s",
-                             line=int(line_numbers[i]), column=column)
+        raise LogFormatError(
+            path,
+            f"time goes backwards: {time_s[i]:.6f} s after {before:.6f} s",
+            line=int(line_numbers[i]),
+            column=column,
+        )
     return time_s
 
 
@@ -211,7 +243,10 @@ def stream_blocks(source, parser: RowParser, to_block, chunk_samples: int):
                 continue
             block = to_block(rows, previous_time)
         except LogFormatError as error:
-            if error.line is not None and chunk.first_line < error.line < chunk.first_line + chunk.count:
+            if (
+                error.line is not None
+                and chunk.first_line < error.line < chunk.first_line + chunk.count
+            ):
                 before = LineChunk(chunk.lines[: error.line - chunk.first_line], chunk.first_line)
                 rows = parser.parse(before)  # an earlier problem in these lines is raised instead
                 if len(rows.line_numbers):

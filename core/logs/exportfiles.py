@@ -13,7 +13,7 @@ import zipfile
 import zlib
 from pathlib import Path
 
-from core.errors import LogFormatError
+from imuscope.core.errors import LogFormatError
 
 MAX_MEMBER_BYTES = 1 << 30  # 1 GiB of text per sensor file: days of 100 Hz rows
 MAX_LISTED_FILES = 5000
@@ -31,7 +31,9 @@ class ExportFiles:
                 self._zip = zipfile.ZipFile(self.path)
                 infos = [i for i in self._zip.infolist() if not i.is_dir()][:MAX_LISTED_FILES]
             except Exception as exc:  # noqa: BLE001 — zipfile raises IndexError, NotImplementedError… on bad bytes
-                raise LogFormatError(self.path, f"unreadable zip file ({type(exc).__name__}: {exc})"[:300]) from exc
+                raise LogFormatError(
+                    self.path, f"unreadable zip file ({type(exc).__name__}: {exc})"[:300]
+                ) from exc
             self._infos = {i.filename: i for i in infos if not _hidden(i.filename)}
             self.names = sorted(self._infos)
         else:
@@ -39,8 +41,14 @@ class ExportFiles:
             root = Path(self.path)
             for folder, dirs, files in os.walk(root):
                 depth = len(Path(folder).relative_to(root).parts)
-                dirs[:] = sorted(d for d in dirs if not d.startswith(".")) if depth < MAX_DEPTH else []
-                names += [(Path(folder) / f).relative_to(root).as_posix() for f in files if not f.startswith(".")]
+                dirs[:] = (
+                    sorted(d for d in dirs if not d.startswith(".")) if depth < MAX_DEPTH else []
+                )
+                names += [
+                    (Path(folder) / f).relative_to(root).as_posix()
+                    for f in files
+                    if not f.startswith(".")
+                ]
                 if len(names) > MAX_LISTED_FILES:
                     break
             self.names = sorted(names)
@@ -48,8 +56,11 @@ class ExportFiles:
     def find(self, basename: str, under: str | None = None) -> list[str]:
         """The names whose last part is ``basename`` (case-insensitive), optionally below ``under``."""
         wanted = basename.lower()
-        return [n for n in self.names if n.rsplit("/", 1)[-1].lower() == wanted
-                and (under is None or n.startswith(under))]
+        return [
+            n
+            for n in self.names
+            if n.rsplit("/", 1)[-1].lower() == wanted and (under is None or n.startswith(under))
+        ]
 
     def where(self, name: str) -> str:
         """How a member is named in messages: ``folder/name`` or ``archive.zip!name``."""
@@ -59,16 +70,27 @@ class ExportFiles:
         if self.is_zip:
             info = self._infos[name]
             if info.file_size > MAX_MEMBER_BYTES:
-                raise LogFormatError(self.where(name), f"member of {info.file_size} bytes is beyond {MAX_MEMBER_BYTES}")
+                raise LogFormatError(
+                    self.where(name),
+                    f"member of {info.file_size} bytes is beyond {MAX_MEMBER_BYTES}",
+                )
             try:
                 with self._zip.open(info) as member:
                     data = member.read(MAX_MEMBER_BYTES + 1)
-            except (zipfile.BadZipFile, zlib.error, OSError, RuntimeError, ValueError, EOFError, NotImplementedError) as exc:
+            except (
+                zipfile.BadZipFile,
+                zlib.error,
+                OSError,
+                RuntimeError,
+                ValueError,
+                EOFError,
+                NotImplementedError,
+            ) as exc:
                 raise LogFormatError(self.where(name), f"unreadable zip member ({exc})") from exc
             if len(data) > MAX_MEMBER_BYTES:
                 raise LogFormatError(self.where(name), "member expands beyond its declared size")
             return data
-        from core.logs.textio import read_head
+        from imuscope.core.logs.textio import read_head
 
         return read_head(os.path.join(self.path, name), MAX_MEMBER_BYTES)
 
@@ -82,10 +104,18 @@ class ExportFiles:
             try:
                 with self._zip.open(info) as member:
                     data = member.read(size)
-            except (zipfile.BadZipFile, zlib.error, OSError, RuntimeError, ValueError, EOFError, NotImplementedError) as exc:
+            except (
+                zipfile.BadZipFile,
+                zlib.error,
+                OSError,
+                RuntimeError,
+                ValueError,
+                EOFError,
+                NotImplementedError,
+            ) as exc:
                 raise LogFormatError(self.where(name), f"unreadable zip member ({exc})") from exc
         else:
-            from core.logs.textio import read_head
+            from imuscope.core.logs.textio import read_head
 
             try:
                 data = read_head(os.path.join(self.path, name), size)

@@ -19,14 +19,36 @@ import zlib
 
 import numpy as np
 
-from core.errors import LogFormatError
+from imuscope.core.errors import LogFormatError
 
 HEADER_BYTES = 128
 MAX_VARIABLE_BYTES = 1 << 30  # 1 GiB decompressed per variable: far above any IMU trial
 
-_MI_TYPES = {1: "i1", 2: "u1", 3: "i2", 4: "u2", 5: "i4", 6: "u4", 7: "f4", 9: "f8", 12: "i8", 13: "u8"}
+_MI_TYPES = {
+    1: "i1",
+    2: "u1",
+    3: "i2",
+    4: "u2",
+    5: "i4",
+    6: "u4",
+    7: "f4",
+    9: "f8",
+    12: "i8",
+    13: "u8",
+}
 MI_MATRIX, MI_COMPRESSED, MI_UTF8, MI_UTF16, MI_UTF32 = 14, 15, 16, 17, 18
-_NUMERIC_CLASSES = {6: "f8", 7: "f4", 8: "i1", 9: "u1", 10: "i2", 11: "u2", 12: "i4", 13: "u4", 14: "i8", 15: "u8"}
+_NUMERIC_CLASSES = {
+    6: "f8",
+    7: "f4",
+    8: "i1",
+    9: "u1",
+    10: "i2",
+    11: "u2",
+    12: "i4",
+    13: "u4",
+    14: "i8",
+    15: "u8",
+}
 MX_CHAR = 4
 
 
@@ -43,18 +65,22 @@ def _elements(data: bytes, order: str, start: int = 0):
                 raise _Bad(f"{end - position} stray bytes at offset {position}")
             return
         first = int(np.frombuffer(data, order + "u4", 1, position)[0])
-        if first >> 16:  # small data element: type and size in one word, payload in the next 4 bytes
+        if (
+            first >> 16
+        ):  # small data element: type and size in one word, payload in the next 4 bytes
             kind, size = first & 0xFFFF, first >> 16
             if size > 4:
                 raise _Bad(f"small element of {size} bytes at offset {position}")
-            yield kind, data[position + 4: position + 4 + size]
+            yield kind, data[position + 4 : position + 4 + size]
             position += 8
             continue
         kind = first
         size = int(np.frombuffer(data, order + "u4", 1, position + 4)[0])
         if size > end - position - 8:
-            raise _Bad(f"element at offset {position} claims {size} bytes, {end - position - 8} remain")
-        yield kind, data[position + 8: position + 8 + size]
+            raise _Bad(
+                f"element at offset {position} claims {size} bytes, {end - position - 8} remain"
+            )
+        yield kind, data[position + 8 : position + 8 + size]
         position += 8 + size
         if kind != MI_COMPRESSED:
             position += (-size) % 8  # padding to 8 bytes (compressed elements are not padded)
@@ -101,8 +127,12 @@ def _matrix(payload: bytes, order: str):
         if len(parts) < 4:
             return name, np.array("")
         kind, data = parts[3]
-        encoding = {MI_UTF8: "utf-8", MI_UTF16: "utf-16-le" if order == "<" else "utf-16-be",
-                    2: "latin-1", 4: "utf-16-le" if order == "<" else "utf-16-be"}.get(kind)
+        encoding = {
+            MI_UTF8: "utf-8",
+            MI_UTF16: "utf-16-le" if order == "<" else "utf-16-be",
+            2: "latin-1",
+            4: "utf-16-le" if order == "<" else "utf-16-be",
+        }.get(kind)
         if encoding is None:
             raise _Bad(f"char data of type {kind}")
         return name, np.array(data.decode(encoding, errors="replace"))
@@ -130,7 +160,9 @@ def read_mat5(path, wanted=None) -> dict:
         raise LogFormatError(path, "not a MATLAB 5.0 MAT-file (header missing)")
     indicator = data[126:128]
     if indicator not in (b"IM", b"MI"):
-        raise LogFormatError(path, f"MAT-file endian indicator {indicator!r} is neither 'IM' nor 'MI'")
+        raise LogFormatError(
+            path, f"MAT-file endian indicator {indicator!r} is neither 'IM' nor 'MI'"
+        )
     order = "<" if indicator == b"IM" else ">"
     variables = {"__header__": data[:116].rstrip(b" \0")}
     try:
@@ -161,8 +193,23 @@ def _peek_name(payload: bytes, order: str) -> str | None:
     return None
 
 
-_CLASS_NAMES = {1: "cell", 2: "struct", 3: "object", 4: "char", 5: "sparse", 6: "double", 7: "single", 8: "int8",
-                9: "uint8", 10: "int16", 11: "uint16", 12: "int32", 13: "uint32", 14: "int64", 15: "uint64"}
+_CLASS_NAMES = {
+    1: "cell",
+    2: "struct",
+    3: "object",
+    4: "char",
+    5: "sparse",
+    6: "double",
+    7: "single",
+    8: "int8",
+    9: "uint8",
+    10: "int16",
+    11: "uint16",
+    12: "int32",
+    13: "uint32",
+    14: "int64",
+    15: "uint64",
+}
 
 
 def list_mat5(path) -> list[tuple[str, tuple, str]]:
@@ -195,7 +242,13 @@ def list_mat5(path) -> list[tuple[str, tuple, str]]:
                 continue
             matrix_class = int(np.frombuffer(parts[0][1], order + "u4", 1)[0]) & 0xFF
             dims = tuple(int(d) for d in np.frombuffer(parts[1][1], order + "i4"))
-            found.append((parts[2][1].decode("ascii", errors="replace"), dims, _CLASS_NAMES.get(matrix_class, "?")))
+            found.append(
+                (
+                    parts[2][1].decode("ascii", errors="replace"),
+                    dims,
+                    _CLASS_NAMES.get(matrix_class, "?"),
+                )
+            )
     except _Bad as exc:
         raise LogFormatError(path, f"corrupt MAT-file: {exc}") from None
     return found

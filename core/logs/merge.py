@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from core.timebase import MAX_GAP_S
+from imuscope.core.timebase import MAX_GAP_S
 
 
 def sorted_stream(time_s: np.ndarray, values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -32,7 +32,9 @@ def stream_gap_s(time_s: np.ndarray) -> float:
     return max(MAX_GAP_S, 3.0 * float(np.median(steps))) if steps.size else MAX_GAP_S
 
 
-def on_time_base(base_s: np.ndarray, time_s: np.ndarray, values: np.ndarray, max_gap_s: float | None = None) -> np.ndarray:
+def on_time_base(
+    base_s: np.ndarray, time_s: np.ndarray, values: np.ndarray, max_gap_s: float | None = None
+) -> np.ndarray:
     """``values`` (n, k) sampled at ``time_s`` (n,), linearly interpolated at ``base_s`` (m,):
     (m, k), NaN where no reading lies within ``max_gap_s`` on both sides."""
     base_s = np.asarray(base_s, dtype=float)
@@ -48,14 +50,18 @@ def on_time_base(base_s: np.ndarray, time_s: np.ndarray, values: np.ndarray, max
     after_c = np.clip(after, 0, len(time_s) - 1)
     inside = (after > 0) & (after < len(time_s)) & (time_s[after_c] - time_s[before] <= max_gap_s)
     span = np.where(inside, time_s[after_c] - time_s[before], 1.0)
-    weight = np.where(inside, (base_s - time_s[before]) / np.where(span > 0, span, 1.0), 0.0)[:, None]
+    weight = np.where(inside, (base_s - time_s[before]) / np.where(span > 0, span, 1.0), 0.0)[
+        :, None
+    ]
     blended = values[before] * (1.0 - weight) + values[after_c] * weight
     out[inside] = blended[inside]
     out[exact] = values[after_c][exact]
     return out
 
 
-def quat_on_time_base(base_s: np.ndarray, time_s: np.ndarray, quat: np.ndarray, max_gap_s: float | None = None) -> np.ndarray:
+def quat_on_time_base(
+    base_s: np.ndarray, time_s: np.ndarray, quat: np.ndarray, max_gap_s: float | None = None
+) -> np.ndarray:
     """Unit quaternions (n, 4) at ``time_s`` interpolated at ``base_s`` (normalised linear
     interpolation, signs made continuous first so no step goes the long way round)."""
     time_s, quat = sorted_stream(time_s, quat)
@@ -69,30 +75,46 @@ def quat_on_time_base(base_s: np.ndarray, time_s: np.ndarray, quat: np.ndarray, 
         return out / np.linalg.norm(out, axis=1, keepdims=True)
 
 
-def merged_block(gyro: tuple, acc: tuple | None = None, mag: tuple | None = None, true_quat: tuple | None = None,
-                 true_pos_m: tuple | None = None, extra: dict | None = None, acc_units: str = "m/s2",
-                 gyro_units: str = "rad/s", mag_units: str = "uT"):
+def merged_block(
+    gyro: tuple,
+    acc: tuple | None = None,
+    mag: tuple | None = None,
+    true_quat: tuple | None = None,
+    true_pos_m: tuple | None = None,
+    extra: dict | None = None,
+    acc_units: str = "m/s2",
+    gyro_units: str = "rad/s",
+    mag_units: str = "uT",
+):
     """One SampleBlock on the gyroscope's time base from per-sensor (time_s, values) streams, all
     on one clock (s). ``acc_units`` "m/s2" or "g"; ``gyro_units`` "rad/s" or "deg/s"; ``mag_units``
     "uT" or "gauss". Time starts at 0 at the first gyroscope reading. ``extra``: name → (time_s,
     (n,) values) kept as extra columns."""
-    from core.samples import GRAVITY_MPS2, MICROTESLA_PER_GAUSS, SampleBlock
+    from imuscope.core.samples import GRAVITY_MPS2, MICROTESLA_PER_GAUSS, SampleBlock
 
     base, gyro_values = sorted_stream(*gyro)
     base, first = np.unique(base, return_index=True)  # a repeated instant is one sample
     gyro_values = gyro_values[first]
     origin = base[0] if len(base) else 0.0
-    fields = {"time_s": base - origin,
-              "gyro_dps": gyro_values * (np.degrees(1.0) if gyro_units == "rad/s" else 1.0)}
+    fields = {
+        "time_s": base - origin,
+        "gyro_dps": gyro_values * (np.degrees(1.0) if gyro_units == "rad/s" else 1.0),
+    }
     if acc is not None:
         fields["acc_g"] = on_time_base(base, *acc) / (GRAVITY_MPS2 if acc_units == "m/s2" else 1.0)
     if mag is not None:
-        fields["mag_gauss"] = on_time_base(base, *mag) / (MICROTESLA_PER_GAUSS if mag_units == "uT" else 1.0)
+        fields["mag_gauss"] = on_time_base(base, *mag) / (
+            MICROTESLA_PER_GAUSS if mag_units == "uT" else 1.0
+        )
     n = len(base)
     if true_quat is not None:
         fields["true_quat"] = quat_on_time_base(base, *true_quat)
-        fields["true_pos_m"] = on_time_base(base, *true_pos_m) if true_pos_m is not None else np.full((n, 3), np.nan)
+        fields["true_pos_m"] = (
+            on_time_base(base, *true_pos_m) if true_pos_m is not None else np.full((n, 3), np.nan)
+        )
         fields["moving"] = np.ones(n, bool)
-    fields["extra"] = {name: on_time_base(base, t, np.asarray(v, float).reshape(-1, 1))[:, 0]
-                       for name, (t, v) in (extra or {}).items()}
+    fields["extra"] = {
+        name: on_time_base(base, t, np.asarray(v, float).reshape(-1, 1))[:, 0]
+        for name, (t, v) in (extra or {}).items()
+    }
     return SampleBlock(**fields)

@@ -9,7 +9,7 @@ the ``Absolute …`` columns are left out. Delimiter comma, semicolon (with deci
 
 Columns are told by sensor word and unit, never by the file's name. Whether the accelerometer
 includes gravity ("Acceleration with g" against "Linear Acceleration", whose column names can be
-the same) is told from the data by ``core.logs.checks`` (the norm at rest), and a "Linear"
+the same) is told from the data by ``imuscope.core.logs.checks`` (the norm at rest), and a "Linear"
 column is named gravity-removed in the header.
 """
 
@@ -20,17 +20,19 @@ import re
 
 import numpy as np
 
-from core.errors import LogFormatError
-from core.logs.base import ArrayLogReader
-from core.logs.exportfiles import ExportFiles
-from core.logs.merge import merged_block
-from core.logs.tables import parse_table, read_text, sniff_delimiter, split_header
+from imuscope.core.errors import LogFormatError
+from imuscope.core.logs.base import ArrayLogReader
+from imuscope.core.logs.exportfiles import ExportFiles
+from imuscope.core.logs.merge import merged_block
+from imuscope.core.logs.tables import parse_table, read_text, sniff_delimiter, split_header
 
 _AXIS = re.compile(r"^(?P<what>.*?)\s*(?P<axis>[xyzXYZ])\s*\((?P<unit>[^)]*)\)$")
 _SENSOR_WORDS = (("gyro", "gyro"), ("magnetic", "mag"), ("acceleration", "acc"))
-_UNITS = {"gyro": {"rad/s": "rad/s", "deg/s": "deg/s", "°/s": "deg/s"},
-          "acc": {"m/s^2": "m/s2", "m/s²": "m/s2", "m/s2": "m/s2", "g": "g"},
-          "mag": {"µt": "uT", "μt": "uT", "ut": "uT", "mt": "mT"}}
+_UNITS = {
+    "gyro": {"rad/s": "rad/s", "deg/s": "deg/s", "°/s": "deg/s"},
+    "acc": {"m/s^2": "m/s2", "m/s²": "m/s2", "m/s2": "m/s2", "g": "g"},
+    "mag": {"µt": "uT", "μt": "uT", "ut": "uT", "mt": "mT"},
+}
 
 
 def _sensor_columns(columns) -> dict:
@@ -53,12 +55,23 @@ def _sensor_columns(columns) -> dict:
 def looks_like_phyphox(head_text: str) -> bool:
     first = head_text.lstrip("\ufeff").split("\n", 1)[0]
     columns = split_header(first, sniff_delimiter(first))
-    return bool(columns) and columns[0] == "Time (s)" and '"' in first and bool(_sensor_columns(columns))
+    return (
+        bool(columns)
+        and columns[0] == "Time (s)"
+        and '"' in first
+        and bool(_sensor_columns(columns))
+    )
 
 
 def phyphox_tables(files: ExportFiles) -> list[str]:
-    return [n for n in files.names if n.lower().endswith(".csv") and not n.startswith("meta/")
-            and "/meta/" not in n and looks_like_phyphox(files.head_text(n, 1024))]
+    return [
+        n
+        for n in files.names
+        if n.lower().endswith(".csv")
+        and not n.startswith("meta/")
+        and "/meta/" not in n
+        and looks_like_phyphox(files.head_text(n, 1024))
+    ]
 
 
 def read_phyphox(path, files: ExportFiles | None = None) -> ArrayLogReader:
@@ -76,7 +89,9 @@ def read_phyphox(path, files: ExportFiles | None = None) -> ArrayLogReader:
             if sensor in streams:
                 continue  # the first table holding a sensor is used
             if found["unit"] is None:
-                raise LogFormatError(where, f"unknown unit in {table.columns[found['axes']['x']]!r}", line=1)
+                raise LogFormatError(
+                    where, f"unknown unit in {table.columns[found['axes']['x']]!r}", line=1
+                )
             values = table.values[:, [found["axes"][a] for a in "xyz"]]
             if found["unit"] == "mT":
                 values, found["unit"] = values * 1e3, "uT"
@@ -84,18 +99,30 @@ def read_phyphox(path, files: ExportFiles | None = None) -> ArrayLogReader:
             labels[sensor] = f"{found['label']} ({os.path.basename(where.split('!')[-1])})"
     if "gyro" not in streams:
         if files is None and streams:
-            raise LogFormatError(path, "a phyphox table without a gyroscope: export the gyroscope with it "
-                                       "(a folder or zip of the experiment's tables is read as one recording)")
+            raise LogFormatError(
+                path,
+                "a phyphox table without a gyroscope: export the gyroscope with it "
+                "(a folder or zip of the experiment's tables is read as one recording)",
+            )
         raise LogFormatError(path, "phyphox export without a gyroscope table")
     gyro_t, gyro_v, gyro_unit = streams["gyro"]
     acc = streams.get("acc")
     mag = streams.get("mag")
-    block = merged_block((gyro_t, gyro_v), acc=acc[:2] if acc else None, mag=mag[:2] if mag else None,
-                         acc_units=acc[2] if acc else "m/s2", gyro_units=gyro_unit)
+    block = merged_block(
+        (gyro_t, gyro_v),
+        acc=acc[:2] if acc else None,
+        mag=mag[:2] if mag else None,
+        acc_units=acc[2] if acc else "m/s2",
+        gyro_units=gyro_unit,
+    )
     steps = np.diff(block.time_s)
     interval_ms = round(1e3 * float(np.median(steps)), 4) if len(steps) else None
-    header = {"source_format": "phyphox export", "columns_used": labels,
-              "sample_interval_ms": interval_ms, "data_interval_ms": interval_ms}
+    header = {
+        "source_format": "phyphox export",
+        "columns_used": labels,
+        "sample_interval_ms": interval_ms,
+        "data_interval_ms": interval_ms,
+    }
     if acc and "linear" in labels["acc"].lower():
         header["acc_gravity_removed"] = True
     return ArrayLogReader(path, block, header, "phyphox")

@@ -16,9 +16,9 @@ from pathlib import Path
 
 import numpy as np
 
-from core.errors import LogFormatError
-from core.logs.base import ArrayLogReader
-from core.logs.merge import merged_block
+from imuscope.core.errors import LogFormatError
+from imuscope.core.logs.base import ArrayLogReader
+from imuscope.core.logs.merge import merged_block
 
 IMU_TYPE = "sensor_msgs/msg/Imu"
 MAG_TYPE = "sensor_msgs/msg/MagneticField"
@@ -47,11 +47,17 @@ def read_rosbag(path) -> ArrayLogReader:
         from rosbags.highlevel import AnyReader
         from rosbags.typesys import Stores, get_typestore
     except ImportError as exc:
-        raise LogFormatError(path, "a ROS bag: reading it needs the rosbags library — "
-                                   "pip install 'imuscope[ros]' (or pip install rosbags)") from exc
+        raise LogFormatError(
+            path,
+            "a ROS bag: reading it needs the rosbags library — "
+            "pip install 'imuscope[ros]' (or pip install rosbags)",
+        ) from exc
     bag = Path(path)
     if bag.is_file() and bag.suffix not in (".bag", ".db3", ".mcap"):
-        raise LogFormatError(path, "a ROS bag must be named .bag (ROS 1), .db3 or .mcap (ROS 2) for rosbags to open it")
+        raise LogFormatError(
+            path,
+            "a ROS bag must be named .bag (ROS 1), .db3 or .mcap (ROS 2) for rosbags to open it",
+        )
     try:
         with AnyReader([bag], default_typestore=get_typestore(Stores.LATEST)) as reader:
             counts = {}
@@ -62,7 +68,9 @@ def read_rosbag(path) -> ArrayLogReader:
             mag_topics = sorted((c, t) for (t, kind), c in counts.items() if kind == MAG_TYPE)
             if not imu_topics:
                 found = ", ".join(f"{t} ({kind})" for (t, kind) in sorted(counts)) or "nothing"
-                raise LogFormatError(path, f"no sensor_msgs/Imu topic in the bag (found: {found[:400]})")
+                raise LogFormatError(
+                    path, f"no sensor_msgs/Imu topic in the bag (found: {found[:400]})"
+                )
             imu_topic = imu_topics[-1][1]
             mag_topic = mag_topics[-1][1] if mag_topics else None
             wanted = [c for c in reader.connections if c.topic in (imu_topic, mag_topic)]
@@ -71,18 +79,36 @@ def read_rosbag(path) -> ArrayLogReader:
                 message = reader.deserialize(raw, connection.msgtype)
                 t = _stamp_s(message, recorded_ns)
                 if connection.topic == imu_topic:
-                    w, a, q = message.angular_velocity, message.linear_acceleration, message.orientation
+                    w, a, q = (
+                        message.angular_velocity,
+                        message.linear_acceleration,
+                        message.orientation,
+                    )
                     has_q = float(message.orientation_covariance[0]) != -1.0
-                    imu_rows.append((t, w.x, w.y, w.z, a.x, a.y, a.z,
-                                     q.w if has_q else np.nan, q.x if has_q else np.nan,
-                                     q.y if has_q else np.nan, q.z if has_q else np.nan))
+                    imu_rows.append(
+                        (
+                            t,
+                            w.x,
+                            w.y,
+                            w.z,
+                            a.x,
+                            a.y,
+                            a.z,
+                            q.w if has_q else np.nan,
+                            q.x if has_q else np.nan,
+                            q.y if has_q else np.nan,
+                            q.z if has_q else np.nan,
+                        )
+                    )
                 else:
                     f = message.magnetic_field
                     mag_rows.append((t, f.x * 1e6, f.y * 1e6, f.z * 1e6))  # T → µT
     except LogFormatError:
         raise
     except Exception as exc:  # noqa: BLE001 — rosbags raises its own errors and many others on bad bytes
-        raise LogFormatError(path, f"unreadable ROS bag ({type(exc).__name__}: {exc})"[:300]) from exc
+        raise LogFormatError(
+            path, f"unreadable ROS bag ({type(exc).__name__}: {exc})"[:300]
+        ) from exc
     if not imu_rows:
         raise LogFormatError(path, f"the topic {imu_topic} holds no message")
     imu = np.array(imu_rows, dtype=float).reshape(-1, 11)
@@ -90,12 +116,21 @@ def read_rosbag(path) -> ArrayLogReader:
     extra = {}
     if np.isfinite(imu[:, 7]).any():
         extra = {f"onboard_q{axis}": (imu[:, 0], imu[:, 7 + j]) for j, axis in enumerate("wxyz")}
-    block = merged_block((imu[:, 0], imu[:, 1:4]), acc=(imu[:, 0], imu[:, 4:7]),
-                         mag=(mag[:, 0], mag[:, 1:4]) if len(mag) else None, extra=extra)
+    block = merged_block(
+        (imu[:, 0], imu[:, 1:4]),
+        acc=(imu[:, 0], imu[:, 4:7]),
+        mag=(mag[:, 0], mag[:, 1:4]) if len(mag) else None,
+        extra=extra,
+    )
     steps = np.diff(block.time_s)
     interval_ms = round(1e3 * float(np.median(steps)), 4) if len(steps) else None
-    header = {"source_format": "ROS bag", "imu_topic": imu_topic, "magnetic_field_topic": mag_topic,
-              "other_imu_topics": [t for _, t in imu_topics[:-1]],
-              "sample_interval_ms": interval_ms, "data_interval_ms": interval_ms,
-              "time_origin_s": float(imu[0, 0]) if len(imu) else None}
+    header = {
+        "source_format": "ROS bag",
+        "imu_topic": imu_topic,
+        "magnetic_field_topic": mag_topic,
+        "other_imu_topics": [t for _, t in imu_topics[:-1]],
+        "sample_interval_ms": interval_ms,
+        "data_interval_ms": interval_ms,
+        "time_origin_s": float(imu[0, 0]) if len(imu) else None,
+    }
     return ArrayLogReader(path, block, header, "rosbag")

@@ -28,27 +28,41 @@ import os
 
 import numpy as np
 
-from core.errors import LogFormatError
-from core.logs.base import ArrayLogReader
-from core.logs.exportfiles import ExportFiles
-from core.logs.merge import merged_block, on_time_base
-from core.logs.tables import parse_table
-from core.samples import GRAVITY_MPS2
+from imuscope.core.errors import LogFormatError
+from imuscope.core.logs.base import ArrayLogReader
+from imuscope.core.logs.exportfiles import ExportFiles
+from imuscope.core.logs.merge import merged_block, on_time_base
+from imuscope.core.logs.tables import parse_table
+from imuscope.core.samples import GRAVITY_MPS2
 
 AXES_HEADER = ("time", "seconds_elapsed")
-SENSOR_FILES = ("Gyroscope.csv", "GyroscopeUncalibrated.csv", "Accelerometer.csv", "TotalAcceleration.csv",
-                "AccelerometerUncalibrated.csv", "Gravity.csv", "Magnetometer.csv", "MagnetometerUncalibrated.csv",
-                "Orientation.csv")
+SENSOR_FILES = (
+    "Gyroscope.csv",
+    "GyroscopeUncalibrated.csv",
+    "Accelerometer.csv",
+    "TotalAcceleration.csv",
+    "AccelerometerUncalibrated.csv",
+    "Gravity.csv",
+    "Magnetometer.csv",
+    "MagnetometerUncalibrated.csv",
+    "Orientation.csv",
+)
 
 
 def looks_like_sensor_logger(head_text: str) -> bool:
     """A Sensor Logger CSV: ``time,seconds_elapsed,`` then axis columns."""
     first = [c.strip().strip('"') for c in head_text.lstrip("\ufeff").split("\n", 1)[0].split(",")]
-    return first[:2] == list(AXES_HEADER) and ({"x", "y", "z"} <= set(first) or {"qx", "qw"} <= set(first))
+    return first[:2] == list(AXES_HEADER) and (
+        {"x", "y", "z"} <= set(first) or {"qx", "qw"} <= set(first)
+    )
 
 
 def is_sensor_logger_export(files: ExportFiles) -> bool:
-    gyro = [n for n in files.names if n.rsplit("/", 1)[-1] in ("Gyroscope.csv", "GyroscopeUncalibrated.csv")]
+    gyro = [
+        n
+        for n in files.names
+        if n.rsplit("/", 1)[-1] in ("Gyroscope.csv", "GyroscopeUncalibrated.csv")
+    ]
     return any(looks_like_sensor_logger(files.head_text(n, 512)) for n in gyro)
 
 
@@ -64,7 +78,9 @@ def _platform(files: ExportFiles, prefix: str) -> tuple[str | None, bool]:
     values = [c.strip().strip('"').lower() for c in lines[1].split(",")]
     record = dict(zip(keys, values))
     platform = next((v for k, v in record.items() if k == "platform"), None)
-    standardised = any(k.startswith("standardis") and v in ("true", "1", "yes") for k, v in record.items())
+    standardised = any(
+        k.startswith("standardis") and v in ("true", "1", "yes") for k, v in record.items()
+    )
     return (platform if platform in ("ios", "android") else None), standardised
 
 
@@ -74,15 +90,27 @@ def _vectors(files: ExportFiles, name: str, axes=("x", "y", "z")):
     table = parse_table(files.read_text(name), where)
     index = [table.index(a) for a in ("time", *axes)]
     if None in index:
-        raise LogFormatError(where, f"Sensor Logger file lacks column(s) "
-                                    f"{', '.join(a for a, j in zip(('time', *axes), index) if j is None)}", line=1)
+        raise LogFormatError(
+            where,
+            f"Sensor Logger file lacks column(s) "
+            f"{', '.join(a for a, j in zip(('time', *axes), index) if j is None)}",
+            line=1,
+        )
     return table.values[:, index[0]] * 1e-9, table.values[:, index[1:]]
 
 
 def read_sensor_logger(path, files: ExportFiles) -> ArrayLogReader:
-    gyro_names = [n for n in files.names if n.rsplit("/", 1)[-1] in ("Gyroscope.csv", "GyroscopeUncalibrated.csv")]
+    gyro_names = [
+        n
+        for n in files.names
+        if n.rsplit("/", 1)[-1] in ("Gyroscope.csv", "GyroscopeUncalibrated.csv")
+    ]
     prefix = gyro_names[0][: -len(gyro_names[0].rsplit("/", 1)[-1])]
-    present = {n[len(prefix):]: n for n in files.names if n.startswith(prefix) and "/" not in n[len(prefix):]}
+    present = {
+        n[len(prefix) :]: n
+        for n in files.names
+        if n.startswith(prefix) and "/" not in n[len(prefix) :]
+    }
     platform, standardised = _platform(files, prefix)
     sign = -1.0 if platform == "ios" and not standardised else 1.0
     used = {}
@@ -96,9 +124,13 @@ def read_sensor_logger(path, files: ExportFiles) -> ArrayLogReader:
     elif "AccelerometerUncalibrated.csv" in present:
         t, values = _vectors(files, present["AccelerometerUncalibrated.csv"])
         norm = np.nanmedian(np.linalg.norm(values, axis=1)) if len(values) else np.nan
-        acc_units = "g" if norm < 0.5 * GRAVITY_MPS2 else "m/s2"  # iOS writes g (≈1), Android m/s² (≈9.8)
+        acc_units = (
+            "g" if norm < 0.5 * GRAVITY_MPS2 else "m/s2"
+        )  # iOS writes g (≈1), Android m/s² (≈9.8)
         acc = (t, values)
-        used["accelerometer"] = f"AccelerometerUncalibrated.csv ({'g' if acc_units == 'g' else 'm/s²'}, told by its norm)"
+        used["accelerometer"] = (
+            f"AccelerometerUncalibrated.csv ({'g' if acc_units == 'g' else 'm/s²'}, told by its norm)"
+        )
     elif "Accelerometer.csv" in present and "Gravity.csv" in present:
         t, user = _vectors(files, present["Accelerometer.csv"])
         gravity = on_time_base(t, *_vectors(files, present["Gravity.csv"]))
@@ -110,7 +142,9 @@ def read_sensor_logger(path, files: ExportFiles) -> ArrayLogReader:
         used["accelerometer"] = "Accelerometer.csv (gravity removed by the phone)"
     if acc is not None:
         acc = (acc[0], sign * acc[1])
-    mag_file = next((f for f in ("Magnetometer.csv", "MagnetometerUncalibrated.csv") if f in present), None)
+    mag_file = next(
+        (f for f in ("Magnetometer.csv", "MagnetometerUncalibrated.csv") if f in present), None
+    )
     mag = _vectors(files, present[mag_file]) if mag_file else None
     if mag_file:
         used["compass"] = mag_file
@@ -122,10 +156,17 @@ def read_sensor_logger(path, files: ExportFiles) -> ArrayLogReader:
     block = merged_block(gyro, acc=acc, mag=mag, extra=extra, acc_units=acc_units)
     steps = np.diff(block.time_s)
     interval_ms = round(1e3 * float(np.median(steps)), 4) if len(steps) else None
-    header = {"source_format": "Sensor Logger export", "platform": platform or "unknown (Metadata.csv absent)",
-              "acceleration_sign": "negated (iOS convention → +1 g up)" if sign < 0 else "as written (Android convention)",
-              "files_used": used, "sample_interval_ms": interval_ms, "data_interval_ms": interval_ms,
-              "time_origin_s": float(np.nanmin(gyro[0])) if len(gyro[0]) else None}
+    header = {
+        "source_format": "Sensor Logger export",
+        "platform": platform or "unknown (Metadata.csv absent)",
+        "acceleration_sign": "negated (iOS convention → +1 g up)"
+        if sign < 0
+        else "as written (Android convention)",
+        "files_used": used,
+        "sample_interval_ms": interval_ms,
+        "data_interval_ms": interval_ms,
+        "time_origin_s": float(np.nanmin(gyro[0])) if len(gyro[0]) else None,
+    }
     if gravity_removed:
         header["acc_gravity_removed"] = True
     return ArrayLogReader(os.fspath(path), block, header, "sensor-logger")

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from core.errors import LogFormatError
+from imuscope.core.errors import LogFormatError
 
 
 MAX_TABLE_BYTES = 1 << 30  # a table is read whole: beyond 1 GiB it is no sensor export
@@ -24,7 +24,7 @@ MAX_TABLE_BYTES = 1 << 30  # a table is read whole: beyond 1 GiB it is no sensor
 def read_text(path) -> str:
     """A text file whole (gzip decompressed), as UTF-8 with U+FFFD for bad bytes; LogFormatError
     if it cannot be read or is larger than MAX_TABLE_BYTES."""
-    from core.logs.textio import read_head
+    from imuscope.core.logs.textio import read_head
 
     data = read_head(path, MAX_TABLE_BYTES + 1)
     if len(data) > MAX_TABLE_BYTES:
@@ -59,11 +59,19 @@ def split_header(line: str, delimiter: str) -> list[str]:
     return [cell.strip().strip('"').strip() for cell in line.rstrip("\r\n").split(delimiter)]
 
 
-_NUMBER = re.compile(r"^[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?$|^[+-]?(nan|inf|infinity)$", re.IGNORECASE)
+_NUMBER = re.compile(
+    r"^[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?$|^[+-]?(nan|inf|infinity)$", re.IGNORECASE
+)
 
 
-def parse_table(text: str, where: str, header_lines: int = 1, delimiter: str | None = None,
-                comment: str | None = None, names_line: int | None = None) -> Table:
+def parse_table(
+    text: str,
+    where: str,
+    header_lines: int = 1,
+    delimiter: str | None = None,
+    comment: str | None = None,
+    names_line: int | None = None,
+) -> Table:
     """The table in ``text`` (``header_lines`` lines of header; line ``names_line`` of them, from 1,
     names the columns: the last by default).
 
@@ -88,8 +96,15 @@ def parse_table(text: str, where: str, header_lines: int = 1, delimiter: str | N
         body = [line.replace(",", ".") for line in body]
     ncols = len(columns)
     try:
-        values = np.loadtxt(io.StringIO("\n".join(body)), delimiter=delimiter, quotechar='"', ndmin=2,
-                            usecols=range(ncols), dtype=float, converters=lambda cell: float(cell) if cell.strip() else np.nan)
+        values = np.loadtxt(
+            io.StringIO("\n".join(body)),
+            delimiter=delimiter,
+            quotechar='"',
+            ndmin=2,
+            usecols=range(ncols),
+            dtype=float,
+            converters=lambda cell: float(cell) if cell.strip() else np.nan,
+        )
     except (ValueError, IndexError):
         values = _parse_slowly(lines, first, delimiter, columns, where)
     return Table(columns, values, first + 1)
@@ -112,6 +127,8 @@ def _parse_slowly(lines, first: int, delimiter: str, columns, where: str) -> np.
             elif _NUMBER.match(cell):
                 row.append(float(cell))
             else:
-                raise LogFormatError(where, f"{cell[:40]!r} is not a number", line=number, column=name)
+                raise LogFormatError(
+                    where, f"{cell[:40]!r} is not a number", line=number, column=name
+                )
         rows.append(row)
     return np.array(rows, dtype=float).reshape(-1, len(columns))

@@ -16,7 +16,7 @@ from __future__ import annotations
 import io
 import zlib
 
-from core.errors import LogFormatError
+from imuscope.core.errors import LogFormatError
 
 GZIP_MAGIC = b"\x1f\x8b"
 READ_BLOCK_BYTES = 1 << 20
@@ -94,7 +94,7 @@ class LenientGzipReader(io.RawIOBase):
 
 def open_bytes(path):
     """A binary stream over the file's content (gzip decompressed). Raises LogFormatError on OSError."""
-    from core.input_files import open_regular
+    from imuscope.core.files.inputs import open_regular
 
     raw = open_regular(path)  # a FIFO, a device: LogFormatError naming it
     magic = raw.read(2)
@@ -130,7 +130,9 @@ class LineChunk:
 
     __slots__ = ("text", "count", "first_line", "complete_last", "_lines")
 
-    def __init__(self, lines_or_text, first_line: int, complete_last: bool = True, count: int | None = None):
+    def __init__(
+        self, lines_or_text, first_line: int, complete_last: bool = True, count: int | None = None
+    ):
         if isinstance(lines_or_text, str):
             self.text = lines_or_text
             self._lines = None
@@ -173,9 +175,12 @@ class LineSource:
         parts = (self._rest + data).split(b"\n")
         self._rest = parts.pop()
         if len(self._rest) > MAX_LINE_BYTES:
-            raise LogFormatError(self._path, f"line longer than {MAX_LINE_BYTES} bytes (not a log line)",
-                                 line=self.next_line + len(self._lines) - self._index + len(parts))
-        self._lines = self._lines[self._index:] + parts
+            raise LogFormatError(
+                self._path,
+                f"line longer than {MAX_LINE_BYTES} bytes (not a log line)",
+                line=self.next_line + len(self._lines) - self._index + len(parts),
+            )
+        self._lines = self._lines[self._index :] + parts
         self._index = 0
 
     def read(self, n: int) -> LineChunk | None:
@@ -186,7 +191,7 @@ class LineSource:
         while len(self._lines) - self._index < n and not self._eof and fills < MAX_FILLS_PER_READ:
             self._fill()
             fills += 1
-        taken = self._lines[self._index:self._index + n]
+        taken = self._lines[self._index : self._index + n]
         self._index += len(taken)
         complete = True
         if len(taken) < n and self._eof and self._rest and self._index >= len(self._lines):

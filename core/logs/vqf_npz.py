@@ -12,10 +12,10 @@ import zipfile
 
 import numpy as np
 
-from core.errors import LogFormatError
-from core.logs.arrays import as_columns, as_rate_hz, check_size
-from core.logs.base import ArrayLogReader
-from core.samples import SampleBlock
+from imuscope.core.errors import LogFormatError
+from imuscope.core.logs.arrays import as_columns, as_rate_hz, check_size
+from imuscope.core.logs.base import ArrayLogReader
+from imuscope.core.samples import SampleBlock
 
 KEYS = ("gyr", "acc", "mag", "sampling_rate")
 
@@ -36,8 +36,11 @@ def _check_members(path) -> None:
                 else:
                     shape, _, dtype = npy_format.read_array_header_2_0(member)
             if dtype.hasobject:
-                raise LogFormatError(path, f"member {key!r} holds Python objects (pickle); refused — "
-                                           f"imuscope never runs code from data files")
+                raise LogFormatError(
+                    path,
+                    f"member {key!r} holds Python objects (pickle); refused — "
+                    f"imuscope never runs code from data files",
+                )
             check_size(path, key, shape, dtype.itemsize, info.file_size)
 
 
@@ -56,18 +59,25 @@ def read_vqf_npz(path) -> ArrayLogReader:
     except MemoryError as exc:
         raise LogFormatError(path, "npz member larger than memory (corrupt?)") from exc
     except Exception as exc:  # noqa: BLE001 — zipfile/numpy raise many types on bad bytes
-        raise LogFormatError(path, f"unreadable .npz file ({type(exc).__name__}: {exc})"[:300]) from exc
+        raise LogFormatError(
+            path, f"unreadable .npz file ({type(exc).__name__}: {exc})"[:300]
+        ) from exc
     missing = [key for key in ("gyr", "acc", "sampling_rate") if key not in arrays]
     if missing:
-        raise LogFormatError(path, f"not a VQF recording: missing {', '.join(missing)} "
-                                   f"(found: {', '.join(names[:12]) or 'nothing'})")
+        raise LogFormatError(
+            path,
+            f"not a VQF recording: missing {', '.join(missing)} "
+            f"(found: {', '.join(names[:12]) or 'nothing'})",
+        )
     rate_hz = as_rate_hz(path, "sampling_rate", arrays["sampling_rate"])
     gyro = as_columns(path, "gyr", arrays["gyr"], 3)
     n = gyro.shape[0]
     acc = as_columns(path, "acc", arrays["acc"], 3, n)
     mag = as_columns(path, "mag", arrays["mag"], 3, n) if "mag" in arrays else None
     with np.errstate(over="ignore", invalid="ignore"):  # absurd values become inf → invalid
-        block = SampleBlock.from_si(np.arange(n) / rate_hz, acc_mps2=acc, gyro_radps=gyro, mag_microtesla=mag)
+        block = SampleBlock.from_si(
+            np.arange(n) / rate_hz, acc_mps2=acc, gyro_radps=gyro, mag_microtesla=mag
+        )
     header = {
         "source_format": "vqf-npz",
         "device": "VQF test recording",

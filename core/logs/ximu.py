@@ -12,7 +12,7 @@
 The gyroscope's file sets the time base; the magnetometer is interpolated onto it. The onboard
 quaternion is the device's own AHRS estimate (its earth frame is x-io's, NWU by default), kept as
 the extra columns ``onboard_qw``… — a peer to compare with, not a reference; so is the high-g
-accelerometer (``high_g_acc_x_g``…). Column units as in ``core.logs.xio``.
+accelerometer (``high_g_acc_x_g``…). Column units as in ``imuscope.core.logs.xio``.
 """
 
 from __future__ import annotations
@@ -21,12 +21,12 @@ import os
 
 import numpy as np
 
-from core.errors import LogFormatError
-from core.logs.base import ArrayLogReader
-from core.logs.exportfiles import ExportFiles
-from core.logs.merge import merged_block
-from core.logs.tables import parse_table
-from core.logs.xio import _COLUMN_RE, _SENSORS, _TIME_COLUMNS, _UNIT_FACTORS
+from imuscope.core.errors import LogFormatError
+from imuscope.core.logs.base import ArrayLogReader
+from imuscope.core.logs.exportfiles import ExportFiles
+from imuscope.core.logs.merge import merged_block
+from imuscope.core.logs.tables import parse_table
+from imuscope.core.logs.xio import _COLUMN_RE, _SENSORS, _TIME_COLUMNS, _UNIT_FACTORS
 
 XIMU3_MAIN = "Inertial.csv"
 NGIMU_MAIN = "sensors.csv"
@@ -57,15 +57,24 @@ def _table_sensors(table, where):
             continue
         factor = _UNIT_FACTORS[sensor].get(match.group("unit").strip().lower().replace(" ", ""))
         if factor is None:
-            raise LogFormatError(where, f"unknown unit {match.group('unit')!r}", line=1, column=name)
+            raise LogFormatError(
+                where, f"unknown unit {match.group('unit')!r}", line=1, column=name
+            )
         axes.setdefault(sensor, {})[match.group("axis").upper()] = table.values[:, j] * factor
-    return time_s, {s: np.column_stack([a[k] for k in "XYZ"]) for s, a in axes.items() if set(a) == {"X", "Y", "Z"}}
+    return time_s, {
+        s: np.column_stack([a[k] for k in "XYZ"])
+        for s, a in axes.items()
+        if set(a) == {"X", "Y", "Z"}
+    }
 
 
 def _quaternion(table, where):
     lowered = [c.lower() for c in table.columns]
     time_index = next((j for j, c in enumerate(lowered) if c in _TIME_COLUMNS), None)
-    names = [next((j for j, c in enumerate(lowered) if c in (axis, f"quaternion {axis}")), None) for axis in "wxyz"]
+    names = [
+        next((j for j, c in enumerate(lowered) if c in (axis, f"quaternion {axis}")), None)
+        for axis in "wxyz"
+    ]
     if time_index is None or None in names:
         return None
     return table.values[:, time_index] * _TIME_COLUMNS[lowered[time_index]], table.values[:, names]
@@ -74,8 +83,14 @@ def _quaternion(table, where):
 def read_ximu_export(path, files: ExportFiles) -> ArrayLogReader:
     kind, main = find_main(files)
     prefix = main[: -len(main.rsplit("/", 1)[-1])]
-    siblings = {n[len(prefix):].lower(): n for n in files.names if n.startswith(prefix) and "/" not in n[len(prefix):]}
-    time_s, sensors = _table_sensors(parse_table(files.read_text(main), files.where(main)), files.where(main))
+    siblings = {
+        n[len(prefix) :].lower(): n
+        for n in files.names
+        if n.startswith(prefix) and "/" not in n[len(prefix) :]
+    }
+    time_s, sensors = _table_sensors(
+        parse_table(files.read_text(main), files.where(main)), files.where(main)
+    )
     if "gyro" not in sensors:
         raise LogFormatError(files.where(main), "no gyroscope columns", line=1)
     used = {"gyroscope": main}
@@ -83,27 +98,50 @@ def read_ximu_export(path, files: ExportFiles) -> ArrayLogReader:
     mag = (time_s, sensors["mag"]) if "mag" in sensors else None
     if mag is None and "magnetometer.csv" in siblings:
         name = siblings["magnetometer.csv"]
-        mag_t, mag_sensors = _table_sensors(parse_table(files.read_text(name), files.where(name)), files.where(name))
+        mag_t, mag_sensors = _table_sensors(
+            parse_table(files.read_text(name), files.where(name)), files.where(name)
+        )
         if "mag" in mag_sensors:
             mag = (mag_t, mag_sensors["mag"])
             used["compass"] = name
     extra = {}
     quat_name = siblings.get("quaternion.csv")
     if quat_name:
-        found = _quaternion(parse_table(files.read_text(quat_name), files.where(quat_name)), files.where(quat_name))
+        found = _quaternion(
+            parse_table(files.read_text(quat_name), files.where(quat_name)), files.where(quat_name)
+        )
         if found:
-            extra.update({f"onboard_q{axis}": (found[0], found[1][:, j]) for j, axis in enumerate("wxyz")})
+            extra.update(
+                {f"onboard_q{axis}": (found[0], found[1][:, j]) for j, axis in enumerate("wxyz")}
+            )
             used["onboard orientation"] = quat_name
     high_g = siblings.get("highgaccelerometer.csv")
     if high_g:
-        hg_t, hg = _table_sensors(parse_table(files.read_text(high_g), files.where(high_g)), files.where(high_g))
+        hg_t, hg = _table_sensors(
+            parse_table(files.read_text(high_g), files.where(high_g)), files.where(high_g)
+        )
         if "acc" in hg:
-            extra.update({f"high_g_acc_{axis}_g": (hg_t, hg["acc"][:, j]) for j, axis in enumerate("xyz")})
+            extra.update(
+                {f"high_g_acc_{axis}_g": (hg_t, hg["acc"][:, j]) for j, axis in enumerate("xyz")}
+            )
             used["high-g accelerometer"] = high_g
-    block = merged_block((time_s, sensors["gyro"]), acc=acc, mag=mag, extra=extra,
-                         acc_units="g", gyro_units="deg/s", mag_units="gauss")
+    block = merged_block(
+        (time_s, sensors["gyro"]),
+        acc=acc,
+        mag=mag,
+        extra=extra,
+        acc_units="g",
+        gyro_units="deg/s",
+        mag_units="gauss",
+    )
     steps = np.diff(block.time_s)
     interval_ms = round(1e3 * float(np.median(steps)), 4) if len(steps) else None
-    header = {"source_format": "x-IMU3 GUI export" if kind == "x-imu3" else "NGIMU / x-IMU export",
-              "files_used": used, "sample_interval_ms": interval_ms, "data_interval_ms": interval_ms}
-    return ArrayLogReader(os.fspath(path), block, header, "ximu3-export" if kind == "x-imu3" else "ngimu-export")
+    header = {
+        "source_format": "x-IMU3 GUI export" if kind == "x-imu3" else "NGIMU / x-IMU export",
+        "files_used": used,
+        "sample_interval_ms": interval_ms,
+        "data_interval_ms": interval_ms,
+    }
+    return ArrayLogReader(
+        os.fspath(path), block, header, "ximu3-export" if kind == "x-imu3" else "ngimu-export"
+    )

@@ -3,6 +3,6 @@
 ``live_source`` (a device opened, its reader thread, ring buffer, recorder and attach watcher),
 ``backend`` (the pipeline and engine choices the window offers), ``buffers`` (fixed-size plot
 columns), ``display_frame`` (samples and results → the plots' columns), ``plot_table`` (the plots
-described as data) and ``range_stats`` (a time range's statistics). The window (``app.gui``)
+described as data) and ``range_stats`` (a time range's statistics). The window (``imuscope.app.gui``)
 draws what these compute; the tests run them without a display.
 """

@@ -47,21 +47,26 @@ class RollingColumns:
         self._append_block(time_s, block, break_gaps_s)
 
     def append_rows(self, rows, break_gaps_s: float | None = None) -> None:
-        """Add the rows of a ``core.session.result_ring.ResultRows`` (the columns this buffer
+        """Add the rows of a ``imuscope.core.session.result_ring.ResultRows`` (the columns this buffer
         keeps, by name; one the rows lack: NaN), as :meth:`append` does."""
         n = len(rows)
         if n == 0:
             return
         if self._rows_index is not rows.index:  # the same ring gives the same index each time
             mine = [i for i, name in enumerate(self.columns) if name in rows.index]
-            self._rows_map = (np.array(mine, dtype=int), np.array([rows.index[self.columns[i]] for i in mine], dtype=int))
+            self._rows_map = (
+                np.array(mine, dtype=int),
+                np.array([rows.index[self.columns[i]] for i in mine], dtype=int),
+            )
             self._rows_index = rows.index
         mine, theirs = self._rows_map
         block = np.full((n, len(self.columns)), np.nan)
         block[:, mine] = rows.values[:, theirs]
         self._append_block(np.asarray(rows.time_s, dtype=float), block, break_gaps_s)
 
-    def _append_block(self, time_s: np.ndarray, block: np.ndarray, break_gaps_s: float | None) -> None:
+    def _append_block(
+        self, time_s: np.ndarray, block: np.ndarray, break_gaps_s: float | None
+    ) -> None:
         n = time_s.shape[0]
         if break_gaps_s is not None:
             previous = self._time[(self._head - 1) % self.capacity] if self.count else time_s[0]
@@ -73,7 +78,7 @@ class RollingColumns:
                 block = np.insert(block, gaps, np.nan, axis=0)
                 n = time_s.shape[0]
         if n >= self.capacity:
-            time_s, block, n = time_s[-self.capacity:], block[-self.capacity:], self.capacity
+            time_s, block, n = time_s[-self.capacity :], block[-self.capacity :], self.capacity
         cap = self.capacity
         positions = (self._head + np.arange(n)) % cap
         self._time[positions] = time_s
@@ -96,8 +101,9 @@ class RollingColumns:
         return self._data[self._window(), self._index[name]]
 
 
-def peak_decimate(time_s: np.ndarray, columns: list[np.ndarray], bin_s: float,
-                  max_points_per_bin: int = 2) -> tuple[np.ndarray, list[np.ndarray]]:
+def peak_decimate(
+    time_s: np.ndarray, columns: list[np.ndarray], bin_s: float, max_points_per_bin: int = 2
+) -> tuple[np.ndarray, list[np.ndarray]]:
     """Reduce curves for drawing: per time bin of ``bin_s`` seconds, its minimum then maximum.
 
     A curve drawn through (min, max) pairs per pixel column looks the same as the full-rate

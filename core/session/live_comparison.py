@@ -3,7 +3,7 @@ by time to the samples the first engine has released.
 
 Both engines get every block the device delivers; an engine with look-ahead (the report's
 method holds 5 samples back) releases later than one without, so the two are matched by sample
-time, not by position in a block. The live session (``core.session.live_session``) runs it in
+time, not by position in a block. The live session (``imuscope.core.session.live_session``) runs it in
 its worker thread, beside the first engine.
 """
 
@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from core.samples import SampleBlock
+from imuscope.core.samples import SampleBlock
 
 HELD_S = 5.0  # estimates older than this behind the newest one asked for are dropped unmatched
 
@@ -44,7 +44,11 @@ class LiveComparison:
             found = self._time_s[index] == time_s
             quat[found], pos[found] = self._quat[index[found]], self._pos_m[index[found]]
             keep = self._time_s > min(float(time_s[-1]), float(self._time_s[-1]) - HELD_S)
-            self._time_s, self._quat, self._pos_m = self._time_s[keep], self._quat[keep], self._pos_m[keep]
+            self._time_s, self._quat, self._pos_m = (
+                self._time_s[keep],
+                self._quat[keep],
+                self._pos_m[keep],
+            )
         return quat, pos
 
     def reset_position(self) -> None:

@@ -1,10 +1,10 @@
 """The live pipeline off the GUI thread: a device's samples → results, in a worker of its own.
 
-A :class:`LiveSession` sits on a started or not yet started :class:`~core.session.live_source.LiveSource`.
+A :class:`LiveSession` sits on a started or not yet started :class:`~imuscope.core.session.live_source.LiveSource`.
 A listener on the source's reader thread only wakes the session's worker thread; the worker
 pulls what is new (at the data interval), runs the live pipeline, the compared engine, the
 ground truth (the simulator's) and the UDP output on it, and appends each released sample's
-display-frame columns to a :class:`~core.session.result_ring.ResultRing`. The window pulls the
+display-frame columns to a :class:`~imuscope.core.session.result_ring.ResultRing`. The window pulls the
 newest rows since the sequence number it last saw, on its display timer, and only draws: a slow
 engine or a busy worker never stalls the window, and a busy window never stalls the pipeline or
 a recording (the reader thread does no processing of its own).
@@ -25,13 +25,19 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from core.pipeline import ReleasedSamples
-from core.session.display_frame import compare_attitude_columns, display_columns, reference_columns
-from core.session.plot_table import all_columns
-from core.session.result_ring import ResultRing, ResultRows
-from core.zupt import ZuptParams
+from imuscope.core.motion.pipeline import ReleasedSamples
+from imuscope.core.session.display_frame import (
+    compare_attitude_columns,
+    display_columns,
+    reference_columns,
+)
+from imuscope.core.session.plot_table import all_columns
+from imuscope.core.session.result_ring import ResultRing, ResultRows
+from imuscope.core.motion.zupt import ZuptParams
 
-RESULT_RING_S = 20.0  # the window may stall this long (a modal dialog's first paint) and lose no row
+RESULT_RING_S = (
+    20.0  # the window may stall this long (a modal dialog's first paint) and lose no row
+)
 WAKE_POLL_S = 0.05  # the worker looks for new samples at least this often, woken or not
 JOIN_TIMEOUT_S = 5.0
 POSITION_COLUMNS = ("pos_m_x", "pos_m_y", "pos_m_z")
@@ -106,30 +112,43 @@ class LiveSession:
     thread instead (tests, a headless tool).
     """
 
-    def __init__(self, source, pipeline, zupt_params: ZuptParams | None = None, fallback=None,
-                 ring_s: float = RESULT_RING_S, in_reader: bool = False):
+    def __init__(
+        self,
+        source,
+        pipeline,
+        zupt_params: ZuptParams | None = None,
+        fallback=None,
+        ring_s: float = RESULT_RING_S,
+        in_reader: bool = False,
+    ):
         """``in_reader``: process in the reader's thread, after the ring buffer has the block
         (one thread fewer to wake, so results come sooner on a busy machine; but a slow engine
         then delays the device's next read) instead of in a worker thread of its own."""
         if fallback is None:
-            from core.session.backend import TiltHeadingPipeline as fallback
+            from imuscope.core.session.backend import TiltHeadingPipeline as fallback
         self.source = source
         self.lock = threading.RLock()  # held by each step and by every change from outside
         self._pipeline = pipeline
         self.zupt_params = zupt_params or ZuptParams()
         self._fallback = fallback
-        self.comparison = None  # core.session.live_comparison.LiveComparison, or None
-        self.streamer = None  # core.udp_stream.UdpStreamer, or None
-        self.truth_wanted = False  # evaluate the simulator's truth (~0.3 ms a step): a plot shows it
+        self.comparison = None  # imuscope.core.session.live_comparison.LiveComparison, or None
+        self.streamer = None  # imuscope.core.udp.stream.UdpStreamer, or None
+        self.truth_wanted = (
+            False  # evaluate the simulator's truth (~0.3 ms a step): a plot shows it
+        )
         self.ring = ResultRing(int(ring_s * source.sample_rate_hz) + 16, result_columns())
         self.newest = NewestState(np.array([1.0, 0.0, 0.0, 0.0]), np.zeros(3))
-        self.position_reset_seq = 0  # rows from here on are measured from the origin Reset position set
+        self.position_reset_seq = (
+            0  # rows from here on are measured from the origin Reset position set
+        )
         self.error: BaseException | None = None  # what stopped the worker, if anything did
         self.steps = 0  # processing steps that released samples
         self.worker_cpu_s = 0.0  # CPU time the worker thread has spent in steps (for the benchmark)
         self._released = ReleasedSamples()
         self._origin_enu = np.zeros(3)
-        self._truth_offset: np.ndarray | None = None  # moves the true position onto the estimate's start
+        self._truth_offset: np.ndarray | None = (
+            None  # moves the true position onto the estimate's start
+        )
         self._pipeline_warned = False
         self._notices: collections.deque = collections.deque(maxlen=32)
         self._wake = threading.Event()
@@ -137,7 +156,9 @@ class LiveSession:
         self.in_reader = bool(in_reader)
         self._listener = _InReader(self) if self.in_reader else _Wake(self._wake)
         # Not a daemon: a worker left running is a bug the test suite must see (conftest fails it).
-        self._thread = threading.Thread(target=self._run, name="imuscope-live-session", daemon=False)
+        self._thread = threading.Thread(
+            target=self._run, name="imuscope-live-session", daemon=False
+        )
         self._started = False
 
     # --- lifecycle -------------------------------------------------------------------------
@@ -190,7 +211,9 @@ class LiveSession:
             self.step()
         except Exception as exc:  # stored and said, never swallowed: the window shows it
             self.error = exc
-            self._notices.append(Notice("error", f"Live processing stopped ({type(exc).__name__}: {exc})"))
+            self._notices.append(
+                Notice("error", f"Live processing stopped ({type(exc).__name__}: {exc})")
+            )
         finally:
             self.worker_cpu_s += time.thread_time() - started
 
@@ -289,8 +312,13 @@ class LiveSession:
         except Exception as exc:  # an engine failing on the device's data: tilt and heading go on
             if not self._pipeline_warned:
                 self._pipeline_warned = True
-                self._notices.append(Notice("pipeline", f"Fusion pipeline failed ({type(exc).__name__}: {exc}); "
-                                                        "showing tilt and heading only"))
+                self._notices.append(
+                    Notice(
+                        "pipeline",
+                        f"Fusion pipeline failed ({type(exc).__name__}: {exc}); "
+                        "showing tilt and heading only",
+                    )
+                )
             self._pipeline = self._fallback()
             self._released.forget()
             return self._pipeline.process(block)
@@ -303,7 +331,11 @@ class LiveSession:
             comparison.process(pulled)
         except Exception as exc:  # the compared engine failing must not stop the first
             self.comparison = None
-            self._notices.append(Notice("compare", f"compare: {comparison.name} failed ({type(exc).__name__}: {exc})"))
+            self._notices.append(
+                Notice(
+                    "compare", f"compare: {comparison.name} failed ({type(exc).__name__}: {exc})"
+                )
+            )
 
     def _compared_columns(self, block, columns: dict) -> np.ndarray | None:
         """The compared engine's attitude (dashed) and positions for the released samples, into
@@ -313,7 +345,9 @@ class LiveSession:
             return None
         quat, pos = comparison.take(block.time_s)
         columns.update(compare_attitude_columns(len(block), quat))
-        for i, name in enumerate(COMPARED_POSITION_COLUMNS):  # Reset position resets its pipeline too
+        for i, name in enumerate(
+            COMPARED_POSITION_COLUMNS
+        ):  # Reset position resets its pipeline too
             columns[name] = pos[:, i]
         known = np.flatnonzero(np.isfinite(quat[:, 0]))
         return quat[known[-1]] if len(known) else self.newest.compared_quat
@@ -325,7 +359,9 @@ class LiveSession:
         quat_ref, pos_ref = truth
         if self._truth_offset is None:  # aligned where the estimate starts
             self._truth_offset = pos[0] - pos_ref[0]
-        columns.update(reference_columns(len(block), results.quat, quat_ref, pos_ref + self._truth_offset))
+        columns.update(
+            reference_columns(len(block), results.quat, quat_ref, pos_ref + self._truth_offset)
+        )
 
     def _newest(self, block, results, pos, compared_quat, seq: int) -> NewestState:
         before = self.newest
@@ -334,6 +370,13 @@ class LiveSession:
             acc = block.acc_g[np.flatnonzero(block.acc_valid)[-1]].copy()
         if block.mag_valid.any():
             mag = block.mag_gauss[np.flatnonzero(block.mag_valid)[-1]].copy()
-        return NewestState(np.array(results.quat[-1], dtype=float), pos[-1].copy(),
-                           np.array(results.vel_mps[-1], dtype=float), acc, mag, compared_quat,
-                           float(block.time_s[-1]), seq)
+        return NewestState(
+            np.array(results.quat[-1], dtype=float),
+            pos[-1].copy(),
+            np.array(results.vel_mps[-1], dtype=float),
+            acc,
+            mag,
+            compared_quat,
+            float(block.time_s[-1]),
+            seq,
+        )

@@ -1,12 +1,12 @@
 """A live device as the window sees it: reader thread → ring buffer, pulled at display rate.
 
-Qt-free. The reader thread fans blocks out to the :class:`~core.ringbuffer.SampleRing`, an
+Qt-free. The reader thread fans blocks out to the :class:`~imuscope.core.session.ringbuffer.SampleRing`, an
 arrival clock (host time each block arrived, for the latency figure) and, while recording, a
-:class:`~core.recorder.Recorder` behind a lock so that stopping a recording never races a write.
+:class:`~imuscope.core.session.recorder.Recorder` behind a lock so that stopping a recording never races a write.
 
 The data interval is the vendor's: :meth:`LiveSource.pull` (what the plots, the 3D view and the
 live pipeline get) groups the stream into events at the chosen interval, averaged as the vendor
-library does (``core.devices.interval``). The ring, the wizards that read it and the recorder
+library does (``imuscope.core.devices.interval``). The ring, the wizards that read it and the recorder
 keep every raw sample (compass latency, for one, is counted in 4 ms samples).
 """
 
@@ -21,12 +21,16 @@ from pathlib import Path
 
 import numpy as np
 
-from core.devices import open_device
-from core.devices.interval import (FASTEST_INTERVAL_MS, DataIntervalAverager, DataIntervalError,
-                                   validate_interval_ms)
-from core.reader import ReaderThread
-from core.ringbuffer import SampleRing
-from core.samples import SampleBlock
+from imuscope.core.devices import open_device
+from imuscope.core.devices.interval import (
+    FASTEST_INTERVAL_MS,
+    DataIntervalAverager,
+    DataIntervalError,
+    validate_interval_ms,
+)
+from imuscope.core.session.reader import ReaderThread
+from imuscope.core.session.ringbuffer import SampleRing
+from imuscope.core.samples import SampleBlock
 
 RING_SECONDS = 600.0  # the live buffer: what "Save the last 10 minutes" writes (~12 MB at 250 Hz)
 BUFFER_NAME = f"the last {RING_SECONDS / 60:g} minutes"
@@ -102,7 +106,9 @@ class LockedRecorder:
     def on_event(self, event):
         with self._lock:
             if event.kind == "calibration":
-                self.recorder.continue_in_new_file(self.header_now(), "the device's corrections changed")
+                self.recorder.continue_in_new_file(
+                    self.header_now(), "the device's corrections changed"
+                )
             else:
                 self.recorder.on_event(event)
 
@@ -122,7 +128,7 @@ class AttachWatcher:
     """Listener: applies the device's profile on every attach and tracks the connection state.
 
     Runs in the reader thread. On "connected" it loads the profile of the attached serial and
-    applies what the device can hold (``core.profiles.apply_to_device``); ``profile_header`` is
+    applies what the device can hold (``imuscope.core.calibration.profiles.apply_to_device``); ``profile_header`` is
     then what processing must still apply (the pipeline's profile, and the recording header).
     A "disconnected" event marks the source as waiting for a replug; "reconnected" clears it
     (the driver re-applies its host-side settings itself).
@@ -134,7 +140,9 @@ class AttachWatcher:
         self.profile_header: dict | None = None
         self.profile_problems: list[str] = []
         self.generation = 0  # bumps whenever profile_header changes, so the GUI can follow
-        self._applied: list[str] = []  # what the profile last put on the device (core.profiles.apply_to_device)
+        self._applied: list[
+            str
+        ] = []  # what the profile last put on the device (imuscope.core.calibration.profiles.apply_to_device)
         # Held while a profile is applied: the settings it requests may take effect on the reader
         # thread before profile_header is set, and a recording's next header must see both.
         self.lock = threading.Lock()
@@ -161,7 +169,7 @@ class AttachWatcher:
         self._apply_profile()
 
     def _apply_profile(self) -> None:
-        from core.profiles import apply_to_device, load_profile
+        from imuscope.core.calibration.profiles import apply_to_device, load_profile
 
         with self.lock:
             profile = load_profile(self.profile_serial)
@@ -216,7 +224,9 @@ class LiveSource:
         info = self.device.info
         try:
             interval_ms = validate_interval_ms(info.data_interval_ms)
-        except DataIntervalError:  # a backend's native interval that no 1056 has (a 10 ms simulator)
+        except (
+            DataIntervalError
+        ):  # a backend's native interval that no 1056 has (a 10 ms simulator)
             interval_ms = FASTEST_INTERVAL_MS  # → every sample
         return DataIntervalAverager(interval_ms, info.sample_interval_ms)
 
@@ -268,14 +278,19 @@ class LiveSource:
         """Record into ``folder`` under an automatic name (see :func:`automatic_recording_path`)."""
         return self.record_to(automatic_recording_path(folder), extra_header)
 
-    def record_to(self, path, extra_header: dict | None = None, new_file_on_reconnect: bool = False,
-                  seconds: float | None = None) -> Path:
+    def record_to(
+        self,
+        path,
+        extra_header: dict | None = None,
+        new_file_on_reconnect: bool = False,
+        seconds: float | None = None,
+    ) -> Path:
         """Start writing the stream to ``path`` (CSV v1; ``.csv.gz`` compresses); after a replug
         continue in the same file or, with ``new_file_on_reconnect``, in ``name-2.csv``…
         ``seconds``: write exactly that much device time, then ``recording_complete`` is True
         (the window then stops the recording)."""
-        from core.reader import DeviceTimeLimit
-        from core.recorder import Recorder
+        from imuscope.core.session.reader import DeviceTimeLimit
+        from imuscope.core.session.recorder import Recorder
 
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -287,7 +302,9 @@ class LiveSource:
         if seconds is not None:
             extra["planned_duration_s"] = float(seconds)
         header_now = functools.partial(self.log_header, extra)
-        recorder = Recorder(path, header_now(), new_file_on_reconnect=new_file_on_reconnect, markers=True)
+        recorder = Recorder(
+            path, header_now(), new_file_on_reconnect=new_file_on_reconnect, markers=True
+        )
         self._recording = LockedRecorder(recorder, header_now)
         self._time_limit = None if seconds is None else DeviceTimeLimit(self._recording, seconds)
         self.reader.add_listener(self._time_limit or self._recording)
@@ -305,9 +322,12 @@ class LiveSource:
     def log_header(self, extra: dict | None = None) -> dict:
         """The header a recording of this device starts with now: the device's info (the
         corrections in force), the profile processing must still apply, and ``extra``."""
-        from core.recorder import log_header
+        from imuscope.core.session.recorder import log_header
 
-        return log_header(self.device.info.header(), {"profile": self.attach.current_profile_header(), **(extra or {})})
+        return log_header(
+            self.device.info.header(),
+            {"profile": self.attach.current_profile_header(), **(extra or {})},
+        )
 
     def buffered_log(self, extra_header: dict | None = None) -> tuple[SampleBlock, dict]:
         """What the ring still holds, as a log one could have recorded: every raw sample of the
@@ -317,9 +337,14 @@ class LiveSource:
         truth = self.truth_at(block.time_s)
         if truth is not None:
             block.true_quat, block.true_pos_m = truth
-        began = datetime.now(timezone.utc) - timedelta(seconds=block.duration_s if len(block) else 0.0)
-        extra = {**(extra_header or {}), "recorded_at": began.isoformat(timespec="seconds"),
-                 "saved_from_live_buffer_s": round(block.duration_s, 3) if len(block) else 0.0}
+        began = datetime.now(timezone.utc) - timedelta(
+            seconds=block.duration_s if len(block) else 0.0
+        )
+        extra = {
+            **(extra_header or {}),
+            "recorded_at": began.isoformat(timespec="seconds"),
+            "saved_from_live_buffer_s": round(block.duration_s, 3) if len(block) else 0.0,
+        }
         return block, self.log_header(extra)
 
     def reapply_profile(self) -> bool:
@@ -366,7 +391,9 @@ class LiveSource:
         limit, self._time_limit = self._time_limit, None
         if recording is None:
             return None
-        self.reader.remove_listener(limit or recording)  # calls on_stop → close, after any write finishes
+        self.reader.remove_listener(
+            limit or recording
+        )  # calls on_stop → close, after any write finishes
         return recording.recorder
 
     def close(self) -> None:

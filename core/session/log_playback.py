@@ -1,9 +1,9 @@
 """A log played as a live device is: ``replay://PATH`` → reader thread → ring, read at display rate.
 
 Qt-free. What the calibration wizards read a loaded log through, so that they see it exactly as
-they see a device: blocks handed out by the one replay device (``core.devices.replay``), paced by
-the log's own timestamps × ``speed``, written by a :class:`~core.reader.ReaderThread` into a
-:class:`~core.ringbuffer.SampleRing`. :meth:`LogPlayback.restart` plays it again (from a time).
+they see a device: blocks handed out by the one replay device (``imuscope.core.devices.replay``), paced by
+the log's own timestamps × ``speed``, written by a :class:`~imuscope.core.session.reader.ReaderThread` into a
+:class:`~imuscope.core.session.ringbuffer.SampleRing`. :meth:`LogPlayback.restart` plays it again (from a time).
 
     with LogPlayback("walk.csv", speed=50) as playback:
         block, cursor = playback.ring.read_new(0)
@@ -13,12 +13,14 @@ from __future__ import annotations
 
 import threading
 
-from core.devices.replay import ReplayDevice, replay_url_for
-from core.reader import ReaderThread
-from core.ringbuffer import SampleRing
+from imuscope.core.devices.replay import ReplayDevice, replay_url_for
+from imuscope.core.session.reader import ReaderThread
+from imuscope.core.session.ringbuffer import SampleRing
 
 WIZARD_SPEED = 50.0  # 2 s of log per 40 ms pull: the user sees the capture build up, fast
-RING_SAMPLES = 250 * 600  # ten minutes at 250 Hz: 12 s of wall time at WIZARD_SPEED before a slow reader loses any
+RING_SAMPLES = (
+    250 * 600
+)  # ten minutes at 250 Hz: 12 s of wall time at WIZARD_SPEED before a slow reader loses any
 
 
 class _Arrivals:
@@ -35,12 +37,17 @@ class _Arrivals:
 
 
 class LogPlayback:
-    """``path`` (any log :func:`core.logs.open_log` reads) played through ``replay://`` into
+    """``path`` (any log :func:`imuscope.core.logs.open_log` reads) played through ``replay://`` into
     ``ring``. ``speed``: × real time (0: as fast as possible); ``block_s``: log time per block
     (default: the replay device's, 20 ms of wall time). Use as a context manager or close()."""
 
-    def __init__(self, path, speed: float = WIZARD_SPEED, block_s: float | None = None,
-                 capacity_samples: int = RING_SAMPLES):
+    def __init__(
+        self,
+        path,
+        speed: float = WIZARD_SPEED,
+        block_s: float | None = None,
+        capacity_samples: int = RING_SAMPLES,
+    ):
         self.path = path
         self.url = replay_url_for(path, speed=speed)
         self.speed, self.block_s = float(speed), block_s
@@ -51,8 +58,13 @@ class LogPlayback:
         self._start(None)  # LogFormatError for a bad file, before any thread starts
 
     def _start(self, start_s: float | None) -> None:
-        self.device = ReplayDevice(self.url, self.path, speed=self.speed, start_s=start_s,
-                                   block_ms=None if self.block_s is None else 1000.0 * self.block_s)
+        self.device = ReplayDevice(
+            self.url,
+            self.path,
+            speed=self.speed,
+            start_s=start_s,
+            block_ms=None if self.block_s is None else 1000.0 * self.block_s,
+        )
         self.ring.clear()
         self.reader = ReaderThread(self.device, name="imuscope-log-playback")
         self.reader.add_listener(self.ring)

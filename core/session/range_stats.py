@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from core.session.plot_table import PLOTS, PlotSpec
+from imuscope.core.session.plot_table import PLOTS, PlotSpec
 
 SIGNIFICANT_DIGITS = 4
 NO_VALUE = "–"
@@ -50,17 +50,35 @@ def _one(values: np.ndarray, spec: PlotSpec, label: str) -> ChannelStats:
     n = int(finite.size)
     nan = float("nan")
     if not n:
-        return ChannelStats(spec.short_title, label, spec.unit, spec.lanes, nan, nan, nan, nan, nan, nan, nan, 0)
+        return ChannelStats(
+            spec.short_title, label, spec.unit, spec.lanes, nan, nan, nan, nan, nan, nan, nan, 0
+        )
     mean = (total if finite is values else float(np.sum(finite))) / n
     deviation = finite - mean
-    sd = float(np.sqrt(np.dot(deviation, deviation) / (n - 1))) if n > 1 else nan  # two-pass: no cancellation
+    sd = (
+        float(np.sqrt(np.dot(deviation, deviation) / (n - 1))) if n > 1 else nan
+    )  # two-pass: no cancellation
     rms = float(np.sqrt(np.dot(finite, finite) / n))
     share = float(np.count_nonzero(finite > 0.5)) / n if spec.lanes else nan
-    return ChannelStats(spec.short_title, label, spec.unit, spec.lanes, mean, sd, rms, float(finite.min()),
-                        float(finite.max()), float(finite[-1] - finite[0]), share, n)
+    return ChannelStats(
+        spec.short_title,
+        label,
+        spec.unit,
+        spec.lanes,
+        mean,
+        sd,
+        rms,
+        float(finite.min()),
+        float(finite.max()),
+        float(finite[-1] - finite[0]),
+        share,
+        n,
+    )
 
 
-def channel_statistics(column_of, index: slice, specs: tuple[PlotSpec, ...] = PLOTS) -> list[ChannelStats]:
+def channel_statistics(
+    column_of, index: slice, specs: tuple[PlotSpec, ...] = PLOTS
+) -> list[ChannelStats]:
     """One row per plotted channel (plot-table order; dashed reference lines that are constants,
     such as a threshold, are left out), ``column_of(name)`` giving a display-frame column."""
     rows = []
@@ -81,8 +99,9 @@ def significant(value: float, digits: int = SIGNIFICANT_DIGITS) -> str:
     return text[1:] if text.startswith("-") and not text.strip("-0.") else text
 
 
-def stats_table_text(rows: list[ChannelStats], start_s: float, stop_s: float, samples: int,
-                     trajectory: str = "") -> str:
+def stats_table_text(
+    rows: list[ChannelStats], start_s: float, stop_s: float, samples: int, trajectory: str = ""
+) -> str:
     """The statistics as tab-separated text with a header line (what Copy puts on the clipboard,
     ready for a spreadsheet); ``trajectory``, a line about the range's path, as a comment."""
     lines = [f"# range {start_s:.6f} s to {stop_s:.6f} s, {samples} samples"]
@@ -93,6 +112,9 @@ def stats_table_text(rows: list[ChannelStats], start_s: float, stop_s: float, sa
         if row.flag:
             lines.append(f"{row.plot}\t{row.channel}\t\t\t\t\t\t\t\t{significant(row.share)}")
         else:
-            cells = [significant(v) for v in (row.mean, row.sd, row.rms, row.minimum, row.maximum, row.change)]
+            cells = [
+                significant(v)
+                for v in (row.mean, row.sd, row.rms, row.minimum, row.maximum, row.change)
+            ]
             lines.append("\t".join([row.plot, row.channel, row.unit, *cells, ""]))
     return "\n".join(lines) + "\n"

@@ -1,6 +1,6 @@
 """A bounded ring of the live pipeline's results, written by one thread, read by another.
 
-The live session (``core.session.live_session``) appends the display-frame columns of every
+The live session (``imuscope.core.session.live_session``) appends the display-frame columns of every
 sample the pipeline releases; the window pulls, on its display timer, what is new since the
 sequence number it last saw (:meth:`ResultRing.read_since`), the newest ``limit`` rows at most.
 A row's sequence number counts every row ever appended, so a reader that fell behind by more
@@ -48,8 +48,14 @@ class ResultRows:
     def since(self, seq: int) -> "ResultRows":
         """Only the rows numbered ``seq`` and later."""
         skip = int(np.clip(seq - self.first_seq, 0, len(self)))
-        return ResultRows(self.first_seq + skip, self.next_seq, self.time_s[skip:], self.values[skip:],
-                          self.index, self.missed + skip)
+        return ResultRows(
+            self.first_seq + skip,
+            self.next_seq,
+            self.time_s[skip:],
+            self.values[skip:],
+            self.index,
+            self.missed + skip,
+        )
 
 
 class ResultRing:
@@ -81,7 +87,9 @@ class ResultRing:
             values = columns.get(name)
             if values is not None:
                 block[:, i] = values
-        skipped = max(n - self.capacity, 0)  # more rows at once than the ring holds: keep the newest
+        skipped = max(
+            n - self.capacity, 0
+        )  # more rows at once than the ring holds: keep the newest
         with self._lock:
             positions = (self._total + np.arange(skipped, n)) % self.capacity
             self._time[positions] = time_s[skipped:]
@@ -98,5 +106,11 @@ class ResultRing:
             if limit is not None:
                 first = max(first, stop - max(int(limit), 0))
             positions = np.arange(first, stop) % self.capacity
-            return ResultRows(first, stop, self._time[positions], self._values[positions], self.index,
-                              missed=max(first - max(int(seq), 0), 0))
+            return ResultRows(
+                first,
+                stop,
+                self._time[positions],
+                self._values[positions],
+                self.index,
+                missed=max(first - max(int(seq), 0), 0),
+            )

@@ -35,7 +35,11 @@ class ErrorModel:
     gyro_bias_walk_dps_per_sqrt_s: float = 1e-4  # bias instability (random walk)
     gyro_drift_dps_per_s2: tuple | None = (0.0, 0.0, 0.0)  # linear change of the bias, °/s per s
     accel_bias_g: tuple = (0.0, 0.0, 0.0)
-    accel_gain: tuple = (1.0, 1.0, 1.0)  # scale of each axis (1.002: reads 0.2 % high); the 1056 leaves the factory calibrated
+    accel_gain: tuple = (
+        1.0,
+        1.0,
+        1.0,
+    )  # scale of each axis (1.002: reads 0.2 % high); the 1056 leaves the factory calibrated
     hard_iron_gauss: tuple | None = None  # None: drawn, up to ±0.1 G per axis
     soft_iron: tuple | None = None  # 3×3 rows; None: identity + symmetric ±5 %
     compass_delay_ms: float = 12.0
@@ -49,11 +53,18 @@ class ErrorModel:
     def ideal(cls, **overrides) -> "ErrorModel":
         """No errors at all: the sensors read the ground truth exactly (then apply overrides)."""
         clean = cls(
-            accel_noise_g=0.0, gyro_noise_dps=0.0, mag_noise_gauss=0.0,
-            gyro_bias_dps=(0.0, 0.0, 0.0), gyro_bias_walk_dps_per_sqrt_s=0.0,
-            gyro_drift_dps_per_s2=(0.0, 0.0, 0.0), hard_iron_gauss=(0.0, 0.0, 0.0),
+            accel_noise_g=0.0,
+            gyro_noise_dps=0.0,
+            mag_noise_gauss=0.0,
+            gyro_bias_dps=(0.0, 0.0, 0.0),
+            gyro_bias_walk_dps_per_sqrt_s=0.0,
+            gyro_drift_dps_per_s2=(0.0, 0.0, 0.0),
+            hard_iron_gauss=(0.0, 0.0, 0.0),
             soft_iron=((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0)),
-            compass_delay_ms=0.0, compass_dropouts=False, saturation=False, quantisation=False,
+            compass_delay_ms=0.0,
+            compass_dropouts=False,
+            saturation=False,
+            quantisation=False,
         )
         return replace(clean, **overrides)
 
@@ -75,7 +86,11 @@ class ResolvedErrors:
     extra: dict = field(default_factory=dict)
 
     def as_dict(self) -> dict:
-        out = {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in asdict(self).items() if k != "model"}
+        out = {
+            k: (v.tolist() if isinstance(v, np.ndarray) else v)
+            for k, v in asdict(self).items()
+            if k != "model"
+        }
         out["model"] = asdict(self.model)
         return out
 
@@ -96,7 +111,11 @@ def resolve_errors(model: ErrorModel, seed: int) -> ResolvedErrors:
         soft = np.eye(3) + 0.5 * (asym + asym.T)
     else:
         soft = np.asarray(model.soft_iron, dtype=float).reshape(3, 3)
-    drift = np.zeros(3) if model.gyro_drift_dps_per_s2 is None else np.asarray(model.gyro_drift_dps_per_s2, dtype=float)
+    drift = (
+        np.zeros(3)
+        if model.gyro_drift_dps_per_s2 is None
+        else np.asarray(model.gyro_drift_dps_per_s2, dtype=float)
+    )
     return ResolvedErrors(
         model=model,
         gyro_bias_dps=bias,

@@ -8,7 +8,18 @@ from __future__ import annotations
 
 import numpy as np
 
-from core.simulator.trajectory import EAST, NORTH, PITCH, ROLL, UP, YAW, Bump, Ramp, Trajectory, Wave
+from imuscope.core.simulator.trajectory import (
+    EAST,
+    NORTH,
+    PITCH,
+    ROLL,
+    UP,
+    YAW,
+    Bump,
+    Ramp,
+    Trajectory,
+    Wave,
+)
 
 DEG = np.pi / 180.0
 
@@ -52,8 +63,14 @@ def _figure8() -> Trajectory:
     return Trajectory(t_end + 2.0, [0, 0, 30 * DEG, 0, 0, 0], components)
 
 
-def _walk_components(t: float, heading_rad: float, strides: int, stride_m: float = 1.4,
-                     stance_s: float = 0.6, swing_s: float = 0.5):
+def _walk_components(
+    t: float,
+    heading_rad: float,
+    strides: int,
+    stride_m: float = 1.4,
+    stance_s: float = 0.6,
+    swing_s: float = 0.5,
+):
     """A foot-mounted gait: stance (foot still) then swing (lift, pitch, forward), ``strides`` times,
     a turn on the spot, and the same strides back, ending where it started."""
     components = []
@@ -134,8 +151,14 @@ SCENARIOS = {
     "rotate": (_rotate, "turns and swings about each axis in place (compass-latency jig)"),
     "figure8": (_figure8, "hand-held figure-eight with translation"),
     "walk": (_walk, "foot-mounted walk out and back with stance phases"),
-    "calibration-tumble": (_calibration_tumble, "slow tumbling that covers the sphere (compass calibration)"),
-    "six-faces": (_six_faces, "held still on each of its six faces in turn (accelerometer calibration)"),
+    "calibration-tumble": (
+        _calibration_tumble,
+        "slow tumbling that covers the sphere (compass calibration)",
+    ),
+    "six-faces": (
+        _six_faces,
+        "held still on each of its six faces in turn (accelerometer calibration)",
+    ),
     "mixed": (_mixed, "rest, turns, figure-eight and a walk in one loop (the live default)"),
 }
 

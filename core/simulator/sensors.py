@@ -15,9 +15,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from core.frames import quat_rotate_inverse
-from core.samples import GRAVITY_MPS2, SampleBlock
-from core.simulator.errors import (
+from imuscope.core.frames import quat_rotate_inverse
+from imuscope.core.samples import GRAVITY_MPS2, SampleBlock
+from imuscope.core.simulator.errors import (
     ACC_COUNTS_PER_G,
     ACC_RANGE_G,
     GYRO_COUNTS_PER_DPS,
@@ -27,7 +27,7 @@ from core.simulator.errors import (
     ErrorModel,
     resolve_errors,
 )
-from core.simulator.scenarios import build_trajectory
+from imuscope.core.simulator.scenarios import build_trajectory
 
 PAGE_SAMPLES = 4096
 _STREAM_ACC, _STREAM_GYRO, _STREAM_MAG = 11, 12, 13
@@ -56,8 +56,13 @@ class Simulator:
     experiments used 2, 10 and 20 ms, which the simulator can produce too).
     """
 
-    def __init__(self, scenario: str = "mixed", seed: int = 0, sample_interval_ms: float = 4.0,
-                 errors: ErrorModel | None = None):
+    def __init__(
+        self,
+        scenario: str = "mixed",
+        seed: int = 0,
+        sample_interval_ms: float = 4.0,
+        errors: ErrorModel | None = None,
+    ):
         if not sample_interval_ms > 0:
             raise ValueError(f"sample_interval_ms must be positive, got {sample_interval_ms}")
         self.scenario = scenario
@@ -67,10 +72,13 @@ class Simulator:
         self.model = errors if errors is not None else ErrorModel()
         self.errors = resolve_errors(self.model, self.seed)
         self._bias_walk = _LazySequence(
-            [self.seed, 21], lambda rng, n: rng.standard_normal((n, 3)) * self.model.gyro_bias_walk_dps_per_sqrt_s
+            [self.seed, 21],
+            lambda rng, n: rng.standard_normal((n, 3)) * self.model.gyro_bias_walk_dps_per_sqrt_s,
         )
         self._page_cache: dict[int, tuple[int, np.ndarray]] = {}
-        self._dropout_phase = _LazySequence([self.seed, 22], lambda rng, n: rng.uniform(0.0, 0.95, n))
+        self._dropout_phase = _LazySequence(
+            [self.seed, 22], lambda rng, n: rng.uniform(0.0, 0.95, n)
+        )
 
     @property
     def scenario_duration_s(self) -> float:
@@ -99,18 +107,31 @@ class Simulator:
         n = time_s.shape[0]
 
         gravity_enu_g = np.array([0.0, 0.0, 1.0])  # −g, in g: what the accelerometer feels at rest
-        specific_force_g = quat_rotate_inverse(truth.quat, truth.acc_mps2 / GRAVITY_MPS2 + gravity_enu_g)
-        acc = (specific_force_g * np.asarray(model.accel_gain, dtype=float) + units.accel_bias_g
-               + self._noise(_STREAM_ACC, k0, k1) * model.accel_noise_g)
+        specific_force_g = quat_rotate_inverse(
+            truth.quat, truth.acc_mps2 / GRAVITY_MPS2 + gravity_enu_g
+        )
+        acc = (
+            specific_force_g * np.asarray(model.accel_gain, dtype=float)
+            + units.accel_bias_g
+            + self._noise(_STREAM_ACC, k0, k1) * model.accel_noise_g
+        )
 
-        gyro = np.rad2deg(truth.body_rate_radps) + self._gyro_bias(time_s) + self._noise(_STREAM_GYRO, k0, k1) * model.gyro_noise_dps
+        gyro = (
+            np.rad2deg(truth.body_rate_radps)
+            + self._gyro_bias(time_s)
+            + self._noise(_STREAM_GYRO, k0, k1) * model.gyro_noise_dps
+        )
 
         if model.compass_delay_ms:
             delayed = self.trajectory.evaluate(time_s - model.compass_delay_ms / 1000.0).quat
         else:
             delayed = truth.quat
         field_sensor = quat_rotate_inverse(delayed, np.broadcast_to(units.field_enu_gauss, (n, 3)))
-        mag = field_sensor @ units.soft_iron.T + units.hard_iron_gauss + self._noise(_STREAM_MAG, k0, k1) * model.mag_noise_gauss
+        mag = (
+            field_sensor @ units.soft_iron.T
+            + units.hard_iron_gauss
+            + self._noise(_STREAM_MAG, k0, k1) * model.mag_noise_gauss
+        )
 
         if model.quantisation:
             acc = np.round(acc * ACC_COUNTS_PER_G) / ACC_COUNTS_PER_G
@@ -120,7 +141,11 @@ class Simulator:
         gyro_valid = np.ones(n, bool)
         mag_valid = np.ones(n, bool)
         if model.saturation:
-            for values, limit, valid in ((acc, ACC_RANGE_G, acc_valid), (gyro, GYRO_RANGE_DPS, gyro_valid), (mag, MAG_RANGE_GAUSS, mag_valid)):
+            for values, limit, valid in (
+                (acc, ACC_RANGE_G, acc_valid),
+                (gyro, GYRO_RANGE_DPS, gyro_valid),
+                (mag, MAG_RANGE_GAUSS, mag_valid),
+            ):
                 over = np.any(np.abs(values) > limit, axis=1)
                 np.clip(values, -limit, limit, out=values)
                 valid &= ~over
@@ -129,9 +154,16 @@ class Simulator:
             mag[dropped] = np.nan
             mag_valid &= ~dropped
         return SampleBlock(
-            time_s=time_s, acc_g=acc, gyro_dps=gyro, mag_gauss=mag,
-            acc_valid=acc_valid, gyro_valid=gyro_valid, mag_valid=mag_valid,
-            true_quat=truth.quat, true_pos_m=truth.pos_m, moving=truth.moving,
+            time_s=time_s,
+            acc_g=acc,
+            gyro_dps=gyro,
+            mag_gauss=mag,
+            acc_valid=acc_valid,
+            gyro_valid=gyro_valid,
+            mag_valid=mag_valid,
+            true_quat=truth.quat,
+            true_pos_m=truth.pos_m,
+            moving=truth.moving,
         )
 
     # --- error terms -----------------------------------------------------------------------
@@ -143,13 +175,16 @@ class Simulator:
         pages = [self._noise_page(stream, p) for p in range(first, last + 1)]
         joined = np.concatenate(pages)
         offset = k0 - first * PAGE_SAMPLES
-        return joined[offset: offset + (k1 - k0)]
+        return joined[offset : offset + (k1 - k0)]
 
     def _noise_page(self, stream: int, page: int) -> np.ndarray:
         # a live device asks for a few samples at a time: keep the page it is reading from
         cached = self._page_cache.get(stream)
         if cached is None or cached[0] != page:
-            cached = (page, np.random.default_rng([self.seed, stream, page]).standard_normal((PAGE_SAMPLES, 3)))
+            cached = (
+                page,
+                np.random.default_rng([self.seed, stream, page]).standard_normal((PAGE_SAMPLES, 3)),
+            )
             self._page_cache[stream] = cached
         return cached[1]
 
@@ -173,8 +208,13 @@ class Simulator:
         return (into >= phase) & (into < phase + self.model.compass_dropout_ms / 1000.0)
 
 
-def simulate(scenario: str = "mixed", duration_s: float | None = None, seed: int = 0,
-             sample_interval_ms: float = 4.0, errors: ErrorModel | None = None) -> SampleBlock:
+def simulate(
+    scenario: str = "mixed",
+    duration_s: float | None = None,
+    seed: int = 0,
+    sample_interval_ms: float = 4.0,
+    errors: ErrorModel | None = None,
+) -> SampleBlock:
     """Readings of a whole run: one pass of the scenario when duration_s is None."""
     simulator = Simulator(scenario, seed, sample_interval_ms, errors)
     stop = simulator.scenario_duration_s if duration_s is None else duration_s

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from core.frames import quat_from_axis_angle, quat_multiply
+from imuscope.core.frames import quat_from_axis_angle, quat_multiply
 
 ROLL, PITCH, YAW, EAST, NORTH, UP = range(6)
 
@@ -187,7 +187,9 @@ class Trajectory:
             ]
         )
         moving = (np.abs(d1).max(axis=1) > 1e-9) | (np.abs(d2).max(axis=1) > 1e-9)
-        return TruthSamples(time_s, quat, body_rate, value[:, 3:].copy(), d1[:, 3:].copy(), d2[:, 3:].copy(), moving)
+        return TruthSamples(
+            time_s, quat, body_rate, value[:, 3:].copy(), d1[:, 3:].copy(), d2[:, 3:].copy(), moving
+        )
 
 
 def euler_zyx_to_quat(roll, pitch, yaw) -> np.ndarray:

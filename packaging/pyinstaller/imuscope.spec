@@ -58,7 +58,7 @@ elif MACOS:
 else:
     gl_platform = ["OpenGL.platform.glx", "OpenGL.platform.egl"]
 
-hidden = (collect_submodules("core") + collect_submodules("app") + collect_submodules("pyqtgraph.opengl")
+hidden = (collect_submodules("imuscope.core") + collect_submodules("imuscope.app") + collect_submodules("pyqtgraph.opengl")
           + hidapi_modules + ["usb.backend.libusb1", "usb.backend.libusb0", "usb.backend.openusb", "libusb_package"]
           + ["PySide6.QtOpenGL", "PySide6.QtOpenGLWidgets", "PySide6.QtSvg"]
           + gl_platform + ["OpenGL.arrays.numpymodule", "OpenGL.arrays.ctypesarrays", "OpenGL.arrays.numbers"])
@@ -67,7 +67,7 @@ a = Analysis(
     [os.path.join(HERE, "launch.py")],
     pathex=[ROOT],
     binaries=hidapi_binaries(),
-    datas=[(os.path.join(ROOT, "assets"), "assets")],
+    datas=[(os.path.join(ROOT, "assets"), os.path.join("imuscope", "assets"))],
     hiddenimports=hidden,
     excludes=["tkinter", "PyQt5", "PyQt6", "PySide2"],
     noarchive=False,

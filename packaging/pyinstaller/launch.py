@@ -1,6 +1,7 @@
 """Entry point of the PyInstaller build: the same `imuscope` command line."""
+
 import sys
 
-from app.cli import main
+from imuscope.app.cli import main
 
 sys.exit(main())

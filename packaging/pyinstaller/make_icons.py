@@ -48,7 +48,11 @@ def main() -> int:
     big = render_svg(ROOT / "assets" / "imuscope.svg", 1024)
     source = "assets/imuscope.svg at 1024 px"
     if big is None:
-        big = Image.open(ROOT / "assets" / "imuscope-256.png").convert("RGBA").resize((1024, 1024), Image.LANCZOS)
+        big = (
+            Image.open(ROOT / "assets" / "imuscope-256.png")
+            .convert("RGBA")
+            .resize((1024, 1024), Image.LANCZOS)
+        )
         source = "assets/imuscope-256.png scaled to 1024 px"
     big.save(HERE / "imuscope.ico", sizes=ICO_SIZES)
     big.save(HERE / "imuscope.icns")  # Pillow writes 16–1024 px (incl. @2x) entries

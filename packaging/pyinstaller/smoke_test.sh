@@ -30,7 +30,7 @@ fi
 TMP="$(mktemp -d)"
 trap 'rm -rf "$TMP"' EXIT
 (cd / && env -u PYTHONPATH IMUSCOPE_CONFIG_DIR="$TMP/config" \
-    IMUSCOPE_HID_MODULE=core.devices.usb.fake_hid:realtime_fake_hid \
+    IMUSCOPE_HID_MODULE=imuscope.core.devices.usb.fake_hid:realtime_fake_hid \
     "$APP" record "$TMP/hid.csv" --seconds 1 --device hid://)
 ROWS="$(grep -vc '^#' "$TMP/hid.csv")"
 echo "smoke_test: 1 s recorded through hid:// (fake hid 1056, frozen driver): $ROWS lines"

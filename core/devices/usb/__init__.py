@@ -6,7 +6,7 @@ URLs: ``usb://`` / ``hid://`` (the first 1056 the transport finds) or ``usb://SE
 - ``interval_ms``: data interval, 4 or 8…1000 in steps of 8 (default 8; host-side averaging for
   ``read_averaged``; ``read`` always returns every 4 ms sample);
 - ``reconnect``: 1 (default) waits for a replug after an unplug and continues; 0 ends the stream;
-- ``raw``: path of a raw capture to write (see :mod:`core.devices.usb.raw_capture`).
+- ``raw``: path of a raw capture to write (see :mod:`imuscope.core.devices.usb.raw_capture`).
 
 The pyusb backend: ``IMUSCOPE_USB_BACKEND=module:factory`` when set (the fake 1056 for tests),
 else the system's libusb, then libusb-package's bundled copy, then pyusb's default. The hid
@@ -19,7 +19,7 @@ Entry points: :func:`open_usb_url`, :func:`open_hid_url` (registry factories),
 :func:`list_usb_devices`, :func:`list_hid_devices` (registry listers; never raise),
 :func:`open_sim_via_usb` (the simulator through encoder → fake USB → the driver),
 :func:`open_capture` (replay a raw capture as a device). Which transport a bare ``usb`` means:
-:mod:`core.devices.usb.choice`.
+:mod:`imuscope.core.devices.usb.choice`.
 """
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ from __future__ import annotations
 import importlib
 import os
 
-from core.errors import DeviceError
+from imuscope.core.errors import DeviceError
 
 BACKEND_ENV = "IMUSCOPE_USB_BACKEND"
 
@@ -75,14 +75,14 @@ def _packaged_libusb1():
 
 
 def _flag(query: dict, key: str, default: bool) -> bool:
-    from core.devices.registry import query_flag
+    from imuscope.core.devices.registry import query_flag
 
     return query_flag(query, key, default)
 
 
 def open_usb_url(url: str, query: dict, target: str):
     """Registry factory for ``usb://[SERIAL]?interval_ms=8&reconnect=1&raw=PATH``."""
-    from core.devices.usb.driver import Phidget1056Device
+    from imuscope.core.devices.usb.driver import Phidget1056Device
 
     _refuse_backend_in(url, query, BACKEND_ENV)
     return Phidget1056Device(url, backend=resolve_backend(), **_device_kwargs(query, target))
@@ -90,19 +90,29 @@ def open_usb_url(url: str, query: dict, target: str):
 
 def _refuse_backend_in(url: str, query: dict, variable: str) -> None:
     if "backend" in query:
-        raise DeviceError(f"{url!r}: a URL cannot choose the USB backend (it would import the module it names); "
-                          f"set {variable}=module:factory in the environment instead")
+        raise DeviceError(
+            f"{url!r}: a URL cannot choose the USB backend (it would import the module it names); "
+            f"set {variable}=module:factory in the environment instead"
+        )
 
 
 def _device_kwargs(query: dict, target: str) -> dict:
-    return dict(serial=target.strip("/") or None, interval_ms=float(query.get("interval_ms", 8)),
-                reconnect=_flag(query, "reconnect", True), raw_path=query.get("raw") or None)
+    return dict(
+        serial=target.strip("/") or None,
+        interval_ms=float(query.get("interval_ms", 8)),
+        reconnect=_flag(query, "reconnect", True),
+        raw_path=query.get("raw") or None,
+    )
 
 
 def open_hid_url(url: str, query: dict, target: str):
     """Registry factory for ``hid://[SERIAL]?interval_ms=8&reconnect=1&raw=PATH``."""
-    from core.devices.usb.driver import Phidget1056Device
-    from core.devices.usb.hidapi_transport import HID_MODULE_ENV, HidapiTransport, load_hid_module
+    from imuscope.core.devices.usb.driver import Phidget1056Device
+    from imuscope.core.devices.usb.hidapi_transport import (
+        HID_MODULE_ENV,
+        HidapiTransport,
+        load_hid_module,
+    )
 
     _refuse_backend_in(url, query, HID_MODULE_ENV)
     transport = HidapiTransport(load_hid_module())
@@ -112,8 +122,8 @@ def open_hid_url(url: str, query: dict, target: str):
 def list_transport_devices(transport, include_unsupported: bool = False) -> list[tuple[str, str]]:
     """(url, description) of each 1056 ``transport`` sees (1042/1044s too, marked, with
     include_unsupported). Raises what the transport raises (no library, enumeration failed)."""
-    from core.devices.usb.driver import is_supported_version, model_for_version
-    from core.errors import DeviceError
+    from imuscope.core.devices.usb.driver import is_supported_version, model_for_version
+    from imuscope.core.errors import DeviceError
 
     found = []
     for candidate in transport.candidates():
@@ -129,9 +139,13 @@ def list_transport_devices(transport, include_unsupported: bool = False) -> list
             transport.release(candidate)
         serial = "" if serial == "?" else serial
         note = "" if supported else " — not supported yet"
-        found.append((f"{transport.scheme}://{serial}",
-                      f"PhidgetSpatial 3/3/3 {model_for_version(candidate.version)}, serial {serial or '?'}, "
-                      f"version {candidate.version}{note}{problem}"))
+        found.append(
+            (
+                f"{transport.scheme}://{serial}",
+                f"PhidgetSpatial 3/3/3 {model_for_version(candidate.version)}, serial {serial or '?'}, "
+                f"version {candidate.version}{note}{problem}",
+            )
+        )
     return found
 
 
@@ -141,7 +155,7 @@ def list_usb_devices(include_unsupported: bool = False, backend=None) -> list[tu
     With include_unsupported, 1042/1044s on the same product id are listed too, marked as such.
     """
     try:
-        from core.devices.usb.pyusb_transport import PyUsbTransport
+        from imuscope.core.devices.usb.pyusb_transport import PyUsbTransport
 
         backend = backend if backend is not None else resolve_backend()
         return list_transport_devices(PyUsbTransport(backend), include_unsupported)
@@ -152,21 +166,36 @@ def list_usb_devices(include_unsupported: bool = False, backend=None) -> list[tu
 def list_hid_devices(include_unsupported: bool = False, module=None) -> list[tuple[str, str]]:
     """(url, description) of each 1056 hidapi sees; [] quietly without hidapi or devices."""
     try:
-        from core.devices.usb.hidapi_transport import HidapiTransport, load_hid_module
+        from imuscope.core.devices.usb.hidapi_transport import HidapiTransport, load_hid_module
 
-        return list_transport_devices(HidapiTransport(module if module is not None else load_hid_module()),
-                                      include_unsupported)
+        return list_transport_devices(
+            HidapiTransport(module if module is not None else load_hid_module()),
+            include_unsupported,
+        )
     except Exception:  # noqa: BLE001 - no hidapi, a broken module: nothing to list
         return []
 
 
-def open_sim_via_usb(url: str, simulator=None, *, realtime: bool = False, duration_s: float | None = None,
-                     interval_ms: float = 8, reconnect: bool = True, version: int = 100, serial: str = "SIM-1056",
-                     raw_path=None, scenario: str = "figure8", seed: int = 0, errors=None, transport: str = "pyusb",
-                     clock=None):
+def open_sim_via_usb(
+    url: str,
+    simulator=None,
+    *,
+    realtime: bool = False,
+    duration_s: float | None = None,
+    interval_ms: float = 8,
+    reconnect: bool = True,
+    version: int = 100,
+    serial: str = "SIM-1056",
+    raw_path=None,
+    scenario: str = "figure8",
+    seed: int = 0,
+    errors=None,
+    transport: str = "pyusb",
+    clock=None,
+):
     """The simulator through the fake 1056's USB bytes and the real driver (``sim://…&usb=1``).
 
-    simulator: a core.simulator.Simulator at 4 ms (None: one is built from scenario, seed, errors).
+    simulator: a imuscope.core.simulator.Simulator at 4 ms (None: one is built from scenario, seed, errors).
     realtime: pace packets every 8 ms like the hardware. duration_s: end the stream (an 'end'
     event) after that much simulated time. interval_ms: the data interval for read_averaged.
     version: the fake's device version (200–299: NEG_GAIN firmware). transport: "pyusb" (the fake
@@ -177,19 +206,26 @@ def open_sim_via_usb(url: str, simulator=None, *, realtime: bool = False, durati
     import time
     from dataclasses import replace
 
-    from core.devices.usb.driver import Phidget1056Device
-    from core.devices.usb.fake_backend import Fake1056Backend
-    from core.devices.usb.fake_device import FakeUsbDevice
-    from core.devices.usb.sources import SimulatorSource
+    from imuscope.core.devices.usb.driver import Phidget1056Device
+    from imuscope.core.devices.usb.fake_backend import Fake1056Backend
+    from imuscope.core.devices.usb.fake_device import FakeUsbDevice
+    from imuscope.core.devices.usb.sources import SimulatorSource
 
     if simulator is None:
-        from core.simulator import Simulator
+        from imuscope.core.simulator import Simulator
 
         simulator = Simulator(scenario, seed, 4.0, errors)
     source = SimulatorSource(simulator, duration_s)
     clock = clock or time
-    fake = FakeUsbDevice(source, serial=serial, version=version, realtime=realtime,
-                         seed=getattr(simulator, "seed", 0), keep_served=False, clock=clock)
+    fake = FakeUsbDevice(
+        source,
+        serial=serial,
+        version=version,
+        realtime=realtime,
+        seed=getattr(simulator, "seed", 0),
+        keep_served=False,
+        clock=clock,
+    )
 
     class SimulatedUsb1056(Phidget1056Device):
         capabilities = replace(Phidget1056Device.capabilities, ground_truth=True)
@@ -198,20 +234,23 @@ def open_sim_via_usb(url: str, simulator=None, *, realtime: bool = False, durati
             block = super()._read(timeout_s)
             if block is None and source.exhausted and not self.exhausted:
                 self.exhausted = True
-                self.emit("end", "simulation finished", self.decoder.last_time_s if self.decoder else None)
+                self.emit(
+                    "end", "simulation finished", self.decoder.last_time_s if self.decoder else None
+                )
             return block
 
     if transport == "hidapi":
-        from core.devices.usb.fake_hid import FakeHidModule
-        from core.devices.usb.hidapi_transport import HidapiTransport
+        from imuscope.core.devices.usb.fake_hid import FakeHidModule
+        from imuscope.core.devices.usb.hidapi_transport import HidapiTransport
 
         route = {"transport": HidapiTransport(FakeHidModule([fake]))}
     elif transport == "pyusb":
         route = {"backend": Fake1056Backend([fake])}
     else:
         raise ValueError(f"transport must be 'pyusb' or 'hidapi', not {transport!r}")
-    device = SimulatedUsb1056(url, interval_ms=interval_ms, reconnect=reconnect, raw_path=raw_path, clock=clock,
-                              **route)
+    device = SimulatedUsb1056(
+        url, interval_ms=interval_ms, reconnect=reconnect, raw_path=raw_path, clock=clock, **route
+    )
     device.fake = fake
     device.simulator = simulator
     return device
@@ -219,9 +258,19 @@ def open_sim_via_usb(url: str, simulator=None, *, realtime: bool = False, durati
 
 def open_capture(path, url: str | None = None):
     """A (not yet open) device replaying a raw capture exactly (``usbcapture://PATH``)."""
-    from core.devices.usb.raw_capture import open_capture as _open_capture
+    from imuscope.core.devices.usb.raw_capture import open_capture as _open_capture
 
     return _open_capture(path, url)
 
 
-__all__ = ["open_usb_url", "open_hid_url", "list_usb_devices", "list_hid_devices", "list_transport_devices", "open_sim_via_usb", "open_capture", "resolve_backend", "BACKEND_ENV"]
+__all__ = [
+    "open_usb_url",
+    "open_hid_url",
+    "list_usb_devices",
+    "list_hid_devices",
+    "list_transport_devices",
+    "open_sim_via_usb",
+    "open_capture",
+    "resolve_backend",
+    "BACKEND_ENV",
+]

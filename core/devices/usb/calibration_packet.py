@@ -71,6 +71,7 @@ def is_neg_gain_version(device_version: int) -> bool:
 
 # --- field codecs (each pair is exactly inverse on its integer grid) -----------------------------
 
+
 def _gain_from_u12(n: int) -> float:
     return n / 10240.0 + 0.8
 
@@ -78,7 +79,9 @@ def _gain_from_u12(n: int) -> float:
 def _u12_from_gain(gain: float) -> int:
     n = int(round((gain - 0.8) * 10240.0))
     if not 0 <= n <= 0xFFF:
-        raise ValueError(f"gain {gain} outside the unsigned 12-bit range 0.8…{_gain_from_u12(0xFFF):.4f}")
+        raise ValueError(
+            f"gain {gain} outside the unsigned 12-bit range 0.8…{_gain_from_u12(0xFFF):.4f}"
+        )
     return n
 
 
@@ -92,7 +95,9 @@ def _s12_from_gain(gain: float) -> int:
     if gain > 0:
         n = int(round((gain - 0.9) * 10240.0))
         if not 1 <= n <= 0x7FF:
-            raise ValueError(f"NEG_GAIN gain {gain} outside +{_gain_from_s12(1):.5f}…+{_gain_from_s12(0x7FF):.5f}")
+            raise ValueError(
+                f"NEG_GAIN gain {gain} outside +{_gain_from_s12(1):.5f}…+{_gain_from_s12(0x7FF):.5f}"
+            )
     else:
         n = int(round((gain + 0.9) * 10240.0))
         if not -0x800 <= n <= 0:
@@ -105,9 +110,15 @@ def _s16(high: int, low: int) -> int:
     return value - 0x10000 if value >= 0x8000 else value
 
 
-def _parse_axis_block(packet: bytes, start: int, signed_gain: bool, offset_kind: str, factor_scale: float,
-                      factor_bias: float):
-    b = packet[start:start + AXIS_BLOCK_BYTES]
+def _parse_axis_block(
+    packet: bytes,
+    start: int,
+    signed_gain: bool,
+    offset_kind: str,
+    factor_scale: float,
+    factor_bias: float,
+):
+    b = packet[start : start + AXIS_BLOCK_BYTES]
     raw_gain1 = (b[0] << 4) | (b[1] >> 4)
     raw_gain2 = ((b[1] & 0x0F) << 8) | b[2]
     gain_of = _gain_from_s12 if signed_gain else _gain_from_u12
@@ -120,17 +131,30 @@ def _parse_axis_block(packet: bytes, start: int, signed_gain: bool, offset_kind:
     return gain_of(raw_gain1), gain_of(raw_gain2), offset, factor1, factor2
 
 
-def parse_calibration_packet(packet: bytes, neg_gain: bool = False) -> tuple[DeviceCalibration | None, str | None]:
+def parse_calibration_packet(
+    packet: bytes, neg_gain: bool = False
+) -> tuple[DeviceCalibration | None, str | None]:
     """Decode a 0x80 packet. Returns (calibration, None) or (None, what is wrong). Never raises."""
     packet = bytes(packet)
     if len(packet) < CALIBRATION_PACKET_BYTES:
-        return None, f"calibration packet has {len(packet)} bytes, expected {CALIBRATION_PACKET_BYTES}"
+        return (
+            None,
+            f"calibration packet has {len(packet)} bytes, expected {CALIBRATION_PACKET_BYTES}",
+        )
     if packet[0] != CALIBRATION_PACKET_TYPE:
         return None, f"packet type 0x{packet[0]:02x} is not a calibration packet (0x80)"
-    accel = [_parse_axis_block(packet, ACCEL_BLOCK_START + AXIS_BLOCK_BYTES * k, False, "accel", 1280.0, 0.1)
-             for k in range(3)]
-    gyro = [_parse_axis_block(packet, GYRO_BLOCK_START + AXIS_BLOCK_BYTES * k, neg_gain, "gyro", 2560.0, 0.05)
-            for k in range(3)]
+    accel = [
+        _parse_axis_block(
+            packet, ACCEL_BLOCK_START + AXIS_BLOCK_BYTES * k, False, "accel", 1280.0, 0.1
+        )
+        for k in range(3)
+    ]
+    gyro = [
+        _parse_axis_block(
+            packet, GYRO_BLOCK_START + AXIS_BLOCK_BYTES * k, neg_gain, "gyro", 2560.0, 0.05
+        )
+        for k in range(3)
+    ]
     compass_offset = []
     compass_gain = []
     for j in range(3):
@@ -139,11 +163,18 @@ def parse_calibration_packet(packet: bytes, neg_gain: bool = False) -> tuple[Dev
         compass_gain.append((packet[at + 2] << 8) | packet[at + 3])
     column = lambda rows, i: tuple(row[i] for row in rows)  # noqa: E731
     return DeviceCalibration(
-        accel_gain_pos=column(accel, 0), accel_gain_neg=column(accel, 1), accel_offset_g=column(accel, 2),
-        accel_factor1=column(accel, 3), accel_factor2=column(accel, 4),
-        gyro_gain_pos=column(gyro, 0), gyro_gain_neg=column(gyro, 1), gyro_offset_counts=column(gyro, 2),
-        gyro_factor1=column(gyro, 3), gyro_factor2=column(gyro, 4),
-        compass_offset_counts=tuple(compass_offset), compass_gain_counts_per_gauss=tuple(compass_gain),
+        accel_gain_pos=column(accel, 0),
+        accel_gain_neg=column(accel, 1),
+        accel_offset_g=column(accel, 2),
+        accel_factor1=column(accel, 3),
+        accel_factor2=column(accel, 4),
+        gyro_gain_pos=column(gyro, 0),
+        gyro_gain_neg=column(gyro, 1),
+        gyro_offset_counts=column(gyro, 2),
+        gyro_factor1=column(gyro, 3),
+        gyro_factor2=column(gyro, 4),
+        compass_offset_counts=tuple(compass_offset),
+        compass_gain_counts_per_gauss=tuple(compass_gain),
     ), None
 
 
@@ -154,7 +185,9 @@ def _u8_from_factor(value: float, scale: float, bias: float) -> int:
     return n
 
 
-def _encode_axis_block(gain_pos, gain_neg, offset, factor1, factor2, signed_gain, offset_kind, scale, bias) -> bytes:
+def _encode_axis_block(
+    gain_pos, gain_neg, offset, factor1, factor2, signed_gain, offset_kind, scale, bias
+) -> bytes:
     encode_gain = _s12_from_gain if signed_gain else _u12_from_gain
     g1, g2 = encode_gain(gain_pos), encode_gain(gain_neg)
     if offset_kind == "accel":
@@ -166,8 +199,17 @@ def _encode_axis_block(gain_pos, gain_neg, offset, factor1, factor2, signed_gain
         if not -0x8000 <= n <= 0x7FFF:
             raise ValueError(f"gyro offset {offset} counts outside signed 16 bits")
         n &= 0xFFFF
-    return bytes([g1 >> 4, ((g1 & 0x0F) << 4) | (g2 >> 8), g2 & 0xFF, n >> 8, n & 0xFF,
-                  _u8_from_factor(factor1, scale, bias), _u8_from_factor(factor2, scale, bias)])
+    return bytes(
+        [
+            g1 >> 4,
+            ((g1 & 0x0F) << 4) | (g2 >> 8),
+            g2 & 0xFF,
+            n >> 8,
+            n & 0xFF,
+            _u8_from_factor(factor1, scale, bias),
+            _u8_from_factor(factor2, scale, bias),
+        ]
+    )
 
 
 def encode_calibration_packet(calibration: DeviceCalibration, neg_gain: bool = False) -> bytes:
@@ -180,19 +222,39 @@ def encode_calibration_packet(calibration: DeviceCalibration, neg_gain: bool = F
     out[0] = CALIBRATION_PACKET_TYPE
     for k in range(3):
         at = ACCEL_BLOCK_START + AXIS_BLOCK_BYTES * k
-        out[at:at + 7] = _encode_axis_block(c.accel_gain_pos[k], c.accel_gain_neg[k], c.accel_offset_g[k],
-                                            c.accel_factor1[k], c.accel_factor2[k], False, "accel", 1280.0, 0.1)
+        out[at : at + 7] = _encode_axis_block(
+            c.accel_gain_pos[k],
+            c.accel_gain_neg[k],
+            c.accel_offset_g[k],
+            c.accel_factor1[k],
+            c.accel_factor2[k],
+            False,
+            "accel",
+            1280.0,
+            0.1,
+        )
         at = GYRO_BLOCK_START + AXIS_BLOCK_BYTES * k
-        out[at:at + 7] = _encode_axis_block(c.gyro_gain_pos[k], c.gyro_gain_neg[k], c.gyro_offset_counts[k],
-                                            c.gyro_factor1[k], c.gyro_factor2[k], neg_gain, "gyro", 2560.0, 0.05)
+        out[at : at + 7] = _encode_axis_block(
+            c.gyro_gain_pos[k],
+            c.gyro_gain_neg[k],
+            c.gyro_offset_counts[k],
+            c.gyro_factor1[k],
+            c.gyro_factor2[k],
+            neg_gain,
+            "gyro",
+            2560.0,
+            0.05,
+        )
     for j in range(3):
         at = COMPASS_BLOCK_START + 4 * j
         offset = int(c.compass_offset_counts[j])
         gain = int(c.compass_gain_counts_per_gauss[j])
         if not -0x8000 <= offset <= 0x7FFF or not 0 <= gain <= 0xFFFF:
-            raise ValueError(f"compass axis {j}: offset {offset} or gain {gain} does not fit 16 bits")
+            raise ValueError(
+                f"compass axis {j}: offset {offset} or gain {gain} does not fit 16 bits"
+            )
         offset &= 0xFFFF
-        out[at:at + 4] = bytes([offset >> 8, offset & 0xFF, gain >> 8, gain & 0xFF])
+        out[at : at + 4] = bytes([offset >> 8, offset & 0xFF, gain >> 8, gain & 0xFF])
     return bytes(out)
 
 
@@ -204,24 +266,47 @@ def typical_calibration(seed: int = 0, neg_gain: bool = False) -> DeviceCalibrat
     """
     rng = np.random.default_rng(seed)
 
-    accel_gain_pos = tuple(_gain_from_u12(_u12_from_gain(g)) for g in 1.0 + rng.uniform(-0.03, 0.03, 3))
-    accel_gain_neg = tuple(_gain_from_u12(_u12_from_gain(g)) for g in 1.0 + rng.uniform(-0.03, 0.03, 3))
-    accel_offset = tuple(((int(round((o + 0.5) * 65535.0))) / 65535.0 - 0.5) for o in rng.uniform(-0.02, 0.02, 3))
-    factor = lambda scale, bias, size: tuple(int(round((f + bias) * scale)) / scale - bias  # noqa: E731
-                                             for f in rng.uniform(-size, size, 3))
+    accel_gain_pos = tuple(
+        _gain_from_u12(_u12_from_gain(g)) for g in 1.0 + rng.uniform(-0.03, 0.03, 3)
+    )
+    accel_gain_neg = tuple(
+        _gain_from_u12(_u12_from_gain(g)) for g in 1.0 + rng.uniform(-0.03, 0.03, 3)
+    )
+    accel_offset = tuple(
+        ((int(round((o + 0.5) * 65535.0))) / 65535.0 - 0.5) for o in rng.uniform(-0.02, 0.02, 3)
+    )
+    factor = lambda scale, bias, size: tuple(
+        int(round((f + bias) * scale)) / scale - bias  # noqa: E731
+        for f in rng.uniform(-size, size, 3)
+    )
     if neg_gain:
         signs = (1.0, -1.0, 1.0)
-        gyro_gain_pos = tuple(_gain_from_s12(_s12_from_gain(s * g)) for s, g in zip(signs, 1.0 + rng.uniform(-0.03, 0.03, 3)))
-        gyro_gain_neg = tuple(_gain_from_s12(_s12_from_gain(s * g)) for s, g in zip(signs, 1.0 + rng.uniform(-0.03, 0.03, 3)))
+        gyro_gain_pos = tuple(
+            _gain_from_s12(_s12_from_gain(s * g))
+            for s, g in zip(signs, 1.0 + rng.uniform(-0.03, 0.03, 3))
+        )
+        gyro_gain_neg = tuple(
+            _gain_from_s12(_s12_from_gain(s * g))
+            for s, g in zip(signs, 1.0 + rng.uniform(-0.03, 0.03, 3))
+        )
     else:
-        gyro_gain_pos = tuple(_gain_from_u12(_u12_from_gain(g)) for g in 1.0 + rng.uniform(-0.03, 0.03, 3))
-        gyro_gain_neg = tuple(_gain_from_u12(_u12_from_gain(g)) for g in 1.0 + rng.uniform(-0.03, 0.03, 3))
+        gyro_gain_pos = tuple(
+            _gain_from_u12(_u12_from_gain(g)) for g in 1.0 + rng.uniform(-0.03, 0.03, 3)
+        )
+        gyro_gain_neg = tuple(
+            _gain_from_u12(_u12_from_gain(g)) for g in 1.0 + rng.uniform(-0.03, 0.03, 3)
+        )
     return DeviceCalibration(
-        accel_gain_pos=accel_gain_pos, accel_gain_neg=accel_gain_neg, accel_offset_g=accel_offset,
-        accel_factor1=factor(1280.0, 0.1, 0.01), accel_factor2=factor(1280.0, 0.1, 0.01),
-        gyro_gain_pos=gyro_gain_pos, gyro_gain_neg=gyro_gain_neg,
+        accel_gain_pos=accel_gain_pos,
+        accel_gain_neg=accel_gain_neg,
+        accel_offset_g=accel_offset,
+        accel_factor1=factor(1280.0, 0.1, 0.01),
+        accel_factor2=factor(1280.0, 0.1, 0.01),
+        gyro_gain_pos=gyro_gain_pos,
+        gyro_gain_neg=gyro_gain_neg,
         gyro_offset_counts=tuple(int(v) for v in rng.integers(-60, 61, 3)),
-        gyro_factor1=factor(2560.0, 0.05, 0.005), gyro_factor2=factor(2560.0, 0.05, 0.005),
+        gyro_factor1=factor(2560.0, 0.05, 0.005),
+        gyro_factor2=factor(2560.0, 0.05, 0.005),
         compass_offset_counts=tuple(int(v) for v in rng.integers(-150, 151, 3)),
         compass_gain_counts_per_gauss=tuple(int(v) for v in rng.integers(4800, 5100, 3)),
     )

@@ -26,12 +26,12 @@ def transport_problem(scheme: str) -> str:
     """Why a transport cannot work here ("" when its library loads): no libusb, no hidapi."""
     try:
         if scheme == "usb":
-            from core.devices.usb import resolve_backend
+            from imuscope.core.devices.usb import resolve_backend
 
             if resolve_backend() is None:
                 return "no libusb found (pip install libusb-package, or install the system's libusb-1.0)"
         else:
-            from core.devices.usb.hidapi_transport import load_hid_module
+            from imuscope.core.devices.usb.hidapi_transport import load_hid_module
 
             module = load_hid_module()
             return "" if module is not None else "hidapi not found"
@@ -42,7 +42,7 @@ def transport_problem(scheme: str) -> str:
 
 def list_scheme(scheme: str, include_unsupported: bool = True) -> list[tuple[str, str]]:
     """What one transport sees now (never raises)."""
-    from core.devices.usb import list_hid_devices, list_usb_devices
+    from imuscope.core.devices.usb import list_hid_devices, list_usb_devices
 
     lister = list_usb_devices if scheme == "usb" else list_hid_devices
     return lister(include_unsupported=include_unsupported)
@@ -67,11 +67,19 @@ def choose(platform: str | None = None, seen: dict | None = None) -> Choice:
             seen[scheme] = list_scheme(scheme)
     system = "Linux" if first == "usb" else "Windows and macOS"
     if seen[first] or not seen[second]:
-        found = "" if seen[first] else " (it sees no 1056 now, nor does " + TRANSPORT_NAMES[second] + ")"
+        found = (
+            ""
+            if seen[first]
+            else " (it sees no 1056 now, nor does " + TRANSPORT_NAMES[second] + ")"
+        )
         reason = f"{TRANSPORT_NAMES[first]}, the first choice on {system}{found}"
         return Choice(first, reason, seen)
-    return Choice(second, f"{TRANSPORT_NAMES[second]}: {TRANSPORT_NAMES[first]}, the first choice on {system}, "
-                          "sees no 1056", seen)
+    return Choice(
+        second,
+        f"{TRANSPORT_NAMES[second]}: {TRANSPORT_NAMES[first]}, the first choice on {system}, "
+        "sees no 1056",
+        seen,
+    )
 
 
 def bare_usb_url(query: dict | None = None, platform: str | None = None) -> str:

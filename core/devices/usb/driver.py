@@ -2,7 +2,7 @@
 
 The same code drives a real 1056 through pyusb (``usb://``, :mod:`pyusb_transport`) or hidapi
 (``hid://``, :mod:`hidapi_transport`), and the fakes of both (``fake_backend``, ``fake_hid``):
-only the :class:`~core.devices.usb.transport.Transport` differs. Sequence (spec
+only the :class:`~imuscope.core.devices.usb.transport.Transport` differs. Sequence (spec
 phidget1056-usb.md §1.4, §1.5, §3.1):
 
 1. find 06c2:0033; device version from bcdDevice; refuse versions ≥ 300 (1042/1044) by name;
@@ -22,17 +22,18 @@ from __future__ import annotations
 import threading
 import time
 
-from core.devices.base import HOST_SIDE_1056, Device
-from core.devices.interval import DataIntervalAverager, validate_interval_ms
-from core.devices.usb import hid
-from core.devices.usb.calibration_packet import (
+from imuscope.core.devices.base import HOST_SIDE_1056, Device
+from imuscope.core.devices.interval import DataIntervalAverager, validate_interval_ms
+from imuscope.core.devices.usb import hid
+from imuscope.core.devices.usb.calibration_packet import (
     CALIBRATION_PACKET_TYPE,
     is_neg_gain_version,
 )
-from core.devices.usb.host_corrections import HostCorrections
-from core.devices.usb.packets import INPUT_REPORT_BYTES, StreamDecoder
+from imuscope.core.devices.host_corrections import HostCorrections
+from imuscope.core.devices.usb.packets import INPUT_REPORT_BYTES, StreamDecoder
+
 # the pyusb helpers and device_version stay importable from the driver, where they used to live
-from core.devices.usb.pyusb_transport import (  # noqa: F401 - the re-exported names
+from imuscope.core.devices.usb.pyusb_transport import (  # noqa: F401 - the re-exported names
     ENDPOINT_IN,
     INTERFACE,
     PyUsbTransport,
@@ -41,8 +42,8 @@ from core.devices.usb.pyusb_transport import (  # noqa: F401 - the re-exported n
     read_serial,
     release,
 )
-from core.devices.usb.raw_capture import RawCaptureWriter
-from core.devices.usb.transport import (  # noqa: F401 - device_version re-exported
+from imuscope.core.devices.usb.raw_capture import RawCaptureWriter
+from imuscope.core.devices.usb.transport import (  # noqa: F401 - device_version re-exported
     PRODUCT_ID,
     VENDOR_ID,
     Candidate,
@@ -51,8 +52,8 @@ from core.devices.usb.transport import (  # noqa: F401 - device_version re-expor
     TransportLost,
     device_version,
 )
-from core.errors import DeviceError, DeviceNotFound, UnsupportedDevice
-from core.samples import SampleBlock
+from imuscope.core.errors import DeviceError, DeviceNotFound, UnsupportedDevice
+from imuscope.core.samples import SampleBlock
 
 READCALIB = 0x01
 READ_TIMEOUT_MS = 500
@@ -64,7 +65,8 @@ UDEV_RULE = "packaging/70-imuscope-phidget1056.rules"
 PERMISSION_HINT = (
     f"install the udev rule {UDEV_RULE}: sudo cp {UDEV_RULE} /etc/udev/rules.d/ && "
     "sudo udevadm control --reload-rules && sudo udevadm trigger, then unplug and replug the 1056 "
-    "(see packaging/README-udev.md)")
+    "(see packaging/README-udev.md)"
+)
 
 
 def model_for_version(version: int) -> str:
@@ -93,7 +95,7 @@ class Phidget1056Device(Device):
     timestamps, gyro offsets and the compass correction applied. ``read_averaged()`` returns the
     same stream grouped at the data interval (host-side, as the vendor library does).
 
-    transport: how to reach it (a :class:`~core.devices.usb.transport.Transport`; None: pyusb
+    transport: how to reach it (a :class:`~imuscope.core.devices.usb.transport.Transport`; None: pyusb
     with ``backend``, a pyusb backend, None for pyusb's default). serial: require this serial
     number. interval_ms: data interval (4, or 8…1000 in steps of 8) for read_averaged / info.
     reconnect: after an unplug, wait for the same device and continue. raw_path: also write a raw
@@ -103,9 +105,20 @@ class Phidget1056Device(Device):
 
     capabilities = HOST_SIDE_1056
 
-    def __init__(self, url: str, *, backend=None, transport: Transport | None = None, serial: str | None = None,
-                 interval_ms: float = 8, reconnect: bool = True, raw_path=None, replug_poll_s: float = 0.25,
-                 calibration_wait_s: float = CALIBRATION_WAIT_S, clock=time):
+    def __init__(
+        self,
+        url: str,
+        *,
+        backend=None,
+        transport: Transport | None = None,
+        serial: str | None = None,
+        interval_ms: float = 8,
+        reconnect: bool = True,
+        raw_path=None,
+        replug_poll_s: float = 0.25,
+        calibration_wait_s: float = CALIBRATION_WAIT_S,
+        clock=time,
+    ):
         super().__init__(url)
         self.info.kind = "usb"  # a 1056 on USB whichever transport reaches it
         self.backend = backend
@@ -119,7 +132,9 @@ class Phidget1056Device(Device):
         self.averager = DataIntervalAverager(interval_ms)
         self.info.data_interval_ms = float(self.averager.interval_ms)
         self.info.sample_interval_ms = 4.0
-        self.corrections = HostCorrections(on_zero_finished=self._zero_finished, on_setting=self._setting_applied)
+        self.corrections = HostCorrections(
+            on_zero_finished=self._zero_finished, on_setting=self._setting_applied
+        )
         self.decoder: StreamDecoder | None = None
         self.version: int | None = None
         self.report_lengths = hid.ReportLengths(INPUT_REPORT_BYTES, DEFAULT_OUTPUT_REPORT_BYTES)
@@ -139,8 +154,12 @@ class Phidget1056Device(Device):
         for candidate in transport.candidates():
             version = candidate.version
             serial = candidate.serial
-            if serial is None and (self.wanted_serial is not None or not is_supported_version(version)):
-                serial = transport.read_serial(candidate)  # a refusal here is DevicePermissionDenied
+            if serial is None and (
+                self.wanted_serial is not None or not is_supported_version(version)
+            ):
+                serial = transport.read_serial(
+                    candidate
+                )  # a refusal here is DevicePermissionDenied
             if self.wanted_serial is not None and serial != self.wanted_serial:
                 others.append(serial)
                 transport.release(candidate)
@@ -155,14 +174,19 @@ class Phidget1056Device(Device):
             raise UnsupportedDevice(
                 f"the device on {where} (serial {serial}, version {version}) is a "
                 f"PhidgetSpatial {model_for_version(version)}, which imuscope does not support yet: it speaks a "
-                "different packet format; only the 1056 (device versions below 300) is supported")
+                "different packet format; only the 1056 (device versions below 300) is supported"
+            )
         hint = transport.not_found_hint()
         if self.wanted_serial is not None:
             seen = f" (attached: {', '.join(others)})" if others else ""
-            raise DeviceNotFound(f"no PhidgetSpatial 1056 with serial {self.wanted_serial} is attached "
-                                 f"through {transport.name}{seen}{hint}")
-        raise DeviceNotFound(f"no PhidgetSpatial 1056 is attached (USB {VENDOR_ID:04x}:{PRODUCT_ID:04x}, "
-                             f"looked for through {transport.name}){hint}")
+            raise DeviceNotFound(
+                f"no PhidgetSpatial 1056 with serial {self.wanted_serial} is attached "
+                f"through {transport.name}{seen}{hint}"
+            )
+        raise DeviceNotFound(
+            f"no PhidgetSpatial 1056 is attached (USB {VENDOR_ID:04x}:{PRODUCT_ID:04x}, "
+            f"looked for through {transport.name}){hint}"
+        )
 
     def _attach(self) -> None:
         candidate = self._select()
@@ -181,12 +205,22 @@ class Phidget1056Device(Device):
             self.decoder = StreamDecoder(neg_gain=neg_gain)
         self.decoder.neg_gain = neg_gain
         if self.capture is None and self.raw_path is not None:
-            self.capture = RawCaptureWriter(self.raw_path, {
-                "vendor_id": VENDOR_ID, "product_id": PRODUCT_ID, "version": version, "serial": serial,
-                "model": model_for_version(version), "neg_gain": neg_gain, "name": self.info.name,
-                "input_report_bytes": self.report_lengths.input_bytes,
-                "output_report_bytes": self.report_lengths.output_bytes, "source": self.url,
-                "transport": self.transport.name})
+            self.capture = RawCaptureWriter(
+                self.raw_path,
+                {
+                    "vendor_id": VENDOR_ID,
+                    "product_id": PRODUCT_ID,
+                    "version": version,
+                    "serial": serial,
+                    "model": model_for_version(version),
+                    "neg_gain": neg_gain,
+                    "name": self.info.name,
+                    "input_report_bytes": self.report_lengths.input_bytes,
+                    "output_report_bytes": self.report_lengths.output_bytes,
+                    "source": self.url,
+                    "transport": self.transport.name,
+                },
+            )
         command = bytes([READCALIB]) + bytes(self.report_lengths.output_bytes - 1)
         connection.send_output_report(command)
         if self.capture is not None:
@@ -209,13 +243,17 @@ class Phidget1056Device(Device):
             if remaining_ms <= 0:
                 break
             try:
-                data = connection.read_report(self.report_lengths.input_bytes,
-                                              max(1, min(READ_TIMEOUT_MS, remaining_ms)))
+                data = connection.read_report(
+                    self.report_lengths.input_bytes, max(1, min(READ_TIMEOUT_MS, remaining_ms))
+                )
             except TransportLost as exc:
                 if exc.unplugged:
-                    raise DeviceNotFound(f"the PhidgetSpatial 1056 ({connection.where}) went away while "
-                                         "attaching") from exc
-                raise DeviceError(f"cannot attach the PhidgetSpatial 1056 ({connection.where}): {exc}") from exc
+                    raise DeviceNotFound(
+                        f"the PhidgetSpatial 1056 ({connection.where}) went away while attaching"
+                    ) from exc
+                raise DeviceError(
+                    f"cannot attach the PhidgetSpatial 1056 ({connection.where}): {exc}"
+                ) from exc
             if data is None:
                 continue
             host = clock.monotonic()
@@ -233,7 +271,8 @@ class Phidget1056Device(Device):
             f"PhidgetSpatial {model_for_version(version)} serial {serial}: no calibration packet within "
             f"{self.calibration_wait_s:g} s after READCALIB ({discarded} data packets discarded"
             + (f"; last problem: {self.decoder.last_reject}" if self.decoder.last_reject else "")
-            + "); unplug and replug the device")
+            + "); unplug and replug the device"
+        )
 
     def _open(self) -> None:
         self._attach()
@@ -275,8 +314,11 @@ class Phidget1056Device(Device):
             elif kind == "gyro_offsets":
                 self.capture.event(host, "gyro_offsets", offsets_dps=value)
             else:
-                self.capture.event(host, "compass_correction",
-                                   phidget13=None if value.is_identity else value.as_phidget13())
+                self.capture.event(
+                    host,
+                    "compass_correction",
+                    phidget13=None if value.is_identity else value.as_phidget13(),
+                )
         self._update_calibration_info()
 
     def _zero_finished(self, accepted: bool, message: str) -> None:
@@ -351,7 +393,9 @@ class Phidget1056Device(Device):
         if connection is not None:
             connection.close()
         last = self.decoder.last_time_s if self.decoder else None
-        message = "device disconnected (unplugged)" if unplugged else f"device disconnected: {reason}"
+        message = (
+            "device disconnected (unplugged)" if unplugged else f"device disconnected: {reason}"
+        )
         if self.capture is not None:
             self.capture.event(self.clock.monotonic(), "disconnected", reason=message)
         if self.reconnect:
@@ -373,7 +417,10 @@ class Phidget1056Device(Device):
             if self._last_replug_attempt + self.replug_poll_s > clock.monotonic():
                 return
         self._last_replug_attempt = clock.monotonic()
-        wanted, self.wanted_serial = self.wanted_serial, self.wanted_serial or self.info.serial or None
+        wanted, self.wanted_serial = (
+            self.wanted_serial,
+            self.wanted_serial or self.info.serial or None,
+        )
         try:
             self._attach()
         except (DeviceNotFound, UnsupportedDevice):
@@ -389,8 +436,12 @@ class Phidget1056Device(Device):
         self.counters.reconnects += 1
         if self.capture is not None:
             self.capture.event(clock.monotonic(), "reconnected", serial=self.info.serial)
-        self.emit("reconnected", f"{self.info.name} {self.info.serial} reattached; data interval, gyro offsets "
-                  "and compass correction re-applied", self.decoder.last_time_s)
+        self.emit(
+            "reconnected",
+            f"{self.info.name} {self.info.serial} reattached; data interval, gyro offsets "
+            "and compass correction re-applied",
+            self.decoder.last_time_s,
+        )
 
     def read_averaged(self, timeout_s: float = 0.1) -> SampleBlock | None:
         """Like read(), grouped at the data interval (None when no event completed)."""

@@ -30,21 +30,21 @@ from dataclasses import dataclass
 import numpy as np
 import usb.core
 
-from core.devices.usb import hid
-from core.devices.usb.calibration_packet import (
+from imuscope.core.devices.usb import hid
+from imuscope.core.devices.usb.calibration_packet import (
     DeviceCalibration,
     encode_calibration_packet,
     is_neg_gain_version,
     typical_calibration,
 )
-from core.devices.usb.packets import (
+from imuscope.core.devices.usb.packets import (
     INPUT_REPORT_BYTES,
     PACKET_INTERVAL_MS,
     SAMPLE_INTERVAL_MS,
     Converter,
     build_data_packet,
 )
-from core.samples import SampleBlock
+from imuscope.core.samples import SampleBlock
 
 VENDOR_ID = 0x06C2
 PRODUCT_ID = 0x0033
@@ -55,7 +55,9 @@ _LIBUSB_NO_DEVICE, _LIBUSB_TIMEOUT = -4, -7
 
 def no_device_error() -> usb.core.USBError:
     """The error pyusb raises for an unplugged device (errno 19)."""
-    return usb.core.USBError("No such device (it may have been disconnected)", _LIBUSB_NO_DEVICE, errno.ENODEV)
+    return usb.core.USBError(
+        "No such device (it may have been disconnected)", _LIBUSB_NO_DEVICE, errno.ENODEV
+    )
 
 
 def timeout_error() -> usb.core.USBTimeoutError:
@@ -92,8 +94,12 @@ def still_source(acc_g=(0.0, 0.0, 1.0), gyro_dps=(0.0, 0.0, 0.0), mag_gauss=(0.0
     """``next_samples(n)`` for a device lying still, face up (constant readings, no noise)."""
 
     def next_samples(n: int) -> SampleBlock:
-        return SampleBlock(time_s=np.arange(n) * SAMPLE_INTERVAL_MS / 1000.0, acc_g=np.tile(acc_g, (n, 1)),
-                           gyro_dps=np.tile(gyro_dps, (n, 1)), mag_gauss=np.tile(mag_gauss, (n, 1)))
+        return SampleBlock(
+            time_s=np.arange(n) * SAMPLE_INTERVAL_MS / 1000.0,
+            acc_g=np.tile(acc_g, (n, 1)),
+            gyro_dps=np.tile(gyro_dps, (n, 1)),
+            mag_gauss=np.tile(mag_gauss, (n, 1)),
+        )
 
     return next_samples
 
@@ -120,7 +126,9 @@ class FakeFaults:
     drop_rate: float = 0.0  # a packet the device made but the host never got (counter gap)
     no_calibration: bool = False  # READCALIB is never answered
     permission_denied: bool = False  # open fails with errno 13 (no udev rule)
-    held_by_other: bool = False  # another program holds it: claim busy (pyusb), open failed (hidapi)
+    held_by_other: bool = (
+        False  # another program holds it: claim busy (pyusb), open failed (hidapi)
+    )
     calibration_delay_packets: int = 3  # data packets sent between READCALIB and the 0x80 packet
 
 
@@ -129,11 +137,24 @@ class FakeUsbDevice:
 
     _addresses = itertools.count(2)
 
-    def __init__(self, next_samples=None, *, serial: str = "301234", version: int = 100,
-                 calibration: DeviceCalibration | None = None, samples_per_packet=2, counter_start_ms: int = 0,
-                 realtime: bool = False, faults: FakeFaults | None = None, seed: int = 0,
-                 output_report_bytes: int = 8, keep_served: bool = True, product: str = "PhidgetSpatial",
-                 label: str = "", clock=time):
+    def __init__(
+        self,
+        next_samples=None,
+        *,
+        serial: str = "301234",
+        version: int = 100,
+        calibration: DeviceCalibration | None = None,
+        samples_per_packet=2,
+        counter_start_ms: int = 0,
+        realtime: bool = False,
+        faults: FakeFaults | None = None,
+        seed: int = 0,
+        output_report_bytes: int = 8,
+        keep_served: bool = True,
+        product: str = "PhidgetSpatial",
+        label: str = "",
+        clock=time,
+    ):
         self.next_samples = next_samples or still_source()
         self.serial = str(serial)
         self.version = int(version)
@@ -141,8 +162,11 @@ class FakeUsbDevice:
         self.calibration = calibration or typical_calibration(seed, self.neg_gain)
         self.calibration_packet = encode_calibration_packet(self.calibration, self.neg_gain)
         self.converter = Converter(self.calibration)
-        self._schedule_pattern = (list(samples_per_packet) if isinstance(samples_per_packet, (list, tuple))
-                                  else [int(samples_per_packet)])
+        self._schedule_pattern = (
+            list(samples_per_packet)
+            if isinstance(samples_per_packet, (list, tuple))
+            else [int(samples_per_packet)]
+        )
         self.counter_start_ms = int(counter_start_ms)
         self.realtime = realtime
         self.clock = clock
@@ -162,7 +186,9 @@ class FakeUsbDevice:
         # (counter at packet, samples, delivered intact after this connection's calibration packet)
         self.served: list[tuple[int, SampleBlock, bool]] = []
         self.packets_sent = 0
-        self.reports_delivered = 0  # data reports that reached the host intact after the calibration packet
+        self.reports_delivered = (
+            0  # data reports that reached the host intact after the calibration packet
+        )
         self.samples_delivered = 0  # the samples in them (counted even with keep_served=False)
         self.source_exhausted = False
         self._pending: deque = deque()
@@ -172,7 +198,9 @@ class FakeUsbDevice:
     def _reset_stream(self) -> None:
         self._last_sample_ms = self.counter_start_ms  # the device clock: time of its last sample
         self._calibration_countdown: int | None = None
-        self._calibration_sent = False  # the host discards data packets until it has the calibration
+        self._calibration_sent = (
+            False  # the host discards data packets until it has the calibration
+        )
         self._claimed = False
         self._schedule = itertools.cycle(self._schedule_pattern)
         self._packet_index = 0
@@ -279,7 +307,12 @@ class FakeUsbDevice:
             if fault is None and draw < rate.timeout_rate:
                 self.clock.sleep(min(timeout_ms, 2) / 1000.0)
                 raise timeout_error()
-            if fault is not None and fault[0] == "garbage" or fault is None and self.rng.random() < rate.garbage_rate:
+            if (
+                fault is not None
+                and fault[0] == "garbage"
+                or fault is None
+                and self.rng.random() < rate.garbage_rate
+            ):
                 garbage = bytearray(self.rng.integers(0, 256, size, dtype=np.uint8).tobytes())
                 garbage[0] = int(self.rng.choice([t for t in range(256) if t not in (0x00, 0x80)]))
                 return bytes(garbage)
@@ -287,12 +320,22 @@ class FakeUsbDevice:
             if self._calibration_countdown is not None:
                 self._calibration_countdown -= 1
             self.packets_sent += 1
-            if fault is not None and fault[0] == "drop" or fault is None and self.rng.random() < rate.drop_rate:
+            if (
+                fault is not None
+                and fault[0] == "drop"
+                or fault is None
+                and self.rng.random() < rate.drop_rate
+            ):
                 self._record(counter, block, False)
                 raise DroppedPacket()
-            if fault is not None and fault[0] == "short" or fault is None and self.rng.random() < rate.short_read_rate:
+            if (
+                fault is not None
+                and fault[0] == "short"
+                or fault is None
+                and self.rng.random() < rate.short_read_rate
+            ):
                 self._record(counter, block, False)
-                return packet[:int(self.rng.integers(1, 4 + 18 * max(1, len(block))))]
+                return packet[: int(self.rng.integers(1, 4 + 18 * max(1, len(block))))]
             self._record(counter, block, self._calibration_sent)
             return packet[:size]
 

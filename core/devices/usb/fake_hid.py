@@ -9,13 +9,13 @@ of ints without a report-ID byte; ``[]`` on a time-out; ``IOError("read error")`
 ``write(data)`` (first byte the report ID, which must be 0; -1 on failure, as hid_write returns),
 ``get_serial_number_string``, ``close``. ``ValueError("not open")`` before ``open``.
 
-The devices behind it are :class:`~core.devices.usb.fake_device.FakeUsbDevice` s: the same
+The devices behind it are :class:`~imuscope.core.devices.usb.fake_device.FakeUsbDevice` s: the same
 reports in the real byte format, the same faults (time-outs, short and garbage reports, drops,
 stalls, unplug and replug, a calibration packet that never comes), paced at 8 ms in
 ``realtime`` mode on any clock. Refused opens: ``faults.permission_denied`` (Linux: no udev rule
 for the hidraw node) and ``faults.held_by_other`` (another program opened it exclusively).
 
-``IMUSCOPE_HID_MODULE=core.devices.usb.fake_hid:default_fake_hid`` plugs one still fake 1056 into
+``IMUSCOPE_HID_MODULE=imuscope.core.devices.usb.fake_hid:default_fake_hid`` plugs one still fake 1056 into
 any imuscope process (``imuscope devices``, ``hid://``).
 """
 
@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import usb.core
 
-from core.devices.usb.fake_device import (
+from imuscope.core.devices.usb.fake_device import (
     PRODUCT_ID,
     VENDOR_ID,
     DroppedPacket,
@@ -31,7 +31,7 @@ from core.devices.usb.fake_device import (
     version_to_bcd,
 )
 
-HID_USAGE_PAGE_VENDOR = 0xFFA0  # the report descriptor's Usage Page (core.devices.usb.hid)
+HID_USAGE_PAGE_VENDOR = 0xFFA0  # the report descriptor's Usage Page (imuscope.core.devices.usb.hid)
 
 
 class FakeHidModule:
@@ -58,10 +58,20 @@ class FakeHidModule:
                 continue
             if vendor_id and vendor_id != VENDOR_ID or product_id and product_id != PRODUCT_ID:
                 continue
-            found.append({"path": self.path_of(device), "vendor_id": VENDOR_ID, "product_id": PRODUCT_ID,
-                          "serial_number": device.serial, "release_number": version_to_bcd(device.version),
-                          "manufacturer_string": "Phidgets Inc.", "product_string": device.product,
-                          "usage_page": HID_USAGE_PAGE_VENDOR, "usage": 1, "interface_number": 0})
+            found.append(
+                {
+                    "path": self.path_of(device),
+                    "vendor_id": VENDOR_ID,
+                    "product_id": PRODUCT_ID,
+                    "serial_number": device.serial,
+                    "release_number": version_to_bcd(device.version),
+                    "manufacturer_string": "Phidgets Inc.",
+                    "product_string": device.product,
+                    "usage_page": HID_USAGE_PAGE_VENDOR,
+                    "usage": 1,
+                    "interface_number": 0,
+                }
+            )
         return found
 
     def device(self) -> FakeHidHandle:
@@ -77,7 +87,9 @@ class FakeHidHandle:
         self.generation = -1
 
     # --- opening ------------------------------------------------------------------------------
-    def open(self, vendor_id: int = 0, product_id: int = 0, serial_number: str | None = None) -> None:
+    def open(
+        self, vendor_id: int = 0, product_id: int = 0, serial_number: str | None = None
+    ) -> None:
         for info in self.module.enumerate(vendor_id, product_id):
             if serial_number is None or info["serial_number"] == serial_number:
                 return self.open_path(info["path"])
@@ -129,7 +141,9 @@ class FakeHidHandle:
         if len(payload) > device.output_report_bytes:
             return -1  # longer than the output report: the HID driver refuses it
         try:
-            device.set_report(payload + bytes(device.output_report_bytes - len(payload)))  # padded, as Windows does
+            device.set_report(
+                payload + bytes(device.output_report_bytes - len(payload))
+            )  # padded, as Windows does
         except usb.core.USBError:
             return -1
         return len(data)
@@ -153,9 +167,13 @@ def default_fake_hid() -> FakeHidModule:
 
 def fake_hid_with_1044() -> FakeHidModule:
     """A fake 1044 (version 402) next to a fake 1056 (serial 301235), seen through hidapi."""
-    return FakeHidModule([FakeUsbDevice(serial="500001", version=402), FakeUsbDevice(serial="301235")])
+    return FakeHidModule(
+        [FakeUsbDevice(serial="500001", version=402), FakeUsbDevice(serial="301235")]
+    )
 
 
 def realtime_fake_hid() -> FakeHidModule:
     """One still fake 1056 (serial 301234) paced like the hardware, through the fake hid module."""
-    return FakeHidModule([FakeUsbDevice(serial="301234", version=100, realtime=True, keep_served=False)])
+    return FakeHidModule(
+        [FakeUsbDevice(serial="301234", version=100, realtime=True, keep_served=False)]
+    )

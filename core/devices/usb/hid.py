@@ -49,7 +49,7 @@ def parse_report_lengths(descriptor: bytes) -> ReportLengths:
             at += 3 + descriptor[at + 1]
             continue
         size = (0, 1, 2, 4)[prefix & 0x03]
-        data = descriptor[at + 1:at + 1 + size]
+        data = descriptor[at + 1 : at + 1 + size]
         value = int.from_bytes(data, "little") if data else 0
         tag = prefix & 0xFC
         if tag == _GLOBAL_REPORT_SIZE:
@@ -63,31 +63,63 @@ def parse_report_lengths(descriptor: bytes) -> ReportLengths:
             output_bits += report_size_bits * report_count
             seen_output = True
         at += 1 + size
-    return ReportLengths(input_bits // 8 if seen_input else None, output_bits // 8 if seen_output else None)
+    return ReportLengths(
+        input_bits // 8 if seen_input else None, output_bits // 8 if seen_output else None
+    )
 
 
 def report_descriptor(input_bytes: int = 61, output_bytes: int = 8) -> bytes:
     """A 32-byte vendor-defined report descriptor like the 1056's (used by the fake device)."""
-    return bytes([
-        0x06, 0xA0, 0xFF,  # Usage Page (vendor 0xFFA0)
-        0x09, 0x01,  # Usage (1)
-        0xA1, 0x01,  # Collection (Application)
-        0x09, 0x03,  # Usage (3)
-        0x15, 0x00,  # Logical Minimum (0)
-        0x26, 0xFF, 0x00,  # Logical Maximum (255)
-        0x75, 0x08,  # Report Size (8 bits)
-        0x95, input_bytes,  # Report Count
-        0x81, 0x02,  # Input (Data, Variable, Absolute)
-        0x09, 0x04,  # Usage (4)
-        0x15, 0x00,  # Logical Minimum (0)
-        0x26, 0xFF, 0x00,  # Logical Maximum (255)
-        0x95, output_bytes,  # Report Count
-        0x91, 0x02,  # Output (Data, Variable, Absolute)
-        0xC0,  # End Collection
-    ])
+    return bytes(
+        [
+            0x06,
+            0xA0,
+            0xFF,  # Usage Page (vendor 0xFFA0)
+            0x09,
+            0x01,  # Usage (1)
+            0xA1,
+            0x01,  # Collection (Application)
+            0x09,
+            0x03,  # Usage (3)
+            0x15,
+            0x00,  # Logical Minimum (0)
+            0x26,
+            0xFF,
+            0x00,  # Logical Maximum (255)
+            0x75,
+            0x08,  # Report Size (8 bits)
+            0x95,
+            input_bytes,  # Report Count
+            0x81,
+            0x02,  # Input (Data, Variable, Absolute)
+            0x09,
+            0x04,  # Usage (4)
+            0x15,
+            0x00,  # Logical Minimum (0)
+            0x26,
+            0xFF,
+            0x00,  # Logical Maximum (255)
+            0x95,
+            output_bytes,  # Report Count
+            0x91,
+            0x02,  # Output (Data, Variable, Absolute)
+            0xC0,  # End Collection
+        ]
+    )
 
 
 def hid_descriptor(report_descriptor_length: int = 32) -> bytes:
     """The 9-byte HID class descriptor that follows the interface descriptor (bcdHID 1.10)."""
-    return bytes([0x09, HID_DESCRIPTOR_TYPE, 0x10, 0x01, 0x00, 0x01, REPORT_DESCRIPTOR_TYPE,
-                  report_descriptor_length & 0xFF, report_descriptor_length >> 8])
+    return bytes(
+        [
+            0x09,
+            HID_DESCRIPTOR_TYPE,
+            0x10,
+            0x01,
+            0x00,
+            0x01,
+            REPORT_DESCRIPTOR_TYPE,
+            report_descriptor_length & 0xFF,
+            report_descriptor_length >> 8,
+        ]
+    )

@@ -26,8 +26,8 @@ import importlib
 import os
 import sys
 
-from core.devices.usb.hid import ReportLengths
-from core.devices.usb.transport import (
+from imuscope.core.devices.usb.hid import ReportLengths
+from imuscope.core.devices.usb.transport import (
     PRODUCT_ID,
     VENDOR_ID,
     Candidate,
@@ -36,7 +36,7 @@ from core.devices.usb.transport import (
     TransportLost,
     device_version,
 )
-from core.errors import DeviceError, DeviceInUse, DeviceNotFound, DevicePermissionDenied
+from imuscope.core.errors import DeviceError, DeviceInUse, DeviceNotFound, DevicePermissionDenied
 
 HID_MODULE_ENV = "IMUSCOPE_HID_MODULE"
 INPUT_REPORT_BYTES = 61
@@ -69,19 +69,25 @@ def load_hid_module():
         if hasattr(module, "enumerate") and hasattr(module, "device"):
             return module
         # another package also called "hid" (a ctypes wrapper with hid.Device): not cython-hidapi
-    raise DeviceNotFound("hidapi is not installed (pip install hidapi): hid:// needs cython-hidapi's hid module")
+    raise DeviceNotFound(
+        "hidapi is not installed (pip install hidapi): hid:// needs cython-hidapi's hid module"
+    )
 
 
 def _hidraw_node_access(path: bytes | str) -> bool | None:
     """True/False: may we read and write this /dev node; None: not a node we can judge."""
     text = os.fsdecode(path)
-    if not sys.platform.startswith("linux") or not text.startswith("/dev/") or not os.path.exists(text):
+    if (
+        not sys.platform.startswith("linux")
+        or not text.startswith("/dev/")
+        or not os.path.exists(text)
+    ):
         return None
     return os.access(text, os.R_OK | os.W_OK)
 
 
 def hidraw_permission_hint() -> str:
-    from core.devices.usb.driver import PERMISSION_HINT, UDEV_RULE
+    from imuscope.core.devices.usb.driver import PERMISSION_HINT, UDEV_RULE
 
     return f"the udev rule {UDEV_RULE} also covers the 1056's /dev/hidraw* node: {PERMISSION_HINT}"
 
@@ -114,16 +120,22 @@ class HidapiConnection(Connection):
         if self._write(report) or self._write(report.rstrip(b"\x00")[:1] or report[:1]):
             return
         if not self.transport.still_enumerated(self.path):
-            raise DeviceNotFound(f"the PhidgetSpatial 1056 ({self.where}) went away while attaching")
-        raise DeviceError(f"the PhidgetSpatial 1056 ({self.where}) refused the output report "
-                          f"{report.hex()} through hidapi; unplug and replug it")
+            raise DeviceNotFound(
+                f"the PhidgetSpatial 1056 ({self.where}) went away while attaching"
+            )
+        raise DeviceError(
+            f"the PhidgetSpatial 1056 ({self.where}) refused the output report "
+            f"{report.hex()} through hidapi; unplug and replug it"
+        )
 
     def read_report(self, size: int, timeout_ms: int) -> bytes | None:
         try:
             data = self.dev.read(size, timeout_ms or 1)  # 0 would block for ever
         except (OSError, ValueError) as exc:
             gone = not self.transport.still_enumerated(self.path)
-            raise TransportLost("unplugged" if gone else f"hidapi read failed: {exc}", gone) from exc
+            raise TransportLost(
+                "unplugged" if gone else f"hidapi read failed: {exc}", gone
+            ) from exc
         return bytes(data) if data else None
 
     def close(self) -> None:
@@ -171,10 +183,15 @@ class HidapiTransport(Transport):
             return False
 
     def candidates(self) -> list[Candidate]:
-        return [Candidate(device_version(info.get("release_number") or 0),
-                          _as_text(info.get("serial_number")).strip() or None,
-                          f"HID {VENDOR_ID:04x}:{PRODUCT_ID:04x}, path {_as_text(info.get('path'))}", info)
-                for info in self._enumerate()]
+        return [
+            Candidate(
+                device_version(info.get("release_number") or 0),
+                _as_text(info.get("serial_number")).strip() or None,
+                f"HID {VENDOR_ID:04x}:{PRODUCT_ID:04x}, path {_as_text(info.get('path'))}",
+                info,
+            )
+            for info in self._enumerate()
+        ]
 
     def _open(self, candidate: Candidate):
         dev = self.hid.device()
@@ -187,10 +204,13 @@ class HidapiTransport(Transport):
     def _refusal(self, candidate: Candidate, exc: BaseException) -> DeviceError:
         path = candidate.handle["path"]
         if not self.still_enumerated(path):
-            return DeviceNotFound(f"the PhidgetSpatial 1056 ({candidate.where}) went away while attaching")
+            return DeviceNotFound(
+                f"the PhidgetSpatial 1056 ({candidate.where}) went away while attaching"
+            )
         if self.node_access(path) is False:
             return DevicePermissionDenied(
-                f"permission denied opening the PhidgetSpatial 1056 ({candidate.where}); {hidraw_permission_hint()}")
+                f"permission denied opening the PhidgetSpatial 1056 ({candidate.where}); {hidraw_permission_hint()}"
+            )
         message = in_use_message_hid(candidate.where, exc)
         return DeviceInUse(message)
 
@@ -222,13 +242,15 @@ class HidapiTransport(Transport):
 
     def not_found_hint(self) -> str:
         if sys.platform.startswith("linux"):
-            return ("; through hidraw the 1056 is missing while a program using usb:// has detached the kernel's "
-                    "HID driver from it (close that program)")
+            return (
+                "; through hidraw the 1056 is missing while a program using usb:// has detached the kernel's "
+                "HID driver from it (close that program)"
+            )
         return ""
 
 
 def in_use_message_hid(place: str, exc: BaseException) -> str:
-    from core.devices.usb.pyusb_transport import in_use_message
+    from imuscope.core.devices.usb.pyusb_transport import in_use_message
 
     text = in_use_message(place, f"hidapi ({exc})")
     if sys.platform.startswith("linux"):

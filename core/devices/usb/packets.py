@@ -20,12 +20,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from core.devices.usb.calibration_packet import (
+from imuscope.core.devices.usb.calibration_packet import (
     CALIBRATION_PACKET_TYPE,
     DeviceCalibration,
     parse_calibration_packet,
 )
-from core.samples import SampleBlock
+from imuscope.core.samples import SampleBlock
 
 DATA_PACKET_TYPE = 0x00
 INPUT_REPORT_BYTES = 61
@@ -60,6 +60,7 @@ _ACCEL_SIGN = np.array([1.0, -1.0, 1.0])  # accelerometer y is inverted
 
 # --- the data packet's bytes ---------------------------------------------------------------------
 
+
 @dataclass
 class RawDataPacket:
     """A data packet's content: counter_ms (0..65535), raw (n, 9) uint16 counts, compass_valid (n,)."""
@@ -89,11 +90,16 @@ def parse_data_packet(packet: bytes) -> tuple[RawDataPacket | None, str | None]:
     raw = np.frombuffer(packet, dtype=">u2", count=WORDS_PER_SAMPLE * n, offset=HEADER_BYTES)
     flags = packet[1]
     compass_valid = np.array([bool(flags & (0x80 >> i)) for i in range(n)], dtype=bool)
-    return RawDataPacket((packet[2] << 8) | packet[3], raw.reshape(n, WORDS_PER_SAMPLE).astype(np.int64),
-                         compass_valid), None
+    return RawDataPacket(
+        (packet[2] << 8) | packet[3],
+        raw.reshape(n, WORDS_PER_SAMPLE).astype(np.int64),
+        compass_valid,
+    ), None
 
 
-def build_data_packet(counter_ms: int, raw, compass_valid, length: int = INPUT_REPORT_BYTES) -> bytes:
+def build_data_packet(
+    counter_ms: int, raw, compass_valid, length: int = INPUT_REPORT_BYTES
+) -> bytes:
     """The bytes of a data packet (zero-padded to ``length``): inverse of :func:`parse_data_packet`."""
     raw = np.asarray(raw, dtype=np.int64).reshape(-1, WORDS_PER_SAMPLE)
     n = raw.shape[0]
@@ -110,6 +116,7 @@ def build_data_packet(counter_ms: int, raw, compass_valid, length: int = INPUT_R
 
 
 # --- counts ↔ physical units ---------------------------------------------------------------------
+
 
 @dataclass
 class PhysicalReadings:
@@ -142,12 +149,19 @@ class Converter:
         self._mag_off = np.array(c.compass_offset_counts, float)
         self._mag_gain = np.array(c.compass_gain_counts_per_gauss, float)
         low, high = COMPASS_GAIN_PLAUSIBLE
-        self._mag_cal_ok = ((self._mag_gain >= low) & (self._mag_gain <= high)
-                            & (np.abs(self._mag_off) <= COMPASS_OFFSET_PLAUSIBLE))
+        self._mag_cal_ok = (
+            (self._mag_gain >= low)
+            & (self._mag_gain <= high)
+            & (np.abs(self._mag_off) <= COMPASS_OFFSET_PLAUSIBLE)
+        )
         # Branch matrices for the inverse: for each of the 8 choices of (gain1 | gain2) per axis,
         # the linear map is fixed, so invert it once here.
-        self._acc_inverse = self._branch_inverses(self._acc_g1, self._acc_g2, self._acc_f1, self._acc_f2, +1.0)
-        self._gyr_inverse = self._branch_inverses(self._gyr_g1, self._gyr_g2, self._gyr_f1, self._gyr_f2, -1.0)
+        self._acc_inverse = self._branch_inverses(
+            self._acc_g1, self._acc_g2, self._acc_f1, self._acc_f2, +1.0
+        )
+        self._gyr_inverse = self._branch_inverses(
+            self._gyr_g1, self._gyr_g2, self._gyr_f1, self._gyr_f2, -1.0
+        )
         self._prepare_forward()
 
     # forward ------------------------------------------------------------------------------------
@@ -168,8 +182,14 @@ class Converter:
         self._acc_cross = np.zeros((3, 3))
         self._gyr_cross = np.zeros((3, 3))
         for k in range(3):
-            self._acc_cross[k, _OTHER1[k]], self._acc_cross[k, _OTHER2[k]] = self._acc_f1[k], self._acc_f2[k]
-            self._gyr_cross[k, _OTHER1[k]], self._gyr_cross[k, _OTHER2[k]] = -self._gyr_f1[k], -self._gyr_f2[k]
+            self._acc_cross[k, _OTHER1[k]], self._acc_cross[k, _OTHER2[k]] = (
+                self._acc_f1[k],
+                self._acc_f2[k],
+            )
+            self._gyr_cross[k, _OTHER1[k]], self._gyr_cross[k, _OTHER2[k]] = (
+                -self._gyr_f1[k],
+                -self._gyr_f2[k],
+            )
         self._acc_cross_t = self._acc_cross.T.copy()
         self._gyr_cross_t = self._gyr_cross.T.copy()
         self._all_mag_cal_ok = bool(self._mag_cal_ok.all())
@@ -185,18 +205,24 @@ class Converter:
         x = raw * self._scale + self._bias
         u, v, mag = x[:, 0:3], x[:, 3:6], x[:, 6:9]
         acc = u * np.where(u > 0, self._acc_g1, self._acc_g2) + u @ self._acc_cross_t
-        gyro = v * np.where(v * self._gyr_g1 > 0, self._gyr_g1, self._gyr_g2) + v @ self._gyr_cross_t
+        gyro = (
+            v * np.where(v * self._gyr_g1 > 0, self._gyr_g1, self._gyr_g2) + v @ self._gyr_cross_t
+        )
         m_raw = raw[:, 6:9]
         bad_axis = (m_raw < COMPASS_RAW_MIN) | (m_raw > COMPASS_RAW_MAX)
         if not self._all_mag_cal_ok:
             bad_axis |= ~self._mag_cal_ok
         over = np.abs(mag) > MAG_LIMIT_GAUSS
         if bad_axis.any() or over.any():
-            pinned_sign = np.where(m_raw > COMPASS_ZERO_COUNTS, -1.0, 1.0)  # high counts: negative field
+            pinned_sign = np.where(
+                m_raw > COMPASS_ZERO_COUNTS, -1.0, 1.0
+            )  # high counts: negative field
             mag = np.where(bad_axis, pinned_sign * MAG_CLAMP_GAUSS, mag)
             over = np.abs(mag) > MAG_LIMIT_GAUSS
             mag = np.where(over, np.sign(mag) * MAG_CLAMP_GAUSS, mag)
-            mag_saturated = (bad_axis | over).any(axis=1)  # one bad axis spoils the sample (vendor loop stops)
+            mag_saturated = (bad_axis | over).any(
+                axis=1
+            )  # one bad axis spoils the sample (vendor loop stops)
         else:
             mag = mag.copy()
             mag_saturated = np.zeros(raw.shape[0], dtype=bool)
@@ -232,7 +258,9 @@ class Converter:
                 break
             candidate = target[unsolved] @ inverse.T
             # a value at the branch boundary (≈ 0) is consistent with either gain
-            consistent = np.all((uses_gain1(candidate) != use_g2) | (np.abs(candidate) < 1e-9), axis=1)
+            consistent = np.all(
+                (uses_gain1(candidate) != use_g2) | (np.abs(candidate) < 1e-9), axis=1
+            )
             rows = np.flatnonzero(unsolved)[consistent]
             solution[rows] = candidate[consistent]
             unsolved[rows] = False
@@ -250,19 +278,28 @@ class Converter:
         raw = np.empty((acc.shape[0], WORDS_PER_SAMPLE))
         raw[:, 0:3] = (u + self._acc_off) * _ACCEL_SIGN * ACCEL_COUNTS_PER_G + ACCEL_ZERO_COUNTS
         raw[:, 3:6] = GYRO_ZERO_COUNTS + _GYRO_SIGN * (v * GYRO_COUNTS_PER_DPS - self._gyr_off)
-        raw[:, 6:9] = np.where(np.isfinite(mag), COMPASS_ZERO_COUNTS + self._mag_off - mag * self._mag_gain, 0.0)
+        raw[:, 6:9] = np.where(
+            np.isfinite(mag), COMPASS_ZERO_COUNTS + self._mag_off - mag * self._mag_gain, 0.0
+        )
         return np.clip(np.rint(raw), 0, 0xFFFF).astype(np.int64)
 
     def count_size(self) -> tuple[float, float, float]:
         """The largest change one count can make in g, °/s and gauss (for 'within one count' checks)."""
-        acc = (np.maximum(self._acc_g1, self._acc_g2).max() + np.abs(self._acc_f1).max()
-               + np.abs(self._acc_f2).max()) / ACCEL_COUNTS_PER_G
-        gyro = (np.maximum(np.abs(self._gyr_g1), np.abs(self._gyr_g2)).max() + np.abs(self._gyr_f1).max()
-                + np.abs(self._gyr_f2).max()) / GYRO_COUNTS_PER_DPS
+        acc = (
+            np.maximum(self._acc_g1, self._acc_g2).max()
+            + np.abs(self._acc_f1).max()
+            + np.abs(self._acc_f2).max()
+        ) / ACCEL_COUNTS_PER_G
+        gyro = (
+            np.maximum(np.abs(self._gyr_g1), np.abs(self._gyr_g2)).max()
+            + np.abs(self._gyr_f1).max()
+            + np.abs(self._gyr_f2).max()
+        ) / GYRO_COUNTS_PER_DPS
         return float(acc), float(gyro), float(1.0 / self._mag_gain.min())
 
 
 # --- the stream --------------------------------------------------------------------------------
+
 
 class StreamDecoder:
     """Packets → sample blocks with a monotonic device timeline, and the counters that go with it.
@@ -287,8 +324,15 @@ class StreamDecoder:
         self._converter = None
         if calibration is not None:
             self.set_calibration(calibration)
-        self.counters = {"packets": 0, "bad_packets": 0, "counter_gaps": 0, "lost_samples": 0,
-                         "compass_dropouts": 0, "saturated": 0, "late_packets": 0}
+        self.counters = {
+            "packets": 0,
+            "bad_packets": 0,
+            "counter_gaps": 0,
+            "lost_samples": 0,
+            "compass_dropouts": 0,
+            "saturated": 0,
+            "late_packets": 0,
+        }
         self.rejects: Counter = Counter()
         self.last_reject: str | None = None
         self.ignored_before_calibration = 0
@@ -416,9 +460,19 @@ class StreamDecoder:
         mag = readings.mag_gauss
         mag[~compass_flag] = np.nan
         mag_valid = compass_flag & ~readings.mag_saturated
-        saturated = readings.acc_saturated | readings.gyro_saturated | (compass_flag & readings.mag_saturated)
+        saturated = (
+            readings.acc_saturated
+            | readings.gyro_saturated
+            | (compass_flag & readings.mag_saturated)
+        )
         self.counters["compass_dropouts"] += int(np.count_nonzero(~compass_flag))
         self.counters["saturated"] += int(np.count_nonzero(saturated))
-        return SampleBlock(time_s=time_s, acc_g=readings.acc_g, gyro_dps=readings.gyro_dps, mag_gauss=mag,
-                           acc_valid=~readings.acc_saturated, gyro_valid=~readings.gyro_saturated,
-                           mag_valid=mag_valid)
+        return SampleBlock(
+            time_s=time_s,
+            acc_g=readings.acc_g,
+            gyro_dps=readings.gyro_dps,
+            mag_gauss=mag,
+            acc_valid=~readings.acc_saturated,
+            gyro_valid=~readings.gyro_saturated,
+            mag_valid=mag_valid,
+        )

@@ -15,8 +15,8 @@ import sys
 import usb.core
 import usb.util
 
-from core.devices.usb import hid
-from core.devices.usb.transport import (
+from imuscope.core.devices.usb import hid
+from imuscope.core.devices.usb.transport import (
     PRODUCT_ID,
     VENDOR_ID,
     Candidate,
@@ -25,7 +25,7 @@ from core.devices.usb.transport import (
     TransportLost,
     device_version,
 )
-from core.errors import DeviceError, DeviceInUse, DeviceNotFound, DevicePermissionDenied
+from imuscope.core.errors import DeviceError, DeviceInUse, DeviceNotFound, DevicePermissionDenied
 
 INTERFACE = 0
 ENDPOINT_IN = 0x81
@@ -35,7 +35,7 @@ _LIBUSB_ACCESS, _LIBUSB_NO_DEVICE, _LIBUSB_BUSY, _LIBUSB_NOT_SUPPORTED = -3, -4,
 
 
 def _udev_rule() -> str:
-    from core.devices.usb.driver import UDEV_RULE
+    from imuscope.core.devices.usb.driver import UDEV_RULE
 
     return UDEV_RULE
 
@@ -43,18 +43,22 @@ def _udev_rule() -> str:
 def permission_hint() -> str:
     """What to do about a refused open on this platform."""
     if sys.platform.startswith("linux"):
-        from core.devices.usb.driver import PERMISSION_HINT
+        from imuscope.core.devices.usb.driver import PERMISSION_HINT
 
         return PERMISSION_HINT
-    return ("on Windows and macOS the system's HID driver owns the 1056 and libusb cannot take it: use hid:// "
-            "(a bare --device usb picks it on this system)")
+    return (
+        "on Windows and macOS the system's HID driver owns the 1056 and libusb cannot take it: use hid:// "
+        "(a bare --device usb picks it on this system)"
+    )
 
 
 def in_use_message(where: str, transport: str) -> str:
     """The error text when another program holds the 1056 (the same advice on every transport)."""
-    return (f"the PhidgetSpatial 1056 ({where}) is in use by another program, so {transport} cannot open it: "
-            "close the Phidget Control Panel and any program using the Phidget libraries (phidget21/phidget22, "
-            "the Phidget Network Server), and any other imuscope using the device, then try again")
+    return (
+        f"the PhidgetSpatial 1056 ({where}) is in use by another program, so {transport} cannot open it: "
+        "close the Phidget Control Panel and any program using the Phidget libraries (phidget21/phidget22, "
+        "the Phidget Network Server), and any other imuscope using the device, then try again"
+    )
 
 
 def _errno(exc: BaseException) -> int | None:
@@ -62,11 +66,16 @@ def _errno(exc: BaseException) -> int | None:
 
 
 def is_unplug(exc: BaseException) -> bool:
-    return _errno(exc) == errno.ENODEV or getattr(exc, "backend_error_code", None) == _LIBUSB_NO_DEVICE
+    return (
+        _errno(exc) == errno.ENODEV or getattr(exc, "backend_error_code", None) == _LIBUSB_NO_DEVICE
+    )
 
 
 def is_permission(exc: BaseException) -> bool:
-    return _errno(exc) in (errno.EACCES, errno.EPERM) or getattr(exc, "backend_error_code", None) == _LIBUSB_ACCESS
+    return (
+        _errno(exc) in (errno.EACCES, errno.EPERM)
+        or getattr(exc, "backend_error_code", None) == _LIBUSB_ACCESS
+    )
 
 
 def is_busy(exc: BaseException) -> bool:
@@ -84,9 +93,13 @@ def where(dev) -> str:
 def find_candidates(backend) -> list:
     """pyusb devices on 06c2:0033 (any model). DeviceNotFound when pyusb has no usable libusb."""
     try:
-        return list(usb.core.find(find_all=True, idVendor=VENDOR_ID, idProduct=PRODUCT_ID, backend=backend))
+        return list(
+            usb.core.find(find_all=True, idVendor=VENDOR_ID, idProduct=PRODUCT_ID, backend=backend)
+        )
     except usb.core.NoBackendError as exc:
-        raise DeviceNotFound("no libusb available to pyusb: install libusb-package (pip) or the system libusb") from exc
+        raise DeviceNotFound(
+            "no libusb available to pyusb: install libusb-package (pip) or the system libusb"
+        ) from exc
     except usb.core.USBError as exc:
         raise DeviceError(f"USB enumeration failed: {exc}") from exc
 
@@ -118,8 +131,12 @@ def attach_error(exc: usb.core.USBError, place: str) -> DeviceError:
         return DeviceInUse(in_use_message(place, "pyusb"))
     if is_unplug(exc):
         return DeviceNotFound(f"the PhidgetSpatial 1056 ({place}) went away while attaching")
-    if getattr(exc, "backend_error_code", None) == _LIBUSB_NOT_SUPPORTED and not sys.platform.startswith("linux"):
-        return DeviceError(f"cannot attach the PhidgetSpatial 1056 ({place}) through libusb: {exc}; {permission_hint()}")
+    if getattr(
+        exc, "backend_error_code", None
+    ) == _LIBUSB_NOT_SUPPORTED and not sys.platform.startswith("linux"):
+        return DeviceError(
+            f"cannot attach the PhidgetSpatial 1056 ({place}) through libusb: {exc}; {permission_hint()}"
+        )
     return DeviceError(f"cannot attach the PhidgetSpatial 1056 ({place}): {exc}")
 
 
@@ -127,8 +144,14 @@ class PyUsbConnection(Connection):
     """kernel_driver_detached: give interface 0 back to the kernel's HID driver on close, so its
     hidraw node (hid://, other programs) comes back without a replug."""
 
-    def __init__(self, dev, report_lengths: hid.ReportLengths, serial: str, place: str,
-                 kernel_driver_detached: bool = False):
+    def __init__(
+        self,
+        dev,
+        report_lengths: hid.ReportLengths,
+        serial: str,
+        place: str,
+        kernel_driver_detached: bool = False,
+    ):
         self.dev = dev
         self.report_lengths = report_lengths
         self.serial = serial
@@ -137,8 +160,14 @@ class PyUsbConnection(Connection):
 
     def send_output_report(self, report: bytes) -> None:
         try:
-            self.dev.ctrl_transfer(hid.REQUEST_TYPE_SET_REPORT, hid.SET_REPORT, hid.OUTPUT_REPORT << 8, INTERFACE,
-                                   bytes(report), timeout=hid.CONTROL_TIMEOUT_MS)
+            self.dev.ctrl_transfer(
+                hid.REQUEST_TYPE_SET_REPORT,
+                hid.SET_REPORT,
+                hid.OUTPUT_REPORT << 8,
+                INTERFACE,
+                bytes(report),
+                timeout=hid.CONTROL_TIMEOUT_MS,
+            )
         except usb.core.USBError as exc:
             raise attach_error(exc, self.where) from exc
 
@@ -173,7 +202,10 @@ class PyUsbTransport(Transport):
         self.backend = backend
 
     def candidates(self) -> list[Candidate]:
-        return [Candidate(device_version(dev.bcdDevice), None, where(dev), dev) for dev in find_candidates(self.backend)]
+        return [
+            Candidate(device_version(dev.bcdDevice), None, where(dev), dev)
+            for dev in find_candidates(self.backend)
+        ]
 
     def read_serial(self, candidate: Candidate) -> str:
         try:
@@ -200,20 +232,33 @@ class PyUsbTransport(Transport):
             except NotImplementedError:  # backends without kernel drivers (Windows, macOS)
                 pass
             usb.util.claim_interface(dev, INTERFACE)
-            descriptor = dev.ctrl_transfer(hid.REQUEST_TYPE_GET_INTERFACE_DESCRIPTOR, hid.GET_DESCRIPTOR,
-                                           hid.REPORT_DESCRIPTOR_TYPE << 8, INTERFACE, 255,
-                                           timeout=hid.CONTROL_TIMEOUT_MS)
+            descriptor = dev.ctrl_transfer(
+                hid.REQUEST_TYPE_GET_INTERFACE_DESCRIPTOR,
+                hid.GET_DESCRIPTOR,
+                hid.REPORT_DESCRIPTOR_TYPE << 8,
+                INTERFACE,
+                255,
+                timeout=hid.CONTROL_TIMEOUT_MS,
+            )
             lengths = hid.parse_report_lengths(bytes(descriptor))
             serial = read_serial(dev)
         except usb.core.USBError as exc:
-            PyUsbConnection(dev, hid.ReportLengths(None, None), "", candidate.where, detached).close()
+            PyUsbConnection(
+                dev, hid.ReportLengths(None, None), "", candidate.where, detached
+            ).close()
             raise attach_error(exc, candidate.where) from exc
         except Exception:
-            PyUsbConnection(dev, hid.ReportLengths(None, None), "", candidate.where, detached).close()
+            PyUsbConnection(
+                dev, hid.ReportLengths(None, None), "", candidate.where, detached
+            ).close()
             raise
-        lengths = hid.ReportLengths(lengths.input_bytes or INPUT_REPORT_BYTES,
-                                    lengths.output_bytes or DEFAULT_OUTPUT_REPORT_BYTES)
-        return PyUsbConnection(dev, lengths, serial, candidate.where, kernel_driver_detached=detached)
+        lengths = hid.ReportLengths(
+            lengths.input_bytes or INPUT_REPORT_BYTES,
+            lengths.output_bytes or DEFAULT_OUTPUT_REPORT_BYTES,
+        )
+        return PyUsbConnection(
+            dev, lengths, serial, candidate.where, kernel_driver_detached=detached
+        )
 
     def not_found_hint(self) -> str:
         if sys.platform.startswith("linux"):

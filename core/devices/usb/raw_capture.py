@@ -29,14 +29,14 @@ import threading
 import time
 from pathlib import Path
 
-from core import __version__
-from core.devices.base import Device
-from core.calibration.phidget13 import Phidget13Correction
-from core.devices.usb.host_corrections import HostCorrections
-from core.devices.usb.packets import StreamDecoder
-from core.errors import CalibrationError, LogFormatError
-from core.jsonio import loads_strict
-from core.samples import SampleBlock
+from imuscope.core import __version__
+from imuscope.core.devices.base import Device
+from imuscope.core.calibration.phidget13 import Phidget13Correction
+from imuscope.core.devices.host_corrections import HostCorrections
+from imuscope.core.devices.usb.packets import StreamDecoder
+from imuscope.core.errors import CalibrationError, LogFormatError
+from imuscope.core.files.jsonio import loads_strict
+from imuscope.core.samples import SampleBlock
 
 MAGIC = b"IMSCRAW1"
 RECORD_HEADER = struct.Struct("<dBH")
@@ -51,8 +51,12 @@ class RawCaptureWriter:
         self.error: str | None = None
         self._lock = threading.Lock()
         self.records = 0
-        header = {"format": "imuscope raw usb capture v1", "app_version": f"imuscope {__version__}",
-                  "started_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()), **header}
+        header = {
+            "format": "imuscope raw usb capture v1",
+            "app_version": f"imuscope {__version__}",
+            "started_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+            **header,
+        }
         text = json.dumps(header).encode("utf-8")
         self._file = open(self.path, "wb")
         self._file.write(MAGIC + struct.pack("<I", len(text)) + text)
@@ -63,7 +67,9 @@ class RawCaptureWriter:
             if self._file is None or self.error:
                 return
             try:
-                self._file.write(RECORD_HEADER.pack(float(host_time_s), kind, len(payload)) + payload)
+                self._file.write(
+                    RECORD_HEADER.pack(float(host_time_s), kind, len(payload)) + payload
+                )
                 self.records += 1
             except OSError as exc:
                 self.error = f"{self.path}: raw capture stopped: {exc}"
@@ -103,13 +109,15 @@ def read_capture(path):
     except OSError as exc:
         raise LogFormatError(path, f"cannot read the capture: {exc.strerror or exc}") from exc
     if not data.startswith(MAGIC):
-        raise LogFormatError(path, f"not an imuscope raw capture (expected the magic {MAGIC!r} at the start)")
+        raise LogFormatError(
+            path, f"not an imuscope raw capture (expected the magic {MAGIC!r} at the start)"
+        )
     if len(data) < len(MAGIC) + 4:
         raise LogFormatError(path, "the capture ends inside its header")
     (length,) = struct.unpack_from("<I", data, len(MAGIC))
     start = len(MAGIC) + 4
     try:
-        header = loads_strict(data[start:start + length].decode("utf-8"), path)
+        header = loads_strict(data[start : start + length].decode("utf-8"), path)
     except UnicodeDecodeError as exc:
         raise LogFormatError(path, f"the capture header is not UTF-8 JSON: {exc}") from exc
     if not isinstance(header, dict):
@@ -122,8 +130,11 @@ def read_capture(path):
         if at + size > len(data):
             break  # truncated tail
         if kind not in (KIND_IN, KIND_OUT, KIND_EVENT, KIND_IN_DISCARDED):
-            raise LogFormatError(path, f"record {len(records) + 1} at byte {at - RECORD_HEADER.size} has unknown kind {kind}")
-        payload = data[at:at + size]
+            raise LogFormatError(
+                path,
+                f"record {len(records) + 1} at byte {at - RECORD_HEADER.size} has unknown kind {kind}",
+            )
+        payload = data[at : at + size]
         if kind == KIND_EVENT:
             payload = _parse_event(path, payload, at - RECORD_HEADER.size)
         records.append((host_time_s, kind, payload))
@@ -192,8 +203,11 @@ class CaptureReplay:
             self.corrections.zeroer.set_offsets(event["offsets_dps"])
         elif kind == "compass_correction":
             params = event.get("phidget13")
-            self.corrections.compass = (Phidget13Correction.identity() if params is None
-                                        else Phidget13Correction.from_phidget13(params))
+            self.corrections.compass = (
+                Phidget13Correction.identity()
+                if params is None
+                else Phidget13Correction.from_phidget13(params)
+            )
 
 
 def replay_capture(path) -> SampleBlock:
@@ -226,7 +240,7 @@ class CaptureDevice(Device):
                 self.exhausted = True
                 self.emit("end", f"end of capture {self.path.name}")
             return None
-        chunk = self._records[self._position:self._position + self.chunk_records]
+        chunk = self._records[self._position : self._position + self.chunk_records]
         self._position += len(chunk)
         for _, kind, payload in chunk:
             if kind == KIND_EVENT:

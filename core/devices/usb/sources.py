@@ -6,12 +6,12 @@ any stream at 4 ms will do: the simulator, a decoded log, synthetic arrays.
 
 from __future__ import annotations
 
-from core.errors import DeviceError
-from core.samples import SampleBlock
+from imuscope.core.errors import DeviceError
+from imuscope.core.samples import SampleBlock
 
 
 class SimulatorSource:
-    """Serves a :class:`core.simulator.Simulator` sample by sample, optionally up to duration_s.
+    """Serves a :class:`imuscope.core.simulator.Simulator` sample by sample, optionally up to duration_s.
 
     Samples are generated ``chunk_samples`` at a time (the simulator's cost is per call, and the
     fake asks for 2 samples per 8 ms packet).
@@ -19,17 +19,23 @@ class SimulatorSource:
 
     def __init__(self, simulator, duration_s: float | None = None, chunk_samples: int = 250):
         if abs(float(simulator.sample_interval_ms) - 4.0) > 1e-9:
-            raise DeviceError(f"the USB-level simulator runs at the 1056's 4 ms; got interval_ms={simulator.sample_interval_ms:g}")
+            raise DeviceError(
+                f"the USB-level simulator runs at the 1056's 4 ms; got interval_ms={simulator.sample_interval_ms:g}"
+            )
         self.simulator = simulator
         self.next_index = 0
         self.chunk_samples = int(chunk_samples)
         self._buffer = SampleBlock.empty()
         self._buffer_start = 0
-        self.stop_index = None if duration_s is None else simulator.sample_range(0.0, duration_s + 1e-9)[1]
+        self.stop_index = (
+            None if duration_s is None else simulator.sample_range(0.0, duration_s + 1e-9)[1]
+        )
 
     @classmethod
-    def from_scenario(cls, scenario: str = "figure8", seed: int = 0, errors=None, duration_s: float | None = None):
-        from core.simulator import Simulator
+    def from_scenario(
+        cls, scenario: str = "figure8", seed: int = 0, errors=None, duration_s: float | None = None
+    ):
+        from imuscope.core.simulator import Simulator
 
         return cls(Simulator(scenario, seed, 4.0, errors), duration_s)
 

@@ -1,6 +1,6 @@
 """How the 1056 driver reaches the device: one interface, two transports (pyusb, hidapi).
 
-The driver (:mod:`core.devices.usb.driver`) owns everything that is the same on every
+The driver (:mod:`imuscope.core.devices.usb.driver`) owns everything that is the same on every
 transport: choosing the device (model by version, serial), READCALIB and the wait for the
 calibration packet, the read loop (time-outs retried, short reads counted, > 30 in a row is a
 loss), the decoder, the host corrections, unplug and replug. A transport only moves reports:
@@ -8,7 +8,7 @@ loss), the decoder, the host corrections, unplug and replug. A transport only mo
 - :meth:`Transport.candidates`: what it sees on 06c2:0033 (any model), with the device version;
 - :meth:`Transport.read_serial`: a candidate's serial (may open it; a refusal is an error);
 - :meth:`Transport.connect`: open it for streaming → a :class:`Connection`, or a
-  :class:`~core.errors.DeviceError` that names the situation (permission, in use, gone);
+  :class:`~imuscope.core.errors.DeviceError` that names the situation (permission, in use, gone);
 - :meth:`Connection.send_output_report` (the report's bytes, no report-ID byte) and
   :meth:`Connection.read_report` (one input report's bytes, ``None`` on a time-out, or
   :class:`TransportLost`).
@@ -20,7 +20,7 @@ from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from typing import Any
 
-from core.devices.usb.hid import ReportLengths
+from imuscope.core.devices.usb.hid import ReportLengths
 
 VENDOR_ID = 0x06C2
 PRODUCT_ID = 0x0033
@@ -67,7 +67,7 @@ class Connection(ABC):
     @abstractmethod
     def send_output_report(self, report: bytes) -> None:
         """Send one output report (its bytes, without a report-ID byte). Only used while attaching:
-        raises :class:`~core.errors.DeviceError` (subclasses as for :meth:`Transport.connect`)."""
+        raises :class:`~imuscope.core.errors.DeviceError` (subclasses as for :meth:`Transport.connect`)."""
 
     @abstractmethod
     def read_report(self, size: int, timeout_ms: int) -> bytes | None:
@@ -103,4 +103,3 @@ class Transport(ABC):
     def not_found_hint(self) -> str:
         """Said after "no PhidgetSpatial 1056 is attached": what may hide it from this transport."""
         return ""
-

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from core.samples import SampleBlock
+from imuscope.core.samples import SampleBlock
 
 ZERO_GYRO_TIME_S = 2.0
 
@@ -37,8 +37,13 @@ class GyroZeroer:
     when an attempt ends.
     """
 
-    def __init__(self, offsets_dps=(0.0, 0.0, 0.0), limits: StillnessLimits | None = None,
-                 sample_interval_ms: float = 4.0, on_finished=None):
+    def __init__(
+        self,
+        offsets_dps=(0.0, 0.0, 0.0),
+        limits: StillnessLimits | None = None,
+        sample_interval_ms: float = 4.0,
+        on_finished=None,
+    ):
         self.offsets_dps = np.asarray(offsets_dps, dtype=float).reshape(3).copy()
         self.limits = limits or StillnessLimits()
         self.sample_interval_ms = sample_interval_ms
@@ -71,7 +76,9 @@ class GyroZeroer:
         if self.zeroing:
             if self._mark_s is None:
                 self._mark_s = float(block.time_s[0])
-            done_at = int(np.searchsorted(block.time_s, self._mark_s + ZERO_GYRO_TIME_S - 1e-9, side="left"))
+            done_at = int(
+                np.searchsorted(block.time_s, self._mark_s + ZERO_GYRO_TIME_S - 1e-9, side="left")
+            )
             inside = min(done_at + 1, len(block))  # samples that belong to the zeroing window
             self._window.append(block.take(slice(0, inside)))
             gyro[:inside] = 0.0
@@ -87,7 +94,10 @@ class GyroZeroer:
         self._window = []
         problem = self._why_not_still(window)
         if problem:
-            self.status, self.reason = "refused", f"gyro zeroing refused: {problem}; the old offsets are kept"
+            self.status, self.reason = (
+                "refused",
+                f"gyro zeroing refused: {problem}; the old offsets are kept",
+            )
             accepted = False
         else:
             valid = window.gyro_valid
@@ -95,8 +105,13 @@ class GyroZeroer:
             self.status, self.reason = "done", ""
             accepted = True
         if self.on_finished is not None:
-            self.on_finished(accepted, self.reason or "gyro zeroed: offsets " +
-                             ", ".join(f"{v:+.4f}" for v in self.offsets_dps) + " °/s")
+            self.on_finished(
+                accepted,
+                self.reason
+                or "gyro zeroed: offsets "
+                + ", ".join(f"{v:+.4f}" for v in self.offsets_dps)
+                + " °/s",
+            )
 
     def _why_not_still(self, window: SampleBlock) -> str:
         limits = self.limits
@@ -113,6 +128,8 @@ class GyroZeroer:
             return f"the device moved (rate changed by {excursion:.2f} °/s > {limits.max_gyro_excursion_dps} °/s)"
         acc = window.acc_g[window.acc_valid]
         if len(acc) > 1 and acc.std(axis=0).max() > limits.max_accel_std_g:
-            return (f"the device moved (acceleration varied by {acc.std(axis=0).max():.3f} g rms "
-                    f"> {limits.max_accel_std_g} g)")
+            return (
+                f"the device moved (acceleration varied by {acc.std(axis=0).max():.3f} g rms "
+                f"> {limits.max_accel_std_g} g)"
+            )
         return ""

@@ -1,0 +1,1 @@
+"""Live output over UDP (one JSON message per sample) and its shared key."""
