@@ -107,3 +107,17 @@ def test_the_import_linter_contracts_hold():
     )
     assert result.returncode == 0, result.stdout + result.stderr
     assert "0 broken" in result.stdout
+
+
+def test_no_test_module_imports_another_test_module():
+    """Shared helpers live in tests/support/ (or conftest fixtures), never in another test file."""
+    import re
+
+    tests = Path(__file__).resolve().parent
+    pattern = re.compile(r"^\s*(from|import)\s+(tests\.(\w+\.)*)?(test_\w+|conftest)\b", re.M)
+    offenders = [
+        f"{path.relative_to(tests)}: {match.group(0).strip()}"
+        for path in sorted(tests.rglob("*.py"))
+        for match in pattern.finditer(path.read_text(encoding="utf-8"))
+    ]
+    assert offenders == []

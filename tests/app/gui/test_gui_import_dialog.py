@@ -14,7 +14,7 @@ import pytest
 from pyqtgraph.Qt import QtCore, QtWidgets
 
 from tests.support.formats import G, Motion
-from test_logs_formats_map import odd_csv
+from tests.support.formats import odd_csv
 
 pytestmark = pytest.mark.gui
 

@@ -13,7 +13,7 @@ import pytest
 from imuscope.core.errors import LogFormatError
 from imuscope.core.logs import open_log
 from imuscope.core.logs.column_map import parse_column_map
-from tests.support.formats import G, Motion, instants
+from tests.support.formats import G, Motion, odd_csv
 
 ROOT = Path(__file__).resolve().parents[3]
 
@@ -29,43 +29,6 @@ MAP = {
     "mag": {"columns": [9, 8, 10], "unit": "nT", "signs": [1, -1, 1]},
     "reference": {"quat": ["qw", "qx", "qy", "qz"], "pos": ["px", "py", "pz"], "pos_unit": "mm"},
 }
-
-
-def odd_csv(path: Path, motion: Motion) -> Path:
-    """A logger's own CSV: ms time, axes swapped (x↔y, one sign turned), g, deg/s, nT, reference in mm."""
-    t = instants(100.0)
-    w, a, m, q = (
-        np.degrees(motion.gyro_radps(t)),
-        motion.acc_mps2(t) / G,
-        motion.mag_ut(t) * 1e3,
-        motion.quat_wxyz(t),
-    )
-    lines = [
-        "% my logger v2",
-        "% firmware 1.0",
-        "stamp;GX;GY;GZ;AX;AY;AZ;MX;MY;MZ;qw;qx;qy;qz;px;py;pz",
-        "ms;dps;dps;dps;g;g;g;nT;nT;nT;;;;;mm;mm;mm",
-    ]
-    for s, wi, ai, mi, qi in zip(t, w, a, m, q):
-        row = [
-            s * 1e3,
-            -wi[1],
-            wi[0],
-            wi[2],
-            -ai[1],
-            ai[0],
-            ai[2],
-            -mi[1],
-            mi[0],
-            mi[2],
-            *qi,
-            1000.0,
-            2000.0,
-            0.0,
-        ]
-        lines.append(";".join(f"{v:.9g}" for v in row))
-    path.write_text("\n".join(lines) + "\n")
-    return path
 
 
 def test_a_mapped_csv_reads_right(tmp_path):
