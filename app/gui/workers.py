@@ -185,6 +185,13 @@ class LoadLogJob(Job):
             raise LogFormatError(
                 self.path, "the log has neither accelerometer nor gyroscope readings"
             )
+        if (getattr(reader, "header", None) or {}).get("acc_gravity_removed"):
+            # as `imuscope process` does: a trajectory from it would be wrong, so none is made
+            raise LogFormatError(
+                self.path,
+                "the accelerometer has gravity removed (a linear/user acceleration); attitude "
+                "and dead reckoning need the reading with gravity (see File → Information…)",
+            )
         self.check()
         profile = self.profile if self.profile is not None else backend.profile_from_header(header)
         self.signals.progress.emit(self, 0.5, f"processing {len(block):,} samples ({self.engine})")

@@ -30,3 +30,16 @@ def test_a_dropped_export_folder_and_zip_replay_as_one_recording(make_window, qt
         lambda: window.loaded is not None and window.loaded.path == zipped, timeout=60000
     )
     assert window.banner.kind != "error" or not window.banner.isVisible()
+
+
+def test_a_gravity_removed_recording_is_refused_by_name(make_window, qtbot, tmp_path):
+    """As `imuscope process` refuses it: no trajectory from an accelerometer without gravity."""
+    files = sensor_logger_files(Motion(), total=False)
+    del files["Gravity.csv"]  # the phone's "user" acceleration alone
+    folder = write_files(tmp_path / "no_gravity", files)
+    window = make_window(start_live=False)
+    with qtbot.waitSignal(window.replay.load_failed, timeout=60000) as failed:
+        window.open_paths([folder])
+    message = failed.args[0]
+    assert "no_gravity" in message and "gravity removed" in message
+    assert window.loaded is None
