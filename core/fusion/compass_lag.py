@@ -97,8 +97,11 @@ def lag_correlation(time_s, gyro_dps, mag, mag_ok, max_lag: int) -> np.ndarray:
     m = np.empty((n, 3))
     for axis in range(3):  # something finite under the gaps, for the filters; never used below
         m[:, axis] = np.interp(t, t[mag_ok], mag[mag_ok, axis])
+    step_s = float(np.median(np.diff(t)))
+    if not step_s > 0:  # most time stamps repeated (a damaged log): no rate to measure a lag at
+        return out
     w = np.radians(gyro_dps)
-    width = max(1, int(round(0.02 / float(np.median(np.diff(t))))))
+    width = max(1, int(round(0.02 / step_s)))
     m = uniform_filter1d(m, width, axis=0)
     w = uniform_filter1d(w, width, axis=0)
     mdot = np.gradient(m, t, axis=0)

@@ -210,6 +210,7 @@ def classify(block, inputs) -> dict:
 
 MAX_BRIDGED_SHARE = 0.01
 MAX_BRIDGED_RUN_S = 0.1
+MAX_UNREMARKED_BRIDGED = 2  # samples at the very start held without a warning
 """A run with more than MAX_BRIDGED_SHARE of its samples bridged (a missing or saturated gyro or
 accelerometer reading held from the sample before, imuscope.core.fusion.inputs), or one stretch of them
 longer than MAX_BRIDGED_RUN_S, is not given to the INS: over a held reading the strapdown
@@ -234,6 +235,8 @@ def bridged_gaps(inputs) -> tuple[str | None, str | None]:
     )
     if bridged.mean() > MAX_BRIDGED_SHARE or longest_s > MAX_BRIDGED_RUN_S:
         return f"gaps in the readings: {what}", None
+    if len(starts) == 1 and starts[0] == 0 and stops[0] < MAX_UNREMARKED_BRIDGED:
+        return None, None  # only the first row or two (sensors of an export starting apart)
     return None, f"{what}: held from the sample before; the position there is less certain"
 
 
