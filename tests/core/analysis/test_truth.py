@@ -174,13 +174,17 @@ def test_live_on_the_simulator_the_errors_against_its_truth_are_plotted(
     assert window.live.has_truth and "truth" in window.plots.shown_keys
     qtbot.waitUntil(lambda: window.plot_buffer.count > 500, timeout=20000)
     inclination = window.plot_buffer.column("err_inclination_deg")
+    # the session's worker computes the truth's errors from when a plot asks for them: the rows
+    # from before that (its first few blocks) may have none
     assert (
-        np.isfinite(inclination).all() and np.nanmax(inclination[-250:]) < 5.0
+        np.isfinite(inclination[-250:]).all() and np.nanmax(inclination[-250:]) < 5.0
     )  # tilt from gravity: good
     reference = np.column_stack([window.plot_buffer.column(f"true_pos_m_{a}") for a in "xyz"])
     estimate = np.column_stack([window.plot_buffer.column(f"pos_m_{a}") for a in "xyz"])
-    assert np.isfinite(reference).all()
-    first = np.flatnonzero(np.isfinite(estimate).all(axis=1))[0]
+    assert np.isfinite(reference[-250:]).all()
+    first = np.flatnonzero(np.isfinite(estimate).all(axis=1) & np.isfinite(reference).all(axis=1))[
+        0
+    ]
     np.testing.assert_allclose(
         reference[first], estimate[first], atol=1e-9
     )  # aligned where the estimate starts
